@@ -1,0 +1,141 @@
+"""The Drake model of the arm: a ``MultibodyPlant`` loaded from the shipped SDF.
+
+The SDF lives in the repository's top-level ``sdf/`` folder, which the build
+maps into the wheel as the subpackage ``diagrams.sdf``; :func:`sdf_path` finds it
+with :mod:`importlib.resources`, so it resolves from a checkout and from an
+installed wheel alike.  The model's ``package.xml`` is registered with the
+parser so that ``package://redundant_arm/...`` URLs resolve too.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
+
+from diagrams.arm import JOINT_NAMES, MAX_PAYLOAD_KG
+
+__all__ = [
+    "PACKAGE_NAME",
+    "SDF_FILENAME",
+    "add_arm",
+    "add_arm_with_scene_graph",
+    "make_plant",
+    "payload_mass",
+    "sdf_path",
+    "set_payload_mass",
+    "tip_frame",
+]
+
+#: The ROS-style package name of the model folder.
+PACKAGE_NAME = "redundant_arm"
+SDF_FILENAME = "redundant_arm.sdf"
+
+
+def sdf_path() -> Path:
+    """Filesystem path of the arm's SDF, found as package data of ``diagrams.sdf``."""
+    ref = resources.files("diagrams.sdf").joinpath(SDF_FILENAME)
+    # The wheel and the editable install both hold real files, so this is a path.
+    with contextlib.ExitStack() as stack:
+        path = stack.enter_context(resources.as_file(ref))
+        if not Path(path).is_file():
+            raise FileNotFoundError(f"the arm model {SDF_FILENAME} is missing from diagrams.sdf ({path})")
+        return Path(path)
+
+
+def _configure_parser(parser: Parser) -> None:
+    package_xml = sdf_path().parent / "package.xml"
+    if not parser.package_map().Contains(PACKAGE_NAME):
+        parser.package_map().AddPackageXml(str(package_xml))
+
+
+def add_arm(plant: MultibodyPlant, gravity: bool = False) -> ModelInstanceIndex:
+    """Parse the arm into ``plant`` (not yet finalised) and return its model instance.
+
+    Parameters
+    ----------
+    plant : MultibodyPlant
+        A plant that has not been finalised.
+    gravity : bool
+        The arm is a space manipulator, so gravity is off unless asked for.
+    """
+    parser = Parser(plant)
+    _configure_parser(parser)
+    (instance,) = parser.AddModels(str(sdf_path()))
+    if not gravity:
+        plant.mutable_gravity_field().set_gravity_vector(np.zeros(3))
+    return instance
+
+
+def make_plant(time_step: float = 0.0, gravity: bool = False) -> MultibodyPlant:
+    """A finalised plant holding only the arm.
+
+    Parameters
+    ----------
+    time_step : float
+        0 (the default) gives a continuous plant; the project's simulations use it.
+    gravity : bool
+        Off by default (space).
+    """
+    if not (math.isfinite(time_step) and time_step >= 0):
+        raise ValueError(f"time_step must be finite and >= 0 s, got {time_step!r}")
+    plant = MultibodyPlant(time_step=time_step)
+    add_arm(plant, gravity=gravity)
+    plant.Finalize()
+    _check_joint_order(plant)
+    return plant
+
+
+def add_arm_with_scene_graph(builder, time_step: float = 0.0, gravity: bool = False):
+    """Add a finalised arm plant and a SceneGraph to a ``DiagramBuilder``.
+
+    Returns
+    -------
+    plant, scene_graph
+    """
+    if not (math.isfinite(time_step) and time_step >= 0):
+        raise ValueError(f"time_step must be finite and >= 0 s, got {time_step!r}")
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=time_step)
+    add_arm(plant, gravity=gravity)
+    plant.Finalize()
+    _check_joint_order(plant)
+    return plant, scene_graph
+
+
+def _check_joint_order(plant: MultibodyPlant) -> None:
+    for i, name in enumerate(JOINT_NAMES):
+        joint = plant.GetJointByName(name)
+        if joint.position_start() != i:
+            raise RuntimeError(f"joint {name} is at position {joint.position_start()}, expected {i}")
+
+
+def tip_frame(plant: MultibodyPlant):
+    """The ``tip`` frame (wrist centre) of the arm."""
+    return plant.GetFrameByName("tip")
+
+
+def set_payload_mass(plant: MultibodyPlant, context, mass_kg: float) -> None:
+    """Set the tip payload's mass in ``context`` (a point mass at the wrist centre).
+
+    Parameters
+    ----------
+    plant : MultibodyPlant
+    context : Context
+        The plant's own context.
+    mass_kg : float
+        In [0, 100] kg, the paper's payload range.
+    """
+    if not (math.isfinite(mass_kg) and 0.0 <= mass_kg <= MAX_PAYLOAD_KG):
+        raise ValueError(f"payload mass must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {mass_kg!r}")
+    plant.GetBodyByName("payload").SetMass(context, float(mass_kg))
+
+
+def payload_mass(plant: MultibodyPlant, context) -> float:
+    """The payload mass (kg) held in ``context``."""
+    return float(plant.GetBodyByName("payload").get_mass(context))
