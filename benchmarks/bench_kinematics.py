@@ -2,6 +2,7 @@
 
 Prints, from one run on this machine:
   * vectorised IK throughput (solutions/s, batch of 10⁶, median of repeats),
+    and its ratio to a straightforward numpy transcription (the baseline),
   * single-point IK latency (µs, median),
   * Drake's ``InverseKinematics`` + SNOPT/IPOPT on a subset of the same targets
     (time per solve and success rate, same θ3 = 0 constraint),
@@ -27,6 +28,25 @@ def _median_time(fn, repeats):
         fn()
         ts.append(time.perf_counter() - t0)
     return float(np.median(ts))
+
+
+def naive_ik(p, theta3=0.0, elbow=-1, shoulder=1, L1=1.0, L2=1.0):
+    """Baseline: a straightforward numpy transcription of the Fig. 2 tree
+    (atan2 differences, then sin/cos of θ2), with no input checks."""
+    x, y, z = p[..., 0], p[..., 1], p[..., 2]
+    r2 = x * x + y * y + z * z
+    c4 = np.clip((r2 - L1**2 - L2**2) / (2 * L1 * L2), -1, 1)
+    t4 = elbow * np.arccos(c4)
+    s4 = np.sin(t4)
+    c3, s3 = np.cos(theta3), np.sin(theta3)
+    A = L1 + L2 * c4
+    B = L2 * s3 * s4
+    C = L2 * c3 * s4
+    D = np.maximum(A * A + C * C - z * z, 0.0)
+    t2 = np.arctan2(A, C) - np.arctan2(z, shoulder * np.sqrt(D))
+    P = A * np.sin(t2) + C * np.cos(t2)
+    t1 = np.arctan2(P * y - B * x, P * x + B * y)
+    return np.stack([t1, t2, np.broadcast_to(theta3, t1.shape), t4], -1)
 
 
 def reachable_targets(n, rng):
@@ -75,6 +95,7 @@ def main(argv=None):
     p, _ = reachable_targets(args.batch, rng)
     inverse_kinematics(p[:1000], 0.0, -1, 1)  # warm up
     t_batch = _median_time(lambda: inverse_kinematics(p, 0.0, -1, 1), args.repeats)
+    t_naive = _median_time(lambda: naive_ik(p), args.repeats)
     q = inverse_kinematics(p, 0.0, -1, 1)
     roundtrip = float(np.abs(forward_kinematics(q) - p).max())
 
@@ -95,6 +116,8 @@ def main(argv=None):
     rate = args.batch / t_batch
     print(f"{'measure':48s} {'value':>14s}  target")
     print(f"{'closed-form IK, batch of %d' % args.batch:48s} {rate:14.3e}  >= 5e6 solutions/s")
+    print(f"{'baseline: naive numpy transcription, same batch':48s} {args.batch / t_naive:14.3e}  solutions/s")
+    print(f"{'ratio closed form / baseline (throughput)':48s} {t_naive / t_batch:14.2f} x")
     print(f"{'closed-form IK, one point (median)':48s} {t_single * 1e6:11.2f} µs  <= 10 µs")
     print(f"{'round trip max |FK(IK(p)) - p|':48s} {roundtrip:14.2e}  <= 1e-10 m")
     print(f"{'Drake InverseKinematics, per solve (median)':48s} {t_drake * 1e3:11.2f} ms")
