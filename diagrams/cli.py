@@ -79,12 +79,81 @@ def cmd_ik(args) -> int:
     return 0
 
 
+# --------------------------------------------------------------------------- #
+# simulate
+# --------------------------------------------------------------------------- #
+def _progress_printer(stream):
+    last = [-1]
+
+    def report(fraction, t):
+        pct = int(round(100 * fraction))
+        if pct // 10 != last[0]:
+            last[0] = pct // 10
+            print(f"  simulating ... {pct:3d}%  (t = {t:6.2f} s)", file=stream, flush=True)
+
+    return report
+
+
+def cmd_simulate(args) -> int:
+    from pathlib import Path
+
+    from diagrams.scenario import load_scenario
+    from diagrams.simulation import simulate
+
+    name, scenario = load_scenario(args.scenario, args.set)
+    out = Path(args.output) if args.output else Path("out") / name
+    meshcat = None
+    if args.meshcat or args.html:
+        from pydrake.geometry import StartMeshcat
+
+        meshcat = StartMeshcat()
+        print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    print(f"scenario {name}: {scenario.description or '(no description)'}")
+    result = simulate(scenario, progress=None if args.quiet else _progress_printer(sys.stdout), meshcat=meshcat)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = result.summary()
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    result.save_npz(out / "log.npz")
+    from diagrams.plots import save_all
+
+    plots = save_all(result, out, title=f"{name}: {scenario.description}")
+    if args.html:
+        html = meshcat.StaticHtml()
+        Path(args.html).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.html).write_text(html)
+    _print_summary(summary)
+    print(f"wrote {out / 'summary.json'}, {out / 'log.npz'}, " + ", ".join(str(p) for p in plots))
+    if args.html:
+        print(f"wrote {args.html} (self-contained Meshcat replay)")
+    return 0
+
+
+def _print_summary(s: dict) -> None:
+    tau = s["max_abs_torque_Nm"]
+    q = np.degrees(s["final_joint_angles_rad"])
+    print(f"  {'peak |torque| (Nm), θ1..θ4':34s} " + " ".join(f"{x:8.3f}" for x in tau))
+    print(f"  {'final joint angles (deg), θ1..θ4':34s} " + " ".join(f"{x:8.2f}" for x in q))
+    print(f"  {'max tip tracking error (mm)':34s} {s['max_tip_error_m'] * 1e3:8.2f}")
+    print(f"  {'final tip error (mm)':34s} {s['final_tip_error_m'] * 1e3:8.4f}")
+    print(f"  {'gain updates':34s} {s['gain_updates']:8d}")
+    print(f"  {'simulated / wall time (s)':34s} {s['sim_time_s']:8.2f} {s['wall_time_s']:8.2f}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="redundant-arm",
         description="NASA 7-DOF redundant arm: kinematics, modal control and the paper's simulations.",
     )
     sub = ap.add_subparsers(dest="command", required=True)
+
+    sim = sub.add_parser("simulate", help="run a scenario (default: the paper's Fig. 4) and write plots")
+    sim.add_argument("--scenario", default="fig4", help="a named scenario (fig4, fig5, payload_T10, fig6) or a YAML file")
+    sim.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a field; repeatable")
+    sim.add_argument("--output", help="output directory (default ./out/<scenario>)")
+    sim.add_argument("--meshcat", action="store_true", help="show the arm in Meshcat and print its URL")
+    sim.add_argument("--html", metavar="FILE", help="write a self-contained Meshcat HTML replay of the run")
+    sim.add_argument("--quiet", action="store_true", help="no progress lines")
+    sim.set_defaults(func=cmd_simulate)
 
     ik = sub.add_parser("ik", help="the four closed-form IK branches of Fig. 2 at a tip position")
     ik.add_argument("--tip", nargs=3, type=_finite("tip coordinate"), metavar=("X", "Y", "Z"), default=[-0.8, 1.0, 0.6])

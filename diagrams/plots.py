@@ -1,0 +1,85 @@
+"""Plots in the layout of the paper's Figs. 4–6 (matplotlib, no display needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from diagrams.arm import JOINT_NAMES  # noqa: E402
+
+_JOINT_LABELS = [f"θ{i + 1} {n.replace('_', ' ')}" for i, n in enumerate(JOINT_NAMES)]
+
+
+def _mark_updates(ax, times, t_max):
+    times = np.asarray(times)
+    if 0 < len(times) <= 400:
+        for t in times[times <= t_max]:
+            ax.axvline(t, color="0.85", lw=0.5, zorder=0)
+
+
+def plot_tip(result, title: str = ""):
+    """Tip x, y, z: actual against commanded (the paper's top panels)."""
+    fig, axes = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True)
+    for i, (ax, c) in enumerate(zip(axes, "xyz")):
+        ax.plot(result.t, result.tip_desired[:, i], "k--", lw=1.2, label="commanded")
+        ax.plot(result.t, result.tip[:, i], "C0", lw=1.5, label="actual")
+        ax.set_ylabel(f"tip {c} (m)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    err = np.linalg.norm(result.tip - result.tip_desired, axis=1)
+    fig.suptitle(f"{title}\ntip tracking: max |error| {err.max() * 1e3:.1f} mm".strip())
+    fig.tight_layout()
+    return fig
+
+
+def plot_torques(result, title: str = ""):
+    """Commanded joint torques, with the gain-update instants marked."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    _mark_updates(ax, result.gain_update_times, result.t[-1])
+    for i in range(4):
+        ax.plot(result.t, result.tau[:, i], lw=1.3, label=_JOINT_LABELS[i])
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("commanded torque (Nm)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    peak = np.abs(result.tau).max()
+    n = len(result.gain_update_times)
+    extra = f", {n} gain updates (grey lines)" if n else ""
+    ax.set_title(f"{title}\npeak |τ| {peak:.2f} Nm{extra}".strip(), fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def plot_joints(result, title: str = ""):
+    """Joint angles (deg), actual and desired."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for i in range(4):
+        (line,) = ax.plot(result.t, np.degrees(result.q[:, i]), lw=1.4, label=_JOINT_LABELS[i])
+        ax.plot(result.t, np.degrees(result.q_desired[:, i]), "--", color=line.get_color(), lw=0.9)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("joint angle (deg)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    ax.set_title(f"{title}\nsolid: actual, dashed: desired".strip(), fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def save_all(result, out_dir, title: str = "") -> list[Path]:
+    """Write tip.png, torques.png and joints.png into ``out_dir``; return the paths."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, fn in (("tip", plot_tip), ("torques", plot_torques), ("joints", plot_joints)):
+        fig = fn(result, title)
+        path = out_dir / f"{name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths

@@ -1,0 +1,452 @@
+"""Scenarios: typed YAML dataclasses describing one simulation of the paper's kind.
+
+A scenario is loaded with ``pydrake.common.yaml.yaml_load_typed`` into
+:class:`Scenario`.  Before that, the YAML is walked against the schema so that
+an unknown key or a value of the wrong type is reported with its full field
+path (``gain_update.period_s``); after it, :func:`validate` checks ranges and
+the geometry of the path (reachable, inside the region where the chosen orbit
+angle is feasible, away from singularities), naming the first bad point.
+
+The paper's runs ship as named scenarios in ``diagrams/scenarios/*.yaml``::
+
+    fig4         θ3 = 0, all poles at 2.4 rad/s, T = 10 s, 20 s simulated
+    fig5         as fig4, with the pseudo-inverse (eq. 15) instead of θ3 = 0
+    payload_T10  as fig4, with a 100 kg payload (modelled)
+    fig6         100 kg payload, T = 20 s, poles at 1.2 rad/s, 40 s simulated
+
+All of them use the branch θ4 < 0 (``elbow: -1``) with +√D (``shoulder: 1``),
+ζ = 1 and gain updates every 0.25 s.
+"""
+
+# No "from __future__ import annotations": pydrake.common.yaml reads the
+# dataclass field types, which that import would turn into strings.
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
+from pydrake.systems.analysis import SimulatorConfig
+
+from diagrams.arm import MAX_PAYLOAD_KG
+from diagrams.kinematics import OrbitLimitError, UnreachableError, inverse_kinematics, orbit_angle_limits
+from diagrams.modal import ModalPoles
+
+__all__ = [
+    "GainUpdateConfig",
+    "ModalPole",
+    "RedundancyConfig",
+    "Scenario",
+    "ScenarioError",
+    "apply_overrides",
+    "list_scenarios",
+    "load_scenario",
+    "scenario_from_yaml",
+    "scenario_to_yaml",
+    "validate",
+]
+
+#: The integrator settings the paper's scenarios use unless told otherwise.
+DEFAULT_SIMULATOR = dict(
+    integration_scheme="runge_kutta3",
+    max_step_size=0.05,
+    accuracy=1e-6,
+    use_error_control=True,
+)
+
+_INTEGRATORS = (
+    "bogacki_shampine3",
+    "explicit_euler",
+    "implicit_euler",
+    "radau1",
+    "radau3",
+    "runge_kutta2",
+    "runge_kutta3",
+    "runge_kutta5",
+    "semi_explicit_euler",
+    "velocity_implicit_euler",
+)
+
+
+class ScenarioError(ValueError):
+    """A scenario field is unknown, of the wrong type or out of range."""
+
+
+@dataclass
+class GainUpdateConfig:
+    """When the modal gains are recomputed (paper: "Reducing Control Computation")."""
+
+    # periodic | pitch_angle | continuous
+    mode: str = "periodic"
+    # Update period in periodic mode (s); the paper's simulations use 0.25 s.
+    period_s: float = 0.25
+    # In pitch_angle mode, update once θ2 or θ4 has turned this far since the
+    # last update (deg); the paper's criterion is 5°.
+    threshold_deg: float = 5.0
+    # In pitch_angle mode, how often the pitch angles are checked (s).
+    check_period_s: float = 0.01
+
+
+@dataclass
+class RedundancyConfig:
+    """How the redundant degree of freedom is resolved along the tip path."""
+
+    # orbit_angle (θ3 held, closed form) | pseudo_inverse (resolved rate, eq. 15)
+    scheme: str = "orbit_angle"
+    # θ3 held by the orbit_angle scheme (rad).
+    orbit_angle_rad: float = 0.0
+    # Branch of the IK tree: sign of θ4 (+1 elbow up, -1 elbow down).  The
+    # pseudo_inverse scheme starts from this branch's IK at θ3 = 0.
+    elbow: int = -1
+    # Branch of the IK tree: sign in front of √D (+1 or -1).
+    shoulder: int = 1
+
+
+@dataclass
+class ModalPole:
+    """One closed-loop pole pair (ω, ζ) for one mode."""
+
+    # Natural frequency (rad/s), > 0.
+    omega_rad_s: float = 2.4
+    # Damping ratio, > 0.
+    zeta: float = 1.0
+
+
+def _default_simulator() -> SimulatorConfig:
+    return SimulatorConfig(**DEFAULT_SIMULATOR)
+
+
+@dataclass
+class Scenario:
+    """One point-to-point manoeuvre of the arm under modal control."""
+
+    # Free text shown in reports.
+    description: str = ""
+    # Tip start x_i (m); the paper's: (-0.8, 1.0, 0.6).
+    start: typing.List[float] = field(default_factory=lambda: [-0.8, 1.0, 0.6])
+    # Tip goal x_f (m); the paper's: (0.6, 1.2, -0.8).
+    goal: typing.List[float] = field(default_factory=lambda: [0.6, 1.2, -0.8])
+    # Manoeuvre duration T of the quintic path, eq. (14) (s).
+    duration_s: float = 10.0
+    # Simulated time (s); null means 2 T.
+    sim_time_s: typing.Optional[float] = None
+    # Equal-pole natural frequency ω (rad/s), used when modal_poles is empty.
+    omega_rad_s: float = 2.4
+    # Equal-pole damping ratio ζ (the paper gives none; project choice 1).
+    zeta: float = 1.0
+    # Per-mode poles, in order of increasing modal inertia; empty (the
+    # default) means every mode at (omega_rad_s, zeta), the eq. (11) fast path.
+    modal_poles: typing.List[ModalPole] = field(default_factory=list)
+    # When the gains are recomputed.
+    gain_update: GainUpdateConfig = field(default_factory=GainUpdateConfig)
+    # How the redundancy is resolved.
+    redundancy: RedundancyConfig = field(default_factory=RedundancyConfig)
+    # Point payload at the tip of the simulated arm (kg), in [0, 100].
+    payload_mass_kg: float = 0.0
+    # Whether the controller's model of M includes the payload.
+    model_payload: bool = True
+    # Period of the logged samples (s).
+    log_period_s: float = 0.01
+    # Integrator settings (Drake's SimulatorConfig).
+    simulator: SimulatorConfig = field(default_factory=_default_simulator)
+
+    # ------------------------------------------------------------------ #
+    @property
+    def sim_time(self) -> float:
+        """Simulated time (s): ``sim_time_s``, or 2 T when it is null."""
+        return 2.0 * self.duration_s if self.sim_time_s is None else float(self.sim_time_s)
+
+    @property
+    def poles(self) -> ModalPoles:
+        """The assigned poles as :class:`~diagrams.modal.ModalPoles`."""
+        if self.modal_poles:
+            return ModalPoles(tuple(p.omega_rad_s for p in self.modal_poles), tuple(p.zeta for p in self.modal_poles))
+        return ModalPoles.equal(self.omega_rad_s, self.zeta)
+
+    @property
+    def controller_payload_mass_kg(self) -> float:
+        """The payload mass in the controller's model (kg)."""
+        return self.payload_mass_kg if self.model_payload else 0.0
+
+    def start_configuration(self) -> np.ndarray:
+        """IK of the start point on the scenario's branch (θ3 = orbit angle, or 0
+        for the pseudo-inverse scheme)."""
+        r = self.redundancy
+        theta3 = r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0
+        return inverse_kinematics(self.start, theta3, r.elbow, r.shoulder)
+
+
+# --------------------------------------------------------------------------- #
+# Schema walk: unknown keys and wrong types, named by their field path
+# --------------------------------------------------------------------------- #
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _simulator_fields() -> dict:
+    return {f.name: f.type for f in SimulatorConfig.__fields__}
+
+
+def _check_against(schema, data, path: str) -> None:
+    if dataclasses.is_dataclass(schema):
+        hints = typing.get_type_hints(schema)
+        fields = {f.name: hints[f.name] for f in dataclasses.fields(schema)}
+    elif schema is SimulatorConfig:
+        fields = _simulator_fields()
+    else:  # pragma: no cover - only called on the two kinds above
+        raise TypeError(schema)
+    where = f"'{path}'" if path else "the scenario"
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{where} must be a mapping of fields, got {data!r}")
+    for key, value in data.items():
+        if key not in fields:
+            allowed = ", ".join(fields)
+            raise ScenarioError(f"unknown scenario field '{path + '.' if path else ''}{key}'; allowed: {allowed}")
+        _check_value(fields[key], value, f"{path}.{key}" if path else key)
+
+
+def _check_value(tp, value, path: str) -> None:
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin is typing.Union and type(None) in args:
+        if value is None:
+            return
+        (tp,) = [a for a in args if a is not type(None)]
+        return _check_value(tp, value, path)
+    if origin in (list, typing.List):
+        if not isinstance(value, list):
+            raise ScenarioError(f"scenario field '{path}' must be a list, got {value!r}")
+        for i, item in enumerate(value):
+            _check_value(args[0], item, f"{path}[{i}]")
+        return
+    if dataclasses.is_dataclass(tp) or tp is SimulatorConfig:
+        return _check_against(tp, value, path)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(f"scenario field '{path}' must be true or false, got {value!r}")
+    elif tp is float:
+        if not _is_number(value):
+            raise ScenarioError(f"scenario field '{path}' must be a number, got {value!r}")
+    elif tp is int:
+        if not (isinstance(value, int) and not isinstance(value, bool)):
+            raise ScenarioError(f"scenario field '{path}' must be an integer, got {value!r}")
+    elif tp is str:
+        if not isinstance(value, str):
+            raise ScenarioError(f"scenario field '{path}' must be a string, got {value!r}")
+
+
+# --------------------------------------------------------------------------- #
+# Loading
+# --------------------------------------------------------------------------- #
+def _scenario_dir():
+    return resources.files("diagrams.scenarios")
+
+
+def list_scenarios() -> typing.List[str]:
+    """Names of the scenarios shipped with the package."""
+    return sorted(p.name[:-5] for p in _scenario_dir().iterdir() if p.name.endswith(".yaml"))
+
+
+def _read_yaml_text(name_or_file: str) -> typing.Tuple[str, str]:
+    """(name, text) of a named scenario or a YAML file."""
+    path = Path(name_or_file)
+    if path.suffix in (".yaml", ".yml") or path.exists():
+        if not path.is_file():
+            raise ScenarioError(f"scenario file {name_or_file!r} does not exist")
+        return path.stem, path.read_text()
+    ref = _scenario_dir().joinpath(f"{name_or_file}.yaml")
+    if not ref.is_file():
+        raise ScenarioError(
+            f"unknown scenario {name_or_file!r}; named scenarios are {', '.join(list_scenarios())}, "
+            "or give a path to a .yaml file"
+        )
+    return name_or_file, ref.read_text()
+
+
+def _parse_override(text: str):
+    if "=" not in text:
+        raise ScenarioError(f"override {text!r} must have the form key=value (e.g. omega_rad_s=3)")
+    key, value = text.split("=", 1)
+    key = key.strip()
+    if not key or any(not part for part in key.split(".")):
+        raise ScenarioError(f"override {text!r} has an empty field name")
+    try:
+        parsed = yaml_load(data=f"value: {value}")["value"] if value.strip() else None
+    except Exception as exc:  # the YAML parser's own error types
+        raise ScenarioError(f"override {text!r}: cannot parse value {value!r} as YAML ({exc})") from None
+    return key, parsed
+
+
+def apply_overrides(data: dict, overrides) -> dict:
+    """Apply ``key=value`` overrides (dotted keys for nested fields) to a YAML mapping."""
+    data = dict(data or {})
+    for text in overrides or ():
+        key, value = _parse_override(text)
+        parts = key.split(".")
+        node = data
+        for i, part in enumerate(parts[:-1]):
+            child = node.get(part)
+            if child is None:
+                child = {}
+            elif not isinstance(child, dict):
+                raise ScenarioError(f"override {text!r}: '{'.'.join(parts[: i + 1])}' is not a mapping")
+            else:
+                child = dict(child)
+            node[part] = child
+            node = child
+        node[parts[-1]] = value
+    return data
+
+
+def scenario_from_yaml(text: str, overrides=()) -> Scenario:
+    """Build and validate a :class:`Scenario` from YAML text and overrides."""
+    try:
+        data = yaml_load(data=text) if text.strip() else {}
+    except Exception as exc:
+        raise ScenarioError(f"cannot parse scenario YAML: {exc}") from None
+    data = apply_overrides(data or {}, overrides)
+    _check_against(Scenario, data, "")
+    try:
+        scenario = yaml_load_typed(schema=Scenario, data=yaml_dump(data) if data else "{}")
+    except (RuntimeError, ValueError) as exc:  # already walked, so this is unexpected
+        raise ScenarioError(f"invalid scenario: {exc}") from None
+    validate(scenario)
+    return scenario
+
+
+def load_scenario(name_or_file: str = "fig4", overrides=()) -> typing.Tuple[str, "Scenario"]:
+    """Load a named scenario (see :func:`list_scenarios`) or a YAML file.
+
+    Parameters
+    ----------
+    name_or_file : str
+        A shipped scenario's name, or a path to a YAML file.
+    overrides : iterable of str
+        ``key=value`` strings; dotted keys reach nested fields
+        (``redundancy.scheme=pseudo_inverse``) and values are YAML
+        (``start=[0.5,-1.2,0.3]``).
+
+    Returns
+    -------
+    name, scenario
+    """
+    name, text = _read_yaml_text(name_or_file)
+    return name, scenario_from_yaml(text, overrides)
+
+
+def scenario_to_yaml(scenario: Scenario) -> str:
+    """The scenario as YAML (every field, defaults included)."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    return yaml_dump_typed(scenario)
+
+
+# --------------------------------------------------------------------------- #
+# Validation
+# --------------------------------------------------------------------------- #
+def _positive(name, value, unit):
+    if not (math.isfinite(value) and value > 0):
+        raise ScenarioError(f"scenario field '{name}' must be finite and > 0{(" " + unit) if unit else ""}, got {value!r}")
+
+
+def _point(name, value):
+    if len(value) != 3 or not all(math.isfinite(v) for v in value):
+        raise ScenarioError(f"scenario field '{name}' must be 3 finite coordinates (m), got {value!r}")
+
+
+#: Samples along the path checked by :func:`validate`.
+PATH_CHECK_SAMPLES = 2001
+#: Smallest singular value of the tip Jacobian allowed along the path (m/rad).
+MIN_PATH_SINGULAR_VALUE = 1e-3
+
+
+def validate(s: Scenario) -> None:
+    """Check ranges and the path's geometry; raise :class:`ScenarioError` naming the field or point."""
+    _point("start", s.start)
+    _point("goal", s.goal)
+    _positive("duration_s", s.duration_s, "s")
+    if s.sim_time_s is not None:
+        _positive("sim_time_s", s.sim_time_s, "s")
+    _positive("omega_rad_s", s.omega_rad_s, "rad/s")
+    _positive("zeta", s.zeta, "")
+    if s.modal_poles and len(s.modal_poles) != 4:
+        raise ScenarioError(f"scenario field 'modal_poles' must list 4 poles (one per mode) or none, got {len(s.modal_poles)}")
+    for i, p in enumerate(s.modal_poles):
+        _positive(f"modal_poles[{i}].omega_rad_s", p.omega_rad_s, "rad/s")
+        _positive(f"modal_poles[{i}].zeta", p.zeta, "")
+    g = s.gain_update
+    modes = ("periodic", "pitch_angle", "continuous")
+    if g.mode not in modes:
+        raise ScenarioError(f"scenario field 'gain_update.mode' must be one of {', '.join(modes)}; got {g.mode!r}")
+    _positive("gain_update.period_s", g.period_s, "s")
+    _positive("gain_update.threshold_deg", g.threshold_deg, "deg")
+    _positive("gain_update.check_period_s", g.check_period_s, "s")
+    r = s.redundancy
+    schemes = ("orbit_angle", "pseudo_inverse")
+    if r.scheme not in schemes:
+        raise ScenarioError(f"scenario field 'redundancy.scheme' must be one of {', '.join(schemes)}; got {r.scheme!r}")
+    if not math.isfinite(r.orbit_angle_rad):
+        raise ScenarioError(f"scenario field 'redundancy.orbit_angle_rad' must be finite, got {r.orbit_angle_rad!r}")
+    for name in ("elbow", "shoulder"):
+        if getattr(r, name) not in (1, -1):
+            raise ScenarioError(f"scenario field 'redundancy.{name}' must be +1 or -1, got {getattr(r, name)!r}")
+    if not (math.isfinite(s.payload_mass_kg) and 0 <= s.payload_mass_kg <= MAX_PAYLOAD_KG):
+        raise ScenarioError(f"scenario field 'payload_mass_kg' must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {s.payload_mass_kg!r}")
+    _positive("log_period_s", s.log_period_s, "s")
+    sim = s.simulator
+    if sim.integration_scheme not in _INTEGRATORS:
+        raise ScenarioError(
+            f"scenario field 'simulator.integration_scheme' must be one of {', '.join(_INTEGRATORS)}; "
+            f"got {sim.integration_scheme!r}"
+        )
+    _positive("simulator.max_step_size", sim.max_step_size, "s")
+    _positive("simulator.accuracy", sim.accuracy, "")
+    if sim.start_time != 0.0:
+        raise ScenarioError(f"scenario field 'simulator.start_time' must be 0 s, got {sim.start_time!r}")
+    _check_path(s)
+
+
+def _check_path(s: Scenario) -> None:
+    from diagrams.kinematics import tip_jacobian
+
+    start = np.asarray(s.start, float)
+    goal = np.asarray(s.goal, float)
+    for name, p in (("start", start), ("goal", goal)):
+        try:
+            orbit_angle_limits(p)
+        except UnreachableError as exc:
+            raise ScenarioError(f"scenario field '{name}': {exc}") from None
+    # The path is the straight segment (eq. 14); reachability of the ends
+    # implies it for a ball but not for the shell |L1 − L2| > 0, so check all.
+    frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
+    path = start + frac[:, None] * (goal - start)
+    r = s.redundancy
+    theta3 = r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0
+    res = inverse_kinematics(path, theta3, r.elbow, r.shoulder, errors="mask")
+    if not res.valid.all():
+        i = int(np.flatnonzero(~res.valid)[0])
+        try:
+            inverse_kinematics(path[i], theta3, r.elbow, r.shoulder)
+        except (UnreachableError, OrbitLimitError) as exc:
+            what = "the orbit angle is infeasible" if isinstance(exc, OrbitLimitError) else "unreachable"
+            raise ScenarioError(
+                f"the path leaves the region where {'θ3 = %g rad' % theta3} is feasible at "
+                f"{frac[i]:.1%} of the way, tip {np.round(path[i], 6).tolist()} ({what}): {exc}"
+            ) from None
+    if r.scheme == "orbit_angle":
+        J = tip_jacobian(res.q)[..., [0, 1, 3]]
+        what = "with θ3 held"
+    else:
+        J = tip_jacobian(res.q)
+        what = "(checked along the θ3 = 0 solution)"
+    smin = np.linalg.svd(J, compute_uv=False)[:, -1]
+    if np.any(smin < MIN_PATH_SINGULAR_VALUE):
+        i = int(np.argmax(smin < MIN_PATH_SINGULAR_VALUE))
+        raise ScenarioError(
+            f"the path passes a kinematic singularity at {frac[i]:.1%} of the way, tip "
+            f"{np.round(path[i], 6).tolist()}: the tip Jacobian {what} has smallest singular value "
+            f"{smin[i]:.2e} m/rad < {MIN_PATH_SINGULAR_VALUE:g} (fully extended, or on the shoulder roll axis)"
+        )

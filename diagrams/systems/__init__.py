@@ -1,0 +1,23 @@
+"""The Drake LeafSystems of the diagram, each a thin wrapper over pure functions.
+
+``trajectory_source``  :class:`QuinticTrajectorySource` (eq. 14)
+``references``         :class:`OrbitAngleReference` (θ3 held) and
+                       :class:`ResolvedRateReference` (eq. 15)
+``gain_updater``       :class:`GainUpdater`, the zero-order hold on the modal gains
+``modal_controller``   :class:`ModalController` (eq. 9), AutoDiff-capable
+"""
+
+from diagrams.systems.gain_updater import GainUpdateMode, GainUpdater
+from diagrams.systems.modal_controller import ModalController, ModalController_
+from diagrams.systems.references import OrbitAngleReference, ResolvedRateReference
+from diagrams.systems.trajectory_source import QuinticTrajectorySource
+
+__all__ = [
+    "GainUpdateMode",
+    "GainUpdater",
+    "ModalController",
+    "ModalController_",
+    "OrbitAngleReference",
+    "QuinticTrajectorySource",
+    "ResolvedRateReference",
+]

@@ -1,0 +1,181 @@
+"""GainUpdater: the modal gains computed at discrete instants and held in between.
+
+Paper: "Reducing Control Computation".  The gains of eq. (9) are recomputed from
+the controller's own model of M(θ) at the measured θ only at update instants and
+held (a zero-order hold) in between.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import Enum
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from diagrams.arm import MAX_PAYLOAD_KG, PITCH_JOINTS
+from diagrams.modal import GAINS_SIZE, ModalPoles, gains_to_vector, joint_gains
+
+
+class GainUpdateMode(str, Enum):
+    """When the held gains are recomputed."""
+
+    PERIODIC = "periodic"  #: every ``period_s``, the first at t = 0
+    PITCH_ANGLE = "pitch_angle"  #: when θ2 or θ4 has moved ≥ threshold since the last update
+    CONTINUOUS = "continuous"  #: at every evaluation (no hold), for comparison
+
+
+class GainUpdater(LeafSystem):
+    """Holds the joint-space modal gains [vec(S Kp Sᵀ), vec(S Kr Sᵀ)] in discrete state.
+
+    Parameters
+    ----------
+    controller_plant : MultibodyPlant
+        The controller's model of the arm: a separate, finalised plant of the
+        same SDF (not the simulated one), so that its payload can differ.
+    poles : ModalPoles
+        Assigned closed-loop poles; equal poles take the eq. (11) fast path.
+    mode : GainUpdateMode or str
+        ``periodic``, ``pitch_angle`` or ``continuous``.
+    period_s : float
+        Update period in ``periodic`` mode (the paper: 0.25 s).
+    threshold_deg : float
+        Pitch rotation that triggers an update in ``pitch_angle`` mode (the
+        paper's criterion: 5°).
+    check_period_s : float
+        How often ``pitch_angle`` mode checks the pitch angles.
+    model_payload_mass_kg : float
+        The payload mass in the controller's model (a numeric parameter of the
+        Context, so it can be changed per context).
+
+    Input ports
+    -----------
+    measured_state (8)  [θ, θ̇]; only θ is used
+
+    Output ports
+    ------------
+    gains (32)  the held gains (a state output in the held modes; in
+    ``continuous`` mode computed from ``measured_state`` at every evaluation)
+
+    Notes
+    -----
+    State: discrete group 0 holds the gains, group 1 holds [update count,
+    time of the last update, θ2 and θ4 at the last update]; an abstract state
+    holds the tuple of update times.  All updates are unrestricted updates
+    (one initialisation event at t = 0 and one periodic event), so that the
+    gains, the count and the log of times change together.
+
+    The mass matrix is evaluated in a scratch context of ``controller_plant``
+    that is entirely overwritten (positions and payload mass) before each use;
+    it carries no state between calls.
+    """
+
+    def __init__(
+        self,
+        controller_plant,
+        poles: ModalPoles,
+        mode="periodic",
+        period_s: float = 0.25,
+        threshold_deg: float = 5.0,
+        check_period_s: float = 0.01,
+        model_payload_mass_kg: float = 0.0,
+    ):
+        super().__init__()
+        try:
+            self._mode = GainUpdateMode(mode)
+        except ValueError:
+            allowed = ", ".join(m.value for m in GainUpdateMode)
+            raise ValueError(f"gain update mode must be one of {allowed}; got {mode!r}") from None
+        for name, value in (("period_s", period_s), ("check_period_s", check_period_s)):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be finite and > 0 s, got {value!r}")
+        if not (math.isfinite(threshold_deg) and threshold_deg > 0):
+            raise ValueError(f"threshold_deg must be finite and > 0 deg, got {threshold_deg!r}")
+        if not (math.isfinite(model_payload_mass_kg) and 0 <= model_payload_mass_kg <= MAX_PAYLOAD_KG):
+            raise ValueError(f"model payload mass must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {model_payload_mass_kg!r}")
+        if controller_plant.num_positions() != 4:
+            raise ValueError("controller_plant must be the 4-DOF arm")
+        self._plant = controller_plant
+        self._payload_body = controller_plant.GetBodyByName("payload")
+        self._scratch = controller_plant.CreateDefaultContext()
+        self._poles = poles
+        self._period = float(period_s)
+        self._threshold = math.radians(threshold_deg)
+        self._check_period = float(check_period_s)
+
+        self._x = self.DeclareVectorInputPort("measured_state", 8)
+        self._payload_param = self.DeclareNumericParameter(BasicVector([float(model_payload_mass_kg)]))
+        self._gains = self.DeclareDiscreteState(GAINS_SIZE)
+        self._book = self.DeclareDiscreteState(4)  # count, last time, θ2, θ4 at last update
+        self._times = self.DeclareAbstractState(AbstractValue.Make(()))
+
+        if self._mode is GainUpdateMode.CONTINUOUS:
+            self.DeclareVectorOutputPort(
+                "gains",
+                BasicVector(GAINS_SIZE),
+                self._calc_continuous_gains,
+                prerequisites_of_calc={self._x.ticket(), self.numeric_parameter_ticket(self._payload_param)},
+            )
+        else:
+            self.DeclareStateOutputPort("gains", self._gains)
+            self.DeclareInitializationUnrestrictedUpdateEvent(self._update)
+            if self._mode is GainUpdateMode.PERIODIC:
+                self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, self._period, self._update)
+            else:
+                self.DeclarePeriodicUnrestrictedUpdateEvent(self._check_period, self._check_period, self._check_pitch)
+
+    # ------------------------------------------------------------------ #
+    @property
+    def mode(self) -> GainUpdateMode:
+        return self._mode
+
+    @property
+    def poles(self) -> ModalPoles:
+        return self._poles
+
+    def mass_matrix(self, context, q) -> np.ndarray:
+        """The controller model's M(q), with the payload mass held in ``context``."""
+        self._payload_body.SetMass(self._scratch, float(context.get_numeric_parameter(self._payload_param)[0]))
+        self._plant.SetPositions(self._scratch, q)
+        return self._plant.CalcMassMatrix(self._scratch)
+
+    def compute_gains(self, context, q) -> np.ndarray:
+        """The gain vector at configuration ``q``: eq. (11) or eq. (9)."""
+        Kp, Kr = joint_gains(self.mass_matrix(context, q), self._poles)
+        return gains_to_vector(Kp, Kr)
+
+    def set_model_payload_mass(self, context, mass_kg: float) -> None:
+        """Change the controller model's payload mass in ``context``."""
+        if not (math.isfinite(mass_kg) and 0 <= mass_kg <= MAX_PAYLOAD_KG):
+            raise ValueError(f"model payload mass must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {mass_kg!r}")
+        context.get_mutable_numeric_parameter(self._payload_param).SetAtIndex(0, float(mass_kg))
+
+    def update_count(self, context) -> int:
+        """Number of gain updates so far (held modes)."""
+        return int(context.get_discrete_state(self._book).GetAtIndex(0))
+
+    def update_times(self, context) -> np.ndarray:
+        """Times (s) of the gain updates so far (held modes)."""
+        return np.array(context.get_abstract_state(self._times).get_value(), dtype=float)
+
+    # ------------------------------------------------------------------ #
+    def _update(self, context, state):
+        q = self._x.Eval(context)[:4]
+        t = context.get_time()
+        state.get_mutable_discrete_state(self._gains).SetFromVector(self.compute_gains(context, q))
+        book = state.get_mutable_discrete_state(self._book)
+        count = book.GetAtIndex(0)
+        book.SetFromVector([count + 1.0, t, q[PITCH_JOINTS[0]], q[PITCH_JOINTS[1]]])
+        times = state.get_mutable_abstract_state(self._times)
+        times.set_value(times.get_value() + (t,))
+
+    def _check_pitch(self, context, state):
+        q = self._x.Eval(context)[:4]
+        book = context.get_discrete_state(self._book).get_value()
+        moved = max(abs(q[PITCH_JOINTS[0]] - book[2]), abs(q[PITCH_JOINTS[1]] - book[3]))
+        if moved >= self._threshold:
+            self._update(context, state)
+
+    def _calc_continuous_gains(self, context, output):
+        output.SetFromVector(self.compute_gains(context, self._x.Eval(context)[:4]))

@@ -1,0 +1,106 @@
+"""Joint-space references for the tip path: θ3 held fixed, or resolved rate (eq. 15)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from diagrams.joint_paths import orbit_angle_rates, pseudo_inverse_rates, unwrap_to
+from diagrams.kinematics import inverse_kinematics
+
+
+class OrbitAngleReference(LeafSystem):
+    """Maps (x_d, ẋ_d) to (θ_d, θ̇_d) in closed form with θ3 held at ``orbit_angle``.
+
+    θ_d is the Fig. 2 solution on the chosen branch (``elbow``, ``shoulder``),
+    shifted by the multiples of 2π nearest an *unwrap anchor*; θ̇_d solves the
+    tip-velocity equation with θ̇3 = 0.  The anchor is a discrete state, set to
+    the start configuration and refreshed to θ_d every ``unwrap_period_s``, so
+    the reference stays continuous (no 2π jumps where atan2 wraps) as long as no
+    joint moves by π within one period.
+
+    Input ports
+    -----------
+    tip_position (3), tip_velocity (3)
+
+    Output ports
+    ------------
+    desired_state (8)  [θ_d (rad), θ̇_d (rad/s)]
+    """
+
+    def __init__(self, q_start, orbit_angle: float = 0.0, elbow: int = -1, shoulder: int = 1, unwrap_period_s: float = 0.1):
+        super().__init__()
+        if not (math.isfinite(unwrap_period_s) and unwrap_period_s > 0):
+            raise ValueError(f"unwrap_period_s must be finite and > 0 s, got {unwrap_period_s!r}")
+        if elbow not in (1, -1) or shoulder not in (1, -1):
+            raise ValueError(f"elbow and shoulder must be +1 or -1, got {elbow!r}, {shoulder!r}")
+        self._theta3 = float(orbit_angle)
+        self._elbow = int(elbow)
+        self._shoulder = int(shoulder)
+        self._p = self.DeclareVectorInputPort("tip_position", 3)
+        self._v = self.DeclareVectorInputPort("tip_velocity", 3)
+        self._anchor = self.DeclareDiscreteState(BasicVector(np.asarray(q_start, dtype=float)))
+        self.DeclarePeriodicDiscreteUpdateEvent(unwrap_period_s, 0.0, self._refresh_anchor)
+        self.DeclareVectorOutputPort(
+            "desired_state",
+            BasicVector(8),
+            self._calc_desired_state,
+            prerequisites_of_calc={self._p.ticket(), self._v.ticket(), self.xd_ticket()},
+        )
+
+    def _position(self, context):
+        p = self._p.Eval(context)
+        q = inverse_kinematics(p, self._theta3, self._elbow, self._shoulder)
+        return unwrap_to(q, context.get_discrete_state(self._anchor).get_value())
+
+    def _refresh_anchor(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._anchor).SetFromVector(self._position(context))
+
+    def _calc_desired_state(self, context, output):
+        q = self._position(context)
+        q_dot = orbit_angle_rates(q, self._v.Eval(context))
+        output.SetFromVector(np.concatenate([q, q_dot]))
+
+
+class ResolvedRateReference(LeafSystem):
+    """Resolved-rate reference, eq. (15): continuous state θ_d with θ̇_d = J⁺(θ_d) ẋ_d.
+
+    Starts from ``q_start`` (the project uses the IK of the start point with
+    θ3 = 0 on the chosen branch).  J⁺ = Jᵀ(J Jᵀ)⁻¹ minimises |θ̇|₂.
+
+    Input ports
+    -----------
+    tip_velocity (3)
+
+    Output ports
+    ------------
+    desired_state (8)  [θ_d (rad), θ̇_d (rad/s)]
+    """
+
+    def __init__(self, q_start):
+        super().__init__()
+        q_start = np.asarray(q_start, dtype=float)
+        if q_start.shape != (4,) or not np.all(np.isfinite(q_start)):
+            raise ValueError(f"q_start must be 4 finite angles, got {q_start!r}")
+        self._v = self.DeclareVectorInputPort("tip_velocity", 3)
+        self._state = self.DeclareContinuousState(BasicVector(q_start))
+        self.DeclareVectorOutputPort(
+            "desired_state",
+            BasicVector(8),
+            self._calc_desired_state,
+            prerequisites_of_calc={self._v.ticket(), self.xc_ticket()},
+        )
+
+    def _rates(self, context):
+        q = context.get_continuous_state_vector().CopyToVector()
+        return q, pseudo_inverse_rates(q, self._v.Eval(context))
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        _, q_dot = self._rates(context)
+        derivatives.get_mutable_vector().SetFromVector(q_dot)
+
+    def _calc_desired_state(self, context, output):
+        q, q_dot = self._rates(context)
+        output.SetFromVector(np.concatenate([q, q_dot]))

@@ -1,0 +1,51 @@
+"""QuinticTrajectorySource: the minimum-jerk tip path of eq. (14) as a Drake source."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from diagrams.trajectory import minimum_jerk_profile
+
+
+class QuinticTrajectorySource(LeafSystem):
+    """Outputs the desired tip position, velocity and acceleration of eq. (14).
+
+    The path runs from ``start`` at t = 0 to ``goal`` at t = T and holds the goal
+    afterwards.  Every output depends on time only.
+
+    Output ports
+    ------------
+    position (3)      m
+    velocity (3)      m/s
+    acceleration (3)  m/s²
+    """
+
+    def __init__(self, start, goal, duration_s: float):
+        super().__init__()
+        self._start = np.asarray(start, dtype=float).copy()
+        self._delta = np.asarray(goal, dtype=float) - self._start
+        if self._start.shape != (3,) or self._delta.shape != (3,):
+            raise ValueError(f"start and goal must be 3-vectors, got {np.shape(start)} and {np.shape(goal)}")
+        minimum_jerk_profile(0.0, duration_s)  # validates T
+        self._T = float(duration_s)
+        t = {self.time_ticket()}
+        self.DeclareVectorOutputPort("position", BasicVector(3), self._calc_position, prerequisites_of_calc=t)
+        self.DeclareVectorOutputPort("velocity", BasicVector(3), self._calc_velocity, prerequisites_of_calc=t)
+        self.DeclareVectorOutputPort("acceleration", BasicVector(3), self._calc_acceleration, prerequisites_of_calc=t)
+
+    @property
+    def duration_s(self) -> float:
+        return self._T
+
+    def _calc_position(self, context, output):
+        s, _, _ = minimum_jerk_profile(context.get_time(), self._T)
+        output.SetFromVector(self._start + float(s) * self._delta)
+
+    def _calc_velocity(self, context, output):
+        _, s_dot, _ = minimum_jerk_profile(context.get_time(), self._T)
+        output.SetFromVector(float(s_dot) * self._delta)
+
+    def _calc_acceleration(self, context, output):
+        _, _, s_ddot = minimum_jerk_profile(context.get_time(), self._T)
+        output.SetFromVector(float(s_ddot) * self._delta)
