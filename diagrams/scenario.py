@@ -349,7 +349,8 @@ def scenario_to_yaml(scenario: Scenario) -> str:
 # --------------------------------------------------------------------------- #
 def _positive(name, value, unit):
     if not (math.isfinite(value) and value > 0):
-        raise ScenarioError(f"scenario field '{name}' must be finite and > 0{(" " + unit) if unit else ""}, got {value!r}")
+        unit = f" {unit}" if unit else ""
+        raise ScenarioError(f"scenario field '{name}' must be finite and > 0{unit}, got {value!r}")
 
 
 def _point(name, value):
