@@ -14,6 +14,7 @@ import sys
 import numpy as np
 
 from diagrams import kinematics as kin
+from diagrams.arm import EFFORT_LIMIT_NM
 
 
 class CliError(Exception):
@@ -122,6 +123,11 @@ def cmd_simulate(args) -> int:
         Path(args.html).parent.mkdir(parents=True, exist_ok=True)
         Path(args.html).write_text(html)
     _print_summary(summary)
+    if result.saturated:
+        print(
+            f"  warning: the commanded torque exceeded the {EFFORT_LIMIT_NM:g} Nm effort limit; "
+            "the plant applied the saturated torque"
+        )
     print(f"wrote {out / 'summary.json'}, {out / 'log.npz'}, " + ", ".join(str(p) for p in plots))
     if args.html:
         print(f"wrote {args.html} (self-contained Meshcat replay)")

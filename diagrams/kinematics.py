@@ -283,7 +283,7 @@ def _unreachable_message(p, r, L1, L2) -> str:
 
 
 def _ik_scalar(x, y, z, theta3, elbow, shoulder, L1, L2) -> np.ndarray:
-    """Fast path for one point with scalar θ3 (plain ``math``, about 2 µs)."""
+    """Fast path for one point with scalar θ3 (plain ``math``, about 2 µs); returns a tuple."""
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z) and math.isfinite(theta3)):
         raise ValueError(f"tip position and orbit angle must be finite, got p={[x, y, z]}, orbit_angle={theta3}")
     rho2 = x * x + y * y
@@ -314,7 +314,7 @@ def _ik_scalar(x, y, z, theta3, elbow, shoulder, L1, L2) -> np.ndarray:
     # convention for a free θ1 or θ2), never ±π.
     theta2 = math.atan2(A * P - C * z + 0.0, C * P + A * z + 0.0)
     theta1 = math.atan2(P * y - B * x + 0.0, P * x + B * y + 0.0)
-    return np.array([theta1, theta2, theta3, theta4])
+    return (theta1, theta2, theta3, theta4)
 
 
 def _elbow_terms(r, L1, L2):
@@ -485,7 +485,7 @@ def inverse_kinematics(
         if not (L1 > 0 and L2 > 0 and math.isfinite(L1) and math.isfinite(L2)):
             _check_lengths(L1, L2)
         x, y, z = p
-        return _ik_scalar(float(x), float(y), float(z), float(orbit_angle), float(elbow), float(shoulder), L1, L2)
+        return np.array(_ik_scalar(float(x), float(y), float(z), float(orbit_angle), float(elbow), float(shoulder), L1, L2))
     _check_lengths(L1, L2)
     if errors not in ("raise", "mask"):
         raise ValueError(f"errors must be 'raise' or 'mask', got {errors!r}")

@@ -33,7 +33,7 @@ __all__ = [
     "modal_torque",
 ]
 
-#: Size of the flattened gain vector [vec(S Kp Sᵀ), vec(S Kr Sᵀ)] for 4 joints.
+#: Size of the flattened gain vector for 4 joints: the 4×8 block [S Kp Sᵀ | S Kr Sᵀ], row-major.
 GAINS_SIZE = 32
 
 
@@ -182,8 +182,11 @@ def joint_gains(M, poles: ModalPoles):
 
 
 def gains_to_vector(Kp_joint, Kr_joint) -> np.ndarray:
-    """Flatten to the layout of the gain ports: [vec(Kp), vec(Kr)], row-major."""
-    return np.concatenate([np.ravel(Kp_joint), np.ravel(Kr_joint)])
+    """Flatten to the layout of the gain ports: the 4×8 block [Kp | Kr], row-major.
+
+    With this layout eq. (9) is one product, τ = −G [e; ė] with G the block.
+    """
+    return np.hstack([np.asarray(Kp_joint), np.asarray(Kr_joint)]).ravel()
 
 
 def gains_from_vector(g):
@@ -191,7 +194,8 @@ def gains_from_vector(g):
     g = np.asarray(g)
     if g.shape != (GAINS_SIZE,):
         raise ValueError(f"gain vector must have {GAINS_SIZE} entries, got shape {g.shape}")
-    return g[:16].reshape(4, 4), g[16:].reshape(4, 4)
+    block = g.reshape(4, 8)
+    return block[:, :4].copy(), block[:, 4:].copy()
 
 
 def modal_torque(Kp_joint, Kr_joint, e, e_dot):

@@ -5,6 +5,12 @@ maps into the wheel as the subpackage ``diagrams.sdf``; :func:`sdf_path` finds i
 with :mod:`importlib.resources`, so it resolves from a checkout and from an
 installed wheel alike.  The model's ``package.xml`` is registered with the
 parser so that ``package://redundant_arm/...`` URLs resolve too.
+
+Effort limits: every joint declares the paper's 200 Nm.  Drake's
+``MultibodyPlant`` (observed in 1.51, continuous plants included) clamps the
+actuation input to these limits, so the simulated arm saturates there; the
+controller's *commanded* torque, which the simulations log, is not clamped.
+``SimulationResult.saturated`` says whether a run hit the limit.
 """
 
 from __future__ import annotations

@@ -190,7 +190,8 @@ def _simulator_fields() -> dict:
     return {f.name: f.type for f in SimulatorConfig.__fields__}
 
 
-def _check_against(schema, data, path: str) -> None:
+def _check_against(schema, data, path: str) -> dict:
+    """Walk ``data`` against ``schema``; return it with numeric strings made floats."""
     if dataclasses.is_dataclass(schema):
         hints = typing.get_type_hints(schema)
         fields = {f.name: hints[f.name] for f in dataclasses.fields(schema)}
@@ -201,41 +202,49 @@ def _check_against(schema, data, path: str) -> None:
     where = f"'{path}'" if path else "the scenario"
     if not isinstance(data, dict):
         raise ScenarioError(f"{where} must be a mapping of fields, got {data!r}")
+    out = {}
     for key, value in data.items():
         if key not in fields:
             allowed = ", ".join(fields)
             raise ScenarioError(f"unknown scenario field '{path + '.' if path else ''}{key}'; allowed: {allowed}")
-        _check_value(fields[key], value, f"{path}.{key}" if path else key)
+        out[key] = _check_value(fields[key], value, f"{path}.{key}" if path else key)
+    return out
 
 
-def _check_value(tp, value, path: str) -> None:
+def _check_value(tp, value, path: str):
     origin = typing.get_origin(tp)
     args = typing.get_args(tp)
     if origin is typing.Union and type(None) in args:
         if value is None:
-            return
+            return None
         (tp,) = [a for a in args if a is not type(None)]
         return _check_value(tp, value, path)
     if origin in (list, typing.List):
         if not isinstance(value, list):
             raise ScenarioError(f"scenario field '{path}' must be a list, got {value!r}")
-        for i, item in enumerate(value):
-            _check_value(args[0], item, f"{path}[{i}]")
-        return
+        return [_check_value(args[0], item, f"{path}[{i}]") for i, item in enumerate(value)]
     if dataclasses.is_dataclass(tp) or tp is SimulatorConfig:
         return _check_against(tp, value, path)
     if tp is bool:
         if not isinstance(value, bool):
             raise ScenarioError(f"scenario field '{path}' must be true or false, got {value!r}")
     elif tp is float:
+        if isinstance(value, str):
+            # YAML 1.1 reads "1e-9" (no dot) as a string; accept it as the number it is.
+            try:
+                return float(value)
+            except ValueError:
+                pass
         if not _is_number(value):
             raise ScenarioError(f"scenario field '{path}' must be a number, got {value!r}")
+        return float(value)
     elif tp is int:
         if not (isinstance(value, int) and not isinstance(value, bool)):
             raise ScenarioError(f"scenario field '{path}' must be an integer, got {value!r}")
     elif tp is str:
         if not isinstance(value, str):
             raise ScenarioError(f"scenario field '{path}' must be a string, got {value!r}")
+    return value
 
 
 # --------------------------------------------------------------------------- #
@@ -308,7 +317,7 @@ def scenario_from_yaml(text: str, overrides=()) -> Scenario:
     except Exception as exc:
         raise ScenarioError(f"cannot parse scenario YAML: {exc}") from None
     data = apply_overrides(data or {}, overrides)
-    _check_against(Scenario, data, "")
+    data = _check_against(Scenario, data, "")
     try:
         scenario = yaml_load_typed(schema=Scenario, data=yaml_dump(data) if data else "{}")
     except (RuntimeError, ValueError) as exc:  # already walked, so this is unexpected

@@ -2,7 +2,7 @@
 
 ::
 
-    QuinticTrajectorySource ──position, velocity──▶ reference ──desired_state──┐
+    QuinticTrajectorySource ──tip_state [x_d; ẋ_d]──▶ reference ──desired_state──┐
                                                 (OrbitAngleReference or       │
                                                  ResolvedRateReference)       ▼
     plant (MultibodyPlant, continuous) ──state──▶ GainUpdater ──gains──▶ ModalController
@@ -24,6 +24,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from diagrams.arm import EFFORT_LIMIT_NM
 from diagrams.kinematics import forward_kinematics
 from diagrams.model import add_arm_with_scene_graph, make_plant, set_payload_mass
 from diagrams.scenario import Scenario, validate
@@ -69,7 +70,7 @@ class ArmDiagram:
         self.gain_updater.set_model_payload_mass(upd_context, self.scenario.controller_payload_mass_kg)
 
 
-def build_diagram(scenario: Scenario, meshcat=None) -> ArmDiagram:
+def build_diagram(scenario: Scenario, meshcat=None, log_gains: bool = False) -> ArmDiagram:
     """Build the closed-loop diagram of ``scenario``.
 
     Parameters
@@ -78,6 +79,8 @@ def build_diagram(scenario: Scenario, meshcat=None) -> ArmDiagram:
         Validated again here.
     meshcat : pydrake.geometry.Meshcat, optional
         If given, the arm is drawn in it.
+    log_gains : bool
+        Also log the held gain vector (32 values per sample).
     """
     validate(scenario)
     builder = DiagramBuilder()
@@ -94,10 +97,9 @@ def build_diagram(scenario: Scenario, meshcat=None) -> ArmDiagram:
         reference = builder.AddNamedSystem(
             "orbit_angle_reference", OrbitAngleReference(q_start, r.orbit_angle_rad, r.elbow, r.shoulder)
         )
-        builder.Connect(source.GetOutputPort("position"), reference.GetInputPort("tip_position"))
     else:
         reference = builder.AddNamedSystem("resolved_rate_reference", ResolvedRateReference(q_start))
-    builder.Connect(source.GetOutputPort("velocity"), reference.GetInputPort("tip_velocity"))
+    builder.Connect(source.GetOutputPort("tip_state"), reference.GetInputPort("tip_state"))
 
     g = scenario.gain_update
     updater = builder.AddNamedSystem(
@@ -123,9 +125,11 @@ def build_diagram(scenario: Scenario, meshcat=None) -> ArmDiagram:
     loggers = {
         "state": LogVectorOutput(plant.get_state_output_port(), builder, period),
         "torque": LogVectorOutput(controller.GetOutputPort("torque"), builder, period),
-        "tip_desired": LogVectorOutput(source.GetOutputPort("position"), builder, period),
+        "tip_desired": LogVectorOutput(source.GetOutputPort("tip_state"), builder, period),
         "desired_state": LogVectorOutput(reference.GetOutputPort("desired_state"), builder, period),
     }
+    if log_gains:
+        loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder, period)
     for name, logger in loggers.items():
         logger.set_name(f"log_{name}")
 
@@ -148,7 +152,7 @@ class SimulationResult:
     t: np.ndarray  #: (k,) s
     q: np.ndarray  #: (k, 4) rad
     v: np.ndarray  #: (k, 4) rad/s
-    tau: np.ndarray  #: (k, 4) Nm, commanded (= applied; no motor dynamics)
+    tau: np.ndarray  #: (k, 4) Nm, commanded (= applied below the 200 Nm limit; no motor dynamics)
     tip: np.ndarray  #: (k, 3) m, FK of q
     tip_desired: np.ndarray  #: (k, 3) m
     q_desired: np.ndarray  #: (k, 4) rad
@@ -159,6 +163,13 @@ class SimulationResult:
     wall_time_s: float
     goal: np.ndarray = field(default_factory=lambda: np.zeros(3))
     integrator_steps: int = 0
+    gains: np.ndarray | None = None  #: (k, 32) held gains, if logged (see diagrams.modal.gains_from_vector)
+
+    @property
+    def saturated(self) -> bool:
+        """True if a commanded torque exceeded the 200 Nm effort limit, where the
+        plant applies the saturated value instead (see :mod:`diagrams.model`)."""
+        return bool(np.abs(self.tau).max() > EFFORT_LIMIT_NM)
 
     def summary(self) -> dict:
         """The ``summary.json`` record."""
@@ -188,7 +199,14 @@ class SimulationResult:
         )
 
 
-def simulate(scenario: Scenario, progress=None, meshcat=None, chunks: int = 20, diagram: ArmDiagram | None = None):
+def simulate(
+    scenario: Scenario,
+    progress=None,
+    meshcat=None,
+    chunks: int = 20,
+    diagram: ArmDiagram | None = None,
+    log_gains: bool = False,
+):
     """Run ``scenario`` and return its :class:`SimulationResult`.
 
     Parameters
@@ -202,8 +220,11 @@ def simulate(scenario: Scenario, progress=None, meshcat=None, chunks: int = 20, 
         Number of progress reports.
     diagram : ArmDiagram, optional
         A diagram already built for this scenario.
+    log_gains : bool
+        Log the held gains into ``SimulationResult.gains`` (ignored if
+        ``diagram`` is given; build it with ``log_gains=True`` instead).
     """
-    arm = diagram or build_diagram(scenario, meshcat=meshcat)
+    arm = diagram or build_diagram(scenario, meshcat=meshcat, log_gains=log_gains)
     context = arm.create_context()
     simulator = Simulator(arm.diagram, context)
     ApplySimulatorConfig(scenario.simulator, simulator)
@@ -251,7 +272,7 @@ def simulate(scenario: Scenario, progress=None, meshcat=None, chunks: int = 20, 
         v=v,
         tau=logs["torque"].data().T,
         tip=forward_kinematics(q),
-        tip_desired=logs["tip_desired"].data().T,
+        tip_desired=logs["tip_desired"].data()[:3].T,
         q_desired=xd[:, :4],
         v_desired=xd[:, 4:],
         gain_update_times=times,
@@ -260,6 +281,7 @@ def simulate(scenario: Scenario, progress=None, meshcat=None, chunks: int = 20, 
         wall_time_s=wall,
         goal=np.asarray(scenario.goal, float),
         integrator_steps=simulator.get_num_steps_taken(),
+        gains=logs["gains"].data().T if "gains" in logs else None,
     )
     if not (np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.tau))):
         raise FloatingPointError("the simulation produced non-finite states or torques")

@@ -40,8 +40,11 @@ def minimum_jerk_profile(t, T: float):
     s, s_dot, s_ddot : float or ndarray
         Path fraction (1), its rate (1/s) and acceleration (1/s²).
     """
-    _check_duration(T)
-    tau = np.clip(np.asarray(t, dtype=float) / T, 0.0, 1.0)
+    if isinstance(t, float) and isinstance(T, float) and T > 0 and math.isfinite(T):
+        tau = min(max(t / T, 0.0), 1.0)  # scalar fast path (the LeafSystem's case)
+    else:
+        _check_duration(T)
+        tau = np.clip(np.asarray(t, dtype=float) / T, 0.0, 1.0)
     tau2 = tau * tau
     s = tau2 * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
     s_dot = tau2 * (30.0 + tau * (-60.0 + 30.0 * tau)) / T
@@ -77,7 +80,8 @@ def quintic_tip_path(t, start, goal, T: float):
     s, s_dot, s_ddot = minimum_jerk_profile(t, T)
     d = goal - start
     s = np.asarray(s)[..., None]
-    return start + s * d, np.asarray(s_dot)[..., None] * d, np.asarray(s_ddot)[..., None] * d
+    # (1 − s)·x_i + s·x_f is exact at both ends, so the goal is held exactly.
+    return (1.0 - s) * start + s * goal, np.asarray(s_dot)[..., None] * d, np.asarray(s_ddot)[..., None] * d
 
 
 def bandwidth_rule_rad_s(T: float) -> float:

@@ -129,6 +129,18 @@ def test_no_gravity_no_torque_no_motion(plant):
     np.testing.assert_array_equal(plant.EvalTimeDerivatives(ctx).CopyToVector(), np.zeros(8))
 
 
+def test_the_plant_saturates_actuation_at_the_effort_limit(plant):
+    """Drake (1.51) clamps a continuous plant's actuation to the joints' effort
+    limits, so the SDF's 200 Nm limits are enforced by the plant itself."""
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, [0.1, 1.0, 0.2, -0.9])
+    M = plant.CalcMassMatrix(ctx)
+    for tau in ([150.0, -20.0, 0.0, 5.0], [250.0, -300.0, 199.0, -201.0]):
+        plant.get_actuation_input_port().FixValue(ctx, np.array(tau))
+        applied = M @ plant.EvalTimeDerivatives(ctx).CopyToVector()[4:]  # v = 0: no Coriolis term
+        np.testing.assert_allclose(applied, np.clip(tau, -EFFORT_LIMIT_NM, EFFORT_LIMIT_NM), atol=1e-10)
+
+
 def test_gravity_can_be_switched_on():
     p = make_plant(gravity=True)
     np.testing.assert_allclose(p.gravity_field().gravity_vector(), [0, 0, -9.81])

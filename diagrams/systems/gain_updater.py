@@ -12,7 +12,7 @@ from enum import Enum
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
 
 from diagrams.arm import MAX_PAYLOAD_KG, PITCH_JOINTS
 from diagrams.modal import GAINS_SIZE, ModalPoles, gains_to_vector, joint_gains
@@ -115,7 +115,7 @@ class GainUpdater(LeafSystem):
                 "gains",
                 BasicVector(GAINS_SIZE),
                 self._calc_continuous_gains,
-                prerequisites_of_calc={self._x.ticket(), self.numeric_parameter_ticket(self._payload_param)},
+                prerequisites_of_calc={self._x.ticket(), self.numeric_parameter_ticket(NumericParameterIndex(self._payload_param))},
             )
         else:
             self.DeclareStateOutputPort("gains", self._gains)

@@ -6,7 +6,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from diagrams.modal import GAINS_SIZE, modal_torque
+from diagrams.modal import GAINS_SIZE
 
 
 @TemplateSystem.define("ModalController_")
@@ -15,8 +15,9 @@ def ModalController_(T):
         """τ = −S Kp Sᵀ (θ − θ_d) − S Kr Sᵀ (θ̇ − θ̇_d)  (eq. 9).
 
         The joint-space gains S Kp Sᵀ and S Kr Sᵀ come in on the ``gains`` port
-        (from a :class:`~diagrams.systems.GainUpdater`), flattened row-major as
-        [vec(S Kp Sᵀ), vec(S Kr Sᵀ)].  With equal poles they are ω² M and 2ζω M,
+        (from a :class:`~diagrams.systems.GainUpdater`) as the row-major 4×8
+        block G = [S Kp Sᵀ | S Kr Sᵀ] (:func:`diagrams.modal.gains_to_vector`),
+        so that τ = −G [θ − θ_d; θ̇ − θ̇_d].  With equal poles they are ω² M and 2ζω M,
         which is eq. (11).  The desired rate is fed forward (project choice);
         there is no acceleration feedforward and V, F are not compensated.
 
@@ -50,12 +51,9 @@ def ModalController_(T):
             Impl._construct(self, converter=converter)
 
         def _calc_torque(self, context, output):
-            x = self._x.Eval(context)
-            xd = self._xd.Eval(context)
-            g = self._g.Eval(context)
-            e = x - xd
-            tau = modal_torque(g[:16].reshape(4, 4), g[16:].reshape(4, 4), e[:4], e[4:])
-            output.SetFromVector(tau)
+            e = self._x.Eval(context) - self._xd.Eval(context)
+            G = self._g.Eval(context).reshape(4, 8)
+            output.SetFromVector(-np.dot(G, e))
 
     return Impl
 

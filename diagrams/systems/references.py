@@ -7,8 +7,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from diagrams.joint_paths import orbit_angle_rates, pseudo_inverse_rates, unwrap_to
-from diagrams.kinematics import inverse_kinematics
+from diagrams.joint_paths import orbit_angle_reference_point, pseudo_inverse_rates
 
 
 class OrbitAngleReference(LeafSystem):
@@ -23,7 +22,7 @@ class OrbitAngleReference(LeafSystem):
 
     Input ports
     -----------
-    tip_position (3), tip_velocity (3)
+    tip_state (6)  [x_d (m), ẋ_d (m/s)]
 
     Output ports
     ------------
@@ -39,29 +38,32 @@ class OrbitAngleReference(LeafSystem):
         self._theta3 = float(orbit_angle)
         self._elbow = int(elbow)
         self._shoulder = int(shoulder)
-        self._p = self.DeclareVectorInputPort("tip_position", 3)
-        self._v = self.DeclareVectorInputPort("tip_velocity", 3)
+        self._tip = self.DeclareVectorInputPort("tip_state", 6)
         self._anchor = self.DeclareDiscreteState(BasicVector(np.asarray(q_start, dtype=float)))
         self.DeclarePeriodicDiscreteUpdateEvent(unwrap_period_s, 0.0, self._refresh_anchor)
         self.DeclareVectorOutputPort(
             "desired_state",
             BasicVector(8),
             self._calc_desired_state,
-            prerequisites_of_calc={self._p.ticket(), self._v.ticket(), self.xd_ticket()},
+            prerequisites_of_calc={self._tip.ticket(), self.xd_ticket()},
         )
 
-    def _position(self, context):
-        p = self._p.Eval(context)
-        q = inverse_kinematics(p, self._theta3, self._elbow, self._shoulder)
-        return unwrap_to(q, context.get_discrete_state(self._anchor).get_value())
+    def _desired_state(self, context):
+        tip = self._tip.Eval(context).tolist()
+        return orbit_angle_reference_point(
+            tip[:3],
+            tip[3:],
+            self._theta3,
+            self._elbow,
+            self._shoulder,
+            context.get_discrete_state_vector().value(),
+        )
 
     def _refresh_anchor(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._anchor).SetFromVector(self._position(context))
+        discrete_state.get_mutable_vector(self._anchor).SetFromVector(self._desired_state(context)[:4])
 
     def _calc_desired_state(self, context, output):
-        q = self._position(context)
-        q_dot = orbit_angle_rates(q, self._v.Eval(context))
-        output.SetFromVector(np.concatenate([q, q_dot]))
+        output.SetFromVector(self._desired_state(context))
 
 
 class ResolvedRateReference(LeafSystem):
@@ -72,7 +74,7 @@ class ResolvedRateReference(LeafSystem):
 
     Input ports
     -----------
-    tip_velocity (3)
+    tip_state (6)  [x_d (m), ẋ_d (m/s)]; only ẋ_d is used
 
     Output ports
     ------------
@@ -84,18 +86,18 @@ class ResolvedRateReference(LeafSystem):
         q_start = np.asarray(q_start, dtype=float)
         if q_start.shape != (4,) or not np.all(np.isfinite(q_start)):
             raise ValueError(f"q_start must be 4 finite angles, got {q_start!r}")
-        self._v = self.DeclareVectorInputPort("tip_velocity", 3)
+        self._tip = self.DeclareVectorInputPort("tip_state", 6)
         self._state = self.DeclareContinuousState(BasicVector(q_start))
         self.DeclareVectorOutputPort(
             "desired_state",
             BasicVector(8),
             self._calc_desired_state,
-            prerequisites_of_calc={self._v.ticket(), self.xc_ticket()},
+            prerequisites_of_calc={self._tip.ticket(), self.xc_ticket()},
         )
 
     def _rates(self, context):
         q = context.get_continuous_state_vector().CopyToVector()
-        return q, pseudo_inverse_rates(q, self._v.Eval(context))
+        return q, pseudo_inverse_rates(q, self._tip.Eval(context)[3:])
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         _, q_dot = self._rates(context)

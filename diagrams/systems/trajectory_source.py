@@ -19,6 +19,9 @@ class QuinticTrajectorySource(LeafSystem):
     position (3)      m
     velocity (3)      m/s
     acceleration (3)  m/s²
+    tip_state (6)     [position; velocity], the layout of Drake's
+                      ``TrajectorySource(..., output_derivative_order=1)``,
+                      so either source can drive the references
     """
 
     def __init__(self, start, goal, duration_s: float):
@@ -29,10 +32,15 @@ class QuinticTrajectorySource(LeafSystem):
             raise ValueError(f"start and goal must be 3-vectors, got {np.shape(start)} and {np.shape(goal)}")
         minimum_jerk_profile(0.0, duration_s)  # validates T
         self._T = float(duration_s)
+        self._goal = np.asarray(goal, dtype=float).copy()
+        self._start_list = self._start.tolist()  # plain floats for the hot path
+        self._goal_list = self._goal.tolist()
+        self._delta_list = self._delta.tolist()
         t = {self.time_ticket()}
         self.DeclareVectorOutputPort("position", BasicVector(3), self._calc_position, prerequisites_of_calc=t)
         self.DeclareVectorOutputPort("velocity", BasicVector(3), self._calc_velocity, prerequisites_of_calc=t)
         self.DeclareVectorOutputPort("acceleration", BasicVector(3), self._calc_acceleration, prerequisites_of_calc=t)
+        self.DeclareVectorOutputPort("tip_state", BasicVector(6), self._calc_tip_state, prerequisites_of_calc=t)
 
     @property
     def duration_s(self) -> float:
@@ -40,12 +48,19 @@ class QuinticTrajectorySource(LeafSystem):
 
     def _calc_position(self, context, output):
         s, _, _ = minimum_jerk_profile(context.get_time(), self._T)
-        output.SetFromVector(self._start + float(s) * self._delta)
+        # (1 − s)·start + s·goal is exact at both ends (start + s·Δ is not at s = 1).
+        output.SetFromVector((1.0 - s) * self._start + s * self._goal)
 
     def _calc_velocity(self, context, output):
         _, s_dot, _ = minimum_jerk_profile(context.get_time(), self._T)
-        output.SetFromVector(float(s_dot) * self._delta)
+        output.SetFromVector(s_dot * self._delta)
+
+    def _calc_tip_state(self, context, output):
+        s, s_dot, _ = minimum_jerk_profile(context.get_time(), self._T)
+        (x0, y0, z0), (x1, y1, z1), (dx, dy, dz) = self._start_list, self._goal_list, self._delta_list
+        r = 1.0 - s
+        output.SetFromVector(np.array([r * x0 + s * x1, r * y0 + s * y1, r * z0 + s * z1, s_dot * dx, s_dot * dy, s_dot * dz]))
 
     def _calc_acceleration(self, context, output):
         _, _, s_ddot = minimum_jerk_profile(context.get_time(), self._T)
-        output.SetFromVector(float(s_ddot) * self._delta)
+        output.SetFromVector(s_ddot * self._delta)

@@ -1,0 +1,136 @@
+"""Scenarios: typed YAML, overrides, and errors that name the field or the point."""
+
+import math
+
+import numpy as np
+import pytest
+
+from diagrams.scenario import (
+    Scenario,
+    ScenarioError,
+    apply_overrides,
+    list_scenarios,
+    load_scenario,
+    scenario_from_yaml,
+    scenario_to_yaml,
+)
+
+
+def test_named_scenarios_are_the_papers_runs():
+    assert set(list_scenarios()) >= {"fig4", "fig5", "payload_T10", "fig6"}
+    expected = {
+        "fig4": ("orbit_angle", 10.0, 20.0, 2.4, 0.0),
+        "fig5": ("pseudo_inverse", 10.0, 20.0, 2.4, 0.0),
+        "payload_T10": ("orbit_angle", 10.0, 20.0, 2.4, 100.0),
+        "fig6": ("orbit_angle", 20.0, 40.0, 1.2, 100.0),
+    }
+    for name, (scheme, T, sim, w, m) in expected.items():
+        _, s = load_scenario(name)
+        assert (s.redundancy.scheme, s.duration_s, s.sim_time, s.omega_rad_s, s.payload_mass_kg) == (scheme, T, sim, w, m)
+        assert (s.redundancy.elbow, s.redundancy.shoulder, s.zeta, s.gain_update.period_s) == (-1, 1, 1.0, 0.25)
+        assert s.start == [-0.8, 1.0, 0.6] and s.goal == [0.6, 1.2, -0.8]
+        assert s.poles.is_equal and s.model_payload
+
+
+def test_defaults_from_an_empty_document():
+    s = scenario_from_yaml("")
+    assert s.sim_time == 2 * s.duration_s == 20.0
+    assert s.simulator.integration_scheme == "runge_kutta3" and s.simulator.accuracy == 1e-6
+
+
+def test_inline_yaml_and_nested_fields():
+    s = scenario_from_yaml(
+        """
+        duration_s: 5.0
+        sim_time_s: 7.5
+        modal_poles:
+          - {omega_rad_s: 1.0, zeta: 0.7}
+          - {omega_rad_s: 2.0, zeta: 0.8}
+          - {omega_rad_s: 3.0, zeta: 0.9}
+          - {omega_rad_s: 4.0}
+        gain_update: {mode: pitch_angle, threshold_deg: 2.5}
+        simulator: {integration_scheme: runge_kutta5, accuracy: 1.0e-8}
+        """
+    )
+    assert s.sim_time == 7.5
+    assert s.poles.omega_rad_s == (1.0, 2.0, 3.0, 4.0) and s.poles.zeta == (0.7, 0.8, 0.9, 1.0)
+    assert s.gain_update.mode == "pitch_angle" and s.gain_update.period_s == 0.25  # untouched default
+    assert s.simulator.integration_scheme == "runge_kutta5" and s.simulator.max_step_size == 0.05
+
+
+def test_overrides_reach_nested_fields_and_parse_yaml_values():
+    name, s = load_scenario(
+        "fig4",
+        ["omega_rad_s=3", "redundancy.scheme=pseudo_inverse", "start=[0.5,-1.2,0.3]", "simulator.accuracy=1e-9", "model_payload=false"],
+    )
+    assert name == "fig4"
+    assert s.omega_rad_s == 3.0 and s.redundancy.scheme == "pseudo_inverse"
+    assert s.start == [0.5, -1.2, 0.3] and s.simulator.accuracy == 1e-9 and s.model_payload is False
+    assert apply_overrides({"a": {"b": 1}}, ["a.c=2"]) == {"a": {"b": 1, "c": 2}}
+
+
+def test_round_trip_through_yaml(tmp_path):
+    _, s = load_scenario("fig6")
+    path = tmp_path / "mine.yaml"
+    path.write_text(scenario_to_yaml(s))
+    name, s2 = load_scenario(str(path))
+    assert name == "mine"
+    assert scenario_to_yaml(s2) == scenario_to_yaml(s)  # SimulatorConfig has no __eq__; compare every field via YAML
+
+
+@pytest.mark.parametrize(
+    "overrides, match",
+    [
+        (["foo=1"], r"unknown scenario field 'foo'; allowed: description, start"),
+        (["gain_update.mod=1"], r"unknown scenario field 'gain_update\.mod'; allowed: mode, period_s"),
+        (["simulator.acuracy=1"], r"unknown scenario field 'simulator\.acuracy'"),
+        (["start=hello"], r"'start' must be a list, got 'hello'"),
+        (["start=[1,2]"], r"'start' must be 3 finite coordinates \(m\), got \[1\.0, 2\.0\]"),
+        (["duration_s=0"], r"'duration_s' must be finite and > 0 s, got 0\.0"),
+        (["omega_rad_s=-1"], r"'omega_rad_s' must be finite and > 0 rad/s, got -1\.0"),
+        (["zeta=0"], r"'zeta' must be finite and > 0, got 0\.0"),
+        (["sim_time_s=-2"], r"'sim_time_s' must be finite and > 0 s"),
+        (["payload_mass_kg=120"], r"'payload_mass_kg' must be in \[0, 100\] kg, got 120\.0"),
+        (["model_payload=3"], r"'model_payload' must be true or false, got 3"),
+        (["gain_update.mode=sometimes"], r"'gain_update\.mode' must be one of periodic, pitch_angle, continuous"),
+        (["gain_update.period_s=0"], r"'gain_update\.period_s' must be finite and > 0 s"),
+        (["redundancy.scheme=magic"], r"'redundancy\.scheme' must be one of orbit_angle, pseudo_inverse"),
+        (["redundancy.elbow=0"], r"'redundancy\.elbow' must be \+1 or -1, got 0"),
+        (["modal_poles=[{omega_rad_s: 1}]"], r"'modal_poles' must list 4 poles"),
+        (["modal_poles=[{omega_rad_s: 1},{omega_rad_s: 1},{omega_rad_s: 1},{omega_rad_s: -1}]"], r"'modal_poles\[3\]\.omega_rad_s' must be"),
+        (["simulator.integration_scheme=rk9"], r"'simulator\.integration_scheme' must be one of"),
+        (["omega_rad_s"], r"must have the form key=value"),
+        (["start=[3,0,0]"], r"'start': tip position \[3\.0, 0\.0, 0\.0\] is at distance 3 m .* reachable distances are \[0, 2\] m"),
+    ],
+)
+def test_bad_fields_are_named(overrides, match):
+    with pytest.raises(ScenarioError, match=match):
+        load_scenario("fig4", overrides)
+
+
+def test_path_outside_the_feasible_orbit_region_names_the_first_point():
+    with pytest.raises(ScenarioError, match=r"leaves the region where θ3 = 1\.2 rad is feasible at .*% of the way, tip \[") as exc:
+        load_scenario("fig4", ["redundancy.orbit_angle_rad=1.2", "start=[1.2,0.4,0.1]", "goal=[0.3,0.2,1.0]"])
+    assert "feasible orbit angles are" in str(exc.value)
+
+
+def test_path_through_a_singularity_is_rejected():
+    with pytest.raises(ScenarioError, match=r"passes a kinematic singularity at .* of the way"):
+        load_scenario("fig4", ["start=[0.2,0,1.0]", "goal=[-0.2,0,1.0]"])  # through the shoulder roll axis
+
+
+def test_unknown_scenario_name_lists_the_named_ones():
+    with pytest.raises(ScenarioError, match=r"unknown scenario 'fig9'; named scenarios are .*fig4"):
+        load_scenario("fig9")
+    with pytest.raises(ScenarioError, match="does not exist"):
+        load_scenario("/no/such/file.yaml")
+
+
+def test_start_configuration_is_on_the_scenario_branch():
+    from diagrams.kinematics import branch_of, forward_kinematics
+
+    _, s = load_scenario("fig4")
+    q = s.start_configuration()
+    np.testing.assert_allclose(forward_kinematics(q), s.start, atol=1e-12)
+    assert branch_of(q) == (-1, 1) and q[2] == 0.0 and math.isfinite(q.sum())
+    assert isinstance(s, Scenario)

@@ -1,0 +1,368 @@
+"""The LeafSystems on their own: ports, state, and outputs against closed-form numbers.
+
+Tolerances: outputs that are the same arithmetic as the closed form are held to
+1e-12 (relative where the values are large); derivatives that go through
+Drake's articulated-body algorithm against M⁻¹(τ − Cv) computed separately are
+held to 1e-9 relative (two different O(n) / O(n³) evaluation orders).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from diagrams.dynamics import mass_matrix
+from diagrams.joint_paths import (
+    SingularConfigurationError,
+    orbit_angle_rates,
+    orbit_angle_reference_point,
+    pseudo_inverse,
+    pseudo_inverse_rates,
+    unwrap_to,
+)
+from diagrams.kinematics import forward_kinematics, inverse_kinematics, tip_jacobian
+from diagrams.modal import (
+    GAINS_SIZE,
+    ModalPoles,
+    equal_pole_gains,
+    gains_from_vector,
+    gains_to_vector,
+    joint_gains,
+    modal_decomposition,
+    modal_gains,
+    modal_torque,
+)
+from diagrams.model import make_plant
+from diagrams.systems import (
+    GainUpdater,
+    ModalController,
+    ModalController_,
+    OrbitAngleReference,
+    QuinticTrajectorySource,
+    ResolvedRateReference,
+)
+from diagrams.trajectory import quintic_tip_path
+
+START = np.array([-0.8, 1.0, 0.6])
+GOAL = np.array([0.6, 1.2, -0.8])
+
+
+def _assert_matrix_close(actual, desired, rel):
+    """Equal to ``rel`` times the largest entry: zero entries carry rounding of the big ones."""
+    np.testing.assert_allclose(actual, desired, rtol=0, atol=rel * np.abs(desired).max())
+
+
+def _port_sizes(system):
+    ins = {system.get_input_port(i).get_name(): system.get_input_port(i).size() for i in range(system.num_input_ports())}
+    outs = {system.get_output_port(i).get_name(): system.get_output_port(i).size() for i in range(system.num_output_ports())}
+    return ins, outs
+
+
+# --------------------------------------------------------------------------- #
+# Pure functions under the systems
+# --------------------------------------------------------------------------- #
+def test_modal_decomposition_diagonalises(rng):
+    for q in rng.uniform(-np.pi, np.pi, (20, 4)):
+        M = mass_matrix(q, 30.0)
+        lam, S = modal_decomposition(M)
+        np.testing.assert_allclose(S.T @ S, np.eye(4), atol=1e-12)
+        np.testing.assert_allclose(S.T @ M @ S, np.diag(lam), atol=1e-10 * lam.max())
+        assert np.all(np.diff(lam) >= 0)
+
+
+def test_equal_poles_fast_path_equals_the_eigendecomposition(rng):
+    """eq. (11): S (λω²) Sᵀ = ω² M, so both routes give the same gains."""
+    poles = ModalPoles.equal(2.4, 0.8)
+    for q in rng.uniform(-np.pi, np.pi, (20, 4)):
+        M = mass_matrix(q)
+        Kp_eig, Kr_eig = modal_gains(M, poles)  # forced through eigh
+        Kp, Kr = equal_pole_gains(M, 2.4, 0.8)
+        np.testing.assert_allclose(Kp, Kp_eig, rtol=0, atol=1e-10 * np.abs(Kp).max())
+        np.testing.assert_allclose(Kr, Kr_eig, rtol=0, atol=1e-10 * np.abs(Kr).max())
+        np.testing.assert_array_equal(joint_gains(M, poles)[0], Kp)  # dispatcher takes the fast path
+
+
+def test_modal_gains_give_each_mode_its_pole():
+    """In modal coordinates the gains are diagonal, λᵢωᵢ² and 2λᵢζᵢωᵢ (eq. 7)."""
+    M = mass_matrix([0.3, 1.1, -0.4, 0.9], 20.0)
+    poles = ModalPoles((1.0, 2.0, 3.0, 4.0), (0.5, 0.7, 0.9, 1.1))
+    Kp, Kr = modal_gains(M, poles)
+    lam, S = modal_decomposition(M)
+    w, z = np.array(poles.omega_rad_s), np.array(poles.zeta)
+    np.testing.assert_allclose(S.T @ Kp @ S, np.diag(lam * w**2), atol=1e-9)
+    np.testing.assert_allclose(S.T @ Kr @ S, np.diag(2 * lam * z * w), atol=1e-9)
+
+
+def test_gain_vector_layout_round_trips():
+    Kp = np.arange(16.0).reshape(4, 4)
+    Kr = -np.arange(16.0).reshape(4, 4)
+    g = gains_to_vector(Kp, Kr)
+    assert g.shape == (GAINS_SIZE,)
+    np.testing.assert_array_equal(g.reshape(4, 8), np.hstack([Kp, Kr]))
+    a, b = gains_from_vector(g)
+    np.testing.assert_array_equal(a, Kp)
+    np.testing.assert_array_equal(b, Kr)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(omega_rad_s=(1.0, -1.0), zeta=(1.0, 1.0)), r"omega_rad_s\[1\] must be finite and > 0"),
+        (dict(omega_rad_s=(1.0,), zeta=(0.0,)), r"zeta\[0\] must be finite and > 0"),
+        (dict(omega_rad_s=(1.0, 2.0), zeta=(1.0,)), "one zeta per omega"),
+    ],
+)
+def test_bad_poles(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        ModalPoles(**kwargs)
+
+
+def test_bad_mass_matrices():
+    with pytest.raises(ValueError, match="square"):
+        equal_pole_gains(np.ones((3, 4)), 1.0)
+    with pytest.raises(ValueError, match="positive definite"):
+        modal_gains(-np.eye(4), ModalPoles.equal(1.0))
+    with pytest.raises(ValueError, match="need 4 modal poles"):
+        modal_gains(np.eye(4), ModalPoles.equal(1.0, n=3))
+
+
+def test_rates_against_numpy(rng):
+    for q in rng.uniform(-np.pi, np.pi, (50, 4)):
+        J = tip_jacobian(q)
+        if np.linalg.svd(J, compute_uv=False)[-1] < 0.05 or np.linalg.svd(J[:, [0, 1, 3]], compute_uv=False)[-1] < 0.05:
+            continue  # well-conditioned draws only: the reference below is itself a numerical solve
+        v = rng.normal(size=3)
+        np.testing.assert_allclose(pseudo_inverse_rates(q, v), np.linalg.pinv(J) @ v, atol=1e-10)
+        np.testing.assert_allclose(pseudo_inverse(J) @ v, np.linalg.pinv(J) @ v, atol=1e-10)
+        w = np.linalg.solve(J[:, [0, 1, 3]], v)
+        np.testing.assert_allclose(orbit_angle_rates(q, v), [w[0], w[1], 0, w[2]], atol=1e-10)
+        # batch path agrees with the scalar path
+        np.testing.assert_allclose(orbit_angle_rates(q[None], v[None])[0], orbit_angle_rates(q, v), atol=1e-10)
+
+
+def test_rates_raise_at_singularities():
+    q_extended = np.array([0.3, 0.7, 0.2, 0.0])
+    with pytest.raises(SingularConfigurationError, match="singular"):
+        pseudo_inverse_rates(q_extended, [0.1, 0, 0])
+    with pytest.raises(SingularConfigurationError, match="singular"):
+        orbit_angle_rates(q_extended, [0.1, 0, 0])
+
+
+def test_reference_point_equals_the_composed_functions(rng):
+    for _ in range(50):
+        q0 = rng.uniform(-np.pi, np.pi, 4)
+        q0[2] = 0.0
+        p = forward_kinematics(q0)
+        v = rng.normal(size=3)
+        near = q0 + rng.uniform(-1, 1, 4) + 2 * np.pi * rng.integers(-2, 3, 4)
+        for elbow, shoulder in ((1, 1), (-1, 1), (1, -1), (-1, -1)):
+            q = unwrap_to(inverse_kinematics(p, 0.0, elbow, shoulder), near)
+            try:
+                expected = np.concatenate([q, orbit_angle_rates(q, v)])
+            except SingularConfigurationError:
+                continue
+            got = orbit_angle_reference_point(p, v, 0.0, elbow, shoulder, near)
+            np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)
+
+
+# --------------------------------------------------------------------------- #
+# QuinticTrajectorySource
+# --------------------------------------------------------------------------- #
+def test_quintic_source_structure_and_outputs():
+    src = QuinticTrajectorySource(START, GOAL, 10.0)
+    ins, outs = _port_sizes(src)
+    assert ins == {} and outs == {"position": 3, "velocity": 3, "acceleration": 3, "tip_state": 6}
+    ctx = src.CreateDefaultContext()
+    assert ctx.num_continuous_states() == 0 and ctx.num_discrete_state_groups() == 0
+    for t in (0.0, 1.3, 5.0, 9.99, 10.0, 15.0):
+        ctx.SetTime(t)
+        p, v, a = quintic_tip_path(t, START, GOAL, 10.0)
+        np.testing.assert_allclose(src.GetOutputPort("position").Eval(ctx), p, atol=1e-15)
+        np.testing.assert_allclose(src.GetOutputPort("velocity").Eval(ctx), v, atol=1e-15)
+        np.testing.assert_allclose(src.GetOutputPort("acceleration").Eval(ctx), a, atol=1e-15)
+        np.testing.assert_allclose(src.GetOutputPort("tip_state").Eval(ctx), np.concatenate([p, v]), atol=1e-15)
+    ctx.SetTime(12.0)
+    np.testing.assert_array_equal(src.GetOutputPort("position").Eval(ctx), GOAL)  # holds the goal after T
+    np.testing.assert_array_equal(src.GetOutputPort("velocity").Eval(ctx), np.zeros(3))
+
+
+def test_quintic_path_is_eq14():
+    T = 7.0
+    for t in np.linspace(0, T, 15):
+        tau = t / T
+        p, v, a = quintic_tip_path(t, START, GOAL, T)
+        np.testing.assert_allclose(p, START + (10 * tau**3 - 15 * tau**4 + 6 * tau**5) * (GOAL - START), atol=1e-15)
+        np.testing.assert_allclose(v, (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / T * (GOAL - START), atol=1e-15)
+        np.testing.assert_allclose(a, (60 * tau - 180 * tau**2 + 120 * tau**3) / T**2 * (GOAL - START), atol=1e-15)
+    with pytest.raises(ValueError, match=r"duration T must be finite and > 0 s"):
+        quintic_tip_path(0.0, START, GOAL, 0.0)
+
+
+# --------------------------------------------------------------------------- #
+# References
+# --------------------------------------------------------------------------- #
+def test_orbit_angle_reference_output():
+    q0 = inverse_kinematics(START, 0.0, -1, 1)
+    ref = OrbitAngleReference(q0, 0.0, -1, 1)
+    ins, outs = _port_sizes(ref)
+    assert ins == {"tip_state": 6} and outs == {"desired_state": 8}
+    ctx = ref.CreateDefaultContext()
+    assert ctx.num_discrete_state_groups() == 1 and ctx.num_continuous_states() == 0
+    p, v, _ = quintic_tip_path(3.0, START, GOAL, 10.0)
+    ref.get_input_port().FixValue(ctx, np.concatenate([p, v]))
+    out = ref.get_output_port().Eval(ctx)
+    q = inverse_kinematics(p, 0.0, -1, 1)
+    np.testing.assert_allclose(out[:4], q, atol=1e-12)
+    assert out[2] == 0.0 and out[6] == 0.0
+    np.testing.assert_allclose(tip_jacobian(out[:4]) @ out[4:], v, atol=1e-12)  # θ̇_d moves the tip at ẋ_d
+
+
+def test_orbit_angle_reference_is_continuous_across_the_atan2_wrap():
+    """A path past the −x axis: θ1 = atan2(y, x) passes ±π; the reference must not jump by 2π."""
+    start, goal = np.array([-1.2, 0.4, 0.3]), np.array([-1.2, -0.4, 0.3])
+    b = DiagramBuilder()
+    src = b.AddSystem(QuinticTrajectorySource(start, goal, 4.0))
+    ref = b.AddSystem(OrbitAngleReference(inverse_kinematics(start, 0.0, -1, 1), 0.0, -1, 1, unwrap_period_s=0.1))
+    b.Connect(src.GetOutputPort("tip_state"), ref.get_input_port())
+    log = LogVectorOutput(ref.get_output_port(), b, 0.01)
+    d = b.Build()
+    sim = Simulator(d)
+    sim.AdvanceTo(5.0)
+    data = log.FindLog(sim.get_context()).data()
+    q = data[:4].T
+    assert np.abs(np.diff(q, axis=0)).max() < 0.05  # continuous
+    assert q[0, 0] < np.pi < q[-1, 0]  # and θ1 really did pass π (wrapped atan2 would jump to −π)
+    np.testing.assert_allclose(forward_kinematics(q[-1]), goal, atol=1e-12)
+
+
+def test_resolved_rate_reference_derivative_is_eq15():
+    q0 = inverse_kinematics(START, 0.0, -1, 1)
+    ref = ResolvedRateReference(q0)
+    ins, outs = _port_sizes(ref)
+    assert ins == {"tip_state": 6} and outs == {"desired_state": 8}
+    ctx = ref.CreateDefaultContext()
+    assert ctx.num_continuous_states() == 4
+    np.testing.assert_array_equal(ctx.get_continuous_state_vector().CopyToVector(), q0)
+    v = np.array([0.05, -0.02, 0.1])
+    ref.get_input_port().FixValue(ctx, np.concatenate([START, v]))
+    J = tip_jacobian(q0)
+    expected = J.T @ np.linalg.solve(J @ J.T, v)
+    np.testing.assert_allclose(ref.EvalTimeDerivatives(ctx).CopyToVector(), expected, atol=1e-12)
+    np.testing.assert_allclose(ref.get_output_port().Eval(ctx), np.concatenate([q0, expected]), atol=1e-12)
+
+
+# --------------------------------------------------------------------------- #
+# ModalController
+# --------------------------------------------------------------------------- #
+def _fixed_controller(g, x, xd):
+    ctl = ModalController()
+    ctx = ctl.CreateDefaultContext()
+    ctl.GetInputPort("measured_state").FixValue(ctx, x)
+    ctl.GetInputPort("desired_state").FixValue(ctx, xd)
+    ctl.GetInputPort("gains").FixValue(ctx, g)
+    return ctl, ctx
+
+
+def test_modal_controller_structure():
+    ctl = ModalController()
+    ins, outs = _port_sizes(ctl)
+    assert ins == {"measured_state": 8, "desired_state": 8, "gains": 32} and outs == {"torque": 4}
+    ctx = ctl.CreateDefaultContext()
+    assert ctx.num_total_states() == 0
+    assert ctl.HasAnyDirectFeedthrough()
+
+
+def test_modal_controller_is_eq9_by_hand(rng):
+    """Per-mode poles: τ = −S Kp Sᵀ e − S Kr Sᵀ ė with S, λ from an independent eig."""
+    q = np.array([0.4, 1.2, -0.3, 0.8])
+    M = mass_matrix(q, 10.0)
+    poles = ModalPoles((1.0, 2.0, 2.5, 3.0), (0.6, 0.8, 1.0, 1.2))
+    lam, S = np.linalg.eig(M)  # unsorted, not eigh: an independent route
+    order = np.argsort(lam)
+    lam, S = lam[order].real, S[:, order].real
+    S /= np.linalg.norm(S, axis=0)
+    w, z = np.array(poles.omega_rad_s), np.array(poles.zeta)
+    Kp = S @ np.diag(lam * w**2) @ S.T
+    Kr = S @ np.diag(2 * lam * z * w) @ S.T
+    x = np.concatenate([q, rng.normal(size=4)])
+    xd = np.concatenate([q + rng.normal(scale=0.1, size=4), rng.normal(size=4)])
+    ctl, ctx = _fixed_controller(gains_to_vector(*modal_gains(M, poles)), x, xd)
+    e, edot = x[:4] - xd[:4], x[4:] - xd[4:]
+    tau = ctl.get_output_port().Eval(ctx)
+    np.testing.assert_allclose(tau, -Kp @ e - Kr @ edot, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(tau, modal_torque(Kp, Kr, e, edot), rtol=1e-10, atol=1e-12)
+
+
+def test_modal_controller_is_eq11_with_equal_poles(rng):
+    """Equal poles: τ = −M (ω² e + 2ζω ė)."""
+    q = np.array([-0.2, 2.1, 0.5, -1.4])
+    M = mass_matrix(q)
+    w, z = 2.4, 1.0
+    x = np.concatenate([q, rng.normal(size=4)])
+    xd = np.concatenate([q + rng.normal(scale=0.1, size=4), rng.normal(size=4)])
+    ctl, ctx = _fixed_controller(gains_to_vector(*joint_gains(M, ModalPoles.equal(w, z))), x, xd)
+    e, edot = x[:4] - xd[:4], x[4:] - xd[4:]
+    np.testing.assert_allclose(ctl.get_output_port().Eval(ctx), -M @ (w * w * e + 2 * z * w * edot), rtol=1e-12, atol=1e-12)
+
+
+def test_modal_controller_supports_autodiff():
+    ctl = ModalController()
+    ad = ctl.ToAutoDiffXd()
+    assert isinstance(ad, ModalController_[AutoDiffXd])
+    ctx = ad.CreateDefaultContext()
+    K = np.diag([1.0, 2.0, 3.0, 4.0])
+    ad.GetInputPort("gains").FixValue(ctx, gains_to_vector(K, 0.5 * K).astype(object) * AutoDiffXd(1.0))
+    x = np.array([AutoDiffXd(0.1 * i, np.eye(8)[i]) for i in range(8)])
+    ad.GetInputPort("measured_state").FixValue(ctx, x)
+    ad.GetInputPort("desired_state").FixValue(ctx, np.array([AutoDiffXd(0.0)] * 8))
+    tau = ad.get_output_port().Eval(ctx)
+    jac = np.array([t.derivatives() for t in tau])
+    np.testing.assert_allclose(jac, -np.hstack([K, 0.5 * K]), atol=1e-15)  # ∂τ/∂x = −[Kp Kr]
+
+
+# --------------------------------------------------------------------------- #
+# GainUpdater
+# --------------------------------------------------------------------------- #
+def test_gain_updater_structure_and_initial_gains():
+    plant = make_plant()
+    upd = GainUpdater(plant, ModalPoles.equal(2.4, 1.0))
+    ins, outs = _port_sizes(upd)
+    assert ins == {"measured_state": 8} and outs == {"gains": 32}
+    ctx = upd.CreateDefaultContext()
+    assert ctx.num_discrete_state_groups() == 2 and ctx.num_abstract_states() == 1
+    assert ctx.num_numeric_parameter_groups() == 1
+    q = np.array([0.1, 1.0, 0.2, -0.9])
+    upd.get_input_port().FixValue(ctx, np.concatenate([q, np.zeros(4)]))
+    _assert_matrix_close(upd.compute_gains(ctx, q), gains_to_vector(*equal_pole_gains(mass_matrix(q), 2.4)), 1e-12)
+    upd.set_model_payload_mass(ctx, 50.0)
+    _assert_matrix_close(upd.compute_gains(ctx, q), gains_to_vector(*equal_pole_gains(mass_matrix(q, 50.0), 2.4)), 1e-12)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(mode="sometimes"), "gain update mode must be one of periodic, pitch_angle, continuous"),
+        (dict(period_s=0.0), r"period_s must be finite and > 0 s"),
+        (dict(threshold_deg=-5.0), r"threshold_deg must be finite and > 0 deg"),
+        (dict(model_payload_mass_kg=150.0), r"model payload mass must be in \[0, 100\] kg"),
+    ],
+)
+def test_gain_updater_bad_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        GainUpdater(make_plant(), ModalPoles.equal(2.4), **kwargs)
+
+
+def test_continuous_mode_tracks_the_input():
+    plant = make_plant()
+    upd = GainUpdater(plant, ModalPoles.equal(1.5, 0.9), mode="continuous")
+    ctx = upd.CreateDefaultContext()
+    for q in ([0.0, 0.5, 0.0, 0.5], [1.0, -0.4, 2.0, 1.9]):
+        upd.get_input_port().FixValue(ctx, np.concatenate([q, np.zeros(4)]))
+        Kp, Kr = gains_from_vector(upd.get_output_port().Eval(ctx))
+        M = mass_matrix(q)
+        _assert_matrix_close(Kp, 1.5**2 * M, 1e-12)
+        _assert_matrix_close(Kr, 2 * 0.9 * 1.5 * M, 1e-12)
