@@ -115,6 +115,9 @@ def cmd_simulate(args) -> int:
     summary = result.summary()
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     result.save_npz(out / "log.npz")
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only; no display needed
     from diagrams.plots import save_all
 
     plots = save_all(result, out, title=f"{name}: {scenario.description}")
@@ -131,6 +134,8 @@ def cmd_simulate(args) -> int:
     print(f"wrote {out / 'summary.json'}, {out / 'log.npz'}, " + ", ".join(str(p) for p in plots))
     if args.html:
         print(f"wrote {args.html} (self-contained Meshcat replay)")
+    if args.meshcat and sys.stdin.isatty():
+        input(f"Meshcat is serving the recorded run at {meshcat.web_url()}; press Enter to exit. ")
     return 0
 
 

@@ -1,16 +1,17 @@
-"""Plots in the layout of the paper's Figs. 4–6 (matplotlib, no display needed)."""
+"""Plots in the layout of the paper's Figs. 4–6.
+
+This module leaves matplotlib's backend alone, so figures show inline in
+notebooks; the command line selects the non-interactive Agg backend itself.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from diagrams.arm import JOINT_NAMES  # noqa: E402
+from diagrams.arm import JOINT_NAMES
 
 _JOINT_LABELS = [f"θ{i + 1} {n.replace('_', ' ')}" for i, n in enumerate(JOINT_NAMES)]
 

@@ -236,7 +236,7 @@ def simulate(
             if isinstance(sys, MeshcatVisualizer):
                 visualizer = sys
         if visualizer is not None:
-            visualizer.StartRecording(set_visualizations_while_recording=True)
+            visualizer.StartRecording(set_transforms_while_recording=True)
 
     t_end = scenario.sim_time
     wall0 = time.perf_counter()
