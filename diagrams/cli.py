@@ -171,6 +171,10 @@ def build_parser() -> argparse.ArgumentParser:
     ik.add_argument("--orbit-angle", type=_finite("orbit angle"), default=0.0, help="θ3 (rad), default 0")
     ik.add_argument("--json", action="store_true", help="machine-readable output")
     ik.set_defaults(func=cmd_ik)
+
+    from diagrams.analysis_cli import register
+
+    register(sub)  # poles, stiffness, payload-scaling
     return ap
 
 

@@ -93,7 +93,7 @@ def _check_mass_matrix(M) -> np.ndarray:
     M = np.asarray(M, dtype=float)
     if M.ndim < 2 or M.shape[-1] != M.shape[-2]:
         raise ValueError(f"M must be a square matrix (..., n, n), got shape {M.shape}")
-    if not np.all(np.isfinite(M)):
+    if not math.isfinite(M.sum()):  # one reduction: NaN or inf anywhere makes the sum non-finite
         raise ValueError("M must be finite")
     return M
 
@@ -141,7 +141,11 @@ def equal_pole_gains(M, omega_rad_s: float, zeta: float = 1.0):
     Kp_joint, Kr_joint : ndarray, shape (..., n, n)
         S Kp Sᵀ (Nm/rad) and S Kr Sᵀ (Nm s/rad).
     """
-    ModalPoles.equal(omega_rad_s, zeta, 1)  # validates
+    # scalar checks by hand: building a ModalPoles here would cost 5x the products
+    if not (math.isfinite(omega_rad_s) and omega_rad_s > 0):
+        raise ValueError(f"omega_rad_s must be finite and > 0 rad/s, got {omega_rad_s!r}")
+    if not (math.isfinite(zeta) and zeta > 0):
+        raise ValueError(f"zeta must be finite and > 0, got {zeta!r}")
     M = _check_mass_matrix(M)
     return (omega_rad_s * omega_rad_s) * M, (2.0 * zeta * omega_rad_s) * M
 

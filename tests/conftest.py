@@ -2,6 +2,9 @@
 
 import os
 
+# files only under test; no display (set before any test imports pyplot)
+os.environ.setdefault("MPLBACKEND", "Agg")
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, settings

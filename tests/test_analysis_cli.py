@@ -1,0 +1,181 @@
+"""The analysis subcommands: poles, stiffness, payload-scaling (tables, --json, one-line errors)."""
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+from diagrams import analysis_cli
+from diagrams.modal import ModalPoles
+from diagrams.stiffness import cartesian_stiffness
+from diagrams.kinematics import inverse_kinematics
+
+
+def parser():
+    ap = argparse.ArgumentParser(prog="redundant-arm")
+    sub = ap.add_subparsers(dest="command", required=True)
+    analysis_cli.register(sub)
+    return ap
+
+
+def run(argv, capsys):
+    """Parse and run like diagrams.cli.main: (exit status, stdout, stderr); ValueError → 2."""
+    args = parser().parse_args(argv)
+    try:
+        status = args.func(args)
+    except ValueError as exc:
+        print(f"redundant-arm {args.command}: error: {exc}", file=__import__("sys").stderr)
+        status = 2
+    out = capsys.readouterr()
+    return status, out.out, out.err
+
+
+def test_register_adds_exactly_the_three_subcommands():
+    ap = parser()
+    sub = next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction))
+    assert sorted(sub.choices) == ["payload-scaling", "poles", "stiffness"]
+
+
+# --------------------------------------------------------------------------- #
+# poles
+# --------------------------------------------------------------------------- #
+def test_poles_table(capsys):
+    status, out, err = run(["poles", "--q", "0", "1", "0", "1"], capsys)
+    assert status == 0 and err == ""
+    assert "equal-pole, eq. (11)" in out and "max |error|" in out
+    assert len([line for line in out.splitlines() if line.strip().startswith(("1 ", "2 ", "3 ", "4 "))]) == 8
+
+
+def test_poles_json_equal_and_modal(capsys):
+    """ζ = 0.7: every pole within 1e-8 of the assigned one, on both linearisation paths."""
+    status, out, _ = run(["poles", "--q", "0.3", "1.0", "0.2", "-1.2", "--omega", "3", "--zeta", "0.7", "--json"], capsys)
+    d = json.loads(out)
+    assert status == 0 and d["max_error"] <= 1e-8 and d["max_error_diagram_linearization"] <= 1e-8
+    assert all(abs(r["wn_rad_s"] - 3.0) <= 1e-8 and abs(r["zeta"] - 0.7) <= 1e-8 for r in d["poles"])
+    status, out, _ = run(["poles", "--q", "0.3", "1.0", "0.2", "-1.2", "--modal-poles", "1", "0.5", "2", "0.6", "3", "0.7", "4", "0.8", "--json"], capsys)
+    d = json.loads(out)
+    assert d["gains"] == "modal, eq. (9)" and d["max_error"] <= 1e-8
+    by_mode = {r["mode"]: (r["wn_rad_s"], r["zeta"]) for r in d["poles"]}
+    np.testing.assert_allclose([by_mode[m] for m in (1, 2, 3, 4)], [(1, 0.5), (2, 0.6), (3, 0.7), (4, 0.8)], atol=1e-8)
+    lam = [r["modal_inertia_kg_m2"] for r in d["poles"]]
+    assert lam == sorted(lam)  # mode 1 has the smallest modal inertia
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--omega", "-1"], "omega_rad_s[0] must be finite and > 0 rad/s, got -1.0"),
+        (["--zeta", "0"], "zeta[0] must be finite and > 0, got 0.0"),
+        (["--modal-poles", "1", "2", "3"], "--modal-poles needs 8 numbers"),
+        (["--omega", "2", "--modal-poles", "1", "1", "1", "1", "1", "1", "1", "1"], "either --omega/--zeta or --modal-poles"),
+    ],
+)
+def test_poles_bad_values_are_one_line_errors(capsys, argv, message):
+    status, out, err = run(["poles", "--q", "0", "1", "0", "1", *argv], capsys)
+    assert status == 2 and out == ""
+    assert message in err and err.count("\n") == 1
+
+
+def test_non_numbers_are_rejected_by_the_parser(capsys):
+    with pytest.raises(SystemExit) as exc:
+        parser().parse_args(["poles", "--q", "0", "1", "0", "nan"])
+    assert exc.value.code == 2
+    assert "joint angle must be finite, got 'nan'" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- #
+# stiffness
+# --------------------------------------------------------------------------- #
+def test_stiffness_json_matches_the_library(capsys):
+    status, out, _ = run(["stiffness", "--tip", "-0.8", "1.0", "0.6", "--json"], capsys)
+    d = json.loads(out)
+    assert status == 0
+    q = inverse_kinematics([-0.8, 1.0, 0.6], 0.0, -1, 1)
+    np.testing.assert_allclose(d["q_rad"], q, rtol=1e-15)
+    K = cartesian_stiffness(q, ModalPoles.equal(2.4))
+    np.testing.assert_allclose(d["stiffness_N_per_m"], K, rtol=1e-12)
+    k = np.linalg.eigvalsh(K)
+    np.testing.assert_allclose(d["principal_stiffness_N_per_m"], k, rtol=1e-12)
+    assert d["deflection_under_100N_m"]["most_compliant_direction"] == pytest.approx(100 / k[0], rel=1e-12)
+    assert d["dcgain_check_max_abs_C_K_minus_I"] <= 1e-9
+
+
+def test_stiffness_table_and_options(capsys):
+    status, out, _ = run(["stiffness", "--tip", "0.6", "1.2", "-0.8", "--orbit-angle", "0.3", "--elbow", "+1", "--shoulder", "-1", "--omega", "4.8"], capsys)
+    assert status == 0
+    assert "elbow +1, shoulder -1" in out and "ω = 4.8 rad/s" in out and "python-control dcgain" in out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--tip", "3", "0", "0"], "tip position [3.0, 0.0, 0.0] is at distance 3 m"),
+        (["--tip", "0", "0", "1.5", "--orbit-angle", "1.5"], "orbit angle 1.5 rad is infeasible"),
+        (["--tip", "0", "0", "2"], "is at a kinematic singularity"),
+        (["--tip", "-0.8", "1", "0.6", "--omega", "0"], "omega_rad_s[0] must be finite and > 0 rad/s, got 0.0"),
+    ],
+)
+def test_stiffness_bad_values_are_one_line_errors(capsys, argv, message):
+    status, out, err = run(["stiffness", *argv], capsys)
+    assert status == 2 and out == ""
+    assert message in err and err.count("\n") == 1
+
+
+def test_stiffness_bad_sign_is_rejected_by_the_parser(capsys):
+    with pytest.raises(SystemExit):
+        parser().parse_args(["stiffness", "--tip", "0", "1", "0", "--elbow", "2"])
+    assert "must be +1 or -1, got '2'" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- #
+# payload-scaling
+# --------------------------------------------------------------------------- #
+SHORT = """
+description: "a short manoeuvre for the CLI test"
+duration_s: 4.0
+sim_time_s: 6.0
+omega_rad_s: 6.0
+zeta: 1.0
+"""
+
+
+@pytest.mark.slow
+def test_payload_scaling_json(capsys, tmp_path):
+    """A 4 s version of fig4 (three runs, ~1 s): the scaled peak within 10 % of the nominal."""
+    path = tmp_path / "short.yaml"
+    path.write_text(SHORT)
+    status, out, _ = run(["payload-scaling", "--scenario", str(path), "--payload", "50", "--json"], capsys)
+    d = json.loads(out)
+    assert status == 0 and d["scenario"] == "short" and d["payload_mass_kg"] == 50.0
+    assert d["scaled_duration_s"] == pytest.approx(4.0 * np.sqrt(d["peak_torque_payload_Nm"] / d["peak_torque_nominal_Nm"]), rel=1e-12)
+    assert abs(d["scaled_to_nominal_peak_ratio"] - 1) < 0.10
+
+
+def test_payload_scaling_table(capsys, tmp_path, monkeypatch):
+    """The table, with a stand-in simulator (the numbers are tested above and in test_payload)."""
+    import diagrams.simulation
+
+    class Result:
+        def __init__(self, tau):
+            self.tau = np.array([[tau]])
+
+    monkeypatch.setattr(diagrams.simulation, "simulate", lambda s: Result((3.0 if s.payload_mass_kg == 0 else 12.0) * (10 / s.duration_s) ** 2))
+    status, out, _ = run(["payload-scaling", "--payload", "100"], capsys)
+    assert status == 0
+    assert "scenario fig4, payload 100 kg" in out
+    assert "T′/T = 2.0000; scaled peak / nominal peak = 1.0000" in out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--payload", "0"], "payload mass must be in (0, 100] kg, got 0.0"),
+        (["--payload", "150"], "payload mass must be in (0, 100] kg, got 150.0"),
+        (["--payload", "10", "--scenario", "nope"], "unknown scenario 'nope'"),
+    ],
+)
+def test_payload_scaling_bad_values_are_one_line_errors(capsys, argv, message):
+    status, out, err = run(["payload-scaling", *argv], capsys)
+    assert status == 2 and out == ""
+    assert message in err and err.count("\n") == 1

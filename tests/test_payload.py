@@ -1,0 +1,105 @@
+"""Payload time scaling, eq. (16), verified by simulation; the bandwidth rule."""
+
+import dataclasses
+import math
+
+import pytest
+
+from diagrams.payload import bandwidth_rule_rad_s, peak_torque_Nm, scale_for_payload, scaled_scenario
+from diagrams.scenario import ModalPole, load_scenario
+
+
+@pytest.fixture(scope="module")
+def fig4():
+    return load_scenario("fig4")[1]
+
+
+@pytest.fixture(scope="module")
+def scaling(fig4):
+    """Three simulations: fig4, fig4 with 100 kg, and the scaled payload run (~1.5 s)."""
+    return scale_for_payload(fig4, 100.0, verify=True)
+
+
+@pytest.mark.slow
+def test_scaled_run_peak_torque_is_within_10_percent_of_nominal(scaling):
+    """The issue's criterion.  The time scaling is exact for the model except the
+    gain hold (0.25 s in both runs), so the match is much better than 10 %."""
+    assert scaling.peak_torque_scaled_Nm == pytest.approx(scaling.peak_torque_nominal_Nm, rel=0.10)
+    assert abs(scaling.peak_torque_scaled_Nm / scaling.peak_torque_nominal_Nm - 1) < 0.02
+
+
+@pytest.mark.slow
+def test_eq16_numbers(scaling, fig4):
+    """T′ = T √(τp/τn), ω′ = ω T/T′ and the simulated time scale together (exact arithmetic)."""
+    s = scaling
+    assert s.peak_torque_payload_Nm > 3 * s.peak_torque_nominal_Nm  # 100 kg on 60 kg of arm
+    assert s.scaled_duration_s == pytest.approx(10.0 * math.sqrt(s.peak_torque_payload_Nm / s.peak_torque_nominal_Nm), rel=1e-12)
+    assert s.scaled_omega_rad_s == pytest.approx(2.4 * 10.0 / s.scaled_duration_s, rel=1e-12)
+    assert s.scenario.sim_time_s == pytest.approx(20.0 * s.time_scale, rel=1e-12)
+    assert s.scenario.payload_mass_kg == 100.0 and s.scenario.model_payload
+    assert fig4.payload_mass_kg == 0.0 and fig4.duration_s == 10.0  # the input is not modified
+    # ω T, hence the ratio to the rule 2π·4/T, is unchanged by the scaling
+    assert s.scaled_omega_rad_s / s.scaled_bandwidth_rule_rad_s == pytest.approx(2.4 / bandwidth_rule_rad_s(10.0), rel=1e-12)
+    d = s.as_dict()
+    assert d["time_scale"] == s.time_scale and "scenario" not in d
+
+
+def test_scale_for_payload_logic_with_a_stand_in_simulator(fig4):
+    """A stand-in for simulate() whose peak torque is 3 Nm without payload and 12 Nm with
+    it (the paper's numbers): T′ = 10 √(12/3) = 20 s, ω′ = 1.2 rad/s, as in Fig. 6; with
+    verify, the scaled run's peak is what the 1/T² law predicts."""
+    import numpy as np
+
+    seen = []
+
+    class Result:
+        def __init__(self, tau):
+            self.tau = np.array([[tau]])
+
+    def fake(scenario):
+        seen.append((scenario.payload_mass_kg, scenario.duration_s))
+        base = 3.0 if scenario.payload_mass_kg == 0 else 12.0
+        return Result(base * (10.0 / scenario.duration_s) ** 2)
+
+    s = scale_for_payload(fig4, 100.0, verify=True, simulate=fake)
+    assert seen[:2] == [(0.0, 10.0), (100.0, 10.0)]
+    assert s.scaled_duration_s == pytest.approx(20.0, rel=1e-15)
+    assert s.scaled_omega_rad_s == pytest.approx(1.2, rel=1e-15)
+    assert s.scenario.sim_time_s == pytest.approx(40.0, rel=1e-15)
+    assert s.peak_torque_scaled_Nm == pytest.approx(3.0, rel=1e-15)
+
+
+def test_bandwidth_rule_and_the_papers_2_4_rad_s():
+    """4/T Hz = 2π·4/T rad/s = 2.513 rad/s at T = 10 s; the paper's 2.4 is 4.5 % below it."""
+    assert bandwidth_rule_rad_s(10.0) == pytest.approx(0.8 * math.pi, rel=1e-15)
+    assert 2.4 / bandwidth_rule_rad_s(10.0) == pytest.approx(0.9549, abs=1e-4)
+
+
+def test_scaled_scenario_scales_per_mode_poles_and_keeps_null_sim_time(fig4):
+    s = dataclasses.replace(fig4, sim_time_s=None, modal_poles=[ModalPole(2.0, 0.7), ModalPole(3.0, 0.8), ModalPole(4.0, 0.9), ModalPole(5.0, 1.0)])
+    out = scaled_scenario(s, 2.0)
+    assert out.sim_time_s is None and out.sim_time == pytest.approx(2 * s.sim_time)
+    assert [p.omega_rad_s for p in out.modal_poles] == [1.0, 1.5, 2.0, 2.5]
+    assert [p.zeta for p in out.modal_poles] == [0.7, 0.8, 0.9, 1.0]
+    assert out.duration_s == 20.0 and out.omega_rad_s == pytest.approx(1.2)
+    assert s.modal_poles[0].omega_rad_s == 2.0  # the input is not modified
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, 150.0, float("nan")])
+def test_bad_payload_raises_naming_it(fig4, bad):
+    with pytest.raises(ValueError, match=r"payload mass must be in \(0, 100\] kg, got"):
+        scale_for_payload(fig4, bad, simulate=lambda s: pytest.fail("must not simulate"))
+
+
+def test_bad_time_scale_raises(fig4):
+    with pytest.raises(ValueError, match="time_scale must be finite and > 0, got 0"):
+        scaled_scenario(fig4, 0.0)
+
+
+def test_peak_torque_is_the_max_over_joints_and_time():
+    import numpy as np
+
+    class R:
+        tau = np.array([[0.0, -3.0], [2.5, 1.0]])
+
+    assert peak_torque_Nm(R()) == 3.0

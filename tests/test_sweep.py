@@ -1,0 +1,278 @@
+"""Workspace sweeps: modal against constant gains, stale gains, the 5° claim, max_pitch_step.
+
+The batched path is checked against Drake's Linearize + python-control in
+test_poles.py; here the sweep's numbers are checked against closed forms:
+
+* frozen equal-pole gains G = ω²M0, 2ζωM0 on a plant M: M⁻¹Kp and M⁻¹Kr
+  share the eigenvectors of N = M⁻¹M0 (eigenvalues μ > 0), so the loop splits
+  into s² + 2ζωμ s + ω²μ = 0, one per μ.  This covers the ``constant``
+  controller and every stale-gain case.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from diagrams.dynamics import mass_matrix
+from diagrams.kinematics import forward_kinematics, in_complete_orbit_region
+from diagrams.modal import ModalPoles, joint_gains
+from diagrams.poles import closed_loop_poles, match_poles, relative_pole_error
+from diagrams.sweep import (
+    CONTROLLERS,
+    compare_controllers,
+    mass_change_table,
+    mass_matrix_change,
+    max_pitch_step,
+    nominal_configuration,
+    pitch_drift,
+    plot_pitch_drift,
+    plot_sweep,
+    stale_gain_poles,
+    workspace_configurations,
+    workspace_sweep,
+)
+
+EQUAL_07 = ModalPoles.equal(2.4, 0.7)
+EQUAL_1 = ModalPoles.equal(2.4, 1.0)
+
+
+@pytest.fixture(scope="module")
+def sweep07():
+    return workspace_sweep(EQUAL_07)
+
+
+@pytest.fixture(scope="module")
+def sweep1():
+    return workspace_sweep(EQUAL_1)
+
+
+def mu_roots(M, M0, omega, zeta):
+    """The closed-form poles of frozen gains ω²M0, 2ζωM0 on the plant M (module docstring)."""
+    mu = np.real(np.linalg.eigvals(np.linalg.solve(M, M0)))
+    b = 2 * zeta * omega * mu
+    c = omega**2 * mu
+    root = np.sqrt((b * b - 4 * c).astype(complex))
+    return np.concatenate([(-b + root) / 2, (-b - root) / 2], axis=-1)
+
+
+def test_grid_has_ten_thousand_configurations_in_the_complete_orbit_region():
+    p, q = workspace_configurations(40)
+    assert len(q) >= 10_000
+    assert np.all(in_complete_orbit_region(p))
+    np.testing.assert_allclose(forward_kinematics(q), p, atol=1e-12)  # IK round trip
+    r = np.linalg.norm(p, axis=1)
+    assert r.max() <= 0.975 * 2.0 + 1e-12 and r.min() >= 0.1
+    np.testing.assert_array_equal(q[:, 2], 0.0)  # θ3 = 0
+    assert np.all(q[:, 3] <= 0)  # the fig4 branch, elbow −1
+
+
+def test_modal_poles_stay_assigned_everywhere(sweep07, sweep1):
+    """ζ = 0.7: 1e-8 relative everywhere.  ζ = 1: the Jordan-block bound of test_poles,
+    √(ε κ(M) ‖A‖ ω)/ω ≲ 3e-6 for κ(M) ≤ 1e4, ‖A‖ ≤ 12."""
+    assert len(sweep07.q) >= 10_000
+    assert sweep07.pole_error("modal").max() <= 1e-8
+    assert sweep1.pole_error("modal").max() <= 3e-6
+
+
+def test_constant_gains_are_exact_at_the_nominal_point_and_spread_elsewhere(sweep07):
+    q0 = sweep07.q_nominal
+    p0 = compare_controllers(q0[None], EQUAL_07, q0)["constant"][0]
+    assert match_poles(p0, EQUAL_07.s_plane())[1].max() <= 1e-8
+    wn, zeta = sweep07.frequency_damping("constant")
+    # The reason for modal control: ω_n spreads by more than a factor 10, ζ drops below 0.3.
+    assert wn.max() / wn.min() > 10
+    assert zeta.min() < 0.3
+    wn_m, zeta_m = sweep07.frequency_damping("modal")
+    np.testing.assert_allclose(wn_m, 2.4, rtol=1e-8)
+    np.testing.assert_allclose(zeta_m, 0.7, rtol=1e-8)
+
+
+def test_constant_gain_poles_are_the_closed_form_mu_roots(sweep07):
+    """Sweep poles of the frozen gains = roots of s² + 2ζωμ s + ω²μ (1e-8 relative)."""
+    idx = np.arange(0, len(sweep07.q), 997)
+    M = mass_matrix(sweep07.q[idx])
+    M0 = mass_matrix(sweep07.q_nominal)
+    expected = mu_roots(M, M0, 2.4, 0.7)
+    for i, k in enumerate(idx):
+        got = sweep07.closed_loop_poles["constant"][k]
+        _, err = match_poles(got, expected[i])
+        assert err.max() <= 1e-8 * np.abs(expected[i]).max()
+
+
+def test_sweep_poles_equal_drake_at_sample_points(sweep07):
+    """Batched sweep = Drake Linearize + control.feedback, for the frozen and the diagonal gains."""
+    q0 = sweep07.q_nominal
+    Kp, Kr = joint_gains(mass_matrix(q0), EQUAL_07)
+    diag = (np.diag(np.diag(Kp)), np.diag(np.diag(Kr)))
+    for k in (0, len(sweep07.q) // 2, len(sweep07.q) - 1):
+        for name, gains in (("constant", (Kp, Kr)), ("diagonal", diag)):
+            ref = closed_loop_poles(sweep07.q[k], gains).poles
+            _, err = match_poles(sweep07.closed_loop_poles[name][k], ref)
+            assert err.max() <= 1e-8 * np.abs(ref).max()
+
+
+def test_diagonal_joint_pd_is_stable_everywhere(sweep07):
+    """PD gains on a PD M always give a stable loop (Lyapunov: ½vᵀMv + ½eᵀKp e)."""
+    for name in CONTROLLERS:
+        assert np.all(sweep07.closed_loop_poles[name].real < 0)
+
+
+def test_table_rows_and_text(sweep1):
+    rows = sweep1.table()
+    assert [r["controller"] for r in rows] == list(CONTROLLERS)
+    modal = rows[0]
+    assert modal["configurations"] == len(sweep1.q)
+    assert abs(modal["wn_rad_s"]["min"] - 2.4) < 1e-5 and abs(modal["wn_rad_s"]["max"] - 2.4) < 1e-5
+    assert modal["unstable"] == 0
+    text = sweep1.format_table()
+    assert "modal" in text and "diagonal" in text
+    with pytest.raises(ValueError, match="controller must be one of"):
+        sweep1.frequency_damping("pid")
+
+
+def test_plots(sweep1, tmp_path):
+    fig = plot_sweep(sweep1, tmp_path / "sweep.png")
+    assert (tmp_path / "sweep.png").stat().st_size > 10_000
+    assert len(fig.axes) == 4  # three panels and a colour bar
+    q = sweep1.q[::400]
+    plot_pitch_drift(q, EQUAL_07, path=tmp_path / "drift.png", n_steps=11)
+    assert (tmp_path / "drift.png").stat().st_size > 10_000
+
+
+# --------------------------------------------------------------------------- #
+# Stale gains
+# --------------------------------------------------------------------------- #
+def test_stale_gain_poles_are_the_mu_roots(rng):
+    qa = rng.uniform(-np.pi, np.pi, (20, 4))
+    qb = qa + rng.normal(0, 0.2, (20, 4))
+    p = stale_gain_poles(qa, qb, EQUAL_07)
+    expected = mu_roots(mass_matrix(qb), mass_matrix(qa), 2.4, 0.7)
+    for i in range(20):
+        assert match_poles(p[i], expected[i])[1].max() <= 1e-8 * np.abs(expected[i]).max()
+
+
+def test_pitch_drift_is_zero_at_zero_step_and_grows(sweep07):
+    q = sweep07.q[::50]
+    steps = np.radians([0.0, 1.0, 5.0])
+    for joint in ("shoulder", "elbow"):
+        err, wn_dev, zeta_min = pitch_drift(q, steps, EQUAL_07, joint)
+        assert err.shape == (len(q), 3)
+        assert err[:, 0].max() <= 1e-8 and wn_dev[:, 0].max() <= 1e-8
+        np.testing.assert_allclose(zeta_min[:, 0], 0.7, rtol=1e-8)
+        assert np.median(err[:, 2]) > np.median(err[:, 1]) > 0
+    with pytest.raises(ValueError, match="joint must be 'shoulder' or 'elbow'"):
+        pitch_drift(q, steps, EQUAL_07, "wrist")
+
+
+# --------------------------------------------------------------------------- #
+# The paper's 5° claim
+# --------------------------------------------------------------------------- #
+def test_mass_change_measures_by_hand():
+    q = nominal_configuration()
+    d = math.radians(5)
+    ch = mass_matrix_change(q[None], d, "shoulder")
+    Ma = mass_matrix(q)
+    expected = {"spectral": 0.0, "entries": 0.0, "inertia_ratio": 0.0}
+    for s in (1, -1):
+        qb = q.copy()
+        qb[1] += s * d
+        Mb = mass_matrix(qb)
+        dM = Mb - Ma
+        expected["spectral"] = max(expected["spectral"], np.linalg.norm(dM, 2) / np.linalg.norm(Ma, 2))
+        D = np.sqrt(np.diag(Ma))
+        expected["entries"] = max(expected["entries"], np.max(np.abs(dM) / np.outer(D, D)))
+        mu = np.linalg.eigvals(np.linalg.inv(Mb) @ Ma)
+        expected["inertia_ratio"] = max(expected["inertia_ratio"], np.max(np.abs(mu - 1)))
+    for name, value in expected.items():
+        np.testing.assert_allclose(getattr(ch, name)[0], value, rtol=1e-12)
+
+
+def test_five_degree_claim_over_the_workspace(sweep1):
+    """The claim, measured: with ‖ΔM‖₂/‖M‖₂ it holds at every configuration of the
+    grid (worst 9.7 %, near the folded arm); term by term (|ΔM_ij|/√(M_ii M_jj))
+    it fails at most of them, the more so towards full extension; and the
+    pole-relevant eig(M_b⁻¹ M_a) moves by more than 10 % almost everywhere."""
+    rows = mass_change_table(sweep1.q)
+    everything = rows[-1]
+    assert everything["bin"] == "all" and everything["count"] == len(sweep1.q)
+    assert sum(r["count"] for r in rows[:-1]) == len(sweep1.q)
+    assert everything["spectral"]["max"] < 0.10
+    assert everything["spectral"]["under_0.1"] == 1.0
+    assert everything["entries"]["under_0.1"] < 0.5
+    near_extension, mid = rows[-2], rows[1]
+    assert near_extension["entries"]["median"] > mid["entries"]["median"]
+    assert everything["inertia_ratio"]["under_0.1"] < 0.1
+
+
+def test_mass_change_bad_input():
+    q = nominal_configuration()[None]
+    with pytest.raises(ValueError, match="step_rad must be finite and > 0 rad, got 0"):
+        mass_matrix_change(q, 0.0)
+    with pytest.raises(ValueError, match="joint must be one of"):
+        mass_matrix_change(q, 0.1, "wrist")
+
+
+# --------------------------------------------------------------------------- #
+# max_pitch_step
+# --------------------------------------------------------------------------- #
+_DIRS = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
+
+
+def _worst_error(q, step, poles):
+    qa = np.repeat(q[None], len(_DIRS), 0)
+    qb = qa.copy()
+    qb[:, 1] += step * np.array([d[0] for d in _DIRS])
+    qb[:, 3] += step * np.array([d[1] for d in _DIRS])
+    return relative_pole_error(stale_gain_poles(qa, qb, poles), poles.s_plane()).max()
+
+
+@pytest.mark.parametrize("poles", [EQUAL_07, EQUAL_1], ids=["zeta0.7", "zeta1"])
+def test_max_pitch_step_is_the_tolerance_boundary(poles):
+    """At the returned step the worst direction is within the tolerance, and 1e-5 rad
+    further it is not (bisection to 1e-6 rad)."""
+    q0 = nominal_configuration()
+    for tol in (0.02, 0.1):
+        step = max_pitch_step(q0, tol, poles)
+        assert 0 < step < math.radians(45)
+        assert _worst_error(q0, step, poles) <= tol
+        assert _worst_error(q0, step + 1e-5, poles) > tol
+    assert max_pitch_step(q0, 0.1, poles) > max_pitch_step(q0, 0.02, poles)
+
+
+def test_max_pitch_step_is_vectorised_and_scales_like_the_tolerance_squared_at_zeta_one(sweep1):
+    """Batched = one by one; with ζ = 1 the split of a double pole goes like √e, so the
+    step for 4× the tolerance is about 16× (allow 8–32×: M is not linear in the angle)."""
+    q = sweep1.q[::2000]
+    steps = max_pitch_step(q, 0.05)
+    assert steps.shape == (len(q),)
+    for i in (0, len(q) - 1):
+        assert abs(steps[i] - max_pitch_step(q[i], 0.05)) <= 1e-6
+    ratio = max_pitch_step(q[:3], 0.02, EQUAL_1) / max_pitch_step(q[:3], 0.005, EQUAL_1)
+    assert np.all((ratio > 8) & (ratio < 32))
+
+
+def test_max_pitch_step_returns_the_search_limit_when_nothing_breaks():
+    q0 = nominal_configuration()
+    assert max_pitch_step(q0, 1e6, max_step_rad=0.1) == 0.1
+
+
+def test_max_pitch_step_bad_input():
+    q0 = nominal_configuration()
+    with pytest.raises(ValueError, match="tolerance must be finite and > 0, got -0.1"):
+        max_pitch_step(q0, -0.1)
+    with pytest.raises(ValueError, match="resolution_rad"):
+        max_pitch_step(q0, 0.1, resolution_rad=1.0, max_step_rad=0.5)
+    with pytest.raises(ValueError, match=r"payload_mass_kg must be in \[0, 100\] kg"):
+        max_pitch_step(q0, 0.1, payload_mass_kg=-1.0)
+
+
+def test_sweep_in_chunks_reports_progress_and_equals_one_batch(sweep1):
+    """Chunking changes nothing: the same matrices go through the same LAPACK call."""
+    seen = []
+    r = workspace_sweep(EQUAL_1, progress=seen.append, chunk=7000)
+    assert len(seen) == math.ceil(len(r.q) / 7000) and seen[-1] == 1.0 and np.all(np.diff(seen) > 0)
+    for name in CONTROLLERS:
+        np.testing.assert_array_equal(r.closed_loop_poles[name], sweep1.closed_loop_poles[name])
+    with pytest.raises(ValueError, match="chunk must be an integer >= 1, got 0"):
+        workspace_sweep(EQUAL_1, chunk=0)
