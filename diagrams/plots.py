@@ -72,12 +72,47 @@ def plot_joints(result, title: str = ""):
     return fig
 
 
+def plot_overview(result, title: str = ""):
+    """The paper's three panels in one figure: tip coordinates, joint torques, joint angles."""
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), layout="constrained")
+    ax = axes[0]
+    for i, c in enumerate("xyz"):
+        ax.plot(result.t, result.tip_desired[:, i], "k--", lw=1.0)
+        ax.plot(result.t, result.tip[:, i], f"C{i}", lw=1.6, label=f"tip {c}")
+    ax.plot([], [], "k--", lw=1.0, label="commanded")
+    err = np.linalg.norm(result.tip - result.tip_desired, axis=1)
+    ax.set_title(f"tip position: actual and commanded\nmax |error| {err.max() * 1e3:.1f} mm", fontsize=10)
+    ax.set_ylabel("m")
+    ax = axes[1]
+    _mark_updates(ax, result.gain_update_times, result.t[-1])
+    for i in range(4):
+        ax.plot(result.t, result.tau[:, i], lw=1.3, label=_JOINT_LABELS[i])
+    ax.set_title(
+        f"commanded joint torques\npeak |τ| {np.abs(result.tau).max():.2f} Nm, "
+        f"{len(result.gain_update_times)} gain updates (grey)",
+        fontsize=10,
+    )
+    ax.set_ylabel("Nm")
+    ax = axes[2]
+    for i in range(4):
+        ax.plot(result.t, np.degrees(result.q[:, i]), lw=1.4, label=_JOINT_LABELS[i])
+    ax.set_title("joint angles", fontsize=10)
+    ax.set_ylabel("deg")
+    for ax in axes:
+        ax.set_xlabel("time (s)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
 def save_all(result, out_dir, title: str = "") -> list[Path]:
-    """Write tip.png, torques.png and joints.png into ``out_dir``; return the paths."""
+    """Write overview.png, tip.png, torques.png and joints.png into ``out_dir``; return the paths."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, fn in (("tip", plot_tip), ("torques", plot_torques), ("joints", plot_joints)):
+    for name, fn in (("overview", plot_overview), ("tip", plot_tip), ("torques", plot_torques), ("joints", plot_joints)):
         fig = fn(result, title)
         path = out_dir / f"{name}.png"
         fig.savefig(path, dpi=110)

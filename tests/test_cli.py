@@ -32,7 +32,7 @@ def test_simulate_writes_summary_log_and_plots(tmp_path, capsys):
     assert set(log.files) == {"t", "q", "v", "tau", "tip", "tip_desired", "q_desired", "v_desired", "gain_update_times"}
     assert log["q"].shape == (len(log["t"]), 4) and log["tip"].shape == (len(log["t"]), 3)
     np.testing.assert_allclose(np.abs(log["tau"]).max(axis=0), summary["max_abs_torque_Nm"])
-    for png in ("tip.png", "torques.png", "joints.png"):
+    for png in ("overview.png", "tip.png", "torques.png", "joints.png"):
         data = (tmp_path / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
     out = capsys.readouterr().out
