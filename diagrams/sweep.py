@@ -275,7 +275,7 @@ def workspace_sweep(
         See :func:`compare_controllers`.
     progress : callable(fraction: float), optional
         Called after each chunk of configurations (a sweep of 10⁵+ takes
-        seconds: about 2.5 µs per configuration and controller).
+        seconds; ``benchmarks/bench_gains.py`` measures the throughput).
     chunk : int
         Configurations per batch.
 
@@ -547,7 +547,7 @@ class MassChange(NamedTuple):
         relative to the inertias of its two joints, so that a small diagonal
         term (e.g. the roll inertia of an arm lying along the roll axis) counts
         as much as a large one.  (A plain |ΔM_ij|/|M_ij| is undefined where
-        M_ij = 0, as M_13 is when θ3 = 0.)
+        M_ij = 0, as M_12, M_14, M_23 and M_34 are when θ3 = 0.)
     inertia_ratio : ndarray
         max |μ − 1| over the eigenvalues μ of M(q_b)⁻¹ M(q_a): what moves the
         poles of stale equal-pole gains, since M(q_b)⁻¹ Kp(q_a) = ω² M(q_b)⁻¹ M(q_a).
