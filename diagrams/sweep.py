@@ -41,7 +41,7 @@ import numpy as np
 
 from diagrams.arm import NASA_ARM, PITCH_JOINTS
 from diagrams.dynamics import mass_matrix
-from diagrams.kinematics import _as_joints, forward_kinematics, in_complete_orbit_region, inverse_kinematics
+from diagrams.kinematics import _as_joints, forward_kinematics, in_complete_orbit_region, inverse_kinematics, tip_jacobian
 from diagrams.modal import ModalPoles, joint_gains
 from diagrams.poles import _check_payload, closed_loop_matrix, frequency_damping, relative_pole_error
 
@@ -86,6 +86,7 @@ def workspace_configurations(
     branches=(FIG4_BRANCH,),
     max_reach_fraction: float = 0.975,
     min_radius_m: float = 0.1,
+    min_singular_value: float = 1e-3,
 ):
     """Configurations for a grid of tip positions in the complete-orbit region.
 
@@ -93,7 +94,14 @@ def workspace_configurations(
     the points kept are in the complete-orbit region (every θ3 feasible) with
     ``min_radius_m ≤ |p| ≤ max_reach_fraction (L1 + L2)`` (away from the
     fully extended and folded singular shells).  Each point is solved for every
-    orbit angle and branch given.
+    orbit angle and branch given, and a configuration is dropped where the tip
+    Jacobian's smallest singular value is below ``min_singular_value``.
+
+    That last filter matters only off θ3 = 0: the complete-orbit region has no
+    singularities *inside* it, but grid points can land on its boundary, the
+    spheres of Fig. 3, where D = 0 at some θ3 (at θ3 = ±π/2, link 1 then lies
+    along the z axis) and J loses rank.  On the default θ3 = 0 grid the smallest
+    singular value is 0.20 m/rad and nothing is dropped.
 
     Parameters
     ----------
@@ -107,6 +115,8 @@ def workspace_configurations(
         In (0, 1].
     min_radius_m : float
         ≥ 0 (m).
+    min_singular_value : float
+        ≥ 0 (m/rad); 0 keeps every configuration.
 
     Returns
     -------
@@ -121,6 +131,8 @@ def workspace_configurations(
         raise ValueError(f"max_reach_fraction must be in (0, 1], got {max_reach_fraction!r}")
     if not (math.isfinite(min_radius_m) and min_radius_m >= 0):
         raise ValueError(f"min_radius_m must be finite and >= 0 m, got {min_radius_m!r}")
+    if not (math.isfinite(min_singular_value) and min_singular_value >= 0):
+        raise ValueError(f"min_singular_value must be finite and >= 0 m/rad, got {min_singular_value!r}")
     g = np.linspace(-_REACH, _REACH, int(n_per_axis))
     p = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
     r = np.linalg.norm(p, axis=-1)
@@ -130,8 +142,11 @@ def workspace_configurations(
     for t3 in np.atleast_1d(orbit_angles_rad):
         for elbow, shoulder in branches:
             res = inverse_kinematics(p, float(t3), elbow, shoulder, errors="mask")
-            ps.append(p[res.valid])
-            qs.append(res.q[res.valid])
+            keep = res.valid.copy()
+            sigma_min = np.linalg.svd(tip_jacobian(res.q[keep]), compute_uv=False)[:, -1]
+            keep[np.flatnonzero(keep)[sigma_min < min_singular_value]] = False
+            ps.append(p[keep])
+            qs.append(res.q[keep])
     return np.concatenate(ps), np.concatenate(qs)
 
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from diagrams.dynamics import mass_matrix
-from diagrams.kinematics import forward_kinematics, in_complete_orbit_region
+from diagrams.kinematics import forward_kinematics, in_complete_orbit_region, tip_jacobian
 from diagrams.modal import ModalPoles, joint_gains
 from diagrams.poles import closed_loop_poles, match_poles, relative_pole_error
 from diagrams.sweep import (
@@ -65,6 +65,25 @@ def test_grid_has_ten_thousand_configurations_in_the_complete_orbit_region():
     assert r.max() <= 0.975 * 2.0 + 1e-12 and r.min() >= 0.1
     np.testing.assert_array_equal(q[:, 2], 0.0)  # θ3 = 0
     assert np.all(q[:, 3] <= 0)  # the fig4 branch, elbow −1
+    assert len(q) == 21_050  # the figure the docs quote; no point on the θ3 = 0 grid is near-singular
+
+
+def test_grid_over_orbit_angles_drops_the_singular_points_on_the_spheres():
+    """Off θ3 = 0, points on the Fig. 3 spheres are singular (D = 0); they are dropped,
+    so every configuration left has a well-defined stiffness."""
+    from diagrams.stiffness import cartesian_stiffness
+
+    angles = tuple(np.linspace(-np.pi, np.pi, 13)[:-1])
+    _, q_all = workspace_configurations(16, angles, min_singular_value=0.0)
+    sigma_all = np.linalg.svd(tip_jacobian(q_all), compute_uv=False)[:, -1]
+    assert sigma_all.min() < 1e-9  # the grid does hit the singular boundary
+    _, q = workspace_configurations(16, angles)
+    sigma = np.linalg.svd(tip_jacobian(q), compute_uv=False)[:, -1]
+    assert sigma.min() >= 1e-3
+    assert len(q) == len(q_all) - int(np.sum(sigma_all < 1e-3))
+    assert np.all(np.isfinite(cartesian_stiffness(q, EQUAL_1)))
+    with pytest.raises(ValueError, match="min_singular_value must be finite and >= 0 m/rad, got -1"):
+        workspace_configurations(16, min_singular_value=-1)
 
 
 def test_modal_poles_stay_assigned_everywhere(sweep07, sweep1):
