@@ -39,7 +39,14 @@ def _poles_from_args(args):
         return ModalPoles(tuple(values[0::2]), tuple(values[1::2]))
     omega = DEFAULT_OMEGA_RAD_S if args.omega is None else args.omega
     zeta = DEFAULT_ZETA if args.zeta is None else args.zeta
+    _check_positive("--omega", omega, " rad/s")
+    _check_positive("--zeta", zeta, "")
     return ModalPoles.equal(omega, zeta)
+
+
+def _check_positive(flag, value, unit):
+    if not value > 0:
+        raise ValueError(f"{flag} must be > 0{unit}, got {value:g}")
 
 
 def cmd_poles(args) -> int:
@@ -107,6 +114,7 @@ def cmd_stiffness(args) -> int:
     from diagrams.stiffness import cartesian_stiffness, compliance_dcgain, stiffness_ellipsoid
 
     p = np.asarray(args.tip, float)
+    _check_positive("--omega", args.omega, " rad/s")
     q = inverse_kinematics(p, args.orbit_angle, args.elbow, args.shoulder)
     poles = ModalPoles.equal(args.omega, DEFAULT_ZETA)
     K = cartesian_stiffness(q, poles)
