@@ -50,6 +50,7 @@ from diagrams.model import make_plant, set_payload_mass
 
 __all__ = [
     "PoleReport",
+    "add_held_setpoint_loop",
     "as_joint_gains",
     "batched_poles",
     "closed_loop",
@@ -61,6 +62,7 @@ __all__ = [
     "match_poles",
     "plant_matrices",
     "relative_pole_error",
+    "set_at_rest",
 ]
 
 N_JOINTS = 4
@@ -90,9 +92,7 @@ def _check_payload(payload_mass_kg: float) -> float:
 def _plant_context(q, payload_mass_kg):
     plant = _plant()
     context = plant.CreateDefaultContext()
-    set_payload_mass(plant, context, payload_mass_kg)
-    plant.SetPositions(context, q)
-    plant.SetVelocities(context, np.zeros(N_JOINTS))
+    set_at_rest(plant, context, q, payload_mass_kg)
     return plant, context
 
 
@@ -238,6 +238,53 @@ def closed_loop_poles(q, gains, payload_mass_kg: float = 0.0) -> PoleReport:
 # --------------------------------------------------------------------------- #
 # 2. One Drake diagram, plant + ModalController, linearised whole
 # --------------------------------------------------------------------------- #
+def add_held_setpoint_loop(builder, q, gains_vector=None):
+    """Add the continuous plant and a ModalController holding the set-point [q, 0].
+
+    The set-point and the gains (eq. 9) come from ``ConstantVectorSource`` systems,
+    so the gains are frozen: the loop of a held configuration, as linearised by
+    :func:`linearize_closed_loop_diagram` and pushed by
+    :func:`diagrams.stiffness.tip_force_response`.
+
+    Parameters
+    ----------
+    builder : DiagramBuilder
+    q : ndarray, shape (4,)
+        Set-point (rad).
+    gains_vector : array_like, shape (32,), optional
+        The controller's gain vector (:func:`diagrams.modal.gains_to_vector`);
+        default zeros, to be set later in the source's context.
+
+    Returns
+    -------
+    plant : MultibodyPlant
+        Named "plant"; its actuation is connected, its other inputs are free.
+    gains_source : ConstantVectorSource
+        Named "gains".
+    """
+    from diagrams.systems.modal_controller import ModalController
+
+    g = np.zeros(GAINS_SIZE) if gains_vector is None else np.asarray(gains_vector, dtype=float)
+    plant = builder.AddNamedSystem("plant", make_plant(time_step=0.0))
+    controller = builder.AddNamedSystem("modal_controller", ModalController())
+    desired = builder.AddNamedSystem("desired_state", ConstantVectorSource(np.concatenate([q, np.zeros(N_JOINTS)])))
+    held = builder.AddNamedSystem("gains", ConstantVectorSource(g))
+    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("measured_state"))
+    builder.Connect(desired.get_output_port(), controller.GetInputPort("desired_state"))
+    builder.Connect(held.get_output_port(), controller.GetInputPort("gains"))
+    builder.Connect(controller.GetOutputPort("torque"), plant.get_actuation_input_port())
+    return plant, held
+
+
+def set_at_rest(plant, root_context, q, payload_mass_kg: float):
+    """Put ``plant`` at rest at q with the payload, in a root context; return its context."""
+    plant_context = plant.GetMyMutableContextFromRoot(root_context)
+    set_payload_mass(plant, plant_context, payload_mass_kg)
+    plant.SetPositions(plant_context, q)
+    plant.SetVelocities(plant_context, np.zeros(N_JOINTS))
+    return plant_context
+
+
 def linearize_closed_loop_diagram(q, gains, payload_mass_kg: float = 0.0) -> control.StateSpace:
     """Linearise plant + ModalController as one Drake diagram at (q, v = 0).
 
@@ -256,28 +303,16 @@ def linearize_closed_loop_diagram(q, gains, payload_mass_kg: float = 0.0) -> con
     control.StateSpace
         The autonomous closed loop: 8 states, no inputs, output the plant state.
     """
-    from diagrams.systems.modal_controller import ModalController
-
     q = _check_q(q)
     payload_mass_kg = _check_payload(payload_mass_kg)
     if not isinstance(gains, ModalPoles):
         as_joint_gains(gains)  # check before building
     builder = DiagramBuilder()
-    plant = builder.AddNamedSystem("plant", make_plant(time_step=0.0))
-    controller = builder.AddNamedSystem("modal_controller", ModalController())
-    desired = builder.AddNamedSystem("desired_state", ConstantVectorSource(np.concatenate([q, np.zeros(N_JOINTS)])))
-    held = builder.AddNamedSystem("gains", ConstantVectorSource(np.zeros(GAINS_SIZE)))
-    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("measured_state"))
-    builder.Connect(desired.get_output_port(), controller.GetInputPort("desired_state"))
-    builder.Connect(held.get_output_port(), controller.GetInputPort("gains"))
-    builder.Connect(controller.GetOutputPort("torque"), plant.get_actuation_input_port())
+    plant, held = add_held_setpoint_loop(builder, q)
     builder.ExportOutput(plant.get_state_output_port(), "state")
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
-    plant_context = plant.GetMyMutableContextFromRoot(context)
-    set_payload_mass(plant, plant_context, payload_mass_kg)
-    plant.SetPositions(plant_context, q)
-    plant.SetVelocities(plant_context, np.zeros(N_JOINTS))
+    plant_context = set_at_rest(plant, context, q, payload_mass_kg)
     # ModalPoles become gains on the Drake plant's own M(q), as in closed_loop
     Kp, Kr = as_joint_gains(gains, plant.CalcMassMatrix(plant_context))
     held.get_mutable_source_value(held.GetMyMutableContextFromRoot(context)).SetFromVector(gains_to_vector(Kp, Kr))

@@ -304,11 +304,11 @@ def tip_force_response(
     from pydrake.multibody.plant import ExternallyAppliedSpatialForce
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
     from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
+    from pydrake.systems.primitives import ConstantValueSource, LogVectorOutput
 
-    from diagrams.model import make_plant, set_payload_mass, tip_frame
+    from diagrams.model import tip_frame
     from diagrams.modal import gains_to_vector
-    from diagrams.systems.modal_controller import ModalController
+    from diagrams.poles import add_held_setpoint_loop, set_at_rest
 
     q = _check_q(q)
     poles = ModalPoles.equal(2.4, 1.0) if poles is None else poles
@@ -325,30 +325,20 @@ def tip_force_response(
         raise ValueError("force_N must not be zero: the relative error is undefined")
 
     builder = DiagramBuilder()
-    plant = builder.AddNamedSystem("plant", make_plant(time_step=0.0))
-    controller = builder.AddNamedSystem("modal_controller", ModalController())
     g = gains_to_vector(*as_joint_gains(poles, mass_matrix(q, payload_mass_kg)))
-    desired = builder.AddNamedSystem("desired_state", ConstantVectorSource(np.concatenate([q, np.zeros(4)])))
-    held = builder.AddNamedSystem("gains", ConstantVectorSource(g))
+    plant, _ = add_held_setpoint_loop(builder, q, g)
     frame = tip_frame(plant)
     push = ExternallyAppliedSpatialForce()
     push.body_index = frame.body().index()
     push.p_BoBq_B = frame.GetFixedPoseInBodyFrame().translation()
     push.F_Bq_W = SpatialForce(np.zeros(3), F)
     source = builder.AddNamedSystem("tip_force", ConstantValueSource(AbstractValue.Make([push])))
-    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("measured_state"))
-    builder.Connect(desired.get_output_port(), controller.GetInputPort("desired_state"))
-    builder.Connect(held.get_output_port(), controller.GetInputPort("gains"))
-    builder.Connect(controller.GetOutputPort("torque"), plant.get_actuation_input_port())
     builder.Connect(source.get_output_port(), plant.get_applied_spatial_force_input_port())
     logger = LogVectorOutput(plant.get_state_output_port(), builder, log_period_s)
     diagram = builder.Build()
 
     context = diagram.CreateDefaultContext()
-    plant_context = plant.GetMyMutableContextFromRoot(context)
-    set_payload_mass(plant, plant_context, payload_mass_kg)
-    plant.SetPositions(plant_context, q)
-    plant.SetVelocities(plant_context, np.zeros(4))
+    set_at_rest(plant, context, q, payload_mass_kg)
     simulator = Simulator(diagram, context)
     ApplySimulatorConfig(
         SimulatorConfig(integration_scheme="runge_kutta5", max_step_size=0.05, accuracy=accuracy, use_error_control=True),
