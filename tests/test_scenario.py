@@ -1,6 +1,7 @@
 """Scenarios: typed YAML, overrides, and errors that name the field or the point."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from diagrams.scenario import (
     load_scenario,
     scenario_from_yaml,
     scenario_to_yaml,
+    validate,
 )
 
 
@@ -134,3 +136,27 @@ def test_start_configuration_is_on_the_scenario_branch():
     np.testing.assert_allclose(forward_kinematics(q), s.start, atol=1e-12)
     assert branch_of(q) == (-1, 1) and q[2] == 0.0 and math.isfinite(q.sum())
     assert isinstance(s, Scenario)
+
+
+@pytest.mark.parametrize("name", list_scenarios())
+def test_every_shipped_scenario_loads_and_validates(name):
+    # load_scenario validates: reachable ends, the path inside the feasible orbit region
+    _, s = load_scenario(name)
+    validate(s)
+    assert s.description, f"{name}.yaml has no description"
+
+
+def test_the_readme_scenario_example(tmp_path):
+    """The 'how to add a scenario' example in README.md loads as the text says."""
+    path = tmp_path / "my_run.yaml"
+    path.write_text(
+        '# my_run.yaml: the Fig. 4 manoeuvre with the elbow roll held at 30° and faster poles\n'
+        'description: "orbit angle 30 deg, poles at 3 rad/s"\n'
+        "omega_rad_s: 3.0\n"
+        "redundancy: {orbit_angle_rad: 0.5236}\n"
+    )
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    assert path.read_text().replace('"', "") in readme.replace('"', ""), "README's example differs from this test's"
+    _, s = load_scenario(str(path))
+    assert s.omega_rad_s == 3.0 and s.redundancy.orbit_angle_rad == 0.5236
+    assert s.redundancy.scheme == "orbit_angle" and s.duration_s == 10.0 and s.start == [-0.8, 1.0, 0.6]
