@@ -37,6 +37,7 @@ from diagrams.dynamics import mass_matrix
 from diagrams.kinematics import _as_joints, forward_kinematics, inverse_kinematics, tip_jacobian
 from diagrams.modal import ModalPoles
 from diagrams.poles import _check_payload, _check_q, as_joint_gains, closed_loop
+from diagrams.sweep import _stats
 
 __all__ = [
     "PAPER_PATH",
@@ -185,16 +186,13 @@ def workspace_deflection(q, omega_rad_s: float = 2.4, force_N: float = 100.0, pa
     poles = ModalPoles.equal(omega_rad_s, 1.0)  # ζ does not enter K
     lo, hi = deflection_range(q, poles, force_N, payload_mass_kg)
 
-    def pct(x):
-        return dict(zip(("min", "p5", "median", "p95", "max"), (float(v) for v in np.percentile(x, [0, 5, 50, 95, 100]))))
-
     return {
         "omega_rad_s": float(omega_rad_s),
         "force_N": float(force_N),
         "configurations": int(np.size(lo)),
         "min_m": lo,
         "max_m": hi,
-        "summary": {"stiffest_direction_m": pct(lo), "most_compliant_direction_m": pct(hi)},
+        "summary": {"stiffest_direction_m": _stats(lo), "most_compliant_direction_m": _stats(hi)},
     }
 
 

@@ -186,9 +186,16 @@ def compare_controllers(q, poles: ModalPoles, q_nominal=None, payload_mass_kg: f
 
 
 def _stats(x) -> dict:
+    """min, p5, median, p95 and max of all entries of ``x``, as floats."""
     x = np.asarray(x).reshape(-1)
     p = np.percentile(x, [0, 5, 50, 95, 100])
     return dict(zip(("min", "p5", "median", "p95", "max"), (float(v) for v in p)))
+
+
+def _frequency_deviation(wn, poles: ModalPoles) -> np.ndarray:
+    """max over the poles (last axis) of |ω_n/ω − 1|, ω the nearest assigned frequency."""
+    w0 = np.asarray(poles.omega_rad_s)
+    return np.max(np.min(np.abs(wn[..., None] / w0 - 1.0), axis=-1), axis=-1)
 
 
 @dataclass
@@ -328,14 +335,12 @@ def plot_sweep(result: SweepResult, path=None):
 
     rho = np.hypot(result.p[:, 0], result.p[:, 1])
     z = result.p[:, 2]
-    w0 = np.asarray(result.poles.omega_rad_s)
     names = list(result.closed_loop_poles)
     fig, axes = plt.subplots(1, len(names), figsize=(4.0 * len(names) + 1.5, 5.0), sharey=True, layout="constrained")
     vals = {}
     for name in names:
         wn, _ = result.frequency_damping(name)
-        # relative deviation from the nearest assigned frequency
-        vals[name] = np.max(np.min(np.abs(wn[..., None] / w0 - 1.0), axis=-1), axis=-1)
+        vals[name] = _frequency_deviation(wn, result.poles)
     vmin = max(1e-12, min(float(v.min()) for v in vals.values()))
     vmax = max(float(v.max()) for v in vals.values())
     for ax, name in zip(np.atleast_1d(axes), names):
@@ -416,9 +421,7 @@ def pitch_drift(q, steps_rad, poles: ModalPoles, joint: str = "shoulder", payloa
     qb = qa + steps[None, :, None] * d
     p = stale_gain_poles(qa, qb, poles, payload_mass_kg)
     wn, zeta = frequency_damping(p)
-    w0 = np.asarray(poles.omega_rad_s)
-    wn_dev = np.max(np.min(np.abs(wn[..., None] / w0 - 1.0), axis=-1), axis=-1)
-    return relative_pole_error(p, poles.s_plane()), wn_dev, zeta.min(axis=-1)
+    return relative_pole_error(p, poles.s_plane()), _frequency_deviation(wn, poles), zeta.min(axis=-1)
 
 
 def plot_pitch_drift(q, poles: ModalPoles, max_step_deg: float = 15.0, n_steps: int = 61, path=None, payload_mass_kg=0.0):
