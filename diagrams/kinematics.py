@@ -27,8 +27,11 @@ Tolerances
     A target whose distance from the shoulder lies outside [|L1 − L2|, L1 + L2]
     by more than ``1e-12 (L1 + L2)`` is unreachable; a target within that
     distance of either shell is treated as on it (fully extended or folded).
-    An orbit angle is feasible when ``D ≥ -1e-12 (x² + y² + B²)``, a relative
-    bound on the rounding of ``D = x² + y² − B²``; the slightly negative values
+    An orbit angle is feasible when ``D ≥ -1e-12 (x² + y² + B²) − (1e-12 L2 s4)²``,
+    a relative bound on the rounding of ``D = x² + y² − B²`` plus an absolute
+    one of 1e-12 rad on θ3 (so θ3 = π, as a float, is feasible on the z axis,
+    where the limits are {0, π}); boundaries are inclusive everywhere within
+    these tolerances, as in :meth:`OrbitLimits.contains`.  The slightly negative values
     it allows are clamped to 0, which moves the tip by at most about 1e-12 |B|.
     θ4 is computed from the half-angle terms 1 ∓ cos θ4, factored as
     ((L1 + L2) ∓ r)(...)/(2 L1 L2), so that it keeps full precision next to
@@ -66,6 +69,7 @@ __all__ = [
     "branch_of",
     "elbow_position",
     "forward_kinematics",
+    "forward_kinematics_point",
     "in_complete_orbit_region",
     "inverse_kinematics",
     "nearest_solution",
@@ -77,6 +81,11 @@ _L1 = NASA_ARM.L1_m
 _L2 = NASA_ARM.L2_m
 _REACH_RTOL = 1e-12
 _D_RTOL = 1e-12
+#: Absolute tolerance on the orbit angle at the feasibility boundary (rad): an
+#: angle within this of a feasible one is feasible.  Without it, on the z axis
+#: (where only θ3 = 0 and π are feasible) the float nearest π, whose sine is
+#: 1.2e-16, would be refused.
+_ORBIT_ATOL = 1e-12
 _TWO_PI = 2.0 * math.pi
 _SCALAR_CONTAINERS = (np.ndarray, list, tuple)
 _NUMBER = (int, float, np.integer, np.floating)
@@ -209,6 +218,20 @@ def forward_kinematics(q, L1: float = _L1, L2: float = _L2) -> np.ndarray:
     return np.stack([x, y, z], axis=-1)
 
 
+def forward_kinematics_point(q, L1: float = _L1, L2: float = _L2) -> tuple:
+    """Eq. (1) for one joint vector, in plain floats: ``(x, y, z)`` (m).
+
+    The same formula as :func:`forward_kinematics`, without numpy's per-call
+    overhead, for code called at every integrator step.
+    """
+    q1, q2, q3, q4 = (float(a) for a in q)
+    c1, s1, c2, s2 = math.cos(q1), math.sin(q1), math.cos(q2), math.sin(q2)
+    c3, s3, c4, s4 = math.cos(q3), math.sin(q3), math.cos(q4), math.sin(q4)
+    radial = L1 * s2 + L2 * (s2 * c4 + c2 * c3 * s4)
+    lateral = L2 * s3 * s4
+    return (c1 * radial - s1 * lateral, s1 * radial + c1 * lateral, L1 * c2 + L2 * (c2 * c4 - s2 * c3 * s4))
+
+
 def elbow_position(q, L1: float = _L1) -> np.ndarray:
     """Elbow position L1 Rz(θ1) Ry(θ2) ẑ (m), shape (..., 3)."""
     q = _as_joints(q)
@@ -303,7 +326,7 @@ def _ik_scalar(x, y, z, theta3, elbow, shoulder, L1, L2) -> np.ndarray:
     B2 = B * B
     D = rho2 - B2  # = A² + C² − z², without its cancellation near full extension
     if D < 0.0:
-        if D < -_D_RTOL * (rho2 + B2):
+        if D < -(_D_RTOL * (rho2 + B2) + (_ORBIT_ATOL * L2 * s4) ** 2):
             raise OrbitLimitError(
                 f"orbit angle {theta3:.9g} rad is infeasible at tip {[x, y, z]}: "
                 f"{_limits_text(x, y, z, L1, L2)}"
@@ -379,7 +402,7 @@ def _ik_batch(p, theta3, elbow, shoulder, L1, L2):
     B = (L2 * s3) * s4
     B2 = B * B
     D = rho2 - B2  # = A² + C² − z², without its cancellation near full extension
-    bad_orbit = D < -_D_RTOL * (rho2 + B2)
+    bad_orbit = D < -(_D_RTOL * (rho2 + B2) + (_ORBIT_ATOL * L2 * s4) ** 2)
     if bad_orbit.any():
         status[(status == IKStatus.OK) & np.broadcast_to(bad_orbit, shape)] = IKStatus.ORBIT_LIMIT
     np.maximum(D, 0.0, out=D)

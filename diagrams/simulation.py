@@ -11,6 +11,17 @@
 
 The GainUpdater evaluates M(θ) on its own plant (the controller's model), whose
 payload mass is set independently of the simulated plant's.
+
+Full-resolution summaries
+-------------------------
+A :class:`~diagrams.systems.RunMonitor` folds every integrator step (and the
+final state) into running maxima of |τ|, the tip error and |θ̇|, so that the
+summary (peak torque, saturation, largest error) does not depend on the
+logging.  The loggers sample on a fixed clock of :data:`MONITOR_PERIOD_S`
+(or ``log_period_s`` if that is finer); a coarser ``log_period_s`` only thins
+the samples kept in :class:`SimulationResult`, so it changes neither the
+integrator's steps nor any summary number.  Final values are read from the
+final context.
 """
 
 from __future__ import annotations
@@ -24,8 +35,9 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from diagrams import run_stats
 from diagrams.arm import EFFORT_LIMIT_NM
-from diagrams.kinematics import forward_kinematics
+from diagrams.kinematics import forward_kinematics, forward_kinematics_point
 from diagrams.model import add_arm_with_scene_graph, make_plant, set_payload_mass
 from diagrams.scenario import Scenario, validate
 from diagrams.systems import (
@@ -34,9 +46,44 @@ from diagrams.systems import (
     OrbitAngleReference,
     QuinticTrajectorySource,
     ResolvedRateReference,
+    RunMonitor,
 )
 
-__all__ = ["ArmDiagram", "SimulationResult", "build_diagram", "simulate"]
+__all__ = [
+    "MONITOR_PERIOD_S",
+    "ArmDiagram",
+    "SimulationDiverged",
+    "SimulationResult",
+    "build_diagram",
+    "sample_period_s",
+    "simulate",
+]
+
+#: The clock (s) on which the loggers sample, whatever ``log_period_s`` is,
+#: unless ``log_period_s`` is finer.  It also bounds the integrator's steps.
+MONITOR_PERIOD_S = 0.01
+
+
+def sample_period_s(scenario: Scenario) -> float:
+    """Period (s) of the loggers' samples: ``min(MONITOR_PERIOD_S, log_period_s)``."""
+    return min(MONITOR_PERIOD_S, float(scenario.log_period_s))
+
+
+class SimulationDiverged(RuntimeError):
+    """The simulation produced a non-finite state or the integrator failed.
+
+    Attributes
+    ----------
+    time_s : float
+        Simulated time at which it was detected.
+    reason : str
+        One line saying what was detected.
+    """
+
+    def __init__(self, time_s: float, reason: str):
+        self.time_s = float(time_s)
+        self.reason = reason
+        super().__init__(f"simulation diverged at t = {self.time_s:.6g} s ({reason})")
 
 
 @dataclass
@@ -54,6 +101,11 @@ class ArmDiagram:
     loggers: dict
     scenario: Scenario
     q_start: np.ndarray
+    monitor: RunMonitor | None = None
+
+    @property
+    def n_joints(self) -> int:
+        return self.plant.num_positions()
 
     def create_context(self):
         """A root context with the scenario's initial state and payload set."""
@@ -64,7 +116,7 @@ class ArmDiagram:
     def set_initial_conditions(self, context) -> None:
         plant_context = self.plant.GetMyMutableContextFromRoot(context)
         self.plant.SetPositions(plant_context, self.q_start)
-        self.plant.SetVelocities(plant_context, np.zeros(4))
+        self.plant.SetVelocities(plant_context, np.zeros(self.plant.num_velocities()))
         set_payload_mass(self.plant, plant_context, self.scenario.payload_mass_kg)
         upd_context = self.gain_updater.GetMyMutableContextFromRoot(context)
         self.gain_updater.set_model_payload_mass(upd_context, self.scenario.controller_payload_mass_kg)
@@ -121,7 +173,13 @@ def build_diagram(scenario: Scenario, meshcat=None, log_gains: bool = False) -> 
     builder.Connect(updater.GetOutputPort("gains"), controller.GetInputPort("gains"))
     builder.Connect(controller.GetOutputPort("torque"), plant.get_actuation_input_port())
 
-    period = scenario.log_period_s
+    period = sample_period_s(scenario)
+    n = plant.num_positions()
+    jumps = {"periodic": g.period_s, "pitch_angle": g.check_period_s}.get(g.mode)  # None: continuous gains
+    monitor = builder.AddNamedSystem("run_monitor", RunMonitor(n, forward_kinematics_point, update_period_s=jumps))
+    builder.Connect(controller.GetOutputPort("torque"), monitor.GetInputPort("torque"))
+    builder.Connect(plant.get_state_output_port(), monitor.GetInputPort("measured_state"))
+    builder.Connect(source.GetOutputPort("position"), monitor.GetInputPort("tip_desired"))
     loggers = {
         "state": LogVectorOutput(plant.get_state_output_port(), builder, period),
         "torque": LogVectorOutput(controller.GetOutputPort("torque"), builder, period),
@@ -141,50 +199,79 @@ def build_diagram(scenario: Scenario, meshcat=None, log_gains: bool = False) -> 
     diagram = builder.Build()
     diagram.set_name("redundant_arm_modal_control")
     return ArmDiagram(
-        diagram, plant, scene_graph, controller_plant, source, reference, updater, controller, loggers, scenario, q_start
+        diagram, plant, scene_graph, controller_plant, source, reference, updater, controller, loggers, scenario, q_start, monitor
     )
 
 
 @dataclass
 class SimulationResult:
-    """Logged signals of one run (samples every ``log_period_s``)."""
+    """One run: the logged samples, and the summary at full resolution.
+
+    The arrays ``t`` .. ``v_desired`` are the logged samples, one every
+    ``log_period_s`` (taken from a clock of :data:`MONITOR_PERIOD_S`, or finer,
+    so their times are the clock's ticks nearest the requested ones), and the
+    final instant is always the last sample.  ``stats`` and the ``final_*``
+    fields do not come from these samples: see :mod:`diagrams.run_stats`.
+    """
 
     t: np.ndarray  #: (k,) s
-    q: np.ndarray  #: (k, 4) rad
-    v: np.ndarray  #: (k, 4) rad/s
-    tau: np.ndarray  #: (k, 4) Nm, commanded (= applied below the 200 Nm limit; no motor dynamics)
+    q: np.ndarray  #: (k, n) rad
+    v: np.ndarray  #: (k, n) rad/s
+    tau: np.ndarray  #: (k, n) Nm, commanded (= applied below the 200 Nm limit; no motor dynamics)
     tip: np.ndarray  #: (k, 3) m, FK of q
     tip_desired: np.ndarray  #: (k, 3) m
-    q_desired: np.ndarray  #: (k, 4) rad
-    v_desired: np.ndarray  #: (k, 4) rad/s
+    q_desired: np.ndarray  #: (k, n) rad
+    v_desired: np.ndarray  #: (k, n) rad/s
     gain_update_times: np.ndarray  #: s; empty in continuous mode
     gain_updates: int  #: updates (continuous mode: derivative evaluations, see summary())
     sim_time_s: float
     wall_time_s: float
     goal: np.ndarray = field(default_factory=lambda: np.zeros(3))
     integrator_steps: int = 0
-    gains: np.ndarray | None = None  #: (k, 32) held gains, if logged (see diagrams.modal.gains_from_vector)
+    gains: np.ndarray | None = None  #: (k, 2n²) held gains, if logged (see diagrams.modal.gains_from_vector)
+    stats: run_stats.RunStats | None = None  #: running maxima over every integrator step
+    final_q: np.ndarray | None = None  #: (n,) rad, from the final context
+    final_v: np.ndarray | None = None  #: (n,) rad/s, from the final context
+
+    def __post_init__(self):
+        if self.stats is None:  # built from samples alone (tests, notebooks)
+            err = np.linalg.norm(self.tip - self.tip_desired, axis=1)
+            self.stats = run_stats.RunStats(np.abs(self.tau).max(axis=0), float(err.max()), np.abs(self.v).max(axis=0))
+        if self.final_q is None:
+            self.final_q = self.q[-1].copy()
+        if self.final_v is None:
+            self.final_v = self.v[-1].copy()
+
+    @property
+    def peak_torque_Nm(self) -> np.ndarray:
+        """max |τ_i| over the run, per joint, at every integrator step (Nm)."""
+        return self.stats.max_abs_torque_Nm
 
     @property
     def saturated(self) -> bool:
         """True if a commanded torque exceeded the 200 Nm effort limit, where the
-        plant applies the saturated value instead (see :mod:`diagrams.model`)."""
-        return bool(np.abs(self.tau).max() > EFFORT_LIMIT_NM)
+        plant applies the saturated value instead (see :mod:`diagrams.model`).
+        Judged at every integrator step, not from the logged samples."""
+        return bool(self.stats.max_abs_torque_Nm.max() > EFFORT_LIMIT_NM)
 
     def summary(self) -> dict:
-        """The ``summary.json`` record."""
-        err = np.linalg.norm(self.tip - self.tip_desired, axis=1)
+        """The ``summary.json`` record (full resolution; see the class docstring)."""
+        final_tip = forward_kinematics(self.final_q)
         return {
-            "max_abs_torque_Nm": np.abs(self.tau).max(axis=0).tolist(),
-            "max_tip_error_m": float(err.max()),
-            "final_tip_error_m": float(np.linalg.norm(self.tip[-1] - self.goal)),
-            "final_joint_angles_rad": self.q[-1].tolist(),
+            "max_abs_torque_Nm": self.stats.max_abs_torque_Nm.tolist(),
+            "max_tip_error_m": float(self.stats.max_tip_error_m),
+            "max_joint_rate_rad_s": float(self.stats.max_abs_joint_rate_rad_s.max()),
+            "final_tip_error_m": float(np.linalg.norm(final_tip - self.goal)),
+            "final_joint_angles_rad": self.final_q.tolist(),
+            "saturated": self.saturated,
             "gain_updates": int(self.gain_updates),
+            "integrator_steps": int(self.integrator_steps),
             "sim_time_s": float(self.sim_time_s),
             "wall_time_s": float(self.wall_time_s),
         }
 
     def save_npz(self, path) -> None:
+        """Write the logged samples to ``path`` (an open binary file or a path)."""
         np.savez(
             path,
             t=self.t,
@@ -199,6 +286,41 @@ class SimulationResult:
         )
 
 
+def _thin(t: np.ndarray, period_s: float) -> np.ndarray:
+    """Indices of the samples nearest each multiple of ``period_s``, and the last one."""
+    if len(t) == 0:
+        return np.zeros(0, dtype=int)
+    wanted = np.arange(0.0, t[-1] + 0.5 * period_s, period_s)
+    idx = np.clip(np.searchsorted(t, wanted), 0, len(t) - 1)
+    lower = np.clip(idx - 1, 0, len(t) - 1)
+    idx = np.where(np.abs(t[lower] - wanted) <= np.abs(t[idx] - wanted), lower, idx)
+    return np.unique(np.append(idx, len(t) - 1))
+
+
+class _Progress:
+    """Simulator monitor: reports progress by simulated time and by wall time."""
+
+    def __init__(self, progress, t_end, wall_interval_s, chunks):
+        self.progress = progress
+        self.t_end = t_end
+        self.wall_interval = wall_interval_s
+        self.step = t_end / max(1, int(chunks))
+        self.next_t = self.step
+        self.last_wall = time.perf_counter()
+
+    def __call__(self, context):
+        from pydrake.systems.framework import EventStatus
+
+        t = context.get_time()
+        now = time.perf_counter()
+        if self.progress is not None and t < self.t_end and (t >= self.next_t or now - self.last_wall >= self.wall_interval):
+            self.progress(t / self.t_end, t)
+            self.last_wall = now
+            while self.next_t <= t:
+                self.next_t += self.step
+        return EventStatus.Succeeded()
+
+
 def simulate(
     scenario: Scenario,
     progress=None,
@@ -206,6 +328,7 @@ def simulate(
     chunks: int = 20,
     diagram: ArmDiagram | None = None,
     log_gains: bool = False,
+    progress_interval_s: float = 1.0,
 ):
     """Run ``scenario`` and return its :class:`SimulationResult`.
 
@@ -213,16 +336,25 @@ def simulate(
     ----------
     scenario : Scenario
     progress : callable(fraction: float, sim_time_s: float), optional
-        Called ``chunks`` times as the simulation advances (no per-step cost).
+        Called each time another 1/``chunks`` of the simulated time has passed,
+        or ``progress_interval_s`` of wall time, whichever is first, and once
+        at the end with fraction 1.
     meshcat : Meshcat, optional
         Draw the arm; the run is recorded for replay.
     chunks : int
-        Number of progress reports.
+        Number of progress reports by simulated time.
     diagram : ArmDiagram, optional
         A diagram already built for this scenario.
     log_gains : bool
         Log the held gains into ``SimulationResult.gains`` (ignored if
         ``diagram`` is given; build it with ``log_gains=True`` instead).
+    progress_interval_s : float
+        Longest wall time (s) between progress reports.
+
+    Raises
+    ------
+    SimulationDiverged
+        A non-finite state or torque, or an integrator failure; says when.
     """
     arm = diagram or build_diagram(scenario, meshcat=meshcat, log_gains=log_gains)
     context = arm.create_context()
@@ -239,26 +371,53 @@ def simulate(
             visualizer.StartRecording(set_transforms_while_recording=True)
 
     t_end = scenario.sim_time
+    simulator.set_monitor(_Progress(progress, t_end, progress_interval_s, chunks))
     wall0 = time.perf_counter()
-    simulator.Initialize()
-    chunks = max(1, int(chunks))
-    for k in range(1, chunks + 1):
-        simulator.AdvanceTo(t_end * k / chunks)
-        if progress is not None:
-            progress(k / chunks, context.get_time())
-    # Handle the events due exactly at t_end (a gain update at a multiple of the
-    # period), so that the count includes every update at t <= t_end.
-    simulator.AdvancePendingEvents()
+    try:
+        simulator.Initialize()
+        simulator.AdvanceTo(t_end)
+        # Handle the events due exactly at t_end (a gain update at a multiple of the
+        # period), so that the count includes every update at t <= t_end.
+        simulator.AdvancePendingEvents()
+        if arm.monitor is not None:
+            arm.monitor.fold_final(arm.monitor.GetMyMutableContextFromRoot(context))
+    except FloatingPointError as exc:
+        raise SimulationDiverged(context.get_time(), str(exc)) from None
+    except RuntimeError as exc:
+        if isinstance(exc, SimulationDiverged):
+            raise
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise SimulationDiverged(context.get_time(), reason) from None
     wall = time.perf_counter() - wall0
+    if progress is not None:
+        progress(1.0, context.get_time())
     if visualizer is not None:
         visualizer.StopRecording()
         visualizer.PublishRecording()
 
+    n = arm.n_joints
+    plant_context = arm.plant.GetMyContextFromRoot(context)
+    final_x = arm.plant.GetPositionsAndVelocities(plant_context)
     logs = {name: logger.FindLog(context) for name, logger in arm.loggers.items()}
     t = logs["state"].sample_times()
-    x = logs["state"].data().T
-    q, v = x[:, :4], x[:, 4:]
-    xd = logs["desired_state"].data().T
+    columns = {name: log.data().T for name, log in logs.items()}
+    if len(t) == 0 or t[-1] < context.get_time() - 1e-12:  # the final instant is always a sample
+        t = np.append(t, context.get_time())
+        finals = {
+            "state": final_x,
+            "torque": arm.controller.GetOutputPort("torque").Eval(arm.controller.GetMyContextFromRoot(context)),
+            "tip_desired": arm.source.GetOutputPort("tip_state").Eval(arm.source.GetMyContextFromRoot(context)),
+            "desired_state": arm.reference.GetOutputPort("desired_state").Eval(arm.reference.GetMyContextFromRoot(context)),
+        }
+        if "gains" in columns:
+            finals["gains"] = arm.gain_updater.GetOutputPort("gains").Eval(arm.gain_updater.GetMyContextFromRoot(context))
+        columns = {name: np.vstack([col.reshape(-1, len(finals[name])), finals[name]]) for name, col in columns.items()}
+    keep = _thin(t, scenario.log_period_s) if scenario.log_period_s > sample_period_s(scenario) else np.arange(len(t))
+    t = t[keep]
+    columns = {name: col[keep] for name, col in columns.items()}
+    x = columns["state"]
+    q, v = x[:, :n], x[:, n:]
+    xd = columns["desired_state"]
     upd_ctx = arm.gain_updater.GetMyContextFromRoot(context)
     if arm.gain_updater.mode.value == "continuous":
         times = np.zeros(0)
@@ -266,25 +425,29 @@ def simulate(
     else:
         times = arm.gain_updater.update_times(upd_ctx)
         count = arm.gain_updater.update_count(upd_ctx)
+    stats = arm.monitor.stats(arm.monitor.GetMyContextFromRoot(context)) if arm.monitor is not None else None
     result = SimulationResult(
         t=t,
         q=q,
         v=v,
-        tau=logs["torque"].data().T,
+        tau=columns["torque"],
         tip=forward_kinematics(q),
-        tip_desired=logs["tip_desired"].data()[:3].T,
-        q_desired=xd[:, :4],
-        v_desired=xd[:, 4:],
+        tip_desired=columns["tip_desired"][:, :3],
+        q_desired=xd[:, :n],
+        v_desired=xd[:, n:],
         gain_update_times=times,
         gain_updates=int(count),
         sim_time_s=float(context.get_time()),
         wall_time_s=wall,
         goal=np.asarray(scenario.goal, float),
         integrator_steps=simulator.get_num_steps_taken(),
-        gains=logs["gains"].data().T if "gains" in logs else None,
+        gains=columns["gains"] if "gains" in columns else None,
+        stats=stats,
+        final_q=final_x[:n].copy(),
+        final_v=final_x[n:].copy(),
     )
     if not (np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.tau))):
-        raise FloatingPointError("the simulation produced non-finite states or torques")
+        raise SimulationDiverged(result.sim_time_s, "non-finite states or torques in the log")
     if not math.isclose(result.sim_time_s, t_end, rel_tol=0, abs_tol=1e-9):
         raise RuntimeError(f"simulation stopped at {result.sim_time_s} s, expected {t_end} s")
     return result

@@ -14,6 +14,9 @@ SUMMARY_KEYS = {
     "max_tip_error_m",
     "final_tip_error_m",
     "final_joint_angles_rad",
+    "max_joint_rate_rad_s",
+    "saturated",
+    "integrator_steps",
     "gain_updates",
     "sim_time_s",
     "wall_time_s",
@@ -31,7 +34,8 @@ def test_simulate_writes_summary_log_and_plots(tmp_path, capsys):
     log = np.load(tmp_path / "log.npz")
     assert set(log.files) == {"t", "q", "v", "tau", "tip", "tip_desired", "q_desired", "v_desired", "gain_update_times"}
     assert log["q"].shape == (len(log["t"]), 4) and log["tip"].shape == (len(log["t"]), 3)
-    np.testing.assert_allclose(np.abs(log["tau"]).max(axis=0), summary["max_abs_torque_Nm"])
+    # the summary is at full resolution: every logged sample is within it
+    assert np.all(np.abs(log["tau"]).max(axis=0) <= np.array(summary["max_abs_torque_Nm"]) + 1e-12)
     for png in ("overview.png", "tip.png", "torques.png", "joints.png"):
         data = (tmp_path / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000

@@ -5,10 +5,12 @@
                        :class:`ResolvedRateReference` (eq. 15)
 ``gain_updater``       :class:`GainUpdater`, the zero-order hold on the modal gains
 ``modal_controller``   :class:`ModalController` (eq. 9), AutoDiff-capable
+``run_monitor``        :class:`RunMonitor`, running maxima at every integrator step
 """
 
 from diagrams.systems.gain_updater import GainUpdateMode, GainUpdater
 from diagrams.systems.modal_controller import ModalController, ModalController_
+from diagrams.systems.run_monitor import RunMonitor
 from diagrams.systems.references import OrbitAngleReference, ResolvedRateReference
 from diagrams.systems.trajectory_source import QuinticTrajectorySource
 
@@ -20,4 +22,5 @@ __all__ = [
     "OrbitAngleReference",
     "QuinticTrajectorySource",
     "ResolvedRateReference",
+    "RunMonitor",
 ]

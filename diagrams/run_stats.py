@@ -1,0 +1,88 @@
+"""Run statistics at full resolution: running maxima over every integrator step.
+
+A run's summary (peak torque, largest tip error, largest joint rate,
+saturation) must not depend on how often the run is logged, so it is not taken
+from the logged samples.  :class:`~diagrams.systems.RunMonitor` folds every
+step of the simulation into a running-max vector with :func:`fold`, held as
+discrete state of the diagram; the simulation folds the final context in too.
+
+The layout of the vector, for n joints::
+
+    [ max|τ_1| .. max|τ_n| | max|e_tip| | max|θ̇_1| .. max|θ̇_n| ]
+
+τ is the commanded joint torque (Nm), e_tip = FK(θ) − x_d the tip tracking
+error (m) and θ̇ the joint rates (rad/s).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+__all__ = ["RunStats", "fold", "initial", "size", "unpack"]
+
+
+def size(n_joints: int) -> int:
+    """Length of the running-max vector for ``n_joints`` joints."""
+    if n_joints < 1:
+        raise ValueError(f"n_joints must be >= 1, got {n_joints!r}")
+    return 2 * n_joints + 1
+
+
+def initial(n_joints: int) -> np.ndarray:
+    """The running-max vector before any sample: all zeros (every entry is a max of |·|)."""
+    return np.zeros(size(n_joints))
+
+
+def fold(stats, torque_Nm, q_rad, v_rad_s, tip_m, tip_desired_m) -> list:
+    """Fold one sample into the running maxima.
+
+    Parameters
+    ----------
+    stats : sequence of float, length 2n + 1
+        The running maxima so far (see the module docstring).
+    torque_Nm, q_rad, v_rad_s : sequence of float, length n
+        Commanded torque, joint angles and rates at the sample.
+    tip_m, tip_desired_m : sequence of float, length 3
+        Actual tip position FK(θ) and commanded tip position x_d.
+
+    Returns
+    -------
+    list of float, length 2n + 1
+        The updated maxima.  A non-finite sample raises ``FloatingPointError``
+        (it is never folded into a maximum, where ``max`` would hide it).
+
+    Notes
+    -----
+    Plain floats, not numpy: it runs at every integrator step, where numpy's
+    per-call overhead would dominate.
+    """
+    tau = [abs(float(a)) for a in torque_Nm]
+    rates = [abs(float(a)) for a in v_rad_s]
+    n = len(tau)
+    if len(stats) != size(n) or len(rates) != n or len(q_rad) != n:
+        raise ValueError(f"fold: expected stats of {size(n)} and vectors of {n}, got {len(stats)}, {len(q_rad)}, {len(rates)}")
+    err = math.dist([float(a) for a in tip_m], [float(a) for a in tip_desired_m])
+    sample = tau + [err] + rates
+    if not all(math.isfinite(a) for a in sample) or not all(math.isfinite(float(a)) for a in q_rad):
+        raise FloatingPointError("non-finite torque, state or tip error")
+    return [a if a >= b else b for a, b in zip(sample, (float(s) for s in stats))]
+
+
+class RunStats(NamedTuple):
+    """The running maxima, unpacked."""
+
+    max_abs_torque_Nm: np.ndarray  #: (n,)
+    max_tip_error_m: float
+    max_abs_joint_rate_rad_s: np.ndarray  #: (n,)
+
+
+def unpack(stats) -> RunStats:
+    """Split a running-max vector into its named parts."""
+    stats = np.asarray(stats, float)
+    n = (stats.shape[0] - 1) // 2
+    if stats.shape != (size(n),):
+        raise ValueError(f"a running-max vector has odd length 2n + 1, got {stats.shape}")
+    return RunStats(stats[:n].copy(), float(stats[n]), stats[n + 1 :].copy())
