@@ -18,6 +18,8 @@ import json
 
 import numpy as np
 
+from diagrams.scenario import OMEGA_RANGE_RAD_S, ZETA_RANGE
+
 __all__ = ["cmd_payload_scaling", "cmd_poles", "cmd_stiffness", "register"]
 
 DEFAULT_OMEGA_RAD_S = 2.4
@@ -36,17 +38,21 @@ def _poles_from_args(args):
         values = list(args.modal_poles)
         if len(values) != 8:
             raise ValueError(f"--modal-poles needs 8 numbers (ω ζ for each of the 4 modes), got {len(values)}: {values}")
+        for i, (w, z) in enumerate(zip(values[0::2], values[1::2])):
+            _check_range(f"--modal-poles ω{i + 1}", w, OMEGA_RANGE_RAD_S, " rad/s")
+            _check_range(f"--modal-poles ζ{i + 1}", z, ZETA_RANGE, "")
         return ModalPoles(tuple(values[0::2]), tuple(values[1::2]))
     omega = DEFAULT_OMEGA_RAD_S if args.omega is None else args.omega
     zeta = DEFAULT_ZETA if args.zeta is None else args.zeta
-    _check_positive("--omega", omega, " rad/s")
-    _check_positive("--zeta", zeta, "")
+    _check_range("--omega", omega, OMEGA_RANGE_RAD_S, " rad/s")
+    _check_range("--zeta", zeta, ZETA_RANGE, "")
     return ModalPoles.equal(omega, zeta)
 
 
-def _check_positive(flag, value, unit):
-    if not value > 0:
-        raise ValueError(f"{flag} must be > 0{unit}, got {value:g}")
+def _check_range(flag, value, bounds, unit):
+    lo, hi = bounds
+    if not (lo <= value <= hi):
+        raise ValueError(f"{flag} must be in [{lo:g}, {hi:g}]{unit}, got {value:g}")
 
 
 def cmd_poles(args) -> int:
@@ -114,7 +120,10 @@ def cmd_stiffness(args) -> int:
     from diagrams.stiffness import cartesian_stiffness, compliance_dcgain, stiffness_ellipsoid
 
     p = np.asarray(args.tip, float)
-    _check_positive("--omega", args.omega, " rad/s")
+    _check_range("--omega", args.omega, OMEGA_RANGE_RAD_S, " rad/s")
+    from diagrams.cli import _wrap
+
+    args.orbit_angle = _wrap(args.orbit_angle)
     q = inverse_kinematics(p, args.orbit_angle, args.elbow, args.shoulder)
     poles = ModalPoles.equal(args.omega, DEFAULT_ZETA)
     K = cartesian_stiffness(q, poles)
@@ -161,7 +170,10 @@ def cmd_payload_scaling(args) -> int:
     from diagrams.payload import scale_for_payload
     from diagrams.scenario import load_scenario
 
+    from diagrams.preflight import check_work
+
     name, scenario = load_scenario(args.scenario)
+    check_work(scenario)
     res = scale_for_payload(scenario, args.payload, verify=True)
     out = {"scenario": name, **res.as_dict()}
     if args.json:

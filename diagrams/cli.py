@@ -1,7 +1,15 @@
 """The ``redundant-arm`` command line.
 
 Subcommands print readable tables, and machine-readable JSON with ``--json``.
-Bad input exits with status 2 and a one-line error, never a traceback.
+
+Exit statuses
+-------------
+0    success (also when stdout is a closed pipe, as in ``... | head``)
+2    bad input, refused before any work: one line on stderr naming the value
+     and the allowed range, no traceback, no file written
+3    the simulation diverged: one line saying when, with a hint; no file written
+130  interrupted (SIGINT, Ctrl-C): one line; no partial file, and a previous
+     run's files in the output folder are left intact
 """
 
 from __future__ import annotations
@@ -9,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 
 import numpy as np
@@ -16,12 +25,58 @@ import numpy as np
 from diagrams import kinematics as kin
 from diagrams.arm import EFFORT_LIMIT_NM
 
+#: Exit statuses (see the module docstring).
+EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 2, 3, 130
+
 
 class CliError(Exception):
     """A bad argument: reported in one line, exit status 2."""
 
 
-def _finite(name):
+class _ArgumentError(Exception):
+    """argparse's own complaint, raised instead of printing usage and exiting."""
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with one-line errors and every float spelling accepted as a value.
+
+    Stock argparse takes ``-1e-3`` for an option (only ``-1`` and ``-.5`` look
+    like negative numbers to it) and prints its usage before an error; here any
+    negative number is a value and an error is one line.
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
+
+    def error(self, message):
+        raise _ArgumentError(f"{self.prog}: error: {message}")
+
+
+def _wrap(angle: float) -> float:
+    """An angle wrapped to (−π, π]."""
+    a = math.remainder(float(angle), 2.0 * math.pi)
+    return math.pi if a == -math.pi else a
+
+
+def _wrap_intervals(intervals) -> list:
+    """Feasible orbit-angle intervals [(lo, hi)] re-expressed inside (−π, π]."""
+    out = []
+    for lo, hi in intervals:
+        if hi - lo >= 2.0 * math.pi - 1e-15:
+            return [[-math.pi, math.pi]]
+        a, b = _wrap(lo), _wrap(hi)
+        if a <= b:
+            out.append([a, b])
+        else:  # crosses ±π
+            out.extend([[a, math.pi], [-math.pi, b]])
+    return sorted(out)
+
+
+def _finite(name, lo=None, hi=None, unit=""):
+    """An argparse type: a finite float, optionally within [lo, hi]."""
+    unit = f" {unit}" if unit else ""
+
     def parse(text):
         try:
             value = float(text)
@@ -29,6 +84,8 @@ def _finite(name):
             raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
         if not math.isfinite(value):
             raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            raise argparse.ArgumentTypeError(f"{name} must be in [{lo:g}, {hi:g}]{unit}, got {text!r}")
         return value
 
     return parse
@@ -45,10 +102,12 @@ def _sign(text):
 # --------------------------------------------------------------------------- #
 def cmd_ik(args) -> int:
     p = np.array(args.tip)
+    theta3 = _wrap(args.orbit_angle)
     limits = kin.orbit_angle_limits(p)
-    sols = kin.all_solutions(p, args.orbit_angle)
+    sols = kin.all_solutions(p, theta3)
     rows = []
     for b, q in sols.items():
+        q = np.array([_wrap(a) for a in q])
         rows.append(
             {
                 "elbow": b.elbow,
@@ -59,15 +118,15 @@ def cmd_ik(args) -> int:
         )
     out = {
         "tip_m": p.tolist(),
-        "orbit_angle_rad": args.orbit_angle,
+        "orbit_angle_rad": theta3,
         "complete_orbit": bool(limits.full_circle),
-        "feasible_orbit_intervals_rad": limits.intervals(),
+        "feasible_orbit_intervals_rad": _wrap_intervals(limits.intervals()),
         "solutions": rows,
     }
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
-    print(f"tip {p.tolist()} m, orbit angle θ3 = {args.orbit_angle:g} rad")
+    print(f"tip {p.tolist()} m, orbit angle θ3 = {theta3:g} rad")
     print(f"  {limits.describe()}")
     print(f"  {'elbow':>5s} {'shoulder':>8s}   {'θ1':>8s} {'θ2':>8s} {'θ3':>8s} {'θ4':>8s} (deg)   |FK−p| (m)")
     for r in rows:
@@ -84,59 +143,114 @@ def cmd_ik(args) -> int:
 # simulate
 # --------------------------------------------------------------------------- #
 def _progress_printer(stream):
-    last = [-1]
-
     def report(fraction, t):
-        pct = int(round(100 * fraction))
-        if pct // 10 != last[0]:
-            last[0] = pct // 10
-            print(f"  simulating ... {pct:3d}%  (t = {t:6.2f} s)", file=stream, flush=True)
+        print(f"  simulating ... {100 * fraction:5.1f}%  (t = {t:8.3f} s)", file=stream, flush=True)
 
     return report
 
 
+def _resolved_line(scenario) -> str:
+    """One line of the scenario as resolved (overrides applied)."""
+    poles = (
+        "poles " + ", ".join(f"({p.omega_rad_s:g}, {p.zeta:g})" for p in scenario.modal_poles)
+        if scenario.modal_poles
+        else f"ω = {scenario.omega_rad_s:g} rad/s, ζ = {scenario.zeta:g}"
+    )
+    r = scenario.redundancy
+    scheme = f"θ3 = {r.orbit_angle_rad:g} rad" if r.scheme == "orbit_angle" else r.scheme.replace("_", "-")
+    g = scenario.gain_update
+    gains = {"periodic": f"gains every {g.period_s:g} s", "pitch_angle": f"gains every {g.threshold_deg:g}° of pitch"}.get(
+        g.mode, "gains continuous"
+    )
+    payload = f", payload {scenario.payload_mass_kg:g} kg" if scenario.payload_mass_kg else ""
+    return f"T = {scenario.duration_s:g} s, simulated {scenario.sim_time:g} s, {poles}, {scheme}, {gains}{payload}"
+
+
+def _title(name, scenario, overrides) -> str:
+    head = name + (f" with {', '.join(overrides)}" if overrides else "")
+    return f"{head}\n{_resolved_line(scenario)}"
+
+
 def cmd_simulate(args) -> int:
+    import dataclasses
     from pathlib import Path
 
-    from diagrams.scenario import load_scenario
+    from diagrams.outputs import OutputDir, atomic_write_text, check_output_file
+    from diagrams.preflight import check_work
+    from diagrams.provenance import provenance
+    from diagrams.scenario import load_scenario, read_scenario_source
     from diagrams.simulation import simulate
 
-    name, scenario = load_scenario(args.scenario, args.set)
-    out = Path(args.output) if args.output else Path("out") / name
-    meshcat = None
-    if args.meshcat or args.html:
-        from pydrake.geometry import StartMeshcat
+    source, _ = read_scenario_source(args.scenario)
+    overrides = list(args.set) + (["allow_truncated_run=true"] if args.allow_truncated else [])
+    name, scenario = load_scenario(args.scenario, overrides)
+    if args.wait is not None and not args.meshcat:
+        raise CliError("--wait needs --meshcat")
+    check_work(scenario, allow_long=args.allow_long)
+    html = check_output_file(args.html, "--html") if args.html else None
+    target = Path(args.output) if args.output else Path("out") / name
+    with OutputDir(target, "--output") as out:  # checked, locked and staged before any work
+        meshcat = None
+        if args.meshcat or args.html:
+            from pydrake.geometry import StartMeshcat
 
-        meshcat = StartMeshcat()
-        print(f"Meshcat: {meshcat.web_url()}", flush=True)
-    print(f"scenario {name}: {scenario.description or '(no description)'}")
-    result = simulate(scenario, progress=None if args.quiet else _progress_printer(sys.stdout), meshcat=meshcat)
-    out.mkdir(parents=True, exist_ok=True)
-    summary = result.summary()
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    result.save_npz(out / "log.npz")
-    import matplotlib
+            meshcat = StartMeshcat()
+            print(f"Meshcat: {meshcat.web_url()}", flush=True)
+        print(f"scenario {name}: {scenario.description or '(no description)'}")
+        print(f"  resolved: {_resolved_line(scenario)}" + (f"; overrides: {' '.join(args.set)}" if args.set else ""))
+        progress = None if args.quiet else _progress_printer(sys.stderr)
+        if progress is not None:
+            progress(0.0, 0.0)
+        result = simulate(scenario, progress=progress, meshcat=meshcat, chunks=10)
+        summary = result.summary()
+        record = {**summary, **provenance(scenario, source, overrides)}
+        atomic_write_text(out.path / "summary.json", json.dumps(record, indent=2) + "\n")
+        with open(out.path / "log.npz", "wb") as f:
+            result.save_npz(f)
+        plots = []
+        if args.plots != "none":
+            import matplotlib
 
-    matplotlib.use("Agg")  # files only; no display needed
-    from diagrams.plots import save_all
+            matplotlib.use("Agg")  # files only; no display needed
+            from diagrams.plots import save_all, save_overview
 
-    plots = save_all(result, out, title=f"{name}: {scenario.description}")
-    if args.html:
-        html = meshcat.StaticHtml()
-        Path(args.html).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.html).write_text(html)
+            title = _title(name, scenario, args.set)
+            plots = save_all(result, out.path, title=title) if args.plots == "all" else [save_overview(result, out.path, title=title)]
+        if html is not None:
+            atomic_write_text(html, meshcat.StaticHtml())
+        out.commit()
     _print_summary(summary)
     if result.saturated:
         print(
             f"  warning: the commanded torque exceeded the {EFFORT_LIMIT_NM:g} Nm effort limit; "
             "the plant applied the saturated torque"
         )
-    print(f"wrote {out / 'summary.json'}, {out / 'log.npz'}, " + ", ".join(str(p) for p in plots))
-    if args.html:
-        print(f"wrote {args.html} (self-contained Meshcat replay)")
-    if args.meshcat and sys.stdin.isatty():
-        input(f"Meshcat is serving the recorded run at {meshcat.web_url()}; press Enter to exit. ")
+    files = ["summary.json", "log.npz"] + [p.name for p in plots]
+    print(f"wrote {', '.join(str(target / f) for f in files)}")
+    if html is not None:
+        print(f"wrote {html} (self-contained Meshcat replay)")
+    if args.meshcat:
+        _hold_meshcat(meshcat, args.wait)
     return 0
+
+
+def _hold_meshcat(meshcat, wait_s) -> None:
+    import time
+
+    if wait_s is not None:
+        print(f"Meshcat is serving the recorded run at {meshcat.web_url()} for {wait_s:g} s (Ctrl-C to stop)", flush=True)
+        time.sleep(wait_s)
+    elif sys.stdin is not None and sys.stdin.isatty():
+        try:
+            input(f"Meshcat is serving the recorded run at {meshcat.web_url()}; press Enter to exit. ")
+        except EOFError:
+            pass
+    else:
+        print(
+            "Meshcat's server closes when this command ends (no terminal to wait on); "
+            "pass --wait SECONDS to keep it open, or --html FILE for a replay that needs no server",
+            flush=True,
+        )
 
 
 def _print_summary(s: dict) -> None:
@@ -147,28 +261,52 @@ def _print_summary(s: dict) -> None:
     print(f"  {'max tip tracking error (mm)':34s} {s['max_tip_error_m'] * 1e3:8.2f}")
     print(f"  {'final tip error (mm)':34s} {s['final_tip_error_m'] * 1e3:8.4f}")
     print(f"  {'gain updates':34s} {s['gain_updates']:8d}")
+    print(f"  {'max joint rate (rad/s)':34s} {s['max_joint_rate_rad_s']:8.4f}")
     print(f"  {'simulated / wall time (s)':34s} {s['sim_time_s']:8.2f} {s['wall_time_s']:8.2f}")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         prog="redundant-arm",
         description="NASA 7-DOF redundant arm: kinematics, modal control and the paper's simulations.",
+        epilog="Exit statuses: 0 success, 2 bad input (nothing written), 3 simulation diverged, 130 interrupted.",
     )
     sub = ap.add_subparsers(dest="command", required=True)
 
     sim = sub.add_parser("simulate", help="run a scenario (default: the paper's Fig. 4) and write plots")
-    sim.add_argument("--scenario", default="fig4", help="a named scenario (fig4, fig5, payload_T10, fig6) or a YAML file")
+    sim.add_argument(
+        "--scenario",
+        default="fig4",
+        help="a shipped scenario (fig4, fig5, payload_T10, fig6) or a YAML file; an argument containing '/' "
+        "or ending in .yaml/.yml is a file, any other a shipped name",
+    )
     sim.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a field; repeatable")
     sim.add_argument("--output", help="output directory (default ./out/<scenario>)")
     sim.add_argument("--meshcat", action="store_true", help="show the arm in Meshcat and print its URL")
     sim.add_argument("--html", metavar="FILE", help="write a self-contained Meshcat HTML replay of the run")
-    sim.add_argument("--quiet", action="store_true", help="no progress lines")
+    sim.add_argument("--quiet", action="store_true", help="no progress lines (errors are still reported)")
+    sim.add_argument(
+        "--plots",
+        choices=("overview", "all", "none"),
+        default="overview",
+        help="overview.png (default), all four figures, or none",
+    )
+    sim.add_argument("--no-plots", dest="plots", action="store_const", const="none", help="same as --plots none")
+    sim.add_argument("--allow-long", action="store_true", help="run even above the work bounds (see README, 'Work bounds')")
+    sim.add_argument(
+        "--allow-truncated", action="store_true", help="allow sim_time_s < duration_s (the run stops before the path ends)"
+    )
+    sim.add_argument(
+        "--wait",
+        type=_finite("--wait", 0.0, 86400.0, "s"),
+        metavar="SECONDS",
+        help="with --meshcat: keep its server up this long after the run",
+    )
     sim.set_defaults(func=cmd_simulate)
 
     ik = sub.add_parser("ik", help="the four closed-form IK branches of Fig. 2 at a tip position")
     ik.add_argument("--tip", nargs=3, type=_finite("tip coordinate"), metavar=("X", "Y", "Z"), default=[-0.8, 1.0, 0.6])
-    ik.add_argument("--orbit-angle", type=_finite("orbit angle"), default=0.0, help="θ3 (rad), default 0")
+    ik.add_argument("--orbit-angle", type=_finite("orbit angle"), default=0.0, help="θ3 (rad), default 0; reported wrapped to (−π, π]")
     ik.add_argument("--json", action="store_true", help="machine-readable output")
     ik.set_defaults(func=cmd_ik)
 
@@ -178,14 +316,76 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+class _QuietPipe:
+    """stdout that turns a closed pipe (``... | head``) into silence, so the
+    command finishes its work and its files, and exits 0."""
+
+    def __init__(self, stream):
+        self._stream = stream
+        self._broken = False
+
+    def write(self, text):
+        if not self._broken:
+            try:
+                return self._stream.write(text)
+            except BrokenPipeError:
+                self._broken = True
+        return len(text)
+
+    def flush(self):
+        if not self._broken:
+            try:
+                self._stream.flush()
+            except BrokenPipeError:
+                self._broken = True
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    """Run the command line; return the exit status (see the module docstring)."""
+
+    if not isinstance(sys.stdout, _QuietPipe):
+        sys.stdout = _QuietPipe(sys.stdout)
+    command = "redundant-arm"
     try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except _ArgumentError as exc:
+            print(str(exc), file=sys.stderr)
+            return EXIT_BAD_INPUT
+        command = f"redundant-arm {args.command}"
         return args.func(args)
-    except (CliError, ValueError) as exc:  # UnreachableError and OrbitLimitError are ValueErrors
-        print(f"redundant-arm {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt:
+        print(f"{command}: interrupted; nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except (CliError, ValueError) as exc:  # UnreachableError, OrbitLimitError, ScenarioError, OutputPathError
+        print(f"{command}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except Exception as exc:
+        from diagrams.simulation import SimulationDiverged
+
+        if not isinstance(exc, SimulationDiverged):
+            raise
+        print(
+            f"{command}: error: {_one_line(exc)}; nothing was written. Hint: lower omega_rad_s, or choose a "
+            "smaller simulator.max_step_size, error control (simulator.use_error_control: true) or an implicit "
+            "integrator (simulator.integration_scheme: radau3)",
+            file=sys.stderr,
+        )
+        return EXIT_DIVERGED
+    finally:
+        try:
+            sys.stdout.flush()
+        except Exception:
+            pass
+
+
+def _one_line(exc) -> str:
+    text = " ".join(str(exc).split())
+    return text or type(exc).__name__
 
 
 if __name__ == "__main__":

@@ -132,6 +132,7 @@ class OutputDir:
         if t.exists() and not t.is_dir():
             raise OutputPathError(f"{self.flag} {str(t)!r} exists and is not a folder; give a folder path")
         parent = t.absolute().parent
+        _check_no_file_on_the_way(parent, self.flag, t)
         try:
             parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -200,6 +201,14 @@ class OutputDir:
             self._release()
 
 
+def _check_no_file_on_the_way(folder: Path, flag: str, given) -> None:
+    for ancestor in [folder, *folder.parents]:
+        if ancestor.exists():
+            if not ancestor.is_dir():
+                raise OutputPathError(f"{flag} {str(given)!r}: {str(ancestor)!r} is a file, not a folder")
+            return
+
+
 def check_output_file(path, flag: str) -> Path:
     """Check, before any work, that a single output file can be written at ``path``.
 
@@ -212,6 +221,7 @@ def check_output_file(path, flag: str) -> Path:
         raise OutputPathError(f"{flag} {str(p)!r} is a folder; give a file path")
     if str(path).endswith(os.sep):
         raise OutputPathError(f"{flag} {str(path)!r} names a folder; give a file path")
+    _check_no_file_on_the_way(p.absolute().parent, flag, path)
     try:
         p.absolute().parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.absolute().parent)

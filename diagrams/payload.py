@@ -50,9 +50,15 @@ __all__ = [
 ]
 
 
+#: A nominal peak torque below this (Nm) is round-off, not a manoeuvre.
+MIN_NOMINAL_TORQUE_NM = 1e-9
+
+
 def peak_torque_Nm(result) -> float:
-    """The largest |τ| over all joints and logged samples of a run (Nm)."""
-    return float(np.max(np.abs(result.tau)))
+    """The largest |τ| over all joints of a run (Nm), at full resolution
+    (every integrator step, :attr:`SimulationResult.peak_torque_Nm`)."""
+    peak = getattr(result, "peak_torque_Nm", None)
+    return float(np.max(peak if peak is not None else np.abs(result.tau)))
 
 
 def scaled_scenario(scenario: Scenario, time_scale: float) -> Scenario:
@@ -156,14 +162,20 @@ def scale_for_payload(scenario: Scenario, payload_mass_kg: float, verify: bool =
     """
     if not (isinstance(payload_mass_kg, (int, float)) and math.isfinite(payload_mass_kg) and 0 < payload_mass_kg <= MAX_PAYLOAD_KG):
         raise ValueError(f"payload mass must be in (0, {MAX_PAYLOAD_KG:g}] kg, got {payload_mass_kg!r}")
+    if np.allclose(scenario.start, scenario.goal, rtol=0, atol=1e-12):
+        raise ValueError(
+            f"start {list(scenario.start)} and goal coincide: the nominal run commands no torque, so there is nothing to scale against"
+        )
     if simulate is None:
         from diagrams.simulation import simulate
     nominal = dataclasses.replace(scenario, payload_mass_kg=0.0)
     loaded = dataclasses.replace(scenario, payload_mass_kg=float(payload_mass_kg))
     tau_n = peak_torque_Nm(simulate(nominal))
     tau_p = peak_torque_Nm(simulate(loaded))
-    if not tau_n > 0:
-        raise ValueError(f"the nominal run's peak torque is {tau_n!r} Nm; nothing to scale against")
+    if not tau_n > MIN_NOMINAL_TORQUE_NM:
+        raise ValueError(
+            f"the nominal run's peak torque is {tau_n:.3g} Nm (below {MIN_NOMINAL_TORQUE_NM:g} Nm); nothing to scale against"
+        )
     time_scale = math.sqrt(tau_p / tau_n)
     scaled = scaled_scenario(loaded, time_scale)
     tau_s = peak_torque_Nm(simulate(scaled)) if verify else None

@@ -13,7 +13,7 @@ import numpy as np
 
 from diagrams.arm import JOINT_NAMES
 
-_JOINT_LABELS = [f"θ{i + 1} {n.replace('_', ' ')}" for i, n in enumerate(JOINT_NAMES)]
+_JOINT_LABELS = [f"θ{i + 1} {n.replace('_', ' ')}" for i, n in enumerate(JOINT_NAMES)] + [f"θ{i + 1}" for i in range(len(JOINT_NAMES), 16)]
 
 
 def _mark_updates(ax, times, t_max):
@@ -31,7 +31,7 @@ def plot_tip(result, title: str = ""):
         ax.plot(result.t, result.tip[:, i], "C0", lw=1.5, label="actual")
         ax.set_ylabel(f"tip {c} (m)")
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="best", fontsize=8)
+    axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time (s)")
     err = np.linalg.norm(result.tip - result.tip_desired, axis=1)
     fig.suptitle(f"{title}\ntip tracking: max |error| {err.max() * 1e3:.1f} mm".strip())
@@ -43,12 +43,12 @@ def plot_torques(result, title: str = ""):
     """Commanded joint torques, with the gain-update instants marked."""
     fig, ax = plt.subplots(figsize=(7, 4))
     _mark_updates(ax, result.gain_update_times, result.t[-1])
-    for i in range(4):
+    for i in range(result.q.shape[1]):
         ax.plot(result.t, result.tau[:, i], lw=1.3, label=_JOINT_LABELS[i])
     ax.set_xlabel("time (s)")
     ax.set_ylabel("commanded torque (Nm)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
+    ax.legend(fontsize=8, ncol=2, loc="upper right")
     peak = np.abs(result.tau).max()
     n = len(result.gain_update_times)
     extra = f", {n} gain updates (grey lines)" if n else ""
@@ -60,13 +60,13 @@ def plot_torques(result, title: str = ""):
 def plot_joints(result, title: str = ""):
     """Joint angles (deg), actual and desired."""
     fig, ax = plt.subplots(figsize=(7, 4))
-    for i in range(4):
+    for i in range(result.q.shape[1]):
         (line,) = ax.plot(result.t, np.degrees(result.q[:, i]), lw=1.4, label=_JOINT_LABELS[i])
         ax.plot(result.t, np.degrees(result.q_desired[:, i]), "--", color=line.get_color(), lw=0.9)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("joint angle (deg)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
+    ax.legend(fontsize=8, ncol=2, loc="upper right")
     ax.set_title(f"{title}\nsolid: actual, dashed: desired".strip(), fontsize=10)
     fig.tight_layout()
     return fig
@@ -85,7 +85,7 @@ def plot_overview(result, title: str = ""):
     ax.set_ylabel("m")
     ax = axes[1]
     _mark_updates(ax, result.gain_update_times, result.t[-1])
-    for i in range(4):
+    for i in range(result.q.shape[1]):
         ax.plot(result.t, result.tau[:, i], lw=1.3, label=_JOINT_LABELS[i])
     ax.set_title(
         f"commanded joint torques\npeak |τ| {np.abs(result.tau).max():.2f} Nm, "
@@ -94,17 +94,27 @@ def plot_overview(result, title: str = ""):
     )
     ax.set_ylabel("Nm")
     ax = axes[2]
-    for i in range(4):
+    for i in range(result.q.shape[1]):
         ax.plot(result.t, np.degrees(result.q[:, i]), lw=1.4, label=_JOINT_LABELS[i])
     ax.set_title("joint angles", fontsize=10)
     ax.set_ylabel("deg")
     for ax in axes:
         ax.set_xlabel("time (s)")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="best")
+        ax.legend(fontsize=7, loc="upper right")
     if title:
         fig.suptitle(title)
     return fig
+
+
+def save_overview(result, out_dir, title: str = "") -> Path:
+    """Write overview.png (the paper's three panels) into ``out_dir``; return its path."""
+    out_dir = Path(out_dir)
+    fig = plot_overview(result, title)
+    path = out_dir / "overview.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def save_all(result, out_dir, title: str = "") -> list[Path]:

@@ -22,6 +22,7 @@ All of them use the branch θ4 < 0 (``elbow: -1``) with +√D (``shoulder: 1``),
 # dataclass field types, which that import would turn into strings.
 import dataclasses
 import math
+import os
 import typing
 from dataclasses import dataclass, field
 from importlib import resources
@@ -43,7 +44,9 @@ __all__ = [
     "ScenarioError",
     "apply_overrides",
     "list_scenarios",
+    "is_file_reference",
     "load_scenario",
+    "read_scenario_source",
     "scenario_from_yaml",
     "scenario_to_yaml",
     "validate",
@@ -131,8 +134,12 @@ class Scenario:
     goal: typing.List[float] = field(default_factory=lambda: [0.6, 1.2, -0.8])
     # Manoeuvre duration T of the quintic path, eq. (14) (s).
     duration_s: float = 10.0
-    # Simulated time (s); null means 2 T.
+    # Simulated time (s); null means 2 T.  Must be >= duration_s unless
+    # allow_truncated_run is true.
     sim_time_s: typing.Optional[float] = None
+    # Allow sim_time_s < duration_s: the run stops before the path ends, so
+    # its final tip error is not a tracking result.
+    allow_truncated_run: bool = False
     # Equal-pole natural frequency ω (rad/s), used when modal_poles is empty.
     omega_rad_s: float = 2.4
     # Equal-pole damping ratio ζ (the paper gives none; project choice 1).
@@ -259,20 +266,106 @@ def list_scenarios() -> typing.List[str]:
     return sorted(p.name[:-5] for p in _scenario_dir().iterdir() if p.name.endswith(".yaml"))
 
 
+def is_file_reference(name_or_file: str) -> bool:
+    """The one rule that tells a file from a shipped scenario's name.
+
+    An argument that contains a path separator (``/``) or ends in ``.yaml`` or
+    ``.yml`` is a file path; any other is the name of a shipped scenario.  So
+    ``fig5`` is always the shipped scenario, even beside a file or folder of
+    that name, and a file without a suffix is given as ``./fig5``.
+    """
+    text = str(name_or_file)
+    seps = [os.sep] + ([os.altsep] if os.altsep else [])
+    return any(sep in text for sep in seps) or text.endswith((".yaml", ".yml"))
+
+
+@dataclass(frozen=True)
+class ScenarioSource:
+    """Where a scenario came from: a shipped name, or a file (absolute path)."""
+
+    name: str  #: the shipped name, or the file's stem
+    kind: str  #: "shipped" or "file"
+    location: str  #: the shipped name, or the file's absolute path
+
+    def describe(self) -> str:
+        return f"shipped scenario {self.location!r}" if self.kind == "shipped" else f"scenario file {self.location!r}"
+
+
+def _decode(data: bytes, where: str) -> str:
+    if b"\x00" in data:
+        raise ScenarioError(f"{where} is not a text file (it holds NUL bytes); a scenario is YAML text")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(
+            f"{where} is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); a scenario is YAML text"
+        ) from None
+
+
+def read_scenario_source(name_or_file: str) -> typing.Tuple[ScenarioSource, str]:
+    """The source and YAML text of a shipped scenario or a file (see :func:`is_file_reference`)."""
+    if is_file_reference(name_or_file):
+        path = Path(name_or_file)
+        where = f"scenario file {str(name_or_file)!r}"
+        if path.is_dir():
+            raise ScenarioError(f"{where} is a folder; give a .yaml file")
+        if not path.is_file():
+            raise ScenarioError(f"{where} does not exist")
+        try:
+            data = path.read_bytes()
+        except OSError as exc:
+            raise ScenarioError(f"{where} cannot be read ({exc.strerror or exc})") from None
+        return ScenarioSource(path.stem, "file", str(path.resolve())), _decode(data, where)
+    name = str(name_or_file)
+    ref = _scenario_dir().joinpath(f"{name}.yaml")
+    if not name or not ref.is_file():
+        raise ScenarioError(
+            f"unknown scenario {name!r}; shipped scenarios are {', '.join(list_scenarios())}, "
+            "or give a file path (containing '/' or ending in .yaml)"
+        )
+    return ScenarioSource(name, "shipped", name), _decode(ref.read_bytes(), f"shipped scenario {name!r}")
+
+
 def _read_yaml_text(name_or_file: str) -> typing.Tuple[str, str]:
     """(name, text) of a named scenario or a YAML file."""
-    path = Path(name_or_file)
-    if path.suffix in (".yaml", ".yml") or path.exists():
-        if not path.is_file():
-            raise ScenarioError(f"scenario file {name_or_file!r} does not exist")
-        return path.stem, path.read_text()
-    ref = _scenario_dir().joinpath(f"{name_or_file}.yaml")
-    if not ref.is_file():
-        raise ScenarioError(
-            f"unknown scenario {name_or_file!r}; named scenarios are {', '.join(list_scenarios())}, "
-            "or give a path to a .yaml file"
-        )
-    return name_or_file, ref.read_text()
+    source, text = read_scenario_source(name_or_file)
+    return source.name, text
+
+
+def _check_yaml_structure(text: str, where: str) -> None:
+    """Refuse YAML that does not parse, is not a mapping, or repeats a key."""
+    import yaml  # PyYAML composes the node tree, which keeps duplicate keys visible
+
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ScenarioError(f"{where}: cannot parse YAML{at}: {problem}") from None
+    if root is None:
+        return
+    if not isinstance(root, yaml.MappingNode):
+        kind = "a list" if isinstance(root, yaml.SequenceNode) else f"the value {root.value!r}"
+        raise ScenarioError(f"{where} must hold a mapping of scenario fields (key: value), got {kind}")
+
+    def walk(node, path):
+        if isinstance(node, yaml.MappingNode):
+            seen = {}
+            for key, value in node.value:
+                k = key.value if isinstance(key, yaml.ScalarNode) else str(key)
+                if k in seen:
+                    raise ScenarioError(
+                        f"{where}: duplicate key '{path + k}' at line {key.start_mark.line + 1} "
+                        f"(first at line {seen[k] + 1})"
+                    )
+                seen[k] = key.start_mark.line
+                walk(value, f"{path}{k}.")
+        elif isinstance(node, yaml.SequenceNode):
+            for i, item in enumerate(node.value):
+                walk(item, f"{path[:-1] if path else ''}[{i}].")
+
+    walk(root, "")
 
 
 def _parse_override(text: str):
@@ -310,12 +403,17 @@ def apply_overrides(data: dict, overrides) -> dict:
     return data
 
 
-def scenario_from_yaml(text: str, overrides=()) -> Scenario:
-    """Build and validate a :class:`Scenario` from YAML text and overrides."""
+def scenario_from_yaml(text: str, overrides=(), where: str = "the scenario YAML") -> Scenario:
+    """Build and validate a :class:`Scenario` from YAML text and overrides.
+
+    ``where`` names the text's origin in error messages.
+    """
+    _check_yaml_structure(text, where)
     try:
         data = yaml_load(data=text) if text.strip() else {}
     except Exception as exc:
-        raise ScenarioError(f"cannot parse scenario YAML: {exc}") from None
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ScenarioError(f"{where}: cannot parse YAML: {first}") from None
     data = apply_overrides(data or {}, overrides)
     data = _check_against(Scenario, data, "")
     try:
@@ -342,8 +440,8 @@ def load_scenario(name_or_file: str = "fig4", overrides=()) -> typing.Tuple[str,
     -------
     name, scenario
     """
-    name, text = _read_yaml_text(name_or_file)
-    return name, scenario_from_yaml(text, overrides)
+    source, text = read_scenario_source(name_or_file)
+    return source.name, scenario_from_yaml(text, overrides, where=source.describe())
 
 
 def scenario_to_yaml(scenario: Scenario) -> str:
@@ -362,10 +460,26 @@ def _positive(name, value, unit):
         raise ScenarioError(f"scenario field '{name}' must be finite and > 0{unit}, got {value!r}")
 
 
+def _in_range(name, value, lo, hi, unit):
+    unit = f" {unit}" if unit else ""
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise ScenarioError(f"scenario field '{name}' must be in [{lo:g}, {hi:g}]{unit}, got {value!r}")
+
+
 def _point(name, value):
     if len(value) != 3 or not all(math.isfinite(v) for v in value):
         raise ScenarioError(f"scenario field '{name}' must be 3 finite coordinates (m), got {value!r}")
 
+
+#: Allowed range of every pole's natural frequency ω (rad/s).  The paper's
+#: poles are 1.2 and 2.4 rad/s; 1000 rad/s is far past any drive bandwidth.
+OMEGA_RANGE_RAD_S = (1e-3, 1e3)
+#: Allowed range of every pole's damping ratio ζ.
+ZETA_RANGE = (1e-3, 1e2)
+#: Allowed range of the path duration T (s).
+DURATION_RANGE_S = (1e-3, 1e5)
+#: Largest pitch-angle threshold for gain updates (deg).
+MAX_THRESHOLD_DEG = 180.0
 
 #: Samples along the path checked by :func:`validate`.
 PATH_CHECK_SAMPLES = 2001
@@ -377,22 +491,28 @@ def validate(s: Scenario) -> None:
     """Check ranges and the path's geometry; raise :class:`ScenarioError` naming the field or point."""
     _point("start", s.start)
     _point("goal", s.goal)
-    _positive("duration_s", s.duration_s, "s")
+    _in_range("duration_s", s.duration_s, *DURATION_RANGE_S, "s")
     if s.sim_time_s is not None:
         _positive("sim_time_s", s.sim_time_s, "s")
-    _positive("omega_rad_s", s.omega_rad_s, "rad/s")
-    _positive("zeta", s.zeta, "")
+        if s.sim_time_s < s.duration_s and not s.allow_truncated_run:
+            raise ScenarioError(
+                f"scenario field 'sim_time_s' = {s.sim_time_s:g} s is shorter than duration_s = {s.duration_s:g} s, "
+                "so the run would stop before the path ends; set sim_time_s >= duration_s (or null for 2 T), "
+                "or allow_truncated_run: true"
+            )
+    _in_range("omega_rad_s", s.omega_rad_s, *OMEGA_RANGE_RAD_S, "rad/s")
+    _in_range("zeta", s.zeta, *ZETA_RANGE, "")
     if s.modal_poles and len(s.modal_poles) != 4:
         raise ScenarioError(f"scenario field 'modal_poles' must list 4 poles (one per mode) or none, got {len(s.modal_poles)}")
     for i, p in enumerate(s.modal_poles):
-        _positive(f"modal_poles[{i}].omega_rad_s", p.omega_rad_s, "rad/s")
-        _positive(f"modal_poles[{i}].zeta", p.zeta, "")
+        _in_range(f"modal_poles[{i}].omega_rad_s", p.omega_rad_s, *OMEGA_RANGE_RAD_S, "rad/s")
+        _in_range(f"modal_poles[{i}].zeta", p.zeta, *ZETA_RANGE, "")
     g = s.gain_update
     modes = ("periodic", "pitch_angle", "continuous")
     if g.mode not in modes:
         raise ScenarioError(f"scenario field 'gain_update.mode' must be one of {', '.join(modes)}; got {g.mode!r}")
     _positive("gain_update.period_s", g.period_s, "s")
-    _positive("gain_update.threshold_deg", g.threshold_deg, "deg")
+    _in_range("gain_update.threshold_deg", g.threshold_deg, 1e-6, MAX_THRESHOLD_DEG, "deg")
     _positive("gain_update.check_period_s", g.check_period_s, "s")
     r = s.redundancy
     schemes = ("orbit_angle", "pseudo_inverse")

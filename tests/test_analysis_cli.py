@@ -65,8 +65,8 @@ def test_poles_json_equal_and_modal(capsys):
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["--omega", "-1"], "--omega must be > 0 rad/s, got -1"),
-        (["--zeta", "0"], "--zeta must be > 0, got 0"),
+        (["--omega", "-1"], "--omega must be in [0.001, 1000] rad/s, got -1"),
+        (["--zeta", "0"], "--zeta must be in [0.001, 100], got 0"),
         (["--modal-poles", "1", "2", "3"], "--modal-poles needs 8 numbers"),
         (["--omega", "2", "--modal-poles", "1", "1", "1", "1", "1", "1", "1", "1"], "either --omega/--zeta or --modal-poles"),
     ],
@@ -113,7 +113,7 @@ def test_stiffness_table_and_options(capsys):
         (["--tip", "3", "0", "0"], "tip position [3.0, 0.0, 0.0] is at distance 3 m"),
         (["--tip", "0", "0", "1.5", "--orbit-angle", "1.5"], "orbit angle 1.5 rad is infeasible"),
         (["--tip", "0", "0", "2"], "is at a kinematic singularity"),
-        (["--tip", "-0.8", "1", "0.6", "--omega", "0"], "--omega must be > 0 rad/s, got 0"),
+        (["--tip", "-0.8", "1", "0.6", "--omega", "0"], "--omega must be in [0.001, 1000] rad/s, got 0"),
     ],
 )
 def test_stiffness_bad_values_are_one_line_errors(capsys, argv, message):

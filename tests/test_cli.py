@@ -21,13 +21,14 @@ SUMMARY_KEYS = {
     "sim_time_s",
     "wall_time_s",
 }
+PROVENANCE_KEYS = {"scenario", "scenario_source", "overrides", "versions", "command_line", "finished_utc"}
 
 
 def test_simulate_writes_summary_log_and_plots(tmp_path, capsys):
-    rc = main(["simulate", "--set", "sim_time_s=2", "--output", str(tmp_path), "--quiet"])
+    rc = main(["simulate", "--set", "sim_time_s=2", "--allow-truncated", "--plots", "all", "--output", str(tmp_path), "--quiet"])
     assert rc == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert set(summary) == SUMMARY_KEYS
+    assert set(summary) == SUMMARY_KEYS | PROVENANCE_KEYS
     assert len(summary["max_abs_torque_Nm"]) == 4 and len(summary["final_joint_angles_rad"]) == 4
     assert summary["gain_updates"] == 9  # t = 0, 0.25, ..., 2.0
     assert summary["sim_time_s"] == 2.0
@@ -44,15 +45,15 @@ def test_simulate_writes_summary_log_and_plots(tmp_path, capsys):
 
 
 def test_simulate_prints_progress(tmp_path, capsys):
-    assert main(["simulate", "--set", "sim_time_s=1", "--output", str(tmp_path)]) == 0
-    out = capsys.readouterr().out
-    assert "simulating ... 100%" in out
+    assert main(["simulate", "--set", "duration_s=1", "--no-plots", "--output", str(tmp_path)]) == 0
+    err = capsys.readouterr().err
+    assert "simulating ...   0.0%" in err and "simulating ... 100.0%  (t =    2.000 s)" in err
 
 
 @pytest.mark.parametrize(
     "args, match",
     [
-        (["simulate", "--set", "omega_rad_s=-1"], "'omega_rad_s' must be finite and > 0 rad/s"),
+        (["simulate", "--set", "omega_rad_s=-1"], "'omega_rad_s' must be in [0.001, 1000] rad/s"),
         (["simulate", "--scenario", "nope"], "unknown scenario 'nope'"),
         (["simulate", "--set", "bogus=1"], "unknown scenario field 'bogus'"),
         (["ik", "--tip", "3", "0", "0"], "reachable distances are"),

@@ -35,7 +35,7 @@ def test_eq16_numbers(scaling, fig4):
     assert s.peak_torque_payload_Nm > 3 * s.peak_torque_nominal_Nm  # 100 kg on 60 kg of arm
     assert s.scaled_duration_s == pytest.approx(10.0 * math.sqrt(s.peak_torque_payload_Nm / s.peak_torque_nominal_Nm), rel=1e-12)
     assert s.scaled_omega_rad_s == pytest.approx(2.4 * 10.0 / s.scaled_duration_s, rel=1e-12)
-    assert s.scenario.sim_time_s == pytest.approx(20.0 * s.time_scale, rel=1e-12)
+    assert s.scenario.sim_time == pytest.approx(20.0 * s.time_scale, rel=1e-12)
     assert s.scenario.payload_mass_kg == 100.0 and s.scenario.model_payload
     assert fig4.payload_mass_kg == 0.0 and fig4.duration_s == 10.0  # the input is not modified
     # ω T, hence the ratio to the rule 2π·4/T, is unchanged by the scaling
@@ -65,7 +65,7 @@ def test_scale_for_payload_logic_with_a_stand_in_simulator(fig4):
     assert seen[:2] == [(0.0, 10.0), (100.0, 10.0)]
     assert s.scaled_duration_s == pytest.approx(20.0, rel=1e-15)
     assert s.scaled_omega_rad_s == pytest.approx(1.2, rel=1e-15)
-    assert s.scenario.sim_time_s == pytest.approx(40.0, rel=1e-15)
+    assert s.scenario.sim_time == pytest.approx(40.0, rel=1e-15)
     assert s.peak_torque_scaled_Nm == pytest.approx(3.0, rel=1e-15)
 
 

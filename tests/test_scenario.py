@@ -88,9 +88,9 @@ def test_round_trip_through_yaml(tmp_path):
         (["simulator.acuracy=1"], r"unknown scenario field 'simulator\.acuracy'"),
         (["start=hello"], r"'start' must be a list, got 'hello'"),
         (["start=[1,2]"], r"'start' must be 3 finite coordinates \(m\), got \[1\.0, 2\.0\]"),
-        (["duration_s=0"], r"'duration_s' must be finite and > 0 s, got 0\.0"),
-        (["omega_rad_s=-1"], r"'omega_rad_s' must be finite and > 0 rad/s, got -1\.0"),
-        (["zeta=0"], r"'zeta' must be finite and > 0, got 0\.0"),
+        (["duration_s=0"], r"'duration_s' must be in \[0\.001, 100000\] s, got 0\.0"),
+        (["omega_rad_s=-1"], r"'omega_rad_s' must be in \[0\.001, 1000\] rad/s, got -1\.0"),
+        (["zeta=0"], r"'zeta' must be in \[0\.001, 100\], got 0\.0"),
         (["sim_time_s=-2"], r"'sim_time_s' must be finite and > 0 s"),
         (["payload_mass_kg=120"], r"'payload_mass_kg' must be in \[0, 100\] kg, got 120\.0"),
         (["model_payload=3"], r"'model_payload' must be true or false, got 3"),
@@ -122,7 +122,7 @@ def test_path_through_a_singularity_is_rejected():
 
 
 def test_unknown_scenario_name_lists_the_named_ones():
-    with pytest.raises(ScenarioError, match=r"unknown scenario 'fig9'; named scenarios are .*fig4"):
+    with pytest.raises(ScenarioError, match=r"unknown scenario 'fig9'; shipped scenarios are .*fig4"):
         load_scenario("fig9")
     with pytest.raises(ScenarioError, match="does not exist"):
         load_scenario("/no/such/file.yaml")

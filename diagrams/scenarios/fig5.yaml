@@ -4,7 +4,6 @@ description: "Fig. 5: pseudo-inverse joint path, all poles at 2.4 rad/s, T = 10 
 start: [-0.8, 1.0, 0.6]
 goal: [0.6, 1.2, -0.8]
 duration_s: 10.0
-sim_time_s: 20.0
 omega_rad_s: 2.4
 zeta: 1.0
 gain_update: {mode: periodic, period_s: 0.25}

@@ -4,7 +4,6 @@ description: "Fig. 6: 100 kg payload, T = 20 s, all poles at 1.2 rad/s"
 start: [-0.8, 1.0, 0.6]
 goal: [0.6, 1.2, -0.8]
 duration_s: 20.0
-sim_time_s: 40.0
 omega_rad_s: 1.2
 zeta: 1.0
 gain_update: {mode: periodic, period_s: 0.25}

@@ -1,0 +1,199 @@
+"""Preflight: how much work a scenario asks for, checked before it runs.
+
+A run's cost is set by how many integrator steps it takes.  Before
+simulating, :func:`estimate_work` bounds that number from below by every
+mechanism that forces steps, and :func:`check_work` refuses a scenario above
+the documented bounds unless it is explicitly allowed (``--allow-long``):
+
+* the step cap ``simulator.max_step_size``;
+* the loggers' clock (:data:`diagrams.simulation.MONITOR_PERIOD_S`, or a finer
+  ``log_period_s``), each tick of which ends a step;
+* the discrete events: gain updates every ``gain_update.period_s`` (or
+  pitch checks every ``gain_update.check_period_s``) and the orbit-angle
+  reference's unwrap refresh;
+* stiffness: an error-controlled explicit integrator keeps |λ h| ≲ 2.5,
+  where λ is the fastest closed-loop pole, ω (ζ + √(ζ² − 1)) for ζ ≥ 1 and
+  ω otherwise.
+
+Without error control the step is fixed, and :func:`check_stability` refuses
+an explicit method whose stability function R exceeds 1 in magnitude at
+h λ for any assigned closed-loop pole λ = ω (−ζ ± √(ζ² − 1)): such a run
+can only diverge.
+
+The estimate is a lower bound: error control may take more steps.  On this
+project's reference machine one step of the Fig. 4 diagram costs about
+0.3–0.5 ms, so :data:`MAX_STEPS` is a run of the order of minutes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from diagrams.scenario import Scenario, ScenarioError
+
+__all__ = [
+    "MAX_LOG_SAMPLES",
+    "MAX_STEPS",
+    "WorkEstimate",
+    "WorkLimitError",
+    "check_stability",
+    "check_work",
+    "estimate_work",
+]
+
+#: Largest estimated number of integrator steps run without ``--allow-long``.
+MAX_STEPS = 500_000
+#: Largest number of samples the loggers may hold without ``--allow-long``
+#: (each holds about 40 doubles, so 10⁶ samples are about 320 MB).
+MAX_LOG_SAMPLES = 1_000_000
+#: |λ h| an explicit Runge–Kutta integrator keeps stable (RK2–RK5: 2–3.2).
+_EXPLICIT_STABILITY = 2.5
+_IMPLICIT = {"implicit_euler", "radau1", "radau3", "velocity_implicit_euler"}
+#: The unwrap-anchor refresh period of :class:`~diagrams.systems.OrbitAngleReference`.
+_UNWRAP_PERIOD_S = 0.1
+
+
+class WorkLimitError(ScenarioError):
+    """The scenario asks for more work than the documented bounds."""
+
+
+@dataclass(frozen=True)
+class WorkEstimate:
+    """Lower bounds on the work of one run."""
+
+    sim_time_s: float
+    integrator_steps: int  #: lower bound
+    binding: str  #: what sets ``integrator_steps``
+    events: int  #: discrete event instants
+    log_samples: int  #: samples the loggers hold
+    fastest_pole_rad_s: float
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def _fastest_pole(s: Scenario) -> float:
+    poles = [(p.omega_rad_s, p.zeta) for p in s.modal_poles] or [(s.omega_rad_s, s.zeta)]
+    return max(w * (z + math.sqrt(z * z - 1.0)) if z >= 1.0 else w for w, z in poles)
+
+
+def estimate_work(s: Scenario) -> WorkEstimate:
+    """Lower bounds on the integrator steps, events and log samples of ``s``."""
+    from diagrams.simulation import sample_period_s
+
+    T = s.sim_time
+    sample = sample_period_s(s)
+    g = s.gain_update
+    rates = {
+        f"simulator.max_step_size = {s.simulator.max_step_size:g} s": 1.0 / s.simulator.max_step_size,
+        f"the log clock of {sample:g} s": 1.0 / sample,
+    }
+    events = 0.0
+    if g.mode == "periodic":
+        rates[f"gain_update.period_s = {g.period_s:g} s"] = 1.0 / g.period_s
+        events += T / g.period_s
+    elif g.mode == "pitch_angle":
+        rates[f"gain_update.check_period_s = {g.check_period_s:g} s"] = 1.0 / g.check_period_s
+        events += T / g.check_period_s
+    if s.redundancy.scheme == "orbit_angle":
+        events += T / _UNWRAP_PERIOD_S
+    lam = _fastest_pole(s)
+    if s.simulator.integration_scheme not in _IMPLICIT:
+        rates[f"stability of the explicit integrator at the fastest pole, {lam:.3g} rad/s"] = lam / _EXPLICIT_STABILITY
+    binding = max(rates, key=rates.get)
+    return WorkEstimate(
+        sim_time_s=T,
+        integrator_steps=int(math.ceil(T * rates[binding])),
+        binding=binding,
+        events=int(math.ceil(events)),
+        log_samples=int(math.floor(T / sample)) + 2,
+        fastest_pole_rad_s=lam,
+    )
+
+
+#: Stability functions R(z) of Drake's explicit integrators (the linear test
+#: equation y' = λ y advances by y ← R(h λ) y).  Runge–Kutta 2 and 3 are
+#: truncated exponentials; Drake's RK5 is Dormand–Prince, whose R has the
+#: extra z⁶/600 term; the semi-explicit (symplectic) Euler is judged like
+#: RK2, whose region is close to its own on the damped oscillator.
+_STABILITY_POLYNOMIALS = {
+    "explicit_euler": (1, 1),
+    "runge_kutta2": (1, 1, 1 / 2),
+    "semi_explicit_euler": (1, 1, 1 / 2),
+    "runge_kutta3": (1, 1, 1 / 2, 1 / 6),
+    "bogacki_shampine3": (1, 1, 1 / 2, 1 / 6),
+    "runge_kutta5": (1, 1, 1 / 2, 1 / 6, 1 / 24, 1 / 120, 1 / 600),
+}
+
+
+def _closed_loop_poles(s: Scenario) -> list:
+    poles = [(p.omega_rad_s, p.zeta) for p in s.modal_poles] or [(s.omega_rad_s, s.zeta)]
+    out = []
+    for w, z in poles:
+        root = complex(z * z - 1.0) ** 0.5
+        out += [w * (-z + root), w * (-z - root)]
+    return out
+
+
+def _longest_step(s: Scenario) -> float:
+    from diagrams.simulation import sample_period_s
+
+    h = min(s.simulator.max_step_size, sample_period_s(s))
+    g = s.gain_update
+    if g.mode == "periodic":
+        h = min(h, g.period_s)
+    elif g.mode == "pitch_angle":
+        h = min(h, g.check_period_s)
+    return h
+
+
+def check_stability(s: Scenario) -> None:
+    """Refuse an explicit integrator with fixed steps that cannot be stable.
+
+    Without error control the step is fixed at the longest one allowed, h; an
+    explicit method then diverges if |λ h| exceeds its stability limit at the
+    fastest closed-loop pole λ.  Raised as a :class:`ScenarioError` naming the
+    fields to change.
+    """
+    sim = s.simulator
+    coeffs = _STABILITY_POLYNOMIALS.get(sim.integration_scheme)
+    if sim.use_error_control or coeffs is None:
+        return
+    h = _longest_step(s)
+    for lam in _closed_loop_poles(s):
+        z = h * lam
+        growth = abs(sum(c * z**k for k, c in enumerate(coeffs)))
+        if growth > 1.0 + 1e-12:
+            raise ScenarioError(
+                f"simulator.integration_scheme {sim.integration_scheme} with fixed steps of {h:g} s is unstable at the "
+                f"closed-loop pole {lam.real:.4g}{lam.imag:+.4g}j rad/s (each step multiplies its mode by {growth:.6g}); "
+                "use simulator.use_error_control: true, a smaller simulator.max_step_size, or slower or better damped poles"
+            )
+
+
+def check_work(s: Scenario, allow_long: bool = False) -> WorkEstimate:
+    """Estimate the work of ``s`` and refuse it above the bounds unless ``allow_long``.
+
+    Raises
+    ------
+    WorkLimitError
+        One line naming the estimate, what sets it, and the bound.
+    ScenarioError
+        A fixed-step explicit integrator that is unstable (:func:`check_stability`).
+    """
+    check_stability(s)
+    w = estimate_work(s)
+    if allow_long:
+        return w
+    if w.integrator_steps > MAX_STEPS:
+        raise WorkLimitError(
+            f"this run needs at least {w.integrator_steps:.3g} integrator steps over {w.sim_time_s:g} s "
+            f"(set by {w.binding}), above the bound of {MAX_STEPS:.3g}; change that, or pass --allow-long"
+        )
+    if w.log_samples > MAX_LOG_SAMPLES:
+        raise WorkLimitError(
+            f"this run would log {w.log_samples:.3g} samples (sim_time_s / {w.sim_time_s / max(w.log_samples - 2, 1):g} s), "
+            f"above the bound of {MAX_LOG_SAMPLES:.3g}; raise log_period_s, or pass --allow-long"
+        )
+    return w
