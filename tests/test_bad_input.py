@@ -1,0 +1,312 @@
+"""Bad input over every subcommand and the YAML loader: one line, exit 2, nothing written.
+
+Each case is run through ``diagrams.cli.main`` in a fresh working folder, and
+asserts the contract of the README's "Exit statuses": status 2, exactly one
+line on stderr, which names the offending value, no traceback, and no file or
+folder created.  A few cases are also run as a real process (the console
+script) to check the same from outside.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from diagrams.cli import main
+
+# --------------------------------------------------------------------------- #
+# The table: (argv, text that the one stderr line must contain)
+# --------------------------------------------------------------------------- #
+SIM = ["simulate", "--quiet", "--no-plots"]
+
+CASES = [
+    # --- argparse, every subcommand ------------------------------------------
+    (["frobnicate"], "invalid choice: 'frobnicate'"),
+    ([], "the following arguments are required: command"),
+    (["ik", "--tip", "1", "1"], "argument --tip: expected 3 arguments"),
+    (["ik", "--tip", "1", "1", "x"], "tip coordinate must be a number, got 'x'"),
+    (["ik", "--tip", "1", "1", "nan"], "tip coordinate must be finite, got 'nan'"),
+    (["ik", "--tip", "inf", "0", "0"], "tip coordinate must be finite, got 'inf'"),
+    (["ik", "--tip", "-inf", "0", "0"], "tip coordinate must be finite, got '-inf'"),
+    (["ik", "--orbit-angle", "abc"], "orbit angle must be a number, got 'abc'"),
+    (["ik", "--orbit-angle"], "argument --orbit-angle: expected one argument"),
+    (["ik", "--bogus"], "unrecognized arguments: --bogus"),
+    (["ik", "--tip", "3", "0", "0"], "reachable distances are [0, 2] m"),
+    (["ik", "--tip", "0", "0", "2.0000001"], "reachable distances are [0, 2] m"),
+    (["ik", "--tip", "0", "0", "1.2", "--orbit-angle", "0.5"], "orbit angle 0.5 rad is infeasible at tip [0.0, 0.0, 1.2]"),
+    (["ik", "--tip", "0.3", "0.2", "1.0", "--orbit-angle", "-1e-0"], "orbit angle -1 rad is infeasible"),
+    (["poles"], "the following arguments are required: --q"),
+    (["poles", "--q", "0", "1", "0"], "argument --q: expected 4 arguments"),
+    (["poles", "--q", "0", "1", "0", "1", "--omega", "-1e-3"], "--omega must be in [0.001, 1000] rad/s, got -0.001"),
+    (["poles", "--q", "0", "1", "0", "1", "--omega", "1e300"], "--omega must be in [0.001, 1000] rad/s, got 1e+300"),
+    (["poles", "--q", "0", "1", "0", "1", "--zeta", "0"], "--zeta must be in [0.001, 100], got 0"),
+    (["poles", "--q", "0", "1", "0", "1", "--zeta", "1e5"], "--zeta must be in [0.001, 100], got 100000"),
+    (["poles", "--q", "0", "1", "0", "nan"], "joint angle must be finite, got 'nan'"),
+    (["poles", "--q", "0", "1", "0", "1", "--modal-poles", "1", "1"], "--modal-poles needs 8 numbers"),
+    (["poles", "--q", "0", "1", "0", "1", "--modal-poles", "1", "1", "2", "1", "3", "1", "4", "-2e-1"], "--modal-poles ζ4 must be in"),
+    (["poles", "--q", "0", "1", "0", "1", "--modal-poles", "1", "1", "2", "1", "3e3", "1", "4", "1"], "--modal-poles ω3 must be in"),
+    (["poles", "--q", "0", "1", "0", "1", "--omega", "2", "--modal-poles", "1", "1", "2", "1", "3", "1", "4", "1"], "not both"),
+    (["stiffness"], "the following arguments are required: --tip"),
+    (["stiffness", "--tip", "3", "0", "0"], "reachable distances are"),
+    (["stiffness", "--tip", "0.5", "0.5", "0.5", "--omega", "0"], "--omega must be in [0.001, 1000] rad/s, got 0"),
+    (["stiffness", "--tip", "0.5", "0.5", "0.5", "--elbow", "2"], "must be +1 or -1, got '2'"),
+    (["stiffness", "--tip", "0.5", "0.5", "0.5", "--shoulder", "0"], "must be +1 or -1, got '0'"),
+    (["stiffness", "--tip", "0", "0", "1.2", "--orbit-angle", "1"], "orbit angle 1 rad is infeasible"),
+    (["payload-scaling"], "the following arguments are required: --payload"),
+    (["payload-scaling", "--payload", "0"], "payload mass must be in (0, 100] kg, got 0.0"),
+    (["payload-scaling", "--payload", "-5e1"], "payload mass must be in (0, 100] kg, got -50.0"),
+    (["payload-scaling", "--payload", "150"], "payload mass must be in (0, 100] kg, got 150.0"),
+    (["payload-scaling", "--payload", "nan"], "payload must be finite, got 'nan'"),
+    (["payload-scaling", "--payload", "10", "--scenario", "nope"], "unknown scenario 'nope'"),
+    (["payload-scaling", "--payload", "10", "--scenario", "{inputs}/same_point.yaml"], "nothing to scale against"),
+    # --- simulate: options ---------------------------------------------------
+    (SIM + ["--scenario", "nope"], "unknown scenario 'nope'; shipped scenarios are fig4"),
+    (SIM + ["--scenario", "fig4.yaml"], "scenario file 'fig4.yaml' does not exist"),
+    (SIM + ["--scenario", "./fig5"], "scenario file './fig5' is a folder; give a .yaml file"),
+    (SIM + ["--scenario", "./fig6"], "scenario file './fig6' does not exist"),
+    (SIM + ["--output", "{inputs}/a_file"], "exists and is not a folder"),
+    (SIM + ["--output", "{inputs}/a_file/sub"], "is a file, not a folder"),
+    (SIM + ["--html", "{inputs}"], "is a folder; give a file path"),
+    (SIM + ["--html", "{inputs}/a_file/replay.html"], "is a file, not a folder"),
+    (SIM + ["--wait", "5"], "--wait needs --meshcat"),
+    (SIM + ["--meshcat", "--wait", "-1"], "--wait must be in [0, 86400] s, got '-1'"),
+    (SIM + ["--plots", "some"], "argument --plots: invalid choice: 'some'"),
+    (SIM + ["--set"], "argument --set: expected one argument"),
+    (SIM + ["--set", "omega_rad_s"], "override 'omega_rad_s' must have the form key=value"),
+    (SIM + ["--set", "=3"], "override '=3' has an empty field name"),
+    (SIM + ["--set", "gain_update..mode=periodic"], "has an empty field name"),
+    (SIM + ["--set", "start=[1, 2"], "cannot parse value"),
+    # --- simulate: scenario fields ------------------------------------------
+    (SIM + ["--set", "bogus=1"], "unknown scenario field 'bogus'"),
+    (SIM + ["--set", "gain_update.mod=1"], "unknown scenario field 'gain_update.mod'"),
+    (SIM + ["--set", "simulator.acuracy=1"], "unknown scenario field 'simulator.acuracy'"),
+    (SIM + ["--set", "omega_rad_s=-1"], "'omega_rad_s' must be in [0.001, 1000] rad/s, got -1.0"),
+    (SIM + ["--set", "omega_rad_s=1e6"], "'omega_rad_s' must be in [0.001, 1000] rad/s, got 1000000.0"),
+    (SIM + ["--set", "omega_rad_s=.nan"], "'omega_rad_s' must be in [0.001, 1000] rad/s, got nan"),
+    (SIM + ["--set", "omega_rad_s=abc"], "'omega_rad_s' must be a number, got 'abc'"),
+    (SIM + ["--set", "zeta=0"], "'zeta' must be in [0.001, 100], got 0.0"),
+    (SIM + ["--set", "zeta=1e9"], "'zeta' must be in [0.001, 100], got 1000000000.0"),
+    (SIM + ["--set", "duration_s=0"], "'duration_s' must be in [0.001, 100000] s, got 0.0"),
+    (SIM + ["--set", "duration_s=-10"], "'duration_s' must be in [0.001, 100000] s, got -10.0"),
+    (SIM + ["--set", "duration_s=.inf"], "'duration_s' must be in [0.001, 100000] s, got inf"),
+    (SIM + ["--set", "sim_time_s=-2"], "'sim_time_s' must be finite and > 0 s"),
+    (SIM + ["--set", "sim_time_s=5"], "'sim_time_s' = 5 s is shorter than duration_s = 10 s"),
+    (SIM + ["--set", "duration_s=30", "--set", "sim_time_s=20"], "'sim_time_s' = 20 s is shorter than duration_s = 30 s"),
+    (SIM + ["--set", "start=[1,2]"], "'start' must be 3 finite coordinates (m), got [1.0, 2.0]"),
+    (SIM + ["--set", "start=hello"], "'start' must be a list, got 'hello'"),
+    (SIM + ["--set", "start=[3,0,0]"], "'start': tip position [3.0, 0.0, 0.0] is at distance 3 m"),
+    (SIM + ["--set", "goal=[0,0,0.0]"], "the path passes a kinematic singularity at 100.0% of the way"),
+    (SIM + ["--set", "goal=[0.0,0.0,2.0]"], "kinematic singularity"),
+    (SIM + ["--set", "payload_mass_kg=120"], "'payload_mass_kg' must be in [0, 100] kg, got 120.0"),
+    (SIM + ["--set", "payload_mass_kg=-1"], "'payload_mass_kg' must be in [0, 100] kg, got -1.0"),
+    (SIM + ["--set", "model_payload=3"], "'model_payload' must be true or false, got 3"),
+    (SIM + ["--set", "gain_update=3"], "'gain_update' must be a mapping of fields, got 3"),
+    (SIM + ["--set", "gain_update.mode=sometimes"], "'gain_update.mode' must be one of periodic, pitch_angle, continuous"),
+    (SIM + ["--set", "gain_update.period_s=0"], "'gain_update.period_s' must be finite and > 0 s"),
+    (SIM + ["--set", "gain_update.period_s=1e-6"], "above the bound of 5e+05; change that, or pass --allow-long"),
+    (SIM + ["--set", "gain_update.threshold_deg=-5"], "'gain_update.threshold_deg' must be in [1e-06, 180] deg"),
+    (SIM + ["--set", "gain_update.threshold_deg=400"], "'gain_update.threshold_deg' must be in [1e-06, 180] deg, got 400.0"),
+    (SIM + ["--set", "gain_update.check_period_s=0"], "'gain_update.check_period_s' must be finite and > 0 s"),
+    (SIM + ["--set", "redundancy.scheme=magic"], "'redundancy.scheme' must be one of orbit_angle, pseudo_inverse"),
+    (SIM + ["--set", "redundancy.elbow=0"], "'redundancy.elbow' must be +1 or -1, got 0"),
+    (SIM + ["--set", "redundancy.shoulder=2"], "'redundancy.shoulder' must be +1 or -1, got 2"),
+    (SIM + ["--set", "redundancy.orbit_angle_rad=.inf"], "'redundancy.orbit_angle_rad' must be finite"),
+    (SIM + ["--set", "start=[0.3,0.2,1.0]", "--set", "redundancy.orbit_angle_rad=1.5"], "the path leaves the region where θ3 = 1.5 rad is feasible at 0.0% of the way"),
+    (SIM + ["--set", "modal_poles=[{omega_rad_s: 1}]"], "'modal_poles' must list 4 poles"),
+    (SIM + ["--set", "modal_poles=[{omega_rad_s: 1},{omega_rad_s: 1},{omega_rad_s: 1},{omega_rad_s: -1}]"], "'modal_poles[3].omega_rad_s' must be in"),
+    (SIM + ["--set", "modal_poles=[{omega_rad_s: 1},{omega_rad_s: 1},{omega_rad_s: 1},{zeta: 0}]"], "'modal_poles[3].zeta' must be in"),
+    (SIM + ["--set", "log_period_s=0"], "'log_period_s' must be finite and > 0 s"),
+    (SIM + ["--set", "log_period_s=1e-6"], "(set by the log clock of 1e-06 s), above the bound"),
+    (SIM + ["--set", "simulator.integration_scheme=rk9"], "'simulator.integration_scheme' must be one of"),
+    (SIM + ["--set", "simulator.max_step_size=0"], "'simulator.max_step_size' must be finite and > 0 s"),
+    (SIM + ["--set", "simulator.max_step_size=1e-6"], "(set by simulator.max_step_size = 1e-06 s), above the bound"),
+    (SIM + ["--set", "simulator.accuracy=-1"], "'simulator.accuracy' must be finite and > 0"),
+    (SIM + ["--set", "simulator.start_time=1"], "'simulator.start_time' must be 0 s, got 1.0"),
+    (
+        SIM + ["--set", "simulator.integration_scheme=explicit_euler", "--set", "simulator.use_error_control=false", "--set", "omega_rad_s=1000"],
+        "explicit_euler with fixed steps of 0.01 s is unstable at the closed-loop pole -1000",
+    ),
+    (
+        SIM + ["--set", "simulator.integration_scheme=explicit_euler", "--set", "simulator.use_error_control=false", "--set", "zeta=0.001"],
+        "explicit_euler with fixed steps of 0.01 s is unstable at the closed-loop pole -0.0024+2.4j",
+    ),
+    (SIM + ["--set", "description=[1]"], "'description' must be a string, got [1]"),
+    (SIM + ["--set", "allow_truncated_run=maybe"], "'allow_truncated_run' must be true or false, got 'maybe'"),
+    # --- the YAML loader ------------------------------------------------------
+    (SIM + ["--scenario", "{inputs}/list.yaml"], "must hold a mapping of scenario fields (key: value), got a list"),
+    (SIM + ["--scenario", "{inputs}/scalar.yaml"], "must hold a mapping of scenario fields (key: value), got the value '42'"),
+    (SIM + ["--scenario", "{inputs}/duplicate.yaml"], "duplicate key 'omega_rad_s' at line 2 (first at line 1)"),
+    (SIM + ["--scenario", "{inputs}/nested_duplicate.yaml"], "duplicate key 'gain_update.period_s' at line 3"),
+    (SIM + ["--scenario", "{inputs}/binary.yaml"], "binary.yaml' is not a text file"),
+    (SIM + ["--scenario", "{inputs}/latin1.yaml"], "latin1.yaml' is not UTF-8 text (byte 0xe9 at offset 16)"),
+    (SIM + ["--scenario", "{inputs}/broken.yaml"], "broken.yaml': cannot parse YAML at line 2"),
+    (SIM + ["--scenario", "{inputs}/tabs.yaml"], "tabs.yaml': cannot parse YAML"),
+    (SIM + ["--scenario", "{inputs}/unknown_field.yaml"], "unknown scenario field 'omega'"),
+    (SIM + ["--scenario", "{inputs}/wrong_type.yaml"], "'duration_s' must be a number, got [10]"),
+    (SIM + ["--scenario", "{inputs}/folder.yaml"], "folder.yaml' is a folder; give a .yaml file"),
+    (SIM + ["--scenario", "{inputs}/missing.yaml"], "missing.yaml' does not exist"),
+    (SIM + ["--scenario", "{inputs}/gain_update_list.yaml"], "'gain_update' must be a mapping of fields"),
+]
+
+INPUT_FILES = {
+    "list.yaml": b"- 1\n- 2\n",
+    "scalar.yaml": b"42\n",
+    "duplicate.yaml": b"omega_rad_s: 2\nomega_rad_s: 3\n",
+    "nested_duplicate.yaml": b"gain_update:\n  period_s: 0.25\n  period_s: 0.5\n",
+    "binary.yaml": bytes(range(256)),
+    "latin1.yaml": "description: caf\u00e9\n".encode("latin-1"),
+    "broken.yaml": b"start: [1, 2\ngoal: [0, 0, 1]\n",
+    "tabs.yaml": b"gain_update:\n\tmode: periodic\n",
+    "unknown_field.yaml": b"omega: 2.4\n",
+    "wrong_type.yaml": b"duration_s: [10]\n",
+    "gain_update_list.yaml": b"gain_update: [1, 2]\n",
+    "same_point.yaml": b"start: [0.6, 1.2, -0.8]\ngoal: [0.6, 1.2, -0.8]\n",
+    "a_file": b"not a folder\n",
+}
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("inputs")
+    for name, data in INPUT_FILES.items():
+        (d / name).write_bytes(data)
+    (d / "folder.yaml").mkdir()
+    return d
+
+
+def _tree(root: Path) -> set:
+    return {str(p.relative_to(root)) for p in root.rglob("*")}
+
+
+def test_the_table_is_large_and_covers_every_subcommand():
+    assert len(CASES) >= 80
+    commands = {argv[0] for argv, _ in CASES if argv}
+    assert {"ik", "poles", "stiffness", "payload-scaling", "simulate"} <= commands
+
+
+@pytest.mark.parametrize("argv, expected", CASES, ids=[" ".join(a)[:60] for a, _ in CASES])
+def test_bad_input(argv, expected, inputs, tmp_path, monkeypatch, capsys):
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    (work / "fig5").mkdir()  # a folder named like a shipped scenario must not shadow it
+    before_inputs = _tree(inputs)
+    argv = [a.replace("{inputs}", str(inputs)) for a in argv]
+    if argv and argv[0] == "simulate" and "--output" not in argv:
+        argv += ["--output", str(work / "out")]
+    rc = main(argv)
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert rc == 2, f"exit status {rc}; stderr: {captured.err!r}"
+    assert len(lines) == 1, f"expected one line on stderr, got {lines!r}"
+    assert expected in lines[0], f"{expected!r} not in {lines[0]!r}"
+    assert "Traceback" not in captured.err
+    assert _tree(work) == {"fig5"}, f"files written: {_tree(work)}"
+    assert _tree(inputs) == before_inputs
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["ik", "--orbit-angle", "-1e-3"],
+        ["ik", "--tip", "-8e-1", "1", "0.6"],
+        ["ik", "--tip", "-.8", "1E0", "6e-1", "--orbit-angle", "-0.0"],
+        ["stiffness", "--tip", "-8e-1", "1", "0.6", "--orbit-angle", "-1E-2"],
+        ["poles", "--q", "-1e-1", "1", "-2e-1", "-1", "--omega", "2.4e0"],
+    ],
+)
+def test_every_float_spelling_is_a_value(argv, capsys):
+    """argparse alone refuses '-1e-3' as 'expected one argument'."""
+    assert main(argv) == 0, capsys.readouterr().err
+
+
+def test_a_folder_named_like_a_shipped_scenario_does_not_shadow_it(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "fig5").mkdir()
+    (tmp_path / "fig4").write_text("omega_rad_s: -1\n")
+    from diagrams.scenario import load_scenario
+
+    name, s = load_scenario("fig5")
+    assert name == "fig5" and s.redundancy.scheme == "pseudo_inverse"
+    name, s = load_scenario("fig4")
+    assert s.omega_rad_s == 2.4
+    with pytest.raises(ValueError, match=r"'omega_rad_s' must be in \[0.001, 1000\] rad/s, got -1.0"):
+        load_scenario("./fig4")
+
+
+def test_orbit_angles_are_wrapped_in_every_output(capsys):
+    import json
+    import math
+
+    assert main(["ik", "--tip", "0.3", "0.2", "1.0", "--orbit-angle", str(0.2 + 4 * math.pi), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["orbit_angle_rad"] == pytest.approx(0.2, abs=1e-12)
+    for sol in out["solutions"]:
+        assert all(-math.pi < a <= math.pi for a in sol["q_rad"])
+        assert sol["fk_error_m"] < 1e-12
+    for lo, hi in out["feasible_orbit_intervals_rad"]:
+        assert -math.pi <= lo <= hi <= math.pi
+
+
+def test_the_boundary_is_inclusive_on_the_z_axis(capsys):
+    """Only θ3 = 0 and π are feasible on the z axis; both are accepted, π as the float nearest it."""
+    import json
+    import math
+
+    for angle in ("0", repr(math.pi), repr(-math.pi)):
+        assert main(["ik", "--tip", "0", "0", "1.2", "--orbit-angle", angle, "--json"]) == 0
+        out = json.loads(capsys.readouterr().out)
+        assert abs(out["orbit_angle_rad"]) in (0.0, math.pi)
+        assert all(s["fk_error_m"] < 1e-12 for s in out["solutions"])
+
+
+def test_the_console_script_reports_in_one_line(tmp_path, inputs):
+    """The same contract seen from outside: a real process, its stderr and status."""
+    exe = [sys.executable, "-m", "diagrams.cli"]
+    for argv, expected in [
+        (["simulate", "--set", "zeta=0", "--output", str(tmp_path / "o")], "'zeta' must be in"),
+        (["simulate", "--scenario", str(inputs / "list.yaml"), "--output", str(tmp_path / "o")], "got a list"),
+        (["ik", "--tip", "1", "1"], "expected 3 arguments"),
+    ]:
+        proc = subprocess.run(exe + argv, capture_output=True, text=True, cwd=tmp_path, timeout=120)
+        assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and expected in proc.stderr, proc.stderr
+        assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_closed_pipe_exits_quietly(tmp_path):
+    """``simulate | head -2``: no BrokenPipeError, status 0, and the files are complete."""
+    cmd = f"{sys.executable} -m diagrams.cli simulate --set duration_s=1 --no-plots --output {tmp_path / 'o'} | head -1"
+    proc = subprocess.run(["bash", "-o", "pipefail", "-c", cmd], capture_output=True, text=True, timeout=120)
+    assert "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr, proc.stderr
+    assert proc.returncode == 0
+    assert proc.stdout.count("\n") == 1
+    assert (tmp_path / "o" / "summary.json").is_file() and (tmp_path / "o" / "log.npz").is_file()
+
+
+def test_divergence_is_one_line_with_its_own_status_and_writes_nothing(tmp_path, monkeypatch, capsys):
+    """A fault injected into the gains (NaN from the 3rd update on) must be reported as a
+    divergence at that update's time, t = 0.5 s, with status 3 and no files."""
+    import numpy as np
+
+    import diagrams.systems.gain_updater as gu
+
+    real = gu.joint_gains
+    calls = []
+
+    def faulty(M, poles):
+        calls.append(1)
+        Kp, Kr = real(M, poles)
+        return (Kp * np.nan, Kr) if len(calls) >= 3 else (Kp, Kr)
+
+    monkeypatch.setattr(gu, "joint_gains", faulty)
+    out = tmp_path / "out"
+    rc = main(["simulate", "--quiet", "--no-plots", "--output", str(out)])
+    err = capsys.readouterr().err.splitlines()
+    assert rc == 3
+    assert len(err) == 1 and "simulation diverged at t = 0.5 s" in err[0] and "Hint:" in err[0], err
+    assert not out.exists() and not any(p.name.startswith(".out.tmp") for p in tmp_path.iterdir())
