@@ -230,7 +230,11 @@ def cmd_simulate(args) -> int:
     if html is not None:
         print(f"wrote {html} (self-contained Meshcat replay)")
     if args.meshcat:
-        _hold_meshcat(meshcat, args.wait)
+        try:
+            _hold_meshcat(meshcat, args.wait)
+        except KeyboardInterrupt:
+            print(f"redundant-arm simulate: interrupted; Meshcat stopped, the results in {target} are complete", file=sys.stderr)
+            return EXIT_INTERRUPTED
     return 0
 
 

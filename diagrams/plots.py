@@ -16,6 +16,20 @@ from diagrams.arm import JOINT_NAMES
 _JOINT_LABELS = [f"θ{i + 1} {n.replace('_', ' ')}" for i, n in enumerate(JOINT_NAMES)] + [f"θ{i + 1}" for i in range(len(JOINT_NAMES), 16)]
 
 
+def _peak(result) -> float:
+    """Peak |τ| at full resolution where the result has it (Nm)."""
+    peak = getattr(result, "peak_torque_Nm", None)
+    return float(np.max(peak if peak is not None else np.abs(result.tau)))
+
+
+def _max_error(result) -> float:
+    """Largest tip error at full resolution where the result has it (m)."""
+    stats = getattr(result, "stats", None)
+    if stats is not None:
+        return float(stats.max_tip_error_m)
+    return float(np.linalg.norm(result.tip - result.tip_desired, axis=1).max())
+
+
 def _mark_updates(ax, times, t_max):
     times = np.asarray(times)
     if 0 < len(times) <= 400:
@@ -33,8 +47,7 @@ def plot_tip(result, title: str = ""):
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time (s)")
-    err = np.linalg.norm(result.tip - result.tip_desired, axis=1)
-    fig.suptitle(f"{title}\ntip tracking: max |error| {err.max() * 1e3:.1f} mm".strip())
+    fig.suptitle(f"{title}\ntip tracking: max |error| {_max_error(result) * 1e3:.1f} mm".strip())
     fig.tight_layout()
     return fig
 
@@ -49,7 +62,7 @@ def plot_torques(result, title: str = ""):
     ax.set_ylabel("commanded torque (Nm)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, ncol=2, loc="upper right")
-    peak = np.abs(result.tau).max()
+    peak = _peak(result)
     n = len(result.gain_update_times)
     extra = f", {n} gain updates (grey lines)" if n else ""
     ax.set_title(f"{title}\npeak |τ| {peak:.2f} Nm{extra}".strip(), fontsize=10)
@@ -80,15 +93,14 @@ def plot_overview(result, title: str = ""):
         ax.plot(result.t, result.tip_desired[:, i], "k--", lw=1.0)
         ax.plot(result.t, result.tip[:, i], f"C{i}", lw=1.6, label=f"tip {c}")
     ax.plot([], [], "k--", lw=1.0, label="commanded")
-    err = np.linalg.norm(result.tip - result.tip_desired, axis=1)
-    ax.set_title(f"tip position: actual and commanded\nmax |error| {err.max() * 1e3:.1f} mm", fontsize=10)
+    ax.set_title(f"tip position: actual and commanded\nmax |error| {_max_error(result) * 1e3:.1f} mm", fontsize=10)
     ax.set_ylabel("m")
     ax = axes[1]
     _mark_updates(ax, result.gain_update_times, result.t[-1])
     for i in range(result.q.shape[1]):
         ax.plot(result.t, result.tau[:, i], lw=1.3, label=_JOINT_LABELS[i])
     ax.set_title(
-        f"commanded joint torques\npeak |τ| {np.abs(result.tau).max():.2f} Nm, "
+        f"commanded joint torques\npeak |τ| {_peak(result):.2f} Nm, "
         f"{len(result.gain_update_times)} gain updates (grey)",
         fontsize=10,
     )
@@ -101,7 +113,8 @@ def plot_overview(result, title: str = ""):
     for ax in axes:
         ax.set_xlabel("time (s)")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper right")
+        # below the axes: a fixed place that never hides a curve (and costs no "best" search)
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, frameon=False)
     if title:
         fig.suptitle(title)
     return fig

@@ -20,6 +20,7 @@ SHORT = """
 start: [-0.8, 1.0, 0.6]
 goal: [0.6, 1.2, -0.8]
 duration_s: 10.0
+allow_truncated_run: true  # these tests look at the first seconds of the path only
 """
 
 
