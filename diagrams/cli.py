@@ -44,6 +44,12 @@ def _sign(text):
 # ik
 # --------------------------------------------------------------------------- #
 def cmd_ik(args) -> int:
+    if args.arm == "full":
+        from diagrams.full_ik_cli import cmd_ik_full
+
+        return cmd_ik_full(args)
+    if args.rpy is not None:
+        raise CliError(f"--rpy {' '.join(f'{a:g}' for a in args.rpy)} needs --arm full; the positioning arm places only the tip")
     p = np.array(args.tip)
     limits = kin.orbit_angle_limits(p)
     sols = kin.all_solutions(p, args.orbit_angle)
@@ -169,6 +175,8 @@ def build_parser() -> argparse.ArgumentParser:
     ik = sub.add_parser("ik", help="the four closed-form IK branches of Fig. 2 at a tip position")
     ik.add_argument("--tip", nargs=3, type=_finite("tip coordinate"), metavar=("X", "Y", "Z"), default=[-0.8, 1.0, 0.6])
     ik.add_argument("--orbit-angle", type=_finite("orbit angle"), default=0.0, help="θ3 (rad), default 0")
+    ik.add_argument("--arm", choices=("positioning", "full"), default="positioning", help="the paper's 4-DOF positioning arm (default) or the full 7-DOF arm, whose --tip is the tool frame")
+    ik.add_argument("--rpy", nargs=3, type=_finite("rpy angle"), metavar=("R", "P", "Y"), help="tool orientation as Drake's RollPitchYaw (rad), --arm full only; default 0 0 0")
     ik.add_argument("--json", action="store_true", help="machine-readable output")
     ik.set_defaults(func=cmd_ik)
 
