@@ -209,17 +209,21 @@ def rpy_to_rotation(rpy) -> np.ndarray:
 
 
 def rotation_error_rad(R_a, R_b) -> np.ndarray:
-    """Angle (rad) of the rotation ``R_aᵀ R_b`` between two orientations, shape (...).
+    """Angle (rad) of the rotation ``M = R_aᵀ R_b`` between two orientations, shape (...).
 
-    Evaluated as ``2 atan2(|R_a − R_b|_F, |R_a + R_b|_F)``, which is exact to
-    rounding for small and large angles alike (|R_a − R_b|_F = 2√2 sin(θ/2) and
-    |R_a + R_b|_F = 2√2 cos(θ/2) for rotations).
+    Evaluated as ``atan2(|vee(M − Mᵀ)| / 2, (tr M − 1) / 2)``, i.e. from
+    sin θ and cos θ together, which keeps full precision for small angles
+    (where ``arccos`` of the trace alone would lose half the digits).
     """
     R_a = np.asarray(R_a, dtype=float)
     R_b = np.asarray(R_b, dtype=float)
-    d = np.sqrt(np.sum((R_a - R_b) ** 2, axis=(-2, -1)))
-    s = np.sqrt(np.sum((R_a + R_b) ** 2, axis=(-2, -1)))
-    return 2.0 * np.arctan2(d, s)
+    M = np.einsum("...ji,...jk->...ik", R_a, R_b)
+    vx = M[..., 2, 1] - M[..., 1, 2]
+    vy = M[..., 0, 2] - M[..., 2, 0]
+    vz = M[..., 1, 0] - M[..., 0, 1]
+    sin = 0.5 * np.sqrt(vx * vx + vy * vy + vz * vz)
+    cos = 0.5 * (M[..., 0, 0] + M[..., 1, 1] + M[..., 2, 2] - 1.0)
+    return np.arctan2(sin, cos)
 
 
 # --------------------------------------------------------------------------- #
@@ -381,8 +385,12 @@ def _reraise_for_tool(exc: ValueError, tool_length_m: float):
 def _solve(p, R, theta3, elbow, shoulder, wrist, tool_length_m, L1, L2):
     """Masked core: (q, status) with the branch arguments broadcast (see solutions_array)."""
     w_c = p - tool_length_m * R[..., :, 2]
-    res = kin.inverse_kinematics(w_c, theta3, elbow, shoulder, L1=L1, L2=L2, errors="mask")
-    q4 = res.q
+    batch = np.broadcast_shapes(w_c.shape[:-1], np.shape(theta3), np.shape(elbow), np.shape(shoulder))
+    # The positioning IK's batch path wants a batch axis; a single point gets one of length 1.
+    w_b = np.broadcast_to(w_c, (batch or (1,)) + (3,))
+    res = kin.inverse_kinematics(w_b, theta3, elbow, shoulder, L1=L1, L2=L2, errors="mask")
+    q4 = res.q.reshape(batch + (_NP,))
+    res = IKResult(q4, res.status.reshape(batch))
     ok = res.status == IKStatus.OK
     q4f = np.where(ok[..., None], q4, 0.0)  # finite placeholder where there is no solution
     R04 = _positioning_rotation(q4f)

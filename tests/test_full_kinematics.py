@@ -1,0 +1,510 @@
+"""The full 7-DOF arm: SDF, pose FK, 6×7 Jacobian and closed-form full-pose IK.
+
+Independent references: Drake's ``RollPitchYaw``, the ``MultibodyPlant`` loaded
+from ``redundant_arm_7dof.sdf`` (``CalcRelativeTransform`` world → tool and
+``CalcJacobianSpatialVelocity``) and Drake's numerical ``InverseKinematics``.
+
+Tolerances: FK against the plant to 1e-12 (both are exact double-precision
+products of seven rotations), the Jacobian to 1e-10 (the issue's bound), IK
+poses to 1e-9 m and 1e-9 rad (the issue's bound; the measured worst case over
+10⁵ poses is about 1e-15).  The 10⁵-pose IK check uses the numpy FK, itself
+held to the plant at 1e-12 by ``test_fk_matches_the_plant``, plus a few
+thousand poses straight through the plant; ``test_ik_1e5_poses_through_drake``
+(slow, about 10 s) sends every solution of all 10⁵ poses through the plant.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from pydrake.math import RollPitchYaw, RotationMatrix
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from diagrams import full_kinematics as fk
+from diagrams.arm import EFFORT_LIMIT_NM, JOINT_NAMES
+from diagrams.cli import main
+from diagrams.full_arm import FULL_ARM_WRIST, FULL_JOINT_NAMES, TOOL_LENGTH_M
+from diagrams.full_model import full_joint_names, full_sdf_path, make_full_plant, tool_frame
+from diagrams.kinematics import BRANCHES, IKStatus, OrbitLimitError, UnreachableError
+from diagrams.kinematics import branch_of as kin_branch_of
+from diagrams.model import make_plant, tip_frame
+
+POS_TOL_M = 1e-9
+ROT_TOL_RAD = 1e-9
+
+
+@pytest.fixture(scope="module")
+def full_plant():
+    return make_full_plant()
+
+
+@pytest.fixture
+def fctx(full_plant):
+    return full_plant.CreateDefaultContext()
+
+
+def drake_poses(plant, ctx, q):
+    """Tool pose of each row of q (..., 7) through the plant: (..., 3) and (..., 3, 3)."""
+    q = np.asarray(q)
+    flat = q.reshape(-1, q.shape[-1])
+    frame = tool_frame(plant)
+    p = np.empty((len(flat), 3))
+    R = np.empty((len(flat), 3, 3))
+    for i, qi in enumerate(flat):
+        plant.SetPositions(ctx, qi)
+        X = plant.CalcRelativeTransform(ctx, plant.world_frame(), frame)
+        p[i] = X.translation()
+        R[i] = X.rotation().matrix()
+    return p.reshape(q.shape[:-1] + (3,)), R.reshape(q.shape[:-1] + (3, 3))
+
+
+def random_poses(rng, n):
+    """Reachable tool poses: FK of random configurations, with their θ3 as orbit angle."""
+    q = rng.uniform(-np.pi, np.pi, (n, 7))
+    pose = fk.forward_kinematics(q)
+    return q, pose.position, pose.rotation
+
+
+# --------------------------------------------------------------------------- #
+# The model
+# --------------------------------------------------------------------------- #
+def test_sdf_is_package_data_beside_the_4dof_one():
+    path = full_sdf_path()
+    assert path.name == "redundant_arm_7dof.sdf" and path.is_file()
+    assert (path.parent / "redundant_arm.sdf").is_file() and (path.parent / "package.xml").is_file()
+
+
+def test_structure(full_plant):
+    plant = full_plant
+    assert plant.num_positions() == plant.num_velocities() == plant.num_actuators() == 7
+    revolute = [plant.get_joint(j) for j in plant.GetJointIndices() if plant.get_joint(j).type_name() == "revolute"]
+    assert len(revolute) == 7
+    assert full_joint_names(plant) == FULL_JOINT_NAMES
+    assert FULL_JOINT_NAMES[:4] == JOINT_NAMES
+    for i, name in enumerate(FULL_JOINT_NAMES):
+        j = plant.GetJointByName(name)
+        assert j.position_start() == i
+        assert math.isinf(j.position_lower_limits()[0]) and math.isinf(j.position_upper_limits()[0])
+    for a in plant.GetJointActuatorIndices():
+        assert plant.get_joint_actuator(a).effort_limit() == EFFORT_LIMIT_NM
+    np.testing.assert_array_equal(plant.gravity_field().gravity_vector(), [0, 0, 0])
+
+
+def test_tool_frame_is_tool_length_along_the_last_axis(full_plant, fctx, rng):
+    tip, tool = tip_frame(full_plant), tool_frame(full_plant)
+    for q in rng.uniform(-np.pi, np.pi, (20, 7)):
+        full_plant.SetPositions(fctx, q)
+        X_tip_tool = full_plant.CalcRelativeTransform(fctx, tip, tool)
+        X_W_tool = full_plant.CalcRelativeTransform(fctx, full_plant.world_frame(), tool)
+        # the tool is tool_length along its own z axis from the wrist centre
+        p_tip = full_plant.CalcRelativeTransform(fctx, full_plant.world_frame(), tip).translation()
+        np.testing.assert_allclose(X_W_tool.translation() - p_tip, TOOL_LENGTH_M * X_W_tool.rotation().matrix()[:, 2], atol=1e-14)
+        assert abs(np.linalg.norm(X_tip_tool.translation()) - TOOL_LENGTH_M) < 1e-14
+    full_plant.SetPositions(fctx, np.zeros(7))
+    np.testing.assert_allclose(tool.CalcPoseInWorld(fctx).translation(), [0, 0, 2 + TOOL_LENGTH_M], atol=1e-15)
+    np.testing.assert_allclose(tool.CalcPoseInWorld(fctx).rotation().matrix(), np.eye(3), atol=1e-15)
+
+
+def test_positioning_part_is_the_4dof_arm(full_plant, fctx, rng):
+    """The wrist centre and the links' inertias are those of the paper's 4-DOF model."""
+    plant4 = make_plant()
+    ctx4 = plant4.CreateDefaultContext()
+    for q in rng.uniform(-np.pi, np.pi, (20, 7)):
+        full_plant.SetPositions(fctx, q)
+        plant4.SetPositions(ctx4, q[:4])
+        np.testing.assert_allclose(
+            tip_frame(full_plant).CalcPoseInWorld(fctx).GetAsMatrix4(),
+            tip_frame(plant4).CalcPoseInWorld(ctx4).GetAsMatrix4(),
+            atol=1e-15,
+        )
+    for name in ("link1", "link2", "shoulder_roll_body", "elbow_roll_body"):
+        M7 = full_plant.GetBodyByName(name).CalcSpatialInertiaInBodyFrame(fctx)
+        M4 = plant4.GetBodyByName(name).CalcSpatialInertiaInBodyFrame(ctx4)
+        np.testing.assert_array_equal(M7.CopyToFullMatrix6(), M4.CopyToFullMatrix6())
+
+
+def test_wrist_inertias_match_the_documented_model(full_plant, fctx):
+    w = FULL_ARM_WRIST
+    for name, m in (("wrist_roll_link", w.roll_mass_kg), ("wrist_pitch_link", w.pitch_mass_kg)):
+        M = full_plant.GetBodyByName(name).CalcSpatialInertiaInBodyFrame(fctx)
+        assert M.get_mass() == m
+        np.testing.assert_array_equal(M.get_com(), [0, 0, 0])
+        np.testing.assert_allclose(M.CalcRotationalInertia().CopyToFullMatrix3(), w.housing_inertia(m) * np.eye(3), rtol=1e-15)
+    M = full_plant.GetBodyByName("hand").CalcSpatialInertiaInBodyFrame(fctx)
+    assert M.get_mass() == w.hand_mass_kg
+    np.testing.assert_allclose(M.get_com(), [0, 0, w.tool_length_m / 2], rtol=1e-15)
+    I = M.CalcRotationalInertia().ShiftToCenterOfMass(M.get_mass(), M.get_com()).CopyToFullMatrix3()
+    np.testing.assert_allclose(I, np.diag(w.hand_inertia_about_com()), rtol=1e-12, atol=1e-15)
+    # hand-worked numbers: 3 kg cylinder r = 0.04 m, L = 0.2 m; 2 kg sphere r = 0.06 m
+    np.testing.assert_allclose(w.hand_inertia_about_com(), (0.0112, 0.0112, 0.0024), rtol=1e-12)
+    assert math.isclose(w.housing_inertia(2.0), 0.00288, rel_tol=1e-12)
+    # the payload body is welded at the tool frame and massless by default
+    payload = full_plant.GetBodyByName("payload")
+    assert payload.default_mass() == 0.0
+    full_plant.SetPositions(fctx, np.array([0.3, -1, 0.4, 1.2, 0.5, -0.7, 2.0]))
+    X = full_plant.CalcRelativeTransform(fctx, tool_frame(full_plant), payload.body_frame())
+    np.testing.assert_allclose(X.GetAsMatrix4(), np.eye(4), atol=1e-15)
+
+
+def test_mass_matrix_is_positive_definite(full_plant, fctx, rng):
+    for q in rng.uniform(-np.pi, np.pi, (20, 7)):
+        full_plant.SetPositions(fctx, q)
+        assert np.linalg.eigvalsh(full_plant.CalcMassMatrix(fctx)).min() > 1e-4
+
+
+def test_default_configuration_has_no_contact():
+    """Collision geometry must not touch at q = 0 or at a bent pose (no spurious contact forces)."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from diagrams.full_model import add_full_arm_with_scene_graph
+
+    builder = DiagramBuilder()
+    plant, sg = add_full_arm_with_scene_graph(builder)
+    diagram = builder.Build()
+    ctx = diagram.CreateDefaultContext()
+    pctx = plant.GetMyMutableContextFromRoot(ctx)
+    sgctx = sg.GetMyContextFromRoot(ctx)
+    assert sg.model_inspector().num_geometries() > 0
+    for q in (np.zeros(7), np.array([0.3, 1.2, -0.4, 1.9, 0.7, 1.5, -0.3])):
+        plant.SetPositions(pctx, q)
+        query = sg.get_query_output_port().Eval(sgctx)
+        assert query.ComputePointPairPenetration() == []
+
+
+# --------------------------------------------------------------------------- #
+# Rotation conventions, FK and Jacobian against Drake
+# --------------------------------------------------------------------------- #
+def test_rpy_matches_drake(rng):
+    rpys = np.concatenate(
+        [rng.uniform(-np.pi, np.pi, (500, 3)), [[0.3, np.pi / 2, -1.0], [1.0, -np.pi / 2, 2.0], [0, 0, 0]]]
+    )
+    R = fk.rpy_to_rotation(rpys)
+    for rpy, Ri in zip(rpys, R):
+        np.testing.assert_allclose(Ri, RollPitchYaw(*rpy).ToRotationMatrix().matrix(), atol=1e-15)
+
+
+def test_rotation_error_matches_drake_angle_axis(rng):
+    for _ in range(100):
+        Ra = RotationMatrix(RollPitchYaw(*rng.uniform(-3, 3, 3)))
+        Rb = RotationMatrix(RollPitchYaw(*rng.uniform(-3, 3, 3)))
+        expected = (Ra.inverse() @ Rb).ToAngleAxis().angle()
+        assert abs(fk.rotation_error_rad(Ra.matrix(), Rb.matrix()) - expected) < 1e-12
+    small = RotationMatrix(RollPitchYaw(1e-11, 0, 0)).matrix()
+    assert abs(fk.rotation_error_rad(np.eye(3), small) - 1e-11) < 1e-20
+
+
+def test_fk_matches_the_plant(full_plant, fctx, rng):
+    q = np.concatenate([rng.uniform(-np.pi, np.pi, (300, 7)), rng.uniform(-20, 20, (20, 7))])
+    pose = fk.forward_kinematics(q)
+    p, R = drake_poses(full_plant, fctx, q)
+    np.testing.assert_allclose(pose.position, p, atol=1e-12)
+    np.testing.assert_allclose(pose.rotation, R, atol=1e-12)
+
+
+def test_jacobian_matches_the_plant(full_plant, fctx, rng):
+    frame, world = tool_frame(full_plant), full_plant.world_frame()
+    q = rng.uniform(-np.pi, np.pi, (300, 7))
+    J = fk.tool_jacobian(q)
+    assert J.shape == (300, 6, 7)
+    for qi, Ji in zip(q, J):
+        full_plant.SetPositions(fctx, qi)
+        Jd = full_plant.CalcJacobianSpatialVelocity(fctx, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)
+        np.testing.assert_allclose(Ji, Jd, atol=1e-10)
+
+
+def test_scalar_and_batch_forms_agree(rng):
+    q = rng.uniform(-np.pi, np.pi, (5, 7))
+    pose = fk.forward_kinematics(q)
+    J = fk.tool_jacobian(q)
+    for i in range(5):
+        np.testing.assert_array_equal(fk.forward_kinematics(q[i]).position, pose.position[i])
+        np.testing.assert_array_equal(fk.tool_jacobian(list(q[i])), J[i])
+        qi = fk.inverse_kinematics(pose.position[i], pose.rotation[i], q[i, 2], -1, 1, -1)
+        qb = fk.inverse_kinematics(pose.position, pose.rotation, q[:, 2], -1, 1, -1)[i]
+        np.testing.assert_allclose(qi, qb, atol=1e-15)
+
+
+# --------------------------------------------------------------------------- #
+# Inverse kinematics
+# --------------------------------------------------------------------------- #
+def test_ik_1e5_poses_every_solution_matches(full_plant, fctx):
+    """10⁵ random reachable poses × 8 solutions, by the numpy FK (held to the plant at 1e-12),
+    and 2000 poses × 8 solutions straight through Drake's plant."""
+    rng = np.random.default_rng(11)
+    q, p, R = random_poses(rng, 100_000)
+    sols = fk.solutions_array(p, R, q[:, 2])
+    assert sols.shape == (100_000, 8, 7) and np.all(np.isfinite(sols))
+    assert np.all(sols <= np.pi) and np.all(sols > -np.pi)
+    pose = fk.forward_kinematics(sols)
+    assert np.abs(pose.position - p[:, None]).max() <= POS_TOL_M
+    assert fk.rotation_error_rad(pose.rotation, R[:, None]).max() <= ROT_TOL_RAD
+    # the generating configuration is one of the eight
+    diff = np.abs(fk.wrap_angle(sols - q[:, None, :]))
+    diff = np.minimum(diff, 2 * np.pi - diff).max(axis=-1).min(axis=-1)
+    assert np.median(diff) < 1e-12 and diff.max() < 1e-6
+    pd, Rd = drake_poses(full_plant, fctx, sols[:2000])
+    assert np.abs(pd - p[:2000, None]).max() <= POS_TOL_M
+    assert fk.rotation_error_rad(Rd, R[:2000, None]).max() <= ROT_TOL_RAD
+
+
+@pytest.mark.slow
+def test_ik_1e5_poses_through_drake(full_plant, fctx):
+    """Every solution of 10⁵ random reachable poses, its pose computed by Drake's plant (about 10 s)."""
+    rng = np.random.default_rng(12)
+    q, p, R = random_poses(rng, 100_000)
+    sols = fk.solutions_array(p, R, q[:, 2])
+    pd, Rd = drake_poses(full_plant, fctx, sols)
+    assert np.abs(pd - p[:, None]).max() <= POS_TOL_M
+    assert fk.rotation_error_rad(Rd, R[:, None]).max() <= ROT_TOL_RAD
+
+
+def test_eight_distinct_solutions_with_their_labels(rng):
+    q, p, R = random_poses(rng, 500)
+    sols = fk.solutions_array(p, R, q[:, 2])
+    for i in range(8):
+        for j in range(i + 1, 8):
+            d = np.abs(fk.wrap_angle(sols[:, i] - sols[:, j])).max(axis=-1)
+            assert d.min() > 1e-6
+    # θ3 is the orbit angle on every branch, and each solution carries its branch's labels
+    np.testing.assert_array_equal(sols[..., 2], np.broadcast_to(q[:, 2:3], (500, 8)))
+    for i, b in enumerate(fk.FULL_BRANCHES):
+        lab = fk.branch_of(sols[:, i])
+        assert np.all(lab.elbow == b.elbow) and np.all(lab.shoulder == b.shoulder) and np.all(lab.wrist == b.wrist)
+    assert len(set(fk.FULL_BRANCHES)) == 8
+    # dict form matches the stacked form
+    d = fk.all_solutions(p[0], R[0], q[0, 2])
+    assert list(d) == list(fk.FULL_BRANCHES)
+    np.testing.assert_array_equal(np.stack(list(d.values())), sols[0])
+
+
+def test_wrist_branches_are_related_by_the_flip(rng):
+    """(θ5, θ6, θ7) → (θ5 + π, −θ6, θ7 + π) gives the same rotation: a hand derivation."""
+    q, p, R = random_poses(rng, 200)
+    sols = fk.solutions_array(p, R, q[:, 2])
+    plus, minus = sols[:, 0::2], sols[:, 1::2]
+    np.testing.assert_array_equal(plus[..., :4], minus[..., :4])
+    flip = plus[..., 4:] + np.array([np.pi, 0, np.pi])
+    flip[..., 1] *= -1
+    np.testing.assert_allclose(np.abs(fk.wrap_angle(flip - minus[..., 4:])), 0, atol=1e-12)
+
+
+@pytest.mark.parametrize("theta6", [0.0, np.pi, 1e-14, -1e-14, np.pi - 1e-14])
+def test_wrist_singularity_has_a_defined_answer(theta6, full_plant, fctx, rng):
+    """θ6 = 0 or π on the generating positioning branch: θ5 = 0, θ6 exactly 0 or π, and θ7
+    takes the whole roll (θ5 + θ7, or θ7 − θ5 at π: Rz(a) Ry(π) Rz(c) = Ry(π) Rz(c − a));
+    the two wrist branches coincide.  Every solution's pose is exact by Drake's plant."""
+    for _ in range(10):
+        q = rng.uniform(-np.pi, np.pi, 7)
+        q[5] = theta6
+        pose = fk.forward_kinematics(q)
+        sols = fk.solutions_array(pose.position, pose.rotation, q[2])
+        assert np.all(np.isfinite(sols))
+        b = kin_branch_of(q[:4])
+        k = 2 * BRANCHES.index(b)
+        singular = sols[k : k + 2]
+        np.testing.assert_allclose(fk.wrap_angle(singular[:, :4] - q[:4]), 0, atol=1e-9)
+        np.testing.assert_array_equal(singular[:, 4], 0.0)
+        np.testing.assert_array_equal(singular[:, 5], 0.0 if abs(theta6) < 1 else np.pi)
+        np.testing.assert_array_equal(singular[0], singular[1])
+        roll = q[4] + q[6] if abs(theta6) < 1 else q[6] - q[4]
+        assert abs(fk.wrap_angle(singular[0, 6] - roll)) < 1e-9
+        pd, Rd = drake_poses(full_plant, fctx, sols)
+        assert np.abs(pd - pose.position).max() <= POS_TOL_M
+        assert fk.rotation_error_rad(Rd, pose.rotation).max() <= ROT_TOL_RAD
+
+
+def test_near_singular_wrist_keeps_the_pose(rng):
+    for eps in (1e-6, 1e-9, 1e-11, 2e-12):
+        q = rng.uniform(-np.pi, np.pi, (200, 7))
+        q[:, 5] = eps
+        pose = fk.forward_kinematics(q)
+        sols = fk.solutions_array(pose.position, pose.rotation, q[:, 2])
+        back = fk.forward_kinematics(sols)
+        assert np.abs(back.position - pose.position[:, None]).max() <= POS_TOL_M
+        assert fk.rotation_error_rad(back.rotation, pose.rotation[:, None]).max() <= ROT_TOL_RAD
+
+
+def test_orbit_angle_is_wrapped():
+    R = fk.rpy_to_rotation([0.2, 0.1, -0.4])
+    p = [0.6, 0.9, 0.5]
+    for a, wrapped in ((7.0, 7.0 - 2 * np.pi), (np.pi, np.pi), (-np.pi, np.pi), (-7.0, -7.0 + 2 * np.pi), (0.3, 0.3)):
+        q = fk.inverse_kinematics(p, R, a)
+        assert abs(q[2] - wrapped) < 1e-15 and -np.pi < q[2] <= np.pi
+        pose = fk.forward_kinematics(q)
+        assert np.abs(pose.position - p).max() < POS_TOL_M
+    assert fk.inverse_kinematics(p, R, 0.3)[2] == 0.3  # exact inside (−π, π]
+
+
+def test_agrees_with_drake_inverse_kinematics(full_plant, rng):
+    """Drake's numerical IK (position + orientation constraints, θ3 fixed, SNOPT with 1e-12
+    tolerances), started 0.05 rad from one of our eight solutions, converges to that solution
+    wherever it converges.
+
+    Tolerance 1e-4 rad: Drake's orientation constraint with θ_bound = 0 is
+    (tr(R_targetᵀ R) − 1)/2 ≥ 1, whose gradient vanishes at the solution, so the
+    solver meets it only to about the square root of its feasibility tolerance
+    (measured: 2e-6 to 2e-5 rad in joint space).  Our solution's pose, by the plant,
+    is never further from the target than Drake's own answer.
+    """
+    from pydrake.multibody.inverse_kinematics import InverseKinematics
+    from pydrake.solvers import SnoptSolver, Solve, SolverOptions
+
+    frame, world = tool_frame(full_plant), full_plant.world_frame()
+    options = SolverOptions()
+    for name in ("Major feasibility tolerance", "Major optimality tolerance"):
+        options.SetOption(SnoptSolver().solver_id(), name, 1e-12)
+    q, p, R = random_poses(rng, 24)
+    converged = 0
+    for i in range(len(q)):
+        sols = fk.solutions_array(p[i], R[i], q[i, 2])
+        k = i % 8
+        ik = InverseKinematics(full_plant)
+        ik.AddPositionConstraint(frame, np.zeros(3), world, p[i], p[i])
+        ik.AddOrientationConstraint(world, RotationMatrix(R[i]), frame, RotationMatrix(), 0.0)
+        prog = ik.get_mutable_prog()
+        prog.AddBoundingBoxConstraint(q[i, 2], q[i, 2], ik.q()[2])
+        prog.SetInitialGuess(ik.q(), sols[k] + rng.uniform(-0.05, 0.05, 7))
+        result = Solve(prog, solver_options=options)
+        if not result.is_success():
+            continue
+        converged += 1
+        qd = result.GetSolution(ik.q())
+        dist = np.abs(fk.wrap_angle(qd - sols)).max(axis=-1)
+        assert int(np.argmin(dist)) == k
+        assert dist[k] < 1e-4
+        (pd, pk), (Rd, Rk) = drake_poses(full_plant, full_plant.CreateDefaultContext(), np.stack([qd, sols[k]]))
+        assert np.linalg.norm(pk - p[i]) <= max(np.linalg.norm(pd - p[i]), POS_TOL_M)
+        assert fk.rotation_error_rad(Rk, R[i]) <= max(fk.rotation_error_rad(Rd, R[i]), ROT_TOL_RAD)
+    assert converged >= 18
+
+
+def test_nearest_solution_follows_a_path():
+    """A smooth joint path's poses, followed pose by pose, give back that path (no branch jumps)."""
+    t = np.linspace(0, 1, 400)[:, None]
+    q0 = np.array([0.3, 0.8, -0.5, 1.2, 0.4, 0.9, -2.5])
+    q1 = np.array([2.9, -0.4, 0.7, -1.6, -2.8, 2.2, 3.5])  # crosses ±π in θ1, θ5, θ7
+    path = q0 + (q1 - q0) * (3 * t**2 - 2 * t**3)
+    pose = fk.forward_kinematics(path)
+    q = path[0].copy()
+    out = []
+    for i in range(len(t)):
+        q = fk.nearest_solution(pose.position[i], pose.rotation[i], path[i, 2], q)
+        out.append(q)
+    out = np.array(out)
+    np.testing.assert_allclose(out, path, atol=1e-9)
+    # batch form: each pose against the previous path point
+    qb = fk.nearest_solution(pose.position[1:], pose.rotation[1:], path[1:, 2], path[:-1])
+    np.testing.assert_allclose(qb, path[1:], atol=1e-9)
+
+
+def test_unreachable_and_infeasible_targets_raise_one_line():
+    R = np.eye(3)
+    with pytest.raises(UnreachableError, match=r"wrist centre \[3.0, 0.0, -0.2\] is at distance 3.0066") as e:
+        fk.inverse_kinematics([3.0, 0.0, 0.0], R)
+    assert "\n" not in str(e.value)
+    # wrist centre (0.1, 0, 1.0) lies inside the spheres: θ3 = π/2 is infeasible there
+    with pytest.raises(OrbitLimitError, match=r"orbit angle 1.57079633 rad is infeasible at wrist centre") as e:
+        fk.inverse_kinematics([0.1, 0.0, 1.2], R, np.pi / 2)
+    assert "feasible orbit angles are" in str(e.value)
+    with pytest.raises(UnreachableError, match=r"point 1 of a batch of shape \(2,\)"):
+        fk.solutions_array([[0.5, 0.5, 0.5], [3.0, 0.0, 0.0]], np.eye(3))
+    with pytest.raises(ValueError, match="must be a rotation matrix"):
+        fk.inverse_kinematics([0.5, 0.5, 0.5], np.diag([1.0, 1.0, 1.1]))
+    with pytest.raises(ValueError, match="must be a rotation matrix"):
+        fk.inverse_kinematics([0.5, 0.5, 0.5], np.diag([1.0, 1.0, -1.0]))
+    with pytest.raises(ValueError, match="must be finite"):
+        fk.inverse_kinematics([0.5, np.nan, 0.5], R)
+    with pytest.raises(ValueError, match="wrist must be"):
+        fk.inverse_kinematics([0.5, 0.5, 0.5], R, wrist=0)
+    with pytest.raises(ValueError, match="shape"):
+        fk.forward_kinematics(np.zeros(4))
+    with pytest.raises(ValueError, match="tool_length_m"):
+        fk.forward_kinematics(np.zeros(7), tool_length_m=-0.1)
+
+
+def test_mask_mode_marks_points_and_never_returns_nan_for_good_ones():
+    p = np.array([[0.5, 0.5, 0.5], [3.0, 0.0, 0.0], [0.1, 0.0, 1.2], [np.inf, 0, 0]])
+    theta3 = np.array([0.0, 0.0, np.pi / 2, 0.0])
+    res = fk.solutions_array(p, np.eye(3), theta3, errors="mask")
+    assert res.status.tolist() == [IKStatus.OK, IKStatus.UNREACHABLE, IKStatus.ORBIT_LIMIT, IKStatus.NON_FINITE]
+    assert np.all(np.isfinite(res.q[0])) and np.all(np.isnan(res.q[1:]))
+    one = fk.inverse_kinematics(p, np.eye(3), theta3, errors="mask")
+    np.testing.assert_array_equal(one.status, res.status)
+    np.testing.assert_array_equal(one.q[0], res.q[0, 0])
+
+
+def test_other_tool_lengths_and_links(rng):
+    q = rng.uniform(-np.pi, np.pi, (1000, 7))
+    for lt, L1, L2 in ((0.0, 1.0, 1.0), (0.35, 0.7, 1.3)):
+        pose = fk.forward_kinematics(q, tool_length_m=lt, L1=L1, L2=L2)
+        sols = fk.solutions_array(pose.position, pose.rotation, q[:, 2], tool_length_m=lt, L1=L1, L2=L2)
+        back = fk.forward_kinematics(sols, tool_length_m=lt, L1=L1, L2=L2)
+        assert np.abs(back.position - pose.position[:, None]).max() <= POS_TOL_M
+        assert fk.rotation_error_rad(back.rotation, pose.rotation[:, None]).max() <= ROT_TOL_RAD
+
+
+# --------------------------------------------------------------------------- #
+# CLI
+# --------------------------------------------------------------------------- #
+def test_cli_full_json(full_plant, fctx, capsys):
+    tip, rpy = [0.5, 1.0, 0.4], [0.3, -0.2, 1.0]
+    rc = main(["ik", "--arm", "full", "--tip", *map(str, tip), "--rpy", *map(str, rpy), "--orbit-angle", "0.2", "--json"])
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    sols = out["solutions"]
+    assert len(sols) == 8
+    assert {(s["elbow"], s["shoulder"], s["wrist"]) for s in sols} == {tuple(b) for b in fk.FULL_BRANCHES}
+    R = RollPitchYaw(*rpy).ToRotationMatrix().matrix()
+    for s in sols:
+        assert set(s) == {"elbow", "shoulder", "wrist", "q_rad", "position_error_m", "rotation_error_rad"}
+        assert len(s["q_rad"]) == 7 and s["q_rad"][2] == 0.2
+        assert 0 <= s["position_error_m"] <= POS_TOL_M and 0 <= s["rotation_error_rad"] <= ROT_TOL_RAD
+        full_plant.SetPositions(fctx, s["q_rad"])
+        X = full_plant.CalcRelativeTransform(fctx, full_plant.world_frame(), tool_frame(full_plant))
+        assert np.linalg.norm(X.translation() - tip) <= POS_TOL_M
+        assert fk.rotation_error_rad(X.rotation().matrix(), R) <= ROT_TOL_RAD
+
+
+def test_cli_full_table(capsys):
+    assert main(["ik", "--arm", "full", "--tip", "0.5", "1.0", "0.4"]) == 0
+    out = capsys.readouterr().out
+    assert "θ7" in out and "|ΔR| (rad)" in out and len(out.strip().splitlines()) == 3 + 8
+
+
+def test_cli_positioning_default_is_unchanged(capsys):
+    assert main(["ik", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["solutions"]) == 4
+    assert set(out["solutions"][0]) == {"elbow", "shoulder", "q_rad", "fk_error_m"}
+    assert main(["ik", "--arm", "positioning", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == out
+
+
+@pytest.mark.parametrize(
+    "args, match",
+    [
+        (["ik", "--rpy", "0", "0", "1"], "--rpy 0 0 1 needs --arm full"),
+        (["ik", "--arm", "positioning", "--rpy", "0", "0", "1"], "needs --arm full"),
+        (["ik", "--arm", "full", "--tip", "3", "0", "0"], r"wrist centre \[3.0, 0.0, -0.2\] is at distance"),
+        (["ik", "--arm", "full", "--tip", "0.1", "0", "1.2", "--orbit-angle", "1.5707963"], "is infeasible at wrist centre"),
+    ],
+)
+def test_cli_full_errors_exit_2_with_one_line(args, match, capsys):
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    assert re_search(match, err)
+
+
+@pytest.mark.parametrize("args", [["ik", "--arm", "wrist"], ["ik", "--arm", "full", "--rpy", "0", "nan", "0"]])
+def test_cli_bad_arm_or_rpy_is_an_argparse_error(args, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(args)
+    assert e.value.code == 2
+
+
+def re_search(pattern, text):
+    import re
+
+    return re.search(pattern, text) is not None
