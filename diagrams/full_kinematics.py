@@ -150,9 +150,15 @@ def _as_rotations(R, name: str = "R") -> np.ndarray:
     if R.shape[-2:] != (3, 3):
         raise ValueError(f"{name} must have shape (..., 3, 3), got shape {R.shape}")
     finite = np.isfinite(R).all(axis=(-2, -1))
-    Rf = np.where(finite[..., None, None], R, np.eye(3))
-    dev = np.abs(np.einsum("...ji,...jk->...ik", Rf, Rf) - np.eye(3)).max(axis=(-2, -1))
-    bad = (dev > _ROTATION_TOL) | (np.linalg.det(Rf) < 0)
+    Rf = R if finite.all() else np.where(finite[..., None, None], R, np.eye(3))
+    c = [Rf[..., :, j] for j in range(3)]  # columns
+    dev = np.zeros(Rf.shape[:-2])
+    for i in range(3):
+        for j in range(i, 3):
+            g = np.einsum("...k,...k->...", c[i], c[j]) - (1.0 if i == j else 0.0)
+            dev = np.maximum(dev, np.abs(g))
+    det = np.einsum("...k,...k->...", np.cross(c[0], c[1]), c[2])
+    bad = (dev > _ROTATION_TOL) | (det < 0)
     if np.any(bad):
         idx = int(np.flatnonzero(bad)[0])
         where = kin._index_text(bad.shape, idx)
@@ -174,6 +180,45 @@ def _ry(a) -> np.ndarray:
     c, s = np.cos(a), np.sin(a)
     z, o = np.zeros_like(c), np.ones_like(c)
     return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
+
+
+# Rotations as 9-tuples of arrays (row-major): elementwise products are several
+# times faster than numpy's matmul on stacks of 3×3 matrices.
+def _entries(R):
+    return tuple(R[..., i, j] for i in range(3) for j in range(3))
+
+
+def _matrix(e) -> np.ndarray:
+    e = np.broadcast_arrays(*e)
+    return np.stack(e, axis=-1).reshape(e[0].shape + (3, 3))
+
+
+def _mul(A, B):
+    """A B for 9-tuples."""
+    return tuple(A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j] for i in range(3) for j in range(3))
+
+
+def _rzry(a, b):
+    """Rz(a) Ry(b) as a 9-tuple."""
+    ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
+    zero = np.zeros_like(ca)
+    return (ca * cb, -sa, ca * sb, sa * cb, ca, sa * sb, -sb, zero, cb)
+
+
+def _zyz(a, b, c):
+    """Rz(a) Ry(b) Rz(c) as a 9-tuple."""
+    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+    cacb, sacb = ca * cb, sa * cb
+    return (
+        cacb * cc - sa * sc, -cacb * sc - sa * cc, ca * sb,
+        sacb * cc + ca * sc, -sacb * sc + ca * cc, sa * sb,
+        -sb * cc, sb * sc, cb,
+    )  # fmt: skip
+
+
+def _positioning_rotation(q4):
+    """R_04 = Rz(θ1) Ry(θ2) Rz(θ3) Ry(θ4) as a 9-tuple."""
+    return _mul(_rzry(q4[..., 0], q4[..., 1]), _rzry(q4[..., 2], q4[..., 3]))
 
 
 def rpy_to_rotation(rpy) -> np.ndarray:
@@ -266,9 +311,9 @@ def forward_kinematics(q, tool_length_m: float = TOOL_LENGTH_M, L1: float = _L1,
     """
     q = _as_joints(q)
     _check_tool_length(tool_length_m)
-    R = _frames(q)[-1]
-    p = kin.forward_kinematics(q[..., :_NP], L1, L2) + tool_length_m * R[..., :, 2]
-    return Pose(p, R)
+    e = _mul(_positioning_rotation(q), _zyz(q[..., 4], q[..., 5], q[..., 6]))
+    p = kin.forward_kinematics(q[..., :_NP], L1, L2) + tool_length_m * np.stack([e[2], e[5], e[8]], axis=-1)
+    return Pose(p, _matrix(e))
 
 
 def tool_jacobian(q, tool_length_m: float = TOOL_LENGTH_M, L1: float = _L1, L2: float = _L2) -> np.ndarray:
@@ -356,24 +401,25 @@ def wrist_angles(R_wrist, wrist=1) -> np.ndarray:
     """
     R = np.asarray(R_wrist, dtype=float)
     w = kin._check_sign(wrist, "wrist")
-    r13 = R[..., 0, 2]
-    r23 = R[..., 1, 2]
-    r33 = R[..., 2, 2]
+    return _wrist_angles(R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1], R[..., 0, 2], R[..., 1, 2], R[..., 2, 2], w)
+
+
+def _wrist_angles(r11, r12, r21, r22, r13, r23, r33, w):
     s = np.hypot(r13, r23)
     singular = s <= _WRIST_SINGULAR_TOL
-    t5 = np.where(singular, 0.0, np.arctan2(w * r23, w * r13))
+    x5 = w * r13
+    y5 = w * r23
+    t5 = np.where(singular, 0.0, np.arctan2(y5, x5))
     t6 = np.where(singular, np.where(r33 >= 0.0, 0.0, _PI), np.arctan2(w * s, r33))
-    c5, s5 = np.cos(t5), np.sin(t5)
-    m21 = c5 * R[..., 1, 0] - s5 * R[..., 0, 0]
-    m22 = c5 * R[..., 1, 1] - s5 * R[..., 0, 1]
+    # cos θ5 and sin θ5 without evaluating them: (x5, y5) / s, or (1, 0) where singular
+    inv = 1.0 / np.where(singular, 1.0, s)
+    c5 = np.where(singular, 1.0, x5 * inv)
+    s5 = np.where(singular, 0.0, y5 * inv)
+    m21 = c5 * r21 - s5 * r11
+    m22 = c5 * r22 - s5 * r12
     t7 = np.arctan2(m21, m22)
     out = np.stack(np.broadcast_arrays(t5, t6, t7), axis=-1)
     return wrap_angle(out)
-
-
-def _positioning_rotation(q4) -> np.ndarray:
-    """R_04 = Rz(θ1) Ry(θ2) Rz(θ3) Ry(θ4), (..., 3, 3)."""
-    return _rz(q4[..., 0]) @ _ry(q4[..., 1]) @ _rz(q4[..., 2]) @ _ry(q4[..., 3])
 
 
 def _reraise_for_tool(exc: ValueError, tool_length_m: float):
@@ -393,9 +439,13 @@ def _solve(p, R, theta3, elbow, shoulder, wrist, tool_length_m, L1, L2):
     res = IKResult(q4, res.status.reshape(batch))
     ok = res.status == IKStatus.OK
     q4f = np.where(ok[..., None], q4, 0.0)  # finite placeholder where there is no solution
-    R04 = _positioning_rotation(q4f)
-    Rw = np.einsum("...ji,...jk->...ik", R04, R)
-    qw = wrist_angles(Rw, wrist)
+    A = _positioning_rotation(q4f)
+    T = _entries(R)
+
+    def rw(i, j):  # (R_04ᵀ R)[i, j]
+        return A[i] * T[j] + A[3 + i] * T[3 + j] + A[6 + i] * T[6 + j]
+
+    qw = _wrist_angles(rw(0, 0), rw(0, 1), rw(1, 0), rw(1, 1), rw(0, 2), rw(1, 2), rw(2, 2), wrist)
     shape = np.broadcast_shapes(q4f.shape[:-1], qw.shape[:-1])
     q = np.concatenate([np.broadcast_to(q4f, shape + (_NP,)), np.broadcast_to(qw, shape + (3,))], axis=-1)
     q[..., [0, 1, 3]] = wrap_angle(q[..., [0, 1, 3]])
