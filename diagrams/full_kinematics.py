@@ -484,6 +484,56 @@ def _raise_first(p, R, theta3, status, tool_length_m, L1, L2):
     raise AssertionError("unreachable: inconsistent IK status")  # pragma: no cover
 
 
+_NUMBER = (int, float, np.integer, np.floating)
+_EYE3 = np.eye(3)
+
+
+def _wrap_scalar(a: float) -> float:
+    return a + _TWO_PI if a <= -_PI else a
+
+
+def _rzry_scalar(a: float, b: float):
+    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+    return (ca * cb, -sa, ca * sb, sa * cb, ca, sa * sb, -sb, 0.0, cb)
+
+
+def _ik_scalar(p, R, theta3, elbow, shoulder, wrist, tool_length_m, L1, L2) -> np.ndarray:
+    """One pose, one branch, in plain floats (same maths as the batch path, a few µs)."""
+    R = np.asarray(R, dtype=float)
+    x, y, z = (float(v) for v in p)
+    (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = R.tolist()
+    values = (x, y, z, theta3, r11, r12, r13, r21, r22, r23, r31, r32, r33, tool_length_m)
+    if not all(math.isfinite(v) for v in values) or tool_length_m < 0:
+        _prepare(p, R, theta3, tool_length_m, L1, L2)  # raises the batch path's message
+        raise ValueError(f"tool position, rotation and orbit angle must be finite, got p={[x, y, z]}, orbit_angle={theta3}")
+    dev = float(np.abs(R.T @ R - _EYE3).max())
+    det = r11 * (r22 * r33 - r23 * r32) - r12 * (r21 * r33 - r23 * r31) + r13 * (r21 * r32 - r22 * r31)
+    if dev > _ROTATION_TOL or det < 0:
+        _as_rotations(R)  # raises with the message
+    if not (theta3 <= _PI and theta3 > -_PI):
+        theta3 = float(wrap_angle(theta3))
+    w = (x - tool_length_m * r13, y - tool_length_m * r23, z - tool_length_m * r33)
+    try:
+        t1, t2, _, t4 = kin._ik_scalar(*w, theta3, float(elbow), float(shoulder), L1, L2)
+    except (UnreachableError, OrbitLimitError) as exc:
+        raise _reraise_for_tool(exc, tool_length_m) from None
+    A = _mul(_rzry_scalar(t1, t2), _rzry_scalar(theta3, t4))
+    T = (r11, r12, r13, r21, r22, r23, r31, r32, r33)
+
+    def rw(i, j):  # (R_04ᵀ R)[i, j]
+        return A[i] * T[j] + A[3 + i] * T[3 + j] + A[6 + i] * T[6 + j]
+
+    a11, a12, a21, a22, a13, a23, a33 = rw(0, 0), rw(0, 1), rw(1, 0), rw(1, 1), rw(0, 2), rw(1, 2), rw(2, 2)
+    sw = math.hypot(a13, a23)
+    if sw <= _WRIST_SINGULAR_TOL:
+        t5, t6, c5, s5 = 0.0, (0.0 if a33 >= 0.0 else _PI), 1.0, 0.0
+    else:
+        x5, y5 = wrist * a13, wrist * a23
+        t5, t6, c5, s5 = math.atan2(y5, x5), math.atan2(wrist * sw, a33), x5 / sw, y5 / sw
+    t7 = math.atan2(c5 * a21 - s5 * a11, c5 * a22 - s5 * a12)
+    return np.array([_wrap_scalar(t1), _wrap_scalar(t2), theta3, _wrap_scalar(t4), _wrap_scalar(t5), _wrap_scalar(t6), _wrap_scalar(t7)])
+
+
 def inverse_kinematics(
     p,
     R,
@@ -529,6 +579,14 @@ def inverse_kinematics(
     >>> bool(np.allclose(pose.position, [0.5, 1.0, 0.4]) and np.allclose(pose.rotation, R))
     True
     """
+    if (
+        errors == "raise"
+        and isinstance(orbit_angle, _NUMBER)
+        and all(isinstance(b, _NUMBER) and (b == 1 or b == -1) for b in (elbow, shoulder, wrist))
+        and np.shape(p) == (3,)
+        and np.shape(R) == (3, 3)
+    ):
+        return _ik_scalar(p, R, float(orbit_angle), elbow, shoulder, wrist, tool_length_m, L1, L2)
     if errors not in ("raise", "mask"):
         raise ValueError(f"errors must be 'raise' or 'mask', got {errors!r}")
     elbow_a = kin._check_sign(elbow, "elbow")
