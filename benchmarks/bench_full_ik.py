@@ -5,9 +5,12 @@ Prints, from one run on this machine:
     solutions/s, median of repeats) and of ``inverse_kinematics`` (one branch),
   * single-pose latency (µs, median) for one branch and for all eight,
   * Drake's ``InverseKinematics`` (position constraint + orientation constraint
-    on the tool frame, θ3 fixed to the same orbit angle, default solver) on a
-    subset of the same poses, from a random start: time per solve, success rate
-    (tool pose by the plant within 1e-6 m and 1e-6 rad of the target),
+    on the tool frame, θ3 fixed to the same orbit angle, default solver and
+    tolerances) on a subset of the same poses, from a random start: time per
+    solve, the solver's success rate, and how often the answer's tool pose (by
+    the plant) is within 1e-6 m and 1e-6 rad of the target -- Drake's
+    orientation constraint with a zero bound is met only to about the square
+    root of the solver tolerance, so this is far below the success rate,
   * the ratios between them, and the closed form's worst pose error (numpy FK).
 
 Run:  python benchmarks/bench_full_ik.py [--batch 100000] [--drake-targets 100]
@@ -49,7 +52,7 @@ def drake_ik(p, R, theta3, rng):
     plant = make_full_plant()
     ctx = plant.CreateDefaultContext()
     frame, world = tool_frame(plant), plant.world_frame()
-    times, ok, solver = [], 0, "?"
+    times, ok, solved, solver = [], 0, 0, "?"
     for pi, Ri, ti in zip(p, R, theta3):
         t0 = time.perf_counter()
         ik = InverseKinematics(plant)
@@ -62,12 +65,13 @@ def drake_ik(p, R, theta3, rng):
         times.append(time.perf_counter() - t0)
         solver = result.get_solver_id().name()
         if result.is_success():
+            solved += 1
             plant.SetPositions(ctx, result.GetSolution(ik.q()))
             X = plant.CalcRelativeTransform(ctx, world, frame)
             e_p = np.linalg.norm(X.translation() - pi)
             e_r = float(fk.rotation_error_rad(X.rotation().matrix(), Ri))
             ok += (e_p < 1e-6) and (e_r < 1e-6)
-    return float(np.median(times)), ok / len(p), solver
+    return float(np.median(times)), solved / len(p), ok / len(p), solver
 
 
 def main(argv=None):
@@ -101,7 +105,7 @@ def main(argv=None):
     lat_all = latency(lambda i: fk.solutions_array(p[i], R[i], float(theta3[i])))
 
     n_d = args.drake_targets
-    t_drake, success, solver = drake_ik(p[:n_d], R[:n_d], theta3[:n_d], rng)
+    t_drake, solved, success, solver = drake_ik(p[:n_d], R[:n_d], theta3[:n_d], rng)
 
     rate_all = 8 * args.batch / t_all
     rate_one = args.batch / t_one
@@ -113,7 +117,8 @@ def main(argv=None):
     print(f"{'closed form, worst position error (numpy FK)':56s} {err_p:14.2e} m")
     print(f"{'closed form, worst rotation error (numpy FK)':56s} {err_r:14.2e} rad")
     print(f"{'Drake InverseKinematics (%s), per solve (median)' % solver:56s} {t_drake * 1e3:11.2f} ms")
-    print(f"{'Drake InverseKinematics, success rate (random start)':56s} {success:14.1%}  (pose within 1e-6 m, 1e-6 rad)")
+    print(f"{'Drake InverseKinematics, solver success (random start)':56s} {solved:14.1%}")
+    print(f"{'Drake InverseKinematics, pose within 1e-6 m and 1e-6 rad':56s} {success:14.1%}  (by the plant)")
     print(f"{'ratio Drake / closed form, one pose one branch':56s} {t_drake / lat_one:14.0f} x")
     print(f"{'ratio Drake / closed form, batched, per solution':56s} {t_drake * rate_all:14.0f} x")
 
