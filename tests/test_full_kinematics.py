@@ -168,10 +168,16 @@ def test_default_configuration_has_no_contact():
     pctx = plant.GetMyMutableContextFromRoot(ctx)
     sgctx = sg.GetMyContextFromRoot(ctx)
     assert sg.model_inspector().num_geometries() > 0
-    for q in (np.zeros(7), np.array([0.3, 1.2, -0.4, 1.9, 0.7, 1.5, -0.3])):
+    for q in (np.zeros(7), np.array([0.3, 1.2, -0.4, 1.9, 0.7, 1.5, -0.3]), np.array([0, 0, 0, 0, 0, np.pi / 2, 0])):
         plant.SetPositions(pctx, q)
         query = sg.get_query_output_port().Eval(sgctx)
         assert query.ComputePointPairPenetration() == []
+    # a real self-collision is seen: link 2 folded back onto link 1
+    plant.SetPositions(pctx, np.array([0, 0, 0, np.pi - 0.05, 0, 0, 0]))
+    pairs = sg.get_query_output_port().Eval(sgctx).ComputePointPairPenetration()
+    inspector = sg.model_inspector()
+    names = {frozenset(plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name() for g in (c.id_A, c.id_B)) for c in pairs}
+    assert frozenset({"link1", "link2"}) in names
 
 
 # --------------------------------------------------------------------------- #
