@@ -127,6 +127,8 @@ def wrap_angle(angle) -> np.ndarray:
     if not np.any(outside):
         return a
     wrapped = _PI - np.mod(_PI - a, _TWO_PI)
+    # np.mod can round up to 2π itself for an angle just above π, giving −π
+    wrapped = np.where(wrapped <= -_PI, wrapped + _TWO_PI, wrapped)
     return np.where(outside, wrapped, a)
 
 

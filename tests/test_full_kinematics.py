@@ -344,6 +344,20 @@ def test_orbit_angle_is_wrapped():
     assert fk.inverse_kinematics(p, R, 0.3)[2] == 0.3  # exact inside (−π, π]
 
 
+def test_wrap_angle_range_and_congruence(rng):
+    up = np.nextafter(np.pi, 10)
+    a = np.concatenate(
+        [[np.pi, -np.pi, up, -up, up + 4e-16, 3 * np.pi, -3 * np.pi, 1e6, -1e6, 0.0], rng.uniform(-50, 50, 1000)]
+    )
+    w = fk.wrap_angle(a)
+    assert np.all(w > -np.pi) and np.all(w <= np.pi)
+    k = (a - w) / (2 * np.pi)  # an integer number of turns
+    np.testing.assert_allclose(k, np.round(k), atol=1e-9)
+    inside = rng.uniform(-np.pi, np.pi, 100)
+    np.testing.assert_array_equal(fk.wrap_angle(inside), inside)
+    assert fk.wrap_angle(-np.pi) == np.pi
+
+
 def test_agrees_with_drake_inverse_kinematics(full_plant, rng):
     """Drake's numerical IK (position + orientation constraints, θ3 fixed, SNOPT with 1e-12
     tolerances), started 0.05 rad from one of our eight solutions, converges to that solution
