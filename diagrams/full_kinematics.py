@@ -490,6 +490,11 @@ _NUMBER = (int, float, np.integer, np.floating)
 _EYE3 = np.eye(3)
 
 
+def _single_pose(p, R, orbit_angle) -> bool:
+    """Whether the plain-float path applies: one pose and a scalar orbit angle."""
+    return isinstance(orbit_angle, _NUMBER) and np.shape(p) == (3,) and np.shape(R) == (3, 3)
+
+
 def _wrap_scalar(a: float) -> float:
     return a + _TWO_PI if a <= -_PI else a
 
@@ -501,6 +506,11 @@ def _rzry_scalar(a: float, b: float):
 
 def _ik_scalar(p, R, theta3, elbow, shoulder, wrist, tool_length_m, L1, L2) -> np.ndarray:
     """One pose, one branch, in plain floats (same maths as the batch path, a few µs)."""
+    return _ik_scalar_branches(p, R, theta3, ((elbow, shoulder, wrist),), tool_length_m, L1, L2)[0]
+
+
+def _ik_scalar_branches(p, R, theta3, branches, tool_length_m, L1, L2) -> np.ndarray:
+    """One pose, the given (elbow, shoulder, wrist) branches, in plain floats; shape (len(branches), 7)."""
     R = np.asarray(R, dtype=float)
     x, y, z = (float(v) for v in p)
     (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = R.tolist()
@@ -515,25 +525,32 @@ def _ik_scalar(p, R, theta3, elbow, shoulder, wrist, tool_length_m, L1, L2) -> n
     if not (theta3 <= _PI and theta3 > -_PI):
         theta3 = float(wrap_angle(theta3))
     w = (x - tool_length_m * r13, y - tool_length_m * r23, z - tool_length_m * r33)
-    try:
-        t1, t2, _, t4 = kin._ik_scalar(*w, theta3, float(elbow), float(shoulder), L1, L2)
-    except (UnreachableError, OrbitLimitError) as exc:
-        raise _reraise_for_tool(exc, tool_length_m) from None
-    A = _mul(_rzry_scalar(t1, t2), _rzry_scalar(theta3, t4))
     T = (r11, r12, r13, r21, r22, r23, r31, r32, r33)
-
-    def rw(i, j):  # (R_04ᵀ R)[i, j]
-        return A[i] * T[j] + A[3 + i] * T[3 + j] + A[6 + i] * T[6 + j]
-
-    a11, a12, a21, a22, a13, a23, a33 = rw(0, 0), rw(0, 1), rw(1, 0), rw(1, 1), rw(0, 2), rw(1, 2), rw(2, 2)
-    sw = math.hypot(a13, a23)
-    if sw <= _WRIST_SINGULAR_TOL:
-        t5, t6, c5, s5 = 0.0, (0.0 if a33 >= 0.0 else _PI), 1.0, 0.0
-    else:
-        x5, y5 = wrist * a13, wrist * a23
-        t5, t6, c5, s5 = math.atan2(y5, x5), math.atan2(wrist * sw, a33), x5 / sw, y5 / sw
-    t7 = math.atan2(c5 * a21 - s5 * a11, c5 * a22 - s5 * a12)
-    return np.array([_wrap_scalar(t1), _wrap_scalar(t2), theta3, _wrap_scalar(t4), _wrap_scalar(t5), _wrap_scalar(t6), _wrap_scalar(t7)])
+    c3, s3 = math.cos(theta3), math.sin(theta3)
+    out = []
+    cache = {}
+    for elbow, shoulder, wrist in branches:
+        key = (elbow, shoulder)
+        if key not in cache:
+            try:
+                t1, t2, _, t4 = kin._ik_scalar(*w, theta3, float(elbow), float(shoulder), L1, L2)
+            except (UnreachableError, OrbitLimitError) as exc:
+                raise _reraise_for_tool(exc, tool_length_m) from None
+            c1, s1, c2, s2, c4, s4 = math.cos(t1), math.sin(t1), math.cos(t2), math.sin(t2), math.cos(t4), math.sin(t4)
+            A = _mul((c1 * c2, -s1, c1 * s2, s1 * c2, c1, s1 * s2, -s2, 0.0, c2), (c3 * c4, -s3, c3 * s4, s3 * c4, c3, s3 * s4, -s4, 0.0, c4))
+            # (R_04ᵀ R)[i, j] for the seven entries the wrist needs
+            Rw = [A[i] * T[j] + A[3 + i] * T[3 + j] + A[6 + i] * T[6 + j] for i, j in ((0, 0), (0, 1), (1, 0), (1, 1), (0, 2), (1, 2), (2, 2))]
+            cache[key] = ((_wrap_scalar(t1), _wrap_scalar(t2), theta3, _wrap_scalar(t4)), Rw)
+        q4, (a11, a12, a21, a22, a13, a23, a33) = cache[key]
+        sw = math.hypot(a13, a23)
+        if sw <= _WRIST_SINGULAR_TOL:
+            t5, t6, c5, s5 = 0.0, (0.0 if a33 >= 0.0 else _PI), 1.0, 0.0
+        else:
+            x5, y5 = wrist * a13, wrist * a23
+            t5, t6, c5, s5 = math.atan2(y5, x5), math.atan2(wrist * sw, a33), x5 / sw, y5 / sw
+        t7 = math.atan2(c5 * a21 - s5 * a11, c5 * a22 - s5 * a12)
+        out.append(q4 + (_wrap_scalar(t5), _wrap_scalar(t6), _wrap_scalar(t7)))
+    return np.array(out)
 
 
 def inverse_kinematics(
@@ -583,10 +600,8 @@ def inverse_kinematics(
     """
     if (
         errors == "raise"
-        and isinstance(orbit_angle, _NUMBER)
+        and _single_pose(p, R, orbit_angle)
         and all(isinstance(b, _NUMBER) and (b == 1 or b == -1) for b in (elbow, shoulder, wrist))
-        and np.shape(p) == (3,)
-        and np.shape(R) == (3, 3)
     ):
         return _ik_scalar(p, R, float(orbit_angle), elbow, shoulder, wrist, tool_length_m, L1, L2)
     if errors not in ("raise", "mask"):
@@ -628,6 +643,8 @@ def solutions_array(
     q : ndarray, shape (..., 8, 7), or IKResult (``q`` of that shape and a
         ``status`` of shape (...)) with ``errors="mask"``.
     """
+    if errors == "raise" and _single_pose(p, R, orbit_angle):
+        return _ik_scalar_branches(p, R, float(orbit_angle), FULL_BRANCHES, tool_length_m, L1, L2)
     if errors not in ("raise", "mask"):
         raise ValueError(f"errors must be 'raise' or 'mask', got {errors!r}")
     p, R, theta3, finite = _prepare(p, R, orbit_angle, tool_length_m, L1, L2)
@@ -714,7 +731,10 @@ def nearest_solution(
     q : ndarray, shape (..., 7), or IKResult with ``errors="mask"``.
     """
     q_prev = _as_joints(q_previous, "q_previous")
-    res = solutions_array(p, R, orbit_angle, tool_length_m=tool_length_m, L1=L1, L2=L2, errors="mask")
+    if errors == "raise" and q_prev.ndim == 1 and _single_pose(p, R, orbit_angle):
+        res = IKResult(solutions_array(p, R, orbit_angle, tool_length_m=tool_length_m, L1=L1, L2=L2), IKStatus.OK)
+    else:
+        res = solutions_array(p, R, orbit_angle, tool_length_m=tool_length_m, L1=L1, L2=L2, errors="mask")
     qp = q_prev[..., None, :]
     q_b = res.q + _TWO_PI * np.round((qp - res.q) / _TWO_PI)
     dist = np.sum((q_b - qp) ** 2, axis=-1)

@@ -283,7 +283,7 @@ def test_eight_distinct_solutions_with_their_labels(rng):
     # dict form matches the stacked form
     d = fk.all_solutions(p[0], R[0], q[0, 2])
     assert list(d) == list(fk.FULL_BRANCHES)
-    np.testing.assert_array_equal(np.stack(list(d.values())), sols[0])
+    np.testing.assert_allclose(np.stack(list(d.values())), sols[0], atol=1e-14)  # plain-float path
 
 
 def test_wrist_branches_are_related_by_the_flip(rng):
