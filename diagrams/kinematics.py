@@ -366,6 +366,12 @@ def _elbow_terms(r, L1, L2):
 
 def _ik_batch(p, theta3, elbow, shoulder, L1, L2):
     """Vectorised IK; returns (q, status).  Entries of q where status != OK are finite garbage."""
+    if p.ndim == 1:  # one point: the in-place steps below need arrays, not numpy scalars
+        p = p[None, :]
+        q, status = _ik_batch(p, theta3, elbow, shoulder, L1, L2)
+        if q.shape[0] == 1 and np.ndim(theta3) == 0 and np.ndim(elbow) == 0 and np.ndim(shoulder) == 0:
+            return q[0], status[0]
+        return q, status
     x = p[..., 0]
     y = p[..., 1]
     z = p[..., 2]

@@ -351,3 +351,17 @@ def test_array_valued_signs_and_numpy_scalars_take_the_general_path():
     np.testing.assert_allclose(q[2], q_fast, atol=1e-15)
     with pytest.raises(ValueError, match="elbow must be"):
         inverse_kinematics(p, 0.0, np.array([1, 0]))
+
+
+def test_one_point_as_an_array_takes_every_path():
+    """A single point given as an ndarray, with errors='mask' or an array branch, gives the
+    same solution as the scalar path (it once crashed in an in-place sqrt)."""
+    p = np.array([0.5, 0.5, 0.5])
+    q = inverse_kinematics([0.5, 0.5, 0.5], 0.0)
+    res = inverse_kinematics(p, 0.0, errors="mask")
+    np.testing.assert_allclose(res.q, q, atol=1e-15)
+    assert res.q.shape == (4,) and int(res.status) == 0
+    np.testing.assert_allclose(inverse_kinematics(p, 0.0, elbow=np.array(1)), q, atol=1e-15)
+    two = inverse_kinematics(p, np.array([0.0, 0.1]), errors="mask")
+    assert two.q.shape == (2, 4)
+    np.testing.assert_allclose(forward_kinematics(two.q), [p, p], atol=1e-12)
