@@ -11,6 +11,23 @@
 
 The GainUpdater evaluates M(θ) on its own plant (the controller's model), whose
 payload mass is set independently of the simulated plant's.
+
+Two interchangeable reference paths (``build_diagram(..., reference=...)``):
+
+``"trajectory"`` (default)
+    The joint reference is computed once, before the run, as a cubic Hermite
+    trajectory (:mod:`diagrams.reference_trajectory`, within 1e-10 rad and
+    1e-9 rad/s of the closed form or of a tight offline integration) and served
+    by Drake's C++ ``TrajectorySource`` (``joint_trajectory``, output
+    [θ_d; θ̇_d]); the quintic tip path, needed only for the ``tip_desired``
+    log, is a second ``TrajectorySource`` (``tip_trajectory``, [x_d; ẋ_d]).
+    :meth:`ArmDiagram.retarget` swaps both for another start, goal, duration or
+    redundancy resolution without rebuilding.
+``"leafsystem"``
+    The readable path drawn above: ``QuinticTrajectorySource`` and
+    ``OrbitAngleReference`` or ``ResolvedRateReference``, evaluated in Python
+    during the run.  The two agree to about 1e-9 relative in every logged signal
+    (tests/test_reference_trajectory.py).
 """
 
 from __future__ import annotations
@@ -22,11 +39,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
 from diagrams.arm import EFFORT_LIMIT_NM
 from diagrams.kinematics import forward_kinematics
 from diagrams.model import add_arm_with_scene_graph, make_plant, set_payload_mass
+from diagrams.reference_trajectory import ReferenceFit, joint_reference, tip_reference
 from diagrams.scenario import Scenario, validate
 from diagrams.systems import (
     GainUpdater,
@@ -36,24 +54,94 @@ from diagrams.systems import (
     ResolvedRateReference,
 )
 
-__all__ = ["ArmDiagram", "SimulationResult", "build_diagram", "simulate"]
+__all__ = ["REFERENCE_PATHS", "ArmDiagram", "SimulationResult", "build_diagram", "simulate"]
+
+#: The values of ``build_diagram(..., reference=...)``.
+REFERENCE_PATHS = ("trajectory", "leafsystem")
 
 
 @dataclass
 class ArmDiagram:
-    """A built diagram and handles to its parts."""
+    """A built diagram and handles to its parts.
+
+    ``source`` outputs the tip path [x_d; ẋ_d] and ``reference`` the joint
+    reference [θ_d; θ̇_d]: C++ ``TrajectorySource`` systems on the
+    ``"trajectory"`` path, the Python LeafSystems on the ``"leafsystem"`` path
+    (``reference_path`` says which).  ``reference_fit`` is the fitted joint
+    reference on the trajectory path, else None.
+    """
 
     diagram: object
     plant: object
     scene_graph: object
     controller_plant: object
-    source: QuinticTrajectorySource
+    source: object
     reference: object
     gain_updater: GainUpdater
     controller: object
     loggers: dict
     scenario: Scenario
     q_start: np.ndarray
+    reference_path: str = "leafsystem"
+    reference_fit: ReferenceFit | None = None
+
+    @property
+    def tip_state_port(self):
+        """The output port of [x_d; ẋ_d] (6)."""
+        return self.source.get_output_port(0) if self.reference_path == "trajectory" else self.source.GetOutputPort("tip_state")
+
+    @property
+    def desired_state_port(self):
+        """The output port of [θ_d; θ̇_d] (8) that drives the controller."""
+        return self.reference.get_output_port(0) if self.reference_path == "trajectory" else self.reference.GetOutputPort("desired_state")
+
+    def retarget(self, scenario: Scenario) -> None:
+        """Point this diagram at ``scenario`` without rebuilding it.
+
+        The joint and tip trajectories are recomputed for ``scenario`` and
+        swapped into the C++ ``TrajectorySource`` systems
+        (``TrajectorySource.UpdateTrajectory``); the payload masses and the
+        initial state come from ``self.scenario`` whenever a context is set up
+        (:meth:`create_context`), so they follow too.  Start, goal, duration,
+        simulated time, redundancy scheme, orbit angle, branch, payloads and
+        integrator settings may all change.  What is built into the systems may
+        not: the poles, the gain-update settings and the log period.
+
+        A retargeted diagram simulates exactly as a freshly built one
+        (tests/test_reference_trajectory.py checks 1e-9 relative).  The
+        trajectories live in the systems, not in a context, so every context
+        of this diagram sees the new ones.
+
+        Raises
+        ------
+        ValueError
+            If the diagram was built with ``reference="leafsystem"`` (whose
+            sources hold the path in Python attributes), or if ``scenario``
+            differs in something built into the diagram.
+        """
+        if self.reference_path != "trajectory":
+            raise ValueError(
+                f"retarget needs a diagram built with reference='trajectory', this one has reference={self.reference_path!r}"
+            )
+        validate(scenario)
+        old = self.scenario
+        built_in = {
+            "poles": (old.poles, scenario.poles),
+            "gain_update.mode": (old.gain_update.mode, scenario.gain_update.mode),
+            "gain_update.period_s": (old.gain_update.period_s, scenario.gain_update.period_s),
+            "gain_update.threshold_deg": (old.gain_update.threshold_deg, scenario.gain_update.threshold_deg),
+            "gain_update.check_period_s": (old.gain_update.check_period_s, scenario.gain_update.check_period_s),
+            "log_period_s": (old.log_period_s, scenario.log_period_s),
+        }
+        for name, (a, b) in built_in.items():
+            if a != b:
+                raise ValueError(f"retarget cannot change '{name}' (built into the diagram: {a!r}, asked {b!r}); build a new diagram")
+        fit = joint_reference(scenario)
+        self.reference.UpdateTrajectory(fit.trajectory)
+        self.source.UpdateTrajectory(tip_reference(scenario))
+        self.reference_fit = fit
+        self.scenario = scenario
+        self.q_start = scenario.start_configuration()
 
     def create_context(self):
         """A root context with the scenario's initial state and payload set."""
@@ -70,7 +158,29 @@ class ArmDiagram:
         self.gain_updater.set_model_payload_mass(upd_context, self.scenario.controller_payload_mass_kg)
 
 
-def build_diagram(scenario: Scenario, meshcat=None, log_gains: bool = False) -> ArmDiagram:
+def _add_reference(builder, scenario: Scenario, reference: str):
+    """Add the tip source and the joint reference; return (source, reference, fit, tip port, desired port)."""
+    if reference == "trajectory":
+        fit = joint_reference(scenario)
+        source = builder.AddNamedSystem("tip_trajectory", TrajectorySource(tip_reference(scenario), output_derivative_order=1))
+        joint = builder.AddNamedSystem("joint_trajectory", TrajectorySource(fit.trajectory, output_derivative_order=1))
+        return source, joint, fit, source.get_output_port(0), joint.get_output_port(0)
+    source = builder.AddNamedSystem(
+        "quintic_source", QuinticTrajectorySource(scenario.start, scenario.goal, scenario.duration_s)
+    )
+    q_start = scenario.start_configuration()
+    r = scenario.redundancy
+    if r.scheme == "orbit_angle":
+        joint = builder.AddNamedSystem(
+            "orbit_angle_reference", OrbitAngleReference(q_start, r.orbit_angle_rad, r.elbow, r.shoulder)
+        )
+    else:
+        joint = builder.AddNamedSystem("resolved_rate_reference", ResolvedRateReference(q_start))
+    builder.Connect(source.GetOutputPort("tip_state"), joint.GetInputPort("tip_state"))
+    return source, joint, None, source.GetOutputPort("tip_state"), joint.GetOutputPort("desired_state")
+
+
+def build_diagram(scenario: Scenario, meshcat=None, log_gains: bool = False, reference: str = "trajectory") -> ArmDiagram:
     """Build the closed-loop diagram of ``scenario``.
 
     Parameters
@@ -81,25 +191,21 @@ def build_diagram(scenario: Scenario, meshcat=None, log_gains: bool = False) -> 
         If given, the arm is drawn in it.
     log_gains : bool
         Also log the held gain vector (32 values per sample).
+    reference : {"trajectory", "leafsystem"}
+        How the reference is served: precomputed trajectories in C++
+        ``TrajectorySource`` systems (the default, and the fast one), or the
+        Python LeafSystems that compute it during the run (see the module notes).
     """
+    if reference not in REFERENCE_PATHS:
+        raise ValueError(f"reference must be one of {', '.join(REFERENCE_PATHS)}; got {reference!r}")
     validate(scenario)
     builder = DiagramBuilder()
     plant, scene_graph = add_arm_with_scene_graph(builder, time_step=0.0)
     plant.set_name("plant")
     controller_plant = make_plant()  # the controller's own model, not in the diagram
 
-    source = builder.AddNamedSystem(
-        "quintic_source", QuinticTrajectorySource(scenario.start, scenario.goal, scenario.duration_s)
-    )
+    source, reference_sys, fit, tip_port, desired_port = _add_reference(builder, scenario, reference)
     q_start = scenario.start_configuration()
-    r = scenario.redundancy
-    if r.scheme == "orbit_angle":
-        reference = builder.AddNamedSystem(
-            "orbit_angle_reference", OrbitAngleReference(q_start, r.orbit_angle_rad, r.elbow, r.shoulder)
-        )
-    else:
-        reference = builder.AddNamedSystem("resolved_rate_reference", ResolvedRateReference(q_start))
-    builder.Connect(source.GetOutputPort("tip_state"), reference.GetInputPort("tip_state"))
 
     g = scenario.gain_update
     updater = builder.AddNamedSystem(
@@ -117,7 +223,7 @@ def build_diagram(scenario: Scenario, meshcat=None, log_gains: bool = False) -> 
     controller = builder.AddNamedSystem("modal_controller", ModalController())
     builder.Connect(plant.get_state_output_port(), updater.GetInputPort("measured_state"))
     builder.Connect(plant.get_state_output_port(), controller.GetInputPort("measured_state"))
-    builder.Connect(reference.GetOutputPort("desired_state"), controller.GetInputPort("desired_state"))
+    builder.Connect(desired_port, controller.GetInputPort("desired_state"))
     builder.Connect(updater.GetOutputPort("gains"), controller.GetInputPort("gains"))
     builder.Connect(controller.GetOutputPort("torque"), plant.get_actuation_input_port())
 
@@ -125,8 +231,8 @@ def build_diagram(scenario: Scenario, meshcat=None, log_gains: bool = False) -> 
     loggers = {
         "state": LogVectorOutput(plant.get_state_output_port(), builder, period),
         "torque": LogVectorOutput(controller.GetOutputPort("torque"), builder, period),
-        "tip_desired": LogVectorOutput(source.GetOutputPort("tip_state"), builder, period),
-        "desired_state": LogVectorOutput(reference.GetOutputPort("desired_state"), builder, period),
+        "tip_desired": LogVectorOutput(tip_port, builder, period),
+        "desired_state": LogVectorOutput(desired_port, builder, period),
     }
     if log_gains:
         loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder, period)
@@ -141,7 +247,19 @@ def build_diagram(scenario: Scenario, meshcat=None, log_gains: bool = False) -> 
     diagram = builder.Build()
     diagram.set_name("redundant_arm_modal_control")
     return ArmDiagram(
-        diagram, plant, scene_graph, controller_plant, source, reference, updater, controller, loggers, scenario, q_start
+        diagram,
+        plant,
+        scene_graph,
+        controller_plant,
+        source,
+        reference_sys,
+        updater,
+        controller,
+        loggers,
+        scenario,
+        q_start,
+        reference_path=reference,
+        reference_fit=fit,
     )
 
 
@@ -206,6 +324,7 @@ def simulate(
     chunks: int = 20,
     diagram: ArmDiagram | None = None,
     log_gains: bool = False,
+    reference: str = "trajectory",
 ):
     """Run ``scenario`` and return its :class:`SimulationResult`.
 
@@ -223,8 +342,11 @@ def simulate(
     log_gains : bool
         Log the held gains into ``SimulationResult.gains`` (ignored if
         ``diagram`` is given; build it with ``log_gains=True`` instead).
+    reference : {"trajectory", "leafsystem"}
+        The reference path of a diagram built here (see :func:`build_diagram`;
+        ignored if ``diagram`` is given).
     """
-    arm = diagram or build_diagram(scenario, meshcat=meshcat, log_gains=log_gains)
+    arm = diagram or build_diagram(scenario, meshcat=meshcat, log_gains=log_gains, reference=reference)
     context = arm.create_context()
     simulator = Simulator(arm.diagram, context)
     ApplySimulatorConfig(scenario.simulator, simulator)

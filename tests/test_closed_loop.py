@@ -28,7 +28,7 @@ def _scenario(extra="", sim_time_s=3.0):
 
 
 def test_diagram_structure_orbit_angle():
-    arm = build_diagram(_scenario())
+    arm = build_diagram(_scenario(), reference="leafsystem")
     names = {s.get_name() for s in arm.diagram.GetSystems()}
     assert {"plant", "quintic_source", "orbit_angle_reference", "gain_updater", "modal_controller"} <= names
     ctx = arm.create_context()
@@ -40,7 +40,7 @@ def test_diagram_structure_orbit_angle():
 
 
 def test_diagram_structure_pseudo_inverse():
-    arm = build_diagram(_scenario("redundancy: {scheme: pseudo_inverse}\n"))
+    arm = build_diagram(_scenario("redundancy: {scheme: pseudo_inverse}\n"), reference="leafsystem")
     names = {s.get_name() for s in arm.diagram.GetSystems()}
     assert "resolved_rate_reference" in names
     ctx = arm.create_context()

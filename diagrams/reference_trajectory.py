@@ -1,0 +1,435 @@
+"""The joint reference of a scenario, computed once per run as a Drake trajectory.
+
+For both redundancy schemes the joint reference θ_d(t), θ̇_d(t) is a function of
+time alone, so it can be computed before the run and served by Drake's C++
+``TrajectorySource`` instead of by Python LeafSystems at every evaluation:
+
+``orbit_angle``
+    The closed form along the quintic tip path (eq. 14) with θ3 held: the
+    Fig. 2 inverse kinematics on the scenario's branch, unwrapped to be
+    continuous from the start configuration, and the rates with θ̇3 = 0
+    (:func:`diagrams.joint_paths.orbit_angle_reference_point`).
+``pseudo_inverse``
+    The resolved-rate path of eq. (15), θ̇_d = J⁺(θ_d) ẋ_d.  Along the quintic
+    path ẋ_d = ṡ(t) Δ with Δ = x_f − x_i, so θ_d(t) = Θ(s(t)) where Θ solves
+    the *autonomous* ODE dΘ/ds = J⁺(Θ) Δ on s ∈ [0, 1].  That ODE is
+    integrated once, offline, by classical RK4 with step doubling until the
+    Richardson error estimate is far below the tolerance (:func:`resolved_rate_path`);
+    between its grid points Θ is one more RK4 step from the grid point below.
+
+Each reference is a cubic Hermite ``PiecewisePolynomial`` through samples with
+their exact rates.  Its knots are chosen from the Hermite error bound
+
+    |θ(t) − H(t)| ≤ h⁴/384 · max |θ''''|
+
+(and the bound of the derivative, ≈ h³ √3/216 · max |θ''''|), which need the
+unknown fourth derivative; so instead every interval is checked where the
+bounds' kernels peak (u = ½ for the value, u = ½ ± 1/(2√3) for the rate) against
+the exact value there, and bisected until both errors are below the tolerance
+(:func:`fit_cubic_hermite`).  Outside its breaks a ``PiecewisePolynomial``
+holds its end values, and the last knot is at T with zero rate, so after T the
+reference holds the goal configuration, as the LeafSystems do.
+
+References
+----------
+Eqs. (14), (15) and Fig. 2 of the paper; ``../shared/paper/EQUATIONS.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from pydrake.trajectories import PiecewisePolynomial
+
+from diagrams.joint_paths import _solve3, _tip_jacobian_columns, pseudo_inverse_rates, unwrap_to
+from diagrams.kinematics import inverse_kinematics, tip_jacobian
+from diagrams.trajectory import minimum_jerk_profile, quintic_tip_path
+
+__all__ = [
+    "DEFAULT_RATE_TOLERANCE_RAD_S",
+    "DEFAULT_TOLERANCE_RAD",
+    "ReferenceFit",
+    "fit_cubic_hermite",
+    "hermite_eval",
+    "joint_reference",
+    "orbit_angle_sampler",
+    "pseudo_inverse_sampler",
+    "resolved_rate_path",
+    "tip_reference",
+]
+
+#: Default bound on |θ_d − closed form| (rad): ten times below the 1e-9 rad that
+#: the issue asks for, so that the reference error stays far below the integrator's.
+DEFAULT_TOLERANCE_RAD = 1e-10
+#: Default bound on |θ̇_d − closed form| (rad/s).  The rate error of a cubic
+#: Hermite spline is ≈ 3/h times its value error, so the rate bound is what
+#: sets the knot spacing; at 1e-9 rad/s the value error comes out near 1e-12 rad.
+DEFAULT_RATE_TOLERANCE_RAD_S = 1e-9
+
+#: The kernel of the Hermite value error, u²(1 − u)², peaks at u = ½; that of the
+#: derivative error at u = ½ ± 1/(2√3).
+_CHECK_FRACTIONS = np.array([0.5 - 0.5 / math.sqrt(3.0), 0.5, 0.5 + 0.5 / math.sqrt(3.0)])
+#: Initial knot spacing (s): fine enough that no joint turns by π between knots
+#: (the orbit-angle samples are unwrapped knot to knot).
+_MAX_INITIAL_SPACING_S = 0.05
+#: Intervals shorter than this are not bisected further (a safeguard; reached
+#: only if the sampled function is not smooth).
+_MIN_SPACING_S = 1e-7
+
+
+def _check_tolerance(tol: float) -> None:
+    if not (math.isfinite(tol) and tol >= 1e-14):
+        raise ValueError(f"reference tolerance must be finite and >= 1e-14 rad, got {tol!r}")
+
+
+# --------------------------------------------------------------------------- #
+# Cubic Hermite fitting
+# --------------------------------------------------------------------------- #
+def hermite_eval(t, a, b, ya, yb, ma, mb):
+    """Value and derivative of the cubic Hermite interpolant on [a, b].
+
+    Parameters
+    ----------
+    t, a, b : ndarray, shape (k,)
+        Evaluation times and the interval ends (s).
+    ya, yb, ma, mb : ndarray, shape (k, n)
+        Values and derivatives at a and b.
+
+    Returns
+    -------
+    y, y_dot : ndarray, shape (k, n)
+    """
+    h = (b - a)[:, None]
+    u = ((t - a)[:, None]) / h
+    u2, u3 = u * u, u * u * u
+    y = (2 * u3 - 3 * u2 + 1) * ya + (u3 - 2 * u2 + u) * h * ma + (-2 * u3 + 3 * u2) * yb + (u3 - u2) * h * mb
+    dy = ((6 * u2 - 6 * u) * ya + (-6 * u2 + 6 * u) * yb) / h + (3 * u2 - 4 * u + 1) * ma + (3 * u2 - 2 * u) * mb
+    return y, dy
+
+
+@dataclass
+class ReferenceFit:
+    """A fitted reference and how well it matches the function it samples."""
+
+    trajectory: PiecewisePolynomial  #: cubic Hermite, rows = joints
+    breaks_s: np.ndarray  #: knot times (s)
+    max_error_rad: float  #: largest value error found at the check points (rad)
+    max_rate_error_rad_s: float  #: largest rate error found at the check points (rad/s)
+
+
+def fit_cubic_hermite(
+    sample: Callable,
+    t0: float,
+    t1: float,
+    tol_rad: float = DEFAULT_TOLERANCE_RAD,
+    tol_rad_s: float | None = None,
+    initial_spacing_s: float = _MAX_INITIAL_SPACING_S,
+) -> ReferenceFit:
+    """A cubic Hermite spline through exact samples, bisected until it meets a tolerance.
+
+    Parameters
+    ----------
+    sample : callable(t: ndarray (k,), near: ndarray (k, n) or None) -> (y, y_dot)
+        The exact function and its derivative at times ``t``, each (k, n).
+        ``near`` is an estimate of y at those times (the current spline) that a
+        multivalued function (angles) uses to pick its branch; None for the
+        initial knots, which are given in increasing time order.
+    t0, t1 : float
+        The interval (s), t1 > t0.
+    tol_rad, tol_rad_s : float
+        Bounds on the value and derivative errors; ``tol_rad_s`` defaults to
+        ``tol_rad`` (numerically).
+    initial_spacing_s : float
+        Largest spacing of the initial uniform knots (s).
+
+    Returns
+    -------
+    ReferenceFit
+
+    Notes
+    -----
+    On an interval of length h the error of the value is h⁴/384 · θ''''(ξ) at
+    the midpoint, where its kernel u²(1 − u)² peaks, and the error of the
+    derivative peaks at u = ½ ± 1/(2√3).  Every interval is checked at those
+    three points against ``sample``; an interval that fails either bound is
+    bisected (its midpoint sample is reused as the new knot), and the check is
+    repeated on the two halves until every interval passes.  Since both errors
+    scale as h⁴ and h³, a pass at the kernels' peaks bounds the error between
+    them up to the variation of θ'''' over one short interval.
+    """
+    _check_tolerance(tol_rad)
+    tol_rad_s = tol_rad if tol_rad_s is None else float(tol_rad_s)
+    _check_tolerance(tol_rad_s)
+    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
+        raise ValueError(f"reference interval must be finite with t1 > t0, got [{t0!r}, {t1!r}]")
+    n0 = max(1, int(math.ceil((t1 - t0) / initial_spacing_s)))
+    t = np.linspace(t0, t1, n0 + 1)
+    y, dy = sample(t, None)
+    todo = np.arange(n0)  # intervals (by left-knot index) still to check
+    worst_y = worst_dy = 0.0
+    while len(todo):
+        a, b = t[todo], t[todo + 1]
+        h = b - a
+        tc = (a[:, None] + h[:, None] * _CHECK_FRACTIONS).ravel()
+        rep = np.repeat(todo, len(_CHECK_FRACTIONS))
+        yh, dyh = hermite_eval(tc, t[rep], t[rep + 1], y[rep], y[rep + 1], dy[rep], dy[rep + 1])
+        ye, dye = sample(tc, yh)
+        ey = np.abs(ye - yh).max(axis=1).reshape(len(todo), -1).max(axis=1)
+        edy = np.abs(dye - dyh).max(axis=1).reshape(len(todo), -1).max(axis=1)
+        bad = ((ey > tol_rad) | (edy > tol_rad_s)) & (h > 2 * _MIN_SPACING_S)
+        good = ~bad
+        if good.any():
+            worst_y = max(worst_y, float(ey[good].max()))
+            worst_dy = max(worst_dy, float(edy[good].max()))
+        if not bad.any():
+            break
+        # insert the midpoints (check index 1) of the bad intervals
+        mid = np.flatnonzero(bad)
+        k = len(_CHECK_FRACTIONS)
+        t_new = tc.reshape(-1, k)[mid, 1]
+        y_new = ye.reshape(len(todo), k, -1)[mid, 1]
+        dy_new = dye.reshape(len(todo), k, -1)[mid, 1]
+        left = todo[mid]
+        pos = left + 1
+        t = np.insert(t, pos, t_new)
+        y = np.insert(y, pos, y_new, axis=0)
+        dy = np.insert(dy, pos, dy_new, axis=0)
+        # after insertion, bad interval j (left knot left[j]) becomes the two at
+        # left[j] + j and left[j] + j + 1
+        shift = np.arange(len(left))
+        todo = np.sort(np.concatenate([left + shift, left + shift + 1]))
+    if np.any(np.diff(t) <= 2 * _MIN_SPACING_S) and (worst_y > tol_rad or worst_dy > tol_rad_s):
+        raise RuntimeError(
+            f"the reference could not be fitted to {tol_rad:g} rad, {tol_rad_s:g} rad/s (reached "
+            f"{worst_y:.3g} rad, {worst_dy:.3g} rad/s): the sampled path is not smooth enough"
+        )
+    traj = PiecewisePolynomial.CubicHermite(t, y.T, dy.T)
+    return ReferenceFit(traj, t, worst_y, worst_dy)
+
+
+# --------------------------------------------------------------------------- #
+# The two schemes' exact samplers
+# --------------------------------------------------------------------------- #
+def _orbit_angle_rates_batch(q, v):
+    """θ̇ with θ̇3 = 0 solving [J₁ J₂ J₄] (θ̇1, θ̇2, θ̇4) = ẋ for many points at once.
+
+    :func:`diagrams.joint_paths.orbit_angle_rates` without its per-call SVD (the
+    scenario's validation has already kept the path 1e-3 m/rad away from the
+    singularities); a non-finite result still raises.
+    """
+    J = tip_jacobian(q)[..., [0, 1, 3]]
+    w = np.linalg.solve(J, v[..., None])[..., 0]
+    if not np.all(np.isfinite(w)):
+        raise FloatingPointError("the orbit-angle rates are not finite: the path meets a singularity")
+    out = np.zeros(w.shape[:-1] + (4,))
+    out[..., [0, 1, 3]] = w
+    return out
+
+
+def _pseudo_inverse_rates_unrolled(q, v):
+    """J⁺ v = Jᵀ (J Jᵀ)⁻¹ v for one configuration, plain floats, None if singular (eq. 15)."""
+    a, b, c, d = _tip_jacobian_columns(q)
+    g00 = a[0] * a[0] + b[0] * b[0] + c[0] * c[0] + d[0] * d[0]
+    g01 = a[0] * a[1] + b[0] * b[1] + c[0] * c[1] + d[0] * d[1]
+    g02 = a[0] * a[2] + b[0] * b[2] + c[0] * c[2] + d[0] * d[2]
+    g11 = a[1] * a[1] + b[1] * b[1] + c[1] * c[1] + d[1] * d[1]
+    g12 = a[1] * a[2] + b[1] * b[2] + c[1] * c[2] + d[1] * d[2]
+    g22 = a[2] * a[2] + b[2] * b[2] + c[2] * c[2] + d[2] * d[2]
+    lam = _solve3((g00, g01, g02), (g01, g11, g12), (g02, g12, g22), v)
+    if lam is None:
+        return None
+    l0, l1, l2 = lam
+    return [a[0] * l0 + a[1] * l1 + a[2] * l2, b[0] * l0 + b[1] * l1 + b[2] * l2,
+            c[0] * l0 + c[1] * l1 + c[2] * l2, d[0] * l0 + d[1] * l1 + d[2] * l2]
+
+
+def orbit_angle_sampler(start, goal, duration_s: float, orbit_angle: float, elbow: int, shoulder: int, q_start):
+    """The closed-form orbit-angle reference as a ``sample(t, near)`` function.
+
+    θ_d is the Fig. 2 solution at the quintic tip position (θ3 = ``orbit_angle``,
+    branch ``elbow``, ``shoulder``), unwrapped: the first time of a call
+    without ``near`` (the initial knots, in time order) goes to the 2π offsets
+    nearest ``q_start`` and the rest follow continuously (``np.unwrap``); with
+    ``near`` each sample goes to the offsets nearest it.  θ̇_d solves the tip
+    velocity equation with θ̇3 = 0 (:func:`diagrams.joint_paths.orbit_angle_rates`).
+    """
+    q_start = np.asarray(q_start, dtype=float)
+
+    def sample(t, near):
+        p, v, _ = quintic_tip_path(t, start, goal, duration_s)
+        q = inverse_kinematics(p, orbit_angle, elbow, shoulder)
+        if near is None:
+            q[0] = unwrap_to(q[0], q_start)
+            q = np.unwrap(q, axis=0)
+        else:
+            q = unwrap_to(q, near)
+        return q, _orbit_angle_rates_batch(q, v)
+
+    return sample
+
+
+def _pseudo_inverse_rates_batch(q, v):
+    """J⁺(θ) v for many configurations at once (eq. 15), without a per-call SVD."""
+    J = tip_jacobian(q)
+    lam = np.linalg.solve(J @ np.swapaxes(J, -1, -2), np.broadcast_to(v, q.shape[:-1] + (3,))[..., None])
+    out = (np.swapaxes(J, -1, -2) @ lam)[..., 0]
+    if not np.all(np.isfinite(out)):
+        raise FloatingPointError("the pseudo-inverse rates are not finite: the path meets a singularity")
+    return out
+
+
+def _rk4_step(f, q, h):
+    """One classical RK4 step of dq/ds = f(q) from q over h (arrays broadcast)."""
+    k1 = f(q)
+    k2 = f(q + 0.5 * h * k1)
+    k3 = f(q + 0.5 * h * k2)
+    k4 = f(q + h * k3)
+    return q + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def resolved_rate_path(start, goal, q_start, tol_rad: float = DEFAULT_TOLERANCE_RAD, min_steps: int = 256):
+    """Θ(s) of dΘ/ds = J⁺(Θ) (x_f − x_i), Θ(0) = q_start, by RK4 on a uniform s grid.
+
+    The number of steps N is doubled until the Richardson estimate of the RK4
+    error, |Θ_N − Θ_2N| / 15 at the common points, is below ``tol_rad / 10``.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (3,)
+        x_i, x_f (m).
+    q_start : array_like, shape (4,)
+        Θ(0) (rad).
+    tol_rad : float
+        rad.
+    min_steps : int
+        The first N.
+
+    Returns
+    -------
+    s : ndarray, shape (2N + 1,)
+        The uniform grid on [0, 1].
+    Theta : ndarray, shape (2N + 1, 4)
+        Θ on it (the 2N-step solution).
+
+    Raises
+    ------
+    SingularConfigurationError
+        If the path meets a singularity of J.
+    """
+    _check_tolerance(tol_rad)
+    delta = (np.asarray(goal, dtype=float) - np.asarray(start, dtype=float)).tolist()
+    q0 = [float(x) for x in np.asarray(q_start, dtype=float)]
+
+    def f(q):
+        out = _pseudo_inverse_rates_unrolled(q, delta)
+        if out is None:
+            out = pseudo_inverse_rates(np.array(q), np.array(delta)).tolist()  # raises with a message
+        return out
+
+    def rk4(n):
+        h = 1.0 / n
+        q = list(q0)
+        out = np.empty((n + 1, len(q0)))
+        out[0] = q
+        for i in range(n):
+            k1 = f(q)
+            k2 = f([a + 0.5 * h * b for a, b in zip(q, k1)])
+            k3 = f([a + 0.5 * h * b for a, b in zip(q, k2)])
+            k4 = f([a + h * b for a, b in zip(q, k3)])
+            q = [a + h / 6.0 * (b + 2.0 * c + 2.0 * d + e) for a, b, c, d, e in zip(q, k1, k2, k3, k4)]
+            out[i + 1] = q
+        return out
+
+    n = max(1, int(min_steps))
+    coarse = rk4(n)
+    while True:
+        fine = rk4(2 * n)
+        if np.abs(fine[::2] - coarse).max() / 15.0 <= tol_rad / 10 or n > 2**20:
+            return np.linspace(0.0, 1.0, 2 * n + 1), fine
+        n, coarse = 2 * n, fine
+
+
+def pseudo_inverse_sampler(start, goal, duration_s: float, q_start, tol_rad: float = DEFAULT_TOLERANCE_RAD):
+    """The resolved-rate reference (eq. 15) as a ``sample(t, near)`` function.
+
+    θ_d(t) = Θ(s(t)): one RK4 step (vectorised over the times) from the grid
+    point of :func:`resolved_rate_path` just below s(t), whose local error is
+    O(h⁵) and far below the grid's global error; θ̇_d = J⁺(θ_d) ẋ_d(t), the
+    exact rate of eq. (15) at the sampled θ_d.
+    """
+    s_grid, Theta = resolved_rate_path(start, goal, q_start, tol_rad)
+    n = len(s_grid) - 1
+    delta = np.asarray(goal, dtype=float) - np.asarray(start, dtype=float)
+
+    def f(q):
+        return _pseudo_inverse_rates_batch(q, delta)
+
+    def sample(t, near):
+        s, s_dot, _ = minimum_jerk_profile(np.asarray(t, dtype=float), duration_s)
+        s = np.atleast_1d(s)
+        i = np.clip(np.floor(s * n).astype(int), 0, n - 1)
+        q = _rk4_step(f, Theta[i], (s - s_grid[i])[:, None])
+        return q, np.atleast_1d(s_dot)[:, None] * f(q)
+
+    return sample
+
+
+# --------------------------------------------------------------------------- #
+# A scenario's references
+# --------------------------------------------------------------------------- #
+def joint_reference(
+    scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD, tol_rad_s: float = DEFAULT_RATE_TOLERANCE_RAD_S
+) -> ReferenceFit:
+    """The joint reference [θ_d; θ̇_d] of ``scenario`` as a cubic Hermite trajectory.
+
+    Parameters
+    ----------
+    scenario : diagrams.scenario.Scenario
+        A validated scenario (``redundancy.scheme`` ``orbit_angle`` or
+        ``pseudo_inverse``).
+    tol_rad, tol_rad_s : float
+        Bounds on the value error (rad) and the rate error (rad/s) against the
+        closed form (orbit angle) or the offline integration (pseudo-inverse).
+
+    Returns
+    -------
+    ReferenceFit
+        ``trajectory`` has one row per joint and spans [0, T]; it holds its end
+        value (the goal configuration, zero rate) after T.  Feed it to
+        ``TrajectorySource(trajectory, output_derivative_order=1)`` for the
+        ``desired_state`` layout [θ_d; θ̇_d].
+
+    Examples
+    --------
+    >>> from diagrams.scenario import load_scenario
+    >>> fit = joint_reference(load_scenario("fig4")[1])
+    >>> fit.max_error_rad <= 1e-10 and fit.max_rate_error_rad_s <= 1e-9
+    True
+    """
+    r = scenario.redundancy
+    q_start = scenario.start_configuration()
+    T = float(scenario.duration_s)
+    if r.scheme == "orbit_angle":
+        sample = orbit_angle_sampler(scenario.start, scenario.goal, T, r.orbit_angle_rad, r.elbow, r.shoulder, q_start)
+    elif r.scheme == "pseudo_inverse":
+        sample = pseudo_inverse_sampler(scenario.start, scenario.goal, T, q_start, tol_rad)
+    else:
+        raise ValueError(f"redundancy scheme must be orbit_angle or pseudo_inverse, got {r.scheme!r}")
+    return fit_cubic_hermite(sample, 0.0, T, tol_rad, tol_rad_s)
+
+
+def tip_reference(scenario) -> PiecewisePolynomial:
+    """The quintic tip path of eq. (14) as an exact single-segment polynomial on [0, T].
+
+    The degree-5 polynomial through six samples of eq. (14) is eq. (14)
+    itself (up to rounding); after T the trajectory holds the goal.  With
+    ``TrajectorySource(..., output_derivative_order=1)`` it gives [x_d; ẋ_d],
+    the ``tip_state`` layout of :class:`~diagrams.systems.QuinticTrajectorySource`.
+    """
+    T = float(scenario.duration_s)
+    t = np.linspace(0.0, T, 6)
+    p, _, _ = quintic_tip_path(t, scenario.start, scenario.goal, T)
+    return PiecewisePolynomial.LagrangeInterpolatingPolynomial(t.tolist(), p.T)
