@@ -1,108 +1,170 @@
 """Benchmark: our modal-control diagram against Drake's C++ InverseDynamicsController.
 
-The same Fig. 4 manoeuvre is built a second way: Drake's C++
-``InverseDynamicsController`` (computed torque, kp = ω², kd = 2ζω, no integral
-term) on the same plant, fed the same joint reference through a C++
-``TrajectorySource`` (a cubic Hermite spline through θ_d, θ̇_d sampled every
-10 ms from the closed-form reference).  Both use the scenario's integrator
-settings and the same 10 ms loggers.  Prints the wall-time ratio (ours / C++),
-median of ``--runs`` runs each, and the tracking error of each.
+Each case is built a second way: Drake's C++ ``InverseDynamicsController``
+(computed torque, kp = ω², kd = 2ζω, no integral term) on the same plant, fed
+the same joint reference through a C++ ``TrajectorySource`` (our own
+:func:`diagrams.reference_trajectory.joint_reference`), with the scenario's
+integrator settings and the same four 10 ms loggers (state, torque, desired
+joint state, desired tip state).  Ours is timed as ``simulate()`` reports it
+(``wall_time_s``: Initialize to the end), the C++ diagram over the same span.
 
-Run:  python benchmarks/bench_diagram.py [--runs 5] [--scenario fig4]
+The runs are interleaved in pairs (ours, C++) in one process, so that the load
+of a shared machine falls on both alike; the ratio printed is the median of
+the per-pair ratios, with their spread (min–max).  ``before`` is the diagram as
+it was before issue 9: the Python reference LeafSystems and the Python
+ModalController (``reference="leafsystem", controller="leafsystem"``).
+
+Also printed, from one extra untimed run of each: the integrator steps, and
+the Python evaluations per simulated second -- every call that Drake makes into
+a method of our LeafSystems (an output Calc, a derivative, an update event),
+counted with ``sys.setprofile``.
+
+Run:  python benchmarks/bench_diagram.py [--runs 5] [--case fig4 --case pseudo_inverse --case pitch_angle]
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
-from pydrake.trajectories import PiecewisePolynomial
 
-from diagrams.joint_paths import orbit_angle_joint_path, orbit_angle_rates
+import diagrams.systems
 from diagrams.kinematics import forward_kinematics
 from diagrams.model import add_arm_with_scene_graph, make_plant
+from diagrams.reference_trajectory import joint_reference, tip_reference
 from diagrams.scenario import load_scenario
 from diagrams.simulation import build_diagram, simulate
-from diagrams.trajectory import quintic_tip_path
+
+#: name -> (scenario, overrides, target ratio)
+CASES = {
+    "fig4": ("fig4", [], 1.0),
+    "pseudo_inverse": ("fig4", ["redundancy.scheme=pseudo_inverse"], 1.2),
+    "pitch_angle": ("fig4", ["gain_update.mode=pitch_angle"], 1.2),
+}
+
+_SYSTEMS_DIR = str(Path(diagrams.systems.__file__).resolve().parent)
 
 
-def joint_reference(scenario, dt=0.01):
-    """θ_d(t), θ̇_d(t) of the orbit-angle scheme as a C++ PiecewisePolynomial."""
-    r = scenario.redundancy
-    t = np.arange(0.0, scenario.sim_time + dt / 2, dt)
-    p, v, _ = quintic_tip_path(t, scenario.start, scenario.goal, scenario.duration_s)
-    q = orbit_angle_joint_path(p, r.orbit_angle_rad, r.elbow, r.shoulder, q_start=scenario.start_configuration())
-    qd = orbit_angle_rates(q, v)
-    return PiecewisePolynomial.CubicHermite(t, q.T, qd.T)
+class CppIdc:
+    """Drake's InverseDynamicsController fed by a TrajectorySource, built once."""
+
+    def __init__(self, scenario):
+        builder = DiagramBuilder()
+        plant, _ = add_arm_with_scene_graph(builder, time_step=0.0)
+        w, z = scenario.omega_rad_s, scenario.zeta
+        idc = builder.AddSystem(
+            InverseDynamicsController(make_plant(), kp=[w * w] * 4, ki=[0.0] * 4, kd=[2 * z * w] * 4, has_reference_acceleration=False)
+        )
+        src = builder.AddSystem(TrajectorySource(joint_reference(scenario).trajectory, output_derivative_order=1))
+        tip = builder.AddSystem(TrajectorySource(tip_reference(scenario), output_derivative_order=1))
+        builder.Connect(plant.get_state_output_port(), idc.get_input_port_estimated_state())
+        builder.Connect(src.get_output_port(), idc.get_input_port_desired_state())
+        builder.Connect(idc.get_output_port_control(), plant.get_actuation_input_port())
+        period = scenario.log_period_s
+        self.log_x = LogVectorOutput(plant.get_state_output_port(), builder, period)
+        LogVectorOutput(idc.get_output_port_control(), builder, period)
+        LogVectorOutput(src.get_output_port(), builder, period)
+        self.log_tip = LogVectorOutput(tip.get_output_port(), builder, period)
+        self.diagram, self.plant, self.scenario = builder.Build(), plant, scenario
+
+    def run(self):
+        s = self.scenario
+        context = self.diagram.CreateDefaultContext()
+        self.plant.SetPositions(self.plant.GetMyMutableContextFromRoot(context), s.start_configuration())
+        sim = Simulator(self.diagram, context)
+        ApplySimulatorConfig(s.simulator, sim)
+        t0 = time.perf_counter()
+        sim.Initialize()
+        sim.AdvanceTo(s.sim_time)
+        wall = time.perf_counter() - t0
+        q = self.log_x.FindLog(context).data()[:4].T
+        tip_d = self.log_tip.FindLog(context).data()[:3].T
+        err = float(np.linalg.norm(forward_kinematics(q) - tip_d, axis=1).max())
+        return wall, err, sim.get_num_steps_taken()
 
 
-def build_cpp(scenario, traj):
-    builder = DiagramBuilder()
-    plant, _ = add_arm_with_scene_graph(builder, time_step=0.0)
-    w, z = scenario.omega_rad_s, scenario.zeta
-    idc = builder.AddSystem(
-        InverseDynamicsController(make_plant(), kp=[w * w] * 4, ki=[0.0] * 4, kd=[2 * z * w] * 4, has_reference_acceleration=False)
-    )
-    src = builder.AddSystem(TrajectorySource(traj, output_derivative_order=1))
-    builder.Connect(plant.get_state_output_port(), idc.get_input_port_estimated_state())
-    builder.Connect(src.get_output_port(), idc.get_input_port_desired_state())
-    builder.Connect(idc.get_output_port_control(), plant.get_actuation_input_port())
-    log_x = LogVectorOutput(plant.get_state_output_port(), builder, scenario.log_period_s)
-    LogVectorOutput(idc.get_output_port_control(), builder, scenario.log_period_s)
-    return builder.Build(), plant, log_x
+class Ours:
+    """Our diagram (``build_diagram``), built once, run by ``simulate``."""
+
+    def __init__(self, scenario, **paths):
+        self.scenario, self.arm = scenario, build_diagram(scenario, **paths)
+
+    def run(self):
+        res = simulate(self.scenario, diagram=self.arm, chunks=1)
+        return res.wall_time_s, res.summary()["max_tip_error_m"], res.integrator_steps
 
 
-def run_cpp(scenario, traj):
-    diagram, plant, log_x = build_cpp(scenario, traj)
-    context = diagram.CreateDefaultContext()
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), scenario.start_configuration())
-    sim = Simulator(diagram, context)
-    ApplySimulatorConfig(scenario.simulator, sim)
-    t0 = time.perf_counter()
-    sim.Initialize()
-    sim.AdvanceTo(scenario.sim_time)
-    wall = time.perf_counter() - t0
-    log = log_x.FindLog(context)
-    q = log.data()[:4].T
-    tip = forward_kinematics(q)
-    tip_d, _, _ = quintic_tip_path(log.sample_times(), scenario.start, scenario.goal, scenario.duration_s)
-    return wall, float(np.linalg.norm(tip - tip_d, axis=1).max()), sim.get_num_steps_taken()
+def python_evaluations(runner) -> int:
+    """Calls from Drake into methods defined in ``diagrams/systems`` during one run."""
+    count = 0
+
+    def profile(frame, event, arg):
+        nonlocal count
+        if event == "call" and frame.f_code.co_filename.startswith(_SYSTEMS_DIR):
+            caller = frame.f_back
+            if caller is None or not caller.f_code.co_filename.startswith(_SYSTEMS_DIR):
+                count += 1
+
+    sys.setprofile(profile)
+    try:
+        runner.run()
+    finally:
+        sys.setprofile(None)
+    return count
 
 
-def run_ours(scenario):
-    arm = build_diagram(scenario)
-    res = simulate(scenario, diagram=arm, chunks=1)
-    return res.wall_time_s, float(np.linalg.norm(res.tip - res.tip_desired, axis=1).max()), res.integrator_steps
+def bench_case(name, runs):
+    scenario_name, overrides, target = CASES[name]
+    _, s = load_scenario(scenario_name, overrides)
+    contestants = {
+        "ours": Ours(s),
+        "before": Ours(s, reference="leafsystem", controller="leafsystem"),
+        "C++ IDC": CppIdc(s),
+    }
+    for runner in contestants.values():  # warm-up (first-call costs)
+        runner.run()
+    walls = {k: [] for k in contestants}
+    results = {}
+    for _ in range(runs):  # interleaved, so that machine load affects all alike
+        for key, runner in contestants.items():
+            results[key] = runner.run()
+            walls[key].append(results[key][0])
+    evals = {k: python_evaluations(r) for k, r in contestants.items()}
+    ratios = {k: [a / b for a, b in zip(walls[k], walls["C++ IDC"])] for k in ("ours", "before")}
+
+    print(f"\n== {name}: {scenario_name} {' '.join(overrides)}  ({s.sim_time:g} s simulated, "
+          f"{s.simulator.integration_scheme} accuracy {s.simulator.accuracy:g}, {runs} pairs)")
+    print(f"{'diagram':10s} {'median wall (s)':>15s} {'steps':>6s} {'Python evals/sim s':>19s} "
+          f"{'max tip err (mm)':>17s} {'ratio to C++ (median, min-max)':>32s}")
+    for key in contestants:
+        wall, err, steps = results[key]
+        ratio = ""
+        if key in ratios:
+            r = ratios[key]
+            ratio = f"{statistics.median(r):6.2f}x ({min(r):.2f}-{max(r):.2f})"
+        print(f"{key:10s} {statistics.median(walls[key]):15.3f} {steps:6d} {evals[key] / s.sim_time:19.1f} "
+              f"{err * 1e3:17.3f} {ratio:>32s}")
+    print(f"target: ours <= {target:.1f}x the C++ IDC" + (" (moonshot 0.7x)" if name == "fig4" else ""))
+    return statistics.median(ratios["ours"])
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--runs", type=int, default=5)
-    ap.add_argument("--scenario", default="fig4")
-    ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--runs", type=int, default=5, help="pairs per case (>= 5 for the reported median)")
+    ap.add_argument("--case", action="append", choices=sorted(CASES), help="default: all")
     args = ap.parse_args(argv)
-    _, scenario = load_scenario(args.scenario, args.set)
-    if scenario.redundancy.scheme != "orbit_angle":
-        raise SystemExit("the C++ comparison uses the orbit-angle reference; pick an orbit_angle scenario")
-    traj = joint_reference(scenario)
-    ours, cpp = [], []
-    for _ in range(args.runs):  # interleaved, so that machine load affects both alike
-        ours.append(run_ours(scenario))
-        cpp.append(run_cpp(scenario, traj))
-    t_ours = statistics.median(r[0] for r in ours)
-    t_cpp = statistics.median(r[0] for r in cpp)
-    print(f"scenario {args.scenario}, {scenario.sim_time:g} s simulated, {args.runs} runs each, "
-          f"{scenario.simulator.integration_scheme} accuracy {scenario.simulator.accuracy:g}")
-    print(f"{'diagram':44s} {'wall (s)':>9s} {'steps':>7s} {'max tip error (mm)':>19s}")
-    print(f"{'ours: Python modal controller + ZOH gains':44s} {t_ours:9.3f} {ours[0][2]:7d} {ours[0][1] * 1e3:19.2f}")
-    print(f"{'C++ InverseDynamicsController + TrajectorySource':44s} {t_cpp:9.3f} {cpp[0][2]:7d} {cpp[0][1] * 1e3:19.2f}")
-    print(f"{'ratio ours / C++ (median wall time)':44s} {t_ours / t_cpp:9.2f}  (target <= 2)")
+    if args.runs < 1:
+        raise SystemExit(f"--runs must be >= 1, got {args.runs}")
+    for name in args.case or list(CASES):
+        bench_case(name, args.runs)
 
 
 if __name__ == "__main__":

@@ -28,6 +28,12 @@ Two interchangeable reference paths (``build_diagram(..., reference=...)``):
     ``OrbitAngleReference`` or ``ResolvedRateReference``, evaluated in Python
     during the run.  The two agree to about 1e-9 relative in every logged signal
     (tests/test_reference_trajectory.py).
+
+Two interchangeable controllers (``build_diagram(..., controller=...)``), both
+eq. (9) on the held gains with the same ports: ``"primitives"`` (default), a
+Diagram of C++ primitives (:func:`~diagrams.systems.modal_controller_diagram`)
+that evaluates the torque without calling Python, and ``"leafsystem"``, the
+readable, AutoDiff-capable :class:`~diagrams.systems.ModalController`.
 """
 
 from __future__ import annotations
@@ -52,12 +58,15 @@ from diagrams.systems import (
     OrbitAngleReference,
     QuinticTrajectorySource,
     ResolvedRateReference,
+    modal_controller_diagram,
 )
 
-__all__ = ["REFERENCE_PATHS", "ArmDiagram", "SimulationResult", "build_diagram", "simulate"]
+__all__ = ["CONTROLLER_PATHS", "REFERENCE_PATHS", "ArmDiagram", "SimulationResult", "build_diagram", "simulate"]
 
 #: The values of ``build_diagram(..., reference=...)``.
 REFERENCE_PATHS = ("trajectory", "leafsystem")
+#: The values of ``build_diagram(..., controller=...)``.
+CONTROLLER_PATHS = ("primitives", "leafsystem")
 
 
 @dataclass
@@ -180,7 +189,13 @@ def _add_reference(builder, scenario: Scenario, reference: str):
     return source, joint, None, source.GetOutputPort("tip_state"), joint.GetOutputPort("desired_state")
 
 
-def build_diagram(scenario: Scenario, meshcat=None, log_gains: bool = False, reference: str = "trajectory") -> ArmDiagram:
+def build_diagram(
+    scenario: Scenario,
+    meshcat=None,
+    log_gains: bool = False,
+    reference: str = "trajectory",
+    controller: str = "primitives",
+) -> ArmDiagram:
     """Build the closed-loop diagram of ``scenario``.
 
     Parameters
@@ -195,9 +210,15 @@ def build_diagram(scenario: Scenario, meshcat=None, log_gains: bool = False, ref
         How the reference is served: precomputed trajectories in C++
         ``TrajectorySource`` systems (the default, and the fast one), or the
         Python LeafSystems that compute it during the run (see the module notes).
+    controller : {"primitives", "leafsystem"}
+        Eq. (9) from C++ primitives (the default, and the fast one) or the
+        Python :class:`~diagrams.systems.ModalController`; same ports, same
+        torque to rounding.
     """
     if reference not in REFERENCE_PATHS:
         raise ValueError(f"reference must be one of {', '.join(REFERENCE_PATHS)}; got {reference!r}")
+    if controller not in CONTROLLER_PATHS:
+        raise ValueError(f"controller must be one of {', '.join(CONTROLLER_PATHS)}; got {controller!r}")
     validate(scenario)
     builder = DiagramBuilder()
     plant, scene_graph = add_arm_with_scene_graph(builder, time_step=0.0)
@@ -220,7 +241,10 @@ def build_diagram(scenario: Scenario, meshcat=None, log_gains: bool = False, ref
             model_payload_mass_kg=scenario.controller_payload_mass_kg,
         ),
     )
-    controller = builder.AddNamedSystem("modal_controller", ModalController())
+    if controller == "primitives":
+        controller = builder.AddSystem(modal_controller_diagram(controller_plant.num_positions()))
+    else:
+        controller = builder.AddNamedSystem("modal_controller", ModalController())
     builder.Connect(plant.get_state_output_port(), updater.GetInputPort("measured_state"))
     builder.Connect(plant.get_state_output_port(), controller.GetInputPort("measured_state"))
     builder.Connect(desired_port, controller.GetInputPort("desired_state"))
@@ -325,6 +349,7 @@ def simulate(
     diagram: ArmDiagram | None = None,
     log_gains: bool = False,
     reference: str = "trajectory",
+    controller: str = "primitives",
 ):
     """Run ``scenario`` and return its :class:`SimulationResult`.
 
@@ -342,11 +367,11 @@ def simulate(
     log_gains : bool
         Log the held gains into ``SimulationResult.gains`` (ignored if
         ``diagram`` is given; build it with ``log_gains=True`` instead).
-    reference : {"trajectory", "leafsystem"}
-        The reference path of a diagram built here (see :func:`build_diagram`;
-        ignored if ``diagram`` is given).
+    reference, controller : str
+        The reference path and the controller of a diagram built here (see
+        :func:`build_diagram`; ignored if ``diagram`` is given).
     """
-    arm = diagram or build_diagram(scenario, meshcat=meshcat, log_gains=log_gains, reference=reference)
+    arm = diagram or build_diagram(scenario, meshcat=meshcat, log_gains=log_gains, reference=reference, controller=controller)
     context = arm.create_context()
     simulator = Simulator(arm.diagram, context)
     ApplySimulatorConfig(scenario.simulator, simulator)

@@ -4,11 +4,12 @@
 ``references``         :class:`OrbitAngleReference` (θ3 held) and
                        :class:`ResolvedRateReference` (eq. 15)
 ``gain_updater``       :class:`GainUpdater`, the zero-order hold on the modal gains
-``modal_controller``   :class:`ModalController` (eq. 9), AutoDiff-capable
+``modal_controller``   :class:`ModalController` (eq. 9), AutoDiff-capable, and
+                       :func:`modal_controller_diagram`, the same from C++ primitives
 """
 
 from diagrams.systems.gain_updater import GainUpdateMode, GainUpdater
-from diagrams.systems.modal_controller import ModalController, ModalController_
+from diagrams.systems.modal_controller import ModalController, ModalController_, modal_controller_diagram
 from diagrams.systems.references import OrbitAngleReference, ResolvedRateReference
 from diagrams.systems.trajectory_source import QuinticTrajectorySource
 
@@ -20,4 +21,5 @@ __all__ = [
     "OrbitAngleReference",
     "QuinticTrajectorySource",
     "ResolvedRateReference",
+    "modal_controller_diagram",
 ]

@@ -12,10 +12,25 @@ from enum import Enum
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, NumericParameterIndex
 
 from diagrams.arm import MAX_PAYLOAD_KG, PITCH_JOINTS
 from diagrams.modal import GAINS_SIZE, ModalPoles, gains_to_vector, joint_gains
+
+
+class _UpdateTimes(tuple):
+    """The log of update times: an immutable tuple that Drake's state copies share.
+
+    Drake clones the abstract state (a Python ``deepcopy``) whenever an
+    unrestricted update runs, which for a tuple of k floats is k + 1 Python
+    calls, every 10 ms in ``pitch_angle`` mode.  The tuple is never changed in
+    place (an update stores a new one), so sharing it is a correct copy.
+    """
+
+    __slots__ = ()
+
+    def __deepcopy__(self, memo):
+        return self
 
 
 class GainUpdateMode(str, Enum):
@@ -108,7 +123,7 @@ class GainUpdater(LeafSystem):
         self._payload_param = self.DeclareNumericParameter(BasicVector([float(model_payload_mass_kg)]))
         self._gains = self.DeclareDiscreteState(GAINS_SIZE)
         self._book = self.DeclareDiscreteState(4)  # count, last time, θ2, θ4 at last update
-        self._times = self.DeclareAbstractState(AbstractValue.Make(()))
+        self._times = self.DeclareAbstractState(AbstractValue.Make(_UpdateTimes()))
 
         if self._mode is GainUpdateMode.CONTINUOUS:
             self.DeclareVectorOutputPort(
@@ -168,7 +183,7 @@ class GainUpdater(LeafSystem):
         count = book.GetAtIndex(0)
         book.SetFromVector([count + 1.0, t, q[PITCH_JOINTS[0]], q[PITCH_JOINTS[1]]])
         times = state.get_mutable_abstract_state(self._times)
-        times.set_value(times.get_value() + (t,))
+        times.set_value(_UpdateTimes(times.get_value() + (t,)))
 
     def _check_pitch(self, context, state):
         q = self._x.Eval(context)[:4]
@@ -176,6 +191,10 @@ class GainUpdater(LeafSystem):
         moved = max(abs(q[PITCH_JOINTS[0]] - book[2]), abs(q[PITCH_JOINTS[1]] - book[3]))
         if moved >= self._threshold:
             self._update(context, state)
+            return EventStatus.Succeeded()
+        # Tell Drake that the state is unchanged, so that it neither copies it
+        # back nor invalidates what depends on it.
+        return EventStatus.DidNothing()
 
     def _calc_continuous_gains(self, context, output):
         output.SetFromVector(self.compute_gains(context, self._x.Eval(context)[:4]))

@@ -60,3 +60,61 @@ def ModalController_(T):
 
 #: The double-valued ModalController.
 ModalController = ModalController_[None]
+
+
+def modal_controller_diagram(num_joints: int = 4):
+    """Eq. (9) as a Diagram of Drake's C++ primitives: the ModalController without Python.
+
+    The same ports and the same arithmetic as :class:`ModalController`, so the
+    two are interchangeable in a diagram (and agree to rounding, which a test
+    checks), but no Python runs when the torque is evaluated::
+
+        measured_state ───────────────▶ Adder ── e = x − x_d ──▶ w_in ┐
+        desired_state ──▶ Gain(−1) ───▶                               LinearTransformDensity ──▶ torque
+        gains (row-major G) ──▶ MatrixGain (to −G, column-major) ──▶ A ┘         w_out = A w_in
+
+    ``LinearTransformDensity`` is used for what its ``w_out`` port is, a C++
+    matrix–vector product with the matrix on an input port (its density output
+    is not used, and nothing random is connected).  ``MatrixGain`` only
+    reorders and negates the 4n² gain entries; its output is cached on its
+    input, so in the held gain-update modes it is recomputed only when the
+    gains change.
+
+    Parameters
+    ----------
+    num_joints : int
+        n; the state ports are 2n, the gains 2n², the torque n.
+
+    Returns
+    -------
+    Diagram
+        Named ``modal_controller``, with input ports ``measured_state``,
+        ``desired_state``, ``gains`` and output port ``torque`` (Nm).
+    """
+    from pydrake.common import RandomDistribution
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import Adder, Gain, LinearTransformDensity, MatrixGain
+
+    n = int(num_joints)
+    if n < 1:
+        raise ValueError(f"num_joints must be >= 1, got {num_joints!r}")
+    builder = DiagramBuilder()
+    negate = builder.AddNamedSystem("negate_desired", Gain(-1.0, 2 * n))
+    error = builder.AddNamedSystem("state_error", Adder(2, 2 * n))
+    # G is n × 2n, row-major on the port: G[i, j] = g[2n·i + j].  A = −G column-major: A[i + n·j] = −G[i, j].
+    P = np.zeros((2 * n * n, 2 * n * n))
+    for i in range(n):
+        for j in range(2 * n):
+            P[i + n * j, 2 * n * i + j] = -1.0
+    layout = builder.AddNamedSystem("gains_to_column_major", MatrixGain(P))
+    product = builder.AddNamedSystem("torque_product", LinearTransformDensity(RandomDistribution.kGaussian, 2 * n, n))
+    builder.Connect(negate.get_output_port(), error.get_input_port(1))
+    builder.Connect(error.get_output_port(), product.get_input_port_w_in())
+    builder.Connect(layout.get_output_port(), product.get_input_port_A())
+    builder.ExportInput(error.get_input_port(0), "measured_state")
+    builder.ExportInput(negate.get_input_port(), "desired_state")
+    builder.ExportInput(layout.get_input_port(), "gains")
+    builder.ExportOutput(product.get_output_port_w_out(), "torque")
+    diagram = builder.Build()
+    diagram.set_name("modal_controller")
+    return diagram
