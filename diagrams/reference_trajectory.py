@@ -25,7 +25,7 @@ their exact rates.  Its knots are chosen from the Hermite error bound
 (and the bound of the derivative, ≈ h³ √3/216 · max |θ''''|), which need the
 unknown fourth derivative; so instead every interval is checked where the
 bounds' kernels peak (u = ½ for the value, u = ½ ± 1/(2√3) for the rate) against
-the exact value there, and bisected until both errors are below the tolerance
+the exact value there, and split until both errors are below the tolerance
 (:func:`fit_cubic_hermite`).  Outside its breaks a ``PiecewisePolynomial``
 holds its end values, and the last knot is at T with zero rate, so after T the
 reference holds the goal configuration, as the LeafSystems do.
@@ -75,7 +75,11 @@ _CHECK_FRACTIONS = np.array([0.5 - 0.5 / math.sqrt(3.0), 0.5, 0.5 + 0.5 / math.s
 #: Initial knot spacing (s): fine enough that no joint turns by π between knots
 #: (the orbit-angle samples are unwrapped knot to knot).
 _MAX_INITIAL_SPACING_S = 0.05
-#: Intervals shorter than this are not bisected further (a safeguard; reached
+#: An interval passes when its errors at the check points are below this
+#: fraction of the tolerance: the margin for the error between check points
+#: (the kernels' peaks bound it only for a constant fourth derivative).
+_SAFETY = 0.5
+#: Intervals shorter than this are not split further (a safeguard; reached
 #: only if the sampled function is not smooth).
 _MIN_SPACING_S = 1e-7
 
@@ -116,8 +120,8 @@ class ReferenceFit:
 
     trajectory: PiecewisePolynomial  #: cubic Hermite, rows = joints
     breaks_s: np.ndarray  #: knot times (s)
-    max_error_rad: float  #: largest value error found at the check points (rad)
-    max_rate_error_rad_s: float  #: largest rate error found at the check points (rad/s)
+    max_error_rad: float  #: largest value error found at the check points (rad), <= tol / 2
+    max_rate_error_rad_s: float  #: largest rate error found at the check points (rad/s), <= tol / 2
 
 
 def fit_cubic_hermite(
@@ -128,7 +132,7 @@ def fit_cubic_hermite(
     tol_rad_s: float | None = None,
     initial_spacing_s: float = _MAX_INITIAL_SPACING_S,
 ) -> ReferenceFit:
-    """A cubic Hermite spline through exact samples, bisected until it meets a tolerance.
+    """A cubic Hermite spline through exact samples, refined until it meets a tolerance.
 
     Parameters
     ----------
@@ -154,11 +158,13 @@ def fit_cubic_hermite(
     On an interval of length h the error of the value is h⁴/384 · θ''''(ξ) at
     the midpoint, where its kernel u²(1 − u)² peaks, and the error of the
     derivative peaks at u = ½ ± 1/(2√3).  Every interval is checked at those
-    three points against ``sample``; an interval that fails either bound is
-    bisected (its midpoint sample is reused as the new knot), and the check is
-    repeated on the two halves until every interval passes.  Since both errors
-    scale as h⁴ and h³, a pass at the kernels' peaks bounds the error between
-    them up to the variation of θ'''' over one short interval.
+    three points against ``sample``; an interval whose error there exceeds half
+    either bound is split into m equal parts, m = 1.1 (error / bound)^(1/3)
+    rounded up (at least 2: bisection), and the check is repeated on the parts
+    until every interval passes.
+    The kernels' peaks bound the error in between only for a constant fourth
+    derivative; the factor of two is the margin for its variation over one
+    short interval.
     """
     _check_tolerance(tol_rad)
     tol_rad_s = tol_rad if tol_rad_s is None else float(tol_rad_s)
@@ -179,29 +185,34 @@ def fit_cubic_hermite(
         ye, dye = sample(tc, yh)
         ey = np.abs(ye - yh).max(axis=1).reshape(len(todo), -1).max(axis=1)
         edy = np.abs(dye - dyh).max(axis=1).reshape(len(todo), -1).max(axis=1)
-        bad = ((ey > tol_rad) | (edy > tol_rad_s)) & (h > 2 * _MIN_SPACING_S)
+        bad = ((ey > _SAFETY * tol_rad) | (edy > _SAFETY * tol_rad_s)) & (h > 2 * _MIN_SPACING_S)
         good = ~bad
         if good.any():
             worst_y = max(worst_y, float(ey[good].max()))
             worst_dy = max(worst_dy, float(edy[good].max()))
         if not bad.any():
             break
-        # insert the midpoints (check index 1) of the bad intervals
-        mid = np.flatnonzero(bad)
-        k = len(_CHECK_FRACTIONS)
-        t_new = tc.reshape(-1, k)[mid, 1]
-        y_new = ye.reshape(len(todo), k, -1)[mid, 1]
-        dy_new = dye.reshape(len(todo), k, -1)[mid, 1]
-        left = todo[mid]
-        pos = left + 1
-        t = np.insert(t, pos, t_new)
-        y = np.insert(y, pos, y_new, axis=0)
-        dy = np.insert(dy, pos, dy_new, axis=0)
-        # after insertion, bad interval j (left knot left[j]) becomes the two at
-        # left[j] + j and left[j] + j + 1
-        shift = np.arange(len(left))
-        todo = np.sort(np.concatenate([left + shift, left + shift + 1]))
-    if np.any(np.diff(t) <= 2 * _MIN_SPACING_S) and (worst_y > tol_rad or worst_dy > tol_rad_s):
+        # Split each bad interval into m equal parts, m from the error ratio: the
+        # rate error scales as h³ (the value's as h⁴), so m = ratio^(1/3), +10 %.
+        idx = np.flatnonzero(bad)
+        ratio = np.maximum(ey[idx] / (_SAFETY * tol_rad), edy[idx] / (_SAFETY * tol_rad_s))
+        m = np.clip(np.ceil(1.1 * np.cbrt(ratio)), 2, 64).astype(int)
+        left = todo[idx]
+        owner = np.repeat(left, m - 1)
+        frac = np.concatenate([np.arange(1, mi) / mi for mi in m])
+        t_new = t[owner] + (t[owner + 1] - t[owner]) * frac
+        near, _ = hermite_eval(t_new, t[owner], t[owner + 1], y[owner], y[owner + 1], dy[owner], dy[owner + 1])
+        y_new, dy_new = sample(t_new, near)
+        # the intervals to check next start at a bad interval's left knot or at a new knot
+        marks = np.zeros(len(t) + len(t_new), dtype=bool)
+        marks[left] = True
+        marks[len(t):] = True
+        order = np.argsort(np.concatenate([t, t_new]), kind="stable")
+        t = np.concatenate([t, t_new])[order]
+        y = np.concatenate([y, y_new])[order]
+        dy = np.concatenate([dy, dy_new])[order]
+        todo = np.flatnonzero(marks[order][:-1])
+    if np.any(np.diff(t) <= 2 * _MIN_SPACING_S) and (worst_y > _SAFETY * tol_rad or worst_dy > _SAFETY * tol_rad_s):
         raise RuntimeError(
             f"the reference could not be fitted to {tol_rad:g} rad, {tol_rad_s:g} rad/s (reached "
             f"{worst_y:.3g} rad, {worst_dy:.3g} rad/s): the sampled path is not smooth enough"
@@ -294,7 +305,8 @@ def resolved_rate_path(start, goal, q_start, tol_rad: float = DEFAULT_TOLERANCE_
     """Θ(s) of dΘ/ds = J⁺(Θ) (x_f − x_i), Θ(0) = q_start, by RK4 on a uniform s grid.
 
     The number of steps N is doubled until the Richardson estimate of the RK4
-    error, |Θ_N − Θ_2N| / 15 at the common points, is below ``tol_rad / 10``.
+    error, |Θ_N − Θ_2N| / 15 at the common points, is below ``tol_rad / 2``
+    (the other half of the tolerance is the spline's, :func:`fit_cubic_hermite`).
 
     Parameters
     ----------
@@ -347,7 +359,7 @@ def resolved_rate_path(start, goal, q_start, tol_rad: float = DEFAULT_TOLERANCE_
     coarse = rk4(n)
     while True:
         fine = rk4(2 * n)
-        if np.abs(fine[::2] - coarse).max() / 15.0 <= tol_rad / 10 or n > 2**20:
+        if np.abs(fine[::2] - coarse).max() / 15.0 <= tol_rad / 2 or n > 2**20:
             return np.linspace(0.0, 1.0, 2 * n + 1), fine
         n, coarse = 2 * n, fine
 
@@ -406,7 +418,7 @@ def joint_reference(
     --------
     >>> from diagrams.scenario import load_scenario
     >>> fit = joint_reference(load_scenario("fig4")[1])
-    >>> fit.max_error_rad <= 1e-10 and fit.max_rate_error_rad_s <= 1e-9
+    >>> fit.max_error_rad <= 0.5e-10 and fit.max_rate_error_rad_s <= 0.5e-9
     True
     """
     r = scenario.redundancy

@@ -1,0 +1,300 @@
+"""The reference served by C++ (issue 9): accuracy, agreement with the LeafSystems, retargeting.
+
+Expected values, and where they come from:
+
+* orbit angle: the closed-form IK and rates along eq. (14), evaluated here at
+  dense random times and unwrapped sample to sample (``orbit_angle_joint_path``,
+  ``orbit_angle_rates``, which keeps its SVD check) -- not the fitter's sampler;
+* pseudo-inverse: Drake's RK5 integrator with error control at accuracy 1e-12
+  on the ``ResolvedRateReference`` LeafSystem (integration in t, against ours in s);
+* the paper's runs: the diagram as it was, Python reference LeafSystems and the
+  Python ModalController (``reference="leafsystem", controller="leafsystem"``);
+* retargeting: a freshly built diagram of the same scenario.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.common.yaml import yaml_dump, yaml_load
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from diagrams.joint_paths import orbit_angle_joint_path, orbit_angle_rates
+from diagrams.kinematics import inverse_kinematics
+from diagrams.reference_trajectory import fit_cubic_hermite, joint_reference, tip_reference
+from diagrams.scenario import load_scenario, scenario_from_yaml
+from diagrams.simulation import build_diagram, simulate
+from diagrams.systems import ModalController, QuinticTrajectorySource, ResolvedRateReference, modal_controller_diagram
+from diagrams.trajectory import quintic_tip_path
+
+TOL_RAD = 1e-9  # the issue's bound, on values (rad) and rates (rad/s)
+
+ORBIT_SCENARIOS = {
+    "fig4": "",
+    # another start and goal, crossing the workspace the other way
+    "unequal_path": "start: [0.96, -0.4, 0.35]\ngoal: [-0.94, 0.54, -0.006]\nduration_s: 7.0\n",
+    # another orbit angle on the paper's path
+    "orbit_angle_0.3": "redundancy: {scheme: orbit_angle, orbit_angle_rad: 0.3, elbow: -1, shoulder: 1}\n",
+    # the other elbow and shoulder branch
+    "other_branch": "start: [0.5, -1.0, 0.6]\ngoal: [-0.3, -1.2, -0.7]\n"
+    "redundancy: {scheme: orbit_angle, orbit_angle_rad: 0.0, elbow: 1, shoulder: -1}\n",
+    # θ1 turns by more than π
+    "joint_beyond_pi": "start: [-0.0624, 0.6983, -0.1417]\ngoal: [-0.756, -1.493, 0.327]\nduration_s: 12.0\n"
+    "redundancy: {scheme: orbit_angle, orbit_angle_rad: 1.2, elbow: -1, shoulder: -1}\n",
+    # θ1 passes ±π, where atan2 wraps, so the unwrap matters
+    "across_the_wrap": "start: [-1.2, 0.6, -0.3]\ngoal: [-0.9, -0.7, 0.4]\n"
+    "redundancy: {scheme: orbit_angle, orbit_angle_rad: 0.0, elbow: 1, shoulder: 1}\n",
+}
+
+
+FIG4 = """
+start: [-0.8, 1.0, 0.6]
+goal: [0.6, 1.2, -0.8]
+duration_s: 10.0
+sim_time_s: 20.0
+omega_rad_s: 2.4
+zeta: 1.0
+gain_update: {mode: periodic, period_s: 0.25}
+redundancy: {scheme: orbit_angle, orbit_angle_rad: 0.0, elbow: -1, shoulder: 1}
+"""
+
+
+def _scenario(extra: str):
+    """Fig. 4 with the top-level fields of ``extra`` (YAML) replaced."""
+    data = yaml_load(data=FIG4)
+    data.update(yaml_load(data=extra) if extra.strip() else {})
+    return scenario_from_yaml(yaml_dump(data))
+
+
+def _values(traj, t):
+    return traj.vector_values(list(t)).T, traj.MakeDerivative().vector_values(list(t)).T
+
+
+@pytest.mark.parametrize("name", sorted(ORBIT_SCENARIOS))
+def test_orbit_angle_reference_matches_the_closed_form(name, rng):
+    s = _scenario(ORBIT_SCENARIOS[name])
+    T = s.duration_s
+    fit = joint_reference(s)
+    t = np.sort(np.concatenate([rng.uniform(0.0, T, 20000), [0.0, T]]))
+    p, v, _ = quintic_tip_path(t, s.start, s.goal, T)
+    r = s.redundancy
+    q_exp = orbit_angle_joint_path(p, r.orbit_angle_rad, r.elbow, r.shoulder, q_start=s.start_configuration())
+    qd_exp = orbit_angle_rates(q_exp, v)
+    q, qd = _values(fit.trajectory, t)
+    np.testing.assert_array_less(np.abs(q - q_exp).max(), TOL_RAD)
+    np.testing.assert_array_less(np.abs(qd - qd_exp).max(), TOL_RAD)
+    np.testing.assert_allclose(q[:, 2], r.orbit_angle_rad, atol=1e-12)  # θ3 held
+    # the cases are what they claim
+    if name == "joint_beyond_pi":
+        assert np.ptp(q_exp[:, 0]) > math.pi
+    if name == "across_the_wrap":
+        assert np.ptp(inverse_kinematics(p, r.orbit_angle_rad, r.elbow, r.shoulder)[:, 0]) > 1.9 * math.pi
+        assert np.abs(np.diff(q[:, 0])).max() < 0.01  # while the reference stays continuous
+
+
+@pytest.mark.parametrize("name", ["fig4", "across_the_wrap"])
+def test_reference_holds_the_goal_after_T(name):
+    """Through the C++ TrajectorySource, as the diagram sees it: θ_d = IK(goal), θ̇_d = 0 for t > T."""
+    s = _scenario(ORBIT_SCENARIOS[name])
+    arm = build_diagram(s)
+    ctx = arm.diagram.CreateDefaultContext()
+    r = s.redundancy
+    path = quintic_tip_path(np.linspace(0, s.duration_s, 4001), s.start, s.goal, s.duration_s)[0]
+    q_goal = orbit_angle_joint_path(path, r.orbit_angle_rad, r.elbow, r.shoulder, q_start=s.start_configuration())[-1]
+    for t in (s.duration_s + 1e-6, 1.5 * s.duration_s, 2 * s.duration_s, 5 * s.duration_s):
+        ctx.SetTime(t)
+        xd = arm.desired_state_port.Eval(arm.reference.GetMyContextFromRoot(ctx))
+        np.testing.assert_allclose(xd[:4], q_goal, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(xd[4:], 0.0)
+        tip = arm.tip_state_port.Eval(arm.source.GetMyContextFromRoot(ctx))
+        np.testing.assert_allclose(tip[:3], s.goal, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(tip[3:], 0.0)
+
+
+def test_tip_reference_is_eq14(rng):
+    s = _scenario(ORBIT_SCENARIOS["unequal_path"])
+    traj = tip_reference(s)
+    t = rng.uniform(0, s.duration_s, 2000)
+    p, v, _ = quintic_tip_path(t, s.start, s.goal, s.duration_s)
+    pt, vt = _values(traj, t)
+    np.testing.assert_allclose(pt, p, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(vt, v, rtol=0, atol=1e-13)
+
+
+def _rk5_resolved_rate(s, h=0.01):
+    """θ_d, θ̇_d of eq. (15) by Drake's RK5 (accuracy 1e-12) on the LeafSystem path, sampled every h."""
+    b = DiagramBuilder()
+    src = b.AddSystem(QuinticTrajectorySource(s.start, s.goal, s.duration_s))
+    ref = b.AddSystem(ResolvedRateReference(s.start_configuration()))
+    b.Connect(src.GetOutputPort("tip_state"), ref.GetInputPort("tip_state"))
+    log = LogVectorOutput(ref.GetOutputPort("desired_state"), b, h)
+    diagram = b.Build()
+    ctx = diagram.CreateDefaultContext()
+    sim = Simulator(diagram, ctx)
+    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta5", accuracy=1e-12, max_step_size=h), sim)
+    sim.AdvanceTo(s.duration_s + 1.0)
+    data = log.FindLog(ctx)
+    return data.sample_times(), data.data().T
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        "redundancy: {scheme: pseudo_inverse}\n",
+        "start: [0.5, -1.0, 0.6]\ngoal: [-0.3, -1.2, -0.7]\nduration_s: 6.0\n"
+        "redundancy: {scheme: pseudo_inverse, elbow: 1, shoulder: -1}\n",
+    ],
+    ids=["fig5", "other_path_and_branch"],
+)
+def test_pseudo_inverse_reference_matches_a_tight_rk5_integration(extra):
+    s = _scenario(extra)
+    t, x = _rk5_resolved_rate(s)
+    q, qd = _values(joint_reference(s).trajectory, t)
+    np.testing.assert_array_less(np.abs(q - x[:, :4]).max(), TOL_RAD)
+    np.testing.assert_array_less(np.abs(qd - x[:, 4:]).max(), TOL_RAD)
+    # held after T (exactly 0 through the TrajectorySource, which zeroes derivatives beyond T)
+    assert np.abs(x[-1, 4:]).max() == 0.0 and np.abs(qd[t > s.duration_s]).max() < 1e-15
+
+
+def test_fit_cubic_hermite_meets_its_tolerance_on_a_known_function(rng):
+    w = np.array([1.3, 7.0])
+
+    def sample(t, near):
+        return np.sin(np.outer(t, w)), np.cos(np.outer(t, w)) * w
+
+    fit = fit_cubic_hermite(sample, 0.0, 3.0, tol_rad=1e-10, tol_rad_s=1e-9)
+    t = rng.uniform(0.0, 3.0, 20000)
+    y, dy = _values(fit.trajectory, t)
+    assert np.abs(y - np.sin(np.outer(t, w))).max() < 1e-10
+    assert np.abs(dy - np.cos(np.outer(t, w)) * w).max() < 1e-9
+    # The spacing follows the rate bound √3/216 · h³ · max|y''''| (checked at half the
+    # tolerance): bisection from a uniform start ends between h_req / 2 and h_req.
+    h_req = (0.5e-9 * 216 / math.sqrt(3) / w.max() ** 4) ** (1 / 3)
+    assert np.diff(fit.breaks_s).max() >= h_req / 2
+    assert len(fit.breaks_s) - 1 <= 2 * 3.0 / h_req
+
+
+@pytest.mark.parametrize("tol", [0.0, -1.0, float("nan"), 1e-16])
+def test_bad_tolerance_raises(tol):
+    with pytest.raises(ValueError, match="tolerance"):
+        joint_reference(_scenario(""), tol_rad=tol)
+
+
+def test_bad_paths_raise():
+    s = _scenario("sim_time_s: 1.0\n")
+    with pytest.raises(ValueError, match="reference must be one of trajectory, leafsystem; got 'cpp'"):
+        build_diagram(s, reference="cpp")
+    with pytest.raises(ValueError, match="controller must be one of primitives, leafsystem"):
+        build_diagram(s, controller="python")
+
+
+# --------------------------------------------------------------------------- #
+# The diagram
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("scheme", ["orbit_angle", "pseudo_inverse"])
+def test_trajectory_diagram_structure(scheme):
+    arm = build_diagram(_scenario(f"redundancy: {{scheme: {scheme}}}\nsim_time_s: 1.0\n"))
+    names = {s.get_name() for s in arm.diagram.GetSystems()}
+    assert {"plant", "tip_trajectory", "joint_trajectory", "gain_updater", "modal_controller"} <= names
+    assert not names & {"quintic_source", "orbit_angle_reference", "resolved_rate_reference"}
+    ctx = arm.create_context()
+    assert ctx.num_continuous_states() == 8  # the plant only: θ_d is not integrated online
+    assert ctx.num_discrete_state_groups() == 2  # the gain updater's
+    assert arm.reference_path == "trajectory" and arm.reference_fit.max_rate_error_rad_s <= 0.5e-9
+
+
+def test_primitive_controller_equals_the_python_modal_controller(rng):
+    cpp, py = modal_controller_diagram(), ModalController()
+    for _ in range(20):
+        x, xd, g = rng.normal(size=8), rng.normal(size=8), rng.normal(scale=10, size=32)
+        out = []
+        for system in (cpp, py):
+            ctx = system.CreateDefaultContext()
+            system.GetInputPort("measured_state").FixValue(ctx, x)
+            system.GetInputPort("desired_state").FixValue(ctx, xd)
+            system.GetInputPort("gains").FixValue(ctx, g)
+            out.append(system.GetOutputPort("torque").Eval(ctx).copy())
+        expected = -g.reshape(4, 8) @ (x - xd)  # eq. (9), by hand
+        np.testing.assert_allclose(out[0], expected, rtol=1e-14, atol=1e-13)
+        np.testing.assert_allclose(out[1], expected, rtol=1e-14, atol=1e-13)
+
+
+def _summary_numbers(res):
+    s = res.summary()
+    return np.array(s["max_abs_torque_Nm"]), s["max_tip_error_m"], np.array(s["final_joint_angles_rad"])
+
+
+def _assert_same_run(fast, slow, rtol):
+    tau_f, err_f, q_f = _summary_numbers(fast)
+    tau_s, err_s, q_s = _summary_numbers(slow)
+    np.testing.assert_allclose(tau_f, tau_s, rtol=rtol, atol=0)
+    np.testing.assert_allclose(err_f, err_s, rtol=rtol, atol=0)
+    # final angles: relative to 1 rad, since θ3 ends at 0 in Figs. 4 and 6
+    np.testing.assert_allclose(q_f, q_s, rtol=rtol, atol=rtol)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["fig4", "fig6"])
+def test_paper_runs_agree_with_the_leafsystem_path(name):
+    _, s = load_scenario(name)
+    fast = simulate(s, chunks=1)
+    slow = simulate(s, chunks=1, reference="leafsystem", controller="leafsystem")
+    _assert_same_run(fast, slow, 1e-6)
+
+
+@pytest.mark.slow
+def test_fig5_agrees_with_the_leafsystem_path():
+    """At the default accuracy (1e-6) the LeafSystem path integrates θ_d online with
+    RK3 in 10 ms steps, 5e-9 rad off eq. (15), which moves Fig. 5's peak torque by
+    1.4e-6 relative (as much as the plant's own integration error does: tightening
+    the accuracy to 1e-8 moves it by 1.4e-6 too).  Both paths are therefore compared
+    at accuracy 1e-8, where the online integration is 6e-10 rad off."""
+    _, s = load_scenario("fig5", ["simulator.accuracy=1e-8"])  # the shipped scenario
+    fast = simulate(s, chunks=1)
+    slow = simulate(s, chunks=1, reference="leafsystem", controller="leafsystem")
+    _assert_same_run(fast, slow, 1e-6)
+    np.testing.assert_allclose(fast.q_desired, slow.q_desired, rtol=0, atol=2e-9)
+
+
+RETARGET = [
+    "",
+    "start: [0.5, -1.0, 0.6]\ngoal: [-0.3, -1.2, -0.7]\nduration_s: 3.0\nsim_time_s: 3.5\npayload_mass_kg: 30.0\n"
+    "redundancy: {scheme: orbit_angle, orbit_angle_rad: 0.0, elbow: 1, shoulder: -1}\n",
+    "start: [0.96, -0.4, 0.35]\ngoal: [-0.94, 0.54, -0.006]\nduration_s: 3.0\nsim_time_s: 3.5\n"
+    "redundancy: {scheme: pseudo_inverse}\n",
+]
+
+
+def _assert_results_equal(a, b, rtol=1e-9):
+    for field in ("t", "q", "v", "tau", "tip", "tip_desired", "q_desired", "v_desired", "gain_update_times"):
+        x, y = getattr(a, field), getattr(b, field)
+        assert x.shape == y.shape, field
+        np.testing.assert_allclose(x, y, rtol=rtol, atol=rtol * max(1.0, np.abs(y).max()), err_msg=field)
+    assert a.gain_updates == b.gain_updates and a.integrator_steps == b.integrator_steps
+
+
+def test_retarget_equals_a_fresh_build():
+    base = _scenario("duration_s: 2.0\nsim_time_s: 2.5\n")
+    arm = build_diagram(base)
+    for extra in RETARGET[1:] + RETARGET[:1]:
+        s = _scenario(extra) if extra else base
+        arm.retarget(s)
+        assert arm.scenario is s
+        _assert_results_equal(simulate(s, diagram=arm, chunks=1), simulate(s, chunks=1))
+
+
+def test_retarget_refuses_what_is_built_in():
+    s = _scenario("sim_time_s: 1.0\n")
+    arm = build_diagram(s)
+    for extra, field in [
+        ("omega_rad_s: 3.0\n", "poles"),
+        ("gain_update: {mode: pitch_angle}\n", "gain_update.mode"),
+        ("gain_update: {period_s: 0.1}\n", "gain_update.period_s"),
+        ("log_period_s: 0.02\n", "log_period_s"),
+    ]:
+        with pytest.raises(ValueError, match=f"retarget cannot change '{field}'"):
+            arm.retarget(_scenario("sim_time_s: 1.0\n" + extra))
+    with pytest.raises(ValueError, match="reference='trajectory'"):
+        build_diagram(s, reference="leafsystem").retarget(s)
