@@ -138,7 +138,7 @@ class GainUpdater(LeafSystem):
             if self._mode is GainUpdateMode.PERIODIC:
                 self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, self._period, self._update)
             else:
-                self.DeclarePeriodicUnrestrictedUpdateEvent(self._check_period, self._check_period, self._check_pitch)
+                self.DeclarePeriodicUnrestrictedUpdateEvent(self._check_period, 0.0, self._check_pitch)
 
     # ------------------------------------------------------------------ #
     @property
