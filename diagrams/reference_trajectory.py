@@ -14,7 +14,7 @@ time alone, so it can be computed before the run and served by Drake's C++
     path ẋ_d = ṡ(t) Δ with Δ = x_f − x_i, so θ_d(t) = Θ(s(t)) where Θ solves
     the *autonomous* ODE dΘ/ds = J⁺(Θ) Δ on s ∈ [0, 1].  That ODE is
     integrated once, offline, by classical RK4 with step doubling until the
-    Richardson error estimate is far below the tolerance (:func:`resolved_rate_path`);
+    Richardson error estimate is below half the tolerance (:func:`resolved_rate_path`);
     between its grid points Θ is one more RK4 step from the grid point below.
 
 Each reference is a cubic Hermite ``PiecewisePolynomial`` through samples with

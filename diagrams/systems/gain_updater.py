@@ -18,21 +18,6 @@ from diagrams.arm import MAX_PAYLOAD_KG, PITCH_JOINTS
 from diagrams.modal import GAINS_SIZE, ModalPoles, gains_to_vector, joint_gains
 
 
-class _UpdateTimes(tuple):
-    """The log of update times: an immutable tuple that Drake's state copies share.
-
-    Drake clones the abstract state (a Python ``deepcopy``) whenever an
-    unrestricted update runs, which for a tuple of k floats is k + 1 Python
-    calls, every 10 ms in ``pitch_angle`` mode.  The tuple is never changed in
-    place (an update stores a new one), so sharing it is a correct copy.
-    """
-
-    __slots__ = ()
-
-    def __deepcopy__(self, memo):
-        return self
-
-
 class GainUpdateMode(str, Enum):
     """When the held gains are recomputed."""
 
@@ -77,7 +62,7 @@ class GainUpdater(LeafSystem):
     -----
     State: discrete group 0 holds the gains, group 1 holds [update count,
     time of the last update, θ2 and θ4 at the last update]; an abstract state
-    holds the tuple of update times.  All updates are unrestricted updates
+    holds the update times (a BasicVector).  All updates are unrestricted updates
     (one initialisation event at t = 0 and one periodic event), so that the
     gains, the count and the log of times change together.
 
@@ -123,7 +108,11 @@ class GainUpdater(LeafSystem):
         self._payload_param = self.DeclareNumericParameter(BasicVector([float(model_payload_mass_kg)]))
         self._gains = self.DeclareDiscreteState(GAINS_SIZE)
         self._book = self.DeclareDiscreteState(4)  # count, last time, θ2, θ4 at last update
-        self._times = self.DeclareAbstractState(AbstractValue.Make(_UpdateTimes()))
+        # The log of update times, as a C++ value (a BasicVector that grows by one
+        # per update): Drake clones the abstract state at every unrestricted
+        # update, every 10 ms in pitch_angle mode, and a Python value would be
+        # cloned by a Python deepcopy.
+        self._times = self.DeclareAbstractState(AbstractValue.Make(BasicVector(np.zeros(0))))
 
         if self._mode is GainUpdateMode.CONTINUOUS:
             self.DeclareVectorOutputPort(
@@ -172,7 +161,7 @@ class GainUpdater(LeafSystem):
 
     def update_times(self, context) -> np.ndarray:
         """Times (s) of the gain updates so far (held modes)."""
-        return np.array(context.get_abstract_state(self._times).get_value(), dtype=float)
+        return np.array(context.get_abstract_state(self._times).get_value().get_value(), dtype=float)
 
     # ------------------------------------------------------------------ #
     def _update(self, context, state):
@@ -183,7 +172,7 @@ class GainUpdater(LeafSystem):
         count = book.GetAtIndex(0)
         book.SetFromVector([count + 1.0, t, q[PITCH_JOINTS[0]], q[PITCH_JOINTS[1]]])
         times = state.get_mutable_abstract_state(self._times)
-        times.set_value(_UpdateTimes(times.get_value() + (t,)))
+        times.set_value(BasicVector(np.append(times.get_value().get_value(), t)))
 
     def _check_pitch(self, context, state):
         q = self._x.Eval(context)[:4]
