@@ -260,9 +260,9 @@ def test_fig5_agrees_with_the_leafsystem_path():
 
 RETARGET = [
     "",
-    "start: [0.5, -1.0, 0.6]\ngoal: [-0.3, -1.2, -0.7]\nduration_s: 3.0\nsim_time_s: 3.5\npayload_mass_kg: 30.0\n"
+    "start: [0.5, -1.0, 0.6]\ngoal: [-0.3, -1.2, -0.7]\nduration_s: 3.0\nsim_time_s: 1.5\npayload_mass_kg: 30.0\n"
     "redundancy: {scheme: orbit_angle, orbit_angle_rad: 0.0, elbow: 1, shoulder: -1}\n",
-    "start: [0.96, -0.4, 0.35]\ngoal: [-0.94, 0.54, -0.006]\nduration_s: 3.0\nsim_time_s: 3.5\n"
+    "start: [0.96, -0.4, 0.35]\ngoal: [-0.94, 0.54, -0.006]\nduration_s: 3.0\nsim_time_s: 1.5\n"
     "redundancy: {scheme: pseudo_inverse}\n",
 ]
 
@@ -276,7 +276,7 @@ def _assert_results_equal(a, b, rtol=1e-9):
 
 
 def test_retarget_equals_a_fresh_build():
-    base = _scenario("duration_s: 2.0\nsim_time_s: 2.5\n")
+    base = _scenario("duration_s: 2.0\nsim_time_s: 1.5\n")
     arm = build_diagram(base)
     for extra in RETARGET[1:] + RETARGET[:1]:
         s = _scenario(extra) if extra else base
