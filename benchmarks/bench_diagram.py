@@ -10,9 +10,10 @@ joint state, desired tip state).  Ours is timed as ``simulate()`` reports it
 
 The runs are interleaved in pairs (ours, C++) in one process, so that the load
 of a shared machine falls on both alike; the ratio printed is the median of
-the per-pair ratios, with their spread (min–max).  ``before`` is the diagram as
-it was before issue 9: the Python reference LeafSystems and the Python
-ModalController (``reference="leafsystem", controller="leafsystem"``).
+the per-pair ratios, with their spread (min–max).  ``before`` is the readable
+path, the one that was the only path before issue 9: the Python reference
+LeafSystems and the Python ModalController (``reference="leafsystem",
+controller="leafsystem"``; the GainUpdater is today's in both).
 
 Also printed, from one extra untimed run of each: the integrator steps, and
 the Python evaluations per simulated second -- every call that Drake makes into
