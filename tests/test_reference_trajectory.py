@@ -298,3 +298,41 @@ def test_retarget_refuses_what_is_built_in():
             arm.retarget(_scenario("sim_time_s: 1.0\n" + extra))
     with pytest.raises(ValueError, match="reference='trajectory'"):
         build_diagram(s, reference="leafsystem").retarget(s)
+
+
+def _python_calls_into_systems(run):
+    """Calls from Drake into methods defined in diagrams/systems during ``run()``."""
+    import sys
+    from pathlib import Path
+
+    import diagrams.systems
+
+    root = str(Path(diagrams.systems.__file__).resolve().parent)
+    count = 0
+
+    def profile(frame, event, arg):
+        nonlocal count
+        if event == "call" and frame.f_code.co_filename.startswith(root):
+            if frame.f_back is None or not frame.f_back.f_code.co_filename.startswith(root):
+                count += 1
+
+    sys.setprofile(profile)
+    try:
+        result = run()
+    finally:
+        sys.setprofile(None)
+    return count, result
+
+
+def test_default_diagram_runs_python_only_at_gain_updates():
+    """With the C++ reference and controller, Python runs at the held-gain updates only
+    (one update callback each, plus the initialisation), not at every step."""
+    s = _scenario("sim_time_s: 2.0\n")
+    fast = build_diagram(s)
+    calls, res = _python_calls_into_systems(lambda: simulate(s, diagram=fast, chunks=1))
+    assert res.gain_updates == 9  # t = 0, 0.25, ..., 2.0
+    assert calls <= 2 * res.gain_updates
+    # the counter does see the Python path: several calls per integrator step
+    slow = build_diagram(s, reference="leafsystem", controller="leafsystem")
+    calls_slow, res_slow = _python_calls_into_systems(lambda: simulate(s, diagram=slow, chunks=1))
+    assert calls_slow > 3 * res_slow.integrator_steps
