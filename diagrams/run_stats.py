@@ -2,9 +2,16 @@
 
 A run's summary (peak torque, largest tip error, largest joint rate,
 saturation) must not depend on how often the run is logged, so it is not taken
-from the logged samples.  :class:`~diagrams.systems.RunMonitor` folds every
-step of the simulation into a running-max vector with :func:`fold`, held as
-discrete state of the diagram; the simulation folds the final context in too.
+from the logged samples.  It is the maximum of two parts:
+
+* every integrator step's end, recorded by C++ per-step loggers and reduced
+  here by :func:`from_samples` (vectorised; no Python call during the run);
+* the instants just *after* each gain update, where the held gains (and so
+  the torque) jump and no step ends: :class:`~diagrams.systems.RunMonitor`
+  folds them into a running-max vector with :func:`fold`, held as discrete
+  state of the diagram, at the gain updater's ticks only.
+
+:func:`combine` takes the larger of the two entry by entry.
 
 The layout of the vector, for n joints::
 
@@ -21,7 +28,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["RunStats", "fold", "initial", "size", "unpack"]
+__all__ = ["RunStats", "combine", "fold", "from_samples", "initial", "size", "unpack"]
 
 
 def size(n_joints: int) -> int:
@@ -86,3 +93,27 @@ def unpack(stats) -> RunStats:
     if stats.shape != (size(n),):
         raise ValueError(f"a running-max vector has odd length 2n + 1, got {stats.shape}")
     return RunStats(stats[:n].copy(), float(stats[n]), stats[n + 1 :].copy())
+
+
+def from_samples(torque_Nm, q_rad, v_rad_s, tip_m, tip_desired_m) -> RunStats:
+    """The maxima over a batch of samples (arrays of shape (k, n) and (k, 3)).
+
+    A non-finite sample raises ``FloatingPointError``, as in :func:`fold`.
+    """
+    tau = np.abs(np.asarray(torque_Nm, float))
+    v = np.abs(np.asarray(v_rad_s, float))
+    err = np.linalg.norm(np.asarray(tip_m, float) - np.asarray(tip_desired_m, float), axis=-1)
+    if tau.shape[0] == 0:
+        raise ValueError("from_samples needs at least one sample")
+    if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(v)) and np.all(np.isfinite(err)) and np.all(np.isfinite(q_rad))):
+        raise FloatingPointError("non-finite torque, state or tip error")
+    return RunStats(tau.max(axis=0), float(err.max()), v.max(axis=0))
+
+
+def combine(a: RunStats, b: RunStats) -> RunStats:
+    """Entry-by-entry maximum of two :class:`RunStats`."""
+    return RunStats(
+        np.maximum(a.max_abs_torque_Nm, b.max_abs_torque_Nm),
+        max(float(a.max_tip_error_m), float(b.max_tip_error_m)),
+        np.maximum(a.max_abs_joint_rate_rad_s, b.max_abs_joint_rate_rad_s),
+    )

@@ -4,14 +4,15 @@
 ``references``         :class:`OrbitAngleReference` (θ3 held) and
                        :class:`ResolvedRateReference` (eq. 15)
 ``gain_updater``       :class:`GainUpdater`, the zero-order hold on the modal gains
-``modal_controller``   :class:`ModalController` (eq. 9), AutoDiff-capable
+``modal_controller``   :class:`ModalController` (eq. 9), AutoDiff-capable, and
+                       :func:`modal_controller_diagram`, the same from C++ primitives
 ``run_monitor``        :class:`RunMonitor`, running maxima at every integrator step
 """
 
 from diagrams.systems.gain_updater import GainUpdateMode, GainUpdater
-from diagrams.systems.modal_controller import ModalController, ModalController_
-from diagrams.systems.run_monitor import RunMonitor
+from diagrams.systems.modal_controller import ModalController, ModalController_, modal_controller_diagram
 from diagrams.systems.references import OrbitAngleReference, ResolvedRateReference
+from diagrams.systems.run_monitor import RunMonitor
 from diagrams.systems.trajectory_source import QuinticTrajectorySource
 
 __all__ = [
@@ -23,4 +24,5 @@ __all__ = [
     "QuinticTrajectorySource",
     "ResolvedRateReference",
     "RunMonitor",
+    "modal_controller_diagram",
 ]

@@ -12,7 +12,7 @@ from enum import Enum
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem, NumericParameterIndex
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, NumericParameterIndex
 
 from diagrams.arm import MAX_PAYLOAD_KG, PITCH_JOINTS
 from diagrams.modal import GAINS_SIZE, ModalPoles, gains_to_vector, joint_gains
@@ -62,7 +62,7 @@ class GainUpdater(LeafSystem):
     -----
     State: discrete group 0 holds the gains, group 1 holds [update count,
     time of the last update, θ2 and θ4 at the last update]; an abstract state
-    holds the tuple of update times.  All updates are unrestricted updates
+    holds the update times (a BasicVector).  All updates are unrestricted updates
     (one initialisation event at t = 0 and one periodic event), so that the
     gains, the count and the log of times change together.
 
@@ -108,7 +108,11 @@ class GainUpdater(LeafSystem):
         self._payload_param = self.DeclareNumericParameter(BasicVector([float(model_payload_mass_kg)]))
         self._gains = self.DeclareDiscreteState(GAINS_SIZE)
         self._book = self.DeclareDiscreteState(4)  # count, last time, θ2, θ4 at last update
-        self._times = self.DeclareAbstractState(AbstractValue.Make(()))
+        # The log of update times, as a C++ value (a BasicVector that grows by one
+        # per update): Drake clones the abstract state at every unrestricted
+        # update, every 10 ms in pitch_angle mode, and a Python value would be
+        # cloned by a Python deepcopy.
+        self._times = self.DeclareAbstractState(AbstractValue.Make(BasicVector(np.zeros(0))))
 
         if self._mode is GainUpdateMode.CONTINUOUS:
             self.DeclareVectorOutputPort(
@@ -123,7 +127,7 @@ class GainUpdater(LeafSystem):
             if self._mode is GainUpdateMode.PERIODIC:
                 self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, self._period, self._update)
             else:
-                self.DeclarePeriodicUnrestrictedUpdateEvent(self._check_period, self._check_period, self._check_pitch)
+                self.DeclarePeriodicUnrestrictedUpdateEvent(self._check_period, 0.0, self._check_pitch)
 
     # ------------------------------------------------------------------ #
     @property
@@ -157,7 +161,7 @@ class GainUpdater(LeafSystem):
 
     def update_times(self, context) -> np.ndarray:
         """Times (s) of the gain updates so far (held modes)."""
-        return np.array(context.get_abstract_state(self._times).get_value(), dtype=float)
+        return np.array(context.get_abstract_state(self._times).get_value().get_value(), dtype=float)
 
     # ------------------------------------------------------------------ #
     def _update(self, context, state):
@@ -168,7 +172,7 @@ class GainUpdater(LeafSystem):
         count = book.GetAtIndex(0)
         book.SetFromVector([count + 1.0, t, q[PITCH_JOINTS[0]], q[PITCH_JOINTS[1]]])
         times = state.get_mutable_abstract_state(self._times)
-        times.set_value(times.get_value() + (t,))
+        times.set_value(BasicVector(np.append(times.get_value().get_value(), t)))
 
     def _check_pitch(self, context, state):
         q = self._x.Eval(context)[:4]
@@ -176,6 +180,10 @@ class GainUpdater(LeafSystem):
         moved = max(abs(q[PITCH_JOINTS[0]] - book[2]), abs(q[PITCH_JOINTS[1]] - book[3]))
         if moved >= self._threshold:
             self._update(context, state)
+            return EventStatus.Succeeded()
+        # Tell Drake that the state is unchanged, so that it neither copies it
+        # back nor invalidates what depends on it.
+        return EventStatus.DidNothing()
 
     def _calc_continuous_gains(self, context, output):
         output.SetFromVector(self.compute_gains(context, self._x.Eval(context)[:4]))

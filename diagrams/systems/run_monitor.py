@@ -1,4 +1,4 @@
-"""RunMonitor: running maxima of torque, tip error and joint rate at every integrator step."""
+"""RunMonitor: running maxima of torque, tip error and joint rate just after each gain update."""
 
 from __future__ import annotations
 
@@ -9,19 +9,16 @@ from diagrams import run_stats
 
 
 class RunMonitor(LeafSystem):
-    """Folds every integrator step into the running maxima of :mod:`diagrams.run_stats`.
+    """Folds the instants just after each gain update into running maxima (:mod:`diagrams.run_stats`).
 
-    The torque is continuous except where the held gains jump, so the supremum
-    over the run is the largest of the one-sided values at every step:
-
-    * a per-step *unrestricted* update samples the start of every step before
-      that instant's updates are applied, which is the end of the step before
-      (at a gain update, the value with the old gains);
-    * if ``update_period_s`` is given, a periodic *discrete* update at the gain
-      updater's ticks samples the same instants after the updates (with the
-      new gains); Drake applies unrestricted updates before discrete ones;
-    * :meth:`fold_final` folds in the end of the run, which no later step
-      would sample.
+    The torque is continuous except where the held gains jump, so its supremum
+    over a run is the largest of the one-sided values at every step.  The ends
+    of the steps (at an update, the value with the old gains) are logged by C++
+    per-step loggers; what no step end shows is the value with the *new*
+    gains at the update instant.  A periodic discrete update at the gain
+    updater's ticks samples exactly that: Drake applies the updater's
+    unrestricted update before discrete updates at the same instant.  Only
+    these ticks call Python.  :meth:`fold_final` folds in the final context.
 
     Parameters
     ----------
@@ -37,7 +34,7 @@ class RunMonitor(LeafSystem):
     -----------
     torque (n)         commanded joint torque (Nm)
     measured_state (2n)  [θ, θ̇]
-    tip_desired (3)    commanded tip position x_d (m)
+    tip_desired_state (6)  [x_d (m); ẋ_d (m/s)]; only x_d is used
 
     Output ports
     ------------
@@ -50,10 +47,9 @@ class RunMonitor(LeafSystem):
         self._fk = tip_fk
         self._tau = self.DeclareVectorInputPort("torque", self._n)
         self._x = self.DeclareVectorInputPort("measured_state", 2 * self._n)
-        self._tip_d = self.DeclareVectorInputPort("tip_desired", 3)
+        self._tip_d = self.DeclareVectorInputPort("tip_desired_state", 6)
         self._stats = self.DeclareDiscreteState(BasicVector(run_stats.initial(self._n)))
         self.DeclareStateOutputPort("stats", self._stats)
-        self.DeclarePerStepUnrestrictedUpdateEvent(self._on_step)
         if update_period_s is not None:
             self.DeclarePeriodicDiscreteUpdateEvent(update_period_s, update_period_s, self._after_update)
 
@@ -66,11 +62,8 @@ class RunMonitor(LeafSystem):
             q,
             v,
             self._fk(q),
-            self._tip_d.Eval(context).tolist(),
+            self._tip_d.Eval(context).tolist()[:3],
         )
-
-    def _on_step(self, context, state):
-        state.get_mutable_discrete_state(self._stats).SetFromVector(self._folded(context))
 
     def _after_update(self, context, discrete_state):
         discrete_state.get_mutable_vector(self._stats).SetFromVector(self._folded(context))
