@@ -1,0 +1,328 @@
+"""The exact feasible orbit-angle sets (diagrams.feasibility) against brute force.
+
+Brute force, independent of the module's method: evaluate the public IK
+(``inverse_kinematics(..., errors="mask")``) at many orbit angles θ3 per tip
+and check each joint against its limits directly (some 2π-equivalent in
+[lo, hi], no tolerance).  Every sample must agree with the intervals, except
+within 1e-9 rad of an interval end.  Every end is then checked at its own
+point: the named limiting function equals its bound to 1e-9 (for the orbit
+limit, |sin θ3| L2 |sin θ4| = ρ), and 1e-9 rad outside it the named
+constraint is violated.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from diagrams import kinematics as kin
+from diagrams.arm import JOINT_NAMES
+from diagrams.feasibility import (
+    REASONS,
+    check_joint_limits,
+    explain_infeasible,
+    feasible_at,
+    feasible_orbit_set,
+    feasible_orbit_sets,
+    feasible_sets_all_branches,
+    wrap_angle,
+)
+
+TWO_PI = 2 * math.pi
+END_TOL = 1e-9  # the issue's bound on every interval end (rad)
+
+
+def _random_tips(rng, n, L1=1.0, L2=1.0):
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    r = rng.uniform(abs(L1 - L2) ** 3, (L1 + L2) ** 3, n) ** (1 / 3)
+    return d * r[:, None]
+
+
+def _random_limits(rng):
+    """Random limits: each joint's arc 0.3 rad to past 2π (then no limit), from any start."""
+    lo = rng.uniform(-4.0, 4.0, 4)
+    w = rng.uniform(0.3, TWO_PI + 0.5, 4)
+    w[3] = rng.uniform(2.0, TWO_PI + 0.5)  # θ4 alone removes a whole branch; keep most branches alive
+    return np.stack([lo, lo + w], axis=1)
+
+
+def _brute_feasible(P, theta3, elbow, shoulder, limits, L1, L2):
+    res = kin.inverse_kinematics(P[:, None, :], theta3, elbow, shoulder, L1=L1, L2=L2, errors="mask")
+    ok = res.valid
+    if limits is not None:
+        q = np.where(ok[..., None], res.q, 0.0)
+        w = limits[:, 1] - limits[:, 0]
+        inside = (np.remainder(q - limits[:, 0], TWO_PI) <= w) | (w >= TWO_PI)
+        ok &= inside.all(axis=-1)
+    return ok
+
+
+def _padded(fs):
+    n = len(fs)
+    counts = np.diff(fs.offsets)
+    m = max(int(counts.max(initial=0)), 1)
+    lo = np.full((n, m), np.nan)
+    hi = np.full((n, m), np.nan)
+    col = np.arange(len(fs.lo)) - fs.offsets[fs.tip]
+    lo[fs.tip, col] = fs.lo
+    hi[fs.tip, col] = fs.hi
+    return lo, hi
+
+
+def _check_against_brute_force(P, elbow, shoulder, limits, rng, n_samples, L1=1.0, L2=1.0):
+    fs = feasible_orbit_sets(P, elbow, shoulder, limits, L1=L1, L2=L2)
+    # structure: sorted, disjoint, inside [−π, π]
+    assert np.all(fs.lo <= fs.hi) and np.all(fs.lo >= -math.pi) and np.all(fs.hi <= math.pi)
+    same = fs.tip[1:] == fs.tip[:-1]
+    assert np.all(fs.lo[1:][same] > fs.hi[:-1][same])
+    lo, hi = _padded(fs)
+    for chunk in np.array_split(np.arange(len(P)), max(1, len(P) // 500)):
+        th = rng.uniform(-math.pi, math.pi, (len(chunk), n_samples))
+        brute = _brute_feasible(P[chunk], th, elbow, shoulder, limits, L1, L2)
+        l, h = lo[chunk][:, None, :], hi[chunk][:, None, :]
+        t = th[..., None]
+        inside = ((t >= l) & (t <= h)).any(axis=-1)
+        near_end = (np.minimum(np.abs(t - l), np.abs(t - h)) <= END_TOL).any(axis=-1)
+        bad = (inside != brute) & ~near_end
+        assert not bad.any(), (
+            f"{int(bad.sum())} samples disagree, first at tip {P[chunk][np.argwhere(bad)[0][0]].tolist()}, "
+            f"θ3 = {th[tuple(np.argwhere(bad)[0])]!r}, brute force says {brute[tuple(np.argwhere(bad)[0])]}"
+        )
+    return fs
+
+
+def _check_ends(P, fs, limits, L1=1.0, L2=1.0):
+    """Each end: its limiting function at its bound (1e-9), its constraint violated 1e-9 outside."""
+    tips = np.concatenate([fs.tip, fs.tip])
+    ends = np.concatenate([fs.lo, fs.hi])
+    codes = np.concatenate([fs.reason_lo, fs.reason_hi])
+    outward = np.concatenate([-np.ones_like(fs.lo), np.ones_like(fs.hi)])
+    real = codes != REASONS.index("wrap")
+    tips, ends, codes, outward = tips[real], ends[real], codes[real], outward[real]
+    if len(ends) == 0:
+        return 0
+    p = P[tips]
+    q = kin.inverse_kinematics(p, ends, fs.elbow, fs.shoulder, L1=L1, L2=L2)  # raises if an end were infeasible
+    outside_t = ends + outward * END_TOL
+    # an outside point that falls in the neighbouring interval is no test
+    lo, hi = _padded(fs)
+    in_other = ((wrap_angle(outside_t)[:, None] >= lo[tips]) & (wrap_angle(outside_t)[:, None] <= hi[tips])).any(axis=1)
+    out = kin.inverse_kinematics(p, outside_t, fs.elbow, fs.shoulder, L1=L1, L2=L2, errors="mask")
+    orbit = codes == 0
+    if orbit.any():
+        # Fig. 3: at the orbit limit L2 |sin θ4| |sin θ3| = ρ
+        rho = np.hypot(p[orbit, 0], p[orbit, 1])
+        lever = L2 * np.abs(np.sin(q[orbit, 3]))
+        np.testing.assert_allclose(lever * np.abs(np.sin(ends[orbit])), rho, atol=END_TOL)
+        # 1e-9 outside, D < 0 (the IK refuses it), unless the two orbit intervals
+        # nearly touch (α within 1e-3 of π/2), where 1e-9 rad moves D by less than
+        # the IK's rounding allowance; there the angle criterion says it directly.
+        alpha = kin.orbit_angle_limits(p[orbit], L1=L1, L2=L2).half_width_rad
+        flat = (np.pi / 2 - alpha) < 1e-3
+        dist = np.abs(np.remainder(outside_t[orbit] + np.pi / 2, np.pi) - np.pi / 2)
+        assert np.all(dist[~in_other[orbit]] > alpha[~in_other[orbit]])
+        steep = ~flat & ~in_other[orbit]
+        assert np.all(out.status[orbit][steep] == kin.IKStatus.ORBIT_LIMIT)
+    for code in np.unique(codes[~orbit]):
+        sel = codes == code
+        j, upper = divmod(int(code) - 1, 2)
+        bound = limits[j, upper]
+        # the named joint is at the named bound, modulo 2π
+        np.testing.assert_allclose(wrap_angle(q[sel, j] - bound), 0.0, atol=END_TOL)
+        # and 1e-9 rad outside it is outside its arc (strictly, no tolerance)
+        chk = sel & ~in_other & out.valid
+        w = limits[j, 1] - limits[j, 0]
+        u = np.remainder(out.q[chk, j] - limits[j, 0], TWO_PI)
+        assert np.all(u > w), f"{REASONS[code]}: a point 1e-9 rad outside is still within the limits"
+    return len(ends)
+
+
+# --------------------------------------------------------------------------- #
+# Brute force at many tips, with and without limits
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("L1, L2", [(1.0, 1.0), (1.0, 0.7), (0.6, 1.0)])
+def test_intervals_match_brute_force_at_1e3_tips(rng, L1, L2):
+    P = _random_tips(rng, 1000, L1, L2)
+    n_ends = 0
+    for b in kin.BRANCHES:
+        fs = _check_against_brute_force(P, b.elbow, b.shoulder, None, rng, 400, L1, L2)
+        n_ends += _check_ends(P, fs, None, L1, L2)
+        limits = _random_limits(rng)
+        fs = _check_against_brute_force(P, b.elbow, b.shoulder, limits, rng, 400, L1, L2)
+        n_ends += _check_ends(P, fs, limits, L1, L2)
+    assert n_ends > 2000  # the check had real ends to look at
+
+
+@pytest.mark.slow
+def test_intervals_match_brute_force_at_1e4_tips(rng):
+    """The issue's acceptance: ≥ 10⁴ random tips, with and without random joint limits."""
+    P = _random_tips(rng, 10_000)
+    reasons_seen = set()
+    for b in kin.BRANCHES:
+        fs = _check_against_brute_force(P, b.elbow, b.shoulder, None, rng, 300)
+        _check_ends(P, fs, None)
+        limits = _random_limits(rng)
+        fs = _check_against_brute_force(P, b.elbow, b.shoulder, limits, rng, 300)
+        _check_ends(P, fs, limits)
+        reasons_seen |= set(fs.reason_lo.tolist()) | set(fs.reason_hi.tolist())
+    assert len(reasons_seen) >= 6
+
+
+def test_dense_sampling_near_every_end(rng):
+    """Samples packed around each end (±1e-8 … ±1e-3 rad) agree with the brute force too."""
+    P = _random_tips(rng, 300)
+    limits = np.array([[-1.0, 1.5], [-2.0, 0.4], [-2.5, 2.9], [-3.0, 3.0]])
+    for b in kin.BRANCHES:
+        fs = feasible_orbit_sets(P, b.elbow, b.shoulder, limits)
+        lo, hi = _padded(fs)
+        offs = np.concatenate([-np.logspace(-3, -8, 12), np.logspace(-8, -3, 12)])
+        ends = np.concatenate([fs.lo, fs.hi])
+        tips = np.concatenate([fs.tip, fs.tip])
+        th = wrap_angle(ends[:, None] + offs)
+        brute = _brute_feasible(P[tips], th, b.elbow, b.shoulder, limits, 1.0, 1.0)
+        inside = ((th[..., None] >= lo[tips][:, None, :]) & (th[..., None] <= hi[tips][:, None, :])).any(-1)
+        np.testing.assert_array_equal(inside, brute)
+
+
+# --------------------------------------------------------------------------- #
+# Closed-form special cases
+# --------------------------------------------------------------------------- #
+def test_without_limits_it_is_the_fig3_set_split_at_the_cut(rng):
+    P = _random_tips(rng, 200)
+    lim = kin.orbit_angle_limits(P)
+    for i, p in enumerate(P):
+        s = feasible_orbit_set(p, 1, -1)
+        if lim.full_circle[i]:
+            assert s.intervals == [(-math.pi, math.pi)] and s.reasons == [("wrap", "wrap")]
+            continue
+        a = float(lim.half_width_rad[i])
+        expected = [(-math.pi, -math.pi + a), (-a, a), (math.pi - a, math.pi)]
+        np.testing.assert_allclose(s.intervals, expected, atol=1e-15)
+        assert s.reasons == [("wrap", "orbit limit"), ("orbit limit", "orbit limit"), ("orbit limit", "wrap")]
+
+
+def test_a_limit_of_width_2pi_is_no_limit_and_limits_are_mod_2pi(rng):
+    P = _random_tips(rng, 50)
+    wide = [[-5.0, -5.0 + TWO_PI]] * 4
+    for b in kin.BRANCHES:
+        a = feasible_orbit_sets(P, b.elbow, b.shoulder, None)
+        c = feasible_orbit_sets(P, b.elbow, b.shoulder, wide)
+        np.testing.assert_array_equal(a.lo, c.lo)
+        np.testing.assert_array_equal(a.hi, c.hi)
+    limits = np.array([[-1.0, 1.5], [-2.0, 0.4], [-2.5, 2.9], [-3.0, 3.0]])
+    shifted = limits + TWO_PI * np.array([[1], [-2], [3], [0]])
+    for b in kin.BRANCHES:
+        a = feasible_orbit_sets(P, b.elbow, b.shoulder, limits)
+        c = feasible_orbit_sets(P, b.elbow, b.shoulder, shifted)
+        np.testing.assert_allclose(a.lo, c.lo, atol=1e-12)
+        np.testing.assert_allclose(a.hi, c.hi, atol=1e-12)
+        np.testing.assert_array_equal(a.reason_lo, c.reason_lo)
+
+
+def test_elbow_roll_limit_intersects_directly():
+    p = [0.2, 0.1, 1.2]  # two orbit intervals, ±α and π ± α, α ≈ 0.2334
+    a = float(kin.orbit_angle_limits(np.array(p)).half_width_rad)
+    limits = [[-10, 10], [-10, 10], [-0.1, 3.0], [-10, 10]]
+    s = feasible_orbit_set(p, 1, 1, limits)
+    np.testing.assert_allclose(s.intervals, [(-0.1, a), (math.pi - a, 3.0)], atol=1e-15)
+    assert s.reasons == [("elbow_roll lower", "orbit limit"), ("orbit limit", "elbow_roll upper")]
+
+
+def test_elbow_pitch_limit_removes_the_whole_branch():
+    p = [-0.8, 1.0, 0.6]
+    t4 = kin.inverse_kinematics(p, 0.0, 1, 1)[3]
+    limits = [[-10, 10], [-10, 10], [-10, 10], [t4 + 1e-6, t4 + 1.0]]
+    s = feasible_orbit_set(p, 1, 1, limits)
+    assert s.empty and "elbow_pitch" in s.note
+    assert not feasible_at(p, 0.3, 1, 1, limits)
+    limits[3][0] = t4  # inclusive
+    assert feasible_orbit_set(p, 1, 1, limits).intervals == [(-math.pi, math.pi)]
+
+
+def test_a_locked_shoulder_roll_gives_isolated_points():
+    """lo = hi: θ1 fixed, so the feasible θ3 are the isolated roots of θ1(θ3) = lo."""
+    p = [-0.8, 1.0, 0.6]
+    th = np.linspace(-math.pi, math.pi, 20001)
+    t1 = kin.inverse_kinematics(np.broadcast_to(p, (len(th), 3)), th, -1, 1)[:, 0]
+    target = float(kin.inverse_kinematics(p, 0.7, -1, 1)[0])
+    s = feasible_orbit_set(p, -1, 1, [[target, target], [-9, 9], [-9, 9], [-9, 9]])
+    assert s.intervals and all(0.0 <= hi - lo < 1e-12 for lo, hi in s.intervals)
+    assert any(abs(lo - 0.7) < END_TOL for lo, _ in s.intervals)
+    for lo, _ in s.intervals:
+        q = kin.inverse_kinematics(p, lo, -1, 1)
+        assert abs(q[0] - target) < END_TOL
+    # as many roots as sign changes of θ1 − target on the fine grid
+    assert len(s.intervals) == np.count_nonzero(np.diff(np.sign(t1 - target)))
+
+
+def test_singular_tips():
+    # on the shoulder roll axis: θ3 ∈ {0, π} only
+    s = feasible_orbit_set([0.0, 0.0, 1.5], 1, 1)
+    assert s.intervals == [(0.0, 0.0), (math.pi, math.pi)]
+    # fully extended: θ1, θ2 do not depend on θ3, so a θ1 limit keeps all or nothing
+    p = [0.0, 2.0, 0.0]
+    assert feasible_orbit_set(p, 1, 1).intervals == [(-math.pi, math.pi)]
+    q = kin.inverse_kinematics(p, 0.0, 1, 1)
+    ok = [[q[0] - 0.1, q[0] + 0.1], [-9, 9], [-9, 9], [-9, 9]]
+    assert feasible_orbit_set(p, 1, 1, ok).intervals == [(-math.pi, math.pi)]
+    no = [[q[0] + 0.1, q[0] + 0.2], [-9, 9], [-9, 9], [-9, 9]]
+    assert feasible_orbit_set(p, 1, 1, no).empty
+    # folded onto the shoulder (L1 = L2): θ1 = θ2 = 0 by convention
+    s = feasible_orbit_set([0.0, 0.0, 0.0], -1, 1, [[-0.1, 0.1], [-0.1, 0.1], [-9, 9], [-4, 4]])
+    assert s.intervals == [(-math.pi, math.pi)]
+
+
+def test_feasible_at_agrees_with_the_intervals(rng):
+    P = _random_tips(rng, 300)
+    limits = np.array([[-1.0, 1.5], [-2.0, 0.4], [-2.5, 2.9], [-3.0, 3.0]])
+    th = rng.uniform(-4 * math.pi, 4 * math.pi, 300)  # any 2π-equivalent
+    for b in kin.BRANCHES:
+        fs = feasible_orbit_sets(P, b.elbow, b.shoulder, limits)
+        np.testing.assert_array_equal(feasible_at(P, th, b.elbow, b.shoulder, limits), fs.contains(th))
+        # every end is feasible (inclusive)
+        assert np.all(feasible_at(P[fs.tip], fs.lo, b.elbow, b.shoulder, limits))
+        assert np.all(feasible_at(P[fs.tip], fs.hi, b.elbow, b.shoulder, limits))
+    assert feasible_at([5.0, 0.0, 0.0], 0.0) is False  # unreachable: nothing is feasible
+
+
+def test_all_branches_and_describe():
+    sets = feasible_sets_all_branches([0.2, 0.1, 1.2], [[-1, 1], [-2, 0.5], [-2.5, 2.9], [-3, 3]])
+    assert list(sets) == list(kin.BRANCHES)
+    d = sets[kin.Branch(1, 1)].as_dict()
+    assert set(d) >= {"elbow", "shoulder", "intervals_rad", "bounds"}
+    assert "shoulder_roll" in sets[kin.Branch(1, 1)].describe()
+    text = explain_infeasible([0.2, 0.1, 1.2], 1.0, 1, 1, [[-1, 1], [-2, 0.5], [-2.5, 2.9], [-3, 3]])
+    assert text.startswith("orbit limit (Fig. 3)")
+    assert explain_infeasible([0.2, 0.1, 1.2], 0.0, 1, 1) == ""
+
+
+@pytest.mark.parametrize(
+    "limits, match",
+    [
+        ([[0, 1]] * 3, "4 \\[lo, hi\\] pairs"),
+        ([[0, 1, 2]] * 4, "4 \\[lo, hi\\] pairs"),
+        ([[0, 1], [0, 1], [2, 1], [0, 1]], "elbow_roll limits need lo <= hi"),
+        ([[0, 1], [0, math.inf], [0, 1], [0, 1]], "shoulder_pitch limits must be finite"),
+        ([[0, 1], [0, 1], [0, 1], [math.nan, 1]], "elbow_pitch limits must be finite"),
+        ("abc", "pairs"),
+    ],
+)
+def test_bad_limits_raise_one_line(limits, match):
+    with pytest.raises(ValueError, match=match) as exc:
+        check_joint_limits(limits)
+    assert "\n" not in str(exc.value)
+
+
+def test_unreachable_and_bad_input_raise():
+    with pytest.raises(kin.UnreachableError, match="reachable distances"):
+        feasible_orbit_set([3.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="finite"):
+        feasible_at([math.nan, 0.0, 0.0], 0.0)
+    with pytest.raises(ValueError, match="elbow must be"):
+        feasible_orbit_set([1.0, 0.0, 0.0], elbow=0)
+
+
+def test_reason_names_are_the_joint_names():
+    assert REASONS[0] == "orbit limit" and REASONS[-1] == "wrap"
+    assert {r.split()[0] for r in REASONS[1:-1]} == set(JOINT_NAMES)
