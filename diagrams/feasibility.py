@@ -171,7 +171,7 @@ def check_joint_limits(limits, name: str = "joint limits") -> Optional[np.ndarra
         raise ValueError(f"{name} must be {_N} [lo, hi] pairs of numbers (rad), got {limits!r}") from None
     if arr.shape != (_N, 2):
         raise ValueError(f"{name} must be {_N} [lo, hi] pairs (rad), one per joint {', '.join(JOINT_NAMES)}; got {limits!r}")
-    for j, (lo, hi) in enumerate(arr):
+    for j, (lo, hi) in enumerate(arr.tolist()):
         if not (math.isfinite(lo) and math.isfinite(hi)):
             raise ValueError(f"{name}: {JOINT_NAMES[j]} limits must be finite, got [{lo!r}, {hi!r}]")
         if lo > hi:

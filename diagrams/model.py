@@ -6,6 +6,17 @@ with :mod:`importlib.resources`, so it resolves from a checkout and from an
 installed wheel alike.  The model's ``package.xml`` is registered with the
 parser so that ``package://redundant_arm/...`` URLs resolve too.
 
+Position limits: the paper has none, and the SDF declares none.  When a scenario
+gives ``joint_limits_rad`` (one ``[lo, hi]`` pair per joint, rad), :func:`add_arm`
+sets them on the revolute joints with ``Joint.set_position_limits`` before
+``Finalize``, exactly as given.  The project's rule is that a joint satisfies its
+limits when *some 2π-equivalent* of its angle lies in ``[lo, hi]``
+(:mod:`diagrams.feasibility`); a plant limit is a plain interval on the joint
+coordinate and cannot say that, so the plant carries the limits as metadata that
+``position_lower_limits()``/``position_upper_limits()`` report.  Drake enforces
+position limits only in discrete plants; the project's continuous plants
+(``time_step = 0``) do not act on them.
+
 Effort limits: every joint declares the paper's 200 Nm.  Drake's
 ``MultibodyPlant`` (observed in 1.51, continuous plants included) clamps the
 actuation input to these limits, so the simulated arm saturates there; the
@@ -61,7 +72,7 @@ def _configure_parser(parser: Parser) -> None:
         parser.package_map().AddPackageXml(str(package_xml))
 
 
-def add_arm(plant: MultibodyPlant, gravity: bool = False) -> ModelInstanceIndex:
+def add_arm(plant: MultibodyPlant, gravity: bool = False, joint_limits_rad=None) -> ModelInstanceIndex:
     """Parse the arm into ``plant`` (not yet finalised) and return its model instance.
 
     Parameters
@@ -70,16 +81,25 @@ def add_arm(plant: MultibodyPlant, gravity: bool = False) -> ModelInstanceIndex:
         A plant that has not been finalised.
     gravity : bool
         The arm is a space manipulator, so gravity is off unless asked for.
+    joint_limits_rad : None or array_like, shape (n, 2)
+        Position limits ``[lo, hi]`` (rad) per joint of ``JOINT_NAMES``, set on the
+        plant as given (see the module notes); None (the paper's case) sets none.
     """
+    from diagrams.feasibility import check_joint_limits
+
+    limits = check_joint_limits(joint_limits_rad, "joint_limits_rad")
     parser = Parser(plant)
     _configure_parser(parser)
     (instance,) = parser.AddModels(str(sdf_path()))
     if not gravity:
         plant.mutable_gravity_field().set_gravity_vector(np.zeros(3))
+    if limits is not None:
+        for name, (lo, hi) in zip(JOINT_NAMES, limits):
+            plant.GetJointByName(name, instance).set_position_limits([lo], [hi])
     return instance
 
 
-def make_plant(time_step: float = 0.0, gravity: bool = False) -> MultibodyPlant:
+def make_plant(time_step: float = 0.0, gravity: bool = False, joint_limits_rad=None) -> MultibodyPlant:
     """A finalised plant holding only the arm.
 
     Parameters
@@ -88,18 +108,22 @@ def make_plant(time_step: float = 0.0, gravity: bool = False) -> MultibodyPlant:
         0 (the default) gives a continuous plant; the project's simulations use it.
     gravity : bool
         Off by default (space).
+    joint_limits_rad : None or array_like, shape (n, 2)
+        Position limits per joint (rad), see :func:`add_arm`.
     """
     if not (math.isfinite(time_step) and time_step >= 0):
         raise ValueError(f"time_step must be finite and >= 0 s, got {time_step!r}")
     plant = MultibodyPlant(time_step=time_step)
-    add_arm(plant, gravity=gravity)
+    add_arm(plant, gravity=gravity, joint_limits_rad=joint_limits_rad)
     plant.Finalize()
     _check_joint_order(plant)
     return plant
 
 
-def add_arm_with_scene_graph(builder, time_step: float = 0.0, gravity: bool = False):
+def add_arm_with_scene_graph(builder, time_step: float = 0.0, gravity: bool = False, joint_limits_rad=None):
     """Add a finalised arm plant and a SceneGraph to a ``DiagramBuilder``.
+
+    ``joint_limits_rad`` is as for :func:`add_arm`.
 
     Returns
     -------
@@ -108,7 +132,7 @@ def add_arm_with_scene_graph(builder, time_step: float = 0.0, gravity: bool = Fa
     if not (math.isfinite(time_step) and time_step >= 0):
         raise ValueError(f"time_step must be finite and >= 0 s, got {time_step!r}")
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=time_step)
-    add_arm(plant, gravity=gravity)
+    add_arm(plant, gravity=gravity, joint_limits_rad=joint_limits_rad)
     plant.Finalize()
     _check_joint_order(plant)
     return plant, scene_graph

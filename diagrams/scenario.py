@@ -144,6 +144,11 @@ class Scenario:
     gain_update: GainUpdateConfig = field(default_factory=GainUpdateConfig)
     # How the redundancy is resolved.
     redundancy: RedundancyConfig = field(default_factory=RedundancyConfig)
+    # Joint position limits: null (the paper's case) or one [lo, hi] pair (rad)
+    # per joint θ1..θ4; a joint is within them when some 2π-equivalent of its
+    # angle is in [lo, hi] (diagrams.feasibility).  The plant carries them.
+    # (builtin list[...]: pydrake's yaml cannot build Optional[typing.List].)
+    joint_limits_rad: typing.Optional[list[list[float]]] = None
     # Point payload at the tip of the simulated arm (kg), in [0, 100].
     payload_mass_kg: float = 0.0
     # Whether the controller's model of M includes the payload.
@@ -417,6 +422,7 @@ def validate(s: Scenario) -> None:
     if sim.start_time != 0.0:
         raise ScenarioError(f"scenario field 'simulator.start_time' must be 0 s, got {sim.start_time!r}")
     _check_path(s)
+    _check_joint_limits(s)
 
 
 def _check_path(s: Scenario) -> None:
@@ -459,4 +465,35 @@ def _check_path(s: Scenario) -> None:
             f"the path passes a kinematic singularity at {frac[i]:.1%} of the way, tip "
             f"{np.round(path[i], 6).tolist()}: the tip Jacobian {what} has smallest singular value "
             f"{smin[i]:.2e} m/rad < {MIN_PATH_SINGULAR_VALUE:g} (fully extended, or on the shoulder roll axis)"
+        )
+
+
+def _check_joint_limits(s: Scenario) -> None:
+    """``joint_limits_rad``: 4 finite [lo, hi] pairs, and the path within them (first blocking point named)."""
+    from diagrams.feasibility import check_joint_limits, explain_infeasible, feasible_at, feasible_orbit_set
+
+    try:
+        limits = check_joint_limits(s.joint_limits_rad, "scenario field 'joint_limits_rad'")
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
+    if limits is None:
+        return
+    r = s.redundancy
+    start = np.asarray(s.start, float)
+    if r.scheme == "orbit_angle":
+        frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
+        path = start + frac[:, None] * (np.asarray(s.goal, float) - start)
+        theta3 = r.orbit_angle_rad
+        where = "the path"
+    else:  # the pseudo-inverse's θ3(t) is known only by simulating: check where it starts
+        frac, path, theta3 = np.zeros(1), start[None], 0.0
+        where = "the pseudo_inverse start configuration (θ3 = 0)"
+    ok = feasible_at(path, theta3, r.elbow, r.shoulder, limits)
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0])
+        why = explain_infeasible(path[i], theta3, r.elbow, r.shoulder, limits)
+        there = feasible_orbit_set(path[i], r.elbow, r.shoulder, limits).describe()
+        raise ScenarioError(
+            f"{where} violates 'joint_limits_rad' at {frac[i]:.1%} of the way, tip "
+            f"{np.round(path[i], 6).tolist()}, θ3 = {theta3:g} rad: {why}; feasible orbit angles there: {there}"
         )

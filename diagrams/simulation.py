@@ -84,7 +84,7 @@ def build_diagram(scenario: Scenario, meshcat=None, log_gains: bool = False) -> 
     """
     validate(scenario)
     builder = DiagramBuilder()
-    plant, scene_graph = add_arm_with_scene_graph(builder, time_step=0.0)
+    plant, scene_graph = add_arm_with_scene_graph(builder, time_step=0.0, joint_limits_rad=scenario.joint_limits_rad)
     plant.set_name("plant")
     controller_plant = make_plant()  # the controller's own model, not in the diagram
 
