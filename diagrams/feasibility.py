@@ -570,6 +570,9 @@ def feasible_orbit_set(p, elbow: int = 1, shoulder: int = 1, joint_limits=None, 
     p = np.asarray(p, dtype=float)
     if p.shape != (3,):
         raise ValueError(f"tip must be 3 coordinates (m), got shape {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"tip must be finite, got {p.tolist()}")
+    kin.orbit_angle_limits(p, L1=L1, L2=L2)  # an unreachable tip: the message without batch indices
     return feasible_orbit_sets(p[None], elbow, shoulder, joint_limits, L1=L1, L2=L2)[0]
 
 
