@@ -249,21 +249,38 @@ def _orbit_distance(theta3):
     return np.abs(np.remainder(theta3 + 0.5 * _PI, _PI) - 0.5 * _PI)
 
 
-def _unwrapped_joint(j, g: _Geometry, idx, theta3):
-    """θ1 (j = 0) or θ2 (j = 1) as a function continuous in θ3 on a feasible interval.
+class _Gathered(NamedTuple):
+    k: np.ndarray
+    rho2: np.ndarray
+    phi: np.ndarray
+    z: np.ndarray
+    A: np.ndarray
+    shoulder: float
 
-    Equal to the IK tree's value modulo 2π away from its singular points; used
-    only to bracket and refine the roots (see the module notes).
+
+def _gather(g: _Geometry, idx) -> _Gathered:
+    return _Gathered(g.k[idx], g.rho2[idx], g.phi[idx], g.p[idx, 2] + 0.0, g.A[idx] + 0.0, g.shoulder)
+
+
+def _unwrapped_joint(theta2, c: _Gathered, theta3):
+    """θ1 (where ``theta2`` is False) or θ2 (True) as functions continuous in θ3 on a feasible interval.
+
+    Equal to the IK tree's values modulo 2π away from its singular points; used
+    only to bracket and refine the roots (see the module notes).  ``c`` holds the
+    tip constants gathered per problem.
     """
-    k, rho2, z = g.k[idx], g.rho2[idx], g.p[idx, 2]
-    B = k * np.sin(theta3)
-    sD = np.sqrt(np.maximum(rho2 - B * B, 0.0))
-    if j == 0:
-        t = g.phi[idx] - g.shoulder * np.arctan2(B, sD)
-        return t - _PI if g.shoulder < 0 else t
-    C = k * np.cos(theta3)
-    Z = np.arctan2(z, sD) if g.shoulder > 0 else np.arctan2(z + 0.0, -sD)
-    return np.arctan2(g.A[idx] + 0.0, C) - Z
+    B = c.k * np.sin(theta3)
+    sD = np.sqrt(np.maximum(c.rho2 - B * B, 0.0))
+    if c.shoulder > 0:
+        t1 = c.phi - np.arctan2(B, sD)
+        Z = np.arctan2(c.z, sD)
+    else:
+        t1 = c.phi + np.arctan2(B, sD) - _PI
+        Z = np.arctan2(c.z, -sD)
+    if theta2 is False:
+        return t1
+    t2 = np.arctan2(c.A, c.k * np.cos(theta3)) - Z
+    return t2 if theta2 is True else np.where(theta2, t2, t1)
 
 
 def _joint_values(g: _Geometry, theta3):
@@ -283,47 +300,61 @@ def _violations(g: _Geometry, lim: _Limits, theta3):
 # --------------------------------------------------------------------------- #
 # Root finding on monotonic pieces
 # --------------------------------------------------------------------------- #
-def _bisect(j, g, idx, a, b, target, lower):
-    """Root of θj(θ3) = target in [a, b] (a bracket); returns the feasible end of the final bracket."""
-    fa = _unwrapped_joint(j, g, idx, a) - target
+def _bisect(theta2, g, idx, a, b, target, lower):
+    """Roots of θj(θ3) = target in brackets [a, b]; returns the feasible end of each final bracket."""
+    c = _gather(g, idx)
+    fa = _unwrapped_joint(theta2, c, a) - target
     for _ in range(_BISECTION_STEPS):
         m = 0.5 * (a + b)
-        fm = _unwrapped_joint(j, g, idx, m) - target
+        fm = _unwrapped_joint(theta2, c, m) - target
         left = (fm > 0) == (fa > 0)  # root in [m, b]
         a = np.where(left, m, a)
         fa = np.where(left, fm, fa)
         b = np.where(left, b, m)
     # feasible side: inside the arc is θ ≥ lo at a lower bound, θ ≤ hi at an upper one
-    fa_ok = (fa >= 0) if lower else (fa <= 0)
+    fa_ok = np.where(lower, fa >= 0, fa <= 0)
     return np.where(fa_ok, a, b)
 
 
 def _limit_roots(g: _Geometry, lim: _Limits, base):
-    """Crossings of the θ1 and θ2 limits inside the orbit-feasible pieces between ``base`` breakpoints."""
+    """Crossings of the θ1 and θ2 limits inside the orbit-feasible pieces between ``base`` breakpoints.
+
+    Returns an (N, 4 · pieces) array of roots (NaN where none), all refined in one bisection.
+    """
     n_tip, n_base = base.shape
     a, b = base[:, :-1], base[:, 1:]
     valid = np.isfinite(a) & np.isfinite(b) & (b > a)
     mid = np.where(valid, 0.5 * (a + b), 0.0)
     valid &= g.full[:, None] | (_orbit_distance(mid) <= g.alpha[:, None])
-    roots = []
     tip_i, piece_i = np.nonzero(valid)
     a_v, b_v = a[tip_i, piece_i], b[tip_i, piece_i]
+    problems = []  # (selection, is θ2, target, lower, slot)
+    c = _gather(g, tip_i)
     for j in (0, 1):
         if not lim.limited[j]:
             continue
-        ta = _unwrapped_joint(j, g, tip_i, a_v)
-        tb = _unwrapped_joint(j, g, tip_i, b_v)
+        ta = _unwrapped_joint(j == 1, c, a_v)
+        tb = _unwrapped_joint(j == 1, c, b_v)
         tmin, tmax = np.minimum(ta, tb), np.maximum(ta, tb)
-        for bound, lower in ((lim.lo[j], True), (lim.hi[j], False)):
+        for side, bound in enumerate((lim.lo[j], lim.hi[j])):
+            # monotonic with a turn of at most π < 2π: at most one crossing of bound (mod 2π)
             cand = bound + _TWO_PI * np.ceil((tmin - bound) / _TWO_PI)
-            has = cand <= tmax
-            out = np.full((n_tip, n_base - 1), np.nan)
-            if has.any():
-                sel = np.flatnonzero(has)
-                rt = _bisect(j, g, tip_i[sel], a_v[sel], b_v[sel], cand[sel], lower)
-                out[tip_i[sel], piece_i[sel]] = rt
-            roots.append(out)
-    return roots
+            sel = np.flatnonzero(cand <= tmax)
+            problems.append((sel, j == 1, cand[sel], side == 0, 2 * j + side))
+    out = np.full((n_tip, 4, n_base - 1), np.nan)
+    if problems:
+        sel = np.concatenate([p[0] for p in problems])
+        theta2 = np.concatenate([np.full(len(p[0]), p[1]) for p in problems])
+        target = np.concatenate([p[2] for p in problems])
+        lower = np.concatenate([np.full(len(p[0]), p[3]) for p in problems])
+        slot = np.concatenate([np.full(len(p[0]), p[4]) for p in problems])
+        if len(sel):
+            if theta2.all() or not theta2.any():
+                theta2 = bool(theta2[0])  # one joint only: evaluate just that one
+            rt = _bisect(theta2, g, tip_i[sel], a_v[sel], b_v[sel], target, lower)
+            out[tip_i[sel], slot, piece_i[sel]] = rt
+    out = out.reshape(n_tip, -1)
+    return out[:, np.isfinite(out).any(axis=0)]  # drop the columns with no root
 
 
 # --------------------------------------------------------------------------- #
@@ -472,7 +503,7 @@ def feasible_orbit_sets(p, elbow: int = 1, shoulder: int = 1, joint_limits=None,
     if lim.limited[2]:
         cols += [np.full(n_tip, float(wrap_angle(lim.lo[2]))), np.full(n_tip, float(wrap_angle(lim.hi[2])))]
     base = np.sort(np.stack(cols, axis=1), axis=1)
-    bps = np.concatenate([base] + _limit_roots(g, lim, base), axis=1)
+    bps = np.concatenate([base, _limit_roots(g, lim, base)], axis=1)
     bps = np.sort(bps, axis=1)  # NaN last
     finite = np.isfinite(bps)
     n_bp = finite.sum(axis=1)  # ≥ 5: the cut and the quarter points are always present
