@@ -59,14 +59,14 @@ def main():
     n = args.tips
     print(f"{n} random reachable tips, branch elbow -1 / shoulder +1; brute force at {args.samples} θ3 per tip")
     for name, lim in (("no limits", None), ("joint limits", LIMITS)):
-        t_exact = _median_time(lambda: feasible_orbit_sets(P, -1, 1, lim), args.repeats) / n
+        t_exact = _median_time(lambda: feasible_orbit_sets(P, (-1, 1), lim), args.repeats) / n
         t_brute = _median_time(lambda: brute_force(P, lim, args.samples), max(1, args.repeats // 2)) / n
         print(
             f"  {name:12s}  intervals {t_exact * 1e6:8.1f} µs/tip   brute force {t_brute * 1e6:9.1f} µs/tip   "
             f"ratio brute/intervals {t_brute / t_exact:7.1f}"
         )
     m = min(n, 300)
-    t_single = _median_time(lambda: [feasible_orbit_set(p, -1, 1, LIMITS) for p in P[:m]], args.repeats) / m
+    t_single = _median_time(lambda: [feasible_orbit_set(p, (-1, 1), LIMITS) for p in P[:m]], args.repeats) / m
     t_brute1 = _median_time(lambda: [brute_force(p[None], LIMITS, args.samples) for p in P[:m]], 1) / m
     print(
         f"  single tip, limits: feasible_orbit_set {t_single * 1e6:8.1f} µs   brute force one tip {t_brute1 * 1e6:9.1f} µs   "

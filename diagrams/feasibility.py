@@ -225,6 +225,16 @@ def _check_branch(elbow, shoulder):
             raise ValueError(f"{name} must be +1 or -1, got {v!r}")
 
 
+def _branch(branch):
+    """(elbow, shoulder) from a :class:`Branch` or an (elbow, shoulder) pair."""
+    try:
+        elbow, shoulder = branch
+    except (TypeError, ValueError):
+        raise ValueError(f"branch must be a Branch or an (elbow, shoulder) pair of ±1, got {branch!r}") from None
+    _check_branch(elbow, shoulder)
+    return int(elbow), int(shoulder)
+
+
 def _geometry(p, elbow, shoulder, L1, L2, reachable=None) -> _Geometry:
     """Branch geometry; ``reachable`` (bool mask) lets unreachable tips through as garbage."""
     _check_branch(elbow, shoulder)
@@ -466,15 +476,15 @@ class FeasibleSets(NamedTuple):
 # --------------------------------------------------------------------------- #
 # The feasible sets
 # --------------------------------------------------------------------------- #
-def feasible_orbit_sets(p, elbow: int = 1, shoulder: int = 1, joint_limits=None, *, L1: float = _L1, L2: float = _L2) -> FeasibleSets:
+def feasible_orbit_sets(p, branch=Branch(1, 1), joint_limits=None, *, L1: float = _L1, L2: float = _L2) -> FeasibleSets:
     """The feasible orbit-angle sets at a batch of tips on one branch (vectorised).
 
     Parameters
     ----------
     p : array_like, shape (N, 3) or (3,)
         Reachable tip positions (m).
-    elbow, shoulder : {+1, -1}
-        The IK branch (Fig. 2).
+    branch : Branch or (elbow, shoulder)
+        The IK branch (Fig. 2), each sign ±1.
     joint_limits : None or array_like, shape (n, 2)
         ``[lo, hi]`` per joint (rad), see the module notes; None for none.
     L1, L2 : float
@@ -489,8 +499,9 @@ def feasible_orbit_sets(p, elbow: int = 1, shoulder: int = 1, joint_limits=None,
     UnreachableError
         A tip outside the reachable shell (the message names the first).
     ValueError
-        Non-finite tips, bad limits or a bad branch sign.
+        Non-finite tips, bad limits or a bad branch.
     """
+    elbow, shoulder = _branch(branch)
     lim = _limits(joint_limits)
     g = _geometry(p, elbow, shoulder, L1, L2)
     n_tip = len(g.rho2)
@@ -589,14 +600,16 @@ def _reason(res, orbit_mid, joints_mid, feas_arc, tip, bp_i, arc_i):
     return out
 
 
-def feasible_orbit_set(p, elbow: int = 1, shoulder: int = 1, joint_limits=None, *, L1: float = _L1, L2: float = _L2) -> FeasibleSet:
+def feasible_orbit_set(p, branch=Branch(1, 1), joint_limits=None, *, L1: float = _L1, L2: float = _L2) -> FeasibleSet:
     """The feasible orbit-angle set at one tip on one branch; see :func:`feasible_orbit_sets`.
 
     Examples
     --------
-    >>> s = feasible_orbit_set([0.2, 0.1, 1.2], elbow=1, shoulder=1)
-    >>> [round(v, 6) for v in s.intervals[0]], s.reasons[0]
-    ([-0.281063, 0.281063], ('orbit limit', 'orbit limit'))
+    >>> s = feasible_orbit_set([0.2, 0.1, 1.2], Branch(elbow=1, shoulder=1))
+    >>> [[round(v, 6) for v in iv] for iv in s.intervals]
+    [[-3.141593, -2.908229], [-0.233364, 0.233364], [2.908229, 3.141593]]
+    >>> s.reasons[0], s.reasons[1]
+    (('wrap', 'orbit limit'), ('orbit limit', 'orbit limit'))
     """
     p = np.asarray(p, dtype=float)
     if p.shape != (3,):
@@ -604,12 +617,12 @@ def feasible_orbit_set(p, elbow: int = 1, shoulder: int = 1, joint_limits=None, 
     if not np.all(np.isfinite(p)):
         raise ValueError(f"tip must be finite, got {p.tolist()}")
     kin.orbit_angle_limits(p, L1=L1, L2=L2)  # an unreachable tip: the message without batch indices
-    return feasible_orbit_sets(p[None], elbow, shoulder, joint_limits, L1=L1, L2=L2)[0]
+    return feasible_orbit_sets(p[None], branch, joint_limits, L1=L1, L2=L2)[0]
 
 
 def feasible_sets_all_branches(p, joint_limits=None, *, L1: float = _L1, L2: float = _L2) -> dict:
     """``{Branch: FeasibleSet}`` at one tip, for the four branches in :data:`~diagrams.kinematics.BRANCHES` order."""
-    return {b: feasible_orbit_set(p, b.elbow, b.shoulder, joint_limits, L1=L1, L2=L2) for b in kin.BRANCHES}
+    return {b: feasible_orbit_set(p, b, joint_limits, L1=L1, L2=L2) for b in kin.BRANCHES}
 
 
 # --------------------------------------------------------------------------- #
@@ -621,7 +634,7 @@ def _reachable_mask(p, L1, L2):
     return (r <= L1 + L2 + tol) & (r >= abs(L1 - L2) - tol)
 
 
-def feasible_at(p, theta3, elbow: int = 1, shoulder: int = 1, joint_limits=None, *, L1: float = _L1, L2: float = _L2):
+def feasible_at(p, theta3, branch=Branch(1, 1), joint_limits=None, *, L1: float = _L1, L2: float = _L2):
     """Whether orbit angle(s) θ3 are feasible at tip(s) p on a branch, by the intervals' own rule.
 
     Parameters
@@ -630,7 +643,7 @@ def feasible_at(p, theta3, elbow: int = 1, shoulder: int = 1, joint_limits=None,
         Tip positions (m); an unreachable tip has no feasible θ3 (False).
     theta3 : float or array_like, broadcastable to p's batch shape
         Orbit angles (rad), any 2π-equivalent.
-    elbow, shoulder : {+1, -1}
+    branch : Branch or (elbow, shoulder)
     joint_limits : None or array_like, shape (n, 2)
     L1, L2 : float
 
@@ -646,8 +659,8 @@ def feasible_at(p, theta3, elbow: int = 1, shoulder: int = 1, joint_limits=None,
     ValueError
         Non-finite input, bad limits or a bad branch sign.
     """
+    elbow, shoulder = _branch(branch)
     lim = _limits(joint_limits)
-    _check_branch(elbow, shoulder)
     p = np.asarray(p, dtype=float)
     t3 = np.asarray(theta3, dtype=float)
     if p.shape[-1:] != (3,):
@@ -665,8 +678,9 @@ def feasible_at(p, theta3, elbow: int = 1, shoulder: int = 1, joint_limits=None,
     return bool(out) if out.ndim == 0 else out
 
 
-def explain_infeasible(p, theta3, elbow: int = 1, shoulder: int = 1, joint_limits=None, *, L1: float = _L1, L2: float = _L2) -> str:
+def explain_infeasible(p, theta3, branch=Branch(1, 1), joint_limits=None, *, L1: float = _L1, L2: float = _L2) -> str:
     """What blocks θ3 at one tip ("" if it is feasible): the orbit limit or the named joints."""
+    elbow, shoulder = _branch(branch)
     lim = _limits(joint_limits)
     p = np.asarray(p, dtype=float).reshape(1, 3)
     if not _reachable_mask(p, L1, L2)[0]:

@@ -488,11 +488,11 @@ def _check_joint_limits(s: Scenario) -> None:
     else:  # the pseudo-inverse's θ3(t) is known only by simulating: check where it starts
         frac, path, theta3 = np.zeros(1), start[None], 0.0
         where = "the pseudo_inverse start configuration (θ3 = 0)"
-    ok = feasible_at(path, theta3, r.elbow, r.shoulder, limits)
+    ok = feasible_at(path, theta3, (r.elbow, r.shoulder), limits)
     if not ok.all():
         i = int(np.flatnonzero(~ok)[0])
-        why = explain_infeasible(path[i], theta3, r.elbow, r.shoulder, limits)
-        there = feasible_orbit_set(path[i], r.elbow, r.shoulder, limits).describe()
+        why = explain_infeasible(path[i], theta3, (r.elbow, r.shoulder), limits)
+        there = feasible_orbit_set(path[i], (r.elbow, r.shoulder), limits).describe()
         raise ScenarioError(
             f"{where} violates 'joint_limits_rad' at {frac[i]:.1%} of the way, tip "
             f"{np.round(path[i], 6).tolist()}, θ3 = {theta3:g} rad: {why}; feasible orbit angles there: {there}"

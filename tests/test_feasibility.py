@@ -71,7 +71,7 @@ def _padded(fs):
 
 
 def _check_against_brute_force(P, elbow, shoulder, limits, rng, n_samples, L1=1.0, L2=1.0):
-    fs = feasible_orbit_sets(P, elbow, shoulder, limits, L1=L1, L2=L2)
+    fs = feasible_orbit_sets(P, (elbow, shoulder), limits, L1=L1, L2=L2)
     # structure: sorted, disjoint, inside [−π, π]
     assert np.all(fs.lo <= fs.hi) and np.all(fs.lo >= -math.pi) and np.all(fs.hi <= math.pi)
     same = fs.tip[1:] == fs.tip[:-1]
@@ -174,7 +174,7 @@ def test_dense_sampling_near_every_end(rng):
     P = _random_tips(rng, 300)
     limits = np.array([[-1.0, 1.5], [-2.0, 0.4], [-2.5, 2.9], [-3.0, 3.0]])
     for b in kin.BRANCHES:
-        fs = feasible_orbit_sets(P, b.elbow, b.shoulder, limits)
+        fs = feasible_orbit_sets(P, b, limits)
         lo, hi = _padded(fs)
         offs = np.concatenate([-np.logspace(-3, -8, 12), np.logspace(-8, -3, 12)])
         ends = np.concatenate([fs.lo, fs.hi])
@@ -192,7 +192,7 @@ def test_without_limits_it_is_the_fig3_set_split_at_the_cut(rng):
     P = _random_tips(rng, 200)
     lim = kin.orbit_angle_limits(P)
     for i, p in enumerate(P):
-        s = feasible_orbit_set(p, 1, -1)
+        s = feasible_orbit_set(p, (1, -1))
         if lim.full_circle[i]:
             assert s.intervals == [(-math.pi, math.pi)] and s.reasons == [("wrap", "wrap")]
             continue
@@ -206,15 +206,15 @@ def test_a_limit_of_width_2pi_is_no_limit_and_limits_are_mod_2pi(rng):
     P = _random_tips(rng, 50)
     wide = [[-5.0, -5.0 + TWO_PI]] * 4
     for b in kin.BRANCHES:
-        a = feasible_orbit_sets(P, b.elbow, b.shoulder, None)
-        c = feasible_orbit_sets(P, b.elbow, b.shoulder, wide)
+        a = feasible_orbit_sets(P, b, None)
+        c = feasible_orbit_sets(P, b, wide)
         np.testing.assert_array_equal(a.lo, c.lo)
         np.testing.assert_array_equal(a.hi, c.hi)
     limits = np.array([[-1.0, 1.5], [-2.0, 0.4], [-2.5, 2.9], [-3.0, 3.0]])
     shifted = limits + TWO_PI * np.array([[1], [-2], [3], [0]])
     for b in kin.BRANCHES:
-        a = feasible_orbit_sets(P, b.elbow, b.shoulder, limits)
-        c = feasible_orbit_sets(P, b.elbow, b.shoulder, shifted)
+        a = feasible_orbit_sets(P, b, limits)
+        c = feasible_orbit_sets(P, b, shifted)
         np.testing.assert_allclose(a.lo, c.lo, atol=1e-12)
         np.testing.assert_allclose(a.hi, c.hi, atol=1e-12)
         np.testing.assert_array_equal(a.reason_lo, c.reason_lo)
@@ -224,7 +224,7 @@ def test_elbow_roll_limit_intersects_directly():
     p = [0.2, 0.1, 1.2]  # two orbit intervals, ±α and π ± α, α ≈ 0.2334
     a = float(kin.orbit_angle_limits(np.array(p)).half_width_rad)
     limits = [[-10, 10], [-10, 10], [-0.1, 3.0], [-10, 10]]
-    s = feasible_orbit_set(p, 1, 1, limits)
+    s = feasible_orbit_set(p, (1, 1), limits)
     np.testing.assert_allclose(s.intervals, [(-0.1, a), (math.pi - a, 3.0)], atol=1e-15)
     assert s.reasons == [("elbow_roll lower", "orbit limit"), ("orbit limit", "elbow_roll upper")]
 
@@ -233,11 +233,11 @@ def test_elbow_pitch_limit_removes_the_whole_branch():
     p = [-0.8, 1.0, 0.6]
     t4 = kin.inverse_kinematics(p, 0.0, 1, 1)[3]
     limits = [[-10, 10], [-10, 10], [-10, 10], [t4 + 1e-6, t4 + 1.0]]
-    s = feasible_orbit_set(p, 1, 1, limits)
+    s = feasible_orbit_set(p, (1, 1), limits)
     assert s.empty and "elbow_pitch" in s.note
-    assert not feasible_at(p, 0.3, 1, 1, limits)
+    assert not feasible_at(p, 0.3, (1, 1), limits)
     limits[3][0] = t4  # inclusive
-    assert feasible_orbit_set(p, 1, 1, limits).intervals == [(-math.pi, math.pi)]
+    assert feasible_orbit_set(p, (1, 1), limits).intervals == [(-math.pi, math.pi)]
 
 
 def test_a_locked_shoulder_roll_gives_isolated_points():
@@ -246,7 +246,7 @@ def test_a_locked_shoulder_roll_gives_isolated_points():
     th = np.linspace(-math.pi, math.pi, 20001)
     t1 = kin.inverse_kinematics(np.broadcast_to(p, (len(th), 3)), th, -1, 1)[:, 0]
     target = float(kin.inverse_kinematics(p, 0.7, -1, 1)[0])
-    s = feasible_orbit_set(p, -1, 1, [[target, target], [-9, 9], [-9, 9], [-9, 9]])
+    s = feasible_orbit_set(p, (-1, 1), [[target, target], [-9, 9], [-9, 9], [-9, 9]])
     assert s.intervals and all(0.0 <= hi - lo < 1e-12 for lo, hi in s.intervals)
     assert any(abs(lo - 0.7) < END_TOL for lo, _ in s.intervals)
     for lo, _ in s.intervals:
@@ -258,18 +258,18 @@ def test_a_locked_shoulder_roll_gives_isolated_points():
 
 def test_singular_tips():
     # on the shoulder roll axis: θ3 ∈ {0, π} only
-    s = feasible_orbit_set([0.0, 0.0, 1.5], 1, 1)
+    s = feasible_orbit_set([0.0, 0.0, 1.5], (1, 1))
     assert s.intervals == [(0.0, 0.0), (math.pi, math.pi)]
     # fully extended: θ1, θ2 do not depend on θ3, so a θ1 limit keeps all or nothing
     p = [0.0, 2.0, 0.0]
-    assert feasible_orbit_set(p, 1, 1).intervals == [(-math.pi, math.pi)]
+    assert feasible_orbit_set(p, (1, 1)).intervals == [(-math.pi, math.pi)]
     q = kin.inverse_kinematics(p, 0.0, 1, 1)
     ok = [[q[0] - 0.1, q[0] + 0.1], [-9, 9], [-9, 9], [-9, 9]]
-    assert feasible_orbit_set(p, 1, 1, ok).intervals == [(-math.pi, math.pi)]
+    assert feasible_orbit_set(p, (1, 1), ok).intervals == [(-math.pi, math.pi)]
     no = [[q[0] + 0.1, q[0] + 0.2], [-9, 9], [-9, 9], [-9, 9]]
-    assert feasible_orbit_set(p, 1, 1, no).empty
+    assert feasible_orbit_set(p, (1, 1), no).empty
     # folded onto the shoulder (L1 = L2): θ1 = θ2 = 0 by convention
-    s = feasible_orbit_set([0.0, 0.0, 0.0], -1, 1, [[-0.1, 0.1], [-0.1, 0.1], [-9, 9], [-4, 4]])
+    s = feasible_orbit_set([0.0, 0.0, 0.0], (-1, 1), [[-0.1, 0.1], [-0.1, 0.1], [-9, 9], [-4, 4]])
     assert s.intervals == [(-math.pi, math.pi)]
 
 
@@ -278,11 +278,11 @@ def test_feasible_at_agrees_with_the_intervals(rng):
     limits = np.array([[-1.0, 1.5], [-2.0, 0.4], [-2.5, 2.9], [-3.0, 3.0]])
     th = rng.uniform(-4 * math.pi, 4 * math.pi, 300)  # any 2π-equivalent
     for b in kin.BRANCHES:
-        fs = feasible_orbit_sets(P, b.elbow, b.shoulder, limits)
-        np.testing.assert_array_equal(feasible_at(P, th, b.elbow, b.shoulder, limits), fs.contains(th))
+        fs = feasible_orbit_sets(P, b, limits)
+        np.testing.assert_array_equal(feasible_at(P, th, b, limits), fs.contains(th))
         # every end is feasible (inclusive)
-        assert np.all(feasible_at(P[fs.tip], fs.lo, b.elbow, b.shoulder, limits))
-        assert np.all(feasible_at(P[fs.tip], fs.hi, b.elbow, b.shoulder, limits))
+        assert np.all(feasible_at(P[fs.tip], fs.lo, b, limits))
+        assert np.all(feasible_at(P[fs.tip], fs.hi, b, limits))
     assert feasible_at([5.0, 0.0, 0.0], 0.0) is False  # unreachable: nothing is feasible
 
 
@@ -292,9 +292,9 @@ def test_all_branches_and_describe():
     d = sets[kin.Branch(1, 1)].as_dict()
     assert set(d) >= {"elbow", "shoulder", "intervals_rad", "bounds"}
     assert "shoulder_roll" in sets[kin.Branch(1, 1)].describe()
-    text = explain_infeasible([0.2, 0.1, 1.2], 1.0, 1, 1, [[-1, 1], [-2, 0.5], [-2.5, 2.9], [-3, 3]])
+    text = explain_infeasible([0.2, 0.1, 1.2], 1.0, (1, 1), [[-1, 1], [-2, 0.5], [-2.5, 2.9], [-3, 3]])
     assert text.startswith("orbit limit (Fig. 3)")
-    assert explain_infeasible([0.2, 0.1, 1.2], 0.0, 1, 1) == ""
+    assert explain_infeasible([0.2, 0.1, 1.2], 0.0, (1, 1)) == ""
 
 
 @pytest.mark.parametrize(
@@ -320,7 +320,7 @@ def test_unreachable_and_bad_input_raise():
     with pytest.raises(ValueError, match="finite"):
         feasible_at([math.nan, 0.0, 0.0], 0.0)
     with pytest.raises(ValueError, match="elbow must be"):
-        feasible_orbit_set([1.0, 0.0, 0.0], elbow=0)
+        feasible_orbit_set([1.0, 0.0, 0.0], (0, 1))
 
 
 def test_reason_names_are_the_joint_names():
