@@ -557,6 +557,9 @@ def feasible_orbit_sets(p, branch=Branch(1, 1), joint_limits=None, *, L1: float 
     hi_arc = np.where(hi_bp >= n_bp[s_tip] - 1, 0, hi_bp)
     res = _residuals(g, lim, bp, qb)  # (N, K, len(REASONS) - 1)
     reason_lo = _reason(res, om, jm, feas_arc, s_tip, s_el // 2, lo_arc)
+    # −π is kept only as the start of a piece that continues from π, which is
+    # itself reported (ending at π, or as [π, π]) with the real lower bound.
+    reason_lo = np.where(lo == -_PI, _WRAP, reason_lo)
     reason_hi = _reason(res, om, jm, feas_arc, s_tip, hi_bp, hi_arc)
     order = np.lexsort((lo, s_tip))
     offsets = np.zeros(n_tip + 1, dtype=np.int64)

@@ -229,6 +229,27 @@ def test_elbow_roll_limit_intersects_directly():
     assert s.reasons == [("elbow_roll lower", "orbit limit"), ("orbit limit", "elbow_roll upper")]
 
 
+@pytest.mark.parametrize(
+    "l3, intervals, reasons",
+    [
+        # ends at π itself: a real bound, not the cut
+        ([0.0, math.pi], [(0.0, math.pi)], [("elbow_roll lower", "elbow_roll upper")]),
+        # crosses the cut: split at ±π, the split ends labelled "wrap"
+        ([3.0, 4.0], [(-math.pi, 4.0 - TWO_PI), (3.0, math.pi)], [("wrap", "elbow_roll upper"), ("elbow_roll lower", "wrap")]),
+        # starts at −π ≡ π: the point π is reported as [π, π], −π only as a split end
+        ([-math.pi, 0.0], [(-math.pi, 0.0), (math.pi, math.pi)], [("wrap", "elbow_roll upper"), ("elbow_roll lower", "wrap")]),
+        # a locked elbow roll
+        ([1.0, 1.0], [(1.0, 1.0)], [("elbow_roll lower", "elbow_roll lower")]),
+    ],
+)
+def test_intervals_at_the_cut(l3, intervals, reasons):
+    p = [-0.8, 1.0, 0.6]  # complete orbit capability: only the θ3 limit bounds the set
+    s = feasible_orbit_set(p, (1, 1), [[-9, 9], [-9, 9], l3, [-9, 9]])
+    np.testing.assert_allclose(s.intervals, intervals, atol=1e-15)
+    assert s.reasons == reasons
+    assert s.contains(math.pi) == (l3[1] >= math.pi or l3[0] <= -math.pi)
+
+
 def test_elbow_pitch_limit_removes_the_whole_branch():
     p = [-0.8, 1.0, 0.6]
     t4 = kin.inverse_kinematics(p, 0.0, 1, 1)[3]
