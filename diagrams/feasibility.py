@@ -67,9 +67,9 @@ crossings are the roots of scalar functions of θ3 and can be found exactly.
   functions are *monotonic on every piece*, and on each piece they turn by at
   most π (each atan2 term stays in a half-plane).  A limit value v (mod 2π) is
   therefore crossed at most once per piece, exactly when v + 2πn lies between
-  the values at the piece's ends, and that bracket is refined by bisection to
-  the resolution of a double (about 1e-16 rad; the end kept is the feasible
-  side of the bracket).  No step of this samples feasibility on a grid.
+  the values at the piece's ends, and that bracket is refined by safeguarded
+  Newton steps with the analytic derivative (bisection whenever a step would
+  leave the bracket or shrink too slowly) to the resolution of a double.  No step of this samples feasibility on a grid.
 * Between consecutive breakpoints (piece ends and roots), every constraint has a
   constant truth value, so each open arc is classified by one evaluation at its
   midpoint, and each breakpoint by its own evaluation; the feasible ones are
@@ -272,14 +272,16 @@ def _gather(g: _Geometry, idx) -> _Gathered:
     return _Gathered(g.k[idx], g.rho2[idx], g.phi[idx], g.p[idx, 2] + 0.0, g.A[idx] + 0.0, g.shoulder)
 
 
-def _unwrapped_joint(theta2, c: _Gathered, theta3):
+def _unwrapped_joint(theta2, c: _Gathered, theta3, derivative: bool = False):
     """θ1 (where ``theta2`` is False) or θ2 (True) as functions continuous in θ3 on a feasible interval.
 
     Equal to the IK tree's values modulo 2π away from its singular points; used
     only to bracket and refine the roots (see the module notes).  ``c`` holds the
-    tip constants gathered per problem.
+    tip constants gathered per problem.  With ``derivative``, also returns
+    dθ/dθ3 = −C/P (θ1) or B (A P − z C) / (P (A² + C²)) (θ2), infinite where P = 0.
     """
-    B = c.k * np.sin(theta3)
+    s3, c3 = np.sin(theta3), np.cos(theta3)
+    B = c.k * s3
     sD = np.sqrt(np.maximum(c.rho2 - B * B, 0.0))
     if c.shoulder > 0:
         t1 = c.phi - np.arctan2(B, sD)
@@ -287,10 +289,21 @@ def _unwrapped_joint(theta2, c: _Gathered, theta3):
     else:
         t1 = c.phi + np.arctan2(B, sD) - _PI
         Z = np.arctan2(c.z, -sD)
+    C = c.k * c3
     if theta2 is False:
-        return t1
-    t2 = np.arctan2(c.A, c.k * np.cos(theta3)) - Z
-    return t2 if theta2 is True else np.where(theta2, t2, t1)
+        t = t1
+    else:
+        t2 = np.arctan2(c.A, C) - Z
+        t = t2 if theta2 is True else np.where(theta2, t2, t1)
+    if not derivative:
+        return t
+    P = c.shoulder * sD
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d1 = -C / P
+        if theta2 is False:
+            return t, d1
+        d2 = B * (c.A * P - c.z * C) / (P * (c.A * c.A + C * C))
+    return t, (d2 if theta2 is True else np.where(theta2, d2, d1))
 
 
 def _joint_values(g: _Geometry, theta3):
@@ -311,25 +324,65 @@ def _violations(g: _Geometry, lim: _Limits, theta3):
 # Root finding on monotonic pieces
 # --------------------------------------------------------------------------- #
 def _bisect(theta2, g, idx, a, b, target, lower):
-    """Roots of θj(θ3) = target in brackets [a, b]; returns the feasible end of each final bracket."""
-    c = _gather(g, idx)
-    fa = _unwrapped_joint(theta2, c, a) - target
-    for _ in range(_BISECTION_STEPS):
-        m = 0.5 * (a + b)
-        fm = _unwrapped_joint(theta2, c, m) - target
-        left = (fm > 0) == (fa > 0)  # root in [m, b]
-        a = np.where(left, m, a)
-        fa = np.where(left, fm, fa)
-        b = np.where(left, b, m)
-    # feasible side: inside the arc is θ ≥ lo at a lower bound, θ ≤ hi at an upper one
-    fa_ok = np.where(lower, fa >= 0, fa <= 0)
-    return np.where(fa_ok, a, b)
+    """Roots of θj(θ3) = target in brackets [a, b]: safeguarded Newton (rtsafe).
+
+    Each step keeps a bracket [a, b] on which θj − target changes sign; the
+    Newton step from the analytic derivative is taken when it lands inside the
+    bracket and is less than half the step before last, else the bracket is
+    bisected (Press et al., *Numerical Recipes*, ``rtsafe``), so the iteration
+    never leaves the bracket and its steps shrink at least geometrically
+    (quadratically once Newton takes over).  It stops when every step is below
+    1e-15 rad.  It returns
+    the last iterate when it is on the feasible side (θ ≥ lo at a lower bound,
+    ≤ hi at an upper one) or within 1e-13 rad of the target, else the bracket
+    end on the feasible side.
+    """
+    c_all = _gather(g, idx)
+    fa_all = _unwrapped_joint(theta2, c_all, a) - target
+    X, A, Bk, FA = 0.5 * (a + b), a.copy(), b.copy(), fa_all.copy()  # results, per problem
+    act = np.arange(len(a))  # the problems still iterating
+    c, th2, tg = c_all, theta2, target
+    x, fa = X.copy(), FA.copy()
+    dx = dx_old = np.abs(b - a)
+    for _ in range(2 * _BISECTION_STEPS):
+        t, d = _unwrapped_joint(th2, c, x, derivative=True)
+        f = t - tg
+        left = (f > 0) == (fa > 0)  # root in [x, b]
+        a = np.where(left, x, a)
+        fa = np.where(left, f, fa)
+        b = np.where(left, b, x)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            xn = x - f / d
+            slow = np.abs(2.0 * f) > np.abs(dx_old * d)  # Newton not shrinking fast enough
+        bad = ~np.isfinite(xn) | (xn <= a) | (xn >= b) | slow
+        xn = np.where(bad, 0.5 * (a + b), xn)
+        dx_old, dx = dx, np.abs(xn - x)
+        hit = f == 0.0  # x is a root: keep it
+        x = np.where(hit, x, xn)
+        done = (dx <= 1e-15) | hit
+        if done.any():  # store the finished ones and iterate on the rest only
+            X[act], A[act], Bk[act], FA[act] = x, a, b, fa
+            keep = ~done
+            act = act[keep]
+            if len(act) == 0:
+                break
+            x, a, b, fa, dx, dx_old, tg = x[keep], a[keep], b[keep], fa[keep], dx[keep], dx_old[keep], tg[keep]
+            c = _Gathered(*(v[keep] for v in c[:-1]), c.shoulder)
+            if not isinstance(th2, bool):
+                th2 = th2[keep]
+    else:
+        X[act], A[act], Bk[act], FA[act] = x, a, b, fa
+    f = _unwrapped_joint(theta2, c_all, X) - target
+    ok = np.where(lower, f >= 0, f <= 0) | (np.abs(f) <= 1e-13)
+    # else (not converged) the bracket end on the feasible side: a if fa is feasible, else b
+    fa_ok = np.where(lower, FA >= 0, FA <= 0)
+    return np.where(ok, X, np.where(fa_ok, A, Bk))
 
 
 def _limit_roots(g: _Geometry, lim: _Limits, base):
     """Crossings of the θ1 and θ2 limits inside the orbit-feasible pieces between ``base`` breakpoints.
 
-    Returns an (N, 4 · pieces) array of roots (NaN where none), all refined in one bisection.
+    Returns an (N, ≤ 4 · pieces) array of roots (NaN where none), all refined in one vectorised call.
     """
     n_tip, n_base = base.shape
     a, b = base[:, :-1], base[:, 1:]
@@ -555,12 +608,11 @@ def feasible_orbit_sets(p, branch=Branch(1, 1), joint_limits=None, *, L1: float 
     lo_arc = np.where(s_el == 0, last_arc[s_tip], s_el // 2 - 1)
     hi_bp = e_el // 2
     hi_arc = np.where(hi_bp >= n_bp[s_tip] - 1, 0, hi_bp)
-    res = _residuals(g, lim, bp, qb)  # (N, K, len(REASONS) - 1)
-    reason_lo = _reason(res, om, jm, feas_arc, s_tip, s_el // 2, lo_arc)
+    reason_lo = _reason(g, lim, bp, qb, om, jm, feas_arc, s_tip, s_el // 2, lo_arc)
     # −π is kept only as the start of a piece that continues from π, which is
     # itself reported (ending at π, or as [π, π]) with the real lower bound.
     reason_lo = np.where(lo == -_PI, _WRAP, reason_lo)
-    reason_hi = _reason(res, om, jm, feas_arc, s_tip, hi_bp, hi_arc)
+    reason_hi = _reason(g, lim, bp, qb, om, jm, feas_arc, s_tip, hi_bp, hi_arc)
     order = np.lexsort((lo, s_tip))
     offsets = np.zeros(n_tip + 1, dtype=np.int64)
     np.cumsum(np.bincount(s_tip, minlength=n_tip), out=offsets[1:])
@@ -570,26 +622,29 @@ def feasible_orbit_sets(p, branch=Branch(1, 1), joint_limits=None, *, L1: float 
     )
 
 
-def _residuals(g: _Geometry, lim: _Limits, bp, q):
-    """|distance| of every bound at every breakpoint (rad): orbit, then lo/hi per joint."""
-    n_tip, K = bp.shape
-    res = np.full((n_tip, K, len(REASONS) - 1), np.inf)
-    res[..., _ORBIT] = np.where(g.full[:, None], np.inf, np.abs(_orbit_distance(bp) - g.alpha[:, None]))
+def _residuals(g: _Geometry, lim: _Limits, tip, theta3, q):
+    """|distance| (rad) of every bound at points (tip, θ3) with joint angles q: orbit, then lo/hi per joint."""
+    res = np.full((len(tip), len(REASONS) - 1), np.inf)
+    res[:, _ORBIT] = np.where(g.full[tip], np.inf, np.abs(_orbit_distance(theta3) - g.alpha[tip]))
     for j in range(_N):
         if lim.limited[j]:
-            res[..., 1 + 2 * j] = np.abs(wrap_angle(q[..., j] - lim.lo[j]))
-            res[..., 2 + 2 * j] = np.abs(wrap_angle(q[..., j] - lim.hi[j]))
+            res[:, 1 + 2 * j] = np.abs(wrap_angle(q[:, j] - lim.lo[j]))
+            res[:, 2 + 2 * j] = np.abs(wrap_angle(q[:, j] - lim.hi[j]))
     return res
 
 
-def _reason(res, orbit_mid, joints_mid, feas_arc, tip, bp_i, arc_i):
-    """Reason code of ends at breakpoints ``bp_i``, given their outside arcs ``arc_i``."""
+def _reason(g, lim, bp, q, orbit_mid, joints_mid, feas_arc, tip, bp_i, arc_i):
+    """Reason code of ends at breakpoints ``bp_i``, given their outside arcs ``arc_i``.
+
+    Of the constraints violated on the outside arc, the one whose bound is
+    nearest at the end (its residual is ~0 there).
+    """
     out = np.full(len(tip), _WRAP, dtype=np.int64)
     across = ~feas_arc[tip, arc_i]  # a feasible neighbour means the set continues: "wrap"
     if not across.any():
         return out
     t, b, a = tip[across], bp_i[across], arc_i[across]
-    r = res[t, b].copy()  # (M, reasons)
+    r = _residuals(g, lim, t, bp[t, b], q[t, b])  # (M, reasons)
     allowed = np.zeros_like(r, dtype=bool)
     allowed[:, _ORBIT] = orbit_mid[t, a]
     jv = joints_mid[t, a]  # (M, n)
