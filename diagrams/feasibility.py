@@ -136,6 +136,7 @@ REASONS = ("orbit limit",) + tuple(f"{name} {side}" for name in JOINT_NAMES for 
 _ORBIT = 0
 _WRAP = len(REASONS) - 1
 _BISECTION_STEPS = 56  # π/2 · 2⁻⁵⁶ is below the spacing of doubles near 1
+_EPS4 = 4.0 * np.finfo(float).eps
 
 
 def wrap_angle(a):
@@ -254,6 +255,24 @@ def _geometry(p, elbow, shoulder, L1, L2, reachable=None) -> _Geometry:
     )
 
 
+def _accepted_by_ik(g: _Geometry, theta3, inward, max_steps: int = 64):
+    """Orbit-limit ends moved inward by a few ulps where the IK's own D test would refuse them.
+
+    π − α is not exact in floating point, and near π that rounding moves sin θ3
+    by up to 1e-16 rad, which for small α exceeds the IK's relative allowance on
+    D = ρ² − (L2 s4 s3)²; the end is stepped towards ``inward`` (0 or ±π) until
+    :func:`diagrams.kinematics.inverse_kinematics` accepts it (or ``max_steps``).
+    """
+    t = np.array(theta3, dtype=float)
+    for _ in range(max_steps):
+        B = g.k * np.sin(t)
+        bad = g.rho2 - B * B < -kin._D_RTOL * (g.rho2 + B * B)
+        if not bad.any():
+            break
+        t = np.where(bad, np.nextafter(t, inward), t)
+    return t
+
+
 def _orbit_distance(theta3):
     """Distance (rad) from θ3 to the nearest of 0 and π."""
     return np.abs(np.remainder(theta3 + 0.5 * _PI, _PI) - 0.5 * _PI)
@@ -331,11 +350,9 @@ def _bisect(theta2, g, idx, a, b, target, lower):
     bracket and is less than half the step before last, else the bracket is
     bisected (Press et al., *Numerical Recipes*, ``rtsafe``), so the iteration
     never leaves the bracket and its steps shrink at least geometrically
-    (quadratically once Newton takes over).  It stops when every step is below
-    1e-15 rad.  It returns
-    the last iterate when it is on the feasible side (θ ≥ lo at a lower bound,
-    ≤ hi at an upper one) or within 1e-13 rad of the target, else the bracket
-    end on the feasible side.
+    (quadratically once Newton takes over).  A root is done when θ − target is
+    at the rounding level of evaluating θ at a double, or its bracket is at the
+    spacing of doubles.
     """
     c_all = _gather(g, idx)
     fa_all = _unwrapped_joint(theta2, c_all, a) - target
@@ -357,9 +374,15 @@ def _bisect(theta2, g, idx, a, b, target, lower):
         bad = ~np.isfinite(xn) | (xn <= a) | (xn >= b) | slow
         xn = np.where(bad, 0.5 * (a + b), xn)
         dx_old, dx = dx, np.abs(xn - x)
-        hit = f == 0.0  # x is a root: keep it
-        x = np.where(hit, x, xn)
-        done = (dx <= 1e-15) | hit
+        # converged: θ − target at the rounding of evaluating θ at a double x (then
+        # x itself is kept; a small step is no test, as next to an orbit end the
+        # slope is unbounded), or the bracket at the spacing of doubles
+        with np.errstate(invalid="ignore", over="ignore"):
+            level = _EPS4 * (np.abs(t) + np.abs(d * x)) + 1e-15
+        at_root = np.abs(f) <= np.where(np.isfinite(level), level, 1e-15)
+        tight = b - a <= _EPS4 * np.maximum(np.abs(a), np.abs(b))
+        x = np.where(at_root, x, xn)
+        done = at_root | tight
         if done.any():  # store the finished ones and iterate on the rest only
             X[act], A[act], Bk[act], FA[act] = x, a, b, fa
             keep = ~done
@@ -372,11 +395,7 @@ def _bisect(theta2, g, idx, a, b, target, lower):
                 th2 = th2[keep]
     else:
         X[act], A[act], Bk[act], FA[act] = x, a, b, fa
-    f = _unwrapped_joint(theta2, c_all, X) - target
-    ok = np.where(lower, f >= 0, f <= 0) | (np.abs(f) <= 1e-13)
-    # else (not converged) the bracket end on the feasible side: a if fa is feasible, else b
-    fa_ok = np.where(lower, FA >= 0, FA <= 0)
-    return np.where(ok, X, np.where(fa_ok, A, Bk))
+    return X
 
 
 def _limit_roots(g: _Geometry, lim: _Limits, base):
@@ -562,8 +581,8 @@ def feasible_orbit_sets(p, branch=Branch(1, 1), joint_limits=None, *, L1: float 
     # Base breakpoints: the cut, the quarter points, the orbit ends, the θ3-limit ends.
     cols = [np.full(n_tip, -_PI), np.full(n_tip, -0.5 * _PI), np.zeros(n_tip), np.full(n_tip, 0.5 * _PI), np.full(n_tip, _PI)]
     a = g.alpha
-    for t in (-a, a, _PI - a, -_PI + a):
-        cols.append(np.where(g.full, nan, t))
+    for t, inward in ((-a, 0.0), (a, 0.0), (_PI - a, _PI), (-_PI + a, -_PI)):
+        cols.append(np.where(g.full, nan, _accepted_by_ik(g, t, inward)))
     if lim.limited[2]:
         cols += [np.full(n_tip, float(wrap_angle(lim.lo[2]))), np.full(n_tip, float(wrap_angle(lim.hi[2])))]
     base = np.sort(np.stack(cols, axis=1), axis=1)

@@ -128,8 +128,18 @@ def _check_ends(P, fs, limits, L1=1.0, L2=1.0):
         sel = codes == code
         j, upper = divmod(int(code) - 1, 2)
         bound = limits[j, upper]
-        # the named joint is at the named bound, modulo 2π
-        np.testing.assert_allclose(wrap_angle(q[sel, j] - bound), 0.0, atol=END_TOL)
+        # the named joint is at the named bound, modulo 2π, to 1e-9 rad; or, where
+        # θj is too steep in θ3 for that (|dθj/dθ3| ≳ 1e6, within ~1e-6 m of the
+        # roll axis), the crossing is within 1e-9 rad of the end: 1e-9 inside, θj
+        # is within its limits (and 1e-9 outside it is not, checked below)
+        off = np.abs(wrap_angle(q[sel, j] - bound)) > END_TOL
+        if off.any():
+            ins_t = ends[sel][off] - outward[sel][off] * END_TOL
+            ins = kin.inverse_kinematics(p[sel][off], ins_t, fs.elbow, fs.shoulder, L1=L1, L2=L2, errors="mask")
+            w = limits[j, 1] - limits[j, 0]
+            u = np.remainder(ins.q[:, j] - limits[j, 0], TWO_PI)
+            assert np.all(~ins.valid | (u <= w)), f"{REASONS[code]}: the end is not within 1e-9 rad of the crossing"
+            assert off.mean() < 0.05, "only near-singular tips may be this steep"
         # and 1e-9 rad outside it is outside its arc (strictly, no tolerance)
         chk = sel & ~in_other & out.valid
         w = limits[j, 1] - limits[j, 0]
@@ -167,6 +177,27 @@ def test_intervals_match_brute_force_at_1e4_tips(rng):
         _check_ends(P, fs, limits)
         reasons_seen |= set(fs.reason_lo.tolist()) | set(fs.reason_hi.tolist())
     assert len(reasons_seen) >= 6
+
+
+@pytest.mark.parametrize("L1, L2", [(1.0, 1.0), (1.0, 0.7), (0.6, 1.0)])
+def test_near_singular_tips_match_brute_force(rng, L1, L2):
+    """Tips 1e-13 … 1e-3 (relative) from the outer and inner shells, near the roll axis, near z = 0."""
+    n = 150
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    sets = [
+        d * ((L1 + L2) * (1 - 10 ** rng.uniform(-13, -3, n)))[:, None],
+        d * (abs(L1 - L2) + (L1 + L2) * 10 ** rng.uniform(-13, -3, n))[:, None],
+        np.column_stack([10 ** rng.uniform(-6, -3, n) * rng.choice([-1, 1], n), 10 ** rng.uniform(-6, -3, n), rng.uniform(-1, 1, n) * (L1 + L2)]),
+        np.column_stack([d[:, :2] / np.linalg.norm(d[:, :2], axis=1)[:, None] * rng.uniform(abs(L1 - L2), L1 + L2, n)[:, None], 10 ** rng.uniform(-14, -4, n)]),
+    ]
+    P = np.concatenate(sets)
+    r = np.linalg.norm(P, axis=1)
+    P = P[(r <= L1 + L2) & (r >= abs(L1 - L2))]
+    for b in kin.BRANCHES:
+        for limits in (None, _random_limits(rng)):
+            fs = _check_against_brute_force(P, b.elbow, b.shoulder, limits, rng, 400, L1, L2)
+            _check_ends(P, fs, limits, L1, L2)
 
 
 def test_dense_sampling_near_every_end(rng):
