@@ -342,7 +342,7 @@ def _violations(g: _Geometry, lim: _Limits, theta3):
 # --------------------------------------------------------------------------- #
 # Root finding on monotonic pieces
 # --------------------------------------------------------------------------- #
-def _bisect(theta2, g, idx, a, b, target, lower):
+def _refine_roots(theta2, g, idx, a, b, target):
     """Roots of θj(θ3) = target in brackets [a, b]: safeguarded Newton (rtsafe).
 
     Each step keeps a bracket [a, b] on which θj − target changes sign; the
@@ -354,12 +354,12 @@ def _bisect(theta2, g, idx, a, b, target, lower):
     at the rounding level of evaluating θ at a double, or its bracket is at the
     spacing of doubles.
     """
-    c_all = _gather(g, idx)
-    fa_all = _unwrapped_joint(theta2, c_all, a) - target
-    X, A, Bk, FA = 0.5 * (a + b), a.copy(), b.copy(), fa_all.copy()  # results, per problem
+    c = _gather(g, idx)
+    fa = _unwrapped_joint(theta2, c, a) - target
+    x = 0.5 * (a + b)
+    X = x.copy()  # the roots, stored as each one finishes
     act = np.arange(len(a))  # the problems still iterating
-    c, th2, tg = c_all, theta2, target
-    x, fa = X.copy(), FA.copy()
+    th2, tg = theta2, target
     dx = dx_old = np.abs(b - a)
     for _ in range(2 * _BISECTION_STEPS):
         t, d = _unwrapped_joint(th2, c, x, derivative=True)
@@ -384,7 +384,7 @@ def _bisect(theta2, g, idx, a, b, target, lower):
         x = np.where(at_root, x, xn)
         done = at_root | tight
         if done.any():  # store the finished ones and iterate on the rest only
-            X[act], A[act], Bk[act], FA[act] = x, a, b, fa
+            X[act] = x
             keep = ~done
             act = act[keep]
             if len(act) == 0:
@@ -394,7 +394,7 @@ def _bisect(theta2, g, idx, a, b, target, lower):
             if not isinstance(th2, bool):
                 th2 = th2[keep]
     else:
-        X[act], A[act], Bk[act], FA[act] = x, a, b, fa
+        X[act] = x
     return X
 
 
@@ -410,7 +410,7 @@ def _limit_roots(g: _Geometry, lim: _Limits, base):
     valid &= g.full[:, None] | (_orbit_distance(mid) <= g.alpha[:, None])
     tip_i, piece_i = np.nonzero(valid)
     a_v, b_v = a[tip_i, piece_i], b[tip_i, piece_i]
-    problems = []  # (selection, is θ2, target, lower, slot)
+    problems = []  # (selection, is θ2, target, slot)
     c = _gather(g, tip_i)
     for j in (0, 1):
         if not lim.limited[j]:
@@ -422,18 +422,17 @@ def _limit_roots(g: _Geometry, lim: _Limits, base):
             # monotonic with a turn of at most π < 2π: at most one crossing of bound (mod 2π)
             cand = bound + _TWO_PI * np.ceil((tmin - bound) / _TWO_PI)
             sel = np.flatnonzero(cand <= tmax)
-            problems.append((sel, j == 1, cand[sel], side == 0, 2 * j + side))
+            problems.append((sel, j == 1, cand[sel], 2 * j + side))
     out = np.full((n_tip, 4, n_base - 1), np.nan)
     if problems:
         sel = np.concatenate([p[0] for p in problems])
         theta2 = np.concatenate([np.full(len(p[0]), p[1]) for p in problems])
         target = np.concatenate([p[2] for p in problems])
-        lower = np.concatenate([np.full(len(p[0]), p[3]) for p in problems])
-        slot = np.concatenate([np.full(len(p[0]), p[4]) for p in problems])
+        slot = np.concatenate([np.full(len(p[0]), p[3]) for p in problems])
         if len(sel):
             if theta2.all() or not theta2.any():
                 theta2 = bool(theta2[0])  # one joint only: evaluate just that one
-            rt = _bisect(theta2, g, tip_i[sel], a_v[sel], b_v[sel], target, lower)
+            rt = _refine_roots(theta2, g, tip_i[sel], a_v[sel], b_v[sel], target)
             out[tip_i[sel], slot, piece_i[sel]] = rt
     out = out.reshape(n_tip, -1)
     return out[:, np.isfinite(out).any(axis=0)]  # drop the columns with no root
