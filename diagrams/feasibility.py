@@ -38,7 +38,14 @@ Boundaries and tolerances
     Each reported end is itself feasible by that rule, and a point more than
     about 1e-12 rad outside every interval is infeasible.  The joint angles are
     those :func:`diagrams.kinematics.inverse_kinematics` returns (its singular
-    conventions included).
+    conventions included), and that function accepts every reported end: an
+    orbit-limit end near ±π, where rounding π − α moves sin θ3 by more than the
+    IK's relative allowance on D when α is small, is moved inward by a few ulps.
+Precision
+    Ends are found to the spacing of doubles in θ3 (about 4e-16 rad near π).
+    The limiting function then equals its bound to that spacing times its slope:
+    below 1e-12 rad except within about 1e-6 m of the shoulder roll axis, where
+    dθ1/dθ3 grows like 1/ρ and θ1 can only be resolved to ~4e-16/ρ rad.
 
 Method
 ------
@@ -69,7 +76,8 @@ crossings are the roots of scalar functions of θ3 and can be found exactly.
   therefore crossed at most once per piece, exactly when v + 2πn lies between
   the values at the piece's ends, and that bracket is refined by safeguarded
   Newton steps with the analytic derivative (bisection whenever a step would
-  leave the bracket or shrink too slowly) to the resolution of a double.  No step of this samples feasibility on a grid.
+  leave the bracket or shrink too slowly) to the resolution of a double.  No
+  step of this samples feasibility on a grid.
 * Between consecutive breakpoints (piece ends and roots), every constraint has a
   constant truth value, so each open arc is classified by one evaluation at its
   midpoint, and each breakpoint by its own evaluation; the feasible ones are
