@@ -543,7 +543,7 @@ class FeasibleSets(NamedTuple):
                 note = f"elbow_pitch limit excludes θ4 = {self.theta4_rad[t]:.9g} rad, fixed by |p| on this branch"
             else:
                 note = "no orbit angle satisfies the orbit limit and every joint limit"
-        return FeasibleSet(self.elbow, self.shoulder, ivs, reasons, float(self.theta4_rad[t]), note)
+        return FeasibleSet(self.elbow, self.shoulder, ivs, reasons, float(self.theta4_rad[t]) + 0.0, note)
 
     def contains(self, orbit_angle) -> np.ndarray:
         """Per tip, whether θ3 (shape (N,), wrapped) lies in one of its intervals."""
@@ -701,7 +701,29 @@ def feasible_orbit_set(p, branch=Branch(1, 1), joint_limits=None, *, L1: float =
     if not np.all(np.isfinite(p)):
         raise ValueError(f"tip must be finite, got {p.tolist()}")
     kin.orbit_angle_limits(p, L1=L1, L2=L2)  # an unreachable tip: the message without batch indices
-    return feasible_orbit_sets(p[None], branch, joint_limits, L1=L1, L2=L2)[0]
+    s = feasible_orbit_sets(p[None], branch, joint_limits, L1=L1, L2=L2)[0]
+    if s.empty and "elbow_pitch" not in s.note:
+        s = s._replace(note=_empty_note(p, branch, check_joint_limits(joint_limits), L1, L2))
+    return s
+
+
+def _empty_note(p, branch, limits, L1, L2) -> str:
+    """Which joints' limits empty the set: each alone, or only together."""
+    alone, involved = [], []
+    wide = np.tile([-_TWO_PI, _TWO_PI], (_N, 1))
+    for j in range(_N):
+        if limits[j, 1] - limits[j, 0] >= _TWO_PI:
+            continue
+        one = wide.copy()
+        one[j] = limits[j]
+        involved.append(JOINT_NAMES[j])
+        if feasible_orbit_sets(p[None], branch, one, L1=L1, L2=L2)[0].empty:
+            alone.append(JOINT_NAMES[j])
+    if len(alone) == 1:
+        return f"the {alone[0]} limits alone exclude every orbit-feasible angle"
+    if alone:
+        return f"the limits of {', '.join(alone)} each alone exclude every orbit-feasible angle"
+    return f"the limits of {', '.join(involved)} together exclude every orbit-feasible angle"
 
 
 def feasible_sets_all_branches(p, joint_limits=None, *, L1: float = _L1, L2: float = _L2) -> dict:

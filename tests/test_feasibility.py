@@ -319,7 +319,8 @@ def test_singular_tips():
     ok = [[q[0] - 0.1, q[0] + 0.1], [-9, 9], [-9, 9], [-9, 9]]
     assert feasible_orbit_set(p, (1, 1), ok).intervals == [(-math.pi, math.pi)]
     no = [[q[0] + 0.1, q[0] + 0.2], [-9, 9], [-9, 9], [-9, 9]]
-    assert feasible_orbit_set(p, (1, 1), no).empty
+    s = feasible_orbit_set(p, (1, 1), no)
+    assert s.empty and s.note == "the shoulder_roll limits alone exclude every orbit-feasible angle"
     # folded onto the shoulder (L1 = L2): θ1 = θ2 = 0 by convention
     s = feasible_orbit_set([0.0, 0.0, 0.0], (-1, 1), [[-0.1, 0.1], [-0.1, 0.1], [-9, 9], [-4, 4]])
     assert s.intervals == [(-math.pi, math.pi)]
