@@ -21,7 +21,8 @@ import numpy as np
 from diagrams.feasibility import feasible_orbit_set, feasible_orbit_sets
 from diagrams.kinematics import inverse_kinematics
 
-LIMITS = np.array([[-1.0, 1.5], [-2.0, 0.4], [-2.5, 2.9], [-3.0, 3.0]])
+#: Limits of a typical arm: ±170° on the rolls, ±120° on the pitches (rad).
+LIMITS = np.radians([[-170.0, 170.0], [-120.0, 120.0], [-170.0, 170.0], [-120.0, 120.0]])
 
 
 def _median_time(fn, repeats):
@@ -58,6 +59,8 @@ def main():
     P = d / np.linalg.norm(d, axis=1)[:, None] * (rng.uniform(0, 8, args.tips) ** (1 / 3))[:, None]
     n = args.tips
     print(f"{n} random reachable tips, branch elbow -1 / shoulder +1; brute force at {args.samples} θ3 per tip")
+    empty = np.diff(feasible_orbit_sets(P, (-1, 1), LIMITS).offsets) == 0
+    print(f"  limits ±170° (rolls), ±120° (pitches): the feasible set is empty at {empty.mean():.0%} of the tips")
     for name, lim in (("no limits", None), ("joint limits", LIMITS)):
         t_exact = _median_time(lambda: feasible_orbit_sets(P, (-1, 1), lim), args.repeats) / n
         t_brute = _median_time(lambda: brute_force(P, lim, args.samples), max(1, args.repeats // 2)) / n

@@ -601,8 +601,10 @@ def feasible_orbit_sets(p, branch=Branch(1, 1), joint_limits=None, *, L1: float 
     mid = 0.5 * (bp[:, :-1] + bp[:, 1:])
 
     theta4_ok = ~lim.limited[3] | _inside_arc(g.theta4, lim.lo[3], lim.width[3])
-    ob, jb, qb = _violations(g, lim, bp)
-    om, jm, _ = _violations(g, lim, mid)
+    K = bp.shape[1]
+    o_all, j_all, q_all = _violations(g, lim, np.concatenate([bp, mid], axis=1))  # one IK call
+    ob, jb, qb = o_all[:, :K], j_all[:, :K], q_all[:, :K]
+    om, jm = o_all[:, K:], j_all[:, K:]
     feas_bp = ~ob & ~jb.any(axis=-1) & theta4_ok[:, None] & finite
     arc_valid = finite[:, 1:] & (bp[:, 1:] > bp[:, :-1])
     feas_arc = ~om & ~jm.any(axis=-1) & theta4_ok[:, None] & arc_valid
@@ -610,7 +612,6 @@ def feasible_orbit_sets(p, branch=Branch(1, 1), joint_limits=None, *, L1: float 
     feas_bp[:, :-1] |= feas_arc
     feas_bp[:, 1:] |= feas_arc
 
-    K = bp.shape[1]
     E = np.zeros((n_tip, 2 * K - 1), bool)
     E[:, 0::2] = feas_bp
     E[:, 1::2] = feas_arc
@@ -700,8 +701,12 @@ def feasible_orbit_set(p, branch=Branch(1, 1), joint_limits=None, *, L1: float =
         raise ValueError(f"tip must be 3 coordinates (m), got shape {p.shape}")
     if not np.all(np.isfinite(p)):
         raise ValueError(f"tip must be finite, got {p.tolist()}")
-    kin.orbit_angle_limits(p, L1=L1, L2=L2)  # an unreachable tip: the message without batch indices
-    s = feasible_orbit_sets(p[None], branch, joint_limits, L1=L1, L2=L2)[0]
+    try:
+        s = feasible_orbit_sets(p[None], branch, joint_limits, L1=L1, L2=L2)[0]
+    except kin.UnreachableError:
+        kin.orbit_angle_limits(p, L1=L1, L2=L2)  # raises again, without the batch index in the message
+        raise
+
     if s.empty and "elbow_pitch" not in s.note:
         s = s._replace(note=_empty_note(p, branch, check_joint_limits(joint_limits), L1, L2))
     return s
