@@ -175,7 +175,9 @@ def build_parser() -> argparse.ArgumentParser:
     from diagrams.analysis_cli import register
 
     register(sub)  # poles, stiffness, payload-scaling
-    __import__("diagrams.orbit_cli", fromlist=["register"]).register(sub)  # orbit
+    from diagrams.orbit_cli import register as register_orbit
+
+    register_orbit(sub)  # orbit
     return ap
 
 
