@@ -489,6 +489,22 @@ class FeasibleSet(NamedTuple):
             out |= (t >= lo) & (t <= hi)
         return out if out.ndim else bool(out)
 
+    def arcs(self) -> list:
+        """The set as arcs on the circle: the two pieces split at ±π joined again.
+
+        Returns a list of ``(lo, hi, reason_lo, reason_hi)`` with lo in (−π, π] and
+        ``hi − lo`` the arc's length, so hi may exceed π (an arc across the cut
+        ends at ``b + 2π``).  The whole circle is ``(−π, π, "wrap", "wrap")``.
+        """
+        items = [(lo, hi, rl, rh) for (lo, hi), (rl, rh) in zip(self.intervals, self.reasons)]
+        if len(items) == 1 and items[0][2] == items[0][3] == "wrap":
+            return items
+        first = items[0] if items and items[0][0] == -_PI and items[0][2] == "wrap" else None
+        last = items[-1] if items and items[-1][1] == _PI and items[-1][3] == "wrap" else None
+        if first is not None and last is not None and first is not last:
+            items = items[1:-1] + [(last[0], first[1] + _TWO_PI, last[2], first[3])]
+        return items
+
     def measure_rad(self) -> float:
         """Total length of the feasible set (rad)."""
         return float(sum(hi - lo for lo, hi in self.intervals))

@@ -279,6 +279,10 @@ def test_intervals_at_the_cut(l3, intervals, reasons):
     np.testing.assert_allclose(s.intervals, intervals, atol=1e-15)
     assert s.reasons == reasons
     assert s.contains(math.pi) == (l3[1] >= math.pi or l3[0] <= -math.pi)
+    # as arcs on the circle: one arc from lo to hi, whatever the 2π-shift of the limits
+    ((lo, hi, rl, rh),) = s.arcs()
+    assert (rl, rh) == ("elbow_roll lower", "elbow_roll upper") or l3[0] == l3[1]
+    np.testing.assert_allclose([hi - lo, np.cos(lo), np.sin(lo)], [l3[1] - l3[0], np.cos(l3[0]), np.sin(l3[0])], atol=1e-15)
 
 
 def test_elbow_pitch_limit_removes_the_whole_branch():
