@@ -63,6 +63,12 @@ CASES = [
     (["payload-scaling", "--payload", "nan"], "payload must be finite, got 'nan'"),
     (["payload-scaling", "--payload", "10", "--scenario", "nope"], "unknown scenario 'nope'"),
     (["payload-scaling", "--payload", "10", "--scenario", "{inputs}/same_point.yaml"], "nothing to scale against"),
+    (["orbit"], "the following arguments are required: --tip"),
+    (["orbit", "--tip", "3", "0", "0"], "reachable distances are [0, 2] m"),
+    (["orbit", "--tip", "0.3", "0.2", "nan"], "tip coordinate must be finite, got 'nan'"),
+    (["orbit", "--tip", "0.3", "0.2", "1.0", "--joint-limits", "1", "2", "3"], "--joint-limits needs 8 numbers"),
+    (["orbit", "--tip", "0.3", "0.2", "1.0", "--joint-limits", "-1", "1", "-1", "1", "-1", "1", "2", "1"], "elbow_pitch limits need lo <= hi, got [2, 1]"),
+    (["orbit", "--tip", "0.3", "0.2", "1.0", "--joint-limits", "-1e-1", "1", "-1", "1", "-1", "1", "-inf", "1"], "joint limit must be finite, got '-inf'"),
     # --- simulate: options ---------------------------------------------------
     (SIM + ["--scenario", "nope"], "unknown scenario 'nope'; shipped scenarios are fig4"),
     (SIM + ["--scenario", "fig4.yaml"], "scenario file 'fig4.yaml' does not exist"),
@@ -135,6 +141,8 @@ CASES = [
         "explicit_euler with fixed steps of 0.01 s is unstable at the closed-loop pole -0.0024+2.4j",
     ),
     (SIM + ["--set", "description=[1]"], "'description' must be a string, got [1]"),
+    (SIM + ["--set", "joint_limits_rad=[[0,1]]"], "'joint_limits_rad' must be 4 [lo, hi] pairs (rad)"),
+    (SIM + ["--set", "joint_limits_rad=[[-1,1],[-1,1],[-1,1],[-1,1]]"], "the path violates 'joint_limits_rad' at 0.0% of the way"),
     (SIM + ["--set", "allow_truncated_run=maybe"], "'allow_truncated_run' must be true or false, got 'maybe'"),
     # --- the YAML loader ------------------------------------------------------
     (SIM + ["--scenario", "{inputs}/list.yaml"], "must hold a mapping of scenario fields (key: value), got a list"),
@@ -185,7 +193,7 @@ def _tree(root: Path) -> set:
 def test_the_table_is_large_and_covers_every_subcommand():
     assert len(CASES) >= 80
     commands = {argv[0] for argv, _ in CASES if argv}
-    assert {"ik", "poles", "stiffness", "payload-scaling", "simulate"} <= commands
+    assert {"ik", "orbit", "poles", "stiffness", "payload-scaling", "simulate"} <= commands
 
 
 @pytest.mark.parametrize("argv, expected", CASES, ids=[" ".join(a)[:60] for a, _ in CASES])
