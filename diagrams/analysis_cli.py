@@ -18,7 +18,7 @@ import json
 
 import numpy as np
 
-from diagrams.scenario import OMEGA_RANGE_RAD_S, ZETA_RANGE
+from diagrams.ranges import OMEGA_RANGE_RAD_S, ZETA_RANGE
 
 __all__ = ["cmd_payload_scaling", "cmd_poles", "cmd_stiffness", "register"]
 

@@ -476,15 +476,7 @@ def _point(name, value):
         raise ScenarioError(f"scenario field '{name}' must be 3 finite coordinates (m), got {value!r}")
 
 
-#: Allowed range of every pole's natural frequency ω (rad/s).  The paper's
-#: poles are 1.2 and 2.4 rad/s; 1000 rad/s is far past any drive bandwidth.
-OMEGA_RANGE_RAD_S = (1e-3, 1e3)
-#: Allowed range of every pole's damping ratio ζ.
-ZETA_RANGE = (1e-3, 1e2)
-#: Allowed range of the path duration T (s).
-DURATION_RANGE_S = (1e-3, 1e5)
-#: Largest pitch-angle threshold for gain updates (deg).
-MAX_THRESHOLD_DEG = 180.0
+from diagrams.ranges import DURATION_RANGE_S, MAX_THRESHOLD_DEG, OMEGA_RANGE_RAD_S, ZETA_RANGE  # noqa: E402  (re-exported)
 
 #: Samples along the path checked by :func:`validate`.
 PATH_CHECK_SAMPLES = 2001

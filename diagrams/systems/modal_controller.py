@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
@@ -9,7 +11,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from diagrams.modal import GAINS_SIZE
 
 
-@TemplateSystem.define("ModalController_")
+@TemplateSystem.define("ModalController_", scope=sys.modules[__name__])  # scope given: no stack inspection at import
 def ModalController_(T):
     class Impl(LeafSystem_[T]):
         """τ = −S Kp Sᵀ (θ − θ_d) − S Kr Sᵀ (θ̇ − θ̇_d)  (eq. 9).
