@@ -31,10 +31,11 @@ def _max_error(result) -> float:
 
 
 def _mark_updates(ax, times, t_max):
+    """Grey lines at the gain updates: one collection, not an artist per line."""
     times = np.asarray(times)
+    times = times[times <= t_max]
     if 0 < len(times) <= 400:
-        for t in times[times <= t_max]:
-            ax.axvline(t, color="0.85", lw=0.5, zorder=0)
+        ax.vlines(times, 0, 1, transform=ax.get_xaxis_transform(), colors="0.85", lw=0.5, zorder=0)
 
 
 def plot_tip(result, title: str = ""):
@@ -87,7 +88,9 @@ def plot_joints(result, title: str = ""):
 
 def plot_overview(result, title: str = ""):
     """The paper's three panels in one figure: tip coordinates, joint torques, joint angles."""
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), layout="constrained")
+    # fixed margins: no layout engine measuring every text again and again
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
+    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.22, top=0.76 if title else 0.86, wspace=0.22)
     ax = axes[0]
     for i, c in enumerate("xyz"):
         ax.plot(result.t, result.tip_desired[:, i], "k--", lw=1.0)
