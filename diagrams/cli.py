@@ -224,7 +224,22 @@ def cmd_simulate(args) -> int:
             plots = save_all(result, out.path, title=title) if args.plots == "all" else [save_overview(result, out.path, title=title)]
         if html is not None:
             atomic_write_text(html, meshcat.StaticHtml())
-        out.commit()
+        try:
+            out.commit()
+        except KeyboardInterrupt:
+            if not out.committed:
+                raise
+            print(f"redundant-arm simulate: interrupted; the results in {target} are complete", file=sys.stderr)
+            return EXIT_INTERRUPTED
+    try:
+        return _report(args, summary, result, target, plots, html, meshcat)
+    except KeyboardInterrupt:
+        print(f"redundant-arm simulate: interrupted; the results in {target} are complete", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _report(args, summary, result, target, plots, html, meshcat) -> int:
+    """Print the summary of a run whose files are in place."""
     _print_summary(summary)
     if result.saturated:
         print(
@@ -236,11 +251,7 @@ def cmd_simulate(args) -> int:
     if html is not None:
         print(f"wrote {html} (self-contained Meshcat replay)")
     if args.meshcat:
-        try:
-            _hold_meshcat(meshcat, args.wait)
-        except KeyboardInterrupt:
-            print(f"redundant-arm simulate: interrupted; Meshcat stopped, the results in {target} are complete", file=sys.stderr)
-            return EXIT_INTERRUPTED
+        _hold_meshcat(meshcat, args.wait)
     return 0
 
 

@@ -11,7 +11,8 @@ A run writes every file into a fresh temporary folder beside its target
   renames leaves the old results beside the target as ``.<name>.old-XXXXXX``.
 
 A run that fails or is interrupted before the swap removes its temporary
-folder and leaves the target as it was.  SIGINT is blocked during the swap.
+folder and leaves the target as it was.  SIGINT is deferred during the swap:
+it is raised once the new folder is in place.
 
 While a run holds a folder it holds an exclusive ``flock`` on the lock file
 ``.<name>.lock`` beside it; a second run that targets the same folder fails at
@@ -84,15 +85,26 @@ def _exchange(a: Path, b: Path) -> bool:
 
 
 @contextlib.contextmanager
-def _sigint_blocked():
-    if hasattr(signal, "pthread_sigmask"):
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        try:
-            yield
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
-    else:  # pragma: no cover - non-POSIX
+def _sigint_deferred():
+    """Hold off SIGINT during the swap; raise KeyboardInterrupt after it if one came.
+
+    A Python handler records the signal instead of interrupting, so the swap
+    (and the removal of the old files) completes; the interrupt is then raised
+    as usual, after the folder is in place.
+    """
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():  # handlers live in the main thread
         yield
+        return
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught:
+        raise KeyboardInterrupt
 
 
 class OutputDir:
@@ -166,7 +178,7 @@ class OutputDir:
         """Swap the written folder into place (atomically where the OS allows)."""
         if self.path is None or self.committed:
             raise RuntimeError("OutputDir.commit() needs an open, uncommitted folder")
-        with _sigint_blocked():
+        with _sigint_deferred():
             t = self.target
             if t.is_dir() and _exchange(self.path, t):
                 shutil.rmtree(self.path, ignore_errors=True)  # now holds the previous results

@@ -75,7 +75,10 @@ class WorkEstimate:
 
 def _fastest_pole(s: Scenario) -> float:
     poles = [(p.omega_rad_s, p.zeta) for p in s.modal_poles] or [(s.omega_rad_s, s.zeta)]
-    return max(w * (z + math.sqrt(z * z - 1.0)) if z >= 1.0 else w for w, z in poles)
+    fastest = max(w * (z + math.sqrt(z * z - 1.0)) if z >= 1.0 else w for w, z in poles)
+    if s.motor.model == "first_order":  # the drive's own pole
+        fastest = max(fastest, 2.0 * math.pi * s.motor.bandwidth_hz)
+    return fastest
 
 
 def estimate_work(s: Scenario) -> WorkEstimate:
@@ -98,6 +101,9 @@ def estimate_work(s: Scenario) -> WorkEstimate:
         events += T / g.check_period_s
     if s.redundancy.scheme == "orbit_angle":
         events += T / _UNWRAP_PERIOD_S
+    if s.controller.rate_hz is not None:
+        rates[f"controller.rate_hz = {s.controller.rate_hz:g} Hz"] = s.controller.rate_hz
+        events += T * s.controller.rate_hz
     lam = _fastest_pole(s)
     if s.simulator.integration_scheme not in _IMPLICIT:
         rates[f"stability of the explicit integrator at the fastest pole, {lam:.3g} rad/s"] = lam / _EXPLICIT_STABILITY
@@ -133,6 +139,8 @@ def _closed_loop_poles(s: Scenario) -> list:
     for w, z in poles:
         root = complex(z * z - 1.0) ** 0.5
         out += [w * (-z + root), w * (-z - root)]
+    if s.motor.model == "first_order":
+        out.append(complex(-2.0 * math.pi * s.motor.bandwidth_hz))
     return out
 
 
@@ -140,6 +148,8 @@ def _longest_step(s: Scenario) -> float:
     from diagrams.simulation import sample_period_s
 
     h = min(s.simulator.max_step_size, sample_period_s(s))
+    if s.controller.rate_hz is not None:
+        h = min(h, 1.0 / s.controller.rate_hz)
     g = s.gain_update
     if g.mode == "periodic":
         h = min(h, g.period_s)

@@ -28,7 +28,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["RunStats", "combine", "fold", "from_samples", "initial", "size", "unpack"]
+__all__ = ["RunStats", "combine", "fold", "from_samples", "initial", "max_rate", "size", "unpack"]
 
 
 def size(n_joints: int) -> int:
@@ -117,3 +117,22 @@ def combine(a: RunStats, b: RunStats) -> RunStats:
         max(float(a.max_tip_error_m), float(b.max_tip_error_m)),
         np.maximum(a.max_abs_joint_rate_rad_s, b.max_abs_joint_rate_rad_s),
     )
+
+
+def max_rate(t_s, y) -> float:
+    """Largest |Δy|/Δt between consecutive samples (per unit of y per second).
+
+    Samples at the same instant (Δt ≤ 1e-12 s) are skipped.  On per-step
+    samples a jump of Δy shows as Δy/h, h the step after it, so the result
+    bounds a smooth signal's rate and flags a jump as large.
+    """
+    t = np.asarray(t_s, float)
+    y = np.asarray(y, float).reshape(len(t), -1)
+    if len(t) < 2:
+        return 0.0
+    dt = np.diff(t)
+    keep = dt > 1e-12
+    if not keep.any():
+        return 0.0
+    rates = np.abs(np.diff(y, axis=0))[keep] / dt[keep, None]
+    return float(rates.max())

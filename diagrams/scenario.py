@@ -37,7 +37,9 @@ from diagrams.kinematics import OrbitLimitError, UnreachableError, inverse_kinem
 from diagrams.modal import ModalPoles
 
 __all__ = [
+    "ControllerConfig",
     "GainUpdateConfig",
+    "MotorConfig",
     "ModalPole",
     "RedundancyConfig",
     "Scenario",
@@ -91,6 +93,29 @@ class GainUpdateConfig:
     threshold_deg: float = 5.0
     # In pitch_angle mode, how often the pitch angles are checked (s).
     check_period_s: float = 0.01
+
+
+@dataclass
+class ControllerConfig:
+    """How the modal controller is implemented: continuous (the paper's) or sampled."""
+
+    # Sample rate of a digital controller (Hz): the torque is computed from the
+    # state and reference sampled at this rate and held (zero-order hold); null
+    # is the paper's continuous controller.
+    rate_hz: typing.Optional[float] = None
+    # Computation delay of the digital controller, in samples (needs rate_hz).
+    delay_samples: int = 0
+
+
+@dataclass
+class MotorConfig:
+    """The joint drives between the commanded and the applied torque."""
+
+    # none (the paper's ideal actuator: applied = commanded) | first_order (a
+    # torque lag of time constant 1 / (2π bandwidth_hz) on every joint).
+    model: str = "none"
+    # Bandwidth of the first_order drive (Hz).
+    bandwidth_hz: float = 20.0
 
 
 @dataclass
@@ -151,6 +176,10 @@ class Scenario:
     gain_update: GainUpdateConfig = field(default_factory=GainUpdateConfig)
     # How the redundancy is resolved.
     redundancy: RedundancyConfig = field(default_factory=RedundancyConfig)
+    # The controller's implementation (continuous, or sampled with a delay).
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    # The joint drives.
+    motor: MotorConfig = field(default_factory=MotorConfig)
     # Joint position limits: null (the paper's case) or one [lo, hi] pair (rad)
     # per joint θ1..θ4; a joint is within them when some 2π-equivalent of its
     # angle is in [lo, hi] (diagrams.feasibility).  The plant carries them.
@@ -533,8 +562,33 @@ def validate(s: Scenario) -> None:
     _positive("simulator.accuracy", sim.accuracy, "")
     if sim.start_time != 0.0:
         raise ScenarioError(f"scenario field 'simulator.start_time' must be 0 s, got {sim.start_time!r}")
+    _check_real_loop(s)
     _check_path(s)
     _check_joint_limits(s)
+
+
+#: Allowed sample rates of the digital controller (Hz).
+RATE_RANGE_HZ = (0.1, 1e5)
+#: Allowed computation delays (samples).
+MAX_DELAY_SAMPLES = 10_000
+#: Allowed drive bandwidths (Hz).
+DRIVE_BANDWIDTH_RANGE_HZ = (1e-2, 1e4)
+MOTOR_MODELS = ("none", "first_order")
+
+
+def _check_real_loop(s: Scenario) -> None:
+    c, m = s.controller, s.motor
+    if c.rate_hz is not None:
+        _in_range("controller.rate_hz", c.rate_hz, *RATE_RANGE_HZ, "Hz")
+    if not (0 <= c.delay_samples <= MAX_DELAY_SAMPLES):
+        raise ScenarioError(f"scenario field 'controller.delay_samples' must be in [0, {MAX_DELAY_SAMPLES}], got {c.delay_samples!r}")
+    if c.delay_samples and c.rate_hz is None:
+        raise ScenarioError(
+            f"scenario field 'controller.delay_samples' = {c.delay_samples} needs controller.rate_hz (a delay is counted in samples)"
+        )
+    if m.model not in MOTOR_MODELS:
+        raise ScenarioError(f"scenario field 'motor.model' must be one of {', '.join(MOTOR_MODELS)}; got {m.model!r}")
+    _in_range("motor.bandwidth_hz", m.bandwidth_hz, *DRIVE_BANDWIDTH_RANGE_HZ, "Hz")
 
 
 def _check_path(s: Scenario) -> None:

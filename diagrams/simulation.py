@@ -62,6 +62,7 @@ from diagrams import run_stats
 from diagrams.arm import EFFORT_LIMIT_NM
 from diagrams.kinematics import forward_kinematics, forward_kinematics_point
 from diagrams.model import add_arm_with_scene_graph, make_plant, set_payload_mass
+from diagrams.real_loop import add_actuation_chain
 from diagrams.reference_trajectory import ReferenceFit, joint_reference, tip_reference
 from diagrams.scenario import Scenario, validate
 from diagrams.systems import (
@@ -144,6 +145,7 @@ class ArmDiagram:
     reference_fit: ReferenceFit | None = None
     monitor: RunMonitor | None = None
     step_loggers: dict | None = None
+    applied_torque_port: object = None  #: the plant's actuation source (after sampler, delay, drive)
 
     @property
     def n_joints(self) -> int:
@@ -196,6 +198,8 @@ class ArmDiagram:
             "gain_update.threshold_deg": (old.gain_update.threshold_deg, scenario.gain_update.threshold_deg),
             "gain_update.check_period_s": (old.gain_update.check_period_s, scenario.gain_update.check_period_s),
             "log_period_s": (old.log_period_s, scenario.log_period_s),
+            "controller": (old.controller, scenario.controller),
+            "motor": (old.motor, scenario.motor),
         }
         for name, (a, b) in built_in.items():
             if a != b:
@@ -304,7 +308,8 @@ def build_diagram(
     builder.Connect(plant.get_state_output_port(), controller.GetInputPort("measured_state"))
     builder.Connect(desired_port, controller.GetInputPort("desired_state"))
     builder.Connect(updater.GetOutputPort("gains"), controller.GetInputPort("gains"))
-    builder.Connect(controller.GetOutputPort("torque"), plant.get_actuation_input_port())
+    applied_port = add_actuation_chain(builder, scenario, controller.GetOutputPort("torque"), plant.num_positions())
+    builder.Connect(applied_port, plant.get_actuation_input_port())
 
     period = sample_period_s(scenario)
     n = plant.num_positions()
@@ -318,6 +323,7 @@ def build_diagram(
         "state": LogVectorOutput(plant.get_state_output_port(), builder),
         "torque": LogVectorOutput(controller.GetOutputPort("torque"), builder),
         "tip_desired": LogVectorOutput(tip_port, builder),
+        "applied_torque": LogVectorOutput(applied_port, builder),
     }
     for name, logger in step_loggers.items():
         logger.set_name(f"step_log_{name}")
@@ -326,6 +332,7 @@ def build_diagram(
         "torque": LogVectorOutput(controller.GetOutputPort("torque"), builder, period),
         "tip_desired": LogVectorOutput(tip_port, builder, period),
         "desired_state": LogVectorOutput(desired_port, builder, period),
+        "applied_torque": LogVectorOutput(applied_port, builder, period),
     }
     if log_gains:
         loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder, period)
@@ -355,6 +362,7 @@ def build_diagram(
         reference_fit=fit,
         monitor=monitor,
         step_loggers=step_loggers,
+        applied_torque_port=applied_port,
     )
 
 
@@ -372,7 +380,7 @@ class SimulationResult:
     t: np.ndarray  #: (k,) s
     q: np.ndarray  #: (k, n) rad
     v: np.ndarray  #: (k, n) rad/s
-    tau: np.ndarray  #: (k, n) Nm, commanded (= applied below the 200 Nm limit; no motor dynamics)
+    tau: np.ndarray  #: (k, n) Nm, commanded by the modal controller (eq. 9)
     tip: np.ndarray  #: (k, 3) m, FK of q
     tip_desired: np.ndarray  #: (k, 3) m
     q_desired: np.ndarray  #: (k, n) rad
@@ -387,6 +395,11 @@ class SimulationResult:
     stats: run_stats.RunStats | None = None  #: running maxima over every integrator step
     final_q: np.ndarray | None = None  #: (n,) rad, from the final context
     final_v: np.ndarray | None = None  #: (n,) rad/s, from the final context
+    max_torque_rate_Nm_s: float | None = None  #: of the applied torque, between integrator steps (run_stats.max_rate)
+    #: (k, n) Nm, at the plant's actuation input, after the sampler, delay and
+    #: drive (diagrams.real_loop); equal to ``tau`` in the paper's ideal loop.
+    #: The plant clamps it to the 200 Nm effort limit.
+    tau_applied: np.ndarray | None = None
 
     def __post_init__(self):
         if self.stats is None:  # built from samples alone (tests, notebooks)
@@ -396,6 +409,8 @@ class SimulationResult:
             self.final_q = self.q[-1].copy()
         if self.final_v is None:
             self.final_v = self.v[-1].copy()
+        if self.tau_applied is None:
+            self.tau_applied = self.tau
 
     @property
     def peak_torque_Nm(self) -> np.ndarray:
@@ -419,6 +434,7 @@ class SimulationResult:
             "final_tip_error_m": float(np.linalg.norm(final_tip - self.goal)),
             "final_joint_angles_rad": self.final_q.tolist(),
             "saturated": self.saturated,
+            "max_torque_rate_Nm_s": None if self.max_torque_rate_Nm_s is None else float(self.max_torque_rate_Nm_s),
             "gain_updates": int(self.gain_updates),
             "integrator_steps": int(self.integrator_steps),
             "sim_time_s": float(self.sim_time_s),
@@ -433,12 +449,18 @@ class SimulationResult:
             q=self.q,
             v=self.v,
             tau=self.tau,
+            tau_applied=self.tau_applied,
             tip=self.tip,
             tip_desired=self.tip_desired,
             q_desired=self.q_desired,
             v_desired=self.v_desired,
             gain_update_times=self.gain_update_times,
         )
+
+
+def _eval(port, root_context):
+    """Evaluate an output port of any subsystem from the root context."""
+    return port.Eval(port.get_system().GetMyContextFromRoot(root_context))
 
 
 def _full_resolution_stats(arm: ArmDiagram, context, n: int):
@@ -587,6 +609,7 @@ def simulate(
             "torque": arm.controller.GetOutputPort("torque").Eval(arm.controller.GetMyContextFromRoot(context)),
             "tip_desired": arm.tip_state_port.Eval(arm.source.GetMyContextFromRoot(context)),
             "desired_state": arm.desired_state_port.Eval(arm.reference.GetMyContextFromRoot(context)),
+            "applied_torque": _eval(arm.applied_torque_port, context),
         }
         if "gains" in columns:
             finals["gains"] = arm.gain_updater.GetOutputPort("gains").Eval(arm.gain_updater.GetMyContextFromRoot(context))
@@ -605,11 +628,14 @@ def simulate(
         times = arm.gain_updater.update_times(upd_ctx)
         count = arm.gain_updater.update_count(upd_ctx)
     stats = _full_resolution_stats(arm, context, n)
+    applied = arm.step_loggers["applied_torque"].FindLog(context) if arm.step_loggers else None
+    torque_rate = run_stats.max_rate(applied.sample_times(), applied.data().T) if applied is not None else None
     result = SimulationResult(
         t=t,
         q=q,
         v=v,
         tau=columns["torque"],
+        tau_applied=columns["applied_torque"],
         tip=forward_kinematics(q),
         tip_desired=columns["tip_desired"][:, :3],
         q_desired=xd[:, :n],
@@ -624,6 +650,7 @@ def simulate(
         stats=stats,
         final_q=final_x[:n].copy(),
         final_v=final_x[n:].copy(),
+        max_torque_rate_Nm_s=torque_rate,
     )
     if not (np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.tau))):
         raise SimulationDiverged(result.sim_time_s, "non-finite states or torques in the log")

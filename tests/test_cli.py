@@ -16,6 +16,7 @@ SUMMARY_KEYS = {
     "final_joint_angles_rad",
     "max_joint_rate_rad_s",
     "saturated",
+    "max_torque_rate_Nm_s",
     "integrator_steps",
     "gain_updates",
     "sim_time_s",
@@ -33,7 +34,7 @@ def test_simulate_writes_summary_log_and_plots(tmp_path, capsys):
     assert summary["gain_updates"] == 9  # t = 0, 0.25, ..., 2.0
     assert summary["sim_time_s"] == 2.0
     log = np.load(tmp_path / "log.npz")
-    assert set(log.files) == {"t", "q", "v", "tau", "tip", "tip_desired", "q_desired", "v_desired", "gain_update_times"}
+    assert set(log.files) == {"t", "q", "v", "tau", "tau_applied", "tip", "tip_desired", "q_desired", "v_desired", "gain_update_times"}
     assert log["q"].shape == (len(log["t"]), 4) and log["tip"].shape == (len(log["t"]), 3)
     # the summary is at full resolution: every logged sample is within it
     assert np.all(np.abs(log["tau"]).max(axis=0) <= np.array(summary["max_abs_torque_Nm"]) + 1e-12)

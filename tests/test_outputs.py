@@ -172,12 +172,17 @@ def test_sigint_during_the_write_leaves_one_complete_run(tmp_path):
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert "Traceback" not in err
-    if proc.returncode == 130:
+    new_run = {"summary.json", "log.npz", "overview.png", "tip.png", "torques.png", "joints.png"}
+    last = err.strip().splitlines()[-1]
+    if proc.returncode == 130 and last.endswith("nothing was written"):  # before the swap: the old run
         _assert_one_complete_run(out, "duration_s=1")
         assert "duration_s=1.5" not in json.loads((out / "summary.json").read_text())["command_line"]
-    else:  # the commit won the race: the new run, whole
+    elif proc.returncode == 130:  # during or after the swap: the new run, whole, and said so
+        assert last.endswith("are complete"), last
+        assert {p.name for p in out.iterdir()} == new_run
+    else:  # the run finished before the signal
         assert proc.returncode == 0, err
-        assert {p.name for p in out.iterdir()} == {"summary.json", "log.npz", "overview.png", "tip.png", "torques.png", "joints.png"}
+        assert {p.name for p in out.iterdir()} == new_run
     _no_temporaries(tmp_path)
 
 

@@ -1,0 +1,153 @@
+"""The realistic loop (issue 12, items 1-2): a sampled controller, its delay, and first-order drives.
+
+Each test simulates and compares the outputs with what the element must do by
+construction (a zero-order hold holds, a delay of d samples shifts by d
+samples, a first-order lag answers a step with 1 − e^(−t/τ)) or with the
+paper's claims, with stated tolerances.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from diagrams.real_loop import drive_time_constant_s, gain_update_torque_steps
+from diagrams.scenario import load_scenario
+from diagrams.simulation import simulate
+
+
+def _run(*overrides):
+    return simulate(load_scenario("fig4", list(overrides))[1])
+
+
+@pytest.fixture(scope="module")
+def continuous():
+    return _run()
+
+
+def _peak_and_error(r):
+    s = r.summary()
+    return max(s["max_abs_torque_Nm"]), s["max_tip_error_m"]
+
+
+def test_defaults_apply_the_commanded_torque(continuous):
+    np.testing.assert_array_equal(continuous.tau_applied, continuous.tau)
+
+
+@pytest.mark.slow
+def test_a_1_khz_controller_matches_the_continuous_one(continuous):
+    """Issue 12: at 1 kHz and zero delay, the Fig. 4 peak torque and maximum tip
+    error are within 0.5 % of the continuous controller's."""
+    peak, err = _peak_and_error(continuous)
+    peak_1k, err_1k = _peak_and_error(_run("controller.rate_hz=1000"))
+    assert peak_1k == pytest.approx(peak, rel=5e-3)
+    assert err_1k == pytest.approx(err, rel=5e-3)
+
+
+def test_lower_rates_degrade_more(continuous):
+    peak, err = _peak_and_error(continuous)
+    dev = []
+    for rate in (200, 50, 10):
+        p, e = _peak_and_error(_run(f"controller.rate_hz={rate}"))
+        dev.append(abs(p / peak - 1) + abs(e / err - 1))
+    assert dev[0] < dev[1] < dev[2], dev
+
+
+def _hold_start(t, period):
+    """Index k of the sample instant k·period that starts the hold a log time t falls in.
+
+    A log sample at an instant k·period is taken before that instant's updates
+    (Drake publishes at the end of a step), so it still shows the previous hold:
+    holds are (k·period, (k+1)·period]."""
+    return np.ceil(np.round(t / period, 9)).astype(int) - 1
+
+
+def _sample_instants(r, period):
+    """{k: log index} of the sample instants k·period that are not gain updates.
+
+    At a gain update the logged commanded torque is the value with the old
+    gains (logged before the update), while the sampler sees the new gains."""
+    updates = np.asarray(r.gain_update_times)
+    out = {}
+    for i, t in enumerate(r.t):
+        k = round(t / period)
+        if abs(t / period - k) < 1e-9 and not np.any(np.abs(updates - t) < 1e-9):
+            out[int(k)] = i
+    return out
+
+
+def test_the_sampled_torque_is_held_between_samples():
+    """At 20 Hz the applied torque is the commanded torque at k/20 s, held for 50 ms."""
+    period = 1 / 20
+    r = _run("controller.rate_hz=20", "duration_s=2")
+    start = _hold_start(r.t, period)
+    at = _sample_instants(r, period)
+    checked = 0
+    for i, k in enumerate(start):
+        if k >= 0 and k in at:
+            np.testing.assert_allclose(r.tau_applied[i], r.tau[at[k]], rtol=0, atol=1e-12)
+            checked += 1
+    assert checked > 0.7 * len(r.t)
+    assert np.abs(r.tau_applied - r.tau).max() > 1e-4  # and it is not the continuous torque
+
+
+def test_a_delay_shifts_the_held_torque_by_whole_samples():
+    """With d samples of delay, the hold that starts at k·period applies the torque
+    the same loop commanded at (k − d)·period (zero before the first d samples)."""
+    d, rate = 3, 50.0
+    period = 1.0 / rate
+    late = _run(f"controller.rate_hz={rate}", f"controller.delay_samples={d}", "duration_s=2")
+    at = _sample_instants(late, period)
+    checked = 0
+    for i, k in enumerate(_hold_start(late.t, period)):
+        if k - d >= 0 and (k - d) in at:
+            np.testing.assert_allclose(late.tau_applied[i], late.tau[at[k - d]], rtol=0, atol=1e-12)
+            checked += 1
+        elif 0 <= k < d:
+            np.testing.assert_array_equal(late.tau_applied[i], 0.0)
+    assert checked > 0.6 * len(late.t)
+
+
+@pytest.mark.parametrize("bandwidth_hz", [5.0, 10.0])
+def test_a_first_order_drive_smooths_the_gain_update_jumps(continuous, bandwidth_hz):
+    """The paper: "the dynamics of the joint motor will smooth these jumps while not
+    degrading the tracking accuracy".  Over the 10 ms after an update, a first-order
+    drive of time constant τ passes 1 − e^(−10 ms/τ) of a jump; the measured reduction
+    of the largest torque step must match it within 20 % (the rest is the smooth drift
+    of the torque over the window), and the maximum tip error change by ≤ 10 %."""
+    driven = _run("motor.model=first_order", f"motor.bandwidth_hz={bandwidth_hz}")
+    step_ideal = gain_update_torque_steps(continuous).max()
+    step_driven = gain_update_torque_steps(driven).max()
+    predicted = 1.0 - math.exp(-0.01 / drive_time_constant_s(bandwidth_hz))
+    assert step_driven / step_ideal == pytest.approx(predicted, rel=0.2)
+    assert step_driven < 0.6 * step_ideal
+    _, err = _peak_and_error(continuous)
+    _, err_driven = _peak_and_error(driven)
+    assert err_driven == pytest.approx(err, rel=0.10)
+    assert driven.summary()["max_torque_rate_Nm_s"] > 0
+
+
+def test_the_drive_output_obeys_its_equation():
+    """τ_f dy/dt + y = u between the logged samples (trapezoidal check, 1 ms clock)."""
+    bw = 3.0
+    r = _run("motor.model=first_order", f"motor.bandwidth_hz={bw}", "duration_s=2", "log_period_s=0.001")
+    tf = drive_time_constant_s(bw)
+    y, u, t = r.tau_applied, r.tau, r.t
+    dydt = np.diff(y, axis=0) / np.diff(t)[:, None]
+    mid_u = 0.5 * (u[1:] + u[:-1])
+    mid_y = 0.5 * (y[1:] + y[:-1])
+    residual = tf * dydt + mid_y - mid_u
+    # away from the gain-update jumps of u, the residual is the trapezoid's O(h²) error
+    smooth = np.all(np.abs(np.diff(u, axis=0)) < 1e-3, axis=1)
+    assert np.abs(residual[smooth]).max() < 1e-4 * np.abs(u).max() + 1e-9
+
+
+def test_the_work_estimate_counts_the_controller_rate():
+    from diagrams.preflight import WorkLimitError, check_work, estimate_work
+
+    _, s = load_scenario("fig4", ["controller.rate_hz=1e5"])
+    assert estimate_work(s).integrator_steps >= 20 * 1e5
+    with pytest.raises(WorkLimitError, match=r"controller.rate_hz = 100000 Hz"):
+        check_work(s)
