@@ -284,7 +284,8 @@ def teleop_step(
         text = str(exc)
         if full:
             text = text.replace("tip position", "wrist centre", 1)
-        return _pose_of(q_prev, False, False, theta3, float(q_prev[2]), full, n_circle, text)
+        label = fk.branch_of(fk.wrap_angle(q_prev)) if full else kin.branch_of(fk.wrap_angle(q_prev))
+        return _pose_of(q_prev, label, False, False, theta3, float(q_prev[2]), n_circle, text)
 
     used, clamped = clamp_orbit_angle(limits, theta3)
     if full:
@@ -293,23 +294,24 @@ def teleop_step(
         solutions = kin.all_solutions(w, used)
     candidates = [(b, q) for b, q in solutions.items() if all(c == 0 or c == v for c, v in zip(labels, b))]
     if q_prev is None:
-        _, q = candidates[0]
+        label, q = candidates[0]
     else:
         best = math.inf
-        for _, qb in candidates:
+        for b, qb in candidates:
             qs = qb + _TWO_PI * np.round((q_prev - qb) / _TWO_PI)
             d = float(np.sum((qs - q_prev) ** 2))
             if d < best:
-                best, q = d, qs
+                best, q, label = d, qs, b
     message = ""
     if clamped:
         message = f"orbit angle {theta3:.6g} rad is infeasible here ({limits.describe()}); using {used:.6g} rad"
-    return _pose_of(q, True, clamped, theta3, used, full, n_circle, message)
+    return _pose_of(q, label, True, clamped, theta3, used, n_circle, message)
 
 
-def _pose_of(q, reachable, clamped, requested, used, full, n_circle, message) -> TeleopPose:
+def _pose_of(q, label, reachable, clamped, requested, used, n_circle, message) -> TeleopPose:
+    """Assemble a TeleopPose; ``label`` is the branch of ``q`` (its angles may be shifted by 2π)."""
     q = np.array(q, dtype=float)
-    b = fk.branch_of(q) if full else kin.branch_of(q)
+    b = label
     w = kin.forward_kinematics(q[: len(JOINT_NAMES)])
     angles, qs, elbows = self_motion_arcs(w, b.elbow, b.shoulder, n_circle)
     return TeleopPose(

@@ -1,0 +1,386 @@
+"""Teleoperation: the pure ``teleop_step`` against independent checks, and the Meshcat sliders in headless Chromium.
+
+Independent references:
+
+* Drake's ``MultibodyPlant`` loaded from the SDFs (``CalcRelativeTransform``)
+  for every returned configuration, to 1e-9 m and 1e-9 rad;
+* a brute-force dense scan of θ3 through the masked IK for the feasible set
+  and the nearest feasible angle;
+* the triangle of Fig. 2 (|e| = L1, |w − e| = L2) and Drake's link-2 frame
+  (whose origin is the elbow) for the self-motion circle;
+* headless Chromium's rendering of the live Meshcat page: the sliders in its
+  control panel (and their positions), and the arm's pixels before and after a
+  slider is set from Python.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+
+import numpy as np
+import pytest
+from pydrake.math import RollPitchYaw
+
+from diagrams import full_kinematics as fk
+from diagrams import kinematics as kin
+from diagrams.arm import NASA_ARM
+from diagrams.cli import main
+from diagrams.teleop import (
+    BRANCH_SLIDERS,
+    ORBIT_SLIDER,
+    RPY_SLIDERS,
+    TIP_SLIDERS,
+    Teleop,
+    clamp_orbit_angle,
+    teleop_step,
+)
+from test_meshcat_html import CHROMIUM, GUI_BAR_ROWS, WINDOW, arm_masks, needs_chromium
+
+L1, L2 = NASA_ARM.L1_m, NASA_ARM.L2_m
+POS_TOL_M = 1e-9
+ROT_TOL_RAD = 1e-9
+
+
+def _circ(a):
+    """Distance on the circle (rad)."""
+    return np.abs(np.remainder(np.asarray(a) + np.pi, 2 * np.pi) - np.pi)
+
+
+@pytest.fixture(scope="module")
+def plants():
+    from diagrams.full_model import make_full_plant
+    from diagrams.model import make_plant
+
+    out = {}
+    for arm, plant, frame in (("positioning", make_plant(), "tip"), ("full", make_full_plant(), "tool")):
+        out[arm] = (plant, plant.CreateDefaultContext(), plant.GetFrameByName(frame))
+    return out
+
+
+def _drake_pose(plants, arm, q):
+    plant, ctx, frame = plants[arm]
+    plant.SetPositions(ctx, q)
+    X = plant.CalcRelativeTransform(ctx, plant.world_frame(), frame)
+    return X.translation(), X.rotation().matrix()
+
+
+def _random_reachable(plants, arm, rng, n):
+    """Targets made by Drake's FK of random configurations: reachable by construction."""
+    dof = plants[arm][0].num_positions()
+    out = []
+    for q in rng.uniform(-np.pi, np.pi, size=(n, dof)):
+        p, R = _drake_pose(plants, arm, q)
+        out.append((p, RollPitchYaw(R).vector() if arm == "full" else None))
+    return out
+
+
+# --------------------------------------------------------------------------- #
+# The pure step
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("arm", ["positioning", "full"])
+def test_every_pose_reaches_its_target_by_drakes_fk(plants, rng, arm):
+    n_labels = 3 if arm == "full" else 2
+    q_prev = None
+    checked = clamped = 0
+    for k, (p, rpy) in enumerate(_random_reachable(plants, arm, rng, 150)):
+        branch = "auto" if k % 3 == 0 else tuple(rng.choice([-1, 0, 1], size=n_labels))
+        theta3 = float(rng.uniform(-np.pi, np.pi))
+        pose = teleop_step(arm, p, rpy, theta3, branch, q_prev)
+        assert pose.reachable and pose.q.shape == (plants[arm][0].num_positions(),)
+        p_got, R_got = _drake_pose(plants, arm, pose.q)
+        assert np.linalg.norm(p_got - p) < POS_TOL_M, (p, theta3, branch, pose)
+        if arm == "full":
+            R_target = RollPitchYaw(rpy).ToRotationMatrix().matrix()
+            assert fk.rotation_error_rad(R_got, R_target) < ROT_TOL_RAD, (p, rpy, theta3, branch)
+        # θ3 of q is the used orbit angle (mod 2π); the fixed labels are honoured
+        assert _circ(pose.q[2] - pose.orbit_angle_rad) < 1e-12
+        assert all(c == 0 or c == v for c, v in zip(branch if branch != "auto" else (0,) * n_labels, pose.branch))
+        clamped += pose.clamped
+        checked += 1
+        q_prev = pose.q
+    assert checked == 150
+
+
+@pytest.mark.parametrize("arm", ["positioning", "full"])
+def test_clamp_picks_the_nearest_feasible_angle_by_brute_force(rng, arm):
+    """Targets inside the limited-orbit spheres; the feasible set found by a dense scan of the masked IK."""
+    grid = np.linspace(-np.pi, np.pi, 200_001)
+    step = grid[1] - grid[0]
+    n_clamped = 0
+    for _ in range(12):
+        # a wrist centre inside the upper or lower sphere (limited orbit), away from the shells
+        while True:
+            w = rng.uniform([-1.0, -1.0, -1.9], [1.0, 1.0, 1.9])
+            r = np.linalg.norm(w)
+            if 0.2 < r < 1.9 and not kin.orbit_angle_limits(w).full_circle and np.hypot(w[0], w[1]) > 0.05:
+                break
+        if arm == "full":
+            rpy = rng.uniform(-np.pi, np.pi, 3)
+            p = w + fk.TOOL_LENGTH_M * fk.rpy_to_rotation(rpy)[:, 2]
+        else:
+            rpy, p = None, w
+        feasible = kin.inverse_kinematics(np.broadcast_to(w, (grid.size, 3)), grid, 1, 1, errors="mask").valid
+        assert feasible.any() and not feasible.all()
+        for theta3 in rng.uniform(-np.pi, np.pi, 6):
+            pose = teleop_step(arm, p, rpy, theta3, "auto", None)
+            distance = _circ(grid - theta3)
+            nearest_gap = distance[feasible].min()
+            assert pose.clamped == (nearest_gap > step), (w, theta3, nearest_gap)
+            if pose.clamped:
+                n_clamped += 1
+                brute = grid[feasible][np.argmin(distance[feasible])]
+                assert _circ(pose.orbit_angle_rad - brute) <= step, (w, theta3, pose.orbit_angle_rad, brute)
+                assert pose.requested_orbit_angle_rad == theta3 and "infeasible" in pose.message
+            else:
+                assert pose.orbit_angle_rad == theta3
+    assert n_clamped >= 10  # the check above was exercised
+
+
+def test_clamp_on_the_shoulder_axis_goes_to_zero_or_pi():
+    limits = kin.orbit_angle_limits([0.0, 0.0, 1.2])  # feasible set {0, π}
+    assert clamp_orbit_angle(limits, 0.3) == (0.0, True)
+    used, clamped = clamp_orbit_angle(limits, 2.0)
+    assert clamped and used == pytest.approx(np.pi, abs=1e-15)
+    used, clamped = clamp_orbit_angle(limits, -2.0)
+    assert clamped and used == pytest.approx(-np.pi, abs=1e-15)
+
+
+@pytest.mark.parametrize("arm, tip, rpy, n_arcs", [
+    ("positioning", [0.5, 0.0, 1.2], None, 2),   # inside the upper sphere: two arcs
+    ("positioning", [-0.8, 1.0, 0.6], None, 1),  # the paper's start: the complete circle
+    ("full", [0.4, 0.3, 1.1], [0.2, -0.4, 0.9], 2),
+    ("full", [-0.8, 1.0, 0.6], [0.0, 0.0, 0.0], 1),
+])  # fmt: skip
+def test_self_motion_circle_lies_on_the_triangle_and_on_drakes_elbow(plants, arm, tip, rpy, n_arcs):
+    pose = teleop_step(arm, tip, rpy, 0.1, "auto", None)
+    w = np.asarray(tip) if arm == "positioning" else fk.wrist_centre(tip, fk.rpy_to_rotation(rpy))
+    assert np.linalg.norm(pose.wrist_centre_m - w) < 1e-12
+    assert len(pose.circle_m) == n_arcs
+    plant = plants["positioning"][0]
+    ctx = plants["positioning"][1]
+    link2 = plant.GetBodyByName("link2").body_frame()
+    tip_frame = plant.GetFrameByName("tip")
+    for angles, qs, elbows in zip(pose.circle_orbit_angles_rad, pose.circle_q, pose.circle_m):
+        assert len(elbows) >= 50
+        assert np.abs(np.linalg.norm(elbows, axis=1) - L1).max() < 1e-12
+        assert np.abs(np.linalg.norm(w - elbows, axis=1) - L2).max() < 1e-12
+        for q, e in zip(qs[::6], elbows[::6]):
+            plant.SetPositions(ctx, q)
+            assert np.linalg.norm(plant.CalcRelativeTransform(ctx, plant.world_frame(), link2).translation() - e) < 1e-12
+            assert np.linalg.norm(plant.CalcRelativeTransform(ctx, plant.world_frame(), tip_frame).translation() - w) < 1e-12
+    if n_arcs == 2:  # the arcs span the feasible set: their ends are its edges
+        alpha = float(kin.orbit_angle_limits(w).half_width_rad)
+        a0, a1 = pose.circle_orbit_angles_rad
+        assert a0[0] == pytest.approx(-alpha, abs=1e-12) and a0[-1] == pytest.approx(alpha, abs=1e-12)
+        assert a1[0] == pytest.approx(np.pi - alpha, abs=1e-12) and a1[-1] == pytest.approx(np.pi + alpha, abs=1e-12)
+    else:  # the closed circle: a distinct point for every sample but the repeated end
+        assert np.linalg.norm(pose.circle_m[0][0] - pose.circle_m[0][-1]) < 1e-12
+        assert np.min(np.linalg.norm(np.diff(pose.circle_m[0], axis=0), axis=1)) > 1e-3
+
+
+def test_auto_branch_is_nearest_solution_and_continuous(rng):
+    q_prev = kin.inverse_kinematics([-0.8, 1.0, 0.6], 0.0, -1, 1)
+    for arm_q in ("positioning",):
+        path = np.linspace([-0.8, 1.0, 0.6], [0.6, 1.2, -0.8], 200)
+        for k, p in enumerate(path):
+            theta3 = 0.5 * math.sin(k / 20)
+            pose = teleop_step(arm_q, p, None, theta3, "auto", q_prev)
+            np.testing.assert_allclose(pose.q, kin.nearest_solution(p[None], theta3, q_prev[None])[0], atol=1e-12)
+            assert np.abs(pose.q - q_prev).max() < 0.1, (k, pose.q, q_prev)
+            q_prev = pose.q
+    # the full arm: the auto pose is the nearest of the eight, each shifted by 2π toward q_prev
+    q7 = rng.uniform(-np.pi, np.pi, 7)
+    pose0 = fk.forward_kinematics(q7)
+    rpy = RollPitchYaw(pose0.rotation).vector()
+    pose = teleop_step("full", pose0.position, rpy, q7[2], "auto", q7)
+    np.testing.assert_allclose(pose.q, q7, atol=1e-8)
+    np.testing.assert_allclose(pose.q, fk.nearest_solution(pose0.position, pose0.rotation, q7[2], q7), atol=1e-12)
+
+
+def test_a_fixed_branch_is_kept():
+    for elbow in (-1, 1):
+        for shoulder in (-1, 1):
+            pose = teleop_step("positioning", [0.3, 1.1, -0.4], None, 0.7, (elbow, shoulder), np.zeros(4))
+            assert kin.branch_of(pose.q) == (elbow, shoulder)
+            for wrist in (-1, 1):
+                pose = teleop_step("full", [0.3, 1.1, -0.4], [0.5, 0.2, -0.3], 0.7, (elbow, shoulder, wrist), np.zeros(7))
+                assert tuple(fk.branch_of(pose.q)) == (elbow, shoulder, wrist)
+
+
+@pytest.mark.parametrize("arm, tip, n", [("positioning", [2.5, 0.0, 0.0], 4), ("full", [0.0, 0.0, 2.3], 7)])
+def test_an_unreachable_target_keeps_the_last_pose(arm, tip, n):
+    q_prev = np.linspace(0.1, 0.7, n)
+    pose = teleop_step(arm, tip, [0.0, 0.0, 0.0] if arm == "full" else None, 0.0, "auto", q_prev)
+    assert not pose.reachable and not pose.clamped
+    np.testing.assert_array_equal(pose.q, q_prev)
+    assert "reachable distances are [0, 2] m" in pose.message
+    assert np.linalg.norm(pose.wrist_centre_m - kin.forward_kinematics(q_prev[:4])) < 1e-12
+    with pytest.raises(kin.UnreachableError):
+        teleop_step(arm, tip, None, 0.0, "auto", None)
+
+
+@pytest.mark.parametrize("kwargs, text", [
+    (dict(arm="left"), "arm must be one of positioning, full, got 'left'"),
+    (dict(branch=(2, 1)), "branch must be 'auto' or 2 values in {-1, 0, +1}"),
+    (dict(branch="nearest"), "branch must be 'auto'"),
+    (dict(tip=[0.0, np.nan, 1.0]), "tip must be 3 finite numbers"),
+    (dict(orbit_angle=np.inf), "orbit angle must be finite"),
+    (dict(q_prev=np.zeros(7)), "q_prev must be 4 finite joint angles"),
+])  # fmt: skip
+def test_bad_arguments_raise_value_error(kwargs, text):
+    args = dict(arm="positioning", tip=[0.5, 0.5, 0.5], rpy=None, orbit_angle=0.0, branch="auto", q_prev=None)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=re.escape(text)):
+        teleop_step(**args)
+
+
+# --------------------------------------------------------------------------- #
+# The Teleop loop without a browser
+# --------------------------------------------------------------------------- #
+@pytest.fixture(scope="module")
+def meshcat():
+    from pydrake.geometry import Meshcat
+
+    return Meshcat()
+
+
+def test_full_arm_sliders_drive_the_tool_pose(meshcat, plants):
+    tp = Teleop("full", meshcat)
+    try:
+        assert set(meshcat.GetSliderNames()) == set(TIP_SLIDERS + RPY_SLIDERS + (ORBIT_SLIDER,) + BRANCH_SLIDERS)
+        target, rpy = np.array([0.7, -0.5, 0.9]), np.array([0.4, -0.3, 1.2])
+        for name, v in zip(TIP_SLIDERS + RPY_SLIDERS, np.concatenate([target, rpy])):
+            meshcat.SetSliderValue(name, float(v))
+        meshcat.SetSliderValue(BRANCH_SLIDERS[2], -1.0)
+        pose = tp.step()
+        # the plant inside the Teleop's diagram holds the pose, and it is the slider target per Drake
+        q_plant = tp.plant.GetPositions(tp.plant.GetMyContextFromRoot(tp.context))
+        np.testing.assert_array_equal(q_plant, pose.q)
+        p_got, R_got = _drake_pose(plants, "full", q_plant)
+        target = np.array([meshcat.GetSliderValue(n) for n in TIP_SLIDERS])  # as rounded to the slider step
+        rpy = np.array([meshcat.GetSliderValue(n) for n in RPY_SLIDERS])
+        assert np.linalg.norm(p_got - target) < POS_TOL_M
+        assert fk.rotation_error_rad(R_got, RollPitchYaw(rpy).ToRotationMatrix().matrix()) < ROT_TOL_RAD
+        assert pose.branch[2] == -1
+        assert tp.run(duration_s=0.1) == "timeout"
+    finally:
+        tp.close()
+    assert meshcat.GetSliderNames() == [] and not meshcat.HasPath("/teleop")
+
+
+def test_clamp_and_unreachable_are_shown_in_meshcat(meshcat):
+    import msgpack
+
+    tp = Teleop("positioning", meshcat)
+    try:
+
+        def visible(path):
+            return msgpack.unpackb(meshcat._GetPackedProperty(path, "visible"))["value"]
+
+        assert not visible("/teleop/clamped") and not visible("/teleop/unreachable")
+        for name, v in zip(TIP_SLIDERS, [0.5, 0.0, 1.2]):  # limited orbit: |θ3| ≤ 30.4° (or about π)
+            meshcat.SetSliderValue(name, v)
+        meshcat.SetSliderValue(ORBIT_SLIDER, 1.2)
+        pose = tp.step()
+        assert pose.clamped and visible("/teleop/clamped") and not visible("/teleop/unreachable")
+        assert meshcat.HasPath("/teleop/self_motion/arc1")  # two arcs drawn
+        meshcat.SetSliderValue(TIP_SLIDERS[0], 1.9)  # |p| = 2.25 m > 2 m
+        stuck = tp.step()
+        assert not stuck.reachable and visible("/teleop/unreachable")
+        np.testing.assert_array_equal(stuck.q, pose.q)
+    finally:
+        tp.close()
+
+
+def test_teleop_cli_prints_the_url_and_ends(capsys, monkeypatch):
+    import sys
+
+    monkeypatch.setattr(sys, "stdin", None)  # no terminal
+    assert main(["teleop", "--arm", "full", "--duration", "0.2"]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"Meshcat teleop of the full arm at http://\S+:\d+", out), out
+    assert "server closes when this command ends" in out and "ended after 0.2 s" in out
+
+
+@pytest.mark.parametrize("argv, text", [
+    (["teleop", "--arm", "left"], "invalid choice: 'left'"),
+    (["teleop", "--duration", "-1"], "--duration must be in [0, 86400] s, got '-1'"),
+    (["teleop", "--duration", "nan"], "--duration must be finite, got 'nan'"),
+])  # fmt: skip
+def test_teleop_cli_bad_input(argv, text, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and text in err[0], err
+
+
+# --------------------------------------------------------------------------- #
+# In headless Chromium
+# --------------------------------------------------------------------------- #
+def _open(url: str, profile, png) -> str:
+    """Load the live Meshcat page; return its DOM and write a screenshot."""
+    cmd = [
+        CHROMIUM, "--headless", "--no-sandbox", "--use-gl=angle", "--use-angle=swiftshader",
+        "--enable-unsafe-swiftshader", "--disable-background-networking", "--disable-component-update",
+        "--disable-sync", "--no-first-run",
+        "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",  # offline but for the local server
+        f"--user-data-dir={profile}", f"--window-size={WINDOW[0]},{WINDOW[1]}",
+        "--dump-dom", f"--screenshot={png}", "--virtual-time-budget=3000", url,
+    ]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert png.is_file(), f"Chromium wrote no screenshot ({proc.returncode}):\n{proc.stderr[-2000:]}"
+    return proc.stdout
+
+
+def _sliders_in_dom(dom: str) -> dict:
+    """Meshcat's control panel (dat.gui): slider label -> the filled fraction of its bar (%)."""
+    rows = re.findall(
+        r'<li class="cr number has-slider">.*?<span class="property-name">([^<]*)</span>.*?'
+        r'class="slider-fg" style="width: ([0-9.]+)%;?"',
+        dom,
+    )
+    return {name: float(width) for name, width in rows}
+
+
+@needs_chromium
+def test_sliders_exist_in_chromium_and_setting_one_moves_the_arm(meshcat, tmp_path):
+    import matplotlib.image as mpimg
+
+    tp = Teleop("positioning", meshcat)
+    try:
+        url = tp.web_url.replace("localhost", "127.0.0.1")
+        names = list(TIP_SLIDERS) + [ORBIT_SLIDER] + list(BRANCH_SLIDERS[:2])
+        assert sorted(meshcat.GetSliderNames()) == sorted(names)
+        before_dom = _open(url, tmp_path / "p1", tmp_path / "before.png")
+        before = _sliders_in_dom(before_dom)
+        assert set(names) <= set(before), f"sliders on the page: {sorted(before)}"
+        assert ">Stop<" not in before_dom  # the Stop button belongs to run()
+        assert before["tip x (m)"] == pytest.approx(100 * (-0.8 + 2) / 4, abs=0.01)
+
+        link2 = "/drake/visualizer/redundant_arm/link2"
+        X_before = meshcat._GetPackedTransform(link2)
+        q_before = tp.pose.q.copy()
+        meshcat.SetSliderValue("tip x (m)", 1.0)
+        meshcat.SetSliderValue(ORBIT_SLIDER, 1.5)
+        pose = tp.step()
+        assert np.linalg.norm(kin.forward_kinematics(pose.q) - [1.0, 1.0, 0.6]) < 1e-12
+        assert np.abs(pose.q - q_before).max() > 0.3
+        assert meshcat._GetPackedTransform(link2) != X_before  # the visualizer published the new pose
+
+        after_dom = _open(url, tmp_path / "p2", tmp_path / "after.png")
+        after = _sliders_in_dom(after_dom)
+        assert after["tip x (m)"] == pytest.approx(100 * (1.0 + 2) / 4, abs=0.01)
+        assert after[ORBIT_SLIDER] == pytest.approx(100 * (1.5 + math.pi) / (2 * math.pi), abs=0.2)
+
+        # the page draws the arm somewhere else: link 2's blue pixels moved
+        masks = []
+        for png in (tmp_path / "before.png", tmp_path / "after.png"):
+            rgb = mpimg.imread(png)[GUI_BAR_ROWS:, :, :3]
+            masks.append(arm_masks(rgb)["link2 blue"])
+        assert masks[0].sum() > 200 and masks[1].sum() > 200, [int(m.sum()) for m in masks]
+        centres = [np.array(np.nonzero(m)).mean(axis=1) for m in masks]
+        moved = float(np.linalg.norm(centres[1] - centres[0]))
+        assert moved > 20.0, f"link 2 moved only {moved:.1f} px on the page"
+    finally:
+        tp.close()
