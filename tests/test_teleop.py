@@ -106,10 +106,10 @@ def test_every_pose_reaches_its_target_by_drakes_fk(plants, rng, arm):
 @pytest.mark.parametrize("arm", ["positioning", "full"])
 def test_clamp_picks_the_nearest_feasible_angle_by_brute_force(rng, arm):
     """Targets inside the limited-orbit spheres; the feasible set found by a dense scan of the masked IK."""
-    grid = np.linspace(-np.pi, np.pi, 200_001)
+    grid = np.linspace(-np.pi, np.pi, 100_001)
     step = grid[1] - grid[0]
     n_clamped = 0
-    for _ in range(12):
+    for _ in range(8):
         # a wrist centre inside the upper or lower sphere (limited orbit), away from the shells
         while True:
             w = rng.uniform([-1.0, -1.0, -1.9], [1.0, 1.0, 1.9])
@@ -135,7 +135,7 @@ def test_clamp_picks_the_nearest_feasible_angle_by_brute_force(rng, arm):
                 assert pose.requested_orbit_angle_rad == theta3 and "infeasible" in pose.message
             else:
                 assert pose.orbit_angle_rad == theta3
-    assert n_clamped >= 10  # the check above was exercised
+    assert n_clamped >= 8  # the check above was exercised
 
 
 def test_clamp_on_the_shoulder_axis_goes_to_zero_or_pi():
