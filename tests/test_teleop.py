@@ -384,3 +384,14 @@ def test_sliders_exist_in_chromium_and_setting_one_moves_the_arm(meshcat, tmp_pa
         assert moved > 20.0, f"link 2 moved only {moved:.1f} px on the page"
     finally:
         tp.close()
+
+
+def test_the_notebooks_extra_brings_jupyterlab_and_ipywidgets():
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    extras = tomllib.loads((root / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    names = {re.split(r"[<>=!~\[ ;]", req, maxsplit=1)[0].lower() for req in extras["notebooks"]}
+    assert {"jupyterlab", "ipywidgets"} <= names, extras["notebooks"]
+    assert "pip install -e '.[notebooks]'" in (root / "docs" / "teleop.md").read_text()
