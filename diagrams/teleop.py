@@ -436,8 +436,18 @@ class Teleop:
         self._draw(pose, s["tip"])
         return pose
 
-    def run(self, duration_s: float | None = None, rate_hz: float = POLL_RATE_HZ) -> str:
+    def run(self, duration_s: float | None = None, rate_hz: float = POLL_RATE_HZ, report=None) -> str:
         """Poll the sliders until Stop is clicked or ``duration_s`` has passed.
+
+        Parameters
+        ----------
+        duration_s : float, optional
+            Stop after this long (s); default: only on Stop or Ctrl-C.
+        rate_hz : float
+            Polling rate.
+        report : callable, optional
+            Called with the :class:`TeleopPose` at the first step and whenever
+            its status (reachable, clamped) changes, e.g. to print it.
 
         Returns ``"stopped"`` or ``"timeout"``.  Ctrl-C (KeyboardInterrupt)
         is passed on to the caller after the Stop button is removed.
@@ -449,13 +459,17 @@ class Teleop:
         self.meshcat.AddButton(STOP_BUTTON)  # (re)sets its click count to 0
         period = 1.0 / rate_hz
         t0 = time.monotonic()
+        status = None
         try:
             while True:
                 if self.meshcat.GetButtonClicks(STOP_BUTTON) > 0:
                     return "stopped"
                 if duration_s is not None and time.monotonic() - t0 >= duration_s:
                     return "timeout"
-                self.step()
+                pose = self.step()
+                if report is not None and (pose.reachable, pose.clamped) != status:
+                    status = (pose.reachable, pose.clamped)
+                    report(pose)
                 time.sleep(period)
         finally:
             self.meshcat.DeleteButton(STOP_BUTTON)

@@ -74,8 +74,18 @@ def cmd_teleop(args) -> int:
         "Meshcat's server closes when this command ends",
         flush=True,
     )
-    outcome = teleop.run(duration)
+    outcome = teleop.run(duration, report=_report)
     pose = teleop.pose
     print(f"teleop {'stopped' if outcome == 'stopped' else 'ended after ' + format(duration, 'g') + ' s'}; "
           f"last joint angles (rad): {[round(float(x), 6) for x in pose.q]}")
     return 0
+
+
+def _report(pose) -> None:
+    """One line whenever the target becomes (un)reachable or the orbit angle starts or stops being clamped."""
+    if not pose.reachable:
+        print(f"  target out of reach; holding the last pose ({pose.message})", flush=True)
+    elif pose.clamped:
+        print(f"  {pose.message}", flush=True)
+    else:
+        print(f"  following: orbit angle {pose.orbit_angle_rad:.6g} rad, branch {pose.branch}", flush=True)

@@ -31,6 +31,7 @@ from diagrams.teleop import (
     BRANCH_SLIDERS,
     ORBIT_SLIDER,
     RPY_SLIDERS,
+    STOP_BUTTON,
     TIP_SLIDERS,
     Teleop,
     clamp_orbit_angle,
@@ -294,6 +295,18 @@ def test_clamp_and_unreachable_are_shown_in_meshcat(meshcat):
         tp.close()
 
 
+def test_run_reports_the_clamp_and_stops_on_time(meshcat):
+    tp = Teleop("positioning", meshcat, tip=[0.5, 0.0, 1.2], orbit_angle=1.2)  # outside |θ3| ≤ 30.4°
+    try:
+        seen = []
+        assert tp.run(duration_s=0.2, report=seen.append) == "timeout"
+        assert len(seen) == 1 and seen[0].clamped and seen[0].reachable
+        assert seen[0].orbit_angle_rad == pytest.approx(float(kin.orbit_angle_limits([0.5, 0.0, 1.2]).half_width_rad), abs=1e-12)
+        assert STOP_BUTTON not in meshcat.GetButtonNames()  # removed when run() returns
+    finally:
+        tp.close()
+
+
 def test_teleop_cli_prints_the_url_and_ends(capsys, monkeypatch):
     import sys
 
@@ -302,6 +315,7 @@ def test_teleop_cli_prints_the_url_and_ends(capsys, monkeypatch):
     out = capsys.readouterr().out
     assert re.search(r"Meshcat teleop of the full arm at http://\S+:\d+", out), out
     assert "server closes when this command ends" in out and "ended after 0.2 s" in out
+    assert "following: orbit angle 0 rad" in out  # the status line of the first step
 
 
 @pytest.mark.parametrize("argv, text", [
