@@ -33,7 +33,7 @@ Meshcat paths
 ``/teleop/self_motion/arc0``, ``arc1``
     The self-motion circle: green, or orange while the orbit angle is clamped.
 ``/teleop/clamped``
-    A red sphere at the elbow, visible only while the orbit angle is clamped.
+    A red halo (translucent sphere) at the elbow, visible only while the orbit angle is clamped.
 ``/teleop/unreachable``
     A translucent red sphere at the requested tip, visible only while the
     target is out of reach (the arm then stays at its last valid pose).
@@ -334,7 +334,7 @@ def _pose_of(q, label, reachable, clamped, requested, used, n_circle, message) -
 # --------------------------------------------------------------------------- #
 _GREEN = (0.1, 0.7, 0.2, 1.0)
 _ORANGE = (1.0, 0.55, 0.0, 1.0)
-_RED = (0.9, 0.1, 0.1, 1.0)
+_RED_HALO = (0.9, 0.1, 0.1, 0.6)
 _RED_TRANSLUCENT = (0.9, 0.1, 0.1, 0.35)
 _GREY = (0.3, 0.3, 0.3, 1.0)
 
@@ -485,7 +485,7 @@ class Teleop:
         from pydrake.geometry import Rgba, Sphere
 
         self.meshcat.SetObject("/teleop/target", Sphere(0.03), Rgba(*_GREY))
-        self.meshcat.SetObject("/teleop/clamped", Sphere(0.07), Rgba(*_RED))
+        self.meshcat.SetObject("/teleop/clamped", Sphere(0.12), Rgba(*_RED_HALO))  # larger than the elbow joint
         self.meshcat.SetObject("/teleop/unreachable", Sphere(0.09), Rgba(*_RED_TRANSLUCENT))
 
     def _draw(self, pose: TeleopPose, tip) -> None:
