@@ -204,7 +204,10 @@ def _branch_constraint(branch, n_labels: int) -> tuple:
         if branch != "auto":
             raise ValueError(f"branch must be 'auto' or {n_labels} values in {{-1, 0, +1}}, got {branch!r}")
         return (0,) * n_labels
-    values = tuple(branch)
+    try:
+        values = tuple(branch)
+    except TypeError:
+        values = (branch,)
     if len(values) != n_labels or any(v not in (-1, 0, 1) for v in values):
         raise ValueError(f"branch must be 'auto' or {n_labels} values in {{-1, 0, +1}} (0: auto), got {branch!r}")
     return tuple(int(v) for v in values)

@@ -226,6 +226,7 @@ def test_an_unreachable_target_keeps_the_last_pose(arm, tip, n):
     (dict(arm="left"), "arm must be one of positioning, full, got 'left'"),
     (dict(branch=(2, 1)), "branch must be 'auto' or 2 values in {-1, 0, +1}"),
     (dict(branch="nearest"), "branch must be 'auto'"),
+    (dict(branch=1), "branch must be 'auto' or 2 values"),
     (dict(tip=[0.0, np.nan, 1.0]), "tip must be 3 finite numbers"),
     (dict(orbit_angle=np.inf), "orbit angle must be finite"),
     (dict(q_prev=np.zeros(7)), "q_prev must be 4 finite joint angles"),
