@@ -339,6 +339,9 @@ def build_parser() -> argparse.ArgumentParser:
     from diagrams.orbit_cli import register as register_orbit
 
     register_orbit(sub)  # orbit
+    from diagrams.teleop_cli import register as register_teleop
+
+    register_teleop(sub)  # teleop
     return ap
 
 
