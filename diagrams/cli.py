@@ -325,6 +325,9 @@ def build_parser() -> argparse.ArgumentParser:
     from diagrams.analysis_cli import register
 
     register(sub)  # poles, stiffness, payload-scaling
+    from diagrams.plan_cli import register as register_plan
+
+    register_plan(sub)  # plan
     return ap
 
 
