@@ -1,0 +1,268 @@
+"""`plan_move` and `redundant-arm plan`: every plan checked by simulating its answer.
+
+Each plan is re-simulated here from the returned T and ω alone (a scenario built
+from YAML, not the plan's own scenario), and the peak commanded torque of that
+run is compared with torque_fraction × 200 Nm.  Moves are short and torque
+fractions high where the test allows, so that each simulation is a few seconds
+of simulated time.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from diagrams.cli import main
+from diagrams.planning import plan_move
+from diagrams.scenario import Scenario, scenario_from_yaml
+from diagrams.simulation import simulate
+from diagrams.trajectory import quintic_tip_path
+
+#: The paper's Fig. 4–6 move.
+FIG4_START, FIG4_GOAL = np.array([-0.8, 1.0, 0.6]), np.array([0.6, 1.2, -0.8])
+_MID = 0.5 * (FIG4_START + FIG4_GOAL)
+_DIR = (FIG4_GOAL - FIG4_START) / np.linalg.norm(FIG4_GOAL - FIG4_START)
+#: Thin the kept samples (the integrator and the full-resolution peaks do not change).
+BASE = Scenario(log_period_s=1.0)
+
+
+def _segment(length_m, centre=_MID, direction=_DIR):
+    return (centre - 0.5 * length_m * direction).tolist(), (centre + 0.5 * length_m * direction).tolist()
+
+
+def _resimulate(plan):
+    """Peak |τ| of a fresh run built from the plan's T and ω only (default scenario otherwise)."""
+    text = (
+        f"start: {list(plan.start)}\ngoal: {list(plan.goal)}\nduration_s: {plan.duration_s!r}\n"
+        f"omega_rad_s: {plan.omega_rad_s!r}\npayload_mass_kg: {plan.payload_mass_kg!r}\nlog_period_s: 1.0\n"
+    )
+    result = simulate(scenario_from_yaml(text))
+    return max(result.summary()["max_abs_torque_Nm"]), result
+
+
+@pytest.mark.parametrize(
+    "length_m, payload_kg, fraction",
+    [
+        (0.6, 0.0, 0.04),  # short, no payload
+        (1.0, 40.0, 0.08),  # longer, with a payload
+        (0.5, 100.0, 0.1),  # the largest payload
+    ],
+)
+def test_plan_peak_torque_is_the_target_when_simulated(length_m, payload_kg, fraction):
+    start, goal = _segment(length_m)
+    plan = plan_move(start, goal, payload_mass_kg=payload_kg, torque_fraction=fraction, base=BASE)
+    assert plan.binding_rule == "torque_fraction"
+    target = fraction * 200.0
+    peak, _ = _resimulate(plan)
+    assert abs(peak / target - 1.0) <= 0.05  # the issue's tolerance
+    assert abs(peak / target - 1.0) <= plan.tolerance + 1e-9  # and the plan's own, stated one
+    assert plan.iterations == len(plan.history) >= 1
+    # the 4/T Hz rule, ω = 2π·4/T, met exactly by default
+    assert plan.omega_rad_s == pytest.approx(2 * math.pi * 4 / plan.duration_s, rel=1e-12)
+    # the quintic's peak speed is within the default 0.5 m/s (checked on the path itself)
+    t = np.linspace(0, plan.duration_s, 20001)
+    _, v, _ = quintic_tip_path(t, start, goal, plan.duration_s)
+    assert np.linalg.norm(v, axis=1).max() <= 0.5
+
+
+def test_tip_speed_binds_a_fast_move():
+    # a 100 Nm target would allow a move of about 1.5 s; 0.5 m/s on the peak asks for 1.875·d/0.5
+    start, goal = _segment(1.0)
+    plan = plan_move(start, goal, torque_fraction=0.5, tip_speed_m_s=0.5, base=BASE)
+    assert plan.binding_rule == "tip_speed"
+    t = np.linspace(0, plan.duration_s, 20001)
+    _, v, _ = quintic_tip_path(t, start, goal, plan.duration_s)
+    assert np.linalg.norm(v, axis=1).max() == pytest.approx(0.5, rel=1e-6)  # the limit, reached
+    peak, result = _resimulate(plan)
+    assert peak < 0.5 * 200.0  # the torque rule alone would have allowed a faster move
+    assert plan.peak_torque_Nm == pytest.approx(peak, rel=1e-9)
+    # the simulated tip (not only the command) stays near the limit: lag only lowers the peak speed
+    tip_speed = np.linalg.norm(np.diff(result.tip, axis=0), axis=1) / np.diff(result.t)
+    assert tip_speed.max() <= 0.5 * 1.05
+
+
+def test_bandwidth_binds_when_the_poles_are_capped():
+    # poles at most 4 rad/s: the 4/T Hz rule then needs T >= 2π·4/4 = 6.28 s
+    start, goal = _segment(0.8)
+    plan = plan_move(start, goal, torque_fraction=0.5, tip_speed_m_s=5.0, max_omega_rad_s=4.0, base=BASE)
+    assert plan.binding_rule == "bandwidth"
+    assert plan.duration_s == pytest.approx(2 * math.pi, rel=1e-12)
+    assert plan.omega_rad_s == pytest.approx(4.0, rel=1e-12)
+    peak, _ = _resimulate(plan)
+    assert peak < 0.5 * 200.0
+
+
+def test_doubling_the_distance_scales_T_by_sqrt2():
+    """The torque rule with ω·T fixed: peak ≈ K(path) d / T², so at a fixed peak T ∝ √d.
+
+    Doubling d (same midpoint and direction) should multiply T by √2 and the
+    average tip speed d/T by √2 -- not keep it constant (T ∝ d), which would
+    halve the peak torque.  K changes because the longer path visits other
+    configurations; its effect is estimated here from Drake's mass matrix along
+    the two desired joint paths (the design-model torque M(θ) θ̈, independent
+    of the planner), and the tolerance is that estimate plus the two plans'
+    own 2 % peak tolerances (1 % each on T).
+    """
+    from diagrams.kinematics import inverse_kinematics
+    from diagrams.model import make_plant, set_payload_mass
+
+    payload = 50.0
+    plans = {}
+    for L in (0.6, 1.2):
+        plans[L] = plan_move(*_segment(L), payload_mass_kg=payload, torque_fraction=0.1, tip_speed_m_s=5.0, base=BASE)
+        assert plans[L].binding_rule == "torque_fraction"
+    ratio = plans[1.2].duration_s / plans[0.6].duration_s
+
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+    set_payload_mass(plant, ctx, payload)
+
+    def design_peak(L):  # max |M(θ(s)) θ''(s)| s̈ at T = 1, the inertia term of eq. 3 at its peak
+        u = np.linspace(0, 1, 801)
+        start, goal = map(np.asarray, _segment(L))
+        q = np.unwrap(inverse_kinematics(start + u[:, None] * (goal - start), 0.0, -1, 1), axis=0)
+        t = np.linspace(0, 1, 801)
+        frac = t * t * t * (10 - 15 * t + 6 * t * t)
+        s_dot = 30 * t**2 * (1 - t) ** 2
+        s_ddot = 60 * t * (1 - t) * (1 - 2 * t)
+        d1 = np.gradient(q, u, axis=0)
+        d2 = np.gradient(d1, u, axis=0)
+        peak = 0.0
+        for k in range(len(t)):
+            i = min(int(round(frac[k] * 800)), 800)
+            plant.SetPositions(ctx, q[i])
+            qdd = d2[i] * s_dot[k] ** 2 + d1[i] * s_ddot[k]
+            peak = max(peak, np.abs(plant.CalcMassMatrix(ctx) @ qdd).max())
+        return peak
+
+    config_effect = abs(math.sqrt(design_peak(1.2) / (2 * design_peak(0.6))) - 1.0)
+    assert config_effect < 0.06  # the configuration changes K by a few percent here
+    assert ratio == pytest.approx(math.sqrt(2), rel=config_effect + 0.02)
+    speed_ratio = plans[1.2].average_tip_speed_m_s / plans[0.6].average_tip_speed_m_s
+    assert speed_ratio == pytest.approx(math.sqrt(2), rel=config_effect + 0.02)
+
+
+@pytest.mark.slow
+def test_paper_fig4_to_fig6_move():
+    """The paper: 3 Nm nominal at T = 10 s with 2.4 rad/s; with 100 kg, T → 20 s and ω → 1.2 rad/s.
+
+    With the paper's ω T = 24 (bandwidth factor 0.955) the plan for 3 Nm
+    should give T near 10 s, and with 100 kg T about twice that and ω about
+    1.2 rad/s.  The project's model peaks at 3.6 Nm at T = 10 s (the paper
+    reads "about 3 Nm" off a plot) and 12.5 Nm with 100 kg, so T0 is about
+    10 % above 10 s and the stretch √(12.5/3.6) = 1.86, 7 % below 2: hence
+    15 % and 10 % tolerances.
+    """
+    c = 24.0 / (8 * math.pi)
+    nominal = plan_move(FIG4_START, FIG4_GOAL, torque_fraction=0.015, bandwidth_factor=c, base=BASE)
+    loaded = plan_move(FIG4_START, FIG4_GOAL, payload_mass_kg=100.0, torque_fraction=0.015, bandwidth_factor=c, base=BASE)
+    for plan in (nominal, loaded):
+        assert plan.binding_rule == "torque_fraction"
+        assert plan.peak_torque_Nm == pytest.approx(3.0, rel=0.05)
+    assert nominal.duration_s == pytest.approx(10.0, rel=0.15)
+    assert nominal.omega_rad_s == pytest.approx(2.4, rel=0.15)
+    assert loaded.duration_s / nominal.duration_s == pytest.approx(2.0, rel=0.10)
+    assert loaded.omega_rad_s == pytest.approx(1.2, rel=0.10)
+    # eq. 16's own prediction from the two T = 10 s peaks, against the iterated plan
+    tau = {m: max(simulate(Scenario(payload_mass_kg=m, log_period_s=1.0)).summary()["max_abs_torque_Nm"]) for m in (0.0, 100.0)}
+    assert loaded.duration_s / nominal.duration_s == pytest.approx(math.sqrt(tau[100.0] / tau[0.0]), rel=0.03)
+
+
+# --------------------------------------------------------------------------- #
+# bad input
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        (dict(torque_fraction=0.0), "torque fraction"),
+        (dict(torque_fraction=2.0), "torque fraction"),
+        (dict(torque_fraction=float("nan")), "torque fraction"),
+        (dict(payload_mass_kg=-1.0), "payload"),
+        (dict(tip_speed_m_s=0.0), "tip speed"),
+        (dict(tolerance=0.0), "tolerance"),
+        (dict(max_iterations=0), "max iterations"),
+    ],
+)
+def test_plan_move_refuses_bad_parameters(kwargs, words):
+    with pytest.raises(ValueError, match=words) as info:
+        plan_move(FIG4_START, FIG4_GOAL, base=BASE, **kwargs)
+    assert "\n" not in str(info.value)
+
+
+def test_plan_move_refuses_bad_moves():
+    with pytest.raises(ValueError, match="coincide"):
+        plan_move(FIG4_START, FIG4_START, base=BASE)
+    with pytest.raises(ValueError, match="reachable distances"):
+        plan_move(FIG4_START, [3.0, 0.0, 0.0], base=BASE)
+
+
+def _plan_cli(capsys, *extra):
+    rc = main(["plan", "--start", "-0.8", "1.0", "0.6", "--goal", "-0.4", "1.1", "0.2", *extra])
+    return rc, capsys.readouterr()
+
+
+def test_cli_plan_json(capsys):
+    rc, out = _plan_cli(capsys, "--payload", "20", "--torque-fraction", "0.1", "--json")
+    assert rc == 0, out.err
+    d = json.loads(out.out)
+    for key in (
+        "duration_s",
+        "omega_rad_s",
+        "peak_torque_Nm",
+        "binding_rule",
+        "iterations",
+        "predicted_peak_torque_Nm",
+        "target_peak_torque_Nm",
+        "average_tip_speed_m_s",
+        "tolerance",
+        "history",
+    ):
+        assert key in d
+    assert d["iterations"] == len(d["history"])
+    assert d["target_peak_torque_Nm"] == pytest.approx(20.0)
+    assert d["distance_m"] == pytest.approx(math.sqrt(0.16 + 0.01 + 0.16))
+    assert d["average_tip_speed_m_s"] == pytest.approx(d["distance_m"] / d["duration_s"])
+    assert d["history"][-1]["peak_torque_Nm"] == d["peak_torque_Nm"]
+    # checked the way acceptance does: simulate the answer
+    text = f"start: [-0.8, 1.0, 0.6]\ngoal: [-0.4, 1.1, 0.2]\nduration_s: {d['duration_s']!r}\nomega_rad_s: {d['omega_rad_s']!r}\npayload_mass_kg: 20\n"
+    peak = max(simulate(scenario_from_yaml(text)).summary()["max_abs_torque_Nm"])
+    if d["binding_rule"] == "torque_fraction":
+        assert peak == pytest.approx(20.0, rel=0.05)
+    else:
+        assert peak < 20.0
+
+
+@pytest.mark.parametrize(
+    "extra, words",
+    [
+        (["--torque-fraction", "0"], "torque fraction"),
+        (["--torque-fraction", "2"], "--torque-fraction"),
+        (["--payload", "-5"], "--payload"),
+        (["--payload", "101"], "--payload"),
+        (["--tip-speed", "nan"], "--tip-speed"),
+    ],
+)
+def test_cli_plan_bad_numbers_exit_2(capsys, extra, words):
+    rc, out = _plan_cli(capsys, *extra)
+    assert rc == 2
+    assert out.out == ""
+    lines = out.err.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0] and "Traceback" not in out.err
+
+
+@pytest.mark.parametrize(
+    "goal, words",
+    [
+        (["-0.8", "1.0", "0.6"], "coincide"),
+        (["2.5", "0", "0"], "reachable distances"),
+    ],
+)
+def test_cli_plan_bad_moves_exit_2(capsys, goal, words):
+    rc = main(["plan", "--start", "-0.8", "1.0", "0.6", "--goal", *goal])
+    out = capsys.readouterr()
+    assert rc == 2
+    lines = out.err.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0]
