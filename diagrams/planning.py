@@ -321,7 +321,7 @@ def plan_move(
             duration_s=float(T),
             sim_time_s=None,
             allow_truncated_run=False,
-            omega_rad_s=rule_omega_rad_s(T, c),
+            omega_rad_s=min(rule_omega_rad_s(T, c), w_max),  # min: round-off at the bandwidth bound
             modal_poles=[],
             payload_mass_kg=payload,
             model_payload=True,
