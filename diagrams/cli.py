@@ -342,6 +342,9 @@ def build_parser() -> argparse.ArgumentParser:
     from diagrams.teleop_cli import register as register_teleop
 
     register_teleop(sub)  # teleop
+    from diagrams.plan_cli import register as register_plan
+
+    register_plan(sub)  # plan
     return ap
 
 
