@@ -175,6 +175,7 @@ def build_parser() -> argparse.ArgumentParser:
     from diagrams.analysis_cli import register
 
     register(sub)  # poles, stiffness, payload-scaling
+    __import__("diagrams.batch_cli").batch_cli.register(sub)  # sweep, sweep-plot
     return ap
 
 
