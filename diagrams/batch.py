@@ -198,7 +198,7 @@ def spec_from_yaml(text: str, base_dir=None) -> SweepSpec:
     try:
         data = yaml_load(data=text) if text.strip() else {}
     except Exception as exc:
-        raise SweepError(f"cannot parse sweep spec YAML: {str(exc).splitlines()[0]}") from None
+        raise SweepError(f"cannot parse sweep spec YAML ({' '.join(str(exc).split())}); inside {{...}} quote a key with an index, \"goal[2]\"") from None
     data = _mapping("", data) if data is not None else {}
     _known("", data, ("description", "scenario", "set", "grid", "random"))
     spec = SweepSpec(base_dir=None if base_dir is None else str(base_dir))

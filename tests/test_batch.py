@@ -1,0 +1,488 @@
+"""Sweeps (diagrams.batch, ``redundant-arm sweep``): spec, expansion, Dask execution, resume, plots.
+
+Independent references: the run count is the product of the list lengths;
+run ids are recomputed with hashlib from ``scenario_to_yaml`` of a scenario
+loaded through ``load_scenario`` (not through the sweep); a row's outputs are
+compared with ``simulate`` run in this process; region membership is checked
+against the geometric description of Fig. 3 (outside the two spheres of
+radius L about z = ±L), not against the function the sampler uses.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from diagrams.batch import SweepError, expand, load_results, run_sample, run_sweep, spec_from_yaml
+
+SHORT = "set: [sim_time_s=1.0, duration_s=1.0]\n"
+
+
+def _spec(text: str, tmp_path: Path | None = None, name="spec.yaml"):
+    if tmp_path is None:
+        return spec_from_yaml(text)
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _rel(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)))
+
+
+def _sha(scenario) -> str:
+    from diagrams.scenario import scenario_to_yaml
+
+    return hashlib.sha256(scenario_to_yaml(scenario).encode()).hexdigest()[:16]
+
+
+# --------------------------------------------------------------------------- #
+# The spec: one-line errors naming the field
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize(
+    "text, path",
+    [
+        ("grdi: {duration_s: [1]}", "grdi"),
+        ("grid: {omgea_rad_s: [1, 2]}", "grid.omgea_rad_s"),
+        ("grid: {gain_update.perod_s: [1]}", "grid.gain_update.perod_s"),
+        ("grid: {omega_rad_s: 2.4}", "grid.omega_rad_s"),
+        ("grid: {omega_rad_s: []}", "grid.omega_rad_s"),
+        ("grid: {'duration_s[0]': [1]}", "grid.duration_s[0]"),
+        ("random: {n: 3, fields: {duration_s: [5, 1]}}", "random.fields.duration_s"),
+        ("random: {n: 3, fields: {duration_s: [1]}}", "random.fields.duration_s"),
+        ("random: {n: 3, fields: {redundancy.elbow: [-1, 1]}}", "random.fields.redundancy.elbow"),
+        ("random: {n: 3, fields: {omega_rad_s: [1, .inf]}}", "random.fields.omega_rad_s[1]"),
+        ("random: {n: -1, fields: {omega_rad_s: [1, 2]}}", "random.n"),
+        ("random: {n: 4}", "random.n"),
+        ("random: {fields: {omega_rad_s: [1, 2]}}", "random.n"),
+        ("random: {n: 2, points: {start: workspace}}", "random.points.start"),
+        ("random: {n: 2, points: {goal: reachable, radius_m: [0.5, 2.5]}}", "random.points.radius_m"),
+        ("grid: {'goal[1]': [1.0]}\nrandom: {n: 2, points: {goal: reachable}}", "random.points.goal"),
+        ("grid: {omega_rad_s: [1]}\nrandom: {n: 2, fields: {omega_rad_s: [1, 2]}}", "random.fields.omega_rad_s"),
+        ("scenario: [fig4]", "scenario"),
+    ],
+)
+def test_spec_error_is_one_line_naming_the_field(text, path):
+    with pytest.raises(SweepError) as exc:
+        spec_from_yaml(text)
+    msg = str(exc.value)
+    assert "\n" not in msg
+    assert f"'{path}'" in msg, msg
+
+
+def test_expansion_errors_name_the_field():
+    with pytest.raises(SweepError, match=r"'grid.modal_poles\[2\].zeta'.*0 item"):
+        expand(spec_from_yaml("grid: {'modal_poles[2].zeta': [0.5]}"))
+    with pytest.raises(SweepError, match=r"'scenario'.*unknown scenario 'fig44'"):
+        expand(spec_from_yaml("scenario: fig44"))
+
+
+def test_relative_scenario_file_is_resolved_against_the_spec_folder(tmp_path, monkeypatch):
+    from diagrams.batch import load_spec
+
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "base.yaml").write_text("duration_s: 3.5\nsim_time_s: 4.0\n")
+    spec_path = _spec("scenario: base.yaml\ngrid: {omega_rad_s: [2.0]}\n", tmp_path / "sub")
+    monkeypatch.chdir(tmp_path)  # not the spec's folder
+    (s,) = expand(load_spec(spec_path))
+    assert s.valid, s.error
+    assert s.inputs["duration_s"] == 3.5 and s.inputs["omega_rad_s"] == 2.0
+
+
+# --------------------------------------------------------------------------- #
+# Expansion
+# --------------------------------------------------------------------------- #
+def test_expansion_counts_are_grid_product_times_random_n():
+    grid = "grid: {duration_s: [1.0, 2.0, 3.0], omega_rad_s: [2.0, 3.0]}\n"
+    rnd = "random: {n: 4, seed: 7, fields: {payload_mass_kg: [0, 40]}}\n"
+    assert len(expand(spec_from_yaml(SHORT + grid))) == 3 * 2
+    assert len(expand(spec_from_yaml(SHORT + rnd))) == 4
+    both = expand(spec_from_yaml(SHORT + grid + rnd))
+    assert len(both) == 3 * 2 * 4
+    assert len(expand(spec_from_yaml(SHORT))) == 1
+    # Last grid field fastest, random draws innermost, and the same draws at every grid point.
+    first = [(s.inputs["duration_s"], s.inputs["omega_rad_s"]) for s in both[::4]]
+    assert first == [(1.0, 2.0), (1.0, 3.0), (2.0, 2.0), (2.0, 3.0), (3.0, 2.0), (3.0, 3.0)]
+    payloads = np.array([s.inputs["payload_mass_kg"] for s in both]).reshape(6, 4)
+    assert np.all(payloads == payloads[0]) and len(set(payloads[0])) == 4
+    assert np.all((payloads >= 0) & (payloads <= 40))
+    # Reproducible from the seed, different for another seed.
+    alone = expand(spec_from_yaml(SHORT + rnd))
+    again = expand(spec_from_yaml(SHORT + rnd))
+    other = expand(spec_from_yaml(SHORT + rnd.replace("seed: 7", "seed: 8")))
+    assert [s.inputs["payload_mass_kg"] for s in alone] == list(payloads[0])
+    assert [s.run_id for s in again] == [s.run_id for s in alone]
+    assert {s.run_id for s in other}.isdisjoint(s.run_id for s in again)
+
+
+def test_sample_is_the_scenario_with_its_overrides_and_run_id_is_its_hash():
+    from diagrams.scenario import load_scenario
+
+    spec = spec_from_yaml("scenario: fig5\n" + SHORT + "grid: {'goal[2]': [-0.7], gain_update.period_s: [0.1]}\n")
+    (s,) = expand(spec)
+    _, expected = load_scenario("fig5", ["sim_time_s=1.0", "duration_s=1.0", "goal=[0.6, 1.2, -0.7]", "gain_update.period_s=0.1"])
+    assert s.valid
+    assert s.run_id == _sha(expected)
+    assert [s.inputs[f"goal[{i}]"] for i in range(3)] == [0.6, 1.2, -0.7]
+    assert s.inputs["redundancy.scheme"] == "pseudo_inverse"
+
+
+def test_invalid_samples_carry_the_scenario_reason():
+    samples = expand(spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.4, -1.0], goal: [[0.6, 1.2, -0.8], [3.0, 0.0, 0.0]]}\n"))
+    errors = [s.error for s in samples]
+    assert errors[0] is None
+    assert "'goal'" in errors[1] and "reachable" in errors[1]
+    assert "'omega_rad_s'" in errors[2] and "> 0" in errors[2]
+    assert all("\n" not in e for e in errors[1:])
+    # The inputs of an invalid row still hold the swept values.
+    assert samples[2].inputs["omega_rad_s"] == -1.0
+
+
+def test_random_points_lie_in_their_regions():
+    L = 1.0  # NASA arm: L1 = L2 = 1 m
+    spec = spec_from_yaml(
+        SHORT + "random: {n: 60, seed: 3, points: {start: complete_orbit, goal: reachable, radius_m: [0.5, 1.8]}}\n"
+    )
+    samples = expand(spec)
+    starts = np.array([[s.inputs[f"start[{i}]"] for i in range(3)] for s in samples])
+    goals = np.array([[s.inputs[f"goal[{i}]"] for i in range(3)] for s in samples])
+    for p in (starts, goals):
+        r = np.linalg.norm(p, axis=1)
+        assert np.all((r >= 0.5 - 1e-12) & (r <= 1.8 + 1e-12))
+    # Complete orbit capability (Fig. 3, L1 = L2 = L): outside both spheres of radius L about z = ±L.
+    for zc in (L, -L):
+        assert np.all(np.linalg.norm(starts - [0, 0, zc], axis=1) >= L - 1e-12)
+    # The goals were not restricted to that region; at this size some fall inside it.
+    inside = np.minimum(np.linalg.norm(goals - [0, 0, L], axis=1), np.linalg.norm(goals + [0, 0, L], axis=1)) < L
+    assert inside.any()
+    assert len({tuple(p) for p in starts}) == 60
+
+
+def test_resample_invalid_draws_valid_samples_only():
+    # Both ends have complete orbit capability, so θ3 = 1.4 rad is feasible there,
+    # but the straight path between them can leave that region.
+    text = "set: [sim_time_s=1.0, duration_s=1.0, redundancy.orbit_angle_rad=1.4]\n"
+    text += "random: {n: 12, seed: 5, points: {start: complete_orbit, goal: complete_orbit}%s}\n"
+    plain = expand(spec_from_yaml(text % ""))
+    assert not all(s.valid for s in plain), "expected some straight paths to leave the feasible region"
+    assert all("θ3 = 1.4 rad is feasible" in s.error for s in plain if not s.valid)
+    resampled = expand(spec_from_yaml(text % ", resample_invalid: true"))
+    assert len(resampled) == 12 and all(s.valid for s in resampled)
+
+
+# --------------------------------------------------------------------------- #
+# One run on a worker: the cached diagram gives the same result as a fresh build
+# --------------------------------------------------------------------------- #
+def test_run_sample_equals_simulate_whether_or_not_the_diagram_is_reused():
+    from diagrams.scenario import load_scenario
+    from diagrams.simulation import simulate
+
+    a, b = expand(spec_from_yaml(SHORT + "grid: {'goal[0]': [0.6, 0.4], omega_rad_s: [3.0]}\n"))
+    rows = [run_sample(s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides) for s in (a, b, a)]
+    assert [r["status"] for r in rows] == ["ok"] * 3
+    for s, row in zip((a, b, a), rows):
+        _, scenario = load_scenario("fig4", ["sim_time_s=1.0", "duration_s=1.0"] + s.overrides)
+        ref = simulate(scenario).summary()
+        assert _rel([row[f"max_abs_torque_Nm[{i}]"] for i in range(4)], ref["max_abs_torque_Nm"]) <= 1e-9
+        assert _rel(row["max_tip_error_m"], ref["max_tip_error_m"]) <= 1e-9
+        assert _rel([row[f"final_joint_angles_rad[{i}]"] for i in range(4)], ref["final_joint_angles_rad"]) <= 1e-9
+    from diagrams.simulation import ArmDiagram
+
+    assert rows[2]["reused_diagram"] == hasattr(ArmDiagram, "retarget")
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
+def test_a_run_that_raises_is_a_failed_row():
+    (s,) = expand(spec_from_yaml(SHORT + "grid: {omega_rad_s: [1.0e200]}\n"))
+    assert s.valid  # in range for the scenario; the gains overflow in the simulation
+    row = run_sample(s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides)
+    assert row["status"] == "failed"
+    assert row["error"].startswith("RuntimeError") and "NaN" in row["error"] and "\n" not in row["error"]
+
+
+# --------------------------------------------------------------------------- #
+# Sweeps on a 2-worker LocalCluster
+# --------------------------------------------------------------------------- #
+@pytest.fixture(scope="module")
+def client():
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR
+    )
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def test_small_sweep_on_a_two_worker_local_cluster(client, tmp_path):
+    import pyarrow.parquet as pq
+
+    from diagrams.scenario import load_scenario
+    from diagrams.simulation import simulate
+
+    spec = spec_from_yaml(SHORT + "grid: {duration_s: [1.0, 1.5], omega_rad_s: [1.5, 2.4, 4.8, 1.0e200]}\n")
+    report = run_sweep(spec, tmp_path / "out", client=client)
+    assert (report.samples, report.ran) == (8, 8)
+    table = pq.read_table(tmp_path / "out" / "results.parquet")
+    rows = table.to_pylist()
+    assert len(rows) == 8 and len({r["run_id"] for r in rows}) == 8
+    assert [r["sample_index"] for r in rows] == list(range(8))
+    status = {(r["duration_s"], r["omega_rad_s"]): r["status"] for r in rows}
+    assert status == {(d, w): ("failed" if w > 1e100 else "ok") for d in (1.0, 1.5) for w in (1.5, 2.4, 4.8, 1e200)}
+    assert all("NaN" in r["error"] for r in rows if r["status"] == "failed")
+    assert report.counts == {"ok": 6, "failed": 2}
+    # A row equals simulate() of the same resolved scenario, loaded here independently.
+    row = next(r for r in rows if (r["duration_s"], r["omega_rad_s"]) == (1.5, 4.8))
+    _, scenario = load_scenario("fig4", ["sim_time_s=1.0", "duration_s=1.5", "omega_rad_s=4.8"])
+    assert row["run_id"] == _sha(scenario)
+    ref = simulate(scenario).summary()
+    for key, value in ref.items():
+        if key == "wall_time_s":
+            continue
+        got = [row[f"{key}[{i}]"] for i in range(len(value))] if isinstance(value, list) else row["summary.sim_time_s" if key == "sim_time_s" else key]
+        assert _rel(got, value) <= 1e-9, key
+    assert all(r["run_wall_time_s"] > 0 for r in rows)
+    # Part files: one per run, the durable record that load_results merges.
+    assert len(list((tmp_path / "out" / "parts").glob("*.parquet"))) == 8
+    assert load_results(tmp_path / "out").to_pylist() == rows
+
+
+def test_invalid_samples_are_recorded_and_not_run(client, tmp_path):
+    spec = spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.4, -3.0, 0.0]}\n")
+    report = run_sweep(spec, tmp_path / "out", client=client)
+    assert report.ran == 1
+    rows = load_results(tmp_path / "out").to_pylist()
+    assert [r["status"] for r in rows] == ["ok", "invalid", "invalid"]
+    assert all("'omega_rad_s'" in r["error"] and r["worker"] == "" for r in rows[1:])
+    assert rows[1]["omega_rad_s"] == -3.0 and rows[1]["max_tip_error_m"] is None
+
+
+def test_output_dir_is_locked_and_not_silently_reused(client, tmp_path):
+    from diagrams.batch import LOCK_FILE, _Lock
+
+    spec = spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.4]}\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    held = _Lock(out)
+    try:
+        t0 = time.monotonic()
+        with pytest.raises(SweepError, match="in use by another sweep"):
+            run_sweep(spec, out, client=client)
+        assert time.monotonic() - t0 < 5
+    finally:
+        held.release()
+    assert (out / LOCK_FILE).exists()
+    run_sweep(spec, out, client=client)
+    with pytest.raises(SweepError, match="--resume"):
+        run_sweep(spec, out, client=client)
+    again = run_sweep(spec, out, client=client, resume=True)
+    assert (again.ran, again.skipped) == (0, 1)
+
+
+# --------------------------------------------------------------------------- #
+# Ctrl-C, a kill, and --resume (the CLI in a subprocess)
+# --------------------------------------------------------------------------- #
+def _cli(spec, out, *extra):
+    return subprocess.Popen(
+        [sys.executable, "-m", "diagrams.cli", "sweep", str(spec), "--output", str(out), "--workers", "1", "--quiet", *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own process group: the signal reaches its workers too, as Ctrl-C would
+    )
+
+
+def _wait_for_parts(out, n, proc, timeout_s=90):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout_s:
+        parts = list((out / "parts").glob("*.parquet")) if (out / "parts").is_dir() else []
+        if len(parts) >= n:
+            return len(parts)
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    raise AssertionError(f"fewer than {n} runs finished in {timeout_s} s")
+
+
+def _stop(proc, sig):
+    try:
+        os.killpg(proc.pid, sig)
+    except ProcessLookupError:
+        pass
+    try:
+        return proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+
+
+def test_interrupt_kill_and_resume_lose_no_row_and_duplicate_none(tmp_path):
+    import pyarrow.parquet as pq
+
+    spec = _spec(SHORT + "grid: {omega_rad_s: [1.6, 1.8, 2.0, 2.2, 2.4, 2.6, 2.8, 3.0, 3.2, 3.4, 3.6, 3.8]}\n", tmp_path)
+    out = tmp_path / "out"
+    expected = {s.run_id for s in expand(spec_from_yaml(spec.read_text()))}
+    assert len(expected) == 12
+
+    # Ctrl-C: exit 130, one line, a readable table of every finished run.
+    proc = _cli(spec, out)
+    _wait_for_parts(out, 2, proc)
+    _, err = _stop(proc, signal.SIGINT)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines()[-1].startswith("redundant-arm sweep: interrupted;") and "--resume" in err
+    first = {r["run_id"]: r for r in pq.read_table(out / "results.parquet").to_pylist()}
+    assert len(first) >= 2 and set(first) <= expected
+    assert all(r["status"] == "ok" for r in first.values())
+
+    # A kill (SIGKILL of the whole process group) in the middle of the resumed sweep.
+    proc = _cli(spec, out, "--resume")
+    _wait_for_parts(out, len(first) + 2, proc)
+    _stop(proc, signal.SIGKILL)
+    assert proc.returncode == -signal.SIGKILL
+    pq.read_table(out / "results.parquet")  # still readable
+    second = {r["run_id"]: r for r in load_results(out).to_pylist()}
+    assert set(first) <= set(second) <= expected and len(second) >= len(first) + 2
+
+    # Resume to the end: every run exactly once, and the earlier rows were not run again.
+    proc = _cli(spec, out, "--resume")
+    stdout, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert f"skipped {len(second)} already done" in stdout
+    final = pq.read_table(out / "results.parquet").to_pylist()
+    ids = [r["run_id"] for r in final]
+    assert sorted(ids) == sorted(expected) and len(ids) == len(set(ids))
+    assert all(r["status"] == "ok" for r in final)
+    by_id = {r["run_id"]: r for r in final}
+    for rid, row in second.items():
+        assert by_id[rid]["worker"] == row["worker"] and by_id[rid]["run_wall_time_s"] == row["run_wall_time_s"]
+
+
+# --------------------------------------------------------------------------- #
+# A real scheduler and worker on localhost
+# --------------------------------------------------------------------------- #
+@pytest.fixture
+def scheduler(tmp_path):
+    import json
+
+    bindir = Path(sys.executable).parent
+    dask = str(bindir / "dask")
+    sched_file = tmp_path / "scheduler.json"
+    env = dict(os.environ, DASK_DISTRIBUTED__WORKER__DAEMON="False")
+    procs = []
+    try:
+        procs.append(
+            subprocess.Popen(
+                [dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file)],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                env=env,
+            )
+        )
+        t0 = time.monotonic()
+        while not sched_file.is_file() or not sched_file.read_text().strip():
+            assert procs[0].poll() is None, "dask scheduler exited"
+            assert time.monotonic() - t0 < 60, "dask scheduler did not start in 60 s"
+            time.sleep(0.1)
+        address = json.loads(sched_file.read_text())["address"]
+        procs.append(
+            subprocess.Popen(
+                [dask, "worker", address, "--host", "127.0.0.1", "--nthreads", "1", "--nworkers", "1", "--no-dashboard"],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                env=env,
+            )
+        )
+        from distributed import Client
+
+        with Client(address, timeout="30s") as c:
+            c.wait_for_workers(1, timeout=60)
+            worker_pids = set(c.run(os.getpid).values())
+        yield address, worker_pids
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(timeout=10)
+
+
+def test_sweep_against_a_localhost_scheduler(scheduler, tmp_path):
+    from diagrams.cli import main
+
+    address, worker_pids = scheduler
+    assert address.startswith("tcp://127.0.0.1:")
+    spec = _spec(SHORT + "grid: {omega_rad_s: [2.0, 3.0, 1.0e200]}\n", tmp_path)
+    assert main(["sweep", str(spec), "--output", str(tmp_path / "out"), "--scheduler", address, "--quiet"]) == 0
+    rows = load_results(tmp_path / "out").to_pylist()
+    assert [r["status"] for r in rows] == ["ok", "ok", "failed"]
+    pids = {int(r["worker"].rsplit(":", 1)[1]) for r in rows}
+    assert pids <= worker_pids and os.getpid() not in pids  # ran on the external worker
+    assert main(["sweep", str(spec), "--output", str(tmp_path / "o2"), "--scheduler", address, "--workers", "2"]) == 2
+
+
+# --------------------------------------------------------------------------- #
+# Plots and CLI errors
+# --------------------------------------------------------------------------- #
+def _fake_table(tmp_path):
+    """A results directory with a known 2 × 3 grid of values (no simulation needed)."""
+    from diagrams.batch import PARTS_DIR, _row, _table, _write_atomic
+
+    out = tmp_path / "plotted"
+    (out / PARTS_DIR).mkdir(parents=True)
+    rows = []
+    for k, (d, w) in enumerate((d, w) for d in (1.0, 2.0) for w in (1.0, 2.0, 3.0)):
+        status = "failed" if (d, w) == (2.0, 3.0) else "ok"
+        outputs = {"max_tip_error_m": d * 10 + w} if status == "ok" else {}
+        rows.append(_row(k, f"id{k}", status, None if status == "ok" else "RuntimeError: x", 0.1, {"duration_s": d, "omega_rad_s": w}, outputs, [], ""))
+    for r in rows:
+        _write_atomic(_table([r]), out / PARTS_DIR / f"{r['run_id']}.parquet")
+    return out
+
+
+def test_heatmap_cells_are_the_mean_value_per_grid_cell(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from diagrams.batch_plots import plot_heatmap, save_sweep_plots
+
+    out = _fake_table(tmp_path)
+    ax = plot_heatmap(load_results(out), "omega_rad_s", "duration_s")
+    cells = ax.collections[0].get_array()
+    assert cells.shape == (2, 3)
+    assert np.allclose(cells.filled(np.nan)[0], [11, 12, 13])
+    assert np.allclose(cells.filled(np.nan)[1, :2], [21, 22]) and cells.mask[1, 2]  # the failed run is blank
+    written = save_sweep_plots(out)
+    assert [p.name for p in written] == ["heatmap.png", "scatter.png"] and all(p.stat().st_size > 0 for p in written)
+    with pytest.raises(ValueError, match="'nope' is not a column"):
+        save_sweep_plots(out, value="nope")
+
+
+def test_cli_errors_exit_2(tmp_path, capsys):
+    from diagrams.cli import main
+
+    assert main(["sweep", str(tmp_path / "missing.yaml"), "--output", str(tmp_path / "o")]) == 2
+    spec = _spec("grid: {omgea: [1]}\n", tmp_path)
+    assert main(["sweep", str(spec), "--output", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and "'grid.omgea'" in err[1]
+    assert main(["sweep-plot", str(tmp_path / "nothing")]) == 2
+    with pytest.raises(SystemExit) as exc:
+        main(["sweep", str(spec), "--output", str(tmp_path / "o"), "--workers", "0"])
+    assert exc.value.code == 2
