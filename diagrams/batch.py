@@ -48,6 +48,7 @@ import socket
 import sys
 import time
 import typing
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -471,12 +472,29 @@ def _resolve(text, spec, base, index, assignments) -> Sample:
     except ScenarioError as exc:
         return Sample(index, assignments, overrides, None, str(exc), _sha("invalid\n" + "\n".join(overrides)), _coerce_inputs(flatten(data), flatten(base)))
     y = scenario_to_yaml(scenario)
-    from pydrake.common.yaml import yaml_load
-
-    return Sample(index, assignments, overrides, y, None, _sha(y), flatten(yaml_load(data=y)))
+    return Sample(index, assignments, overrides, y, None, _sha(y), flatten(_as_data(scenario)))
 
 
-def expand(spec: SweepSpec) -> typing.List[Sample]:
+def _as_data(obj):
+    """A scenario (dataclasses, SimulatorConfig, lists) as plain mappings and lists, in field order."""
+    from pydrake.systems.analysis import SimulatorConfig
+
+    if dataclasses.is_dataclass(obj) or isinstance(obj, SimulatorConfig):
+        return {name: _as_data(getattr(obj, name)) for name in _fields_of(type(obj))}
+    if isinstance(obj, (list, tuple)):
+        return [_as_data(v) for v in obj]
+    return obj
+
+
+def _resolve_many(text, spec, base, jobs) -> list:
+    return [_resolve(text, spec, base, index, assignments) for index, assignments in jobs]
+
+
+#: Samples validated per Dask task when :func:`expand` is given a client.
+EXPAND_CHUNK = 25
+
+
+def expand(spec: SweepSpec, client=None, progress=None) -> typing.List[Sample]:
     """Every sample of ``spec``, each validated as a scenario.
 
     The samples are the grid's Cartesian product (in the spec's field order,
@@ -484,6 +502,14 @@ def expand(spec: SweepSpec) -> typing.List[Sample]:
     once, so every grid point sees the same ones.  With
     ``random.resample_invalid``, a draw is repeated until it is valid at every
     grid point.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    client : distributed.Client, optional
+        Validate on the cluster's workers, :data:`EXPAND_CHUNK` samples a task
+        (validation costs tens of ms a sample, mostly YAML and the path check).
+    progress : callable(n_done: int, n_total: int), optional
 
     Raises
     ------
@@ -509,11 +535,25 @@ def expand(spec: SweepSpec) -> typing.List[Sample]:
                 break
         draws.append(draw)
     draws = draws or [{}]
-    samples = []
-    for g in grid_points:
-        for draw in draws:
-            samples.append(_resolve(text, spec, base, len(samples), {**g, **draw}))
-    return samples
+    jobs = [(k, {**g, **d}) for k, (g, d) in enumerate(itertools.product(grid_points, draws))]
+    chunks = [jobs[i : i + EXPAND_CHUNK] for i in range(0, len(jobs), EXPAND_CHUNK)]
+    if client is None or len(chunks) < 2:
+        samples = []
+        for chunk in chunks:
+            samples += _resolve_many(text, spec, base, chunk)
+            if progress is not None:
+                progress(len(samples), len(jobs))
+        return samples
+    from distributed import as_completed
+
+    n = len(chunks)
+    futures = client.map(_resolve_many, [text] * n, [spec] * n, [base] * n, chunks, pure=False)
+    done = 0
+    for f in as_completed(futures):
+        done += len(f.result())
+        if progress is not None:
+            progress(done, len(jobs))
+    return [s for part in client.gather(futures) for s in part]
 
 
 # --------------------------------------------------------------------------- #
@@ -647,7 +687,11 @@ def run_sample(scenario_yaml: str, run_id: str, sample_index: int, inputs: dict,
     try:
         scenario = scenario_from_yaml(scenario_yaml)
         arm, reused = _diagram_for(scenario)
-        result = simulate(scenario, diagram=arm)
+        with warnings.catch_warnings():
+            # numpy's overflow warnings of a diverging run would flood the worker's
+            # stderr; the run still fails loudly, as a 'failed' row.
+            warnings.simplefilter("ignore", RuntimeWarning)
+            result = simulate(scenario, diagram=arm)
         outputs = _summary_columns(result.summary(), inputs)
         status, error = "ok", None
     except Exception as exc:  # a failed run is data, not the end of the sweep
@@ -829,7 +873,19 @@ def run_sweep(
         rows = _read_parts(out)
         if rows and not resume:
             raise SweepError(f"output directory {str(out)!r} already holds {len(rows)} result row(s); pass --resume to continue that sweep, or choose another --output")
-        samples = expand(spec)
+        _base_data(_base_text(spec), spec.set)  # a missing or mistyped base fails before any start-up
+        if client is None:
+            client, cluster = _connect(workers, scheduler)
+            own = (client, cluster)
+        from tqdm import tqdm
+
+        with tqdm(total=None, unit="sample", file=sys.stderr, disable=quiet, dynamic_ncols=True, desc="validate") as bar:
+
+            def validated(n_done, n_total):
+                bar.total = n_total
+                bar.update(n_done - bar.n)
+
+            samples = expand(spec, client=client, progress=validated)
         unique = {}
         for s in samples:
             unique.setdefault(s.run_id, s)
@@ -857,11 +913,7 @@ def run_sweep(
         ran = 0
         if valid:
             from distributed import as_completed
-            from tqdm import tqdm
 
-            if client is None:
-                client, own = _connect(workers, scheduler)
-                own = (client, own)
             futures, by_key = [], {}
             for s in valid:
                 f = client.submit(run_sample, s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides, key=f"run-{s.run_id}", pure=False, retries=0)

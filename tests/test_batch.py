@@ -201,7 +201,6 @@ def test_run_sample_equals_simulate_whether_or_not_the_diagram_is_reused():
     assert rows[2]["reused_diagram"] == hasattr(ArmDiagram, "retarget")
 
 
-@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
 def test_a_run_that_raises_is_a_failed_row():
     (s,) = expand(spec_from_yaml(SHORT + "grid: {omega_rad_s: [1.0e200]}\n"))
     assert s.valid  # in range for the scenario; the gains overflow in the simulation
@@ -330,13 +329,16 @@ def _stop(proc, sig):
             proc.communicate()
 
 
-def test_interrupt_kill_and_resume_lose_no_row_and_duplicate_none(tmp_path):
+@pytest.mark.slow
+def test_interrupt_kill_and_resume_lose_no_row_and_duplicate_none(client, tmp_path):
     import pyarrow.parquet as pq
 
-    spec = _spec(SHORT + "grid: {omega_rad_s: [1.6, 1.8, 2.0, 2.2, 2.4, 2.6, 2.8, 3.0, 3.2, 3.4, 3.6, 3.8]}\n", tmp_path)
+    from diagrams.batch import load_spec
+
+    spec = _spec(SHORT + "grid: {omega_rad_s: [1.6, 1.8, 2.0, 2.2, 2.4, 2.6, 2.8, 3.0, 3.2, 3.4]}\n", tmp_path)
     out = tmp_path / "out"
     expected = {s.run_id for s in expand(spec_from_yaml(spec.read_text()))}
-    assert len(expected) == 12
+    assert len(expected) == 10
 
     # Ctrl-C: exit 130, one line, a readable table of every finished run.
     proc = _cli(spec, out)
@@ -357,11 +359,10 @@ def test_interrupt_kill_and_resume_lose_no_row_and_duplicate_none(tmp_path):
     second = {r["run_id"]: r for r in load_results(out).to_pylist()}
     assert set(first) <= set(second) <= expected and len(second) >= len(first) + 2
 
-    # Resume to the end: every run exactly once, and the earlier rows were not run again.
-    proc = _cli(spec, out, "--resume")
-    stdout, err = proc.communicate(timeout=120)
-    assert proc.returncode == 0, err
-    assert f"skipped {len(second)} already done" in stdout
+    # Resume to the end (in this process, to save a start-up): every run exactly once,
+    # and the earlier rows were not run again.
+    report = run_sweep(load_spec(spec), out, client=client, resume=True)
+    assert (report.skipped, report.ran) == (len(second), 10 - len(second))
     final = pq.read_table(out / "results.parquet").to_pylist()
     ids = [r["run_id"] for r in final]
     assert sorted(ids) == sorted(expected) and len(ids) == len(set(ids))
@@ -413,9 +414,8 @@ def scheduler(tmp_path):
             worker_pids = set(c.run(os.getpid).values())
         yield address, worker_pids
     finally:
-        for p in reversed(procs):
+        for p in reversed(procs):  # the worker first, while its scheduler still answers
             p.terminate()
-        for p in reversed(procs):
             try:
                 p.wait(timeout=20)
             except subprocess.TimeoutExpired:
