@@ -75,6 +75,7 @@ __all__ = [
     "SweepReport",
     "SweepSpec",
     "expand",
+    "list_specs",
     "load_results",
     "load_spec",
     "run_sample",
@@ -277,12 +278,26 @@ def spec_from_yaml(text: str, base_dir=None) -> SweepSpec:
     return spec
 
 
-def load_spec(path) -> SweepSpec:
-    """Load a sweep spec file; a relative ``scenario:`` file is resolved against its folder."""
-    path = Path(path)
-    if not path.is_file():
-        raise SweepError(f"sweep spec {str(path)!r} does not exist")
-    return spec_from_yaml(path.read_text(), base_dir=path.resolve().parent)
+def list_specs() -> typing.List[str]:
+    """Names of the sweep specs shipped with the package (``diagrams/sweep_specs/*.yaml``)."""
+    from importlib import resources
+
+    return sorted(p.name[:-5] for p in resources.files("diagrams.sweep_specs").iterdir() if p.name.endswith(".yaml"))
+
+
+def load_spec(name_or_file) -> SweepSpec:
+    """Load a sweep spec file, or a shipped one by name (:func:`list_specs`).
+
+    A relative ``scenario:`` file is resolved against the spec file's folder.
+    """
+    from importlib import resources
+
+    path = Path(name_or_file)
+    if path.is_file():
+        return spec_from_yaml(path.read_text(), base_dir=path.resolve().parent)
+    if path.suffix not in (".yaml", ".yml") and str(name_or_file) in list_specs():
+        return spec_from_yaml(resources.files("diagrams.sweep_specs").joinpath(f"{name_or_file}.yaml").read_text())
+    raise SweepError(f"sweep spec {str(name_or_file)!r} does not exist; shipped specs are {', '.join(list_specs())}, or give a path to a .yaml file")
 
 
 # --------------------------------------------------------------------------- #

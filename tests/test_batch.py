@@ -486,3 +486,17 @@ def test_cli_errors_exit_2(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["sweep", str(spec), "--output", str(tmp_path / "o"), "--workers", "0"])
     assert exc.value.code == 2
+
+
+def test_shipped_specs_load_and_the_bandwidth_grid_is_valid():
+    from diagrams.batch import list_specs, load_spec
+
+    assert {"bandwidth_rule", "random_goals"} <= set(list_specs())
+    samples = expand(load_spec("bandwidth_rule"))
+    assert len(samples) == 3 * 5 and all(s.valid for s in samples)
+    # sim_time_s: null, so each run simulates 2 T.
+    assert all(s.inputs["sim_time_s"] is None for s in samples)
+    spec = load_spec("random_goals")
+    assert (spec.random.n, spec.random.points.start, spec.random.points.goal) == (1000, "complete_orbit", "complete_orbit")
+    with pytest.raises(SweepError, match="shipped specs are"):
+        load_spec("bandwith_rule")
