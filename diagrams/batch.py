@@ -700,7 +700,10 @@ def run_sample(scenario_yaml: str, run_id: str, sample_index: int, inputs: dict,
     worker = f"{socket.gethostname()}:{os.getpid()}"
     reused = False
     try:
-        scenario = scenario_from_yaml(scenario_yaml)
+        from pydrake.common.yaml import yaml_load_typed
+
+        # Validated when the sweep was expanded (and build_diagram validates again).
+        scenario = yaml_load_typed(schema=Scenario, data=scenario_yaml)
         arm, reused = _diagram_for(scenario)
         with warnings.catch_warnings():
             # numpy's overflow warnings of a diverging run would flood the worker's
@@ -829,7 +832,7 @@ def _connect(workers, scheduler):
         threads_per_worker=1,
         processes=True,
         host="127.0.0.1",
-        dashboard_address=None,
+        dashboard_address="127.0.0.1:0",
         silence_logs=logging.ERROR,
     )
     return Client(cluster), cluster
