@@ -188,7 +188,11 @@ def spec_from_yaml(text: str, base_dir=None) -> SweepSpec:
     """Parse and check a sweep spec (structure, types, ranges, field names).
 
     Values of the swept fields are not checked here: a sample whose scenario
-    is invalid becomes an ``invalid`` row (see :func:`expand`).
+    is invalid becomes an ``invalid`` row (see :func:`expand`).  Field paths
+    are checked against the :class:`~diagrams.scenario.Scenario` dataclasses
+    (their type hints, as ``_check_against`` walks them).  The spec is walked
+    by hand, not by ``yaml_load_typed``, because grid values may be of any
+    type (numbers, strings, points, lists of poles).
 
     Raises
     ------

@@ -137,6 +137,19 @@ def test_sample_is_the_scenario_with_its_overrides_and_run_id_is_its_hash():
     assert s.inputs["redundancy.scheme"] == "pseudo_inverse"
 
 
+def test_an_indexed_field_inside_a_list_of_mappings():
+    from diagrams.scenario import load_scenario
+
+    poles = "[" + ", ".join(f"{{omega_rad_s: {w}, zeta: 1.0}}" for w in (1.0, 2.0, 3.0, 4.0)) + "]"
+    spec = spec_from_yaml(f'set: ["modal_poles={poles}", sim_time_s=1.0]\n' + "grid: {'modal_poles[1].zeta': [0.7, 0.9]}\n")
+    a, b = expand(spec)
+    written_out = "[{omega_rad_s: 1.0, zeta: 1.0}, {omega_rad_s: 2.0, zeta: 0.7}, {omega_rad_s: 3.0, zeta: 1.0}, {omega_rad_s: 4.0, zeta: 1.0}]"
+    _, expected = load_scenario("fig4", ["sim_time_s=1.0", f"modal_poles={written_out}"])
+    assert a.valid and a.run_id == _sha(expected)
+    assert [a.inputs[f"modal_poles[{i}].zeta"] for i in range(4)] == [1.0, 0.7, 1.0, 1.0]
+    assert [b.inputs[f"modal_poles[{i}].omega_rad_s"] for i in range(4)] == [1.0, 2.0, 3.0, 4.0] and b.inputs["modal_poles[1].zeta"] == 0.9
+
+
 def test_invalid_samples_carry_the_scenario_reason():
     samples = expand(spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.4, -1.0], goal: [[0.6, 1.2, -0.8], [3.0, 0.0, 0.0]]}\n"))
     errors = [s.error for s in samples]
