@@ -761,7 +761,7 @@ def _read_parts(out: Path) -> dict:
         for p in sorted(parts.glob("*.parquet")):
             try:
                 for row in pq.read_table(p).to_pylist():
-                    rows[row["run_id"]] = {k: v for k, v in row.items() if v is not None or k == "error"}
+                    rows[row["run_id"]] = row
             except Exception:  # a part being written by a killed process is never visible (tmp + rename)
                 continue
     return rows

@@ -271,6 +271,7 @@ def test_small_sweep_on_a_two_worker_local_cluster(client, tmp_path):
     # Part files: one per run, the durable record that load_results merges.
     assert len(list((tmp_path / "out" / "parts").glob("*.parquet"))) == 8
     assert load_results(tmp_path / "out").to_pylist() == rows
+    assert all(r["sim_time_s"] == 1.0 for r in rows)
 
 
 def test_invalid_samples_are_recorded_and_not_run(client, tmp_path):
@@ -507,9 +508,20 @@ def test_shipped_specs_load_and_the_bandwidth_grid_is_valid():
     assert {"bandwidth_rule", "random_goals"} <= set(list_specs())
     samples = expand(load_spec("bandwidth_rule"))
     assert len(samples) == 3 * 5 and all(s.valid for s in samples)
-    # sim_time_s: null, so each run simulates 2 T.
+    # sim_time_s: null, so each run simulates 2 T; the null input is still a column.
     assert all(s.inputs["sim_time_s"] is None for s in samples)
     spec = load_spec("random_goals")
     assert (spec.random.n, spec.random.points.start, spec.random.points.goal) == (1000, "complete_orbit", "complete_orbit")
     with pytest.raises(SweepError, match="shipped specs are"):
         load_spec("bandwith_rule")
+
+
+def test_resume_runs_failed_rows_again_and_keeps_one_row_each(client, tmp_path):
+    spec = spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.4, 1.0e200, -1.0]}\n")
+    first = run_sweep(spec, tmp_path / "out", client=client)
+    assert first.counts == {"ok": 1, "failed": 1, "invalid": 1}
+    again = run_sweep(spec, tmp_path / "out", client=client, resume=True)
+    assert (again.skipped, again.ran) == (2, 1)  # ok and invalid skipped, the failed run retried
+    rows = load_results(tmp_path / "out").to_pylist()
+    assert [r["status"] for r in rows] == ["ok", "failed", "invalid"]
+    assert len(list((tmp_path / "out" / "parts").glob("*.parquet"))) == 3
