@@ -94,18 +94,28 @@ def _levels(x: np.ndarray):
     return idx, 0.5 * (edges[1:] + edges[:-1]), edges, True
 
 
-def plot_heatmap(table, x: str, y: str, value: str = DEFAULT_VALUE, ax=None):
+def plot_heatmap(table, x: str, y: str, value: str = DEFAULT_VALUE, ax=None, log=None, annotate=None):
     """Mean of ``value`` over the ``ok`` runs in each (x, y) cell.
 
     An axis with at most :data:`MAX_HEATMAP_LEVELS` distinct values has one
-    cell per value (a grid); otherwise it is cut into :data:`HEATMAP_BINS`
-    equal bins (random samples).  Cells without an ``ok`` run are blank.
+    equal-width cell per value, labelled with it (a grid, however spaced);
+    otherwise it is cut into :data:`HEATMAP_BINS` equal bins (random samples).
+    Cells without an ``ok`` run are blank.
+
+    Parameters
+    ----------
+    log : bool, optional
+        Logarithmic colour scale; by default when the values are positive and
+        span more than a factor of 100.
+    annotate : bool, optional
+        Write each cell's value in it; by default for grids of at most 10 × 10.
 
     Returns
     -------
     matplotlib.axes.Axes
     """
     import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
 
     for name, what in ((x, "heatmap x"), (y, "heatmap y"), (value, "value")):
         _require(table, name, what)
@@ -113,8 +123,8 @@ def plot_heatmap(table, x: str, y: str, value: str = DEFAULT_VALUE, ax=None):
     if not ok.any():
         raise ValueError("the sweep table has no 'ok' run to plot")
     xs, ys, vs = column(table, x, ok), column(table, y, ok), column(table, value, ok)
-    ix, _, xe, _ = _levels(xs)
-    iy, _, ye, _ = _levels(ys)
+    ix, xc, xe, xbinned = _levels(xs)
+    iy, yc, ye, ybinned = _levels(ys)
     total = np.zeros((len(ye) - 1, len(xe) - 1))
     count = np.zeros_like(total)
     np.add.at(total, (iy, ix), vs)
@@ -122,8 +132,25 @@ def plot_heatmap(table, x: str, y: str, value: str = DEFAULT_VALUE, ax=None):
     grid = np.where(count > 0, total / np.maximum(count, 1), np.nan)
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 4.5))
-    mesh = ax.pcolormesh(xe, ye, np.ma.masked_invalid(grid), shading="flat", cmap="viridis")
+    finite = grid[np.isfinite(grid)]
+    if log is None:
+        log = finite.size > 0 and finite.min() > 0 and finite.max() > 100 * finite.min()
+    norm = LogNorm(finite.min(), finite.max()) if log else None
+    # Grid axes: equal cells at their indices, labelled with the values.
+    gx = xe if xbinned else np.arange(len(xc) + 1) - 0.5
+    gy = ye if ybinned else np.arange(len(yc) + 1) - 0.5
+    mesh = ax.pcolormesh(gx, gy, np.ma.masked_invalid(grid), shading="flat", cmap="viridis", norm=norm)
     ax.figure.colorbar(mesh, ax=ax, label=value)
+    if not xbinned:
+        ax.set_xticks(np.arange(len(xc)), [f"{v:g}" for v in xc])
+    if not ybinned:
+        ax.set_yticks(np.arange(len(yc)), [f"{v:g}" for v in yc])
+    if annotate is None:
+        annotate = not xbinned and not ybinned and grid.shape[0] <= 10 and grid.shape[1] <= 10
+    if annotate:
+        for (r, c), v in np.ndenumerate(grid):
+            if np.isfinite(v):
+                ax.text(c, r, f"{v:.3g}", ha="center", va="center", fontsize="small", color="w")
     ax.set_xlabel(x)
     ax.set_ylabel(y)
     n_bad = int((~ok).sum())
