@@ -429,7 +429,7 @@ def _base_text(spec: SweepSpec) -> str:
     try:
         return _read_yaml_text(name)[1]
     except ScenarioError as exc:
-        raise _err("scenario", f": {exc}") from None
+        raise _err("scenario", f"is not usable: {exc}") from None
 
 
 def _base_data(text: str, sets) -> dict:
@@ -441,7 +441,7 @@ def _base_data(text: str, sets) -> dict:
         data = _check_against(Scenario, data, "")
         scenario = yaml_load_typed(schema=Scenario, data=yaml_dump(data) if data else "{}")
     except ScenarioError as exc:
-        raise _err("scenario", f"(with set): {exc}") from None
+        raise _err("scenario", f"(with its set: overrides) is not usable: {exc}") from None
     return yaml_load(data=scenario_to_yaml(scenario))
 
 
@@ -886,6 +886,7 @@ def run_sweep(
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise SweepError(f"--workers must be an integer >= 1, got {workers!r}")
+    _base_data(_base_text(spec), spec.set)  # a missing or mistyped base fails before anything is created
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     lock = _Lock(out)
@@ -895,7 +896,6 @@ def run_sweep(
         rows = _read_parts(out)
         if rows and not resume:
             raise SweepError(f"output directory {str(out)!r} already holds {len(rows)} result row(s); pass --resume to continue that sweep, or choose another --output")
-        _base_data(_base_text(spec), spec.set)  # a missing or mistyped base fails before any start-up
         if client is None:
             client, cluster = _connect(workers, scheduler)
             own = (client, cluster)
