@@ -345,6 +345,9 @@ def build_parser() -> argparse.ArgumentParser:
     from diagrams.plan_cli import register as register_plan
 
     register_plan(sub)  # plan
+    from diagrams.batch_cli import register as register_sweep
+
+    register_sweep(sub)  # sweep, sweep-plot
     return ap
 
 
