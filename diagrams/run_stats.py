@@ -28,7 +28,17 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["RunStats", "combine", "fold", "from_samples", "initial", "max_rate", "size", "unpack"]
+__all__ = [
+    "RunStats",
+    "combine",
+    "fold",
+    "from_samples",
+    "initial",
+    "joint_limit_violation_rad",
+    "max_rate",
+    "size",
+    "unpack",
+]
 
 
 def size(n_joints: int) -> int:
@@ -136,3 +146,28 @@ def max_rate(t_s, y) -> float:
         return 0.0
     rates = np.abs(np.diff(y, axis=0))[keep] / dt[keep, None]
     return float(rates.max())
+
+
+def joint_limit_violation_rad(q_rad, limits_rad) -> np.ndarray:
+    """How far each angle lies outside its joint's limits (rad), 0 inside.
+
+    A joint satisfies its limits [lo, hi] when some 2π-equivalent of its angle
+    lies in [lo, hi] (the scenario's ``joint_limits_rad`` rule); the violation
+    is the distance, around the circle, to the nearer end.
+
+    Parameters
+    ----------
+    q_rad : array_like, shape (..., n)
+    limits_rad : array_like, shape (n, 2)
+
+    Returns
+    -------
+    ndarray, shape (..., n)
+    """
+    q = np.asarray(q_rad, float)
+    lim = np.asarray(limits_rad, float)
+    lo, hi = lim[:, 0], lim[:, 1]
+    two_pi = 2.0 * np.pi
+    shifted = lo + np.mod(q - lo, two_pi)  # the 2π-equivalent in [lo, lo + 2π)
+    outside = np.minimum(shifted - hi, lo + two_pi - shifted)
+    return np.where((hi - lo >= two_pi) | (shifted <= hi), 0.0, np.maximum(outside, 0.0))

@@ -37,7 +37,11 @@ from diagrams.kinematics import OrbitLimitError, UnreachableError, inverse_kinem
 from diagrams.modal import ModalPoles
 
 __all__ = [
+    "BoxConfig",
     "ControllerConfig",
+    "CylinderConfig",
+    "ObstacleConfig",
+    "SphereConfig",
     "GainUpdateConfig",
     "MotorConfig",
     "ModalPole",
@@ -93,6 +97,60 @@ class GainUpdateConfig:
     threshold_deg: float = 5.0
     # In pitch_angle mode, how often the pitch angles are checked (s).
     check_period_s: float = 0.01
+
+
+@dataclass
+class SphereConfig:
+    """A sphere obstacle."""
+
+    # Centre in the world (m).
+    center: typing.List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Radius (m), > 0.
+    radius: float = 0.1
+
+
+@dataclass
+class BoxConfig:
+    """A box obstacle."""
+
+    # Centre in the world (m).
+    center: typing.List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Edge lengths along the box's own x, y, z (m), each > 0.
+    size: typing.List[float] = field(default_factory=lambda: [0.1, 0.1, 0.1])
+    # Orientation as Drake's RollPitchYaw (rad).
+    rpy: typing.List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+@dataclass
+class CylinderConfig:
+    """A cylinder obstacle, its axis along its own z."""
+
+    # Centre in the world (m).
+    center: typing.List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Radius (m), > 0.
+    radius: float = 0.1
+    # Length along the axis (m), > 0.
+    length: float = 0.1
+    # Orientation as Drake's RollPitchYaw (rad).
+    rpy: typing.List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+@dataclass
+class ObstacleConfig:
+    """One obstacle: exactly one of sphere, box or cylinder."""
+
+    sphere: typing.Optional[SphereConfig] = None
+    box: typing.Optional[BoxConfig] = None
+    cylinder: typing.Optional[CylinderConfig] = None
+
+    @property
+    def shape(self):
+        """(kind, config) of the one shape given."""
+        for kind in ("sphere", "box", "cylinder"):
+            value = getattr(self, kind)
+            if value is not None:
+                return kind, value
+        raise ValueError("an obstacle needs one of sphere, box or cylinder")
 
 
 @dataclass
@@ -176,6 +234,11 @@ class Scenario:
     gain_update: GainUpdateConfig = field(default_factory=GainUpdateConfig)
     # How the redundancy is resolved.
     redundancy: RedundancyConfig = field(default_factory=RedundancyConfig)
+    # Obstacles, kinematic (the arm is not stopped by them): each
+    # {sphere: {center, radius}}, {box: {center, size, rpy}} or
+    # {cylinder: {center, radius, length, rpy}} (m, rad).  They are drawn in
+    # Meshcat, and summary.json reports the arm's clearance to them.
+    obstacles: typing.List[ObstacleConfig] = field(default_factory=list)
     # The controller's implementation (continuous, or sampled with a delay).
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     # The joint drives.
@@ -563,6 +626,7 @@ def validate(s: Scenario) -> None:
     if sim.start_time != 0.0:
         raise ScenarioError(f"scenario field 'simulator.start_time' must be 0 s, got {sim.start_time!r}")
     _check_real_loop(s)
+    _check_obstacles(s)
     _check_path(s)
     _check_joint_limits(s)
 
@@ -574,6 +638,38 @@ MAX_DELAY_SAMPLES = 10_000
 #: Allowed drive bandwidths (Hz).
 DRIVE_BANDWIDTH_RANGE_HZ = (1e-2, 1e4)
 MOTOR_MODELS = ("none", "first_order")
+
+
+#: Most obstacles a scenario may list.
+MAX_OBSTACLES = 100
+
+
+def _vector(name, value, n, positive=False, unit="m"):
+    if len(value) != n or not all(math.isfinite(v) for v in value) or (positive and not all(v > 0 for v in value)):
+        what = f"{n} finite{' positive' if positive else ''} numbers ({unit})"
+        raise ScenarioError(f"scenario field '{name}' must be {what}, got {value!r}")
+
+
+def _check_obstacles(s: Scenario) -> None:
+    if len(s.obstacles) > MAX_OBSTACLES:
+        raise ScenarioError(f"scenario field 'obstacles' lists {len(s.obstacles)} obstacles; at most {MAX_OBSTACLES}")
+    for i, ob in enumerate(s.obstacles):
+        where = f"obstacles[{i}]"
+        given = [k for k in ("sphere", "box", "cylinder") if getattr(ob, k) is not None]
+        if len(given) != 1:
+            raise ScenarioError(
+                f"scenario field '{where}' must give exactly one of sphere, box, cylinder; got {', '.join(given) or 'none'}"
+            )
+        kind, shape = ob.shape
+        _vector(f"{where}.{kind}.center", shape.center, 3)
+        if kind in ("sphere", "cylinder"):
+            _positive(f"{where}.{kind}.radius", shape.radius, "m")
+        if kind == "cylinder":
+            _positive(f"{where}.{kind}.length", shape.length, "m")
+        if kind == "box":
+            _vector(f"{where}.box.size", shape.size, 3, positive=True)
+        if kind in ("box", "cylinder"):
+            _vector(f"{where}.{kind}.rpy", shape.rpy, 3, unit="rad")
 
 
 def _check_real_loop(s: Scenario) -> None:

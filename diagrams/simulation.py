@@ -60,6 +60,7 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
 from diagrams import run_stats
 from diagrams.arm import EFFORT_LIMIT_NM
+from diagrams.clearance import ClearanceModel, add_obstacles_to_scene
 from diagrams.kinematics import forward_kinematics, forward_kinematics_point
 from diagrams.model import add_arm_with_scene_graph, make_plant, set_payload_mass
 from diagrams.real_loop import add_actuation_chain
@@ -339,6 +340,7 @@ def build_diagram(
     for name, logger in loggers.items():
         logger.set_name(f"log_{name}")
 
+    add_obstacles_to_scene(scene_graph, scenario.obstacles)  # drawn, not touched (diagrams.clearance)
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer
 
@@ -400,6 +402,13 @@ class SimulationResult:
     #: drive (diagrams.real_loop); equal to ``tau`` in the paper's ideal loop.
     #: The plant clamps it to the 200 Nm effort limit.
     tau_applied: np.ndarray | None = None
+    #: (k,) m, the smallest link–obstacle signed distance at each logged sample; None without obstacles
+    clearance_m: np.ndarray | None = None
+    #: over every integrator step: the smallest clearance (m, None without obstacles), the largest
+    #: joint-limit violation (rad, 0 within the limits or without any) and the range of θ3 (rad)
+    min_clearance_m: float | None = None
+    max_joint_limit_violation_rad: float = 0.0
+    orbit_angle_range_rad: tuple | None = None
 
     def __post_init__(self):
         if self.stats is None:  # built from samples alone (tests, notebooks)
@@ -411,6 +420,8 @@ class SimulationResult:
             self.final_v = self.v[-1].copy()
         if self.tau_applied is None:
             self.tau_applied = self.tau
+        if self.orbit_angle_range_rad is None and self.q.shape[1] > 2:
+            self.orbit_angle_range_rad = (float(self.q[:, 2].min()), float(self.q[:, 2].max()))
 
     @property
     def peak_torque_Nm(self) -> np.ndarray:
@@ -435,6 +446,9 @@ class SimulationResult:
             "final_joint_angles_rad": self.final_q.tolist(),
             "saturated": self.saturated,
             "max_torque_rate_Nm_s": None if self.max_torque_rate_Nm_s is None else float(self.max_torque_rate_Nm_s),
+            "min_clearance_m": None if self.min_clearance_m is None else float(self.min_clearance_m),
+            "max_joint_limit_violation_rad": float(self.max_joint_limit_violation_rad),
+            "orbit_angle_range_rad": None if self.orbit_angle_range_rad is None else [float(a) for a in self.orbit_angle_range_rad],
             "gain_updates": int(self.gain_updates),
             "integrator_steps": int(self.integrator_steps),
             "sim_time_s": float(self.sim_time_s),
@@ -450,12 +464,26 @@ class SimulationResult:
             v=self.v,
             tau=self.tau,
             tau_applied=self.tau_applied,
+            **({"clearance_m": self.clearance_m} if self.clearance_m is not None else {}),
             tip=self.tip,
             tip_desired=self.tip_desired,
             q_desired=self.q_desired,
             v_desired=self.v_desired,
             gain_update_times=self.gain_update_times,
         )
+
+
+def _geometry_outputs(arm: ArmDiagram, context, scenario: Scenario, q_logged: np.ndarray, n: int) -> dict:
+    """Clearance, joint-limit violation and θ3 range: at every step's end, and at the logged samples."""
+    q_steps = arm.step_loggers["state"].FindLog(context).data().T[:, :n]
+    out = {"orbit_angle_range_rad": (float(q_steps[:, 2].min()), float(q_steps[:, 2].max()))}
+    if scenario.joint_limits_rad is not None:
+        out["max_joint_limit_violation_rad"] = float(run_stats.joint_limit_violation_rad(q_steps, scenario.joint_limits_rad).max())
+    if scenario.obstacles:
+        model = ClearanceModel(scenario.obstacles)
+        out["min_clearance_m"] = float(model.clearances(q_steps).min())
+        out["clearance_m"] = model.clearances(q_logged)
+    return out
 
 
 def _eval(port, root_context):
@@ -651,6 +679,7 @@ def simulate(
         final_q=final_x[:n].copy(),
         final_v=final_x[n:].copy(),
         max_torque_rate_Nm_s=torque_rate,
+        **_geometry_outputs(arm, context, scenario, q, n),
     )
     if not (np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.tau))):
         raise SimulationDiverged(result.sim_time_s, "non-finite states or torques in the log")

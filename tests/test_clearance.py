@@ -1,0 +1,185 @@
+"""Obstacles and clearance (issue 10, item 2 and the summary outputs of item 5).
+
+The clearance comes from Drake's SceneGraph (``ComputeSignedDistancePairwiseClosestPoints``);
+here it is checked against independent geometry: capsule–sphere distances in
+closed form, and capsule–box / capsule–cylinder distances by dense sampling of
+the link's axis against the analytic point–box and point–cylinder distances.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from diagrams.clearance import LINK_CAPSULE_RADIUS_M, ClearanceModel
+from diagrams.kinematics import elbow_position, forward_kinematics
+from diagrams.run_stats import joint_limit_violation_rad
+from diagrams.scenario import ObstacleConfig, SphereConfig, load_scenario, scenario_from_yaml
+from diagrams.simulation import simulate
+
+
+def _segments(q):
+    """The two links' axes: (shoulder, elbow), (elbow, tip)."""
+    e, t = elbow_position(q), forward_kinematics(q)
+    return [(np.zeros(3), e), (e, t)]
+
+
+def _point_segment(p, a, b):
+    t = np.clip(np.dot(p - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
+    return float(np.linalg.norm(p - (a + t * (b - a))))
+
+
+def _rot(rpy):
+    from pydrake.math import RollPitchYaw
+
+    return RollPitchYaw(np.asarray(rpy, float)).ToRotationMatrix().matrix()
+
+
+def _point_box(points, center, size, rpy):
+    """Unsigned distance of points outside a box (0 inside), analytic."""
+    local = (points - center) @ _rot(rpy)
+    d = np.maximum(np.abs(local) - 0.5 * np.asarray(size), 0.0)
+    return np.linalg.norm(d, axis=1)
+
+
+def _point_cylinder(points, center, radius, length, rpy):
+    local = (points - center) @ _rot(rpy)
+    radial = np.maximum(np.hypot(local[:, 0], local[:, 1]) - radius, 0.0)
+    axial = np.maximum(np.abs(local[:, 2]) - 0.5 * length, 0.0)
+    return np.hypot(radial, axial)
+
+
+def _sampled(q, distance_fn, n=20001):
+    out = []
+    for a, b in _segments(q):
+        s = np.linspace(0.0, 1.0, n)[:, None]
+        out.append(distance_fn(a + s * (b - a)).min() - LINK_CAPSULE_RADIUS_M)
+    return out
+
+
+def test_sphere_clearance_matches_the_closed_form(rng):
+    for _ in range(30):
+        center = rng.uniform(-1.5, 1.5, size=3)
+        radius = rng.uniform(0.05, 0.4)
+        model = ClearanceModel([ObstacleConfig(sphere=SphereConfig(center.tolist(), radius))])
+        q = rng.uniform(-math.pi, math.pi, size=4)
+        got = model.pair_distances(q)
+        for (a, b), name in zip(_segments(q), ("link1", "link2")):
+            expected = _point_segment(center, a, b) - LINK_CAPSULE_RADIUS_M - radius
+            if expected > 1e-3:  # separated: an exact distance
+                assert got[(name, "obstacle_0_sphere")] == pytest.approx(expected, abs=1e-9)
+            else:  # penetrating: a signed (negative) depth
+                assert got[(name, "obstacle_0_sphere")] <= 1e-3
+
+
+def test_box_and_cylinder_clearance_match_dense_sampling(rng):
+    box = dict(center=[0.9, 0.8, 0.3], size=[0.3, 0.2, 0.4], rpy=[0.2, -0.4, 0.7])
+    cyl = dict(center=[-0.7, 0.9, -0.2], radius=0.15, length=0.6, rpy=[0.9, 0.1, -0.3])
+    _, s = load_scenario("fig4", [f"obstacles=[{{box: {box}}}, {{cylinder: {cyl}}}]".replace("'", "")])
+    model = ClearanceModel(s.obstacles)
+    checked = 0
+    for _ in range(40):
+        q = rng.uniform(-math.pi, math.pi, size=4)
+        got = model.pair_distances(q)
+        for kind, fn in (
+            ("obstacle_0_box", lambda p: _point_box(p, np.array(box["center"]), box["size"], box["rpy"])),
+            ("obstacle_1_cylinder", lambda p: _point_cylinder(p, np.array(cyl["center"]), cyl["radius"], cyl["length"], cyl["rpy"])),
+        ):
+            for name, sampled in zip(("link1", "link2"), _sampled(q, fn)):
+                if sampled > 1e-3:
+                    # Separated.  Sampling the axis every 5e-5 m over-estimates by at
+                    # most half a spacing times the slope (2.5e-5 m); Drake computes
+                    # these convex pairs by GJK, which here lands up to 5e-6 m above
+                    # that upper bound.  So 3e-5 m, stated for what it is.
+                    assert got[(name, kind)] == pytest.approx(sampled, abs=3e-5), (name, kind)
+                    checked += 1
+    assert checked > 40
+
+
+def test_an_obstacle_at_the_elbow_is_a_penetration_of_both_radii():
+    _, s = load_scenario("fig4")
+    q = s.start_configuration()
+    e = elbow_position(q)
+    model = ClearanceModel([ObstacleConfig(sphere=SphereConfig(e.tolist(), 0.2))])
+    for d in model.pair_distances(q).values():
+        assert d == pytest.approx(-(0.2 + LINK_CAPSULE_RADIUS_M), abs=1e-9)
+
+
+HIT = "obstacles=[{sphere: {center: [-0.1, 1.1, -0.1], radius: 0.15}}]"  # on the Fig. 4 tip path's midpoint
+
+
+def test_summary_reports_the_clearance_over_the_motion(tmp_path):
+    """θ3 = 0 carries the tip through a sphere on its path: the clearance is negative,
+    at most the smallest at the logged samples, and equals the closed form there."""
+    _, s = load_scenario("fig4", [HIT, "log_period_s=0.05"])
+    r = simulate(s)
+    summary = r.summary()
+    assert summary["min_clearance_m"] < -0.1
+    assert summary["min_clearance_m"] <= r.clearance_m.min() + 1e-12
+    c = np.array([-0.1, 1.1, -0.1])
+    by_hand = np.array([min(_point_segment(c, a, b) for a, b in _segments(q)) for q in r.q]) - 0.15 - LINK_CAPSULE_RADIUS_M
+    separated = by_hand > 1e-3
+    np.testing.assert_allclose(r.clearance_m[separated], by_hand[separated], atol=1e-9)
+
+
+def test_obstacles_are_drawn_but_do_not_touch_the_arm():
+    """The motion with an obstacle is the motion without it, to the last bit; the obstacle
+    is in the SceneGraph with an illustration role and no proximity role."""
+    from pydrake.geometry import Role
+
+    from diagrams.simulation import build_diagram
+
+    _, free = load_scenario("fig4", ["duration_s=2"])
+    _, blocked = load_scenario("fig4", ["duration_s=2", HIT])
+    a, b = simulate(free), simulate(blocked)
+    np.testing.assert_array_equal(a.q, b.q)
+    assert a.summary()["min_clearance_m"] is None and b.summary()["min_clearance_m"] < 0
+    arm = build_diagram(blocked)
+    inspector = arm.scene_graph.model_inspector()
+    names = {inspector.GetName(g): g for g in inspector.GetAllGeometryIds()}
+    gid = names["obstacle_0_sphere"]
+    assert inspector.GetIllustrationProperties(gid) is not None
+    assert inspector.GetProximityProperties(gid) is None
+    assert inspector.NumGeometriesWithRole(Role.kProximity) == 0
+
+
+def test_no_obstacles_means_null_clearance(tmp_path):
+    from diagrams.cli import main
+
+    assert main(["simulate", "--set", "duration_s=1", "--quiet", "--no-plots", "--output", str(tmp_path / "o")]) == 0
+    import json
+
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["min_clearance_m"] is None and summary["max_joint_limit_violation_rad"] == 0.0
+    assert "clearance_m" not in np.load(tmp_path / "o" / "log.npz").files
+
+
+@pytest.mark.parametrize(
+    "q, limits, expected",
+    [
+        ([0.5], [[0.0, 1.0]], 0.0),
+        ([1.25], [[0.0, 1.0]], 0.25),
+        ([-0.25], [[0.0, 1.0]], 0.25),
+        ([0.5 + 2 * math.pi], [[0.0, 1.0]], 0.0),  # a 2π-equivalent is inside
+        ([-3.2], [[-3.0, 3.0]], 2 * math.pi - 6.2),  # ≡ 3.083, 0.083 past the upper end
+        ([3.0 + math.pi], [[-1.0, 1.0]], 0.0),  # ≡ 3 − π = −0.14, inside
+        ([2.5], [[-1.0, 1.0]], 1.5),  # nearer to 1 (1.5) than to −1 + 2π (2.28)
+        ([10.0], [[-4.0, 4.0]], 0.0),  # width ≥ 2π: no limit at all
+    ],
+)
+def test_joint_limit_violation_by_hand(q, limits, expected):
+    got = joint_limit_violation_rad(np.array([q]), np.array(limits))
+    assert got.shape == (1, 1)
+    assert got[0, 0] == pytest.approx(expected, abs=1e-12)
+
+
+def test_the_summary_reports_a_joint_limit_violation_the_run_makes():
+    """With θ3's limits [−0.01, 0.01] the path is feasible (θ3 is held at 0), but the
+    tracking error moves θ3 by up to the orbit_angle_range the run reports."""
+    _, s = load_scenario("fig4", ["joint_limits_rad=[[-4,4],[-4,4],[-0.01,0.01],[-4,4]]"])
+    r = simulate(s).summary()
+    lo, hi = r["orbit_angle_range_rad"]
+    assert lo < -0.01 or hi > 0.01
+    assert r["max_joint_limit_violation_rad"] == pytest.approx(max(-0.01 - lo, hi - 0.01, 0.0), abs=1e-12)
