@@ -54,6 +54,7 @@ from pathlib import Path
 
 import numpy as np
 
+from diagrams.preflight import check_work
 from diagrams.scenario import (
     Scenario,
     ScenarioError,
@@ -488,8 +489,10 @@ def _resolve(text, spec, base, index, assignments) -> Sample:
             overrides.append(f"{op}={_json(_get(data, op))}")
     try:
         scenario = scenario_from_yaml(text, list(spec.set) + overrides)
+        check_work(scenario)  # the work bounds of a single run hold in a sweep too (diagrams.preflight)
     except ScenarioError as exc:
-        return Sample(index, assignments, overrides, None, str(exc), _sha("invalid\n" + "\n".join(overrides)), _coerce_inputs(flatten(data), flatten(base)))
+        exc = str(exc).replace("; change that, or pass --allow-long", "; change that (a sweep runs no such run)")
+        return Sample(index, assignments, overrides, None, exc, _sha("invalid\n" + "\n".join(overrides)), _coerce_inputs(flatten(data), flatten(base)))
     y = scenario_to_yaml(scenario)
     return Sample(index, assignments, overrides, y, None, _sha(y), flatten(_as_data(scenario)))
 

@@ -36,6 +36,8 @@ def _spec(text: str, tmp_path: Path | None = None, name="spec.yaml"):
 
 
 def _rel(a, b):
+    if a is None or b is None:  # a summary value that is null (e.g. min_clearance_m without obstacles)
+        return 0.0 if a is None and b is None else math.inf
     a, b = np.asarray(a, float), np.asarray(b, float)
     return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)))
 
@@ -141,10 +143,10 @@ def test_an_indexed_field_inside_a_list_of_mappings():
     from diagrams.scenario import load_scenario
 
     poles = "[" + ", ".join(f"{{omega_rad_s: {w}, zeta: 1.0}}" for w in (1.0, 2.0, 3.0, 4.0)) + "]"
-    spec = spec_from_yaml(f'set: ["modal_poles={poles}", sim_time_s=1.0]\n' + "grid: {'modal_poles[1].zeta': [0.7, 0.9]}\n")
+    spec = spec_from_yaml(f'set: ["modal_poles={poles}", sim_time_s=1.0, allow_truncated_run=true]\n' + "grid: {'modal_poles[1].zeta': [0.7, 0.9]}\n")
     a, b = expand(spec)
     written_out = "[{omega_rad_s: 1.0, zeta: 1.0}, {omega_rad_s: 2.0, zeta: 0.7}, {omega_rad_s: 3.0, zeta: 1.0}, {omega_rad_s: 4.0, zeta: 1.0}]"
-    _, expected = load_scenario("fig4", ["sim_time_s=1.0", f"modal_poles={written_out}"])
+    _, expected = load_scenario("fig4", ["sim_time_s=1.0", f"modal_poles={written_out}", "allow_truncated_run=true"])
     assert a.valid and a.run_id == _sha(expected)
     assert [a.inputs[f"modal_poles[{i}].zeta"] for i in range(4)] == [1.0, 0.7, 1.0, 1.0]
     assert [b.inputs[f"modal_poles[{i}].omega_rad_s"] for i in range(4)] == [1.0, 2.0, 3.0, 4.0] and b.inputs["modal_poles[1].zeta"] == 0.9
@@ -155,7 +157,7 @@ def test_invalid_samples_carry_the_scenario_reason():
     errors = [s.error for s in samples]
     assert errors[0] is None
     assert "'goal'" in errors[1] and "reachable" in errors[1]
-    assert "'omega_rad_s'" in errors[2] and "> 0" in errors[2]
+    assert "'omega_rad_s'" in errors[2] and "must be in [0.001, 1000]" in errors[2]
     assert all("\n" not in e for e in errors[1:])
     # The inputs of an invalid row still hold the swept values.
     assert samples[2].inputs["omega_rad_s"] == -1.0
@@ -215,11 +217,11 @@ def test_run_sample_equals_simulate_whether_or_not_the_diagram_is_reused():
 
 
 def test_a_run_that_raises_is_a_failed_row():
-    (s,) = expand(spec_from_yaml(SHORT + "grid: {omega_rad_s: [1.0e200]}\n"))
-    assert s.valid  # in range for the scenario; the gains overflow in the simulation
+    (s,) = expand(spec_from_yaml(SHORT + "grid: {simulator.accuracy: [1.0e-300]}\n"))
+    assert s.valid  # a valid scenario, but error control cannot meet it: Drake's integrator gives up
     row = run_sample(s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides)
     assert row["status"] == "failed"
-    assert row["error"].startswith("RuntimeError") and "NaN" in row["error"] and "\n" not in row["error"]
+    assert row["error"].startswith("SimulationDiverged") and "Error control wants" in row["error"] and "\n" not in row["error"]
 
 
 # --------------------------------------------------------------------------- #
@@ -246,20 +248,23 @@ def test_small_sweep_on_a_two_worker_local_cluster(client, tmp_path):
     from diagrams.scenario import load_scenario
     from diagrams.simulation import simulate
 
-    spec = spec_from_yaml(SHORT + "grid: {duration_s: [1.0, 1.5], omega_rad_s: [1.5, 2.4, 4.8, 1.0e200]}\n")
+    spec = spec_from_yaml(
+        "set: [sim_time_s=1.0, duration_s=1.0, allow_truncated_run=true]\n"
+        "grid: {duration_s: [1.0, 1.5], simulator.accuracy: [1.0e-5, 1.0e-6, 1.0e-7, 1.0e-300]}\n"
+    )
     report = run_sweep(spec, tmp_path / "out", client=client)
     assert (report.samples, report.ran) == (8, 8)
     table = pq.read_table(tmp_path / "out" / "results.parquet")
     rows = table.to_pylist()
     assert len(rows) == 8 and len({r["run_id"] for r in rows}) == 8
     assert [r["sample_index"] for r in rows] == list(range(8))
-    status = {(r["duration_s"], r["omega_rad_s"]): r["status"] for r in rows}
-    assert status == {(d, w): ("failed" if w > 1e100 else "ok") for d in (1.0, 1.5) for w in (1.5, 2.4, 4.8, 1e200)}
-    assert all("NaN" in r["error"] for r in rows if r["status"] == "failed")
+    status = {(r["duration_s"], r["simulator.accuracy"]): r["status"] for r in rows}
+    assert status == {(d, a): ("failed" if a < 1e-100 else "ok") for d in (1.0, 1.5) for a in (1e-5, 1e-6, 1e-7, 1e-300)}
+    assert all("Error control wants" in r["error"] for r in rows if r["status"] == "failed")
     assert report.counts == {"ok": 6, "failed": 2}
     # A row equals simulate() of the same resolved scenario, loaded here independently.
-    row = next(r for r in rows if (r["duration_s"], r["omega_rad_s"]) == (1.5, 4.8))
-    _, scenario = load_scenario("fig4", ["sim_time_s=1.0", "duration_s=1.5", "omega_rad_s=4.8"])
+    row = next(r for r in rows if (r["duration_s"], r["simulator.accuracy"]) == (1.5, 1e-7))
+    _, scenario = load_scenario("fig4", ["sim_time_s=1.0", "duration_s=1.5", "allow_truncated_run=true", "simulator.accuracy=1e-7"])
     assert row["run_id"] == _sha(scenario)
     ref = simulate(scenario).summary()
     for key, value in ref.items():
@@ -442,7 +447,7 @@ def test_sweep_against_a_localhost_scheduler(scheduler, tmp_path):
 
     address, worker_pids = scheduler
     assert address.startswith("tcp://127.0.0.1:")
-    spec = _spec(SHORT + "grid: {omega_rad_s: [2.0, 3.0, 1.0e200]}\n", tmp_path)
+    spec = _spec(SHORT + "grid: {simulator.accuracy: [1.0e-6, 1.0e-7, 1.0e-300]}\n", tmp_path)
     assert main(["sweep", str(spec), "--output", str(tmp_path / "out"), "--scheduler", address, "--quiet"]) == 0
     rows = load_results(tmp_path / "out").to_pylist()
     assert [r["status"] for r in rows] == ["ok", "ok", "failed"]
@@ -497,9 +502,7 @@ def test_cli_errors_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and "'grid.omgea'" in err[1]
     assert main(["sweep-plot", str(tmp_path / "nothing")]) == 2
-    with pytest.raises(SystemExit) as exc:
-        main(["sweep", str(spec), "--output", str(tmp_path / "o"), "--workers", "0"])
-    assert exc.value.code == 2
+    assert main(["sweep", str(spec), "--output", str(tmp_path / "o"), "--workers", "0"]) == 2
 
 
 def test_shipped_specs_load_and_the_bandwidth_grid_is_valid():
@@ -517,7 +520,7 @@ def test_shipped_specs_load_and_the_bandwidth_grid_is_valid():
 
 
 def test_resume_runs_failed_rows_again_and_keeps_one_row_each(client, tmp_path):
-    spec = spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.4, 1.0e200, -1.0]}\n")
+    spec = spec_from_yaml(SHORT + "grid: {simulator.accuracy: [1.0e-6, 1.0e-300, -1.0]}\n")
     first = run_sweep(spec, tmp_path / "out", client=client)
     assert first.counts == {"ok": 1, "failed": 1, "invalid": 1}
     again = run_sweep(spec, tmp_path / "out", client=client, resume=True)
