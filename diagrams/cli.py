@@ -325,6 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     from diagrams.analysis_cli import register
 
     register(sub)  # poles, stiffness, payload-scaling
+    __import__("diagrams.margins_cli", fromlist=["register"]).register(sub)  # margins (issue 12)
     return ap
 
 

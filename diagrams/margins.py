@@ -47,10 +47,10 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-import control
 import numpy as np
-from scipy.linalg import expm
-from scipy.optimize import brentq
+
+# control and scipy are imported where used: ``redundant-arm --help`` builds every
+# subcommand's parser, and python-control takes seconds to import.
 
 __all__ = [
     "DELAY_RANGE_S",
@@ -159,6 +159,8 @@ def _mode_plant(omega, zeta, drive_bandwidth_hz):
 
 def _zoh_blocks(A, B, h):
     """(e^{Ah}, ∫₀ʰ e^{As} ds B) from one matrix exponential."""
+    from scipy.linalg import expm
+
     n, m = B.shape
     big = np.zeros((n + m, n + m))
     big[:n, :n], big[:n, n:] = A, B
@@ -250,6 +252,8 @@ def mode_loop(
     -----
     The modal inertia λ_i cancels: the plant is λ_i s² and the gain λ_i(ω² + 2ζωs).
     """
+    import control
+
     omega, zeta, drive_bandwidth_hz, delay_s, rate_hz = _check_args(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz)
     pade_order = _check_pade_order(pade_order)
     if sampling not in _SAMPLINGS:
@@ -373,6 +377,8 @@ def _grid(omega, drive_bandwidth_hz, delay_s, rate_hz):
 
 
 def _refine(f, x, i):
+    from scipy.optimize import brentq
+
     return brentq(lambda t: f(np.exp(t)), math.log(x[i]), math.log(x[i + 1]), xtol=1e-14, rtol=1e-14)
 
 
@@ -393,6 +399,8 @@ def loop_margins(omega, zeta, drive_bandwidth_hz=None, delay_s=0.0, rate_hz=None
     -------
     LoopMargins
     """
+    from scipy.optimize import brentq
+
     omega, zeta, drive_bandwidth_hz, delay_s, rate_hz = _check_args(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz)
     Lf = _frequency_response(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz)
     x = _grid(omega, drive_bandwidth_hz, delay_s, rate_hz)
