@@ -168,6 +168,14 @@ def _zoh_blocks(A, B, h):
     return E[:n, :n], E[:n, n:]
 
 
+def _split_delay(delay_s, T):
+    """τ = (m + f) T with m whole and 0 ≤ f < 1."""
+    ratio = delay_s / T
+    m = int(math.floor(ratio + 1e-12))
+    f = ratio - m
+    return m, (0.0 if f < 1e-12 else f)
+
+
 def _discrete_delayed(A, B, T, delay_s):
     """Exact ZOH model of ẋ = A x + B u(t − τ), u held over each period T.
 
@@ -178,11 +186,7 @@ def _discrete_delayed(A, B, T, delay_s):
     [x, v[k−1], ..., v[k−p]], p = m + (f > 0).
     """
     n = A.shape[0]
-    ratio = delay_s / T
-    m = int(math.floor(ratio + 1e-12))
-    f = ratio - m
-    if f < 1e-12:
-        f = 0.0
+    m, f = _split_delay(delay_s, T)
     Phi, _ = _zoh_blocks(A, B, T)
     E0, G0 = _zoh_blocks(A, B, (1 - f) * T)
     if f > 0:
@@ -288,8 +292,24 @@ def _is_stable(L, margin=0.0):
     return bool(np.all(eig.real < -margin))
 
 
+#: Above this many samples of delay the discrete loop's stability is read from its
+#: frequency response (see :func:`closed_loop_stable`), not from an (n + m)-state eigenproblem.
+MAX_EIG_DELAY_SAMPLES = 64
+
+
 def closed_loop_stable(omega, zeta, drive_bandwidth_hz=None, delay_s=0.0, rate_hz=None, pade_order=PADE_ORDER, sampling="zoh"):
-    """True if the mode's closed loop 1 + L = 0 has all poles stable (of :func:`mode_loop`'s model)."""
+    """True if the mode's closed loop 1 + L = 0 has all poles stable (of :func:`mode_loop`'s model).
+
+    For the exact discrete loop with more than ``MAX_EIG_DELAY_SAMPLES`` samples
+    of delay, the test is instead: the undelayed discrete loop is stable and the
+    delay is below its delay margin PM/ω_c, which is exact for whole-sample
+    delays (z^{−d} only rotates the phase by −ω d T) and within one sample
+    otherwise.
+    """
+    if rate_hz is not None and sampling == "zoh" and delay_s * rate_hz > MAX_EIG_DELAY_SAMPLES:
+        if not _is_stable(mode_loop(omega, zeta, drive_bandwidth_hz, 0.0, rate_hz)):
+            return False
+        return delay_s < loop_margins(omega, zeta, drive_bandwidth_hz, 0.0, rate_hz).delay_margin_s
     return _is_stable(mode_loop(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz, pade_order, sampling))
 
 
@@ -352,16 +372,17 @@ def _frequency_response(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz):
         return L
     A, B, K = _mode_plant(omega, zeta, drive_bandwidth_hz)
     T = 1.0 / rate_hz
-    Ad, Bd = _discrete_delayed(A, B, T, delay_s)
-    C = np.zeros((1, Ad.shape[0]))
-    C[0, : A.shape[0]] = K[0]
-    # diagonalise once when possible would be faster; Ad is small, so solve in a batch
-    N = Ad.shape[0]
+    m, f = _split_delay(delay_s, T)
+    Phi, _ = _zoh_blocks(A, B, T)
+    E0, G0 = _zoh_blocks(A, B, (1 - f) * T)
+    G1 = E0 @ _zoh_blocks(A, B, f * T)[1] if f > 0 else np.zeros_like(G0)
+    n = A.shape[0]
 
     def Ld(x):
+        # L(z) = K (zI − Φ)⁻¹ (Γ₀ z^{−m} + Γ₁ z^{−m−1}), the delay states eliminated
         z = np.exp(1j * np.atleast_1d(np.asarray(x, float)) * T)
-        G = np.linalg.solve(z[:, None, None] * np.eye(N) - Ad, np.broadcast_to(Bd, (z.size, N, 1)))
-        return (C @ G)[:, 0, 0]
+        G = np.linalg.solve(z[:, None, None] * np.eye(n) - Phi, G0 + G1 / z[:, None, None])
+        return (K @ G)[:, 0, 0] * z ** (-m)
 
     return Ld
 
@@ -450,8 +471,7 @@ def loop_margins(omega, zeta, drive_bandwidth_hz=None, delay_s=0.0, rate_hz=None
 
     # stability
     A, B, K = _mode_plant(omega, zeta, drive_bandwidth_hz)
-    Lpade = mode_loop(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz, pade_order)
-    stable_pade = _is_stable(Lpade)
+    stable_pade = closed_loop_stable(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz, pade_order)
     if rate_hz is not None:
         stable = stable_pade
     else:
@@ -523,7 +543,9 @@ def critical_delay_s(omega, zeta, drive_bandwidth_hz=None, rate_hz=None, method=
         loop (exact for e^{−sτ}); "pade" bisects τ on the poles of the loop
         closed with the Padé delay of ``pade_order``.  With ``rate_hz`` both
         bisect τ on the poles of the exact discrete model (fractional delays
-        included).
+        included); when the delay margin exceeds ``MAX_EIG_DELAY_SAMPLES``
+        samples it is the discrete delay margin PM/ω_c itself (exact for whole
+        samples).
 
     Returns
     -------
@@ -545,6 +567,11 @@ def critical_delay_s(omega, zeta, drive_bandwidth_hz=None, rate_hz=None, method=
         return 0.0
     if rate_hz is None and method == "exact":
         return float(_delay_margin_undelayed(omega, zeta, drive_bandwidth_hz))
+
+    if rate_hz is not None:
+        dm0 = loop_margins(omega, zeta, drive_bandwidth_hz, 0.0, rate_hz).delay_margin_s
+        if dm0 * rate_hz > MAX_EIG_DELAY_SAMPLES:
+            return float(dm0)  # see closed_loop_stable
 
     def stable_at(tau):
         return closed_loop_stable(omega, zeta, drive_bandwidth_hz, tau, rate_hz, pade_order)
