@@ -63,6 +63,7 @@ def test_delay_margin_scales_as_constant_over_omega_for_zeta_1():
 # --------------------------------------------------------------------------- #
 # python-control agrees
 # --------------------------------------------------------------------------- #
+@pytest.mark.filterwarnings("ignore:stability_margins. Falling back")
 @pytest.mark.parametrize(
     "kw",
     [
@@ -188,7 +189,6 @@ def test_slower_sampling_is_less_stable_and_costs_about_half_a_sample():
     tau0 = mg.critical_delay_s(w, z)
     for r, t in zip(rates[:3], crit[:3]):
         assert t == pytest.approx(tau0 - 0.5 / r, abs=0.05 / r)
-        half = mg.loop_margins(w, z, rate_hz=r)
         assert mg.closed_loop_stable(w, z, None, 0.99 * (tau0 - 0.5 / r), sampling="half_sample", rate_hz=r)
 
 
@@ -292,7 +292,7 @@ def test_full_4dof_delayed_loop_goes_unstable_at_the_fastest_modes_critical_dela
 
 def test_full_4dof_loop_needs_the_largest_modes_drive_bandwidth():
     bw = max(mg.critical_drive_bandwidth_hz(w, z) for w, z in zip(POLES.omega_rad_s, POLES.zeta))
-    assert bw == pytest.approx(5.0 / (4 * math.pi * 1.0))  # mode 3: ω/ζ largest
+    assert bw == pytest.approx(10.0 / (4 * math.pi * 1.5))  # mode 4: ω/ζ largest
     assert _full_loop_stable(0.0, 1.02 * bw)
     assert not _full_loop_stable(0.0, 0.98 * bw)
 
