@@ -576,11 +576,11 @@ def critical_delay_s(omega, zeta, drive_bandwidth_hz=None, rate_hz=None, method=
     def stable_at(tau):
         return closed_loop_stable(omega, zeta, drive_bandwidth_hz, tau, rate_hz, pade_order)
 
-    hi = pd_delay_margin_constant(zeta) / omega
+    hi = min(pd_delay_margin_constant(zeta) / omega, DELAY_RANGE_S[1])
     while stable_at(hi):
-        hi *= 2
-        if hi > DELAY_RANGE_S[1]:
-            return math.inf
+        if hi >= DELAY_RANGE_S[1]:
+            return math.inf  # stable up to the largest delay considered
+        hi = min(2 * hi, DELAY_RANGE_S[1])
     return float(_bisect(stable_at, 0.0, hi))
 
 
@@ -599,7 +599,9 @@ def critical_drive_bandwidth_hz(omega, zeta, delay_s=0.0, rate_hz=None, pade_ord
         a = ω/(2ζ) of s³ + a s² + 2ζω a s + ω² a.  Otherwise the boundary found
         by bisection on log(bandwidth) with :func:`loop_margins`'s stability
         (exact delay, or the exact discrete loop).  ``inf`` if the mode is
-        unstable even with an ideal drive (the delay alone exceeds its margin).
+        unstable even with an ideal drive (the delay alone exceeds its margin)
+        or with the fastest drive considered (1e6 Hz); 0 if stable with every
+        drive down to the slowest considered (1e-3 Hz).
 
     Notes
     -----
@@ -615,15 +617,16 @@ def critical_drive_bandwidth_hz(omega, zeta, delay_s=0.0, rate_hz=None, pade_ord
 
     if not loop_margins(omega, zeta, None, delay_s, rate_hz, pade_order).stable:
         return math.inf
-    lo, hi = omega / (4 * math.pi * zeta), omega / (4 * math.pi * zeta)
+    bw_min, bw_max = DRIVE_BANDWIDTH_RANGE_HZ
+    lo = hi = min(max(omega / (4 * math.pi * zeta), bw_min), bw_max)
     while stable_at(lo):
-        lo /= 2
-        if lo < DRIVE_BANDWIDTH_RANGE_HZ[0]:
-            return 0.0
+        if lo <= bw_min:
+            return 0.0  # stable with every drive down to the slowest considered
+        lo = max(lo / 2, bw_min)
     while not stable_at(hi):
-        hi *= 2
-        if hi > DRIVE_BANDWIDTH_RANGE_HZ[1]:
+        if hi >= bw_max:
             return math.inf
+        hi = min(2 * hi, bw_max)
     # bisect on stable_at(hi) True, stable_at(lo) False
     return float(_bisect(lambda b: not stable_at(b), lo, hi, rel=1e-6, log=True))
 
