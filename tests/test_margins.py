@@ -386,3 +386,28 @@ def test_cli_bad_input_exits_2_with_one_line(argv, capsys):
     status, out, err = _run(["margins", *argv], capsys)
     assert status == 2 and out == ""
     assert len(err.strip().splitlines()) == 1 and "error" in err
+
+
+def test_stability_agrees_with_the_critical_delay_and_bandwidth_over_random_inputs():
+    """Over random (ω, ζ, drive, delay, rate), all four outputs tell one story:
+    stable ⇔ delay < critical delay (same drive and rate) ⇔ drive faster than its critical bandwidth."""
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(12):
+        w, z = 10 ** rng.uniform(-1, 2), 10 ** rng.uniform(-1, 0.7)
+        bw = 10 ** rng.uniform(-1, 2.5)
+        rate = None if rng.random() < 0.5 else 10 ** rng.uniform(1, 3)
+        tau_crit = mg.critical_delay_s(w, z, bw, rate)
+        delay = tau_crit * rng.uniform(0.2, 1.8) if math.isfinite(tau_crit) and tau_crit > 0 else 0.0
+        if tau_crit == 0:  # unstable without any delay
+            assert not mg.loop_margins(w, z, bw, 0.0, rate).stable
+            continue
+        if rate is not None and delay * rate > mg.MAX_EIG_DELAY_SAMPLES or abs(delay / tau_crit - 1) < 0.02:
+            continue  # near the boundary or on the frequency-domain path
+        m = mg.loop_margins(w, z, bw, delay, rate)
+        assert m.stable is (delay < tau_crit)
+        bw_crit = mg.critical_drive_bandwidth_hz(w, z, delay, rate)
+        if math.isfinite(bw_crit) and abs(bw / bw_crit - 1) > 0.02:
+            assert m.stable is (bw > bw_crit)
+        checked += 1
+    assert checked >= 5
