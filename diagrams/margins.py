@@ -55,7 +55,9 @@ import numpy as np
 __all__ = [
     "DELAY_RANGE_S",
     "DRIVE_BANDWIDTH_RANGE_HZ",
+    "MAX_EIG_DELAY_SAMPLES",
     "PADE_ORDER",
+    "PADE_ORDER_RANGE",
     "RATE_RANGE_HZ",
     "LoopMargins",
     "closed_loop_stable",
