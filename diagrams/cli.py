@@ -348,6 +348,9 @@ def build_parser() -> argparse.ArgumentParser:
     from diagrams.batch_cli import register as register_sweep
 
     register_sweep(sub)  # sweep, sweep-plot
+    from diagrams.margins_cli import register as register_margins
+
+    register_margins(sub)  # margins
     return ap
 
 
