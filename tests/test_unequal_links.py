@@ -1,0 +1,189 @@
+"""Kinematics with unequal links (L1 ≠ L2), against rotation matrices and brute force.
+
+Every other kinematics test uses the paper's L1 = L2 = 1 m, where swapping L1
+and L2 changes nothing.  Here the expected values come from an independent
+model: the arm written as a product of rotation matrices,
+
+    p = Rz(θ1) Ry(θ2) (L1 ẑ + Rz(θ3) Ry(θ4) L2 ẑ),
+
+and the feasible set of the orbit angle from a brute-force scan over θ2.
+
+Tolerances: positions 1e-10 m (rounding of a few products); the brute-force
+feasibility is trusted only farther than 5e-3 rad from an interval edge (the
+θ2 grid of 4000 points resolves max |z| to about 3e-7 of the reach).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from diagrams.kinematics import (
+    OrbitLimitError,
+    UnreachableError,
+    all_solutions,
+    branch_of,
+    elbow_position,
+    forward_kinematics,
+    inverse_kinematics,
+    nearest_solution,
+    orbit_angle_limits,
+    tip_jacobian,
+)
+
+angles = st.floats(-math.pi, math.pi, allow_nan=False)
+lengths = st.floats(0.3, 2.0)
+
+
+def Rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def Ry(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+Z = np.array([0.0, 0.0, 1.0])
+
+
+def fk_rot(q, L1, L2):
+    """The tip by rotation matrices (independent of diagrams.kinematics)."""
+    return Rz(q[0]) @ Ry(q[1]) @ (L1 * Z + Rz(q[2]) @ Ry(q[3]) @ (L2 * Z))
+
+
+def feasible_brute_force(p, theta3, L1, L2, n_theta2=4000):
+    """Whether some (θ1, θ2) puts the tip at p, for each θ3 (θ4 from the law of cosines).
+
+    With θ3 and θ4 fixed, the tip in link 1's frame is w = L1 ẑ + Rz(θ3) Ry(θ4) L2 ẑ,
+    |w| = |p|.  θ1 turns about ẑ and does not change z, so p is reached iff some θ2
+    gives ẑ·Ry(θ2) w = p_z.  z(θ2) is continuous and odd under θ2 → θ2 + π, so it
+    takes p_z iff max over θ2 of z(θ2) ≥ |p_z|; scan θ2 on a grid.
+    """
+    r = np.linalg.norm(p)
+    c4 = np.clip((r * r - L1 * L1 - L2 * L2) / (2 * L1 * L2), -1.0, 1.0)
+    theta4 = math.acos(c4)
+    t3 = np.atleast_1d(theta3)
+    w = np.array([L1 * Z + Rz(a) @ Ry(theta4) @ (L2 * Z) for a in t3])  # (k, 3)
+    t2 = np.linspace(-math.pi, math.pi, n_theta2, endpoint=False)
+    z = -np.sin(t2)[None, :] * w[:, :1] + np.cos(t2)[None, :] * w[:, 2:]
+    return z.max(axis=1) >= abs(p[2])
+
+
+@st.composite
+def unequal_arm_points(draw):
+    """(L1, L2, q, p) with |L1 − L2| ≥ 0.05 m, away from the singular shells."""
+    L1 = draw(lengths)
+    L2 = draw(lengths)
+    assume(abs(L1 - L2) >= 0.05)
+    q = np.array([draw(angles) for _ in range(4)])
+    assume(abs(math.sin(q[3])) > 0.1)
+    return L1, L2, q, fk_rot(q, L1, L2)
+
+
+@given(arm=unequal_arm_points())
+def test_fk_and_elbow_are_the_rotation_product(arm):
+    L1, L2, q, p = arm
+    np.testing.assert_allclose(forward_kinematics(q, L1, L2), p, atol=1e-12)
+    np.testing.assert_allclose(elbow_position(q, L1), Rz(q[0]) @ Ry(q[1]) @ (L1 * Z), atol=1e-12)
+
+
+@given(arm=unequal_arm_points())
+@settings(max_examples=60)
+def test_jacobian_is_the_derivative_of_the_rotation_product(arm):
+    """Central differences of fk_rot, step 1e-6 rad: truncation ~1e-12, rounding ~1e-10."""
+    L1, L2, q, _ = arm
+    h = 1e-6
+    J = np.stack([(fk_rot(q + h * e, L1, L2) - fk_rot(q - h * e, L1, L2)) / (2 * h) for e in np.eye(4)], -1)
+    np.testing.assert_allclose(tip_jacobian(q, L1, L2), J, atol=1e-8)
+
+
+@given(arm=unequal_arm_points())
+def test_ik_recovers_the_configuration_on_its_branch(arm):
+    """IK(p, θ3, branch_of(q)) = q (mod 2π): branch labels and IK agree for L1 ≠ L2."""
+    L1, L2, q, p = arm
+    b = branch_of(q, L1, L2)
+    q_ik = inverse_kinematics(p, q[2], b.elbow, b.shoulder, L1=L1, L2=L2)
+    np.testing.assert_allclose(fk_rot(q_ik, L1, L2), p, atol=1e-10)
+    d = (q_ik - q + math.pi) % (2 * math.pi) - math.pi
+    np.testing.assert_allclose(d, 0.0, atol=1e-7)
+
+
+@given(arm=unequal_arm_points())
+@settings(max_examples=50)
+def test_batch_and_scalar_ik_agree_for_every_branch(arm):
+    L1, L2, q, p = arm
+    sols = all_solutions(np.array([p, p]), q[2], L1=L1, L2=L2)
+    for b, qb in sols.items():
+        scalar = inverse_kinematics(list(p), float(q[2]), b.elbow, b.shoulder, L1=L1, L2=L2)
+        np.testing.assert_allclose(qb[0], scalar, atol=1e-12)
+        np.testing.assert_allclose(fk_rot(scalar, L1, L2), p, atol=1e-10)
+        assert branch_of(scalar, L1, L2) == b
+    near = nearest_solution(p, q[2], q, L1=L1, L2=L2)
+    np.testing.assert_allclose(near, q, atol=1e-7)
+
+
+@given(arm=unequal_arm_points())
+@settings(max_examples=60)
+def test_orbit_limits_are_the_brute_force_feasible_set(arm):
+    """contains(θ3) and IK's success equal the brute-force answer over a θ3 grid, both intervals."""
+    L1, L2, _, p = arm
+    lim = orbit_angle_limits(p, L1=L1, L2=L2)
+    a = float(lim.half_width_rad)
+    t3 = np.linspace(-math.pi, math.pi, 181)
+    if not lim.full_circle:
+        edges = np.array([-a, a, math.pi - a, -math.pi + a])
+        t3 = t3[np.min(np.abs(t3[:, None] - edges[None, :]), axis=1) > 5e-3]
+    bf = feasible_brute_force(p, t3, L1, L2)
+    np.testing.assert_array_equal(lim.contains(t3), bf)
+    for elbow, shoulder in ((1, 1), (-1, -1)):
+        res = inverse_kinematics(np.broadcast_to(p, (len(t3), 3)), t3, elbow, shoulder, L1=L1, L2=L2, errors="mask")
+        np.testing.assert_array_equal(res.valid, bf)
+        q = res.q[bf]
+        np.testing.assert_allclose(np.array([fk_rot(qi, L1, L2) for qi in q]).reshape(-1, 3), np.broadcast_to(p, (len(q), 3)), atol=1e-10)
+    if not bf.all():
+        bad = float(t3[np.flatnonzero(~bf)[0]])
+        with pytest.raises(OrbitLimitError):
+            inverse_kinematics(list(p), bad, L1=L1, L2=L2)
+
+
+def test_a_limited_point_with_unequal_links_by_hand():
+    """L1 = 1.5, L2 = 0.5, tip on the z axis side: the half-width from D = ρ² − L2² s4² sin²θ3 = 0.
+
+    At p = (0.1, 0, 1.7): r² = 2.9, cos θ4 = (2.9 − 2.25 − 0.25)/1.5 = 0.4/1.5, so
+    sin θ4 = √(1 − (4/15)²); the limit is |sin θ3| = ρ/(L2 |s4|) = 0.1/(0.5 s4).
+    """
+    L1, L2 = 1.5, 0.5
+    p = np.array([0.1, 0.0, 1.7])
+    s4 = math.sqrt(1 - (0.4 / 1.5) ** 2)
+    alpha = math.asin(0.1 / (0.5 * s4))
+    lim = orbit_angle_limits(p, L1=L1, L2=L2)
+    assert not lim.full_circle
+    assert float(lim.half_width_rad) == pytest.approx(alpha, abs=1e-12)
+    np.testing.assert_allclose(lim.intervals(), [(-alpha, alpha), (math.pi - alpha, math.pi + alpha)], atol=1e-12)
+    # links swapped: θ4 is the same (the law of cosines is symmetric in L1, L2), the lever is L2 = 1.5
+    swapped = orbit_angle_limits(p, L1=L2, L2=L1)
+    assert float(swapped.half_width_rad) == pytest.approx(math.asin(0.1 / (1.5 * s4)), abs=1e-12)
+
+
+def test_the_hole_of_the_shell_is_unreachable_for_unequal_links():
+    """|p| < |L1 − L2| cannot be reached: every entry point refuses it."""
+    L1, L2 = 1.5, 0.5
+    p = [0.2, 0.3, 0.4]  # |p| ≈ 0.539 < 1
+    with pytest.raises(UnreachableError, match=r"reachable distances are \[1, 2\] m"):
+        inverse_kinematics(p, 0.0, L1=L1, L2=L2)
+    with pytest.raises(UnreachableError):
+        inverse_kinematics(np.array([p]), 0.0, L1=L1, L2=L2)
+    with pytest.raises(UnreachableError):
+        orbit_angle_limits(p, L1=L1, L2=L2)
+
+
+@pytest.mark.parametrize("L1, L2", [(0.0, 1.0), (1.0, -1.0), (math.nan, 1.0), (1.0, math.inf)])
+def test_bad_link_lengths_raise(L1, L2):
+    with pytest.raises(ValueError, match="link lengths must be finite and > 0"):
+        inverse_kinematics([0.5, 0.5, 0.5], 0.0, L1=L1, L2=L2)
+    with pytest.raises(ValueError, match="link lengths must be finite and > 0"):
+        orbit_angle_limits([0.5, 0.5, 0.5], L1=L1, L2=L2)
