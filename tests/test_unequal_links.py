@@ -187,3 +187,42 @@ def test_bad_link_lengths_raise(L1, L2):
         inverse_kinematics([0.5, 0.5, 0.5], 0.0, L1=L1, L2=L2)
     with pytest.raises(ValueError, match="link lengths must be finite and > 0"):
         orbit_angle_limits([0.5, 0.5, 0.5], L1=L1, L2=L2)
+
+
+@st.composite
+def limited_unequal_points(draw):
+    """(L1, L2, p) with the orbit limited: ρ = f L2 |s4| for f in (0.1, 0.9), so α = asin f."""
+    L1 = draw(lengths)
+    L2 = draw(lengths)
+    assume(abs(L1 - L2) >= 0.05)
+    theta4 = draw(st.floats(0.3, math.pi - 0.3))
+    f = draw(st.floats(0.1, 0.9))
+    azim = draw(angles)
+    sign = draw(st.sampled_from([-1.0, 1.0]))
+    r = math.sqrt(L1 * L1 + L2 * L2 + 2 * L1 * L2 * math.cos(theta4))
+    rho = f * L2 * math.sin(theta4)
+    p = np.array([rho * math.cos(azim), rho * math.sin(azim), sign * math.sqrt(r * r - rho * rho)])
+    return L1, L2, p, math.asin(f)
+
+
+@given(arm=limited_unequal_points())
+@settings(max_examples=100)
+def test_the_interval_edges_are_sharp_in_the_scalar_and_the_batch_path(arm):
+    """1e-6 rad outside an edge is refused, 1e-6 rad inside solves, in both code paths.
+
+    D changes by about 1e-6 · sin 2α · L2² s4² there, far above the 1e-12 relative
+    tolerance of the feasibility test and far below any looser one.
+    """
+    L1, L2, p, alpha_by_hand = arm
+    lim = orbit_angle_limits(p, L1=L1, L2=L2)
+    assert not lim.full_circle
+    alpha = float(lim.half_width_rad)
+    assert alpha == pytest.approx(alpha_by_hand, abs=1e-9)
+    eps = 1e-6
+    for edge, outward in ((alpha, 1), (-alpha, -1), (math.pi - alpha, -1), (math.pi + alpha, 1)):
+        with pytest.raises(OrbitLimitError):
+            inverse_kinematics(list(p), edge + outward * eps, L1=L1, L2=L2)
+        res = inverse_kinematics(np.array([p, p]), np.array([edge + outward * eps, edge - outward * eps]), L1=L1, L2=L2, errors="mask")
+        assert res.status.tolist() == [2, 0]  # ORBIT_LIMIT, OK
+        np.testing.assert_allclose(fk_rot(res.q[1], L1, L2), p, atol=1e-10)
+        assert bool(lim.contains(edge - outward * eps)) and not bool(lim.contains(edge + outward * 1e-9 + outward * eps))
