@@ -67,8 +67,8 @@ class Mutant:
 # module can get wrong).  Paths are relative to tests/.
 TESTS = {
     "kinematics.py": ("test_kinematics.py", "test_unequal_links.py", "test_model.py"),
-    "dynamics.py": ("test_model.py", "test_poles.py"),
-    "arm.py": ("test_model.py",),
+    "dynamics.py": ("test_model.py", "test_dynamics_unequal.py", "test_poles.py"),
+    "arm.py": ("test_model.py", "test_dynamics_unequal.py"),
     "modal.py": ("test_systems.py", "test_poles.py", "test_modal_per_mode.py"),
     "poles.py": ("test_poles.py", "test_modal_per_mode.py", "test_stiffness.py"),
     "stiffness.py": ("test_stiffness.py", "test_stiffness_json.py"),
@@ -335,6 +335,10 @@ def _run_tests(copy: Path, tests, timeout_s: float):
         os.killpg(proc.pid, signal.SIGKILL)
         proc.communicate()
         return False, time.perf_counter() - t0, f"timeout after {timeout_s:g} s"
+    except BaseException:  # Ctrl-C: take the test run (its own session) down with us
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise
     dt = time.perf_counter() - t0
     if proc.returncode == 0:
         return True, dt, ""
