@@ -320,6 +320,17 @@ def _check_copy_is_imported(copy: Path) -> None:
         raise SystemExit(f"the temporary copy is not what python imports:\n{out.stdout}{out.stderr}")
 
 
+_RUNNING = set()  # test runs in progress, each in its own process group
+
+
+def _kill(proc) -> None:
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    proc.communicate()
+
+
 def _run_tests(copy: Path, tests, timeout_s: float):
     """(passed, seconds, first failing test or reason)."""
     cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--no-header", "-W", "ignore::pytest.PytestUnraisableExceptionWarning"]
@@ -329,16 +340,17 @@ def _run_tests(copy: Path, tests, timeout_s: float):
     cmd += files
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=copy, env=_env(copy), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    _RUNNING.add(proc)
     try:
         out, _ = proc.communicate(timeout=timeout_s)
     except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.communicate()
+        _kill(proc)
         return False, time.perf_counter() - t0, f"timeout after {timeout_s:g} s"
     except BaseException:  # Ctrl-C: take the test run (its own session) down with us
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.communicate()
+        _kill(proc)
         raise
+    finally:
+        _RUNNING.discard(proc)
     dt = time.perf_counter() - t0
     if proc.returncode == 0:
         return True, dt, ""
@@ -363,6 +375,29 @@ def _line_of(mut: Mutant) -> int:
     text = (ROOT / "diagrams" / mut.module).read_text()
     i = text.find(mut.old)
     return text.count("\n", 0, i) + 1 if i >= 0 else 0
+
+
+def _run_all(muts, copies, results, timeout_s) -> None:
+    """Run every mutant, one per free copy at a time; fill ``results`` in place."""
+    free = list(copies)
+    pool = concurrent.futures.ThreadPoolExecutor(len(copies))
+    pending = {}
+    queue = list(enumerate(muts))
+    try:
+        while queue or pending:
+            while queue and free:
+                i, m = queue.pop(0)
+                c = free.pop()
+                pending[pool.submit(_run_mutant, c, m, timeout_s)] = (i, m, c)
+            done, _ = concurrent.futures.wait(pending, timeout=1.0, return_when=concurrent.futures.FIRST_COMPLETED)
+            for fut in done:
+                i, m, c = pending.pop(fut)
+                free.append(c)
+                results[i] = fut.result()
+                status, dt, why = results[i]
+                print(f"{i + 1:3d} {status:8s} {dt:6.1f}s  {m.module}:{_line_of(m)}  {m.kind}  {why}", flush=True)
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
 
 
 def main(argv=None) -> int:
@@ -408,24 +443,15 @@ def main(argv=None) -> int:
             return 2
         print(f"baseline passes in {dt:.0f} s; {len(muts)} mutants", flush=True)
 
-        free = list(copies)
         results = [None] * len(muts)
         t_start = time.perf_counter()
-        with concurrent.futures.ThreadPoolExecutor(len(copies)) as pool:
-            pending = {}
-            queue = list(enumerate(muts))
-            while queue or pending:
-                while queue and free:
-                    i, m = queue.pop(0)
-                    c = free.pop()
-                    pending[pool.submit(_run_mutant, c, m, args.timeout)] = (i, m, c)
-                done, _ = concurrent.futures.wait(pending, return_when=concurrent.futures.FIRST_COMPLETED)
-                for fut in done:
-                    i, m, c = pending.pop(fut)
-                    free.append(c)
-                    results[i] = fut.result()
-                    status, dt, why = results[i]
-                    print(f"{i + 1:3d} {status:8s} {dt:6.1f}s  {m.module}:{_line_of(m)}  {m.kind}  {why}", flush=True)
+        try:
+            _run_all(muts, copies, results, args.timeout)
+        except KeyboardInterrupt:
+            for proc in list(_RUNNING):
+                _kill(proc)
+            print("interrupted; the checkout was never written, the temporary copies are removed", file=sys.stderr)
+            return 130
 
     killed = sum(r[0] == "killed" for r in results)
     survived = [(m, r) for m, r in zip(muts, results) if r[0] == "survived"]
