@@ -69,10 +69,10 @@ TESTS = {
     "kinematics.py": ("test_kinematics.py", "test_unequal_links.py", "test_model.py"),
     "dynamics.py": ("test_model.py", "test_dynamics_unequal.py", "test_poles.py"),
     "arm.py": ("test_model.py", "test_dynamics_unequal.py"),
-    "modal.py": ("test_systems.py", "test_poles.py", "test_modal_per_mode.py"),
+    "modal.py": ("test_systems.py", "test_modal_per_mode.py", "test_trajectory_eq14.py", "test_poles.py"),
     "poles.py": ("test_poles.py", "test_modal_per_mode.py", "test_stiffness.py"),
     "stiffness.py": ("test_stiffness.py", "test_stiffness_json.py"),
-    "trajectory.py": ("test_systems.py", "test_payload.py"),
+    "trajectory.py": ("test_trajectory_eq14.py", "test_systems.py", "test_payload.py"),
     "joint_paths.py": ("test_systems.py", "test_closed_loop.py", "test_orbit_reference_unwrap.py"),
     "payload.py": ("test_payload.py", "test_payload_runs.py"),
     "sweep.py": ("test_sweep.py", "test_payload_runs.py"),
@@ -301,6 +301,16 @@ def _make_copy(dest: Path) -> None:
         shutil.copy2(src, target)
     # the wheel's layout: sdf/ is the subpackage diagrams.sdf
     shutil.copytree(ROOT / "sdf", dest / "diagrams" / "sdf", dirs_exist_ok=True)
+    # In the copy only: hypothesis stops at the first failing example instead of
+    # shrinking it (a killed mutant needs no minimal example, and shrinking can
+    # take a minute), and keeps no example database between mutants.
+    with open(dest / "tests" / "conftest.py", "a") as f:
+        f.write(
+            "\n\nfrom hypothesis import Phase as _Phase\n"
+            "settings.register_profile('mutation', parent=settings.get_profile('ci'), database=None,\n"
+            "                          phases=[_Phase.explicit, _Phase.generate])\n"
+            "settings.load_profile('mutation')\n"
+        )
 
 
 def _env(copy: Path) -> dict:
