@@ -438,6 +438,12 @@ def main(argv=None) -> int:
         print(f"refusing to run on a dirty tree (commit first, or --allow-dirty):\n{dirty}", file=sys.stderr)
         return 2
 
+    # SIGTERM (and SIGINT, which a background job may ignore) end the run cleanly:
+    # the test runs are killed and the temporary copies removed.
+    def _interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, _interrupt)
     with tempfile.TemporaryDirectory(prefix="mutation-") as tmp:
         copies = []
         for j in range(max(1, args.jobs)):
