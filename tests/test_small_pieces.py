@@ -1,0 +1,103 @@
+"""Small public pieces that other tests use but do not pin down, each against a hand value.
+
+* :func:`orbit_angle_joint_path` on the path where θ1 turns by more than π
+  (tests/test_orbit_reference_unwrap.py): continuous, the closed-form IK mod 2π,
+  and unwrapped to ``q_start``;
+* :func:`orbit_angle_rates` against the Jacobian of the rotation-matrix model
+  (central differences);
+* the statistics of :meth:`SweepResult.table` on poles whose ω_n are 1..101;
+* :func:`relative_pole_error` by hand; and the positive-definiteness check on a
+  mass matrix with one slightly negative eigenvalue.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from diagrams.joint_paths import orbit_angle_joint_path, orbit_angle_rates
+from diagrams.kinematics import inverse_kinematics
+from diagrams.modal import ModalPoles, modal_decomposition
+from diagrams.poles import relative_pole_error
+from diagrams.sweep import SweepResult
+
+START, GOAL = np.array([0.74, -0.33, -0.12]), np.array([-1.17, 1.3, 0.63])
+THETA3, ELBOW, SHOULDER = 0.94, -1, -1
+
+
+def Rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def Ry(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def fk_rot(q):
+    z = np.array([0.0, 0.0, 1.0])
+    return Rz(q[0]) @ Ry(q[1]) @ (z + Rz(q[2]) @ Ry(q[3]) @ z)
+
+
+def wrapped(a):
+    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
+
+
+def test_joint_path_is_continuous_closed_form_and_starts_at_q_start():
+    pts = START + np.linspace(0, 1, 400)[:, None] * (GOAL - START)
+    q_closed = inverse_kinematics(pts, THETA3, ELBOW, SHOULDER)
+    q_start = q_closed[0] + 2 * math.pi * np.array([1.0, -1.0, 0.0, 2.0])
+    q = orbit_angle_joint_path(pts, THETA3, ELBOW, SHOULDER, q_start=q_start)
+    np.testing.assert_allclose(q[0], q_start, atol=1e-12)
+    assert np.abs(np.diff(q, axis=0)).max() < 0.1
+    np.testing.assert_allclose(wrapped(q - q_closed), 0.0, atol=1e-12)
+    assert np.ptp(q[:, 0]) > math.pi  # θ1 turns by more than π, without wrapping back
+    q0 = orbit_angle_joint_path(pts, THETA3, ELBOW, SHOULDER)
+    np.testing.assert_allclose(q0[0], q_closed[0], atol=1e-15)
+
+
+def test_orbit_angle_rates_solve_the_rotation_model(rng):
+    h = 1e-6
+    for _ in range(20):
+        q = rng.uniform(-math.pi, math.pi, 4)
+        if abs(math.sin(q[3])) < 0.2 or abs(math.sin(q[1])) < 0.2:
+            continue
+        v = rng.normal(size=3)
+        J = np.stack([(fk_rot(q + h * e) - fk_rot(q - h * e)) / (2 * h) for e in np.eye(4)], -1)
+        Jr = J[:, [0, 1, 3]]
+        if np.linalg.svd(Jr, compute_uv=False)[-1] < 0.05:
+            continue
+        for qq, vv in ((q, v), (q[None], v[None])):
+            w = orbit_angle_rates(qq, vv).reshape(4)
+            assert w[2] == 0.0
+            np.testing.assert_allclose(J @ w, v, atol=1e-7)
+
+
+def test_sweep_table_statistics_by_hand():
+    """ω_n = 1, 2, ..., 101 on every pole of 101 configurations (real poles −k): the
+    percentiles of the 808 values are min 1, p5 6, median 51, p95 96, max 101, and ζ = 1."""
+    N = 101
+    wn = np.arange(1, N + 1, dtype=float)
+    poles = np.repeat(-wn[:, None], 8, axis=1).astype(complex)
+    res = SweepResult(np.zeros((N, 3)), np.zeros((N, 4)), ModalPoles.equal(1.0, 1.0), np.zeros(4), {"modal": poles})
+    (row,) = res.table()
+    assert row["wn_rad_s"] == {"min": 1.0, "p5": 6.0, "median": 51.0, "p95": 96.0, "max": 101.0}
+    assert row["zeta"] == {"min": 1.0, "p5": 1.0, "median": 1.0, "p95": 1.0, "max": 1.0}
+    assert row["unstable"] == 0 and row["zeta_below_0_5"] == 0.0
+    assert row["max_pole_error"] == pytest.approx(100.0)  # |−101 − (−1)| / 1
+
+
+def test_relative_pole_error_by_hand():
+    assigned = np.array([-1.0 + 1j, -1.0 - 1j])
+    # each computed pole's distance to the nearest assigned one, relative to that one; the worst
+    p = np.array([-1.0 + 1.1j, -1.0 - 1j, -1.2 + 1j])
+    assert relative_pole_error(p, assigned) == pytest.approx(0.2 / math.sqrt(2), rel=1e-12)
+
+
+def test_a_slightly_indefinite_mass_matrix_is_refused():
+    M = np.diag([2.0, 1.0, 0.5, -0.01])
+    with pytest.raises(ValueError, match="positive definite"):
+        modal_decomposition(M)
+    with pytest.raises(ValueError, match="positive definite"):
+        modal_decomposition(np.diag([2.0, 1.0, 0.5, 0.0]))
