@@ -291,7 +291,7 @@ def _git(*args) -> str:
 def _make_copy(dest: Path) -> None:
     files = _git("ls-files", "-co", "--exclude-standard", "-z").split("\0")
     for f in files:
-        if not f or "__pycache__" in f:
+        if not f or "__pycache__" in f or f.startswith("mutants/"):  # mutmut's own copy
             continue
         src = ROOT / f
         if not src.is_file():
