@@ -130,3 +130,18 @@ def test_constant_gains_are_tuned_on_the_loaded_arm(payload):
         M0_empty = drake_M(q0, 0.0)
         wrong = loop_poles(M0, w * w * M0_empty, 2 * z * w * M0_empty)
         assert np.abs(wrong - hand_poles(w, z)).max() > 0.1
+
+
+def test_batched_poles_with_the_payload_left_out_of_the_model():
+    """Plant 100 kg, controller model 0 kg: the poles are those of ω² M_model, 2ζω M_model on
+    M_plant (Drake, each with its payload); with the model right they are the assigned ones."""
+    from diagrams.poles import batched_poles
+
+    qs = np.array([[0.3, 1.1, 0.0, -1.2], [-2.0, 0.4, 0.9, -2.1]])
+    w, z = 2.4, 0.7
+    got = batched_poles(qs, POLES, payload_mass_kg=100.0, model_payload_mass_kg=0.0)
+    right = batched_poles(qs, POLES, payload_mass_kg=100.0)
+    for k, q in enumerate(qs):
+        Mp, Mm = drake_M(q, 100.0), drake_M(q, 0.0)
+        np.testing.assert_allclose(ordered(got[k]), loop_poles(Mp, w * w * Mm, 2 * z * w * Mm), atol=1e-8)
+        np.testing.assert_allclose(ordered(right[k]), hand_poles(w, z), atol=1e-8)

@@ -79,3 +79,56 @@ def test_the_stiffness_table_prints_the_principal_directions(capsys):
         line = next(line for line in out.splitlines() if f"{k:27.4f}" in line)
         assert f"[{v[0]:+.4f} {v[1]:+.4f} {v[2]:+.4f}]" in line
         assert f"{100.0 / k:8.4f} m" in line
+
+
+def drake_J_M(q, payload_kg=0.0):
+    from diagrams.model import set_payload_mass
+
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+    set_payload_mass(plant, ctx, payload_kg)
+    plant.SetPositions(ctx, q)
+    J = plant.CalcJacobianTranslationalVelocity(
+        ctx, JacobianWrtVariable.kV, tip_frame(plant), np.zeros(3), plant.world_frame(), plant.world_frame()
+    )
+    return J, plant.CalcMassMatrix(ctx)
+
+
+@pytest.mark.parametrize("payload", [0.0, 100.0])
+def test_stiffness_with_a_payload_uses_the_loaded_mass_matrix(payload):
+    """Eq. (13) with equal poles: K = ω² (J M⁻¹ Jᵀ)⁻¹ on the loaded arm's M (Drake, payload set),
+    and per-mode poles: K = (J S Kp⁻¹ Sᵀ Jᵀ)⁻¹ with S, λ from numpy's eigh of that M."""
+    from diagrams.modal import ModalPoles
+    from diagrams.stiffness import cartesian_stiffness
+
+    q = np.array([0.4, 1.1, 0.3, -1.3])
+    J, M = drake_J_M(q, payload)
+    K = cartesian_stiffness(q, ModalPoles.equal(2.4, 1.0), payload)
+    expected = 2.4**2 * np.linalg.inv(J @ np.linalg.solve(M, J.T))
+    np.testing.assert_allclose(K, expected, atol=1e-9 * np.abs(expected).max())
+    w = np.array([1.0, 2.0, 3.0, 4.0])
+    lam, S = np.linalg.eigh(M)
+    G = S @ np.diag(lam * w**2) @ S.T
+    expected = np.linalg.inv(J @ np.linalg.solve(G, J.T))
+    K = cartesian_stiffness(q, ModalPoles(tuple(w), (0.7,) * 4), payload)
+    np.testing.assert_allclose(K, expected, atol=1e-9 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("theta4, singular", [(1e-7, True), (1e-4, False)])
+def test_the_singularity_threshold_is_the_documented_condition_number(theta4, singular):
+    """Near full extension the compliance's smallest eigenvalue shrinks like θ4²: θ4 = 1e-7
+    gives cond ≈ 1e14 (above the 1e12 bound: refused), θ4 = 1e-4 gives ≈ 1e8 (accepted)."""
+    from diagrams.modal import ModalPoles
+    from diagrams.stiffness import MAX_COMPLIANCE_CONDITION, cartesian_compliance, cartesian_stiffness
+
+    q = [0.0, 0.3, 0.0, theta4]
+    ev = np.linalg.eigvalsh(cartesian_compliance(q, ModalPoles.equal(2.4)))
+    cond = ev[-1] / ev[0]
+    assert (cond > MAX_COMPLIANCE_CONDITION) == singular
+    if singular:
+        with pytest.raises(ValueError, match="kinematic singularity"):
+            cartesian_stiffness(q, ModalPoles.equal(2.4))
+    else:
+        K = cartesian_stiffness(q, ModalPoles.equal(2.4))
+        J, M = drake_J_M(np.array(q))
+        np.testing.assert_allclose(K, 2.4**2 * np.linalg.inv(J @ np.linalg.solve(M, J.T)), rtol=1e-6 * cond / 1e8)

@@ -70,7 +70,7 @@ TESTS = {
     "dynamics.py": ("test_model.py", "test_dynamics_unequal.py", "test_poles.py"),
     "arm.py": ("test_model.py", "test_dynamics_unequal.py"),
     "modal.py": ("test_systems.py", "test_modal_per_mode.py", "test_trajectory_eq14.py", "test_small_pieces.py", "test_poles.py"),
-    "poles.py": ("test_small_pieces.py", "test_poles.py", "test_modal_per_mode.py", "test_stiffness.py"),
+    "poles.py": ("test_small_pieces.py", "test_poles.py", "test_modal_per_mode.py", "test_payload_runs.py", "test_stiffness.py"),
     "stiffness.py": ("test_stiffness.py", "test_stiffness_json.py"),
     "trajectory.py": ("test_trajectory_eq14.py", "test_systems.py", "test_payload.py"),
     "joint_paths.py": ("test_systems.py", "test_small_pieces.py", "test_orbit_reference_unwrap.py", "test_closed_loop.py"),
