@@ -101,3 +101,35 @@ def test_a_slightly_indefinite_mass_matrix_is_refused():
         modal_decomposition(M)
     with pytest.raises(ValueError, match="positive definite"):
         modal_decomposition(np.diag([2.0, 1.0, 0.5, 0.0]))
+
+
+@pytest.mark.parametrize("joint, index", [("shoulder", 1), ("elbow", 3)])
+def test_pitch_drift_moves_the_named_pitch_joint(joint, index):
+    """Gains ω² M(q), 2ζω M(q) from Drake's M at q, plant at q + Δ on θ2 (shoulder) or θ4
+    (elbow): the relative pole error, by hand from the eigenvalues, is pitch_drift's."""
+    from diagrams.model import make_plant
+    from diagrams.sweep import pitch_drift
+
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+
+    def M(q):
+        plant.SetPositions(ctx, q)
+        return plant.CalcMassMatrix(ctx)
+
+    q = np.array([0.2, 0.9, 0.4, -1.4])
+    steps = np.radians([-10.0, 5.0, 12.0])
+    w, z = 2.4, 0.7
+    err, _, zeta_min = pitch_drift(q[None], steps, ModalPoles.equal(w, z), joint)
+    root = w * np.sqrt(complex(z * z - 1))
+    assigned = np.array([-z * w + root, -z * w - root])
+    for k, d in enumerate(steps):
+        qb = q.copy()
+        qb[index] += d
+        Mb = M(qb)
+        A = np.block([[np.zeros((4, 4)), np.eye(4)], [-np.linalg.solve(Mb, w * w * M(q)), -np.linalg.solve(Mb, 2 * z * w * M(q))]])
+        p = np.linalg.eigvals(A)
+        expected = max(min(abs(pi - a) / abs(a) for a in assigned) for pi in p)
+        assert err[0, k] == pytest.approx(expected, rel=1e-8)
+        assert zeta_min[0, k] == pytest.approx(min(-p.real / abs(p)), rel=1e-8)
+        assert expected > 1e-3  # the step does move the poles
