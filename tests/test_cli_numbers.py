@@ -89,3 +89,13 @@ def test_poles_json_modal_inertias_and_poles_by_hand(capsys):
         assert min(abs(assigned - e) for e in expected) < 1e-12
         assert abs(closed - assigned) < 1e-8
     assert d["assigned_zeta"] == [z for _, z in wz] and d["assigned_omega_rad_s"] == [w for w, _ in wz]
+
+
+@pytest.mark.parametrize("value", ["0", "2", "+0", "-2", "1.0"])
+def test_a_branch_sign_other_than_plus_or_minus_one_is_refused_by_the_parser(capsys, value):
+    from diagrams.cli import build_parser
+
+    with pytest.raises(SystemExit) as info:
+        build_parser().parse_args(["stiffness", "--tip", "0", "1", "0", "--elbow", value])
+    assert info.value.code == 2
+    assert f"must be +1 or -1, got '{value}'" in capsys.readouterr().err
