@@ -16,6 +16,8 @@ independent of the code that wrote the files:
 * every number printed in the table is summary.json's, to the printed digits.
 """
 
+import contextlib
+import io
 import json
 import math
 import re
@@ -30,15 +32,11 @@ from diagrams.scenario import load_scenario
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
+    """fig4 through the CLI: (summary.json, log.npz, stdout)."""
     out = tmp_path_factory.mktemp("fig4")
-    capture = tmp_path_factory.mktemp("stdout") / "stdout.txt"
-    import contextlib
-    import io
-
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         rc = main(["simulate", "--output", str(out), "--quiet"])
-    capture.write_text(buf.getvalue())
     assert rc == 0
     summary = json.loads((out / "summary.json").read_text())
     log = dict(np.load(out / "log.npz"))
