@@ -133,3 +133,45 @@ def test_pitch_drift_moves_the_named_pitch_joint(joint, index):
         assert err[0, k] == pytest.approx(expected, rel=1e-8)
         assert zeta_min[0, k] == pytest.approx(min(-p.real / abs(p)), rel=1e-8)
         assert expected > 1e-3  # the step does move the poles
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, math.inf, math.nan])
+def test_gain_inputs_refuse_zero_negative_and_non_finite(bad):
+    """ω and ζ must be finite and > 0 on every entry point (0 is on the wrong side of the bound)."""
+    from diagrams.modal import equal_pole_gains
+
+    M = np.diag([4.0, 3.0, 2.0, 1.0])
+    with pytest.raises(ValueError, match=r"omega_rad_s\[2\] must be finite and > 0 rad/s"):
+        ModalPoles((1.0, 2.0, bad, 3.0), (1.0,) * 4)
+    with pytest.raises(ValueError, match=r"zeta\[3\] must be finite and > 0"):
+        ModalPoles((1.0,) * 4, (1.0, 1.0, 1.0, bad))
+    with pytest.raises(ValueError, match=r"omega_rad_s must be finite and > 0 rad/s"):
+        equal_pole_gains(M, bad, 1.0)
+    with pytest.raises(ValueError, match=r"zeta must be finite and > 0"):
+        equal_pole_gains(M, 1.0, bad)
+    M_bad = M.copy()
+    M_bad[1, 2] = bad if not math.isfinite(bad) else math.nan  # a non-finite entry in M
+    with pytest.raises(ValueError, match="M must be finite"):
+        equal_pole_gains(M_bad, 1.0)
+
+
+def test_poles_are_stored_as_tuples_of_floats():
+    p = ModalPoles(np.array([1, 2, 3, 4]), [0.5, 0.6, 0.7, 0.8])
+    assert p.omega_rad_s == (1.0, 2.0, 3.0, 4.0) and p.zeta == (0.5, 0.6, 0.7, 0.8)
+    assert all(type(x) is float for x in p.omega_rad_s + p.zeta)
+
+
+def test_batched_modal_gains_equal_one_at_a_time(rng):
+    """A batch (N, 4, 4) of mass matrices gives, item by item, S diag(λ ω²) Sᵀ from numpy's eigh."""
+    from diagrams.modal import modal_gains
+
+    A = rng.normal(size=(5, 4, 4))
+    M = A @ np.swapaxes(A, -1, -2) + 0.5 * np.eye(4)
+    poles = ModalPoles((1.0, 2.0, 3.0, 4.0), (0.5, 0.7, 0.9, 1.1))
+    Kp, Kr = modal_gains(M, poles)
+    for k in range(5):
+        lam, S = np.linalg.eigh(M[k])
+        np.testing.assert_allclose(Kp[k], S @ np.diag(lam * np.array([1.0, 4.0, 9.0, 16.0])) @ S.T, atol=1e-10 * lam.max() * 16)
+        np.testing.assert_allclose(Kr[k], S @ np.diag(2 * lam * np.array([0.5, 1.4, 2.7, 4.4])) @ S.T, atol=1e-10 * lam.max() * 9)
+    with pytest.raises(ValueError, match=r"need 4 modal poles for a 4x4 M, got 3"):
+        modal_gains(M[0], ModalPoles((1.0,) * 3, (1.0,) * 3))
