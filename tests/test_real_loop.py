@@ -151,3 +151,59 @@ def test_the_work_estimate_counts_the_controller_rate():
     assert estimate_work(s).integrator_steps >= 20 * 1e5
     with pytest.raises(WorkLimitError, match=r"controller.rate_hz = 100000 Hz"):
         check_work(s)
+
+
+def _delayed_run(omega, delay_samples, rate_hz=100.0):
+    """The Fig. 4 run with a sampled, delayed controller, to 4 s after the move.
+
+    Returns (saturated, error decay): whether the commanded torque passed the
+    200 Nm limit (the arm's 3.6 Nm peak grows that far only when the loop is
+    unstable), and the largest joint error over 12-14 s against 10-12 s."""
+    _, s = load_scenario(
+        "fig4", [f"omega_rad_s={omega}", f"controller.rate_hz={rate_hz}", f"controller.delay_samples={delay_samples}", "sim_time_s=14"]
+    )
+    r = simulate(s)
+    e = np.abs(r.q - r.q_desired).max(axis=1)
+    return r.saturated, e[r.t > 12].max() / e[(r.t > 10) & (r.t < 12)].max()
+
+
+@pytest.mark.parametrize("omega", [2.4, 4.8])
+def test_the_loop_diverges_at_the_delay_python_control_predicts(omega):
+    """Issue 12: the delay at which the simulated Fig. 4 loop first diverges is within
+    10 % of the prediction of diagrams.margins (each mode's loop with the zero-order
+    hold and the delay, exact in discrete time, closed in python-control).
+
+    At 100 Hz the prediction is 264.8 ms for ω = 2.4 rad/s and 129.9 ms for 4.8:
+    10 % less delay must leave the error decaying after the move and the torque
+    far below the limit; 10 % more must drive the torque past the 200 Nm limit.
+    (Measured with 60 s runs: for ω = 2.4 the first diverging delay is 27 samples,
+    the next whole sample above the predicted 26.5.)"""
+    from diagrams.margins import critical_delay_s
+
+    rate = 100.0
+    predicted = critical_delay_s(omega, 1.0, rate_hz=rate) * rate  # samples
+    saturated, decay = _delayed_run(omega, math.floor(0.9 * predicted), rate)
+    assert not saturated and decay < 0.5
+    saturated, _ = _delayed_run(omega, math.ceil(1.1 * predicted), rate)
+    assert saturated
+
+
+def test_saturation_is_seen_on_either_side():
+    """A run whose commanded torque exceeds the limit only on the negative side is saturated."""
+    from diagrams.simulation import SimulationResult
+
+    k, n = 5, 4
+    tau = np.zeros((k, n))
+    tau[2, 1] = -250.0
+    z = np.zeros((k, n))
+    r = SimulationResult(
+        t=np.arange(k, dtype=float), q=z, v=z, tau=tau, tip=np.zeros((k, 3)), tip_desired=np.zeros((k, 3)),
+        q_desired=z, v_desired=z, gain_update_times=np.zeros(0), gain_updates=0, sim_time_s=4.0, wall_time_s=0.0,
+    )
+    assert r.saturated and r.summary()["saturated"] is True
+    tau[2, 1] = -150.0
+    r2 = SimulationResult(
+        t=np.arange(k, dtype=float), q=z, v=z, tau=tau, tip=np.zeros((k, 3)), tip_desired=np.zeros((k, 3)),
+        q_desired=z, v_desired=z, gain_update_times=np.zeros(0), gain_updates=0, sim_time_s=4.0, wall_time_s=0.0,
+    )
+    assert not r2.saturated
