@@ -41,7 +41,10 @@ def test_ik_json_by_hand(capsys, theta3):
     d = json.loads(capsys.readouterr().out)
     alpha = math.asin(math.sqrt(0.13) / math.sqrt(1 - 0.435**2))
     assert d["complete_orbit"] is False
-    np.testing.assert_allclose(d["feasible_orbit_intervals_rad"], [(-alpha, alpha), (math.pi - alpha, math.pi + alpha)], atol=1e-12)
+    # |θ3| ≤ α or |θ3 − π| ≤ α, reported inside (−π, π]: the second interval is split at ±π
+    np.testing.assert_allclose(
+        d["feasible_orbit_intervals_rad"], [(-math.pi, -math.pi + alpha), (-alpha, alpha), (math.pi - alpha, math.pi)], atol=1e-12
+    )
     assert {(s["elbow"], s["shoulder"]) for s in d["solutions"]} == {(1, 1), (1, -1), (-1, 1), (-1, -1)}
     for s in d["solutions"]:
         q = np.array(s["q_rad"])
@@ -93,9 +96,8 @@ def test_poles_json_modal_inertias_and_poles_by_hand(capsys):
 
 @pytest.mark.parametrize("value", ["0", "2", "+0", "-2", "1.0"])
 def test_a_branch_sign_other_than_plus_or_minus_one_is_refused_by_the_parser(capsys, value):
-    from diagrams.cli import build_parser
+    from diagrams.cli import main
 
-    with pytest.raises(SystemExit) as info:
-        build_parser().parse_args(["stiffness", "--tip", "0", "1", "0", "--elbow", value])
-    assert info.value.code == 2
-    assert f"must be +1 or -1, got '{value}'" in capsys.readouterr().err
+    assert main(["stiffness", "--tip", "0", "1", "0", "--elbow", value]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and f"must be +1 or -1, got '{value}'" in err[0]
