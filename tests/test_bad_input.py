@@ -69,6 +69,24 @@ CASES = [
     (["orbit", "--tip", "0.3", "0.2", "1.0", "--joint-limits", "1", "2", "3"], "--joint-limits needs 8 numbers"),
     (["orbit", "--tip", "0.3", "0.2", "1.0", "--joint-limits", "-1", "1", "-1", "1", "-1", "1", "2", "1"], "elbow_pitch limits need lo <= hi, got [2, 1]"),
     (["orbit", "--tip", "0.3", "0.2", "1.0", "--joint-limits", "-1e-1", "1", "-1", "1", "-1", "1", "-inf", "1"], "joint limit must be finite, got '-inf'"),
+    (["margins", "--omega", "0"], "--omega must be in [0.001, 1000] rad/s, got 0"),
+    (["margins", "--delay-s", "-1"], "--delay-s must be in [0, 10] s, got '-1'"),
+    (["margins", "--rate-hz", "0"], "--rate-hz must be in [0.01, 1e+06] Hz, got '0'"),
+    (["margins", "--drive-bandwidth-hz", "1e9"], "--drive-bandwidth-hz must be in [0.001, 1e+06] Hz, got '1e9'"),
+    (["margins", "--pade-order", "20"], "--pade-order must be in [1, 10], got '20'"),
+    (["plan", "--start", "0", "0", "0"], "the following arguments are required: --goal"),
+    (["plan", "--start", "-0.8", "1", "0.6", "--goal", "-0.8", "1", "0.6"], "coincide (distance 0 m < 1e-9 m)"),
+    (["plan", "--start", "-0.8", "1", "0.6", "--goal", "3", "0", "0"], "'goal': tip position [3.0, 0.0, 0.0] is at distance 3 m"),
+    (["plan", "--start", "-0.8", "1", "0.6", "--goal", "0.6", "1.2", "-0.8", "--torque-fraction", "2"], "--torque-fraction must be in [0, 1] of 200 Nm, got '2'"),
+    (["plan", "--start", "-0.8", "1", "0.6", "--goal", "0.6", "1.2", "-0.8", "--payload", "-5"], "--payload must be in [0, 100] kg, got '-5'"),
+    (["teleop", "--arm", "wrist"], "invalid choice: 'wrist'"),
+    (["teleop", "--duration", "-1"], "--duration must be in [0, 86400] s, got '-1'"),
+    (["sweep", "{inputs}/missing.yaml", "--output", "{inputs}/sw"], "missing.yaml' does not exist"),
+    (["sweep", "bandwidth_rule", "--output", "{inputs}/sw", "--workers", "0"], "must be an integer >= 1, got '0'"),
+    (["sweep-plot", "{inputs}/nothing"], "no sweep results in"),
+    (["ik", "--arm", "full", "--tip", "5", "0", "0", "--rpy", "0", "0", "0"], "wrist centre [5.0, 0.0, -0.2] is at distance"),
+    (["ik", "--rpy", "0", "0", "0"], "--rpy 0 0 0 needs --arm full"),
+    (["ik", "--arm", "full", "--rpy", "0", "nan", "0"], "rpy angle must be finite, got 'nan'"),
     # --- simulate: options ---------------------------------------------------
     (SIM + ["--scenario", "nope"], "unknown scenario 'nope'; shipped scenarios are fig4"),
     (SIM + ["--scenario", "fig4.yaml"], "scenario file 'fig4.yaml' does not exist"),
@@ -208,7 +226,7 @@ def _tree(root: Path) -> set:
 def test_the_table_is_large_and_covers_every_subcommand():
     assert len(CASES) >= 80
     commands = {argv[0] for argv, _ in CASES if argv}
-    assert {"ik", "orbit", "poles", "stiffness", "payload-scaling", "simulate"} <= commands
+    assert {"ik", "orbit", "poles", "stiffness", "payload-scaling", "simulate", "margins", "plan", "teleop", "sweep", "sweep-plot"} <= commands
 
 
 @pytest.mark.parametrize("argv, expected", CASES, ids=[" ".join(a)[:60] for a, _ in CASES])
