@@ -205,7 +205,10 @@ class ArmDiagram:
         for name, (a, b) in built_in.items():
             if a != b:
                 raise ValueError(f"retarget cannot change '{name}' (built into the diagram: {a!r}, asked {b!r}); build a new diagram")
-        fit = joint_reference(scenario)
+        try:
+            fit = joint_reference(scenario)
+        except RuntimeError as exc:
+            raise ValueError(f"retarget cannot fit the trajectory reference of this scenario ({exc}); build a new diagram") from None
         self.reference.UpdateTrajectory(fit.trajectory)
         self.source.UpdateTrajectory(tip_reference(scenario))
         self.reference_fit = fit
@@ -230,7 +233,13 @@ class ArmDiagram:
 def _add_reference(builder, scenario: Scenario, reference: str):
     """Add the tip source and the joint reference; return (source, reference, fit, tip port, desired port)."""
     if reference == "trajectory":
-        fit = joint_reference(scenario)
+        try:
+            fit = joint_reference(scenario)
+        except RuntimeError:
+            # The error-bounded fit did not converge (seen on about 5 % of random
+            # start/goal pairs whose path passes some centimetres from the shoulder
+            # roll axis): serve the same closed form from the readable LeafSystems.
+            return _add_reference(builder, scenario, "leafsystem")
         source = builder.AddNamedSystem("tip_trajectory", TrajectorySource(tip_reference(scenario), output_derivative_order=1))
         joint = builder.AddNamedSystem("joint_trajectory", TrajectorySource(fit.trajectory, output_derivative_order=1))
         return source, joint, fit, source.get_output_port(0), joint.get_output_port(0)
@@ -360,7 +369,7 @@ def build_diagram(
         loggers,
         scenario,
         q_start,
-        reference_path=reference,
+        reference_path="trajectory" if fit is not None else "leafsystem",
         reference_fit=fit,
         monitor=monitor,
         step_loggers=step_loggers,

@@ -338,3 +338,28 @@ def test_default_diagram_runs_python_only_at_gain_updates():
     slow = build_diagram(s, reference="leafsystem", controller="leafsystem")
     calls_slow, res_slow = _python_calls_into_systems(lambda: simulate(s, diagram=slow, chunks=1))
     assert calls_slow > 3 * res_slow.integrator_steps
+
+
+NEAR_THE_ROLL_AXIS = [
+    "start=[-1.7473084895603144, -0.750116482647314, -0.0061564794403809785]",
+    "goal=[1.7665310203118483, 0.648484810781148, 0.21939063495131483]",
+]
+
+
+def test_a_reference_that_cannot_be_fitted_falls_back_to_the_closed_form_systems():
+    """A random move of the sweep benchmark whose path passes 5 cm from the shoulder
+    roll axis: the error-bounded fit does not converge there, so the diagram serves the
+    closed form from the LeafSystems (and says so), and retarget refuses with a ValueError
+    so that a caller rebuilds."""
+    from diagrams.reference_trajectory import joint_reference
+
+    _, s = load_scenario("fig4", NEAR_THE_ROLL_AXIS + ["duration_s=4"])
+    with pytest.raises(RuntimeError, match="could not be fitted"):
+        joint_reference(s)
+    arm = build_diagram(s)
+    assert arm.reference_path == "leafsystem" and arm.reference_fit is None
+    fallback = simulate(s, diagram=arm).summary()
+    explicit = simulate(s, reference="leafsystem").summary()
+    assert fallback["max_abs_torque_Nm"] == explicit["max_abs_torque_Nm"]
+    with pytest.raises(ValueError, match="retarget cannot fit"):
+        build_diagram(load_scenario("fig4")[1]).retarget(s)
