@@ -55,7 +55,7 @@ def _warm(client):
     from diagrams.batch import run_sample
     from diagrams.scenario import load_scenario, scenario_to_yaml
 
-    _, s = load_scenario("fig4", ["sim_time_s=0.1"])
+    _, s = load_scenario("fig4", ["duration_s=0.05"])  # 0.1 s simulated
     y = scenario_to_yaml(s)
     workers = list(client.scheduler_info()["workers"])
     futures = [client.submit(run_sample, y, "warm", 0, {}, [], workers=[w], pure=False) for w in workers]
