@@ -9,9 +9,7 @@ package data of ``diagrams.sdf`` and share its ``package.xml``.
 
 from __future__ import annotations
 
-import contextlib
 import math
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -37,12 +35,9 @@ FULL_SDF_FILENAME = "redundant_arm_7dof.sdf"
 
 def full_sdf_path() -> Path:
     """Filesystem path of the full arm's SDF, found as package data of ``diagrams.sdf``."""
-    ref = resources.files("diagrams.sdf").joinpath(FULL_SDF_FILENAME)
-    with contextlib.ExitStack() as stack:
-        path = stack.enter_context(resources.as_file(ref))
-        if not Path(path).is_file():
-            raise FileNotFoundError(f"the arm model {FULL_SDF_FILENAME} is missing from diagrams.sdf ({path})")
-        return Path(path)
+    from diagrams.model import sdf_path
+
+    return sdf_path(FULL_SDF_FILENAME)
 
 
 def add_full_arm(plant: MultibodyPlant, gravity: bool = False) -> ModelInstanceIndex:

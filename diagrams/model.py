@@ -55,14 +55,15 @@ PACKAGE_NAME = "redundant_arm"
 SDF_FILENAME = "redundant_arm.sdf"
 
 
-def sdf_path() -> Path:
-    """Filesystem path of the arm's SDF, found as package data of ``diagrams.sdf``."""
-    ref = resources.files("diagrams.sdf").joinpath(SDF_FILENAME)
+def sdf_path(filename: str = SDF_FILENAME) -> Path:
+    """Filesystem path of a model shipped as package data of ``diagrams.sdf``
+    (by default the positioning arm's SDF)."""
+    ref = resources.files("diagrams.sdf").joinpath(filename)
     # The wheel and the editable install both hold real files, so this is a path.
     with contextlib.ExitStack() as stack:
         path = stack.enter_context(resources.as_file(ref))
         if not Path(path).is_file():
-            raise FileNotFoundError(f"the arm model {SDF_FILENAME} is missing from diagrams.sdf ({path})")
+            raise FileNotFoundError(f"the arm model {filename} is missing from diagrams.sdf ({path})")
         return Path(path)
 
 
