@@ -611,6 +611,11 @@ def inverse_kinematics(
     wrist_a = kin._check_sign(wrist, "wrist")
     p, R, theta3, finite = _prepare(p, R, orbit_angle, tool_length_m, L1, L2)
     q, status = _solve(p, R, theta3, elbow_a, shoulder_a, wrist_a, tool_length_m, L1, L2)
+    return _finish(q, status, finite, errors, p, R, theta3, tool_length_m, L1, L2)
+
+
+def _finish(q, status, finite, errors, p, R, theta3, tool_length_m, L1, L2):
+    """Mark non-finite inputs, then mask the failures or raise for the first one."""
     if not finite.all():
         status[np.broadcast_to(~finite, status.shape)] = IKStatus.NON_FINITE
     bad = status != IKStatus.OK
@@ -658,16 +663,7 @@ def solutions_array(
     batch = q.shape[:-3]
     q = q.reshape(batch + (len(FULL_BRANCHES), _N))
     status = status.reshape(batch + (len(FULL_BRANCHES),)).max(axis=-1)  # the same for every branch
-    if not finite.all():
-        status[np.broadcast_to(~finite, status.shape)] = IKStatus.NON_FINITE
-    bad = status != IKStatus.OK
-    if errors == "mask":
-        if bad.any():
-            q[bad] = np.nan
-        return IKResult(q, status)
-    if bad.any():
-        _raise_first(p, R, theta3, status, tool_length_m, L1, L2)
-    return q
+    return _finish(q, status, finite, errors, p, R, theta3, tool_length_m, L1, L2)
 
 
 def all_solutions(p, R, orbit_angle=0.0, *, tool_length_m: float = TOOL_LENGTH_M, L1: float = _L1, L2: float = _L2, errors="raise"):
