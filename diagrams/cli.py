@@ -184,12 +184,12 @@ def cmd_simulate(args) -> int:
     from diagrams.outputs import OutputDir, atomic_write_text, check_output_file
     from diagrams.preflight import check_work
     from diagrams.provenance import provenance
-    from diagrams.scenario import load_scenario, read_scenario_source
+    from diagrams.scenario import read_scenario_source, scenario_from_yaml
     from diagrams.simulation import simulate
 
-    source, _ = read_scenario_source(args.scenario)
+    source, text = read_scenario_source(args.scenario)
     overrides = list(args.set) + (["allow_truncated_run=true"] if args.allow_truncated else [])
-    name, scenario = load_scenario(args.scenario, overrides)
+    name, scenario = source.name, scenario_from_yaml(text, overrides, where=source.describe())  # the file is read once
     if args.wait is not None and not args.meshcat:
         raise CliError("--wait needs --meshcat")
     check_work(scenario, allow_long=args.allow_long)
