@@ -51,6 +51,7 @@ from diagrams.trajectory import minimum_jerk_profile, quintic_tip_path
 __all__ = [
     "DEFAULT_RATE_TOLERANCE_RAD_S",
     "DEFAULT_TOLERANCE_RAD",
+    "RATE_RELATIVE_TOLERANCE",
     "ReferenceFit",
     "fit_cubic_hermite",
     "hermite_eval",
@@ -79,6 +80,12 @@ _MAX_INITIAL_SPACING_S = 0.05
 #: fraction of the tolerance: the margin for the error between check points
 #: (the kernels' peaks bound it only for a constant fourth derivative).
 _SAFETY = 0.5
+#: The rate bound is at least this fraction of the largest sampled rate
+#: (:func:`fit_cubic_hermite`): 1e-9 rad/s for rates up to 1 rad/s.
+RATE_RELATIVE_TOLERANCE = 1e-9
+#: An interval at the rounding floor of the rate error is accepted if that error
+#: is below this fraction of the largest rate (at least 1 rad/s); beyond it the fit fails.
+_FLOOR_RELATIVE = 1e-7
 #: Intervals shorter than this are not split further (a safeguard; reached
 #: only if the sampled function is not smooth).
 _MIN_SPACING_S = 1e-7
@@ -122,6 +129,11 @@ class ReferenceFit:
     breaks_s: np.ndarray  #: knot times (s)
     max_error_rad: float  #: largest value error found at the check points (rad), <= tol / 2
     max_rate_error_rad_s: float  #: largest rate error found at the check points (rad/s), <= tol / 2
+    #: the rate bound used (rad/s): the one asked, or 1e-9 of the largest rate if larger
+    rate_tolerance_rad_s: float = math.nan
+    #: True if some interval stopped at the rounding floor of the rate error, which is
+    #: then above ``rate_tolerance_rad_s / 2`` but below 1e-7 of the largest rate
+    rate_floor_reached: bool = False
 
 
 def fit_cubic_hermite(
@@ -131,6 +143,7 @@ def fit_cubic_hermite(
     tol_rad: float = DEFAULT_TOLERANCE_RAD,
     tol_rad_s: float | None = None,
     initial_spacing_s: float = _MAX_INITIAL_SPACING_S,
+    rate_relative: bool = False,
 ) -> ReferenceFit:
     """A cubic Hermite spline through exact samples, refined until it meets a tolerance.
 
@@ -145,9 +158,13 @@ def fit_cubic_hermite(
         The interval (s), t1 > t0.
     tol_rad, tol_rad_s : float
         Bounds on the value and derivative errors; ``tol_rad_s`` defaults to
-        ``tol_rad`` (numerically).
+        ``tol_rad`` (numerically).  The value bound is always met; the rate bound
+        may stop at the rounding floor (see the Notes).
     initial_spacing_s : float
         Largest spacing of the initial uniform knots (s).
+    rate_relative : bool
+        Raise the rate bound to :data:`RATE_RELATIVE_TOLERANCE` times the largest
+        sampled rate where that is larger (see the Notes).
 
     Returns
     -------
@@ -165,6 +182,24 @@ def fit_cubic_hermite(
     The kernels' peaks bound the error in between only for a constant fourth
     derivative; the factor of two is the margin for its variation over one
     short interval.
+
+    The rate bound is relative to the largest rate as well as absolute,
+    ``max(tol_rad_s, 1e-9 · max |ẏ|)``, because rounding sets a floor under the
+    attainable rate error.  A sample is exact only to its rounding δ, which the
+    spline's derivative amplifies as ≈ 1.5 δ/h, while the truncation error falls
+    as h³.  Near the shoulder roll axis both grow: a tip path passing ρ from the
+    axis at speed v turns θ1 at v/ρ, and the path's rounding (≈ 1e-16 m) reaches
+    θ1 as ≈ 1e-16/ρ.  Measured on a random move passing 6 mm from the axis
+    (θ̇1 up to 149 rad/s), the best rate error over all spacings is 1e-8 rad/s,
+    at h ≈ 1e-5 s, and any finer spacing is worse; 1e-9 rad/s is out of reach
+    there, 1e-9 relative (1.5e-7 rad/s) is not.  The value bound stays absolute.
+
+    Where even that is out of reach, an interval whose value is within its
+    bound but whose rate error is more than half the best in its lineage (a
+    smooth function's falls at least 8-fold per split) is at the floor: it is
+    accepted if its rate error is below 1e-7 of the largest rate, and
+    ``rate_floor_reached`` says so.  Only a sampled function that is not smooth
+    (a kink, a jump) then fails, with a ``RuntimeError``.
     """
     _check_tolerance(tol_rad)
     tol_rad_s = tol_rad if tol_rad_s is None else float(tol_rad_s)
@@ -174,8 +209,12 @@ def fit_cubic_hermite(
     n0 = max(1, int(math.ceil((t1 - t0) / initial_spacing_s)))
     t = np.linspace(t0, t1, n0 + 1)
     y, dy = sample(t, None)
+    tol_asked_s = tol_rad_s
+    largest_rate = float(np.abs(dy).max())
     todo = np.arange(n0)  # intervals (by left-knot index) still to check
+    best_edy = np.full(n0, np.inf)  # the smallest rate error in each interval's lineage
     worst_y = worst_dy = 0.0
+    floor_reached = False
     while len(todo):
         a, b = t[todo], t[todo + 1]
         h = b - a
@@ -183,9 +222,20 @@ def fit_cubic_hermite(
         rep = np.repeat(todo, len(_CHECK_FRACTIONS))
         yh, dyh = hermite_eval(tc, t[rep], t[rep + 1], y[rep], y[rep + 1], dy[rep], dy[rep + 1])
         ye, dye = sample(tc, yh)
+        if rate_relative:  # the rate bound scales with the largest rate seen (see the Notes)
+            largest_rate = max(largest_rate, float(np.abs(dye).max()))
+            tol_rad_s = max(tol_asked_s, RATE_RELATIVE_TOLERANCE * largest_rate)
         ey = np.abs(ye - yh).max(axis=1).reshape(len(todo), -1).max(axis=1)
         edy = np.abs(dye - dyh).max(axis=1).reshape(len(todo), -1).max(axis=1)
         bad = ((ey > _SAFETY * tol_rad) | (edy > _SAFETY * tol_rad_s)) & (h > 2 * _MIN_SPACING_S)
+        # The rounding floor: the value is within its bound, but the rate error is
+        # more than half the best in the interval's lineage, where a smooth
+        # function's would have fallen at least 8-fold (as h³) from its parent.
+        # Splitting further only makes it worse (as 1/h), so accept it, if small.
+        at_floor = bad & (ey <= _SAFETY * tol_rad) & (edy > 0.5 * best_edy)
+        at_floor &= edy <= _FLOOR_RELATIVE * max(1.0, largest_rate)
+        floor_reached = floor_reached or bool(at_floor.any())
+        bad &= ~at_floor
         good = ~bad
         if good.any():
             worst_y = max(worst_y, float(ey[good].max()))
@@ -193,10 +243,13 @@ def fit_cubic_hermite(
         if not bad.any():
             break
         # Split each bad interval into m equal parts, m from the error ratio: the
-        # rate error scales as h³ (the value's as h⁴), so m = ratio^(1/3), +10 %.
+        # rate error scales as h³ (the value's as h⁴), so m = ratio^(1/3), +10 %;
+        # at most 4 once an interval has been split before, since near the floor a
+        # larger split overshoots the best spacing.
         idx = np.flatnonzero(bad)
         ratio = np.maximum(ey[idx] / (_SAFETY * tol_rad), edy[idx] / (_SAFETY * tol_rad_s))
-        m = np.clip(np.ceil(1.1 * np.cbrt(ratio)), 2, 64).astype(int)
+        m_max = np.where(np.isinf(best_edy[idx]), 64, 4)
+        m = np.clip(np.ceil(1.1 * np.cbrt(ratio)), 2, m_max).astype(int)
         left = todo[idx]
         owner = np.repeat(left, m - 1)
         frac = np.concatenate([np.arange(1, mi) / mi for mi in m])
@@ -207,18 +260,22 @@ def fit_cubic_hermite(
         marks = np.zeros(len(t) + len(t_new), dtype=bool)
         marks[left] = True
         marks[len(t):] = True
+        lineage = np.full(len(t) + len(t_new), np.inf)  # by left knot: the lineage's best so far
+        lineage[left] = np.minimum(best_edy[idx], edy[idx])
+        lineage[len(t):] = np.repeat(lineage[left], m - 1)
         order = np.argsort(np.concatenate([t, t_new]), kind="stable")
         t = np.concatenate([t, t_new])[order]
         y = np.concatenate([y, y_new])[order]
         dy = np.concatenate([dy, dy_new])[order]
         todo = np.flatnonzero(marks[order][:-1])
+        best_edy = lineage[order][todo]
     if np.any(np.diff(t) <= 2 * _MIN_SPACING_S) and (worst_y > _SAFETY * tol_rad or worst_dy > _SAFETY * tol_rad_s):
         raise RuntimeError(
             f"the reference could not be fitted to {tol_rad:g} rad, {tol_rad_s:g} rad/s (reached "
             f"{worst_y:.3g} rad, {worst_dy:.3g} rad/s): the sampled path is not smooth enough"
         )
     traj = PiecewisePolynomial.CubicHermite(t, y.T, dy.T)
-    return ReferenceFit(traj, t, worst_y, worst_dy)
+    return ReferenceFit(traj, t, worst_y, worst_dy, tol_rad_s, floor_reached)
 
 
 # --------------------------------------------------------------------------- #
@@ -405,6 +462,11 @@ def joint_reference(
     tol_rad, tol_rad_s : float
         Bounds on the value error (rad) and the rate error (rad/s) against the
         closed form (orbit angle) or the offline integration (pseudo-inverse).
+        The rate bound is raised to 1e-9 of the largest rate where that is
+        larger, and may stop at the rounding floor (paths passing millimetres
+        from the shoulder roll axis, where θ̇1 reaches tens of rad/s); the fit
+        reports the bound used and what it reached
+        (:func:`fit_cubic_hermite`, Notes).
 
     Returns
     -------
@@ -430,7 +492,7 @@ def joint_reference(
         sample = pseudo_inverse_sampler(scenario.start, scenario.goal, T, q_start, tol_rad)
     else:
         raise ValueError(f"redundancy scheme must be orbit_angle or pseudo_inverse, got {r.scheme!r}")
-    return fit_cubic_hermite(sample, 0.0, T, tol_rad, tol_rad_s)
+    return fit_cubic_hermite(sample, 0.0, T, tol_rad, tol_rad_s, rate_relative=True)
 
 
 def tip_reference(scenario) -> PiecewisePolynomial:

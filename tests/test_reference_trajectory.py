@@ -85,7 +85,10 @@ def test_orbit_angle_reference_matches_the_closed_form(name, rng):
     qd_exp = orbit_angle_rates(q_exp, v)
     q, qd = _values(fit.trajectory, t)
     np.testing.assert_array_less(np.abs(q - q_exp).max(), TOL_RAD)
-    np.testing.assert_array_less(np.abs(qd - qd_exp).max(), TOL_RAD)
+    # rates: 1e-9 rad/s, or 1e-9 of the largest rate where that is larger (fit_cubic_hermite, Notes)
+    rate_bound = max(TOL_RAD, 1e-9 * np.abs(qd_exp).max())
+    assert fit.rate_tolerance_rad_s <= rate_bound * 1.001 and not fit.rate_floor_reached
+    np.testing.assert_array_less(np.abs(qd - qd_exp).max(), rate_bound)
     np.testing.assert_allclose(q[:, 2], r.orbit_angle_rad, atol=1e-12)  # θ3 held
     # the cases are what they claim
     if name == "joint_beyond_pi":
@@ -340,26 +343,82 @@ def test_default_diagram_runs_python_only_at_gain_updates():
     assert calls_slow > 3 * res_slow.integrator_steps
 
 
-NEAR_THE_ROLL_AXIS = [
-    "start=[-1.7473084895603144, -0.750116482647314, -0.0061564794403809785]",
-    "goal=[1.7665310203118483, 0.648484810781148, 0.21939063495131483]",
-]
+NEAR_THE_ROLL_AXIS = {
+    # a random move of the sweep benchmark, 5 cm from the shoulder roll axis at 1.7 m/s
+    "5cm": ["start=[-1.7473084895603144, -0.750116482647314, -0.0061564794403809785]",
+            "goal=[1.7665310203118483, 0.648484810781148, 0.21939063495131483]", "duration_s=4"],
+    # 6 mm from the axis: θ̇1 reaches 149 rad/s, and no spacing fits 1e-9 rad/s
+    "6mm": ["start=[-0.7906228681522933, -0.937219155087314, -0.42305641015972206]",
+            "goal=[0.9670557966340101, 1.1677784036302312, -0.7572435400483489]", "duration_s=5.557602619269213"],
+    # 7 mm from the axis, with the pseudo-inverse (θ̇1 up to 32 rad/s)
+    "7mm_pinv": ["start=[-0.39807882184316123, 1.5633655430412094, 0.7554204241431863]",
+                 "goal=[0.4130992674112628, -1.5643879404948398, -0.9753863075068513]",
+                 "duration_s=2.2428518607990773", "redundancy.scheme=pseudo_inverse"],
+}
 
 
-def test_a_reference_that_cannot_be_fitted_falls_back_to_the_closed_form_systems():
-    """A random move of the sweep benchmark whose path passes 5 cm from the shoulder
-    roll axis: the error-bounded fit does not converge there, so the diagram serves the
-    closed form from the LeafSystems (and says so), and retarget refuses with a ValueError
-    so that a caller rebuilds."""
-    from diagrams.reference_trajectory import joint_reference
+@pytest.mark.parametrize("name", sorted(NEAR_THE_ROLL_AXIS))
+def test_paths_near_the_roll_axis_are_fitted_within_the_reported_bounds(name, rng):
+    """Near the shoulder roll axis θ1 turns at tens of rad/s and rounding sets a floor
+    under the attainable rate error (fit_cubic_hermite, Notes).  The fit must still
+    converge, meet the value bound everywhere, and meet the rate bound it reports,
+    1e-9 of the largest rate (that rate found independently on a dense grid), or the
+    floor, 1e-7 of it, where it says it stopped there."""
+    _, s = load_scenario("fig4", NEAR_THE_ROLL_AXIS[name])
+    T = s.duration_s
+    fit = joint_reference(s)
+    p, _, _ = quintic_tip_path(np.linspace(0.0, T, 200001), s.start, s.goal, T)
+    rho = np.hypot(p[:, 0], p[:, 1]).min()
+    assert rho < 0.06  # the case is what it claims
+    # the exact reference, independently: the closed form (orbit angle) or a tight RK5 integration
+    if s.redundancy.scheme == "orbit_angle":
+        t = np.sort(np.concatenate([rng.uniform(0.0, T, 20000), np.linspace(0.0, T, 200001)]))
+        p, v, _ = quintic_tip_path(t, s.start, s.goal, T)
+        q_exp = orbit_angle_joint_path(p, 0.0, s.redundancy.elbow, s.redundancy.shoulder, q_start=s.start_configuration())
+        qd_exp = orbit_angle_rates(q_exp, v)
+    else:
+        t, x = _rk5_resolved_rate(s)
+        q_exp, qd_exp = x[:, :4], x[:, 4:]
+    largest = np.abs(qd_exp).max()
+    assert largest > 5.0
+    q, qd = _values(fit.trajectory, t)
+    assert np.abs(q - q_exp).max() < TOL_RAD
+    rate_bound = max(TOL_RAD, 1e-9 * largest)
+    # within 2 %: the independent grid can miss the sharp peak of θ̇1 by that much
+    assert rate_bound / 1.02 <= fit.rate_tolerance_rad_s <= rate_bound * 1.02
+    err = np.abs(qd - qd_exp).max()
+    assert err < (1e-7 * largest if fit.rate_floor_reached else rate_bound), (err, fit)
+    # and the diagram serves it from C++, and retarget takes it
+    arm = build_diagram(load_scenario("fig4")[1])
+    arm.retarget(s)
+    assert arm.reference_path == "trajectory" and arm.reference_fit.rate_tolerance_rad_s == fit.rate_tolerance_rad_s
 
-    _, s = load_scenario("fig4", NEAR_THE_ROLL_AXIS + ["duration_s=4"])
+
+def test_a_sampler_that_is_not_smooth_is_refused():
+    """A kink (|t − 1|) cannot be fitted at any spacing: the fit says so."""
+
+    def sample(t, near):
+        return np.abs(t - 1.0)[:, None], np.sign(t - 1.0)[:, None]
+
     with pytest.raises(RuntimeError, match="could not be fitted"):
-        joint_reference(s)
+        fit_cubic_hermite(sample, 0.0, 2.1, tol_rad=1e-10, tol_rad_s=1e-9)
+
+
+def test_a_reference_that_cannot_be_fitted_falls_back_to_the_closed_form_systems(monkeypatch):
+    """If the fit fails, the diagram serves the closed form from the LeafSystems (and
+    says so), and retarget refuses with a ValueError so that a caller rebuilds."""
+    import diagrams.simulation as simulation
+
+    def refuse(*args, **kwargs):
+        raise RuntimeError("the reference could not be fitted (forced by the test)")
+
+    _, s = load_scenario("fig4", ["sim_time_s=1", "allow_truncated_run=true"])
+    fitted = build_diagram(load_scenario("fig4")[1])  # before the fit is made to fail
+    monkeypatch.setattr(simulation, "joint_reference", refuse)
     arm = build_diagram(s)
     assert arm.reference_path == "leafsystem" and arm.reference_fit is None
     fallback = simulate(s, diagram=arm).summary()
     explicit = simulate(s, reference="leafsystem").summary()
     assert fallback["max_abs_torque_Nm"] == explicit["max_abs_torque_Nm"]
     with pytest.raises(ValueError, match="retarget cannot fit"):
-        build_diagram(load_scenario("fig4")[1]).retarget(s)
+        fitted.retarget(s)
