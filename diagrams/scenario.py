@@ -42,6 +42,7 @@ __all__ = [
     "CylinderConfig",
     "ObstacleConfig",
     "SphereConfig",
+    "TaskSegment",
     "GainUpdateConfig",
     "MotorConfig",
     "ModalPole",
@@ -201,6 +202,26 @@ class ModalPole:
     zeta: float = 1.0
 
 
+@dataclass
+class TaskSegment:
+    """One move of a task (diagrams.task): to ``goal``, then a hold of ``dwell_s``."""
+
+    # Fields whose YAML value may be the string auto (read as null).
+    AUTO_FIELDS: typing.ClassVar[tuple] = ("duration_s",)
+
+    # Tip goal of this move (m); it starts where the previous one ended (the
+    # first at the scenario's start).
+    goal: typing.List[float] = field(default_factory=list)
+    # Payload held during this move and its dwell (kg), in [0, 100]; it
+    # attaches or detaches at the segment's start.
+    payload_mass_kg: float = 0.0
+    # Duration T of this move (s), or auto (also null or omitted): T and ω by
+    # the paper's procedure for this move and payload (diagrams.planning).
+    duration_s: typing.Optional[float] = None
+    # Hold at the goal after the move (s), >= 0.
+    dwell_s: float = 0.0
+
+
 def _default_simulator() -> SimulatorConfig:
     return SimulatorConfig(**DEFAULT_SIMULATOR)
 
@@ -252,6 +273,14 @@ class Scenario:
     payload_mass_kg: float = 0.0
     # Whether the controller's model of M includes the payload.
     model_payload: bool = True
+    # Relative error e of the controller's payload model: it models (1 + e)·m
+    # for a held payload m (robustness studies), e in [-1, 1]; 0 is exact.
+    controller_payload_error: float = 0.0
+    # A task: moves run one after another in one simulation (diagrams.task).
+    # Empty (the default) is the single move start -> goal; with a task,
+    # goal, duration_s, payload_mass_kg and sim_time_s must be left at their
+    # defaults (each segment gives its own; the run lasts the task).
+    task: typing.List[TaskSegment] = field(default_factory=list)
     # Period of the logged samples (s).
     log_period_s: float = 0.01
     # Integrator settings (Drake's SimulatorConfig).
@@ -273,7 +302,7 @@ class Scenario:
     @property
     def controller_payload_mass_kg(self) -> float:
         """The payload mass in the controller's model (kg)."""
-        return self.payload_mass_kg if self.model_payload else 0.0
+        return self.payload_mass_kg * (1.0 + self.controller_payload_error) if self.model_payload else 0.0
 
     def start_configuration(self) -> np.ndarray:
         """IK of the start point on the scenario's branch (θ3 = orbit angle, or 0
@@ -307,11 +336,21 @@ def _check_against(schema, data, path: str) -> dict:
     if not isinstance(data, dict):
         raise ScenarioError(f"{where} must be a mapping of fields, got {data!r}")
     out = {}
+    auto = getattr(schema, "AUTO_FIELDS", ())
     for key, value in data.items():
         if key not in fields:
             allowed = ", ".join(fields)
             raise ScenarioError(f"unknown scenario field '{path + '.' if path else ''}{key}'; allowed: {allowed}")
-        out[key] = _check_value(fields[key], value, f"{path}.{key}" if path else key)
+        where_key = f"{path}.{key}" if path else key
+        if key in auto and isinstance(value, str):
+            if value.strip() == "auto":
+                out[key] = None
+                continue
+            try:
+                float(value)
+            except ValueError:
+                raise ScenarioError(f"scenario field '{where_key}' must be a number or auto, got {value!r}") from None
+        out[key] = _check_value(fields[key], value, where_key)
     return out
 
 
@@ -614,6 +653,12 @@ def validate(s: Scenario) -> None:
             raise ScenarioError(f"scenario field 'redundancy.{name}' must be +1 or -1, got {getattr(r, name)!r}")
     if not (math.isfinite(s.payload_mass_kg) and 0 <= s.payload_mass_kg <= MAX_PAYLOAD_KG):
         raise ScenarioError(f"scenario field 'payload_mass_kg' must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {s.payload_mass_kg!r}")
+    _in_range("controller_payload_error", s.controller_payload_error, -1.0, 1.0, "")
+    if s.model_payload and s.controller_payload_mass_kg > MAX_PAYLOAD_KG:
+        raise ScenarioError(
+            f"scenario field 'controller_payload_error' = {s.controller_payload_error:g} makes the controller model "
+            f"{s.controller_payload_mass_kg:g} kg for a {s.payload_mass_kg:g} kg payload; the model allows at most {MAX_PAYLOAD_KG:g} kg"
+        )
     _positive("log_period_s", s.log_period_s, "s")
     sim = s.simulator
     if sim.integration_scheme not in _INTEGRATORS:
@@ -627,6 +672,11 @@ def validate(s: Scenario) -> None:
         raise ScenarioError(f"scenario field 'simulator.start_time' must be 0 s, got {sim.start_time!r}")
     _check_real_loop(s)
     _check_obstacles(s)
+    if s.task:  # each segment's path is checked instead of start -> goal
+        from diagrams.task import check_task
+
+        check_task(s)
+        return
     _check_path(s)
     _check_joint_limits(s)
 

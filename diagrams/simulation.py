@@ -563,8 +563,12 @@ def simulate(
     progress_interval_s: float = 1.0,
     reference: str = "trajectory",
     controller: str = "primitives",
+    boundaries=(),
 ):
     """Run ``scenario`` and return its :class:`SimulationResult`.
+
+    A scenario with a ``task`` is run by :func:`diagrams.task.simulate_task`
+    (same parameters; a :class:`~diagrams.task.TaskResult`).
 
     Parameters
     ----------
@@ -584,6 +588,11 @@ def simulate(
         ``diagram`` is given; build it with ``log_gains=True`` instead).
     progress_interval_s : float
         Longest wall time (s) between progress reports.
+    boundaries : sequence of (time_s, action)
+        Instants, increasing and inside (0, sim_time), where the run stops:
+        ``simulator.AdvanceTo(time_s)``, then ``action(context)`` may change the
+        root context (a payload, a parameter) before the run resumes in the
+        same simulator (:mod:`diagrams.task`).
 
     Raises
     ------
@@ -593,6 +602,13 @@ def simulate(
         The reference path and the controller of a diagram built here (see
         :func:`build_diagram`; ignored if ``diagram`` is given).
     """
+    if scenario.task and diagram is None:
+        from diagrams.task import simulate_task
+
+        return simulate_task(
+            scenario, progress=progress, meshcat=meshcat, chunks=chunks, log_gains=log_gains,
+            progress_interval_s=progress_interval_s, controller=controller,
+        )
     arm = diagram or build_diagram(scenario, meshcat=meshcat, log_gains=log_gains, reference=reference, controller=controller)
     context = arm.create_context()
     simulator = Simulator(arm.diagram, context)
@@ -613,6 +629,9 @@ def simulate(
     wall0 = time.perf_counter()
     try:
         simulator.Initialize()
+        for t_stop, action in boundaries:
+            simulator.AdvanceTo(t_stop)
+            action(context)
         simulator.AdvanceTo(t_end)
         # Handle the events due exactly at t_end (a gain update at a multiple of the
         # period), so that the count includes every update at t <= t_end.

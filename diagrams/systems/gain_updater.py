@@ -106,6 +106,8 @@ class GainUpdater(LeafSystem):
 
         self._x = self.DeclareVectorInputPort("measured_state", 8)
         self._payload_param = self.DeclareNumericParameter(BasicVector([float(model_payload_mass_kg)]))
+        # k in ω_i -> k ω_i for every mode (1: the poles as built); a task changes it per segment
+        self._scale_param = self.DeclareNumericParameter(BasicVector([1.0]))
         self._gains = self.DeclareDiscreteState(GAINS_SIZE)
         self._book = self.DeclareDiscreteState(4)  # count, last time, θ2, θ4 at last update
         # The log of update times, as a C++ value (a BasicVector that grows by one
@@ -119,7 +121,11 @@ class GainUpdater(LeafSystem):
                 "gains",
                 BasicVector(GAINS_SIZE),
                 self._calc_continuous_gains,
-                prerequisites_of_calc={self._x.ticket(), self.numeric_parameter_ticket(NumericParameterIndex(self._payload_param))},
+                prerequisites_of_calc={
+                    self._x.ticket(),
+                    self.numeric_parameter_ticket(NumericParameterIndex(self._payload_param)),
+                    self.numeric_parameter_ticket(NumericParameterIndex(self._scale_param)),
+                },
             )
         else:
             self.DeclareStateOutputPort("gains", self._gains)
@@ -146,8 +152,39 @@ class GainUpdater(LeafSystem):
 
     def compute_gains(self, context, q) -> np.ndarray:
         """The gain vector at configuration ``q``: eq. (11) or eq. (9)."""
-        Kp, Kr = joint_gains(self.mass_matrix(context, q), self._poles)
+        Kp, Kr = joint_gains(self.mass_matrix(context, q), self.poles_in(context))
         return gains_to_vector(Kp, Kr)
+
+    def poles_in(self, context) -> ModalPoles:
+        """The poles used in ``context``: the built ones with every ω scaled by :meth:`pole_scale`."""
+        k = self.pole_scale(context)
+        if k == 1.0:
+            return self._poles
+        return ModalPoles(tuple(k * w for w in self._poles.omega_rad_s), self._poles.zeta)
+
+    def pole_scale(self, context) -> float:
+        """The factor k applied to every built pole frequency in ``context`` (default 1)."""
+        return float(context.get_numeric_parameter(self._scale_param)[0])
+
+    def set_pole_scale(self, context, scale: float) -> None:
+        """Scale every pole frequency by ``scale`` (> 0) in ``context``; ζ unchanged."""
+        if not (math.isfinite(scale) and scale > 0):
+            raise ValueError(f"pole scale must be finite and > 0, got {scale!r}")
+        context.get_mutable_numeric_parameter(self._scale_param).SetAtIndex(0, float(scale))
+
+    def update_now(self, context) -> None:
+        """Recompute the held gains at the current time and state, as an update event would.
+
+        Used between ``AdvanceTo`` calls when the model (payload, poles) changes
+        (:mod:`diagrams.task`); it is counted and logged like any update.  A
+        no-op in ``continuous`` mode, whose gains follow the parameters anyway.
+        """
+        if self._mode is not GainUpdateMode.CONTINUOUS:
+            self._update(context, context.get_mutable_state())
+
+    def model_payload_mass(self, context) -> float:
+        """The controller model's payload mass held in ``context`` (kg)."""
+        return float(context.get_numeric_parameter(self._payload_param)[0])
 
     def set_model_payload_mass(self, context, mass_kg: float) -> None:
         """Change the controller model's payload mass in ``context``."""
