@@ -169,6 +169,11 @@ def _resolved_line(scenario) -> str:
         g.mode, "gains continuous"
     )
     payload = f", payload {scenario.payload_mass_kg:g} kg" if scenario.payload_mass_kg else ""
+    if scenario.task:  # diagrams.task: the durations (some maybe auto) and payloads are the segments'
+        auto = sum(seg.duration_s is None for seg in scenario.task)
+        if auto:
+            poles = f"auto segments at the plan's ω, the others at {poles}" if auto < len(scenario.task) else "ω per segment from its plan"
+        return f"task of {len(scenario.task)} segments ({auto} with duration auto), {poles}, {scheme}, {gains}"
     return f"T = {scenario.duration_s:g} s, simulated {scenario.sim_time:g} s, {poles}, {scheme}, {gains}{payload}"
 
 

@@ -38,6 +38,13 @@ def _mark_updates(ax, times, t_max):
         ax.vlines(times, 0, 1, transform=ax.get_xaxis_transform(), colors="0.85", lw=0.5, zorder=0)
 
 
+def _mark_segments(ax, result):
+    """Dotted red lines at a task's segment boundaries (payload switches), if any (diagrams.task)."""
+    times = getattr(result, "boundary_times_s", None)
+    if times:
+        ax.vlines(times, 0, 1, transform=ax.get_xaxis_transform(), colors="C3", linestyles=":", lw=1.0, zorder=0)
+
+
 def plot_tip(result, title: str = ""):
     """Tip x, y, z: actual against commanded (the paper's top panels)."""
     fig, axes = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True)
@@ -46,6 +53,7 @@ def plot_tip(result, title: str = ""):
         ax.plot(result.t, result.tip[:, i], "C0", lw=1.5, label="actual")
         ax.set_ylabel(f"tip {c} (m)")
         ax.grid(alpha=0.3)
+        _mark_segments(ax, result)
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(f"{title}\ntip tracking: max |error| {_max_error(result) * 1e3:.1f} mm".strip())
@@ -57,6 +65,7 @@ def plot_torques(result, title: str = ""):
     """Commanded joint torques, with the gain-update instants marked."""
     fig, ax = plt.subplots(figsize=(7, 4))
     _mark_updates(ax, result.gain_update_times, result.t[-1])
+    _mark_segments(ax, result)
     for i in range(result.q.shape[1]):
         ax.plot(result.t, result.tau[:, i], lw=1.3, label=_JOINT_LABELS[i])
     ax.set_xlabel("time (s)")
@@ -80,6 +89,7 @@ def plot_joints(result, title: str = ""):
     ax.set_xlabel("time (s)")
     ax.set_ylabel("joint angle (deg)")
     ax.grid(alpha=0.3)
+    _mark_segments(ax, result)
     ax.legend(fontsize=8, ncol=2, loc="upper right")
     ax.set_title(f"{title}\nsolid: actual, dashed: desired".strip(), fontsize=10)
     fig.tight_layout()
@@ -116,6 +126,7 @@ def plot_overview(result, title: str = ""):
     for ax in axes:
         ax.set_xlabel("time (s)")
         ax.grid(alpha=0.3)
+        _mark_segments(ax, result)
         # below the axes: a fixed place that never hides a curve (and costs no "best" search)
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, frameon=False)
     if title:
