@@ -41,12 +41,13 @@ Continuity
     θ3 = 0).  The tip reference is the quintics shifted likewise.  The plant
     state is never reset: the simulator just resumes.
 Per-segment numbers
-    Over every integrator step's end within [t_start, t_end] of the segment and
-    the instant just after its attach (the boundary, with the new gains):
-    peak |τ| per joint, the largest tip error |x − x_d|, and the final tip
-    error |x(t_end) − goal| from the state at the segment's last instant.
-    The whole-task numbers of ``summary.json`` are those of any run (they also
-    fold the instants just after every periodic gain update).
+    At the same full resolution as a run's summary: over every integrator
+    step's end within [t_start, t_end] of the segment, the instant just after
+    its attach (the boundary, with the new gains) and just after each of its
+    gain updates (the RunMonitor, restarted at each boundary): peak |τ| per
+    joint and the largest tip error |x − x_d|; and the final tip error
+    |x(t_end) − goal| from the state at the segment's last instant.  The
+    whole-task numbers are the largest of the segments'.
 Planning an ``auto`` segment
     :func:`~diagrams.planning.plan_move` with its defaults (3 Nm, 0.5 m/s,
     2 % tolerance) on the scenario as base, with the payload modelled exactly
@@ -71,6 +72,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
+from diagrams import run_stats
 from diagrams.arm import MAX_PAYLOAD_KG
 from diagrams.kinematics import forward_kinematics
 from diagrams.ranges import DURATION_RANGE_S
@@ -79,6 +81,7 @@ from diagrams.simulation import SimulationResult
 
 __all__ = [
     "MAX_SEGMENTS",
+    "BoundarySwitch",
     "ResolvedSegment",
     "TaskResult",
     "check_task",
@@ -321,7 +324,7 @@ def task_references(scenario: Scenario, segments: list, q_start=None):
 # --------------------------------------------------------------------------- #
 # Per-segment numbers
 # --------------------------------------------------------------------------- #
-def segment_stats(t, q, tau, tip_desired, segments, final_q, goals_tau_after=None) -> list:
+def segment_stats(t, q, tau, tip_desired, segments, final_q, extra=None) -> list:
     """Per-segment peak |τ| per joint, largest tip error and final tip error.
 
     Parameters
@@ -334,10 +337,11 @@ def segment_stats(t, q, tau, tip_desired, segments, final_q, goals_tau_after=Non
         x_d (m).
     segments : list of ResolvedSegment
     final_q : list of ndarray (n,)
-        The joint angles at each segment's last instant (s).
-    goals_tau_after : list of ndarray or None, optional
-        For each segment, the torque just after its start (attach) or None;
-        folded into its peak.
+        The joint angles at each segment's last instant.
+    extra : list of run_stats.RunStats, optional
+        Per segment, maxima over instants that are not samples (the
+        :class:`~diagrams.systems.RunMonitor`'s, just after gain updates),
+        folded in.
 
     Returns
     -------
@@ -346,23 +350,34 @@ def segment_stats(t, q, tau, tip_desired, segments, final_q, goals_tau_after=Non
         per segment; a sample at a boundary counts for both segments.
     """
     t = np.asarray(t, float)
+    tau = np.asarray(tau, float)
     err = np.linalg.norm(forward_kinematics(np.asarray(q, float)) - np.asarray(tip_desired, float), axis=1)
     out = []
     for k, seg in enumerate(segments):
         eps = 1e-9 * max(1.0, seg.t_end_s)
         mask = (t >= seg.t_start_s - eps) & (t <= seg.t_end_s + eps)
-        peaks = np.abs(np.asarray(tau)[mask]).max(axis=0) if mask.any() else np.zeros(np.shape(tau)[1])
-        if goals_tau_after is not None and goals_tau_after[k] is not None:
-            peaks = np.maximum(peaks, np.abs(goals_tau_after[k]))
+        peaks = np.abs(tau[mask]).max(axis=0) if mask.any() else np.zeros(tau.shape[1])
+        worst = float(err[mask].max()) if mask.any() else 0.0
+        if extra is not None and extra[k] is not None:
+            peaks = np.maximum(peaks, extra[k].max_abs_torque_Nm)
+            worst = max(worst, float(extra[k].max_tip_error_m))
         final_err = float(np.linalg.norm(forward_kinematics(np.asarray(final_q[k], float)) - np.asarray(seg.goal, float)))
-        out.append(
-            {
-                "max_abs_torque_Nm": peaks.tolist(),
-                "max_tip_error_m": float(err[mask].max()) if mask.any() else 0.0,
-                "final_tip_error_m": final_err,
-            }
-        )
+        out.append({"max_abs_torque_Nm": peaks.tolist(), "max_tip_error_m": worst, "final_tip_error_m": final_err})
     return out
+
+
+@dataclass
+class BoundarySwitch:
+    """What changed at one segment boundary, read from the contexts just before and just after."""
+
+    time_s: float
+    segment: int  #: the segment that starts here
+    plant_payload_kg: tuple  #: (before, after), from the simulated plant's context
+    controller_payload_kg: tuple  #: (before, after), the GainUpdater's parameter
+    pole_scale: tuple  #: (before, after), the GainUpdater's parameter
+    plant_mass_matrix: tuple  #: (before, after) M(θ) of the simulated plant at the boundary state
+    gains: tuple  #: (before, after) the held gain vector
+    torque: tuple  #: (before, after) the commanded torque (Nm)
 
 
 @dataclass
@@ -373,7 +388,7 @@ class TaskResult(SimulationResult):
     segment_numbers: list = field(default_factory=list)  #: dicts of :func:`segment_stats` at full resolution
     #: (t, q, v) of the plant at the end of each chunk (each segment's last instant), from the context
     boundary_states: list = field(default_factory=list)
-    #: per boundary (segment start after the first): (plant payload, controller payload, pole scale) just after the switch
+    #: per boundary (each segment start after the first): a :class:`BoundarySwitch`
     switches: list = field(default_factory=list)
 
     @property
@@ -465,18 +480,35 @@ def simulate_task(
     omega0 = first.omega_rad_s if first.omega_rad_s is not None else None
 
     plant, updater, monitor = arm.plant, arm.gain_updater, arm.monitor
-    states, switches, tau_after, captured = [], [], [None], {}
+    n = plant.num_positions()
+    states, switches, snapshots, captured = [], [], [], {}
 
     def record(context):
         pc = plant.GetMyContextFromRoot(context)
         x = plant.GetPositionsAndVelocities(pc)
-        n = plant.num_positions()
         states.append((context.get_time(), x[:n].copy(), x[n:].copy()))
         captured["context"] = context
+
+    def read(context):
+        pc = plant.GetMyContextFromRoot(context)
+        uc = updater.GetMyContextFromRoot(context)
+        return (
+            payload_mass(plant, pc),
+            updater.model_payload_mass(uc),
+            updater.pole_scale(uc),
+            plant.CalcMassMatrix(pc),
+            np.array(updater.GetOutputPort("gains").Eval(uc)),
+            np.array(arm.controller.GetOutputPort("torque").Eval(arm.controller.GetMyContextFromRoot(context))),
+        )
 
     def switch_to(seg):
         def action(context):
             record(context)
+            before = read(context)
+            if monitor is not None:  # the monitor's maxima so far are the ending segment's; start afresh
+                mc = monitor.GetMyMutableContextFromRoot(context)
+                snapshots.append(monitor.stats(mc))
+                mc.get_mutable_discrete_state(0).SetFromVector(run_stats.initial(n))
             set_payload_mass(plant, plant.GetMyMutableContextFromRoot(context), seg.payload_mass_kg)
             uc = updater.GetMyMutableContextFromRoot(context)
             updater.set_model_payload_mass(uc, seg.controller_payload_mass_kg)
@@ -488,8 +520,8 @@ def simulate_task(
             updater.update_now(uc)
             if monitor is not None:
                 monitor.fold_final(monitor.GetMyMutableContextFromRoot(context))
-            tau_after.append(np.array(arm.controller.GetOutputPort("torque").Eval(arm.controller.GetMyContextFromRoot(context))))
-            switches.append((payload_mass(plant, plant.GetMyContextFromRoot(context)), updater.model_payload_mass(uc), updater.pole_scale(uc)))
+            after = read(context)
+            switches.append(BoundarySwitch(context.get_time(), seg.index, *zip(before, after)))
 
         return action
 
@@ -500,11 +532,16 @@ def simulate_task(
     context = captured["context"]
     logs = {name: logger.FindLog(context) for name, logger in arm.step_loggers.items()}
     ts = logs["state"].sample_times()
-    n = arm.n_joints
     x = logs["state"].data().T
     finals = [s[1] for s in states]
     finals[-1] = result.final_q  # after the pending events at the end (none change the state)
-    numbers = segment_stats(ts, x[:, :n], logs["torque"].data().T, logs["tip_desired"].data().T[:, :3], segs, finals, tau_after)
+    if monitor is not None:
+        snapshots.append(monitor.stats(monitor.GetMyContextFromRoot(context)))
+    numbers = segment_stats(
+        ts, x[:, :n], logs["torque"].data().T, logs["tip_desired"].data().T[:, :3], segs, finals, snapshots or None
+    )
     fields_ = {f.name: getattr(result, f.name) for f in dataclasses.fields(SimulationResult)}
+    for snap in snapshots[:-1]:  # the monitor was restarted at each boundary: fold the earlier segments back in
+        fields_["stats"] = run_stats.combine(fields_["stats"], snap)
     fields_["goal"] = np.asarray(segs[-1].goal, float)
     return TaskResult(**fields_, segments=segs, segment_numbers=numbers, boundary_states=states, switches=switches)
