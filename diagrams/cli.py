@@ -210,6 +210,9 @@ def cmd_simulate(args) -> int:
         print(f"scenario {name}: {scenario.description or '(no description)'}")
         print(f"  resolved: {_resolved_line(scenario)}" + (f"; overrides: {' '.join(args.set)}" if args.set else ""))
         progress = None if args.quiet else _progress_printer(sys.stderr)
+        auto = sum(seg.duration_s is None for seg in scenario.task)
+        if auto and progress is not None:  # diagrams.task plans them before the run
+            print(f"  planning {auto} auto duration(s), a few simulations each ...", file=sys.stderr, flush=True)
         if progress is not None:
             progress(0.0, 0.0)
         result = simulate(scenario, progress=progress, meshcat=meshcat, chunks=10)
@@ -303,7 +306,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument(
         "--scenario",
         default="fig4",
-        help="a shipped scenario (fig4, fig5, payload_T10, fig6) or a YAML file; an argument containing '/' "
+        help="a shipped scenario (fig4, fig5, payload_T10, fig6, pick_and_place) or a YAML file; an argument containing '/' "
         "or ending in .yaml/.yml is a file, any other a shipped name",
     )
     sim.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a field; repeatable")

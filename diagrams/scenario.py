@@ -13,6 +13,8 @@ The paper's runs ship as named scenarios in ``diagrams/scenarios/*.yaml``::
     fig5         as fig4, with the pseudo-inverse (eq. 15) instead of θ3 = 0
     payload_T10  as fig4, with a 100 kg payload (modelled)
     fig6         100 kg payload, T = 20 s, poles at 1.2 rad/s, 40 s simulated
+    pick_and_place  a task (diagrams.task): to a pick point, carry 100 kg to a
+                 place point, return; every duration auto
 
 All of them use the branch θ4 < 0 (``elbow: -1``) with +√D (``shoulder: 1``),
 ζ = 1 and gain updates every 0.25 s.

@@ -296,3 +296,13 @@ def test_cli_runs_a_task_and_writes_segments(tmp_path, capsys):
     log = np.load(out / "log.npz")
     assert log["t"][-1] == pytest.approx(7.0, abs=1e-9)
     assert math.isclose(summary["final_tip_error_m"], np.linalg.norm(forward_kinematics(np.array(summary["final_joint_angles_rad"])) - [-0.6, 1.1, 0.2]), rel_tol=1e-9)
+
+
+def test_the_readme_task_example_loads():
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    text = readme.split("## Tasks: several moves in one run")[1].split("```yaml\n")[1].split("```")[0]
+    s = scenario_from_yaml(text)
+    assert [seg.duration_s for seg in s.task] == [None, None, 12.5]
+    assert [seg.payload_mass_kg for seg in s.task] == [0.0, 100.0, 0.0] and s.task[2].dwell_s == 2.0
