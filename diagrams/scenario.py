@@ -291,7 +291,18 @@ class Scenario:
     # ------------------------------------------------------------------ #
     @property
     def sim_time(self) -> float:
-        """Simulated time (s): ``sim_time_s``, or 2 T when it is null."""
+        """Simulated time (s): ``sim_time_s``, or 2 T when it is null.
+
+        With a ``task``: the task's time Σ (T_k + dwell_k), exact when no
+        duration is ``auto`` and otherwise a lower bound, each ``auto`` move
+        counted at the tip-speed rule's shortest T (what the work bounds of
+        :mod:`diagrams.preflight` need; :func:`diagrams.task.resolve_task`
+        gives the exact time).
+        """
+        if self.task:
+            from diagrams.task import task_time_lower_bound_s
+
+            return task_time_lower_bound_s(self)
         return 2.0 * self.duration_s if self.sim_time_s is None else float(self.sim_time_s)
 
     @property

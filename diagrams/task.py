@@ -90,6 +90,7 @@ __all__ = [
     "segment_stats",
     "simulate_task",
     "task_references",
+    "task_time_lower_bound_s",
 ]
 
 #: Most segments a task may list.
@@ -203,6 +204,27 @@ def check_task(s: Scenario) -> None:
         except ScenarioError as exc:
             raise ScenarioError(f"{where} (from {start} to {list(seg.goal)}): {exc}") from None
         start = list(seg.goal)
+
+
+def task_time_lower_bound_s(s: Scenario) -> float:
+    """Σ (T_k + dwell_k) of a task, each ``auto`` T at its tip-speed bound 1.875 d / 0.5 m/s (s).
+
+    Exact without ``auto`` segments; otherwise a lower bound of the planned
+    task's time (:func:`diagrams.planning.plan_move` never goes below it).
+    """
+    from diagrams.planning import DEFAULT_TIP_SPEED_M_S, PEAK_SPEED_FACTOR
+
+    total, start = 0.0, np.asarray(s.start, float)
+    for seg in s.task:
+        goal = np.asarray(seg.goal, float) if len(seg.goal) == 3 else start
+        if seg.duration_s is None:
+            d = float(np.linalg.norm(goal - start))
+            total += max(PEAK_SPEED_FACTOR * d / DEFAULT_TIP_SPEED_M_S, DURATION_RANGE_S[0])
+        else:
+            total += float(seg.duration_s)
+        total += float(seg.dwell_s)
+        start = goal
+    return total
 
 
 # --------------------------------------------------------------------------- #

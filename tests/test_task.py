@@ -306,3 +306,25 @@ def test_the_readme_task_example_loads():
     s = scenario_from_yaml(text)
     assert [seg.duration_s for seg in s.task] == [None, None, 12.5]
     assert [seg.payload_mass_kg for seg in s.task] == [0.0, 100.0, 0.0] and s.task[2].dwell_s == 2.0
+
+
+def test_work_bounds_count_the_whole_task(numeric, tmp_path, capsys):
+    # exact without auto segments; a lower bound (the tip-speed rule's T) with them
+    s = scenario_from_yaml(NUMERIC_TASK)
+    assert s.sim_time == pytest.approx(numeric.sim_time_s, abs=1e-12) == pytest.approx(7.0)
+    _, shipped = load_scenario("pick_and_place")
+    segs = resolve_task(shipped, plan=lambda a, b, payload_mass_kg, base: _FakePlan(1.875 * np.linalg.norm(np.subtract(b, a)) / 0.5))
+    assert shipped.sim_time == pytest.approx(segs[-1].t_end_s, rel=1e-12)
+    # a task of 50 long holds at a fast gain-update rate is refused before it runs (status 2)
+    path = tmp_path / "long.yaml"
+    path.write_text("gain_update: {period_s: 0.001}\ntask: [" + ", ".join(["{goal: [-0.6, 1.1, 0.3], duration_s: 100}"] * 50) + "]\n")
+    assert main(["simulate", "--scenario", str(path), "--output", str(tmp_path / "o"), "--quiet"]) == 2
+    assert "over 5000 s" in capsys.readouterr().err
+
+
+class _FakePlan:
+    """A stand-in for plan_move's result in the bound check (T only)."""
+
+    def __init__(self, T):
+        self.duration_s = float(T)
+        self.omega_rad_s = 2 * math.pi * 4 / self.duration_s
