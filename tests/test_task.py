@@ -328,3 +328,26 @@ class _FakePlan:
     def __init__(self, T):
         self.duration_s = float(T)
         self.omega_rad_s = 2 * math.pi * 4 / self.duration_s
+
+
+def test_gain_updater_pole_scale_and_update_now():
+    from diagrams.model import make_plant
+    from diagrams.modal import ModalPoles, equal_pole_gains, gains_to_vector
+    from diagrams.systems import GainUpdater
+
+    upd = GainUpdater(make_plant(), ModalPoles.equal(2.4, 1.0), model_payload_mass_kg=10.0)
+    ctx = upd.CreateDefaultContext()
+    q = np.array([0.1, 1.0, 0.2, -0.9])
+    upd.get_input_port().FixValue(ctx, np.concatenate([q, np.zeros(4)]))
+    assert upd.pole_scale(ctx) == 1.0 and upd.model_payload_mass(ctx) == 10.0
+    upd.set_pole_scale(ctx, 0.5)
+    upd.set_model_payload_mass(ctx, 30.0)
+    expected = gains_to_vector(*equal_pole_gains(mass_matrix(q, 30.0), 1.2, 1.0))  # eq. (11) at ω = 0.5 · 2.4
+    assert np.abs(upd.compute_gains(ctx, q) - expected).max() <= 1e-9 * np.abs(expected).max()
+    ctx.SetTime(1.234)
+    upd.update_now(ctx)
+    assert upd.update_count(ctx) == 1 and upd.update_times(ctx).tolist() == [1.234]
+    held = upd.GetOutputPort("gains").Eval(ctx)
+    assert np.abs(held - expected).max() <= 1e-9 * np.abs(expected).max()
+    with pytest.raises(ValueError, match="pole scale must be finite and > 0"):
+        upd.set_pole_scale(ctx, 0.0)

@@ -47,7 +47,9 @@ class GainUpdater(LeafSystem):
         How often ``pitch_angle`` mode checks the pitch angles.
     model_payload_mass_kg : float
         The payload mass in the controller's model (a numeric parameter of the
-        Context, so it can be changed per context).
+        Context, so it can be changed per context).  The same parameter group
+        holds a pole scale k (default 1, :meth:`set_pole_scale`): the gains are
+        those of the poles with every ω_i scaled by k.
 
     Input ports
     -----------
@@ -105,9 +107,9 @@ class GainUpdater(LeafSystem):
         self._check_period = float(check_period_s)
 
         self._x = self.DeclareVectorInputPort("measured_state", 8)
-        self._payload_param = self.DeclareNumericParameter(BasicVector([float(model_payload_mass_kg)]))
-        # k in ω_i -> k ω_i for every mode (1: the poles as built); a task changes it per segment
-        self._scale_param = self.DeclareNumericParameter(BasicVector([1.0]))
+        # The controller's model, one parameter group: [payload mass (kg), pole scale k], with
+        # every ω_i -> k ω_i (k = 1: the poles as built; a task changes it per segment).
+        self._payload_param = self.DeclareNumericParameter(BasicVector([float(model_payload_mass_kg), 1.0]))
         self._gains = self.DeclareDiscreteState(GAINS_SIZE)
         self._book = self.DeclareDiscreteState(4)  # count, last time, θ2, θ4 at last update
         # The log of update times, as a C++ value (a BasicVector that grows by one
@@ -121,11 +123,7 @@ class GainUpdater(LeafSystem):
                 "gains",
                 BasicVector(GAINS_SIZE),
                 self._calc_continuous_gains,
-                prerequisites_of_calc={
-                    self._x.ticket(),
-                    self.numeric_parameter_ticket(NumericParameterIndex(self._payload_param)),
-                    self.numeric_parameter_ticket(NumericParameterIndex(self._scale_param)),
-                },
+                prerequisites_of_calc={self._x.ticket(), self.numeric_parameter_ticket(NumericParameterIndex(self._payload_param))},
             )
         else:
             self.DeclareStateOutputPort("gains", self._gains)
@@ -164,13 +162,13 @@ class GainUpdater(LeafSystem):
 
     def pole_scale(self, context) -> float:
         """The factor k applied to every built pole frequency in ``context`` (default 1)."""
-        return float(context.get_numeric_parameter(self._scale_param)[0])
+        return float(context.get_numeric_parameter(self._payload_param)[1])
 
     def set_pole_scale(self, context, scale: float) -> None:
         """Scale every pole frequency by ``scale`` (> 0) in ``context``; ζ unchanged."""
         if not (math.isfinite(scale) and scale > 0):
             raise ValueError(f"pole scale must be finite and > 0, got {scale!r}")
-        context.get_mutable_numeric_parameter(self._scale_param).SetAtIndex(0, float(scale))
+        context.get_mutable_numeric_parameter(self._payload_param).SetAtIndex(1, float(scale))
 
     def update_now(self, context) -> None:
         """Recompute the held gains at the current time and state, as an update event would.
