@@ -679,6 +679,8 @@ def _diagram_for(s: Scenario):
     """
     from diagrams.simulation import build_diagram
 
+    if s.task:  # a task builds its own diagram (diagrams.task): simulate(s, diagram=None)
+        return None, False
     key = structural_key(s)
     arm = _DIAGRAM_CACHE.get(key)
     if arm is not None and hasattr(arm, "retarget"):

@@ -190,6 +190,8 @@ class ArmDiagram:
             raise ValueError(
                 f"retarget needs a diagram built with reference='trajectory', this one has reference={self.reference_path!r}"
             )
+        if scenario.task:
+            raise ValueError("retarget cannot take a scenario with a task (diagrams.task builds its own diagram)")
         validate(scenario)
         old = self.scenario
         built_in = {
@@ -288,6 +290,8 @@ def build_diagram(
         raise ValueError(f"reference must be one of {', '.join(REFERENCE_PATHS)}; got {reference!r}")
     if controller not in CONTROLLER_PATHS:
         raise ValueError(f"controller must be one of {', '.join(CONTROLLER_PATHS)}; got {controller!r}")
+    if scenario.task:
+        raise ValueError("a scenario with a task builds its own diagram: run it with simulate (diagrams.task.simulate_task)")
     validate(scenario)
     builder = DiagramBuilder()
     plant, scene_graph = add_arm_with_scene_graph(builder, time_step=0.0, joint_limits_rad=scenario.joint_limits_rad)
@@ -602,8 +606,11 @@ def simulate(
         The reference path and the controller of a diagram built here (see
         :func:`build_diagram`; ignored if ``diagram`` is given).
     """
-    if scenario.task and diagram is None:
+    if scenario.task:
         from diagrams.task import simulate_task
+
+        if diagram is not None or reference != "trajectory":
+            raise ValueError("a scenario with a task runs on its own diagram with reference='trajectory' (diagrams.task)")
 
         return simulate_task(
             scenario, progress=progress, meshcat=meshcat, chunks=chunks, log_gains=log_gains,

@@ -549,7 +549,8 @@ def simulate_task(
 
     boundaries = [(seg.t_start_s, switch_to(seg)) for seg in segs[1:]] + [(total, record)]
     result = simulate(
-        base, progress=progress, chunks=chunks, diagram=arm, progress_interval_s=progress_interval_s, boundaries=boundaries
+        base, progress=progress, meshcat=meshcat, chunks=chunks, diagram=arm, progress_interval_s=progress_interval_s,
+        boundaries=boundaries,
     )
     context = captured["context"]
     logs = {name: logger.FindLog(context) for name, logger in arm.step_loggers.items()}

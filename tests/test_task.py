@@ -351,3 +351,18 @@ def test_gain_updater_pole_scale_and_update_now():
     assert np.abs(held - expected).max() <= 1e-9 * np.abs(expected).max()
     with pytest.raises(ValueError, match="pole scale must be finite and > 0"):
         upd.set_pole_scale(ctx, 0.0)
+
+
+def test_task_scenarios_refuse_the_single_move_diagram_paths():
+    from diagrams.simulation import build_diagram
+
+    s = scenario_from_yaml(NUMERIC_TASK)
+    with pytest.raises(ValueError, match="builds its own diagram"):
+        build_diagram(s)
+    arm = build_diagram(Scenario())
+    with pytest.raises(ValueError, match="retarget cannot take a scenario with a task"):
+        arm.retarget(s)
+    with pytest.raises(ValueError, match="runs on its own diagram"):
+        simulate(s, diagram=arm)
+    with pytest.raises(ValueError, match="runs on its own diagram"):
+        simulate(s, reference="leafsystem")
