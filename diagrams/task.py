@@ -400,6 +400,7 @@ class BoundarySwitch:
     plant_mass_matrix: tuple  #: (before, after) M(θ) of the simulated plant at the boundary state
     gains: tuple  #: (before, after) the held gain vector
     torque: tuple  #: (before, after) the commanded torque (Nm)
+    acceleration: tuple  #: (before, after) θ̈ of the simulated plant (rad/s²), its time derivatives
 
 
 @dataclass
@@ -521,6 +522,7 @@ def simulate_task(
             plant.CalcMassMatrix(pc),
             np.array(updater.GetOutputPort("gains").Eval(uc)),
             np.array(arm.controller.GetOutputPort("torque").Eval(arm.controller.GetMyContextFromRoot(context))),
+            plant.EvalTimeDerivatives(pc).get_vector().CopyToVector()[n:],
         )
 
     def switch_to(seg):

@@ -19,6 +19,7 @@ from diagrams.cli import main
 from diagrams.dynamics import mass_matrix
 from diagrams.kinematics import forward_kinematics, inverse_kinematics
 from diagrams.modal import gains_from_vector
+from diagrams.model import make_plant, set_payload_mass
 from diagrams.planning import plan_move
 from diagrams.scenario import Scenario, ScenarioError, load_scenario, scenario_from_yaml
 from diagrams.simulation import simulate
@@ -95,6 +96,21 @@ def test_payload_switches_in_the_plant_and_the_controller(numeric):
         for M, m in zip(sw.plant_mass_matrix, sw.plant_payload_kg):
             np.testing.assert_allclose(M, mass_matrix(q, m), rtol=1e-9, atol=1e-9)
         assert not np.allclose(sw.plant_mass_matrix[0], sw.plant_mass_matrix[1], rtol=1e-3)
+        # and the plant accelerates as M(θ, m_new)⁻¹ (τ − C(θ, θ̇) θ̇), with the bias term from a fresh Drake plant
+        plant = make_plant()
+        pc = plant.CreateDefaultContext()
+        plant.SetPositions(pc, q)
+        plant.SetVelocities(pc, r.boundary_states[k - 1][2])
+        for acc, tau, m in zip(sw.acceleration, sw.torque, sw.plant_payload_kg):
+            set_payload_mass(plant, pc, m)
+            expected = np.linalg.solve(mass_matrix(q, m), tau - plant.CalcBiasTerm(pc))
+            np.testing.assert_allclose(acc, expected, rtol=1e-8, atol=1e-10)
+        # modelled exactly, the new gains scale with the new M (eq. 11), so the torque jumps with the payload
+        # while the acceleration, −ω² e − 2ζω ė up to the velocity terms, hardly moves
+        tau0, tau1 = sw.torque
+        a0, a1 = sw.acceleration
+        assert np.abs(tau1 - tau0).max() > 0.2 * np.abs(tau0).max()
+        assert np.abs(a1 - a0).max() < 0.05 * np.abs(a0).max()
         # the gains are recomputed at the attach instant from the controller's new model (eq. 11)
         Kp, Kr = gains_from_vector(sw.gains[1])
         M = mass_matrix(q, payloads[k])
