@@ -448,6 +448,18 @@ class TaskResult(SimulationResult):
             out.append(rec)
         return out
 
+    def save_npz(self, path) -> None:
+        """The logged samples (:meth:`SimulationResult.save_npz`) and ``segment_times_s``: (start, move end, end) per segment."""
+        import io
+
+        buf = io.BytesIO()
+        super().save_npz(buf)
+        buf.seek(0)
+        with np.load(buf) as data:
+            arrays = dict(data)
+        arrays["segment_times_s"] = np.array([[s.t_start_s, s.t_move_end_s, s.t_end_s] for s in self.segments]).reshape(-1, 3)
+        np.savez(path, **arrays)
+
     def summary(self) -> dict:
         out = super().summary()
         out["task_time_s"] = self.segments[-1].t_end_s if self.segments else 0.0

@@ -311,6 +311,7 @@ def test_cli_runs_a_task_and_writes_segments(tmp_path, capsys):
     assert "task of 3 segments" in capsys.readouterr().out
     log = np.load(out / "log.npz")
     assert log["t"][-1] == pytest.approx(7.0, abs=1e-9)
+    np.testing.assert_allclose(log["segment_times_s"], [[0, 2, 2.5], [2.5, 4, 4.5], [4.5, 6.5, 7]], atol=1e-12)
     assert math.isclose(summary["final_tip_error_m"], np.linalg.norm(forward_kinematics(np.array(summary["final_joint_angles_rad"])) - [-0.6, 1.1, 0.2]), rel_tol=1e-9)
 
 
