@@ -169,6 +169,11 @@ def _resolved_line(scenario) -> str:
         g.mode, "gains continuous"
     )
     payload = f", payload {scenario.payload_mass_kg:g} kg" if scenario.payload_mass_kg else ""
+    if scenario.task:  # diagrams.task: the durations (some maybe auto) and payloads are the segments'
+        auto = sum(seg.duration_s is None for seg in scenario.task)
+        if auto:
+            poles = f"auto segments at the plan's ω, the others at {poles}" if auto < len(scenario.task) else "ω per segment from its plan"
+        return f"task of {len(scenario.task)} segments ({auto} with duration auto), {poles}, {scheme}, {gains}"
     return f"T = {scenario.duration_s:g} s, simulated {scenario.sim_time:g} s, {poles}, {scheme}, {gains}{payload}"
 
 
@@ -205,6 +210,9 @@ def cmd_simulate(args) -> int:
         print(f"scenario {name}: {scenario.description or '(no description)'}")
         print(f"  resolved: {_resolved_line(scenario)}" + (f"; overrides: {' '.join(args.set)}" if args.set else ""))
         progress = None if args.quiet else _progress_printer(sys.stderr)
+        auto = sum(seg.duration_s is None for seg in scenario.task)
+        if auto and progress is not None:  # diagrams.task plans them before the run
+            print(f"  planning {auto} auto duration(s), a few simulations each ...", file=sys.stderr, flush=True)
         if progress is not None:
             progress(0.0, 0.0)
         result = simulate(scenario, progress=progress, meshcat=meshcat, chunks=10)
@@ -298,7 +306,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument(
         "--scenario",
         default="fig4",
-        help="a shipped scenario (fig4, fig5, payload_T10, fig6) or a YAML file; an argument containing '/' "
+        help="a shipped scenario (fig4, fig5, payload_T10, fig6, pick_and_place) or a YAML file; an argument containing '/' "
         "or ending in .yaml/.yml is a file, any other a shipped name",
     )
     sim.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a field; repeatable")

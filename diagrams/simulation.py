@@ -190,6 +190,8 @@ class ArmDiagram:
             raise ValueError(
                 f"retarget needs a diagram built with reference='trajectory', this one has reference={self.reference_path!r}"
             )
+        if scenario.task:
+            raise ValueError("retarget cannot take a scenario with a task (diagrams.task builds its own diagram)")
         validate(scenario)
         old = self.scenario
         built_in = {
@@ -288,6 +290,8 @@ def build_diagram(
         raise ValueError(f"reference must be one of {', '.join(REFERENCE_PATHS)}; got {reference!r}")
     if controller not in CONTROLLER_PATHS:
         raise ValueError(f"controller must be one of {', '.join(CONTROLLER_PATHS)}; got {controller!r}")
+    if scenario.task:
+        raise ValueError("a scenario with a task builds its own diagram: run it with simulate (diagrams.task.simulate_task)")
     validate(scenario)
     builder = DiagramBuilder()
     plant, scene_graph = add_arm_with_scene_graph(builder, time_step=0.0, joint_limits_rad=scenario.joint_limits_rad)
@@ -563,8 +567,12 @@ def simulate(
     progress_interval_s: float = 1.0,
     reference: str = "trajectory",
     controller: str = "primitives",
+    boundaries=(),
 ):
     """Run ``scenario`` and return its :class:`SimulationResult`.
+
+    A scenario with a ``task`` is run by :func:`diagrams.task.simulate_task`
+    (same parameters; a :class:`~diagrams.task.TaskResult`).
 
     Parameters
     ----------
@@ -584,6 +592,11 @@ def simulate(
         ``diagram`` is given; build it with ``log_gains=True`` instead).
     progress_interval_s : float
         Longest wall time (s) between progress reports.
+    boundaries : sequence of (time_s, action)
+        Instants, increasing and inside (0, sim_time), where the run stops:
+        ``simulator.AdvanceTo(time_s)``, then ``action(context)`` may change the
+        root context (a payload, a parameter) before the run resumes in the
+        same simulator (:mod:`diagrams.task`).
 
     Raises
     ------
@@ -593,6 +606,16 @@ def simulate(
         The reference path and the controller of a diagram built here (see
         :func:`build_diagram`; ignored if ``diagram`` is given).
     """
+    if scenario.task:
+        from diagrams.task import simulate_task
+
+        if diagram is not None or reference != "trajectory":
+            raise ValueError("a scenario with a task runs on its own diagram with reference='trajectory' (diagrams.task)")
+
+        return simulate_task(
+            scenario, progress=progress, meshcat=meshcat, chunks=chunks, log_gains=log_gains,
+            progress_interval_s=progress_interval_s, controller=controller,
+        )
     arm = diagram or build_diagram(scenario, meshcat=meshcat, log_gains=log_gains, reference=reference, controller=controller)
     context = arm.create_context()
     simulator = Simulator(arm.diagram, context)
@@ -613,6 +636,9 @@ def simulate(
     wall0 = time.perf_counter()
     try:
         simulator.Initialize()
+        for t_stop, action in boundaries:
+            simulator.AdvanceTo(t_stop)
+            action(context)
         simulator.AdvanceTo(t_end)
         # Handle the events due exactly at t_end (a gain update at a multiple of the
         # period), so that the count includes every update at t <= t_end.
