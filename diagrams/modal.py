@@ -24,6 +24,8 @@ import numpy as np
 __all__ = [
     "GAINS_SIZE",
     "ModalPoles",
+    "gains_size",
+    "num_joints_of_gains",
     "equal_pole_gains",
     "gains_from_vector",
     "gains_to_vector",
@@ -33,8 +35,26 @@ __all__ = [
     "modal_torque",
 ]
 
-#: Size of the flattened gain vector for 4 joints: the 4×8 block [S Kp Sᵀ | S Kr Sᵀ], row-major.
+#: Size of the flattened gain vector of the 4-DOF positioning arm (``gains_size(4)``):
+#: the 4×8 block [S Kp Sᵀ | S Kr Sᵀ], row-major.  Code that may serve another arm
+#: uses :func:`gains_size` with the model's joint count instead.
 GAINS_SIZE = 32
+
+
+def gains_size(n_joints: int) -> int:
+    """Length 2n² of the flattened gain vector of an n-joint arm (the n×2n block [Kp | Kr])."""
+    n = int(n_joints)
+    if n < 1 or n != n_joints:
+        raise ValueError(f"the number of joints must be an integer >= 1, got {n_joints!r}")
+    return 2 * n * n
+
+
+def num_joints_of_gains(size: int) -> int:
+    """n such that ``size`` = 2n² (the inverse of :func:`gains_size`)."""
+    n = int(round(math.sqrt(size / 2.0))) if size > 0 else 0
+    if n < 1 or 2 * n * n != size:
+        raise ValueError(f"a gain vector has 2n² entries (32 for 4 joints, 98 for 7), got {size}")
+    return n
 
 
 @dataclass(frozen=True)
@@ -69,8 +89,19 @@ class ModalPoles:
         object.__setattr__(self, "zeta", z)
 
     @classmethod
-    def equal(cls, omega_rad_s: float, zeta: float = 1.0, n: int = 4) -> "ModalPoles":
-        """All n modes at the same (ω, ζ), eqs. (10)–(11)."""
+    def equal(cls, omega_rad_s: float, zeta: float = 1.0, n: int | None = None) -> "ModalPoles":
+        """All n modes at the same (ω, ζ), eqs. (10)–(11).
+
+        ``n`` is the arm's joint count (``plant.num_positions()``); None means
+        the paper's positioning arm, ``len(diagrams.arm.JOINT_NAMES)`` (4).
+        """
+        if n is None:
+            from diagrams.arm import JOINT_NAMES
+
+            n = len(JOINT_NAMES)
+        n = int(n)
+        if n < 1:
+            raise ValueError(f"the number of modes must be >= 1, got {n!r}")
         return cls((omega_rad_s,) * n, (zeta,) * n)
 
     @property
@@ -186,20 +217,31 @@ def joint_gains(M, poles: ModalPoles):
 
 
 def gains_to_vector(Kp_joint, Kr_joint) -> np.ndarray:
-    """Flatten to the layout of the gain ports: the 4×8 block [Kp | Kr], row-major.
+    """Flatten to the layout of the gain ports: the n×2n block [Kp | Kr], row-major.
 
     With this layout eq. (9) is one product, τ = −G [e; ė] with G the block.
     """
     return np.hstack([np.asarray(Kp_joint), np.asarray(Kr_joint)]).ravel()
 
 
-def gains_from_vector(g):
-    """Inverse of :func:`gains_to_vector` for 4 joints: (Kp_joint, Kr_joint)."""
+def gains_from_vector(g, n_joints: int | None = None):
+    """Inverse of :func:`gains_to_vector`: (Kp_joint, Kr_joint), each n×n.
+
+    ``n_joints`` defaults to the n with 2n² = len(g); when given, the length
+    must match it.
+    """
     g = np.asarray(g)
-    if g.shape != (GAINS_SIZE,):
-        raise ValueError(f"gain vector must have {GAINS_SIZE} entries, got shape {g.shape}")
-    block = g.reshape(4, 8)
-    return block[:, :4].copy(), block[:, 4:].copy()
+    if n_joints is None:
+        size = g.shape[0] if g.ndim == 1 else -1
+        n = int(round(math.sqrt(size / 2.0))) if size > 0 else 0
+        if n < 1 or 2 * n * n != size:
+            raise ValueError(f"gain vector must have 2n² entries for n joints (32 for 4, 98 for 7), got shape {g.shape}")
+    else:
+        n = int(n_joints)
+        if g.shape != (gains_size(n),):
+            raise ValueError(f"gain vector must have {gains_size(n)} entries for {n} joints, got shape {g.shape}")
+    block = g.reshape(n, 2 * n)
+    return block[:, :n].copy(), block[:, n:].copy()
 
 
 def modal_torque(Kp_joint, Kr_joint, e, e_dot):

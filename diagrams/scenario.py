@@ -268,7 +268,14 @@ class Scenario:
         """The assigned poles as :class:`~diagrams.modal.ModalPoles`."""
         if self.modal_poles:
             return ModalPoles(tuple(p.omega_rad_s for p in self.modal_poles), tuple(p.zeta for p in self.modal_poles))
-        return ModalPoles.equal(self.omega_rad_s, self.zeta)
+        return ModalPoles.equal(self.omega_rad_s, self.zeta, n=self.num_joints)
+
+    @property
+    def num_joints(self) -> int:
+        """n, the joint count of the scenario's arm (one modal pole pair per joint)."""
+        from diagrams.arm import JOINT_NAMES
+
+        return len(JOINT_NAMES)
 
     @property
     def controller_payload_mass_kg(self) -> float:
@@ -591,8 +598,11 @@ def validate(s: Scenario) -> None:
             )
     _in_range("omega_rad_s", s.omega_rad_s, *OMEGA_RANGE_RAD_S, "rad/s")
     _in_range("zeta", s.zeta, *ZETA_RANGE, "")
-    if s.modal_poles and len(s.modal_poles) != 4:
-        raise ScenarioError(f"scenario field 'modal_poles' must list 4 poles (one per mode) or none, got {len(s.modal_poles)}")
+    n = s.num_joints
+    if s.modal_poles and len(s.modal_poles) != n:
+        raise ScenarioError(
+            f"scenario field 'modal_poles' must list {n} poles (one per mode of the {n}-joint arm) or none, got {len(s.modal_poles)}"
+        )
     for i, p in enumerate(s.modal_poles):
         _in_range(f"modal_poles[{i}].omega_rad_s", p.omega_rad_s, *OMEGA_RANGE_RAD_S, "rad/s")
         _in_range(f"modal_poles[{i}].zeta", p.zeta, *ZETA_RANGE, "")

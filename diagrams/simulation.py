@@ -274,7 +274,7 @@ def build_diagram(
     meshcat : pydrake.geometry.Meshcat, optional
         If given, the arm is drawn in it.
     log_gains : bool
-        Also log the held gain vector (32 values per sample).
+        Also log the held gain vector (2n² values per sample).
     reference : {"trajectory", "leafsystem"}
         How the reference is served: precomputed trajectories in C++
         ``TrajectorySource`` systems (the default, and the fast one), or the
@@ -313,7 +313,7 @@ def build_diagram(
     if controller == "primitives":
         controller = builder.AddSystem(modal_controller_diagram(controller_plant.num_positions()))
     else:
-        controller = builder.AddNamedSystem("modal_controller", ModalController())
+        controller = builder.AddNamedSystem("modal_controller", ModalController(controller_plant.num_positions()))
     builder.Connect(plant.get_state_output_port(), updater.GetInputPort("measured_state"))
     builder.Connect(plant.get_state_output_port(), controller.GetInputPort("measured_state"))
     builder.Connect(desired_port, controller.GetInputPort("desired_state"))

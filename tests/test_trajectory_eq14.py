@@ -56,5 +56,5 @@ def test_bad_duration_names_it(T):
 
 
 def test_bad_gain_vector_names_its_shape():
-    with pytest.raises(ValueError, match=r"gain vector must have 32 entries, got shape \(31,\)"):
+    with pytest.raises(ValueError, match=r"gain vector must have 2n² entries for n joints \(32 for 4, 98 for 7\), got shape \(31,\)"):
         gains_from_vector(np.zeros(31))

@@ -14,15 +14,35 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, NumericParameterIndex
 
-from diagrams.arm import MAX_PAYLOAD_KG, PITCH_JOINTS
-from diagrams.modal import GAINS_SIZE, ModalPoles, gains_to_vector, joint_gains
+from diagrams.arm import MAX_PAYLOAD_KG
+from diagrams.modal import ModalPoles, gains_size, gains_to_vector, joint_gains
+
+
+def pitch_joint_indices(plant) -> tuple:
+    """Position indices of the plant's pitch joints: the joints whose name ends in ``_pitch``.
+
+    For the positioning arm these are θ2 and θ4 (``shoulder_pitch``,
+    ``elbow_pitch``), the joints the paper's gain-update criterion watches;
+    for the full arm the wrist pitch θ6 (``wrist_pitch``) is watched too.
+    """
+    out = []
+    for index in plant.GetJointIndices():
+        joint = plant.get_joint(index)
+        if joint.num_positions() == 1 and joint.name().endswith("_pitch"):
+            out.append(joint.position_start())
+    return tuple(sorted(out))
+
+
+def set_point_payload(plant, plant_context, parameters) -> None:
+    """Payload model of the positioning arm: ``parameters[0]`` kg as a point mass on body ``payload``."""
+    plant.GetBodyByName("payload").SetMass(plant_context, float(parameters[0]))
 
 
 class GainUpdateMode(str, Enum):
     """When the held gains are recomputed."""
 
     PERIODIC = "periodic"  #: every ``period_s``, the first at t = 0
-    PITCH_ANGLE = "pitch_angle"  #: when θ2 or θ4 has moved ≥ threshold since the last update
+    PITCH_ANGLE = "pitch_angle"  #: when a pitch joint (θ2, θ4; θ6 on the full arm) has moved ≥ threshold since the last update
     CONTINUOUS = "continuous"  #: at every evaluation (no hold), for comparison
 
 
@@ -48,20 +68,34 @@ class GainUpdater(LeafSystem):
     model_payload_mass_kg : float
         The payload mass in the controller's model (a numeric parameter of the
         Context, so it can be changed per context).
+    pitch_joints : sequence of int, optional
+        Position indices watched by ``pitch_angle`` mode; default
+        :func:`pitch_joint_indices` of ``controller_plant`` (θ2, θ4 for the
+        positioning arm, θ2, θ4, θ6 for the full arm).
+    model_payload : array_like, optional
+        The whole payload parameter vector of the controller's model (the
+        numeric parameter); its first entry is the mass.  Default
+        ``[model_payload_mass_kg]``.
+    apply_payload : callable(plant, plant_context, parameters), optional
+        Writes the payload parameters into a context of ``controller_plant``;
+        default :func:`set_point_payload` (the positioning arm's point mass).
+        The full arm passes :func:`diagrams.full_payload.set_rigid_payload`.
+
+    The joint count n is ``controller_plant.num_positions()``.
 
     Input ports
     -----------
-    measured_state (8)  [θ, θ̇]; only θ is used
+    measured_state (2n)  [θ, θ̇]; only θ is used
 
     Output ports
     ------------
-    gains (32)  the held gains (a state output in the held modes; in
+    gains (2n²)  the held gains (a state output in the held modes; in
     ``continuous`` mode computed from ``measured_state`` at every evaluation)
 
     Notes
     -----
     State: discrete group 0 holds the gains, group 1 holds [update count,
-    time of the last update, θ2 and θ4 at the last update]; an abstract state
+    time of the last update, the pitch angles at the last update]; an abstract state
     holds the update times (a BasicVector).  All updates are unrestricted updates
     (one initialisation event at t = 0 and one periodic event), so that the
     gains, the count and the log of times change together.
@@ -80,6 +114,9 @@ class GainUpdater(LeafSystem):
         threshold_deg: float = 5.0,
         check_period_s: float = 0.01,
         model_payload_mass_kg: float = 0.0,
+        pitch_joints=None,
+        model_payload=None,
+        apply_payload=None,
     ):
         super().__init__()
         try:
@@ -94,20 +131,30 @@ class GainUpdater(LeafSystem):
             raise ValueError(f"threshold_deg must be finite and > 0 deg, got {threshold_deg!r}")
         if not (math.isfinite(model_payload_mass_kg) and 0 <= model_payload_mass_kg <= MAX_PAYLOAD_KG):
             raise ValueError(f"model payload mass must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {model_payload_mass_kg!r}")
-        if controller_plant.num_positions() != 4:
-            raise ValueError("controller_plant must be the 4-DOF arm")
+        n = controller_plant.num_positions()
+        if n < 1 or controller_plant.num_velocities() != n:
+            raise ValueError(f"controller_plant must have one velocity per position, got {n} and {controller_plant.num_velocities()}")
+        pitch = pitch_joint_indices(controller_plant) if pitch_joints is None else tuple(int(i) for i in pitch_joints)
+        if not pitch or not all(0 <= i < n for i in pitch):
+            raise ValueError(f"pitch_joints must be indices in [0, {n - 1}], got {pitch!r}")
+        params = np.array([model_payload_mass_kg] if model_payload is None else model_payload, dtype=float).ravel()
+        if params.size == 0 or not np.all(np.isfinite(params)):
+            raise ValueError(f"model payload parameters must be finite, got {params.tolist()!r}")
+        self._n = n
+        self._pitch = pitch
+        self._apply_payload = set_point_payload if apply_payload is None else apply_payload
         self._plant = controller_plant
-        self._payload_body = controller_plant.GetBodyByName("payload")
         self._scratch = controller_plant.CreateDefaultContext()
         self._poles = poles
         self._period = float(period_s)
         self._threshold = math.radians(threshold_deg)
         self._check_period = float(check_period_s)
 
-        self._x = self.DeclareVectorInputPort("measured_state", 8)
-        self._payload_param = self.DeclareNumericParameter(BasicVector([float(model_payload_mass_kg)]))
-        self._gains = self.DeclareDiscreteState(GAINS_SIZE)
-        self._book = self.DeclareDiscreteState(4)  # count, last time, θ2, θ4 at last update
+        size = gains_size(n)
+        self._x = self.DeclareVectorInputPort("measured_state", 2 * n)
+        self._payload_param = self.DeclareNumericParameter(BasicVector(params))
+        self._gains = self.DeclareDiscreteState(size)
+        self._book = self.DeclareDiscreteState(2 + len(pitch))  # count, last time, pitch angles at last update
         # The log of update times, as a C++ value (a BasicVector that grows by one
         # per update): Drake clones the abstract state at every unrestricted
         # update, every 10 ms in pitch_angle mode, and a Python value would be
@@ -117,7 +164,7 @@ class GainUpdater(LeafSystem):
         if self._mode is GainUpdateMode.CONTINUOUS:
             self.DeclareVectorOutputPort(
                 "gains",
-                BasicVector(GAINS_SIZE),
+                BasicVector(size),
                 self._calc_continuous_gains,
                 prerequisites_of_calc={self._x.ticket(), self.numeric_parameter_ticket(NumericParameterIndex(self._payload_param))},
             )
@@ -138,9 +185,19 @@ class GainUpdater(LeafSystem):
     def poles(self) -> ModalPoles:
         return self._poles
 
+    @property
+    def num_joints(self) -> int:
+        """n, the controller model's joint count."""
+        return self._n
+
+    @property
+    def pitch_joints(self) -> tuple:
+        """Position indices watched by ``pitch_angle`` mode."""
+        return self._pitch
+
     def mass_matrix(self, context, q) -> np.ndarray:
-        """The controller model's M(q), with the payload mass held in ``context``."""
-        self._payload_body.SetMass(self._scratch, float(context.get_numeric_parameter(self._payload_param)[0]))
+        """The controller model's M(q), with the payload parameters held in ``context``."""
+        self._apply_payload(self._plant, self._scratch, context.get_numeric_parameter(self._payload_param).get_value())
         self._plant.SetPositions(self._scratch, q)
         return self._plant.CalcMassMatrix(self._scratch)
 
@@ -155,6 +212,16 @@ class GainUpdater(LeafSystem):
             raise ValueError(f"model payload mass must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {mass_kg!r}")
         context.get_mutable_numeric_parameter(self._payload_param).SetAtIndex(0, float(mass_kg))
 
+    def set_model_payload(self, context, parameters) -> None:
+        """Change the controller model's whole payload parameter vector in ``context``."""
+        param = context.get_mutable_numeric_parameter(self._payload_param)
+        values = np.asarray(parameters, dtype=float).ravel()
+        if values.shape != (param.size(),) or not np.all(np.isfinite(values)):
+            raise ValueError(f"model payload parameters must be {param.size()} finite numbers, got {values.tolist()!r}")
+        if not (0 <= values[0] <= MAX_PAYLOAD_KG):
+            raise ValueError(f"model payload mass must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {values[0]!r}")
+        param.SetFromVector(values)
+
     def update_count(self, context) -> int:
         """Number of gain updates so far (held modes)."""
         return int(context.get_discrete_state(self._book).GetAtIndex(0))
@@ -165,19 +232,19 @@ class GainUpdater(LeafSystem):
 
     # ------------------------------------------------------------------ #
     def _update(self, context, state):
-        q = self._x.Eval(context)[:4]
+        q = self._x.Eval(context)[: self._n]
         t = context.get_time()
         state.get_mutable_discrete_state(self._gains).SetFromVector(self.compute_gains(context, q))
         book = state.get_mutable_discrete_state(self._book)
         count = book.GetAtIndex(0)
-        book.SetFromVector([count + 1.0, t, q[PITCH_JOINTS[0]], q[PITCH_JOINTS[1]]])
+        book.SetFromVector(np.concatenate([[count + 1.0, t], q[list(self._pitch)]]))
         times = state.get_mutable_abstract_state(self._times)
         times.set_value(BasicVector(np.append(times.get_value().get_value(), t)))
 
     def _check_pitch(self, context, state):
-        q = self._x.Eval(context)[:4]
+        q = self._x.Eval(context)[: self._n]
         book = context.get_discrete_state(self._book).get_value()
-        moved = max(abs(q[PITCH_JOINTS[0]] - book[2]), abs(q[PITCH_JOINTS[1]] - book[3]))
+        moved = max(abs(q[i] - book[2 + k]) for k, i in enumerate(self._pitch))
         if moved >= self._threshold:
             self._update(context, state)
             return EventStatus.Succeeded()
@@ -186,4 +253,4 @@ class GainUpdater(LeafSystem):
         return EventStatus.DidNothing()
 
     def _calc_continuous_gains(self, context, output):
-        output.SetFromVector(self.compute_gains(context, self._x.Eval(context)[:4]))
+        output.SetFromVector(self.compute_gains(context, self._x.Eval(context)[: self._n]))

@@ -8,7 +8,8 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from diagrams.modal import GAINS_SIZE
+from diagrams.arm import JOINT_NAMES
+from diagrams.modal import gains_size
 
 
 @TemplateSystem.define("ModalController_", scope=sys.modules[__name__])  # scope given: no stack inspection at import
@@ -17,44 +18,54 @@ def ModalController_(T):
         """τ = −S Kp Sᵀ (θ − θ_d) − S Kr Sᵀ (θ̇ − θ̇_d)  (eq. 9).
 
         The joint-space gains S Kp Sᵀ and S Kr Sᵀ come in on the ``gains`` port
-        (from a :class:`~diagrams.systems.GainUpdater`) as the row-major 4×8
+        (from a :class:`~diagrams.systems.GainUpdater`) as the row-major n×2n
         block G = [S Kp Sᵀ | S Kr Sᵀ] (:func:`diagrams.modal.gains_to_vector`),
         so that τ = −G [θ − θ_d; θ̇ − θ̇_d].  With equal poles they are ω² M and 2ζω M,
         which is eq. (11).  The desired rate is fed forward (project choice);
         there is no acceleration feedforward and V, F are not compensated.
 
+        Parameters
+        ----------
+        num_joints : int, optional
+            n, the arm's joint count (``plant.num_positions()``); default the
+            positioning arm's, ``len(diagrams.arm.JOINT_NAMES)``.
+
         Input ports
         -----------
-        measured_state (8)  [θ, θ̇] from the plant
-        desired_state (8)   [θ_d, θ̇_d]
-        gains (32)
+        measured_state (2n)  [θ, θ̇] from the plant
+        desired_state (2n)   [θ_d, θ̇_d]
+        gains (2n²)
 
         Output ports
         ------------
-        torque (4)  Nm
+        torque (n)  Nm
 
         Supports double, AutoDiffXd and Expression scalars, so a diagram holding
         it can be linearised with Drake's ``Linearize``.
         """
 
-        def _construct(self, converter=None):
+        def _construct(self, num_joints=None, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            self._x = self.DeclareVectorInputPort("measured_state", 8)
-            self._xd = self.DeclareVectorInputPort("desired_state", 8)
-            self._g = self.DeclareVectorInputPort("gains", GAINS_SIZE)
+            n = len(JOINT_NAMES) if num_joints is None else int(num_joints)
+            if n < 1:
+                raise ValueError(f"num_joints must be >= 1, got {num_joints!r}")
+            self._n = n
+            self._x = self.DeclareVectorInputPort("measured_state", 2 * n)
+            self._xd = self.DeclareVectorInputPort("desired_state", 2 * n)
+            self._g = self.DeclareVectorInputPort("gains", gains_size(n))
             self.DeclareVectorOutputPort(
                 "torque",
-                BasicVector_[T](4),
+                BasicVector_[T](n),
                 self._calc_torque,
                 prerequisites_of_calc={self._x.ticket(), self._xd.ticket(), self._g.ticket()},
             )
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, converter=converter)
+            Impl._construct(self, other._n, converter=converter)
 
         def _calc_torque(self, context, output):
             e = self._x.Eval(context) - self._xd.Eval(context)
-            G = self._g.Eval(context).reshape(4, 8)
+            G = self._g.Eval(context).reshape(self._n, 2 * self._n)
             output.SetFromVector(-np.dot(G, e))
 
     return Impl
@@ -64,7 +75,7 @@ def ModalController_(T):
 ModalController = ModalController_[None]
 
 
-def modal_controller_diagram(num_joints: int = 4):
+def modal_controller_diagram(num_joints: int | None = None):
     """Eq. (9) as a Diagram of Drake's C++ primitives: the ModalController without Python.
 
     The same ports and the same arithmetic as :class:`ModalController`, so the
@@ -84,8 +95,9 @@ def modal_controller_diagram(num_joints: int = 4):
 
     Parameters
     ----------
-    num_joints : int
-        n; the state ports are 2n, the gains 2n², the torque n.
+    num_joints : int, optional
+        n; the state ports are 2n, the gains 2n², the torque n.  Default the
+        positioning arm's, ``len(diagrams.arm.JOINT_NAMES)``.
 
     Returns
     -------
@@ -97,7 +109,7 @@ def modal_controller_diagram(num_joints: int = 4):
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import Adder, Gain, LinearTransformDensity, MatrixGain
 
-    n = int(num_joints)
+    n = len(JOINT_NAMES) if num_joints is None else int(num_joints)
     if n < 1:
         raise ValueError(f"num_joints must be >= 1, got {num_joints!r}")
     builder = DiagramBuilder()

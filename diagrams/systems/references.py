@@ -26,7 +26,8 @@ class OrbitAngleReference(LeafSystem):
 
     Output ports
     ------------
-    desired_state (8)  [θ_d (rad), θ̇_d (rad/s)]
+    desired_state (2n)  [θ_d (rad), θ̇_d (rad/s)], n = len(q_start) (the
+    closed form is the positioning arm's, so n = 4)
     """
 
     def __init__(self, q_start, orbit_angle: float = 0.0, elbow: int = -1, shoulder: int = 1, unwrap_period_s: float = 0.1):
@@ -35,15 +36,19 @@ class OrbitAngleReference(LeafSystem):
             raise ValueError(f"unwrap_period_s must be finite and > 0 s, got {unwrap_period_s!r}")
         if elbow not in (1, -1) or shoulder not in (1, -1):
             raise ValueError(f"elbow and shoulder must be +1 or -1, got {elbow!r}, {shoulder!r}")
+        q_start = np.asarray(q_start, dtype=float)
+        if q_start.ndim != 1 or q_start.size < 1 or not np.all(np.isfinite(q_start)):
+            raise ValueError(f"q_start must be a vector of finite angles, got {q_start!r}")
+        self._n = q_start.size
         self._theta3 = float(orbit_angle)
         self._elbow = int(elbow)
         self._shoulder = int(shoulder)
         self._tip = self.DeclareVectorInputPort("tip_state", 6)
-        self._anchor = self.DeclareDiscreteState(BasicVector(np.asarray(q_start, dtype=float)))
+        self._anchor = self.DeclareDiscreteState(BasicVector(q_start))
         self.DeclarePeriodicDiscreteUpdateEvent(unwrap_period_s, 0.0, self._refresh_anchor)
         self.DeclareVectorOutputPort(
             "desired_state",
-            BasicVector(8),
+            BasicVector(2 * self._n),
             self._calc_desired_state,
             prerequisites_of_calc={self._tip.ticket(), self.xd_ticket()},
         )
@@ -60,7 +65,7 @@ class OrbitAngleReference(LeafSystem):
         )
 
     def _refresh_anchor(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._anchor).SetFromVector(self._desired_state(context)[:4])
+        discrete_state.get_mutable_vector(self._anchor).SetFromVector(self._desired_state(context)[: self._n])
 
     def _calc_desired_state(self, context, output):
         output.SetFromVector(self._desired_state(context))
@@ -72,32 +77,41 @@ class ResolvedRateReference(LeafSystem):
     Starts from ``q_start`` (the project uses the IK of the start point with
     θ3 = 0 on the chosen branch).  J⁺ = Jᵀ(J Jᵀ)⁻¹ minimises |θ̇|₂.
 
+    Parameters
+    ----------
+    q_start : array_like, shape (n,)
+        θ_d(0) (rad); n is the arm's joint count.
+    rates : callable(q (n,), tip_velocity (3,)) -> (n,), optional
+        J⁺(q) ẋ; default the positioning arm's
+        :func:`diagrams.joint_paths.pseudo_inverse_rates`.
+
     Input ports
     -----------
     tip_state (6)  [x_d (m), ẋ_d (m/s)]; only ẋ_d is used
 
     Output ports
     ------------
-    desired_state (8)  [θ_d (rad), θ̇_d (rad/s)]
+    desired_state (2n)  [θ_d (rad), θ̇_d (rad/s)]
     """
 
-    def __init__(self, q_start):
+    def __init__(self, q_start, rates=None):
         super().__init__()
         q_start = np.asarray(q_start, dtype=float)
-        if q_start.shape != (4,) or not np.all(np.isfinite(q_start)):
-            raise ValueError(f"q_start must be 4 finite angles, got {q_start!r}")
+        if q_start.ndim != 1 or q_start.size < 1 or not np.all(np.isfinite(q_start)):
+            raise ValueError(f"q_start must be a vector of finite angles, got {q_start!r}")
+        self._rates_fn = pseudo_inverse_rates if rates is None else rates
         self._tip = self.DeclareVectorInputPort("tip_state", 6)
         self._state = self.DeclareContinuousState(BasicVector(q_start))
         self.DeclareVectorOutputPort(
             "desired_state",
-            BasicVector(8),
+            BasicVector(2 * q_start.size),
             self._calc_desired_state,
             prerequisites_of_calc={self._tip.ticket(), self.xc_ticket()},
         )
 
     def _rates(self, context):
         q = context.get_continuous_state_vector().CopyToVector()
-        return q, pseudo_inverse_rates(q, self._tip.Eval(context)[3:])
+        return q, self._rates_fn(q, self._tip.Eval(context)[3:])
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         _, q_dot = self._rates(context)
