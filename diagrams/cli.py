@@ -277,10 +277,13 @@ def _hold_meshcat(meshcat, wait_s) -> None:
 def _print_summary(s: dict) -> None:
     tau = s["max_abs_torque_Nm"]
     q = np.degrees(s["final_joint_angles_rad"])
-    print(f"  {'peak |torque| (Nm), θ1..θ4':34s} " + " ".join(f"{x:8.3f}" for x in tau))
-    print(f"  {'final joint angles (deg), θ1..θ4':34s} " + " ".join(f"{x:8.2f}" for x in q))
+    print(f"  {f'peak |torque| (Nm), θ1..θ{len(tau)}':34s} " + " ".join(f"{x:8.3f}" for x in tau))
+    print(f"  {f'final joint angles (deg), θ1..θ{len(q)}':34s} " + " ".join(f"{x:8.2f}" for x in q))
     print(f"  {'max tip tracking error (mm)':34s} {s['max_tip_error_m'] * 1e3:8.2f}")
     print(f"  {'final tip error (mm)':34s} {s['final_tip_error_m'] * 1e3:8.4f}")
+    if "max_orientation_error_rad" in s:  # the full arm (diagrams.full_simulation)
+        print(f"  {'max orientation error (mrad)':34s} {s['max_orientation_error_rad'] * 1e3:8.2f}")
+        print(f"  {'final orientation error (mrad)':34s} {s['final_orientation_error_rad'] * 1e3:8.4f}")
     print(f"  {'gain updates':34s} {s['gain_updates']:8d}")
     print(f"  {'max joint rate (rad/s)':34s} {s['max_joint_rate_rad_s']:8.4f}")
     print(f"  {'simulated / wall time (s)':34s} {s['sim_time_s']:8.2f} {s['wall_time_s']:8.2f}")

@@ -11,9 +11,9 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from diagrams.arm import JOINT_NAMES
+from diagrams.full_arm import FULL_JOINT_NAMES  # the positioning joints first, then the wrist
 
-_JOINT_LABELS = [f"θ{i + 1} {n.replace('_', ' ')}" for i, n in enumerate(JOINT_NAMES)] + [f"θ{i + 1}" for i in range(len(JOINT_NAMES), 16)]
+_JOINT_LABELS = [f"θ{i + 1} {n.replace('_', ' ')}" for i, n in enumerate(FULL_JOINT_NAMES)] + [f"θ{i + 1}" for i in range(len(FULL_JOINT_NAMES), 16)]
 
 
 def _peak(result) -> float:

@@ -421,6 +421,10 @@ def joint_reference(
     >>> fit.max_error_rad <= 0.5e-10 and fit.max_rate_error_rad_s <= 0.5e-9
     True
     """
+    if getattr(scenario, "arm", "positioning") == "full":  # the 7-DOF arm's pose path (diagrams.full_reference)
+        from diagrams.full_reference import full_joint_reference
+
+        return full_joint_reference(scenario, tol_rad, tol_rad_s)
     r = scenario.redundancy
     q_start = scenario.start_configuration()
     T = float(scenario.duration_s)

@@ -189,6 +189,8 @@ class RedundancyConfig:
     elbow: int = -1
     # Branch of the IK tree: sign in front of √D (+1 or -1).
     shoulder: int = 1
+    # Full arm only: wrist branch, the sign of sin θ6 (+1 or -1).
+    wrist: int = 1
 
 
 @dataclass
@@ -252,6 +254,22 @@ class Scenario:
     payload_mass_kg: float = 0.0
     # Whether the controller's model of M includes the payload.
     model_payload: bool = True
+    # positioning (the paper's 4-DOF arm) | full (the 7-DOF arm with its
+    # spherical wrist: start and goal are then the tool frame's position, as
+    # `ik --arm full --tip`, and the payload is a rigid body at the tool frame;
+    # see diagrams.full_simulation).
+    arm: str = "positioning"
+    # Full arm only: tool-frame orientation at start and goal, Drake
+    # RollPitchYaw (rad); null means [0, 0, 0].  The path turns along the
+    # geodesic between them with the s(t) of eq. (14).
+    start_rpy: typing.Optional[list[float]] = None
+    goal_rpy: typing.Optional[list[float]] = None
+    # Full arm only: the payload's moments of inertia [Ixx, Iyy, Izz] about its
+    # centre of mass, along the tool axes (kg m²); null means [0, 0, 0].
+    payload_inertia_kg_m2: typing.Optional[list[float]] = None
+    # Full arm only: the payload's centre of mass along the tool z axis from
+    # the tool frame (m).
+    payload_offset_m: float = 0.0
     # Period of the logged samples (s).
     log_period_s: float = 0.01
     # Integrator settings (Drake's SimulatorConfig).
@@ -274,8 +292,9 @@ class Scenario:
     def num_joints(self) -> int:
         """n, the joint count of the scenario's arm (one modal pole pair per joint)."""
         from diagrams.arm import JOINT_NAMES
+        from diagrams.full_arm import FULL_JOINT_NAMES
 
-        return len(JOINT_NAMES)
+        return len(FULL_JOINT_NAMES) if self.arm == "full" else len(JOINT_NAMES)
 
     @property
     def controller_payload_mass_kg(self) -> float:
@@ -287,6 +306,10 @@ class Scenario:
         for the pseudo-inverse scheme)."""
         r = self.redundancy
         theta3 = r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0
+        if self.arm == "full":
+            from diagrams.full_reference import full_start_configuration
+
+            return full_start_configuration(self)
         return inverse_kinematics(self.start, theta3, r.elbow, r.shoulder)
 
 
@@ -637,8 +660,37 @@ def validate(s: Scenario) -> None:
         raise ScenarioError(f"scenario field 'simulator.start_time' must be 0 s, got {sim.start_time!r}")
     _check_real_loop(s)
     _check_obstacles(s)
+    if _check_arm(s) == "full":
+        from diagrams.full_reference import check_full_scenario
+
+        check_full_scenario(s)  # the full arm's fields, and its pose path
+        return
     _check_path(s)
     _check_joint_limits(s)
+
+
+#: The values of the scenario field ``arm``.
+ARMS = ("positioning", "full")
+
+
+def _check_arm(s: Scenario) -> str:
+    """``arm`` is known, and the full arm's fields are left unset for the positioning arm."""
+    if s.arm not in ARMS:
+        raise ScenarioError(f"scenario field 'arm' must be one of {', '.join(ARMS)}; got {s.arm!r}")
+    if s.arm == "positioning":
+        given = {
+            "start_rpy": s.start_rpy is not None,
+            "goal_rpy": s.goal_rpy is not None,
+            "payload_inertia_kg_m2": s.payload_inertia_kg_m2 is not None,
+            "payload_offset_m": s.payload_offset_m != 0.0,
+            "redundancy.wrist": s.redundancy.wrist != 1,
+        }
+        for name, set_ in given.items():
+            if set_:
+                raise ScenarioError(
+                    f"scenario field '{name}' applies only with arm: full (the positioning arm has no wrist; its payload is a point)"
+                )
+    return s.arm
 
 
 #: Allowed sample rates of the digital controller (Hz).

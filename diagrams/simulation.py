@@ -152,6 +152,13 @@ class ArmDiagram:
     def n_joints(self) -> int:
         return self.plant.num_positions()
 
+    def tip_position(self, q) -> np.ndarray:
+        """The tracked point at configurations ``q`` (..., n): the positioning arm's tip, eq. (1)."""
+        return forward_kinematics(q)
+
+    def finish_result(self, result, context) -> None:
+        """Add arm-specific numbers to a finished run's result (none for the positioning arm)."""
+
     @property
     def tip_state_port(self):
         """The output port of [x_d; ẋ_d] (6)."""
@@ -201,6 +208,7 @@ class ArmDiagram:
             "log_period_s": (old.log_period_s, scenario.log_period_s),
             "controller": (old.controller, scenario.controller),
             "motor": (old.motor, scenario.motor),
+            "arm": (old.arm, scenario.arm),
         }
         for name, (a, b) in built_in.items():
             if a != b:
@@ -289,6 +297,10 @@ def build_diagram(
     if controller not in CONTROLLER_PATHS:
         raise ValueError(f"controller must be one of {', '.join(CONTROLLER_PATHS)}; got {controller!r}")
     validate(scenario)
+    if scenario.arm == "full":  # the 7-DOF arm: its own diagram, same structure (diagrams.full_simulation)
+        from diagrams.full_simulation import build_full_diagram
+
+        return build_full_diagram(scenario, meshcat=meshcat, log_gains=log_gains, reference=reference, controller=controller)
     builder = DiagramBuilder()
     plant, scene_graph = add_arm_with_scene_graph(builder, time_step=0.0, joint_limits_rad=scenario.joint_limits_rad)
     plant.set_name("plant")
@@ -418,6 +430,10 @@ class SimulationResult:
     min_clearance_m: float | None = None
     max_joint_limit_violation_rad: float = 0.0
     orbit_angle_range_rad: tuple | None = None
+    #: (3,) m, the tracked point at the final configuration; None: the positioning arm's FK of ``final_q``
+    final_tip_m: np.ndarray | None = None
+    #: arm-specific summary entries (the full arm's orientation errors), merged into summary()
+    extra_summary: dict = field(default_factory=dict)
 
     def __post_init__(self):
         if self.stats is None:  # built from samples alone (tests, notebooks)
@@ -446,7 +462,7 @@ class SimulationResult:
 
     def summary(self) -> dict:
         """The ``summary.json`` record (full resolution; see the class docstring)."""
-        final_tip = forward_kinematics(self.final_q)
+        final_tip = forward_kinematics(self.final_q) if self.final_tip_m is None else np.asarray(self.final_tip_m)
         return {
             "max_abs_torque_Nm": self.stats.max_abs_torque_Nm.tolist(),
             "max_tip_error_m": float(self.stats.max_tip_error_m),
@@ -462,7 +478,7 @@ class SimulationResult:
             "integrator_steps": int(self.integrator_steps),
             "sim_time_s": float(self.sim_time_s),
             "wall_time_s": float(self.wall_time_s),
-        }
+        } | self.extra_summary
 
     def save_npz(self, path) -> None:
         """Write the logged samples to ``path`` (an open binary file or a path)."""
@@ -510,7 +526,7 @@ def _full_resolution_stats(arm: ArmDiagram, context, n: int):
     tip_d = logs["tip_desired"].data().T[:, :3]
     q = x[:, :n]
     try:
-        steps = run_stats.from_samples(tau, q, x[:, n:], forward_kinematics(q), tip_d)
+        steps = run_stats.from_samples(tau, q, x[:, n:], arm.tip_position(q), tip_d)
     except FloatingPointError:
         bad = ~(np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(tau), axis=1))
         t_bad = logs["state"].sample_times()[int(np.argmax(bad))] if bad.any() else context.get_time()
@@ -673,7 +689,7 @@ def simulate(
         v=v,
         tau=columns["torque"],
         tau_applied=columns["applied_torque"],
-        tip=forward_kinematics(q),
+        tip=arm.tip_position(q),
         tip_desired=columns["tip_desired"][:, :3],
         q_desired=xd[:, :n],
         v_desired=xd[:, n:],
@@ -690,6 +706,7 @@ def simulate(
         max_torque_rate_Nm_s=torque_rate,
         **_geometry_outputs(arm, context, scenario, q, n),
     )
+    arm.finish_result(result, context)
     if not (np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.tau))):
         raise SimulationDiverged(result.sim_time_s, "non-finite states or torques in the log")
     if not math.isclose(result.sim_time_s, t_end, rel_tol=0, abs_tol=1e-9):
