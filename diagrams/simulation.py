@@ -200,6 +200,7 @@ class ArmDiagram:
         validate(scenario)
         old = self.scenario
         built_in = {
+            "arm": (old.arm, scenario.arm),
             "poles": (old.poles, scenario.poles),
             "gain_update.mode": (old.gain_update.mode, scenario.gain_update.mode),
             "gain_update.period_s": (old.gain_update.period_s, scenario.gain_update.period_s),
@@ -208,7 +209,6 @@ class ArmDiagram:
             "log_period_s": (old.log_period_s, scenario.log_period_s),
             "controller": (old.controller, scenario.controller),
             "motor": (old.motor, scenario.motor),
-            "arm": (old.arm, scenario.arm),
         }
         for name, (a, b) in built_in.items():
             if a != b:
