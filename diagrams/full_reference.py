@@ -149,6 +149,7 @@ def full_pseudo_inverse_sampler(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD
     )
     if not sol.success:
         raise RuntimeError(f"the resolved-rate integration failed: {sol.message}")
+    _check_resolved_path(sol.sol, scenario)
     T = float(scenario.duration_s)
 
     def sample(t, near):
@@ -157,6 +158,31 @@ def full_pseudo_inverse_sampler(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD
         return q, np.atleast_1d(s_dot)[:, None] * _pinv_rates(q, xi)
 
     return sample
+
+
+def _check_resolved_path(theta_of_s, scenario) -> None:
+    """The integrated J⁺ path stays away from the wrist and arm singularities (first bad point named).
+
+    :func:`check_full_scenario` can check the pseudo-inverse scheme only along
+    the θ3 = 0 solution; the path J⁺ actually takes is known after integrating.
+    """
+    frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
+    q = theta_of_s(frac).T
+    sin6 = np.abs(np.sin(q[:, 5]))
+    smin = np.linalg.svd(fk.tool_jacobian(q), compute_uv=False)[:, -1]
+    bad = (sin6 < MIN_WRIST_SIN) | (smin < MIN_POSE_SINGULAR_VALUE)
+    if bad.any():
+        i = int(np.argmax(bad))
+        what = (
+            f"the wrist singularity (θ6 = {q[i, 5]:.4g} rad, |sin θ6| < {MIN_WRIST_SIN:g})"
+            if sin6[i] < MIN_WRIST_SIN
+            else f"a kinematic singularity (smallest singular value of the 6×7 Jacobian {smin[i]:.2e} < {MIN_POSE_SINGULAR_VALUE:g})"
+        )
+        p = fk.forward_kinematics(q[i]).position
+        raise ValueError(
+            f"the pseudo_inverse joint path meets {what} at {frac[i]:.1%} of the way, tool at {np.round(p, 6).tolist()}; "
+            "use the orbit_angle scheme or move the path"
+        )
 
 
 def full_joint_reference(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD, tol_rad_s: float = DEFAULT_RATE_TOLERANCE_RAD_S):

@@ -14,6 +14,10 @@ The paper's runs ship as named scenarios in ``diagrams/scenarios/*.yaml``::
     payload_T10  as fig4, with a 100 kg payload (modelled)
     fig6         100 kg payload, T = 20 s, poles at 1.2 rad/s, 40 s simulated
 
+and one of the full 7-DOF arm (``arm: full``, :mod:`diagrams.full_simulation`)::
+
+    full_move_and_turn  a 10 kg box moved 1.65 m and turned 1.69 rad, T = 10 s
+
 All of them use the branch θ4 < 0 (``elbow: -1``) with +√D (``shoulder: 1``),
 ζ = 1 and gain updates every 0.25 s.
 """
@@ -303,7 +307,8 @@ class Scenario:
 
     def start_configuration(self) -> np.ndarray:
         """IK of the start point on the scenario's branch (θ3 = orbit angle, or 0
-        for the pseudo-inverse scheme)."""
+        for the pseudo-inverse scheme); for ``arm: full`` the full-pose IK of the
+        start pose (:func:`diagrams.full_reference.full_start_configuration`)."""
         r = self.redundancy
         theta3 = r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0
         if self.arm == "full":

@@ -359,3 +359,19 @@ def test_the_positioning_arm_refuses_full_arm_fields():
     ]:
         with pytest.raises(ScenarioError, match=rf"'{field}' applies only with arm: full"):
             validate(scenario_from_yaml(base + extra))
+
+
+def test_a_pseudo_inverse_path_through_the_wrist_singularity_is_named():
+    """The J⁺ path is checked after integration (validate sees only the θ3 = 0 solution)."""
+    from diagrams.full_reference import _check_resolved_path
+
+    q0 = np.array([0.3, -0.7, 0.4, -1.1, 0.5, 0.9, -0.2])
+
+    def through_zero(s):  # θ6 goes from 0.9 rad through 0 at s = 0.6
+        q = np.repeat(q0[:, None], len(s), axis=1)
+        q[5] = 0.9 * (1 - s / 0.6)
+        return q
+
+    with pytest.raises(ValueError, match=r"meets the wrist singularity \(θ6 = .*at 5\d\.\d% of the way"):
+        _check_resolved_path(through_zero, None)
+    _check_resolved_path(lambda s: np.repeat(q0[:, None], len(s), axis=1), None)  # a bent wrist passes
