@@ -30,6 +30,16 @@ def _max_error(result) -> float:
     return float(np.linalg.norm(result.tip - result.tip_desired, axis=1).max())
 
 
+def _point(result) -> str:
+    """What ``result.tip`` is: the positioning arm's tip, or the full arm's tool frame."""
+    return "tool" if getattr(result, "extra_summary", {}).get("arm") == "full" else "tip"
+
+
+def _orientation_note(result) -> str:
+    e = getattr(result, "extra_summary", {}).get("max_orientation_error_rad")
+    return "" if e is None else f", orientation {e * 1e3:.1f} mrad"
+
+
 def _mark_updates(ax, times, t_max):
     """Grey lines at the gain updates: one collection, not an artist per line."""
     times = np.asarray(times)
@@ -44,11 +54,11 @@ def plot_tip(result, title: str = ""):
     for i, (ax, c) in enumerate(zip(axes, "xyz")):
         ax.plot(result.t, result.tip_desired[:, i], "k--", lw=1.2, label="commanded")
         ax.plot(result.t, result.tip[:, i], "C0", lw=1.5, label="actual")
-        ax.set_ylabel(f"tip {c} (m)")
+        ax.set_ylabel(f"{_point(result)} {c} (m)")
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(f"{title}\ntip tracking: max |error| {_max_error(result) * 1e3:.1f} mm".strip())
+    fig.suptitle(f"{title}\n{_point(result)} tracking: max |error| {_max_error(result) * 1e3:.1f} mm{_orientation_note(result)}".strip())
     fig.tight_layout()
     return fig
 
@@ -94,9 +104,12 @@ def plot_overview(result, title: str = ""):
     ax = axes[0]
     for i, c in enumerate("xyz"):
         ax.plot(result.t, result.tip_desired[:, i], "k--", lw=1.0)
-        ax.plot(result.t, result.tip[:, i], f"C{i}", lw=1.6, label=f"tip {c}")
+        ax.plot(result.t, result.tip[:, i], f"C{i}", lw=1.6, label=f"{_point(result)} {c}")
     ax.plot([], [], "k--", lw=1.0, label="commanded")
-    ax.set_title(f"tip position: actual and commanded\nmax |error| {_max_error(result) * 1e3:.1f} mm", fontsize=10)
+    ax.set_title(
+        f"{_point(result)} position: actual and commanded\nmax |error| {_max_error(result) * 1e3:.1f} mm{_orientation_note(result)}",
+        fontsize=10,
+    )
     ax.set_ylabel("m")
     ax = axes[1]
     _mark_updates(ax, result.gain_update_times, result.t[-1])

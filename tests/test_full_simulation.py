@@ -238,7 +238,7 @@ def test_reference_matches_the_pose_path_by_drakes_fk(scheme):
 # --------------------------------------------------------------------------- #
 # The shipped scenario runs and tracks
 # --------------------------------------------------------------------------- #
-def test_shipped_full_scenario_runs_and_tracks():
+def test_shipped_full_scenario_runs_and_tracks(tmp_path):
     """full_move_and_turn: tool within 25 mm and 40 mrad of the path at every step; at the goal to 1e-6 at 2 T.
 
     Measured (Drake 1.51): 16.2 mm, 20.0 mrad, final errors ~1e-11; peak torque 3.9 Nm."""
@@ -272,6 +272,13 @@ def test_shipped_full_scenario_runs_and_tracks():
         assert np.linalg.norm(X.translation() - r.tip_desired[i]) <= summary["max_tip_error_m"] + 1e-12
     assert max(sampled) <= summary["max_orientation_error_rad"] + 1e-12
     assert max(sampled) > 0.5 * summary["max_orientation_error_rad"]  # and the step maxima are not inflated
+    # plots for 7 joints: every joint has its named curve
+    from diagrams.plots import plot_overview, save_all
+
+    fig = plot_overview(r, title=name)
+    labels = fig.axes[1].get_legend_handles_labels()[1]
+    assert labels[4:] == ["θ5 wrist roll", "θ6 wrist pitch", "θ7 tool roll"] and "tool position" in fig.axes[0].get_title()
+    assert len(save_all(r, tmp_path, title=name)) == 4
 
 
 def test_per_mode_poles_and_the_pseudo_inverse_run_on_the_full_arm():
