@@ -40,6 +40,11 @@ Two interchangeable reference paths (``build_diagram(..., reference=...)``):
     during the run.  The two agree to about 1e-9 relative in every logged signal
     (tests/test_reference_trajectory.py).
 
+The full 7-DOF arm (``arm: full``) has its own diagram of the same shape,
+built by :func:`diagrams.full_simulation.build_full_diagram` (``build_diagram``
+dispatches to it): 7 joints, the tool frame tracked, a rigid payload, and the
+orientation errors in the summary; the trajectory reference path only.
+
 Two interchangeable controllers (``build_diagram(..., controller=...)``), both
 eq. (9) on the held gains with the same ports: ``"primitives"`` (default), a
 Diagram of C++ primitives (:func:`~diagrams.systems.modal_controller_diagram`)

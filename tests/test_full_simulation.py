@@ -382,3 +382,14 @@ def test_a_pseudo_inverse_path_through_the_wrist_singularity_is_named():
     with pytest.raises(ValueError, match=r"meets the wrist singularity \(θ6 = .*at 5\d\.\d% of the way"):
         _check_resolved_path(through_zero, None)
     _check_resolved_path(lambda s: np.repeat(q0[:, None], len(s), axis=1), None)  # a bent wrist passes
+
+
+def test_both_controllers_agree_on_the_full_arm():
+    """The C++-primitives eq. (9) and the Python ModalController(7) give the same run (rounding only)."""
+    s = scenario_from_yaml(BASE + "sim_time_s: 3.0\nallow_truncated_run: true\n")
+    a = simulate(s, controller="primitives").summary()
+    b = simulate(s, controller="leafsystem").summary()
+    np.testing.assert_allclose(a["final_joint_angles_rad"], b["final_joint_angles_rad"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(a["max_abs_torque_Nm"], b["max_abs_torque_Nm"], rtol=1e-7)
+    with pytest.raises(ValueError, match="reference must be 'trajectory' with arm: full"):
+        build_diagram(s, reference="leafsystem")
