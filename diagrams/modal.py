@@ -25,7 +25,6 @@ __all__ = [
     "GAINS_SIZE",
     "ModalPoles",
     "gains_size",
-    "num_joints_of_gains",
     "equal_pole_gains",
     "gains_from_vector",
     "gains_to_vector",
@@ -47,14 +46,6 @@ def gains_size(n_joints: int) -> int:
     if n < 1 or n != n_joints:
         raise ValueError(f"the number of joints must be an integer >= 1, got {n_joints!r}")
     return 2 * n * n
-
-
-def num_joints_of_gains(size: int) -> int:
-    """n such that ``size`` = 2n² (the inverse of :func:`gains_size`)."""
-    n = int(round(math.sqrt(size / 2.0))) if size > 0 else 0
-    if n < 1 or 2 * n * n != size:
-        raise ValueError(f"a gain vector has 2n² entries (32 for 4 joints, 98 for 7), got {size}")
-    return n
 
 
 @dataclass(frozen=True)
