@@ -26,7 +26,9 @@ Checks (:func:`check_full_scenario`): the fields of the full arm, then the
 pose path sampled at 2001 points: every pose reachable with the orbit angle
 feasible, the wrist away from its singularity (|sin θ6| ≥
 :data:`MIN_WRIST_SIN`), and the (reduced) tool Jacobian's smallest singular
-value ≥ :data:`MIN_POSE_SINGULAR_VALUE`; the first bad point is named.
+value ≥ :data:`MIN_POSE_SINGULAR_VALUE`, and the hand clear of the arm
+(SceneGraph on the SDF's collision geometry, :func:`first_self_collision`);
+the first bad point is named.
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ __all__ = [
     "full_joint_reference",
     "full_orbit_angle_sampler",
     "full_pseudo_inverse_sampler",
+    "first_self_collision",
     "full_start_configuration",
     "pose_rpys",
 ]
@@ -62,6 +65,9 @@ MIN_WRIST_SIN = 0.05
 MIN_POSE_SINGULAR_VALUE = 1e-3
 #: Samples along the path checked by :func:`check_full_scenario`.
 PATH_CHECK_SAMPLES = 2001
+#: Every this many of those samples is checked for the hand running into the arm
+#: (501 configurations, a few mm apart along a metre-long path).
+COLLISION_CHECK_STRIDE = 4
 #: The θ3 column of the 6×7 tool Jacobian is removed when θ3 is held.
 _HELD_COLUMNS = [0, 1, 3, 4, 5, 6]
 
@@ -171,6 +177,16 @@ def _check_resolved_path(theta_of_s, scenario) -> None:
     sin6 = np.abs(np.sin(q[:, 5]))
     smin = np.linalg.svd(fk.tool_jacobian(q), compute_uv=False)[:, -1]
     bad = (sin6 < MIN_WRIST_SIN) | (smin < MIN_POSE_SINGULAR_VALUE)
+    hit = first_self_collision(q[::COLLISION_CHECK_STRIDE])
+    if hit is not None:
+        hit = (hit[0] * COLLISION_CHECK_STRIDE, hit[1])
+    if hit is not None and not (bad.any() and int(np.argmax(bad)) < hit[0]):
+        i, what = hit
+        p = fk.forward_kinematics(q[i]).position
+        raise ValueError(
+            f"the pseudo_inverse joint path makes the arm collide with itself at {frac[i]:.1%} of the way, "
+            f"tool at {np.round(p, 6).tolist()}: {what}; use the orbit_angle scheme or move the path"
+        )
     if bad.any():
         i = int(np.argmax(bad))
         what = (
@@ -269,6 +285,14 @@ def _check_pose_path(s) -> None:
             f"{np.round(path.position[i], 6).tolist()}: θ6 = {res.q[i, 5]:.4g} rad, |sin θ6| < {MIN_WRIST_SIN:g} "
             "(the tool axis along link 2's axis, where only θ5 + θ7 is determined); choose orientations that keep the wrist bent"
         )
+    hit = first_self_collision(res.q[::COLLISION_CHECK_STRIDE])
+    if hit is not None:
+        i, what = hit[0] * COLLISION_CHECK_STRIDE, hit[1]
+        raise ScenarioError(
+            f"the tool path makes the arm collide with itself at {frac[i]:.1%} of the way, tool at "
+            f"{np.round(path.position[i], 6).tolist()}: {what}"
+            + (" (checked along the θ3 = 0 solution)" if r.scheme != "orbit_angle" else "")
+        )
     J = fk.tool_jacobian(res.q)
     what = "with θ3 held"
     if r.scheme == "orbit_angle":
@@ -283,6 +307,56 @@ def _check_pose_path(s) -> None:
             f"{np.round(path.position[i], 6).tolist()}: the tool Jacobian {what} has smallest singular value "
             f"{smin[i]:.2e} < {MIN_POSE_SINGULAR_VALUE:g} (arm fully extended, or the wrist centre on the shoulder roll axis)"
         )
+
+
+_COLLISION_MODEL = []
+
+
+#: The collision geometries of the hand, checked against the links by :func:`first_self_collision`.
+HAND_GEOMETRIES = ("palm_collision", "finger_plus_x_collision", "finger_minus_x_collision")
+
+
+def first_self_collision(q):
+    """Index of the first configuration of ``q`` (k, 7) where the hand runs into the arm, and what touches.
+
+    The SDF's collision geometry (links, palm, fingers) is laid out so that
+    two bodies touch only in a real self-collision (adjacent bodies are filtered
+    by Drake), so a penetration SceneGraph reports is one.  Only contacts
+    involving the hand (:data:`HAND_GEOMETRIES`: the wrist folding the gripper
+    back into link 2) are reported: the positioning joints' own motions are
+    the paper's, which the 4-DOF model (without collision geometry) does not
+    check either, so a tight elbow fold (link 1 against link 2) is allowed.
+
+    Returns
+    -------
+    (int, str) or None
+    """
+    if not _COLLISION_MODEL:
+        from pydrake.systems.framework import DiagramBuilder
+
+        from diagrams.full_model import add_full_arm_with_scene_graph
+
+        builder = DiagramBuilder()
+        plant, scene_graph = add_full_arm_with_scene_graph(builder)
+        diagram = builder.Build()
+        context = diagram.CreateDefaultContext()
+        _COLLISION_MODEL.append((plant, scene_graph, diagram, context))
+    plant, scene_graph, _, context = _COLLISION_MODEL[0]
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    sg_context = scene_graph.GetMyContextFromRoot(context)
+    port = scene_graph.get_query_output_port()
+    inspector = scene_graph.model_inspector()
+    for i, qi in enumerate(np.asarray(q, dtype=float)):
+        plant.SetPositions(plant_context, qi)
+        hits = []
+        for pair in port.Eval(sg_context).ComputePointPairPenetration():
+            names = sorted(inspector.GetName(g).split("::")[-1] for g in (pair.id_A, pair.id_B))
+            if any(name in HAND_GEOMETRIES for name in names):
+                hits.append((pair.depth, names))
+        if hits:
+            depth, names = max(hits)
+            return i, f"{names[0]} and {names[1]} overlap by {depth:.3g} m (the hand folded into the arm)"
+    return None
 
 
 def _times_of_fractions(frac, T):

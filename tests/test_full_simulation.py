@@ -393,3 +393,15 @@ def test_both_controllers_agree_on_the_full_arm():
     np.testing.assert_allclose(a["max_abs_torque_Nm"], b["max_abs_torque_Nm"], rtol=1e-7)
     with pytest.raises(ValueError, match="reference must be 'trajectory' with arm: full"):
         build_diagram(s, reference="leafsystem")
+
+
+def test_the_hand_folded_into_the_arm_is_refused_and_named():
+    """Start orientation with the tool pointing back along link 2: SceneGraph finds the fingers inside link 2."""
+    from diagrams.full_reference import first_self_collision
+
+    with pytest.raises(ScenarioError, match=r"collide with itself at 0\.0% of the way.*finger_minus_x_collision and link2_collision overlap"):
+        scenario_from_yaml(BASE.replace("start_rpy: [1.5, 0.0, 3.14]", "start_rpy: [3.0, 0.2, 0.0]"))
+    # independently: a wrist bent by 175° puts the hand into link 2, a straight wrist does not
+    q = np.array([[0.3, -0.7, 0.4, -1.1, 0.0, 0.0, 0.0], [0.3, -0.7, 0.4, -1.1, 0.0, np.radians(175), 0.0]])
+    hit = first_self_collision(q)
+    assert hit is not None and hit[0] == 1 and "link2_collision" in hit[1]
