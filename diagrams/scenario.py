@@ -613,6 +613,7 @@ MIN_PATH_SINGULAR_VALUE = 1e-3
 
 def validate(s: Scenario) -> None:
     """Check ranges and the path's geometry; raise :class:`ScenarioError` naming the field or point."""
+    arm = _check_arm(s)  # first: the arm sets the joint count that modal_poles must match
     _point("start", s.start)
     _point("goal", s.goal)
     _in_range("duration_s", s.duration_s, *DURATION_RANGE_S, "s")
@@ -665,7 +666,7 @@ def validate(s: Scenario) -> None:
         raise ScenarioError(f"scenario field 'simulator.start_time' must be 0 s, got {sim.start_time!r}")
     _check_real_loop(s)
     _check_obstacles(s)
-    if _check_arm(s) == "full":
+    if arm == "full":
         from diagrams.full_reference import check_full_scenario
 
         check_full_scenario(s)  # the full arm's fields, and its pose path
