@@ -238,7 +238,7 @@ def test_reference_matches_the_pose_path_by_drakes_fk(scheme):
 # --------------------------------------------------------------------------- #
 # The shipped scenario runs and tracks
 # --------------------------------------------------------------------------- #
-def test_shipped_full_scenario_runs_and_tracks(tmp_path):
+def test_shipped_full_scenario_runs_and_tracks():
     """full_move_and_turn: tool within 25 mm and 40 mrad of the path at every step; at the goal to 1e-6 at 2 T.
 
     Measured (Drake 1.51): 16.2 mm, 20.0 mrad, final errors ~1e-11; peak torque 3.9 Nm."""
@@ -273,12 +273,14 @@ def test_shipped_full_scenario_runs_and_tracks(tmp_path):
     assert max(sampled) <= summary["max_orientation_error_rad"] + 1e-12
     assert max(sampled) > 0.5 * summary["max_orientation_error_rad"]  # and the step maxima are not inflated
     # plots for 7 joints: every joint has its named curve
-    from diagrams.plots import plot_overview, save_all
+    from diagrams.plots import plot_overview
 
     fig = plot_overview(r, title=name)
     labels = fig.axes[1].get_legend_handles_labels()[1]
     assert labels[4:] == ["θ5 wrist roll", "θ6 wrist pitch", "θ7 tool roll"] and "tool position" in fig.axes[0].get_title()
-    assert len(save_all(r, tmp_path, title=name)) == 4
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
 
 
 def test_per_mode_poles_and_the_pseudo_inverse_run_on_the_full_arm():
@@ -405,3 +407,24 @@ def test_the_hand_folded_into_the_arm_is_refused_and_named():
     q = np.array([[0.3, -0.7, 0.4, -1.1, 0.0, 0.0, 0.0], [0.3, -0.7, 0.4, -1.1, 0.0, np.radians(175), 0.0]])
     hit = first_self_collision(q)
     assert hit is not None and hit[0] == 1 and "link2_collision" in hit[1]
+
+
+def test_simulate_cli_writes_the_full_arm_summary_and_plots(tmp_path, capsys):
+    """`redundant-arm simulate --scenario full_move_and_turn`: summary.json has the orientation errors,
+    log.npz has 7 joints, and the printed table names θ1..θ7."""
+    import json
+
+    out = tmp_path / "out"
+    assert main(["simulate", "--quiet", "--scenario", "full_move_and_turn", "--output", str(out), "--plots", "overview"]) == 0
+    printed = capsys.readouterr().out
+    assert "θ1..θ7" in printed and "max orientation error (mrad)" in printed
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["arm"] == "full" and len(summary["max_abs_torque_Nm"]) == N
+    assert 0 < summary["max_orientation_error_rad"] < 0.04 and summary["final_orientation_error_rad"] < 1e-6
+    log = np.load(out / "log.npz")
+    assert log["q"].shape[1] == N and log["tip"].shape[1] == 3
+    # the logged tool positions are Drake's FK of the logged joints
+    plant, ctx = plant_at(log["q"][-1])
+    X = plant.CalcRelativeTransform(ctx, plant.world_frame(), tool_frame(plant))
+    np.testing.assert_allclose(log["tip"][-1], X.translation(), atol=1e-12)
+    assert (out / "overview.png").stat().st_size > 10_000
