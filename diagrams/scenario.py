@@ -16,6 +16,10 @@ The paper's runs ship as named scenarios in ``diagrams/scenarios/*.yaml``::
     pick_and_place  a task (diagrams.task): to a pick point, carry 100 kg to a
                  place point, return; every duration auto
 
+and one of the full 7-DOF arm (``arm: full``, :mod:`diagrams.full_simulation`)::
+
+    full_move_and_turn  a 10 kg box moved 1.65 m and turned 1.69 rad, T = 10 s
+
 All of them use the branch θ4 < 0 (``elbow: -1``) with +√D (``shoulder: 1``),
 ζ = 1 and gain updates every 0.25 s.
 """
@@ -192,6 +196,8 @@ class RedundancyConfig:
     elbow: int = -1
     # Branch of the IK tree: sign in front of √D (+1 or -1).
     shoulder: int = 1
+    # Full arm only: wrist branch, the sign of sin θ6 (+1 or -1).
+    wrist: int = 1
 
 
 @dataclass
@@ -283,6 +289,22 @@ class Scenario:
     # goal, duration_s, payload_mass_kg and sim_time_s must be left at their
     # defaults (each segment gives its own; the run lasts the task).
     task: typing.List[TaskSegment] = field(default_factory=list)
+    # positioning (the paper's 4-DOF arm) | full (the 7-DOF arm with its
+    # spherical wrist: start and goal are then the tool frame's position, as
+    # `ik --arm full --tip`, and the payload is a rigid body at the tool frame;
+    # see diagrams.full_simulation).
+    arm: str = "positioning"
+    # Full arm only: tool-frame orientation at start and goal, Drake
+    # RollPitchYaw (rad); null means [0, 0, 0].  The path turns along the
+    # geodesic between them with the s(t) of eq. (14).
+    start_rpy: typing.Optional[list[float]] = None
+    goal_rpy: typing.Optional[list[float]] = None
+    # Full arm only: the payload's moments of inertia [Ixx, Iyy, Izz] about its
+    # centre of mass, along the tool axes (kg m²); null means [0, 0, 0].
+    payload_inertia_kg_m2: typing.Optional[list[float]] = None
+    # Full arm only: the payload's centre of mass along the tool z axis from
+    # the tool frame (m).
+    payload_offset_m: float = 0.0
     # Period of the logged samples (s).
     log_period_s: float = 0.01
     # Integrator settings (Drake's SimulatorConfig).
@@ -310,7 +332,15 @@ class Scenario:
         """The assigned poles as :class:`~diagrams.modal.ModalPoles`."""
         if self.modal_poles:
             return ModalPoles(tuple(p.omega_rad_s for p in self.modal_poles), tuple(p.zeta for p in self.modal_poles))
-        return ModalPoles.equal(self.omega_rad_s, self.zeta)
+        return ModalPoles.equal(self.omega_rad_s, self.zeta, n=self.num_joints)
+
+    @property
+    def num_joints(self) -> int:
+        """n, the joint count of the scenario's arm (one modal pole pair per joint)."""
+        from diagrams.arm import JOINT_NAMES
+        from diagrams.full_arm import FULL_JOINT_NAMES
+
+        return len(FULL_JOINT_NAMES) if self.arm == "full" else len(JOINT_NAMES)
 
     @property
     def controller_payload_mass_kg(self) -> float:
@@ -319,9 +349,14 @@ class Scenario:
 
     def start_configuration(self) -> np.ndarray:
         """IK of the start point on the scenario's branch (θ3 = orbit angle, or 0
-        for the pseudo-inverse scheme)."""
+        for the pseudo-inverse scheme); for ``arm: full`` the full-pose IK of the
+        start pose (:func:`diagrams.full_reference.full_start_configuration`)."""
         r = self.redundancy
         theta3 = r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0
+        if self.arm == "full":
+            from diagrams.full_reference import full_start_configuration
+
+            return full_start_configuration(self)
         return inverse_kinematics(self.start, theta3, r.elbow, r.shoulder)
 
 
@@ -630,6 +665,7 @@ MIN_PATH_SINGULAR_VALUE = 1e-3
 
 def validate(s: Scenario) -> None:
     """Check ranges and the path's geometry; raise :class:`ScenarioError` naming the field or point."""
+    arm = _check_arm(s)  # first: the arm sets the joint count that modal_poles must match
     _point("start", s.start)
     _point("goal", s.goal)
     _in_range("duration_s", s.duration_s, *DURATION_RANGE_S, "s")
@@ -643,8 +679,11 @@ def validate(s: Scenario) -> None:
             )
     _in_range("omega_rad_s", s.omega_rad_s, *OMEGA_RANGE_RAD_S, "rad/s")
     _in_range("zeta", s.zeta, *ZETA_RANGE, "")
-    if s.modal_poles and len(s.modal_poles) != 4:
-        raise ScenarioError(f"scenario field 'modal_poles' must list 4 poles (one per mode) or none, got {len(s.modal_poles)}")
+    n = s.num_joints
+    if s.modal_poles and len(s.modal_poles) != n:
+        raise ScenarioError(
+            f"scenario field 'modal_poles' must list {n} poles (one per mode of the {n}-joint arm) or none, got {len(s.modal_poles)}"
+        )
     for i, p in enumerate(s.modal_poles):
         _in_range(f"modal_poles[{i}].omega_rad_s", p.omega_rad_s, *OMEGA_RANGE_RAD_S, "rad/s")
         _in_range(f"modal_poles[{i}].zeta", p.zeta, *ZETA_RANGE, "")
@@ -685,6 +724,13 @@ def validate(s: Scenario) -> None:
         raise ScenarioError(f"scenario field 'simulator.start_time' must be 0 s, got {sim.start_time!r}")
     _check_real_loop(s)
     _check_obstacles(s)
+    if arm == "full":
+        if s.task:
+            raise ScenarioError("scenario field 'task' is not supported with arm: full (tasks run the positioning arm); use single moves")
+        from diagrams.full_reference import check_full_scenario
+
+        check_full_scenario(s)  # the full arm's fields, and its pose path
+        return
     if s.task:  # each segment's path is checked instead of start -> goal
         from diagrams.task import check_task
 
@@ -692,6 +738,30 @@ def validate(s: Scenario) -> None:
         return
     _check_path(s)
     _check_joint_limits(s)
+
+
+#: The values of the scenario field ``arm``.
+ARMS = ("positioning", "full")
+
+
+def _check_arm(s: Scenario) -> str:
+    """``arm`` is known, and the full arm's fields are left unset for the positioning arm."""
+    if s.arm not in ARMS:
+        raise ScenarioError(f"scenario field 'arm' must be one of {', '.join(ARMS)}; got {s.arm!r}")
+    if s.arm == "positioning":
+        given = {
+            "start_rpy": s.start_rpy is not None,
+            "goal_rpy": s.goal_rpy is not None,
+            "payload_inertia_kg_m2": s.payload_inertia_kg_m2 is not None,
+            "payload_offset_m": s.payload_offset_m != 0.0,
+            "redundancy.wrist": s.redundancy.wrist != 1,
+        }
+        for name, set_ in given.items():
+            if set_:
+                raise ScenarioError(
+                    f"scenario field '{name}' applies only with arm: full (the positioning arm has no wrist; its payload is a point)"
+                )
+    return s.arm
 
 
 #: Allowed sample rates of the digital controller (Hz).

@@ -40,6 +40,11 @@ Two interchangeable reference paths (``build_diagram(..., reference=...)``):
     during the run.  The two agree to about 1e-9 relative in every logged signal
     (tests/test_reference_trajectory.py).
 
+The full 7-DOF arm (``arm: full``) has its own diagram of the same shape,
+built by :func:`diagrams.full_simulation.build_full_diagram` (``build_diagram``
+dispatches to it): 7 joints, the tool frame tracked, a rigid payload, and the
+orientation errors in the summary; the trajectory reference path only.
+
 Two interchangeable controllers (``build_diagram(..., controller=...)``), both
 eq. (9) on the held gains with the same ports: ``"primitives"`` (default), a
 Diagram of C++ primitives (:func:`~diagrams.systems.modal_controller_diagram`)
@@ -152,6 +157,13 @@ class ArmDiagram:
     def n_joints(self) -> int:
         return self.plant.num_positions()
 
+    def tip_position(self, q) -> np.ndarray:
+        """The tracked point at configurations ``q`` (..., n): the positioning arm's tip, eq. (1)."""
+        return forward_kinematics(q)
+
+    def finish_result(self, result, context) -> None:
+        """Add arm-specific numbers to a finished run's result (none for the positioning arm)."""
+
     @property
     def tip_state_port(self):
         """The output port of [x_d; ẋ_d] (6)."""
@@ -195,6 +207,7 @@ class ArmDiagram:
         validate(scenario)
         old = self.scenario
         built_in = {
+            "arm": (old.arm, scenario.arm),
             "poles": (old.poles, scenario.poles),
             "gain_update.mode": (old.gain_update.mode, scenario.gain_update.mode),
             "gain_update.period_s": (old.gain_update.period_s, scenario.gain_update.period_s),
@@ -276,7 +289,7 @@ def build_diagram(
     meshcat : pydrake.geometry.Meshcat, optional
         If given, the arm is drawn in it.
     log_gains : bool
-        Also log the held gain vector (32 values per sample).
+        Also log the held gain vector (2n² values per sample).
     reference : {"trajectory", "leafsystem"}
         How the reference is served: precomputed trajectories in C++
         ``TrajectorySource`` systems (the default, and the fast one), or the
@@ -293,6 +306,10 @@ def build_diagram(
     if scenario.task:
         raise ValueError("a scenario with a task builds its own diagram: run it with simulate (diagrams.task.simulate_task)")
     validate(scenario)
+    if scenario.arm == "full":  # the 7-DOF arm: its own diagram, same structure (diagrams.full_simulation)
+        from diagrams.full_simulation import build_full_diagram
+
+        return build_full_diagram(scenario, meshcat=meshcat, log_gains=log_gains, reference=reference, controller=controller)
     builder = DiagramBuilder()
     plant, scene_graph = add_arm_with_scene_graph(builder, time_step=0.0, joint_limits_rad=scenario.joint_limits_rad)
     plant.set_name("plant")
@@ -317,7 +334,7 @@ def build_diagram(
     if controller == "primitives":
         controller = builder.AddSystem(modal_controller_diagram(controller_plant.num_positions()))
     else:
-        controller = builder.AddNamedSystem("modal_controller", ModalController())
+        controller = builder.AddNamedSystem("modal_controller", ModalController(controller_plant.num_positions()))
     builder.Connect(plant.get_state_output_port(), updater.GetInputPort("measured_state"))
     builder.Connect(plant.get_state_output_port(), controller.GetInputPort("measured_state"))
     builder.Connect(desired_port, controller.GetInputPort("desired_state"))
@@ -422,6 +439,10 @@ class SimulationResult:
     min_clearance_m: float | None = None
     max_joint_limit_violation_rad: float = 0.0
     orbit_angle_range_rad: tuple | None = None
+    #: (3,) m, the tracked point at the final configuration; None: the positioning arm's FK of ``final_q``
+    final_tip_m: np.ndarray | None = None
+    #: arm-specific summary entries (the full arm's orientation errors), merged into summary()
+    extra_summary: dict = field(default_factory=dict)
 
     def __post_init__(self):
         if self.stats is None:  # built from samples alone (tests, notebooks)
@@ -450,7 +471,7 @@ class SimulationResult:
 
     def summary(self) -> dict:
         """The ``summary.json`` record (full resolution; see the class docstring)."""
-        final_tip = forward_kinematics(self.final_q)
+        final_tip = forward_kinematics(self.final_q) if self.final_tip_m is None else np.asarray(self.final_tip_m)
         return {
             "max_abs_torque_Nm": self.stats.max_abs_torque_Nm.tolist(),
             "max_tip_error_m": float(self.stats.max_tip_error_m),
@@ -466,7 +487,7 @@ class SimulationResult:
             "integrator_steps": int(self.integrator_steps),
             "sim_time_s": float(self.sim_time_s),
             "wall_time_s": float(self.wall_time_s),
-        }
+        } | self.extra_summary
 
     def save_npz(self, path) -> None:
         """Write the logged samples to ``path`` (an open binary file or a path)."""
@@ -514,7 +535,7 @@ def _full_resolution_stats(arm: ArmDiagram, context, n: int):
     tip_d = logs["tip_desired"].data().T[:, :3]
     q = x[:, :n]
     try:
-        steps = run_stats.from_samples(tau, q, x[:, n:], forward_kinematics(q), tip_d)
+        steps = run_stats.from_samples(tau, q, x[:, n:], arm.tip_position(q), tip_d)
     except FloatingPointError:
         bad = ~(np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(tau), axis=1))
         t_bad = logs["state"].sample_times()[int(np.argmax(bad))] if bad.any() else context.get_time()
@@ -699,7 +720,7 @@ def simulate(
         v=v,
         tau=columns["torque"],
         tau_applied=columns["applied_torque"],
-        tip=forward_kinematics(q),
+        tip=arm.tip_position(q),
         tip_desired=columns["tip_desired"][:, :3],
         q_desired=xd[:, :n],
         v_desired=xd[:, n:],
@@ -716,6 +737,7 @@ def simulate(
         max_torque_rate_Nm_s=torque_rate,
         **_geometry_outputs(arm, context, scenario, q, n),
     )
+    arm.finish_result(result, context)
     if not (np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.tau))):
         raise SimulationDiverged(result.sim_time_s, "non-finite states or torques in the log")
     if not math.isclose(result.sim_time_s, t_end, rel_tol=0, abs_tol=1e-9):
