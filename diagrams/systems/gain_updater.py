@@ -225,7 +225,7 @@ class GainUpdater(LeafSystem):
 
     def pole_scale(self, context) -> float:
         """The factor k applied to every built pole frequency in ``context`` (default 1)."""
-        return float(context.get_numeric_parameter(self._payload_param)[-1])
+        return float(context.get_numeric_parameter(self._payload_param).get_value()[-1])
 
     def set_pole_scale(self, context, scale: float) -> None:
         """Scale every pole frequency by ``scale`` (> 0) in ``context``; ζ unchanged."""
