@@ -121,10 +121,12 @@ def make_plant(time_step: float = 0.0, gravity: bool = False, joint_limits_rad=N
     return plant
 
 
-def add_arm_with_scene_graph(builder, time_step: float = 0.0, gravity: bool = False, joint_limits_rad=None):
+def add_arm_with_scene_graph(builder, time_step: float = 0.0, gravity: bool = False, joint_limits_rad=None, before_finalize=None):
     """Add a finalised arm plant and a SceneGraph to a ``DiagramBuilder``.
 
-    ``joint_limits_rad`` is as for :func:`add_arm`.
+    ``joint_limits_rad`` is as for :func:`add_arm`.  ``before_finalize``, if
+    given, is called with the plant just before ``Finalize`` (to register
+    collision geometry, e.g. :func:`diagrams.wall.register_wall`).
 
     Returns
     -------
@@ -134,6 +136,8 @@ def add_arm_with_scene_graph(builder, time_step: float = 0.0, gravity: bool = Fa
         raise ValueError(f"time_step must be finite and >= 0 s, got {time_step!r}")
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=time_step)
     add_arm(plant, gravity=gravity, joint_limits_rad=joint_limits_rad)
+    if before_finalize is not None:
+        before_finalize(plant)
     plant.Finalize()
     _check_joint_order(plant)
     return plant, scene_graph

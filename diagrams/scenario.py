@@ -39,6 +39,8 @@ from diagrams.modal import ModalPoles
 __all__ = [
     "BoxConfig",
     "ControllerConfig",
+    "FrictionConfig",
+    "WallConfig",
     "CylinderConfig",
     "ObstacleConfig",
     "SphereConfig",
@@ -177,6 +179,38 @@ class MotorConfig:
 
 
 @dataclass
+class FrictionConfig:
+    """Joint friction of the simulated arm, F_i = b_i θ̇_i + F_c,i tanh(θ̇_i / v_s) (diagrams.friction)."""
+
+    # Viscous coefficients b (Nm·s/rad), each >= 0: one number for every joint, or one per joint.
+    viscous_Nm_s_rad: typing.List[float] = field(default_factory=lambda: [0.0])
+    # Coulomb levels F_c (Nm), each >= 0: one number for every joint, or one per joint.
+    coulomb_Nm: typing.List[float] = field(default_factory=lambda: [0.0])
+    # Smoothing velocity v_s of the Coulomb sign (rad/s), > 0.
+    smoothing_velocity_rad_s: float = 1.0e-4
+
+
+@dataclass
+class WallConfig:
+    """A wall the tip touches (diagrams.wall): the solid side is (x - point)·normal < 0."""
+
+    # A point of the wall plane (m).
+    point: typing.List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Normal into free space (normalised; not zero).
+    normal: typing.List[float] = field(default_factory=lambda: [0.0, 0.0, 1.0])
+    # Point-contact stiffness of the wall-tip pair (N/m), > 0.
+    stiffness_N_m: float = 1.0e5
+    # Hunt-Crossley dissipation (s/m), >= 0.
+    dissipation_s_m: float = 1.0
+    # Coulomb friction coefficient (static = dynamic), >= 0.
+    friction: float = 0.5
+    # Stiction tolerance of the regularised friction (m/s), > 0.
+    stiction_tolerance_m_s: float = 1.0e-4
+    # The same as the top-level goal_behind_wall_m (give one of the two).
+    goal_behind_wall_m: typing.Optional[float] = None
+
+
+@dataclass
 class RedundancyConfig:
     """How the redundant degree of freedom is resolved along the tip path."""
 
@@ -243,6 +277,13 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     # The joint drives.
     motor: MotorConfig = field(default_factory=MotorConfig)
+    # Joint friction in the simulated plant; null is the paper's frictionless arm.
+    friction: typing.Optional[FrictionConfig] = None
+    # A wall with compliant contact at the tip; null is no wall (no contact geometry).
+    wall: typing.Optional[WallConfig] = None
+    # Command the goal this far behind the wall (m): goal = wall.point - d n,
+    # replacing 'goal'; needs a wall.
+    goal_behind_wall_m: typing.Optional[float] = None
     # Joint position limits: null (the paper's case) or one [lo, hi] pair (rad)
     # per joint θ1..θ4; a joint is within them when some 2π-equivalent of its
     # angle is in [lo, hi] (diagrams.feasibility).  The plant carries them.
@@ -315,7 +356,13 @@ def _check_against(schema, data, path: str) -> dict:
     return out
 
 
+#: List fields where one number means "the same for every joint".
+_NUMBER_OR_LIST = ("friction.viscous_Nm_s_rad", "friction.coulomb_Nm")
+
+
 def _check_value(tp, value, path: str):
+    if path in _NUMBER_OR_LIST and (_is_number(value) or isinstance(value, str)):
+        value = [value]
     origin = typing.get_origin(tp)
     args = typing.get_args(tp)
     if origin is typing.Union and type(None) in args:
@@ -518,7 +565,7 @@ def scenario_from_yaml(text: str, overrides=(), where: str = "the scenario YAML"
     except (RuntimeError, ValueError) as exc:  # already walked, so this is unexpected
         raise ScenarioError(f"invalid scenario: {exc}") from None
     validate(scenario)
-    return scenario
+    return resolve_wall_goal(scenario)
 
 
 def load_scenario(name_or_file: str = "fig4", overrides=()) -> typing.Tuple[str, "Scenario"]:
@@ -576,8 +623,37 @@ PATH_CHECK_SAMPLES = 2001
 MIN_PATH_SINGULAR_VALUE = 1e-3
 
 
+def wall_goal_depth_m(s: Scenario):
+    """d of ``goal_behind_wall_m`` (top level or in ``wall``), or None."""
+    top = s.goal_behind_wall_m
+    inner = s.wall.goal_behind_wall_m if s.wall is not None else None
+    if top is not None and inner is not None and top != inner:
+        raise ScenarioError(
+            f"scenario fields 'goal_behind_wall_m' = {top!r} and 'wall.goal_behind_wall_m' = {inner!r} disagree; give one"
+        )
+    return top if top is not None else inner
+
+
+def resolve_wall_goal(s: Scenario) -> Scenario:
+    """``s`` with ``goal`` moved to wall.point − d n̂ when ``goal_behind_wall_m`` = d is given (else ``s``).
+
+    A copy; idempotent.  :func:`validate` checks the moved goal.
+    """
+    d = wall_goal_depth_m(s)
+    if d is None:
+        return s
+    if s.wall is None:
+        raise ScenarioError(f"scenario field 'goal_behind_wall_m' = {d!r} needs a 'wall' ({{point, normal}})")
+    _in_range("goal_behind_wall_m", d, *GOAL_BEHIND_WALL_RANGE_M, "m")
+    _check_wall(s.wall)
+    from diagrams.wall import wall_goal
+
+    return dataclasses.replace(s, goal=[float(v) for v in wall_goal(s.wall.point, s.wall.normal, d)])
+
+
 def validate(s: Scenario) -> None:
     """Check ranges and the path's geometry; raise :class:`ScenarioError` naming the field or point."""
+    s = resolve_wall_goal(s)
     _point("start", s.start)
     _point("goal", s.goal)
     _in_range("duration_s", s.duration_s, *DURATION_RANGE_S, "s")
@@ -626,6 +702,10 @@ def validate(s: Scenario) -> None:
     if sim.start_time != 0.0:
         raise ScenarioError(f"scenario field 'simulator.start_time' must be 0 s, got {sim.start_time!r}")
     _check_real_loop(s)
+    _check_friction(s)
+    if s.wall is not None:
+        _check_wall(s.wall)
+        _check_wall_start(s)
     _check_obstacles(s)
     _check_path(s)
     _check_joint_limits(s)
@@ -638,6 +718,62 @@ MAX_DELAY_SAMPLES = 10_000
 #: Allowed drive bandwidths (Hz).
 DRIVE_BANDWIDTH_RANGE_HZ = (1e-2, 1e4)
 MOTOR_MODELS = ("none", "first_order")
+
+
+#: Allowed depth of a goal behind the wall (m).
+GOAL_BEHIND_WALL_RANGE_M = (0.0, 0.5)
+#: Allowed wall contact stiffness (N/m), dissipation (s/m), friction and stiction tolerance (m/s).
+WALL_STIFFNESS_RANGE_N_M = (1.0, 1e8)
+WALL_DISSIPATION_RANGE_S_M = (0.0, 1e3)
+WALL_FRICTION_RANGE = (0.0, 10.0)
+STICTION_TOLERANCE_RANGE_M_S = (1e-8, 1.0)
+#: Allowed friction smoothing velocity (rad/s).
+FRICTION_SMOOTHING_RANGE_RAD_S = (1e-8, 10.0)
+
+
+def _check_friction(s: Scenario) -> None:
+    f = s.friction
+    if f is None:
+        return
+    from diagrams.arm import JOINT_NAMES
+    from diagrams.friction import per_joint
+
+    n = len(JOINT_NAMES)  # the simulated plant's joints, in its order (diagrams.model checks it)
+    for name in ("viscous_Nm_s_rad", "coulomb_Nm"):
+        try:
+            per_joint(getattr(f, name), n, f"friction.{name}")
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
+    _in_range("friction.smoothing_velocity_rad_s", f.smoothing_velocity_rad_s, *FRICTION_SMOOTHING_RANGE_RAD_S, "rad/s")
+
+
+def _check_wall(w) -> None:
+    _point("wall.point", w.point)
+    from diagrams.wall import unit_normal
+
+    try:
+        unit_normal(w.normal, "wall.normal")
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
+    _in_range("wall.stiffness_N_m", w.stiffness_N_m, *WALL_STIFFNESS_RANGE_N_M, "N/m")
+    _in_range("wall.dissipation_s_m", w.dissipation_s_m, *WALL_DISSIPATION_RANGE_S_M, "s/m")
+    _in_range("wall.friction", w.friction, *WALL_FRICTION_RANGE, "")
+    _in_range("wall.stiction_tolerance_m_s", w.stiction_tolerance_m_s, *STICTION_TOLERANCE_RANGE_M_S, "m/s")
+    if w.goal_behind_wall_m is not None:
+        _in_range("wall.goal_behind_wall_m", w.goal_behind_wall_m, *GOAL_BEHIND_WALL_RANGE_M, "m")
+
+
+def _check_wall_start(s: Scenario) -> None:
+    """The start tip must be on the wall's free side: (start − point)·n̂ ≥ 0."""
+    from diagrams.wall import unit_normal
+
+    n = unit_normal(s.wall.normal)
+    depth = -float((np.asarray(s.start, float) - np.asarray(s.wall.point, float)) @ n)
+    if depth > 0:
+        raise ScenarioError(
+            f"scenario field 'start' {list(s.start)!r} is {depth:.6g} m inside the wall (its solid side is "
+            f"(x - wall.point)·normal < 0); start on the free side, (start - point)·normal >= 0"
+        )
 
 
 #: Most obstacles a scenario may list.

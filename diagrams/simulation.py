@@ -64,8 +64,10 @@ from diagrams.clearance import ClearanceModel, add_obstacles_to_scene
 from diagrams.kinematics import forward_kinematics, forward_kinematics_point
 from diagrams.model import add_arm_with_scene_graph, make_plant, set_payload_mass
 from diagrams.real_loop import add_actuation_chain
+from diagrams.friction import add_joint_friction
+from diagrams.wall import TipContactForce, register_wall, steady_force, unit_normal
 from diagrams.reference_trajectory import ReferenceFit, joint_reference, tip_reference
-from diagrams.scenario import Scenario, validate
+from diagrams.scenario import Scenario, resolve_wall_goal, validate
 from diagrams.systems import (
     GainUpdater,
     ModalController,
@@ -191,6 +193,7 @@ class ArmDiagram:
                 f"retarget needs a diagram built with reference='trajectory', this one has reference={self.reference_path!r}"
             )
         validate(scenario)
+        scenario = resolve_wall_goal(scenario)
         old = self.scenario
         built_in = {
             "poles": (old.poles, scenario.poles),
@@ -201,6 +204,8 @@ class ArmDiagram:
             "log_period_s": (old.log_period_s, scenario.log_period_s),
             "controller": (old.controller, scenario.controller),
             "motor": (old.motor, scenario.motor),
+            "friction": (old.friction, scenario.friction),
+            "wall": (old.wall, scenario.wall),
         }
         for name, (a, b) in built_in.items():
             if a != b:
@@ -289,8 +294,15 @@ def build_diagram(
     if controller not in CONTROLLER_PATHS:
         raise ValueError(f"controller must be one of {', '.join(CONTROLLER_PATHS)}; got {controller!r}")
     validate(scenario)
+    scenario = resolve_wall_goal(scenario)
     builder = DiagramBuilder()
-    plant, scene_graph = add_arm_with_scene_graph(builder, time_step=0.0, joint_limits_rad=scenario.joint_limits_rad)
+    wall = scenario.wall
+    plant, scene_graph = add_arm_with_scene_graph(
+        builder,
+        time_step=0.0,
+        joint_limits_rad=scenario.joint_limits_rad,
+        before_finalize=None if wall is None else (lambda p: register_wall(p, wall)),
+    )
     plant.set_name("plant")
     controller_plant = make_plant()  # the controller's own model, not in the diagram
 
@@ -320,6 +332,8 @@ def build_diagram(
     builder.Connect(updater.GetOutputPort("gains"), controller.GetInputPort("gains"))
     applied_port = add_actuation_chain(builder, scenario, controller.GetOutputPort("torque"), plant.num_positions())
     builder.Connect(applied_port, plant.get_actuation_input_port())
+    if scenario.friction is not None:
+        add_joint_friction(builder, plant, scenario.friction)
 
     period = sample_period_s(scenario)
     n = plant.num_positions()
@@ -346,6 +360,12 @@ def build_diagram(
     }
     if log_gains:
         loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder, period)
+    if wall is not None:
+        tip_force = builder.AddNamedSystem("tip_contact_force", TipContactForce(plant, wall.normal))
+        builder.Connect(plant.get_contact_results_output_port(), tip_force.get_input_port(0))
+        loggers["contact_force"] = LogVectorOutput(tip_force.GetOutputPort("force"), builder, period)
+        step_loggers["contact_force"] = LogVectorOutput(tip_force.GetOutputPort("force"), builder)
+        step_loggers["contact_force"].set_name("step_log_contact_force")
     for name, logger in loggers.items():
         logger.set_name(f"log_{name}")
 
@@ -411,6 +431,16 @@ class SimulationResult:
     #: drive (diagrams.real_loop); equal to ``tau`` in the paper's ideal loop.
     #: The plant clamps it to the 200 Nm effort limit.
     tau_applied: np.ndarray | None = None
+    #: (k, 3) N, the wall's contact force on the tip (world frame) at each logged sample; None without a wall
+    contact_force_N: np.ndarray | None = None
+    #: (k,) N, its component along the wall's unit normal; None without a wall
+    contact_normal_force_N: np.ndarray | None = None
+    #: N: the mean normal force over the last 10 % of the run (diagrams.wall.steady_force), and the
+    #: largest normal force over every integrator step; None without a wall
+    steady_contact_force_N: float | None = None
+    max_contact_force_N: float | None = None
+    #: whether the normal force's spread over that last 10 % is within 1 % of its mean (or 1 mN); None without a wall
+    contact_force_settled: bool | None = None
     #: (k,) m, the smallest link–obstacle signed distance at each logged sample; None without obstacles
     clearance_m: np.ndarray | None = None
     #: over every integrator step: the smallest clearance (m, None without obstacles), the largest
@@ -456,6 +486,9 @@ class SimulationResult:
             "saturated": self.saturated,
             "max_torque_rate_Nm_s": None if self.max_torque_rate_Nm_s is None else float(self.max_torque_rate_Nm_s),
             "min_clearance_m": None if self.min_clearance_m is None else float(self.min_clearance_m),
+            "steady_contact_force_N": None if self.steady_contact_force_N is None else float(self.steady_contact_force_N),
+            "max_contact_force_N": None if self.max_contact_force_N is None else float(self.max_contact_force_N),
+            "contact_force_settled": None if self.contact_force_settled is None else bool(self.contact_force_settled),
             "max_joint_limit_violation_rad": float(self.max_joint_limit_violation_rad),
             "orbit_angle_range_rad": None if self.orbit_angle_range_rad is None else [float(a) for a in self.orbit_angle_range_rad],
             "gain_updates": int(self.gain_updates),
@@ -474,6 +507,7 @@ class SimulationResult:
             tau=self.tau,
             tau_applied=self.tau_applied,
             **({"clearance_m": self.clearance_m} if self.clearance_m is not None else {}),
+            **({"contact_force_N": self.contact_force_N} if self.contact_force_N is not None else {}),
             tip=self.tip,
             tip_desired=self.tip_desired,
             q_desired=self.q_desired,
@@ -493,6 +527,24 @@ def _geometry_outputs(arm: ArmDiagram, context, scenario: Scenario, q_logged: np
         out["min_clearance_m"] = float(model.clearances(q_steps).min())
         out["clearance_m"] = model.clearances(q_logged)
     return out
+
+
+def _contact_outputs(arm: ArmDiagram, context, scenario: Scenario, t: np.ndarray, columns: dict) -> dict:
+    """The wall's force on the tip: logged samples, steady value (last 10 %) and largest normal force (every step)."""
+    if scenario.wall is None:
+        return {}
+    n_hat = unit_normal(scenario.wall.normal)
+    force = columns["contact_force"]
+    normal = force @ n_hat
+    steady, _, settled = steady_force(t, normal)
+    steps = arm.step_loggers["contact_force"].FindLog(context).data().T @ n_hat
+    return {
+        "contact_force_N": force,
+        "contact_normal_force_N": normal,
+        "steady_contact_force_N": steady,
+        "max_contact_force_N": float(max(steps.max(initial=0.0), normal.max(initial=0.0))),
+        "contact_force_settled": settled,
+    }
 
 
 def _eval(port, root_context):
@@ -593,6 +645,7 @@ def simulate(
         The reference path and the controller of a diagram built here (see
         :func:`build_diagram`; ignored if ``diagram`` is given).
     """
+    scenario = resolve_wall_goal(scenario)
     arm = diagram or build_diagram(scenario, meshcat=meshcat, log_gains=log_gains, reference=reference, controller=controller)
     context = arm.create_context()
     simulator = Simulator(arm.diagram, context)
@@ -648,6 +701,8 @@ def simulate(
             "desired_state": arm.desired_state_port.Eval(arm.reference.GetMyContextFromRoot(context)),
             "applied_torque": _eval(arm.applied_torque_port, context),
         }
+        if "contact_force" in columns:
+            finals["contact_force"] = _eval(arm.diagram.GetSubsystemByName("tip_contact_force").GetOutputPort("force"), context)
         if "gains" in columns:
             finals["gains"] = arm.gain_updater.GetOutputPort("gains").Eval(arm.gain_updater.GetMyContextFromRoot(context))
         columns = {name: np.vstack([col.reshape(-1, len(finals[name])), finals[name]]) for name, col in columns.items()}
@@ -689,6 +744,7 @@ def simulate(
         final_v=final_x[n:].copy(),
         max_torque_rate_Nm_s=torque_rate,
         **_geometry_outputs(arm, context, scenario, q, n),
+        **_contact_outputs(arm, context, scenario, t, columns),
     )
     if not (np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.tau))):
         raise SimulationDiverged(result.sim_time_s, "non-finite states or torques in the log")
