@@ -218,10 +218,11 @@ def cmd_simulate(args) -> int:
             import matplotlib
 
             matplotlib.use("Agg")  # files only; no display needed
-            from diagrams.plots import save_all, save_overview
+            from diagrams.plots import save_all, save_contact, save_overview
 
             title = _title(name, scenario, args.set)
             plots = save_all(result, out.path, title=title) if args.plots == "all" else [save_overview(result, out.path, title=title)]
+            plots += save_contact(result, out.path, title=title)  # contact.png, with a wall only
         if html is not None:
             atomic_write_text(html, meshcat.StaticHtml())
         try:

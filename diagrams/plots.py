@@ -123,6 +123,38 @@ def plot_overview(result, title: str = ""):
     return fig
 
 
+def plot_contact_force(result, title: str = ""):
+    """The wall's force on the tip over time: its normal part and the magnitude of the whole force."""
+    if getattr(result, "contact_force_N", None) is None:
+        raise ValueError("this run has no wall, so no contact force to plot")
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(result.t, np.linalg.norm(result.contact_force_N, axis=1), "0.6", lw=1.0, label="|F| (with friction)")
+    ax.plot(result.t, result.contact_normal_force_N, "C3", lw=1.5, label="normal force")
+    if result.steady_contact_force_N is not None:
+        ax.axhline(result.steady_contact_force_N, color="k", ls="--", lw=0.8, label=f"steady {result.steady_contact_force_N:.4g} N")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("contact force on the tip (N)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    peak = result.max_contact_force_N
+    fig.suptitle(f"{title}\nwall contact: max normal force {peak:.4g} N".strip())
+    fig.tight_layout()
+    return fig
+
+
+def save_contact(result, out_dir, title: str = "") -> list[Path]:
+    """Write contact.png into ``out_dir`` if the run had a wall; return the paths written ([] without)."""
+    if getattr(result, "contact_force_N", None) is None:
+        return []
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fig = plot_contact_force(result, title)
+    path = out_dir / "contact.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
 def save_overview(result, out_dir, title: str = "") -> Path:
     """Write overview.png (the paper's three panels) into ``out_dir``; return its path."""
     out_dir = Path(out_dir)

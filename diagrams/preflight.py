@@ -13,7 +13,11 @@ the documented bounds unless it is explicitly allowed (``--allow-long``):
   reference's unwrap refresh;
 * stiffness: an error-controlled explicit integrator keeps |λ h| ≲ 2.5,
   where λ is the fastest closed-loop pole, ω (ζ + √(ζ² − 1)) for ζ ≥ 1 and
-  ω otherwise.
+  ω otherwise; with a wall, the tip on the contact spring,
+  √(k_w / m) (:func:`contact_frequency_rad_s`), counts as a pole too.  (The
+  regularised friction of a sticking contact or of stalled Coulomb joint
+  friction is stiffer still, by an amount that depends on the force; it is
+  not counted, so the bound stays a lower bound.)
 
 Without error control the step is fixed, and :func:`check_stability` refuses
 an explicit method whose stability function R exceeds 1 in magnitude at
@@ -78,7 +82,39 @@ def _fastest_pole(s: Scenario) -> float:
     fastest = max(w * (z + math.sqrt(z * z - 1.0)) if z >= 1.0 else w for w, z in poles)
     if s.motor.model == "first_order":  # the drive's own pole
         fastest = max(fastest, 2.0 * math.pi * s.motor.bandwidth_hz)
+    if s.wall is not None:  # the tip on the wall's contact spring
+        fastest = max(fastest, contact_frequency_rad_s(s))
     return fastest
+
+
+def contact_frequency_rad_s(s: Scenario) -> float:
+    """√(k_w / m) of the tip on the wall's contact spring (rad/s), or 0 without a wall.
+
+    m is the smallest eigenvalue of the task-space inertia (J M⁻¹ Jᵀ)⁻¹ at the
+    goal (where the tip meets the wall when pushed), with the simulated payload;
+    the spring is then the fastest mode of the run while the tip is in contact.
+    """
+    if s.wall is None:
+        return 0.0
+    import numpy as np
+
+    from diagrams.dynamics import mass_matrix
+    from diagrams.kinematics import tip_jacobian
+    from diagrams.scenario import resolve_wall_goal
+
+    s = resolve_wall_goal(s)
+    q = inverse_kinematics_of_goal(s)
+    J = tip_jacobian(q)
+    lam = np.linalg.eigvalsh(J @ np.linalg.solve(mass_matrix(q, s.payload_mass_kg), J.T))  # 1/m, largest
+    return math.sqrt(s.wall.stiffness_N_m * float(lam.max()))
+
+
+def inverse_kinematics_of_goal(s: Scenario):
+    """The goal's configuration on the scenario's branch (θ3 = orbit angle, or 0)."""
+    from diagrams.kinematics import inverse_kinematics
+
+    r = s.redundancy
+    return inverse_kinematics(s.goal, r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0, r.elbow, r.shoulder)
 
 
 def estimate_work(s: Scenario) -> WorkEstimate:
@@ -141,6 +177,9 @@ def _closed_loop_poles(s: Scenario) -> list:
         out += [w * (-z + root), w * (-z - root)]
     if s.motor.model == "first_order":
         out.append(complex(-2.0 * math.pi * s.motor.bandwidth_hz))
+    if s.wall is not None:  # undamped at rest: the Hunt–Crossley damping grows with the force
+        w = contact_frequency_rad_s(s)
+        out += [complex(0.0, w), complex(0.0, -w)]
     return out
 
 

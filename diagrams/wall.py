@@ -50,6 +50,7 @@ d = 1 cm) that is 0.05–0.25 %.
 
 from __future__ import annotations
 
+import logging
 import math
 
 import numpy as np
@@ -72,6 +73,16 @@ __all__ = [
     "wall_goal",
     "wall_push_study",
 ]
+
+class _NoDeformableHalfSpaceWarning(logging.Filter):
+    """Drops Drake's warning, at every context made, that a rigid half-space takes no part in
+    *deformable* contact: there is no deformable body here, so it says nothing about this model."""
+
+    def filter(self, record) -> bool:
+        return not record.getMessage().startswith("Rigid (non-deformable) half spaces are not currently supported")
+
+
+logging.getLogger("drake").addFilter(_NoDeformableHalfSpaceWarning())
 
 #: Radius of the tip's contact sphere (m); see the module notes (the wall surface is offset by it).
 TIP_SPHERE_RADIUS_M = 0.01
