@@ -244,7 +244,9 @@ class WallPush:
     Attributes: ``normal`` (unit), ``depth_m``, ``friction``, ``simulated_N``
     (steady, mean over the last 10 %), ``settled``, ``stick_N`` (d n̂ᵀKn̂),
     ``slide_N`` (d/(n̂ᵀK⁻¹n̂)), ``slide_series_N`` (with 1/k_w in series),
-    ``K`` (3×3 at the settled configuration), ``result`` (the SimulationResult).
+    ``at_rest_N`` (n̂ᵀK (x_goal − x_tip), eq. 12 with the tip's actual rest
+    point, wherever it stuck), ``K`` (3×3 at the settled configuration),
+    ``result`` (the SimulationResult).
     """
 
     def __init__(self, **kw):
@@ -269,6 +271,7 @@ class WallPush:
             "stick_N": self.stick_N,
             "slide_N": self.slide_N,
             "slide_series_N": self.slide_series_N,
+            "at_rest_N": self.at_rest_N,
             "predicted_N": self.predicted_N,
             "relative_error": self.relative_error,
         }
@@ -343,6 +346,9 @@ def wall_push_study(
         result = simulate(scenario)
         K = cartesian_stiffness(result.final_q, scenario.poles, scenario.controller_payload_mass_kg)
         mean, _, settled = steady_force(result.t, result.contact_normal_force_N)
+        from diagrams.kinematics import forward_kinematics
+
+        offset = np.asarray(scenario.goal, float) - forward_kinematics(result.final_q)
         out.append(
             WallPush(
                 normal=n,
@@ -353,6 +359,7 @@ def wall_push_study(
                 stick_N=stick_force_N(K, n, depth_m),
                 slide_N=slide_force_N(K, n, depth_m),
                 slide_series_N=slide_force_N(K, n, depth_m, stiffness_N_m),
+                at_rest_N=float(n @ K @ offset),
                 K=K,
                 result=result,
             )

@@ -153,3 +153,30 @@ def test_cli_writes_the_contact_force(tmp_path, capsys):
     assert summary["steady_contact_force_N"] == pytest.approx(log["contact_force_N"][-1, 2], rel=1e-3)
     assert summary["max_contact_force_N"] >= summary["steady_contact_force_N"] > 0.1
     assert (out / "contact.png").is_file()
+
+
+def test_preflight_counts_the_contact_spring_from_drakes_plant():
+    """√(k_w/m), m the smallest task-space inertia at the goal, from Drake's own M and J."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    from diagrams.model import make_plant, tip_frame
+    from diagrams.preflight import estimate_work
+
+    s = scenario_from_yaml(
+        "start: [0.6, 1.2, -0.7]\nduration_s: 2\nsim_time_s: 4\n"
+        "wall: {point: [0.6, 1.2, -0.8], normal: [0, 0, 1], stiffness_N_m: 1.0e8}\ngoal_behind_wall_m: 0.01\n"
+    )
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+    from diagrams.kinematics import inverse_kinematics
+
+    plant.SetPositions(ctx, inverse_kinematics(s.goal, 0.0, -1, 1))
+    M = plant.CalcMassMatrix(ctx)
+    J = plant.CalcJacobianTranslationalVelocity(
+        ctx, JacobianWrtVariable.kV, tip_frame(plant), np.zeros(3), plant.world_frame(), plant.world_frame()
+    )
+    m_min = 1.0 / np.linalg.eigvalsh(J @ np.linalg.solve(M, J.T)).max()
+    w = estimate_work(s)
+    assert w.fastest_pole_rad_s == pytest.approx(np.sqrt(1e8 / m_min), rel=1e-9)
+    assert w.integrator_steps == int(np.ceil(4.0 * np.sqrt(1e8 / m_min) / 2.5))
+    assert "stability of the explicit integrator" in w.binding
