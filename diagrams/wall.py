@@ -86,6 +86,9 @@ logging.getLogger("drake").addFilter(_NoDeformableHalfSpaceWarning())
 
 #: Radius of the tip's contact sphere (m); see the module notes (the wall surface is offset by it).
 TIP_SPHERE_RADIUS_M = 0.01
+#: Size of the slab that draws the wall (m) and its colour.
+_WALL_SLAB_M = (4.0, 4.0, 0.01)
+_WALL_RGBA = (0.55, 0.55, 0.6, 0.35)
 #: Default contact stiffness k_w of the wall–tip pair (N/m).
 DEFAULT_WALL_STIFFNESS_N_M = 1.0e5
 #: Default Hunt–Crossley dissipation d (s/m).
@@ -188,6 +191,12 @@ def register_wall(plant, wall) -> None:
     X_WG = RigidTransform(HalfSpace.MakePose(n, surface))
     props = _contact_properties(wall)
     plant.RegisterCollisionGeometry(plant.world_body(), X_WG, HalfSpace(), "wall", props)
+    # drawn (Meshcat) as a 4 m square slab whose face is the wall plane; no contact role
+    from pydrake.geometry import Box
+
+    R = X_WG.rotation()  # its z axis is n̂
+    X_slab = RigidTransform(R, np.asarray(wall.point, float) - 0.5 * _WALL_SLAB_M[2] * n)
+    plant.RegisterVisualGeometry(plant.world_body(), X_slab, Box(*_WALL_SLAB_M), "wall_visual", np.array(_WALL_RGBA))
     tip = plant.GetFrameByName("tip")
     plant.RegisterCollisionGeometry(
         tip.body(), tip.GetFixedPoseInBodyFrame(), Sphere(TIP_SPHERE_RADIUS_M), "tip_contact", _contact_properties(wall)
