@@ -205,7 +205,7 @@ class WallConfig:
     # Coulomb friction coefficient (static = dynamic), >= 0.
     friction: float = 0.5
     # Stiction tolerance of the regularised friction (m/s), > 0.
-    stiction_tolerance_m_s: float = 1.0e-4
+    stiction_tolerance_m_s: float = 3.0e-5
     # The same as the top-level goal_behind_wall_m (give one of the two).
     goal_behind_wall_m: typing.Optional[float] = None
 

@@ -96,7 +96,7 @@ DEFAULT_DISSIPATION_S_M = 1.0
 #: Default Coulomb friction coefficient μ (static = dynamic) of the pair.
 DEFAULT_FRICTION = 0.5
 #: Default stiction tolerance v_s of the regularised friction (m/s); Drake's own default is 1e-3.
-DEFAULT_STICTION_TOLERANCE_M_S = 1.0e-4
+DEFAULT_STICTION_TOLERANCE_M_S = 3.0e-5
 #: The steady contact force is the mean over this last fraction of the run.
 STEADY_WINDOW_FRACTION = 0.1
 #: The force counts as settled when its spread over that window is within this fraction of its mean ...
