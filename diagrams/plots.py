@@ -124,18 +124,24 @@ def plot_overview(result, title: str = ""):
 
 
 def plot_contact_force(result, title: str = ""):
-    """The wall's force on the tip over time: its normal part and the magnitude of the whole force."""
+    """The wall's force on the tip over time: its normal part and the magnitude of the whole
+    force (top), and the same around the steady value (bottom; impacts go off its scale)."""
     if getattr(result, "contact_force_N", None) is None:
         raise ValueError("this run has no wall, so no contact force to plot")
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(result.t, np.linalg.norm(result.contact_force_N, axis=1), "0.6", lw=1.0, label="|F| (with friction)")
-    ax.plot(result.t, result.contact_normal_force_N, "C3", lw=1.5, label="normal force")
-    if result.steady_contact_force_N is not None:
-        ax.axhline(result.steady_contact_force_N, color="k", ls="--", lw=0.8, label=f"steady {result.steady_contact_force_N:.4g} N")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("contact force on the tip (N)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    steady = result.steady_contact_force_N
+    for ax in axes:
+        ax.plot(result.t, np.linalg.norm(result.contact_force_N, axis=1), "0.6", lw=1.0, label="|F| (with friction)")
+        ax.plot(result.t, result.contact_normal_force_N, "C3", lw=1.5, label="normal force")
+        if steady is not None:
+            ax.axhline(steady, color="k", ls="--", lw=0.8, label=f"steady {steady:.4g} N")
+        ax.set_ylabel("force on the tip (N)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, loc="upper right")
+    if steady is not None and steady > 0:
+        axes[1].set_ylim(0.0, 2.0 * steady)
+        axes[1].set_title("around the steady force", fontsize=9)
+    axes[-1].set_xlabel("time (s)")
     peak = result.max_contact_force_N
     fig.suptitle(f"{title}\nwall contact: max normal force {peak:.4g} N".strip())
     fig.tight_layout()
