@@ -12,6 +12,18 @@
 The GainUpdater evaluates M(θ) on its own plant (the controller's model), whose
 payload mass is set independently of the simulated plant's.
 
+Friction and a wall
+-------------------
+A scenario's ``friction`` adds a :class:`~diagrams.friction.JointFriction`
+from the plant's state to its ``applied_generalized_force`` input (not the
+actuation input: the 200 Nm clamp acts on the drive alone).  A ``wall`` adds
+its half-space and the tip's contact sphere to the plant before ``Finalize``
+(:func:`diagrams.wall.register_wall`) and a
+:class:`~diagrams.wall.TipContactForce` on the plant's contact results, logged
+as ``contact_force_N``; ``goal_behind_wall_m`` moves the goal
+(:func:`diagrams.scenario.resolve_wall_goal`).  Without them none of these
+systems or geometries exists, so the paper's runs are unchanged.
+
 Full-resolution summaries
 -------------------------
 A :class:`~diagrams.systems.RunMonitor` folds every integrator step (and the

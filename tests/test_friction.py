@@ -121,3 +121,13 @@ def test_viscous_friction_takes_the_controllers_net_work():
     free = simulate(dataclasses.replace(s, friction=None))
     free_work = np.trapezoid(np.einsum("ki,ki->k", free.v, free.tau_applied), free.t)
     assert abs(free_work) <= 5e-3 * dissipated
+
+
+def test_zero_friction_changes_nothing_bit_for_bit():
+    """The friction system itself adds nothing: b = F_c = 0 gives the frictionless Fig. 4 summary exactly."""
+    _, s = load_scenario("fig4")
+    base = simulate(s).summary()
+    zero = simulate(dataclasses.replace(s, friction=FrictionConfig(viscous_Nm_s_rad=[0.0], coulomb_Nm=[0.0]))).summary()
+    for key in ("max_abs_torque_Nm", "max_tip_error_m", "final_joint_angles_rad", "final_tip_error_m", "integrator_steps"):
+        assert zero[key] == base[key], key
+
