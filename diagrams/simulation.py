@@ -520,6 +520,7 @@ class SimulationResult:
             tau_applied=self.tau_applied,
             **({"clearance_m": self.clearance_m} if self.clearance_m is not None else {}),
             **({"contact_force_N": self.contact_force_N} if self.contact_force_N is not None else {}),
+            **({"contact_normal_force_N": self.contact_normal_force_N} if self.contact_normal_force_N is not None else {}),
             tip=self.tip,
             tip_desired=self.tip_desired,
             q_desired=self.q_desired,

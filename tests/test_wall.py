@@ -150,6 +150,7 @@ def test_cli_writes_the_contact_force(tmp_path, capsys):
     summary = json.loads((out / "summary.json").read_text())
     log = np.load(out / "log.npz")
     assert log["contact_force_N"].shape == (len(log["t"]), 3)
+    np.testing.assert_allclose(log["contact_normal_force_N"], log["contact_force_N"][:, 2], rtol=0, atol=1e-15)  # n̂ = z
     assert summary["steady_contact_force_N"] == pytest.approx(log["contact_force_N"][-1, 2], rel=1e-3)
     assert summary["max_contact_force_N"] >= summary["steady_contact_force_N"] > 0.1
     assert (out / "contact.png").is_file()
