@@ -247,6 +247,10 @@ def check_full_scenario(s) -> None:
         raise ScenarioError("scenario field 'joint_limits_rad' is not available with arm: full (its joints are unlimited); set it to null")
     if s.obstacles:
         raise ScenarioError("scenario field 'obstacles' is not available with arm: full (clearance is modelled for the positioning arm); remove them")
+    if getattr(s, "wall", None) is not None:
+        raise ScenarioError("scenario field 'wall' is not available with arm: full (contact is modelled for the positioning arm); set it to null")
+    if getattr(s, "friction", None) is not None:
+        raise ScenarioError("scenario field 'friction' is not available with arm: full (friction is modelled for the positioning arm); set it to null")
     start_rpy, goal_rpy = pose_rpys(s)
     try:
         geodesic(start_rpy, goal_rpy)
