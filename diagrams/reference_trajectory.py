@@ -56,6 +56,7 @@ __all__ = [
     "hermite_eval",
     "joint_reference",
     "orbit_angle_sampler",
+    "planned_orbit_sampler",
     "pseudo_inverse_sampler",
     "resolved_rate_path",
     "tip_reference",
@@ -282,6 +283,34 @@ def orbit_angle_sampler(start, goal, duration_s: float, orbit_angle: float, elbo
     return sample
 
 
+def planned_orbit_sampler(start, goal, duration_s: float, plan, elbow: int, shoulder: int, q_start):
+    """The planned-orbit reference as a ``sample(t, near)`` function.
+
+    θ_d is the Fig. 2 solution at the quintic tip position with θ3 = θ3(s(t))
+    of the plan (:mod:`diagrams.orbit_planning`), unwrapped as in
+    :func:`orbit_angle_sampler`; θ̇_d feeds θ̇3 = θ3'(s) ṡ forward and solves
+    [J₁ J₂ J₄] (θ̇1, θ̇2, θ̇4) = ẋ − J₃ θ̇3
+    (:func:`diagrams.orbit_planning.planned_orbit_joint_state`).
+    """
+    from diagrams.orbit_planning import planned_orbit_joint_state
+
+    q_start = np.asarray(q_start, dtype=float)
+
+    def sample(t, near):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        p, v, _ = quintic_tip_path(t, start, goal, duration_s)
+        s, s_dot, _ = minimum_jerk_profile(t, duration_s)
+        q, q_dot = planned_orbit_joint_state(p, v, s, s_dot, plan, elbow, shoulder)
+        if near is None:
+            q[0] = unwrap_to(q[0], q_start)
+            q = np.unwrap(q, axis=0)
+        else:
+            q = unwrap_to(q, near)
+        return q, q_dot
+
+    return sample
+
+
 def _pseudo_inverse_rates_batch(q, v):
     """J⁺(θ) v for many configurations at once (eq. 15), without a per-call SVD."""
     J = tip_jacobian(q)
@@ -428,8 +457,10 @@ def joint_reference(
         sample = orbit_angle_sampler(scenario.start, scenario.goal, T, r.orbit_angle_rad, r.elbow, r.shoulder, q_start)
     elif r.scheme == "pseudo_inverse":
         sample = pseudo_inverse_sampler(scenario.start, scenario.goal, T, q_start, tol_rad)
+    elif r.scheme == "planned_orbit":
+        sample = planned_orbit_sampler(scenario.start, scenario.goal, T, scenario.orbit_plan(), r.elbow, r.shoulder, q_start)
     else:
-        raise ValueError(f"redundancy scheme must be orbit_angle or pseudo_inverse, got {r.scheme!r}")
+        raise ValueError(f"redundancy scheme must be orbit_angle, pseudo_inverse or planned_orbit, got {r.scheme!r}")
     return fit_cubic_hermite(sample, 0.0, T, tol_rad, tol_rad_s)
 
 

@@ -40,6 +40,7 @@ __all__ = [
     "BoxConfig",
     "ControllerConfig",
     "CylinderConfig",
+    "ElbowPlaneConfig",
     "ObstacleConfig",
     "SphereConfig",
     "GainUpdateConfig",
@@ -177,10 +178,21 @@ class MotorConfig:
 
 
 @dataclass
+class ElbowPlaneConfig:
+    """A plane for the elbow_height objective: the elbow is kept on the normal's side."""
+
+    # A point of the plane (m).
+    point: typing.List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Its normal (any non-zero length); the elbow stays on this side.
+    normal: typing.List[float] = field(default_factory=lambda: [0.0, 0.0, 1.0])
+
+
+@dataclass
 class RedundancyConfig:
     """How the redundant degree of freedom is resolved along the tip path."""
 
     # orbit_angle (θ3 held, closed form) | pseudo_inverse (resolved rate, eq. 15)
+    # | planned_orbit (θ3(s) planned along the path, diagrams.orbit_planning)
     scheme: str = "orbit_angle"
     # θ3 held by the orbit_angle scheme (rad).
     orbit_angle_rad: float = 0.0
@@ -189,6 +201,19 @@ class RedundancyConfig:
     elbow: int = -1
     # Branch of the IK tree: sign in front of √D (+1 or -1).
     shoulder: int = 1
+    # planned_orbit: what θ3(s) maximises: clearance | stiffness |
+    # joint_centering | elbow_height (diagrams.objectives).
+    objective: str = "clearance"
+    # planned_orbit: required link–obstacle clearance (m) whenever there are
+    # obstacles, whatever the objective.
+    clearance_margin_m: float = 0.05
+    # planned_orbit: bound on |θ̇3| (rad/s).
+    max_orbit_rate_rad_s: float = 0.5
+    # planned_orbit, objective stiffness: the direction n of nᵀ K n (eq. 13).
+    stiffness_direction: typing.List[float] = field(default_factory=lambda: [0.0, 0.0, 1.0])
+    # planned_orbit, objective elbow_height: {point, normal} (m); the elbow
+    # is kept on the normal's side and its distance from the plane maximised.
+    elbow_plane: typing.Optional[ElbowPlaneConfig] = None
 
 
 @dataclass
@@ -276,11 +301,20 @@ class Scenario:
         return self.payload_mass_kg if self.model_payload else 0.0
 
     def start_configuration(self) -> np.ndarray:
-        """IK of the start point on the scenario's branch (θ3 = orbit angle, or 0
-        for the pseudo-inverse scheme)."""
+        """IK of the start point on the scenario's branch (θ3 = orbit angle, 0
+        for the pseudo-inverse scheme, or the plan's θ3(0) for planned_orbit)."""
         r = self.redundancy
-        theta3 = r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0
+        if r.scheme == "planned_orbit":
+            theta3 = float(self.orbit_plan().theta3(0.0)[0])
+        else:
+            theta3 = r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0
         return inverse_kinematics(self.start, theta3, r.elbow, r.shoulder)
+
+    def orbit_plan(self):
+        """The planned θ3(s) of the planned_orbit scheme (computed once; diagrams.orbit_planning)."""
+        from diagrams.orbit_planning import plan_for_scenario
+
+        return plan_for_scenario(self)
 
 
 # --------------------------------------------------------------------------- #
@@ -604,9 +638,10 @@ def validate(s: Scenario) -> None:
     _in_range("gain_update.threshold_deg", g.threshold_deg, 1e-6, MAX_THRESHOLD_DEG, "deg")
     _positive("gain_update.check_period_s", g.check_period_s, "s")
     r = s.redundancy
-    schemes = ("orbit_angle", "pseudo_inverse")
+    schemes = ("orbit_angle", "pseudo_inverse", "planned_orbit")
     if r.scheme not in schemes:
         raise ScenarioError(f"scenario field 'redundancy.scheme' must be one of {', '.join(schemes)}; got {r.scheme!r}")
+    _check_planned_orbit_fields(s)
     if not math.isfinite(r.orbit_angle_rad):
         raise ScenarioError(f"scenario field 'redundancy.orbit_angle_rad' must be finite, got {r.orbit_angle_rad!r}")
     for name in ("elbow", "shoulder"):
@@ -687,6 +722,56 @@ def _check_real_loop(s: Scenario) -> None:
     _in_range("motor.bandwidth_hz", m.bandwidth_hz, *DRIVE_BANDWIDTH_RANGE_HZ, "Hz")
 
 
+#: Allowed clearance margins (m) and orbit-rate bounds (rad/s) of planned_orbit.
+CLEARANCE_MARGIN_RANGE_M = (0.0, 1.0)
+ORBIT_RATE_RANGE_RAD_S = (1e-3, 100.0)
+
+
+def _check_planned_orbit_fields(s: Scenario) -> None:
+    """The planned_orbit fields of ``redundancy``: one line naming the bad value and its range."""
+    from diagrams.objectives import OBJECTIVES
+
+    r = s.redundancy
+    if r.objective not in OBJECTIVES:
+        raise ScenarioError(f"scenario field 'redundancy.objective' must be one of {', '.join(OBJECTIVES)}; got {r.objective!r}")
+    _in_range("redundancy.clearance_margin_m", r.clearance_margin_m, *CLEARANCE_MARGIN_RANGE_M, "m")
+    _in_range("redundancy.max_orbit_rate_rad_s", r.max_orbit_rate_rad_s, *ORBIT_RATE_RANGE_RAD_S, "rad/s")
+
+    def nonzero(name, v):
+        if len(v) != 3 or not all(math.isfinite(x) for x in v) or math.sqrt(sum(x * x for x in v)) < 1e-9:
+            raise ScenarioError(f"scenario field '{name}' must be 3 finite numbers, not all zero, got {v!r}")
+
+    nonzero("redundancy.stiffness_direction", r.stiffness_direction)
+    if r.elbow_plane is not None:
+        _point("redundancy.elbow_plane.point", r.elbow_plane.point)
+        nonzero("redundancy.elbow_plane.normal", r.elbow_plane.normal)
+    if r.scheme != "planned_orbit":
+        return
+    needs = {
+        "clearance": (not s.obstacles, "at least one entry in 'obstacles'"),
+        "joint_centering": (s.joint_limits_rad is None, "'joint_limits_rad'"),
+        "elbow_height": (r.elbow_plane is None, "'redundancy.elbow_plane' {point, normal}"),
+    }
+    missing, what = needs.get(r.objective, (False, ""))
+    if missing:
+        raise ScenarioError(f"scenario field 'redundancy.objective' = {r.objective} needs {what}")
+
+
+def _check_planned_orbit_path(s: Scenario) -> None:
+    """Plan θ3(s) once (cached); a path with no feasible plan is refused naming its first blocking point."""
+    from diagrams.feasibility import check_joint_limits
+    from diagrams.orbit_planning import OrbitPlanningError
+
+    try:
+        check_joint_limits(s.joint_limits_rad, "scenario field 'joint_limits_rad'")
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
+    try:
+        s.orbit_plan()
+    except (OrbitPlanningError, ValueError) as exc:
+        raise ScenarioError(str(exc).splitlines()[0]) from None
+
+
 def _check_path(s: Scenario) -> None:
     from diagrams.kinematics import tip_jacobian
 
@@ -697,6 +782,9 @@ def _check_path(s: Scenario) -> None:
             orbit_angle_limits(p)
         except UnreachableError as exc:
             raise ScenarioError(f"scenario field '{name}': {exc}") from None
+    if s.redundancy.scheme == "planned_orbit":  # the plan is verified along the path (diagrams.orbit_planning)
+        _check_planned_orbit_path(s)
+        return
     # The path is the straight segment (eq. 14); reachability of the ends
     # implies it for a ball but not for the shell |L1 − L2| > 0, so check all.
     frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
@@ -741,6 +829,8 @@ def _check_joint_limits(s: Scenario) -> None:
     if limits is None:
         return
     r = s.redundancy
+    if r.scheme == "planned_orbit":  # the plan keeps them (verified densely by diagrams.orbit_planning)
+        return
     start = np.asarray(s.start, float)
     if r.scheme == "orbit_angle":
         frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)

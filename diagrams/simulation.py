@@ -70,6 +70,7 @@ from diagrams.systems import (
     GainUpdater,
     ModalController,
     OrbitAngleReference,
+    PlannedOrbitReference,
     QuinticTrajectorySource,
     ResolvedRateReference,
     RunMonitor,
@@ -251,6 +252,11 @@ def _add_reference(builder, scenario: Scenario, reference: str):
     if r.scheme == "orbit_angle":
         joint = builder.AddNamedSystem(
             "orbit_angle_reference", OrbitAngleReference(q_start, r.orbit_angle_rad, r.elbow, r.shoulder)
+        )
+    elif r.scheme == "planned_orbit":
+        joint = builder.AddNamedSystem(
+            "planned_orbit_reference",
+            PlannedOrbitReference(q_start, scenario.orbit_plan(), scenario.start, scenario.goal, r.elbow, r.shoulder),
         )
     else:
         joint = builder.AddNamedSystem("resolved_rate_reference", ResolvedRateReference(q_start))

@@ -2,7 +2,8 @@
 
 ``trajectory_source``  :class:`QuinticTrajectorySource` (eq. 14)
 ``references``         :class:`OrbitAngleReference` (θ3 held) and
-                       :class:`ResolvedRateReference` (eq. 15)
+                       :class:`ResolvedRateReference` (eq. 15), and
+                       :class:`PlannedOrbitReference` (θ3(s) of an orbit plan)
 ``gain_updater``       :class:`GainUpdater`, the zero-order hold on the modal gains
 ``modal_controller``   :class:`ModalController` (eq. 9), AutoDiff-capable, and
                        :func:`modal_controller_diagram`, the same from C++ primitives
@@ -11,7 +12,7 @@
 
 from diagrams.systems.gain_updater import GainUpdateMode, GainUpdater
 from diagrams.systems.modal_controller import ModalController, ModalController_, modal_controller_diagram
-from diagrams.systems.references import OrbitAngleReference, ResolvedRateReference
+from diagrams.systems.references import OrbitAngleReference, PlannedOrbitReference, ResolvedRateReference
 from diagrams.systems.run_monitor import RunMonitor
 from diagrams.systems.trajectory_source import QuinticTrajectorySource
 
@@ -21,6 +22,7 @@ __all__ = [
     "ModalController",
     "ModalController_",
     "OrbitAngleReference",
+    "PlannedOrbitReference",
     "QuinticTrajectorySource",
     "ResolvedRateReference",
     "RunMonitor",

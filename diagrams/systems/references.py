@@ -106,3 +106,65 @@ class ResolvedRateReference(LeafSystem):
     def _calc_desired_state(self, context, output):
         q, q_dot = self._rates(context)
         output.SetFromVector(np.concatenate([q, q_dot]))
+
+
+class PlannedOrbitReference(LeafSystem):
+    """Maps (x_d, ẋ_d) to (θ_d, θ̇_d) in closed form with θ3 = θ3(s) of an orbit plan.
+
+    The path fraction is read off the tip, s = (x_d − x_i)·Δ / |Δ|² and
+    ṡ = ẋ_d·Δ / |Δ|² (Δ = x_f − x_i), and
+    :func:`diagrams.orbit_planning.planned_orbit_joint_state` gives θ_d at
+    θ3(s) and θ̇_d with θ̇3 = θ3'(s) ṡ fed forward; the same function the
+    trajectory path samples.  θ_d is unwrapped to the 2π offsets nearest a
+    discrete anchor refreshed every ``unwrap_period_s``, as in
+    :class:`OrbitAngleReference`.
+
+    Input ports
+    -----------
+    tip_state (6)  [x_d (m), ẋ_d (m/s)]
+
+    Output ports
+    ------------
+    desired_state (8)  [θ_d (rad), θ̇_d (rad/s)]
+    """
+
+    def __init__(self, q_start, plan, start, goal, elbow: int = -1, shoulder: int = 1, unwrap_period_s: float = 0.1):
+        super().__init__()
+        if not (math.isfinite(unwrap_period_s) and unwrap_period_s > 0):
+            raise ValueError(f"unwrap_period_s must be finite and > 0 s, got {unwrap_period_s!r}")
+        if elbow not in (1, -1) or shoulder not in (1, -1):
+            raise ValueError(f"elbow and shoulder must be +1 or -1, got {elbow!r}, {shoulder!r}")
+        self._plan = plan
+        self._start = np.asarray(start, dtype=float)
+        delta = np.asarray(goal, dtype=float) - self._start
+        d2 = float(delta @ delta)
+        self._delta_over_d2 = delta / d2 if d2 > 0 else np.zeros(3)
+        self._elbow = int(elbow)
+        self._shoulder = int(shoulder)
+        self._tip = self.DeclareVectorInputPort("tip_state", 6)
+        self._anchor = self.DeclareDiscreteState(BasicVector(np.asarray(q_start, dtype=float)))
+        self.DeclarePeriodicDiscreteUpdateEvent(unwrap_period_s, 0.0, self._refresh_anchor)
+        self.DeclareVectorOutputPort(
+            "desired_state",
+            BasicVector(8),
+            self._calc_desired_state,
+            prerequisites_of_calc={self._tip.ticket(), self.xd_ticket()},
+        )
+
+    def _desired_state(self, context):
+        from diagrams.joint_paths import unwrap_to
+        from diagrams.orbit_planning import planned_orbit_joint_state
+
+        tip = self._tip.Eval(context)
+        p, v = tip[:3], tip[3:]
+        s = min(max(float((p - self._start) @ self._delta_over_d2), 0.0), 1.0)
+        s_dot = float(v @ self._delta_over_d2)
+        q, q_dot = planned_orbit_joint_state(p[None], v[None], [s], [s_dot], self._plan, self._elbow, self._shoulder)
+        q = unwrap_to(q[0], context.get_discrete_state_vector().value())
+        return np.concatenate([q, q_dot[0]])
+
+    def _refresh_anchor(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._anchor).SetFromVector(self._desired_state(context)[:4])
+
+    def _calc_desired_state(self, context, output):
+        output.SetFromVector(self._desired_state(context))
