@@ -39,9 +39,10 @@ solution exists.  So the plan has three stages:
    step makes the rate bound a move of a few cells per sample.  A node is
    allowed when every constraint above holds there (the feasible set from its
    exact intervals, eroded by one cell; the clearance from ``SceneGraph`` on a
-   3° sub-grid, interpolated, with a 1 cm buffer; linear interpolation of a
-   minimum of smooth distances errs mostly low); an edge when its move is
-   within the rate bound.  DP gives the global optimum on the grid, or the
+   3° sub-grid, interpolated, with a 1 cm buffer, plus a 2 cm allowance for the
+   simulated arm's lag behind the reference that is dropped if it blocks the
+   path; linear interpolation of a minimum of smooth distances errs mostly
+   low); an edge when its move is within the rate bound.  DP gives the global optimum on the grid, or the
    first path sample that no θ3(t) can reach, which is the refusal's
    "first blocking point".
 2. **Smoothing** by a quadratic program in Drake's ``MathematicalProgram``:
@@ -96,6 +97,9 @@ VERIFY_SAMPLES = 2001
 #: Smallest singular value of [J₁ J₂ J₄] allowed at a planned node and along the plan (m/rad).
 MIN_NODE_SINGULAR_VALUE = 2e-3
 MIN_PLAN_SINGULAR_VALUE = 1e-3
+#: Extra clearance (m) the nodes keep on the first try, for the simulated arm's
+#: lag behind its reference (a few cm at the tip in Fig. 4); dropped if it blocks the path.
+TRACKING_ALLOWANCE_M = 0.02
 #: Path samples of the DP, on the first try and the retries.
 _DP_SAMPLES = (100, 200, 400)
 #: Clearance buffer of the node test (m) on the first try (doubled on each retry).
@@ -281,14 +285,13 @@ def _corridor(allowed, idx, theta, delta):
     lo = np.empty(N)
     hi = np.empty(N)
     for k in range(N):
-        row = allowed[k]
         j = idx[k]
-        nl = 0
-        while nl < M - 1 and row[(j - nl - 1) % M]:
-            nl += 1
-        nr = 0
-        while nr < M - 1 and row[(j + nr + 1) % M]:
-            nr += 1
+        holes = np.flatnonzero(~allowed[k])
+        if len(holes) == 0:
+            nl = nr = M - 1
+        else:
+            nr = int(np.min((holes - j) % M)) - 1  # allowed cells to the right of j
+            nl = int(np.min((j - holes) % M)) - 1
         lo[k] = theta[k] - nl * delta
         hi[k] = theta[k] + nr * delta
     return lo, hi
@@ -425,18 +428,22 @@ def plan_orbit(
     R = max_orbit_rate_rad_s * T / MAX_SPEED_FACTOR  # bound on |θ3'(s)|
 
     last_failure = None
-    buffer = _CLEARANCE_BUFFER_M
-    for n_steps in _DP_SAMPLES:
-        plan, failure = _attempt(
-            start, goal, T, elbow, shoulder, objective, H_fn, params, joint_limits, model,
-            clearance_margin_m, max_orbit_rate_rad_s, R, n_steps, buffer,
-        )
-        if plan is not None:
-            return plan
-        if failure[0] == "blocked":
-            raise OrbitPlanningError(failure[1])
-        last_failure = failure[1]
-        buffer *= 2.0
+    allowances = (TRACKING_ALLOWANCE_M, 0.0) if model is not None else (0.0,)
+    for allowance in allowances:
+        buffer = _CLEARANCE_BUFFER_M + allowance
+        for n_steps in _DP_SAMPLES:
+            plan, failure = _attempt(
+                start, goal, T, elbow, shoulder, objective, H_fn, params, joint_limits, model,
+                clearance_margin_m, max_orbit_rate_rad_s, R, n_steps, buffer,
+            )
+            if plan is not None:
+                return plan
+            if failure[0] == "blocked":
+                break
+            last_failure = failure[1]
+            buffer *= 2.0
+    if failure[0] == "blocked":
+        raise OrbitPlanningError(failure[1])
     raise OrbitPlanningError(f"planned_orbit: no plan passed the dense verification: {last_failure}")
 
 
