@@ -218,10 +218,12 @@ def cmd_simulate(args) -> int:
             import matplotlib
 
             matplotlib.use("Agg")  # files only; no display needed
-            from diagrams.plots import save_all, save_overview
+            from diagrams.plots import save_all, save_overview, save_redundancy, wants_redundancy_plot
 
             title = _title(name, scenario, args.set)
-            plots = save_all(result, out.path, title=title) if args.plots == "all" else [save_overview(result, out.path, title=title)]
+            plots = save_all(result, out.path, title=title, scenario=scenario) if args.plots == "all" else [save_overview(result, out.path, title=title)]
+            if args.plots != "all" and wants_redundancy_plot(scenario):  # θ3 against its band, clearance(t)
+                plots.append(save_redundancy(result, scenario, out.path, title=title))
         if html is not None:
             atomic_write_text(html, meshcat.StaticHtml())
         try:

@@ -39,21 +39,20 @@ solution exists.  So the plan has three stages:
    step makes the rate bound a move of a few cells per sample.  A node is
    allowed when every constraint above holds there (the feasible set from its
    exact intervals, eroded by one cell; the clearance from ``SceneGraph`` on a
-   3° sub-grid, interpolated, with a 1 cm buffer, plus a 2 cm allowance for the
-   simulated arm's lag behind the reference that is dropped if it blocks the
-   path; linear interpolation of a minimum of smooth distances errs mostly
-   low); an edge when its move is within the rate bound.  DP gives the global optimum on the grid, or the
+   3° sub-grid, interpolated, with a buffer of 3 cm: 1 cm for the interpolation
+   and 2 cm for the simulated arm's lag behind its reference; if that blocks
+   the path, 1 cm, then none); an edge when its move is within the rate bound.  DP gives the global optimum on the grid, or the
    first path sample that no θ3(t) can reach, which is the refusal's
    "first blocking point".
 2. **Smoothing** by a quadratic program in Drake's ``MathematicalProgram``:
    knot values near the DP path, penalising second differences, each inside
    the allowed run of grid cells around the DP node and each step within the
-   rate bound; then a C² cubic spline θ3(s) through the knots, clamped flat at
-   both ends.
+   rate bound; then a C² cubic spline θ3(s) through the knots (not-a-knot
+   ends).
 3. **Verification** on a dense sampling (2001 points, as ``validate``): exact
    feasibility, IK, the Jacobian, clearance by ``SceneGraph``, the elbow side
-   and |θ̇3| ≤ ω_max.  A failure retries with twice the samples and twice the
-   buffer; after the last, the failing point is named.
+   and |θ̇3| ≤ ω_max.  A failure retries with twice the samples (then the
+   next buffer); after the last, the failing point is named.
 
 References
 ----------
@@ -101,14 +100,14 @@ MIN_PLAN_SINGULAR_VALUE = 1e-3
 #: lag behind its reference (a few cm at the tip in Fig. 4); dropped if it blocks the path.
 TRACKING_ALLOWANCE_M = 0.02
 #: Path samples of the DP, on the first try and the retries.
-_DP_SAMPLES = (100, 200, 400)
+_DP_SAMPLES = (100, 200)
 #: Clearance buffer of the node test (m) on the first try (doubled on each retry).
 _CLEARANCE_BUFFER_M = 0.01
 #: Grid step of the clearance sub-grid (rad) and of the other objectives' sub-grid.
 _CLEARANCE_STEP_RAD = math.radians(3.0)
 _OBJECTIVE_STEP_RAD = math.radians(2.0)
 #: θ3 grid steps allowed (rad).
-_MIN_GRID_RAD = 2.0 * math.pi / 3600
+_MIN_GRID_RAD = 2.0 * math.pi / 1800
 _MAX_GRID_RAD = 2.0 * math.pi / 360
 #: Fractions of the rate bound used by the DP edges and by the QP steps.
 _DP_RATE_FRACTION = 0.8
@@ -130,7 +129,7 @@ class OrbitPlan:
     Attributes
     ----------
     theta3_of_s : PiecewisePolynomial
-        θ3(s) (rad), a C² cubic spline, flat at s = 0 and 1; unwrapped (it may leave (−π, π]).
+        θ3(s) (rad), a C² cubic spline on [0, 1]; unwrapped (it may leave (−π, π]).
     objective : str
     objective_unit : str
     s_check, theta3_check, objective_check : ndarray, shape (VERIFY_SAMPLES,)
@@ -320,9 +319,9 @@ def _smooth(s, target, lo, hi, max_step):
 
 
 def _spline(s, knots) -> PiecewisePolynomial:
-    return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
-        s.tolist(), knots.reshape(1, -1), np.zeros((1, 1)), np.zeros((1, 1))
-    )
+    # not-a-knot ends: a clamped flat end would bend the last piece and overshoot
+    # its slope (the rest at both ends comes from ṡ = 0, not from θ3' = 0)
+    return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(s.tolist(), knots.reshape(1, -1), False)
 
 
 def _objective_fn(objective, params):
@@ -428,9 +427,10 @@ def plan_orbit(
     R = max_orbit_rate_rad_s * T / MAX_SPEED_FACTOR  # bound on |θ3'(s)|
 
     last_failure = None
-    allowances = (TRACKING_ALLOWANCE_M, 0.0) if model is not None else (0.0,)
-    for allowance in allowances:
-        buffer = _CLEARANCE_BUFFER_M + allowance
+    # clearance buffers of the node test: with the tracking allowance, without it, then none
+    # (the dense verification holds the margin whatever the buffer)
+    buffers = (_CLEARANCE_BUFFER_M + TRACKING_ALLOWANCE_M, _CLEARANCE_BUFFER_M, 0.0) if model is not None else (0.0,)
+    for buffer in buffers:
         for n_steps in _DP_SAMPLES:
             plan, failure = _attempt(
                 start, goal, T, elbow, shoulder, objective, H_fn, params, joint_limits, model,
@@ -441,7 +441,6 @@ def plan_orbit(
             if failure[0] == "blocked":
                 break
             last_failure = failure[1]
-            buffer *= 2.0
     if failure[0] == "blocked":
         raise OrbitPlanningError(failure[1])
     raise OrbitPlanningError(f"planned_orbit: no plan passed the dense verification: {last_failure}")
@@ -523,7 +522,7 @@ def _blocking_message(k, s, path, sets, feas, ok, nonsing, clear, allowed, objec
                 return head + f"every feasible θ3 there comes closer than clearance_margin_m = {margin:g} m to an obstacle (best clearance {best:.3f} m)"
         if objective == "elbow_height":
             return head + "no feasible θ3 there keeps the elbow on the normal's side of elbow_plane (with the clearance margin)"
-        return head + f"every feasible θ3 there is within the planner's 1 cm buffer of clearance_margin_m = {margin:g} m"
+        return head + f"every feasible θ3 there comes closer than clearance_margin_m = {margin:g} m to an obstacle"
     return head + (
         f"θ3 cannot move between the allowed regions fast enough within max_orbit_rate_rad_s = {rate:g} rad/s "
         f"(T = {T:g} s); raise the rate bound or duration_s"

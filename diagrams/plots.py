@@ -133,8 +133,11 @@ def save_overview(result, out_dir, title: str = "") -> Path:
     return path
 
 
-def save_all(result, out_dir, title: str = "") -> list[Path]:
-    """Write overview.png, tip.png, torques.png and joints.png into ``out_dir``; return the paths."""
+def save_all(result, out_dir, title: str = "", scenario=None) -> list[Path]:
+    """Write overview.png, tip.png, torques.png and joints.png into ``out_dir``; return the paths.
+
+    With a ``scenario`` that plans θ3 or has obstacles, redundancy.png too.
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -144,4 +147,131 @@ def save_all(result, out_dir, title: str = "") -> list[Path]:
         fig.savefig(path, dpi=110)
         plt.close(fig)
         paths.append(path)
+    if wants_redundancy_plot(scenario):
+        paths.append(save_redundancy(result, scenario, out_dir, title))
     return paths
+
+
+def _wrapped_with_gaps(angle):
+    """Angles wrapped to (−π, π], with NaN where the wrap jumps (no vertical line across the plot)."""
+    w = np.mod(np.asarray(angle, float) + np.pi, 2 * np.pi) - np.pi
+    jump = np.abs(np.diff(w)) > np.pi
+    out = w.copy()
+    if jump.any():
+        out = np.insert(out, np.flatnonzero(jump) + 1, np.nan)
+    return out, jump
+
+
+def feasible_band(scenario, t, n_theta: int = 360):
+    """(n_theta, len(t)) mask: θ3 grid values feasible at the desired tip at each time.
+
+    From the exact intervals of :func:`diagrams.feasibility.feasible_orbit_sets`
+    (orbit limit and the scenario's joint limits) on the scenario's branch.
+    Returns (mask, theta_grid).
+    """
+    from diagrams.feasibility import feasible_orbit_sets
+    from diagrams.trajectory import quintic_tip_path
+
+    p, _, _ = quintic_tip_path(np.asarray(t, float), scenario.start, scenario.goal, scenario.duration_s)
+    r = scenario.redundancy
+    sets = feasible_orbit_sets(p, (r.elbow, r.shoulder), scenario.joint_limits_rad)
+    grid = np.linspace(-np.pi, np.pi, n_theta)
+    mask = np.zeros((n_theta, len(p)), bool)
+    for lo, hi, k in zip(sets.lo, sets.hi, sets.tip):
+        mask[(grid >= lo) & (grid <= hi), k] = True
+    return mask, grid
+
+
+def obstacle_band(scenario, t, n_theta: int = 72):
+    """(n_theta, len(t)) mask: feasible θ3 whose clearance (SceneGraph) is below the margin.
+
+    Returns (mask, theta_grid, t).
+    """
+    from diagrams.clearance import ClearanceModel
+    from diagrams.kinematics import inverse_kinematics
+    from diagrams.trajectory import quintic_tip_path
+
+    mask, grid = feasible_band(scenario, t, n_theta)
+    p, _, _ = quintic_tip_path(np.asarray(t, float), scenario.start, scenario.goal, scenario.duration_s)
+    r = scenario.redundancy
+    res = inverse_kinematics(np.broadcast_to(p[None], (n_theta, len(p), 3)), grid[:, None], r.elbow, r.shoulder, errors="mask")
+    ok = mask & res.valid
+    blocked = np.zeros_like(ok)
+    if ok.any():
+        blocked[ok] = ClearanceModel(scenario.obstacles).clearances(res.q[ok]) < scenario.redundancy.clearance_margin_m
+    return blocked, grid, np.asarray(t, float)
+
+
+def plot_redundancy(result, scenario, title: str = ""):
+    """θ3(t) against its feasible band (per path sample), and clearance(t) when there are obstacles."""
+    has_clearance = getattr(result, "clearance_m", None) is not None
+    fig, axes = plt.subplots(1, 2 if has_clearance else 1, figsize=(12 if has_clearance else 7, 4.2), squeeze=False)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.14, top=0.80 if title else 0.88, wspace=0.25)
+    ax = axes[0, 0]
+    t_band = np.linspace(0.0, max(float(result.t[-1]), 1e-9), 240)
+    mask, grid = feasible_band(scenario, t_band)
+    # one image for the band: a single artist however ragged the set is
+    ax.imshow(
+        mask, origin="lower", aspect="auto", cmap="Greens", vmin=0, vmax=2.5, interpolation="nearest",
+        extent=(t_band[0], t_band[-1], np.degrees(grid[0]), np.degrees(grid[-1])),
+    )
+    if scenario.obstacles:
+        # 60 columns over the path; after T the tip holds the goal, so one column covers the rest
+        t_end = float(t_band[-1])
+        T = min(float(scenario.duration_s), t_end)
+        bt = np.linspace(0.0, T, 60)
+        blocked, bgrid, _ = obstacle_band(scenario, bt)
+        edges_t = np.concatenate([[0.0], 0.5 * (bt[1:] + bt[:-1]), [T]])
+        if t_end > T:
+            edges_t = np.append(edges_t, t_end)
+            blocked = np.concatenate([blocked, blocked[:, -1:]], axis=1)
+        dg = bgrid[1] - bgrid[0]
+        edges_g = np.degrees(np.concatenate([bgrid - 0.5 * dg, [bgrid[-1] + 0.5 * dg]]))
+        ax.pcolormesh(edges_t, edges_g, np.ma.masked_where(~blocked, blocked.astype(float)), cmap="Reds", vmin=0, vmax=1.5, alpha=0.8)
+    actual, _ = _wrapped_with_gaps(result.q[:, 2])
+    desired, _ = _wrapped_with_gaps(result.q_desired[:, 2])
+    ax.plot(_time_with_gaps(result.t, result.q[:, 2]), np.degrees(actual), "C0", lw=1.6, label="θ3 actual")
+    ax.plot(_time_with_gaps(result.t, result.q_desired[:, 2]), np.degrees(desired), "k--", lw=1.0, label="θ3 desired")
+    limits = "orbit and joint limits" if scenario.joint_limits_rad is not None else "orbit limit (Fig. 3)"
+    red = ", red: closer than the margin to an obstacle" if scenario.obstacles else ""
+    ax.set_title(f"orbit angle θ3 against its feasible band\n(green: {limits}{red})", fontsize=10)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("θ3 (deg)")
+    ax.set_ylim(-180, 180)
+    ax.legend(fontsize=8, loc="upper right")
+    if has_clearance:
+        ax = axes[0, 1]
+        ax.plot(result.t, result.clearance_m, "C3", lw=1.6, label="min link–obstacle distance")
+        margin = scenario.redundancy.clearance_margin_m
+        ax.axhline(margin, color="0.4", ls=":", lw=1.0, label=f"clearance margin {margin:g} m")
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_title(f"clearance (SceneGraph): min {float(np.min(result.clearance_m)):.3f} m", fontsize=10)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("m")
+        ax.legend(fontsize=8, loc="upper right")
+    for a in axes.ravel():
+        a.grid(alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def _time_with_gaps(t, angle):
+    """``t`` with NaN inserted where :func:`_wrapped_with_gaps` inserts them for ``angle``."""
+    _, jump = _wrapped_with_gaps(angle)
+    t = np.asarray(t, float)
+    return np.insert(t, np.flatnonzero(jump) + 1, np.nan) if jump.any() else t
+
+
+def wants_redundancy_plot(scenario) -> bool:
+    """Whether a run has a redundancy figure: a planned orbit angle, or obstacles."""
+    return scenario is not None and (scenario.redundancy.scheme == "planned_orbit" or bool(scenario.obstacles))
+
+
+def save_redundancy(result, scenario, out_dir, title: str = "") -> Path:
+    """Write redundancy.png (θ3 against its band, clearance) into ``out_dir``; return its path."""
+    path = Path(out_dir) / "redundancy.png"
+    fig = plot_redundancy(result, scenario, title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
