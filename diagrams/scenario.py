@@ -13,6 +13,8 @@ The paper's runs ship as named scenarios in ``diagrams/scenarios/*.yaml``::
     fig5         as fig4, with the pseudo-inverse (eq. 15) instead of θ3 = 0
     payload_T10  as fig4, with a 100 kg payload (modelled)
     fig6         100 kg payload, T = 20 s, poles at 1.2 rad/s, 40 s simulated
+    fig4_obstacle  the Fig. 4 path with a sphere that θ3 = 0 hits, θ3(t) planned
+                 around it (redundancy.scheme planned_orbit, diagrams.orbit_planning)
 
 All of them use the branch θ4 < 0 (``elbow: -1``) with +√D (``shoulder: 1``),
 ζ = 1 and gain updates every 0.25 s.
