@@ -164,6 +164,7 @@ def _resolved_line(scenario) -> str:
     )
     r = scenario.redundancy
     scheme = f"θ3 = {r.orbit_angle_rad:g} rad" if r.scheme == "orbit_angle" else r.scheme.replace("_", "-")
+    scheme += f" ({r.objective})" if r.scheme == "planned_orbit" else ""
     g = scenario.gain_update
     gains = {"periodic": f"gains every {g.period_s:g} s", "pitch_angle": f"gains every {g.threshold_deg:g}° of pitch"}.get(
         g.mode, "gains continuous"

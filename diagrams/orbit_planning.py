@@ -35,7 +35,8 @@ finds at best the homotopy class it starts in, and cannot prove that no
 solution exists.  So the plan has three stages:
 
 1. **Global search, dynamic programming** on a grid: path samples s_k
-   (101, then 201 and 401 on a retry) and a θ3 grid over the whole circle whose
+   (101, fewer for a very tight rate bound, twice as many on a retry) and a θ3
+   grid over the whole circle whose
    step makes the rate bound a move of a few cells per sample.  A node is
    allowed when every constraint above holds there (the feasible set from its
    exact intervals, eroded by one cell; the clearance from ``SceneGraph`` on a
@@ -99,8 +100,10 @@ MIN_PLAN_SINGULAR_VALUE = 1e-3
 #: Extra clearance (m) the nodes keep on the first try, for the simulated arm's
 #: lag behind its reference (a few cm at the tip in Fig. 4); dropped if it blocks the path.
 TRACKING_ALLOWANCE_M = 0.02
-#: Path samples of the DP, on the first try and the retries.
-_DP_SAMPLES = (100, 200)
+#: Path samples of the DP on the first try (at most; fewer when the rate bound is so tight
+#: that a step could not move θ3 by 3 cells of the finest grid), doubled on the retry.
+_DP_SAMPLES_MAX = 100
+_DP_SAMPLES_MIN = 20
 #: Clearance buffer of the node test (m) on the first try (doubled on each retry).
 _CLEARANCE_BUFFER_M = 0.01
 #: Grid step of the clearance sub-grid (rad) and of the other objectives' sub-grid.
@@ -430,11 +433,15 @@ def plan_orbit(
     # clearance buffers of the node test: with the tracking allowance, without it, then none
     # (the dense verification holds the margin whatever the buffer)
     buffers = (_CLEARANCE_BUFFER_M + TRACKING_ALLOWANCE_M, _CLEARANCE_BUFFER_M, 0.0) if model is not None else (0.0,)
+    n_first = int(np.clip(round(_DP_RATE_FRACTION * R / (3.0 * _MIN_GRID_RAD)), _DP_SAMPLES_MIN, _DP_SAMPLES_MAX))
+    nodes = {}  # per number of path samples: the grid's evaluations, shared by the buffers
     for buffer in buffers:
-        for n_steps in _DP_SAMPLES:
+        for n_steps in (n_first, 2 * n_first):
+            if n_steps not in nodes:
+                nodes[n_steps] = _nodes(start, goal, elbow, shoulder, objective, H_fn, params, joint_limits, model, R, n_steps)
             plan, failure = _attempt(
-                start, goal, T, elbow, shoulder, objective, H_fn, params, joint_limits, model,
-                clearance_margin_m, max_orbit_rate_rad_s, R, n_steps, buffer,
+                nodes[n_steps], start, goal, T, elbow, shoulder, objective, H_fn, joint_limits, model,
+                clearance_margin_m, max_orbit_rate_rad_s, n_steps, buffer,
             )
             if plan is not None:
                 return plan
@@ -446,7 +453,8 @@ def plan_orbit(
     raise OrbitPlanningError(f"planned_orbit: no plan passed the dense verification: {last_failure}")
 
 
-def _attempt(start, goal, T, elbow, shoulder, objective, H_fn, params, limits, model, margin, rate, R, n_steps, buffer):
+def _nodes(start, goal, elbow, shoulder, objective, H_fn, params, limits, model, R, n_steps) -> dict:
+    """Everything about the DP grid that does not depend on the clearance buffer."""
     s = np.linspace(0.0, 1.0, n_steps + 1)
     path = _path(start, goal, s)
     step_max = R / n_steps
@@ -461,23 +469,33 @@ def _attempt(start, goal, T, elbow, shoulder, objective, H_fn, params, limits, m
     res = inverse_kinematics(np.broadcast_to(path[:, None, :], (len(s), M, 3)), grid[None, :], elbow, shoulder, errors="mask")
     q = res.q
     ok = feas & res.valid
-    qz = np.where(ok[..., None], q, 0.0)
     nonsing = ok.copy()
     nonsing[ok] = _reduced_smin(q[ok]) >= MIN_NODE_SINGULAR_VALUE
-    allowed = nonsing.copy()
     clear = None
     if model is not None:
         stride = max(1, int(round(_CLEARANCE_STEP_RAD / delta)))
         clear = _subgrid_values(model.clearances, q, nonsing, stride)
-        allowed &= np.nan_to_num(clear, nan=-np.inf) >= margin + buffer
+    elbow_ok = None
     if objective == "elbow_height":
-        eh = np.where(nonsing, elbow_height_objective(qz, params["plane_point"], params["plane_normal"]), -np.inf)
-        allowed &= eh >= 0.0
+        qz = np.where(nonsing[..., None], q, 0.0)
+        elbow_ok = nonsing & (elbow_height_objective(qz, params["plane_point"], params["plane_normal"]) >= 0.0)
     if objective == "clearance":
         H = clear
     else:
         stride = max(1, int(round(_OBJECTIVE_STEP_RAD / delta)))
         H = _subgrid_values(H_fn, q, nonsing, stride)
+    return dict(s=s, path=path, step_max=step_max, delta=delta, K=K, grid=grid, sets=sets, feas=feas, ok=ok,
+                nonsing=nonsing, clear=clear, elbow_ok=elbow_ok, H=H)
+
+
+def _attempt(nodes, start, goal, T, elbow, shoulder, objective, H_fn, limits, model, margin, rate, n_steps, buffer):
+    s, path, step_max, delta, K, grid = (nodes[k] for k in ("s", "path", "step_max", "delta", "K", "grid"))
+    sets, feas, ok, nonsing, clear, H = (nodes[k] for k in ("sets", "feas", "ok", "nonsing", "clear", "H"))
+    allowed = nonsing.copy()
+    if clear is not None:
+        allowed &= np.nan_to_num(clear, nan=-np.inf) >= margin + buffer
+    if nodes["elbow_ok"] is not None:
+        allowed &= nodes["elbow_ok"]
     Hs = np.where(allowed, np.nan_to_num(H, nan=-np.inf), -np.inf)
     allowed &= np.isfinite(Hs)
     if allowed.any():

@@ -284,3 +284,29 @@ def test_bad_planned_orbit_fields_one_line_exit_2(overrides, text, capsys, tmp_p
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and text in err, err
     assert not any(tmp_path.iterdir())
+
+
+# --------------------------------------------------------------------------- #
+# Plots
+# --------------------------------------------------------------------------- #
+def test_feasible_band_is_feasible_at_cell_by_cell():
+    from diagrams.feasibility import feasible_at
+    from diagrams.plots import feasible_band
+
+    s = _scenario(*NO_OBSTACLES, "redundancy.objective=joint_centering", f"joint_limits_rad={LIMITS}")
+    t = np.linspace(0.0, s.duration_s, 13)
+    mask, grid = feasible_band(s, t, 91)
+    p = quintic_tip_path(t, s.start, s.goal, s.duration_s)[0]
+    brute = feasible_at(np.broadcast_to(p[None], (len(grid), len(t), 3)), grid[:, None], (-1, 1), LIMITS)
+    assert np.array_equal(mask, brute)
+    assert 0 < mask.mean() < 1  # the limits cut the band
+
+
+def test_simulate_writes_the_redundancy_plot(tmp_path, capsys):
+    import json
+
+    out = tmp_path / "run"
+    assert main(["simulate", "--scenario", "fig4_obstacle", "--quiet", "--output", str(out), "--set", "sim_time_s=10"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["min_clearance_m"] >= 0.05
+    assert (out / "redundancy.png").stat().st_size > 10_000 and (out / "overview.png").exists()
