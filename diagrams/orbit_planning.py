@@ -40,9 +40,10 @@ solution exists.  So the plan has three stages:
    step makes the rate bound a move of a few cells per sample.  A node is
    allowed when every constraint above holds there (the feasible set from its
    exact intervals, eroded by one cell; the clearance from ``SceneGraph`` on a
-   3° sub-grid, interpolated, with a buffer of 3 cm: 1 cm for the interpolation
-   and 2 cm for the simulated arm's lag behind its reference; if that blocks
-   the path, 1 cm, then none); an edge when its move is within the rate bound.  DP gives the global optimum on the grid, or the
+   3° sub-grid, interpolated, with a buffer: 1 cm for the interpolation plus
+   the simulated arm's expected lag behind its reference
+   (:func:`tracking_allowance_m`, 3 cm for Fig. 4); if that blocks the path,
+   1 cm, then none); an edge when its move is within the rate bound.  DP gives the global optimum on the grid, or the
    first path sample that no θ3(t) can reach, which is the refusal's
    "first blocking point".
 2. **Smoothing** by a quadratic program in Drake's ``MathematicalProgram``:
@@ -84,6 +85,7 @@ __all__ = [
     "plan_for_scenario",
     "plan_orbit",
     "planned_orbit_joint_state",
+    "tracking_allowance_m",
 ]
 
 #: Default bound on |θ̇3| (rad/s).
@@ -97,9 +99,11 @@ VERIFY_SAMPLES = 2001
 #: Smallest singular value of [J₁ J₂ J₄] allowed at a planned node and along the plan (m/rad).
 MIN_NODE_SINGULAR_VALUE = 2e-3
 MIN_PLAN_SINGULAR_VALUE = 1e-3
-#: Extra clearance (m) the nodes keep on the first try, for the simulated arm's
-#: lag behind its reference (a few cm at the tip in Fig. 4); dropped if it blocks the path.
+#: Default extra clearance (m) the nodes keep on the first try, for the simulated arm's
+#: lag behind its reference (2 cm at the tip in Fig. 4); dropped if it blocks the path.
 TRACKING_ALLOWANCE_M = 0.02
+#: max |s̈| T² of the minimum-jerk profile: 10/√3.
+_MAX_ACCEL_FACTOR = 10.0 / math.sqrt(3.0)
 #: Path samples of the DP on the first try (at most; fewer when the rate bound is so tight
 #: that a step could not move θ3 by 3 cells of the finest grid), doubled on the retry.
 _DP_SAMPLES_MAX = 100
@@ -347,6 +351,7 @@ def plan_orbit(
     payload_mass_kg: float = 0.0,
     elbow_plane=None,
     clearance_model=None,
+    tracking_allowance_m: float = TRACKING_ALLOWANCE_M,
 ) -> OrbitPlan:
     """Plan θ3(s) along the straight tip path from ``start`` to ``goal`` (see the module notes).
 
@@ -375,6 +380,10 @@ def plan_orbit(
         For ``elbow_height``.
     clearance_model : ClearanceModel, optional
         Reused if given (built from ``obstacles`` otherwise).
+    tracking_allowance_m : float
+        Extra clearance (m) asked of the grid nodes on the first tries, for the
+        simulated arm's lag behind its reference (:func:`tracking_allowance_m`);
+        dropped if it blocks the path.
 
     Returns
     -------
@@ -432,7 +441,7 @@ def plan_orbit(
     last_failure = None
     # clearance buffers of the node test: with the tracking allowance, without it, then none
     # (the dense verification holds the margin whatever the buffer)
-    buffers = (_CLEARANCE_BUFFER_M + TRACKING_ALLOWANCE_M, _CLEARANCE_BUFFER_M, 0.0) if model is not None else (0.0,)
+    buffers = (_CLEARANCE_BUFFER_M + float(tracking_allowance_m), _CLEARANCE_BUFFER_M, 0.0) if model is not None else (0.0,)
     n_first = int(np.clip(round(_DP_RATE_FRACTION * R / (3.0 * _MIN_GRID_RAD)), _DP_SAMPLES_MIN, _DP_SAMPLES_MAX))
     nodes = {}  # per number of path samples: the grid's evaluations, shared by the buffers
     for buffer in buffers:
@@ -656,6 +665,21 @@ def _scenario_key(scenario) -> str:
     )
 
 
+def tracking_allowance_m(scenario) -> float:
+    """Expected lag (m) of the simulated arm behind its reference, for the clearance buffer.
+
+    Under the modal PD law of eq. (9) with all modes settled, the tracking error
+    of a smooth reference is about its acceleration over ω² (the velocity error
+    is fed back too), so the tip lags by about max |ẍ_d| / ω_min² =
+    (10/√3) |x_f − x_i| / (T² ω_min²): 2.0 cm for Fig. 4 against the 2.0 cm
+    simulated.  Times 1.5 for the links, in [1 cm, 20 cm].
+    """
+    dist = float(np.linalg.norm(np.asarray(scenario.goal, float) - np.asarray(scenario.start, float)))
+    omega = min(scenario.poles.omega_rad_s)
+    lag = _MAX_ACCEL_FACTOR * dist / (float(scenario.duration_s) ** 2 * omega**2)
+    return float(np.clip(1.5 * lag, 0.01, 0.2))
+
+
 def plan_for_scenario(scenario) -> OrbitPlan:
     """The orbit-angle plan of a ``planned_orbit`` scenario, computed once and cached.
 
@@ -684,6 +708,7 @@ def plan_for_scenario(scenario) -> OrbitPlan:
         gains=scenario.poles,
         payload_mass_kg=scenario.controller_payload_mass_kg,
         elbow_plane=plane,
+        tracking_allowance_m=tracking_allowance_m(scenario),
     )
     if len(_PLAN_CACHE) >= _PLAN_CACHE_SIZE:
         _PLAN_CACHE.pop(next(iter(_PLAN_CACHE)))

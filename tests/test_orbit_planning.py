@@ -310,3 +310,14 @@ def test_simulate_writes_the_redundancy_plot(tmp_path, capsys):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["min_clearance_m"] >= 0.05
     assert (out / "redundancy.png").stat().st_size > 10_000 and (out / "overview.png").exists()
+
+
+@pytest.mark.parametrize("overrides", [[], ["duration_s=5"], ["duration_s=4", "omega_rad_s=4"]])
+def test_tracking_allowance_predicts_the_simulated_tip_lag(overrides):
+    """The clearance buffer's lag estimate, max |ẍ_d| / ω², against the simulated largest tip error."""
+    from diagrams.orbit_planning import tracking_allowance_m
+
+    s = load_scenario("fig4", overrides)[1]
+    simulated = simulate(s).summary()["max_tip_error_m"]
+    predicted = tracking_allowance_m(s) / 1.5
+    assert abs(predicted / simulated - 1) < 0.05  # measured 1.7 %, 3.1 %, 0.4 %
