@@ -73,7 +73,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from diagrams.feasibility import feasible_at, feasible_orbit_set, feasible_orbit_sets
 from diagrams.kinematics import inverse_kinematics, tip_jacobian
-from diagrams.objectives import OBJECTIVE_UNITS, OBJECTIVES, elbow_height_objective, objective_value
+from diagrams.objectives import OBJECTIVE_UNITS, OBJECTIVES, _unit, elbow_height_objective, objective_value
 
 __all__ = [
     "DEFAULT_CLEARANCE_MARGIN_M",
@@ -424,8 +424,7 @@ def plan_orbit(
     elif objective == "stiffness":
         if gains is None:
             raise ValueError("objective 'stiffness' needs the controller's gains (poles)")
-        params = {"direction": stiffness_direction, "gains": gains, "payload_mass_kg": payload_mass_kg}
-        objective_value("stiffness", np.zeros((1, 4)), **params)  # checks the direction early
+        params = {"direction": _unit(stiffness_direction, "stiffness direction"), "gains": gains, "payload_mass_kg": payload_mass_kg}
     elif objective == "joint_centering":
         if joint_limits is None:
             raise ValueError("objective 'joint_centering' needs joint_limits_rad")
@@ -433,8 +432,9 @@ def plan_orbit(
     else:
         if elbow_plane is None:
             raise ValueError("objective 'elbow_height' needs an elbow plane {point, normal}")
-        params = {"plane_point": elbow_plane[0], "plane_normal": elbow_plane[1]}
-        objective_value("elbow_height", np.zeros((1, 4)), **params)
+        params = {"plane_point": np.asarray(elbow_plane[0], dtype=float), "plane_normal": _unit(elbow_plane[1], "elbow plane normal")}
+        if params["plane_point"].shape != (3,) or not np.all(np.isfinite(params["plane_point"])):
+            raise ValueError(f"elbow plane point must be 3 finite numbers (m), got {params['plane_point'].tolist()!r}")
     H_fn = _objective_fn(objective, params)
     R = max_orbit_rate_rad_s * T / MAX_SPEED_FACTOR  # bound on |θ3'(s)|
 

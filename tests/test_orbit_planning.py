@@ -260,6 +260,12 @@ def test_blocked_path_names_the_first_blocking_point():
     assert expected - 0.05 <= frac <= expected + 0.011
     tip = np.array(eval(msg.split("tip ")[1].split("]")[0] + "]"))
     assert np.allclose(tip, _path(base, [frac])[0], atol=1e-5)
+    # brute force at the named tip: no θ3 of 720 keeps the margin (to the planner's 3° interpolation)
+    grid = np.linspace(-math.pi, math.pi, 720, endpoint=False)
+    model = ClearanceModel(_scenario(f"obstacles=[{{sphere: {{center: {np.round(c, 6).tolist()}, radius: {r}}}}}]",
+                                     "redundancy.scheme=orbit_angle").obstacles)
+    best = model.clearances(inverse_kinematics(np.repeat(tip[None], len(grid), 0), grid, -1, 1)).max()
+    assert best < 0.05 + 0.005
 
 
 @pytest.mark.parametrize(

@@ -125,7 +125,7 @@ class PlannedOrbitReference(LeafSystem):
 
     Output ports
     ------------
-    desired_state (8)  [θ_d (rad), θ̇_d (rad/s)]
+    desired_state (2n)  [θ_d (rad), θ̇_d (rad/s)]
     """
 
     def __init__(self, q_start, plan, start, goal, elbow: int = -1, shoulder: int = 1, unwrap_period_s: float = 0.1):
@@ -141,12 +141,14 @@ class PlannedOrbitReference(LeafSystem):
         self._delta_over_d2 = delta / d2 if d2 > 0 else np.zeros(3)
         self._elbow = int(elbow)
         self._shoulder = int(shoulder)
+        q_start = np.asarray(q_start, dtype=float)
+        self._n = len(q_start)
         self._tip = self.DeclareVectorInputPort("tip_state", 6)
-        self._anchor = self.DeclareDiscreteState(BasicVector(np.asarray(q_start, dtype=float)))
+        self._anchor = self.DeclareDiscreteState(BasicVector(q_start))
         self.DeclarePeriodicDiscreteUpdateEvent(unwrap_period_s, 0.0, self._refresh_anchor)
         self.DeclareVectorOutputPort(
             "desired_state",
-            BasicVector(8),
+            BasicVector(2 * self._n),
             self._calc_desired_state,
             prerequisites_of_calc={self._tip.ticket(), self.xd_ticket()},
         )
@@ -164,7 +166,7 @@ class PlannedOrbitReference(LeafSystem):
         return np.concatenate([q, q_dot[0]])
 
     def _refresh_anchor(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._anchor).SetFromVector(self._desired_state(context)[:4])
+        discrete_state.get_mutable_vector(self._anchor).SetFromVector(self._desired_state(context)[: self._n])
 
     def _calc_desired_state(self, context, output):
         output.SetFromVector(self._desired_state(context))
