@@ -536,7 +536,11 @@ def _attempt(nodes, start, goal, T, elbow, shoulder, objective, H_fn, limits, mo
 
 def _blocking_message(k, s, path, sets, feas, ok, nonsing, clear, allowed, objective, margin, rate, T, model) -> str:
     where = _where(float(s[k]), path[k])
-    head = f"planned_orbit: no orbit angle θ3(t) gets past {where}: "
+    head = (
+        f"planned_orbit: no orbit angle θ3(t) gets past {where}: "
+        if k > 0
+        else f"planned_orbit: no orbit angle θ3 is allowed at the start, {where}: "
+    )
     if not feas[k].any():
         return head + f"no feasible θ3 there ({sets[k].describe()})"
     if not ok[k].any() or not nonsing[k].any():
