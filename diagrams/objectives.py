@@ -20,7 +20,9 @@ Objectives (:data:`OBJECTIVES`)
     The smallest normalised distance of a joint from its limits: for joint j
     with limits [lo, hi] of width w < 2π (a wider pair is no limit), the angle's
     2π-equivalent nearest the arc, d_j = min(θ − lo, hi − θ) / (w / 2) — 1 at
-    the centre, 0 on a limit, negative outside.  H = min_j d_j (dimensionless).
+    the centre, 0 on a limit, negative outside.  H = min_j d_j + 0.05 mean_j d_j
+    (dimensionless): the worst joint first, and the others as a tie-break where
+    the worst one does not move with θ3 (θ4 is fixed by the tip).
 ``elbow_height``
     The signed distance (m) of the elbow (the end of link 1) from a plane
     {point, normal}, positive on the normal's side: H = n̂ · (p_elbow − point).
@@ -50,6 +52,8 @@ __all__ = [
 
 #: The objective names of :func:`objective_value`.
 OBJECTIVES = ("clearance", "stiffness", "joint_centering", "elbow_height")
+#: Weight of the mean normalised distance in ``joint_centering`` (a tie-break).
+_CENTERING_TIE_BREAK = 0.05
 #: The unit of each objective's H.
 OBJECTIVE_UNITS = {"clearance": "m", "stiffness": "N/m", "joint_centering": "1", "elbow_height": "m"}
 
@@ -129,13 +133,16 @@ def joint_centering_objective(q, joint_limits_rad) -> np.ndarray:
     Returns
     -------
     ndarray, shape (...)
-        min over limited joints of d_j (see the module notes); +1 if no joint is limited.
+        min over limited joints of d_j plus 0.05 times their mean (see the module
+        notes); 1.05 if no joint is limited.
     """
     q = _joints(q)
     lim = np.asarray(joint_limits_rad, dtype=float)
     if lim.shape != (q.shape[-1], 2) or not np.all(np.isfinite(lim)) or np.any(lim[:, 1] < lim[:, 0]):
         raise ValueError(f"joint limits must be {q.shape[-1]} finite [lo, hi] pairs with lo <= hi, got {lim.tolist()!r}")
-    out = np.ones(q.shape[:-1])
+    worst = np.ones(q.shape[:-1])
+    total = np.zeros(q.shape[:-1])
+    count = 0
     two_pi = 2.0 * math.pi
     for j, (lo, hi) in enumerate(lim):
         width = hi - lo
@@ -145,9 +152,11 @@ def joint_centering_objective(q, joint_limits_rad) -> np.ndarray:
         inside = a <= hi
         d_in = np.minimum(a - lo, hi - a)
         d_out = -np.minimum(a - hi, lo + two_pi - a)
-        half = max(0.5 * width, 1e-12)
-        out = np.minimum(out, np.where(inside, d_in, d_out) / half)
-    return out
+        d = np.where(inside, d_in, d_out) / max(0.5 * width, 1e-12)
+        worst = np.minimum(worst, d)
+        total += d
+        count += 1
+    return worst + _CENTERING_TIE_BREAK * (total / count if count else 1.0)
 
 
 def elbow_height_objective(q, plane_point, plane_normal) -> np.ndarray:
