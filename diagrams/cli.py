@@ -164,6 +164,7 @@ def _resolved_line(scenario) -> str:
     )
     r = scenario.redundancy
     scheme = f"θ3 = {r.orbit_angle_rad:g} rad" if r.scheme == "orbit_angle" else r.scheme.replace("_", "-")
+    scheme += f" ({r.objective})" if r.scheme == "planned_orbit" else ""
     g = scenario.gain_update
     gains = {"periodic": f"gains every {g.period_s:g} s", "pitch_angle": f"gains every {g.threshold_deg:g}° of pitch"}.get(
         g.mode, "gains continuous"
@@ -226,10 +227,12 @@ def cmd_simulate(args) -> int:
             import matplotlib
 
             matplotlib.use("Agg")  # files only; no display needed
-            from diagrams.plots import save_all, save_contact, save_overview
+            from diagrams.plots import save_all, save_contact, save_overview, save_redundancy, wants_redundancy_plot
 
             title = _title(name, scenario, args.set)
-            plots = save_all(result, out.path, title=title) if args.plots == "all" else [save_overview(result, out.path, title=title)]
+            plots = save_all(result, out.path, title=title, scenario=scenario) if args.plots == "all" else [save_overview(result, out.path, title=title)]
+            if args.plots != "all" and wants_redundancy_plot(scenario):  # θ3 against its band, clearance(t)
+                plots.append(save_redundancy(result, scenario, out.path, title=title))
             plots += save_contact(result, out.path, title=title)  # contact.png, with a wall only
         if html is not None:
             atomic_write_text(html, meshcat.StaticHtml())
