@@ -149,6 +149,10 @@ def segment_scenario(scenario: Scenario, start, goal, duration_s: float, payload
     return dataclasses.replace(scenario, **changes)
 
 
+#: The redundancy schemes a task runs (each segment continues from the last one's end).
+TASK_SCHEMES = ("orbit_angle", "pseudo_inverse")
+
+
 def check_task(s: Scenario) -> None:
     """Check a task scenario's segments; raise :class:`ScenarioError` naming the field, in one line.
 
@@ -166,6 +170,11 @@ def check_task(s: Scenario) -> None:
                 f"scenario field '{name}' = {getattr(s, name)!r} cannot be used with 'task' (each segment gives its own "
                 f"goal, duration_s and payload_mass_kg, and the run lasts the task); leave it at its default {getattr(defaults, name)!r}"
             )
+    if s.redundancy.scheme not in TASK_SCHEMES:
+        raise ScenarioError(
+            f"scenario field 'redundancy.scheme' = {s.redundancy.scheme!r} is not available in a task; "
+            f"a task runs {' or '.join(TASK_SCHEMES)}"
+        )
     start = list(s.start)
     for i, seg in enumerate(s.task):
         where = f"task[{i}]"
@@ -283,10 +292,12 @@ def _segment_fit(scenario: Scenario, seg: ResolvedSegment, q_from):
     T = seg.duration_s
     if r.scheme == "orbit_angle":
         sample = orbit_angle_sampler(seg.start, seg.goal, T, r.orbit_angle_rad, r.elbow, r.shoulder, q_from)
-    else:
+    elif r.scheme == "pseudo_inverse":
         sample = pseudo_inverse_sampler(seg.start, seg.goal, T, q_from, DEFAULT_TOLERANCE_RAD)
+    else:  # check_task refuses the others
+        raise ValueError(f"a task runs {' or '.join(TASK_SCHEMES)}, got redundancy.scheme {r.scheme!r}")
     try:
-        return fit_cubic_hermite(sample, 0.0, T, DEFAULT_TOLERANCE_RAD, DEFAULT_RATE_TOLERANCE_RAD_S)
+        return fit_cubic_hermite(sample, 0.0, T, DEFAULT_TOLERANCE_RAD, DEFAULT_RATE_TOLERANCE_RAD_S, rate_relative=True)
     except (RuntimeError, FloatingPointError) as exc:
         raise ValueError(f"task[{seg.index}]: the joint reference cannot be fitted ({str(exc).splitlines()[0]})") from None
 

@@ -276,6 +276,15 @@ BAD = [
     ),
     ("controller_payload_error: 0.5\npayload_mass_kg: 80", "makes the controller model 120 kg for a 80 kg payload"),
     ("task: [" + ", ".join(["{goal: [-0.6, 1.1, 0.3], duration_s: 1}"] * 51) + "]", "lists 51 segments; at most 50"),
+    # a scheme a task does not run is refused, not silently replaced by another
+    (
+        "redundancy: {scheme: planned_orbit, objective: stiffness}\ntask: [{goal: [-0.6, 1.1, 0.3], duration_s: 2}]",
+        "'redundancy.scheme' = 'planned_orbit' is not available in a task",
+    ),
+    (
+        "arm: full\ntask: [{goal: [-0.6, 1.1, 0.3], duration_s: 2}]",
+        "scenario field 'task' is not supported with arm: full",
+    ),
 ]
 
 
