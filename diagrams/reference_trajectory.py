@@ -14,8 +14,12 @@ time alone, so it can be computed before the run and served by Drake's C++
     path ẋ_d = ṡ(t) Δ with Δ = x_f − x_i, so θ_d(t) = Θ(s(t)) where Θ solves
     the *autonomous* ODE dΘ/ds = J⁺(Θ) Δ on s ∈ [0, 1].  That ODE is
     integrated once, offline, by classical RK4 with step doubling until the
-    Richardson error estimate is below half the tolerance (:func:`resolved_rate_path`);
-    between its grid points Θ is one more RK4 step from the grid point below.
+    Richardson error estimate is below half the tolerance (:func:`integrate_path`,
+    :func:`resolved_rate_path`); between its grid points Θ is one more RK4 step
+    from the grid point below (:func:`rate_field_sampler`).
+``damped_least_squares``, ``null_space``
+    The same, with another rate field dΘ/ds = f(s, Θ)
+    (:mod:`diagrams.resolved_rate`).
 
 Each reference is a cubic Hermite ``PiecewisePolynomial`` through samples with
 their exact rates.  Its knots are chosen from the Hermite error bound
@@ -54,9 +58,11 @@ __all__ = [
     "ReferenceFit",
     "fit_cubic_hermite",
     "hermite_eval",
+    "integrate_path",
     "joint_reference",
     "orbit_angle_sampler",
     "pseudo_inverse_sampler",
+    "rate_field_sampler",
     "resolved_rate_path",
     "tip_reference",
 ]
@@ -292,21 +298,63 @@ def _pseudo_inverse_rates_batch(q, v):
     return out
 
 
-def _rk4_step(f, q, h):
-    """One classical RK4 step of dq/ds = f(q) from q over h (arrays broadcast)."""
-    k1 = f(q)
-    k2 = f(q + 0.5 * h * k1)
-    k3 = f(q + 0.5 * h * k2)
-    k4 = f(q + h * k3)
-    return q + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-
-
-def resolved_rate_path(start, goal, q_start, tol_rad: float = DEFAULT_TOLERANCE_RAD, min_steps: int = 256):
-    """Θ(s) of dΘ/ds = J⁺(Θ) (x_f − x_i), Θ(0) = q_start, by RK4 on a uniform s grid.
+def integrate_path(f, q_start, tol_rad: float = DEFAULT_TOLERANCE_RAD, min_steps: int = 256, max_steps: int = 2**20):
+    """Θ(s) of dΘ/ds = f(s, Θ), Θ(0) = q_start, by classical RK4 on a uniform s grid over [0, 1].
 
     The number of steps N is doubled until the Richardson estimate of the RK4
     error, |Θ_N − Θ_2N| / 15 at the common points, is below ``tol_rad / 2``
     (the other half of the tolerance is the spline's, :func:`fit_cubic_hermite`).
+
+    Parameters
+    ----------
+    f : callable(s: float, q: list of float) -> sequence of float
+        The rate field dΘ/ds at one point (plain floats in and out, for speed).
+    q_start : array_like, shape (n,)
+        Θ(0) (rad).
+    tol_rad : float
+        rad.
+    min_steps : int
+        The first N.
+    max_steps : int
+        The largest N tried; the solution with 2N steps is returned even if its
+        error estimate is above the tolerance (reached only where f is not smooth).
+
+    Returns
+    -------
+    s : ndarray, shape (2N + 1,)
+        The uniform grid on [0, 1].
+    Theta : ndarray, shape (2N + 1, n)
+        Θ on it (the 2N-step solution).
+    """
+    _check_tolerance(tol_rad)
+    q0 = [float(x) for x in np.asarray(q_start, dtype=float)]
+
+    def rk4(n):
+        h = 1.0 / n
+        q = list(q0)
+        out = np.empty((n + 1, len(q0)))
+        out[0] = q
+        for i in range(n):
+            s = i * h
+            k1 = f(s, q)
+            k2 = f(s + 0.5 * h, [a + 0.5 * h * b for a, b in zip(q, k1)])
+            k3 = f(s + 0.5 * h, [a + 0.5 * h * b for a, b in zip(q, k2)])
+            k4 = f(s + h, [a + h * b for a, b in zip(q, k3)])
+            q = [a + h / 6.0 * (b + 2.0 * c + 2.0 * d + e) for a, b, c, d, e in zip(q, k1, k2, k3, k4)]
+            out[i + 1] = q
+        return out
+
+    n = max(1, int(min_steps))
+    coarse = rk4(n)
+    while True:
+        fine = rk4(2 * n)
+        if np.abs(fine[::2] - coarse).max() / 15.0 <= tol_rad / 2 or 2 * n >= max_steps:
+            return np.linspace(0.0, 1.0, 2 * n + 1), fine
+        n, coarse = 2 * n, fine
+
+
+def resolved_rate_path(start, goal, q_start, tol_rad: float = DEFAULT_TOLERANCE_RAD, min_steps: int = 256):
+    """Θ(s) of dΘ/ds = J⁺(Θ) (x_f − x_i), Θ(0) = q_start (eq. 15), by :func:`integrate_path`.
 
     Parameters
     ----------
@@ -331,62 +379,63 @@ def resolved_rate_path(start, goal, q_start, tol_rad: float = DEFAULT_TOLERANCE_
     SingularConfigurationError
         If the path meets a singularity of J.
     """
-    _check_tolerance(tol_rad)
     delta = (np.asarray(goal, dtype=float) - np.asarray(start, dtype=float)).tolist()
-    q0 = [float(x) for x in np.asarray(q_start, dtype=float)]
 
-    def f(q):
+    def f(s, q):
         out = _pseudo_inverse_rates_unrolled(q, delta)
         if out is None:
             out = pseudo_inverse_rates(np.array(q), np.array(delta)).tolist()  # raises with a message
         return out
 
-    def rk4(n):
-        h = 1.0 / n
-        q = list(q0)
-        out = np.empty((n + 1, len(q0)))
-        out[0] = q
-        for i in range(n):
-            k1 = f(q)
-            k2 = f([a + 0.5 * h * b for a, b in zip(q, k1)])
-            k3 = f([a + 0.5 * h * b for a, b in zip(q, k2)])
-            k4 = f([a + h * b for a, b in zip(q, k3)])
-            q = [a + h / 6.0 * (b + 2.0 * c + 2.0 * d + e) for a, b, c, d, e in zip(q, k1, k2, k3, k4)]
-            out[i + 1] = q
-        return out
-
-    n = max(1, int(min_steps))
-    coarse = rk4(n)
-    while True:
-        fine = rk4(2 * n)
-        if np.abs(fine[::2] - coarse).max() / 15.0 <= tol_rad / 2 or n > 2**20:
-            return np.linspace(0.0, 1.0, 2 * n + 1), fine
-        n, coarse = 2 * n, fine
+    return integrate_path(f, q_start, tol_rad, min_steps)
 
 
-def pseudo_inverse_sampler(start, goal, duration_s: float, q_start, tol_rad: float = DEFAULT_TOLERANCE_RAD):
-    """The resolved-rate reference (eq. 15) as a ``sample(t, near)`` function.
+def rate_field_sampler(f_batch, s_grid, Theta, duration_s: float):
+    """The reference θ_d(t) = Θ(s(t)) of an integrated path as a ``sample(t, near)`` function.
 
-    θ_d(t) = Θ(s(t)): one RK4 step (vectorised over the times) from the grid
-    point of :func:`resolved_rate_path` just below s(t), whose local error is
-    O(h⁵) and far below the grid's global error; θ̇_d = J⁺(θ_d) ẋ_d(t), the
-    exact rate of eq. (15) at the sampled θ_d.
+    θ_d(t): one RK4 step (vectorised over the times) from the grid point of
+    ``s_grid`` just below s(t), whose local error is O(h⁵) and far below the
+    grid's global error; θ̇_d = ṡ(t) f(s, θ_d), the exact rate of the field at
+    the sampled θ_d.
+
+    Parameters
+    ----------
+    f_batch : callable(s: ndarray (k,), q: ndarray (k, n)) -> ndarray (k, n)
+        The rate field dΘ/ds, vectorised.
+    s_grid, Theta : ndarray
+        The uniform grid and the path on it (:func:`integrate_path`).
+    duration_s : float
+        T of the minimum-jerk profile s(t) (eq. 14).
     """
-    s_grid, Theta = resolved_rate_path(start, goal, q_start, tol_rad)
     n = len(s_grid) - 1
-    delta = np.asarray(goal, dtype=float) - np.asarray(start, dtype=float)
-
-    def f(q):
-        return _pseudo_inverse_rates_batch(q, delta)
 
     def sample(t, near):
         s, s_dot, _ = minimum_jerk_profile(np.asarray(t, dtype=float), duration_s)
         s = np.atleast_1d(s)
         i = np.clip(np.floor(s * n).astype(int), 0, n - 1)
-        q = _rk4_step(f, Theta[i], (s - s_grid[i])[:, None])
-        return q, np.atleast_1d(s_dot)[:, None] * f(q)
+        h = s - s_grid[i]
+        s0, q0 = s_grid[i], Theta[i]
+        hh = h[:, None]
+        k1 = f_batch(s0, q0)
+        k2 = f_batch(s0 + 0.5 * h, q0 + 0.5 * hh * k1)
+        k3 = f_batch(s0 + 0.5 * h, q0 + 0.5 * hh * k2)
+        k4 = f_batch(s0 + h, q0 + hh * k3)
+        q = q0 + hh / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return q, np.atleast_1d(s_dot)[:, None] * f_batch(s, q)
 
     return sample
+
+
+def pseudo_inverse_sampler(start, goal, duration_s: float, q_start, tol_rad: float = DEFAULT_TOLERANCE_RAD):
+    """The resolved-rate reference (eq. 15) as a ``sample(t, near)`` function.
+
+    θ_d(t) = Θ(s(t)) of :func:`resolved_rate_path`, between its grid points by
+    :func:`rate_field_sampler`; θ̇_d = J⁺(θ_d) ẋ_d(t), the exact rate of
+    eq. (15) at the sampled θ_d.
+    """
+    s_grid, Theta = resolved_rate_path(start, goal, q_start, tol_rad)
+    delta = np.asarray(goal, dtype=float) - np.asarray(start, dtype=float)
+    return rate_field_sampler(lambda s, q: _pseudo_inverse_rates_batch(q, delta), s_grid, Theta, duration_s)
 
 
 # --------------------------------------------------------------------------- #
@@ -400,8 +449,8 @@ def joint_reference(
     Parameters
     ----------
     scenario : diagrams.scenario.Scenario
-        A validated scenario (``redundancy.scheme`` ``orbit_angle`` or
-        ``pseudo_inverse``).
+        A validated scenario (``redundancy.scheme`` ``orbit_angle``,
+        ``pseudo_inverse``, ``damped_least_squares`` or ``null_space``).
     tol_rad, tol_rad_s : float
         Bounds on the value error (rad) and the rate error (rad/s) against the
         closed form (orbit angle) or the offline integration (pseudo-inverse).
@@ -428,8 +477,15 @@ def joint_reference(
         sample = orbit_angle_sampler(scenario.start, scenario.goal, T, r.orbit_angle_rad, r.elbow, r.shoulder, q_start)
     elif r.scheme == "pseudo_inverse":
         sample = pseudo_inverse_sampler(scenario.start, scenario.goal, T, q_start, tol_rad)
+    elif r.scheme in ("damped_least_squares", "null_space"):
+        from diagrams.resolved_rate import resolved_rate_joint_path
+
+        path = resolved_rate_joint_path(scenario, tol_rad)
+        sample = rate_field_sampler(path.field, path.s, path.q, T)
     else:
-        raise ValueError(f"redundancy scheme must be orbit_angle or pseudo_inverse, got {r.scheme!r}")
+        raise ValueError(
+            f"redundancy scheme must be orbit_angle, pseudo_inverse, damped_least_squares or null_space, got {r.scheme!r}"
+        )
     return fit_cubic_hermite(sample, 0.0, T, tol_rad, tol_rad_s)
 
 

@@ -181,14 +181,32 @@ class RedundancyConfig:
     """How the redundant degree of freedom is resolved along the tip path."""
 
     # orbit_angle (θ3 held, closed form) | pseudo_inverse (resolved rate, eq. 15)
+    # | damped_least_squares (resolved rate, damped near singularities) |
+    # null_space (resolved rate plus gradient projection of `objective`);
+    # see diagrams.resolved_rate.
     scheme: str = "orbit_angle"
-    # θ3 held by the orbit_angle scheme (rad).
+    # θ3 held by the orbit_angle scheme (rad); damped_least_squares and
+    # null_space start from it.
     orbit_angle_rad: float = 0.0
     # Branch of the IK tree: sign of θ4 (+1 elbow up, -1 elbow down).  The
     # pseudo_inverse scheme starts from this branch's IK at θ3 = 0.
     elbow: int = -1
     # Branch of the IK tree: sign in front of √D (+1 or -1).
     shoulder: int = 1
+    # damped_least_squares: λ_max, the damping at a singularity (m/rad); joint
+    # rates stay below |ẋ| / (2 λ_max) there.
+    dls_damping_max_m_rad: float = 0.1
+    # damped_least_squares: ε, no damping where the smallest singular value of
+    # the tip Jacobian is >= ε (m/rad).
+    dls_singular_threshold_m_rad: float = 0.1
+    # damped_least_squares: tip-error feedback per unit path fraction, which
+    # brings the tip back onto the path after a singularity (0: open loop).
+    dls_path_gain: float = 10.0
+    # null_space: the objective H that the null-space motion climbs:
+    # joint_centering (needs joint_limits_rad) | elbow_height.
+    objective: str = "joint_centering"
+    # null_space: the gain k of the null-space term (rad² per unit path fraction).
+    null_space_gain: float = 1.0
 
 
 @dataclass
@@ -279,7 +297,7 @@ class Scenario:
         """IK of the start point on the scenario's branch (θ3 = orbit angle, or 0
         for the pseudo-inverse scheme)."""
         r = self.redundancy
-        theta3 = r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0
+        theta3 = 0.0 if r.scheme == "pseudo_inverse" else r.orbit_angle_rad
         return inverse_kinematics(self.start, theta3, r.elbow, r.shoulder)
 
 
@@ -604,7 +622,7 @@ def validate(s: Scenario) -> None:
     _in_range("gain_update.threshold_deg", g.threshold_deg, 1e-6, MAX_THRESHOLD_DEG, "deg")
     _positive("gain_update.check_period_s", g.check_period_s, "s")
     r = s.redundancy
-    schemes = ("orbit_angle", "pseudo_inverse")
+    schemes = ("orbit_angle", "pseudo_inverse", "damped_least_squares", "null_space")
     if r.scheme not in schemes:
         raise ScenarioError(f"scenario field 'redundancy.scheme' must be one of {', '.join(schemes)}; got {r.scheme!r}")
     if not math.isfinite(r.orbit_angle_rad):
@@ -625,9 +643,13 @@ def validate(s: Scenario) -> None:
     _positive("simulator.accuracy", sim.accuracy, "")
     if sim.start_time != 0.0:
         raise ScenarioError(f"scenario field 'simulator.start_time' must be 0 s, got {sim.start_time!r}")
+    _check_resolved_rate_fields(s)
     _check_real_loop(s)
     _check_obstacles(s)
-    _check_path(s)
+    if r.scheme in ("damped_least_squares", "null_space"):
+        _check_resolved_rate_path(s)
+    else:
+        _check_path(s)
     _check_joint_limits(s)
 
 
@@ -730,6 +752,103 @@ def _check_path(s: Scenario) -> None:
         )
 
 
+#: Allowed λ_max and ε of the damped_least_squares scheme (m/rad).
+DLS_DAMPING_RANGE_M_RAD = (1e-4, 10.0)
+#: Allowed tip-error feedback of the damped_least_squares scheme (per unit path fraction).
+DLS_PATH_GAIN_RANGE = (0.0, 1000.0)
+#: Allowed gains k of the null_space scheme (rad² per unit path fraction).
+NULL_SPACE_GAIN_RANGE = (0.0, 100.0)
+
+
+def _check_resolved_rate_fields(s: Scenario) -> None:
+    """The damped_least_squares and null_space fields (ranges always; the objective for null_space)."""
+    from diagrams.resolved_rate import OBJECTIVES
+
+    r = s.redundancy
+    _in_range("redundancy.dls_damping_max_m_rad", r.dls_damping_max_m_rad, *DLS_DAMPING_RANGE_M_RAD, "m/rad")
+    _in_range("redundancy.dls_singular_threshold_m_rad", r.dls_singular_threshold_m_rad, *DLS_DAMPING_RANGE_M_RAD, "m/rad")
+    _in_range("redundancy.dls_path_gain", r.dls_path_gain, *DLS_PATH_GAIN_RANGE, "per unit path fraction")
+    _in_range("redundancy.null_space_gain", r.null_space_gain, *NULL_SPACE_GAIN_RANGE, "rad² per unit path fraction")
+    if r.scheme != "null_space":
+        return
+    if r.objective not in OBJECTIVES:
+        raise ScenarioError(
+            f"scenario field 'redundancy.objective' must be one of {', '.join(OBJECTIVES)} with the null_space scheme; "
+            f"got {r.objective!r}"
+        )
+    if OBJECTIVES[r.objective][1] and s.joint_limits_rad is None:
+        raise ScenarioError(
+            f"scenario field 'redundancy.objective' = {r.objective} needs joint_limits_rad (four [lo, hi] pairs, rad); got null"
+        )
+
+
+def _check_resolved_rate_path(s: Scenario) -> None:
+    """damped_least_squares and null_space: the path reachable, the start feasible, the integrated path regular.
+
+    The joint path is integrated here (and cached for the run,
+    :func:`diagrams.resolved_rate.resolved_rate_joint_path`), so its own
+    configurations are checked, not an approximation: null_space refuses a
+    path whose smallest singular value falls below MIN_PATH_SINGULAR_VALUE;
+    damped_least_squares allows it, with a :class:`SingularPathWarning` that
+    names the point and the tip's largest deviation from the path.
+    """
+    import warnings
+
+    from diagrams.feasibility import check_joint_limits
+    from diagrams.joint_paths import SingularConfigurationError
+    from diagrams.resolved_rate import SingularPathWarning, resolved_rate_joint_path
+
+    start, goal = np.asarray(s.start, float), np.asarray(s.goal, float)
+    frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
+    path = start + frac[:, None] * (goal - start)
+    for name, p in (("start", start), ("goal", goal)):
+        try:
+            orbit_angle_limits(p)
+        except UnreachableError as exc:
+            raise ScenarioError(f"scenario field '{name}': {exc}") from None
+    reach = np.linalg.norm(path, axis=1)
+    from diagrams.arm import NASA_ARM
+
+    L1, L2 = NASA_ARM.L1_m, NASA_ARM.L2_m
+    bad = (reach > L1 + L2 + 1e-12 * (L1 + L2)) | (reach < abs(L1 - L2) - 1e-12 * (L1 + L2))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ScenarioError(
+            f"the path leaves the workspace at {frac[i]:.1%} of the way, tip {np.round(path[i], 6).tolist()} "
+            f"(distance {reach[i]:.9g} m from the shoulder; reachable distances are [{abs(L1 - L2):g}, {L1 + L2:g}] m)"
+        )
+    r = s.redundancy
+    try:
+        inverse_kinematics(start, r.orbit_angle_rad, r.elbow, r.shoulder)
+    except OrbitLimitError as exc:
+        raise ScenarioError(f"scenario field 'redundancy.orbit_angle_rad' (the {r.scheme} start): {exc}") from None
+    try:
+        check_joint_limits(s.joint_limits_rad, "scenario field 'joint_limits_rad'")
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
+    try:
+        rr = resolved_rate_joint_path(s)
+    except SingularConfigurationError as exc:
+        raise ScenarioError(f"the {r.scheme} joint path meets a kinematic singularity: {exc}") from None
+    low = rr.sigma_min_m_rad < MIN_PATH_SINGULAR_VALUE
+    if low.any():
+        i = int(np.flatnonzero(low)[0])
+        where = (
+            f"at {rr.s[i]:.1%} of the way, tip {np.round(start + rr.s[i] * (goal - start), 6).tolist()}: the tip Jacobian "
+            f"along the {r.scheme} joint path has smallest singular value {rr.sigma_min_m_rad[i]:.2e} m/rad < "
+            f"{MIN_PATH_SINGULAR_VALUE:g}"
+        )
+        if r.scheme == "null_space":
+            raise ScenarioError(f"the path passes a kinematic singularity {where} (fully extended or folded)")
+        warnings.warn(
+            SingularPathWarning(
+                f"the path passes near a kinematic singularity {where}; damped least squares keeps the joint rates "
+                f"bounded, and the reference tip leaves the path by up to {rr.max_tip_deviation_m:.3g} m"
+            ),
+            stacklevel=3,
+        )
+
+
 def _check_joint_limits(s: Scenario) -> None:
     """``joint_limits_rad``: 4 finite [lo, hi] pairs, and the path within them (first blocking point named)."""
     from diagrams.feasibility import check_joint_limits, explain_infeasible, feasible_at, feasible_orbit_set
@@ -747,9 +866,9 @@ def _check_joint_limits(s: Scenario) -> None:
         path = start + frac[:, None] * (np.asarray(s.goal, float) - start)
         theta3 = r.orbit_angle_rad
         where = "the path"
-    else:  # the pseudo-inverse's θ3(t) is known only by simulating: check where it starts
-        frac, path, theta3 = np.zeros(1), start[None], 0.0
-        where = "the pseudo_inverse start configuration (θ3 = 0)"
+    else:  # a resolved-rate path, integrated offline: check it whole
+        _check_resolved_rate_limits(s, limits)
+        return
     ok = feasible_at(path, theta3, (r.elbow, r.shoulder), limits)
     if not ok.all():
         i = int(np.flatnonzero(~ok)[0])
@@ -758,4 +877,33 @@ def _check_joint_limits(s: Scenario) -> None:
         raise ScenarioError(
             f"{where} violates 'joint_limits_rad' at {frac[i]:.1%} of the way, tip "
             f"{np.round(path[i], 6).tolist()}, θ3 = {theta3:g} rad: {why}; feasible orbit angles there: {there}"
+        )
+
+
+def _check_resolved_rate_limits(s: Scenario, limits) -> None:
+    """The integrated joint path of a resolved-rate scheme within ``joint_limits_rad`` (first blocking point named)."""
+    from diagrams.arm import JOINT_NAMES
+    from diagrams.feasibility import LIMIT_TOL_RAD
+    from diagrams.joint_paths import SingularConfigurationError
+    from diagrams.resolved_rate import resolved_rate_joint_path
+    from diagrams.run_stats import joint_limit_violation_rad
+
+    r = s.redundancy
+    try:
+        rr = resolved_rate_joint_path(s)
+    except SingularConfigurationError as exc:
+        raise ScenarioError(f"the {r.scheme} joint path meets a kinematic singularity: {exc}") from None
+    viol = joint_limit_violation_rad(rr.q, limits)
+    bad = viol > LIMIT_TOL_RAD
+    if bad.any():
+        i = int(np.flatnonzero(bad.any(axis=1))[0])
+        j = int(np.argmax(viol[i]))
+        start, goal = np.asarray(s.start, float), np.asarray(s.goal, float)
+        tip = start + rr.s[i] * (goal - start)
+        raise ScenarioError(
+            f"the {r.scheme} joint path violates 'joint_limits_rad' at {rr.s[i]:.1%} of the way, tip "
+            f"{np.round(tip, 6).tolist()}: {JOINT_NAMES[j]} = {rr.q[i, j]:.6g} rad is {viol[i, j]:.3g} rad outside "
+            f"[{limits[j, 0]:g}, {limits[j, 1]:g}] rad"
+            + ("; the null_space scheme with objective joint_centering may keep it inside" if r.scheme != "null_space" else
+               "; raise redundancy.null_space_gain, or choose another start orbit angle")
         )

@@ -232,10 +232,18 @@ class ArmDiagram:
 
 def _add_reference(builder, scenario: Scenario, reference: str):
     """Add the tip source and the joint reference; return (source, reference, fit, tip port, desired port)."""
+    offline_only = scenario.redundancy.scheme in ("damped_least_squares", "null_space")
+    if reference == "leafsystem" and offline_only:
+        raise ValueError(
+            f"reference='leafsystem' serves the orbit_angle and pseudo_inverse schemes only; "
+            f"{scenario.redundancy.scheme} needs reference='trajectory'"
+        )
     if reference == "trajectory":
         try:
             fit = joint_reference(scenario)
-        except RuntimeError:
+        except RuntimeError as exc:
+            if offline_only:  # no LeafSystem serves these schemes
+                raise ValueError(f"the {scenario.redundancy.scheme} joint reference cannot be fitted: {exc}") from None
             # The error-bounded fit did not converge (seen on about 5 % of random
             # start/goal pairs whose path passes some centimetres from the shoulder
             # roll axis): serve the same closed form from the readable LeafSystems.
@@ -418,6 +426,10 @@ class SimulationResult:
     min_clearance_m: float | None = None
     max_joint_limit_violation_rad: float = 0.0
     orbit_angle_range_rad: tuple | None = None
+    #: max over the logged samples of |FK(θ_d) − x_d| (m): how far the joint
+    #: reference's own tip leaves the quintic path (≈ 0 for the exact schemes;
+    #: damped_least_squares leaves it near singularities)
+    max_reference_tip_deviation_m: float | None = None
 
     def __post_init__(self):
         if self.stats is None:  # built from samples alone (tests, notebooks)
@@ -429,6 +441,9 @@ class SimulationResult:
             self.final_v = self.v[-1].copy()
         if self.tau_applied is None:
             self.tau_applied = self.tau
+        if self.max_reference_tip_deviation_m is None and self.q_desired.shape[1] == 4 and len(self.q_desired):
+            dev = np.linalg.norm(forward_kinematics(self.q_desired) - self.tip_desired, axis=1)
+            self.max_reference_tip_deviation_m = float(dev.max())
         if self.orbit_angle_range_rad is None and self.q.shape[1] > 2:
             self.orbit_angle_range_rad = (float(self.q[:, 2].min()), float(self.q[:, 2].max()))
 
@@ -458,6 +473,9 @@ class SimulationResult:
             "min_clearance_m": None if self.min_clearance_m is None else float(self.min_clearance_m),
             "max_joint_limit_violation_rad": float(self.max_joint_limit_violation_rad),
             "orbit_angle_range_rad": None if self.orbit_angle_range_rad is None else [float(a) for a in self.orbit_angle_range_rad],
+            "max_reference_tip_deviation_m": (
+                None if self.max_reference_tip_deviation_m is None else float(self.max_reference_tip_deviation_m)
+            ),
             "gain_updates": int(self.gain_updates),
             "integrator_steps": int(self.integrator_steps),
             "sim_time_s": float(self.sim_time_s),

@@ -20,6 +20,7 @@ SUMMARY_KEYS = {
     "min_clearance_m",
     "max_joint_limit_violation_rad",
     "orbit_angle_range_rad",
+    "max_reference_tip_deviation_m",
     "integrator_steps",
     "gain_updates",
     "sim_time_s",
