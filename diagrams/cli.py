@@ -381,6 +381,40 @@ class _QuietPipe:
         return getattr(self._stream, name)
 
 
+class _project_warnings_to_stderr:
+    """Print each distinct project warning (e.g. SingularPathWarning) once, as one line on stderr.
+
+    Other warnings go to the handler that was installed before.
+    """
+
+    def __init__(self, command: str):
+        self.command = command
+
+    def __enter__(self):
+        import warnings
+
+        from diagrams.resolved_rate import SingularPathWarning
+
+        self._ctx = warnings.catch_warnings()
+        self._ctx.__enter__()
+        warnings.simplefilter("always", SingularPathWarning)
+        previous, seen = warnings.showwarning, set()
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            if not issubclass(category, SingularPathWarning):
+                return previous(message, category, filename, lineno, file, line)
+            text = _one_line(message)
+            if text not in seen:
+                seen.add(text)
+                print(f"{self.command}: warning: {text}", file=sys.stderr, flush=True)
+
+        warnings.showwarning = show
+        return self
+
+    def __exit__(self, *exc):
+        return self._ctx.__exit__(*exc)
+
+
 def main(argv=None) -> int:
     """Run the command line; return the exit status (see the module docstring)."""
 
@@ -395,7 +429,8 @@ def main(argv=None) -> int:
             print(str(exc), file=sys.stderr)
             return EXIT_BAD_INPUT
         command = f"redundant-arm {args.command}"
-        return args.func(args)
+        with _project_warnings_to_stderr(command):
+            return args.func(args)
     except KeyboardInterrupt:
         print(f"{command}: interrupted; nothing was written", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -90,6 +90,10 @@ _SAFETY = 0.5
 _MIN_SPACING_S = 1e-7
 
 
+#: Safety factor of integrate_path's per-step (slope) criterion.
+_SLOPE_SAFETY = 10.0
+
+
 def _check_tolerance(tol: float) -> None:
     if not (math.isfinite(tol) and tol >= 1e-14):
         raise ValueError(f"reference tolerance must be finite and >= 1e-14 rad, got {tol!r}")
@@ -298,7 +302,14 @@ def _pseudo_inverse_rates_batch(q, v):
     return out
 
 
-def integrate_path(f, q_start, tol_rad: float = DEFAULT_TOLERANCE_RAD, min_steps: int = 256, max_steps: int = 2**20):
+def integrate_path(
+    f,
+    q_start,
+    tol_rad: float = DEFAULT_TOLERANCE_RAD,
+    min_steps: int = 256,
+    max_steps: int = 2**20,
+    tol_slope: float | None = None,
+):
     """Θ(s) of dΘ/ds = f(s, Θ), Θ(0) = q_start, by classical RK4 on a uniform s grid over [0, 1].
 
     The number of steps N is doubled until the Richardson estimate of the RK4
@@ -318,6 +329,16 @@ def integrate_path(f, q_start, tol_rad: float = DEFAULT_TOLERANCE_RAD, min_steps
     max_steps : int
         The largest N tried; the solution with 2N steps is returned even if its
         error estimate is above the tolerance (reached only where f is not smooth).
+    tol_slope : float, optional
+        Also require the Richardson estimate of the error made in each coarse
+        step, divided by the step, below ``tol_slope / 20`` (rad per unit s):
+        a partial RK4 step of length u h errs by ∝ (u h)⁵, whose slope is up to
+        five times the full step's error over h, and the other factor of two is
+        margin.
+        A sampler that takes one RK4 step from a grid point
+        (:func:`rate_field_sampler`) and the exact rate there then agree to
+        that slope, which the Hermite fit needs where the path bends sharply
+        (near a singularity); None (the pseudo-inverse's choice) skips it.
 
     Returns
     -------
@@ -348,7 +369,11 @@ def integrate_path(f, q_start, tol_rad: float = DEFAULT_TOLERANCE_RAD, min_steps
     coarse = rk4(n)
     while True:
         fine = rk4(2 * n)
-        if np.abs(fine[::2] - coarse).max() / 15.0 <= tol_rad / 2 or 2 * n >= max_steps:
+        err = (fine[::2] - coarse) / 15.0
+        ok = np.abs(err).max() <= tol_rad / 2
+        if ok and tol_slope is not None:
+            ok = _SLOPE_SAFETY * np.abs(np.diff(err, axis=0)).max() * n <= tol_slope / 2
+        if ok or 2 * n >= max_steps:
             return np.linspace(0.0, 1.0, 2 * n + 1), fine
         n, coarse = 2 * n, fine
 
@@ -478,9 +503,9 @@ def joint_reference(
     elif r.scheme == "pseudo_inverse":
         sample = pseudo_inverse_sampler(scenario.start, scenario.goal, T, q_start, tol_rad)
     elif r.scheme in ("damped_least_squares", "null_space"):
-        from diagrams.resolved_rate import resolved_rate_joint_path
+        from diagrams.resolved_rate import scenario_joint_path
 
-        path = resolved_rate_joint_path(scenario, tol_rad)
+        path = scenario_joint_path(scenario, tol_rad, tol_rad_s)
         sample = rate_field_sampler(path.field, path.s, path.q, T)
     else:
         raise ValueError(

@@ -11,13 +11,17 @@ field f is what distinguishes the schemes:
 ``damped_least_squares`` (Wampler 1986; Wampler and Leifer 1988)
     f = J* (Δ + k_e (x_d(s) − FK(Θ))),  J* = Jᵀ (J Jᵀ + λ² I)⁻¹,
     with a damping that is zero away from singularities and grows near them:
-    λ² = λ_max² (1 − (σ_min / ε)²)³ when σ_min < ε, else 0 (σ_min the
-    smallest singular value of J, ε = ``dls_singular_threshold_m_rad``,
-    λ_max = ``dls_damping_max_m_rad``).  The cube makes λ² twice
-    continuously differentiable at σ_min = ε, so that the integrated path is
-    smooth enough for RK4 to keep its fourth order there and for the Hermite fit
-    (with the first power, Wampler's shape, RK4 drops to second order at the
-    switch and the 1e-10 rad integration needs ~100 times the steps).  At σ_min = 0 the joint rate is at most
+    λ² = λ_max² (1 − σ̃²/ε²)³ when σ̃ < ε, else 0, with ε =
+    ``dls_singular_threshold_m_rad`` and λ_max = ``dls_damping_max_m_rad``.
+    σ̃ measures the distance to a singularity: σ̃² = 1 / tr((J Jᵀ)⁻¹) =
+    det(J Jᵀ) / m₂(J Jᵀ) (m₂ the sum of the principal 2×2 minors), which lies
+    between σ_min²/3 and σ_min² (σ_min the smallest singular value of J) and,
+    unlike σ_min, is smooth where two singular values cross, as they do near
+    the folded arm (the tip at the shoulder, where J has rank 1).  The cube
+    makes λ² twice continuously differentiable at σ̃ = ε.  Both choices keep
+    the integrated path smooth enough for RK4 to keep its fourth order and for
+    the Hermite fit to reach 1e-9 rad/s (with σ_min and Wampler's first power
+    neither does).  At σ_min = 0 the joint rate is at most
     |ẋ| · max_σ σ / (σ² + λ_max²) ≤ |ẋ| / (2 λ_max).  The damping makes the tip
     leave the path near a singularity; the tip-error feedback k_e
     (``dls_path_gain``, per unit of path fraction, so the deviation decays as
@@ -77,7 +81,9 @@ __all__ = [
     "null_space_projection",
     "null_space_rates",
     "rate_field",
+    "singularity_measure_sq",
     "resolved_rate_joint_path",
+    "scenario_joint_path",
 ]
 
 #: The resolved-rate schemes whose joint path is integrated offline.
@@ -103,17 +109,32 @@ class SingularPathWarning(UserWarning):
 # Damped least squares
 # --------------------------------------------------------------------------- #
 def dls_damping_sq(sigma_min_sq, damping_max: float, threshold: float):
-    """λ² = λ_max² (1 − σ_min²/ε²)³ where σ_min < ε, else 0 (m²/rad²).
+    """λ² = λ_max² (1 − σ̃²/ε²)³ where σ̃ < ε, else 0 (m²/rad²).
 
     Parameters
     ----------
     sigma_min_sq : array_like
-        σ_min(J)², the smallest eigenvalue of J Jᵀ (m²/rad²).
+        σ̃², the singularity measure of :func:`singularity_measure_sq` (m²/rad²).
     damping_max, threshold : float
         λ_max and ε (m/rad).
     """
     u = 1.0 - np.asarray(sigma_min_sq, float) / threshold**2
     return np.where(u > 0.0, damping_max**2 * u * u * u, 0.0)
+
+
+def singularity_measure_sq(JJt):
+    """σ̃² = det(G) / m₂(G) = 1 / tr(G⁻¹) for G = J Jᵀ (..., 3, 3): σ_min²/3 ≤ σ̃² ≤ σ_min², smooth.
+
+    m₂ is the sum of the principal 2×2 minors of G; 0 where J has rank 1 or less.
+    """
+    G = np.asarray(JJt, float)
+    m2 = (
+        G[..., 0, 0] * G[..., 1, 1] - G[..., 0, 1] ** 2
+        + G[..., 0, 0] * G[..., 2, 2] - G[..., 0, 2] ** 2
+        + G[..., 1, 1] * G[..., 2, 2] - G[..., 1, 2] ** 2
+    )
+    det = np.linalg.det(G)
+    return np.where(m2 > 0.0, np.maximum(det, 0.0) / np.where(m2 > 0.0, m2, 1.0), 0.0)
 
 
 def damped_least_squares_rates(J, v, damping_max: float, threshold: float):
@@ -134,10 +155,9 @@ def damped_least_squares_rates(J, v, damping_max: float, threshold: float):
     """
     J = np.asarray(J, float)
     JJt = J @ np.swapaxes(J, -1, -2)
-    mu = np.linalg.eigvalsh(JJt)[..., 0]
-    lam2 = dls_damping_sq(np.maximum(mu, 0.0), damping_max, threshold)
+    lam2 = dls_damping_sq(singularity_measure_sq(JJt), damping_max, threshold)
     A = JJt + lam2[..., None, None] * np.eye(J.shape[-2])
-    w = np.linalg.solve(A, np.broadcast_to(v, J.shape[:-1])[..., None])
+    w = _solve(A, np.broadcast_to(v, J.shape[:-1])[..., None], "damped least-squares rates")
     out = (np.swapaxes(J, -1, -2) @ w)[..., 0]
     if not np.all(np.isfinite(out)):
         raise SingularConfigurationError(
@@ -166,7 +186,7 @@ def null_space_projection(J, g):
     J = np.asarray(J, float)
     g = np.asarray(g, float)
     JJt = J @ np.swapaxes(J, -1, -2)
-    w = np.linalg.solve(JJt, (J @ g[..., None]))
+    w = _solve(JJt, (J @ g[..., None]), "null-space projection")
     out = g - (np.swapaxes(J, -1, -2) @ w)[..., 0]
     if not np.all(np.isfinite(out)):
         raise SingularConfigurationError("the null-space projection is not finite: the path meets a singularity")
@@ -249,7 +269,7 @@ def null_space_rates(J, v, grad, gain: float):
     v = np.broadcast_to(v, J.shape[:-1])
     g = gain * np.asarray(grad, float)
     # J⁺ v + g − J⁺ J g = g + J⁺ (v − J g): one solve
-    w = np.linalg.solve(JJt, (v - (J @ g[..., None])[..., 0])[..., None])
+    w = _solve(JJt, (v - (J @ g[..., None])[..., 0])[..., None], "null-space rates")
     out = g + (Jt @ w)[..., 0]
     if not np.all(np.isfinite(out)):
         raise SingularConfigurationError("the null-space rates are not finite: the path meets a singularity")
@@ -344,18 +364,12 @@ class ResolvedRatePath:
         return self.field(self.s, self.q)
 
 
-def _min_eig_sym3(a00, a01, a02, a11, a12, a22):
-    """Smallest eigenvalue of a symmetric 3×3 matrix, closed form (Smith 1961), plain floats."""
-    p1 = a01 * a01 + a02 * a02 + a12 * a12
-    qm = (a00 + a11 + a22) / 3.0
-    b00, b11, b22 = a00 - qm, a11 - qm, a22 - qm
-    p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * p1
-    if p2 <= 1e-300:
-        return qm
-    pp = math.sqrt(p2 / 6.0)
-    det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02)
-    r = max(-1.0, min(1.0, det / (2.0 * pp**3)))
-    return qm + 2.0 * pp * math.cos(math.acos(r) / 3.0 + 2.0 * math.pi / 3.0)
+def _solve(A, b, what: str):
+    """np.linalg.solve, with a singular matrix reported as :class:`SingularConfigurationError`."""
+    try:
+        return np.linalg.solve(A, b)
+    except np.linalg.LinAlgError:
+        raise SingularConfigurationError(f"the {what} are not finite: the path meets a singularity of the tip Jacobian") from None
 
 
 def _scalar_field(spec: RateFieldSpec, f_batch):
@@ -390,7 +404,9 @@ def _scalar_field(spec: RateFieldSpec, f_batch):
         def f(s, q):
             cols = _tip_jacobian_columns(q)
             g00, g01, g02, g11, g12, g22 = gram(cols)
-            u = 1.0 - max(_min_eig_sym3(g00, g01, g02, g11, g12, g22), 0.0) / eps2
+            m2 = g00 * g11 - g01 * g01 + g00 * g22 - g02 * g02 + g11 * g22 - g12 * g12
+            det = g00 * (g11 * g22 - g12 * g12) - g01 * (g01 * g22 - g12 * g02) + g02 * (g01 * g12 - g11 * g02)
+            u = 1.0 - (max(det, 0.0) / m2 if m2 > 0.0 else 0.0) / eps2
             lam2 = lam_max2 * u * u * u if u > 0.0 else 0.0
             p = forward_kinematics_point(q)
             v = [di + ke * (xi + s * di - pi) for di, xi, pi in zip(d, x0, p)]
@@ -439,7 +455,7 @@ def _scalar_field(spec: RateFieldSpec, f_batch):
 
 
 @functools.lru_cache(maxsize=32)
-def _integrate(spec: RateFieldSpec, tol_rad: float) -> ResolvedRatePath:
+def _integrate(spec: RateFieldSpec, tol_rad: float, tol_slope: float | None) -> ResolvedRatePath:
     from diagrams.reference_trajectory import integrate_path, resolved_rate_path
 
     f = rate_field(spec)
@@ -447,7 +463,7 @@ def _integrate(spec: RateFieldSpec, tol_rad: float) -> ResolvedRatePath:
         s, q = resolved_rate_path(spec.start, spec.goal, spec.q_start, tol_rad)
     else:
         fs = _scalar_field(spec, f) or (lambda si, qi: f(np.array([si]), np.array([qi]))[0].tolist())
-        s, q = integrate_path(fs, spec.q_start, tol_rad)
+        s, q = integrate_path(fs, spec.q_start, tol_rad, tol_slope=tol_slope)
     q.setflags(write=False)
     J = tip_jacobian(q)
     sig = np.sqrt(np.maximum(np.linalg.eigvalsh(J @ np.swapaxes(J, -1, -2))[:, 0], 0.0))
@@ -456,7 +472,7 @@ def _integrate(spec: RateFieldSpec, tol_rad: float) -> ResolvedRatePath:
     return ResolvedRatePath(spec, s, q, sig, dev, f)
 
 
-def resolved_rate_joint_path(spec_or_scenario, tol_rad: float = 1e-10) -> ResolvedRatePath:
+def resolved_rate_joint_path(spec_or_scenario, tol_rad: float = 1e-10, tol_slope: float | None = None) -> ResolvedRatePath:
     """The integrated joint path Θ(s) of a resolved-rate scheme (cached by its spec).
 
     Parameters
@@ -465,6 +481,10 @@ def resolved_rate_joint_path(spec_or_scenario, tol_rad: float = 1e-10) -> Resolv
     tol_rad : float
         Bound on the RK4 error (rad), half of it by the Richardson estimate
         (:func:`diagrams.reference_trajectory.integrate_path`).
+    tol_slope : float, optional
+        The per-step error bound of ``integrate_path`` (rad per unit path
+        fraction), which the joint reference asks for; the pseudo-inverse
+        ignores it (its path is integrated as for Fig. 5).
 
     Raises
     ------
@@ -474,7 +494,19 @@ def resolved_rate_joint_path(spec_or_scenario, tol_rad: float = 1e-10) -> Resolv
     spec = spec_or_scenario if isinstance(spec_or_scenario, RateFieldSpec) else RateFieldSpec.of(spec_or_scenario)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # a singular solve is reported by the NaN check
-        return _integrate(spec, float(tol_rad))
+        slope = None if tol_slope is None or spec.scheme == "pseudo_inverse" else float(tol_slope)
+        return _integrate(spec, float(tol_rad), slope)
+
+
+def scenario_joint_path(scenario, tol_rad: float = 1e-10, tol_rad_s: float = 1e-9) -> ResolvedRatePath:
+    """The resolved-rate joint path of a scenario, integrated as its joint reference needs it.
+
+    The per-step bound of :func:`resolved_rate_joint_path` is ``tol_rad_s`` T / 1.875
+    (ṡ ≤ 1.875 / T along eq. 14), so that the reference sampled from it meets
+    the rate tolerance of :func:`diagrams.reference_trajectory.joint_reference`;
+    the scenario checks and the reference share this one (cached) path.
+    """
+    return resolved_rate_joint_path(scenario, tol_rad, tol_slope=float(tol_rad_s) * float(scenario.duration_s) / 1.875)
 
 
 def dls_vs_pseudo_inverse(

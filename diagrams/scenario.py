@@ -796,7 +796,7 @@ def _check_resolved_rate_path(s: Scenario) -> None:
 
     from diagrams.feasibility import check_joint_limits
     from diagrams.joint_paths import SingularConfigurationError
-    from diagrams.resolved_rate import SingularPathWarning, resolved_rate_joint_path
+    from diagrams.resolved_rate import SingularPathWarning, scenario_joint_path
 
     start, goal = np.asarray(s.start, float), np.asarray(s.goal, float)
     frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
@@ -827,7 +827,7 @@ def _check_resolved_rate_path(s: Scenario) -> None:
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None
     try:
-        rr = resolved_rate_joint_path(s)
+        rr = scenario_joint_path(s)
     except SingularConfigurationError as exc:
         raise ScenarioError(f"the {r.scheme} joint path meets a kinematic singularity: {exc}") from None
     low = rr.sigma_min_m_rad < MIN_PATH_SINGULAR_VALUE
@@ -885,12 +885,12 @@ def _check_resolved_rate_limits(s: Scenario, limits) -> None:
     from diagrams.arm import JOINT_NAMES
     from diagrams.feasibility import LIMIT_TOL_RAD
     from diagrams.joint_paths import SingularConfigurationError
-    from diagrams.resolved_rate import resolved_rate_joint_path
+    from diagrams.resolved_rate import scenario_joint_path
     from diagrams.run_stats import joint_limit_violation_rad
 
     r = s.redundancy
     try:
-        rr = resolved_rate_joint_path(s)
+        rr = scenario_joint_path(s)
     except SingularConfigurationError as exc:
         raise ScenarioError(f"the {r.scheme} joint path meets a kinematic singularity: {exc}") from None
     viol = joint_limit_violation_rad(rr.q, limits)
