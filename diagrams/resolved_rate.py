@@ -98,6 +98,10 @@ DEFAULT_DLS_PATH_GAIN = 10.0
 #: k of the null-space term (rad² per unit path fraction; H is dimensionless).
 DEFAULT_NULL_SPACE_GAIN = 1.0
 
+#: Most RK4 steps of a damped_least_squares or null_space path (a Python call
+#: of ~30 µs each, four per step): ~10 s of integration at most.
+MAX_STEPS = 2**16
+
 _TWO_PI = 2.0 * math.pi
 
 
@@ -463,7 +467,7 @@ def _integrate(spec: RateFieldSpec, tol_rad: float, tol_slope: float | None) -> 
         s, q = resolved_rate_path(spec.start, spec.goal, spec.q_start, tol_rad)
     else:
         fs = _scalar_field(spec, f) or (lambda si, qi: f(np.array([si]), np.array([qi]))[0].tolist())
-        s, q = integrate_path(fs, spec.q_start, tol_rad, tol_slope=tol_slope)
+        s, q = integrate_path(fs, spec.q_start, tol_rad, max_steps=MAX_STEPS, tol_slope=tol_slope)
     q.setflags(write=False)
     J = tip_jacobian(q)
     sig = np.sqrt(np.maximum(np.linalg.eigvalsh(J @ np.swapaxes(J, -1, -2))[:, 0], 0.0))

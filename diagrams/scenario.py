@@ -826,6 +826,18 @@ def _check_resolved_rate_path(s: Scenario) -> None:
         check_joint_limits(s.joint_limits_rad, "scenario field 'joint_limits_rad'")
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None
+    if r.scheme == "null_space":  # refuse a singular path cheaply, before integrating (as for pseudo_inverse)
+        from diagrams.kinematics import tip_jacobian
+
+        res = inverse_kinematics(path, r.orbit_angle_rad, r.elbow, r.shoulder, errors="mask")
+        smin = np.where(res.valid, np.linalg.svd(tip_jacobian(res.q), compute_uv=False)[:, -1], np.inf)
+        if np.any(smin < MIN_PATH_SINGULAR_VALUE):
+            i = int(np.argmax(smin < MIN_PATH_SINGULAR_VALUE))
+            raise ScenarioError(
+                f"the path passes a kinematic singularity at {frac[i]:.1%} of the way, tip {np.round(path[i], 6).tolist()}: "
+                f"the tip Jacobian (checked along the θ3 = {r.orbit_angle_rad:g} rad solution) has smallest singular value "
+                f"{smin[i]:.2e} m/rad < {MIN_PATH_SINGULAR_VALUE:g} (fully extended, or folded at the shoulder)"
+            )
     try:
         rr = scenario_joint_path(s)
     except SingularConfigurationError as exc:
