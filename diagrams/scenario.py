@@ -912,8 +912,9 @@ def _check_resolved_rate_limits(s: Scenario, limits) -> None:
         j = int(np.argmax(viol[i]))
         start, goal = np.asarray(s.start, float), np.asarray(s.goal, float)
         tip = start + rr.s[i] * (goal - start)
+        what = f"the {r.scheme} start configuration (θ3 = {rr.q[0, 2]:g} rad)" if i == 0 else f"the {r.scheme} joint path"
         raise ScenarioError(
-            f"the {r.scheme} joint path violates 'joint_limits_rad' at {rr.s[i]:.1%} of the way, tip "
+            f"{what} violates 'joint_limits_rad' at {rr.s[i]:.1%} of the way, tip "
             f"{np.round(tip, 6).tolist()}: {JOINT_NAMES[j]} = {rr.q[i, j]:.6g} rad is {viol[i, j]:.3g} rad outside "
             f"[{limits[j, 0]:g}, {limits[j, 1]:g}] rad"
             + ("; the null_space scheme with objective joint_centering may keep it inside" if r.scheme != "null_space" else

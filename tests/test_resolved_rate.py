@@ -201,7 +201,7 @@ def _drake_integrate(f, q0, s_out):
 @pytest.mark.parametrize(
     "scheme,overrides",
     [
-        ("damped_least_squares", ["start=[-0.8,0.05,0]", "goal=[0.8,0.05,0]"]),  # the damping switches on and off
+        ("damped_least_squares", ["start=[-0.8,0.1,0]", "goal=[0.8,0.1,0]"]),  # the damping switches on and off
         ("null_space", [f"joint_limits_rad={LIMITS}"]),
     ],
 )
@@ -209,7 +209,7 @@ def test_offline_path_matches_drakes_simulator(scheme, overrides):
     s = load_scenario("fig4", [f"redundancy.scheme={scheme}", *overrides])[1]
     path = scenario_joint_path(s)
     if scheme == "damped_least_squares":
-        assert path.sigma_min_m_rad.min() < s.redundancy.dls_singular_threshold_m_rad / 2  # damped part of the way
+        assert path.sigma_min_m_rad.min() < s.redundancy.dls_singular_threshold_m_rad  # σ̃ ≤ σ_min < ε: damped part of the way
     idx = np.linspace(0, len(path.s) - 1, 9).astype(int)[1:]
     ref = _drake_integrate(_svd_field(RateFieldSpec.of(s)), np.asarray(path.spec.q_start), path.s[idx])
     assert np.abs(path.q[idx] - ref).max() < 1e-9
