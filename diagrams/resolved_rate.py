@@ -71,6 +71,7 @@ __all__ = [
     "DEFAULT_NULL_SPACE_GAIN",
     "OBJECTIVES",
     "OFFLINE_SCHEMES",
+    "RateFieldSpec",
     "ResolvedRatePath",
     "SingularPathWarning",
     "damped_least_squares_rates",
@@ -421,21 +422,16 @@ def _scalar_field(spec: RateFieldSpec, f_batch):
 
         return f
     if spec.scheme == "null_space":
-        objective, _ = OBJECTIVES[spec.objective]
-        limits = None if spec.joint_limits_rad is None else np.asarray(spec.joint_limits_rad, float)
+        limits = spec.joint_limits_rad
         k = spec.null_space_gain
         if spec.objective == "joint_centering":
-            lo = [a for a, _ in limits]
             width = [b - a for a, b in limits]
             mids = [0.5 * (a + b) for a, b in limits]
             wsq = [1.0 / (wd * wd) if wd < _TWO_PI else 0.0 for wd in width]
 
             def grad(q):
-                return [
-                    -2.0 * ((qi - m + math.pi) % _TWO_PI - math.pi) * w2 for qi, m, w2 in zip(q, mids, wsq)
-                ]
+                return [-2.0 * ((qi - m + math.pi) % _TWO_PI - math.pi) * w2 for qi, m, w2 in zip(q, mids, wsq)]
 
-            del lo
         elif spec.objective == "elbow_height":
 
             def grad(q):
