@@ -810,7 +810,10 @@ def _check_resolved_rate_path(s: Scenario) -> None:
     from diagrams.arm import NASA_ARM
 
     L1, L2 = NASA_ARM.L1_m, NASA_ARM.L2_m
-    bad = (reach > L1 + L2 + 1e-12 * (L1 + L2)) | (reach < abs(L1 - L2) - 1e-12 * (L1 + L2))
+    from diagrams.kinematics import _REACH_RTOL  # the IK's own reach tolerance
+
+    tol = _REACH_RTOL * (L1 + L2)
+    bad = (reach > L1 + L2 + tol) | (reach < abs(L1 - L2) - tol)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise ScenarioError(
