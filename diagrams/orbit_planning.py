@@ -703,7 +703,7 @@ def plan_for_scenario(scenario) -> OrbitPlan:
         scenario.goal,
         scenario.duration_s,
         (r.elbow, r.shoulder),
-        r.objective,
+        r.objective_name,
         joint_limits=scenario.joint_limits_rad,
         obstacles=scenario.obstacles,
         clearance_margin_m=r.clearance_margin_m,
