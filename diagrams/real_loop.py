@@ -15,6 +15,8 @@ puts, between the commanded torque and the plant's actuation input, in order:
 3. **a drive** (``motor.model: first_order``): a ``FirstOrderLowPassFilter``
    of time constant 1/(2π ``motor.bandwidth_hz``) on every joint, the torque
    lag of a current-controlled motor.
+   Or (``motor.model: dc``) a geared DC motor with a PI current loop and its
+   back-EMF (:mod:`diagrams.dc_motor`, a ``LinearSystem`` fed the plant's state).
 
 The 200 Nm saturation acts on the drive's output: the plant clamps its
 actuation input to the joints' effort limits (see :mod:`diagrams.model`).
@@ -43,8 +45,10 @@ def sample_period_s_of(rate_hz: float) -> float:
     return 1.0 / rate_hz
 
 
-def add_actuation_chain(builder, scenario, commanded_port, n_joints: int):
+def add_actuation_chain(builder, scenario, commanded_port, n_joints: int, state_port=None):
     """Add the sampler, delay and drive of ``scenario`` after ``commanded_port``.
+
+    ``state_port`` (the plant's [θ; θ̇]) is needed by the dc drive's back-EMF.
 
     Returns
     -------
@@ -71,6 +75,12 @@ def add_actuation_chain(builder, scenario, commanded_port, n_joints: int):
         drive = builder.AddNamedSystem("joint_drives", FirstOrderLowPassFilter(drive_time_constant_s(m.bandwidth_hz), n_joints))
         builder.Connect(port, drive.get_input_port())
         port = drive.get_output_port()
+    elif m.model == "dc":
+        from diagrams.dc_motor import add_dc_drive
+
+        if state_port is None:
+            raise ValueError("the dc drive needs the plant's state port (its back-EMF reads θ̇)")
+        port = add_dc_drive(builder, m.dc, port, state_port, n_joints)
     return port
 
 

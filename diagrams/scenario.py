@@ -43,7 +43,9 @@ __all__ = [
     "ObstacleConfig",
     "SphereConfig",
     "GainUpdateConfig",
+    "DcMotorConfig",
     "MotorConfig",
+    "SensorConfig",
     "ModalPole",
     "RedundancyConfig",
     "Scenario",
@@ -166,14 +168,71 @@ class ControllerConfig:
 
 
 @dataclass
+class SensorConfig:
+    """What the controller and the gain updater measure (diagrams.sensor).
+
+    The defaults are the paper's ideal sensor (the true state).  Otherwise the
+    state is sampled on the controller's clock (``controller.rate_hz``), or, for
+    the continuous controller, every ``sample_period_s`` and held.
+    """
+
+    # Encoder counts per joint revolution; θ is rounded to the nearest count
+    # (resolution 2π / counts rad).  null: no quantisation.
+    counts_per_rev: typing.Optional[int] = None
+    # Standard deviation of the Gaussian noise added to the measured θ (rad).
+    angle_noise_std_rad: float = 0.0
+    # Standard deviation of the Gaussian noise added to the measured θ̇ (rad/s).
+    rate_noise_std_rad_s: float = 0.0
+    # Seed of the noise: the same seed gives the same noise.
+    seed: int = 0
+    # tachometer (θ̇ measured directly: true θ̇ + noise) | encoder_difference
+    # (θ̇ = backward difference of the measured, quantised θ over one sample, + noise).
+    rate_source: str = "tachometer"
+    # Sample period (s) of the sensor when controller.rate_hz is null; with
+    # rate_hz the sensor samples on the controller's clock and this is unused.
+    sample_period_s: float = 0.001
+
+
+@dataclass
+class DcMotorConfig:
+    """A geared, current-controlled DC joint motor (motor.model: dc; diagrams.dc_motor).
+
+    Defaults: a frameless brushless motor of about 2 Nm peak through a 100:1
+    harmonic drive, the usual build of a 200 Nm space joint (see the README).
+    The same values are used on every joint.
+    """
+
+    # Armature inductance L (H).
+    inductance_H: float = 1.0e-3
+    # Armature resistance R (Ω).
+    resistance_ohm: float = 1.0
+    # Motor torque constant k_t (Nm/A), at the motor shaft.
+    torque_constant_Nm_A: float = 0.2
+    # Back-EMF constant k_e (V s/rad), at the motor shaft (equal to k_t in SI for an ideal motor).
+    back_emf_V_s_rad: float = 0.2
+    # Gear ratio N (motor turns per joint turn), >= 1.
+    gear_ratio: float = 100.0
+    # Rotor inertia J_m (kg m²), at the motor shaft; the joint sees N² J_m.
+    rotor_inertia_kg_m2: float = 1.0e-4
+    # Bandwidth of the PI current loop (Hz): its zero cancels the armature pole
+    # R/L, so the torque follows the command as 1 / (1 + s / (2π f)).
+    current_bandwidth_hz: float = 1000.0
+    # Whether the controller's model of M includes the reflected rotor inertia N² J_m.
+    model_rotor_inertia: bool = True
+
+
+@dataclass
 class MotorConfig:
     """The joint drives between the commanded and the applied torque."""
 
     # none (the paper's ideal actuator: applied = commanded) | first_order (a
-    # torque lag of time constant 1 / (2π bandwidth_hz) on every joint).
+    # torque lag of time constant 1 / (2π bandwidth_hz) on every joint) | dc
+    # (a geared DC motor with a PI current loop, parameters in motor.dc).
     model: str = "none"
     # Bandwidth of the first_order drive (Hz).
     bandwidth_hz: float = 20.0
+    # Parameters of the dc drive (used when model is dc).
+    dc: DcMotorConfig = field(default_factory=DcMotorConfig)
 
 
 @dataclass
@@ -243,6 +302,8 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     # The joint drives.
     motor: MotorConfig = field(default_factory=MotorConfig)
+    # What the controller measures: encoder quantisation and seeded noise.
+    sensor: SensorConfig = field(default_factory=SensorConfig)
     # Joint position limits: null (the paper's case) or one [lo, hi] pair (rad)
     # per joint θ1..θ4; a joint is within them when some 2π-equivalent of its
     # angle is in [lo, hi] (diagrams.feasibility).  The plant carries them.
@@ -637,7 +698,7 @@ RATE_RANGE_HZ = (0.1, 1e5)
 MAX_DELAY_SAMPLES = 10_000
 #: Allowed drive bandwidths (Hz).
 DRIVE_BANDWIDTH_RANGE_HZ = (1e-2, 1e4)
-MOTOR_MODELS = ("none", "first_order")
+MOTOR_MODELS = ("none", "first_order", "dc")
 
 
 #: Most obstacles a scenario may list.
@@ -685,6 +746,15 @@ def _check_real_loop(s: Scenario) -> None:
     if m.model not in MOTOR_MODELS:
         raise ScenarioError(f"scenario field 'motor.model' must be one of {', '.join(MOTOR_MODELS)}; got {m.model!r}")
     _in_range("motor.bandwidth_hz", m.bandwidth_hz, *DRIVE_BANDWIDTH_RANGE_HZ, "Hz")
+    from diagrams.dc_motor import check_dc_motor
+    from diagrams.sensor import check_sensor
+
+    try:
+        check_sensor(s.sensor, "sensor")
+        if m.model == "dc":
+            check_dc_motor(m.dc, "motor.dc")
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
 
 
 def _check_path(s: Scenario) -> None:

@@ -61,11 +61,13 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from diagrams import run_stats
 from diagrams.arm import EFFORT_LIMIT_NM
 from diagrams.clearance import ClearanceModel, add_obstacles_to_scene
+from diagrams.dc_motor import set_reflected_inertia
 from diagrams.kinematics import forward_kinematics, forward_kinematics_point
 from diagrams.model import add_arm_with_scene_graph, make_plant, set_payload_mass
 from diagrams.real_loop import add_actuation_chain
 from diagrams.reference_trajectory import ReferenceFit, joint_reference, tip_reference
 from diagrams.scenario import Scenario, validate
+from diagrams.sensor import add_sensor
 from diagrams.systems import (
     GainUpdater,
     ModalController,
@@ -201,6 +203,7 @@ class ArmDiagram:
             "log_period_s": (old.log_period_s, scenario.log_period_s),
             "controller": (old.controller, scenario.controller),
             "motor": (old.motor, scenario.motor),
+            "sensor": (old.sensor, scenario.sensor),
         }
         for name, (a, b) in built_in.items():
             if a != b:
@@ -293,6 +296,10 @@ def build_diagram(
     plant, scene_graph = add_arm_with_scene_graph(builder, time_step=0.0, joint_limits_rad=scenario.joint_limits_rad)
     plant.set_name("plant")
     controller_plant = make_plant()  # the controller's own model, not in the diagram
+    if scenario.motor.model == "dc":  # rotor inertia N² J_m reflected through the gear (diagrams.dc_motor)
+        set_reflected_inertia(plant, scenario.motor.dc)
+        if scenario.motor.dc.model_rotor_inertia:
+            set_reflected_inertia(controller_plant, scenario.motor.dc)
 
     source, reference_sys, fit, tip_port, desired_port = _add_reference(builder, scenario, reference)
     q_start = scenario.start_configuration()
@@ -314,11 +321,14 @@ def build_diagram(
         controller = builder.AddSystem(modal_controller_diagram(controller_plant.num_positions()))
     else:
         controller = builder.AddNamedSystem("modal_controller", ModalController())
-    builder.Connect(plant.get_state_output_port(), updater.GetInputPort("measured_state"))
-    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("measured_state"))
+    measured_port = add_sensor(builder, scenario, plant.get_state_output_port(), plant.num_positions())
+    builder.Connect(measured_port, updater.GetInputPort("measured_state"))
+    builder.Connect(measured_port, controller.GetInputPort("measured_state"))
     builder.Connect(desired_port, controller.GetInputPort("desired_state"))
     builder.Connect(updater.GetOutputPort("gains"), controller.GetInputPort("gains"))
-    applied_port = add_actuation_chain(builder, scenario, controller.GetOutputPort("torque"), plant.num_positions())
+    applied_port = add_actuation_chain(
+        builder, scenario, controller.GetOutputPort("torque"), plant.num_positions(), plant.get_state_output_port()
+    )
     builder.Connect(applied_port, plant.get_actuation_input_port())
 
     period = sample_period_s(scenario)
