@@ -78,7 +78,26 @@ def _fastest_pole(s: Scenario) -> float:
     fastest = max(w * (z + math.sqrt(z * z - 1.0)) if z >= 1.0 else w for w, z in poles)
     if s.motor.model == "first_order":  # the drive's own pole
         fastest = max(fastest, 2.0 * math.pi * s.motor.bandwidth_hz)
+    for lam in _dc_drive_poles(s):  # the dc drive's current loop and armature
+        fastest = max(fastest, -lam.real)
     return fastest
+
+
+def _dc_drive_poles(s: Scenario) -> list:
+    """The dc drive's poles: −2π current_bandwidth_hz and the armature's −R/L (diagrams.dc_motor)."""
+    if s.motor.model != "dc":
+        return []
+    dc = s.motor.dc
+    return [complex(-2.0 * math.pi * dc.current_bandwidth_hz), complex(-dc.resistance_ohm / dc.inductance_H)]
+
+
+def _sensor_period_s(s: Scenario):
+    """The period of a non-ideal sensor's own clock under a continuous controller, else None."""
+    from diagrams.sensor import sensor_is_ideal
+
+    if s.controller.rate_hz is not None or sensor_is_ideal(s.sensor):
+        return None
+    return s.sensor.sample_period_s
 
 
 def estimate_work(s: Scenario) -> WorkEstimate:
@@ -104,6 +123,10 @@ def estimate_work(s: Scenario) -> WorkEstimate:
     if s.controller.rate_hz is not None:
         rates[f"controller.rate_hz = {s.controller.rate_hz:g} Hz"] = s.controller.rate_hz
         events += T * s.controller.rate_hz
+    h_sensor = _sensor_period_s(s)
+    if h_sensor is not None:
+        rates[f"sensor.sample_period_s = {h_sensor:g} s"] = 1.0 / h_sensor
+        events += T / h_sensor
     lam = _fastest_pole(s)
     if s.simulator.integration_scheme not in _IMPLICIT:
         rates[f"stability of the explicit integrator at the fastest pole, {lam:.3g} rad/s"] = lam / _EXPLICIT_STABILITY
@@ -141,7 +164,7 @@ def _closed_loop_poles(s: Scenario) -> list:
         out += [w * (-z + root), w * (-z - root)]
     if s.motor.model == "first_order":
         out.append(complex(-2.0 * math.pi * s.motor.bandwidth_hz))
-    return out
+    return out + _dc_drive_poles(s)
 
 
 def _longest_step(s: Scenario) -> float:
@@ -150,6 +173,8 @@ def _longest_step(s: Scenario) -> float:
     h = min(s.simulator.max_step_size, sample_period_s(s))
     if s.controller.rate_hz is not None:
         h = min(h, 1.0 / s.controller.rate_hz)
+    if _sensor_period_s(s) is not None:
+        h = min(h, _sensor_period_s(s))
     g = s.gain_update
     if g.mode == "periodic":
         h = min(h, g.period_s)

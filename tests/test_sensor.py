@@ -1,0 +1,252 @@
+"""The joint sensor (issue 12, item 1 `sensor`): encoder quantisation and seeded noise.
+
+Checked against what the sensor must do by construction: a quantised angle is
+within half a count of the true one (brute force, and on the signal the
+modal controller sees inside the Fig. 4 diagram); the noise has the asked
+standard deviation (sample statistics over many samples, tolerance six
+standard errors); the same seed gives the same run and another seed another;
+and the Fig. 4 tracking degradation of a coarse encoder stays inside the bound
+of a hand derivation (the closed loop's response to a bounded measurement error).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from diagrams.cli import main
+from diagrams.kinematics import forward_kinematics, tip_jacobian
+from diagrams.scenario import SensorConfig, load_scenario
+from diagrams.sensor import encoder_resolution_rad, measure, noise_row, quantize_angle, sensor_is_ideal
+from diagrams.simulation import build_diagram, simulate
+from diagrams.systems.sensor import JointSensor
+
+
+# --------------------------------------------------------------------------- #
+# pure functions
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("counts", [8, 1000, 4096, 2**20])
+def test_quantisation_is_within_half_a_count_and_on_the_grid(counts):
+    rng = np.random.default_rng(1)
+    theta = rng.uniform(-20.0, 20.0, 200_000)
+    delta = 2 * math.pi / counts
+    q = quantize_angle(theta, counts)
+    err = np.abs(q - theta)
+    assert err.max() <= delta / 2 * (1 + 1e-9)
+    assert err.max() > 0.99 * delta / 2  # uniform θ reaches the bound: it does quantise
+    np.testing.assert_allclose(q / delta, np.round(q / delta), atol=1e-6)  # on the grid of counts
+    # brute force: the nearest of the neighbouring grid points
+    k = np.floor(theta / delta)
+    nearest = np.where(theta - k * delta <= (k + 1) * delta - theta, k, k + 1) * delta
+    np.testing.assert_allclose(q, nearest, atol=1e-12 * max(1.0, delta))
+
+
+def test_no_encoder_is_the_identity():
+    theta = np.array([0.123456789, -3.0, 7.5])
+    np.testing.assert_array_equal(quantize_angle(theta, None), theta)
+    assert encoder_resolution_rad(None) == 0.0
+    assert sensor_is_ideal(SensorConfig())
+
+
+def test_noise_statistics_and_seed():
+    """20 000 samples per channel: mean within 6/√N, std within 6/√(2N) relative (six standard errors)."""
+    N = 20_000
+    rows = np.array([noise_row(7, k, 8) for k in range(N)])
+    assert np.all(np.abs(rows.mean(axis=0)) < 6 / math.sqrt(N))
+    np.testing.assert_allclose(rows.std(axis=0), 1.0, rtol=6 / math.sqrt(2 * N))
+    corr = np.corrcoef(rows.T) - np.eye(8)
+    assert np.abs(corr).max() < 6 / math.sqrt(N)  # channels independent
+    lag = np.corrcoef(rows[:-1, 0], rows[1:, 0])[0, 1]
+    assert abs(lag) < 6 / math.sqrt(N)  # samples independent
+    np.testing.assert_array_equal(rows[12345], noise_row(7, 12345, 8))  # a pure function of (seed, k)
+    assert np.abs(noise_row(8, 12345, 8) - rows[12345]).max() > 0.1
+
+
+def test_measure_adds_the_asked_noise_after_quantising():
+    cfg = SensorConfig(counts_per_rev=4096, angle_noise_std_rad=2e-4, rate_noise_std_rad_s=3e-3, seed=5)
+    x = np.array([0.1, -0.7, 0.3, -1.2, 0.01, 0.02, -0.03, 0.04])
+    m = np.array([measure(x, np.zeros(4), cfg, k, 1e-3) for k in range(20_000)])
+    dq = m[:, :4] - quantize_angle(x[:4], 4096)
+    dv = m[:, 4:] - x[4:]
+    np.testing.assert_allclose(dq.std(axis=0), 2e-4, rtol=6 / math.sqrt(2 * 20_000))
+    np.testing.assert_allclose(dv.std(axis=0), 3e-3, rtol=6 / math.sqrt(2 * 20_000))
+
+
+def test_encoder_difference_is_the_backward_difference_of_counts():
+    cfg = SensorConfig(counts_per_rev=1024, rate_source="encoder_difference")
+    d = 2 * math.pi / 1024
+    x = np.array([10.2 * d, 0.0, -3.4 * d, 1.0, 9.0, 9.0, 9.0, 9.0])
+    prev = np.array([7 * d, 0.0, -5 * d, 160 * d])
+    m = measure(x, prev, cfg, 0, 0.002)
+    np.testing.assert_allclose(m[4:], (np.array([10, 0, -3, 163]) * d - prev) / 0.002, rtol=1e-12)
+
+
+# --------------------------------------------------------------------------- #
+# the LeafSystem alone
+# --------------------------------------------------------------------------- #
+def _run_sensor(cfg, x, period, samples):
+    builder = DiagramBuilder()
+    src = builder.AddSystem(ConstantVectorSource(np.asarray(x, float)))
+    sensor = builder.AddSystem(JointSensor(cfg, period, len(x) // 2))
+    builder.Connect(src.get_output_port(), sensor.get_input_port())
+    log = LogVectorOutput(sensor.get_output_port(), builder, period)
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    sim.AdvanceTo((samples - 0.5) * period)
+    return log.FindLog(sim.get_context()).data().T
+
+
+def test_the_system_noise_has_the_asked_std_and_is_seeded():
+    x = np.array([0.2, -0.4, 0.6, -0.8, 0.0, 0.1, 0.0, -0.1])
+    cfg = SensorConfig(angle_noise_std_rad=1e-3, rate_noise_std_rad_s=2e-2, seed=11)
+    a = _run_sensor(cfg, x, 1e-3, 4000)
+    assert a.shape[0] == 4000
+    err = a - x
+    # 4 channels × 4000 samples each: relative standard error of a std 1/√(2·16000)
+    assert err[:, :4].std() == pytest.approx(1e-3, rel=6 / math.sqrt(2 * 16_000))
+    assert err[:, 4:].std() == pytest.approx(2e-2, rel=6 / math.sqrt(2 * 16_000))
+    np.testing.assert_array_equal(a, _run_sensor(cfg, x, 1e-3, 4000))
+    other = _run_sensor(SensorConfig(angle_noise_std_rad=1e-3, rate_noise_std_rad_s=2e-2, seed=12), x, 1e-3, 4000)
+    assert np.abs(other - a).max() > 1e-3
+
+
+# --------------------------------------------------------------------------- #
+# in the Fig. 4 diagram
+# --------------------------------------------------------------------------- #
+def _controller_sees(arm, context):
+    c = arm.controller
+    return c.GetInputPort("measured_state").Eval(c.GetMyContextFromRoot(context))
+
+
+def _true_state(arm, context):
+    return arm.plant.GetPositionsAndVelocities(arm.plant.GetMyContextFromRoot(context))
+
+
+@pytest.mark.parametrize("rate", [100.0, None])
+def test_the_controller_sees_angles_within_half_a_count(rate):
+    """At every sample instant the angle the controller sees is within half a count of the plant's."""
+    counts = 256
+    delta = 2 * math.pi / counts
+    over = ["sensor.counts_per_rev=256", "sensor.sample_period_s=0.01"]
+    if rate is not None:
+        over.append(f"controller.rate_hz={rate:g}")
+    scenario = load_scenario("fig4", over)[1]
+    arm = build_diagram(scenario)
+    context = arm.create_context()
+    sim = Simulator(arm.diagram, context)
+    sim.Initialize()
+    h = 0.01
+    errs = []
+    for k in range(1, 400, 3):  # 4 s of the manoeuvre
+        sim.AdvanceTo(k * h)
+        sim.AdvancePendingEvents()  # the sample at k h has been taken
+        x = _true_state(arm, context)
+        seen = _controller_sees(arm, context)
+        errs.append(seen[:4] - x[:4])
+        np.testing.assert_allclose(seen[4:], x[4:], rtol=0, atol=1e-15)  # tachometer: θ̇ exact
+        np.testing.assert_allclose(seen[:4] / delta, np.round(seen[:4] / delta), atol=1e-6)
+        if rate is None:  # the continuous controller's measurement is held over the sample
+            sim.AdvanceTo((k + 0.5) * h)
+            np.testing.assert_array_equal(_controller_sees(arm, context), seen)
+    errs = np.abs(np.array(errs))
+    assert errs.max() <= delta / 2 * (1 + 1e-9)
+    assert errs.max() > 0.3 * delta  # the quantisation is visible, not bypassed
+
+
+def _deviation_bound_factor(zeta=1.0):
+    """∫|h| dt of T(s) = (2ζω s + ω²)/(s² + 2ζω s + ω²) at ζ = 1: h = ω e^{−ωt} (2 − ωt), so
+    ∫ e^{−u} |2 − u| du = 1 + 2 e^{−2} (hand derivation; checked here by quadrature)."""
+    u = np.linspace(0, 60, 600_001)
+    numeric = np.trapezoid(np.exp(-u) * np.abs(2 - u), u)
+    closed = 1 + 2 * math.exp(-2)
+    assert numeric == pytest.approx(closed, rel=1e-6)
+    return closed
+
+
+@pytest.fixture(scope="module")
+def ideal_200hz():
+    return simulate(load_scenario("fig4", ["controller.rate_hz=200"])[1])
+
+
+def test_a_coarse_encoder_degrades_fig4_within_the_hand_bound(ideal_200hz):
+    """Fig. 4 at 200 Hz with a 1024-count encoder against the ideal sensor.
+
+    The measurement error e is bounded by Δ/2 per joint; with equal poles the
+    closed loop of eq. (11) answers it per joint through T(s) (above), so the
+    joint deviation from the ideal run is at most ∫|h| · Δ/2 (a 10 % allowance
+    for the held gains and the sampling), and the tip deviation at most
+    σ_max(J) times its norm.  Measured: the final tip error grows from ~1e-11 m
+    to the order of a millimetre; the degradation is reported by the test's
+    assertion values.
+    """
+    counts = 1024
+    delta = 2 * math.pi / counts
+    coarse = simulate(load_scenario("fig4", ["controller.rate_hz=200", f"sensor.counts_per_rev={counts}"])[1])
+    assert np.array_equal(coarse.t, ideal_200hz.t)
+    dq = np.abs(coarse.q - ideal_200hz.q)
+    bound_q = 1.10 * _deviation_bound_factor() * delta / 2
+    assert dq.max() <= bound_q, (dq.max(), bound_q)
+    smax = np.linalg.svd(tip_jacobian(ideal_200hz.q), compute_uv=False)[:, 0].max()
+    dtip = np.linalg.norm(forward_kinematics(coarse.q) - forward_kinematics(ideal_200hz.q), axis=1)
+    assert dtip.max() <= 1.05 * smax * bound_q * 2.0  # ‖δθ‖₂ ≤ √4 · max|δθ_i|
+    # it does degrade: the final error is set by the counts, not by the ideal loop
+    s0, s1 = ideal_200hz.summary(), coarse.summary()
+    assert s1["final_tip_error_m"] > 100 * s0["final_tip_error_m"]
+    assert s1["final_tip_error_m"] > 0.05 * delta  # of the order of a count times a link length
+    assert abs(s1["max_tip_error_m"] - s0["max_tip_error_m"]) <= dtip.max() + 1e-12
+
+
+def test_the_same_seed_repeats_a_run_and_another_differs():
+    over = ["controller.rate_hz=100", "sensor.angle_noise_std_rad=1e-4", "sensor.rate_noise_std_rad_s=1e-3", "sim_time_s=10"]
+    a = simulate(load_scenario("fig4", over + ["sensor.seed=3"])[1])
+    b = simulate(load_scenario("fig4", over + ["sensor.seed=3"])[1])
+    c = simulate(load_scenario("fig4", over + ["sensor.seed=4"])[1])
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.tau, b.tau)
+    assert a.summary()["max_abs_torque_Nm"] == b.summary()["max_abs_torque_Nm"]
+    assert np.abs(a.tau - c.tau).max() > 1e-3
+
+
+def test_the_loggers_keep_the_true_state(ideal_200hz):
+    """With noise, the logged q is the plant's (smooth), not the measurement (noisy)."""
+    noisy = simulate(load_scenario("fig4", ["controller.rate_hz=200", "sensor.angle_noise_std_rad=1e-3", "sim_time_s=10"])[1])
+    # a measurement would jump by ~1e-3 rad between 10 ms samples; the true angle moves smoothly
+    second_diff = np.abs(np.diff(noisy.q, 2, axis=0))
+    assert second_diff.max() < 1e-4
+    # and the summary's tip error is the true one, of the same size as the ideal sensor's
+    assert noisy.summary()["max_tip_error_m"] == pytest.approx(ideal_200hz.summary()["max_tip_error_m"], rel=0.05)
+
+
+# --------------------------------------------------------------------------- #
+# defaults and bad input
+# --------------------------------------------------------------------------- #
+def test_the_default_sensor_adds_nothing():
+    arm = build_diagram(load_scenario("fig4")[1])
+    names = {s.get_name() for s in arm.diagram.GetSystems()}
+    assert "joint_sensor" not in names
+
+
+@pytest.mark.parametrize(
+    "override, expected",
+    [
+        ("sensor.counts_per_rev=0", "'sensor.counts_per_rev' must be null or an integer in [4, 2147483648], got 0"),
+        ("sensor.counts_per_rev=1.5", "'sensor.counts_per_rev' must be an integer, got 1.5"),
+        ("sensor.angle_noise_std_rad=-1e-3", "'sensor.angle_noise_std_rad' must be in [0, 1] rad, got -0.001"),
+        ("sensor.rate_noise_std_rad_s=nan", "'sensor.rate_noise_std_rad_s' must be in [0, 100] rad/s, got nan"),
+        ("sensor.seed=-1", "'sensor.seed' must be an integer in [0, 4294967295], got -1"),
+        ("sensor.rate_source=gyro", "'sensor.rate_source' must be one of tachometer, encoder_difference; got 'gyro'"),
+        ("sensor.sample_period_s=0", "'sensor.sample_period_s' must be in [1e-05, 0.1] s, got 0.0"),
+        ("sensor.resolution=3", "unknown scenario field 'sensor.resolution'"),
+    ],
+)
+def test_bad_sensor_values_are_one_line_with_exit_2(override, expected, tmp_path, capsys):
+    rc = main(["simulate", "--scenario", "fig4", "--quiet", "--no-plots", "--set", override, "--output", str(tmp_path / "out")])
+    err = capsys.readouterr().err.splitlines()
+    assert rc == 2
+    assert len(err) == 1 and expected in err[0], err
+    assert not (tmp_path / "out").exists()
