@@ -126,22 +126,24 @@ def measure(x, previous_q, config, k: int, period_s: float) -> np.ndarray:
     period_s : float
         The sample period h (s).
     """
-    return _measure(np.asarray(x, float), np.asarray(previous_q, float), _Prepared.of(config), int(k), float(period_s))
+    x = np.asarray(x, float)
+    return _measure(x, np.asarray(previous_q, float), _Prepared.of(config, x.size // 2), int(k), float(period_s))
 
 
 class _Prepared:
     """The numbers of a SensorConfig that :func:`_measure` needs, computed once."""
 
-    __slots__ = ("delta", "std_q", "std_v", "seed", "difference", "noisy")
+    __slots__ = ("delta", "std_q", "std_v", "seed", "difference", "noisy", "scale")
 
     @classmethod
-    def of(cls, config):
+    def of(cls, config, n_joints: int):
         p = cls()
         p.delta = encoder_resolution_rad(config.counts_per_rev)
         p.std_q, p.std_v = float(config.angle_noise_std_rad), float(config.rate_noise_std_rad_s)
         p.seed = int(config.seed)
         p.difference = config.rate_source == "encoder_difference"
         p.noisy = p.std_q > 0 or p.std_v > 0
+        p.scale = np.repeat([p.std_q, p.std_v], int(n_joints))  # [σ_θ (n); σ_θ̇ (n)]
         return p
 
 
@@ -151,13 +153,13 @@ def _quantize(theta: np.ndarray, delta: float) -> np.ndarray:
 
 def _measure(x: np.ndarray, previous_q: np.ndarray, p: _Prepared, k: int, h: float) -> np.ndarray:
     n = x.size // 2
-    out = np.empty(2 * n)
-    out[:n] = _quantize(x[:n], p.delta)
-    out[n:] = (out[:n] - previous_q) / h if p.difference else x[n:]
+    out = x.copy()
+    if p.delta:
+        out[:n] = p.delta * np.rint(x[:n] / p.delta)
+    if p.difference:
+        out[n:] = (out[:n] - previous_q) / h
     if p.noisy:
-        noise = noise_row(p.seed, k, 2 * n)
-        out[:n] += p.std_q * noise[:n]
-        out[n:] += p.std_v * noise[n:]
+        out += p.scale * noise_row(p.seed, k, 2 * n)
     return out
 
 

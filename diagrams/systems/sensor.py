@@ -13,7 +13,7 @@ class JointSensor(LeafSystem):
 
     A periodic discrete update at k h (offset 0), and an initialization
     update at t = 0, keep the quantised angle of the last sample (for
-    ``rate_source: encoder_difference``) and the last measurement.
+    ``rate_source: encoder_difference``) and, with ``hold``, the last measurement.
 
     ``hold=False`` (under a sampled controller, whose zero-order hold samples
     at the same instants): the output is the measurement of the current input
@@ -42,9 +42,9 @@ class JointSensor(LeafSystem):
 
     def __init__(self, config, period_s: float, n_joints: int, hold: bool = False):
         super().__init__()
-        self._p = _Prepared.of(config)
         self._h = float(period_s)
         self._n = int(n_joints)
+        self._p = _Prepared.of(config, self._n)
         self._hold = bool(hold)
         n = self._n
         self._x = self.DeclareVectorInputPort("state", 2 * n)
@@ -65,10 +65,12 @@ class JointSensor(LeafSystem):
 
     def _write(self, context, discrete_state, x, previous_q):
         n = self._n
-        m = _measure(x, previous_q, self._p, sample_index(context.get_time(), self._h), self._h)
         s = np.empty(3 * n + 1)
-        s[:n] = _quantize(x[:n], self._p.delta)  # m[:n] holds it plus the noise
-        s[n : 3 * n] = m
+        s[:n] = _quantize(x[:n], self._p.delta)
+        if self._hold:  # the held measurement; a sampled controller reads the output directly
+            s[n : 3 * n] = _measure(x, previous_q, self._p, sample_index(context.get_time(), self._h), self._h)
+        else:
+            s[n : 3 * n] = 0.0
         s[-1] = 1.0
         discrete_state.get_mutable_vector(self._s).SetFromVector(s)
 
