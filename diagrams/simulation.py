@@ -12,6 +12,13 @@
 The GainUpdater evaluates M(θ) on its own plant (the controller's model), whose
 payload mass is set independently of the simulated plant's.
 
+The realistic loop of issue 12 is off by default: a ``sensor``
+(:mod:`diagrams.sensor`) puts a ``joint_sensor`` between the plant's state and
+what the GainUpdater and the ModalController measure (the loggers and the
+RunMonitor keep the true state), and :func:`~diagrams.real_loop.add_actuation_chain`
+puts the sampler, delay and drive between the torque and the plant; a dc drive
+also gives both plants the reflected rotor inertia (:mod:`diagrams.dc_motor`).
+
 Full-resolution summaries
 -------------------------
 A :class:`~diagrams.systems.RunMonitor` folds every integrator step (and the
