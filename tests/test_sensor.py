@@ -250,3 +250,25 @@ def test_bad_sensor_values_are_one_line_with_exit_2(override, expected, tmp_path
     assert rc == 2
     assert len(err) == 1 and expected in err[0], err
     assert not (tmp_path / "out").exists()
+
+
+def test_the_controller_sees_the_backward_difference_of_counts():
+    """rate_source: encoder_difference at 100 Hz: at the sample t_k the controller's θ̇ is
+    (q(θ(t_k)) − q(θ(t_{k−1}))) / h, with q of the plant's true angles at those instants."""
+    counts, h = 4096, 0.01
+    scenario = load_scenario("fig4", [f"sensor.counts_per_rev={counts}", "sensor.rate_source=encoder_difference", "controller.rate_hz=100"])[1]
+    arm = build_diagram(scenario)
+    context = arm.create_context()
+    sim = Simulator(arm.diagram, context)
+    sim.Initialize()
+    previous = quantize_angle(_true_state(arm, context)[:4], counts)
+    moving = 0
+    for k in range(1, 300):
+        sim.AdvanceTo(k * h)  # the sample at t_k is due: what the controller sees now is what its hold takes
+        q = quantize_angle(_true_state(arm, context)[:4], counts)
+        seen = _controller_sees(arm, context)
+        np.testing.assert_allclose(seen[4:], (q - previous) / h, rtol=0, atol=1e-9)
+        sim.AdvancePendingEvents()
+        moving += bool(np.any(q != previous))
+        previous = q
+    assert moving > 100  # the counts do change along the manoeuvre
