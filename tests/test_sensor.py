@@ -180,9 +180,9 @@ def test_a_coarse_encoder_degrades_fig4_within_the_hand_bound(ideal_200hz):
     closed loop of eq. (11) answers it per joint through T(s) (above), so the
     joint deviation from the ideal run is at most ∫|h| · Δ/2 (a 10 % allowance
     for the held gains and the sampling), and the tip deviation at most
-    σ_max(J) times its norm.  Measured: the final tip error grows from ~1e-11 m
-    to the order of a millimetre; the degradation is reported by the test's
-    assertion values.
+    σ_max(J) times its norm.  Measured: the largest joint deviation is 2.15 mrad
+    against the bound's 3.90 mrad (before the allowance); the largest tip error
+    grows from 19.612 to 19.661 mm (+0.25 %), the final one from 9e-12 m to 2.87 mm.
     """
     counts = 1024
     delta = 2 * math.pi / counts
