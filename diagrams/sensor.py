@@ -10,7 +10,9 @@ measure at the k-th sample instant t_k = k h is
     θ̇_m = θ̇(t_k) + σ_θ̇ n_θ̇,k                                   (rate_source: tachometer)
     θ̇_m = (q(θ(t_k)) − q(θ(t_{k−1}))) / h + σ_θ̇ n_θ̇,k           (rate_source: encoder_difference)
 
-with n ~ N(0, 1) independent per joint and per sample.  Without quantisation
+with n ~ N(0, 1) independent per joint and per sample.  The encoder is at the
+joint (after the gear) and counts across turns, so q(θ) is a multiple of Δ
+for any θ, not only in one revolution.  Without quantisation
 (``counts_per_rev: null``) q is the identity.  The noise is added after the
 quantisation (electrical noise on the read-out); the encoder_difference rate
 is formed from the quantised angles without their noise, and its own noise is
