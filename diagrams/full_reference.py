@@ -249,6 +249,12 @@ def check_full_scenario(s) -> None:
         raise ScenarioError("scenario field 'obstacles' is not available with arm: full (clearance is modelled for the positioning arm); remove them")
     if getattr(s, "wall", None) is not None:
         raise ScenarioError("scenario field 'wall' is not available with arm: full (contact is modelled for the positioning arm); set it to null")
+    if s.motor.model == "dc":
+        raise ScenarioError("scenario field 'motor.model' = dc is not available with arm: full (the dc drive is modelled for the positioning arm); use none or first_order")
+    from diagrams.sensor import sensor_is_ideal
+
+    if not sensor_is_ideal(s.sensor):
+        raise ScenarioError("scenario field 'sensor' is not available with arm: full (the sensor is modelled for the positioning arm); leave it ideal")
     if getattr(s, "friction", None) is not None:
         raise ScenarioError("scenario field 'friction' is not available with arm: full (friction is modelled for the positioning arm); set it to null")
     start_rpy, goal_rpy = pose_rpys(s)

@@ -24,6 +24,13 @@ as ``contact_force_N``; ``goal_behind_wall_m`` moves the goal
 (:func:`diagrams.scenario.resolve_wall_goal`).  Without them none of these
 systems or geometries exists, so the paper's runs are unchanged.
 
+The realistic loop of issue 12 is off by default: a ``sensor``
+(:mod:`diagrams.sensor`) puts a ``joint_sensor`` between the plant's state and
+what the GainUpdater and the ModalController measure (the loggers and the
+RunMonitor keep the true state), and :func:`~diagrams.real_loop.add_actuation_chain`
+puts the sampler, delay and drive between the torque and the plant; a dc drive
+also gives both plants the reflected rotor inertia (:mod:`diagrams.dc_motor`).
+
 Full-resolution summaries
 -------------------------
 A :class:`~diagrams.systems.RunMonitor` folds every integrator step (and the
@@ -78,6 +85,7 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from diagrams import run_stats
 from diagrams.arm import EFFORT_LIMIT_NM
 from diagrams.clearance import ClearanceModel, add_obstacles_to_scene
+from diagrams.dc_motor import set_reflected_inertia
 from diagrams.kinematics import forward_kinematics, forward_kinematics_point
 from diagrams.model import add_arm_with_scene_graph, make_plant, set_payload_mass
 from diagrams.real_loop import add_actuation_chain
@@ -85,6 +93,7 @@ from diagrams.friction import add_joint_friction
 from diagrams.wall import TipContactForce, register_wall, steady_force, unit_normal
 from diagrams.reference_trajectory import ReferenceFit, joint_reference, tip_reference
 from diagrams.scenario import Scenario, resolve_wall_goal, validate
+from diagrams.sensor import add_sensor
 from diagrams.systems import (
     GainUpdater,
     ModalController,
@@ -234,6 +243,7 @@ class ArmDiagram:
             "motor": (old.motor, scenario.motor),
             "friction": (old.friction, scenario.friction),
             "wall": (old.wall, scenario.wall),
+            "sensor": (old.sensor, scenario.sensor),
         }
         for name, (a, b) in built_in.items():
             if a != b:
@@ -352,6 +362,10 @@ def build_diagram(
     )
     plant.set_name("plant")
     controller_plant = make_plant()  # the controller's own model, not in the diagram
+    if scenario.motor.model == "dc":  # rotor inertia N² J_m reflected through the gear (diagrams.dc_motor)
+        set_reflected_inertia(plant, scenario.motor.dc)
+        if scenario.motor.dc.model_rotor_inertia:
+            set_reflected_inertia(controller_plant, scenario.motor.dc)
 
     source, reference_sys, fit, tip_port, desired_port = _add_reference(builder, scenario, reference)
     q_start = scenario.start_configuration()
@@ -373,11 +387,14 @@ def build_diagram(
         controller = builder.AddSystem(modal_controller_diagram(controller_plant.num_positions()))
     else:
         controller = builder.AddNamedSystem("modal_controller", ModalController(controller_plant.num_positions()))
-    builder.Connect(plant.get_state_output_port(), updater.GetInputPort("measured_state"))
-    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("measured_state"))
+    measured_port = add_sensor(builder, scenario, plant.get_state_output_port(), plant.num_positions())
+    builder.Connect(measured_port, updater.GetInputPort("measured_state"))
+    builder.Connect(measured_port, controller.GetInputPort("measured_state"))
     builder.Connect(desired_port, controller.GetInputPort("desired_state"))
     builder.Connect(updater.GetOutputPort("gains"), controller.GetInputPort("gains"))
-    applied_port = add_actuation_chain(builder, scenario, controller.GetOutputPort("torque"), plant.num_positions())
+    applied_port = add_actuation_chain(
+        builder, scenario, controller.GetOutputPort("torque"), plant.num_positions(), plant.get_state_output_port()
+    )
     builder.Connect(applied_port, plant.get_actuation_input_port())
     if scenario.friction is not None:
         add_joint_friction(builder, plant, scenario.friction)
