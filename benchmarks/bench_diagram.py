@@ -3,7 +3,7 @@
 Each case is built a second way: Drake's C++ ``InverseDynamicsController``
 (computed torque, kp = ω², kd = 2ζω, no integral term) on the same plant, fed
 the same joint reference through a C++ ``TrajectorySource`` (our own
-:func:`diagrams.reference_trajectory.joint_reference`), with the scenario's
+:func:`diagrams.planning.reference_trajectory.joint_reference`), with the scenario's
 integrator settings and the same four 10 ms loggers (state, torque, desired
 joint state, desired tip state).  Ours is timed as ``simulate()`` reports it
 (``wall_time_s``: Initialize to the end), the C++ diagram over the same span.
@@ -38,9 +38,9 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
 import diagrams.systems
-from diagrams.kinematics import forward_kinematics
-from diagrams.model import add_arm_with_scene_graph, make_plant
-from diagrams.reference_trajectory import joint_reference, tip_reference
+from diagrams.arm.kinematics import forward_kinematics
+from diagrams.arm.model import add_arm_with_scene_graph, make_plant
+from diagrams.planning.reference_trajectory import joint_reference, tip_reference
 from diagrams.scenario import load_scenario
 from diagrams.simulation import build_diagram, simulate
 

@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 
-from diagrams.feasibility import feasible_orbit_set, feasible_orbit_sets
-from diagrams.kinematics import inverse_kinematics
+from diagrams.arm.feasibility import feasible_orbit_set, feasible_orbit_sets
+from diagrams.arm.kinematics import inverse_kinematics
 
 #: Limits of a typical arm: ±170° on the rolls, ±120° on the pitches (rad).
 LIMITS = np.radians([[-170.0, 170.0], [-120.0, 120.0], [-170.0, 170.0], [-120.0, 120.0]])

@@ -17,7 +17,7 @@ import argparse
 import statistics
 import time
 
-from diagrams.reference_trajectory import joint_reference
+from diagrams.planning.reference_trajectory import joint_reference
 from diagrams.scenario import load_scenario
 from diagrams.simulation import build_diagram, simulate
 

@@ -5,7 +5,7 @@ mass matrix times a scalar, so updating them is nearly free once M is known.
 Printed from one run on this machine, median of ``--repeats`` repeats of
 ``--number`` calls each, as times and as ratios to the fast path:
 
-  1. equal-pole fast path, ω²M and 2ζωM (``diagrams.modal.equal_pole_gains``,
+  1. equal-pole fast path, ω²M and 2ζωM (``diagrams.control.modal.equal_pole_gains``,
      with its input checks; and the bare two products),
   2. full modal eigendecomposition, S Kp Sᵀ and S Kr Sᵀ (``modal_gains``),
   3. Drake's ``CalcMassMatrix`` alone (positions changed every call, so
@@ -31,8 +31,8 @@ import numpy as np
 from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.controllers import InverseDynamicsController
 
-from diagrams.modal import ModalPoles, equal_pole_gains, modal_gains
-from diagrams.model import make_plant
+from diagrams.control.modal import ModalPoles, equal_pole_gains, modal_gains
+from diagrams.arm.model import make_plant
 
 
 def per_call(fn, number, repeats):
@@ -137,9 +137,9 @@ def main(argv=None):
     print("                                         derivative evaluation, modal control pays an update only every 0.25 s)")
 
     # ------------------------------------------------------------------ sweeps
-    from diagrams.poles import batched_poles, closed_loop_poles
-    from diagrams.stiffness import cartesian_stiffness, stiffness_ellipsoid
-    from diagrams.sweep import workspace_configurations
+    from diagrams.control.poles import batched_poles, closed_loop_poles
+    from diagrams.control.stiffness import cartesian_stiffness, stiffness_ellipsoid
+    from diagrams.analysis.sweep import workspace_configurations
 
     _, q = workspace_configurations(args.grid)
     N = len(q)

@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from diagrams.kinematics import forward_kinematics, inverse_kinematics
+from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
 
 
 def _median_time(fn, repeats):
@@ -60,7 +60,7 @@ def drake_ik(targets, rng, timeout_each_s=2.0):
     from pydrake.multibody.inverse_kinematics import InverseKinematics
     from pydrake.solvers import Solve
 
-    from diagrams.model import make_plant, tip_frame
+    from diagrams.arm.model import make_plant, tip_frame
 
     plant = make_plant()
     ctx = plant.CreateDefaultContext()

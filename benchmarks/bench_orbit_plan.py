@@ -5,7 +5,7 @@ in one process after a warm-up (imports, the first ClearanceModel):
 
 * ``baseline``: ``simulate`` of ``fig4_obstacle`` with θ3 held at 0 (the same
   path and obstacle, no planning): the run a plan is added to;
-* ``plan (clearance)``: :func:`diagrams.orbit_planning.plan_for_scenario` of
+* ``plan (clearance)``: :func:`diagrams.planning.orbit_planning.plan_for_scenario` of
   ``fig4_obstacle`` with its cache cleared;
 * ``plan (stiffness)``: the same with ``objective: stiffness`` and no obstacles;
 * ``plan (blocked)``: a sphere on the path, refused (three buffers tried).
@@ -30,7 +30,7 @@ def main(argv=None) -> int:
     if args.rounds < 1:
         ap.error(f"--rounds must be >= 1, got {args.rounds}")
 
-    from diagrams import orbit_planning
+    from diagrams.planning import orbit_planning
     from diagrams.scenario import ScenarioError, load_scenario
     from diagrams.simulation import simulate
 

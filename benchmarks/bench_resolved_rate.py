@@ -1,7 +1,7 @@
 """Benchmark: the offline integration of the resolved-rate joint paths, against the pseudo-inverse's.
 
 Times, interleaved in rounds so that a shared machine's load falls on all alike,
-the integrated path of :func:`diagrams.resolved_rate.scenario_joint_path`
+the integrated path of :func:`diagrams.planning.resolved_rate.scenario_joint_path`
 (cache cleared before every call; 1e-10 rad):
 
 * ``baseline``: ``pseudo_inverse`` on the Fig. 5 path (the unrolled eq. 15 field);
@@ -30,7 +30,7 @@ def main(argv=None) -> int:
     if args.rounds < 1:
         raise SystemExit("--rounds must be >= 1")
 
-    from diagrams import resolved_rate
+    from diagrams.planning import resolved_rate
     from diagrams.scenario import load_scenario
 
     limits = "joint_limits_rad=[[-3.2,3.2],[-0.5,3.2],[-0.3,0.4],[-2.5,0]]"

@@ -1,4 +1,4 @@
-"""Benchmark: sweeps on Dask (``diagrams.batch``) against runs in a serial loop.
+"""Benchmark: sweeps on Dask (``diagrams.analysis.batch``) against runs in a serial loop.
 
 Three measurements, each with a baseline timed in the same run:
 
@@ -42,7 +42,7 @@ def _cluster(n):
 
 
 def _spec(n, seed):
-    from diagrams.batch import load_spec
+    from diagrams.analysis.batch import load_spec
 
     spec = load_spec("random_goals")
     spec.random.n = n
@@ -52,7 +52,7 @@ def _spec(n, seed):
 
 def _warm(client):
     """Import the package and run one short simulation on every worker."""
-    from diagrams.batch import run_sample
+    from diagrams.analysis.batch import run_sample
     from diagrams.scenario import load_scenario, scenario_to_yaml
 
     _, s = load_scenario("fig4", ["duration_s=0.05"])  # 0.1 s simulated
@@ -79,7 +79,7 @@ def main():
     ap.add_argument("--baseline-runs", type=int, default=8, help="runs of the serial in-process baseline (default 8)")
     args = ap.parse_args()
 
-    from diagrams.batch import expand, run_sweep
+    from diagrams.analysis.batch import expand, run_sweep
     from diagrams.scenario import scenario_from_yaml
     from diagrams.simulation import simulate
 

@@ -8,12 +8,12 @@ The same diagram as the positioning arm's (:mod:`diagrams.simulation`), with the
     plant (7 DOF, continuous) ──state──▶ GainUpdater (ZOH, M(θ) of a separate 7-DOF plant) ──gains──┘
           ▲──────────────────────────── actuation ◀── [sampler, delay, drive] ◀── torque
 
-* The joint reference is precomputed (:mod:`diagrams.full_reference`: the
+* The joint reference is precomputed (:mod:`diagrams.planning.full_reference`: the
   closed-form full-pose IK at the held orbit angle, or the 6×7 resolved rate)
   and served by C++ ``TrajectorySource`` systems, as for the positioning arm;
   the Python ``"leafsystem"`` reference path is the positioning arm's only.
 * Seven modes: ``modal_poles`` lists 7 poles (or none, for equal poles).
-* The payload is a rigid body at the tool frame (:mod:`diagrams.full_payload`),
+* The payload is a rigid body at the tool frame (:mod:`diagrams.arm.full_payload`),
   in the simulated plant and, if ``model_payload``, in the controller's model.
 * No self-contact: the arm's collision geometry is filtered out of contact, as
   the positioning arm (whose SDF has none) is simulated without contact.
@@ -33,13 +33,13 @@ from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
-from diagrams import full_kinematics as fk
-from diagrams.full_model import add_full_arm_with_scene_graph, make_full_plant
-from diagrams.full_path import pose_path
-from diagrams.full_payload import payload_parameters, set_rigid_payload
-from diagrams.full_reference import pose_rpys
-from diagrams.real_loop import add_actuation_chain
-from diagrams.reference_trajectory import joint_reference, tip_reference
+from diagrams.arm import full_kinematics as fk
+from diagrams.arm.full_model import add_full_arm_with_scene_graph, make_full_plant
+from diagrams.planning.full_path import pose_path
+from diagrams.arm.full_payload import payload_parameters, set_rigid_payload
+from diagrams.planning.full_reference import pose_rpys
+from diagrams.control.real_loop import add_actuation_chain
+from diagrams.planning.reference_trajectory import joint_reference, tip_reference
 from diagrams.simulation import CONTROLLER_PATHS, ArmDiagram, sample_period_s
 from diagrams.systems import GainUpdater, ModalController, RunMonitor, modal_controller_diagram
 

@@ -100,8 +100,8 @@ def contact_frequency_rad_s(s: Scenario) -> float:
         return 0.0
     import numpy as np
 
-    from diagrams.dynamics import mass_matrix
-    from diagrams.kinematics import tip_jacobian
+    from diagrams.arm.dynamics import mass_matrix
+    from diagrams.arm.kinematics import tip_jacobian
     from diagrams.scenario import resolve_wall_goal
 
     s = resolve_wall_goal(s)
@@ -113,14 +113,14 @@ def contact_frequency_rad_s(s: Scenario) -> float:
 
 def inverse_kinematics_of_goal(s: Scenario):
     """The goal's configuration on the scenario's branch (θ3 = orbit angle, or 0)."""
-    from diagrams.kinematics import inverse_kinematics
+    from diagrams.arm.kinematics import inverse_kinematics
 
     r = s.redundancy
     return inverse_kinematics(s.goal, r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0, r.elbow, r.shoulder)
 
 
 def _dc_drive_poles(s: Scenario) -> list:
-    """The dc drive's poles: −2π current_bandwidth_hz and the armature's −R/L (diagrams.dc_motor)."""
+    """The dc drive's poles: −2π current_bandwidth_hz and the armature's −R/L (diagrams.control.dc_motor)."""
     if s.motor.model != "dc":
         return []
     dc = s.motor.dc
@@ -129,7 +129,7 @@ def _dc_drive_poles(s: Scenario) -> list:
 
 def _sensor_period_s(s: Scenario):
     """The period of a non-ideal sensor's own clock under a continuous controller, else None."""
-    from diagrams.sensor import sensor_is_ideal
+    from diagrams.control.sensor import sensor_is_ideal
 
     if s.controller.rate_hz is not None or sensor_is_ideal(s.sensor):
         return None

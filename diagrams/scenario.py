@@ -13,14 +13,14 @@ The paper's runs ship as named scenarios in ``diagrams/scenarios/*.yaml``::
     fig5         as fig4, with the pseudo-inverse (eq. 15) instead of θ3 = 0
     payload_T10  as fig4, with a 100 kg payload (modelled)
     fig6         100 kg payload, T = 20 s, poles at 1.2 rad/s, 40 s simulated
-    pick_and_place  a task (diagrams.task): to a pick point, carry 100 kg to a
+    pick_and_place  a task (diagrams.planning.task): to a pick point, carry 100 kg to a
                  place point, return; every duration auto
 
 and one of the full 7-DOF arm (``arm: full``, :mod:`diagrams.full_simulation`)::
 
     full_move_and_turn  a 10 kg box moved 1.65 m and turned 1.69 rad, T = 10 s
     fig4_obstacle  the Fig. 4 path with a sphere that θ3 = 0 hits, θ3(t) planned
-                 around it (redundancy.scheme planned_orbit, diagrams.orbit_planning)
+                 around it (redundancy.scheme planned_orbit, diagrams.planning.orbit_planning)
 
 All of them use the branch θ4 < 0 (``elbow: -1``) with +√D (``shoulder: 1``),
 ζ = 1 and gain updates every 0.25 s.
@@ -40,9 +40,9 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
 from pydrake.systems.analysis import SimulatorConfig
 
-from diagrams.arm import MAX_PAYLOAD_KG
-from diagrams.kinematics import OrbitLimitError, UnreachableError, inverse_kinematics, orbit_angle_limits
-from diagrams.modal import ModalPoles
+from diagrams.arm.parameters import MAX_PAYLOAD_KG
+from diagrams.arm.kinematics import OrbitLimitError, UnreachableError, inverse_kinematics, orbit_angle_limits
+from diagrams.control.modal import ModalPoles
 
 __all__ = [
     "BoxConfig",
@@ -181,7 +181,7 @@ class ControllerConfig:
 
 @dataclass
 class SensorConfig:
-    """What the controller and the gain updater measure (diagrams.sensor).
+    """What the controller and the gain updater measure (diagrams.control.sensor).
 
     The defaults are the paper's ideal sensor (the true state).  Otherwise the
     state is sampled on the controller's clock (``controller.rate_hz``), or, for
@@ -207,7 +207,7 @@ class SensorConfig:
 
 @dataclass
 class DcMotorConfig:
-    """A geared, current-controlled DC joint motor (motor.model: dc; diagrams.dc_motor).
+    """A geared, current-controlled DC joint motor (motor.model: dc; diagrams.control.dc_motor).
 
     Defaults: a frameless brushless motor of about 2 Nm peak through a 100:1
     harmonic drive, the usual build of a 200 Nm space joint (see the README).
@@ -249,7 +249,7 @@ class MotorConfig:
 
 @dataclass
 class FrictionConfig:
-    """Joint friction of the simulated arm, F_i = b_i θ̇_i + F_c,i tanh(θ̇_i / v_s) (diagrams.friction)."""
+    """Joint friction of the simulated arm, F_i = b_i θ̇_i + F_c,i tanh(θ̇_i / v_s) (diagrams.control.friction)."""
 
     # Viscous coefficients b (Nm·s/rad), each >= 0: one number for every joint, or one per joint.
     viscous_Nm_s_rad: typing.List[float] = field(default_factory=lambda: [0.0])
@@ -261,7 +261,7 @@ class FrictionConfig:
 
 @dataclass
 class WallConfig:
-    """A wall the tip touches (diagrams.wall): the solid side is (x - point)·normal < 0."""
+    """A wall the tip touches (diagrams.control.wall): the solid side is (x - point)·normal < 0."""
 
     # A point of the wall plane (m).
     point: typing.List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
@@ -294,10 +294,10 @@ class RedundancyConfig:
     """How the redundant degree of freedom is resolved along the tip path."""
 
     # orbit_angle (θ3 held, closed form) | pseudo_inverse (resolved rate, eq. 15)
-    # | planned_orbit (θ3(s) planned along the path, diagrams.orbit_planning)
+    # | planned_orbit (θ3(s) planned along the path, diagrams.planning.orbit_planning)
     # | damped_least_squares (resolved rate, damped near singularities) |
     # null_space (resolved rate plus gradient projection of `objective`);
-    # see diagrams.resolved_rate.
+    # see diagrams.planning.resolved_rate.
     scheme: str = "orbit_angle"
     # θ3 held by the orbit_angle scheme (rad); damped_least_squares and
     # null_space start from it.
@@ -309,7 +309,7 @@ class RedundancyConfig:
     shoulder: int = 1
     # Full arm only: wrist branch, the sign of sin θ6 (+1 or -1).
     wrist: int = 1
-    # What the redundancy serves (diagrams.objectives); null: the scheme's
+    # What the redundancy serves (diagrams.planning.objectives); null: the scheme's
     # default (objective_name).  planned_orbit maximises it along the path:
     # clearance | stiffness | joint_centering | elbow_height; null_space climbs
     # its gradient: joint_centering (needs joint_limits_rad) | elbow_height.
@@ -357,7 +357,7 @@ class ModalPole:
 
 @dataclass
 class TaskSegment:
-    """One move of a task (diagrams.task): to ``goal``, then a hold of ``dwell_s``."""
+    """One move of a task (diagrams.planning.task): to ``goal``, then a hold of ``dwell_s``."""
 
     # Fields whose YAML value may be the string auto (read as null).
     AUTO_FIELDS: typing.ClassVar[tuple] = ("duration_s",)
@@ -369,7 +369,7 @@ class TaskSegment:
     # attaches or detaches at the segment's start.
     payload_mass_kg: float = 0.0
     # Duration T of this move (s), or auto (also null or omitted): T and ω by
-    # the paper's procedure for this move and payload (diagrams.planning).
+    # the paper's procedure for this move and payload (diagrams.planning.duration).
     duration_s: typing.Optional[float] = None
     # Hold at the goal after the move (s), >= 0.
     dwell_s: float = 0.0
@@ -428,7 +428,7 @@ class Scenario:
     sensor: SensorConfig = field(default_factory=SensorConfig)
     # Joint position limits: null (the paper's case) or one [lo, hi] pair (rad)
     # per joint θ1..θ4; a joint is within them when some 2π-equivalent of its
-    # angle is in [lo, hi] (diagrams.feasibility).  The plant carries them.
+    # angle is in [lo, hi] (diagrams.arm.feasibility).  The plant carries them.
     # (builtin list[...]: pydrake's yaml cannot build Optional[typing.List].)
     joint_limits_rad: typing.Optional[list[list[float]]] = None
     # Point payload at the tip of the simulated arm (kg), in [0, 100].
@@ -438,7 +438,7 @@ class Scenario:
     # Relative error e of the controller's payload model: it models (1 + e)·m
     # for a held payload m (robustness studies), e in [-1, 1]; 0 is exact.
     controller_payload_error: float = 0.0
-    # A task: moves run one after another in one simulation (diagrams.task).
+    # A task: moves run one after another in one simulation (diagrams.planning.task).
     # Empty (the default) is the single move start -> goal; with a task,
     # goal, duration_s, payload_mass_kg and sim_time_s must be left at their
     # defaults (each segment gives its own; the run lasts the task).
@@ -472,18 +472,18 @@ class Scenario:
         With a ``task``: the task's time Σ (T_k + dwell_k), exact when no
         duration is ``auto`` and otherwise a lower bound, each ``auto`` move
         counted at the tip-speed rule's shortest T (what the work bounds of
-        :mod:`diagrams.preflight` need; :func:`diagrams.task.resolve_task`
+        :mod:`diagrams.preflight` need; :func:`diagrams.planning.task.resolve_task`
         gives the exact time).
         """
         if self.task:
-            from diagrams.task import task_time_lower_bound_s
+            from diagrams.planning.task import task_time_lower_bound_s
 
             return task_time_lower_bound_s(self)
         return 2.0 * self.duration_s if self.sim_time_s is None else float(self.sim_time_s)
 
     @property
     def poles(self) -> ModalPoles:
-        """The assigned poles as :class:`~diagrams.modal.ModalPoles`."""
+        """The assigned poles as :class:`~diagrams.control.modal.ModalPoles`."""
         if self.modal_poles:
             return ModalPoles(tuple(p.omega_rad_s for p in self.modal_poles), tuple(p.zeta for p in self.modal_poles))
         return ModalPoles.equal(self.omega_rad_s, self.zeta, n=self.num_joints)
@@ -491,8 +491,8 @@ class Scenario:
     @property
     def num_joints(self) -> int:
         """n, the joint count of the scenario's arm (one modal pole pair per joint)."""
-        from diagrams.arm import JOINT_NAMES
-        from diagrams.full_arm import FULL_JOINT_NAMES
+        from diagrams.arm.parameters import JOINT_NAMES
+        from diagrams.arm.full_arm import FULL_JOINT_NAMES
 
         return len(FULL_JOINT_NAMES) if self.arm == "full" else len(JOINT_NAMES)
 
@@ -505,10 +505,10 @@ class Scenario:
         """IK of the start point on the scenario's branch (θ3 = orbit angle, 0
         for the pseudo-inverse scheme, or the plan's θ3(0) for planned_orbit);
         for ``arm: full`` the full-pose IK of the start pose
-        (:func:`diagrams.full_reference.full_start_configuration`)."""
+        (:func:`diagrams.planning.full_reference.full_start_configuration`)."""
         r = self.redundancy
         if self.arm == "full":
-            from diagrams.full_reference import full_start_configuration
+            from diagrams.planning.full_reference import full_start_configuration
 
             return full_start_configuration(self)
         if r.scheme == "planned_orbit":
@@ -518,8 +518,8 @@ class Scenario:
         return inverse_kinematics(self.start, theta3, r.elbow, r.shoulder)
 
     def orbit_plan(self):
-        """The planned θ3(s) of the planned_orbit scheme (computed once; diagrams.orbit_planning)."""
-        from diagrams.orbit_planning import plan_for_scenario
+        """The planned θ3(s) of the planned_orbit scheme (computed once; diagrams.planning.orbit_planning)."""
+        from diagrams.planning.orbit_planning import plan_for_scenario
 
         return plan_for_scenario(self)
 
@@ -856,7 +856,7 @@ def resolve_wall_goal(s: Scenario) -> Scenario:
         raise ScenarioError(f"scenario field 'goal_behind_wall_m' = {d!r} needs a 'wall' ({{point, normal}})")
     _in_range("goal_behind_wall_m", d, *GOAL_BEHIND_WALL_RANGE_M, "m")
     _check_wall(s.wall)
-    from diagrams.wall import wall_goal
+    from diagrams.control.wall import wall_goal
 
     return dataclasses.replace(s, goal=[float(v) for v in wall_goal(s.wall.point, s.wall.normal, d)])
 
@@ -932,12 +932,12 @@ def validate(s: Scenario) -> None:
     if arm == "full":
         if s.task:
             raise ScenarioError("scenario field 'task' is not supported with arm: full (tasks run the positioning arm); use single moves")
-        from diagrams.full_reference import check_full_scenario
+        from diagrams.planning.full_reference import check_full_scenario
 
         check_full_scenario(s)  # the full arm's fields, and its pose path
         return
     if s.task:  # each segment's path is checked instead of start -> goal
-        from diagrams.task import check_task
+        from diagrams.planning.task import check_task
 
         check_task(s)
         return
@@ -996,10 +996,10 @@ def _check_friction(s: Scenario) -> None:
     f = s.friction
     if f is None:
         return
-    from diagrams.arm import JOINT_NAMES
-    from diagrams.friction import per_joint
+    from diagrams.arm.parameters import JOINT_NAMES
+    from diagrams.control.friction import per_joint
 
-    n = len(JOINT_NAMES)  # the simulated plant's joints, in its order (diagrams.model checks it)
+    n = len(JOINT_NAMES)  # the simulated plant's joints, in its order (diagrams.arm.model checks it)
     for name in ("viscous_Nm_s_rad", "coulomb_Nm"):
         try:
             per_joint(getattr(f, name), n, f"friction.{name}")
@@ -1010,7 +1010,7 @@ def _check_friction(s: Scenario) -> None:
 
 def _check_wall(w) -> None:
     _point("wall.point", w.point)
-    from diagrams.wall import unit_normal
+    from diagrams.control.wall import unit_normal
 
     try:
         unit_normal(w.normal, "wall.normal")
@@ -1026,7 +1026,7 @@ def _check_wall(w) -> None:
 
 def _check_wall_start(s: Scenario) -> None:
     """The start tip must be on the wall's free side: (start − point)·n̂ ≥ 0."""
-    from diagrams.wall import unit_normal
+    from diagrams.control.wall import unit_normal
 
     n = unit_normal(s.wall.normal)
     depth = -float((np.asarray(s.start, float) - np.asarray(s.wall.point, float)) @ n)
@@ -1082,8 +1082,8 @@ def _check_real_loop(s: Scenario) -> None:
     if m.model not in MOTOR_MODELS:
         raise ScenarioError(f"scenario field 'motor.model' must be one of {', '.join(MOTOR_MODELS)}; got {m.model!r}")
     _in_range("motor.bandwidth_hz", m.bandwidth_hz, *DRIVE_BANDWIDTH_RANGE_HZ, "Hz")
-    from diagrams.dc_motor import check_dc_motor
-    from diagrams.sensor import check_sensor
+    from diagrams.control.dc_motor import check_dc_motor
+    from diagrams.control.sensor import check_sensor
 
     try:
         check_sensor(s.sensor, "sensor")
@@ -1100,7 +1100,7 @@ ORBIT_RATE_RANGE_RAD_S = (1e-3, 100.0)
 
 def _check_planned_orbit_fields(s: Scenario) -> None:
     """The planned_orbit fields of ``redundancy``: one line naming the bad value and its range."""
-    from diagrams.objectives import OBJECTIVES
+    from diagrams.planning.objectives import OBJECTIVES
 
     r = s.redundancy
     if r.objective_name not in OBJECTIVES:
@@ -1130,8 +1130,8 @@ def _check_planned_orbit_fields(s: Scenario) -> None:
 
 def _check_planned_orbit_path(s: Scenario) -> None:
     """Plan θ3(s) once (cached); a path with no feasible plan is refused naming its first blocking point."""
-    from diagrams.feasibility import check_joint_limits
-    from diagrams.orbit_planning import OrbitPlanningError
+    from diagrams.arm.feasibility import check_joint_limits
+    from diagrams.planning.orbit_planning import OrbitPlanningError
 
     try:
         check_joint_limits(s.joint_limits_rad, "scenario field 'joint_limits_rad'")
@@ -1144,7 +1144,7 @@ def _check_planned_orbit_path(s: Scenario) -> None:
 
 
 def _check_path(s: Scenario) -> None:
-    from diagrams.kinematics import tip_jacobian
+    from diagrams.arm.kinematics import tip_jacobian
 
     start = np.asarray(s.start, float)
     goal = np.asarray(s.goal, float)
@@ -1153,7 +1153,7 @@ def _check_path(s: Scenario) -> None:
             orbit_angle_limits(p)
         except UnreachableError as exc:
             raise ScenarioError(f"scenario field '{name}': {exc}") from None
-    if s.redundancy.scheme == "planned_orbit":  # the plan is verified along the path (diagrams.orbit_planning)
+    if s.redundancy.scheme == "planned_orbit":  # the plan is verified along the path (diagrams.planning.orbit_planning)
         _check_planned_orbit_path(s)
         return
     # The path is the straight segment (eq. 14); reachability of the ends
@@ -1199,7 +1199,7 @@ NULL_SPACE_GAIN_RANGE = (0.0, 100.0)
 
 def _check_resolved_rate_fields(s: Scenario) -> None:
     """The damped_least_squares and null_space fields (ranges always; the objective for null_space)."""
-    from diagrams.resolved_rate import OBJECTIVES
+    from diagrams.planning.resolved_rate import OBJECTIVES
 
     r = s.redundancy
     _in_range("redundancy.dls_damping_max_m_rad", r.dls_damping_max_m_rad, *DLS_DAMPING_RANGE_M_RAD, "m/rad")
@@ -1223,7 +1223,7 @@ def _check_resolved_rate_path(s: Scenario) -> None:
     """damped_least_squares and null_space: the path reachable, the start feasible, the integrated path regular.
 
     The joint path is integrated here (and cached for the run,
-    :func:`diagrams.resolved_rate.resolved_rate_joint_path`), so its own
+    :func:`diagrams.planning.resolved_rate.resolved_rate_joint_path`), so its own
     configurations are checked, not an approximation: null_space refuses a
     path whose smallest singular value falls below MIN_PATH_SINGULAR_VALUE;
     damped_least_squares allows it, with a :class:`SingularPathWarning` that
@@ -1231,9 +1231,9 @@ def _check_resolved_rate_path(s: Scenario) -> None:
     """
     import warnings
 
-    from diagrams.feasibility import check_joint_limits
-    from diagrams.joint_paths import SingularConfigurationError
-    from diagrams.resolved_rate import SingularPathWarning, scenario_joint_path
+    from diagrams.arm.feasibility import check_joint_limits
+    from diagrams.planning.joint_paths import SingularConfigurationError
+    from diagrams.planning.resolved_rate import SingularPathWarning, scenario_joint_path
 
     start, goal = np.asarray(s.start, float), np.asarray(s.goal, float)
     frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
@@ -1244,10 +1244,10 @@ def _check_resolved_rate_path(s: Scenario) -> None:
         except UnreachableError as exc:
             raise ScenarioError(f"scenario field '{name}': {exc}") from None
     reach = np.linalg.norm(path, axis=1)
-    from diagrams.arm import NASA_ARM
+    from diagrams.arm.parameters import NASA_ARM
 
     L1, L2 = NASA_ARM.L1_m, NASA_ARM.L2_m
-    from diagrams.kinematics import _REACH_RTOL  # the IK's own reach tolerance
+    from diagrams.arm.kinematics import _REACH_RTOL  # the IK's own reach tolerance
 
     tol = _REACH_RTOL * (L1 + L2)
     bad = (reach > L1 + L2 + tol) | (reach < abs(L1 - L2) - tol)
@@ -1267,7 +1267,7 @@ def _check_resolved_rate_path(s: Scenario) -> None:
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None
     if r.scheme == "null_space":  # refuse a singular path cheaply, before integrating (as for pseudo_inverse)
-        from diagrams.kinematics import tip_jacobian
+        from diagrams.arm.kinematics import tip_jacobian
 
         res = inverse_kinematics(path, r.orbit_angle_rad, r.elbow, r.shoulder, errors="mask")
         smin = np.where(res.valid, np.linalg.svd(tip_jacobian(res.q), compute_uv=False)[:, -1], np.inf)
@@ -1303,7 +1303,7 @@ def _check_resolved_rate_path(s: Scenario) -> None:
 
 def _check_joint_limits(s: Scenario) -> None:
     """``joint_limits_rad``: 4 finite [lo, hi] pairs, and the path within them (first blocking point named)."""
-    from diagrams.feasibility import check_joint_limits, explain_infeasible, feasible_at, feasible_orbit_set
+    from diagrams.arm.feasibility import check_joint_limits, explain_infeasible, feasible_at, feasible_orbit_set
 
     try:
         limits = check_joint_limits(s.joint_limits_rad, "scenario field 'joint_limits_rad'")
@@ -1312,7 +1312,7 @@ def _check_joint_limits(s: Scenario) -> None:
     if limits is None:
         return
     r = s.redundancy
-    if r.scheme == "planned_orbit":  # the plan keeps them (verified densely by diagrams.orbit_planning)
+    if r.scheme == "planned_orbit":  # the plan keeps them (verified densely by diagrams.planning.orbit_planning)
         return
     start = np.asarray(s.start, float)
     if r.scheme == "orbit_angle":
@@ -1336,11 +1336,11 @@ def _check_joint_limits(s: Scenario) -> None:
 
 def _check_resolved_rate_limits(s: Scenario, limits) -> None:
     """The integrated joint path of a resolved-rate scheme within ``joint_limits_rad`` (first blocking point named)."""
-    from diagrams.arm import JOINT_NAMES
-    from diagrams.feasibility import LIMIT_TOL_RAD
-    from diagrams.joint_paths import SingularConfigurationError
-    from diagrams.resolved_rate import scenario_joint_path
-    from diagrams.run_stats import joint_limit_violation_rad
+    from diagrams.arm.parameters import JOINT_NAMES
+    from diagrams.arm.feasibility import LIMIT_TOL_RAD
+    from diagrams.planning.joint_paths import SingularConfigurationError
+    from diagrams.planning.resolved_rate import scenario_joint_path
+    from diagrams.analysis.run_stats import joint_limit_violation_rad
 
     r = s.redundancy
     try:

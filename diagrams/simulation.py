@@ -14,22 +14,22 @@ payload mass is set independently of the simulated plant's.
 
 Friction and a wall
 -------------------
-A scenario's ``friction`` adds a :class:`~diagrams.friction.JointFriction`
+A scenario's ``friction`` adds a :class:`~diagrams.control.friction.JointFriction`
 from the plant's state to its ``applied_generalized_force`` input (not the
 actuation input: the 200 Nm clamp acts on the drive alone).  A ``wall`` adds
 its half-space and the tip's contact sphere to the plant before ``Finalize``
-(:func:`diagrams.wall.register_wall`) and a
-:class:`~diagrams.wall.TipContactForce` on the plant's contact results, logged
+(:func:`diagrams.control.wall.register_wall`) and a
+:class:`~diagrams.control.wall.TipContactForce` on the plant's contact results, logged
 as ``contact_force_N``; ``goal_behind_wall_m`` moves the goal
 (:func:`diagrams.scenario.resolve_wall_goal`).  Without them none of these
 systems or geometries exists, so the paper's runs are unchanged.
 
 The realistic loop of issue 12 is off by default: a ``sensor``
-(:mod:`diagrams.sensor`) puts a ``joint_sensor`` between the plant's state and
+(:mod:`diagrams.control.sensor`) puts a ``joint_sensor`` between the plant's state and
 what the GainUpdater and the ModalController measure (the loggers and the
-RunMonitor keep the true state), and :func:`~diagrams.real_loop.add_actuation_chain`
+RunMonitor keep the true state), and :func:`~diagrams.control.real_loop.add_actuation_chain`
 puts the sampler, delay and drive between the torque and the plant; a dc drive
-also gives both plants the reflected rotor inertia (:mod:`diagrams.dc_motor`).
+also gives both plants the reflected rotor inertia (:mod:`diagrams.control.dc_motor`).
 
 Full-resolution summaries
 -------------------------
@@ -46,7 +46,7 @@ Two interchangeable reference paths (``build_diagram(..., reference=...)``):
 
 ``"trajectory"`` (default)
     The joint reference is computed once, before the run, as a cubic Hermite
-    trajectory (:mod:`diagrams.reference_trajectory`, within 1e-10 rad and
+    trajectory (:mod:`diagrams.planning.reference_trajectory`, within 1e-10 rad and
     1e-9 rad/s of the closed form or of a tight offline integration) and served
     by Drake's C++ ``TrajectorySource`` (``joint_trajectory``, output
     [θ_d; θ̇_d]); the quintic tip path, needed only for the ``tip_desired``
@@ -82,18 +82,18 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
-from diagrams import run_stats
-from diagrams.arm import EFFORT_LIMIT_NM
-from diagrams.clearance import ClearanceModel, add_obstacles_to_scene
-from diagrams.dc_motor import set_reflected_inertia
-from diagrams.kinematics import forward_kinematics, forward_kinematics_point
-from diagrams.model import add_arm_with_scene_graph, make_plant, set_payload_mass
-from diagrams.real_loop import add_actuation_chain
-from diagrams.friction import add_joint_friction
-from diagrams.wall import TipContactForce, register_wall, steady_force, unit_normal
-from diagrams.reference_trajectory import ReferenceFit, joint_reference, tip_reference
+from diagrams.analysis import run_stats
+from diagrams.arm.parameters import EFFORT_LIMIT_NM
+from diagrams.arm.clearance import ClearanceModel, add_obstacles_to_scene
+from diagrams.control.dc_motor import set_reflected_inertia
+from diagrams.arm.kinematics import forward_kinematics, forward_kinematics_point
+from diagrams.arm.model import add_arm_with_scene_graph, make_plant, set_payload_mass
+from diagrams.control.real_loop import add_actuation_chain
+from diagrams.control.friction import add_joint_friction
+from diagrams.control.wall import TipContactForce, register_wall, steady_force, unit_normal
+from diagrams.planning.reference_trajectory import ReferenceFit, joint_reference, tip_reference
 from diagrams.scenario import Scenario, resolve_wall_goal, validate
-from diagrams.sensor import add_sensor
+from diagrams.control.sensor import add_sensor
 from diagrams.systems import (
     GainUpdater,
     ModalController,
@@ -227,7 +227,7 @@ class ArmDiagram:
                 f"retarget needs a diagram built with reference='trajectory', this one has reference={self.reference_path!r}"
             )
         if scenario.task:
-            raise ValueError("retarget cannot take a scenario with a task (diagrams.task builds its own diagram)")
+            raise ValueError("retarget cannot take a scenario with a task (diagrams.planning.task builds its own diagram)")
         validate(scenario)
         scenario = resolve_wall_goal(scenario)
         old = self.scenario
@@ -345,7 +345,7 @@ def build_diagram(
     if controller not in CONTROLLER_PATHS:
         raise ValueError(f"controller must be one of {', '.join(CONTROLLER_PATHS)}; got {controller!r}")
     if scenario.task:
-        raise ValueError("a scenario with a task builds its own diagram: run it with simulate (diagrams.task.simulate_task)")
+        raise ValueError("a scenario with a task builds its own diagram: run it with simulate (diagrams.planning.task.simulate_task)")
     validate(scenario)
     scenario = resolve_wall_goal(scenario)
     if scenario.arm == "full":  # the 7-DOF arm: its own diagram, same structure (diagrams.full_simulation)
@@ -362,7 +362,7 @@ def build_diagram(
     )
     plant.set_name("plant")
     controller_plant = make_plant()  # the controller's own model, not in the diagram
-    if scenario.motor.model == "dc":  # rotor inertia N² J_m reflected through the gear (diagrams.dc_motor)
+    if scenario.motor.model == "dc":  # rotor inertia N² J_m reflected through the gear (diagrams.control.dc_motor)
         set_reflected_inertia(plant, scenario.motor.dc)
         if scenario.motor.dc.model_rotor_inertia:
             set_reflected_inertia(controller_plant, scenario.motor.dc)
@@ -433,7 +433,7 @@ def build_diagram(
     for name, logger in loggers.items():
         logger.set_name(f"log_{name}")
 
-    add_obstacles_to_scene(scene_graph, scenario.obstacles)  # drawn, not touched (diagrams.clearance)
+    add_obstacles_to_scene(scene_graph, scenario.obstacles)  # drawn, not touched (diagrams.arm.clearance)
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer
 
@@ -469,7 +469,7 @@ class SimulationResult:
     ``log_period_s`` (taken from a clock of :data:`MONITOR_PERIOD_S`, or finer,
     so their times are the clock's ticks nearest the requested ones), and the
     final instant is always the last sample.  ``stats`` and the ``final_*``
-    fields do not come from these samples: see :mod:`diagrams.run_stats`.
+    fields do not come from these samples: see :mod:`diagrams.analysis.run_stats`.
     """
 
     t: np.ndarray  #: (k,) s
@@ -486,20 +486,20 @@ class SimulationResult:
     wall_time_s: float
     goal: np.ndarray = field(default_factory=lambda: np.zeros(3))
     integrator_steps: int = 0
-    gains: np.ndarray | None = None  #: (k, 2n²) held gains, if logged (see diagrams.modal.gains_from_vector)
+    gains: np.ndarray | None = None  #: (k, 2n²) held gains, if logged (see diagrams.control.modal.gains_from_vector)
     stats: run_stats.RunStats | None = None  #: running maxima over every integrator step
     final_q: np.ndarray | None = None  #: (n,) rad, from the final context
     final_v: np.ndarray | None = None  #: (n,) rad/s, from the final context
     max_torque_rate_Nm_s: float | None = None  #: of the applied torque, between integrator steps (run_stats.max_rate)
     #: (k, n) Nm, at the plant's actuation input, after the sampler, delay and
-    #: drive (diagrams.real_loop); equal to ``tau`` in the paper's ideal loop.
+    #: drive (diagrams.control.real_loop); equal to ``tau`` in the paper's ideal loop.
     #: The plant clamps it to the 200 Nm effort limit.
     tau_applied: np.ndarray | None = None
     #: (k, 3) N, the wall's contact force on the tip (world frame) at each logged sample; None without a wall
     contact_force_N: np.ndarray | None = None
     #: (k,) N, its component along the wall's unit normal; None without a wall
     contact_normal_force_N: np.ndarray | None = None
-    #: N: the mean normal force over the last 10 % of the run (diagrams.wall.steady_force), and the
+    #: N: the mean normal force over the last 10 % of the run (diagrams.control.wall.steady_force), and the
     #: largest normal force over every integrator step; None without a wall
     steady_contact_force_N: float | None = None
     max_contact_force_N: float | None = None
@@ -545,7 +545,7 @@ class SimulationResult:
     @property
     def saturated(self) -> bool:
         """True if a commanded torque exceeded the 200 Nm effort limit, where the
-        plant applies the saturated value instead (see :mod:`diagrams.model`).
+        plant applies the saturated value instead (see :mod:`diagrams.arm.model`).
         Judged at every integrator step, not from the logged samples."""
         return bool(self.stats.max_abs_torque_Nm.max() > EFFORT_LIMIT_NM)
 
@@ -698,8 +698,8 @@ def simulate(
 ):
     """Run ``scenario`` and return its :class:`SimulationResult`.
 
-    A scenario with a ``task`` is run by :func:`diagrams.task.simulate_task`
-    (same parameters; a :class:`~diagrams.task.TaskResult`).
+    A scenario with a ``task`` is run by :func:`diagrams.planning.task.simulate_task`
+    (same parameters; a :class:`~diagrams.planning.task.TaskResult`).
 
     Parameters
     ----------
@@ -723,7 +723,7 @@ def simulate(
         Instants, increasing and inside (0, sim_time), where the run stops:
         ``simulator.AdvanceTo(time_s)``, then ``action(context)`` may change the
         root context (a payload, a parameter) before the run resumes in the
-        same simulator (:mod:`diagrams.task`).
+        same simulator (:mod:`diagrams.planning.task`).
 
     Raises
     ------
@@ -735,10 +735,10 @@ def simulate(
     """
     scenario = resolve_wall_goal(scenario)
     if scenario.task:
-        from diagrams.task import simulate_task
+        from diagrams.planning.task import simulate_task
 
         if diagram is not None or reference != "trajectory":
-            raise ValueError("a scenario with a task runs on its own diagram with reference='trajectory' (diagrams.task)")
+            raise ValueError("a scenario with a task runs on its own diagram with reference='trajectory' (diagrams.planning.task)")
 
         return simulate_task(
             scenario, progress=progress, meshcat=meshcat, chunks=chunks, log_gains=log_gains,

@@ -2,17 +2,17 @@
 
 A thin loop over one pure function.  :func:`teleop_step` turns a slider
 reading into a configuration with the closed-form IK (the Fig. 2 tree of
-:mod:`diagrams.kinematics` for the positioning arm, the full-pose IK of
-:mod:`diagrams.full_kinematics` for the 7-DOF arm):
+:mod:`diagrams.arm.kinematics` for the positioning arm, the full-pose IK of
+:mod:`diagrams.arm.full_kinematics` for the 7-DOF arm):
 
 * a requested orbit angle θ3 outside the feasible set at the wrist centre
-  (Fig. 3, :func:`diagrams.kinematics.orbit_angle_limits`) is clamped to the
+  (Fig. 3, :func:`diagrams.arm.kinematics.orbit_angle_limits`) is clamped to the
   nearest feasible one, and the result says so (``clamped``, with the requested
   and the used angle);
 * the branch is either chosen (each label +1 or −1) or left free (0, "auto"):
   among the solutions whose labels match the fixed ones, the one nearest the
   previous configuration (after 2π shifts per joint, as
-  :func:`diagrams.kinematics.nearest_solution`) is returned, so that the arm
+  :func:`diagrams.arm.kinematics.nearest_solution`) is returned, so that the arm
   moves continuously as the sliders move;
 * an unreachable target does not raise: the last valid configuration is
   returned with ``reachable=False`` and the reason;
@@ -47,10 +47,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from diagrams import full_kinematics as fk
-from diagrams import kinematics as kin
-from diagrams.arm import JOINT_NAMES, NASA_ARM
-from diagrams.full_arm import FULL_JOINT_NAMES, TOOL_LENGTH_M
+from diagrams.arm import full_kinematics as fk
+from diagrams.arm import kinematics as kin
+from diagrams.arm.parameters import JOINT_NAMES, NASA_ARM
+from diagrams.arm.full_arm import FULL_JOINT_NAMES, TOOL_LENGTH_M
 
 __all__ = [
     "ARMS",
@@ -141,7 +141,7 @@ def clamp_orbit_angle(limits: kin.OrbitLimits, orbit_angle: float) -> tuple[floa
 
     Parameters
     ----------
-    limits : diagrams.kinematics.OrbitLimits
+    limits : diagrams.arm.kinematics.OrbitLimits
         For a single point.
     orbit_angle : float
         Requested θ3 (rad).
@@ -377,11 +377,11 @@ class Teleop:
         self.meshcat = Meshcat() if meshcat is None else meshcat
         builder = DiagramBuilder()
         if full:
-            from diagrams.full_model import add_full_arm_with_scene_graph
+            from diagrams.arm.full_model import add_full_arm_with_scene_graph
 
             self.plant, scene_graph = add_full_arm_with_scene_graph(builder)
         else:
-            from diagrams.model import add_arm_with_scene_graph
+            from diagrams.arm.model import add_arm_with_scene_graph
 
             self.plant, scene_graph = add_arm_with_scene_graph(builder)
         self.visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, self.meshcat)

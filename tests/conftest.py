@@ -27,6 +27,6 @@ def rng():
 
 @pytest.fixture(scope="session")
 def plant():
-    from diagrams.model import make_plant
+    from diagrams.arm.model import make_plant
 
     return make_plant()

@@ -6,10 +6,10 @@ import json
 import numpy as np
 import pytest
 
-from diagrams import analysis_cli
-from diagrams.modal import ModalPoles
-from diagrams.stiffness import cartesian_stiffness
-from diagrams.kinematics import inverse_kinematics
+from diagrams.cli import analysis
+from diagrams.control.modal import ModalPoles
+from diagrams.control.stiffness import cartesian_stiffness
+from diagrams.arm.kinematics import inverse_kinematics
 
 
 def parser():

@@ -1,4 +1,4 @@
-"""Sweeps (diagrams.batch, ``redundant-arm sweep``): spec, expansion, Dask execution, resume, plots.
+"""Sweeps (diagrams.analysis.batch, ``redundant-arm sweep``): spec, expansion, Dask execution, resume, plots.
 
 Independent references: the run count is the product of the list lengths;
 run ids are recomputed with hashlib from ``scenario_to_yaml`` of a scenario
@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from diagrams.batch import SweepError, expand, load_results, run_sample, run_sweep, spec_from_yaml
+from diagrams.analysis.batch import SweepError, expand, load_results, run_sample, run_sweep, spec_from_yaml
 
 SHORT = "set: [sim_time_s=1.0, duration_s=1.0]\n"
 
@@ -90,7 +90,7 @@ def test_expansion_errors_name_the_field():
 
 
 def test_relative_scenario_file_is_resolved_against_the_spec_folder(tmp_path, monkeypatch):
-    from diagrams.batch import load_spec
+    from diagrams.analysis.batch import load_spec
 
     (tmp_path / "sub").mkdir()
     (tmp_path / "sub" / "base.yaml").write_text("duration_s: 3.5\nsim_time_s: 4.0\n")
@@ -290,7 +290,7 @@ def test_invalid_samples_are_recorded_and_not_run(client, tmp_path):
 
 
 def test_output_dir_is_locked_and_not_silently_reused(client, tmp_path):
-    from diagrams.batch import LOCK_FILE, _Lock
+    from diagrams.analysis.batch import LOCK_FILE, _Lock
 
     spec = spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.4]}\n")
     out = tmp_path / "out"
@@ -352,7 +352,7 @@ def _stop(proc, sig):
 def test_interrupt_kill_and_resume_lose_no_row_and_duplicate_none(client, tmp_path):
     import pyarrow.parquet as pq
 
-    from diagrams.batch import load_spec
+    from diagrams.analysis.batch import load_spec
 
     spec = _spec(SHORT + "grid: {omega_rad_s: [1.6, 1.8, 2.0, 2.2, 2.4, 2.6, 2.8, 3.0, 3.2, 3.4]}\n", tmp_path)
     out = tmp_path / "out"
@@ -461,7 +461,7 @@ def test_sweep_against_a_localhost_scheduler(scheduler, tmp_path):
 # --------------------------------------------------------------------------- #
 def _fake_table(tmp_path):
     """A results directory with a known 2 × 3 grid of values (no simulation needed)."""
-    from diagrams.batch import PARTS_DIR, _row, _table, _write_atomic
+    from diagrams.analysis.batch import PARTS_DIR, _row, _table, _write_atomic
 
     out = tmp_path / "plotted"
     (out / PARTS_DIR).mkdir(parents=True)
@@ -479,7 +479,7 @@ def test_heatmap_cells_are_the_mean_value_per_grid_cell(tmp_path):
     import matplotlib
 
     matplotlib.use("Agg")
-    from diagrams.batch_plots import plot_heatmap, save_sweep_plots
+    from diagrams.analysis.batch_plots import plot_heatmap, save_sweep_plots
 
     out = _fake_table(tmp_path)
     ax = plot_heatmap(load_results(out), "omega_rad_s", "duration_s")
@@ -506,7 +506,7 @@ def test_cli_errors_exit_2(tmp_path, capsys):
 
 
 def test_shipped_specs_load_and_the_bandwidth_grid_is_valid():
-    from diagrams.batch import list_specs, load_spec
+    from diagrams.analysis.batch import list_specs, load_spec
 
     assert {"bandwidth_rule", "random_goals"} <= set(list_specs())
     samples = expand(load_spec("bandwidth_rule"))

@@ -13,9 +13,9 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.clearance import LINK_CAPSULE_RADIUS_M, ClearanceModel
-from diagrams.kinematics import elbow_position, forward_kinematics
-from diagrams.run_stats import joint_limit_violation_rad
+from diagrams.arm.clearance import LINK_CAPSULE_RADIUS_M, ClearanceModel
+from diagrams.arm.kinematics import elbow_position, forward_kinematics
+from diagrams.analysis.run_stats import joint_limit_violation_rad
 from diagrams.scenario import ObstacleConfig, SphereConfig, load_scenario, scenario_from_yaml
 from diagrams.simulation import simulate
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from diagrams.cli import main
-from diagrams.model import make_plant
+from diagrams.arm.model import make_plant
 
 TIP = (0.3, 0.2, 1.0)
 

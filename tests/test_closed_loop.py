@@ -7,14 +7,14 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.primitives import LogVectorOutput
 
-from diagrams.arm import EFFORT_LIMIT_NM
-from diagrams.dynamics import mass_matrix
-from diagrams.kinematics import inverse_kinematics
-from diagrams.modal import equal_pole_gains, gains_from_vector, gains_to_vector
+from diagrams.arm.parameters import EFFORT_LIMIT_NM
+from diagrams.arm.dynamics import mass_matrix
+from diagrams.arm.kinematics import inverse_kinematics
+from diagrams.control.modal import equal_pole_gains, gains_from_vector, gains_to_vector
 from diagrams.scenario import scenario_from_yaml
 from diagrams.simulation import build_diagram, simulate
-from diagrams.trajectory import quintic_tip_path
-from diagrams.joint_paths import orbit_angle_rates, unwrap_to
+from diagrams.planning.trajectory import quintic_tip_path
+from diagrams.planning.joint_paths import orbit_angle_rates, unwrap_to
 
 SHORT = """
 start: [-0.8, 1.0, 0.6]

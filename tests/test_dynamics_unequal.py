@@ -17,8 +17,8 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.arm import ArmParameters
-from diagrams.dynamics import mass_matrix
+from diagrams.arm.parameters import ArmParameters
+from diagrams.arm.dynamics import mass_matrix
 
 ARMS = [
     ArmParameters(L1_m=1.3, L2_m=0.7, m1_kg=25.0, m2_kg=35.0, radius_m=0.05),

@@ -1,4 +1,4 @@
-"""The exact feasible orbit-angle sets (diagrams.feasibility) against brute force.
+"""The exact feasible orbit-angle sets (diagrams.arm.feasibility) against brute force.
 
 Brute force, independent of the module's method: evaluate the public IK
 (``inverse_kinematics(..., errors="mask")``) at many orbit angles θ3 per tip
@@ -15,9 +15,9 @@ import math
 import numpy as np
 import pytest
 
-from diagrams import kinematics as kin
-from diagrams.arm import JOINT_NAMES
-from diagrams.feasibility import (
+from diagrams.arm import kinematics as kin
+from diagrams.arm.parameters import JOINT_NAMES
+from diagrams.arm.feasibility import (
     REASONS,
     check_joint_limits,
     explain_infeasible,

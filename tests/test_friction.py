@@ -1,4 +1,4 @@
-"""Joint friction (``friction`` scenario field, diagrams.friction): the torque law, the
+"""Joint friction (``friction`` scenario field, diagrams.control.friction): the torque law, the
 system, and what it does to simulated runs, checked against hand derivations.
 
 * Coulomb: a joint with friction F_c that is dragged to its set-point stalls
@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from diagrams.cli import main
-from diagrams.dynamics import mass_matrix
-from diagrams.friction import JointFriction, friction_torque, per_joint
+from diagrams.arm.dynamics import mass_matrix
+from diagrams.control.friction import JointFriction, friction_torque, per_joint
 from diagrams.scenario import FrictionConfig, load_scenario, scenario_from_yaml
 from diagrams.simulation import simulate
 

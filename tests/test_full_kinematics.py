@@ -23,14 +23,14 @@ from hypothesis import strategies as st
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from diagrams import full_kinematics as fk
-from diagrams.arm import EFFORT_LIMIT_NM, JOINT_NAMES
+from diagrams.arm import full_kinematics as fk
+from diagrams.arm.parameters import EFFORT_LIMIT_NM, JOINT_NAMES
 from diagrams.cli import main
-from diagrams.full_arm import FULL_ARM_WRIST, FULL_JOINT_NAMES, TOOL_LENGTH_M
-from diagrams.full_model import full_joint_names, full_sdf_path, make_full_plant, tool_frame
-from diagrams.kinematics import BRANCHES, IKStatus, OrbitLimitError, UnreachableError
-from diagrams.kinematics import branch_of as kin_branch_of
-from diagrams.model import make_plant, tip_frame
+from diagrams.arm.full_arm import FULL_ARM_WRIST, FULL_JOINT_NAMES, TOOL_LENGTH_M
+from diagrams.arm.full_model import full_joint_names, full_sdf_path, make_full_plant, tool_frame
+from diagrams.arm.kinematics import BRANCHES, IKStatus, OrbitLimitError, UnreachableError
+from diagrams.arm.kinematics import branch_of as kin_branch_of
+from diagrams.arm.model import make_plant, tip_frame
 
 POS_TOL_M = 1e-9
 ROT_TOL_RAD = 1e-9
@@ -159,7 +159,7 @@ def test_default_configuration_has_no_contact():
     """Collision geometry must not touch at q = 0 or at a bent pose (no spurious contact forces)."""
     from pydrake.systems.framework import DiagramBuilder
 
-    from diagrams.full_model import add_full_arm_with_scene_graph
+    from diagrams.arm.full_model import add_full_arm_with_scene_graph
 
     builder = DiagramBuilder()
     plant, sg = add_full_arm_with_scene_graph(builder)
@@ -547,7 +547,7 @@ def test_every_solution_is_exact_including_special_configurations(q):
     z axis, θ6 = 0 or π): all eight solutions are finite, wrapped and reproduce the pose
     (measured worst case over 2·10⁵ such configurations: 2e-13 m, 9e-13 rad).
 
-    Known limitation of the positioning tree (``diagrams.kinematics``), not of the wrist: a
+    Known limitation of the positioning tree (``diagrams.arm.kinematics``), not of the wrist: a
     configuration whose θ3 lies exactly on the boundary of the feasible orbit set next to
     full extension (e.g. θ1 = θ2 = 0, θ3 = −π/2, small θ4) can be reported infeasible at its
     own wrist centre, because the boundary is ill-conditioned there.  Such a point must be

@@ -37,13 +37,13 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import ConstantVectorSource, Linearize
 
-from diagrams import full_kinematics as fk
+from diagrams.arm import full_kinematics as fk
 from diagrams.cli import main
-from diagrams.full_model import make_full_plant, tool_frame
-from diagrams.full_path import pose_path
-from diagrams.full_payload import payload_parameters, set_rigid_payload
-from diagrams.full_reference import full_joint_reference, pose_rpys
-from diagrams.modal import ModalPoles, gains_to_vector, joint_gains
+from diagrams.arm.full_model import make_full_plant, tool_frame
+from diagrams.planning.full_path import pose_path
+from diagrams.arm.full_payload import payload_parameters, set_rigid_payload
+from diagrams.planning.full_reference import full_joint_reference, pose_rpys
+from diagrams.control.modal import ModalPoles, gains_to_vector, joint_gains
 from diagrams.scenario import ScenarioError, load_scenario, scenario_from_yaml, validate
 from diagrams.simulation import build_diagram, simulate
 from diagrams.systems import GainUpdater, ModalController
@@ -190,7 +190,7 @@ def test_rigid_payload_inertia_is_in_both_mass_matrices(rng):
 def test_orientation_path_is_drakes_slerp_with_the_quintic_s():
     from pydrake.trajectories import PiecewiseQuaternionSlerp
 
-    from diagrams.trajectory import minimum_jerk_profile
+    from diagrams.planning.trajectory import minimum_jerk_profile
 
     a, b = [1.5, 0.0, 3.14], [3.0, -0.8, 1.57]
     slerp = PiecewiseQuaternionSlerp([0.0, 1.0], [RotationMatrix(RollPitchYaw(a)), RotationMatrix(RollPitchYaw(b))])
@@ -273,7 +273,7 @@ def test_shipped_full_scenario_runs_and_tracks():
     assert max(sampled) <= summary["max_orientation_error_rad"] + 1e-12
     assert max(sampled) > 0.5 * summary["max_orientation_error_rad"]  # and the step maxima are not inflated
     # plots for 7 joints: every joint has its named curve
-    from diagrams.plots import plot_overview
+    from diagrams.analysis.plots import plot_overview
 
     fig = plot_overview(r, title=name)
     labels = fig.axes[1].get_legend_handles_labels()[1]
@@ -372,7 +372,7 @@ def test_the_positioning_arm_refuses_full_arm_fields():
 
 def test_a_pseudo_inverse_path_through_the_wrist_singularity_is_named():
     """The J⁺ path is checked after integration (validate sees only the θ3 = 0 solution)."""
-    from diagrams.full_reference import _check_resolved_path
+    from diagrams.planning.full_reference import _check_resolved_path
 
     q0 = np.array([0.3, -0.7, 0.4, -1.1, 0.5, 0.9, -0.2])
 
@@ -399,7 +399,7 @@ def test_both_controllers_agree_on_the_full_arm():
 
 def test_the_hand_folded_into_the_arm_is_refused_and_named():
     """Start orientation with the tool pointing back along link 2: SceneGraph finds the fingers inside link 2."""
-    from diagrams.full_reference import first_self_collision
+    from diagrams.planning.full_reference import first_self_collision
 
     with pytest.raises(ScenarioError, match=r"collide with itself at 0\.0% of the way.*finger_minus_x_collision and link2_collision overlap"):
         scenario_from_yaml(BASE.replace("start_rpy: [1.5, 0.0, 3.14]", "start_rpy: [3.0, 0.2, 0.0]"))

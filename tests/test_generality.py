@@ -9,9 +9,9 @@ of that plant and eq. (9)/(11) written out by hand.
 import numpy as np
 import pytest
 
-from diagrams.full_model import make_full_plant
-from diagrams.model import make_plant
-from diagrams.modal import ModalPoles, gains_from_vector, gains_size, gains_to_vector
+from diagrams.arm.full_model import make_full_plant
+from diagrams.arm.model import make_plant
+from diagrams.control.modal import ModalPoles, gains_from_vector, gains_size, gains_to_vector
 from diagrams.systems import GainUpdater, ModalController, ResolvedRateReference, modal_controller_diagram
 from diagrams.systems.gain_updater import pitch_joint_indices
 

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from diagrams import kinematics as kin
+from diagrams.arm import kinematics as kin
 from diagrams.cli import main
 from diagrams.scenario import ScenarioError, load_scenario, scenario_from_yaml, scenario_to_yaml
 
@@ -74,7 +74,7 @@ def test_pseudo_inverse_start_is_checked():
 # The plant carries the limits
 # --------------------------------------------------------------------------- #
 def test_the_plant_reports_the_limits():
-    from diagrams.model import make_plant
+    from diagrams.arm.model import make_plant
 
     plant = make_plant(joint_limits_rad=LIMITS)
     np.testing.assert_array_equal(plant.GetPositionLowerLimits(), [lo for lo, _ in LIMITS])

@@ -12,7 +12,7 @@ import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from diagrams.kinematics import (
+from diagrams.arm.kinematics import (
     BRANCHES,
     IKStatus,
     OrbitLimitError,

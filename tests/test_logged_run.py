@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 from diagrams.cli import main
-from diagrams.kinematics import forward_kinematics, inverse_kinematics
+from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
 from diagrams.scenario import load_scenario
 
 

@@ -1,4 +1,4 @@
-"""Per-mode loop margins (diagrams.margins) against hand derivations, python-control and Drake.
+"""Per-mode loop margins (diagrams.control.margins) against hand derivations, python-control and Drake.
 
 Hand derivations used here (independent of the module):
 
@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from diagrams import margins as mg
+from diagrams.control import margins as mg
 from diagrams.cli import main
-from diagrams.modal import ModalPoles, joint_gains, modal_decomposition
-from diagrams.poles import linearize_plant
+from diagrams.control.modal import ModalPoles, joint_gains, modal_decomposition
+from diagrams.control.poles import linearize_plant
 
 
 def hand_crossover(w, z):

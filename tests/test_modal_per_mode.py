@@ -3,7 +3,7 @@
 With every ω equal, a controller that takes the eq. (11) fast path whenever the
 frequencies agree (ignoring ζ), or that uses the first ζ for every mode, still
 passes every equal-pole test.  Here the expected values are independent of
-diagrams.modal: the mass matrix is Drake's (``CalcMassMatrix``), its
+diagrams.control.modal: the mass matrix is Drake's (``CalcMassMatrix``), its
 eigenvectors come from numpy, and the poles −ζω ± ω√(ζ² − 1) are written out.
 
 Tolerances: ζ ≠ 1 everywhere, so the poles are simple and python-control
@@ -15,9 +15,9 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.model import make_plant, set_payload_mass
-from diagrams.modal import ModalPoles, joint_gains, modal_gains
-from diagrams.poles import closed_loop, closed_loop_poles, linearize_closed_loop_diagram
+from diagrams.arm.model import make_plant, set_payload_mass
+from diagrams.control.modal import ModalPoles, joint_gains, modal_gains
+from diagrams.control.poles import closed_loop, closed_loop_poles, linearize_closed_loop_diagram
 from diagrams.scenario import load_scenario
 from diagrams.simulation import build_diagram
 

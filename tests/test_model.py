@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from diagrams.arm import EFFORT_LIMIT_NM, JOINT_NAMES, NASA_ARM
-from diagrams.dynamics import mass_matrix
-from diagrams.kinematics import forward_kinematics, tip_jacobian
-from diagrams.model import make_plant, payload_mass, sdf_path, set_payload_mass, tip_frame
+from diagrams.arm.parameters import EFFORT_LIMIT_NM, JOINT_NAMES, NASA_ARM
+from diagrams.arm.dynamics import mass_matrix
+from diagrams.arm.kinematics import forward_kinematics, tip_jacobian
+from diagrams.arm.model import make_plant, payload_mass, sdf_path, set_payload_mass, tip_frame
 
 
 @pytest.fixture

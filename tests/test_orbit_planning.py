@@ -1,4 +1,4 @@
-"""The planned_orbit scheme: θ3(s) planned along the path (diagrams.orbit_planning).
+"""The planned_orbit scheme: θ3(s) planned along the path (diagrams.planning.orbit_planning).
 
 Every check is against something computed independently of the planner:
 the SceneGraph clearance of the *simulated* motion, python-control's DC gain of
@@ -16,14 +16,14 @@ import numpy as np
 import pytest
 
 from diagrams.cli import main
-from diagrams.clearance import ClearanceModel
-from diagrams.kinematics import inverse_kinematics
-from diagrams.orbit_planning import MAX_SPEED_FACTOR, planned_orbit_joint_state
-from diagrams.reference_trajectory import joint_reference
+from diagrams.arm.clearance import ClearanceModel
+from diagrams.arm.kinematics import inverse_kinematics
+from diagrams.planning.orbit_planning import MAX_SPEED_FACTOR, planned_orbit_joint_state
+from diagrams.planning.reference_trajectory import joint_reference
 from diagrams.scenario import ScenarioError, load_scenario
 from diagrams.simulation import simulate
-from diagrams.stiffness import compliance_dcgain
-from diagrams.trajectory import minimum_jerk_profile, quintic_tip_path
+from diagrams.control.stiffness import compliance_dcgain
+from diagrams.planning.trajectory import minimum_jerk_profile, quintic_tip_path
 
 NO_OBSTACLES = ["obstacles=[]"]
 #: The same path, θ3 held at 0, no obstacles: for the path geometry alone.
@@ -62,7 +62,7 @@ def test_random_obstacles_planned_or_refused(seed):
     base = _scenario(*PATH_ONLY)
     frac = rng.uniform(0.2, 0.8, size=2)
     q0 = inverse_kinematics(_path(base, frac), 0.0, -1, 1)
-    from diagrams.kinematics import elbow_position
+    from diagrams.arm.kinematics import elbow_position
 
     centres = 0.5 * (elbow_position(q0) + _path(base, frac) * rng.uniform(0.3, 0.7))
     obstacles = [
@@ -88,7 +88,7 @@ def test_random_obstacle_simulated_clearance_keeps_margin():
     rng = np.random.default_rng(7)
     base = _scenario(*PATH_ONLY)
     frac = rng.uniform(0.3, 0.7)
-    from diagrams.kinematics import elbow_position
+    from diagrams.arm.kinematics import elbow_position
 
     c = elbow_position(inverse_kinematics(_path(base, [frac])[0], 0.0, -1, 1))
     s = _scenario(f"obstacles=[{{sphere: {{center: {np.round(c, 4).tolist()}, radius: {rng.uniform(0.1, 0.2):.3f}}}}}]")
@@ -102,7 +102,7 @@ def test_random_obstacle_simulated_clearance_keeps_margin():
 # --------------------------------------------------------------------------- #
 def test_stiffness_objective_raises_directional_stiffness_over_theta3_zero():
     """nᵀKn along x, with K⁻¹ from python-control's DC gain of the closed loop
-    (diagrams.stiffness.compliance_dcgain), not from the planner's eq. 13."""
+    (diagrams.control.stiffness.compliance_dcgain), not from the planner's eq. 13."""
     s = _scenario(*NO_OBSTACLES, "redundancy.objective=stiffness", "redundancy.stiffness_direction=[2, 0, 0]")
     plan = s.orbit_plan()
     frac = np.linspace(0.0, 1.0, 21)
@@ -155,7 +155,7 @@ def test_joint_centering_stays_within_limits_and_near_the_pointwise_best():
 
 
 def test_elbow_height_keeps_the_elbow_above_the_plane_by_drake_plant():
-    from diagrams.model import make_plant
+    from diagrams.arm.model import make_plant
 
     s = _scenario(*NO_OBSTACLES, "redundancy.objective=elbow_height", "redundancy.elbow_plane={point: [0, 0, -0.5], normal: [0, 0, 1]}")
     plan = s.orbit_plan()
@@ -220,7 +220,7 @@ def test_leafsystem_reference_matches_trajectory_reference():
 
 def test_joint_state_feeds_theta3_rate_forward():
     """ẋ = J θ̇ with θ̇3 = θ3'(s) ṡ: the tip velocity is reproduced by the full Jacobian."""
-    from diagrams.kinematics import tip_jacobian
+    from diagrams.arm.kinematics import tip_jacobian
 
     s = _scenario()
     plan = s.orbit_plan()
@@ -296,8 +296,8 @@ def test_bad_planned_orbit_fields_one_line_exit_2(overrides, text, capsys, tmp_p
 # Plots
 # --------------------------------------------------------------------------- #
 def test_feasible_band_is_feasible_at_cell_by_cell():
-    from diagrams.feasibility import feasible_at
-    from diagrams.plots import feasible_band
+    from diagrams.arm.feasibility import feasible_at
+    from diagrams.analysis.plots import feasible_band
 
     s = _scenario(*NO_OBSTACLES, "redundancy.objective=joint_centering", f"joint_limits_rad={LIMITS}")
     t = np.linspace(0.0, s.duration_s, 13)
@@ -321,7 +321,7 @@ def test_simulate_writes_the_redundancy_plot(tmp_path, capsys):
 @pytest.mark.parametrize("overrides", [[], ["duration_s=5"], ["duration_s=4", "omega_rad_s=4"]])
 def test_tracking_allowance_predicts_the_simulated_tip_lag(overrides):
     """The clearance buffer's lag estimate, max |ẍ_d| / ω², against the simulated largest tip error."""
-    from diagrams.orbit_planning import tracking_allowance_m
+    from diagrams.planning.orbit_planning import tracking_allowance_m
 
     s = load_scenario("fig4", overrides)[1]
     simulated = simulate(s).summary()["max_tip_error_m"]
@@ -330,7 +330,7 @@ def test_tracking_allowance_predicts_the_simulated_tip_lag(overrides):
 
 
 def test_objective_values_by_hand():
-    from diagrams.objectives import objective_value
+    from diagrams.planning.objectives import objective_value
 
     lim = [[-1.0, 1.0], [-1.0, 1.0], [-1.0, 1.0], [-4.0, 4.0]]  # the last is wider than 2π: no limit
     q = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [1.5, 0.5, 0.0, 0.0], [0.0, 0.0, TWO_PI + 0.5, 3.0]])

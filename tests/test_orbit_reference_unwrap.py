@@ -21,7 +21,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from diagrams.kinematics import forward_kinematics, inverse_kinematics
+from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
 from diagrams.scenario import load_scenario
 from diagrams.simulation import simulate
 from diagrams.systems import OrbitAngleReference, QuinticTrajectorySource

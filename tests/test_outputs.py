@@ -227,7 +227,7 @@ def test_the_peak_includes_both_sides_of_every_gain_update(overrides, rtol):
     logged sample and every such value, and exceed their maximum only by what
     integrator steps between samples can add (the Fig. 4 run steps on the log
     clock, so there it is equal)."""
-    from diagrams.modal import gains_from_vector
+    from diagrams.control.modal import gains_from_vector
     from diagrams.scenario import load_scenario
     from diagrams.simulation import simulate
 

@@ -48,7 +48,7 @@ def test_installed_wheel_finds_its_sdf_outside_the_checkout(wheel, tmp_path):
         check=True,
     )
     code = (
-        "import json, diagrams, diagrams.model as m\n"
+        "import json, diagrams, diagrams.arm.model as m\n"
         "plant = m.make_plant()\n"
         "print(json.dumps({'pkg': diagrams.__file__, 'sdf': str(m.sdf_path()), 'nq': plant.num_positions()}))\n"
     )

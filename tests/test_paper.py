@@ -16,7 +16,7 @@ Tolerances, and why:
 import numpy as np
 import pytest
 
-from diagrams.kinematics import forward_kinematics
+from diagrams.arm.kinematics import forward_kinematics
 from diagrams.scenario import load_scenario
 from diagrams.simulation import simulate
 

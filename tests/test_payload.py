@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from diagrams.payload import bandwidth_rule_rad_s, peak_torque_Nm, scale_for_payload, scaled_scenario
+from diagrams.control.payload import bandwidth_rule_rad_s, peak_torque_Nm, scale_for_payload, scaled_scenario
 from diagrams.scenario import ModalPole, load_scenario
 
 

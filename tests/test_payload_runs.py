@@ -13,12 +13,12 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.model import make_plant, set_payload_mass
-from diagrams.modal import ModalPoles
-from diagrams.payload import peak_torque_Nm, scale_for_payload, scaled_scenario
+from diagrams.arm.model import make_plant, set_payload_mass
+from diagrams.control.modal import ModalPoles
+from diagrams.control.payload import peak_torque_Nm, scale_for_payload, scaled_scenario
 from diagrams.scenario import load_scenario
 from diagrams.simulation import simulate
-from diagrams.sweep import compare_controllers, nominal_configuration
+from diagrams.analysis.sweep import compare_controllers, nominal_configuration
 
 POLES = ModalPoles.equal(2.4, 0.7)
 
@@ -135,7 +135,7 @@ def test_constant_gains_are_tuned_on_the_loaded_arm(payload):
 def test_batched_poles_with_the_payload_left_out_of_the_model():
     """Plant 100 kg, controller model 0 kg: the poles are those of ω² M_model, 2ζω M_model on
     M_plant (Drake, each with its payload); with the model right they are the assigned ones."""
-    from diagrams.poles import batched_poles
+    from diagrams.control.poles import batched_poles
 
     qs = np.array([[0.3, 1.1, 0.0, -1.2], [-2.0, 0.4, 0.9, -2.1]])
     w, z = 2.4, 0.7

@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 from diagrams.cli import main
-from diagrams.planning import plan_move
+from diagrams.planning.duration import plan_move
 from diagrams.scenario import Scenario, scenario_from_yaml
 from diagrams.simulation import simulate
-from diagrams.trajectory import quintic_tip_path
+from diagrams.planning.trajectory import quintic_tip_path
 
 #: The paper's Fig. 4–6 move.
 FIG4_START, FIG4_GOAL = np.array([-0.8, 1.0, 0.6]), np.array([0.6, 1.2, -0.8])
@@ -106,8 +106,8 @@ def test_doubling_the_distance_scales_T_by_sqrt2():
     of the planner), and the tolerance is that estimate plus the two plans'
     own 2 % peak tolerances (1 % each on T).
     """
-    from diagrams.kinematics import inverse_kinematics
-    from diagrams.model import make_plant, set_payload_mass
+    from diagrams.arm.kinematics import inverse_kinematics
+    from diagrams.arm.model import make_plant, set_payload_mass
 
     payload = 50.0
     plans = {}

@@ -22,9 +22,9 @@ import control
 import numpy as np
 import pytest
 
-from diagrams.dynamics import mass_matrix
-from diagrams.modal import ModalPoles, gains_to_vector, joint_gains
-from diagrams.poles import (
+from diagrams.arm.dynamics import mass_matrix
+from diagrams.control.modal import ModalPoles, gains_to_vector, joint_gains
+from diagrams.control.poles import (
     as_joint_gains,
     batched_poles,
     closed_loop,

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.real_loop import drive_time_constant_s, gain_update_torque_steps
+from diagrams.control.real_loop import drive_time_constant_s, gain_update_torque_steps
 from diagrams.scenario import load_scenario
 from diagrams.simulation import simulate
 
@@ -170,7 +170,7 @@ def _delayed_run(omega, delay_samples, rate_hz=100.0):
 @pytest.mark.parametrize("omega", [2.4, 4.8])
 def test_the_loop_diverges_at_the_delay_python_control_predicts(omega):
     """Issue 12: the delay at which the simulated Fig. 4 loop first diverges is within
-    10 % of the prediction of diagrams.margins (each mode's loop with the zero-order
+    10 % of the prediction of diagrams.control.margins (each mode's loop with the zero-order
     hold and the delay, exact in discrete time, closed in python-control).
 
     At 100 Hz the prediction is 264.8 ms for ω = 2.4 rad/s and 129.9 ms for 4.8:
@@ -178,7 +178,7 @@ def test_the_loop_diverges_at_the_delay_python_control_predicts(omega):
     far below the limit; 10 % more must drive the torque past the 200 Nm limit.
     (Measured with 60 s runs: for ω = 2.4 the first diverging delay is 27 samples,
     the next whole sample above the predicted 26.5.)"""
-    from diagrams.margins import critical_delay_s
+    from diagrams.control.margins import critical_delay_s
 
     rate = 100.0
     predicted = critical_delay_s(omega, 1.0, rate_hz=rate) * rate  # samples

@@ -21,13 +21,13 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorC
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from diagrams.joint_paths import orbit_angle_joint_path, orbit_angle_rates
-from diagrams.kinematics import inverse_kinematics
-from diagrams.reference_trajectory import fit_cubic_hermite, joint_reference, tip_reference
+from diagrams.planning.joint_paths import orbit_angle_joint_path, orbit_angle_rates
+from diagrams.arm.kinematics import inverse_kinematics
+from diagrams.planning.reference_trajectory import fit_cubic_hermite, joint_reference, tip_reference
 from diagrams.scenario import load_scenario, scenario_from_yaml
 from diagrams.simulation import build_diagram, simulate
 from diagrams.systems import ModalController, QuinticTrajectorySource, ResolvedRateReference, modal_controller_diagram
-from diagrams.trajectory import quintic_tip_path
+from diagrams.planning.trajectory import quintic_tip_path
 
 TOL_RAD = 1e-9  # the bound, on values (rad) and rates (rad/s)
 

@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 from diagrams.cli import main
-from diagrams.kinematics import forward_kinematics, tip_jacobian
-from diagrams.reference_trajectory import joint_reference
-from diagrams.resolved_rate import (
+from diagrams.arm.kinematics import forward_kinematics, tip_jacobian
+from diagrams.planning.reference_trajectory import joint_reference
+from diagrams.planning.resolved_rate import (
     RateFieldSpec,
     SingularPathWarning,
     _scalar_field,
@@ -32,7 +32,7 @@ from diagrams.resolved_rate import (
     scenario_joint_path,
     singularity_measure_sq,
 )
-from diagrams.run_stats import joint_limit_violation_rad
+from diagrams.analysis.run_stats import joint_limit_violation_rad
 from diagrams.scenario import ScenarioError, load_scenario
 from diagrams.simulation import build_diagram, simulate
 
@@ -246,7 +246,7 @@ def _dls_rate_bound(scenario, max_dev_m):
 
 
 @pytest.mark.parametrize("case", sorted(NEAR_SHOULDER))
-@pytest.mark.filterwarnings("ignore::diagrams.resolved_rate.SingularPathWarning")
+@pytest.mark.filterwarnings("ignore::diagrams.planning.resolved_rate.SingularPathWarning")
 def test_dls_bounds_joint_rates_near_the_folded_arm_where_the_pseudo_inverse_does_not(case):
     s = _dls(NEAR_SHOULDER[case] + ["sim_time_s=10"])
     path = scenario_joint_path(s)

@@ -129,7 +129,7 @@ def test_unknown_scenario_name_lists_the_named_ones():
 
 
 def test_start_configuration_is_on_the_scenario_branch():
-    from diagrams.kinematics import branch_of, forward_kinematics
+    from diagrams.arm.kinematics import branch_of, forward_kinematics
 
     _, s = load_scenario("fig4")
     q = s.start_configuration()

@@ -20,9 +20,9 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from diagrams.cli import main
-from diagrams.kinematics import forward_kinematics, tip_jacobian
+from diagrams.arm.kinematics import forward_kinematics, tip_jacobian
 from diagrams.scenario import SensorConfig, load_scenario
-from diagrams.sensor import encoder_resolution_rad, measure, noise_row, quantize_angle, sensor_is_ideal
+from diagrams.control.sensor import encoder_resolution_rad, measure, noise_row, quantize_angle, sensor_is_ideal
 from diagrams.simulation import build_diagram, simulate
 from diagrams.systems.sensor import JointSensor
 

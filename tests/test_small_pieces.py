@@ -15,11 +15,11 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.joint_paths import orbit_angle_joint_path, orbit_angle_rates
-from diagrams.kinematics import inverse_kinematics
-from diagrams.modal import ModalPoles, modal_decomposition
-from diagrams.poles import relative_pole_error
-from diagrams.sweep import SweepResult
+from diagrams.planning.joint_paths import orbit_angle_joint_path, orbit_angle_rates
+from diagrams.arm.kinematics import inverse_kinematics
+from diagrams.control.modal import ModalPoles, modal_decomposition
+from diagrams.control.poles import relative_pole_error
+from diagrams.analysis.sweep import SweepResult
 
 START, GOAL = np.array([0.74, -0.33, -0.12]), np.array([-1.17, 1.3, 0.63])
 THETA3, ELBOW, SHOULDER = 0.94, -1, -1
@@ -107,8 +107,8 @@ def test_a_slightly_indefinite_mass_matrix_is_refused():
 def test_pitch_drift_moves_the_named_pitch_joint(joint, index):
     """Gains ω² M(q), 2ζω M(q) from Drake's M at q, plant at q + Δ on θ2 (shoulder) or θ4
     (elbow): the relative pole error, by hand from the eigenvalues, is pitch_drift's."""
-    from diagrams.model import make_plant
-    from diagrams.sweep import pitch_drift
+    from diagrams.arm.model import make_plant
+    from diagrams.analysis.sweep import pitch_drift
 
     plant = make_plant()
     ctx = plant.CreateDefaultContext()
@@ -138,7 +138,7 @@ def test_pitch_drift_moves_the_named_pitch_joint(joint, index):
 @pytest.mark.parametrize("bad", [0.0, -1.0, math.inf, math.nan])
 def test_gain_inputs_refuse_zero_negative_and_non_finite(bad):
     """ω and ζ must be finite and > 0 on every entry point (0 is on the wrong side of the bound)."""
-    from diagrams.modal import equal_pole_gains
+    from diagrams.control.modal import equal_pole_gains
 
     M = np.diag([4.0, 3.0, 2.0, 1.0])
     with pytest.raises(ValueError, match=r"omega_rad_s\[2\] must be finite and > 0 rad/s"):
@@ -163,7 +163,7 @@ def test_poles_are_stored_as_tuples_of_floats():
 
 def test_batched_modal_gains_equal_one_at_a_time(rng):
     """A batch (N, 4, 4) of mass matrices gives, item by item, S diag(λ ω²) Sᵀ from numpy's eigh."""
-    from diagrams.modal import modal_gains
+    from diagrams.control.modal import modal_gains
 
     A = rng.normal(size=(5, 4, 4))
     M = A @ np.swapaxes(A, -1, -2) + 0.5 * np.eye(4)

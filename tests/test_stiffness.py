@@ -1,16 +1,16 @@
 """Cartesian stiffness, eq. (13): closed forms, python-control's DC gain, and a simulation.
 
-Sign convention (diagrams.stiffness): F is the force applied TO the tip; the
+Sign convention (diagrams.control.stiffness): F is the force applied TO the tip; the
 tip settles at Δx = K⁻¹ F.
 """
 
 import numpy as np
 import pytest
 
-from diagrams.dynamics import mass_matrix
-from diagrams.kinematics import inverse_kinematics, tip_jacobian
-from diagrams.modal import ModalPoles, joint_gains, modal_decomposition
-from diagrams.stiffness import (
+from diagrams.arm.dynamics import mass_matrix
+from diagrams.arm.kinematics import inverse_kinematics, tip_jacobian
+from diagrams.control.modal import ModalPoles, joint_gains, modal_decomposition
+from diagrams.control.stiffness import (
     PAPER_PATH,
     cartesian_compliance,
     cartesian_stiffness,
@@ -21,7 +21,7 @@ from diagrams.stiffness import (
     tip_force_response,
     workspace_deflection,
 )
-from diagrams.sweep import nominal_configuration, workspace_configurations
+from diagrams.analysis.sweep import nominal_configuration, workspace_configurations
 
 EQUAL = ModalPoles.equal(2.4, 1.0)
 DISTINCT = ModalPoles((1.3, 2.4, 3.1, 4.7), (0.45, 0.7, 0.6, 0.85))
@@ -56,7 +56,7 @@ def test_distinct_poles_use_s_kp_inverse_s_transpose(rng):
 
 def test_gain_forms_agree(rng):
     """ModalPoles, the (Kp, Kr) pair and the 32-vector give the same K; Kr does not enter."""
-    from diagrams.modal import gains_to_vector
+    from diagrams.control.modal import gains_to_vector
 
     q = random_configurations(rng, 1)[0]
     Kp, Kr = joint_gains(mass_matrix(q), DISTINCT)

@@ -15,8 +15,8 @@ import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from diagrams.cli import main
-from diagrams.kinematics import forward_kinematics, inverse_kinematics
-from diagrams.model import make_plant, tip_frame
+from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
+from diagrams.arm.model import make_plant, tip_frame
 
 
 def drake_stiffness(q, omega):
@@ -82,7 +82,7 @@ def test_the_stiffness_table_prints_the_principal_directions(capsys):
 
 
 def drake_J_M(q, payload_kg=0.0):
-    from diagrams.model import set_payload_mass
+    from diagrams.arm.model import set_payload_mass
 
     plant = make_plant()
     ctx = plant.CreateDefaultContext()
@@ -98,8 +98,8 @@ def drake_J_M(q, payload_kg=0.0):
 def test_stiffness_with_a_payload_uses_the_loaded_mass_matrix(payload):
     """Eq. (13) with equal poles: K = ω² (J M⁻¹ Jᵀ)⁻¹ on the loaded arm's M (Drake, payload set),
     and per-mode poles: K = (J S Kp⁻¹ Sᵀ Jᵀ)⁻¹ with S, λ from numpy's eigh of that M."""
-    from diagrams.modal import ModalPoles
-    from diagrams.stiffness import cartesian_stiffness
+    from diagrams.control.modal import ModalPoles
+    from diagrams.control.stiffness import cartesian_stiffness
 
     q = np.array([0.4, 1.1, 0.3, -1.3])
     J, M = drake_J_M(q, payload)
@@ -118,8 +118,8 @@ def test_stiffness_with_a_payload_uses_the_loaded_mass_matrix(payload):
 def test_the_singularity_threshold_is_the_documented_condition_number(theta4, singular):
     """Near full extension the compliance's smallest eigenvalue shrinks like θ4²: θ4 = 1e-7
     gives cond ≈ 1e14 (above the 1e12 bound: refused), θ4 = 1e-4 gives ≈ 1e8 (accepted)."""
-    from diagrams.modal import ModalPoles
-    from diagrams.stiffness import MAX_COMPLIANCE_CONDITION, cartesian_compliance, cartesian_stiffness
+    from diagrams.control.modal import ModalPoles
+    from diagrams.control.stiffness import MAX_COMPLIANCE_CONDITION, cartesian_compliance, cartesian_stiffness
 
     q = [0.0, 0.3, 0.0, theta4]
     ev = np.linalg.eigvalsh(cartesian_compliance(q, ModalPoles.equal(2.4)))

@@ -14,11 +14,11 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.dynamics import mass_matrix
-from diagrams.kinematics import forward_kinematics, in_complete_orbit_region, tip_jacobian
-from diagrams.modal import ModalPoles, joint_gains
-from diagrams.poles import closed_loop_poles, match_poles, relative_pole_error
-from diagrams.sweep import (
+from diagrams.arm.dynamics import mass_matrix
+from diagrams.arm.kinematics import forward_kinematics, in_complete_orbit_region, tip_jacobian
+from diagrams.control.modal import ModalPoles, joint_gains
+from diagrams.control.poles import closed_loop_poles, match_poles, relative_pole_error
+from diagrams.analysis.sweep import (
     CONTROLLERS,
     compare_controllers,
     mass_change_table,
@@ -71,7 +71,7 @@ def test_grid_has_ten_thousand_configurations_in_the_complete_orbit_region():
 def test_grid_over_orbit_angles_drops_the_singular_points_on_the_spheres():
     """Off θ3 = 0, points on the Fig. 3 spheres are singular (D = 0); they are dropped,
     so every configuration left has a well-defined stiffness."""
-    from diagrams.stiffness import cartesian_stiffness
+    from diagrams.control.stiffness import cartesian_stiffness
 
     angles = tuple(np.linspace(-np.pi, np.pi, 13)[:-1])
     _, q_all = workspace_configurations(16, angles, min_singular_value=0.0)

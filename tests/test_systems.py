@@ -15,8 +15,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from diagrams.dynamics import mass_matrix
-from diagrams.joint_paths import (
+from diagrams.arm.dynamics import mass_matrix
+from diagrams.planning.joint_paths import (
     SingularConfigurationError,
     orbit_angle_rates,
     orbit_angle_reference_point,
@@ -24,8 +24,8 @@ from diagrams.joint_paths import (
     pseudo_inverse_rates,
     unwrap_to,
 )
-from diagrams.kinematics import forward_kinematics, inverse_kinematics, tip_jacobian
-from diagrams.modal import (
+from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics, tip_jacobian
+from diagrams.control.modal import (
     GAINS_SIZE,
     ModalPoles,
     equal_pole_gains,
@@ -36,7 +36,7 @@ from diagrams.modal import (
     modal_gains,
     modal_torque,
 )
-from diagrams.model import make_plant
+from diagrams.arm.model import make_plant
 from diagrams.systems import (
     GainUpdater,
     ModalController,
@@ -45,7 +45,7 @@ from diagrams.systems import (
     QuinticTrajectorySource,
     ResolvedRateReference,
 )
-from diagrams.trajectory import quintic_tip_path
+from diagrams.planning.trajectory import quintic_tip_path
 
 START = np.array([-0.8, 1.0, 0.6])
 GOAL = np.array([0.6, 1.2, -0.8])

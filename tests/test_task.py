@@ -1,9 +1,9 @@
-"""Tasks (diagrams.task): several moves in one diagram and one simulator.
+"""Tasks (diagrams.planning.task): several moves in one diagram and one simulator.
 
 Independent references used here: the closed-form rod model's M(θ)
-(:func:`diagrams.dynamics.mass_matrix`) and eq. (11) by hand (Kp = ω² M,
+(:func:`diagrams.arm.dynamics.mass_matrix`) and eq. (11) by hand (Kp = ω² M,
 Kr = 2ζω M) for what the plant and the controller hold after a switch;
-``diagrams.planning.plan_move`` called directly for the auto durations; the
+``diagrams.planning.duration.plan_move`` called directly for the auto durations; the
 equivalent single-move scenario for a one-segment task; and plain numpy over
 the logged arrays for the per-segment numbers and the continuity.
 """
@@ -16,14 +16,14 @@ import numpy as np
 import pytest
 
 from diagrams.cli import main
-from diagrams.dynamics import mass_matrix
-from diagrams.kinematics import forward_kinematics, inverse_kinematics
-from diagrams.modal import gains_from_vector
-from diagrams.model import make_plant, set_payload_mass
-from diagrams.planning import plan_move
+from diagrams.arm.dynamics import mass_matrix
+from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
+from diagrams.control.modal import gains_from_vector
+from diagrams.arm.model import make_plant, set_payload_mass
+from diagrams.planning.duration import plan_move
 from diagrams.scenario import Scenario, ScenarioError, load_scenario, scenario_from_yaml
 from diagrams.simulation import simulate
-from diagrams.task import TaskResult, resolve_task, simulate_task, task_references
+from diagrams.planning.task import TaskResult, resolve_task, simulate_task, task_references
 
 #: Three short numeric segments whose boundaries (2.5 s, 4.5 s) are on the 0.01 s log clock.
 NUMERIC_TASK = """
@@ -66,7 +66,7 @@ def test_shipped_task_runs_and_its_durations_are_the_plans(shipped):
     # home again: the final tip error is measured against the start point, independently
     assert np.linalg.norm(forward_kinematics(r.final_q) - np.asarray(s.start)) == pytest.approx(summary["final_tip_error_m"], abs=1e-12)
     assert summary["final_tip_error_m"] < 1e-3
-    # every auto duration and ω is what diagrams.planning gives for that segment on its own
+    # every auto duration and ω is what diagrams.planning.duration gives for that segment on its own
     for seg in r.segments:
         plan = plan_move(seg.start, seg.goal, payload_mass_kg=seg.payload_mass_kg, base=Scenario())
         assert seg.duration_s == pytest.approx(plan.duration_s, rel=1e-12)
@@ -134,7 +134,7 @@ def test_controller_payload_error_changes_the_model_not_the_plant(numeric):
     assert r.summary()["segments"][1]["controller_payload_mass_kg"] == pytest.approx(75.0)
     assert not np.allclose(r.tau, numeric.tau, atol=1e-6)  # the controller sees a different M
     # in a single move too: the controller's parameter, not the plant's
-    from diagrams.model import payload_mass
+    from diagrams.arm.model import payload_mass
     from diagrams.simulation import build_diagram
 
     s = Scenario(payload_mass_kg=40.0, controller_payload_error=-0.5)
@@ -357,8 +357,8 @@ class _FakePlan:
 
 
 def test_gain_updater_pole_scale_and_update_now():
-    from diagrams.model import make_plant
-    from diagrams.modal import ModalPoles, equal_pole_gains, gains_to_vector
+    from diagrams.arm.model import make_plant
+    from diagrams.control.modal import ModalPoles, equal_pole_gains, gains_to_vector
     from diagrams.systems import GainUpdater
 
     upd = GainUpdater(make_plant(), ModalPoles.equal(2.4, 1.0), model_payload_mass_kg=10.0)

@@ -23,9 +23,9 @@ import numpy as np
 import pytest
 from pydrake.math import RollPitchYaw
 
-from diagrams import full_kinematics as fk
-from diagrams import kinematics as kin
-from diagrams.arm import NASA_ARM
+from diagrams.arm import full_kinematics as fk
+from diagrams.arm import kinematics as kin
+from diagrams.arm.parameters import NASA_ARM
 from diagrams.cli import main
 from diagrams.teleop import (
     BRANCH_SLIDERS,
@@ -51,8 +51,8 @@ def _circ(a):
 
 @pytest.fixture(scope="module")
 def plants():
-    from diagrams.full_model import make_full_plant
-    from diagrams.model import make_plant
+    from diagrams.arm.full_model import make_full_plant
+    from diagrams.arm.model import make_plant
 
     out = {}
     for arm, plant, frame in (("positioning", make_plant(), "tip"), ("full", make_full_plant(), "tool")):

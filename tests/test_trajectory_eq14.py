@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.modal import gains_from_vector
-from diagrams.trajectory import bandwidth_rule_rad_s, minimum_jerk_profile, quintic_tip_path
+from diagrams.control.modal import gains_from_vector
+from diagrams.planning.trajectory import bandwidth_rule_rad_s, minimum_jerk_profile, quintic_tip_path
 
 
 def by_hand(t, T):

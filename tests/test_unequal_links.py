@@ -20,7 +20,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from diagrams.kinematics import (
+from diagrams.arm.kinematics import (
     OrbitLimitError,
     UnreachableError,
     all_solutions,
@@ -51,7 +51,7 @@ Z = np.array([0.0, 0.0, 1.0])
 
 
 def fk_rot(q, L1, L2):
-    """The tip by rotation matrices (independent of diagrams.kinematics)."""
+    """The tip by rotation matrices (independent of diagrams.arm.kinematics)."""
     return Rz(q[0]) @ Ry(q[1]) @ (L1 * Z + Rz(q[2]) @ Ry(q[3]) @ (L2 * Z))
 
 

@@ -1,7 +1,7 @@
-"""The wall (``wall``, ``goal_behind_wall_m``; diagrams.wall): the tip pushed d = 1 cm
+"""The wall (``wall``, ``goal_behind_wall_m``; diagrams.control.wall): the tip pushed d = 1 cm
 behind walls of several normals, against eqs. (12)–(13).
 
-K is the Cartesian stiffness of eq. (13) (diagrams.stiffness, an independent
+K is the Cartesian stiffness of eq. (13) (diagrams.control.stiffness, an independent
 closed form) at the settled configuration with the controller's poles (the
 held gains there).  Stuck (friction 2, tip driven along −n̂ from the wall
 plane onto the goal's foot): F = d n̂ᵀK n̂.  Sliding (frictionless):
@@ -17,10 +17,10 @@ import pytest
 from pydrake.systems.analysis import SimulatorConfig
 
 from diagrams.cli import main
-from diagrams.kinematics import forward_kinematics
+from diagrams.arm.kinematics import forward_kinematics
 from diagrams.scenario import ScenarioError, WallConfig, load_scenario, scenario_from_yaml
 from diagrams.simulation import build_diagram, simulate
-from diagrams.wall import slide_force_N, steady_force, stick_force_N, unit_normal, wall_goal, wall_push_study
+from diagrams.control.wall import slide_force_N, steady_force, stick_force_N, unit_normal, wall_goal, wall_push_study
 
 POINT = (0.6, 1.2, -0.8)
 IMPLICIT = SimulatorConfig(integration_scheme="implicit_euler", max_step_size=0.05, accuracy=1e-6, use_error_control=True)
@@ -160,7 +160,7 @@ def test_preflight_counts_the_contact_spring_from_drakes_plant():
     """√(k_w/m), m the smallest task-space inertia at the goal, from Drake's own M and J."""
     from pydrake.multibody.tree import JacobianWrtVariable
 
-    from diagrams.model import make_plant, tip_frame
+    from diagrams.arm.model import make_plant, tip_frame
     from diagrams.preflight import estimate_work
 
     s = scenario_from_yaml(
@@ -169,7 +169,7 @@ def test_preflight_counts_the_contact_spring_from_drakes_plant():
     )
     plant = make_plant()
     ctx = plant.CreateDefaultContext()
-    from diagrams.kinematics import inverse_kinematics
+    from diagrams.arm.kinematics import inverse_kinematics
 
     plant.SetPositions(ctx, inverse_kinematics(s.goal, 0.0, -1, 1))
     M = plant.CalcMassMatrix(ctx)

@@ -3,7 +3,7 @@
 Draws start and goal uniformly in the cube [-1.6, 1.6]³ m and T in [2, 20] s,
 keeps the moves that the scenario validation accepts (reachable, feasible,
 away from singularities), fits each one's joint reference
-(:func:`diagrams.reference_trajectory.joint_reference`) and prints how many
+(:func:`diagrams.planning.reference_trajectory.joint_reference`) and prints how many
 converged, how many stopped at the rounding floor of the rate error, how many
 failed, and the largest errors reached::
 
@@ -29,7 +29,7 @@ def main(argv=None) -> int:
     if args.n < 1:
         parser.error(f"--n must be >= 1, got {args.n}")
 
-    from diagrams.reference_trajectory import joint_reference
+    from diagrams.planning.reference_trajectory import joint_reference
     from diagrams.scenario import ScenarioError, load_scenario, validate
 
     _, base = load_scenario("fig4")

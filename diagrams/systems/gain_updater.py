@@ -14,8 +14,8 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, NumericParameterIndex
 
-from diagrams.arm import MAX_PAYLOAD_KG
-from diagrams.modal import ModalPoles, gains_size, gains_to_vector, joint_gains
+from diagrams.arm.parameters import MAX_PAYLOAD_KG
+from diagrams.control.modal import ModalPoles, gains_size, gains_to_vector, joint_gains
 
 
 def pitch_joint_indices(plant) -> tuple:
@@ -81,7 +81,7 @@ class GainUpdater(LeafSystem):
     apply_payload : callable(plant, plant_context, parameters), optional
         Writes the payload parameters into a context of ``controller_plant``;
         default :func:`set_point_payload` (the positioning arm's point mass).
-        The full arm passes :func:`diagrams.full_payload.set_rigid_payload`.
+        The full arm passes :func:`diagrams.arm.full_payload.set_rigid_payload`.
 
     The joint count n is ``controller_plant.num_positions()``.
 
@@ -238,7 +238,7 @@ class GainUpdater(LeafSystem):
         """Recompute the held gains at the current time and state, as an update event would.
 
         Used between ``AdvanceTo`` calls when the model (payload, poles) changes
-        (:mod:`diagrams.task`); it is counted and logged like any update.  A
+        (:mod:`diagrams.planning.task`); it is counted and logged like any update.  A
         no-op in ``continuous`` mode, whose gains follow the parameters anyway.
         """
         if self._mode is not GainUpdateMode.CONTINUOUS:

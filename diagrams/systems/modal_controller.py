@@ -8,8 +8,8 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from diagrams.arm import JOINT_NAMES
-from diagrams.modal import gains_size
+from diagrams.arm.parameters import JOINT_NAMES
+from diagrams.control.modal import gains_size
 
 
 @TemplateSystem.define("ModalController_", scope=sys.modules[__name__])  # scope given: no stack inspection at import
@@ -19,7 +19,7 @@ def ModalController_(T):
 
         The joint-space gains S Kp Sᵀ and S Kr Sᵀ come in on the ``gains`` port
         (from a :class:`~diagrams.systems.GainUpdater`) as the row-major n×2n
-        block G = [S Kp Sᵀ | S Kr Sᵀ] (:func:`diagrams.modal.gains_to_vector`),
+        block G = [S Kp Sᵀ | S Kr Sᵀ] (:func:`diagrams.control.modal.gains_to_vector`),
         so that τ = −G [θ − θ_d; θ̇ − θ̇_d].  With equal poles they are ω² M and 2ζω M,
         which is eq. (11).  The desired rate is fed forward (project choice);
         there is no acceleration feedforward and V, F are not compensated.
@@ -28,7 +28,7 @@ def ModalController_(T):
         ----------
         num_joints : int, optional
             n, the arm's joint count (``plant.num_positions()``); default the
-            positioning arm's, ``len(diagrams.arm.JOINT_NAMES)``.
+            positioning arm's, ``len(diagrams.arm.parameters.JOINT_NAMES)``.
 
         Input ports
         -----------
@@ -97,7 +97,7 @@ def modal_controller_diagram(num_joints: int | None = None):
     ----------
     num_joints : int, optional
         n; the state ports are 2n, the gains 2n², the torque n.  Default the
-        positioning arm's, ``len(diagrams.arm.JOINT_NAMES)``.
+        positioning arm's, ``len(diagrams.arm.parameters.JOINT_NAMES)``.
 
     Returns
     -------

@@ -7,7 +7,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from diagrams.joint_paths import orbit_angle_reference_point, pseudo_inverse_rates
+from diagrams.planning.joint_paths import orbit_angle_reference_point, pseudo_inverse_rates
 
 
 class OrbitAngleReference(LeafSystem):
@@ -83,7 +83,7 @@ class ResolvedRateReference(LeafSystem):
         θ_d(0) (rad); n is the arm's joint count.
     rates : callable(q (n,), tip_velocity (3,)) -> (n,), optional
         J⁺(q) ẋ; default the positioning arm's
-        :func:`diagrams.joint_paths.pseudo_inverse_rates`.
+        :func:`diagrams.planning.joint_paths.pseudo_inverse_rates`.
 
     Input ports
     -----------
@@ -127,7 +127,7 @@ class PlannedOrbitReference(LeafSystem):
 
     The path fraction is read off the tip, s = (x_d − x_i)·Δ / |Δ|² and
     ṡ = ẋ_d·Δ / |Δ|² (Δ = x_f − x_i), and
-    :func:`diagrams.orbit_planning.planned_orbit_joint_state` gives θ_d at
+    :func:`diagrams.planning.orbit_planning.planned_orbit_joint_state` gives θ_d at
     θ3(s) and θ̇_d with θ̇3 = θ3'(s) ṡ fed forward; the same function the
     trajectory path samples.  θ_d is unwrapped to the 2π offsets nearest a
     discrete anchor refreshed every ``unwrap_period_s``, as in
@@ -168,8 +168,8 @@ class PlannedOrbitReference(LeafSystem):
         )
 
     def _desired_state(self, context):
-        from diagrams.joint_paths import unwrap_to
-        from diagrams.orbit_planning import planned_orbit_joint_state
+        from diagrams.planning.joint_paths import unwrap_to
+        from diagrams.planning.orbit_planning import planned_orbit_joint_state
 
         tip = self._tip.Eval(context)
         p, v = tip[:3], tip[3:]

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from diagrams import run_stats
+from diagrams.analysis import run_stats
 
 
 class RunMonitor(LeafSystem):
-    """Folds the instants just after each gain update into running maxima (:mod:`diagrams.run_stats`).
+    """Folds the instants just after each gain update into running maxima (:mod:`diagrams.analysis.run_stats`).
 
     The torque is continuous except where the held gains jump, so its supremum
     over a run is the largest of the one-sided values at every step.  The ends
@@ -28,7 +28,7 @@ class RunMonitor(LeafSystem):
         ticks, with offset equal to the period, as it declares them).
     tip_fk : callable(q: list of float) -> sequence of 3 floats
         Tip position from joint angles (for the positioning arm the closed form
-        of eq. 1, :func:`diagrams.kinematics.forward_kinematics_point`).
+        of eq. 1, :func:`diagrams.arm.kinematics.forward_kinematics_point`).
 
     Input ports
     -----------

@@ -1,15 +1,15 @@
-"""JointSensor: encoder quantisation and seeded noise on the measured state (diagrams.sensor)."""
+"""JointSensor: encoder quantisation and seeded noise on the measured state (diagrams.control.sensor)."""
 
 from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from diagrams.sensor import _measure, _Prepared, _quantize, sample_index
+from diagrams.control.sensor import _measure, _Prepared, _quantize, sample_index
 
 
 class JointSensor(LeafSystem):
-    """The measured state [θ_m; θ̇_m] of :func:`diagrams.sensor.measure`, sampled every ``period_s``.
+    """The measured state [θ_m; θ̇_m] of :func:`diagrams.control.sensor.measure`, sampled every ``period_s``.
 
     A periodic discrete update at k h (offset 0), and an initialization
     update at t = 0, keep the quantised angle of the last sample (for

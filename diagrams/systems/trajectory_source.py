@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from diagrams.trajectory import minimum_jerk_profile
+from diagrams.planning.trajectory import minimum_jerk_profile
 
 
 class QuinticTrajectorySource(LeafSystem):

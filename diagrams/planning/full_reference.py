@@ -1,0 +1,382 @@
+"""The full arm's joint reference along a tool-pose path, and the checks of a full-arm scenario.
+
+Two redundancy schemes, as for the positioning arm (``redundancy.scheme``):
+
+``orbit_angle``
+    θ3 held at ``redundancy.orbit_angle_rad``; θ_d(t) is the closed-form
+    full-pose IK (:func:`diagrams.arm.full_kinematics.inverse_kinematics`) of the
+    pose path (:mod:`diagrams.planning.full_path`) on the scenario's branch (``elbow``,
+    ``shoulder``, ``wrist``), each sample shifted by the multiples of 2π nearest
+    its neighbour, which along a path kept away from the singularities is what
+    :func:`~diagrams.arm.full_kinematics.nearest_solution` returns (a test checks
+    it).  θ̇_d solves the 6×6 system J_r θ̇_r = [ω; v] with the θ3 column
+    removed from the 6×7 tool Jacobian and θ̇3 = 0.
+``pseudo_inverse``
+    Resolved rate on the pose velocity, eq. (15) with the 6×7 Jacobian:
+    θ̇_d = J⁺(θ_d) [ω_d; v_d], J⁺ = Jᵀ(J Jᵀ)⁻¹, from the closed-form IK of the
+    start pose at θ3 = 0 on the scenario's branch.  As the pose twist is
+    ṡ(t) ξ with a constant ξ = [φ R_i k; p_f − p_i], θ_d(t) = Θ(s(t)) with
+    dΘ/ds = J⁺(Θ) ξ, integrated offline (SciPy's DOP853 at rtol 1e-13) and
+    read from its dense output.
+
+Either is fitted by :func:`diagrams.planning.reference_trajectory.fit_cubic_hermite`
+(1e-10 rad, 1e-9 rad/s) and served by a C++ ``TrajectorySource``.
+
+Checks (:func:`check_full_scenario`): the fields of the full arm, then the
+pose path sampled at 2001 points: every pose reachable with the orbit angle
+feasible, the wrist away from its singularity (|sin θ6| ≥
+:data:`MIN_WRIST_SIN`), and the (reduced) tool Jacobian's smallest singular
+value ≥ :data:`MIN_POSE_SINGULAR_VALUE`, and the hand clear of the arm
+(SceneGraph on the SDF's collision geometry, :func:`first_self_collision`);
+the first bad point is named.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from diagrams.arm import full_kinematics as fk
+from diagrams.planning.full_path import geodesic, pose_path
+from diagrams.planning.joint_paths import unwrap_to
+from diagrams.arm.kinematics import OrbitLimitError, UnreachableError
+from diagrams.planning.reference_trajectory import DEFAULT_RATE_TOLERANCE_RAD_S, DEFAULT_TOLERANCE_RAD, fit_cubic_hermite
+from diagrams.planning.trajectory import minimum_jerk_profile
+
+__all__ = [
+    "FULL_SCHEMES",
+    "MIN_POSE_SINGULAR_VALUE",
+    "MIN_WRIST_SIN",
+    "check_full_scenario",
+    "full_joint_reference",
+    "full_orbit_angle_sampler",
+    "full_pseudo_inverse_sampler",
+    "first_self_collision",
+    "full_start_configuration",
+    "pose_rpys",
+]
+
+#: The redundancy schemes the full arm supports.
+FULL_SCHEMES = ("orbit_angle", "pseudo_inverse")
+#: Smallest |sin θ6| allowed along the path (the wrist singularity is θ6 = 0 or π).
+MIN_WRIST_SIN = 0.05
+#: Smallest singular value of the tool Jacobian allowed along the path (mixed units, m/rad and 1).
+MIN_POSE_SINGULAR_VALUE = 1e-3
+#: Samples along the path checked by :func:`check_full_scenario`.
+PATH_CHECK_SAMPLES = 2001
+#: Every this many of those samples is checked for the hand running into the arm
+#: (501 configurations, a few mm apart along a metre-long path).
+COLLISION_CHECK_STRIDE = 4
+#: The θ3 column of the 6×7 tool Jacobian is removed when θ3 is held.
+_HELD_COLUMNS = [0, 1, 3, 4, 5, 6]
+
+
+def pose_rpys(scenario):
+    """(start_rpy, goal_rpy) of a full-arm scenario, nulls as [0, 0, 0]."""
+    zero = [0.0, 0.0, 0.0]
+    return (
+        list(scenario.start_rpy) if scenario.start_rpy is not None else zero,
+        list(scenario.goal_rpy) if scenario.goal_rpy is not None else zero,
+    )
+
+
+def _branch(scenario):
+    r = scenario.redundancy
+    return r.elbow, r.shoulder, r.wrist
+
+
+def full_start_configuration(scenario) -> np.ndarray:
+    """Closed-form IK of the start pose on the scenario's branch (θ3 = orbit angle, or 0 for pseudo_inverse)."""
+    r = scenario.redundancy
+    theta3 = r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0
+    start_rpy, _ = pose_rpys(scenario)
+    elbow, shoulder, wrist = _branch(scenario)
+    return fk.inverse_kinematics(np.asarray(scenario.start, float), fk.rpy_to_rotation(start_rpy), theta3, elbow, shoulder, wrist)
+
+
+def _path(scenario, t):
+    start_rpy, goal_rpy = pose_rpys(scenario)
+    return pose_path(t, scenario.start, scenario.goal, start_rpy, goal_rpy, float(scenario.duration_s))
+
+
+def full_orbit_angle_sampler(scenario):
+    """The closed-form orbit-angle reference of a full-arm scenario as a ``sample(t, near)`` function."""
+    r = scenario.redundancy
+    elbow, shoulder, wrist = _branch(scenario)
+    q_start = full_start_configuration(scenario)
+
+    def sample(t, near):
+        path = _path(scenario, t)
+        q = fk.inverse_kinematics(path.position, path.rotation, r.orbit_angle_rad, elbow, shoulder, wrist)
+        if near is None:
+            q[0] = unwrap_to(q[0], q_start)
+            q = np.unwrap(q, axis=0)
+        else:
+            q = unwrap_to(q, near)
+        J = fk.tool_jacobian(q)[..., _HELD_COLUMNS]
+        twist = np.concatenate([path.angular_velocity, path.velocity], axis=-1)
+        w = np.linalg.solve(J, twist[..., None])[..., 0]
+        if not np.all(np.isfinite(w)):
+            raise FloatingPointError("the orbit-angle rates are not finite: the path meets a singularity")
+        rates = np.zeros(q.shape)
+        rates[..., _HELD_COLUMNS] = w
+        return q, rates
+
+    return sample
+
+
+def _pinv_rates(q, twist):
+    """J⁺(q) twist, J the 6×7 tool Jacobian, for (..., 7) configurations."""
+    J = fk.tool_jacobian(q)
+    Jt = np.swapaxes(J, -1, -2)
+    lam = np.linalg.solve(J @ Jt, np.broadcast_to(twist, q.shape[:-1] + (6,))[..., None])
+    out = (Jt @ lam)[..., 0]
+    if not np.all(np.isfinite(out)):
+        raise FloatingPointError("the pseudo-inverse rates are not finite: the path meets a singularity")
+    return out
+
+
+def _pose_twist_per_s(scenario) -> np.ndarray:
+    """ξ = d[ω; v]/dṡ: the pose twist per unit rate of the path fraction."""
+    start_rpy, goal_rpy = pose_rpys(scenario)
+    R0, axis, angle = geodesic(start_rpy, goal_rpy)
+    return np.concatenate([angle * (R0 @ axis), np.asarray(scenario.goal, float) - np.asarray(scenario.start, float)])
+
+
+def full_pseudo_inverse_sampler(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD):
+    """The resolved-rate reference (eq. 15 with the 6×7 J⁺) as a ``sample(t, near)`` function."""
+    from scipy.integrate import solve_ivp
+
+    xi = _pose_twist_per_s(scenario)
+    q0 = full_start_configuration(scenario)
+    sol = solve_ivp(
+        lambda s, q: _pinv_rates(q, xi), (0.0, 1.0), q0, method="DOP853", rtol=1e-13, atol=0.01 * tol_rad, dense_output=True
+    )
+    if not sol.success:
+        raise RuntimeError(f"the resolved-rate integration failed: {sol.message}")
+    _check_resolved_path(sol.sol, scenario)
+    T = float(scenario.duration_s)
+
+    def sample(t, near):
+        s, s_dot, _ = minimum_jerk_profile(np.asarray(t, dtype=float), T)
+        q = sol.sol(np.atleast_1d(s)).T
+        return q, np.atleast_1d(s_dot)[:, None] * _pinv_rates(q, xi)
+
+    return sample
+
+
+def _check_resolved_path(theta_of_s, scenario) -> None:
+    """The integrated J⁺ path stays away from the wrist and arm singularities (first bad point named).
+
+    :func:`check_full_scenario` can check the pseudo-inverse scheme only along
+    the θ3 = 0 solution; the path J⁺ actually takes is known after integrating.
+    """
+    frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
+    q = theta_of_s(frac).T
+    sin6 = np.abs(np.sin(q[:, 5]))
+    smin = np.linalg.svd(fk.tool_jacobian(q), compute_uv=False)[:, -1]
+    bad = (sin6 < MIN_WRIST_SIN) | (smin < MIN_POSE_SINGULAR_VALUE)
+    hit = first_self_collision(q[::COLLISION_CHECK_STRIDE])
+    if hit is not None:
+        hit = (hit[0] * COLLISION_CHECK_STRIDE, hit[1])
+    if hit is not None and not (bad.any() and int(np.argmax(bad)) < hit[0]):
+        i, what = hit
+        p = fk.forward_kinematics(q[i]).position
+        raise ValueError(
+            f"the pseudo_inverse joint path makes the arm collide with itself at {frac[i]:.1%} of the way, "
+            f"tool at {np.round(p, 6).tolist()}: {what}; use the orbit_angle scheme or move the path"
+        )
+    if bad.any():
+        i = int(np.argmax(bad))
+        what = (
+            f"the wrist singularity (θ6 = {q[i, 5]:.4g} rad, |sin θ6| < {MIN_WRIST_SIN:g})"
+            if sin6[i] < MIN_WRIST_SIN
+            else f"a kinematic singularity (smallest singular value of the 6×7 Jacobian {smin[i]:.2e} < {MIN_POSE_SINGULAR_VALUE:g})"
+        )
+        p = fk.forward_kinematics(q[i]).position
+        raise ValueError(
+            f"the pseudo_inverse joint path meets {what} at {frac[i]:.1%} of the way, tool at {np.round(p, 6).tolist()}; "
+            "use the orbit_angle scheme or move the path"
+        )
+
+
+def full_joint_reference(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD, tol_rad_s: float = DEFAULT_RATE_TOLERANCE_RAD_S):
+    """The 7-joint reference [θ_d; θ̇_d] of a full-arm scenario as a cubic Hermite trajectory.
+
+    Returns
+    -------
+    diagrams.planning.reference_trajectory.ReferenceFit
+        Seven rows, on [0, T]; after T it holds the goal configuration.
+    """
+    scheme = scenario.redundancy.scheme
+    if scheme == "orbit_angle":
+        sample = full_orbit_angle_sampler(scenario)
+    elif scheme == "pseudo_inverse":
+        sample = full_pseudo_inverse_sampler(scenario, tol_rad)
+    else:
+        raise ValueError(f"redundancy scheme with arm: full must be one of {', '.join(FULL_SCHEMES)}; got {scheme!r}")
+    return fit_cubic_hermite(sample, 0.0, float(scenario.duration_s), tol_rad, tol_rad_s)
+
+
+# --------------------------------------------------------------------------- #
+# Checks
+# --------------------------------------------------------------------------- #
+def check_full_scenario(s) -> None:
+    """The full arm's fields and pose path; raise :class:`~diagrams.scenario.ScenarioError` (one line)."""
+    from diagrams.arm.full_payload import check_payload
+    from diagrams.scenario import ScenarioError
+
+    r = s.redundancy
+    if r.scheme not in FULL_SCHEMES:
+        raise ScenarioError(
+            f"scenario field 'redundancy.scheme' = {r.scheme!r} is not available with arm: full; use one of {', '.join(FULL_SCHEMES)}"
+        )
+    if r.wrist not in (1, -1):
+        raise ScenarioError(f"scenario field 'redundancy.wrist' must be +1 or -1, got {r.wrist!r}")
+    for name in ("start_rpy", "goal_rpy"):
+        value = getattr(s, name)
+        if value is not None and (len(value) != 3 or not all(math.isfinite(v) for v in value)):
+            raise ScenarioError(f"scenario field '{name}' must be 3 finite angles [roll, pitch, yaw] (rad), got {value!r}")
+    try:
+        check_payload(s.payload_mass_kg, s.payload_inertia_kg_m2 or [0.0, 0.0, 0.0], s.payload_offset_m, where="payload")
+    except ValueError as exc:
+        field = "payload_offset_m" if "offset" in str(exc) else "payload_inertia_kg_m2"
+        raise ScenarioError(f"scenario field '{field}': {exc}") from None
+    if s.joint_limits_rad is not None:
+        raise ScenarioError("scenario field 'joint_limits_rad' is not available with arm: full (its joints are unlimited); set it to null")
+    if s.obstacles:
+        raise ScenarioError("scenario field 'obstacles' is not available with arm: full (clearance is modelled for the positioning arm); remove them")
+    if getattr(s, "wall", None) is not None:
+        raise ScenarioError("scenario field 'wall' is not available with arm: full (contact is modelled for the positioning arm); set it to null")
+    if s.motor.model == "dc":
+        raise ScenarioError("scenario field 'motor.model' = dc is not available with arm: full (the dc drive is modelled for the positioning arm); use none or first_order")
+    from diagrams.control.sensor import sensor_is_ideal
+
+    if not sensor_is_ideal(s.sensor):
+        raise ScenarioError("scenario field 'sensor' is not available with arm: full (the sensor is modelled for the positioning arm); leave it ideal")
+    if getattr(s, "friction", None) is not None:
+        raise ScenarioError("scenario field 'friction' is not available with arm: full (friction is modelled for the positioning arm); set it to null")
+    start_rpy, goal_rpy = pose_rpys(s)
+    try:
+        geodesic(start_rpy, goal_rpy)
+    except ValueError as exc:
+        raise ScenarioError(f"scenario fields 'start_rpy', 'goal_rpy': {exc}") from None
+    _check_pose_path(s)
+
+
+def _check_pose_path(s) -> None:
+    from diagrams.scenario import ScenarioError
+
+    T = float(s.duration_s)
+    frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
+    # sample by path fraction: t with s(t) = frac is not needed, the fractions cover the path
+    t = _times_of_fractions(frac, T)
+    path = _path(s, t)
+    r = s.redundancy
+    theta3 = r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0
+    elbow, shoulder, wrist = _branch(s)
+    res = fk.inverse_kinematics(path.position, path.rotation, theta3, elbow, shoulder, wrist, errors="mask")
+    if not res.valid.all():
+        i = int(np.flatnonzero(~res.valid)[0])
+        try:
+            fk.inverse_kinematics(path.position[i], path.rotation[i], theta3, elbow, shoulder, wrist)
+        except (UnreachableError, OrbitLimitError, ValueError) as exc:
+            what = "the orbit angle is infeasible" if isinstance(exc, OrbitLimitError) else "unreachable"
+            raise ScenarioError(
+                f"the tool path leaves the region where θ3 = {theta3:g} rad is feasible at {frac[i]:.1%} of the way, "
+                f"tool at {np.round(path.position[i], 6).tolist()} ({what}): {str(exc).splitlines()[0]}"
+            ) from None
+    sin6 = np.abs(np.sin(res.q[:, 5]))
+    if np.any(sin6 < MIN_WRIST_SIN):
+        i = int(np.argmax(sin6 < MIN_WRIST_SIN))
+        raise ScenarioError(
+            f"the tool path passes the wrist singularity at {frac[i]:.1%} of the way, tool at "
+            f"{np.round(path.position[i], 6).tolist()}: θ6 = {res.q[i, 5]:.4g} rad, |sin θ6| < {MIN_WRIST_SIN:g} "
+            "(the tool axis along link 2's axis, where only θ5 + θ7 is determined); choose orientations that keep the wrist bent"
+        )
+    hit = first_self_collision(res.q[::COLLISION_CHECK_STRIDE])
+    if hit is not None:
+        i, what = hit[0] * COLLISION_CHECK_STRIDE, hit[1]
+        raise ScenarioError(
+            f"the tool path makes the arm collide with itself at {frac[i]:.1%} of the way, tool at "
+            f"{np.round(path.position[i], 6).tolist()}: {what}"
+            + (" (checked along the θ3 = 0 solution)" if r.scheme != "orbit_angle" else "")
+        )
+    J = fk.tool_jacobian(res.q)
+    what = "with θ3 held"
+    if r.scheme == "orbit_angle":
+        J = J[..., _HELD_COLUMNS]
+    else:
+        what = "(checked along the θ3 = 0 solution)"
+    smin = np.linalg.svd(J, compute_uv=False)[:, -1]
+    if np.any(smin < MIN_POSE_SINGULAR_VALUE):
+        i = int(np.argmax(smin < MIN_POSE_SINGULAR_VALUE))
+        raise ScenarioError(
+            f"the tool path passes a kinematic singularity at {frac[i]:.1%} of the way, tool at "
+            f"{np.round(path.position[i], 6).tolist()}: the tool Jacobian {what} has smallest singular value "
+            f"{smin[i]:.2e} < {MIN_POSE_SINGULAR_VALUE:g} (arm fully extended, or the wrist centre on the shoulder roll axis)"
+        )
+
+
+_COLLISION_MODEL = []
+
+
+#: The collision geometries of the hand, checked against the links by :func:`first_self_collision`.
+HAND_GEOMETRIES = ("palm_collision", "finger_plus_x_collision", "finger_minus_x_collision")
+
+
+def first_self_collision(q):
+    """Index of the first configuration of ``q`` (k, 7) where the hand runs into the arm, and what touches.
+
+    The SDF's collision geometry (links, palm, fingers) is laid out so that
+    two bodies touch only in a real self-collision (adjacent bodies are filtered
+    by Drake), so a penetration SceneGraph reports is one.  Only contacts
+    involving the hand (:data:`HAND_GEOMETRIES`: the wrist folding the gripper
+    back into link 2) are reported: the positioning joints' own motions are
+    the paper's, which the 4-DOF model (without collision geometry) does not
+    check either, so a tight elbow fold (link 1 against link 2) is allowed.
+
+    Returns
+    -------
+    (int, str) or None
+    """
+    if not _COLLISION_MODEL:
+        from pydrake.systems.framework import DiagramBuilder
+
+        from diagrams.arm.full_model import add_full_arm_with_scene_graph
+
+        builder = DiagramBuilder()
+        plant, scene_graph = add_full_arm_with_scene_graph(builder)
+        diagram = builder.Build()
+        context = diagram.CreateDefaultContext()
+        _COLLISION_MODEL.append((plant, scene_graph, diagram, context))
+    plant, scene_graph, _, context = _COLLISION_MODEL[0]
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    sg_context = scene_graph.GetMyContextFromRoot(context)
+    port = scene_graph.get_query_output_port()
+    inspector = scene_graph.model_inspector()
+    for i, qi in enumerate(np.asarray(q, dtype=float)):
+        plant.SetPositions(plant_context, qi)
+        hits = []
+        for pair in port.Eval(sg_context).ComputePointPairPenetration():
+            names = sorted(inspector.GetName(g).split("::")[-1] for g in (pair.id_A, pair.id_B))
+            if any(name in HAND_GEOMETRIES for name in names):
+                hits.append((pair.depth, names))
+        if hits:
+            depth, names = max(hits)
+            return i, f"{names[0]} and {names[1]} overlap by {depth:.3g} m (the hand folded into the arm)"
+    return None
+
+
+def _times_of_fractions(frac, T):
+    """Times t in [0, T] with s(t) = frac (s is monotone; bisection, 60 halvings)."""
+    lo = np.zeros_like(frac)
+    hi = np.full_like(frac, T)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        s, _, _ = minimum_jerk_profile(mid, T)
+        below = s < frac
+        lo = np.where(below, mid, lo)
+        hi = np.where(below, hi, mid)
+    return 0.5 * (lo + hi)
