@@ -350,3 +350,47 @@ def test_the_leafsystem_reference_refuses_the_offline_schemes():
     s = load_scenario("fig4", ["redundancy.scheme=null_space", "redundancy.objective=elbow_height"])[1]
     with pytest.raises(ValueError, match="reference='trajectory'"):
         build_diagram(s, reference="leafsystem")
+
+
+# --------------------------------------------------------------------------- #
+# elbow_height with redundancy.elbow_plane: the same plane as planned_orbit's objective
+# --------------------------------------------------------------------------- #
+TILTED = ((0.1, -0.2, 0.3), (0.3, -0.4, 0.5))  # a point and a normal of any length
+
+
+def test_elbow_height_with_a_plane_is_planned_orbits_objective_and_its_gradient_is_exact():
+    from diagrams.planning.objectives import elbow_height_objective
+
+    q = RNG.uniform(-math.pi, math.pi, (200, 4))
+    H, grad = elbow_height(q, TILTED)
+    # the value: the planned_orbit objective's signed distance, computed from elbow_position
+    np.testing.assert_allclose(H, elbow_height_objective(q, *TILTED), atol=1e-14)
+    # the gradient: central differences (1e-6 rad steps, error ~1e-12)
+    h = 1e-6
+    fd = np.stack([(elbow_height(q + h * e, TILTED)[0] - elbow_height(q - h * e, TILTED)[0]) / (2 * h) for e in np.eye(4)], axis=1)
+    np.testing.assert_allclose(grad, fd, atol=1e-8)
+    # no plane: the shoulder's horizontal plane, H = L1 cos θ2 (L1 = 1 m)
+    np.testing.assert_allclose(elbow_height(q)[0], np.cos(q[:, 1]), atol=1e-15)
+
+
+def test_scalar_field_with_an_elbow_plane_equals_the_vectorised_one():
+    spec = RateFieldSpec("null_space", (-0.8, 0.01, 0.0), (0.8, 0.01, 0.0), (0.0, 0.0, 0.0, -1.0), objective="elbow_height",
+                         elbow_plane=TILTED)
+    f = rate_field(spec)
+    fs = _scalar_field(spec, f)
+    for _ in range(50):
+        q, s = RNG.uniform(-math.pi, math.pi, 4), RNG.uniform()
+        np.testing.assert_allclose(fs(s, q.tolist()), f(np.array([s]), q[None])[0], rtol=1e-11, atol=1e-12)
+
+
+def test_null_space_elbow_height_follows_the_elbow_plane():
+    """A plane with a downward normal: null_space now lowers the elbow, where it raised it without a plane."""
+    from diagrams.planning.objectives import elbow_height_objective
+
+    pinv = scenario_joint_path(load_scenario("fig5")[1])
+    fields = ["redundancy.scheme=null_space", "redundancy.objective=elbow_height", "redundancy.null_space_gain=5"]
+    up = scenario_joint_path(load_scenario("fig4", fields)[1])
+    down = scenario_joint_path(load_scenario("fig4", fields + ["redundancy.elbow_plane={point: [0, 0, 0], normal: [0, 0, -1]}"])[1])
+    below = lambda q: elbow_height_objective(q, (0, 0, 0), (0, 0, -1)).mean()  # noqa: E731  mean depth of the elbow (m)
+    assert below(down.q) > below(pinv.q) + 1e-3 > below(up.q) + 2e-3
+    assert down.max_tip_deviation_m < 1e-9

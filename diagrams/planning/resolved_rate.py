@@ -230,29 +230,54 @@ def joint_centering(q, joint_limits_rad):
     return H, -2.0 * d * w * w
 
 
-def elbow_height(q, L1_m: float = NASA_ARM.L1_m):
-    """H = z_elbow / L1 = cos θ2 and its gradient: raise the elbow (the paper's "position of the elbow itself").
+def elbow_height(q, plane=None, L1_m: float = NASA_ARM.L1_m):
+    """H = n̂ · (e(q) − p0), the elbow's signed distance from a plane (m), and its gradient.
 
-    The elbow is at L1 Rz(θ1) Ry(θ2) ẑ (:func:`diagrams.arm.kinematics.elbow_position`),
-    so its height over the shoulder is L1 cos θ2.
+    The paper's "position of the elbow itself": the elbow e = L1 Rz(θ1) Ry(θ2) ẑ
+    = L1 (cos θ1 sin θ2, sin θ1 sin θ2, cos θ2) (:func:`diagrams.arm.kinematics.elbow_position`)
+    is pushed to the normal's side of ``redundancy.elbow_plane`` {point p0, normal n̂},
+    the same plane as the planned_orbit objective's
+    (:func:`diagrams.planning.objectives.elbow_height_objective`).  Without a plane,
+    the horizontal plane through the shoulder with n̂ = +z: H = L1 cos θ2, raise the elbow.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., n)
+    plane : (point, normal) or None
+        The normal need not be of unit length (it is normalised here).
 
     Returns
     -------
     H : ndarray, shape (...)
     grad : ndarray, shape (..., n)
-        (0, −sin θ2, 0, ...).
+        n̂ · ∂e/∂θ1, n̂ · ∂e/∂θ2, then zeros.
     """
     q = np.asarray(q, float)
+    p0, n = _plane(plane)
+    c1, s1, c2, s2 = np.cos(q[..., 0]), np.sin(q[..., 0]), np.cos(q[..., 1]), np.sin(q[..., 1])
+    e = L1_m * np.stack([c1 * s2, s1 * s2, c2], axis=-1)
     grad = np.zeros_like(q)
-    grad[..., 1] = -np.sin(q[..., 1])
-    return np.cos(q[..., 1]), grad
+    grad[..., 0] = L1_m * (-n[0] * s1 * s2 + n[1] * c1 * s2)
+    grad[..., 1] = L1_m * (n[0] * c1 * c2 + n[1] * s1 * c2 - n[2] * s2)
+    return (e - p0) @ n, grad
 
 
-#: The null-space objectives H(q) -> (H, ∇H), by ``redundancy.objective``.  A
-#: value is a function (q, joint_limits_rad) -> (H, grad) and whether it needs limits.
+def _plane(plane):
+    """(p0, unit n̂) of an elbow plane, or the shoulder's horizontal plane (0, +z)."""
+    if plane is None:
+        return np.zeros(3), np.array([0.0, 0.0, 1.0])
+    p0, n = np.asarray(plane[0], float), np.asarray(plane[1], float)
+    norm = float(np.linalg.norm(n))
+    if p0.shape != (3,) or n.shape != (3,) or not (np.all(np.isfinite(p0)) and math.isfinite(norm) and norm > 1e-9):
+        raise ValueError(f"elbow plane must be a finite point and a non-zero normal, got {plane!r}")
+    return p0, n / norm
+
+
+#: The null-space objectives H(q) -> (H, ∇H), by ``redundancy.objective``.  A value is
+#: a function (q, joint_limits_rad, elbow_plane) -> (H, grad) and whether it needs limits.
 OBJECTIVES = {
-    "joint_centering": (lambda q, limits: joint_centering(q, limits), True),
-    "elbow_height": (lambda q, limits: elbow_height(q), False),
+    "joint_centering": (lambda q, limits, plane: joint_centering(q, limits), True),
+    "elbow_height": (lambda q, limits, plane: elbow_height(q, plane), False),
 }
 
 
@@ -298,6 +323,7 @@ class RateFieldSpec:
     objective: str = "joint_centering"
     null_space_gain: float = DEFAULT_NULL_SPACE_GAIN
     joint_limits_rad: tuple | None = None
+    elbow_plane: tuple | None = None  #: ((x, y, z), (nx, ny, nz)) of elbow_height, or None
 
     @classmethod
     def of(cls, scenario) -> "RateFieldSpec":
@@ -315,6 +341,7 @@ class RateFieldSpec:
             r.objective_name,
             float(r.null_space_gain),
             None if lim is None else tuple(tuple(float(x) for x in pair) for pair in lim),
+            None if r.elbow_plane is None else (tuple(map(float, r.elbow_plane.point)), tuple(map(float, r.elbow_plane.normal))),
         )
 
 
@@ -343,7 +370,7 @@ def rate_field(spec: RateFieldSpec):
         k = spec.null_space_gain
 
         def f(s, q):
-            return null_space_rates(tip_jacobian(q), delta, objective(q, limits)[1], k)
+            return null_space_rates(tip_jacobian(q), delta, objective(q, limits, spec.elbow_plane)[1], k)
 
         return f
     raise ValueError(f"resolved-rate scheme must be one of {', '.join(OFFLINE_SCHEMES)}; got {spec.scheme!r}")
@@ -433,9 +460,11 @@ def _scalar_field(spec: RateFieldSpec, f_batch):
                 return [-2.0 * ((qi - m + math.pi) % _TWO_PI - math.pi) * w2 for qi, m, w2 in zip(q, mids, wsq)]
 
         elif spec.objective == "elbow_height":
+            (n0, n1, n2), L1 = _plane(spec.elbow_plane)[1].tolist(), NASA_ARM.L1_m
 
             def grad(q):
-                return [0.0, -math.sin(q[1]), 0.0, 0.0]
+                c1, s1, c2, s2 = math.cos(q[0]), math.sin(q[0]), math.cos(q[1]), math.sin(q[1])
+                return [L1 * (-n0 * s1 * s2 + n1 * c1 * s2), L1 * (n0 * c1 * c2 + n1 * s1 * c2 - n2 * s2), 0.0, 0.0]
 
         else:  # pragma: no cover - OBJECTIVES has only these
             return None
