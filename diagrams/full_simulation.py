@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
+from pydrake.systems.primitives import TrajectorySource
 
 from diagrams.arm import full_kinematics as fk
 from diagrams.arm.full_model import add_full_arm_with_scene_graph, make_full_plant
@@ -40,8 +40,8 @@ from diagrams.arm.full_payload import payload_parameters, set_rigid_payload
 from diagrams.planning.full_reference import pose_rpys
 from diagrams.control.real_loop import add_actuation_chain
 from diagrams.planning.reference_trajectory import joint_reference, tip_reference
-from diagrams.simulation import CONTROLLER_PATHS, ArmDiagram, sample_period_s
-from diagrams.systems import GainUpdater, ModalController, RunMonitor, modal_controller_diagram
+from diagrams.simulation import CONTROLLER_PATHS, ArmDiagram, add_monitor_and_loggers
+from diagrams.systems import GainUpdater, ModalController, modal_controller_diagram
 
 __all__ = ["FullArmDiagram", "build_full_diagram", "orientation_errors_rad", "scenario_payload"]
 
@@ -169,31 +169,10 @@ def build_full_diagram(scenario, meshcat=None, log_gains: bool = False, referenc
     applied_port = add_actuation_chain(builder, scenario, ctrl.GetOutputPort("torque"), n)
     builder.Connect(applied_port, plant.get_actuation_input_port())
 
-    jumps = {"periodic": g.period_s, "pitch_angle": g.check_period_s}.get(g.mode)
-    monitor = builder.AddNamedSystem("run_monitor", RunMonitor(n, _tool_position_point, update_period_s=jumps))
-    builder.Connect(ctrl.GetOutputPort("torque"), monitor.GetInputPort("torque"))
-    builder.Connect(plant.get_state_output_port(), monitor.GetInputPort("measured_state"))
-    builder.Connect(tip_port, monitor.GetInputPort("tip_desired_state"))
-    step_loggers = {
-        "state": LogVectorOutput(plant.get_state_output_port(), builder),
-        "torque": LogVectorOutput(ctrl.GetOutputPort("torque"), builder),
-        "tip_desired": LogVectorOutput(tip_port, builder),
-        "applied_torque": LogVectorOutput(applied_port, builder),
-    }
-    for name, logger in step_loggers.items():
-        logger.set_name(f"step_log_{name}")
-    period = sample_period_s(scenario)
-    loggers = {
-        "state": LogVectorOutput(plant.get_state_output_port(), builder, period),
-        "torque": LogVectorOutput(ctrl.GetOutputPort("torque"), builder, period),
-        "tip_desired": LogVectorOutput(tip_port, builder, period),
-        "desired_state": LogVectorOutput(desired_port, builder, period),
-        "applied_torque": LogVectorOutput(applied_port, builder, period),
-    }
-    if log_gains:
-        loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder, period)
-    for name, logger in loggers.items():
-        logger.set_name(f"log_{name}")
+    monitor, step_loggers, loggers = add_monitor_and_loggers(
+        builder, scenario, plant, ctrl.GetOutputPort("torque"), applied_port, tip_port, desired_port,
+        _tool_position_point, updater if log_gains else None,
+    )
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer
 

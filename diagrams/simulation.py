@@ -112,6 +112,7 @@ __all__ = [
     "ArmDiagram",
     "SimulationDiverged",
     "SimulationResult",
+    "add_monitor_and_loggers",
     "build_diagram",
     "sample_period_s",
     "simulate",
@@ -314,6 +315,51 @@ def _add_reference(builder, scenario: Scenario, reference: str):
     return source, joint, None, source.GetOutputPort("tip_state"), joint.GetOutputPort("desired_state")
 
 
+def add_monitor_and_loggers(builder, scenario, plant, torque_port, applied_port, tip_port, desired_port, tip_point, updater=None):
+    """Add the RunMonitor and the two sets of loggers that every arm's diagram carries.
+
+    The :class:`~diagrams.systems.RunMonitor` folds every integrator step into
+    the summary's running maxima (``tip_point(q)`` is the tracked point's FK,
+    the tip or the tool); the ``step_log_*`` loggers record every step's end
+    in C++ and the ``log_*`` loggers sample on the clock of
+    :func:`sample_period_s` (module notes).  With ``updater`` the held gains are
+    logged too.
+
+    Returns
+    -------
+    monitor, step_loggers, loggers
+    """
+    g = scenario.gain_update
+    n = plant.num_positions()
+    jumps = {"periodic": g.period_s, "pitch_angle": g.check_period_s}.get(g.mode)  # None: continuous gains
+    monitor = builder.AddNamedSystem("run_monitor", RunMonitor(n, tip_point, update_period_s=jumps))
+    builder.Connect(torque_port, monitor.GetInputPort("torque"))
+    builder.Connect(plant.get_state_output_port(), monitor.GetInputPort("measured_state"))
+    builder.Connect(tip_port, monitor.GetInputPort("tip_desired_state"))
+    # every integrator step's end, in C++ (per-step publish; no Python call)
+    step_loggers = {
+        "state": LogVectorOutput(plant.get_state_output_port(), builder),
+        "torque": LogVectorOutput(torque_port, builder),
+        "tip_desired": LogVectorOutput(tip_port, builder),
+        "applied_torque": LogVectorOutput(applied_port, builder),
+    }
+    period = sample_period_s(scenario)
+    loggers = {
+        "state": LogVectorOutput(plant.get_state_output_port(), builder, period),
+        "torque": LogVectorOutput(torque_port, builder, period),
+        "tip_desired": LogVectorOutput(tip_port, builder, period),
+        "desired_state": LogVectorOutput(desired_port, builder, period),
+        "applied_torque": LogVectorOutput(applied_port, builder, period),
+    }
+    if updater is not None:
+        loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder, period)
+    for name, logger in step_loggers.items():
+        logger.set_name(f"step_log_{name}")
+    for name, logger in loggers.items():
+        logger.set_name(f"log_{name}")
+    return monitor, step_loggers, loggers
+
+
 def build_diagram(
     scenario: Scenario,
     meshcat=None,
@@ -399,39 +445,19 @@ def build_diagram(
     if scenario.friction is not None:
         add_joint_friction(builder, plant, scenario.friction)
 
-    period = sample_period_s(scenario)
     n = plant.num_positions()
-    jumps = {"periodic": g.period_s, "pitch_angle": g.check_period_s}.get(g.mode)  # None: continuous gains
-    monitor = builder.AddNamedSystem("run_monitor", RunMonitor(n, forward_kinematics_point, update_period_s=jumps))
-    builder.Connect(controller.GetOutputPort("torque"), monitor.GetInputPort("torque"))
-    builder.Connect(plant.get_state_output_port(), monitor.GetInputPort("measured_state"))
-    builder.Connect(tip_port, monitor.GetInputPort("tip_desired_state"))
-    # every integrator step's end, in C++ (per-step publish; no Python call)
-    step_loggers = {
-        "state": LogVectorOutput(plant.get_state_output_port(), builder),
-        "torque": LogVectorOutput(controller.GetOutputPort("torque"), builder),
-        "tip_desired": LogVectorOutput(tip_port, builder),
-        "applied_torque": LogVectorOutput(applied_port, builder),
-    }
-    for name, logger in step_loggers.items():
-        logger.set_name(f"step_log_{name}")
-    loggers = {
-        "state": LogVectorOutput(plant.get_state_output_port(), builder, period),
-        "torque": LogVectorOutput(controller.GetOutputPort("torque"), builder, period),
-        "tip_desired": LogVectorOutput(tip_port, builder, period),
-        "desired_state": LogVectorOutput(desired_port, builder, period),
-        "applied_torque": LogVectorOutput(applied_port, builder, period),
-    }
-    if log_gains:
-        loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder, period)
+    monitor, step_loggers, loggers = add_monitor_and_loggers(
+        builder, scenario, plant, controller.GetOutputPort("torque"), applied_port, tip_port, desired_port,
+        forward_kinematics_point, updater if log_gains else None,
+    )
+    period = sample_period_s(scenario)
     if wall is not None:
         tip_force = builder.AddNamedSystem("tip_contact_force", TipContactForce(plant, wall.normal))
         builder.Connect(plant.get_contact_results_output_port(), tip_force.get_input_port(0))
         loggers["contact_force"] = LogVectorOutput(tip_force.GetOutputPort("force"), builder, period)
         step_loggers["contact_force"] = LogVectorOutput(tip_force.GetOutputPort("force"), builder)
         step_loggers["contact_force"].set_name("step_log_contact_force")
-    for name, logger in loggers.items():
-        logger.set_name(f"log_{name}")
+        loggers["contact_force"].set_name("log_contact_force")
 
     add_obstacles_to_scene(scene_graph, scenario.obstacles)  # drawn, not touched (diagrams.arm.clearance)
     if meshcat is not None:
