@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from diagrams.cli import analysis
+from diagrams.cli import analysis as analysis_cli
 from diagrams.control.modal import ModalPoles
 from diagrams.control.stiffness import cartesian_stiffness
 from diagrams.arm.kinematics import inverse_kinematics
