@@ -1213,7 +1213,7 @@ def _check_resolved_rate_fields(s: Scenario) -> None:
             f"scenario field 'redundancy.objective' must be one of {', '.join(OBJECTIVES)} with the null_space scheme; "
             f"got {r.objective_name!r}"
         )
-    if OBJECTIVES[r.objective_name][1] and s.joint_limits_rad is None:
+    if OBJECTIVES[r.objective_name][1] and s.joint_limits_rad is None and s.arm != "full":  # full: full_reference checks
         raise ScenarioError(
             f"scenario field 'redundancy.objective' = {r.objective_name} needs joint_limits_rad (four [lo, hi] pairs, rad); got null"
         )

@@ -1,6 +1,7 @@
 """The full arm's joint reference along a tool-pose path, and the checks of a full-arm scenario.
 
-Two redundancy schemes, as for the positioning arm (``redundancy.scheme``):
+Four redundancy schemes, as for the positioning arm (``redundancy.scheme``);
+``planned_orbit`` is the positioning arm's only:
 
 ``orbit_angle``
     θ3 held at ``redundancy.orbit_angle_rad``; θ_d(t) is the closed-form
@@ -18,8 +19,30 @@ Two redundancy schemes, as for the positioning arm (``redundancy.scheme``):
     ṡ(t) ξ with a constant ξ = [φ R_i k; p_f − p_i], θ_d(t) = Θ(s(t)) with
     dΘ/ds = J⁺(Θ) ξ, integrated offline (SciPy's DOP853 at rtol 1e-13) and
     read from its dense output.
+``damped_least_squares`` (Wampler and Leifer)
+    The positioning arm's damping law (:mod:`diagrams.planning.resolved_rate`:
+    :func:`~diagrams.planning.resolved_rate.damped_least_squares_rates`, the same
+    σ̃, λ_max, ε and fields) on the 6×7 pose Jacobian, with the pose error fed
+    back: dΘ/ds = J* (ξ + k_e e), e = [r(R_d(s) R(Θ)ᵀ); p_d(s) − p(Θ)], r the
+    rotation vector.  σ̃ and the damping are in the Jacobian's mixed units (m/rad
+    for the position rows, 1 for the orientation rows).  Near the wrist
+    singularity (θ6 = 0) and the arm's (the tool fully stretched out) the joint
+    rates stay below |ξ + k_e e| / (2 λ_max) per unit path fraction, and the
+    pose leaves the path by a bounded amount, reported in the summary
+    (``max_reference_tip_deviation_m``, ``max_reference_orientation_deviation_rad``);
+    such paths are allowed with a :class:`~diagrams.planning.resolved_rate.SingularPathWarning`.
+``null_space`` (gradient projection)
+    dΘ/ds = J⁺ ξ + k (I − J⁺ J) ∇H with the 7×7 projector (its range is the
+    1-D self-motion), :func:`~diagrams.planning.resolved_rate.null_space_rates`.
+    H is ``elbow_height`` (cos θ2, the default with the full arm);
+    ``joint_centering`` is refused, as the full arm has no joint limits.
 
-Either is fitted by :func:`diagrams.planning.reference_trajectory.fit_cubic_hermite`
+The resolved-rate schemes start from the closed-form IK of the start pose at
+θ3 = ``orbit_angle_rad`` (0 for ``pseudo_inverse``, as before) and are
+integrated offline by DOP853 (rtol 1e-13); their integrated path is checked
+(:func:`_check_resolved_path`).
+
+Any of them is fitted by :func:`diagrams.planning.reference_trajectory.fit_cubic_hermite`
 (1e-10 rad, 1e-9 rad/s) and served by a C++ ``TrajectorySource``.
 
 Checks (:func:`check_full_scenario`): the fields of the full arm, then the
@@ -33,12 +56,26 @@ the first bad point is named.
 
 from __future__ import annotations
 
+import functools
 import math
+import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
 from diagrams.arm import full_kinematics as fk
-from diagrams.planning.full_path import geodesic, pose_path
+from diagrams.planning.full_path import _rotation_about, geodesic, pose_path
+from diagrams.planning.joint_paths import SingularConfigurationError
+from diagrams.planning.resolved_rate import (
+    DEFAULT_DLS_DAMPING_MAX_M_RAD,
+    DEFAULT_DLS_PATH_GAIN,
+    DEFAULT_DLS_SINGULAR_THRESHOLD_M_RAD,
+    DEFAULT_NULL_SPACE_GAIN,
+    OBJECTIVES as RR_OBJECTIVES,
+    SingularPathWarning,
+    damped_least_squares_rates,
+    null_space_rates,
+)
 from diagrams.planning.joint_paths import unwrap_to
 from diagrams.arm.kinematics import OrbitLimitError, UnreachableError
 from diagrams.planning.reference_trajectory import DEFAULT_RATE_TOLERANCE_RAD_S, DEFAULT_TOLERANCE_RAD, fit_cubic_hermite
@@ -46,6 +83,11 @@ from diagrams.planning.trajectory import minimum_jerk_profile
 
 __all__ = [
     "FULL_SCHEMES",
+    "FullRatePath",
+    "FullRateSpec",
+    "full_rate_field",
+    "full_resolved_rate_path",
+    "rotation_vector",
     "MIN_POSE_SINGULAR_VALUE",
     "MIN_WRIST_SIN",
     "check_full_scenario",
@@ -58,7 +100,11 @@ __all__ = [
 ]
 
 #: The redundancy schemes the full arm supports.
-FULL_SCHEMES = ("orbit_angle", "pseudo_inverse")
+FULL_SCHEMES = ("orbit_angle", "pseudo_inverse", "damped_least_squares", "null_space")
+#: The full arm's resolved-rate schemes, integrated offline along the pose path.
+FULL_RATE_SCHEMES = ("pseudo_inverse", "damped_least_squares", "null_space")
+#: The null_space objectives the full arm supports (no joint limits: no joint_centering).
+FULL_NULL_SPACE_OBJECTIVES = ("elbow_height",)
 #: Smallest |sin θ6| allowed along the path (the wrist singularity is θ6 = 0 or π).
 MIN_WRIST_SIN = 0.05
 #: Smallest singular value of the tool Jacobian allowed along the path (mixed units, m/rad and 1).
@@ -89,7 +135,7 @@ def _branch(scenario):
 def full_start_configuration(scenario) -> np.ndarray:
     """Closed-form IK of the start pose on the scenario's branch (θ3 = orbit angle, or 0 for pseudo_inverse)."""
     r = scenario.redundancy
-    theta3 = r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0
+    theta3 = 0.0 if r.scheme == "pseudo_inverse" else r.orbit_angle_rad
     start_rpy, _ = pose_rpys(scenario)
     elbow, shoulder, wrist = _branch(scenario)
     return fk.inverse_kinematics(np.asarray(scenario.start, float), fk.rpy_to_rotation(start_rpy), theta3, elbow, shoulder, wrist)
@@ -166,25 +212,200 @@ def full_pseudo_inverse_sampler(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD
     return sample
 
 
-def _check_resolved_path(theta_of_s, scenario) -> None:
-    """The integrated J⁺ path stays away from the wrist and arm singularities (first bad point named).
+def rotation_vector(R) -> np.ndarray:
+    """The rotation vector r (rad) of rotations R (..., 3, 3): R = exp([r]×), |r| in [0, π].
+
+    Used for the orientation error R_d Rᵀ fed back by damped least squares; a
+    half turn (|r| = π, no unique axis) is never reached by a small error.
+    """
+    R = np.asarray(R, float)
+    v = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], axis=-1)
+    sin = 0.5 * np.linalg.norm(v, axis=-1)
+    cos = 0.5 * (np.trace(R, axis1=-2, axis2=-1) - 1.0)
+    angle = np.arctan2(sin, cos)
+    small = sin < 1e-8
+    # angle / (2 sin angle), with its series 1/2 + angle²/12 near 0
+    factor = np.where(small, 0.5 + angle**2 / 12.0, angle / (2.0 * np.where(small, 1.0, sin)))
+    return factor[..., None] * v
+
+
+@dataclass(frozen=True)
+class FullRateSpec:
+    """What defines a full-arm resolved-rate joint path (hashable, so paths are cached)."""
+
+    scheme: str
+    start: tuple
+    goal: tuple
+    start_rpy: tuple
+    goal_rpy: tuple
+    q_start: tuple
+    dls_damping_max_m_rad: float = DEFAULT_DLS_DAMPING_MAX_M_RAD
+    dls_singular_threshold_m_rad: float = DEFAULT_DLS_SINGULAR_THRESHOLD_M_RAD
+    dls_path_gain: float = DEFAULT_DLS_PATH_GAIN
+    objective: str = "elbow_height"
+    null_space_gain: float = DEFAULT_NULL_SPACE_GAIN
+
+    @classmethod
+    def of(cls, scenario) -> "FullRateSpec":
+        """The spec of a full-arm scenario's resolved-rate scheme."""
+        r = scenario.redundancy
+        a, b = pose_rpys(scenario)
+        floats = lambda xs: tuple(float(x) for x in xs)  # noqa: E731
+        return cls(
+            r.scheme, floats(scenario.start), floats(scenario.goal), floats(a), floats(b),
+            floats(full_start_configuration(scenario)), float(r.dls_damping_max_m_rad),
+            float(r.dls_singular_threshold_m_rad), float(r.dls_path_gain), full_objective_name(r), float(r.null_space_gain),
+        )
+
+
+def full_objective_name(redundancy) -> str:
+    """``redundancy.objective`` of a full-arm null_space scheme, ``elbow_height`` when null."""
+    return redundancy.objective if redundancy.objective is not None else "elbow_height"
+
+
+def _pose_at_fraction(spec: FullRateSpec, s):
+    """Desired tool position (k, 3) and rotation (k, 3, 3) at path fractions ``s`` (k,)."""
+    R0, axis, angle = geodesic(spec.start_rpy, spec.goal_rpy)
+    s = np.atleast_1d(np.asarray(s, float))
+    p0 = np.asarray(spec.start, float)
+    p = p0 + s[:, None] * (np.asarray(spec.goal, float) - p0)
+    return p, R0 @ _rotation_about(axis, s * angle)
+
+
+def full_rate_field(spec: FullRateSpec):
+    """The field dΘ/ds = f(s, Θ) of a full-arm resolved-rate scheme (see the module notes).
+
+    Returns
+    -------
+    callable(s: ndarray (k,), q: ndarray (k, 7)) -> ndarray (k, 7)
+    """
+    R0, axis, angle = geodesic(spec.start_rpy, spec.goal_rpy)
+    xi = np.concatenate([angle * (R0 @ axis), np.asarray(spec.goal, float) - np.asarray(spec.start, float)])
+    if spec.scheme == "pseudo_inverse":
+        return lambda s, q: _pinv_rates(np.asarray(q, float), xi)
+    if spec.scheme == "damped_least_squares":
+        lam, eps, ke = spec.dls_damping_max_m_rad, spec.dls_singular_threshold_m_rad, spec.dls_path_gain
+
+        def f(s, q):
+            q = np.atleast_2d(np.asarray(q, float))
+            p_d, R_d = _pose_at_fraction(spec, s)
+            pose = fk.forward_kinematics(q)
+            err = np.concatenate([rotation_vector(R_d @ np.swapaxes(pose.rotation, -1, -2)), p_d - pose.position], axis=-1)
+            return damped_least_squares_rates(fk.tool_jacobian(q), xi + ke * err, lam, eps)
+
+        return f
+    if spec.scheme == "null_space":
+        objective, _ = RR_OBJECTIVES[spec.objective]
+        k = spec.null_space_gain
+
+        def f(s, q):
+            q = np.atleast_2d(np.asarray(q, float))
+            return null_space_rates(fk.tool_jacobian(q), xi, objective(q, None)[1], k)
+
+        return f
+    raise ValueError(f"full-arm resolved-rate scheme must be one of {', '.join(FULL_RATE_SCHEMES)}; got {spec.scheme!r}")
+
+
+@dataclass(frozen=True)
+class FullRatePath:
+    """An integrated full-arm resolved-rate joint path Θ(s) and what it does to the tool pose."""
+
+    spec: FullRateSpec
+    theta: object  #: callable(s (k,)) -> (7, k), the integrator's dense output
+    s: np.ndarray  #: (N,) path fractions of the check grid
+    q: np.ndarray  #: (N, 7) rad, Θ on that grid
+    sigma_min: np.ndarray  #: (N,) smallest singular value of the 6×7 Jacobian (mixed units)
+    tip_deviation_m: np.ndarray  #: (N,) |p(Θ(s)) − p_d(s)|
+    orientation_deviation_rad: np.ndarray  #: (N,) angle of R(Θ(s)) against R_d(s)
+    field: object  #: f(s, q), vectorised
+
+    @property
+    def max_tip_deviation_m(self) -> float:
+        return float(self.tip_deviation_m.max())
+
+    @property
+    def max_orientation_deviation_rad(self) -> float:
+        return float(self.orientation_deviation_rad.max())
+
+
+@functools.lru_cache(maxsize=16)
+def _integrate_full(spec: FullRateSpec, tol_rad: float) -> FullRatePath:
+    from scipy.integrate import solve_ivp
+
+    field = full_rate_field(spec)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a singular solve is reported by the finiteness checks
+        try:
+            sol = solve_ivp(
+                lambda s, q: field(np.array([s]), q[None, :])[0], (0.0, 1.0), np.asarray(spec.q_start, float),
+                method="DOP853", rtol=1e-13, atol=0.01 * tol_rad, dense_output=True,
+            )
+        except (FloatingPointError, SingularConfigurationError) as exc:
+            raise ValueError(f"the {spec.scheme} joint path meets a kinematic singularity: {str(exc).splitlines()[0]}") from None
+    if not sol.success:
+        raise RuntimeError(f"the {spec.scheme} integration failed: {sol.message}")
+    frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
+    q = sol.sol(frac).T
+    sig = np.linalg.svd(fk.tool_jacobian(q), compute_uv=False)[:, -1]
+    p_d, R_d = _pose_at_fraction(spec, frac)
+    pose = fk.forward_kinematics(q)
+    dev = np.linalg.norm(pose.position - p_d, axis=1)
+    rot = np.asarray(fk.rotation_error_rad(pose.rotation, R_d), float)
+    for a in (q, sig, dev, rot):
+        a.setflags(write=False)
+    return FullRatePath(spec, sol.sol, frac, q, sig, dev, rot, field)
+
+
+def full_resolved_rate_path(spec_or_scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD) -> FullRatePath:
+    """The integrated joint path of a full-arm resolved-rate scheme (DOP853, rtol 1e-13; cached by its spec).
+
+    Raises
+    ------
+    ValueError
+        If the path meets an exact singularity where the scheme's rates are not finite.
+    """
+    spec = spec_or_scenario if isinstance(spec_or_scenario, FullRateSpec) else FullRateSpec.of(spec_or_scenario)
+    return _integrate_full(spec, float(tol_rad))
+
+
+def full_rate_sampler(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD):
+    """The damped_least_squares or null_space reference as a ``sample(t, near)`` function (θ̇ = ṡ f(s, Θ(s)))."""
+    path = full_resolved_rate_path(scenario, tol_rad)
+    T = float(scenario.duration_s)
+
+    def sample(t, near):
+        s, s_dot, _ = minimum_jerk_profile(np.asarray(t, dtype=float), T)
+        s = np.atleast_1d(s)
+        q = path.theta(s).T
+        return q, np.atleast_1d(s_dot)[:, None] * path.field(s, q)
+
+    return sample
+
+
+def _check_resolved_path(theta_of_s, scenario, scheme: str = "pseudo_inverse", path: FullRatePath | None = None) -> None:
+    """The integrated resolved-rate path stays away from the wrist and arm singularities (first bad point named).
 
     :func:`check_full_scenario` can check the pseudo-inverse scheme only along
     the θ3 = 0 solution; the path J⁺ actually takes is known after integrating.
+    ``pseudo_inverse`` and ``null_space`` refuse a path near a singularity;
+    ``damped_least_squares`` allows it with a :class:`SingularPathWarning` that
+    names the point and the pose's largest deviation from the path (``path``).
+    A self-collision is refused for every scheme.
     """
     frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
     q = theta_of_s(frac).T
     sin6 = np.abs(np.sin(q[:, 5]))
     smin = np.linalg.svd(fk.tool_jacobian(q), compute_uv=False)[:, -1]
     bad = (sin6 < MIN_WRIST_SIN) | (smin < MIN_POSE_SINGULAR_VALUE)
+    allowed = scheme == "damped_least_squares"
     hit = first_self_collision(q[::COLLISION_CHECK_STRIDE])
     if hit is not None:
         hit = (hit[0] * COLLISION_CHECK_STRIDE, hit[1])
-    if hit is not None and not (bad.any() and int(np.argmax(bad)) < hit[0]):
+    if hit is not None and (allowed or not (bad.any() and int(np.argmax(bad)) < hit[0])):
         i, what = hit
         p = fk.forward_kinematics(q[i]).position
         raise ValueError(
-            f"the pseudo_inverse joint path makes the arm collide with itself at {frac[i]:.1%} of the way, "
+            f"the {scheme} joint path makes the arm collide with itself at {frac[i]:.1%} of the way, "
             f"tool at {np.round(p, 6).tolist()}: {what}; use the orbit_angle scheme or move the path"
         )
     if bad.any():
@@ -195,9 +416,22 @@ def _check_resolved_path(theta_of_s, scenario) -> None:
             else f"a kinematic singularity (smallest singular value of the 6×7 Jacobian {smin[i]:.2e} < {MIN_POSE_SINGULAR_VALUE:g})"
         )
         p = fk.forward_kinematics(q[i]).position
+        if allowed:
+            dev = "" if path is None else (
+                f", and the reference tool pose leaves the path by up to {path.max_tip_deviation_m:.3g} m and "
+                f"{path.max_orientation_deviation_rad:.3g} rad"
+            )
+            warnings.warn(
+                SingularPathWarning(
+                    f"the path passes near {what} at {frac[i]:.1%} of the way, tool at {np.round(p, 6).tolist()}; "
+                    f"damped least squares keeps the joint rates bounded{dev}"
+                ),
+                stacklevel=4,
+            )
+            return
         raise ValueError(
-            f"the pseudo_inverse joint path meets {what} at {frac[i]:.1%} of the way, tool at {np.round(p, 6).tolist()}; "
-            "use the orbit_angle scheme or move the path"
+            f"the {scheme} joint path meets {what} at {frac[i]:.1%} of the way, tool at {np.round(p, 6).tolist()}; "
+            "use the orbit_angle scheme, damped_least_squares, or move the path"
         )
 
 
@@ -214,6 +448,8 @@ def full_joint_reference(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD, tol_r
         sample = full_orbit_angle_sampler(scenario)
     elif scheme == "pseudo_inverse":
         sample = full_pseudo_inverse_sampler(scenario, tol_rad)
+    elif scheme in ("damped_least_squares", "null_space"):
+        sample = full_rate_sampler(scenario, tol_rad)
     else:
         raise ValueError(f"redundancy scheme with arm: full must be one of {', '.join(FULL_SCHEMES)}; got {scheme!r}")
     return fit_cubic_hermite(sample, 0.0, float(scenario.duration_s), tol_rad, tol_rad_s)
@@ -234,6 +470,11 @@ def check_full_scenario(s) -> None:
         )
     if r.wrist not in (1, -1):
         raise ScenarioError(f"scenario field 'redundancy.wrist' must be +1 or -1, got {r.wrist!r}")
+    if r.scheme == "null_space" and full_objective_name(r) not in FULL_NULL_SPACE_OBJECTIVES:
+        raise ScenarioError(
+            f"scenario field 'redundancy.objective' = {r.objective} is not available with arm: full and the null_space scheme "
+            f"(the full arm has no joint limits); use one of {', '.join(FULL_NULL_SPACE_OBJECTIVES)}"
+        )
     for name in ("start_rpy", "goal_rpy"):
         value = getattr(s, name)
         if value is not None and (len(value) != 3 or not all(math.isfinite(v) for v in value)):
@@ -262,7 +503,48 @@ def check_full_scenario(s) -> None:
         geodesic(start_rpy, goal_rpy)
     except ValueError as exc:
         raise ScenarioError(f"scenario fields 'start_rpy', 'goal_rpy': {exc}") from None
+    if r.scheme in ("damped_least_squares", "null_space"):
+        _check_rate_scheme_path(s)
+        return
     _check_pose_path(s)
+
+
+def _check_rate_scheme_path(s) -> None:
+    """damped_least_squares and null_space: the start feasible, every pose reachable, the integrated path checked.
+
+    The joint path is integrated here (and cached for the run,
+    :func:`full_resolved_rate_path`), so its own configurations are checked
+    (:func:`_check_resolved_path`), not those of a held orbit angle.
+    """
+    from diagrams.scenario import ScenarioError
+
+    r = s.redundancy
+    start_rpy, _ = pose_rpys(s)
+    elbow, shoulder, wrist = _branch(s)
+    try:
+        fk.inverse_kinematics(np.asarray(s.start, float), fk.rpy_to_rotation(start_rpy), r.orbit_angle_rad, elbow, shoulder, wrist)
+    except (UnreachableError, OrbitLimitError, ValueError) as exc:
+        raise ScenarioError(f"scenario field 'redundancy.orbit_angle_rad' (the {r.scheme} start): {str(exc).splitlines()[0]}") from None
+    frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
+    path = _path(s, _times_of_fractions(frac, float(s.duration_s)))
+    from diagrams.arm.kinematics import _REACH_RTOL  # the IK's own reach tolerance
+    from diagrams.arm.parameters import NASA_ARM
+
+    L1, L2 = NASA_ARM.L1_m, NASA_ARM.L2_m
+    reach = np.linalg.norm(fk.wrist_centre(path.position, path.rotation), axis=1)
+    tol = _REACH_RTOL * (L1 + L2)
+    bad = (reach > L1 + L2 + tol) | (reach < abs(L1 - L2) - tol)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ScenarioError(
+            f"the tool path leaves the workspace at {frac[i]:.1%} of the way, tool at {np.round(path.position[i], 6).tolist()} "
+            f"(wrist centre {reach[i]:.9g} m from the shoulder; reachable distances are [{abs(L1 - L2):g}, {L1 + L2:g}] m)"
+        )
+    try:
+        rr = full_resolved_rate_path(s)
+        _check_resolved_path(rr.theta, s, r.scheme, rr)
+    except ValueError as exc:
+        raise ScenarioError(str(exc).splitlines()[0]) from None
 
 
 def _check_pose_path(s) -> None:

@@ -128,11 +128,19 @@ def dls_damping_sq(sigma_min_sq, damping_max: float, threshold: float):
 
 
 def singularity_measure_sq(JJt):
-    """σ̃² = det(G) / m₂(G) = 1 / tr(G⁻¹) for G = J Jᵀ (..., 3, 3): σ_min²/3 ≤ σ̃² ≤ σ_min², smooth.
+    """σ̃² = det(G) / m₋₁(G) = 1 / tr(G⁻¹) for G = J Jᵀ (..., m, m): σ_min²/m ≤ σ̃² ≤ σ_min², smooth.
 
-    m₂ is the sum of the principal 2×2 minors of G; 0 where J has rank 1 or less.
+    m₋₁ is the sum of the principal (m−1)×(m−1) minors of G (for m = 3 the
+    2×2 minors m₂, written out); 0 where J has rank m − 2 or less.  For m ≠ 3
+    (the full arm's 6×7 pose Jacobian) σ̃² = 1 / Σ 1/λᵢ over the eigenvalues
+    λᵢ of G, the same symmetric function, 0 where one of them is 0.
     """
     G = np.asarray(JJt, float)
+    if G.shape[-1] != 3:
+        lam = np.linalg.eigvalsh(G)
+        pos = lam[..., 0] > 0.0
+        inv = np.where(pos[..., None], 1.0 / np.where(pos[..., None], lam, 1.0), 0.0)
+        return np.where(pos, 1.0 / np.where(pos, inv.sum(axis=-1), 1.0), 0.0)
     m2 = (
         G[..., 0, 0] * G[..., 1, 1] - G[..., 0, 1] ** 2
         + G[..., 0, 0] * G[..., 2, 2] - G[..., 0, 2] ** 2
