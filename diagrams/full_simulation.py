@@ -21,7 +21,10 @@ The same diagram as the positioning arm's (:mod:`diagrams.simulation`), with the
   ``ik --arm full --tip``); the summary adds the orientation error of the tool
   frame against the geodesic path (max over every integrator step's end, and
   final; rad), ``max_orientation_error_rad`` and ``final_orientation_error_rad``,
-  and the final error against ``goal_rpy``.
+  and the final error against ``goal_rpy``; and how far the joint reference's
+  own tool pose leaves the pose path at the logged samples,
+  ``max_reference_tip_deviation_m`` (m) and ``max_reference_orientation_deviation_rad``
+  (≈ 0 but for ``damped_least_squares`` near a singularity).
 """
 
 from __future__ import annotations
@@ -106,10 +109,19 @@ class FullArmDiagram(ArmDiagram):
         _, goal_rpy = pose_rpys(s)
         final_err = float(fk.rotation_error_rad(final.rotation, fk.rpy_to_rotation(goal_rpy)))
         result.final_tip_m = final.position
+        # how far the joint reference's own tool pose leaves the pose path (≈ 0 except for damped_least_squares)
+        qd = np.asarray(result.q_desired, float)
+        if len(qd):
+            ref = fk.forward_kinematics(qd)
+            result.max_reference_tip_deviation_m = float(np.linalg.norm(ref.position - result.tip_desired, axis=1).max())
+            ref_rot = float(orientation_errors_rad(s, result.t, qd).max())
+        else:
+            ref_rot = None
         result.extra_summary = {
             "arm": "full",
             "max_orientation_error_rad": float(max(err.max(initial=0.0), final_err)),
             "final_orientation_error_rad": final_err,
+            "max_reference_orientation_deviation_rad": ref_rot,
         }
 
 

@@ -897,6 +897,10 @@ def validate(s: Scenario) -> None:
     schemes = ("orbit_angle", "pseudo_inverse", "planned_orbit", "damped_least_squares", "null_space")
     if r.scheme not in schemes:
         raise ScenarioError(f"scenario field 'redundancy.scheme' must be one of {', '.join(schemes)}; got {r.scheme!r}")
+    if getattr(s, "arm", "positioning") == "full":  # before the planner's own fields, which do not apply
+        from diagrams.planning.full_reference import check_full_scheme
+
+        check_full_scheme(s)
     _check_planned_orbit_fields(s)
     if not math.isfinite(r.orbit_angle_rad):
         raise ScenarioError(f"scenario field 'redundancy.orbit_angle_rad' must be finite, got {r.orbit_angle_rad!r}")

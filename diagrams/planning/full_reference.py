@@ -458,16 +458,24 @@ def full_joint_reference(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD, tol_r
 # --------------------------------------------------------------------------- #
 # Checks
 # --------------------------------------------------------------------------- #
+def check_full_scheme(s) -> None:
+    """``redundancy.scheme`` is one the full arm runs (planned_orbit is the positioning arm's only); one-line ScenarioError."""
+    from diagrams.scenario import ScenarioError
+
+    if s.redundancy.scheme not in FULL_SCHEMES:
+        raise ScenarioError(
+            f"scenario field 'redundancy.scheme' = {s.redundancy.scheme!r} is not available with arm: full "
+            f"(the orbit-angle planner runs the positioning arm); use one of {', '.join(FULL_SCHEMES)}"
+        )
+
+
 def check_full_scenario(s) -> None:
     """The full arm's fields and pose path; raise :class:`~diagrams.scenario.ScenarioError` (one line)."""
     from diagrams.arm.full_payload import check_payload
     from diagrams.scenario import ScenarioError
 
     r = s.redundancy
-    if r.scheme not in FULL_SCHEMES:
-        raise ScenarioError(
-            f"scenario field 'redundancy.scheme' = {r.scheme!r} is not available with arm: full; use one of {', '.join(FULL_SCHEMES)}"
-        )
+    check_full_scheme(s)
     if r.wrist not in (1, -1):
         raise ScenarioError(f"scenario field 'redundancy.wrist' must be +1 or -1, got {r.wrist!r}")
     if r.scheme == "null_space" and full_objective_name(r) not in FULL_NULL_SPACE_OBJECTIVES:
