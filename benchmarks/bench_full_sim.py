@@ -6,7 +6,9 @@ end of the run), and, separately, the precomputation of the joint reference
 interleaved in pairs (Fig. 4, full arm), so the load of a shared machine falls
 on both alike; the printed ratio is the median of the per-pair ratios, with
 their spread.  The full-arm scenario is ``full_move_and_turn`` (20 s simulated,
-as Fig. 4), and the same with ``redundancy.scheme=pseudo_inverse``.
+as Fig. 4), and the same with ``redundancy.scheme`` ``pseudo_inverse``,
+``damped_least_squares`` and ``null_space`` (their cached offline integration is
+cleared before each timing, so the reference time includes it).
 
 Run:  python benchmarks/bench_full_sim.py [--runs 5]
 """
@@ -24,10 +26,15 @@ from diagrams.simulation import build_diagram, simulate
 CASES = {
     "full_move_and_turn": ("full_move_and_turn", []),
     "full, pseudo_inverse": ("full_move_and_turn", ["redundancy.scheme=pseudo_inverse"]),
+    "full, damped_least_sq.": ("full_move_and_turn", ["redundancy.scheme=damped_least_squares"]),
+    "full, null_space": ("full_move_and_turn", ["redundancy.scheme=null_space"]),
 }
 
 
 def _timed_reference(scenario) -> float:
+    from diagrams.planning.full_reference import _integrate_full
+
+    _integrate_full.cache_clear()  # time the resolved-rate integration too, not only the fit
     t0 = time.perf_counter()
     joint_reference(scenario)
     return time.perf_counter() - t0

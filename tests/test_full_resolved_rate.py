@@ -271,7 +271,7 @@ def test_dls_bounds_the_rates_near_the_stretched_arm_where_the_pseudo_inverse_do
     pinv = full_resolved_rate_path(_pinv_spec(dls.spec))
     bound = _dls_rate_bound(s, dls.max_tip_deviation_m, dls.max_orientation_deviation_rad)
     rate = lambda p: np.abs(p.field(p.s, p.q)).max() * 1.875 / s.duration_s  # noqa: E731  ≥ max |θ̇_d|
-    assert rate(pinv) > 5 * bound  # ~7.5 rad/s against a bound of ~0.7
+    assert rate(pinv) > 5 * bound  # 7.5 rad/s against a bound of 1.2
     assert rate(dls) <= bound
     # J⁺ runs into the stretched arm: the wrist straightens (θ6 → 0.01 rad) and σ_min → 7e-3
     assert np.abs(np.sin(pinv.q[:, 5])).min() < 0.02 and pinv.sigma_min.min() < 0.01

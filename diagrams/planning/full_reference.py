@@ -263,9 +263,9 @@ def full_objective_name(redundancy) -> str:
     return redundancy.objective if redundancy.objective is not None else "elbow_height"
 
 
-def _pose_at_fraction(spec: FullRateSpec, s):
-    """Desired tool position (k, 3) and rotation (k, 3, 3) at path fractions ``s`` (k,)."""
-    R0, axis, angle = geodesic(spec.start_rpy, spec.goal_rpy)
+def _pose_at_fraction(spec: FullRateSpec, s, turn=None):
+    """Desired tool position (k, 3) and rotation (k, 3, 3) at path fractions ``s`` (k,); ``turn``: the geodesic, if known."""
+    R0, axis, angle = turn if turn is not None else geodesic(spec.start_rpy, spec.goal_rpy)
     s = np.atleast_1d(np.asarray(s, float))
     p0 = np.asarray(spec.start, float)
     p = p0 + s[:, None] * (np.asarray(spec.goal, float) - p0)
@@ -279,7 +279,7 @@ def full_rate_field(spec: FullRateSpec):
     -------
     callable(s: ndarray (k,), q: ndarray (k, 7)) -> ndarray (k, 7)
     """
-    R0, axis, angle = geodesic(spec.start_rpy, spec.goal_rpy)
+    turn = R0, axis, angle = geodesic(spec.start_rpy, spec.goal_rpy)
     xi = np.concatenate([angle * (R0 @ axis), np.asarray(spec.goal, float) - np.asarray(spec.start, float)])
     if spec.scheme == "pseudo_inverse":
         return lambda s, q: _pinv_rates(np.asarray(q, float), xi)
@@ -288,7 +288,7 @@ def full_rate_field(spec: FullRateSpec):
 
         def f(s, q):
             q = np.atleast_2d(np.asarray(q, float))
-            p_d, R_d = _pose_at_fraction(spec, s)
+            p_d, R_d = _pose_at_fraction(spec, s, turn)
             pose = fk.forward_kinematics(q)
             err = np.concatenate([rotation_vector(R_d @ np.swapaxes(pose.rotation, -1, -2)), p_d - pose.position], axis=-1)
             return damped_least_squares_rates(fk.tool_jacobian(q), xi + ke * err, lam, eps)
