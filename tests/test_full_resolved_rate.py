@@ -349,3 +349,36 @@ def test_bad_values_are_one_line_and_exit_2(sets, expected, tmp_path, capsys):
     assert len(err.splitlines()) == 1, err
     assert expected in err, err
     assert "Traceback" not in err and not (tmp_path / "out").exists()
+
+
+def test_the_cli_prints_the_singularity_warning_once(tmp_path, capsys):
+    path = tmp_path / "graze.yaml"
+    path.write_text(GRAZE + "redundancy: {scheme: damped_least_squares}\n")
+    rc = main(["simulate", "--quiet", "--no-plots", "--scenario", str(path), "--output", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert rc == 0
+    assert err.count("warning:") == 1 and "near the wrist singularity" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert 1e-3 < summary["max_reference_tip_deviation_m"] < 0.02
+
+
+def test_a_null_space_path_into_the_stretched_arm_is_refused_in_one_line(capsys, tmp_path, monkeypatch):
+    """J⁺ (and the null-space term) has no bounded rate at |p| = 2.2 m: refused before integrating, named, exit 2."""
+    import diagrams.planning.full_reference as fr
+
+    text = STRETCH.replace("2.1999", "2.2").replace("damped_least_squares", "null_space")
+    rc = main(["simulate", "--quiet", "--no-plots", "--scenario", _write(tmp_path, text), "--output", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.splitlines()) == 1, err
+    assert "kinematic singularity at 100.0% of the way" in err and "use damped_least_squares" in err
+    # DLS runs the same path to its end, 2 cm short of the unreachable stretched goal at most
+    s = _scenario(text.replace("null_space", "damped_least_squares"))
+    assert full_resolved_rate_path(s).tip_deviation_m[-1] < 0.02
+    # an integration that needs too many steps is refused in one line, at the point it reached
+    spec = fr.FullRateSpec.of(_scenario(POSES + f"redundancy: {{scheme: null_space, {BRANCH}, null_space_gain: 3.0}}\n"))
+    monkeypatch.setattr(fr, "MAX_FIELD_EVALUATIONS", 50)
+    fr._integrate_full.cache_clear()
+    with pytest.raises(ValueError, match=r"^the null_space joint path needs more than 50 rate evaluations \(stopped at \d+\.\d\d% of the way"):
+        full_resolved_rate_path(spec)
+    fr._integrate_full.cache_clear()

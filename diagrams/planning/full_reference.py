@@ -183,33 +183,16 @@ def _pinv_rates(q, twist):
     return out
 
 
-def _pose_twist_per_s(scenario) -> np.ndarray:
-    """ξ = d[ω; v]/dṡ: the pose twist per unit rate of the path fraction."""
-    start_rpy, goal_rpy = pose_rpys(scenario)
-    R0, axis, angle = geodesic(start_rpy, goal_rpy)
-    return np.concatenate([angle * (R0 @ axis), np.asarray(scenario.goal, float) - np.asarray(scenario.start, float)])
-
-
 def full_pseudo_inverse_sampler(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD):
-    """The resolved-rate reference (eq. 15 with the 6×7 J⁺) as a ``sample(t, near)`` function."""
-    from scipy.integrate import solve_ivp
+    """The resolved-rate reference (eq. 15 with the 6×7 J⁺) as a ``sample(t, near)`` function.
 
-    xi = _pose_twist_per_s(scenario)
-    q0 = full_start_configuration(scenario)
-    sol = solve_ivp(
-        lambda s, q: _pinv_rates(q, xi), (0.0, 1.0), q0, method="DOP853", rtol=1e-13, atol=0.01 * tol_rad, dense_output=True
-    )
-    if not sol.success:
-        raise RuntimeError(f"the resolved-rate integration failed: {sol.message}")
-    _check_resolved_path(sol.sol, scenario)
-    T = float(scenario.duration_s)
-
-    def sample(t, near):
-        s, s_dot, _ = minimum_jerk_profile(np.asarray(t, dtype=float), T)
-        q = sol.sol(np.atleast_1d(s)).T
-        return q, np.atleast_1d(s_dot)[:, None] * _pinv_rates(q, xi)
-
-    return sample
+    Integrated by :func:`full_resolved_rate_path` (cached), then checked
+    (:func:`_check_resolved_path`): :func:`check_full_scenario` sees only the
+    θ3 = 0 solution.
+    """
+    path = full_resolved_rate_path(scenario, tol_rad)
+    _check_resolved_path(path.theta, scenario)
+    return full_rate_sampler(scenario, tol_rad)
 
 
 def rotation_vector(R) -> np.ndarray:
@@ -328,22 +311,52 @@ class FullRatePath:
         return float(self.orientation_deviation_rad.max())
 
 
+#: Most rate-field evaluations of one offline integration (DOP853 makes 12 a step; a regular
+#: path needs well under 2000, ~1 ms each): a path that needs more is refused.
+MAX_FIELD_EVALUATIONS = 12000
+
+
+class _TooManySteps(Exception):
+    pass
+
+
 @functools.lru_cache(maxsize=16)
 def _integrate_full(spec: FullRateSpec, tol_rad: float) -> FullRatePath:
     from scipy.integrate import solve_ivp
 
     field = full_rate_field(spec)
+    last = [0.0, np.asarray(spec.q_start, float), 0]  # where the integration is, and how many evaluations
+
+    def rhs(s, q):
+        last[0], last[1], last[2] = s, q, last[2] + 1
+        if last[2] > MAX_FIELD_EVALUATIONS:
+            raise _TooManySteps
+        return field(np.array([s]), q[None, :])[0]
+
+    def where() -> str:
+        p = fk.forward_kinematics(last[1]).position
+        return f"at {last[0]:.2%} of the way, tool at {np.round(p, 6).tolist()}"
+
+    hint = "use damped_least_squares or move the path" if spec.scheme != "damped_least_squares" else "move the path"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # a singular solve is reported by the finiteness checks
         try:
-            sol = solve_ivp(
-                lambda s, q: field(np.array([s]), q[None, :])[0], (0.0, 1.0), np.asarray(spec.q_start, float),
-                method="DOP853", rtol=1e-13, atol=0.01 * tol_rad, dense_output=True,
-            )
+            sol = solve_ivp(rhs, (0.0, 1.0), np.asarray(spec.q_start, float), method="DOP853", rtol=1e-13,
+                            atol=0.01 * tol_rad, dense_output=True)
         except (FloatingPointError, SingularConfigurationError) as exc:
-            raise ValueError(f"the {spec.scheme} joint path meets a kinematic singularity: {str(exc).splitlines()[0]}") from None
+            raise ValueError(
+                f"the {spec.scheme} joint path meets a kinematic singularity {where()}: {str(exc).splitlines()[0]}; {hint}"
+            ) from None
+        except _TooManySteps:
+            raise ValueError(
+                f"the {spec.scheme} joint path needs more than {MAX_FIELD_EVALUATIONS} rate evaluations (stopped {where()}): "
+                f"its rates grow without bound near a kinematic singularity; {hint}"
+            ) from None
     if not sol.success:
-        raise RuntimeError(f"the {spec.scheme} integration failed: {sol.message}")
+        raise ValueError(
+            f"the {spec.scheme} joint path cannot be integrated beyond the point {where()} ({sol.message.rstrip('.')}): "
+            f"it meets a kinematic singularity; {hint}"
+        )
     frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
     q = sol.sol(frac).T
     sig = np.linalg.svd(fk.tool_jacobian(q), compute_uv=False)[:, -1]
@@ -548,6 +561,18 @@ def _check_rate_scheme_path(s) -> None:
             f"the tool path leaves the workspace at {frac[i]:.1%} of the way, tool at {np.round(path.position[i], 6).tolist()} "
             f"(wrist centre {reach[i]:.9g} m from the shoulder; reachable distances are [{abs(L1 - L2):g}, {L1 + L2:g}] m)"
         )
+    if r.scheme == "null_space":  # refuse a singular path cheaply, before integrating (as the positioning arm does)
+        res = fk.inverse_kinematics(path.position, path.rotation, r.orbit_angle_rad, elbow, shoulder, wrist, errors="mask")
+        q = np.where(res.valid[:, None], res.q, 0.0)
+        smin = np.where(res.valid, np.linalg.svd(fk.tool_jacobian(q), compute_uv=False)[:, -1], np.inf)
+        if np.any(smin < MIN_POSE_SINGULAR_VALUE):
+            i = int(np.argmax(smin < MIN_POSE_SINGULAR_VALUE))
+            raise ScenarioError(
+                f"the tool path passes a kinematic singularity at {frac[i]:.1%} of the way, tool at "
+                f"{np.round(path.position[i], 6).tolist()}: the 6×7 tool Jacobian (checked along the θ3 = "
+                f"{r.orbit_angle_rad:g} rad solution) has smallest singular value {smin[i]:.2e} < {MIN_POSE_SINGULAR_VALUE:g} "
+                "(the tool stretched out along the arm); use damped_least_squares or move the path"
+            )
     try:
         rr = full_resolved_rate_path(s)
         _check_resolved_path(rr.theta, s, r.scheme, rr)
