@@ -312,7 +312,8 @@ class RedundancyConfig:
     # What the redundancy serves (diagrams.planning.objectives); null: the scheme's
     # default (objective_name).  planned_orbit maximises it along the path:
     # clearance | stiffness | joint_centering | elbow_height; null_space climbs
-    # its gradient: joint_centering (needs joint_limits_rad) | elbow_height.
+    # its gradient: joint_centering (needs joint_limits_rad) | elbow_height
+    # (with arm: full, elbow_height only, and the default).
     objective: typing.Optional[str] = None
     # planned_orbit: required link–obstacle clearance (m) whenever there are
     # obstacles, whatever the objective.
@@ -328,10 +329,11 @@ class RedundancyConfig:
     # rates stay below |ẋ| / (2 λ_max) there.
     dls_damping_max_m_rad: float = 0.1
     # damped_least_squares: ε, no damping where the smallest singular value of
-    # the tip Jacobian is >= ε (m/rad).
+    # the tip Jacobian is >= ε (m/rad; with arm: full, of the 6×7 pose Jacobian).
     dls_singular_threshold_m_rad: float = 0.1
     # damped_least_squares: tip-error feedback per unit path fraction, which
-    # brings the tip back onto the path after a singularity (0: open loop).
+    # brings the tip back onto the path after a singularity (0: open loop);
+    # with arm: full the pose error (position and rotation vector) is fed back.
     dls_path_gain: float = 10.0
     # null_space: the gain k of the null-space term (rad² per unit path fraction).
     null_space_gain: float = 1.0

@@ -37,7 +37,10 @@ field f is what distinguishes the schemes:
     :data:`OBJECTIVES`.
 
 All functions take arrays with the joints on the last axis and read the number
-of joints from them.
+of joints (and of task rows) from them; the full arm
+(:mod:`diagrams.planning.full_reference`) calls the same damping law,
+singularity measure, projector and objectives on its 6×7 pose Jacobian, where
+σ̃² = 1/tr((J Jᵀ)⁻¹) lies in [σ_min²/6, σ_min²].
 
 References
 ----------
@@ -156,9 +159,9 @@ def damped_least_squares_rates(J, v, damping_max: float, threshold: float):
     Parameters
     ----------
     J : array_like, shape (..., m, n)
-        Tip Jacobian (m/rad).
+        Tip Jacobian (m/rad), or the full arm's 6×7 pose Jacobian [ω; v].
     v : array_like, shape (..., m)
-        Tip velocity (m/s), or a tip displacement per unit path fraction.
+        Tip velocity (m/s), or a tip displacement (pose twist) per unit path fraction.
     damping_max, threshold : float
         λ_max and ε (m/rad).
 
