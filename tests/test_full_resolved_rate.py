@@ -49,7 +49,6 @@ from diagrams.planning.resolved_rate import (
 )
 from diagrams.planning.trajectory import minimum_jerk_profile
 from diagrams.scenario import ScenarioError, scenario_from_yaml
-from diagrams.simulation import simulate
 
 POSES = """
 arm: full

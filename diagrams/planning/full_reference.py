@@ -25,9 +25,11 @@ Four redundancy schemes, as for the positioning arm (``redundancy.scheme``);
     σ̃, λ_max, ε and fields) on the 6×7 pose Jacobian, with the pose error fed
     back: dΘ/ds = J* (ξ + k_e e), e = [r(R_d(s) R(Θ)ᵀ); p_d(s) − p(Θ)], r the
     rotation vector.  σ̃ and the damping are in the Jacobian's mixed units (m/rad
-    for the position rows, 1 for the orientation rows).  Near the wrist
-    singularity (θ6 = 0) and the arm's (the tool fully stretched out) the joint
-    rates stay below |ξ + k_e e| / (2 λ_max) per unit path fraction, and the
+    for the position rows, 1 for the orientation rows).  θ6 = 0 alone does not
+    make the 6×7 Jacobian singular (the orbit motion supplies the lost wrist
+    direction); the tool stretched out along the arm (θ4 = θ6 = 0) does.  Near
+    either the joint rates stay below |ξ + k_e e| · sup_σ min(1/σ, 1/(2 λ(σ)))
+    per unit path fraction (|ξ + k_e e| / (2 λ_max) at σ_min = 0), and the
     pose leaves the path by a bounded amount, reported in the summary
     (``max_reference_tip_deviation_m``, ``max_reference_orientation_deviation_rad``);
     such paths are allowed with a :class:`~diagrams.planning.resolved_rate.SingularPathWarning`.
@@ -51,7 +53,11 @@ feasible, the wrist away from its singularity (|sin θ6| ≥
 :data:`MIN_WRIST_SIN`), and the (reduced) tool Jacobian's smallest singular
 value ≥ :data:`MIN_POSE_SINGULAR_VALUE`, and the hand clear of the arm
 (SceneGraph on the SDF's collision geometry, :func:`first_self_collision`);
-the first bad point is named.
+the first bad point is named.  For ``damped_least_squares`` and ``null_space``
+the start must be feasible at ``orbit_angle_rad`` and every wrist centre
+reachable; then the integrated joint path itself is checked
+(:func:`_check_resolved_path`; null_space first refuses, before integrating,
+a path whose θ3-held solution meets a singularity of the 6×7 Jacobian).
 """
 
 from __future__ import annotations
@@ -82,21 +88,27 @@ from diagrams.planning.reference_trajectory import DEFAULT_RATE_TOLERANCE_RAD_S,
 from diagrams.planning.trajectory import minimum_jerk_profile
 
 __all__ = [
+    "FULL_NULL_SPACE_OBJECTIVES",
+    "FULL_RATE_SCHEMES",
     "FULL_SCHEMES",
-    "FullRatePath",
-    "FullRateSpec",
-    "full_rate_field",
-    "full_resolved_rate_path",
-    "rotation_vector",
+    "MAX_FIELD_EVALUATIONS",
     "MIN_POSE_SINGULAR_VALUE",
     "MIN_WRIST_SIN",
+    "FullRatePath",
+    "FullRateSpec",
     "check_full_scenario",
+    "check_full_scheme",
+    "first_self_collision",
     "full_joint_reference",
+    "full_objective_name",
     "full_orbit_angle_sampler",
     "full_pseudo_inverse_sampler",
-    "first_self_collision",
+    "full_rate_field",
+    "full_rate_sampler",
+    "full_resolved_rate_path",
     "full_start_configuration",
     "pose_rpys",
+    "rotation_vector",
 ]
 
 #: The redundancy schemes the full arm supports.
