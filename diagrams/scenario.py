@@ -312,7 +312,8 @@ class RedundancyConfig:
     # What the redundancy serves (diagrams.planning.objectives); null: the scheme's
     # default (objective_name).  planned_orbit maximises it along the path:
     # clearance | stiffness | joint_centering | elbow_height; null_space climbs
-    # its gradient: joint_centering (needs joint_limits_rad) | elbow_height.
+    # its gradient: joint_centering (needs joint_limits_rad) | elbow_height
+    # (with arm: full, elbow_height only, and the default).
     objective: typing.Optional[str] = None
     # planned_orbit: required link–obstacle clearance (m) whenever there are
     # obstacles, whatever the objective.
@@ -328,10 +329,11 @@ class RedundancyConfig:
     # rates stay below |ẋ| / (2 λ_max) there.
     dls_damping_max_m_rad: float = 0.1
     # damped_least_squares: ε, no damping where the smallest singular value of
-    # the tip Jacobian is >= ε (m/rad).
+    # the tip Jacobian is >= ε (m/rad; with arm: full, of the 6×7 pose Jacobian).
     dls_singular_threshold_m_rad: float = 0.1
     # damped_least_squares: tip-error feedback per unit path fraction, which
-    # brings the tip back onto the path after a singularity (0: open loop).
+    # brings the tip back onto the path after a singularity (0: open loop);
+    # with arm: full the pose error (position and rotation vector) is fed back.
     dls_path_gain: float = 10.0
     # null_space: the gain k of the null-space term (rad² per unit path fraction).
     null_space_gain: float = 1.0
@@ -897,6 +899,10 @@ def validate(s: Scenario) -> None:
     schemes = ("orbit_angle", "pseudo_inverse", "planned_orbit", "damped_least_squares", "null_space")
     if r.scheme not in schemes:
         raise ScenarioError(f"scenario field 'redundancy.scheme' must be one of {', '.join(schemes)}; got {r.scheme!r}")
+    if getattr(s, "arm", "positioning") == "full":  # before the planner's own fields, which do not apply
+        from diagrams.planning.full_reference import check_full_scheme
+
+        check_full_scheme(s)
     _check_planned_orbit_fields(s)
     if not math.isfinite(r.orbit_angle_rad):
         raise ScenarioError(f"scenario field 'redundancy.orbit_angle_rad' must be finite, got {r.orbit_angle_rad!r}")
@@ -1213,7 +1219,7 @@ def _check_resolved_rate_fields(s: Scenario) -> None:
             f"scenario field 'redundancy.objective' must be one of {', '.join(OBJECTIVES)} with the null_space scheme; "
             f"got {r.objective_name!r}"
         )
-    if OBJECTIVES[r.objective_name][1] and s.joint_limits_rad is None:
+    if OBJECTIVES[r.objective_name][1] and s.joint_limits_rad is None and s.arm != "full":  # full: full_reference checks
         raise ScenarioError(
             f"scenario field 'redundancy.objective' = {r.objective_name} needs joint_limits_rad (four [lo, hi] pairs, rad); got null"
         )

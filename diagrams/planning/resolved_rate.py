@@ -37,7 +37,10 @@ field f is what distinguishes the schemes:
     :data:`OBJECTIVES`.
 
 All functions take arrays with the joints on the last axis and read the number
-of joints from them.
+of joints (and of task rows) from them; the full arm
+(:mod:`diagrams.planning.full_reference`) calls the same damping law,
+singularity measure, projector and objectives on its 6×7 pose Jacobian, where
+σ̃² = 1/tr((J Jᵀ)⁻¹) lies in [σ_min²/6, σ_min²].
 
 References
 ----------
@@ -128,11 +131,19 @@ def dls_damping_sq(sigma_min_sq, damping_max: float, threshold: float):
 
 
 def singularity_measure_sq(JJt):
-    """σ̃² = det(G) / m₂(G) = 1 / tr(G⁻¹) for G = J Jᵀ (..., 3, 3): σ_min²/3 ≤ σ̃² ≤ σ_min², smooth.
+    """σ̃² = det(G) / m₋₁(G) = 1 / tr(G⁻¹) for G = J Jᵀ (..., m, m): σ_min²/m ≤ σ̃² ≤ σ_min², smooth.
 
-    m₂ is the sum of the principal 2×2 minors of G; 0 where J has rank 1 or less.
+    m₋₁ is the sum of the principal (m−1)×(m−1) minors of G (for m = 3 the
+    2×2 minors m₂, written out); 0 where J has rank m − 2 or less.  For m ≠ 3
+    (the full arm's 6×7 pose Jacobian) σ̃² = 1 / Σ 1/λᵢ over the eigenvalues
+    λᵢ of G, the same symmetric function, 0 where one of them is 0.
     """
     G = np.asarray(JJt, float)
+    if G.shape[-1] != 3:
+        lam = np.linalg.eigvalsh(G)
+        pos = lam[..., 0] > 0.0
+        inv = np.where(pos[..., None], 1.0 / np.where(pos[..., None], lam, 1.0), 0.0)
+        return np.where(pos, 1.0 / np.where(pos, inv.sum(axis=-1), 1.0), 0.0)
     m2 = (
         G[..., 0, 0] * G[..., 1, 1] - G[..., 0, 1] ** 2
         + G[..., 0, 0] * G[..., 2, 2] - G[..., 0, 2] ** 2
@@ -148,9 +159,9 @@ def damped_least_squares_rates(J, v, damping_max: float, threshold: float):
     Parameters
     ----------
     J : array_like, shape (..., m, n)
-        Tip Jacobian (m/rad).
+        Tip Jacobian (m/rad), or the full arm's 6×7 pose Jacobian [ω; v].
     v : array_like, shape (..., m)
-        Tip velocity (m/s), or a tip displacement per unit path fraction.
+        Tip velocity (m/s), or a tip displacement (pose twist) per unit path fraction.
     damping_max, threshold : float
         λ_max and ε (m/rad).
 
