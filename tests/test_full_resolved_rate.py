@@ -381,3 +381,17 @@ def test_a_null_space_path_into_the_stretched_arm_is_refused_in_one_line(capsys,
     with pytest.raises(ValueError, match=r"^the null_space joint path needs more than 50 rate evaluations \(stopped at \d+\.\d\d% of the way"):
         full_resolved_rate_path(spec)
     fr._integrate_full.cache_clear()
+
+
+def test_null_space_elbow_height_follows_the_elbow_plane_on_the_full_arm():
+    """With a vertical plane the null-space motion pushes the elbow to that plane's normal side: the mean
+    signed distance (diagrams.planning.objectives, the planned_orbit objective) grows by more than 0.5 m
+    over the pseudo-inverse's, for either normal, which the default (horizontal) plane would not do."""
+    from diagrams.planning.objectives import elbow_height_objective
+
+    base = f"redundancy: {{scheme: null_space, {BRANCH}, null_space_gain: 20.0"
+    pinv = full_resolved_rate_path(_pinv_spec(full_resolved_rate_path(_scenario(POSES + base + "}\n")).spec))
+    for n in ([1, 0, 0], [-1, 0, 0]):
+        ns = full_resolved_rate_path(_scenario(POSES + base + f", elbow_plane: {{point: [0, 0, 0], normal: {n}}}}}\n"))
+        side = lambda q: elbow_height_objective(q[:, :4], (0, 0, 0), n).mean()  # noqa: E731  (m)
+        assert side(ns.q) > side(pinv.q) + 0.5, n
