@@ -31,7 +31,7 @@ exactly when the scenario is.
 :func:`run_sweep` runs the valid ones on a ``dask.distributed`` cluster and
 writes ``DIR/results.parquet`` (columns: :data:`META_COLUMNS`, the flattened
 resolved scenario under its dotted names, and the ``summary.json`` record of
-:meth:`diagrams.simulation.SimulationResult.summary`).  See ``docs/sweeps.md``.
+:meth:`diagrams.simulation.SimulationResult.summary`).  See the README's "Sweeps: thousands of runs on Dask".
 """
 
 from __future__ import annotations

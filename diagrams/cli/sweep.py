@@ -6,7 +6,7 @@
                         [--resume] [--set KEY=VALUE ...] [--quiet] [--plot]
     redundant-arm sweep-plot DIR [--value NAME] [--heatmap X Y] [--scatter X] [--color C]
 
-``sweep`` runs the spec (see :mod:`diagrams.analysis.batch` and ``docs/sweeps.md``) and
+``sweep`` runs the spec (see :mod:`diagrams.analysis.batch` and the README's "Sweeps: thousands of runs on Dask") and
 writes ``DIR/results.parquet``.  Ctrl-C (SIGINT) or SIGTERM stops it, leaves
 the table of every finished run, prints one line and exits with 130 (143 for
 SIGTERM); ``--resume`` continues it.  A bad spec, a locked or non-empty
@@ -110,7 +110,7 @@ def register(subparsers) -> None:
         The object returned by ``ArgumentParser.add_subparsers``.
     """
     sw = subparsers.add_parser("sweep", help="run many scenarios from a sweep spec on Dask; write DIR/results.parquet")
-    sw.add_argument("spec", help="sweep spec YAML (see docs/sweeps.md)")
+    sw.add_argument("spec", help="sweep spec YAML (see the README's section on sweeps)")
     sw.add_argument("--output", required=True, help="output directory (results.parquet, parts/, spec.yaml)")
     sw.add_argument("--workers", type=_positive_int, help="worker processes of the embedded LocalCluster (default 2)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask scheduler, e.g. tcp://HOST:8786")
