@@ -333,7 +333,7 @@ BAD = [
     (["redundancy.scheme=damped_least_squares", "redundancy.dls_damping_max_m_rad=0"], "'redundancy.dls_damping_max_m_rad'"),
     (["redundancy.scheme=damped_least_squares", "redundancy.dls_path_gain=-1"], "'redundancy.dls_path_gain'"),
     (["redundancy.scheme=null_space", "redundancy.null_space_gain=1e6"], "'redundancy.null_space_gain'"),
-    (["redundancy.scheme=planned_orbit"], "'redundancy.scheme' = 'planned_orbit' is not available with arm: full"),
+    (["redundancy.scheme=planned_orbit", "redundancy.objective=joint_centering"], "'redundancy.objective' = joint_centering is not available with arm: full and planned_orbit"),
     (["redundancy.scheme=damped_least_squares", "redundancy.orbit_angle_rad=2.5", "start=[0.0, 0.3, 1.95]", "start_rpy=[0, 0, 0]"],
      "'redundancy.orbit_angle_rad' (the damped_least_squares start)"),
     (["redundancy.scheme=null_space", "goal=[3, 0, 0]"], "the tool path leaves the workspace at"),

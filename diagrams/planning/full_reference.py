@@ -113,7 +113,11 @@ __all__ = [
 ]
 
 #: The redundancy schemes the full arm supports.
-FULL_SCHEMES = ("orbit_angle", "pseudo_inverse", "damped_least_squares", "null_space")
+FULL_SCHEMES = ("orbit_angle", "pseudo_inverse", "planned_orbit", "damped_least_squares", "null_space")
+#: The planned_orbit objectives the full arm supports: the elbow's position is the
+#: positioning joints' own; clearance, joint centering and the positioning arm's eq. (13)
+#: stiffness need obstacles, joint limits or a tip the full arm does not have.
+FULL_PLANNED_ORBIT_OBJECTIVES = ("elbow_height",)
 #: The full arm's resolved-rate schemes, integrated offline along the pose path.
 FULL_RATE_SCHEMES = ("pseudo_inverse", "damped_least_squares", "null_space")
 #: The null_space objectives the full arm supports (no joint limits: no joint_centering).
@@ -146,9 +150,13 @@ def _branch(scenario):
 
 
 def full_start_configuration(scenario) -> np.ndarray:
-    """Closed-form IK of the start pose on the scenario's branch (θ3 = orbit angle, or 0 for pseudo_inverse)."""
+    """Closed-form IK of the start pose on the scenario's branch (θ3 = orbit angle, 0 for
+    pseudo_inverse, or the plan's θ3(0) for planned_orbit)."""
     r = scenario.redundancy
-    theta3 = 0.0 if r.scheme == "pseudo_inverse" else r.orbit_angle_rad
+    if r.scheme == "planned_orbit":
+        theta3 = float(scenario.orbit_plan().theta3(0.0)[0])
+    else:
+        theta3 = 0.0 if r.scheme == "pseudo_inverse" else r.orbit_angle_rad
     start_rpy, _ = pose_rpys(scenario)
     elbow, shoulder, wrist = _branch(scenario)
     return fk.inverse_kinematics(np.asarray(scenario.start, float), fk.rpy_to_rotation(start_rpy), theta3, elbow, shoulder, wrist)
@@ -157,6 +165,51 @@ def full_start_configuration(scenario) -> np.ndarray:
 def _path(scenario, t):
     start_rpy, goal_rpy = pose_rpys(scenario)
     return pose_path(t, scenario.start, scenario.goal, start_rpy, goal_rpy, float(scenario.duration_s))
+
+
+def wrist_centre_at_fractions(scenario, frac) -> np.ndarray:
+    """The wrist centre (m), (k, 3), of a full-arm scenario's pose path at path fractions ``frac``."""
+    path = _path(scenario, _times_of_fractions(np.asarray(frac, float), float(scenario.duration_s)))
+    return fk.wrist_centre(path.position, path.rotation)
+
+
+def full_planned_orbit_sampler(scenario):
+    """The planned-orbit reference of a full-arm scenario as a ``sample(t, near)`` function.
+
+    θ is the closed-form full-pose IK at θ3 = θ3(s(t)) of the plan
+    (:func:`diagrams.planning.orbit_planning.plan_for_scenario`, planned along the
+    wrist centre's path); θ̇ feeds θ̇3 = θ3'(s) ṡ forward and solves the other six
+    from the 6×6 reduced tool Jacobian: J_red θ̇_others = V − J₃ θ̇3.
+    """
+    elbow, shoulder, wrist = _branch(scenario)
+    q_start = full_start_configuration(scenario)
+    plan = scenario.orbit_plan()
+    T = float(scenario.duration_s)
+
+    def sample(t, near):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        path = _path(scenario, t)
+        s, s_dot, _ = minimum_jerk_profile(t, T)
+        s, s_dot = np.atleast_1d(s), np.atleast_1d(s_dot)
+        theta3, theta3_dot = plan.theta3(s), plan.dtheta3_ds(s) * s_dot
+        q = fk.inverse_kinematics(path.position, path.rotation, theta3, elbow, shoulder, wrist)
+        q[:, 2] = theta3  # the plan's own, unwrapped θ3
+        if near is None:
+            q[0] = unwrap_to(q[0], q_start)
+            q = np.unwrap(q, axis=0)
+        else:
+            q = unwrap_to(q, near)
+        J = fk.tool_jacobian(q)
+        twist = np.concatenate([path.angular_velocity, path.velocity], axis=-1) - J[..., 2] * theta3_dot[:, None]
+        w = np.linalg.solve(J[..., _HELD_COLUMNS], twist[..., None])[..., 0]
+        if not np.all(np.isfinite(w)):
+            raise FloatingPointError("the planned-orbit rates are not finite: the path meets a singularity")
+        rates = np.zeros(q.shape)
+        rates[..., _HELD_COLUMNS] = w
+        rates[..., 2] = theta3_dot
+        return q, rates
+
+    return sample
 
 
 def full_orbit_angle_sampler(scenario):
@@ -478,6 +531,8 @@ def full_joint_reference(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD, tol_r
         sample = full_pseudo_inverse_sampler(scenario, tol_rad)
     elif scheme in ("damped_least_squares", "null_space"):
         sample = full_rate_sampler(scenario, tol_rad)
+    elif scheme == "planned_orbit":
+        sample = full_planned_orbit_sampler(scenario)
     else:
         raise ValueError(f"redundancy scheme with arm: full must be one of {', '.join(FULL_SCHEMES)}; got {scheme!r}")
     return fit_cubic_hermite(sample, 0.0, float(scenario.duration_s), tol_rad, tol_rad_s)
@@ -490,10 +545,15 @@ def check_full_scheme(s) -> None:
     """``redundancy.scheme`` is one the full arm runs (planned_orbit is the positioning arm's only); one-line ScenarioError."""
     from diagrams.scenario import ScenarioError
 
-    if s.redundancy.scheme not in FULL_SCHEMES:
+    r = s.redundancy
+    if r.scheme not in FULL_SCHEMES:
         raise ScenarioError(
-            f"scenario field 'redundancy.scheme' = {s.redundancy.scheme!r} is not available with arm: full "
-            f"(the orbit-angle planner runs the positioning arm); use one of {', '.join(FULL_SCHEMES)}"
+            f"scenario field 'redundancy.scheme' = {r.scheme!r} is not available with arm: full; use one of {', '.join(FULL_SCHEMES)}"
+        )
+    if r.scheme == "planned_orbit" and r.objective_name not in FULL_PLANNED_ORBIT_OBJECTIVES:
+        raise ScenarioError(
+            f"scenario field 'redundancy.objective' = {r.objective_name} is not available with arm: full and planned_orbit "
+            f"(no obstacles, joint limits or positioning-arm tip there); use one of {', '.join(FULL_PLANNED_ORBIT_OBJECTIVES)}"
         )
 
 
@@ -604,17 +664,26 @@ def _check_pose_path(s) -> None:
     t = _times_of_fractions(frac, T)
     path = _path(s, t)
     r = s.redundancy
-    theta3 = r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0
+    held = r.scheme in ("orbit_angle", "planned_orbit")  # θ3 prescribed along the path
+    if r.scheme == "planned_orbit":
+        from diagrams.planning.orbit_planning import OrbitPlanningError
+
+        try:
+            theta3 = s.orbit_plan().theta3(frac)
+        except (OrbitPlanningError, ValueError) as exc:
+            raise ScenarioError(str(exc).splitlines()[0]) from None
+    else:
+        theta3 = np.full(frac.shape, r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0)
     elbow, shoulder, wrist = _branch(s)
     res = fk.inverse_kinematics(path.position, path.rotation, theta3, elbow, shoulder, wrist, errors="mask")
     if not res.valid.all():
         i = int(np.flatnonzero(~res.valid)[0])
         try:
-            fk.inverse_kinematics(path.position[i], path.rotation[i], theta3, elbow, shoulder, wrist)
+            fk.inverse_kinematics(path.position[i], path.rotation[i], theta3[i], elbow, shoulder, wrist)
         except (UnreachableError, OrbitLimitError, ValueError) as exc:
             what = "the orbit angle is infeasible" if isinstance(exc, OrbitLimitError) else "unreachable"
             raise ScenarioError(
-                f"the tool path leaves the region where θ3 = {theta3:g} rad is feasible at {frac[i]:.1%} of the way, "
+                f"the tool path leaves the region where θ3 = {theta3[i]:g} rad is feasible at {frac[i]:.1%} of the way, "
                 f"tool at {np.round(path.position[i], 6).tolist()} ({what}): {str(exc).splitlines()[0]}"
             ) from None
     sin6 = np.abs(np.sin(res.q[:, 5]))
@@ -631,11 +700,11 @@ def _check_pose_path(s) -> None:
         raise ScenarioError(
             f"the tool path makes the arm collide with itself at {frac[i]:.1%} of the way, tool at "
             f"{np.round(path.position[i], 6).tolist()}: {what}"
-            + (" (checked along the θ3 = 0 solution)" if r.scheme != "orbit_angle" else "")
+            + ("" if held else " (checked along the θ3 = 0 solution)")
         )
     J = fk.tool_jacobian(res.q)
-    what = "with θ3 held"
-    if r.scheme == "orbit_angle":
+    what = "with θ3 held" if r.scheme == "orbit_angle" else "with θ3 planned"
+    if held:
         J = J[..., _HELD_COLUMNS]
     else:
         what = "(checked along the θ3 = 0 solution)"

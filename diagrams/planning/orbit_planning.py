@@ -352,6 +352,7 @@ def plan_orbit(
     elbow_plane=None,
     clearance_model=None,
     tracking_allowance_m: float = TRACKING_ALLOWANCE_M,
+    path=None,
 ) -> OrbitPlan:
     """Plan θ3(s) along the straight tip path from ``start`` to ``goal`` (see the module notes).
 
@@ -384,6 +385,10 @@ def plan_orbit(
         Extra clearance (m) asked of the grid nodes on the first tries, for the
         simulated arm's lag behind its reference (:func:`tracking_allowance_m`);
         dropped if it blocks the path.
+    path : callable(s: ndarray (k,)) -> ndarray (k, 3), optional
+        The positioning arm's tip (the full arm's wrist centre) at path
+        fractions s; default the straight line from ``start`` to ``goal``, which
+        must then be its ends.
 
     Returns
     -------
@@ -403,6 +408,7 @@ def plan_orbit(
     elbow, shoulder = int(branch[0]), int(branch[1])
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
+    path_fn = path if path is not None else (lambda s: _path(start, goal, s))
     for name, p in (("start", start), ("goal", goal)):
         fs = feasible_orbit_set(p, (elbow, shoulder), joint_limits)
         if fs.empty:
@@ -447,9 +453,9 @@ def plan_orbit(
     for buffer in buffers:
         for n_steps in (n_first, 2 * n_first):
             if n_steps not in nodes:
-                nodes[n_steps] = _nodes(start, goal, elbow, shoulder, objective, H_fn, params, joint_limits, model, R, n_steps)
+                nodes[n_steps] = _nodes(path_fn, elbow, shoulder, objective, H_fn, params, joint_limits, model, R, n_steps)
             plan, failure = _attempt(
-                nodes[n_steps], start, goal, T, elbow, shoulder, objective, H_fn, joint_limits, model,
+                nodes[n_steps], path_fn, T, elbow, shoulder, objective, H_fn, joint_limits, model,
                 clearance_margin_m, max_orbit_rate_rad_s, n_steps, buffer,
             )
             if plan is not None:
@@ -462,10 +468,10 @@ def plan_orbit(
     raise OrbitPlanningError(f"planned_orbit: no plan passed the dense verification: {last_failure}")
 
 
-def _nodes(start, goal, elbow, shoulder, objective, H_fn, params, limits, model, R, n_steps) -> dict:
+def _nodes(path_fn, elbow, shoulder, objective, H_fn, params, limits, model, R, n_steps) -> dict:
     """Everything about the DP grid that does not depend on the clearance buffer."""
     s = np.linspace(0.0, 1.0, n_steps + 1)
-    path = _path(start, goal, s)
+    path = path_fn(s)
     step_max = R / n_steps
     delta = float(np.clip(_DP_RATE_FRACTION * step_max / 4.0, _MIN_GRID_RAD, _MAX_GRID_RAD))
     M = int(math.ceil(2.0 * math.pi / delta))
@@ -497,7 +503,7 @@ def _nodes(start, goal, elbow, shoulder, objective, H_fn, params, limits, model,
                 nonsing=nonsing, clear=clear, elbow_ok=elbow_ok, H=H)
 
 
-def _attempt(nodes, start, goal, T, elbow, shoulder, objective, H_fn, limits, model, margin, rate, n_steps, buffer):
+def _attempt(nodes, path_fn, T, elbow, shoulder, objective, H_fn, limits, model, margin, rate, n_steps, buffer):
     s, path, step_max, delta, K, grid = (nodes[k] for k in ("s", "path", "step_max", "delta", "K", "grid"))
     sets, feas, ok, nonsing, clear, H = (nodes[k] for k in ("sets", "feas", "ok", "nonsing", "clear", "H"))
     allowed = nonsing.copy()
@@ -531,7 +537,7 @@ def _attempt(nodes, start, goal, T, elbow, shoulder, objective, H_fn, limits, mo
     if knots is None:
         return None, ("retry", why)
     spline = _spline(s, knots)
-    return _verify(spline, start, goal, T, elbow, shoulder, objective, H_fn, limits, model, margin, rate, n_steps, delta)
+    return _verify(spline, path_fn, T, elbow, shoulder, objective, H_fn, limits, model, margin, rate, n_steps, delta)
 
 
 def _blocking_message(k, s, path, sets, feas, ok, nonsing, clear, allowed, objective, margin, rate, T, model) -> str:
@@ -560,9 +566,9 @@ def _blocking_message(k, s, path, sets, feas, ok, nonsing, clear, allowed, objec
     )
 
 
-def _verify(spline, start, goal, T, elbow, shoulder, objective, H_fn, limits, model, margin, rate, n_steps, delta):
+def _verify(spline, path_fn, T, elbow, shoulder, objective, H_fn, limits, model, margin, rate, n_steps, delta):
     sv = np.linspace(0.0, 1.0, VERIFY_SAMPLES)
-    path = _path(start, goal, sv)
+    path = path_fn(sv)
     th = spline.vector_values(sv)[0]
     dth = spline.derivative(1).vector_values(sv)[0]
     rate_max = float(np.abs(dth).max() * MAX_SPEED_FACTOR / T)
@@ -665,6 +671,7 @@ def _scenario_key(scenario) -> str:
         (
             list(map(float, scenario.start)), list(map(float, scenario.goal)), float(scenario.duration_s),
             r, scenario.obstacles, scenario.joint_limits_rad, scenario.poles, float(scenario.controller_payload_mass_kg),
+            scenario.arm, scenario.start_rpy, scenario.goal_rpy,
         )
     )
 
@@ -698,9 +705,16 @@ def plan_for_scenario(scenario) -> OrbitPlan:
         return plan
     r = scenario.redundancy
     plane = None if r.elbow_plane is None else (r.elbow_plane.point, r.elbow_plane.normal)
+    path = None
+    start, goal = scenario.start, scenario.goal
+    if scenario.arm == "full":  # θ3 places the elbow about the wrist centre's path, which is not straight when the tool turns
+        from diagrams.planning.full_reference import wrist_centre_at_fractions
+
+        path = lambda s: wrist_centre_at_fractions(scenario, s)  # noqa: E731
+        start, goal = path(np.zeros(1))[0], path(np.ones(1))[0]
     plan = plan_orbit(
-        scenario.start,
-        scenario.goal,
+        start,
+        goal,
         scenario.duration_s,
         (r.elbow, r.shoulder),
         r.objective_name,
@@ -713,6 +727,7 @@ def plan_for_scenario(scenario) -> OrbitPlan:
         payload_mass_kg=scenario.controller_payload_mass_kg,
         elbow_plane=plane,
         tracking_allowance_m=tracking_allowance_m(scenario),
+        path=path,
     )
     if len(_PLAN_CACHE) >= _PLAN_CACHE_SIZE:
         _PLAN_CACHE.pop(next(iter(_PLAN_CACHE)))
