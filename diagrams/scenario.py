@@ -1249,19 +1249,16 @@ def _check_resolved_rate_path(s: Scenario) -> None:
             orbit_angle_limits(p)
         except UnreachableError as exc:
             raise ScenarioError(f"scenario field '{name}': {exc}") from None
-    reach = np.linalg.norm(path, axis=1)
+    from diagrams.arm.kinematics import first_out_of_reach
     from diagrams.arm.parameters import NASA_ARM
 
     L1, L2 = NASA_ARM.L1_m, NASA_ARM.L2_m
-    from diagrams.arm.kinematics import _REACH_RTOL  # the IK's own reach tolerance
-
-    tol = _REACH_RTOL * (L1 + L2)
-    bad = (reach > L1 + L2 + tol) | (reach < abs(L1 - L2) - tol)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
+    out = first_out_of_reach(path, L1=L1, L2=L2)
+    if out is not None:
+        i, reach = out
         raise ScenarioError(
             f"the path leaves the workspace at {frac[i]:.1%} of the way, tip {np.round(path[i], 6).tolist()} "
-            f"(distance {reach[i]:.9g} m from the shoulder; reachable distances are [{abs(L1 - L2):g}, {L1 + L2:g}] m)"
+            f"(distance {reach:.9g} m from the shoulder; reachable distances are [{abs(L1 - L2):g}, {L1 + L2:g}] m)"
         )
     r = s.redundancy
     try:

@@ -365,3 +365,15 @@ def test_one_point_as_an_array_takes_every_path():
     two = inverse_kinematics(p, np.array([0.0, 0.1]), errors="mask")
     assert two.q.shape == (2, 4)
     np.testing.assert_allclose(forward_kinematics(two.q), [p, p], atol=1e-12)
+
+
+def test_first_out_of_reach_names_the_first_point_outside_the_shell():
+    """Against the shell by hand: |L1 − L2| ≤ |p| ≤ L1 + L2 (1 m and 0.6 m links here), to the IK's 1e-12 tolerance."""
+    from diagrams.arm.kinematics import first_out_of_reach
+
+    L1, L2 = 1.0, 0.6
+    d = np.array([0.5, 1.0, 1.6, 1.6 + 1e-13, 1.7, 0.39])
+    pts = d[:, None] * np.array([0.6, 0.0, 0.8])
+    assert first_out_of_reach(pts, L1=L1, L2=L2) == (4, pytest.approx(1.7, abs=1e-15))
+    assert first_out_of_reach(pts[:4], L1=L1, L2=L2) is None
+    assert first_out_of_reach(pts[5:], L1=L1, L2=L2) == (0, pytest.approx(0.39, abs=1e-15))

@@ -73,6 +73,7 @@ __all__ = [
     "in_complete_orbit_region",
     "inverse_kinematics",
     "nearest_solution",
+    "first_out_of_reach",
     "orbit_angle_limits",
     "tip_jacobian",
 ]
@@ -688,6 +689,31 @@ class OrbitLimits(NamedTuple):
             return "every orbit angle is feasible here (complete orbit capability)"
         ivs = " ∪ ".join(f"[{lo:.6g}, {hi:.6g}]" for lo, hi in self.intervals())
         return f"feasible orbit angles are {ivs} rad (mod 2π)"
+
+
+def first_out_of_reach(points, *, L1: float = _L1, L2: float = _L2):
+    """The first of ``points`` outside the reachable shell |L1 − L2| ≤ |p| ≤ L1 + L2.
+
+    With the IK's own tolerance (``_REACH_RTOL`` (L1 + L2)), so a point this
+    accepts the IK accepts too.
+
+    Parameters
+    ----------
+    points : array_like, shape (k, 3)
+        Tip (or wrist-centre) positions (m).
+
+    Returns
+    -------
+    (index, distance_m) or None
+        The first point out of reach and its distance from the shoulder.
+    """
+    reach = np.linalg.norm(np.asarray(points, dtype=float), axis=-1)
+    tol = _REACH_RTOL * (L1 + L2)
+    bad = (reach > L1 + L2 + tol) | (reach < abs(L1 - L2) - tol)
+    if not bad.any():
+        return None
+    i = int(np.flatnonzero(bad)[0])
+    return i, float(reach[i])
 
 
 def orbit_angle_limits(p, *, L1: float = _L1, L2: float = _L2) -> OrbitLimits:

@@ -623,18 +623,16 @@ def _check_rate_scheme_path(s) -> None:
         raise ScenarioError(f"scenario field 'redundancy.orbit_angle_rad' (the {r.scheme} start): {str(exc).splitlines()[0]}") from None
     frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
     path = _path(s, _times_of_fractions(frac, float(s.duration_s)))
-    from diagrams.arm.kinematics import _REACH_RTOL  # the IK's own reach tolerance
+    from diagrams.arm.kinematics import first_out_of_reach
     from diagrams.arm.parameters import NASA_ARM
 
     L1, L2 = NASA_ARM.L1_m, NASA_ARM.L2_m
-    reach = np.linalg.norm(fk.wrist_centre(path.position, path.rotation), axis=1)
-    tol = _REACH_RTOL * (L1 + L2)
-    bad = (reach > L1 + L2 + tol) | (reach < abs(L1 - L2) - tol)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
+    out = first_out_of_reach(fk.wrist_centre(path.position, path.rotation), L1=L1, L2=L2)
+    if out is not None:
+        i, reach = out
         raise ScenarioError(
             f"the tool path leaves the workspace at {frac[i]:.1%} of the way, tool at {np.round(path.position[i], 6).tolist()} "
-            f"(wrist centre {reach[i]:.9g} m from the shoulder; reachable distances are [{abs(L1 - L2):g}, {L1 + L2:g}] m)"
+            f"(wrist centre {reach:.9g} m from the shoulder; reachable distances are [{abs(L1 - L2):g}, {L1 + L2:g}] m)"
         )
     if r.scheme == "null_space":  # refuse a singular path cheaply, before integrating (as the positioning arm does)
         res = fk.inverse_kinematics(path.position, path.rotation, r.orbit_angle_rad, elbow, shoulder, wrist, errors="mask")
