@@ -430,6 +430,20 @@ class _project_warnings_to_stderr:
         return self._ctx.__exit__(*exc)
 
 
+def run() -> None:
+    """The ``redundant-arm`` program: :func:`main`, then exit with its status.
+
+    Once the status is decided, a further Ctrl-C is ignored, so that a run that
+    said "interrupted" (or finished) exits with that status rather than dying of a
+    second SIGINT during the interpreter's shutdown.
+    """
+    import signal
+
+    status = main()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    sys.exit(status)
+
+
 def main(argv=None) -> int:
     """Run the command line; return the exit status (see the module docstring)."""
 

@@ -1,7 +1,5 @@
 """``python -m diagrams.cli``: the ``redundant-arm`` command."""
 
-import sys
+from diagrams.cli import run
 
-from diagrams.cli import main
-
-sys.exit(main())
+run()
