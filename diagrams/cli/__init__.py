@@ -437,10 +437,22 @@ def run() -> None:
     said "interrupted" (or finished) exits with that status rather than dying of a
     second SIGINT during the interpreter's shutdown.
     """
+    import os
     import signal
 
     status = main()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if status == EXIT_INTERRUPTED:
+        # Measured: about 1 interrupted run in 14 printed its line and then died of
+        # SIGINT (status -2) in the interpreter's shutdown; with os._exit, 0 in 28.
+        # The likely cause is CPython's "unhandled KeyboardInterrupt" flag, which a
+        # Ctrl-C landing inside a C extension's PyRun_* call sets even when the
+        # interrupt is then caught (seen set by PyRun_SimpleString).  The files are
+        # final by now (outputs are swapped in atomically), so leave without the
+        # interpreter's shutdown.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
     sys.exit(status)
 
 
