@@ -43,8 +43,8 @@ from diagrams.arm.full_payload import payload_parameters, set_rigid_payload
 from diagrams.planning.full_reference import pose_rpys
 from diagrams.control.real_loop import add_actuation_chain
 from diagrams.planning.reference_trajectory import joint_reference, tip_reference
-from diagrams.simulation import CONTROLLER_PATHS, ArmDiagram, add_monitor_and_loggers
-from diagrams.systems import GainUpdater, ModalController, modal_controller_diagram
+from diagrams.simulation import CONTROLLER_PATHS, ArmDiagram, add_gain_updater, add_monitor_and_loggers
+from diagrams.systems import ModalController, modal_controller_diagram
 
 __all__ = ["FullArmDiagram", "build_full_diagram", "orientation_errors_rad", "scenario_payload"]
 
@@ -156,19 +156,8 @@ def build_full_diagram(scenario, meshcat=None, log_gains: bool = False, referenc
     joint = builder.AddNamedSystem("joint_trajectory", TrajectorySource(fit.trajectory, output_derivative_order=1))
     tip_port, desired_port = source.get_output_port(0), joint.get_output_port(0)
 
-    g = scenario.gain_update
-    updater = builder.AddNamedSystem(
-        "gain_updater",
-        GainUpdater(
-            controller_plant,
-            scenario.poles,
-            mode=g.mode,
-            period_s=g.period_s,
-            threshold_deg=g.threshold_deg,
-            check_period_s=g.check_period_s,
-            model_payload=scenario_payload(scenario, model=True),
-            apply_payload=set_rigid_payload,
-        ),
+    updater = add_gain_updater(
+        builder, scenario, controller_plant, model_payload=scenario_payload(scenario, model=True), apply_payload=set_rigid_payload
     )
     if controller == "primitives":
         ctrl = builder.AddSystem(modal_controller_diagram(n))

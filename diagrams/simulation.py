@@ -112,6 +112,7 @@ __all__ = [
     "ArmDiagram",
     "SimulationDiverged",
     "SimulationResult",
+    "add_gain_updater",
     "add_monitor_and_loggers",
     "build_diagram",
     "sample_period_s",
@@ -315,6 +316,26 @@ def _add_reference(builder, scenario: Scenario, reference: str):
     return source, joint, None, source.GetOutputPort("tip_state"), joint.GetOutputPort("desired_state")
 
 
+def add_gain_updater(builder, scenario, controller_plant, **payload):
+    """Add the :class:`~diagrams.systems.GainUpdater` of ``scenario`` on ``controller_plant``.
+
+    Its poles and gain-update settings are the scenario's; ``payload`` holds the
+    GainUpdater's payload arguments (the positioning arm's point mass, or the
+    full arm's rigid-payload parameters and their ``apply_payload``).
+    """
+    g = scenario.gain_update
+    updater = GainUpdater(
+        controller_plant,
+        scenario.poles,
+        mode=g.mode,
+        period_s=g.period_s,
+        threshold_deg=g.threshold_deg,
+        check_period_s=g.check_period_s,
+        **payload,
+    )
+    return builder.AddNamedSystem("gain_updater", updater)
+
+
 def add_monitor_and_loggers(builder, scenario, plant, torque_port, applied_port, tip_port, desired_port, tip_point, updater=None):
     """Add the RunMonitor and the two sets of loggers that every arm's diagram carries.
 
@@ -416,19 +437,7 @@ def build_diagram(
     source, reference_sys, fit, tip_port, desired_port = _add_reference(builder, scenario, reference)
     q_start = scenario.start_configuration()
 
-    g = scenario.gain_update
-    updater = builder.AddNamedSystem(
-        "gain_updater",
-        GainUpdater(
-            controller_plant,
-            scenario.poles,
-            mode=g.mode,
-            period_s=g.period_s,
-            threshold_deg=g.threshold_deg,
-            check_period_s=g.check_period_s,
-            model_payload_mass_kg=scenario.controller_payload_mass_kg,
-        ),
-    )
+    updater = add_gain_updater(builder, scenario, controller_plant, model_payload_mass_kg=scenario.controller_payload_mass_kg)
     if controller == "primitives":
         controller = builder.AddSystem(modal_controller_diagram(controller_plant.num_positions()))
     else:
