@@ -10,7 +10,48 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from diagrams.planning.joint_paths import orbit_angle_reference_point, pseudo_inverse_rates
 
 
-class OrbitAngleReference(LeafSystem):
+class _AnchoredReference(LeafSystem):
+    """A closed-form joint reference, unwrapped to a discrete anchor (base of the two below).
+
+    Declares the ``tip_state`` input (6), the ``desired_state`` output (2n) and
+    the unwrap anchor: a discrete state set to ``q_start`` and refreshed to θ_d
+    every ``unwrap_period_s``.  A subclass computes [θ_d; θ̇_d] in
+    ``_desired_state(context)``, unwrapping to the anchor.
+    """
+
+    def __init__(self, q_start, elbow: int, shoulder: int, unwrap_period_s: float):
+        super().__init__()
+        if not (math.isfinite(unwrap_period_s) and unwrap_period_s > 0):
+            raise ValueError(f"unwrap_period_s must be finite and > 0 s, got {unwrap_period_s!r}")
+        if elbow not in (1, -1) or shoulder not in (1, -1):
+            raise ValueError(f"elbow and shoulder must be +1 or -1, got {elbow!r}, {shoulder!r}")
+        q_start = np.asarray(q_start, dtype=float)
+        if q_start.ndim != 1 or q_start.size < 1 or not np.all(np.isfinite(q_start)):
+            raise ValueError(f"q_start must be a vector of finite angles, got {q_start!r}")
+        self._n = q_start.size
+        self._elbow = int(elbow)
+        self._shoulder = int(shoulder)
+        self._tip = self.DeclareVectorInputPort("tip_state", 6)
+        self._anchor = self.DeclareDiscreteState(BasicVector(q_start))
+        self.DeclarePeriodicDiscreteUpdateEvent(unwrap_period_s, 0.0, self._refresh_anchor)
+        self.DeclareVectorOutputPort(
+            "desired_state",
+            BasicVector(2 * self._n),
+            self._calc_desired_state,
+            prerequisites_of_calc={self._tip.ticket(), self.xd_ticket()},
+        )
+
+    def _desired_state(self, context):  # pragma: no cover - the subclasses define it
+        raise NotImplementedError
+
+    def _refresh_anchor(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._anchor).SetFromVector(self._desired_state(context)[: self._n])
+
+    def _calc_desired_state(self, context, output):
+        output.SetFromVector(self._desired_state(context))
+
+
+class OrbitAngleReference(_AnchoredReference):
     """Maps (x_d, ẋ_d) to (θ_d, θ̇_d) in closed form with θ3 held at ``orbit_angle``.
 
     θ_d is the Fig. 2 solution on the chosen branch (``elbow``, ``shoulder``),
@@ -31,27 +72,8 @@ class OrbitAngleReference(LeafSystem):
     """
 
     def __init__(self, q_start, orbit_angle: float = 0.0, elbow: int = -1, shoulder: int = 1, unwrap_period_s: float = 0.1):
-        super().__init__()
-        if not (math.isfinite(unwrap_period_s) and unwrap_period_s > 0):
-            raise ValueError(f"unwrap_period_s must be finite and > 0 s, got {unwrap_period_s!r}")
-        if elbow not in (1, -1) or shoulder not in (1, -1):
-            raise ValueError(f"elbow and shoulder must be +1 or -1, got {elbow!r}, {shoulder!r}")
-        q_start = np.asarray(q_start, dtype=float)
-        if q_start.ndim != 1 or q_start.size < 1 or not np.all(np.isfinite(q_start)):
-            raise ValueError(f"q_start must be a vector of finite angles, got {q_start!r}")
-        self._n = q_start.size
+        super().__init__(q_start, elbow, shoulder, unwrap_period_s)
         self._theta3 = float(orbit_angle)
-        self._elbow = int(elbow)
-        self._shoulder = int(shoulder)
-        self._tip = self.DeclareVectorInputPort("tip_state", 6)
-        self._anchor = self.DeclareDiscreteState(BasicVector(q_start))
-        self.DeclarePeriodicDiscreteUpdateEvent(unwrap_period_s, 0.0, self._refresh_anchor)
-        self.DeclareVectorOutputPort(
-            "desired_state",
-            BasicVector(2 * self._n),
-            self._calc_desired_state,
-            prerequisites_of_calc={self._tip.ticket(), self.xd_ticket()},
-        )
 
     def _desired_state(self, context):
         tip = self._tip.Eval(context).tolist()
@@ -63,12 +85,6 @@ class OrbitAngleReference(LeafSystem):
             self._shoulder,
             context.get_discrete_state_vector().value(),
         )
-
-    def _refresh_anchor(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._anchor).SetFromVector(self._desired_state(context)[: self._n])
-
-    def _calc_desired_state(self, context, output):
-        output.SetFromVector(self._desired_state(context))
 
 
 class ResolvedRateReference(LeafSystem):
@@ -122,7 +138,7 @@ class ResolvedRateReference(LeafSystem):
         output.SetFromVector(np.concatenate([q, q_dot]))
 
 
-class PlannedOrbitReference(LeafSystem):
+class PlannedOrbitReference(_AnchoredReference):
     """Maps (x_d, ẋ_d) to (θ_d, θ̇_d) in closed form with θ3 = θ3(s) of an orbit plan.
 
     The path fraction is read off the tip, s = (x_d − x_i)·Δ / |Δ|² and
@@ -143,29 +159,12 @@ class PlannedOrbitReference(LeafSystem):
     """
 
     def __init__(self, q_start, plan, start, goal, elbow: int = -1, shoulder: int = 1, unwrap_period_s: float = 0.1):
-        super().__init__()
-        if not (math.isfinite(unwrap_period_s) and unwrap_period_s > 0):
-            raise ValueError(f"unwrap_period_s must be finite and > 0 s, got {unwrap_period_s!r}")
-        if elbow not in (1, -1) or shoulder not in (1, -1):
-            raise ValueError(f"elbow and shoulder must be +1 or -1, got {elbow!r}, {shoulder!r}")
+        super().__init__(q_start, elbow, shoulder, unwrap_period_s)
         self._plan = plan
         self._start = np.asarray(start, dtype=float)
         delta = np.asarray(goal, dtype=float) - self._start
         d2 = float(delta @ delta)
         self._delta_over_d2 = delta / d2 if d2 > 0 else np.zeros(3)
-        self._elbow = int(elbow)
-        self._shoulder = int(shoulder)
-        q_start = np.asarray(q_start, dtype=float)
-        self._n = len(q_start)
-        self._tip = self.DeclareVectorInputPort("tip_state", 6)
-        self._anchor = self.DeclareDiscreteState(BasicVector(q_start))
-        self.DeclarePeriodicDiscreteUpdateEvent(unwrap_period_s, 0.0, self._refresh_anchor)
-        self.DeclareVectorOutputPort(
-            "desired_state",
-            BasicVector(2 * self._n),
-            self._calc_desired_state,
-            prerequisites_of_calc={self._tip.ticket(), self.xd_ticket()},
-        )
 
     def _desired_state(self, context):
         from diagrams.planning.joint_paths import unwrap_to
@@ -178,9 +177,3 @@ class PlannedOrbitReference(LeafSystem):
         q, q_dot = planned_orbit_joint_state(p[None], v[None], [s], [s_dot], self._plan, self._elbow, self._shoulder)
         q = unwrap_to(q[0], context.get_discrete_state_vector().value())
         return np.concatenate([q, q_dot[0]])
-
-    def _refresh_anchor(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._anchor).SetFromVector(self._desired_state(context)[: self._n])
-
-    def _calc_desired_state(self, context, output):
-        output.SetFromVector(self._desired_state(context))
