@@ -9,7 +9,9 @@ Three measurements, each with a baseline timed in the same run:
    ``run_wall_time_s`` without each worker's first run, and the throughput
    cost (time between the first and the last finished run / (runs − 1)).
    Baseline: the same scenarios in a serial in-process loop of load, build
-   and ``simulate`` (the issue's "0.46 s median per run").
+   and ``simulate`` with ``log_at: clock``, as one ``simulate`` runs them
+   (the issue's "0.46 s median per run"); the sweep's runs use
+   ``log_at: steps`` (``SWEEP_LOG_AT``).
 2. **``--runs`` random start/goal runs on 2 workers** (default 1,000): the
    wall time of ``run_sweep`` from start to the consolidated table, cluster
    start-up and validation included.
@@ -91,10 +93,15 @@ def main():
     base = []
     for s in samples[: args.baseline_runs]:
         t0 = time.perf_counter()
-        simulate(scenario_from_yaml(s.scenario_yaml))
+        simulate(scenario_from_yaml(s.scenario_yaml, ["log_at=clock"]))
         base.append(time.perf_counter() - t0)
     serial = statistics.median(base)
-    print(f"baseline  serial in-process loop, load+build+simulate: {serial:.3f} s median per run ({len(base)} runs)")
+    print(
+        f"baseline  serial in-process loop, load+build+simulate, log_at: clock (one run as `simulate` does it): "
+        f"{serial:.3f} s median per run ({len(base)} runs)"
+    )
+    log_at = {scenario_from_yaml(s.scenario_yaml).log_at for s in samples}
+    print(f"          the sweep's runs have log_at: {', '.join(sorted(log_at))} (diagrams.analysis.batch.SWEEP_LOG_AT)")
 
     # 1. Per-run cost inside a sweep after the first run (1 worker).
     client, cluster = _cluster(1)

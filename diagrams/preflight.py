@@ -7,7 +7,8 @@ the documented bounds unless it is explicitly allowed (``--allow-long``):
 
 * the step cap ``simulator.max_step_size``;
 * the loggers' clock (:data:`diagrams.simulation.MONITOR_PERIOD_S`, or a finer
-  ``log_period_s``), each tick of which ends a step;
+  ``log_period_s``), each tick of which ends a step (none with ``log_at:
+  steps``, where the samples are the step ends);
 * the discrete events: gain updates every ``gain_update.period_s`` (or
   pitch checks every ``gain_update.check_period_s``) and the orbit-angle
   reference's unwrap refresh;
@@ -141,12 +142,11 @@ def estimate_work(s: Scenario) -> WorkEstimate:
     from diagrams.simulation import sample_period_s
 
     T = s.sim_time
-    sample = sample_period_s(s)
+    clock = sample_period_s(s)  # None with log_at: steps (no clock ends a step)
     g = s.gain_update
-    rates = {
-        f"simulator.max_step_size = {s.simulator.max_step_size:g} s": 1.0 / s.simulator.max_step_size,
-        f"the log clock of {sample:g} s": 1.0 / sample,
-    }
+    rates = {f"simulator.max_step_size = {s.simulator.max_step_size:g} s": 1.0 / s.simulator.max_step_size}
+    if clock is not None:
+        rates[f"the log clock of {clock:g} s"] = 1.0 / clock
     events = 0.0
     if g.mode == "periodic":
         rates[f"gain_update.period_s = {g.period_s:g} s"] = 1.0 / g.period_s
@@ -172,7 +172,7 @@ def estimate_work(s: Scenario) -> WorkEstimate:
         integrator_steps=int(math.ceil(T * rates[binding])),
         binding=binding,
         events=int(math.ceil(events)),
-        log_samples=int(math.floor(T / sample)) + 2,
+        log_samples=int(math.floor(T / (s.log_period_s if clock is None else clock))) + 2,
         fastest_pole_rad_s=lam,
     )
 
@@ -209,7 +209,7 @@ def _closed_loop_poles(s: Scenario) -> list:
 def _longest_step(s: Scenario) -> float:
     from diagrams.simulation import sample_period_s
 
-    h = min(s.simulator.max_step_size, sample_period_s(s))
+    h = min(s.simulator.max_step_size, sample_period_s(s) or math.inf)
     if s.controller.rate_hz is not None:
         h = min(h, 1.0 / s.controller.rate_hz)
     if _sensor_period_s(s) is not None:

@@ -51,6 +51,7 @@ __all__ = [
     "WallConfig",
     "CylinderConfig",
     "ElbowPlaneConfig",
+    "LOG_SOURCES",
     "ObstacleConfig",
     "SphereConfig",
     "TaskSegment",
@@ -79,6 +80,9 @@ DEFAULT_SIMULATOR = dict(
     accuracy=1e-6,
     use_error_control=True,
 )
+
+#: Where the logged samples come from (``Scenario.log_at``).
+LOG_SOURCES = ("clock", "steps")
 
 _INTEGRATORS = (
     "bogacki_shampine3",
@@ -463,6 +467,13 @@ class Scenario:
     payload_offset_m: float = 0.0
     # Period of the logged samples (s).
     log_period_s: float = 0.01
+    # Where the logged samples come from (diagrams.simulation, "Full-resolution
+    # summaries"): clock (a fixed clock of 10 ms, or a finer log_period_s, which
+    # also ends an integrator step at every tick) | steps (every integrator
+    # step's end, the steps chosen by error control alone: fewer steps and a
+    # faster run, whose summary differs from clock's within the integrator's
+    # accuracy; sweeps use it by default).
+    log_at: str = "clock"
     # Integrator settings (Drake's SimulatorConfig).
     simulator: SimulatorConfig = field(default_factory=_default_simulator)
 
@@ -918,6 +929,8 @@ def validate(s: Scenario) -> None:
             f"{s.controller_payload_mass_kg:g} kg for a {s.payload_mass_kg:g} kg payload; the model allows at most {MAX_PAYLOAD_KG:g} kg"
         )
     _positive("log_period_s", s.log_period_s, "s")
+    if s.log_at not in LOG_SOURCES:
+        raise ScenarioError(f"scenario field 'log_at' must be one of {', '.join(LOG_SOURCES)}; got {s.log_at!r}")
     sim = s.simulator
     if sim.integration_scheme not in _INTEGRATORS:
         raise ScenarioError(

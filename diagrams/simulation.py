@@ -42,6 +42,13 @@ the samples kept in :class:`SimulationResult`, so it changes neither the
 integrator's steps nor any summary number.  Final values are read from the
 final context.
 
+With ``log_at: steps`` there is no clock: the samples are the per-step
+loggers' step ends (thinned to the one nearest each multiple of
+``log_period_s``), and the integrator's error control alone sets the steps.
+That run is a different, coarser sequence of steps of the same integration,
+so its summary agrees with the clock's within the integrator's accuracy
+(tests/test_log_at.py), and it is the faster one (sweeps use it).
+
 Two interchangeable reference paths (``build_diagram(..., reference=...)``):
 
 ``"trajectory"`` (default)
@@ -121,11 +128,18 @@ __all__ = [
 
 #: The clock (s) on which the loggers sample, whatever ``log_period_s`` is,
 #: unless ``log_period_s`` is finer.  It also bounds the integrator's steps.
+#: Not used with ``log_at: steps``.
 MONITOR_PERIOD_S = 0.01
 
 
-def sample_period_s(scenario: Scenario) -> float:
-    """Period (s) of the loggers' samples: ``min(MONITOR_PERIOD_S, log_period_s)``."""
+def sample_period_s(scenario: Scenario) -> float | None:
+    """Period (s) of the loggers' clock: ``min(MONITOR_PERIOD_S, log_period_s)``.
+
+    None with ``log_at: steps``, where the samples are the integrator's step
+    ends and no clock ends a step.
+    """
+    if scenario.log_at == "steps":
+        return None
     return min(MONITOR_PERIOD_S, float(scenario.log_period_s))
 
 
@@ -210,7 +224,7 @@ class ArmDiagram:
         (:meth:`create_context`), so they follow too.  Start, goal, duration,
         simulated time, redundancy scheme, orbit angle, branch, payloads and
         integrator settings may all change.  What is built into the systems may
-        not: the poles, the gain-update settings and the log period.
+        not: the poles, the gain-update settings, the log period and ``log_at``.
 
         A retargeted diagram simulates exactly as a freshly built one
         (tests/test_reference_trajectory.py checks 1e-9 relative).  The
@@ -241,6 +255,7 @@ class ArmDiagram:
             "gain_update.threshold_deg": (old.gain_update.threshold_deg, scenario.gain_update.threshold_deg),
             "gain_update.check_period_s": (old.gain_update.check_period_s, scenario.gain_update.check_period_s),
             "log_period_s": (old.log_period_s, scenario.log_period_s),
+            "log_at": (old.log_at, scenario.log_at),
             "controller": (old.controller, scenario.controller),
             "motor": (old.motor, scenario.motor),
             "friction": (old.friction, scenario.friction),
@@ -365,19 +380,26 @@ def add_monitor_and_loggers(builder, scenario, plant, torque_port, applied_port,
         "applied_torque": LogVectorOutput(applied_port, builder),
     }
     period = sample_period_s(scenario)
-    loggers = {
-        "state": LogVectorOutput(plant.get_state_output_port(), builder, period),
-        "torque": LogVectorOutput(torque_port, builder, period),
-        "tip_desired": LogVectorOutput(tip_port, builder, period),
-        "desired_state": LogVectorOutput(desired_port, builder, period),
-        "applied_torque": LogVectorOutput(applied_port, builder, period),
-    }
-    if updater is not None:
-        loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder, period)
+    if period is None:  # log_at: steps -- the samples are the step ends; nothing cuts a step
+        step_loggers["desired_state"] = LogVectorOutput(desired_port, builder)
+        if updater is not None:
+            step_loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder)
+        loggers = dict(step_loggers)
+    else:
+        loggers = {
+            "state": LogVectorOutput(plant.get_state_output_port(), builder, period),
+            "torque": LogVectorOutput(torque_port, builder, period),
+            "tip_desired": LogVectorOutput(tip_port, builder, period),
+            "desired_state": LogVectorOutput(desired_port, builder, period),
+            "applied_torque": LogVectorOutput(applied_port, builder, period),
+        }
+        if updater is not None:
+            loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder, period)
     for name, logger in step_loggers.items():
         logger.set_name(f"step_log_{name}")
     for name, logger in loggers.items():
-        logger.set_name(f"log_{name}")
+        if logger not in step_loggers.values():
+            logger.set_name(f"log_{name}")
     return monitor, step_loggers, loggers
 
 
@@ -463,10 +485,13 @@ def build_diagram(
     if wall is not None:
         tip_force = builder.AddNamedSystem("tip_contact_force", TipContactForce(plant, wall.normal))
         builder.Connect(plant.get_contact_results_output_port(), tip_force.get_input_port(0))
-        loggers["contact_force"] = LogVectorOutput(tip_force.GetOutputPort("force"), builder, period)
         step_loggers["contact_force"] = LogVectorOutput(tip_force.GetOutputPort("force"), builder)
         step_loggers["contact_force"].set_name("step_log_contact_force")
-        loggers["contact_force"].set_name("log_contact_force")
+        if period is None:
+            loggers["contact_force"] = step_loggers["contact_force"]
+        else:
+            loggers["contact_force"] = LogVectorOutput(tip_force.GetOutputPort("force"), builder, period)
+            loggers["contact_force"].set_name("log_contact_force")
 
     add_obstacles_to_scene(scene_graph, scenario.obstacles)  # drawn, not touched (diagrams.arm.clearance)
     if meshcat is not None:
@@ -684,6 +709,14 @@ def _full_resolution_stats(arm: ArmDiagram, context, n: int):
     return run_stats.combine(steps, arm.monitor.stats(arm.monitor.GetMyContextFromRoot(context)))
 
 
+def _last_of_each_instant(t: np.ndarray, columns: dict):
+    """Keep, of samples at the same instant, the last one (per-step logs repeat the final instant)."""
+    if len(t) < 2:
+        return t, columns
+    keep = np.append(np.diff(t) > 0.0, True)
+    return t[keep], {name: col[keep] for name, col in columns.items()}
+
+
 def _thin(t: np.ndarray, period_s: float) -> np.ndarray:
     """Indices of the samples nearest each multiple of ``period_s``, and the last one."""
     if len(t) == 0:
@@ -828,6 +861,8 @@ def simulate(
     logs = {name: logger.FindLog(context) for name, logger in arm.loggers.items()}
     t = logs["state"].sample_times()
     columns = {name: log.data().T for name, log in logs.items()}
+    if sample_period_s(scenario) is None:  # step ends: the last is logged twice (AdvancePendingEvents at t_end)
+        t, columns = _last_of_each_instant(t, columns)
     if len(t) == 0 or t[-1] < context.get_time() - 1e-12:  # the final instant is always a sample
         t = np.append(t, context.get_time())
         finals = {
@@ -842,7 +877,8 @@ def simulate(
         if "gains" in columns:
             finals["gains"] = arm.gain_updater.GetOutputPort("gains").Eval(arm.gain_updater.GetMyContextFromRoot(context))
         columns = {name: np.vstack([col.reshape(-1, len(finals[name])), finals[name]]) for name, col in columns.items()}
-    keep = _thin(t, scenario.log_period_s) if scenario.log_period_s > sample_period_s(scenario) else np.arange(len(t))
+    clock = sample_period_s(scenario)
+    keep = _thin(t, scenario.log_period_s) if clock is None or scenario.log_period_s > clock else np.arange(len(t))
     t = t[keep]
     columns = {name: col[keep] for name, col in columns.items()}
     x = columns["state"]

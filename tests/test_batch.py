@@ -104,6 +104,18 @@ def test_relative_scenario_file_is_resolved_against_the_spec_folder(tmp_path, mo
 # --------------------------------------------------------------------------- #
 # Expansion
 # --------------------------------------------------------------------------- #
+def test_runs_log_at_the_step_ends_unless_the_base_or_the_spec_says_otherwise(tmp_path):
+    from diagrams.analysis.batch import load_spec
+
+    (default,) = expand(spec_from_yaml(SHORT))
+    (by_set,) = expand(spec_from_yaml("set: [sim_time_s=1.0, duration_s=1.0, log_at=clock]\n"))
+    (tmp_path / "base.yaml").write_text("duration_s: 1.0\nsim_time_s: 1.0\nlog_at: clock\n")
+    (by_base,) = expand(load_spec(_spec("scenario: base.yaml\n", tmp_path)))
+    (by_grid,) = expand(spec_from_yaml(SHORT + "grid: {log_at: [clock]}\n"))
+    assert default.inputs["log_at"] == "steps"
+    assert by_set.inputs["log_at"] == by_base.inputs["log_at"] == by_grid.inputs["log_at"] == "clock"
+
+
 def test_expansion_counts_are_grid_product_times_random_n():
     grid = "grid: {duration_s: [1.0, 2.0, 3.0], omega_rad_s: [2.0, 3.0]}\n"
     rnd = "random: {n: 4, seed: 7, fields: {payload_mass_kg: [0, 40]}}\n"
@@ -132,7 +144,7 @@ def test_sample_is_the_scenario_with_its_overrides_and_run_id_is_its_hash():
 
     spec = spec_from_yaml("scenario: fig5\n" + SHORT + "grid: {'goal[2]': [-0.7], gain_update.period_s: [0.1]}\n")
     (s,) = expand(spec)
-    _, expected = load_scenario("fig5", ["sim_time_s=1.0", "duration_s=1.0", "goal=[0.6, 1.2, -0.7]", "gain_update.period_s=0.1"])
+    _, expected = load_scenario("fig5", ["log_at=steps", "sim_time_s=1.0", "duration_s=1.0", "goal=[0.6, 1.2, -0.7]", "gain_update.period_s=0.1"])
     assert s.valid
     assert s.run_id == _sha(expected)
     assert [s.inputs[f"goal[{i}]"] for i in range(3)] == [0.6, 1.2, -0.7]
@@ -146,7 +158,7 @@ def test_an_indexed_field_inside_a_list_of_mappings():
     spec = spec_from_yaml(f'set: ["modal_poles={poles}", sim_time_s=1.0, allow_truncated_run=true]\n' + "grid: {'modal_poles[1].zeta': [0.7, 0.9]}\n")
     a, b = expand(spec)
     written_out = "[{omega_rad_s: 1.0, zeta: 1.0}, {omega_rad_s: 2.0, zeta: 0.7}, {omega_rad_s: 3.0, zeta: 1.0}, {omega_rad_s: 4.0, zeta: 1.0}]"
-    _, expected = load_scenario("fig4", ["sim_time_s=1.0", f"modal_poles={written_out}", "allow_truncated_run=true"])
+    _, expected = load_scenario("fig4", ["log_at=steps", "sim_time_s=1.0", f"modal_poles={written_out}", "allow_truncated_run=true"])
     assert a.valid and a.run_id == _sha(expected)
     assert [a.inputs[f"modal_poles[{i}].zeta"] for i in range(4)] == [1.0, 0.7, 1.0, 1.0]
     assert [b.inputs[f"modal_poles[{i}].omega_rad_s"] for i in range(4)] == [1.0, 2.0, 3.0, 4.0] and b.inputs["modal_poles[1].zeta"] == 0.9
@@ -206,7 +218,8 @@ def test_run_sample_equals_simulate_whether_or_not_the_diagram_is_reused():
     rows = [run_sample(s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides) for s in (a, b, a)]
     assert [r["status"] for r in rows] == ["ok"] * 3
     for s, row in zip((a, b, a), rows):
-        _, scenario = load_scenario("fig4", ["sim_time_s=1.0", "duration_s=1.0"] + s.overrides)
+        # a sweep runs log_at: steps (SWEEP_LOG_AT) unless told otherwise
+        _, scenario = load_scenario("fig4", ["log_at=steps", "sim_time_s=1.0", "duration_s=1.0"] + s.overrides)
         ref = simulate(scenario).summary()
         assert _rel([row[f"max_abs_torque_Nm[{i}]"] for i in range(4)], ref["max_abs_torque_Nm"]) <= 1e-9
         assert _rel(row["max_tip_error_m"], ref["max_tip_error_m"]) <= 1e-9
@@ -264,7 +277,8 @@ def test_small_sweep_on_a_two_worker_local_cluster(client, tmp_path):
     assert report.counts == {"ok": 6, "failed": 2}
     # A row equals simulate() of the same resolved scenario, loaded here independently.
     row = next(r for r in rows if (r["duration_s"], r["simulator.accuracy"]) == (1.5, 1e-7))
-    _, scenario = load_scenario("fig4", ["sim_time_s=1.0", "duration_s=1.5", "allow_truncated_run=true", "simulator.accuracy=1e-7"])
+    over = ["log_at=steps", "sim_time_s=1.0", "duration_s=1.5", "allow_truncated_run=true", "simulator.accuracy=1e-7"]
+    _, scenario = load_scenario("fig4", over)
     assert row["run_id"] == _sha(scenario)
     ref = simulate(scenario).summary()
     for key, value in ref.items():

@@ -428,9 +428,31 @@ def _base_text(spec: SweepSpec) -> str:
     if spec.base_dir is not None and (p.suffix in (".yaml", ".yml")) and not p.is_absolute():
         name = str(Path(spec.base_dir) / p)
     try:
-        return _read_yaml_text(name)[1]
+        text = _read_yaml_text(name)[1]
     except ScenarioError as exc:
         raise _err("scenario", f"is not usable: {exc}") from None
+    return _with_sweep_defaults(text)
+
+
+def _with_sweep_defaults(text: str) -> str:
+    """The base scenario's YAML with ``log_at: SWEEP_LOG_AT`` unless it gives ``log_at`` itself."""
+    from pydrake.common.yaml import yaml_dump, yaml_load
+
+    try:
+        data = yaml_load(data=text) if text.strip() else {}
+    except Exception:
+        return text  # not parseable: the scenario loader reports it, naming the file
+    if data is None:
+        data = {}
+    if not isinstance(data, dict) or "log_at" in data:
+        return text
+    return yaml_dump({"log_at": SWEEP_LOG_AT, **data})
+
+
+#: ``log_at`` of a sweep's runs unless its base scenario or its ``set`` says
+#: otherwise: a sweep keeps the summaries, not the samples, so no log clock
+#: needs to end the integrator's steps (``Scenario.log_at``).
+SWEEP_LOG_AT = "steps"
 
 
 def _base_data(text: str, sets) -> dict:
@@ -661,6 +683,7 @@ def structural_key(s: Scenario) -> tuple:
     g = s.gain_update
     return (
         s.redundancy.scheme,
+        s.log_at,
         g.mode,
         float(g.period_s),
         float(g.check_period_s),
