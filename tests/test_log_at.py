@@ -104,3 +104,20 @@ def test_preflight_has_no_log_clock_with_steps():
     with pytest.raises(ScenarioError, match="fixed steps of 0.05 s is unstable"):
         _, fixed_steps = load_scenario("fig4", fixed + ["log_at=steps"])
         check_stability(fixed_steps)
+
+
+@pytest.mark.parametrize("name", ["full_move_and_turn", "pick_and_place"])
+def test_the_full_arm_and_a_task_log_at_steps_too(name):
+    runs = {}
+    for log_at in ("clock", "steps"):
+        _, s = load_scenario(name, [f"log_at={log_at}"])
+        runs[log_at] = simulate(s)
+    clock, steps = runs["clock"], runs["steps"]
+    assert steps.integrator_steps < 0.5 * clock.integrator_steps
+    # (a task's `auto` durations come from planning runs of their own, so its
+    # length moves with log_at too, within the same accuracy)
+    assert np.all(np.diff(steps.t) > 0) and steps.t[-1] == pytest.approx(steps.sim_time_s, abs=1e-12)
+    assert steps.sim_time_s == pytest.approx(clock.sim_time_s, rel=1e-5)
+    a, b = clock.summary(), steps.summary()
+    np.testing.assert_allclose(b["max_abs_torque_Nm"], a["max_abs_torque_Nm"], rtol=1e-4)
+    np.testing.assert_allclose(b["max_tip_error_m"], a["max_tip_error_m"], rtol=1e-4)
