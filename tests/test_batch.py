@@ -288,7 +288,7 @@ def test_small_sweep_on_a_two_worker_local_cluster(client, tmp_path):
         assert _rel(got, value) <= 1e-9, key
     assert all(r["run_wall_time_s"] > 0 for r in rows)
     # Part files: one per run, the durable record that load_results merges.
-    assert len(list((tmp_path / "out" / "parts").glob("*.parquet"))) == 8
+    assert len(list((tmp_path / "out" / "parts").glob("*.json"))) == 8
     assert load_results(tmp_path / "out").to_pylist() == rows
     assert all(r["sim_time_s"] == 1.0 for r in rows)
 
@@ -341,7 +341,7 @@ def _cli(spec, out, *extra):
 def _wait_for_parts(out, n, proc, timeout_s=90):
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout_s:
-        parts = list((out / "parts").glob("*.parquet")) if (out / "parts").is_dir() else []
+        parts = list((out / "parts").glob("*.json")) if (out / "parts").is_dir() else []
         if len(parts) >= n:
             return len(parts)
         assert proc.poll() is None, proc.communicate()
@@ -541,4 +541,21 @@ def test_resume_runs_failed_rows_again_and_keeps_one_row_each(client, tmp_path):
     assert (again.skipped, again.ran) == (2, 1)  # ok and invalid skipped, the failed run retried
     rows = load_results(tmp_path / "out").to_pylist()
     assert [r["status"] for r in rows] == ["ok", "failed", "invalid"]
-    assert len(list((tmp_path / "out" / "parts").glob("*.parquet"))) == 3
+    assert len(list((tmp_path / "out" / "parts").glob("*.json"))) == 3
+
+
+def test_a_json_part_round_trips_its_row_exactly_and_wins_over_a_legacy_parquet_part(tmp_path):
+    from diagrams.analysis.batch import PARTS_DIR, _read_parts, _row, _table, _write_atomic, _write_part
+
+    out = tmp_path / "o"
+    (out / PARTS_DIR).mkdir(parents=True)
+    inputs = {"duration_s": 0.1 + 0.2, "goal[0]": -1e-300, "redundancy.scheme": "orbit_angle", "allow_truncated_run": True}
+    outputs = {"max_tip_error_m": 1 / 3, "gain_updates": 81, "saturated": False, "min_clearance_m": None, "peak": np.float64(2.5)}
+    new = _row(3, "abc", "ok", None, 0.25, inputs, outputs, ["duration_s=0.30000000000000004"], "duration_s: 0.3\n")
+    old = _row(3, "abc", "failed", "RuntimeError: x", 0.5, inputs, {}, [], "")
+    _write_atomic(_table([old]), out / PARTS_DIR / "abc.parquet")
+    _write_part(new, out)
+    got = _read_parts(out)["abc"]
+    assert got == {k: (v.item() if isinstance(v, np.generic) else v) for k, v in new.items()}
+    assert type(got["gain_updates"]) is int and type(got["saturated"]) is bool and got["duration_s"] == 0.30000000000000004
+    assert not list((out / PARTS_DIR).glob(".*.tmp"))  # the temporary file was renamed

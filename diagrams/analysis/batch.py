@@ -95,6 +95,9 @@ STATUSES = ("ok", "failed", "invalid")
 MAX_RESAMPLE_TRIES = 200
 #: Results consolidated at most this often while runs finish (s); always at the end.
 CONSOLIDATE_INTERVAL_S = 1.0
+#: Largest share of the sweep's wall time spent rewriting ``results.parquet``
+#: while runs finish: the interval grows to last rewrite's cost / this share.
+CONSOLIDATE_SHARE = 0.05
 RESULTS_FILE = "results.parquet"
 PARTS_DIR = "parts"
 LOCK_FILE = ".lock"
@@ -779,19 +782,53 @@ def _write_atomic(table, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def _read_parts(out: Path) -> dict:
-    """run_id -> row, from the part files (the durable record of every finished run)."""
-    import pyarrow.parquet as pq
+def _write_part(row: dict, out: Path) -> None:
+    """Write one finished run's row to ``out/parts/<run_id>.json`` (temporary file, then ``os.replace``).
 
+    JSON, not Parquet: a one-row Parquet file of ~100 columns costs about 10 ms
+    to build and write on the client, JSON about 0.4 ms, and the client shares
+    the machine's cores with the local workers.  Python's float repr makes the
+    round trip exact; a re-run replaces its run's file.
+    """
+    path = out / PARTS_DIR / f"{row['run_id']}.json"
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(row, default=_plain))
+    os.replace(tmp, path)
+
+
+def _plain(value):
+    """A numpy scalar or array as a Python value, for ``json.dumps``."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        return value.tolist()
+    raise TypeError(f"a results row holds a {type(value).__name__}, which JSON cannot hold: {value!r}")
+
+
+def _read_parts(out: Path) -> dict:
+    """run_id -> row, from the part files (the durable record of every finished run).
+
+    ``parts/<run_id>.json`` (:func:`_write_part`), and the ``.parquet`` parts
+    of sweeps written before them (for ``--resume``); a JSON part wins.
+    """
     rows = {}
     parts = out / PARTS_DIR
-    if parts.is_dir():
-        for p in sorted(parts.glob("*.parquet")):
+    if not parts.is_dir():
+        return rows
+    legacy = sorted(parts.glob("*.parquet"))
+    if legacy:
+        import pyarrow.parquet as pq
+
+        for p in legacy:
             try:
                 for row in pq.read_table(p).to_pylist():
                     rows[row["run_id"]] = row
             except Exception:  # a part being written by a killed process is never visible (tmp + rename)
                 continue
+    for p in sorted(parts.glob("*.json")):
+        try:
+            row = json.loads(p.read_text())
+        except (OSError, ValueError):
+            continue
+        rows[row["run_id"]] = row
     return rows
 
 
@@ -907,10 +944,12 @@ def run_sweep(
 
     Notes
     -----
-    Each finished run is first written to ``output/parts/<run_id>.parquet``
-    (temporary file + ``os.replace``), then ``results.parquet`` is rewritten
-    the same way at most every :data:`CONSOLIDATE_INTERVAL_S` and at the end,
-    including on Ctrl-C, so a reader always sees a complete table.
+    Each finished run is first written to ``output/parts/<run_id>.json``
+    (temporary file + ``os.replace``, :func:`_write_part`), then
+    ``results.parquet`` is rewritten the same way at most every
+    :data:`CONSOLIDATE_INTERVAL_S` (less often as the table grows, see
+    :data:`CONSOLIDATE_SHARE`) and at the end, including on Ctrl-C, so a
+    reader always sees a complete table.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise SweepError(f"--workers must be an integer >= 1, got {workers!r}")
@@ -948,11 +987,15 @@ def run_sweep(
 
         def record(row):
             rows[row["run_id"]] = row
-            _write_atomic(_table([row]), out / PARTS_DIR / f"{row['run_id']}.parquet")
+            _write_part(row, out)
+
+        cost = [0.0]  # wall time of the last consolidation
 
         def consolidate():
+            c0 = time.monotonic()
             table = _table(sorted(rows.values(), key=lambda r: (r["sample_index"], r["run_id"])))
             _write_atomic(table, out / RESULTS_FILE)
+            cost[0] = time.monotonic() - c0
             return table
 
         for s in todo:
@@ -982,7 +1025,9 @@ def run_sweep(
                         record(row)
                         ran += 1
                         bar.update(1)
-                    if time.monotonic() - last >= CONSOLIDATE_INTERVAL_S:
+                    # at most every second, and rarely enough that rewriting a growing
+                    # table stays a small share of the client's time (CONSOLIDATE_SHARE)
+                    if time.monotonic() - last >= max(CONSOLIDATE_INTERVAL_S, cost[0] / CONSOLIDATE_SHARE):
                         consolidate()
                         last = time.monotonic()
             finally:
