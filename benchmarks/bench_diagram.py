@@ -5,7 +5,8 @@ Each case is built a second way: Drake's C++ ``InverseDynamicsController``
 the same joint reference through a C++ ``TrajectorySource`` (our own
 :func:`diagrams.planning.reference_trajectory.joint_reference`), with the scenario's
 integrator settings and the same four 10 ms loggers (state, torque, desired
-joint state, desired tip state).  Ours is timed as ``simulate()`` reports it
+joint state, desired tip state), or, for ``fig4_steps`` (``log_at: steps``),
+the same four loggers at every step's end with no clock on either side.  Ours is timed as ``simulate()`` reports it
 (``wall_time_s``: Initialize to the end), the C++ diagram over the same span.
 
 The runs are interleaved in pairs (ours, C++) in one process, so that the load
@@ -20,7 +21,7 @@ the Python evaluations per simulated second -- every call that Drake makes into
 a method of our LeafSystems (an output Calc, a derivative, an update event),
 counted with ``sys.setprofile``.
 
-Run:  python benchmarks/bench_diagram.py [--runs 5] [--case fig4 --case pseudo_inverse --case pitch_angle]
+Run:  python benchmarks/bench_diagram.py [--runs 5] [--case fig4 --case pseudo_inverse --case pitch_angle --case fig4_steps]
 """
 
 from __future__ import annotations
@@ -42,13 +43,15 @@ from diagrams.arm.kinematics import forward_kinematics
 from diagrams.arm.model import add_arm_with_scene_graph, make_plant
 from diagrams.planning.reference_trajectory import joint_reference, tip_reference
 from diagrams.scenario import load_scenario
-from diagrams.simulation import build_diagram, simulate
+from diagrams.simulation import build_diagram, sample_period_s, simulate
 
 #: name -> (scenario, overrides, target ratio)
 CASES = {
     "fig4": ("fig4", [], 1.0),
     "pseudo_inverse": ("fig4", ["redundancy.scheme=pseudo_inverse"], 1.2),
     "pitch_angle": ("fig4", ["gain_update.mode=pitch_angle"], 1.2),
+    # no log clock on either side: the step ends are the samples (what a sweep runs)
+    "fig4_steps": ("fig4", ["log_at=steps"], 1.0),
 }
 
 _SYSTEMS_DIR = str(Path(diagrams.systems.__file__).resolve().parent)
@@ -69,11 +72,12 @@ class CppIdc:
         builder.Connect(plant.get_state_output_port(), idc.get_input_port_estimated_state())
         builder.Connect(src.get_output_port(), idc.get_input_port_desired_state())
         builder.Connect(idc.get_output_port_control(), plant.get_actuation_input_port())
-        period = scenario.log_period_s
-        self.log_x = LogVectorOutput(plant.get_state_output_port(), builder, period)
-        LogVectorOutput(idc.get_output_port_control(), builder, period)
-        LogVectorOutput(src.get_output_port(), builder, period)
-        self.log_tip = LogVectorOutput(tip.get_output_port(), builder, period)
+        period = sample_period_s(scenario)  # None with log_at: steps: per-step loggers, no clock, like ours
+        log = (lambda port: LogVectorOutput(port, builder)) if period is None else (lambda port: LogVectorOutput(port, builder, period))
+        self.log_x = log(plant.get_state_output_port())
+        log(idc.get_output_port_control())
+        log(src.get_output_port())
+        self.log_tip = log(tip.get_output_port())
         self.diagram, self.plant, self.scenario = builder.Build(), plant, scenario
 
     def run(self):

@@ -38,6 +38,9 @@ def test_predictions_by_hand():
     t = np.linspace(0, 10, 101)
     mean, spread, settled = steady_force(t, np.where(t >= 9, 2.0, 0.0))
     assert (mean, spread, settled) == (2.0, 0.0, True)
+    # uneven samples weigh by the time they cover: 0 N over 0.1 s, then a ramp 0 -> 3 N over 0.9 s
+    mean, spread, settled = steady_force([0.0, 9.0, 9.1, 10.0], [5.0, 0.0, 0.0, 3.0])
+    assert mean == pytest.approx(0.9 * 1.5 / 1.0, rel=1e-12) and spread == 3.0 and not settled
 
 
 @pytest.mark.parametrize("normal", [(0.0, 0.0, 1.0), (-0.5, 0.7, 0.1)])
@@ -151,7 +154,14 @@ def test_cli_writes_the_contact_force(tmp_path, capsys):
     log = np.load(out / "log.npz")
     assert log["contact_force_N"].shape == (len(log["t"]), 3)
     np.testing.assert_allclose(log["contact_normal_force_N"], log["contact_force_N"][:, 2], rtol=0, atol=1e-15)  # n̂ = z
-    assert summary["steady_contact_force_N"] == pytest.approx(log["contact_force_N"][-1, 2], rel=1e-3)
+    # the steady force is the time average of the logged normal force over the last 10 % of the run
+    # (still ringing here by ±1.5 %: the contact spring is lightly damped, so not 'settled')
+    t, f = log["t"], log["contact_normal_force_N"]
+    window = t >= t[-1] - 0.1 * (t[-1] - t[0])
+    expected = np.trapezoid(f[window], t[window]) / (t[window][-1] - t[window][0])
+    assert summary["steady_contact_force_N"] == pytest.approx(expected, rel=1e-12)
+    assert f[window].min() <= summary["steady_contact_force_N"] <= f[window].max()
+    assert summary["contact_force_settled"] is bool(np.ptp(f[window]) <= max(0.01 * expected, 1e-3))
     assert summary["max_contact_force_N"] >= summary["steady_contact_force_N"] > 0.1
     assert (out / "contact.png").is_file()
 

@@ -140,16 +140,20 @@ def slide_force_N(K, normal, depth_m: float, wall_stiffness_N_m: float = math.in
 def steady_force(t, force_N, fraction: float = STEADY_WINDOW_FRACTION):
     """(mean, spread, settled) of ``force_N`` over the last ``fraction`` of the run.
 
-    ``spread`` is max − min over the window; ``settled`` is spread ≤
-    max(:data:`SETTLED_RELATIVE` · |mean|, :data:`SETTLED_ABSOLUTE_N`).
+    ``mean`` is the time average over the window (trapezoidal, so samples at
+    uneven times, such as integrator step ends with ``log_at: steps``, weigh
+    by the time they cover); ``spread`` is max − min over the window;
+    ``settled`` is spread ≤ max(:data:`SETTLED_RELATIVE` · |mean|,
+    :data:`SETTLED_ABSOLUTE_N`).
     """
     t = np.asarray(t, float)
     f = np.asarray(force_N, float)
     if len(t) == 0:
         raise ValueError("no samples to take a steady force from")
     window = t >= t[-1] - fraction * (t[-1] - t[0])
-    w = f[window]
-    mean = float(w.mean())
+    w, tw = f[window], t[window]
+    dt = np.diff(tw)
+    mean = float(np.sum(0.5 * (w[1:] + w[:-1]) * dt) / np.sum(dt)) if len(dt) and np.sum(dt) > 0 else float(w.mean())
     spread = float(w.max() - w.min())
     return mean, spread, bool(spread <= max(SETTLED_RELATIVE * abs(mean), SETTLED_ABSOLUTE_N))
 
