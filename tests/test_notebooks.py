@@ -11,6 +11,9 @@ final cell asserts the numbers its text states.
 The parametrisation is over ``notebooks/*.ipynb``, so a new notebook is covered
 as soon as it is added.
 
+They are executed two at a time, each in its own process (the ``executed``
+fixture), since a serial pytest run leaves one of the two cores idle.
+
 To clear a notebook's outputs before committing::
 
     python tests/test_notebooks.py --clear notebooks/NAME.ipynb
@@ -75,17 +78,19 @@ def test_final_cell_asserts(path):
     assert "assert " in code[-1], f"{path.name}: the last code cell must assert the key numbers the text states"
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids)
-def test_notebook_executes(path, monkeypatch, tmp_path):
+def execute(path: Path, ipython_dir: Path) -> str:
+    """Execute the notebook at ``path`` on its short path; "" if every code cell ran, else why not."""
+    import os
+
     from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError, CellTimeoutError
 
     nb = _read(path)
     # The kernel inherits this process's environment.
-    monkeypatch.setenv(SHORT_PATH_ENV, "1")
-    monkeypatch.setenv("MPLBACKEND", "module://matplotlib_inline.backend_inline")
+    os.environ[SHORT_PATH_ENV] = "1"
+    os.environ["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"
     # Keep IPython's and Jupyter's per-user state out of the home directory.
-    monkeypatch.setenv("IPYTHONDIR", str(tmp_path / "ipython"))
+    os.environ["IPYTHONDIR"] = str(ipython_dir)
     client = NotebookClient(
         nb,
         timeout=CELL_TIMEOUT_S,
@@ -97,10 +102,54 @@ def test_notebook_executes(path, monkeypatch, tmp_path):
     try:
         client.execute()
     except (CellExecutionError, CellTimeoutError) as exc:
-        pytest.fail(f"{path.name} failed under {SHORT_PATH_ENV}=1:\n{exc}", pytrace=False)
+        return f"{path.name} failed under {SHORT_PATH_ENV}=1:\n{exc}"
     # Every code cell ran (nothing skipped by an early exit).
     unexecuted = [i for i, c in enumerate(nb.cells) if c.cell_type == "code" and c.source.strip() and c.execution_count is None]
-    assert not unexecuted, f"{path.name}: cells {unexecuted} did not run"
+    return f"{path.name}: cells {unexecuted} did not run" if unexecuted else ""
+
+
+#: Notebooks executed at once (each in its own process and kernel): the
+#: machine's two cores, which the serial test run otherwise leaves one idle.
+PARALLEL_NOTEBOOKS = 2
+
+
+@pytest.fixture(scope="module")
+def executed(request, tmp_path_factory):
+    """name -> (exit status, output) of every selected notebook, executed PARALLEL_NOTEBOOKS at a time.
+
+    Each runs in a subprocess (``python tests/test_notebooks.py --execute``),
+    so that two kernels and their clients share nothing.
+    """
+    import subprocess
+    import time
+
+    wanted = [
+        item.callspec.params["path"]
+        for item in request.session.items
+        if item.originalname == "test_notebook_executes" and hasattr(item, "callspec")
+    ]
+    pending, running, results = list(wanted), {}, {}
+    while pending or running:
+        while pending and len(running) < PARALLEL_NOTEBOOKS:
+            path = pending.pop(0)
+            ipython = tmp_path_factory.mktemp(f"ipython_{path.stem}")
+            cmd = [sys.executable, __file__, "--execute", str(path), str(ipython)]
+            log = ipython / "output.txt"  # a file, not a pipe: a long traceback cannot block the process
+            with open(log, "w") as out:
+                running[path.name] = (subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT), log)
+        for name, (proc, log) in list(running.items()):
+            if proc.poll() is not None:
+                results[name] = (proc.returncode, log.read_text())
+                del running[name]
+        time.sleep(0.1)
+    return results
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids)
+def test_notebook_executes(path, executed):
+    status, output = executed[path.name]
+    if status != 0:
+        pytest.fail(output or f"{path.name}: the executing process exited with status {status}", pytrace=False)
 
 
 # --------------------------------------------------------------------------- #
@@ -121,6 +170,10 @@ def clear_outputs(path: Path) -> None:
 
 if __name__ == "__main__":
     args = sys.argv[1:]
+    if len(args) == 3 and args[0] == "--execute":  # used by the `executed` fixture
+        why = execute(Path(args[1]), Path(args[2]))
+        print(why, end="")
+        sys.exit(1 if why else 0)
     if not args or args[0] != "--clear" or len(args) < 2:
         sys.exit("usage: python tests/test_notebooks.py --clear NOTEBOOK.ipynb [...]")
     for name in args[1:]:
