@@ -5,7 +5,10 @@ Times, interleaved in rounds so that a shared machine's load falls on all alike:
 * ``baseline``: ``python -c "import pydrake.systems.framework"``, the floor of
   any process that uses Drake;
 * ``simulate --no-plots``: the Fig. 4 run, summary.json and log.npz;
-* ``simulate``: the same with overview.png (the default).
+* ``simulate``: the same with overview.png (the default);
+* the two again with ``--set log_at=steps`` (samples at the integrator's step
+  ends, no 10 ms clock ending a step; the summary moves within the
+  integrator's accuracy).
 
 Each is a fresh process (``python -m diagrams.cli``) writing into a temporary
 folder.  The medians are printed with their ratios to the baseline timed in
@@ -45,6 +48,12 @@ def main(argv=None) -> int:
             "baseline (import pydrake.systems.framework)": [py, "-c", "import pydrake.systems.framework"],
             "simulate --no-plots": [py, "-m", "diagrams.cli", "simulate", "--scenario", args.scenario, "--quiet", "--no-plots", "--output", str(Path(tmp) / "a")],
             "simulate (overview.png)": [py, "-m", "diagrams.cli", "simulate", "--scenario", args.scenario, "--quiet", "--output", str(Path(tmp) / "b")],
+            "simulate --no-plots --set log_at=steps": [
+                py, "-m", "diagrams.cli", "simulate", "--scenario", args.scenario, "--quiet", "--no-plots", "--set", "log_at=steps", "--output", str(Path(tmp) / "c"),
+            ],
+            "simulate --set log_at=steps (overview.png)": [
+                py, "-m", "diagrams.cli", "simulate", "--scenario", args.scenario, "--quiet", "--set", "log_at=steps", "--output", str(Path(tmp) / "d"),
+            ],
         }
         for cmd in cases.values():  # warm the file cache
             _time(cmd, tmp)
@@ -54,10 +63,10 @@ def main(argv=None) -> int:
                 times[name].append(_time(cmd, tmp))
             print(f"round {r + 1}/{args.rounds} done", file=sys.stderr, flush=True)
     base = statistics.median(times[next(iter(cases))])
-    print(f"{'process':45s} {'median (s)':>10s} {'min–max (s)':>14s} {'/ baseline':>10s}")
+    print(f"{'process':48s} {'median (s)':>10s} {'min–max (s)':>14s} {'/ baseline':>10s}")
     for name, ts in times.items():
         m = statistics.median(ts)
-        print(f"{name:45s} {m:10.3f} {min(ts):6.3f}–{max(ts):6.3f} {m / base:10.2f}")
+        print(f"{name:48s} {m:10.3f} {min(ts):6.3f}–{max(ts):6.3f} {m / base:10.2f}")
     return 0
 
 

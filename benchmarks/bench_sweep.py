@@ -29,6 +29,7 @@ import argparse
 import logging
 import os
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -102,6 +103,17 @@ def main():
     )
     log_at = {scenario_from_yaml(s.scenario_yaml).log_at for s in samples}
     print(f"          the sweep's runs have log_at: {', '.join(sorted(log_at))} (diagrams.analysis.batch.SWEEP_LOG_AT)")
+    # The floor: Drake's C++ InverseDynamicsController on the same runs, same plant,
+    # integrator and per-step loggers, AdvanceTo alone (benchmarks/bench_diagram.py).
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from bench_diagram import CppIdc
+
+    floor = []
+    for s in samples[: args.baseline_runs]:
+        idc = CppIdc(scenario_from_yaml(s.scenario_yaml))
+        floor.append(idc.run()[0])
+    floor_s = statistics.median(floor)
+    print(f"floor     Drake's C++ InverseDynamicsController, the same runs (log_at: steps), AdvanceTo alone: {floor_s:.3f} s median")
 
     # 1. Per-run cost inside a sweep after the first run (1 worker).
     client, cluster = _cluster(1)
@@ -118,7 +130,8 @@ def main():
     n_ok = sum(len(v) for v in per_worker.values())
     print(
         f"[1] per-run cost in a sweep after the first run: {inside:.3f} s median on the worker "
-        f"({len(after_first)} runs; target <= 0.1 s), ratio to the serial baseline {inside / serial:.2f}x; "
+        f"({len(after_first)} runs; target <= 0.1 s), ratio to the serial baseline {inside / serial:.2f}x, "
+        f"to the C++ floor {inside / floor_s:.2f}x; "
         f"whole sweep {wall:.1f} s for {n_ok} ok runs, {rep.counts}"
     )
     reused = sum(bool(r["reused_diagram"]) for r in rep.table.to_pylist() if r["status"] == "ok")
