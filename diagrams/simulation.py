@@ -87,7 +87,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
+from pydrake.systems.primitives import LogVectorOutput, MatrixGain, TrajectorySource
 
 from diagrams.analysis import run_stats
 from diagrams.arm.parameters import EFFORT_LIMIT_NM
@@ -351,8 +351,13 @@ def add_gain_updater(builder, scenario, controller_plant, **payload):
     return builder.AddNamedSystem("gain_updater", updater)
 
 
-def add_monitor_and_loggers(builder, scenario, plant, torque_port, applied_port, tip_port, desired_port, tip_point, updater=None):
+def add_monitor_and_loggers(
+    builder, scenario, plant, torque_port, applied_port, tip_port, desired_port, tip_point, updater=None, update_book_port=None
+):
     """Add the RunMonitor and the two sets of loggers that every arm's diagram carries.
+
+    ``update_book_port`` (the GainUpdater's ``update_book``, held modes) lets
+    the RunMonitor fold only at the ticks where the gains were updated.
 
     The :class:`~diagrams.systems.RunMonitor` folds every integrator step into
     the summary's running maxima (``tip_point(q)`` is the tracked point's FK,
@@ -368,7 +373,13 @@ def add_monitor_and_loggers(builder, scenario, plant, torque_port, applied_port,
     g = scenario.gain_update
     n = plant.num_positions()
     jumps = {"periodic": g.period_s, "pitch_angle": g.check_period_s}.get(g.mode)  # None: continuous gains
-    monitor = builder.AddNamedSystem("run_monitor", RunMonitor(n, tip_point, update_period_s=jumps))
+    counted = update_book_port is not None and jumps is not None
+    monitor = builder.AddNamedSystem("run_monitor", RunMonitor(n, tip_point, update_period_s=jumps, counts_updates=counted))
+    if counted:  # the count is entry 0 of the updater's book; a C++ selector, no Python call
+        book = update_book_port.size()
+        pick = builder.AddNamedSystem("update_count", MatrixGain(np.eye(1, book)))
+        builder.Connect(update_book_port, pick.get_input_port())
+        builder.Connect(pick.get_output_port(), monitor.GetInputPort("update_count"))
     builder.Connect(torque_port, monitor.GetInputPort("torque"))
     builder.Connect(plant.get_state_output_port(), monitor.GetInputPort("measured_state"))
     builder.Connect(tip_port, monitor.GetInputPort("tip_desired_state"))
@@ -480,6 +491,7 @@ def build_diagram(
     monitor, step_loggers, loggers = add_monitor_and_loggers(
         builder, scenario, plant, controller.GetOutputPort("torque"), applied_port, tip_port, desired_port,
         forward_kinematics_point, updater if log_gains else None,
+        update_book_port=updater.GetOutputPort("update_book") if updater.HasOutputPort("update_book") else None,
     )
     period = sample_period_s(scenario)
     if wall is not None:

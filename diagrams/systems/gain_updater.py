@@ -174,6 +174,8 @@ class GainUpdater(LeafSystem):
             )
         else:
             self.DeclareStateOutputPort("gains", self._gains)
+            # [count, last update time, pitch angles at it]: C++-evaluated, for the RunMonitor
+            self.DeclareStateOutputPort("update_book", self._book)
             self.DeclareInitializationUnrestrictedUpdateEvent(self._update)
             if self._mode is GainUpdateMode.PERIODIC:
                 self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, self._period, self._update)
