@@ -331,7 +331,8 @@ def test_gain_updater_structure_and_initial_gains():
     plant = make_plant()
     upd = GainUpdater(plant, ModalPoles.equal(2.4, 1.0))
     ins, outs = _port_sizes(upd)
-    assert ins == {"measured_state": 8} and outs == {"gains": 32}
+    # update_book: [count, last update time, the two pitch angles at it] (the RunMonitor reads the count)
+    assert ins == {"measured_state": 8} and outs == {"gains": 32, "update_book": 4}
     ctx = upd.CreateDefaultContext()
     assert ctx.num_discrete_state_groups() == 2 and ctx.num_abstract_states() == 1
     assert ctx.num_numeric_parameter_groups() == 1
