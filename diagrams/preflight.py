@@ -167,12 +167,17 @@ def estimate_work(s: Scenario) -> WorkEstimate:
     if s.simulator.integration_scheme not in _IMPLICIT:
         rates[f"stability of the explicit integrator at the fastest pole, {lam:.3g} rad/s"] = lam / _EXPLICIT_STABILITY
     binding = max(rates, key=rates.get)
+    steps = int(math.ceil(T * rates[binding]))
+    if clock is None:  # log_at: steps -- one sample per step end at most, thinned to log_period_s
+        samples = min(steps + 1, int(math.floor(T / s.log_period_s)) + 2)
+    else:
+        samples = int(math.floor(T / clock)) + 2
     return WorkEstimate(
         sim_time_s=T,
-        integrator_steps=int(math.ceil(T * rates[binding])),
+        integrator_steps=steps,
         binding=binding,
         events=int(math.ceil(events)),
-        log_samples=int(math.floor(T / (s.log_period_s if clock is None else clock))) + 2,
+        log_samples=samples,
         fastest_pole_rad_s=lam,
     )
 

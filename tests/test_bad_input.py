@@ -145,6 +145,8 @@ CASES = [
     (SIM + ["--set", "modal_poles=[{omega_rad_s: 1},{omega_rad_s: 1},{omega_rad_s: 1},{zeta: 0}]"], "'modal_poles[3].zeta' must be in"),
     (SIM + ["--set", "log_period_s=0"], "'log_period_s' must be finite and > 0 s"),
     (SIM + ["--set", "log_period_s=1e-6"], "(set by the log clock of 1e-06 s), above the bound"),
+    (SIM + ["--set", "log_at=step"], "'log_at' must be one of clock, steps; got 'step'"),
+    (SIM + ["--set", "log_at=1"], "scenario field 'log_at' must be a string, got 1"),
     (SIM + ["--set", "simulator.integration_scheme=rk9"], "'simulator.integration_scheme' must be one of"),
     (SIM + ["--set", "simulator.max_step_size=0"], "'simulator.max_step_size' must be finite and > 0 s"),
     (SIM + ["--set", "simulator.max_step_size=1e-6"], "(set by simulator.max_step_size = 1e-06 s), above the bound"),

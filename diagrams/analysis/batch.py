@@ -99,6 +99,10 @@ CONSOLIDATE_INTERVAL_S = 1.0
 #: while runs finish: the interval grows to last rewrite's cost / this share.
 CONSOLIDATE_SHARE = 0.05
 RESULTS_FILE = "results.parquet"
+#: ``log_at`` of a sweep's runs unless its base scenario, ``set`` or ``grid``
+#: says otherwise: a sweep keeps the summaries, not the samples, so no log
+#: clock needs to end the integrator's steps (``Scenario.log_at``).
+SWEEP_LOG_AT = "steps"
 PARTS_DIR = "parts"
 LOCK_FILE = ".lock"
 SPEC_COPY = "spec.yaml"
@@ -451,11 +455,6 @@ def _with_sweep_defaults(text: str) -> str:
         return text
     return yaml_dump({"log_at": SWEEP_LOG_AT, **data})
 
-
-#: ``log_at`` of a sweep's runs unless its base scenario or its ``set`` says
-#: otherwise: a sweep keeps the summaries, not the samples, so no log clock
-#: needs to end the integrator's steps (``Scenario.log_at``).
-SWEEP_LOG_AT = "steps"
 
 
 def _base_data(text: str, sets) -> dict:
