@@ -168,10 +168,9 @@ def estimate_work(s: Scenario) -> WorkEstimate:
         rates[f"stability of the explicit integrator at the fastest pole, {lam:.3g} rad/s"] = lam / _EXPLICIT_STABILITY
     binding = max(rates, key=rates.get)
     steps = int(math.ceil(T * rates[binding]))
-    if clock is None:  # log_at: steps -- one sample per step end at most, thinned to log_period_s
-        samples = min(steps + 1, int(math.floor(T / s.log_period_s)) + 2)
-    else:
-        samples = int(math.floor(T / clock)) + 2
+    # log_at: steps keeps at most one sample per step end, but thinning them to
+    # log_period_s still walks every multiple of it, so the bound stays T / log_period_s
+    samples = int(math.floor(T / (s.log_period_s if clock is None else clock))) + 2
     return WorkEstimate(
         sim_time_s=T,
         integrator_steps=steps,

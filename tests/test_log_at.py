@@ -123,12 +123,8 @@ def test_the_full_arm_and_a_task_log_at_steps_too(name):
     np.testing.assert_allclose(b["max_tip_error_m"], a["max_tip_error_m"], rtol=1e-4)
 
 
-def test_a_fine_log_period_is_no_log_clock_with_steps():
-    """log_period_s = 1 µs would be 2e7 clock samples; at the step ends it keeps at most one per step."""
-    _, clock = load_scenario("fig4", ["log_period_s=1e-6", "sim_time_s=1.0", "duration_s=1.0"])
-    _, steps = load_scenario("fig4", ["log_period_s=1e-6", "sim_time_s=1.0", "duration_s=1.0", "log_at=steps"])
-    assert estimate_work(clock).log_samples == 1_000_002
+def test_a_fine_log_period_is_refused_with_steps_too():
+    """Thinning walks every multiple of log_period_s, so its bound holds without the clock as well."""
+    _, steps = load_scenario("fig4", ["log_period_s=1e-6", "log_at=steps"])
     w = estimate_work(steps)
-    assert w.log_samples == w.integrator_steps + 1 and "log clock" not in w.binding
-    r = simulate(steps)
-    assert len(r.t) == len(np.unique(r.t)) <= r.integrator_steps + 1
+    assert w.log_samples == 20_000_002 and "log clock" not in w.binding
