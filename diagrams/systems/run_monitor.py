@@ -59,7 +59,8 @@ class RunMonitor(LeafSystem):
         self._tip_d = self.DeclareVectorInputPort("tip_desired_state", 6)
         self._stats = self.DeclareDiscreteState(BasicVector(run_stats.initial(self._n)))
         self._count = self.DeclareVectorInputPort("update_count", 1) if counts_updates else None
-        self._folded_at = self.DeclareDiscreteState(1)  # the update count at the last fold
+        if counts_updates:
+            self._folded_at = self.DeclareDiscreteState(1)  # the update count at the last fold
         self.DeclareStateOutputPort("stats", self._stats)
         if update_period_s is not None:
             self.DeclarePeriodicDiscreteUpdateEvent(update_period_s, update_period_s, self._after_update)
