@@ -2,8 +2,8 @@
 
 With ``log_at: steps`` no clock ends a step, so the integrator's error control
 alone chooses the steps.  The independent checks: the same run on the clock
-(its steps are a refinement of the same error-controlled integration, so the
-two agree within the integrator's accuracy, not to rounding), Drake's own
+(another step sequence of the same error-controlled integration, so the two
+agree within the integrator's accuracy, not to rounding), Drake's own
 per-step loggers, and the step counts the simulator reports.
 """
 

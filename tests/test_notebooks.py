@@ -91,8 +91,15 @@ def execute(path: Path, ipython_dir: Path) -> str:
     os.environ["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"
     # Keep IPython's and Jupyter's per-user state out of the home directory.
     os.environ["IPYTHONDIR"] = str(ipython_dir)
+    # IPC sockets under this notebook's own folder, not TCP ports: two kernels
+    # started at once by two processes could both be handed the same free port
+    # (seen once: "Address already in use", "Kernel died before replying").
+    from jupyter_client.manager import KernelManager
+
+    km = KernelManager(kernel_name="python3", transport="ipc", ip=str(ipython_dir / "kernel"))
     client = NotebookClient(
         nb,
+        km=km,
         timeout=CELL_TIMEOUT_S,
         startup_timeout=STARTUP_TIMEOUT_S,
         kernel_name="python3",
