@@ -638,14 +638,10 @@ def _check_rate_scheme_path(s) -> None:
         res = fk.inverse_kinematics(path.position, path.rotation, r.orbit_angle_rad, elbow, shoulder, wrist, errors="mask")
         q = np.where(res.valid[:, None], res.q, 0.0)
         smin = np.where(res.valid, np.linalg.svd(fk.tool_jacobian(q), compute_uv=False)[:, -1], np.inf)
-        if np.any(smin < MIN_POSE_SINGULAR_VALUE):
-            i = int(np.argmax(smin < MIN_POSE_SINGULAR_VALUE))
-            raise ScenarioError(
-                f"the tool path passes a kinematic singularity at {frac[i]:.1%} of the way, tool at "
-                f"{np.round(path.position[i], 6).tolist()}: the 6×7 tool Jacobian (checked along the θ3 = "
-                f"{r.orbit_angle_rad:g} rad solution) has smallest singular value {smin[i]:.2e} < {MIN_POSE_SINGULAR_VALUE:g} "
-                "(the tool stretched out along the arm); use damped_least_squares or move the path"
-            )
+        _refuse_singular(
+            smin, frac, path.position, f"6×7 tool Jacobian (checked along the θ3 = {r.orbit_angle_rad:g} rad solution)",
+            "(the tool stretched out along the arm); use damped_least_squares or move the path",
+        )
     try:
         rr = full_resolved_rate_path(s)
         _check_resolved_path(rr.theta, s, r.scheme, rr)
@@ -707,12 +703,21 @@ def _check_pose_path(s) -> None:
     else:
         what = "(checked along the θ3 = 0 solution)"
     smin = np.linalg.svd(J, compute_uv=False)[:, -1]
+    _refuse_singular(
+        smin, frac, path.position, f"tool Jacobian {what}", "(arm fully extended, or the wrist centre on the shoulder roll axis)"
+    )
+
+
+def _refuse_singular(smin, frac, position, jacobian: str, why: str) -> None:
+    """Raise a ScenarioError at the first path sample whose smallest singular value is below MIN_POSE_SINGULAR_VALUE."""
+    from diagrams.scenario import ScenarioError  # local, like the checks above
+
     if np.any(smin < MIN_POSE_SINGULAR_VALUE):
         i = int(np.argmax(smin < MIN_POSE_SINGULAR_VALUE))
         raise ScenarioError(
             f"the tool path passes a kinematic singularity at {frac[i]:.1%} of the way, tool at "
-            f"{np.round(path.position[i], 6).tolist()}: the tool Jacobian {what} has smallest singular value "
-            f"{smin[i]:.2e} < {MIN_POSE_SINGULAR_VALUE:g} (arm fully extended, or the wrist centre on the shoulder roll axis)"
+            f"{np.round(position[i], 6).tolist()}: the {jacobian} has smallest singular value "
+            f"{smin[i]:.2e} < {MIN_POSE_SINGULAR_VALUE:g} {why}"
         )
 
 
