@@ -28,7 +28,10 @@ All of them use the branch θ4 < 0 (``elbow: -1``) with +√D (``shoulder: 1``),
 
 # No "from __future__ import annotations": pydrake.common.yaml reads the
 # dataclass field types, which that import would turn into strings.
+import copy
+import copyreg
 import dataclasses
+import functools
 import math
 import os
 import typing
@@ -383,6 +386,23 @@ class TaskSegment:
 
 def _default_simulator() -> SimulatorConfig:
     return SimulatorConfig(**DEFAULT_SIMULATOR)
+
+
+def _simulator_config(fields: dict) -> SimulatorConfig:
+    return SimulatorConfig(**fields)
+
+
+def _reduce_simulator_config(config: SimulatorConfig):
+    """Pickle a ``SimulatorConfig`` (pydrake's binding cannot) by its serialised fields.
+
+    Registered with :mod:`copyreg`, so that a :class:`Scenario` can be sent to
+    a Dask worker as an object, not only as YAML text (``Sample.scenario``,
+    :mod:`diagrams.analysis.batch`).
+    """
+    return _simulator_config, ({f.name: getattr(config, f.name) for f in SimulatorConfig.__fields__},)
+
+
+copyreg.pickle(SimulatorConfig, _reduce_simulator_config)
 
 
 @dataclass
@@ -770,17 +790,29 @@ def apply_overrides(data: dict, overrides) -> dict:
     return data
 
 
+@functools.lru_cache(maxsize=16)
+def _parsed_yaml(text: str, where: str):
+    """The checked (:func:`_check_yaml_structure`) and loaded YAML mapping of ``text``.
+
+    Cached, because a sweep resolves every sample from the same base text
+    (:mod:`diagrams.analysis.batch`), and pydrake's pure-Python YAML parser
+    takes milliseconds a document; callers get a deep copy.  An error is
+    raised again at every call (``lru_cache`` keeps no exceptions).
+    """
+    _check_yaml_structure(text, where)
+    try:
+        return yaml_load(data=text) if text.strip() else {}
+    except Exception as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ScenarioError(f"{where}: cannot parse YAML: {first}") from None
+
+
 def scenario_from_yaml(text: str, overrides=(), where: str = "the scenario YAML") -> Scenario:
     """Build and validate a :class:`Scenario` from YAML text and overrides.
 
     ``where`` names the text's origin in error messages.
     """
-    _check_yaml_structure(text, where)
-    try:
-        data = yaml_load(data=text) if text.strip() else {}
-    except Exception as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ScenarioError(f"{where}: cannot parse YAML: {first}") from None
+    data = copy.deepcopy(_parsed_yaml(text, where))
     data = apply_overrides(data or {}, overrides)
     data = _check_against(Scenario, data, "")
     try:

@@ -52,7 +52,7 @@ so its summary agrees with the clock's within the integrator's accuracy
 Two interchangeable reference paths (``build_diagram(..., reference=...)``):
 
 ``"trajectory"`` (default)
-    The joint reference is computed once, before the run, as a cubic Hermite
+    The joint reference is computed once, before the run, as a quintic Hermite
     trajectory (:mod:`diagrams.planning.reference_trajectory`, within 1e-10 rad and
     1e-9 rad/s of the closed form or of a tight offline integration) and served
     by Drake's C++ ``TrajectorySource`` (``joint_trajectory``, output
@@ -214,7 +214,7 @@ class ArmDiagram:
         """The output port of [θ_d; θ̇_d] (8) that drives the controller."""
         return self.reference.get_output_port(0) if self.reference_path == "trajectory" else self.reference.GetOutputPort("desired_state")
 
-    def retarget(self, scenario: Scenario) -> None:
+    def retarget(self, scenario: Scenario, validated: bool = False) -> None:
         """Point this diagram at ``scenario`` without rebuilding it.
 
         The joint and tip trajectories are recomputed for ``scenario`` and
@@ -227,7 +227,10 @@ class ArmDiagram:
         not: the poles, the gain-update settings, the log period and ``log_at``.
 
         A retargeted diagram simulates exactly as a freshly built one
-        (tests/test_reference_trajectory.py checks 1e-9 relative).  The
+        (tests/test_reference_trajectory.py checks 1e-9 relative).
+        ``scenario`` is validated first (:func:`~diagrams.scenario.validate`)
+        unless ``validated`` says that it already has been (a sweep's samples
+        are validated when the sweep is expanded).  The
         trajectories live in the systems, not in a context, so every context
         of this diagram sees the new ones.
 
@@ -244,7 +247,8 @@ class ArmDiagram:
             )
         if scenario.task:
             raise ValueError("retarget cannot take a scenario with a task (diagrams.planning.task builds its own diagram)")
-        validate(scenario)
+        if not validated:
+            validate(scenario)
         scenario = resolve_wall_goal(scenario)
         old = self.scenario
         built_in = {

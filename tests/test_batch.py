@@ -229,6 +229,52 @@ def test_run_sample_equals_simulate_whether_or_not_the_diagram_is_reused():
     assert rows[2]["reused_diagram"] == hasattr(ArmDiagram, "retarget")
 
 
+def _leaves(obj, path=""):
+    """(path, type, value) of every leaf of a scenario, SimulatorConfig fields included."""
+    import dataclasses
+
+    from pydrake.systems.analysis import SimulatorConfig
+
+    if dataclasses.is_dataclass(obj):
+        for f in dataclasses.fields(obj):
+            yield from _leaves(getattr(obj, f.name), f"{path}.{f.name}")
+    elif isinstance(obj, SimulatorConfig):
+        for f in SimulatorConfig.__fields__:
+            yield from _leaves(getattr(obj, f.name), f"{path}.{f.name}")
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            yield from _leaves(v, f"{path}[{i}]")
+    else:
+        yield path, type(obj), obj
+
+
+def test_a_samples_scenario_object_is_its_yaml_and_runs_to_the_same_row():
+    """A run handed Sample.scenario (no YAML parse, no second validation) gives the row the YAML gives.
+
+    The object must be what the worker would load from ``scenario_yaml``: the
+    same leaves with the same types (a float that came back as an int would
+    be a different scenario), also after the pickle round trip Dask makes.
+    """
+    import pickle
+
+    from pydrake.common.yaml import yaml_load_typed
+
+    from diagrams.scenario import Scenario
+
+    samples = expand(spec_from_yaml(SHORT + "grid: {'goal[0]': [0.6, 0.4], omega_rad_s: [3, 2.5]}\n"))
+    assert len(samples) == 4 and all(s.valid for s in samples)
+    for s in samples:
+        sent = pickle.loads(pickle.dumps(s.scenario))
+        assert list(_leaves(sent)) == list(_leaves(yaml_load_typed(schema=Scenario, data=s.scenario_yaml)))
+    for s in samples[:2]:
+        by_yaml = run_sample(s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides)
+        by_object = run_sample(s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides, pickle.loads(pickle.dumps(s.scenario)))
+        assert by_yaml["status"] == by_object["status"] == "ok"
+        assert by_object["reused_diagram"]  # the diagram the YAML run built or reused, retargeted
+        differ = {k for k in by_yaml if k not in ("run_wall_time_s", "wall_time_s", "reused_diagram") and by_yaml[k] != by_object[k]}
+        assert not differ  # bit for bit: the same scenario on the same diagram
+
+
 def test_a_run_that_raises_is_a_failed_row():
     (s,) = expand(spec_from_yaml(SHORT + "grid: {simulator.accuracy: [1.0e-300]}\n"))
     assert s.valid  # a valid scenario, but error control cannot meet it: Drake's integrator gives up

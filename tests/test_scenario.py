@@ -160,3 +160,28 @@ def test_the_readme_scenario_example(tmp_path):
     _, s = load_scenario(str(path))
     assert s.omega_rad_s == 3.0 and s.redundancy.orbit_angle_rad == 0.5236
     assert s.redundancy.scheme == "orbit_angle" and s.duration_s == 10.0 and s.start == [-0.8, 1.0, 0.6]
+
+
+@pytest.mark.parametrize("name", list_scenarios())
+def test_every_shipped_scenario_pickles_to_the_same_yaml(name):
+    """A Scenario (with its pydrake SimulatorConfig) survives pickle, as a Dask worker receives it."""
+    import pickle
+
+    _, s = load_scenario(name, ["simulator.accuracy=3e-7", "simulator.integration_scheme=runge_kutta5"])
+    back = pickle.loads(pickle.dumps(s))
+    assert back is not s and back.simulator is not s.simulator
+    assert scenario_to_yaml(back) == scenario_to_yaml(s)
+    assert (back.simulator.accuracy, back.simulator.integration_scheme) == (3e-7, "runge_kutta5")
+
+
+def test_a_cached_base_document_is_never_shared_between_scenarios():
+    """scenario_from_yaml caches the parsed text; overrides of one call must not leak into the next."""
+    text = "omega_rad_s: 2.0\ngain_update: {period_s: 0.5}\n"
+    a = scenario_from_yaml(text, ["gain_update.period_s=0.1", "omega_rad_s=3.0"])
+    b = scenario_from_yaml(text)
+    assert (a.gain_update.period_s, a.omega_rad_s) == (0.1, 3.0)
+    assert (b.gain_update.period_s, b.omega_rad_s) == (0.5, 2.0)
+    with pytest.raises(ScenarioError, match="duplicate key 'omega_rad_s'"):  # refused at every call, not only the first
+        scenario_from_yaml("omega_rad_s: 2.0\nomega_rad_s: 3.0\n")
+    with pytest.raises(ScenarioError, match="duplicate key 'omega_rad_s'"):
+        scenario_from_yaml("omega_rad_s: 2.0\nomega_rad_s: 3.0\n")

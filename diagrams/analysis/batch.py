@@ -423,6 +423,10 @@ class Sample:
     error: typing.Optional[str]  #: why the sample is invalid, None if valid
     run_id: str  #: sha256 (16 hex digits) of scenario_yaml, or of the overrides if invalid
     inputs: dict  #: flattened inputs (dotted names) for the results row
+    #: The validated :class:`Scenario` that ``scenario_yaml`` was dumped from (None if
+    #: invalid).  The runs take it, so that a worker need not parse the YAML again
+    #: (about 9 ms a run, in pydrake's pure-Python YAML loader) nor validate it again.
+    scenario: typing.Optional[Scenario] = dataclasses.field(default=None, repr=False, compare=False)
 
     @property
     def valid(self) -> bool:
@@ -518,7 +522,7 @@ def _resolve(text, spec, base, index, assignments) -> Sample:
         exc = str(exc).replace("; change that, or pass --allow-long", "; change that (a sweep runs no such run)")
         return Sample(index, assignments, overrides, None, exc, _sha("invalid\n" + "\n".join(overrides)), _coerce_inputs(flatten(data), flatten(base)))
     y = scenario_to_yaml(scenario)
-    return Sample(index, assignments, overrides, y, None, _sha(y), flatten(_as_data(scenario)))
+    return Sample(index, assignments, overrides, y, None, _sha(y), flatten(_as_data(scenario)), scenario)
 
 
 def _as_data(obj):
@@ -694,13 +698,15 @@ def structural_key(s: Scenario) -> tuple:
     )
 
 
-def _diagram_for(s: Scenario):
+def _diagram_for(s: Scenario, validated: bool = False):
     """(ArmDiagram for ``s``, whether it was reused).
 
     Reuses the cached diagram of the same structure when ``ArmDiagram`` has a
     ``retarget(scenario)`` method (which must make it equivalent to
     ``build_diagram(scenario)``); otherwise, or if ``retarget`` refuses with a
-    ValueError, it builds a new one.
+    ValueError, it builds a new one.  ``validated``: ``s`` has passed
+    :func:`~diagrams.scenario.validate` (a sample of :func:`expand`), so
+    ``retarget`` need not check it again.
     """
     from diagrams.simulation import build_diagram
 
@@ -710,7 +716,7 @@ def _diagram_for(s: Scenario):
     arm = _DIAGRAM_CACHE.get(key)
     if arm is not None and hasattr(arm, "retarget"):
         try:
-            arm.retarget(s)
+            arm.retarget(s, validated=validated)
             return arm, True
         except ValueError:
             pass
@@ -722,11 +728,16 @@ def _diagram_for(s: Scenario):
     return arm, False
 
 
-def run_sample(scenario_yaml: str, run_id: str, sample_index: int, inputs: dict, overrides) -> dict:
+def run_sample(scenario_yaml: str, run_id: str, sample_index: int, inputs: dict, overrides, scenario: typing.Optional[Scenario] = None) -> dict:
     """Run one resolved scenario and return its results row (never raises for a failed run).
 
     This is what the Dask workers execute.  A run that raises becomes a row
     with status ``failed`` and the exception's type and first line.
+
+    ``scenario``, if given, must be the validated scenario that
+    ``scenario_yaml`` was dumped from (``Sample.scenario`` of :func:`expand`);
+    the run then neither parses the YAML nor validates it again.  Without it,
+    the YAML is loaded and validated here.
     """
     from diagrams.simulation import simulate
 
@@ -736,9 +747,10 @@ def run_sample(scenario_yaml: str, run_id: str, sample_index: int, inputs: dict,
     try:
         from pydrake.common.yaml import yaml_load_typed
 
-        # Validated when the sweep was expanded (and build_diagram validates again).
-        scenario = yaml_load_typed(schema=Scenario, data=scenario_yaml)
-        arm, reused = _diagram_for(scenario)
+        validated = scenario is not None  # by expand(); build_diagram validates anyway
+        if not validated:
+            scenario = yaml_load_typed(schema=Scenario, data=scenario_yaml)
+        arm, reused = _diagram_for(scenario, validated)
         with warnings.catch_warnings():
             # numpy's overflow warnings of a diverging run would flood the worker's
             # stderr; the run still fails loudly, as a 'failed' row.
@@ -1008,7 +1020,7 @@ def run_sweep(
 
             futures, by_key = [], {}
             for s in valid:
-                f = client.submit(run_sample, s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides, key=f"run-{s.run_id}", pure=False, retries=0)
+                f = client.submit(run_sample, s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides, s.scenario, key=f"run-{s.run_id}", pure=False, retries=0)
                 futures.append(f)
                 by_key[f.key] = s
             bar = tqdm(total=len(valid), unit="run", file=sys.stderr, disable=quiet, dynamic_ncols=True, desc="sweep")
