@@ -23,7 +23,7 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from diagrams.planning.joint_paths import orbit_angle_joint_path, orbit_angle_rates
 from diagrams.arm.kinematics import inverse_kinematics
-from diagrams.planning.reference_trajectory import fit_cubic_hermite, joint_reference, tip_reference
+from diagrams.planning.reference_trajectory import fit_cubic_hermite, fit_hermite, hermite5_eval, joint_reference, tip_reference
 from diagrams.scenario import load_scenario, scenario_from_yaml
 from diagrams.simulation import build_diagram, simulate
 from diagrams.systems import ModalController, QuinticTrajectorySource, ResolvedRateReference, modal_controller_diagram
@@ -178,6 +178,73 @@ def test_fit_cubic_hermite_meets_its_tolerance_on_a_known_function(rng):
     h_req = (0.5e-9 * 216 / math.sqrt(3) / w.max() ** 4) ** (1 / 3)
     assert np.diff(fit.breaks_s).max() >= h_req / 2
     assert len(fit.breaks_s) - 1 <= 2 * 3.0 / h_req
+
+
+def test_fit_quintic_hermite_meets_its_tolerance_with_its_own_error_order(rng):
+    """The default fit (degree 5): knot accelerations from the exact rates, errors falling as h⁶ and h⁵.
+
+    Expected spacing from the quintic Hermite remainder f⁽⁶⁾/720 · (t − a)³(t − b)³:
+    the rate error peaks at u = ½ ± 1/(2√5), where |3u²(1 − u)²(1 − 2u)| = 0.05367,
+    so h_req = (0.5e-9 · 720 / 0.05367 / max|y⁽⁶⁾|)^(1/5) (half the tolerance, as
+    checked).  Stencil accelerations that were not accurate would need many more knots.
+    """
+    w = np.array([1.3, 7.0])
+
+    def sample(t, near):
+        return np.sin(np.outer(t, w)), np.cos(np.outer(t, w)) * w
+
+    fit = fit_hermite(sample, 0.0, 3.0, tol_rad=1e-10, tol_rad_s=1e-9)
+    assert fit.degree == 5 and fit.trajectory.getSegmentPolynomialDegree(0) == 5
+    t = rng.uniform(0.0, 3.0, 20000)
+    y, dy = _values(fit.trajectory, t)
+    assert np.abs(y - np.sin(np.outer(t, w))).max() < 1e-10
+    assert np.abs(dy - np.cos(np.outer(t, w)) * w).max() < 1e-9
+    h_req = (0.5e-9 * 720 / 0.05367 / w.max() ** 6) ** (1 / 5)
+    assert np.diff(fit.breaks_s).max() >= h_req / 2
+    assert len(fit.breaks_s) - 1 <= 2 * 3.0 / h_req
+    cubic = fit_cubic_hermite(sample, 0.0, 3.0, tol_rad=1e-10, tol_rad_s=1e-9)
+    assert len(fit.breaks_s) * 10 < len(cubic.breaks_s)  # measured: 369 knots against 10,600
+
+
+def test_the_quintic_trajectory_is_the_hermite_interpolant_with_accelerations_at_the_ends(rng):
+    """Drake's PiecewisePolynomial built from the fit equals hermite5_eval of its knots, and the
+    knot accelerations (five-point stencils, one-sided at the ends) are the function's."""
+    w = np.array([0.9, 2.3, 4.0])
+
+    def sample(t, near):
+        return np.sin(np.outer(t, w) + 0.3), np.cos(np.outer(t, w) + 0.3) * w
+
+    fit = fit_hermite(sample, 0.0, 2.0, tol_rad=1e-10, tol_rad_s=1e-9)
+    b = fit.breaks_s
+    acc = fit.trajectory.derivative(2)
+    a_knots = np.array([acc.value(x).ravel() for x in b[:-1]] + [acc.value(b[-1] - 1e-15).ravel()])
+    np.testing.assert_allclose(a_knots, -np.sin(np.outer(b, w) + 0.3) * w**2, rtol=0, atol=1e-7)
+    y_k, dy_k = sample(b, None)
+    t = rng.uniform(0.0, 2.0, 500)
+    i = np.clip(np.searchsorted(b, t, side="right") - 1, 0, len(b) - 2)
+    y_h, dy_h = hermite5_eval(t, b[i], b[i + 1], y_k[i], y_k[i + 1], dy_k[i], dy_k[i + 1], a_knots[i], a_knots[i + 1])
+    y, dy = _values(fit.trajectory, t)
+    np.testing.assert_allclose(y, y_h, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(dy, dy_h, rtol=0, atol=1e-10)
+    with pytest.raises(ValueError, match="degree must be 3 or 5, got 4"):
+        fit_hermite(sample, 0.0, 2.0, degree=4)
+
+
+def test_the_scenario_reference_is_quintic_with_a_fraction_of_the_cubic_knots():
+    """joint_reference fits the quintic; on Fig. 4 it needs a fraction of the cubic's knots at the same bounds."""
+    from diagrams.planning.reference_trajectory import orbit_angle_sampler
+
+    s = _scenario("")
+    fit = joint_reference(s)
+    r = s.redundancy
+    sample = orbit_angle_sampler(s.start, s.goal, s.duration_s, r.orbit_angle_rad, r.elbow, r.shoulder, s.start_configuration())
+    cubic = fit_cubic_hermite(sample, 0.0, s.duration_s, 1e-10, 1e-9, rate_relative=True)
+    assert fit.degree == 5 and cubic.degree == 3
+    assert len(fit.breaks_s) * 4 < len(cubic.breaks_s)
+    t = np.linspace(0.0, s.duration_s, 3001)
+    y, dy = _values(fit.trajectory, t)
+    ye, dye = sample(t, y)
+    assert np.abs(y - ye).max() < 1e-10 and np.abs(dy - dye).max() < 1e-9
 
 
 @pytest.mark.parametrize("tol", [0.0, -1.0, float("nan"), 1e-16])

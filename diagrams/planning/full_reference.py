@@ -45,7 +45,7 @@ The resolved-rate schemes start from the closed-form IK of the start pose at
 integrated offline by DOP853 (rtol 1e-13); their integrated path is checked
 (:func:`_check_resolved_path`).
 
-Any of them is fitted by :func:`diagrams.planning.reference_trajectory.fit_cubic_hermite`
+Any of them is fitted by :func:`diagrams.planning.reference_trajectory.fit_hermite`
 (1e-10 rad, 1e-9 rad/s) and served by a C++ ``TrajectorySource``.
 
 Checks (:func:`check_full_scenario`): the fields of the full arm, then the
@@ -85,7 +85,7 @@ from diagrams.planning.resolved_rate import (
 )
 from diagrams.planning.joint_paths import unwrap_to
 from diagrams.arm.kinematics import OrbitLimitError, UnreachableError
-from diagrams.planning.reference_trajectory import DEFAULT_RATE_TOLERANCE_RAD_S, DEFAULT_TOLERANCE_RAD, fit_cubic_hermite
+from diagrams.planning.reference_trajectory import DEFAULT_RATE_TOLERANCE_RAD_S, DEFAULT_TOLERANCE_RAD, fit_hermite
 from diagrams.planning.trajectory import minimum_jerk_profile
 
 __all__ = [
@@ -517,7 +517,7 @@ def _check_resolved_path(theta_of_s, scenario, scheme: str = "pseudo_inverse", p
 
 
 def full_joint_reference(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD, tol_rad_s: float = DEFAULT_RATE_TOLERANCE_RAD_S):
-    """The 7-joint reference [θ_d; θ̇_d] of a full-arm scenario as a cubic Hermite trajectory.
+    """The 7-joint reference [θ_d; θ̇_d] of a full-arm scenario as a quintic Hermite trajectory.
 
     Returns
     -------
@@ -535,7 +535,7 @@ def full_joint_reference(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD, tol_r
         sample = full_planned_orbit_sampler(scenario)
     else:
         raise ValueError(f"redundancy scheme with arm: full must be one of {', '.join(FULL_SCHEMES)}; got {scheme!r}")
-    return fit_cubic_hermite(sample, 0.0, float(scenario.duration_s), tol_rad, tol_rad_s)
+    return fit_hermite(sample, 0.0, float(scenario.duration_s), tol_rad, tol_rad_s)
 
 
 # --------------------------------------------------------------------------- #

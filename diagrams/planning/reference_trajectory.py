@@ -21,18 +21,25 @@ time alone, so it can be computed before the run and served by Drake's C++
     The same, with another rate field dΘ/ds = f(s, Θ)
     (:mod:`diagrams.planning.resolved_rate`).
 
-Each reference is a cubic Hermite ``PiecewisePolynomial`` through samples with
-their exact rates.  Its knots are chosen from the Hermite error bound
+Each reference is a quintic Hermite ``PiecewisePolynomial`` through samples with
+their exact rates and with accelerations differentiated from those rates (a
+five-point stencil, 1/1024 of the knot spacing).  Its knots are chosen from the
+Hermite error bound
 
-    |θ(t) − H(t)| ≤ h⁴/384 · max |θ''''|
+    |θ(t) − H(t)| ≤ h⁶/46080 · max |θ⁽⁶⁾|
 
-(and the bound of the derivative, ≈ h³ √3/216 · max |θ''''|), which need the
-unknown fourth derivative; so instead every interval is checked where the
-bounds' kernels peak (u = ½ for the value, u = ½ ± 1/(2√3) for the rate) against
+(and the bound of the derivative, ≈ 7.5e-5 · h⁵ · max |θ⁽⁶⁾|), which need the
+unknown sixth derivative; so instead every interval is checked where the
+bounds' kernels peak (u = ½ for the value, u = ½ ± 1/(2√5) for the rate) against
 the exact value there, and split until both errors are below the tolerance
-(:func:`fit_cubic_hermite`).  Outside its breaks a ``PiecewisePolynomial``
-holds its end values, and the last knot is at T with zero rate, so after T the
-reference holds the goal configuration, as the LeafSystems do.
+(:func:`fit_hermite`; ``degree=3`` gives the cubic Hermite of the same kind,
+:func:`fit_cubic_hermite`, with the bounds h⁴/384 and ≈ h³ √3/216 · max |θ''''|).
+The quintic needs about a seventh of the cubic's knots on Fig. 4-class moves
+(200 against about 1,400), which matters because Drake's ``TrajectorySource``
+copies and differentiates every segment when a sweep swaps the trajectory in.
+Outside its breaks a ``PiecewisePolynomial`` holds its end values, and the last
+knot is at T with zero rate, so after T the reference holds the goal
+configuration, as the LeafSystems do.
 
 References
 ----------
@@ -58,6 +65,8 @@ __all__ = [
     "RATE_RELATIVE_TOLERANCE",
     "ReferenceFit",
     "fit_cubic_hermite",
+    "fit_hermite",
+    "hermite5_eval",
     "hermite_eval",
     "integrate_path",
     "joint_reference",
@@ -77,9 +86,21 @@ DEFAULT_TOLERANCE_RAD = 1e-10
 #: sets the knot spacing; at 1e-9 rad/s the value error comes out near 1e-12 rad.
 DEFAULT_RATE_TOLERANCE_RAD_S = 1e-9
 
-#: The kernel of the Hermite value error, u²(1 − u)², peaks at u = ½; that of the
-#: derivative error at u = ½ ± 1/(2√3).
-_CHECK_FRACTIONS = np.array([0.5 - 0.5 / math.sqrt(3.0), 0.5, 0.5 + 0.5 / math.sqrt(3.0)])
+#: Where each interval is checked, by degree.  The kernel of the cubic Hermite
+#: value error, u²(1 − u)², peaks at u = ½, that of its derivative error at
+#: u = ½ ± 1/(2√3); for the quintic the kernels are u³(1 − u)³ (peak at ½) and
+#: u²(1 − u)²(1 − 2u) (peaks at ½ ± 1/(2√5)).
+_CHECK_FRACTIONS = {
+    3: np.array([0.5 - 0.5 / math.sqrt(3.0), 0.5, 0.5 + 0.5 / math.sqrt(3.0)]),
+    5: np.array([0.5 - 0.5 / math.sqrt(5.0), 0.5, 0.5 + 0.5 / math.sqrt(5.0)]),
+}
+#: The quintic's knot accelerations are differentiated from the exact rates with
+#: a five-point stencil of this fraction of the knot's spacing (:func:`_stencil_accelerations`).
+#: Chosen on ``tools/reference_fit_survey.py`` (300 random moves each): with 1/8, 22
+#: orbit-angle fits stopped at the rate error's rounding floor and 2 failed (the
+#: stencil's truncation error near the shoulder roll axis); 1/64 gave 3 at the
+#: floor, 1/256 one, 1/1024 and 1/4096 none.
+_STENCIL_FRACTION = 1.0 / 1024.0
 #: Initial knot spacing (s): fine enough that no joint turns by π between knots
 #: (the orbit-angle samples are unwrapped knot to knot).
 _MAX_INITIAL_SPACING_S = 0.05
@@ -132,11 +153,93 @@ def hermite_eval(t, a, b, ya, yb, ma, mb):
     return y, dy
 
 
+def hermite5_eval(t, a, b, ya, yb, ma, mb, aa, ab):
+    """Value and derivative of the quintic Hermite interpolant on [a, b].
+
+    As :func:`hermite_eval`, with the second derivatives ``aa``, ``ab`` at a and
+    b as well (each (k, n)).
+    """
+    h = (b - a)[:, None]
+    u = ((t - a)[:, None]) / h
+    u2 = u * u
+    u3 = u2 * u
+    u4 = u3 * u
+    u5 = u4 * u
+    y = (
+        (1 - 10 * u3 + 15 * u4 - 6 * u5) * ya
+        + (10 * u3 - 15 * u4 + 6 * u5) * yb
+        + h * ((u - 6 * u3 + 8 * u4 - 3 * u5) * ma + (-4 * u3 + 7 * u4 - 3 * u5) * mb)
+        + (0.5 * h * h) * ((u2 - 3 * u3 + 3 * u4 - u5) * aa + (u3 - 2 * u4 + u5) * ab)
+    )
+    w = -30 * u2 + 60 * u3 - 30 * u4  # d/du of the value basis of ya (and minus that of yb)
+    dy = (
+        w * (ya - yb) / h
+        + (1 - 18 * u2 + 32 * u3 - 15 * u4) * ma
+        + (-12 * u2 + 28 * u3 - 15 * u4) * mb
+        + (0.5 * h) * ((2 * u - 9 * u2 + 12 * u3 - 5 * u4) * aa + (3 * u2 - 8 * u3 + 5 * u4) * ab)
+    )
+    return y, dy
+
+
+#: Weights of the derivative at node x0 of the quartic through f(-2..2) (unit step),
+#: for x0 = -2, 0, 2: the stencil is shifted inside [t0, t1] at the ends.
+_STENCIL = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
+_STENCIL_WEIGHTS = {
+    x0: np.linalg.solve(np.vander(_STENCIL, 5, increasing=True).T, np.array([0.0, 1.0, 2 * x0, 3 * x0**2, 4 * x0**3]))
+    for x0 in (-2.0, 0.0, 2.0)
+}
+
+
+def _stencil_accelerations(sample, t, y, spacing, t0, t1):
+    """ÿ at times ``t`` (k,), from the exact rates of ``sample`` on a five-point stencil.
+
+    The stencil step is :data:`_STENCIL_FRACTION` of each knot's ``spacing``
+    (k,) and lies inside [t0, t1] (centred, or one-sided within two steps of
+    an end); its truncation error is O(step⁴).  The accelerations need not be
+    exact: the fit is checked against the exact samples, and an inexact
+    acceleration only costs knots.
+    """
+    eps = _STENCIL_FRACTION * np.asarray(spacing, dtype=float)
+    x0 = np.where(t - 2 * eps < t0, -2.0, np.where(t + 2 * eps > t1, 2.0, 0.0))  # where t sits in the stencil
+    centre = t - x0 * eps
+    tt = (centre[None, :] + _STENCIL[:, None] * eps[None, :]).ravel()
+    _, d = sample(tt, np.tile(y, (len(_STENCIL), 1)))
+    d = d.reshape(len(_STENCIL), len(t), -1)
+    w = np.stack([_STENCIL_WEIGHTS[x] for x in x0.tolist()], axis=1)  # (5, k)
+    return np.einsum("jk,jkn->kn", w, d) / eps[:, None]
+
+
+def _quintic_piecewise(t, y, dy, ddy) -> PiecewisePolynomial:
+    """The quintic Hermite ``PiecewisePolynomial`` through knots ``t`` with values, rates and accelerations.
+
+    Each segment's polynomial is in τ = t − t_k (Drake's convention), with the
+    coefficients that match y, ẏ, ÿ at both ends.
+    """
+    from pydrake.polynomial import Polynomial
+
+    h = np.diff(t)[:, None]
+    y0, y1, v0, v1, a0, a1 = y[:-1], y[1:], dy[:-1], dy[1:], ddy[:-1], ddy[1:]
+    d0 = y1 - y0 - v0 * h - 0.5 * a0 * h * h
+    d1 = (v1 - v0 - a0 * h) * h
+    d2 = (a1 - a0) * h * h
+    c3 = (20 * d0 - 8 * d1 + d2) / (2 * h**3)
+    c4 = (-30 * d0 + 14 * d1 - 2 * d2) / (2 * h**4)
+    c5 = (12 * d0 - 6 * d1 + d2) / (2 * h**5)
+    coeffs = np.stack([y0, v0, 0.5 * a0, c3, c4, c5], axis=-1)  # (segments, n, 6)
+    mats = []
+    for seg in coeffs:
+        m = np.empty((seg.shape[0], 1), dtype=object)
+        for i, c in enumerate(seg):
+            m[i, 0] = Polynomial(c)
+        mats.append(m)
+    return PiecewisePolynomial(mats, t.tolist())
+
+
 @dataclass
 class ReferenceFit:
     """A fitted reference and how well it matches the function it samples."""
 
-    trajectory: PiecewisePolynomial  #: cubic Hermite, rows = joints
+    trajectory: PiecewisePolynomial  #: cubic or quintic Hermite (``degree``), rows = joints
     breaks_s: np.ndarray  #: knot times (s)
     max_error_rad: float  #: largest value error found at the check points (rad), <= tol / 2
     max_rate_error_rad_s: float  #: largest rate error found at the check points (rad/s), <= tol / 2
@@ -145,9 +248,15 @@ class ReferenceFit:
     #: True if some interval stopped at the rounding floor of the rate error, which is
     #: then above ``rate_tolerance_rad_s / 2`` but below 1e-7 of the largest rate
     rate_floor_reached: bool = False
+    degree: int = 3  #: 3 (cubic Hermite) or 5 (quintic Hermite)
 
 
-def fit_cubic_hermite(
+def fit_cubic_hermite(*args, **kwargs) -> ReferenceFit:
+    """:func:`fit_hermite` with ``degree=3``: a cubic Hermite spline through exact samples."""
+    return fit_hermite(*args, degree=3, **kwargs)
+
+
+def fit_hermite(
     sample: Callable,
     t0: float,
     t1: float,
@@ -155,8 +264,9 @@ def fit_cubic_hermite(
     tol_rad_s: float | None = None,
     initial_spacing_s: float = _MAX_INITIAL_SPACING_S,
     rate_relative: bool = False,
+    degree: int = 5,
 ) -> ReferenceFit:
-    """A cubic Hermite spline through exact samples, refined until it meets a tolerance.
+    """A cubic or quintic Hermite spline through exact samples, refined until it meets a tolerance.
 
     Parameters
     ----------
@@ -176,6 +286,14 @@ def fit_cubic_hermite(
     rate_relative : bool
         Raise the rate bound to :data:`RATE_RELATIVE_TOLERANCE` times the largest
         sampled rate where that is larger (see the Notes).
+    degree : {3, 5}
+        3: cubic Hermite through the samples' values and rates.  5 (the
+        default): quintic Hermite, with the accelerations at the knots
+        differentiated from the exact rates (:func:`_stencil_accelerations`);
+        its errors fall as h⁶ and h⁵ instead of h⁴ and h³, so it needs far
+        fewer knots, and Drake's ``TrajectorySource`` copies and
+        differentiates that many fewer segments when the trajectory is
+        swapped in.
 
     Returns
     -------
@@ -183,16 +301,20 @@ def fit_cubic_hermite(
 
     Notes
     -----
-    On an interval of length h the error of the value is h⁴/384 · θ''''(ξ) at
-    the midpoint, where its kernel u²(1 − u)² peaks, and the error of the
-    derivative peaks at u = ½ ± 1/(2√3).  Every interval is checked at those
-    three points against ``sample``; an interval whose error there exceeds half
-    either bound is split into m equal parts, m = 1.1 (error / bound)^(1/3)
+    On an interval of length h the error of the cubic's value is
+    h⁴/384 · θ''''(ξ) at the midpoint, where its kernel u²(1 − u)² peaks, and
+    the error of its derivative peaks at u = ½ ± 1/(2√3); the quintic's value
+    error is h⁶/46080 · θ⁽⁶⁾(ξ), peaking at ½, and its derivative's peaks at
+    u = ½ ± 1/(2√5).  Every interval is checked at those three points against
+    ``sample``; an interval whose error there exceeds half either bound is
+    split into m equal parts, m = 1.1 (error / bound)^(1/3) (quintic: ^(1/5))
     rounded up (at least 2: bisection), and the check is repeated on the parts
     until every interval passes.
     The kernels' peaks bound the error in between only for a constant fourth
-    derivative; the factor of two is the margin for its variation over one
-    short interval.
+    (sixth) derivative; the factor of two is the margin for its variation over
+    one short interval.  The quintic's knot accelerations come from a
+    five-point stencil of the exact rates (:func:`_stencil_accelerations`); an
+    error in them is an error of the spline, which the checks see like any other.
 
     The rate bound is relative to the largest rate as well as absolute,
     ``max(tol_rad_s, 1e-9 · max |ẏ|)``, because rounding sets a floor under the
@@ -207,7 +329,7 @@ def fit_cubic_hermite(
 
     Where even that is out of reach, an interval whose value is within its
     bound but whose rate error is more than half the best in its lineage (a
-    smooth function's falls at least 8-fold per split) is at the floor: it is
+    smooth function's falls at least 8-fold per split, 32-fold for the quintic) is at the floor: it is
     accepted if its rate error is below 1e-7 of the largest rate, and
     ``rate_floor_reached`` says so.  Only a sampled function that is not smooth
     (a kink, a jump) then fails, with a ``RuntimeError``.
@@ -215,11 +337,22 @@ def fit_cubic_hermite(
     _check_tolerance(tol_rad)
     tol_rad_s = tol_rad if tol_rad_s is None else float(tol_rad_s)
     _check_tolerance(tol_rad_s)
+    if degree not in _CHECK_FRACTIONS:
+        raise ValueError(f"Hermite degree must be 3 or 5, got {degree!r}")
     if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
         raise ValueError(f"reference interval must be finite with t1 > t0, got [{t0!r}, {t1!r}]")
+    quintic = degree == 5
+    fractions = _CHECK_FRACTIONS[degree]
     n0 = max(1, int(math.ceil((t1 - t0) / initial_spacing_s)))
     t = np.linspace(t0, t1, n0 + 1)
     y, dy = sample(t, None)
+    ddy = _stencil_accelerations(sample, t, y, np.full(len(t), (t1 - t0) / n0), t0, t1) if quintic else None
+
+    def interpolant(tq, i):  # the spline on the intervals starting at knots i, at times tq
+        if quintic:
+            return hermite5_eval(tq, t[i], t[i + 1], y[i], y[i + 1], dy[i], dy[i + 1], ddy[i], ddy[i + 1])
+        return hermite_eval(tq, t[i], t[i + 1], y[i], y[i + 1], dy[i], dy[i + 1])
+
     tol_asked_s = tol_rad_s
     largest_rate = float(np.abs(dy).max())
     todo = np.arange(n0)  # intervals (by left-knot index) still to check
@@ -229,9 +362,9 @@ def fit_cubic_hermite(
     while len(todo):
         a, b = t[todo], t[todo + 1]
         h = b - a
-        tc = (a[:, None] + h[:, None] * _CHECK_FRACTIONS).ravel()
-        rep = np.repeat(todo, len(_CHECK_FRACTIONS))
-        yh, dyh = hermite_eval(tc, t[rep], t[rep + 1], y[rep], y[rep + 1], dy[rep], dy[rep + 1])
+        tc = (a[:, None] + h[:, None] * fractions).ravel()
+        rep = np.repeat(todo, len(fractions))
+        yh, dyh = interpolant(tc, rep)
         ye, dye = sample(tc, yh)
         if rate_relative:  # the rate bound scales with the largest rate seen (see the Notes)
             largest_rate = max(largest_rate, float(np.abs(dye).max()))
@@ -241,7 +374,7 @@ def fit_cubic_hermite(
         bad = ((ey > _SAFETY * tol_rad) | (edy > _SAFETY * tol_rad_s)) & (h > 2 * _MIN_SPACING_S)
         # The rounding floor: the value is within its bound, but the rate error is
         # more than half the best in the interval's lineage, where a smooth
-        # function's would have fallen at least 8-fold (as h³) from its parent.
+        # function's would have fallen at least 8-fold (as h³; quintic: h⁵) from its parent.
         # Splitting further only makes it worse (as 1/h), so accept it, if small.
         at_floor = bad & (ey <= _SAFETY * tol_rad) & (edy > 0.5 * best_edy)
         at_floor &= edy <= _FLOOR_RELATIVE * max(1.0, largest_rate)
@@ -254,19 +387,22 @@ def fit_cubic_hermite(
         if not bad.any():
             break
         # Split each bad interval into m equal parts, m from the error ratio: the
-        # rate error scales as h³ (the value's as h⁴), so m = ratio^(1/3), +10 %;
+        # rate error scales as h³ (the value's as h⁴), so m = ratio^(1/3), +10 %
+        # (quintic: h⁵ and h⁶, m = ratio^(1/5));
         # at most 4 once an interval has been split before, since near the floor a
         # larger split overshoots the best spacing.
         idx = np.flatnonzero(bad)
         ratio = np.maximum(ey[idx] / (_SAFETY * tol_rad), edy[idx] / (_SAFETY * tol_rad_s))
         m_max = np.where(np.isinf(best_edy[idx]), 64, 4)
-        m = np.clip(np.ceil(1.1 * np.cbrt(ratio)), 2, m_max).astype(int)
+        m = np.clip(np.ceil(1.1 * ratio ** (0.2 if quintic else 1.0 / 3.0)), 2, m_max).astype(int)
         left = todo[idx]
         owner = np.repeat(left, m - 1)
         frac = np.concatenate([np.arange(1, mi) / mi for mi in m])
         t_new = t[owner] + (t[owner + 1] - t[owner]) * frac
-        near, _ = hermite_eval(t_new, t[owner], t[owner + 1], y[owner], y[owner + 1], dy[owner], dy[owner + 1])
+        near, _ = interpolant(t_new, owner)
         y_new, dy_new = sample(t_new, near)
+        if quintic:
+            ddy_new = _stencil_accelerations(sample, t_new, y_new, np.repeat((t[left + 1] - t[left]) / m, m - 1), t0, t1)
         # the intervals to check next start at a bad interval's left knot or at a new knot
         marks = np.zeros(len(t) + len(t_new), dtype=bool)
         marks[left] = True
@@ -278,6 +414,8 @@ def fit_cubic_hermite(
         t = np.concatenate([t, t_new])[order]
         y = np.concatenate([y, y_new])[order]
         dy = np.concatenate([dy, dy_new])[order]
+        if quintic:
+            ddy = np.concatenate([ddy, ddy_new])[order]
         todo = np.flatnonzero(marks[order][:-1])
         best_edy = lineage[order][todo]
     if np.any(np.diff(t) <= 2 * _MIN_SPACING_S) and (worst_y > _SAFETY * tol_rad or worst_dy > _SAFETY * tol_rad_s):
@@ -285,8 +423,8 @@ def fit_cubic_hermite(
             f"the reference could not be fitted to {tol_rad:g} rad, {tol_rad_s:g} rad/s (reached "
             f"{worst_y:.3g} rad, {worst_dy:.3g} rad/s): the sampled path is not smooth enough"
         )
-    traj = PiecewisePolynomial.CubicHermite(t, y.T, dy.T)
-    return ReferenceFit(traj, t, worst_y, worst_dy, tol_rad_s, floor_reached)
+    traj = _quintic_piecewise(t, y, dy, ddy) if quintic else PiecewisePolynomial.CubicHermite(t, y.T, dy.T)
+    return ReferenceFit(traj, t, worst_y, worst_dy, tol_rad_s, floor_reached, degree)
 
 
 # --------------------------------------------------------------------------- #
@@ -555,7 +693,7 @@ def pseudo_inverse_sampler(start, goal, duration_s: float, q_start, tol_rad: flo
 def joint_reference(
     scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD, tol_rad_s: float = DEFAULT_RATE_TOLERANCE_RAD_S
 ) -> ReferenceFit:
-    """The joint reference [θ_d; θ̇_d] of ``scenario`` as a cubic Hermite trajectory.
+    """The joint reference [θ_d; θ̇_d] of ``scenario`` as a quintic Hermite trajectory (:func:`fit_hermite`).
 
     Parameters
     ----------
@@ -569,7 +707,7 @@ def joint_reference(
         larger, and may stop at the rounding floor (paths passing millimetres
         from the shoulder roll axis, where θ̇1 reaches tens of rad/s); the fit
         reports the bound used and what it reached
-        (:func:`fit_cubic_hermite`, Notes).
+        (:func:`fit_hermite`, Notes).
 
     Returns
     -------
@@ -609,7 +747,7 @@ def joint_reference(
             "redundancy scheme must be orbit_angle, pseudo_inverse, planned_orbit, damped_least_squares or null_space, "
             f"got {r.scheme!r}"
         )
-    return fit_cubic_hermite(sample, 0.0, T, tol_rad, tol_rad_s, rate_relative=True)
+    return fit_hermite(sample, 0.0, T, tol_rad, tol_rad_s, rate_relative=True)
 
 
 def tip_reference(scenario) -> PiecewisePolynomial:

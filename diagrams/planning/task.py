@@ -32,8 +32,8 @@ Payload and gains at a boundary
     paper models the payload in M "from its time of attachment", so the
     controller does not run on the old model until the next periodic update.
 Continuity
-    The joint reference is one cubic Hermite trajectory: each segment's fit
-    (:func:`diagrams.planning.reference_trajectory.fit_cubic_hermite`) from the previous
+    The joint reference is one piecewise-polynomial trajectory: each segment's quintic Hermite fit
+    (:func:`diagrams.planning.reference_trajectory.fit_hermite`) from the previous
     segment's end configuration, shifted in time, with constant pieces for the
     dwells.  For ``orbit_angle`` the closed form keeps θ3 and the branch, and
     its samples are unwrapped to the previous end; ``pseudo_inverse``
@@ -283,7 +283,7 @@ def _segment_fit(scenario: Scenario, seg: ResolvedSegment, q_from):
     from diagrams.planning.reference_trajectory import (
         DEFAULT_RATE_TOLERANCE_RAD_S,
         DEFAULT_TOLERANCE_RAD,
-        fit_cubic_hermite,
+        fit_hermite,
         orbit_angle_sampler,
         pseudo_inverse_sampler,
     )
@@ -297,7 +297,7 @@ def _segment_fit(scenario: Scenario, seg: ResolvedSegment, q_from):
     else:  # check_task refuses the others
         raise ValueError(f"a task runs {' or '.join(TASK_SCHEMES)}, got redundancy.scheme {r.scheme!r}")
     try:
-        return fit_cubic_hermite(sample, 0.0, T, DEFAULT_TOLERANCE_RAD, DEFAULT_RATE_TOLERANCE_RAD_S, rate_relative=True)
+        return fit_hermite(sample, 0.0, T, DEFAULT_TOLERANCE_RAD, DEFAULT_RATE_TOLERANCE_RAD_S, rate_relative=True)
     except (RuntimeError, FloatingPointError) as exc:
         raise ValueError(f"task[{seg.index}]: the joint reference cannot be fitted ({str(exc).splitlines()[0]})") from None
 
