@@ -1,0 +1,110 @@
+"""Benchmark: where one sweep run's time goes, in this process, piece by piece.
+
+A sweep run (``diagrams.analysis.batch.run_sample``) on a reused diagram is:
+load the scenario (skipped when the worker is handed ``Sample.scenario``),
+validate it (skipped likewise), fit the joint reference, swap it into the
+``TrajectorySource`` systems (``UpdateTrajectory``), simulate (``AdvanceTo``,
+with the gain updates and the RunMonitor's folds in Python), summarise.  This
+times each piece on ``random_goals`` samples (Fig. 4's controller between
+random start and goal points, T = 10 s, 20 s simulated, ``log_at: steps``),
+and the whole ``run_sample`` both ways, interleaved, as a ratio.
+
+The Python callbacks inside ``AdvanceTo`` are timed by wrapping the
+GainUpdater's and the RunMonitor's event handlers on the class before the
+diagram is built (the wrapper's own cost, about 1 µs a call, is included).
+
+Run:  python benchmarks/bench_run_pieces.py [--runs 30] [--seed 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=30, help="random_goals samples (default 30)")
+    ap.add_argument("--seed", type=int, default=3)
+    args = ap.parse_args()
+    if args.runs < 3:
+        ap.error(f"--runs must be >= 3, got {args.runs}")
+
+    from pydrake.common.yaml import yaml_load_typed
+
+    from diagrams.analysis import batch
+    from diagrams.planning.reference_trajectory import joint_reference
+    from diagrams.scenario import Scenario, validate
+    from diagrams.simulation import simulate
+    from diagrams.systems import gain_updater, run_monitor
+
+    spent = {"gain updates (Python)": 0.0, "RunMonitor folds (Python)": 0.0}
+
+    def timed(cls, name, key):
+        inner = getattr(cls, name)
+
+        def wrapper(self, *a):
+            t = time.perf_counter()
+            try:
+                return inner(self, *a)
+            finally:
+                spent[key] += time.perf_counter() - t
+
+        setattr(cls, name, wrapper)
+
+    timed(gain_updater.GainUpdater, "_update", "gain updates (Python)")
+    timed(run_monitor.RunMonitor, "_after_update", "RunMonitor folds (Python)")
+
+    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at start")
+    spec = batch.load_spec("random_goals")
+    spec.random.n = args.runs + 10
+    spec.random.seed = args.seed
+    samples = [s for s in batch.expand(spec) if s.valid][: args.runs]
+    arm, _ = batch._diagram_for(samples[0].scenario)  # built once, then retargeted
+    pieces = {k: [] for k in ("load YAML", "validate", "fit reference", "retarget (fit + UpdateTrajectory)", "simulate", "AdvanceTo", *spent, "segments")}
+    whole = {"run_sample(yaml)": [], "run_sample(scenario object)": []}
+    for i, s in enumerate(samples):
+        t0 = time.perf_counter()
+        sc = yaml_load_typed(schema=Scenario, data=s.scenario_yaml)
+        t1 = time.perf_counter()
+        validate(sc)
+        t2 = time.perf_counter()
+        fit = joint_reference(sc)  # timed alone; retarget fits it again
+        t3 = time.perf_counter()
+        arm.retarget(sc, validated=True)  # the fit and both UpdateTrajectory calls
+        t4 = time.perf_counter()
+        for k in spent:
+            spent[k] = 0.0
+        result = simulate(sc, diagram=arm)
+        result.summary()
+        t5 = time.perf_counter()
+        inside = dict(spent)  # before run_sample, whose runs add to it
+        a = (s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides)
+        rows = {"run_sample(yaml)": batch.run_sample(*a), "run_sample(scenario object)": batch.run_sample(*a, s.scenario)}
+        if i == 0:  # warm-up
+            continue
+        for k, v in zip(("load YAML", "validate", "fit reference", "retarget (fit + UpdateTrajectory)", "simulate"), (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)):
+            pieces[k].append(v)
+        pieces["AdvanceTo"].append(result.wall_time_s)
+        for k, v in inside.items():
+            pieces[k].append(v)
+        pieces["segments"].append(fit.trajectory.get_number_of_segments())
+        for k, row in rows.items():
+            assert row["status"] == "ok", row["error"]
+            whole[k].append(row["run_wall_time_s"])
+    n = len(pieces["simulate"])
+    print(f"{n} random_goals runs (after one warm-up), medians:")
+    for k, v in pieces.items():
+        if k == "segments":
+            print(f"  {'joint reference segments':<36} {statistics.median(v):8.0f}")
+        else:
+            print(f"  {k:<36} {1e3 * statistics.median(v):8.1f} ms" + ("   (inside simulate)" if k in spent or k == "AdvanceTo" else ""))
+    y, o = statistics.median(whole["run_sample(yaml)"]), statistics.median(whole["run_sample(scenario object)"])
+    print(f"  {'run_sample, from the YAML':<36} {1e3 * y:8.1f} ms")
+    print(f"  {'run_sample, given Sample.scenario':<36} {1e3 * o:8.1f} ms   ratio {o / y:.2f}x")
+
+
+if __name__ == "__main__":
+    main()
