@@ -26,7 +26,6 @@ Run:  python benchmarks/bench_sweep.py [--runs 1000] [--per-run 20] [--ratio-run
 from __future__ import annotations
 
 import argparse
-import logging
 import os
 import statistics
 import sys
@@ -36,11 +35,12 @@ from pathlib import Path
 
 
 def _cluster(n):
-    from distributed import Client, LocalCluster
+    """The sweep's own embedded cluster (diagrams.analysis.batch.local_cluster), with n workers."""
+    from distributed import Client
 
-    cluster = LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR
-    )
+    from diagrams.analysis.batch import local_cluster
+
+    cluster = local_cluster(n)
     return Client(cluster), cluster
 
 

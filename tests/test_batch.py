@@ -288,13 +288,11 @@ def test_a_run_that_raises_is_a_failed_row():
 # --------------------------------------------------------------------------- #
 @pytest.fixture(scope="module")
 def client():
-    import logging
+    from distributed import Client
 
-    from distributed import Client, LocalCluster
+    from diagrams.analysis.batch import local_cluster
 
-    cluster = LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR
-    )
+    cluster = local_cluster(2)  # the sweep's own embedded cluster
     c = Client(cluster)
     yield c
     c.close()
@@ -337,6 +335,98 @@ def test_small_sweep_on_a_two_worker_local_cluster(client, tmp_path):
     assert len(list((tmp_path / "out" / "parts").glob("*.json"))) == 8
     assert load_results(tmp_path / "out").to_pylist() == rows
     assert all(r["sim_time_s"] == 1.0 for r in rows)
+
+
+def test_the_embedded_clusters_workers_run_without_dasks_profiler(client):
+    """LOCAL_WORKER_CONFIG reaches the worker processes, and leaves this process's config alone."""
+    import dask
+
+    from diagrams.analysis.batch import LOCAL_WORKER_CONFIG
+
+    assert LOCAL_WORKER_CONFIG == {"distributed.worker.profile.enabled": False}
+    seen = client.run(lambda: dask.config.get("distributed.worker.profile.enabled"))
+    assert len(seen) == 2 and set(seen.values()) == {False}
+    assert dask.config.get("distributed.worker.profile.enabled") is True
+
+
+def test_runs_per_task_is_one_for_small_sweeps_and_at_most_the_cap():
+    from diagrams.analysis.batch import RUNS_PER_TASK, runs_per_task
+
+    assert runs_per_task(8, 2) == 1 and runs_per_task(0, 2) == 1 and runs_per_task(31, 2) == 1
+    assert runs_per_task(100, 2) == 6 and runs_per_task(1000, 2) == RUNS_PER_TASK == 8
+    assert runs_per_task(1000, 0) == 8 and runs_per_task(1000, 64) == 1  # no workers known yet; many workers
+
+
+def test_several_runs_a_task_give_the_same_rows(client, tmp_path, monkeypatch):
+    """A sweep sent three runs a task (as a large sweep sends up to RUNS_PER_TASK) gives the rows of one run a task."""
+    import diagrams.analysis.batch as batch
+
+    spec = spec_from_yaml(SHORT + "grid: {'goal[0]': [0.6, 0.5, 0.4, 0.3], omega_rad_s: [2.4, 3.0]}\n")
+    single = run_sweep(spec, tmp_path / "one", client=client).table.to_pylist()
+    monkeypatch.setattr(batch, "runs_per_task", lambda n_runs, n_workers: 3)
+    grouped = run_sweep(spec, tmp_path / "three", client=client)
+    assert grouped.ran == 8 and grouped.counts == {"ok": 8}
+    assert len(list((tmp_path / "three" / "parts").glob("*.json"))) == 8
+    volatile = {"run_wall_time_s", "wall_time_s", "worker", "reused_diagram"}
+    strip = lambda rows: [{k: v for k, v in r.items() if k not in volatile} for r in rows]  # noqa: E731
+    assert strip(grouped.table.to_pylist()) == strip(single)
+
+
+def test_a_worker_dying_inside_a_task_of_several_runs_fails_only_its_culprit(tmp_path, monkeypatch):
+    """The other runs of a task whose worker died are run again one a task; only the run that kills
+    its worker becomes a failed row (KilledWorker), and no row is lost or duplicated."""
+    import logging
+
+    import dask
+    from distributed import Client, LocalCluster
+
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    import diagrams.analysis.batch as batch
+
+    class DieOnRun(WorkerPlugin):  # local, so that cloudpickle sends it by value
+        """The worker process exits (as on a segfault) when it starts run ``run_id``; installed on
+        every worker, including those the nannies restart."""
+
+        def __init__(self, run_id):
+            self.run_id = run_id
+
+        def setup(self, worker):
+            import diagrams.analysis.batch as batch
+
+            real, doomed = batch.run_sample, self.run_id
+
+            def run_sample(scenario_yaml, run_id, *args):
+                if run_id == doomed:
+                    os._exit(3)
+                return real(scenario_yaml, run_id, *args)
+
+            batch.run_sample = run_sample
+
+    spec = spec_from_yaml(SHORT + "grid: {'goal[0]': [0.6, 0.5, 0.4, 0.3, 0.2, 0.1]}\n")
+    samples = expand(spec)
+    doomed = samples[1].run_id  # the second run of the first task
+    monkeypatch.setattr(batch, "runs_per_task", lambda n_runs, n_workers: 3)
+    # One death is KilledWorker (allowed-failures 0), and a worker holds only the task it runs
+    # (saturation 1.0): with Dask's default of 1.1 a task queued behind the culprit on the
+    # dying worker is blamed too, and survives only through the default 3 allowed failures.
+    config = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
+    with dask.config.set(config):
+        cluster = LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL
+        )
+        client = Client(cluster)
+        try:
+            client.register_plugin(DieOnRun(doomed), name="die-on-run")
+            report = run_sweep(spec, tmp_path / "out", client=client)
+        finally:
+            client.close()
+            cluster.close()
+    rows = report.table.to_pylist()
+    assert sorted(r["sample_index"] for r in rows) == list(range(6))
+    failed = [r for r in rows if r["status"] == "failed"]
+    assert [r["run_id"] for r in failed] == [doomed] and failed[0]["error"].startswith("KilledWorker")
+    assert report.counts == {"ok": 5, "failed": 1}
 
 
 def test_invalid_samples_are_recorded_and_not_run(client, tmp_path):

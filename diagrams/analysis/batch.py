@@ -98,6 +98,13 @@ CONSOLIDATE_INTERVAL_S = 1.0
 #: Largest share of the sweep's wall time spent rewriting ``results.parquet``
 #: while runs finish: the interval grows to last rewrite's cost / this share.
 CONSOLIDATE_SHARE = 0.05
+#: Most runs in one Dask task (:func:`run_samples`).  A sweep of n runs on w workers
+#: sends max(1, min(RUNS_PER_TASK, n // (8 w))) a task: one a task for small sweeps
+#: (every run reported as it ends), several for large ones, where the scheduler's and
+#: the client's work per task would otherwise slow every run.  Measured with 40 runs
+#: a worker on 2 workers: one task per run took 10 % longer per run than one task for
+#: all; in a 1,000-run sweep the runs' own AdvanceTo took 28 % longer than on 1 worker.
+RUNS_PER_TASK = 8
 RESULTS_FILE = "results.parquet"
 #: ``log_at`` of a sweep's runs unless its base scenario, ``set`` or ``grid``
 #: says otherwise: a sweep keeps the summaries, not the samples, so no log
@@ -764,6 +771,20 @@ def run_sample(scenario_yaml: str, run_id: str, sample_index: int, inputs: dict,
     return _row(sample_index, run_id, status, error, time.perf_counter() - t0, inputs, outputs, overrides, scenario_yaml, worker, reused)
 
 
+def run_samples(batch) -> list:
+    """:func:`run_sample` of each argument tuple in ``batch``, in order: several runs in one Dask task."""
+    return [run_sample(*args) for args in batch]
+
+
+def runs_per_task(n_runs: int, n_workers: int) -> int:
+    """How many runs :func:`run_sweep` puts in one task (see :data:`RUNS_PER_TASK`)."""
+    return max(1, min(RUNS_PER_TASK, n_runs // (8 * max(1, n_workers))))
+
+
+def _run_args(s: "Sample") -> tuple:
+    return (s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides, s.scenario)
+
+
 # --------------------------------------------------------------------------- #
 # The table: part files and the consolidated results.parquet
 # --------------------------------------------------------------------------- #
@@ -898,24 +919,39 @@ class SweepReport:
 
 
 def _connect(workers, scheduler):
-    import logging
-
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler:
         try:
             return Client(scheduler, timeout="10s"), None
         except (OSError, TimeoutError, ValueError) as exc:
             raise SweepError(f"cannot reach the Dask scheduler at {scheduler!r}: {str(exc).splitlines()[0]}") from None
-    cluster = LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",
-        dashboard_address="127.0.0.1:0",
-        silence_logs=logging.ERROR,
-    )
+    cluster = local_cluster(workers)
     return Client(cluster), cluster
+
+
+#: Dask settings of the embedded LocalCluster's workers.  Dask's statistical profiler
+#: (a thread that samples the running task's stack every 10 ms, for the dashboard's
+#: Profile page) takes the GIL from the run: measured in two interleaved pairs of
+#: 240-run sweeps, the runs' summed wall time was 4–8 % lower without it.
+LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+
+
+def local_cluster(workers: int, **kwargs):
+    """The embedded ``LocalCluster``: ``workers`` single-threaded worker processes on 127.0.0.1.
+
+    Its workers get :data:`LOCAL_WORKER_CONFIG`; the dashboard is on a free
+    port of 127.0.0.1.  ``kwargs`` go to ``LocalCluster``.
+    """
+    import logging
+
+    import dask
+    from distributed import LocalCluster
+
+    options = dict(threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+    options.update(kwargs)
+    with dask.config.set(LOCAL_WORKER_CONFIG):
+        return LocalCluster(n_workers=workers, **options)
 
 
 def run_sweep(
@@ -961,6 +997,13 @@ def run_sweep(
     :data:`CONSOLIDATE_INTERVAL_S` (less often as the table grows, see
     :data:`CONSOLIDATE_SHARE`) and at the end, including on Ctrl-C, so a
     reader always sees a complete table.
+
+    A large sweep sends several runs a Dask task (:func:`runs_per_task`,
+    :func:`run_samples`); their rows are written when the task returns, so a
+    kill loses at most the unreported runs of the tasks in flight, which
+    ``--resume`` runs again.  If a task of several runs is lost with its worker
+    (``KilledWorker``), its runs are sent again one a task, so that only a run
+    that kills its worker becomes a ``failed`` row.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise SweepError(f"--workers must be an integer >= 1, got {workers!r}")
@@ -1018,24 +1061,34 @@ def run_sweep(
         if valid:
             from distributed import as_completed
 
-            futures, by_key = [], {}
-            for s in valid:
-                f = client.submit(run_sample, s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides, s.scenario, key=f"run-{s.run_id}", pure=False, retries=0)
-                futures.append(f)
-                by_key[f.key] = s
+            per_task = runs_per_task(len(valid), len(client.scheduler_info().get("workers", {})))
+            by_key = {}
+
+            def submit(group):
+                f = client.submit(run_samples, [_run_args(s) for s in group], key=f"runs-{group[0].run_id}-{len(group)}", pure=False, retries=0)
+                by_key[f.key] = group
+                return f
+
+            pending = as_completed([submit(valid[i : i + per_task]) for i in range(0, len(valid), per_task)])
             bar = tqdm(total=len(valid), unit="run", file=sys.stderr, disable=quiet, dynamic_ncols=True, desc="sweep")
             last = time.monotonic()
             try:
-                for batch in as_completed(futures).batches():
+                for batch in pending.batches():
                     for f in batch:
-                        s = by_key[f.key]
+                        group = by_key.pop(f.key)
                         try:
-                            row = f.result()
+                            rows_done = f.result()
                         except Exception as exc:  # the worker died (KilledWorker) or the task was lost
-                            row = _row(s.index, s.run_id, "failed", f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}", None, s.inputs, {}, s.overrides, s.scenario_yaml)
-                        record(row)
-                        ran += 1
-                        bar.update(1)
+                            if len(group) > 1:  # run them one a task, so that only the culprit fails
+                                for s in group:
+                                    pending.add(submit([s]))
+                                continue
+                            (s,) = group
+                            rows_done = [_row(s.index, s.run_id, "failed", f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}", None, s.inputs, {}, s.overrides, s.scenario_yaml)]
+                        for row in rows_done:
+                            record(row)
+                        ran += len(rows_done)
+                        bar.update(len(rows_done))
                     # at most every second, and rarely enough that rewriting a growing
                     # table stays a small share of the client's time (CONSOLIDATE_SHARE)
                     if time.monotonic() - last >= max(CONSOLIDATE_INTERVAL_S, cost[0] / CONSOLIDATE_SHARE):
