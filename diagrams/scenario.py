@@ -876,6 +876,8 @@ from diagrams.ranges import DURATION_RANGE_S, MAX_THRESHOLD_DEG, OMEGA_RANGE_RAD
 PATH_CHECK_SAMPLES = 2001
 #: Smallest singular value of the tip Jacobian allowed along the path (m/rad).
 MIN_PATH_SINGULAR_VALUE = 1e-3
+#: Points whose σ from the eigenvalues of J Jᵀ is below this multiple of the bound get an SVD.
+_SCREEN_MARGIN = 1.02
 
 
 def wall_goal_depth_m(s: Scenario):
@@ -1230,7 +1232,14 @@ def _check_path(s: Scenario) -> None:
     else:
         J = tip_jacobian(res.q)
         what = "(checked along the θ3 = 0 solution)"
-    smin = np.linalg.svd(J, compute_uv=False)[:, -1]
+    # Screen with the eigenvalues of J Jᵀ (σ², half the cost of a batched SVD), then take the
+    # SVD where σ might be below the bound: eigvalsh errs by ~1e-14 here, far inside the
+    # screen's 2 % margin on σ, so the points refused and the σ reported are the SVD's.
+    sigma2 = np.linalg.eigvalsh(J @ np.swapaxes(J, -1, -2))[:, 0]
+    near = np.flatnonzero(sigma2 < (_SCREEN_MARGIN * MIN_PATH_SINGULAR_VALUE) ** 2)
+    smin = np.full(len(J), np.inf)
+    if len(near):
+        smin[near] = np.linalg.svd(J[near], compute_uv=False)[:, -1]
     if np.any(smin < MIN_PATH_SINGULAR_VALUE):
         i = int(np.argmax(smin < MIN_PATH_SINGULAR_VALUE))
         raise ScenarioError(

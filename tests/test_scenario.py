@@ -185,3 +185,27 @@ def test_a_cached_base_document_is_never_shared_between_scenarios():
         scenario_from_yaml("omega_rad_s: 2.0\nomega_rad_s: 3.0\n")
     with pytest.raises(ScenarioError, match="duplicate key 'omega_rad_s'"):
         scenario_from_yaml("omega_rad_s: 2.0\nomega_rad_s: 3.0\n")
+
+
+@pytest.mark.parametrize("d", [0.9e-3, 0.999e-3, 1.0e-3, 1.001e-3, 1.019e-3, 1.021e-3, 1.2e-3])
+def test_the_singular_path_check_refuses_exactly_where_the_svd_is_below_the_bound(d):
+    """A straight path at distance d from the shoulder roll axis (z), θ3 = 0: its smallest singular
+    value is d (the Jacobian's θ1 column is ẑ × p, of length d at the closest point).  The check
+    screens with the eigenvalues of J Jᵀ and takes the SVD within 2 % of the bound (_SCREEN_MARGIN);
+    it must refuse exactly when the SVD, computed here, is below 1e-3 m/rad, and report the SVD's σ."""
+    from diagrams.arm.kinematics import inverse_kinematics, tip_jacobian
+    from diagrams.scenario import MIN_PATH_SINGULAR_VALUE, PATH_CHECK_SAMPLES
+
+    start, goal = [-0.5, d, 1.0], [0.5, d, 1.0]
+    frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
+    path = np.array(start) + frac[:, None] * (np.array(goal) - np.array(start))
+    smin = np.linalg.svd(tip_jacobian(inverse_kinematics(path, 0.0, -1, 1))[..., [0, 1, 3]], compute_uv=False)[:, -1]
+    assert abs(smin.min() - d) < 1e-12
+    bad = np.flatnonzero(smin < MIN_PATH_SINGULAR_VALUE)
+    if len(bad) == 0:
+        load_scenario("fig4", [f"start={start}", f"goal={goal}"])
+        return
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("fig4", [f"start={start}", f"goal={goal}"])
+    assert f"at {frac[bad[0]]:.1%} of the way" in str(err.value)
+    assert f"smallest singular value {smin[bad[0]]:.2e} m/rad < 0.001" in str(err.value)
