@@ -4,13 +4,14 @@ A sweep run (``diagrams.analysis.batch.run_sample``) on a reused diagram is:
 load the scenario (skipped when the worker is handed ``Sample.scenario``),
 validate it (skipped likewise), fit the joint reference, swap it into the
 ``TrajectorySource`` systems (``UpdateTrajectory``), simulate (``AdvanceTo``,
-with the gain updates and the RunMonitor's folds in Python), summarise.  This
+with the gain updates in Python; the torque just after each update is sampled
+in C++, and the RunMonitor folds only the final context), summarise.  This
 times each piece on ``random_goals`` samples (Fig. 4's controller between
 random start and goal points, T = 10 s, 20 s simulated, ``log_at: steps``),
 and the whole ``run_sample`` both ways, interleaved, as a ratio.
 
 The Python callbacks inside ``AdvanceTo`` are timed by wrapping the
-GainUpdater's and the RunMonitor's event handlers on the class before the
+GainUpdater's update handler and the RunMonitor's fold on the class before the
 diagram is built (the wrapper's own cost, about 1 µs a call, is included).
 
 Run:  python benchmarks/bench_run_pieces.py [--runs 30] [--seed 3]
@@ -55,7 +56,7 @@ def main():
         setattr(cls, name, wrapper)
 
     timed(gain_updater.GainUpdater, "_update", "gain updates (Python)")
-    timed(run_monitor.RunMonitor, "_after_update", "RunMonitor folds (Python)")
+    timed(run_monitor.RunMonitor, "_folded", "RunMonitor folds (Python)")
 
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at start")
     spec = batch.load_spec("random_goals")

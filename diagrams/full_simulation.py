@@ -173,7 +173,6 @@ def build_full_diagram(scenario, meshcat=None, log_gains: bool = False, referenc
     monitor, step_loggers, loggers = add_monitor_and_loggers(
         builder, scenario, plant, ctrl.GetOutputPort("torque"), applied_port, tip_port, desired_port,
         _tool_position_point, updater if log_gains else None,
-        update_book_port=updater.GetOutputPort("update_book") if updater.HasOutputPort("update_book") else None,
     )
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer

@@ -33,10 +33,14 @@ also gives both plants the reflected rotor inertia (:mod:`diagrams.control.dc_mo
 
 Full-resolution summaries
 -------------------------
-A :class:`~diagrams.systems.RunMonitor` folds every integrator step (and the
-final state) into running maxima of |τ|, the tip error and |θ̇|, so that the
-summary (peak torque, saturation, largest error) does not depend on the
-logging.  The loggers sample on a fixed clock of :data:`MONITOR_PERIOD_S`
+The summary's maxima of |τ|, the tip error and |θ̇| (peak torque, saturation,
+largest error) are taken over every integrator step, so that they do not
+depend on the logging: C++ per-step loggers record each step's end, a C++
+``ZeroOrderHold`` (``torque_after_update``) samples the torque just after each
+gain update, where it jumps and no step ends, and a
+:class:`~diagrams.systems.RunMonitor` folds the instants that only Python sees
+(the final context, a task's boundaries).  No Python runs for them during a
+step.  The loggers sample on a fixed clock of :data:`MONITOR_PERIOD_S`
 (or ``log_period_s`` if that is finer); a coarser ``log_period_s`` only thins
 the samples kept in :class:`SimulationResult`, so it changes neither the
 integrator's steps nor any summary number.  Final values are read from the
@@ -87,7 +91,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, MatrixGain, TrajectorySource
+from pydrake.systems.primitives import LogVectorOutput, TrajectorySource, ZeroOrderHold
 
 from diagrams.analysis import run_stats
 from diagrams.arm.parameters import EFFORT_LIMIT_NM
@@ -111,6 +115,7 @@ from diagrams.systems import (
     RunMonitor,
     modal_controller_diagram,
 )
+from diagrams.systems.gain_updater import update_ticks
 
 __all__ = [
     "CONTROLLER_PATHS",
@@ -119,6 +124,7 @@ __all__ = [
     "ArmDiagram",
     "SimulationDiverged",
     "SimulationResult",
+    "TORQUE_AFTER_UPDATE",
     "add_gain_updater",
     "add_monitor_and_loggers",
     "build_diagram",
@@ -355,35 +361,40 @@ def add_gain_updater(builder, scenario, controller_plant, **payload):
     return builder.AddNamedSystem("gain_updater", updater)
 
 
-def add_monitor_and_loggers(
-    builder, scenario, plant, torque_port, applied_port, tip_port, desired_port, tip_point, updater=None, update_book_port=None
-):
-    """Add the RunMonitor and the two sets of loggers that every arm's diagram carries.
+#: Name of the ZeroOrderHold that samples the torque just after each gain update, and of its step log.
+TORQUE_AFTER_UPDATE = "torque_after_update"
 
-    ``update_book_port`` (the GainUpdater's ``update_book``, held modes) lets
-    the RunMonitor fold only at the ticks where the gains were updated.
 
-    The :class:`~diagrams.systems.RunMonitor` folds every integrator step into
-    the summary's running maxima (``tip_point(q)`` is the tracked point's FK,
-    the tip or the tool); the ``step_log_*`` loggers record every step's end
-    in C++ and the ``log_*`` loggers sample on the clock of
-    :func:`sample_period_s` (module notes).  With ``updater`` the held gains are
-    logged too.
+def add_monitor_and_loggers(builder, scenario, plant, torque_port, applied_port, tip_port, desired_port, tip_point, updater=None):
+    """Add the RunMonitor and the loggers that every arm's diagram carries.
+
+    The summary's running maxima are taken over every integrator step (module
+    notes), in three parts:
+
+    * the ``step_log_*`` loggers record every step's end in C++;
+    * with held gains, a C++ ``ZeroOrderHold`` named :data:`TORQUE_AFTER_UPDATE`
+      samples the torque at the gain updater's ticks (its period and offset,
+      :func:`~diagrams.systems.gain_updater.update_ticks`), after the update: Drake applies unrestricted updates before discrete ones
+      at the same instant.  That is the value just after a jump, which no step
+      end shows; the hold's output is logged at every step end
+      (``step_loggers["torque_after_update"]``), so each sample is in the log;
+    * the :class:`~diagrams.systems.RunMonitor` (``tip_point(q)`` is the tracked
+      point's FK, the tip or the tool) folds the instants that only Python
+      sees: the final context and a task's boundaries.
+
+    The ``log_*`` loggers sample on the clock of :func:`sample_period_s`.  With
+    ``updater`` the held gains are logged too.
 
     Returns
     -------
     monitor, step_loggers, loggers
+        ``step_loggers`` has ``torque_after_update`` only with held gains; it is
+        not one of ``loggers`` (the result's columns).
     """
     g = scenario.gain_update
     n = plant.num_positions()
-    jumps = {"periodic": g.period_s, "pitch_angle": g.check_period_s}.get(g.mode)  # None: continuous gains
-    counted = update_book_port is not None and jumps is not None
-    monitor = builder.AddNamedSystem("run_monitor", RunMonitor(n, tip_point, update_period_s=jumps, counts_updates=counted))
-    if counted:  # the count is entry 0 of the updater's book; a C++ selector, no Python call
-        book = update_book_port.size()
-        pick = builder.AddNamedSystem("update_count", MatrixGain(np.eye(1, book)))
-        builder.Connect(update_book_port, pick.get_input_port())
-        builder.Connect(pick.get_output_port(), monitor.GetInputPort("update_count"))
+    ticks = update_ticks(g.mode, g.period_s, g.check_period_s)  # None: continuous gains
+    monitor = builder.AddNamedSystem("run_monitor", RunMonitor(n, tip_point))
     builder.Connect(torque_port, monitor.GetInputPort("torque"))
     builder.Connect(plant.get_state_output_port(), monitor.GetInputPort("measured_state"))
     builder.Connect(tip_port, monitor.GetInputPort("tip_desired_state"))
@@ -410,6 +421,10 @@ def add_monitor_and_loggers(
         }
         if updater is not None:
             loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder, period)
+    if ticks is not None:  # the torque just after each update: the updater's own period and offset
+        hold = builder.AddNamedSystem(TORQUE_AFTER_UPDATE, ZeroOrderHold(ticks[0], n, ticks[1]))
+        builder.Connect(torque_port, hold.get_input_port())
+        step_loggers[TORQUE_AFTER_UPDATE] = LogVectorOutput(hold.get_output_port(), builder)
     for name, logger in step_loggers.items():
         logger.set_name(f"step_log_{name}")
     for name, logger in loggers.items():
@@ -495,7 +510,6 @@ def build_diagram(
     monitor, step_loggers, loggers = add_monitor_and_loggers(
         builder, scenario, plant, controller.GetOutputPort("torque"), applied_port, tip_port, desired_port,
         forward_kinematics_point, updater if log_gains else None,
-        update_book_port=updater.GetOutputPort("update_book") if updater.HasOutputPort("update_book") else None,
     )
     period = sample_period_s(scenario)
     if wall is not None:
@@ -708,7 +722,7 @@ def _eval(port, root_context):
 
 
 def _full_resolution_stats(arm: ArmDiagram, context, n: int):
-    """The run's maxima: every step's end (C++ per-step logs) and just after every gain update (RunMonitor)."""
+    """The run's maxima: every step's end and just after every gain update (C++ logs), and the RunMonitor's instants."""
     if arm.monitor is None or arm.step_loggers is None:
         return None
     logs = {name: logger.FindLog(context) for name, logger in arm.step_loggers.items()}
@@ -722,6 +736,13 @@ def _full_resolution_stats(arm: ArmDiagram, context, n: int):
         bad = ~(np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(tau), axis=1))
         t_bad = logs["state"].sample_times()[int(np.argmax(bad))] if bad.any() else context.get_time()
         raise SimulationDiverged(t_bad, "non-finite torque or state") from None
+    if TORQUE_AFTER_UPDATE in logs:  # the torque just after each gain update, held to the next tick
+        after = np.abs(logs[TORQUE_AFTER_UPDATE].data())
+        if not np.all(np.isfinite(after)):
+            bad = ~np.all(np.isfinite(after), axis=0)
+            raise SimulationDiverged(logs[TORQUE_AFTER_UPDATE].sample_times()[int(np.argmax(bad))], "non-finite torque just after a gain update")
+        if after.shape[1]:
+            steps = steps._replace(max_abs_torque_Nm=np.maximum(steps.max_abs_torque_Nm, after.max(axis=1)))
     return run_stats.combine(steps, arm.monitor.stats(arm.monitor.GetMyContextFromRoot(context)))
 
 

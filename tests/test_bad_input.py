@@ -340,15 +340,15 @@ def test_divergence_is_one_line_with_its_own_status_and_writes_nothing(tmp_path,
 
     import diagrams.systems.gain_updater as gu
 
-    real = gu.joint_gains
+    real = gu.GainUpdater._gains_at
     calls = []
 
-    def faulty(M, poles):
+    def faulty(self, params, q):
         calls.append(1)
-        Kp, Kr = real(M, poles)
-        return (Kp * np.nan, Kr) if len(calls) >= 3 else (Kp, Kr)
+        g = real(self, params, q)
+        return g * np.nan if len(calls) >= 3 else g
 
-    monkeypatch.setattr(gu, "joint_gains", faulty)
+    monkeypatch.setattr(gu.GainUpdater, "_gains_at", faulty)
     out = tmp_path / "out"
     rc = main(["simulate", "--quiet", "--no-plots", "--output", str(out)])
     err = capsys.readouterr().err.splitlines()

@@ -218,7 +218,10 @@ def test_a_coarse_log_changes_no_summary_number(log_period_s):
     assert a["saturated"] is b["saturated"] is False
 
 
-@pytest.mark.parametrize("overrides, rtol", [([], 1e-12), (["duration_s=2", "gain_update.period_s=0.5"], 1e-3)])
+@pytest.mark.parametrize(
+    "overrides, rtol",
+    [([], 1e-12), (["duration_s=2", "gain_update.period_s=0.5"], 1e-3), (["duration_s=4", "sim_time_s=6", "gain_update.mode=pitch_angle"], 1e-12)],
+)
 def test_the_peak_includes_both_sides_of_every_gain_update(overrides, rtol):
     """At an update the torque jumps; the peak is the larger one-sided value.
 

@@ -1,20 +1,22 @@
-"""The RunMonitor folds only at the ticks where the gains were updated.
+"""The torque just after each gain update is sampled in C++, and the summary is unchanged by it.
 
-Elsewhere the held gains did not jump, so the torque is continuous there and
-the tick is a step end that the C++ per-step loggers record: a fold adds
-nothing.  Checked against a monitor that folds at every tick (the behaviour
-before the skip), on the pitch_angle mode, where most 10 ms checks update
-nothing: the same summary to the last bit, with one fold per update.
+The held gains jump at an update, so the torque does too, and no integrator
+step ends just after the jump.  A C++ ZeroOrderHold at the gain updater's ticks
+samples that value (diagrams.simulation.TORQUE_AFTER_UPDATE); before it, a
+Python RunMonitor event folded it in at every tick.  Checked against that
+Python fold (re-created here), in both held modes and on both arms: the same
+summary, while the RunMonitor itself runs only for the final context.
 """
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
-from pydrake.systems.framework import EventStatus
 
 import diagrams.simulation as simulation
 from diagrams.scenario import load_scenario
 from diagrams.systems import RunMonitor
+from diagrams.systems.gain_updater import update_ticks
 
 
 class _Counting(RunMonitor):
@@ -25,29 +27,61 @@ class _Counting(RunMonitor):
         return super()._folded(context)
 
 
-class _AlwaysFold(_Counting):
-    folds = 0
+def _folding_at_ticks(period_s, offset_s):
+    """A RunMonitor that also folds every quantity at each of the updater's ticks, in Python."""
 
-    def _after_update(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._stats).SetFromVector(self._folded(context))
-        return EventStatus.Succeeded()
+    class FoldsAtTicks(_Counting):
+        folds = 0
+
+        def __init__(self, n_joints, tip_fk):
+            super().__init__(n_joints, tip_fk)
+            self.DeclarePeriodicDiscreteUpdateEvent(period_s, offset_s, self._tick)
+
+        def _tick(self, context, discrete_state):
+            discrete_state.get_mutable_vector(self._stats).SetFromVector(self._folded(context))
+
+    return FoldsAtTicks
 
 
-@pytest.mark.parametrize("mode", ["pitch_angle", "periodic"])
-def test_folding_only_at_updates_changes_no_summary_number(mode, monkeypatch):
-    _, s = load_scenario("fig4", [f"gain_update.mode={mode}", "duration_s=4", "sim_time_s=6"])
-    summaries = {}
-    for cls in (_Counting, _AlwaysFold):
+@pytest.mark.parametrize(
+    "name, overrides",
+    [
+        ("fig4", ["gain_update.mode=pitch_angle", "duration_s=4", "sim_time_s=6"]),
+        ("fig4", ["gain_update.mode=periodic", "duration_s=4", "sim_time_s=6"]),
+        ("fig4", ["gain_update.period_s=0.5", "duration_s=2", "log_at=steps"]),
+        ("full_move_and_turn", ["duration_s=2", "sim_time_s=3"]),
+    ],
+)
+def test_the_cxx_sample_after_each_update_gives_the_python_folds_summary(name, overrides, monkeypatch):
+    _, s = load_scenario(name, overrides)
+    g = s.gain_update
+    period, offset = update_ticks(g.mode, g.period_s, g.check_period_s)
+    summaries, folds = {}, {}
+    for label, cls in (("cxx", _Counting), ("python", _folding_at_ticks(period, offset))):
         monkeypatch.setattr(simulation, "RunMonitor", cls)
         cls.folds = 0
-        result = simulation.simulate(s)
-        summaries[cls] = result.summary()
-        summaries[cls].pop("wall_time_s")
-    assert summaries[_Counting] == summaries[_AlwaysFold]
-    updates = summaries[_Counting]["gain_updates"]  # including the one at initialisation
-    ticks = round(s.sim_time / (s.gain_update.check_period_s if mode == "pitch_angle" else s.gain_update.period_s))
-    # one fold per update after the initial one, plus the final context's
-    assert _Counting.folds == (updates - 1) + 1
-    assert _AlwaysFold.folds == ticks + 1
-    if mode == "pitch_angle":
-        assert _AlwaysFold.folds > 20 * _Counting.folds
+        summaries[label] = simulation.simulate(s).summary()
+        summaries[label].pop("wall_time_s")
+        folds[label] = cls.folds
+    a, b = summaries["cxx"], summaries["python"]
+    assert a.keys() == b.keys()
+    for key in a:
+        if isinstance(a[key], float) or (isinstance(a[key], list) and a[key] and isinstance(a[key][0], float)):
+            # the Python fold's tip error is math.dist, the logs' np.linalg.norm: equal to rounding
+            np.testing.assert_allclose(a[key], b[key], rtol=1e-15, atol=0, err_msg=key)
+        else:
+            assert a[key] == b[key], key
+    assert a["max_abs_torque_Nm"] == b["max_abs_torque_Nm"]  # the C++ sample is the value the Python fold saw
+    assert folds["cxx"] == 1  # the final context only: no Python call during the run
+    assert folds["python"] == round((s.sim_time - offset) / period) + 1 + 1  # the ticks in [offset, end], and the final context
+
+
+def test_the_sample_after_an_update_is_what_sets_the_peak():
+    """With the C++ sample removed from the log, the peak drops: it carries the one-sided values."""
+    _, s = load_scenario("fig4", ["duration_s=2", "gain_update.period_s=0.5"])
+    arm = simulation.build_diagram(s)
+    with_hold = simulation.simulate(s, diagram=arm).summary()["max_abs_torque_Nm"]
+    del arm.step_loggers[simulation.TORQUE_AFTER_UPDATE]
+    without = simulation.simulate(s, diagram=arm).summary()["max_abs_torque_Nm"]
+    assert all(a >= b for a, b in zip(with_hold, without))
+    assert max(a / b for a, b in zip(with_hold, without)) > 1 + 1e-3

@@ -331,7 +331,7 @@ def test_gain_updater_structure_and_initial_gains():
     plant = make_plant()
     upd = GainUpdater(plant, ModalPoles.equal(2.4, 1.0))
     ins, outs = _port_sizes(upd)
-    # update_book: [count, last update time, the two pitch angles at it] (the RunMonitor reads the count)
+    # update_book: [count, last update time, the two pitch angles at it]
     assert ins == {"measured_state": 8} and outs == {"gains": 32, "update_book": 4}
     ctx = upd.CreateDefaultContext()
     assert ctx.num_discrete_state_groups() == 2 and ctx.num_abstract_states() == 1
@@ -341,6 +341,35 @@ def test_gain_updater_structure_and_initial_gains():
     _assert_matrix_close(upd.compute_gains(ctx, q), gains_to_vector(*equal_pole_gains(mass_matrix(q), 2.4)), 1e-12)
     upd.set_model_payload_mass(ctx, 50.0)
     _assert_matrix_close(upd.compute_gains(ctx, q), gains_to_vector(*equal_pole_gains(mass_matrix(q, 50.0), 2.4)), 1e-12)
+
+
+def test_gain_updater_contexts_with_different_models_share_one_scratch_plant_correctly():
+    """Two contexts of one GainUpdater, with different payloads and pole scales, alternate.
+
+    The updater writes the payload into its scratch plant context only when it
+    changed since the last call; each context must still get its own model's
+    gains, eq. (11) from the closed-form M(q, m) (diagrams.arm.dynamics), and the
+    updates the event handler makes must hold them too."""
+    plant = make_plant()
+    upd = GainUpdater(plant, ModalPoles.equal(2.4, 0.8))
+    q = np.array([0.3, 0.9, -0.4, -1.1])
+    a, b = upd.CreateDefaultContext(), upd.CreateDefaultContext()
+    for ctx in (a, b):
+        upd.get_input_port().FixValue(ctx, np.concatenate([q, np.zeros(4)]))
+    upd.set_model_payload_mass(b, 40.0)
+    upd.set_pole_scale(b, 0.5)
+
+    def expected(m, k):
+        return gains_to_vector(*equal_pole_gains(mass_matrix(q, m), 2.4 * k, 0.8))
+
+    for ctx, m, k in [(a, 0.0, 1.0), (b, 40.0, 0.5), (a, 0.0, 1.0), (b, 40.0, 0.5), (b, 40.0, 0.5)]:
+        _assert_matrix_close(upd.compute_gains(ctx, q), expected(m, k), 1e-12)
+        upd.update_now(ctx)
+        _assert_matrix_close(upd.get_output_port(0).Eval(ctx), expected(m, k), 1e-12)
+    upd.set_model_payload_mass(a, 10.0)  # a change in the context is seen at the next update
+    upd.update_now(a)
+    _assert_matrix_close(upd.get_output_port(0).Eval(a), expected(10.0, 1.0), 1e-12)
+    assert upd.update_count(a) == 3 and upd.update_count(b) == 3
 
 
 @pytest.mark.parametrize(

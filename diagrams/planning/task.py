@@ -77,7 +77,7 @@ from diagrams.arm.parameters import MAX_PAYLOAD_KG
 from diagrams.arm.kinematics import forward_kinematics
 from diagrams.ranges import DURATION_RANGE_S
 from diagrams.scenario import Scenario, ScenarioError, validate
-from diagrams.simulation import SimulationResult
+from diagrams.simulation import TORQUE_AFTER_UPDATE, SimulationResult
 
 __all__ = [
     "MAX_SEGMENTS",
@@ -528,6 +528,12 @@ def simulate_task(
     plant, updater, monitor = arm.plant, arm.gain_updater, arm.monitor
     n = plant.num_positions()
     states, switches, snapshots, captured = [], [], [], {}
+    # The torque just after each gain update, sampled in C++ (diagrams.simulation.TORQUE_AFTER_UPDATE):
+    # split at the boundaries by log index, the hold cleared at each so that no
+    # value of a segment is held into the next.
+    hold = arm.diagram.GetSubsystemByName(TORQUE_AFTER_UPDATE) if arm.diagram.HasSubsystemNamed(TORQUE_AFTER_UPDATE) else None
+    hold_log = arm.step_loggers.get(TORQUE_AFTER_UPDATE) if hold is not None else None
+    splits = []
 
     def record(context):
         pc = plant.GetMyContextFromRoot(context)
@@ -555,7 +561,10 @@ def simulate_task(
             if monitor is not None:  # the monitor's maxima so far are the ending segment's; start afresh
                 mc = monitor.GetMyMutableContextFromRoot(context)
                 snapshots.append(monitor.stats(mc))
-                mc.get_mutable_discrete_state(0).SetFromVector(run_stats.initial(n))
+                monitor.reset(mc)
+            if hold is not None:
+                splits.append(hold_log.FindLog(context).num_samples())
+                hold.GetMyMutableContextFromRoot(context).get_mutable_discrete_state(0).SetFromVector(np.zeros(n))
             set_payload_mass(plant, plant.GetMyMutableContextFromRoot(context), seg.payload_mass_kg)
             uc = updater.GetMyMutableContextFromRoot(context)
             updater.set_model_payload_mass(uc, seg.controller_payload_mass_kg)
@@ -585,6 +594,11 @@ def simulate_task(
     finals[-1] = result.final_q  # after the pending events at the end (none change the state)
     if monitor is not None:
         snapshots.append(monitor.stats(monitor.GetMyContextFromRoot(context)))
+    if hold is not None and snapshots:  # each segment's torques just after its gain updates
+        after = np.abs(hold_log.FindLog(context).data().T)
+        for k, (lo, hi) in enumerate(zip([0] + splits, splits + [len(after)])):
+            if hi > lo:
+                snapshots[k] = snapshots[k]._replace(max_abs_torque_Nm=np.maximum(snapshots[k].max_abs_torque_Nm, after[lo:hi].max(axis=0)))
     numbers = segment_stats(
         ts, x[:, :n], logs["torque"].data().T, logs["tip_desired"].data().T[:, :3], segs, finals, snapshots or None
     )

@@ -7,7 +7,7 @@
 ``gain_updater``       :class:`GainUpdater`, the zero-order hold on the modal gains
 ``modal_controller``   :class:`ModalController` (eq. 9), AutoDiff-capable, and
                        :func:`modal_controller_diagram`, the same from C++ primitives
-``run_monitor``        :class:`RunMonitor`, running maxima at every integrator step
+``run_monitor``        :class:`RunMonitor`, running maxima at the instants only Python sees
 """
 
 from diagrams.systems.gain_updater import GainUpdateMode, GainUpdater

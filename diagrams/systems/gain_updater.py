@@ -46,6 +46,24 @@ class GainUpdateMode(str, Enum):
     CONTINUOUS = "continuous"  #: at every evaluation (no hold), for comparison
 
 
+def update_ticks(mode, period_s: float, check_period_s: float):
+    """(period, offset) of the GainUpdater's periodic event in ``mode``, or None in ``continuous`` mode.
+
+    ``periodic``: every ``period_s`` from ``period_s`` (the update at t = 0 is
+    the initialisation event); ``pitch_angle``: a check every
+    ``check_period_s`` from t = 0.  A system that must act just after the
+    updates declares its own event with the same two numbers, so that Drake
+    computes the same instants to the bit (offset + k·period), and orders
+    it after the update (unrestricted updates come before discrete ones).
+    """
+    mode = GainUpdateMode(mode)
+    if mode is GainUpdateMode.PERIODIC:
+        return float(period_s), float(period_s)
+    if mode is GainUpdateMode.PITCH_ANGLE:
+        return float(check_period_s), 0.0
+    return None
+
+
 class GainUpdater(LeafSystem):
     """Holds the joint-space modal gains [vec(S Kp Sᵀ), vec(S Kr Sᵀ)] in discrete state.
 
@@ -147,7 +165,10 @@ class GainUpdater(LeafSystem):
         self._apply_payload = set_point_payload if apply_payload is None else apply_payload
         self._plant = controller_plant
         self._scratch = controller_plant.CreateDefaultContext()
+        self._applied = None  # the payload parameters last written into the scratch context
         self._poles = poles
+        self._equal = poles.is_equal
+        self._equal_blocks = {}  # pole scale k -> [ω²k² I | 2ζωk I] (eq. 11 as one product)
         self._period = float(period_s)
         self._threshold = math.radians(threshold_deg)
         self._check_period = float(check_period_s)
@@ -177,10 +198,9 @@ class GainUpdater(LeafSystem):
             # [count, last update time, pitch angles at it]: C++-evaluated, for the RunMonitor
             self.DeclareStateOutputPort("update_book", self._book)
             self.DeclareInitializationUnrestrictedUpdateEvent(self._update)
-            if self._mode is GainUpdateMode.PERIODIC:
-                self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, self._period, self._update)
-            else:
-                self.DeclarePeriodicUnrestrictedUpdateEvent(self._check_period, 0.0, self._check_pitch)
+            period, offset = update_ticks(self._mode, self._period, self._check_period)
+            handler = self._update if self._mode is GainUpdateMode.PERIODIC else self._check_pitch
+            self.DeclarePeriodicUnrestrictedUpdateEvent(period, offset, handler)
 
     # ------------------------------------------------------------------ #
     @property
@@ -203,14 +223,42 @@ class GainUpdater(LeafSystem):
 
     def mass_matrix(self, context, q) -> np.ndarray:
         """The controller model's M(q), with the payload parameters held in ``context``."""
-        self._apply_payload(self._plant, self._scratch, context.get_numeric_parameter(self._payload_param).get_value()[:-1])
+        return self._mass_matrix(context.get_numeric_parameter(self._payload_param).get_value().tolist(), q)
+
+    def _mass_matrix(self, params: list, q) -> np.ndarray:
+        """M(q) with the payload parameter group ``params`` ([payload..., pole scale])."""
+        payload = params[:-1]
+        if payload != self._applied:  # the scratch context already holds the payload it was last given
+            self._applied = None  # (if apply_payload raises, the scratch state is unknown)
+            self._apply_payload(self._plant, self._scratch, np.array(payload))
+            self._applied = payload
         self._plant.SetPositions(self._scratch, q)
         return self._plant.CalcMassMatrix(self._scratch)
 
     def compute_gains(self, context, q) -> np.ndarray:
         """The gain vector at configuration ``q``: eq. (11) or eq. (9)."""
-        Kp, Kr = joint_gains(self.mass_matrix(context, q), self.poles_in(context))
-        return gains_to_vector(Kp, Kr)
+        return self._gains_at(context.get_numeric_parameter(self._payload_param).get_value().tolist(), q)
+
+    def _gains_at(self, params: list, q) -> np.ndarray:
+        """The gain vector at ``q`` for the parameter group ``params``.
+
+        With equal poles, eq. (11) as one product G = M [ω²k² I | 2ζωk I]
+        (the block's matrix cached per pole scale k); otherwise
+        :func:`~diagrams.control.modal.joint_gains` (eq. 9).
+        """
+        M = self._mass_matrix(params, q)
+        k = params[-1]
+        if self._equal:
+            C = self._equal_blocks.get(k)
+            if C is None:
+                w, z = k * self._poles.omega_rad_s[0], self._poles.zeta[0]
+                C = self._equal_blocks[k] = np.hstack([(w * w) * np.eye(self._n), (2.0 * z * w) * np.eye(self._n)])
+            G = M @ C
+            if not math.isfinite(G.sum()):  # one reduction: NaN or inf anywhere
+                raise ValueError("M must be finite")
+            return G.ravel()
+        poles = self._poles if k == 1.0 else ModalPoles(tuple(k * w for w in self._poles.omega_rad_s), self._poles.zeta)
+        return gains_to_vector(*joint_gains(M, poles))
 
     def set_model_payload_mass(self, context, mass_kg: float) -> None:
         """Change the controller model's payload mass in ``context``."""
@@ -270,23 +318,31 @@ class GainUpdater(LeafSystem):
         return np.array(context.get_abstract_state(self._times).get_value().get_value(), dtype=float)
 
     # ------------------------------------------------------------------ #
-    def _update(self, context, state):
-        q = self._x.Eval(context)[: self._n]
+    # The two event handlers run at every update (81 times in a Fig. 4 run) and,
+    # in pitch_angle mode, at every check (every 10 ms): plain floats and as few
+    # calls into pydrake as they can make (the payload is written into the
+    # scratch context only when it changed; eq. 11 is one matrix product).
+    def _update(self, context, state, q=None):
+        if q is None:
+            q = self._x.Eval(context)[: self._n]
         t = context.get_time()
-        state.get_mutable_discrete_state(self._gains).SetFromVector(self.compute_gains(context, q))
+        gains = self._gains_at(context.get_numeric_parameter(self._payload_param).get_value().tolist(), q)
+        state.get_mutable_discrete_state(self._gains).SetFromVector(gains)
         book = state.get_mutable_discrete_state(self._book)
-        count = book.GetAtIndex(0)
-        book.SetFromVector(np.concatenate([[count + 1.0, t], q[list(self._pitch)]]))
+        qs = q.tolist()
+        book.SetFromVector([book.GetAtIndex(0) + 1.0, t] + [qs[i] for i in self._pitch])
         times = state.get_mutable_abstract_state(self._times)
         times.set_value(BasicVector(np.append(times.get_value().get_value(), t)))
 
     def _check_pitch(self, context, state):
         q = self._x.Eval(context)[: self._n]
-        book = context.get_discrete_state(self._book).get_value()
-        moved = max(abs(q[i] - book[2 + k]) for k, i in enumerate(self._pitch))
-        if moved >= self._threshold:
-            self._update(context, state)
-            return EventStatus.Succeeded()
+        qs = q.tolist()
+        book = context.get_discrete_state(self._book).get_value().tolist()
+        threshold = self._threshold
+        for k, i in enumerate(self._pitch):
+            if abs(qs[i] - book[2 + k]) >= threshold:
+                self._update(context, state, q)
+                return EventStatus.Succeeded()
         # Tell Drake that the state is unchanged, so that it neither copies it
         # back nor invalidates what depends on it.
         return EventStatus.DidNothing()
