@@ -11,7 +11,7 @@
 """
 
 from diagrams.systems.gain_updater import GainUpdateMode, GainUpdater
-from diagrams.systems.modal_controller import ModalController, ModalController_, modal_controller_diagram
+from diagrams.systems.modal_controller import modal_controller_diagram
 from diagrams.systems.references import OrbitAngleReference, PlannedOrbitReference, ResolvedRateReference
 from diagrams.systems.run_monitor import RunMonitor
 from diagrams.systems.trajectory_source import QuinticTrajectorySource
@@ -28,3 +28,12 @@ __all__ = [
     "RunMonitor",
     "modal_controller_diagram",
 ]
+
+
+def __getattr__(name):
+    """``ModalController`` and ``ModalController_``, defined on first use (see diagrams.systems.modal_controller)."""
+    if name in ("ModalController", "ModalController_"):
+        from diagrams.systems import modal_controller
+
+        return getattr(modal_controller, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -12,67 +12,85 @@ from diagrams.arm.parameters import JOINT_NAMES
 from diagrams.control.modal import gains_size
 
 
-@TemplateSystem.define("ModalController_", scope=sys.modules[__name__])  # scope given: no stack inspection at import
-def ModalController_(T):
-    class Impl(LeafSystem_[T]):
-        """τ = −S Kp Sᵀ (θ − θ_d) − S Kr Sᵀ (θ̇ − θ̇_d)  (eq. 9).
+def _define_template():
+    """Define the ModalController_ template (pydrake's TemplateSystem, about 25 ms: done on first use)."""
 
-        The joint-space gains S Kp Sᵀ and S Kr Sᵀ come in on the ``gains`` port
-        (from a :class:`~diagrams.systems.GainUpdater`) as the row-major n×2n
-        block G = [S Kp Sᵀ | S Kr Sᵀ] (:func:`diagrams.control.modal.gains_to_vector`),
-        so that τ = −G [θ − θ_d; θ̇ − θ̇_d].  With equal poles they are ω² M and 2ζω M,
-        which is eq. (11).  The desired rate is fed forward (project choice);
-        there is no acceleration feedforward and V, F are not compensated.
+    @TemplateSystem.define("ModalController_", scope=sys.modules[__name__])  # scope given: no stack inspection at import
+    def ModalController_(T):
+        class Impl(LeafSystem_[T]):
+            """τ = −S Kp Sᵀ (θ − θ_d) − S Kr Sᵀ (θ̇ − θ̇_d)  (eq. 9).
 
-        Parameters
-        ----------
-        num_joints : int, optional
-            n, the arm's joint count (``plant.num_positions()``); default the
-            positioning arm's, ``len(diagrams.arm.parameters.JOINT_NAMES)``.
+            The joint-space gains S Kp Sᵀ and S Kr Sᵀ come in on the ``gains`` port
+            (from a :class:`~diagrams.systems.GainUpdater`) as the row-major n×2n
+            block G = [S Kp Sᵀ | S Kr Sᵀ] (:func:`diagrams.control.modal.gains_to_vector`),
+            so that τ = −G [θ − θ_d; θ̇ − θ̇_d].  With equal poles they are ω² M and 2ζω M,
+            which is eq. (11).  The desired rate is fed forward (project choice);
+            there is no acceleration feedforward and V, F are not compensated.
 
-        Input ports
-        -----------
-        measured_state (2n)  [θ, θ̇] from the plant
-        desired_state (2n)   [θ_d, θ̇_d]
-        gains (2n²)
+            Parameters
+            ----------
+            num_joints : int, optional
+                n, the arm's joint count (``plant.num_positions()``); default the
+                positioning arm's, ``len(diagrams.arm.parameters.JOINT_NAMES)``.
 
-        Output ports
-        ------------
-        torque (n)  Nm
+            Input ports
+            -----------
+            measured_state (2n)  [θ, θ̇] from the plant
+            desired_state (2n)   [θ_d, θ̇_d]
+            gains (2n²)
 
-        Supports double, AutoDiffXd and Expression scalars, so a diagram holding
-        it can be linearised with Drake's ``Linearize``.
-        """
+            Output ports
+            ------------
+            torque (n)  Nm
 
-        def _construct(self, num_joints=None, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            n = len(JOINT_NAMES) if num_joints is None else int(num_joints)
-            if n < 1:
-                raise ValueError(f"num_joints must be >= 1, got {num_joints!r}")
-            self._n = n
-            self._x = self.DeclareVectorInputPort("measured_state", 2 * n)
-            self._xd = self.DeclareVectorInputPort("desired_state", 2 * n)
-            self._g = self.DeclareVectorInputPort("gains", gains_size(n))
-            self.DeclareVectorOutputPort(
-                "torque",
-                BasicVector_[T](n),
-                self._calc_torque,
-                prerequisites_of_calc={self._x.ticket(), self._xd.ticket(), self._g.ticket()},
-            )
+            Supports double, AutoDiffXd and Expression scalars, so a diagram holding
+            it can be linearised with Drake's ``Linearize``.
+            """
 
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other._n, converter=converter)
+            def _construct(self, num_joints=None, converter=None):
+                LeafSystem_[T].__init__(self, converter)
+                n = len(JOINT_NAMES) if num_joints is None else int(num_joints)
+                if n < 1:
+                    raise ValueError(f"num_joints must be >= 1, got {num_joints!r}")
+                self._n = n
+                self._x = self.DeclareVectorInputPort("measured_state", 2 * n)
+                self._xd = self.DeclareVectorInputPort("desired_state", 2 * n)
+                self._g = self.DeclareVectorInputPort("gains", gains_size(n))
+                self.DeclareVectorOutputPort(
+                    "torque",
+                    BasicVector_[T](n),
+                    self._calc_torque,
+                    prerequisites_of_calc={self._x.ticket(), self._xd.ticket(), self._g.ticket()},
+                )
 
-        def _calc_torque(self, context, output):
-            e = self._x.Eval(context) - self._xd.Eval(context)
-            G = self._g.Eval(context).reshape(self._n, 2 * self._n)
-            output.SetFromVector(-np.dot(G, e))
+            def _construct_copy(self, other, converter=None):
+                Impl._construct(self, other._n, converter=converter)
 
-    return Impl
+            def _calc_torque(self, context, output):
+                e = self._x.Eval(context) - self._xd.Eval(context)
+                G = self._g.Eval(context).reshape(self._n, 2 * self._n)
+                output.SetFromVector(-np.dot(G, e))
+
+        return Impl
+
+    return ModalController_
 
 
-#: The double-valued ModalController.
-ModalController = ModalController_[None]
+def __getattr__(name):
+    """``ModalController_`` and ``ModalController``, defined on first use.
+
+    A run on the default controller (C++ primitives, :func:`modal_controller_diagram`)
+    never needs them, and defining a pydrake ``TemplateSystem`` costs about 25 ms
+    of every process's start.
+    """
+    if name in ("ModalController_", "ModalController"):
+        template = globals().get("ModalController_") or _define_template()
+        globals()["ModalController_"] = template
+        globals()["ModalController"] = template[None]  # the double-valued ModalController
+        return globals()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 
 
 def modal_controller_diagram(num_joints: int | None = None):
