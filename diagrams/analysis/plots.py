@@ -11,6 +11,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
+from diagrams.analysis.plot_worker import wants_redundancy_plot  # noqa: F401  (re-exported; defined without matplotlib)
 from diagrams.arm.full_arm import FULL_JOINT_NAMES  # the positioning joints first, then the wrist
 
 _JOINT_LABELS = [f"θ{i + 1} {n.replace('_', ' ')}" for i, n in enumerate(FULL_JOINT_NAMES)] + [f"θ{i + 1}" for i in range(len(FULL_JOINT_NAMES), 16)]
@@ -323,11 +324,6 @@ def _time_with_gaps(t, angle):
     _, jump = _wrapped_with_gaps(angle)
     t = np.asarray(t, float)
     return np.insert(t, np.flatnonzero(jump) + 1, np.nan) if jump.any() else t
-
-
-def wants_redundancy_plot(scenario) -> bool:
-    """Whether a run has a redundancy figure: a planned orbit angle, or obstacles."""
-    return scenario is not None and (scenario.redundancy.scheme == "planned_orbit" or bool(scenario.obstacles))
 
 
 def save_redundancy(result, scenario, out_dir, title: str = "") -> Path:

@@ -184,6 +184,24 @@ def _title(name, scenario, overrides) -> str:
 
 
 def cmd_simulate(args) -> int:
+    # overview.png is drawn by a second process that imports matplotlib while this one
+    # imports pydrake and simulates (diagrams.analysis.plot_worker); started first.
+    worker = getattr(args, "plot_worker", None)  # started by main() if the words asked for the overview
+    if args.plots != "overview" and worker is not None:
+        worker.close()
+        worker = None
+    elif args.plots == "overview" and worker is None:
+        from diagrams.analysis.plot_worker import OverviewWorker
+
+        worker = OverviewWorker()
+    try:
+        return _simulate(args, worker)
+    finally:
+        if worker is not None:
+            worker.close()
+
+
+def _simulate(args, worker) -> int:
     import dataclasses
     from pathlib import Path
 
@@ -224,16 +242,30 @@ def cmd_simulate(args) -> int:
             result.save_npz(f)
         plots = []
         if args.plots != "none":
-            import matplotlib
-
-            matplotlib.use("Agg")  # files only; no display needed
-            from diagrams.analysis.plots import save_all, save_contact, save_overview, save_redundancy, wants_redundancy_plot
-
             title = _title(name, scenario, args.set)
-            plots = save_all(result, out.path, title=title, scenario=scenario) if args.plots == "all" else [save_overview(result, out.path, title=title)]
-            if args.plots != "all" and wants_redundancy_plot(scenario):  # θ3 against its band, clearance(t)
-                plots.append(save_redundancy(result, scenario, out.path, title=title))
-            plots += save_contact(result, out.path, title=title)  # contact.png, with a wall only
+            overview = None
+            if worker is not None:
+                overview, why = worker.finish(result, out.path, title)
+                if overview is None:
+                    print(f"redundant-arm simulate: the plot worker did not draw overview.png ({why}); drawing it here", file=sys.stderr)
+            from diagrams.analysis.plot_worker import wants_redundancy_plot  # (no matplotlib import)
+
+            redundancy = args.plots != "all" and wants_redundancy_plot(scenario)  # θ3 against its band, clearance(t)
+            if overview is None or redundancy or getattr(result, "contact_force_N", None) is not None:
+                import matplotlib
+
+                matplotlib.use("Agg")  # files only; no display needed
+                from diagrams.analysis.plots import save_all, save_contact, save_overview, save_redundancy
+
+                if args.plots == "all":
+                    plots = save_all(result, out.path, title=title, scenario=scenario)
+                else:
+                    plots = [overview if overview is not None else save_overview(result, out.path, title=title)]
+                    if redundancy:
+                        plots.append(save_redundancy(result, scenario, out.path, title=title))
+                plots += save_contact(result, out.path, title=title)  # contact.png, with a wall only
+            else:
+                plots = [overview]
         if html is not None:
             atomic_write_text(html, meshcat.StaticHtml())
         try:
@@ -462,6 +494,7 @@ def main(argv=None) -> int:
     if not isinstance(sys.stdout, _QuietPipe):
         sys.stdout = _QuietPipe(sys.stdout)
     command = "redundant-arm"
+    early = _early_plot_worker(sys.argv[1:] if argv is None else list(argv))
     try:
         parser = build_parser()
         try:
@@ -470,6 +503,7 @@ def main(argv=None) -> int:
             print(str(exc), file=sys.stderr)
             return EXIT_BAD_INPUT
         command = f"redundant-arm {args.command}"
+        args.plot_worker, early = early, None  # cmd_simulate owns it now
         with _project_warnings_to_stderr(command):
             return args.func(args)
     except KeyboardInterrupt:
@@ -491,10 +525,31 @@ def main(argv=None) -> int:
         )
         return EXIT_DIVERGED
     finally:
+        if early is not None:  # started, and no command took it (a usage error)
+            early.close()
         try:
             sys.stdout.flush()
         except Exception:
             pass
+
+
+def _early_plot_worker(argv):
+    """Start the overview.png worker before anything else, if ``argv`` looks like a plotting ``simulate``.
+
+    A guess from the words alone, before argparse and before the imports that
+    building the parser costs, so that the worker's matplotlib import overlaps
+    as much of this process as it can (diagrams.analysis.plot_worker).  A wrong
+    guess only moves work: :func:`cmd_simulate` closes an unneeded worker, and
+    starts one itself if none was started.
+    """
+    if not argv or argv[0] != "simulate":
+        return None
+    for word in argv[1:]:
+        if word in ("-h", "--help") or word.startswith("--no-p") or word.startswith("--pl"):
+            return None  # --no-plots, --plots VALUE, --plots=VALUE (or abbreviations): left to cmd_simulate
+    from diagrams.analysis.plot_worker import OverviewWorker
+
+    return OverviewWorker()
 
 
 def _one_line(exc) -> str:

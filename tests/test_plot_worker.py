@@ -1,0 +1,103 @@
+"""overview.png drawn by the second process (diagrams.analysis.plot_worker) is the figure the
+process itself would draw, and a worker that fails costs nothing but time.
+
+Independent check: the same result saved by ``save_overview`` in this process; the PNG
+files must be equal byte for byte (Agg is deterministic), for a positioning-arm run, a
+task with segment boundaries and the full arm's tool frame.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import pytest
+
+from diagrams.analysis import plot_worker
+from diagrams.cli import main
+from diagrams.scenario import load_scenario
+from diagrams.simulation import simulate
+
+
+@pytest.fixture(scope="module")
+def results():
+    out = {}
+    for name, overrides in (("fig4", ["duration_s=1"]), ("pick_and_place", []), ("full_move_and_turn", ["duration_s=1", "sim_time_s=1.5"])):
+        _, s = load_scenario(name, overrides)
+        out[name] = simulate(s)
+    return out
+
+
+@pytest.mark.parametrize("name", ["fig4", "pick_and_place", "full_move_and_turn"])
+def test_the_workers_png_is_the_one_this_process_draws(results, name, tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from diagrams.analysis.plots import save_overview
+
+    result = results[name]
+    (tmp_path / "worker").mkdir()
+    path, why = plot_worker.OverviewWorker().finish(result, tmp_path / "worker", title=f"{name}\nsecond line")
+    assert why is None and path == tmp_path / "worker" / "overview.png"
+    here = save_overview(result, tmp_path, title=f"{name}\nsecond line")
+    assert path.read_bytes() == here.read_bytes()
+
+
+@pytest.mark.parametrize(
+    "command, reason",
+    [
+        ([sys.executable, "-c", "import sys; sys.stderr.write('worker broke\\n'); sys.exit(3)"], "worker broke"),
+        ([sys.executable, "-c", "import sys; sys.exit(4)"], "exit status 4"),
+        ([sys.executable, "-c", "print('ok')"], "exit status 0"),  # says ok but wrote nothing
+        (["/nonexistent/python"], "FileNotFoundError"),
+    ],
+)
+def test_a_failing_worker_reports_why_and_leaves_no_file(results, tmp_path, command, reason):
+    path, why = plot_worker.OverviewWorker(command).finish(results["fig4"], tmp_path)
+    assert path is None and reason in why
+    assert not (tmp_path / "overview.png").exists()
+
+
+def test_the_command_line_draws_the_overview_itself_when_the_worker_fails(tmp_path, monkeypatch, capsys):
+    real = plot_worker.OverviewWorker.__init__
+
+    def broken(self, command=None):
+        real(self, [sys.executable, "-c", "import sys; sys.stderr.write('no matplotlib here\\n'); sys.exit(1)"])
+
+    monkeypatch.setattr(plot_worker.OverviewWorker, "__init__", broken)
+    out = tmp_path / "o"
+    assert main(["simulate", "--set", "duration_s=1", "--quiet", "--output", str(out)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["redundant-arm simulate: the plot worker did not draw overview.png (no matplotlib here); drawing it here"]
+    assert (out / "overview.png").stat().st_size > 10_000
+
+
+class _Spy(plot_worker.OverviewWorker):
+    made = []
+
+    def __init__(self, command=None):
+        super().__init__(command)
+        type(self).made.append(self)
+
+
+@pytest.mark.parametrize(
+    "argv, started, rc",
+    [
+        (["simulate", "--set", "duration_s=1", "--quiet"], 1, 0),  # started before argparse, used
+        (["simulate", "--set", "duration_s=1", "--quiet", "--no-plots"], 0, 0),
+        (["simulate", "--set", "duration_s=1", "--quiet", "--plots", "none"], 0, 0),
+        (["simulate", "--set", "duration_s=1", "--quiet", "--plots=overview"], 1, 0),  # started by cmd_simulate
+        (["simulate", "--set", "duration_s=1", "--quiet", "--no-plot"], 0, 0),  # argparse's abbreviation
+        (["simulate", "--set", "duration_s=-1", "--quiet"], 1, 2),  # bad input: the worker is stopped
+        (["simulate", "--bogus"], 1, 2),  # a usage error: started on the words, stopped by main
+    ],
+)
+def test_the_worker_is_started_only_for_the_overview_and_never_outlives_the_command(tmp_path, monkeypatch, argv, started, rc):
+    monkeypatch.setattr(plot_worker, "OverviewWorker", _Spy)
+    _Spy.made = []
+    out = tmp_path / "o"
+    assert main(argv + ["--output", str(out)]) == rc
+    assert len(_Spy.made) == started
+    for w in _Spy.made:
+        assert w._proc is None  # handed its job or closed: nothing left running
+    if rc == 0:
+        assert (out / "overview.png").exists() == bool(started)
