@@ -161,6 +161,78 @@ def test_sigint_during_the_run_leaves_the_previous_results(tmp_path):
     _no_temporaries(tmp_path)
 
 
+def _children(pid: int) -> list:
+    """Process ids whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc to see the plot worker start")
+def test_sigint_during_the_imports_is_an_interrupt_not_an_import_error(tmp_path):
+    """A Ctrl-C while pydrake's C extensions initialise comes out of the import as an
+    ImportError ("initialization failed", "cannot import name ..."), which printed a
+    traceback and exit status 1.  Sent at instants spread over the imports that
+    follow main()'s start (seen as its plot worker appearing), every run must say it
+    was interrupted in one line, with status 130, or have finished; nothing written
+    either way."""
+    outcomes = []
+    for k, delay in enumerate((0.0, 0.1, 0.2, 0.3, 0.4, 0.5)):
+        out = tmp_path / f"o{k}"
+        proc = subprocess.Popen(CLI + ["simulate", "--quiet", "--output", str(out)], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        t0 = time.monotonic()
+        while not _children(proc.pid) and proc.poll() is None and time.monotonic() - t0 < 30:
+            time.sleep(0.005)
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        assert "Traceback" not in err and "Error" not in err, (delay, err)
+        if proc.returncode == 0:
+            outcomes.append("finished")
+            continue
+        assert proc.returncode == 130, (delay, proc.returncode, err)
+        assert len(err.strip().splitlines()) == 1 and err.strip().endswith("interrupted; nothing was written"), err
+        assert not out.exists()
+        outcomes.append("interrupted")
+    assert "interrupted" in outcomes
+
+
+def test_an_import_error_without_an_interrupt_is_not_called_one(monkeypatch):
+    """The ImportError rule above applies only after a SIGINT: a real one still raises."""
+    import diagrams.cli as cli
+
+    def broken(args, worker):
+        raise ImportError("no module named 'something_missing'")
+
+    monkeypatch.setattr(cli, "_simulate", broken)
+    with pytest.raises(ImportError, match="something_missing"):
+        cli.main(["simulate", "--no-plots"])
+
+
+def test_an_import_error_after_a_sigint_is_the_interrupt(monkeypatch, capsys):
+    """What pydrake's module initialisation does with a KeyboardInterrupt, re-enacted in-process."""
+    import diagrams.cli as cli
+
+    def interrupted_import(args, worker):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)
+        except KeyboardInterrupt:
+            raise ImportError("initialization failed") from None
+        raise AssertionError("no SIGINT arrived")
+
+    monkeypatch.setattr(cli, "_simulate", interrupted_import)
+    assert cli.main(["simulate", "--no-plots"]) == 130
+    assert capsys.readouterr().err == "redundant-arm simulate: interrupted; nothing was written\n"
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+
+
 @pytest.mark.slow
 def test_sigint_during_the_write_leaves_one_complete_run(tmp_path):
     """The signal lands while the four figures are drawn: either the previous run

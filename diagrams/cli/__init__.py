@@ -494,8 +494,10 @@ def main(argv=None) -> int:
     if not isinstance(sys.stdout, _QuietPipe):
         sys.stdout = _QuietPipe(sys.stdout)
     command = "redundant-arm"
-    early = _early_plot_worker(sys.argv[1:] if argv is None else list(argv))
+    sigint = _SigintSeen()
+    early = None
     try:
+        early = _early_plot_worker(sys.argv[1:] if argv is None else list(argv))
         parser = build_parser()
         try:
             args = parser.parse_args(argv)
@@ -507,6 +509,14 @@ def main(argv=None) -> int:
         with _project_warnings_to_stderr(command):
             return args.func(args)
     except KeyboardInterrupt:
+        print(f"{command}: interrupted; nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except ImportError:
+        if not sigint.seen:
+            raise
+        # A Ctrl-C that lands while a C extension (pydrake) initialises comes out as an
+        # ImportError ("initialization failed", "cannot import name ..."), not as a
+        # KeyboardInterrupt; it is still the user's interrupt.
         print(f"{command}: interrupted; nothing was written", file=sys.stderr)
         return EXIT_INTERRUPTED
     except (CliError, ValueError) as exc:  # UnreachableError, OrbitLimitError, ScenarioError, OutputPathError
@@ -525,12 +535,69 @@ def main(argv=None) -> int:
         )
         return EXIT_DIVERGED
     finally:
+        sigint.restore()
         if early is not None:  # started, and no command took it (a usage error)
             early.close()
         try:
             sys.stdout.flush()
         except Exception:
             pass
+
+
+class _SigintSeen:
+    """Ctrl-C for :func:`main`: a KeyboardInterrupt, but never inside an import.
+
+    A SIGINT that lands while a C extension initialises (pydrake's modules, for
+    the first second of a run) is caught by the extension, logged with a stack
+    ("Could not initialize pydrake: KeyboardInterrupt") and turned into an
+    ImportError.  So while an import is running the interrupt is held, and
+    raised as a KeyboardInterrupt at the first check (every 20 ms, SIGALRM)
+    that finds no import running.  ``seen`` also lets main() call any
+    ImportError after a SIGINT the interrupt it is.  Only in the main thread,
+    only over Python's own handler, and restored on the way out.
+    """
+
+    _RECHECK_S = 0.02
+
+    def __init__(self):
+        import signal
+        import threading
+
+        self.seen, self._previous = False, None
+        if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self._previous = (signal.signal(signal.SIGINT, self._handle), signal.signal(signal.SIGALRM, self._recheck))
+
+    @staticmethod
+    def _importing(frame) -> bool:
+        while frame is not None:
+            if frame.f_code.co_filename.startswith("<frozen importlib._bootstrap"):
+                return True
+            frame = frame.f_back
+        return False
+
+    def _handle(self, signum, frame):
+        self.seen = True
+        self._raise_unless_importing(frame)
+
+    def _recheck(self, signum, frame):
+        self._raise_unless_importing(frame)
+
+    def _raise_unless_importing(self, frame):
+        import signal
+
+        if self._importing(frame):
+            signal.setitimer(signal.ITIMER_REAL, self._RECHECK_S)  # held: look again soon
+            return
+        raise KeyboardInterrupt
+
+    def restore(self) -> None:
+        if self._previous is not None:
+            import signal
+
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGINT, self._previous[0])
+            signal.signal(signal.SIGALRM, self._previous[1])
+            self._previous = None
 
 
 def _early_plot_worker(argv):
