@@ -1055,7 +1055,7 @@ def run_sweep(
         for s in todo:
             if not s.valid:
                 record(_row(s.index, s.run_id, "invalid", s.error, None, s.inputs, {}, s.overrides, None))
-        consolidate()
+        table = consolidate()  # the invalid rows are readable before any run
         valid = [s for s in todo if s.valid]
         ran = 0
         if valid:
@@ -1096,8 +1096,7 @@ def run_sweep(
                         last = time.monotonic()
             finally:
                 bar.close()
-                consolidate()
-        table = consolidate()
+                table = consolidate()  # also on Ctrl-C: every finished run is in the table
         counts = {k: int(v) for k, v in zip(*np.unique(table.column("status").to_numpy(zero_copy_only=False), return_counts=True))} if table.num_rows else {}
         return SweepReport(out, len(samples), len(unique), skipped, ran, counts, time.perf_counter() - t0, table)
     finally:
