@@ -43,7 +43,7 @@ from diagrams.arm.full_payload import payload_parameters, set_rigid_payload
 from diagrams.planning.full_reference import pose_rpys
 from diagrams.control.real_loop import add_actuation_chain
 from diagrams.planning.reference_trajectory import joint_reference, tip_reference
-from diagrams.simulation import CONTROLLER_PATHS, ArmDiagram, add_gain_updater, add_monitor_and_loggers
+from diagrams.simulation import CONTROLLER_PATHS, ArmDiagram, add_gain_updater, add_monitor_and_loggers, connect_gain_updater
 from diagrams.systems import modal_controller_diagram
 
 __all__ = ["FullArmDiagram", "build_full_diagram", "orientation_errors_rad", "scenario_payload"]
@@ -165,7 +165,7 @@ def build_full_diagram(scenario, meshcat=None, log_gains: bool = False, referenc
         from diagrams.systems import ModalController  # defined on first use (diagrams.systems.modal_controller)
 
         ctrl = builder.AddNamedSystem("modal_controller", ModalController(n))
-    builder.Connect(plant.get_state_output_port(), updater.GetInputPort("measured_state"))
+    connect_gain_updater(builder, updater, plant.get_state_output_port())
     builder.Connect(plant.get_state_output_port(), ctrl.GetInputPort("measured_state"))
     builder.Connect(desired_port, ctrl.GetInputPort("desired_state"))
     builder.Connect(updater.GetOutputPort("gains"), ctrl.GetInputPort("gains"))

@@ -114,7 +114,7 @@ from diagrams.systems import (
     RunMonitor,
     modal_controller_diagram,
 )
-from diagrams.systems.gain_updater import update_ticks
+from diagrams.systems.gain_updater import connect_pitch_deviation, update_ticks
 
 __all__ = [
     "CONTROLLER_PATHS",
@@ -125,6 +125,7 @@ __all__ = [
     "SimulationResult",
     "TORQUE_AFTER_UPDATE",
     "add_gain_updater",
+    "connect_gain_updater",
     "add_monitor_and_loggers",
     "build_diagram",
     "sample_period_s",
@@ -346,6 +347,7 @@ def add_gain_updater(builder, scenario, controller_plant, **payload):
     Its poles and gain-update settings are the scenario's; ``payload`` holds the
     GainUpdater's payload arguments (the positioning arm's point mass, or the
     full arm's rigid-payload parameters and their ``apply_payload``).
+    Connect its input with :func:`connect_gain_updater`.
     """
     g = scenario.gain_update
     updater = GainUpdater(
@@ -355,9 +357,17 @@ def add_gain_updater(builder, scenario, controller_plant, **payload):
         period_s=g.period_s,
         threshold_deg=g.threshold_deg,
         check_period_s=g.check_period_s,
+        deviation_input=g.mode == "pitch_angle",  # the 10 ms check reads one C++ port
         **payload,
     )
     return builder.AddNamedSystem("gain_updater", updater)
+
+
+def connect_gain_updater(builder, updater, measured_state_port) -> None:
+    """Feed ``updater`` the measured state, and in ``pitch_angle`` mode its C++ pitch deviation."""
+    builder.Connect(measured_state_port, updater.GetInputPort("measured_state"))
+    if updater.HasInputPort("pitch_deviation"):
+        connect_pitch_deviation(builder, updater, measured_state_port)
 
 
 #: Name of the ZeroOrderHold that samples the torque just after each gain update, and of its step log.
@@ -499,7 +509,7 @@ def build_diagram(
 
         controller = builder.AddNamedSystem("modal_controller", ModalController(controller_plant.num_positions()))
     measured_port = add_sensor(builder, scenario, plant.get_state_output_port(), plant.num_positions())
-    builder.Connect(measured_port, updater.GetInputPort("measured_state"))
+    connect_gain_updater(builder, updater, measured_port)
     builder.Connect(measured_port, controller.GetInputPort("measured_state"))
     builder.Connect(desired_port, controller.GetInputPort("desired_state"))
     builder.Connect(updater.GetOutputPort("gains"), controller.GetInputPort("gains"))

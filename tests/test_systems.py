@@ -373,6 +373,49 @@ def test_gain_updater_contexts_with_different_models_share_one_scratch_plant_cor
 
 
 @pytest.mark.parametrize(
+    "name, overrides",
+    [
+        ("fig4", ["gain_update.mode=pitch_angle", "duration_s=4", "sim_time_s=6"]),
+        ("fig4", ["gain_update.mode=pitch_angle", "gain_update.threshold_deg=2", "log_at=steps", "duration_s=3"]),
+        ("full_move_and_turn", ["gain_update.mode=pitch_angle", "duration_s=2", "sim_time_s=3"]),
+    ],
+)
+def test_the_cxx_pitch_deviation_makes_the_python_checks_decisions(name, overrides, monkeypatch):
+    """pitch_angle mode's 10 ms check reads θ_i − b_k from C++ primitives (connect_pitch_deviation)
+    instead of the measured state and the book: the same updates at the same instants, the same
+    gains and the same summary, to the bit, on both arms (θ2, θ4; θ2, θ4, θ6)."""
+    import diagrams.simulation as simulation
+    from diagrams.scenario import load_scenario
+
+    _, s = load_scenario(name, overrides)
+    with_port = simulation.simulate(s, log_gains=True)
+    real = GainUpdater
+
+    class WithoutPort(real):
+        def __init__(self, *a, **k):
+            k["deviation_input"] = False
+            super().__init__(*a, **k)
+
+    monkeypatch.setattr(simulation, "GainUpdater", WithoutPort)
+    without = simulation.simulate(s, log_gains=True)
+    assert with_port.gain_updates == without.gain_updates > 3
+    np.testing.assert_array_equal(with_port.gain_update_times, without.gain_update_times)
+    np.testing.assert_array_equal(with_port.gains, without.gains)
+    a, b = with_port.summary(), without.summary()
+    a.pop("wall_time_s"), b.pop("wall_time_s")
+    assert a == b
+
+
+def test_the_pitch_deviation_input_is_for_pitch_angle_mode():
+    plant = make_plant()
+    upd = GainUpdater(plant, ModalPoles.equal(2.4, 1.0), mode="pitch_angle", deviation_input=True)
+    assert upd.GetInputPort("pitch_deviation").size() == 2  # θ2, θ4
+    assert not GainUpdater(plant, ModalPoles.equal(2.4, 1.0), mode="pitch_angle").HasInputPort("pitch_deviation")
+    with pytest.raises(ValueError, match="deviation_input is for pitch_angle mode only, not periodic"):
+        GainUpdater(plant, ModalPoles.equal(2.4, 1.0), mode="periodic", deviation_input=True)
+
+
+@pytest.mark.parametrize(
     "kwargs, match",
     [
         (dict(mode="sometimes"), "gain update mode must be one of periodic, pitch_angle, continuous"),

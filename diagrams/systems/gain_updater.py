@@ -18,6 +18,40 @@ from diagrams.arm.parameters import MAX_PAYLOAD_KG
 from diagrams.control.modal import ModalPoles, gains_size, gains_to_vector, joint_gains
 
 
+#: Returned by a check that updates nothing (one object: building one costs about 2 µs a check).
+_DID_NOTHING = EventStatus.DidNothing()
+
+
+def connect_pitch_deviation(builder, updater, measured_state_port) -> None:
+    """Wire a ``deviation_input`` updater's ``pitch_deviation`` from C++ primitives.
+
+    d = S_θ x − S_b book: a ``MatrixGain`` picks the watched pitch angles from
+    the measured state, another picks (negated) the angles held in the
+    updater's ``update_book`` at the last update, and an ``Adder`` sums them.
+    Each entry is θ_i·1 + b_k·(−1), exactly θ_i − b_k, so the check decides as
+    the Python one does.  ``update_book`` is a state output, so the loop has
+    no direct feedthrough.
+    """
+    from pydrake.systems.primitives import Adder, MatrixGain
+
+    pitch = updater.pitch_joints
+    n, p = updater.num_joints, len(pitch)
+    pick_q = np.zeros((p, 2 * n))
+    pick_b = np.zeros((p, 2 + p))
+    for k, i in enumerate(pitch):
+        pick_q[k, i] = 1.0
+        pick_b[k, 2 + k] = -1.0
+    name = updater.get_name()
+    q_sel = builder.AddNamedSystem(f"{name}_pitch_angles", MatrixGain(pick_q))
+    b_sel = builder.AddNamedSystem(f"{name}_pitch_at_update", MatrixGain(pick_b))
+    diff = builder.AddNamedSystem(f"{name}_pitch_deviation", Adder(2, p))
+    builder.Connect(measured_state_port, q_sel.get_input_port())
+    builder.Connect(updater.GetOutputPort("update_book"), b_sel.get_input_port())
+    builder.Connect(q_sel.get_output_port(), diff.get_input_port(0))
+    builder.Connect(b_sel.get_output_port(), diff.get_input_port(1))
+    builder.Connect(diff.get_output_port(), updater.GetInputPort("pitch_deviation"))
+
+
 def pitch_joint_indices(plant) -> tuple:
     """Position indices of the plant's pitch joints: the joints whose name ends in ``_pitch``.
 
@@ -100,12 +134,19 @@ class GainUpdater(LeafSystem):
         Writes the payload parameters into a context of ``controller_plant``;
         default :func:`set_point_payload` (the positioning arm's point mass).
         The full arm passes :func:`diagrams.arm.full_payload.set_rigid_payload`.
+    deviation_input : bool
+        ``pitch_angle`` mode only: declare a ``pitch_deviation`` input and read
+        the check from it, one C++-evaluated port instead of the measured state
+        and the book (about half the cost of a 10 ms check);
+        :func:`connect_pitch_deviation` wires it.  Same decisions to the bit.
 
     The joint count n is ``controller_plant.num_positions()``.
 
     Input ports
     -----------
     measured_state (2n)  [θ, θ̇]; only θ is used
+    pitch_deviation (p)  only with ``deviation_input``: θ_i − (θ_i at the last
+                         update) for the p watched pitch joints
 
     Output ports
     ------------
@@ -137,6 +178,7 @@ class GainUpdater(LeafSystem):
         pitch_joints=None,
         model_payload=None,
         apply_payload=None,
+        deviation_input: bool = False,
     ):
         super().__init__()
         try:
@@ -195,12 +237,17 @@ class GainUpdater(LeafSystem):
             )
         else:
             self.DeclareStateOutputPort("gains", self._gains)
-            # [count, last update time, pitch angles at it]: C++-evaluated, for the RunMonitor
+            # [count, last update time, pitch angles at it]: C++-evaluated (connect_pitch_deviation reads it)
             self.DeclareStateOutputPort("update_book", self._book)
             self.DeclareInitializationUnrestrictedUpdateEvent(self._update)
             period, offset = update_ticks(self._mode, self._period, self._check_period)
             handler = self._update if self._mode is GainUpdateMode.PERIODIC else self._check_pitch
+            if self._mode is GainUpdateMode.PITCH_ANGLE and deviation_input:
+                self._dev = self.DeclareVectorInputPort("pitch_deviation", len(pitch))
+                handler = self._check_pitch_deviation
             self.DeclarePeriodicUnrestrictedUpdateEvent(period, offset, handler)
+        if deviation_input and self._mode is not GainUpdateMode.PITCH_ANGLE:
+            raise ValueError(f"deviation_input is for pitch_angle mode only, not {self._mode.value}")
 
     # ------------------------------------------------------------------ #
     @property
@@ -345,7 +392,15 @@ class GainUpdater(LeafSystem):
                 return EventStatus.Succeeded()
         # Tell Drake that the state is unchanged, so that it neither copies it
         # back nor invalidates what depends on it.
-        return EventStatus.DidNothing()
+        return _DID_NOTHING
+
+    def _check_pitch_deviation(self, context, state):
+        threshold = self._threshold
+        for d in self._dev.Eval(context).tolist():
+            if abs(d) >= threshold:
+                self._update(context, state)
+                return EventStatus.Succeeded()
+        return _DID_NOTHING
 
     def _calc_continuous_gains(self, context, output):
         output.SetFromVector(self.compute_gains(context, self._x.Eval(context)[: self._n]))
