@@ -101,3 +101,14 @@ def test_the_worker_is_started_only_for_the_overview_and_never_outlives_the_comm
         assert w._proc is None  # handed its job or closed: nothing left running
     if rc == 0:
         assert (out / "overview.png").exists() == bool(started)
+
+
+def test_a_worker_closed_after_its_job_was_handed_over_leaves_nothing_running(results, tmp_path):
+    """The caller's run can fail after submit (a full disk while writing log.npz): close() stops all."""
+    w = plot_worker.OverviewWorker([sys.executable, "-c", "import sys, time; sys.stdin.buffer.read(); time.sleep(30)"])
+    proc = w._proc
+    w.submit(results["fig4"], tmp_path)
+    w.close()
+    assert proc.poll() is not None and not w._thread.is_alive()
+    assert w.wait() == (None, "stopped before it finished")
+    assert not (tmp_path / "overview.png").exists()

@@ -26,8 +26,6 @@ import sys
 import types
 from pathlib import Path
 
-import numpy as np
-
 #: Attributes of a result that plot_overview and its helpers read; absent ones are left out.
 OVERVIEW_FIELDS = ("t", "tip", "tip_desired", "tau", "q", "gain_update_times", "peak_torque_Nm", "boundary_times_s", "extra_summary")
 
@@ -46,6 +44,8 @@ def wants_redundancy_plot(scenario) -> bool:
 
 def overview_data(result) -> dict:
     """The part of ``result`` that :func:`~diagrams.analysis.plots.plot_overview` reads, as plain values."""
+    import numpy as np  # (not at the top: the caller imports this module before numpy, to start the worker sooner)
+
     data = {}
     for name in OVERVIEW_FIELDS:
         value = getattr(result, name, None)
@@ -66,7 +66,7 @@ def result_view(data: dict):
 
 
 class OverviewWorker:
-    """Start the worker now; later hand it a result with :meth:`finish`.
+    """Start the worker now; later hand it a result (:meth:`submit`) and collect the file (:meth:`wait`).
 
     Parameters
     ----------
@@ -76,43 +76,82 @@ class OverviewWorker:
 
     def __init__(self, command=None):
         self.command = list(command) if command is not None else [sys.executable, "-m", __name__]
+        self._thread, self._answer, self._out_dir, self._start_error = None, {}, None, None
         try:
             self._proc = subprocess.Popen(self.command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         except OSError as exc:
             self._proc, self._start_error = None, f"{type(exc).__name__}: {exc}"
 
-    def finish(self, result, out_dir, title: str = ""):
-        """Have the worker write ``out_dir/overview.png`` of ``result``.
+    def submit(self, result, out_dir, title: str = "") -> None:
+        """Hand the worker its job and return at once: it draws while the caller goes on.
+
+        The pipes are served by a thread (``communicate``), so neither side can
+        block the other whatever the worker prints.
+        """
+        import threading
+
+        self._out_dir = Path(out_dir)
+        if self._proc is None:
+            return
+        job = pickle.dumps({"data": overview_data(result), "out_dir": str(out_dir), "title": title}, protocol=pickle.HIGHEST_PROTOCOL)
+        proc, answer = self._proc, {}
+
+        def serve():
+            try:
+                answer["out"], answer["err"] = proc.communicate(job)  # (a worker that died: EPIPE is ignored here)
+            except Exception as exc:  # noqa: BLE001 -- reported by wait()
+                answer["exc"] = exc
+
+        self._answer = answer
+        self._thread = threading.Thread(target=serve, name="overview-worker", daemon=True)
+        self._thread.start()
+
+    def wait(self):
+        """Wait for the job :meth:`submit` handed over.
 
         Returns
         -------
-        (path, None) when the worker wrote it, or (None, reason) when it did not
-        (then nothing was written, and the caller should draw it itself).
+        (path, None) when the worker wrote ``overview.png``, or (None, reason)
+        when it did not (then nothing was written, and the caller should draw
+        it itself).
         """
         if self._proc is None:
             return None, self._start_error
         proc, self._proc = self._proc, None
-        path = Path(out_dir) / "overview.png"
-        job = pickle.dumps({"data": overview_data(result), "out_dir": str(out_dir), "title": title}, protocol=pickle.HIGHEST_PROTOCOL)
-        try:
-            out, err = proc.communicate(job, timeout=TIMEOUT_S)  # (a worker that died: EPIPE is ignored here)
-        except subprocess.TimeoutExpired:
+        path = self._out_dir / "overview.png"
+        self._thread.join(TIMEOUT_S)
+        if self._thread.is_alive():
             proc.kill()
-            proc.communicate()
+            self._thread.join()
             path.unlink(missing_ok=True)
             return None, f"no answer in {TIMEOUT_S:g} s"
+        if "exc" in self._answer:
+            path.unlink(missing_ok=True)
+            return None, f"{type(self._answer['exc']).__name__}: {self._answer['exc']}"
+        out, err = self._answer["out"], self._answer["err"]
         if proc.returncode == 0 and out.decode(errors="replace").strip() == "ok" and path.is_file():
             return path, None
         path.unlink(missing_ok=True)
         lines = err.decode(errors="replace").strip().splitlines()
         return None, lines[-1] if lines else f"exit status {proc.returncode}"
 
+    def finish(self, result, out_dir, title: str = ""):
+        """:meth:`submit`, then :meth:`wait`: ``(path, None)`` or ``(None, reason)``."""
+        self.submit(result, out_dir, title)
+        return self.wait()
+
     def close(self) -> None:
         """Stop the worker if it is still running (the caller's run failed, or needs no figure)."""
         proc, self._proc = self._proc, None
-        if proc is not None and proc.poll() is None:
+        if proc is None:
+            return
+        self._start_error = "stopped before it finished"  # what wait() says from now on
+        if proc.poll() is None:
             proc.kill()
-        if proc is not None:
+        thread = getattr(self, "_thread", None)
+        if thread is not None:
+            thread.join()  # its communicate() returns once the worker is gone
+        else:
             proc.communicate()
 
 

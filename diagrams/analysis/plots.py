@@ -17,6 +17,11 @@ from diagrams.arm.full_arm import FULL_JOINT_NAMES  # the positioning joints fir
 _JOINT_LABELS = [f"θ{i + 1} {n.replace('_', ' ')}" for i, n in enumerate(FULL_JOINT_NAMES)] + [f"θ{i + 1}" for i in range(len(FULL_JOINT_NAMES), 16)]
 
 
+#: How every figure is written: 110 dpi, and zlib level 1 for the PNG (about 30 ms less
+#: than Pillow's default 6 for a three-panel figure, for a file about 10 % larger).
+SAVE_OPTIONS = {"dpi": 110, "pil_kwargs": {"compress_level": 1}}
+
+
 def _peak(result) -> float:
     """Peak |τ| at full resolution where the result has it (Nm)."""
     peak = getattr(result, "peak_torque_Nm", None)
@@ -181,7 +186,7 @@ def save_contact(result, out_dir, title: str = "") -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     fig = plot_contact_force(result, title)
     path = out_dir / "contact.png"
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, **SAVE_OPTIONS)
     plt.close(fig)
     return [path]
 
@@ -191,7 +196,7 @@ def save_overview(result, out_dir, title: str = "") -> Path:
     out_dir = Path(out_dir)
     fig = plot_overview(result, title)
     path = out_dir / "overview.png"
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, **SAVE_OPTIONS)
     plt.close(fig)
     return path
 
@@ -207,7 +212,7 @@ def save_all(result, out_dir, title: str = "", scenario=None) -> list[Path]:
     for name, fn in (("overview", plot_overview), ("tip", plot_tip), ("torques", plot_torques), ("joints", plot_joints)):
         fig = fn(result, title)
         path = out_dir / f"{name}.png"
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, **SAVE_OPTIONS)
         plt.close(fig)
         paths.append(path)
     if wants_redundancy_plot(scenario):
@@ -330,6 +335,6 @@ def save_redundancy(result, scenario, out_dir, title: str = "") -> Path:
     """Write redundancy.png (θ3 against its band, clearance) into ``out_dir``; return its path."""
     path = Path(out_dir) / "redundancy.png"
     fig = plot_redundancy(result, scenario, title)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, **SAVE_OPTIONS)
     plt.close(fig)
     return path

@@ -20,10 +20,9 @@ import math
 import re
 import sys
 
-import numpy as np
-
-from diagrams.arm import kinematics as kin
-from diagrams.arm.parameters import EFFORT_LIMIT_NM
+# numpy and the kinematics are imported where they are used: this module is imported
+# before anything else runs, and `simulate` starts its plot worker first
+# (diagrams.analysis.plot_worker), so what it imports here delays that worker.
 
 #: Exit statuses (see the module docstring).
 EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 2, 3, 130
@@ -107,6 +106,10 @@ def cmd_ik(args) -> int:
         return cmd_ik_full(args)
     if args.rpy is not None:
         raise CliError(f"--rpy {' '.join(f'{a:g}' for a in args.rpy)} needs --arm full; the positioning arm places only the tip")
+    import numpy as np
+
+    from diagrams.arm import kinematics as kin
+
     p = np.array(args.tip)
     theta3 = _wrap(args.orbit_angle)
     limits = kin.orbit_angle_limits(p)
@@ -235,6 +238,9 @@ def _simulate(args, worker) -> int:
         if progress is not None:
             progress(0.0, 0.0)
         result = simulate(scenario, progress=progress, meshcat=meshcat, chunks=10)
+        title = _title(name, scenario, args.set)
+        if worker is not None:  # it draws while the files below are written
+            worker.submit(result, out.path, title)
         summary = result.summary()
         record = {**summary, **provenance(scenario, source, overrides)}
         atomic_write_text(out.path / "summary.json", json.dumps(record, indent=2) + "\n")
@@ -242,10 +248,9 @@ def _simulate(args, worker) -> int:
             result.save_npz(f)
         plots = []
         if args.plots != "none":
-            title = _title(name, scenario, args.set)
             overview = None
             if worker is not None:
-                overview, why = worker.finish(result, out.path, title)
+                overview, why = worker.wait()
                 if overview is None:
                     print(f"redundant-arm simulate: the plot worker did not draw overview.png ({why}); drawing it here", file=sys.stderr)
             from diagrams.analysis.plot_worker import wants_redundancy_plot  # (no matplotlib import)
@@ -284,6 +289,8 @@ def _simulate(args, worker) -> int:
 
 def _report(args, summary, result, target, plots, html, meshcat) -> int:
     """Print the summary of a run whose files are in place."""
+    from diagrams.arm.parameters import EFFORT_LIMIT_NM
+
     _print_summary(summary)
     if result.saturated:
         print(
@@ -319,6 +326,8 @@ def _hold_meshcat(meshcat, wait_s) -> None:
 
 
 def _print_summary(s: dict) -> None:
+    import numpy as np
+
     tau = s["max_abs_torque_Nm"]
     q = np.degrees(s["final_joint_angles_rad"])
     print(f"  {f'peak |torque| (Nm), θ1..θ{len(tau)}':34s} " + " ".join(f"{x:8.3f}" for x in tau))
