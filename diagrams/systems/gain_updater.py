@@ -186,6 +186,8 @@ class GainUpdater(LeafSystem):
         except ValueError:
             allowed = ", ".join(m.value for m in GainUpdateMode)
             raise ValueError(f"gain update mode must be one of {allowed}; got {mode!r}") from None
+        if deviation_input and self._mode is not GainUpdateMode.PITCH_ANGLE:
+            raise ValueError(f"deviation_input is for pitch_angle mode only, not {self._mode.value}")
         for name, value in (("period_s", period_s), ("check_period_s", check_period_s)):
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be finite and > 0 s, got {value!r}")
@@ -246,8 +248,6 @@ class GainUpdater(LeafSystem):
                 self._dev = self.DeclareVectorInputPort("pitch_deviation", len(pitch))
                 handler = self._check_pitch_deviation
             self.DeclarePeriodicUnrestrictedUpdateEvent(period, offset, handler)
-        if deviation_input and self._mode is not GainUpdateMode.PITCH_ANGLE:
-            raise ValueError(f"deviation_input is for pitch_angle mode only, not {self._mode.value}")
 
     # ------------------------------------------------------------------ #
     @property
@@ -304,8 +304,7 @@ class GainUpdater(LeafSystem):
             if not math.isfinite(G.sum()):  # one reduction: NaN or inf anywhere
                 raise ValueError("M must be finite")
             return G.ravel()
-        poles = self._poles if k == 1.0 else ModalPoles(tuple(k * w for w in self._poles.omega_rad_s), self._poles.zeta)
-        return gains_to_vector(*joint_gains(M, poles))
+        return gains_to_vector(*joint_gains(M, self._scaled_poles(k)))
 
     def set_model_payload_mass(self, context, mass_kg: float) -> None:
         """Change the controller model's payload mass in ``context``."""
@@ -315,7 +314,10 @@ class GainUpdater(LeafSystem):
 
     def poles_in(self, context) -> ModalPoles:
         """The poles used in ``context``: the built ones with every ω scaled by :meth:`pole_scale`."""
-        k = self.pole_scale(context)
+        return self._scaled_poles(self.pole_scale(context))
+
+    def _scaled_poles(self, k: float) -> ModalPoles:
+        """The built poles with every ω scaled by k."""
         if k == 1.0:
             return self._poles
         return ModalPoles(tuple(k * w for w in self._poles.omega_rad_s), self._poles.zeta)
