@@ -226,13 +226,10 @@ def _quintic_piecewise(t, y, dy, ddy) -> PiecewisePolynomial:
     c4 = (-30 * d0 + 14 * d1 - 2 * d2) / (2 * h**4)
     c5 = (12 * d0 - 6 * d1 + d2) / (2 * h**5)
     coeffs = np.stack([y0, v0, 0.5 * a0, c3, c4, c5], axis=-1)  # (segments, n, 6)
-    mats = []
-    for seg in coeffs:
-        m = np.empty((seg.shape[0], 1), dtype=object)
-        for i, c in enumerate(seg):
-            m[i, 0] = Polynomial(c)
-        mats.append(m)
-    return PiecewisePolynomial(mats, t.tolist())
+    k, n = coeffs.shape[:2]
+    polys = np.empty(k * n, dtype=object)
+    polys[:] = [Polynomial(c) for c in coeffs.reshape(k * n, 6)]  # one list: no per-segment arrays to fill
+    return PiecewisePolynomial(list(polys.reshape(k, n, 1)), t.tolist())
 
 
 @dataclass
