@@ -11,9 +11,10 @@ a title and the file to write.  It writes the figure with
 :func:`~diagrams.analysis.plots.save_overview`, the same function the process
 would call itself, and prints ``ok``.
 
-:class:`OverviewWorker` is the caller's side.  Nothing is lost if the worker
-fails: :meth:`OverviewWorker.finish` then says why, and the caller draws the
-figure in its own process (``diagrams.cli``).  The job is a pickle on a pipe
+:class:`OverviewWorker` is the caller's side: :meth:`~OverviewWorker.submit`
+hands the job over as soon as the result exists, :meth:`~OverviewWorker.wait`
+collects the file.  Nothing is lost if the worker fails: ``wait`` then says
+why, and the caller draws the figure in its own process (``diagrams.cli``).  The job is a pickle on a pipe
 between a process and the child it started.
 """
 
