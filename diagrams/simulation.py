@@ -383,8 +383,8 @@ def add_monitor_and_loggers(builder, scenario, plant, torque_port, applied_port,
     * the ``step_log_*`` loggers record every step's end in C++;
     * with held gains, a C++ ``ZeroOrderHold`` named :data:`TORQUE_AFTER_UPDATE`
       samples the torque at the gain updater's ticks (its period and offset,
-      :func:`~diagrams.systems.gain_updater.update_ticks`), after the update: Drake applies unrestricted updates before discrete ones
-      at the same instant.  That is the value just after a jump, which no step
+      :func:`~diagrams.systems.gain_updater.update_ticks`), after the update:
+      Drake applies unrestricted updates before discrete ones at the same instant.  That is the value just after a jump, which no step
       end shows; the hold's output is logged at every step end
       (``step_loggers["torque_after_update"]``), so each sample is in the log;
     * the :class:`~diagrams.systems.RunMonitor` (``tip_point(q)`` is the tracked
@@ -751,12 +751,12 @@ def _full_resolution_stats(arm: ArmDiagram, context, n: int):
         t_bad = logs["state"].sample_times()[int(np.argmax(bad))] if bad.any() else context.get_time()
         raise SimulationDiverged(t_bad, "non-finite torque or state") from None
     if TORQUE_AFTER_UPDATE in logs:  # the torque just after each gain update, held to the next tick
-        after = np.abs(logs[TORQUE_AFTER_UPDATE].data())
-        if not np.all(np.isfinite(after)):
-            bad = ~np.all(np.isfinite(after), axis=0)
-            raise SimulationDiverged(logs[TORQUE_AFTER_UPDATE].sample_times()[int(np.argmax(bad))], "non-finite torque just after a gain update")
-        if after.shape[1]:
-            steps = steps._replace(max_abs_torque_Nm=np.maximum(steps.max_abs_torque_Nm, after.max(axis=1)))
+        after = logs[TORQUE_AFTER_UPDATE].data().T
+        try:
+            steps = run_stats.with_torques(steps, after)
+        except FloatingPointError:
+            bad = ~np.all(np.isfinite(after), axis=1)
+            raise SimulationDiverged(logs[TORQUE_AFTER_UPDATE].sample_times()[int(np.argmax(bad))], "non-finite torque just after a gain update") from None
     return run_stats.combine(steps, arm.monitor.stats(arm.monitor.GetMyContextFromRoot(context)))
 
 

@@ -14,8 +14,8 @@ would call itself, and prints ``ok``.
 :class:`OverviewWorker` is the caller's side: :meth:`~OverviewWorker.submit`
 hands the job over as soon as the result exists, :meth:`~OverviewWorker.wait`
 collects the file.  Nothing is lost if the worker fails: ``wait`` then says
-why, and the caller draws the figure in its own process (``diagrams.cli``).  The job is a pickle on a pipe
-between a process and the child it started.
+why, and the caller draws the figure in its own process (``diagrams.cli``).
+The job is a pickle on a pipe between a process and the child it started.
 """
 
 from __future__ import annotations
@@ -45,13 +45,7 @@ def wants_redundancy_plot(scenario) -> bool:
 
 def overview_data(result) -> dict:
     """The part of ``result`` that :func:`~diagrams.analysis.plots.plot_overview` reads, as plain values."""
-    import numpy as np  # (not at the top: the caller imports this module before numpy, to start the worker sooner)
-
-    data = {}
-    for name in OVERVIEW_FIELDS:
-        value = getattr(result, name, None)
-        if value is not None:
-            data[name] = np.asarray(value) if isinstance(value, np.ndarray) else value
+    data = {name: getattr(result, name) for name in OVERVIEW_FIELDS if getattr(result, name, None) is not None}
     stats = getattr(result, "stats", None)
     if stats is not None:
         data["max_tip_error_m"] = float(stats.max_tip_error_m)
@@ -149,9 +143,8 @@ class OverviewWorker:
         self._start_error = "stopped before it finished"  # what wait() says from now on
         if proc.poll() is None:
             proc.kill()
-        thread = getattr(self, "_thread", None)
-        if thread is not None:
-            thread.join()  # its communicate() returns once the worker is gone
+        if self._thread is not None:
+            self._thread.join()  # its communicate() returns once the worker is gone
         else:
             proc.communicate()
 

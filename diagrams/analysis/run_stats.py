@@ -38,6 +38,7 @@ __all__ = [
     "max_rate",
     "size",
     "unpack",
+    "with_torques",
 ]
 
 
@@ -118,6 +119,21 @@ def from_samples(torque_Nm, q_rad, v_rad_s, tip_m, tip_desired_m) -> RunStats:
     if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(v)) and np.all(np.isfinite(err)) and np.all(np.isfinite(q_rad))):
         raise FloatingPointError("non-finite torque, state or tip error")
     return RunStats(tau.max(axis=0), float(err.max()), v.max(axis=0))
+
+
+def with_torques(stats: RunStats, torque_Nm) -> RunStats:
+    """``stats`` with the |τ| of more torque samples (k, n) folded into its torque maxima.
+
+    For instants where only the torque is new (just after a gain update: the
+    state and x_d are those of the step end already counted).  No samples
+    (k = 0) change nothing; a non-finite one raises ``FloatingPointError``.
+    """
+    tau = np.abs(np.asarray(torque_Nm, float))
+    if tau.shape[0] == 0:
+        return stats
+    if not np.all(np.isfinite(tau)):
+        raise FloatingPointError("non-finite torque")
+    return stats._replace(max_abs_torque_Nm=np.maximum(stats.max_abs_torque_Nm, tau.max(axis=0)))
 
 
 def combine(a: RunStats, b: RunStats) -> RunStats:

@@ -595,10 +595,9 @@ def simulate_task(
     if monitor is not None:
         snapshots.append(monitor.stats(monitor.GetMyContextFromRoot(context)))
     if hold is not None and snapshots:  # each segment's torques just after its gain updates
-        after = np.abs(hold_log.FindLog(context).data().T)
+        after = hold_log.FindLog(context).data().T
         for k, (lo, hi) in enumerate(zip([0] + splits, splits + [len(after)])):
-            if hi > lo:
-                snapshots[k] = snapshots[k]._replace(max_abs_torque_Nm=np.maximum(snapshots[k].max_abs_torque_Nm, after[lo:hi].max(axis=0)))
+            snapshots[k] = run_stats.with_torques(snapshots[k], after[lo:hi])
     numbers = segment_stats(
         ts, x[:, :n], logs["torque"].data().T, logs["tip_desired"].data().T[:, :3], segs, finals, snapshots or None
     )
