@@ -4,9 +4,11 @@ Each case is built a second way: Drake's C++ ``InverseDynamicsController``
 (computed torque, kp = ω², kd = 2ζω, no integral term) on the same plant, fed
 the same joint reference through a C++ ``TrajectorySource`` (our own
 :func:`diagrams.planning.reference_trajectory.joint_reference`), with the scenario's
-integrator settings and the same four 10 ms loggers (state, torque, desired
-joint state, desired tip state), or, for ``fig4_steps`` (``log_at: steps``),
-the same four loggers at every step's end with no clock on either side.  Ours is timed as ``simulate()`` reports it
+integrator settings and the same logs: the state and the torque logged in C++
+on the 10 ms clock, or, for ``fig4_steps`` (``log_at: steps``), at every
+step's end with no clock on either side; the desired joint state and the
+desired tip state evaluated from their trajectories at those sample times
+after the run, as ours are (``diagrams.analysis.trajectory_log.TrajectoryLog``).  Ours is timed as ``simulate()`` reports it
 (``wall_time_s``: Initialize to the end), the C++ diagram over the same span.
 
 The runs are interleaved in pairs (ours, C++) in one process, so that the load
@@ -39,6 +41,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
 import diagrams.systems
+from diagrams.analysis.trajectory_log import TrajectoryLog
 from diagrams.arm.kinematics import forward_kinematics
 from diagrams.arm.model import add_arm_with_scene_graph, make_plant
 from diagrams.planning.reference_trajectory import joint_reference, tip_reference
@@ -67,8 +70,9 @@ class CppIdc:
         idc = builder.AddSystem(
             InverseDynamicsController(make_plant(), kp=[w * w] * 4, ki=[0.0] * 4, kd=[2 * z * w] * 4, has_reference_acceleration=False)
         )
-        src = builder.AddSystem(TrajectorySource(joint_reference(scenario).trajectory, output_derivative_order=1))
-        tip = builder.AddSystem(TrajectorySource(tip_reference(scenario), output_derivative_order=1))
+        joint_traj, tip_traj = joint_reference(scenario).trajectory, tip_reference(scenario)
+        src = builder.AddSystem(TrajectorySource(joint_traj, output_derivative_order=1))
+        tip = builder.AddSystem(TrajectorySource(tip_traj, output_derivative_order=1))
         builder.Connect(plant.get_state_output_port(), idc.get_input_port_estimated_state())
         builder.Connect(src.get_output_port(), idc.get_input_port_desired_state())
         builder.Connect(idc.get_output_port_control(), plant.get_actuation_input_port())
@@ -76,8 +80,9 @@ class CppIdc:
         log = (lambda port: LogVectorOutput(port, builder)) if period is None else (lambda port: LogVectorOutput(port, builder, period))
         self.log_x = log(plant.get_state_output_port())
         log(idc.get_output_port_control())
-        log(src.get_output_port())
-        self.log_tip = log(tip.get_output_port())
+        # the two references are functions of time: read after the run at the state's samples, as ours are
+        self.log_reference = TrajectoryLog(self.log_x, joint_traj)
+        self.log_tip = TrajectoryLog(self.log_x, tip_traj)
         self.diagram, self.plant, self.scenario = builder.Build(), plant, scenario
 
     def run(self):
@@ -92,6 +97,7 @@ class CppIdc:
         wall = time.perf_counter() - t0
         q = self.log_x.FindLog(context).data()[:4].T
         tip_d = self.log_tip.FindLog(context).data()[:3].T
+        self.log_reference.FindLog(context)  # (untimed, as ours)
         err = float(np.linalg.norm(forward_kinematics(q) - tip_d, axis=1).max())
         return wall, err, sim.get_num_steps_taken()
 

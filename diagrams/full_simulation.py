@@ -152,7 +152,8 @@ def build_full_diagram(scenario, meshcat=None, log_gains: bool = False, referenc
         fit = joint_reference(scenario)
     except (RuntimeError, FloatingPointError) as exc:
         raise ValueError(f"the full arm's joint reference could not be precomputed: {str(exc).splitlines()[0]}") from None
-    source = builder.AddNamedSystem("tip_trajectory", TrajectorySource(tip_reference(scenario), output_derivative_order=1))
+    tip = tip_reference(scenario)
+    source = builder.AddNamedSystem("tip_trajectory", TrajectorySource(tip, output_derivative_order=1))
     joint = builder.AddNamedSystem("joint_trajectory", TrajectorySource(fit.trajectory, output_derivative_order=1))
     tip_port, desired_port = source.get_output_port(0), joint.get_output_port(0)
 
@@ -175,6 +176,7 @@ def build_full_diagram(scenario, meshcat=None, log_gains: bool = False, referenc
     monitor, step_loggers, loggers = add_monitor_and_loggers(
         builder, scenario, plant, ctrl.GetOutputPort("torque"), applied_port, tip_port, desired_port,
         _tool_position_point, updater if log_gains else None,
+        trajectories={"tip_desired": tip, "desired_state": fit.trajectory},
     )
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer

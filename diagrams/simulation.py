@@ -94,6 +94,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource, ZeroOrderHold
 
 from diagrams.analysis import run_stats
+from diagrams.analysis.trajectory_log import TrajectoryLog
 from diagrams.arm.parameters import EFFORT_LIMIT_NM
 from diagrams.arm.clearance import ClearanceModel, add_obstacles_to_scene
 from diagrams.control.dc_motor import set_reflected_inertia
@@ -279,11 +280,26 @@ class ArmDiagram:
             fit = joint_reference(scenario)
         except RuntimeError as exc:
             raise ValueError(f"retarget cannot fit the trajectory reference of this scenario ({exc}); build a new diagram") from None
-        self.reference.UpdateTrajectory(fit.trajectory)
-        self.source.UpdateTrajectory(tip_reference(scenario))
+        self.set_trajectories(fit.trajectory, tip_reference(scenario))
         self.reference_fit = fit
         self.scenario = scenario
         self.q_start = scenario.start_configuration()
+
+    def set_trajectories(self, joint, tip) -> None:
+        """Serve ``joint`` ([θ_d; θ̇_d]) and ``tip`` ([x_d; ẋ_d]) from the two ``TrajectorySource`` systems.
+
+        ``UpdateTrajectory`` on both, and on the logs that evaluate them after
+        the run (:class:`~diagrams.analysis.trajectory_log.TrajectoryLog`), so
+        that the logs show what the sources served.  Trajectory path only.
+        """
+        if self.reference_path != "trajectory":
+            raise ValueError(f"set_trajectories needs a diagram built with reference='trajectory', this one has reference={self.reference_path!r}")
+        self.reference.UpdateTrajectory(joint)
+        self.source.UpdateTrajectory(tip)
+        for group in (self.loggers, self.step_loggers or {}):
+            for name, new in (("desired_state", joint), ("tip_desired", tip)):
+                if isinstance(group.get(name), TrajectoryLog):
+                    group[name].set_trajectory(new)
 
     def create_context(self):
         """A root context with the scenario's initial state and payload set."""
@@ -301,7 +317,13 @@ class ArmDiagram:
 
 
 def _add_reference(builder, scenario: Scenario, reference: str):
-    """Add the tip source and the joint reference; return (source, reference, fit, tip port, desired port)."""
+    """Add the tip source and the joint reference.
+
+    Returns (source, reference, fit, tip port, desired port, trajectories):
+    ``trajectories`` holds the served trajectories by log name (``tip_desired``,
+    ``desired_state``) on the trajectory path, for :func:`add_monitor_and_loggers`;
+    it is empty on the LeafSystem path.
+    """
     offline_only = scenario.redundancy.scheme in ("damped_least_squares", "null_space")
     if reference == "leafsystem" and offline_only:
         raise ValueError(
@@ -318,9 +340,11 @@ def _add_reference(builder, scenario: Scenario, reference: str):
             # start/goal pairs whose path passes some centimetres from the shoulder
             # roll axis): serve the same closed form from the readable LeafSystems.
             return _add_reference(builder, scenario, "leafsystem")
-        source = builder.AddNamedSystem("tip_trajectory", TrajectorySource(tip_reference(scenario), output_derivative_order=1))
+        tip = tip_reference(scenario)
+        source = builder.AddNamedSystem("tip_trajectory", TrajectorySource(tip, output_derivative_order=1))
         joint = builder.AddNamedSystem("joint_trajectory", TrajectorySource(fit.trajectory, output_derivative_order=1))
-        return source, joint, fit, source.get_output_port(0), joint.get_output_port(0)
+        trajectories = {"tip_desired": tip, "desired_state": fit.trajectory}
+        return source, joint, fit, source.get_output_port(0), joint.get_output_port(0), trajectories
     source = builder.AddNamedSystem(
         "quintic_source", QuinticTrajectorySource(scenario.start, scenario.goal, scenario.duration_s)
     )
@@ -338,7 +362,7 @@ def _add_reference(builder, scenario: Scenario, reference: str):
     else:
         joint = builder.AddNamedSystem("resolved_rate_reference", ResolvedRateReference(q_start))
     builder.Connect(source.GetOutputPort("tip_state"), joint.GetInputPort("tip_state"))
-    return source, joint, None, source.GetOutputPort("tip_state"), joint.GetOutputPort("desired_state")
+    return source, joint, None, source.GetOutputPort("tip_state"), joint.GetOutputPort("desired_state"), {}
 
 
 def add_gain_updater(builder, scenario, controller_plant, **payload):
@@ -374,7 +398,13 @@ def connect_gain_updater(builder, updater, measured_state_port) -> None:
 TORQUE_AFTER_UPDATE = "torque_after_update"
 
 
-def add_monitor_and_loggers(builder, scenario, plant, torque_port, applied_port, tip_port, desired_port, tip_point, updater=None):
+def _same_port(a, b) -> bool:
+    return a.get_system() is b.get_system() and a.get_index() == b.get_index()
+
+
+def add_monitor_and_loggers(
+    builder, scenario, plant, torque_port, applied_port, tip_port, desired_port, tip_point, updater=None, trajectories=None
+):
     """Add the RunMonitor and the loggers that every arm's diagram carries.
 
     The summary's running maxima are taken over every integrator step (module
@@ -394,6 +424,15 @@ def add_monitor_and_loggers(builder, scenario, plant, torque_port, applied_port,
     The ``log_*`` loggers sample on the clock of :func:`sample_period_s`.  With
     ``updater`` the held gains are logged too.
 
+    ``trajectories`` maps ``"tip_desired"`` and ``"desired_state"`` to the
+    trajectories of the C++ ``TrajectorySource`` systems behind ``tip_port``
+    and ``desired_port``, where they are such sources: those two signals are
+    then not logged during the run but evaluated at the state log's sample
+    times when read (:class:`~diagrams.analysis.trajectory_log.TrajectoryLog`;
+    the same values to the bit, without a publish per step).  When
+    ``applied_port`` is ``torque_port`` (no sampler, delay or drive), the
+    ``applied_torque`` log is the ``torque`` logger itself.
+
     Returns
     -------
     monitor, step_loggers, loggers
@@ -407,38 +446,43 @@ def add_monitor_and_loggers(builder, scenario, plant, torque_port, applied_port,
     builder.Connect(torque_port, monitor.GetInputPort("torque"))
     builder.Connect(plant.get_state_output_port(), monitor.GetInputPort("measured_state"))
     builder.Connect(tip_port, monitor.GetInputPort("tip_desired_state"))
+    trajectories = trajectories or {}
+    applied_is_torque = _same_port(applied_port, torque_port)
+
+    def log_all(references, *period):  # one set of loggers: per step (no period) or on the clock
+        out = {"state": LogVectorOutput(plant.get_state_output_port(), builder, *period)}
+        out["torque"] = LogVectorOutput(torque_port, builder, *period)
+        for name, port in references:
+            if name in trajectories:  # a TrajectorySource's output: evaluated after the run
+                out[name] = TrajectoryLog(out["state"], trajectories[name])
+            else:
+                out[name] = LogVectorOutput(port, builder, *period)
+        out["applied_torque"] = out["torque"] if applied_is_torque else LogVectorOutput(applied_port, builder, *period)
+        return out
+
     # every integrator step's end, in C++ (per-step publish; no Python call)
-    step_loggers = {
-        "state": LogVectorOutput(plant.get_state_output_port(), builder),
-        "torque": LogVectorOutput(torque_port, builder),
-        "tip_desired": LogVectorOutput(tip_port, builder),
-        "applied_torque": LogVectorOutput(applied_port, builder),
-    }
+    references = [("tip_desired", tip_port), ("desired_state", desired_port)]
     period = sample_period_s(scenario)
     if period is None:  # log_at: steps -- the samples are the step ends; nothing cuts a step
-        step_loggers["desired_state"] = LogVectorOutput(desired_port, builder)
+        step_loggers = log_all(references)
         if updater is not None:
             step_loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder)
         loggers = dict(step_loggers)
     else:
-        loggers = {
-            "state": LogVectorOutput(plant.get_state_output_port(), builder, period),
-            "torque": LogVectorOutput(torque_port, builder, period),
-            "tip_desired": LogVectorOutput(tip_port, builder, period),
-            "desired_state": LogVectorOutput(desired_port, builder, period),
-            "applied_torque": LogVectorOutput(applied_port, builder, period),
-        }
+        step_loggers = log_all(references[:1])  # no summary number needs θ_d at every step
+        loggers = log_all(references, period)
         if updater is not None:
             loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder, period)
     if ticks is not None:  # the torque just after each update: the updater's own period and offset
         hold = builder.AddNamedSystem(TORQUE_AFTER_UPDATE, ZeroOrderHold(ticks[0], n, ticks[1]))
         builder.Connect(torque_port, hold.get_input_port())
         step_loggers[TORQUE_AFTER_UPDATE] = LogVectorOutput(hold.get_output_port(), builder)
-    for name, logger in step_loggers.items():
-        logger.set_name(f"step_log_{name}")
-    for name, logger in loggers.items():
-        if logger not in step_loggers.values():
-            logger.set_name(f"log_{name}")
+    named = set()
+    for prefix, group in (("step_log", step_loggers), ("log", loggers)):
+        for name, logger in group.items():
+            if id(logger) not in named:  # a logger that serves two names (applied_torque, steps mode) keeps its first
+                logger.set_name(f"{prefix}_{name}")
+                named.add(id(logger))
     return monitor, step_loggers, loggers
 
 
@@ -498,7 +542,7 @@ def build_diagram(
         if scenario.motor.dc.model_rotor_inertia:
             set_reflected_inertia(controller_plant, scenario.motor.dc)
 
-    source, reference_sys, fit, tip_port, desired_port = _add_reference(builder, scenario, reference)
+    source, reference_sys, fit, tip_port, desired_port, trajectories = _add_reference(builder, scenario, reference)
     q_start = scenario.start_configuration()
 
     updater = add_gain_updater(builder, scenario, controller_plant, model_payload_mass_kg=scenario.controller_payload_mass_kg)
@@ -523,7 +567,7 @@ def build_diagram(
     n = plant.num_positions()
     monitor, step_loggers, loggers = add_monitor_and_loggers(
         builder, scenario, plant, controller.GetOutputPort("torque"), applied_port, tip_port, desired_port,
-        forward_kinematics_point, updater if log_gains else None,
+        forward_kinematics_point, updater if log_gains else None, trajectories=trajectories,
     )
     period = sample_period_s(scenario)
     if wall is not None:

@@ -520,8 +520,7 @@ def simulate_task(
     if arm.reference_path != "trajectory":
         raise ValueError("task[0]: the joint reference cannot be fitted as a trajectory")
     joint, tip, _ends = task_references(scenario, segs, arm.q_start)
-    arm.reference.UpdateTrajectory(joint)
-    arm.source.UpdateTrajectory(tip)
+    arm.set_trajectories(joint, tip)
     arm.reference_fit = None
     omega0 = first.omega_rad_s if first.omega_rad_s is not None else None
 

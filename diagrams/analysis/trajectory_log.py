@@ -1,0 +1,105 @@
+"""The log of a C++ ``TrajectorySource``, computed after the run instead of during it.
+
+The output of ``TrajectorySource(trajectory, output_derivative_order=1)`` is
+[y(t); ẏ(t)], a function of time alone.  A ``VectorLogSink`` on it costs a
+publish at every integrator step (about 1.7 ms in a 740-step run, for values
+that do not depend on the run), so the reference signals are logged this way
+instead: a :class:`TrajectoryLog` takes the sample times of a C++ logger of
+the same diagram (its *clock*, the state's) and evaluates the trajectory at
+them when the log is read.
+
+The values are those the source outputs, to the bit: Drake's source evaluates
+``trajectory.value(t)`` and the derivative that ``MakeDerivative()`` returns,
+and zeroes the derivative outside [start_time, end_time]
+(``zero_derivatives_beyond_limits``, its default); so does :meth:`TrajectoryLog.FindLog`
+(tests/test_trajectory_log.py compares it with a C++ logger of the source,
+sample for sample).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["SampledLog", "TrajectoryLog"]
+
+
+class SampledLog:
+    """Samples with the reading interface of Drake's ``VectorLog``: ``sample_times()``, ``data()``, ``num_samples()``."""
+
+    def __init__(self, times: np.ndarray, data: np.ndarray):
+        self._t = times
+        self._data = data
+
+    def sample_times(self) -> np.ndarray:
+        """Sample times (s), shape (k,)."""
+        return self._t
+
+    def data(self) -> np.ndarray:
+        """Samples, one column per time, shape (size, k), as ``VectorLog.data()``."""
+        return self._data
+
+    def num_samples(self) -> int:
+        return len(self._t)
+
+
+class TrajectoryLog:
+    """Stands in for a ``VectorLogSink`` on ``TrajectorySource(trajectory, output_derivative_order=1)``.
+
+    Parameters
+    ----------
+    clock : VectorLogSink
+        A C++ logger of the same diagram whose sample times this log takes
+        (per-step or periodic, as the log it replaces would have been).
+    trajectory : pydrake.trajectories.Trajectory
+        The source's trajectory; :meth:`set_trajectory` follows an
+        ``UpdateTrajectory`` of the source.
+
+    Notes
+    -----
+    The trajectory is held here, not in a context, as it is in the source:
+    every context of the diagram reads the one that was last set.  The last
+    log read is kept and returned again for the same sample times (a run's
+    summary and its result columns both read it); its arrays are shared, so
+    do not write into them.
+    """
+
+    def __init__(self, clock, trajectory, name: str = ""):
+        self._clock = clock
+        self._name = name
+        self.set_trajectory(trajectory)
+
+    def set_trajectory(self, trajectory) -> None:
+        """Follow the source's ``UpdateTrajectory(trajectory)``."""
+        self._trajectory = trajectory
+        self._derivative = None  # made on first read, as the source makes its own
+        self._last = None  # the last log read: the same times give the same samples
+
+    @property
+    def trajectory(self):
+        return self._trajectory
+
+    def set_name(self, name: str) -> None:
+        self._name = name
+
+    def get_name(self) -> str:
+        return self._name
+
+    def FindLog(self, context) -> SampledLog:  # noqa: N802 (VectorLogSink's name)
+        """[y; ẏ] at the clock's sample times in ``context``, shape (2 rows, k) as ``VectorLog.data()``."""
+        t = self._clock.FindLog(context).sample_times()
+        last = self._last
+        if last is not None and np.array_equal(last.sample_times(), t):  # read again (the summary, then the columns)
+            return last
+        traj = self._trajectory
+        if self._derivative is None:
+            self._derivative = traj.MakeDerivative()
+        rows = traj.rows()
+        if len(t) == 0:
+            return SampledLog(t, np.zeros((2 * rows, 0)))
+        value = traj.vector_values(t)
+        rate = self._derivative.vector_values(t)
+        outside = (t < traj.start_time()) | (t > traj.end_time())
+        if outside.any():
+            rate[:, outside] = 0.0
+        self._last = SampledLog(t, np.vstack([value, rate]))
+        return self._last
