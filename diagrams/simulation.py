@@ -63,7 +63,11 @@ Two interchangeable reference paths (``build_diagram(..., reference=...)``):
     [θ_d; θ̇_d]); the quintic tip path, needed only for the ``tip_desired``
     log, is a second ``TrajectorySource`` (``tip_trajectory``, [x_d; ẋ_d]).
     :meth:`ArmDiagram.retarget` swaps both for another start, goal, duration or
-    redundancy resolution without rebuilding.
+    redundancy resolution without rebuilding.  Neither source is logged during
+    the run: the ``tip_desired`` and ``desired_state`` logs evaluate their
+    trajectories at the state log's sample times when they are read
+    (:class:`~diagrams.analysis.trajectory_log.TrajectoryLog`, the sources'
+    own output to the bit), which spares a publish per step for each.
 ``"leafsystem"``
     The readable path drawn above: ``QuinticTrajectorySource`` and
     ``OrbitAngleReference`` or ``ResolvedRateReference``, evaluated in Python
