@@ -84,6 +84,27 @@ def test_jacobian_matches_central_differences(rng):
         np.testing.assert_allclose(tip_jacobian(q, 0.8, 1.2), Jn, atol=1e-9)
 
 
+def test_jacobian_is_the_cross_products_of_its_docstring_bit_for_bit(rng):
+    """Column i = aᵢ × (p − oᵢ), written with stacked vectors and np.cross: the same numbers to the bit."""
+    q = rng.uniform(-7.0, 7.0, (300, 4))
+    q[0] = [0.0, -0.0, np.pi, 0.0]  # signed zeros and exact multiples of π
+    q[1] = [np.pi / 2, 0.0, -np.pi / 2, np.pi]
+    L1, L2 = 0.8, 1.2
+    c1, c2, c3 = np.cos(q[:, 0]), np.cos(q[:, 1]), np.cos(q[:, 2])
+    s1, s2, s3 = np.sin(q[:, 0]), np.sin(q[:, 1]), np.sin(q[:, 2])
+    zero = np.zeros_like(c1)
+    p = forward_kinematics(q, L1, L2)
+    u1 = np.stack([c1 * s2, s1 * s2, c2], axis=-1)
+    r = p - L1 * u1
+    a1 = np.stack([zero, zero, np.ones_like(c1)], axis=-1)
+    a2 = np.stack([-s1, c1, zero], axis=-1)
+    a4 = np.stack([-c1 * c2 * s3 - s1 * c3, -s1 * c2 * s3 + c1 * c3, s2 * s3], axis=-1)
+    want = np.stack([np.cross(a1, p), np.cross(a2, p), np.cross(u1, r), np.cross(a4, r)], axis=-1)
+    got = tip_jacobian(q, L1, L2)
+    assert got.shape == want.shape and got.tobytes() == want.tobytes()
+    assert tip_jacobian(q[5], L1, L2).tobytes() == want[5].tobytes()  # one configuration, shape (3, 4)
+
+
 def test_batch_shapes():
     q = np.zeros((2, 3, 4))
     assert forward_kinematics(q).shape == (2, 3, 3)

@@ -263,20 +263,29 @@ def tip_jacobian(q, L1: float = _L1, L2: float = _L2) -> np.ndarray:
     s = np.sin(q)
     c1, c2, c3, c4 = np.moveaxis(c, -1, 0)
     s1, s2, s3, s4 = np.moveaxis(s, -1, 0)
-    zero = np.zeros_like(c1)
-    u1 = np.stack([c1 * s2, s1 * s2, c2], axis=-1)  # link 1 axis (unit)
-    p = forward_kinematics(q, L1, L2)
-    e = L1 * u1  # elbow
-    a1 = np.stack([zero, zero, np.ones_like(c1)], axis=-1)
-    a2 = np.stack([-s1, c1, zero], axis=-1)
-    a4 = np.stack([-c1 * c2 * s3 - s1 * c3, -s1 * c2 * s3 + c1 * c3, s2 * s3], axis=-1)
-    cols = [
-        np.cross(a1, p),
-        np.cross(a2, p),
-        np.cross(u1, p - e),
-        np.cross(a4, p - e),
-    ]
-    return np.stack(cols, axis=-1)
+    # Component by component on flat arrays: the same products and differences as
+    # forward_kinematics and np.cross of the stacked vectors (bit for bit, signed
+    # zeros included; tested), at a third to a fifth of the time (the reference
+    # fit evaluates it at every sample).
+    radial = L1 * s2 + L2 * (s2 * c4 + c2 * c3 * s4)
+    lateral = L2 * s3 * s4
+    p = (c1 * radial - s1 * lateral, s1 * radial + c1 * lateral, L1 * c2 + L2 * (c2 * c4 - s2 * c3 * s4))
+    zero, one = np.zeros_like(c1), np.ones_like(c1)
+    u1 = (c1 * s2, s1 * s2, c2)  # link 1 axis (unit)
+    r = tuple(pk - L1 * uk for pk, uk in zip(p, u1))  # tip − elbow
+    a2 = (-s1, c1, zero)
+    a4 = (-c1 * c2 * s3 - s1 * c3, -s1 * c2 * s3 + c1 * c3, s2 * s3)
+    cols = (_cross((zero, zero, one), p), _cross(a2, p), _cross(u1, r), _cross(a4, r))
+    J = np.empty(q.shape[:-1] + (3, 4))
+    for j, col in enumerate(cols):
+        for i in range(3):
+            J[..., i, j] = col[i]
+    return J
+
+
+def _cross(a, b) -> tuple:
+    """a × b of two vectors given as component triples, as ``np.cross`` computes it."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 # --------------------------------------------------------------------------- #
