@@ -452,13 +452,14 @@ def add_monitor_and_loggers(
     builder.Connect(tip_port, monitor.GetInputPort("tip_desired_state"))
     trajectories = trajectories or {}
     applied_is_torque = _same_port(applied_port, torque_port)
+    sources = {"tip_desired": tip_port.get_system(), "desired_state": desired_port.get_system()}
 
     def log_all(references, *period):  # one set of loggers: per step (no period) or on the clock
         out = {"state": LogVectorOutput(plant.get_state_output_port(), builder, *period)}
         out["torque"] = LogVectorOutput(torque_port, builder, *period)
         for name, port in references:
             if name in trajectories:  # a TrajectorySource's output: evaluated after the run
-                out[name] = TrajectoryLog(out["state"], trajectories[name])
+                out[name] = TrajectoryLog(out["state"], trajectories[name], source=sources[name])
             else:
                 out[name] = LogVectorOutput(port, builder, *period)
         out["applied_torque"] = out["torque"] if applied_is_torque else LogVectorOutput(applied_port, builder, *period)

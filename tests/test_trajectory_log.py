@@ -188,3 +188,23 @@ def test_a_logger_of_the_source_in_the_same_run_agrees_to_the_bit(monkeypatch):
     ours = arm.step_loggers["desired_state"].FindLog(ctx)
     np.testing.assert_array_equal(ours.sample_times(), cpp.sample_times())
     np.testing.assert_array_equal(ours.data(), cpp.data())
+
+
+def test_a_trajectory_swapped_into_the_source_behind_the_logs_back_raises():
+    """UpdateTrajectory on the source alone would leave the log on the old path: it says so instead."""
+    _, s = load_scenario("fig4", ["log_at=steps", "sim_time_s=12"])
+    _, other = load_scenario("fig4", ["log_at=steps", "sim_time_s=12", "goal=[0.9, 0.9, 0.3]", "duration_s=6"])
+    arm = build_diagram(s)
+    from diagrams.planning.reference_trajectory import joint_reference
+
+    arm.reference.UpdateTrajectory(joint_reference(other).trajectory)  # not arm.set_trajectories
+    with pytest.raises(RuntimeError, match="serves another trajectory.*set_trajectories"):
+        simulate(s, diagram=arm)
+    # the unit: a log given one trajectory, its source serving another
+    a = PiecewisePolynomial.FirstOrderHold([0.0, 1.0], np.array([[0.0, 1.0]]))
+    b = PiecewisePolynomial.FirstOrderHold([0.0, 1.0], np.array([[0.0, 2.0]]))
+    src = TrajectorySource(a, output_derivative_order=1)
+    assert TrajectoryLog(_Clock([0.0, 0.5, 1.0]), a, source=src).FindLog(None).num_samples() == 3
+    src.UpdateTrajectory(b)
+    with pytest.raises(RuntimeError, match="serves another trajectory"):
+        TrajectoryLog(_Clock([0.0, 0.5, 1.0]), a, source=src, name="x").FindLog(None)

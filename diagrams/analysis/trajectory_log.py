@@ -53,6 +53,11 @@ class TrajectoryLog:
     trajectory : pydrake.trajectories.Trajectory
         The source's trajectory; :meth:`set_trajectory` follows an
         ``UpdateTrajectory`` of the source.
+    source : TrajectorySource, optional
+        The source itself.  Each new log is then checked against the source's
+        own output at its first, middle and last sample times, so that a
+        trajectory swapped into the source without :meth:`set_trajectory`
+        raises instead of logging the old one.
 
     Notes
     -----
@@ -63,9 +68,11 @@ class TrajectoryLog:
     do not write into them.
     """
 
-    def __init__(self, clock, trajectory, name: str = ""):
+    def __init__(self, clock, trajectory, name: str = "", source=None):
         self._clock = clock
         self._name = name
+        self._source = source
+        self._source_context = None
         self.set_trajectory(trajectory)
 
     def set_trajectory(self, trajectory) -> None:
@@ -101,5 +108,23 @@ class TrajectoryLog:
         outside = (t < traj.start_time()) | (t > traj.end_time())
         if outside.any():
             rate[:, outside] = 0.0
-        self._last = SampledLog(t, np.vstack([value, rate]))
-        return self._last
+        log = SampledLog(t, np.vstack([value, rate]))
+        if self._source is not None:
+            self._check_against_source(log)
+        self._last = log
+        return log
+
+    def _check_against_source(self, log: SampledLog) -> None:
+        """Raise if the source's output differs from ``log`` at its first, middle and last samples."""
+        if self._source_context is None:
+            self._source_context = self._source.CreateDefaultContext()
+        ctx, port = self._source_context, self._source.get_output_port(0)
+        t, data = log.sample_times(), log.data()
+        for i in sorted({0, len(t) // 2, len(t) - 1}):
+            ctx.SetTime(float(t[i]))
+            if not np.array_equal(np.asarray(port.Eval(ctx)), data[:, i]):
+                raise RuntimeError(
+                    f"log {self._name or '(unnamed)'}: the TrajectorySource {self._source.get_name()!r} serves another "
+                    f"trajectory than this log was given (at t = {t[i]:.9g} s); swap trajectories with "
+                    "ArmDiagram.set_trajectories, which updates the source and its logs together"
+                )
