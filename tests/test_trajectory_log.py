@@ -78,6 +78,12 @@ def test_a_trajectory_log_is_the_sources_output_inside_at_the_ends_and_outside()
     assert np.all(rate[:, [0, 6, 7]] == 0.0) and np.any(rate[:, [2, 4]] != 0.0)  # zero outside [0, 1] only
     empty = TrajectoryLog(_Clock([]), traj).FindLog(None)
     assert empty.data().shape == (4, 0)
+    # the same log read again at other sample times (another run of the diagram) follows them
+    clock = _Clock(times)
+    again = TrajectoryLog(clock, traj)
+    again.FindLog(None)
+    clock.times = np.array([0.2, 0.9])
+    np.testing.assert_array_equal(again.FindLog(None).data().T, _source_output(TrajectorySource(traj, output_derivative_order=1), [0.2, 0.9]))
 
 
 def test_a_trajectory_log_follows_set_trajectory():
