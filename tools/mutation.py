@@ -79,7 +79,7 @@ TESTS = {
     "scenario.py": ("test_scenario.py", "test_scenario_ranges.py"),
     "simulation.py": ("test_closed_loop.py", "test_logged_run.py", "test_paper.py"),
     "analysis/trajectory_log.py": ("test_trajectory_log.py",),
-    "analysis/run_stats.py": ("test_logged_run.py", "test_closed_loop.py", "test_paper.py"),
+    "analysis/run_stats.py": ("test_logged_run.py", "test_run_monitor.py", "test_closed_loop.py", "test_paper.py"),
     "cli/__init__.py": ("test_cli_numbers.py", "test_cli.py", "test_logged_run.py"),
     "cli/analysis.py": ("test_cli_numbers.py", "test_stiffness_json.py", "test_analysis_cli.py", "test_payload_runs.py"),
     "systems/gain_updater.py": ("test_systems.py", "test_closed_loop.py"),
