@@ -14,7 +14,7 @@ The Python callbacks inside ``AdvanceTo`` are timed by wrapping the
 GainUpdater's update handler and the RunMonitor's fold on the class before the
 diagram is built (the wrapper's own cost, about 1 µs a call, is included).
 
-Run:  python benchmarks/bench_run_pieces.py [--runs 30] [--seed 3]
+Run:  python benchmarks/bench_run_pieces.py [--runs 30] [--seed 3] [--set KEY=VALUE ...]
 """
 
 from __future__ import annotations
@@ -29,6 +29,10 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=30, help="random_goals samples (default 30)")
     ap.add_argument("--seed", type=int, default=3)
+    ap.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE",
+        help="override a field of every run (the sweep spec's set:), e.g. simulator.max_step_size=0.25; repeatable",
+    )
     args = ap.parse_args()
     if args.runs < 3:
         ap.error(f"--runs must be >= 3, got {args.runs}")
@@ -62,7 +66,15 @@ def main():
     spec = batch.load_spec("random_goals")
     spec.random.n = args.runs + 10
     spec.random.seed = args.seed
-    samples = [s for s in batch.expand(spec) if s.valid][: args.runs]
+    spec.set = [*spec.set, *args.set]
+    try:
+        samples = [s for s in batch.expand(spec) if s.valid][: args.runs]
+    except batch.SweepError as exc:
+        ap.error(str(exc))
+    if len(samples) < 3:
+        ap.error(f"only {len(samples)} valid samples with --set {' '.join(args.set) or '(none)'}; need at least 3")
+    if args.set:
+        print(f"every run with --set {' --set '.join(args.set)}")
     arm, _ = batch._diagram_for(samples[0].scenario)  # built once, then retargeted
     pieces = {k: [] for k in ("load YAML", "validate", "fit reference", "retarget (fit + UpdateTrajectory)", "simulate", "AdvanceTo", *spent, "segments")}
     whole = {"run_sample(yaml)": [], "run_sample(scenario object)": []}
@@ -105,6 +117,47 @@ def main():
     y, o = statistics.median(whole["run_sample(yaml)"]), statistics.median(whole["run_sample(scenario object)"])
     print(f"  {'run_sample, from the YAML':<36} {1e3 * y:8.1f} ms")
     print(f"  {'run_sample, given Sample.scenario':<36} {1e3 * o:8.1f} ms   ratio {o / y:.2f}x")
+    if args.set:
+        _compare_with_shipped(spec, samples, args.set)
+
+
+#: Summary numbers compared by --set: the maxima over the run and the final tip error.
+_COMPARED = ("max_abs_torque_Nm", "max_tip_error_m", "max_joint_rate_rad_s", "final_tip_error_m")
+
+
+def _compare_with_shipped(spec, samples, sets):
+    """How far the summaries with ``sets`` are from the same runs with the shipped settings."""
+    import copy
+    import json
+
+    import numpy as np
+
+    from diagrams.analysis import batch
+    from diagrams.simulation import simulate
+
+    shipped = copy.deepcopy(spec)
+    shipped.set = [x for x in spec.set if x not in sets]
+    by_draw = {json.dumps(s.overrides): s for s in batch.expand(shipped) if s.valid}  # the same random start and goal
+    worst = {k: 0.0 for k in _COMPARED}
+    steps = []
+    n = 0
+    for s in samples:
+        base = by_draw.get(json.dumps(s.overrides))
+        if base is None:
+            continue
+        a, b = simulate(base.scenario), simulate(s.scenario)
+        sa, sb = a.summary(), b.summary()
+        for k in _COMPARED:
+            va, vb = np.atleast_1d(np.asarray(sa[k], float)), np.atleast_1d(np.asarray(sb[k], float))
+            if k == "final_tip_error_m":  # near zero: absolute
+                worst[k] = max(worst[k], float(np.abs(vb - va).max()))
+            else:
+                worst[k] = max(worst[k], float((np.abs(vb - va) / np.maximum(np.abs(va), 1e-300)).max()))
+        steps.append(b.integrator_steps / a.integrator_steps)
+        n += 1
+    print(f"against the shipped settings, the same {n} runs: integrator steps {statistics.median(steps):.2f}x (median)")
+    for k in _COMPARED:
+        print(f"  largest {'absolute' if k == 'final_tip_error_m' else 'relative'} difference of {k:<22} {worst[k]:.2g}")
 
 
 if __name__ == "__main__":

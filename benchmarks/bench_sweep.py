@@ -20,7 +20,7 @@ Three measurements, each with a baseline timed in the same run:
 
 Targets (issue 9): (1) ≤ 0.1 s, (2) ≤ 2 min, (3) ≥ 1.7× on an idle machine.
 
-Run:  python benchmarks/bench_sweep.py [--runs 1000] [--per-run 20] [--ratio-runs 60] [--baseline-runs 8]
+Run:  python benchmarks/bench_sweep.py [--runs 1000] [--per-run 20] [--ratio-runs 60] [--baseline-runs 8] [--set KEY=VALUE ...]
 """
 
 from __future__ import annotations
@@ -44,12 +44,17 @@ def _cluster(n):
     return Client(cluster), cluster
 
 
+#: ``--set`` overrides, applied to every run of every measurement (the spec's ``set:``)
+SETS: list = []
+
+
 def _spec(n, seed):
     from diagrams.analysis.batch import load_spec
 
     spec = load_spec("random_goals")
     spec.random.n = n
     spec.random.seed = seed
+    spec.set = [*spec.set, *SETS]
     return spec
 
 
@@ -80,17 +85,33 @@ def main():
     ap.add_argument("--per-run", type=int, default=20, help="runs for the per-run cost on 1 worker (default 20)")
     ap.add_argument("--ratio-runs", type=int, default=60, help="runs timed on 1 and on 2 workers (default 60)")
     ap.add_argument("--baseline-runs", type=int, default=8, help="runs of the serial in-process baseline (default 8)")
+    ap.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE",
+        help="override a field of every run (the sweep spec's set:), e.g. simulator.max_step_size=0.25; repeatable. "
+        "The issue's targets are for the shipped settings, without --set",
+    )
     args = ap.parse_args()
+    for name in ("runs", "per_run", "ratio_runs", "baseline_runs"):
+        if getattr(args, name) < 2:
+            ap.error(f"--{name.replace('_', '-')} must be >= 2, got {getattr(args, name)}")
 
-    from diagrams.analysis.batch import expand, run_sweep
+    from diagrams.analysis.batch import SweepError, expand, run_sweep
     from diagrams.scenario import scenario_from_yaml
     from diagrams.simulation import simulate
 
+    SETS.extend(args.set)
+    try:
+        samples = [s for s in expand(_spec(max(args.baseline_runs, args.per_run) + 5, seed=101)) if s.valid]
+    except SweepError as exc:
+        ap.error(str(exc))
+    if len(samples) < max(args.baseline_runs, 2):
+        ap.error(f"only {len(samples)} valid samples with --set {' '.join(SETS) or '(none)'}; the runs cannot be measured")
     tmp = Path(tempfile.mkdtemp(prefix="bench_sweep_"))
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at start (shared machine: ratios are what to read)")
+    if SETS:
+        print(f"every run with --set {' --set '.join(SETS)} (not the shipped settings the targets are for)")
 
     # Baseline: serial in-process loop (load the resolved YAML, build, simulate).
-    samples = [s for s in expand(_spec(max(args.baseline_runs, args.per_run) + 5, seed=101)) if s.valid]
     base = []
     for s in samples[: args.baseline_runs]:
         t0 = time.perf_counter()
