@@ -140,7 +140,6 @@ def _compare_with_shipped(spec, samples, sets):
     by_draw = {json.dumps(s.overrides): s for s in batch.expand(shipped) if s.valid}  # the same random start and goal
     worst = {k: 0.0 for k in _COMPARED}
     steps = []
-    n = 0
     for s in samples:
         base = by_draw.get(json.dumps(s.overrides))
         if base is None:
@@ -154,8 +153,10 @@ def _compare_with_shipped(spec, samples, sets):
             else:
                 worst[k] = max(worst[k], float((np.abs(vb - va) / np.maximum(np.abs(va), 1e-300)).max()))
         steps.append(b.integrator_steps / a.integrator_steps)
-        n += 1
-    print(f"against the shipped settings, the same {n} runs: integrator steps {statistics.median(steps):.2f}x (median)")
+    if not steps:
+        print("against the shipped settings: none of these draws is valid there, nothing to compare")
+        return
+    print(f"against the shipped settings, the same {len(steps)} runs: integrator steps {statistics.median(steps):.2f}x (median)")
     for k in _COMPARED:
         print(f"  largest {'absolute' if k == 'final_tip_error_m' else 'relative'} difference of {k:<22} {worst[k]:.2g}")
 

@@ -98,11 +98,10 @@ class TrajectoryLog:
         if last is not None and np.array_equal(last.sample_times(), t):  # read again (the summary, then the columns)
             return last
         traj = self._trajectory
+        if len(t) == 0:
+            return SampledLog(t, np.zeros((2 * traj.rows(), 0)))
         if self._derivative is None:
             self._derivative = traj.MakeDerivative()
-        rows = traj.rows()
-        if len(t) == 0:
-            return SampledLog(t, np.zeros((2 * rows, 0)))
         value = traj.vector_values(t)
         rate = self._derivative.vector_values(t)
         outside = (t < traj.start_time()) | (t > traj.end_time())
