@@ -4,11 +4,12 @@ Each case is built a second way: Drake's C++ ``InverseDynamicsController``
 (computed torque, kp = ω², kd = 2ζω, no integral term) on the same plant, fed
 the same joint reference through a C++ ``TrajectorySource`` (our own
 :func:`diagrams.planning.reference_trajectory.joint_reference`), with the scenario's
-integrator settings and the same logs: the state and the torque logged in C++
-on the 10 ms clock, or, for ``fig4_steps`` (``log_at: steps``), at every
-step's end with no clock on either side; the desired joint state and the
-desired tip state evaluated from their trajectories at those sample times
-after the run, as ours are (``diagrams.analysis.trajectory_log.TrajectoryLog``).  Ours is timed as ``simulate()`` reports it
+integrator settings and the same loggers during the run: the state and the
+torque, in C++, on the 10 ms clock, or, for ``fig4_steps`` (``log_at: steps``),
+at every step's end with no clock on either side.  Neither side logs the
+references during the run: ours reads them from their trajectories afterwards
+(``diagrams.analysis.trajectory_log.TrajectoryLog``, outside the timed span),
+and the C++ side reads the tip path so, for its tracking error.  Ours is timed as ``simulate()`` reports it
 (``wall_time_s``: Initialize to the end), the C++ diagram over the same span.
 
 The runs are interleaved in pairs (ours, C++) in one process, so that the load
@@ -70,8 +71,8 @@ class CppIdc:
         idc = builder.AddSystem(
             InverseDynamicsController(make_plant(), kp=[w * w] * 4, ki=[0.0] * 4, kd=[2 * z * w] * 4, has_reference_acceleration=False)
         )
-        joint_traj, tip_traj = joint_reference(scenario).trajectory, tip_reference(scenario)
-        src = builder.AddSystem(TrajectorySource(joint_traj, output_derivative_order=1))
+        tip_traj = tip_reference(scenario)
+        src = builder.AddSystem(TrajectorySource(joint_reference(scenario).trajectory, output_derivative_order=1))
         tip = builder.AddSystem(TrajectorySource(tip_traj, output_derivative_order=1))
         builder.Connect(plant.get_state_output_port(), idc.get_input_port_estimated_state())
         builder.Connect(src.get_output_port(), idc.get_input_port_desired_state())
@@ -80,8 +81,7 @@ class CppIdc:
         log = (lambda port: LogVectorOutput(port, builder)) if period is None else (lambda port: LogVectorOutput(port, builder, period))
         self.log_x = log(plant.get_state_output_port())
         log(idc.get_output_port_control())
-        # the two references are functions of time: read after the run at the state's samples, as ours are
-        self.log_reference = TrajectoryLog(self.log_x, joint_traj)
+        # the tip path is a function of time: read after the run at the state's samples, as ours is
         self.log_tip = TrajectoryLog(self.log_x, tip_traj)
         self.diagram, self.plant, self.scenario = builder.Build(), plant, scenario
 
@@ -97,7 +97,6 @@ class CppIdc:
         wall = time.perf_counter() - t0
         q = self.log_x.FindLog(context).data()[:4].T
         tip_d = self.log_tip.FindLog(context).data()[:3].T
-        self.log_reference.FindLog(context)  # (untimed, as ours)
         err = float(np.linalg.norm(forward_kinematics(q) - tip_d, axis=1).max())
         return wall, err, sim.get_num_steps_taken()
 

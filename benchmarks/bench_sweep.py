@@ -44,17 +44,14 @@ def _cluster(n):
     return Client(cluster), cluster
 
 
-#: ``--set`` overrides, applied to every run of every measurement (the spec's ``set:``)
-SETS: list = []
-
-
-def _spec(n, seed):
+def _spec(n, seed, sets=()):
+    """``random_goals`` with ``n`` samples drawn from ``seed``, and the ``--set`` overrides in its ``set:``."""
     from diagrams.analysis.batch import load_spec
 
     spec = load_spec("random_goals")
     spec.random.n = n
     spec.random.seed = seed
-    spec.set = [*spec.set, *SETS]
+    spec.set = [*spec.set, *sets]
     return spec
 
 
@@ -99,17 +96,16 @@ def main():
     from diagrams.scenario import scenario_from_yaml
     from diagrams.simulation import simulate
 
-    SETS.extend(args.set)
     try:
-        samples = [s for s in expand(_spec(max(args.baseline_runs, args.per_run) + 5, seed=101)) if s.valid]
+        samples = [s for s in expand(_spec(max(args.baseline_runs, args.per_run) + 5, seed=101, sets=args.set)) if s.valid]
     except SweepError as exc:
         ap.error(str(exc))
     if len(samples) < max(args.baseline_runs, 2):
-        ap.error(f"only {len(samples)} valid samples with --set {' '.join(SETS) or '(none)'}; the runs cannot be measured")
+        ap.error(f"only {len(samples)} valid samples with --set {' '.join(args.set) or '(none)'}; the runs cannot be measured")
     tmp = Path(tempfile.mkdtemp(prefix="bench_sweep_"))
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at start (shared machine: ratios are what to read)")
-    if SETS:
-        print(f"every run with --set {' --set '.join(SETS)} (not the shipped settings the targets are for)")
+    if args.set:
+        print(f"every run with --set {' --set '.join(args.set)} (not the shipped settings the targets are for)")
 
     # Baseline: serial in-process loop (load the resolved YAML, build, simulate).
     base = []
@@ -140,7 +136,7 @@ def main():
     client, cluster = _cluster(1)
     try:
         t0 = time.perf_counter()
-        rep = run_sweep(_spec(args.per_run, seed=101), tmp / "per_run", client=client)
+        rep = run_sweep(_spec(args.per_run, seed=101, sets=args.set), tmp / "per_run", client=client)
         wall = time.perf_counter() - t0
     finally:
         client.close()
@@ -165,7 +161,7 @@ def main():
         try:
             _warm(client)
             t0 = time.perf_counter()
-            run_sweep(_spec(args.ratio_runs, seed=202), tmp / f"ratio_{n}", client=client)
+            run_sweep(_spec(args.ratio_runs, seed=202, sets=args.set), tmp / f"ratio_{n}", client=client)
             times[n] = time.perf_counter() - t0
         finally:
             client.close()
@@ -177,7 +173,7 @@ def main():
 
     # 2. --runs random start/goal runs on 2 workers, everything included.
     t0 = time.perf_counter()
-    rep = run_sweep(_spec(args.runs, seed=1), tmp / "big", workers=2)
+    rep = run_sweep(_spec(args.runs, seed=1, sets=args.set), tmp / "big", workers=2)
     big = time.perf_counter() - t0
     print(
         f"[2] {args.runs} random start/goal runs on 2 workers: {big:.1f} s = {big / 60:.2f} min "

@@ -101,7 +101,7 @@ CATALOGUE = [
     M("arm/kinematics.py", "    # In-plane coordinates of the tip in the frame rotated by θ1 (see module docs).\n    radial = L1 * s2 + L2 * (s2 * c4 + c2 * c3 * s4)", "    # In-plane coordinates of the tip in the frame rotated by θ1 (see module docs).\n    radial = L1 * s2 + L2 * (s2 * c4 - c2 * c3 * s4)", "flipped sign in FK"),
     M("arm/kinematics.py", "    lateral = L2 * s3 * s4\n    x = c1", "    lateral = L1 * s3 * s4\n    x = c1", "L1 for L2 in FK"),
     M("arm/kinematics.py", "x = c1 * radial - s1 * lateral", "x = c1 * radial + s1 * lateral", "flipped sign in FK"),
-    M("arm/kinematics.py", "z = L1 * c2 + L2 * (c2 * c4 - s2 * c3 * s4)\n    return np.stack", "z = L2 * c2 + L1 * (c2 * c4 - s2 * c3 * s4)\n    return np.stack", "swapped L1/L2 in FK"),
+    M("arm/kinematics.py", "z = L1 * c2 + L2 * (c2 * c4 - s2 * c3 * s4)\n    return x, y, z", "z = L2 * c2 + L1 * (c2 * c4 - s2 * c3 * s4)\n    return x, y, z", "swapped L1/L2 in FK"),
     M("arm/kinematics.py", "return L1 * np.stack([c1 * s2, s1 * s2, c2], axis=-1)", "return L1 * np.stack([s1 * s2, c1 * s2, c2], axis=-1)", "swapped sin/cos in elbow position"),
     M("arm/kinematics.py", "    a2 = (-s1, c1, zero)\n", "    a2 = (s1, c1, zero)\n", "flipped sign in Jacobian axis"),
     M("arm/kinematics.py", "_cross(u1, r), _cross(a4, r))", "_cross(u1, r), _cross(a4, p))", "wrong lever arm in Jacobian"),

@@ -206,8 +206,12 @@ def forward_kinematics(q, L1: float = _L1, L2: float = _L2) -> np.ndarray:
     array([0., 0., 2.])
     """
     q = _as_joints(q)
-    c = np.cos(q)
-    s = np.sin(q)
+    return np.stack(_tip_components(np.cos(q), np.sin(q), L1, L2), axis=-1)
+
+
+def _tip_components(c, s, L1: float, L2: float) -> tuple:
+    """(x, y, z) of eq. (1) from cos θ and sin θ (each (..., 4)): the arithmetic of both
+    :func:`forward_kinematics` and :func:`tip_jacobian`."""
     c1, c2, c3, c4 = np.moveaxis(c, -1, 0)
     s1, s2, s3, s4 = np.moveaxis(s, -1, 0)
     # In-plane coordinates of the tip in the frame rotated by θ1 (see module docs).
@@ -216,7 +220,7 @@ def forward_kinematics(q, L1: float = _L1, L2: float = _L2) -> np.ndarray:
     x = c1 * radial - s1 * lateral
     y = s1 * radial + c1 * lateral
     z = L1 * c2 + L2 * (c2 * c4 - s2 * c3 * s4)
-    return np.stack([x, y, z], axis=-1)
+    return x, y, z
 
 
 def forward_kinematics_point(q, L1: float = _L1, L2: float = _L2) -> tuple:
@@ -264,12 +268,9 @@ def tip_jacobian(q, L1: float = _L1, L2: float = _L2) -> np.ndarray:
     c1, c2, c3, c4 = np.moveaxis(c, -1, 0)
     s1, s2, s3, s4 = np.moveaxis(s, -1, 0)
     # Component by component on flat arrays: the same products and differences as
-    # forward_kinematics and np.cross of the stacked vectors (bit for bit, signed
-    # zeros included; tested), at a third to a fifth of the time (the reference
-    # fit evaluates it at every sample).
-    radial = L1 * s2 + L2 * (s2 * c4 + c2 * c3 * s4)
-    lateral = L2 * s3 * s4
-    p = (c1 * radial - s1 * lateral, s1 * radial + c1 * lateral, L1 * c2 + L2 * (c2 * c4 - s2 * c3 * s4))
+    # np.cross of the stacked vectors (bit for bit, signed zeros included; tested),
+    # at a third to a fifth of the time (the reference fit evaluates it at every sample).
+    p = _tip_components(c, s, L1, L2)
     zero, one = np.zeros_like(c1), np.ones_like(c1)
     u1 = (c1 * s2, s1 * s2, c2)  # link 1 axis (unit)
     r = tuple(pk - L1 * uk for pk, uk in zip(p, u1))  # tip − elbow
