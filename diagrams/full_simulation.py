@@ -157,16 +157,17 @@ def build_full_diagram(scenario, meshcat=None, log_gains: bool = False, referenc
     joint = builder.AddNamedSystem("joint_trajectory", TrajectorySource(fit.trajectory, output_derivative_order=1))
     tip_port, desired_port = source.get_output_port(0), joint.get_output_port(0)
 
-    updater = add_gain_updater(
-        builder, scenario, controller_plant, model_payload=scenario_payload(scenario, model=True), apply_payload=set_rigid_payload
-    )
     if controller == "primitives":
         ctrl = builder.AddSystem(modal_controller_diagram(n))
     else:
         from diagrams.systems import ModalController  # defined on first use (diagrams.systems.modal_controller)
 
         ctrl = builder.AddNamedSystem("modal_controller", ModalController(n))
-    connect_gain_updater(builder, updater, plant.get_state_output_port())
+    updater = add_gain_updater(
+        builder, scenario, controller_plant, controller=ctrl,
+        model_payload=scenario_payload(scenario, model=True), apply_payload=set_rigid_payload,
+    )
+    connect_gain_updater(builder, updater, plant.get_state_output_port(), desired_port)
     builder.Connect(plant.get_state_output_port(), ctrl.GetInputPort("measured_state"))
     builder.Connect(desired_port, ctrl.GetInputPort("desired_state"))
     builder.Connect(updater.GetOutputPort("gains"), ctrl.GetInputPort("gains"))
@@ -176,7 +177,7 @@ def build_full_diagram(scenario, meshcat=None, log_gains: bool = False, referenc
     monitor, step_loggers, loggers = add_monitor_and_loggers(
         builder, scenario, plant, ctrl.GetOutputPort("torque"), applied_port, tip_port, desired_port,
         _tool_position_point, updater if log_gains else None,
-        trajectories={"tip_desired": tip, "desired_state": fit.trajectory},
+        trajectories={"tip_desired": tip, "desired_state": fit.trajectory}, gain_updater=updater,
     )
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer

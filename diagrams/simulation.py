@@ -35,12 +35,13 @@ Full-resolution summaries
 -------------------------
 The summary's maxima of |τ|, the tip error and |θ̇| (peak torque, saturation,
 largest error) are taken over every integrator step, so that they do not
-depend on the logging: C++ per-step loggers record each step's end, a C++
-``ZeroOrderHold`` (``torque_after_update``) samples the torque just after each
-gain update, where it jumps and no step ends, and a
+depend on the logging: C++ per-step loggers record each step's end, the
+:class:`~diagrams.systems.GainUpdater` records the torque just after each of
+its updates, where it jumps and no step ends (``torque_after_update``; its
+controller evaluated with the new gains, in the update itself), and a
 :class:`~diagrams.systems.RunMonitor` folds the instants that only Python sees
 (the final context, a task's boundaries).  No Python runs for them during a
-step.  The loggers sample on a fixed clock of :data:`MONITOR_PERIOD_S`
+step beyond the gain updates themselves.  The loggers sample on a fixed clock of :data:`MONITOR_PERIOD_S`
 (or ``log_period_s`` if that is finer); a coarser ``log_period_s`` only thins
 the samples kept in :class:`SimulationResult`, so it changes neither the
 integrator's steps nor any summary number.  Final values are read from the
@@ -95,7 +96,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, TrajectorySource, ZeroOrderHold
+from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
 from diagrams.analysis import run_stats
 from diagrams.analysis.trajectory_log import TrajectoryLog
@@ -119,7 +120,7 @@ from diagrams.systems import (
     RunMonitor,
     modal_controller_diagram,
 )
-from diagrams.systems.gain_updater import connect_pitch_deviation, update_ticks
+from diagrams.systems.gain_updater import TorqueAfterUpdateLog, connect_pitch_deviation
 
 __all__ = [
     "CONTROLLER_PATHS",
@@ -369,13 +370,15 @@ def _add_reference(builder, scenario: Scenario, reference: str):
     return source, joint, None, source.GetOutputPort("tip_state"), joint.GetOutputPort("desired_state"), {}
 
 
-def add_gain_updater(builder, scenario, controller_plant, **payload):
+def add_gain_updater(builder, scenario, controller_plant, controller=None, **payload):
     """Add the :class:`~diagrams.systems.GainUpdater` of ``scenario`` on ``controller_plant``.
 
     Its poles and gain-update settings are the scenario's; ``payload`` holds the
     GainUpdater's payload arguments (the positioning arm's point mass, or the
     full arm's rigid-payload parameters and their ``apply_payload``).
-    Connect its input with :func:`connect_gain_updater`.
+    ``controller`` (the modal controller the gains feed) makes it record the
+    torque just after each update (:data:`TORQUE_AFTER_UPDATE`).
+    Connect its inputs with :func:`connect_gain_updater`.
     """
     g = scenario.gain_update
     updater = GainUpdater(
@@ -386,19 +389,25 @@ def add_gain_updater(builder, scenario, controller_plant, **payload):
         threshold_deg=g.threshold_deg,
         check_period_s=g.check_period_s,
         deviation_input=g.mode == "pitch_angle",  # the 10 ms check reads one C++ port
+        controller=controller,
         **payload,
     )
     return builder.AddNamedSystem("gain_updater", updater)
 
 
-def connect_gain_updater(builder, updater, measured_state_port) -> None:
-    """Feed ``updater`` the measured state, and in ``pitch_angle`` mode its C++ pitch deviation."""
+def connect_gain_updater(builder, updater, measured_state_port, desired_state_port=None) -> None:
+    """Feed ``updater`` the measured state, in ``pitch_angle`` mode its C++ pitch deviation, and the
+    desired state if it records the torque after its updates (the ports its controller reads)."""
     builder.Connect(measured_state_port, updater.GetInputPort("measured_state"))
     if updater.HasInputPort("pitch_deviation"):
         connect_pitch_deviation(builder, updater, measured_state_port)
+    if updater.HasInputPort("desired_state"):
+        if desired_state_port is None:
+            raise ValueError("the GainUpdater records the torque after its updates: connect its desired_state too")
+        builder.Connect(desired_state_port, updater.GetInputPort("desired_state"))
 
 
-#: Name of the ZeroOrderHold that samples the torque just after each gain update, and of its step log.
+#: Name of the log of the torque just after each gain update (``step_loggers``), recorded by the GainUpdater.
 TORQUE_AFTER_UPDATE = "torque_after_update"
 
 
@@ -407,7 +416,8 @@ def _same_port(a, b) -> bool:
 
 
 def add_monitor_and_loggers(
-    builder, scenario, plant, torque_port, applied_port, tip_port, desired_port, tip_point, updater=None, trajectories=None
+    builder, scenario, plant, torque_port, applied_port, tip_port, desired_port, tip_point, updater=None, trajectories=None,
+    gain_updater=None,
 ):
     """Add the RunMonitor and the loggers that every arm's diagram carries.
 
@@ -415,12 +425,12 @@ def add_monitor_and_loggers(
     notes), in three parts:
 
     * the ``step_log_*`` loggers record every step's end in C++;
-    * with held gains, a C++ ``ZeroOrderHold`` named :data:`TORQUE_AFTER_UPDATE`
-      samples the torque at the gain updater's ticks (its period and offset,
-      :func:`~diagrams.systems.gain_updater.update_ticks`), after the update:
-      Drake applies unrestricted updates before discrete ones at the same instant.  That is the value just after a jump, which no step
-      end shows; the hold's output is logged at every step end
-      (``step_loggers["torque_after_update"]``), so each sample is in the log;
+    * with held gains, ``gain_updater`` (built with its ``controller``)
+      records at each update the torque the controller gives with the new
+      gains: the value just after a jump, which no step end shows.
+      ``step_loggers["torque_after_update"]`` reads those records
+      (:class:`~diagrams.systems.gain_updater.TorqueAfterUpdateLog`); nothing is
+      logged for them during a step;
     * the :class:`~diagrams.systems.RunMonitor` (``tip_point(q)`` is the tracked
       point's FK, the tip or the tool) folds the instants that only Python
       sees: the final context and a task's boundaries.
@@ -443,9 +453,7 @@ def add_monitor_and_loggers(
         ``step_loggers`` has ``torque_after_update`` only with held gains; it is
         not one of ``loggers`` (the result's columns).
     """
-    g = scenario.gain_update
     n = plant.num_positions()
-    ticks = update_ticks(g.mode, g.period_s, g.check_period_s)  # None: continuous gains
     monitor = builder.AddNamedSystem("run_monitor", RunMonitor(n, tip_point))
     builder.Connect(torque_port, monitor.GetInputPort("torque"))
     builder.Connect(plant.get_state_output_port(), monitor.GetInputPort("measured_state"))
@@ -478,10 +486,8 @@ def add_monitor_and_loggers(
         loggers = log_all(references, period)
         if updater is not None:
             loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder, period)
-    if ticks is not None:  # the torque just after each update: the updater's own period and offset
-        hold = builder.AddNamedSystem(TORQUE_AFTER_UPDATE, ZeroOrderHold(ticks[0], n, ticks[1]))
-        builder.Connect(torque_port, hold.get_input_port())
-        step_loggers[TORQUE_AFTER_UPDATE] = LogVectorOutput(hold.get_output_port(), builder)
+    if gain_updater is not None and gain_updater.records_torque_after_update:  # held gains
+        step_loggers[TORQUE_AFTER_UPDATE] = TorqueAfterUpdateLog(gain_updater)
     named = set()
     for prefix, group in (("step_log", step_loggers), ("log", loggers)):
         for name, logger in group.items():
@@ -550,15 +556,17 @@ def build_diagram(
     source, reference_sys, fit, tip_port, desired_port, trajectories = _add_reference(builder, scenario, reference)
     q_start = scenario.start_configuration()
 
-    updater = add_gain_updater(builder, scenario, controller_plant, model_payload_mass_kg=scenario.controller_payload_mass_kg)
     if controller == "primitives":
         controller = builder.AddSystem(modal_controller_diagram(controller_plant.num_positions()))
     else:
         from diagrams.systems import ModalController  # defined on first use (diagrams.systems.modal_controller)
 
         controller = builder.AddNamedSystem("modal_controller", ModalController(controller_plant.num_positions()))
+    updater = add_gain_updater(
+        builder, scenario, controller_plant, controller=controller, model_payload_mass_kg=scenario.controller_payload_mass_kg
+    )
     measured_port = add_sensor(builder, scenario, plant.get_state_output_port(), plant.num_positions())
-    connect_gain_updater(builder, updater, measured_port)
+    connect_gain_updater(builder, updater, measured_port, desired_port)
     builder.Connect(measured_port, controller.GetInputPort("measured_state"))
     builder.Connect(desired_port, controller.GetInputPort("desired_state"))
     builder.Connect(updater.GetOutputPort("gains"), controller.GetInputPort("gains"))
@@ -572,7 +580,7 @@ def build_diagram(
     n = plant.num_positions()
     monitor, step_loggers, loggers = add_monitor_and_loggers(
         builder, scenario, plant, controller.GetOutputPort("torque"), applied_port, tip_port, desired_port,
-        forward_kinematics_point, updater if log_gains else None, trajectories=trajectories,
+        forward_kinematics_point, updater if log_gains else None, trajectories=trajectories, gain_updater=updater,
     )
     period = sample_period_s(scenario)
     if wall is not None:

@@ -34,10 +34,10 @@ def test_diagram_structure_orbit_angle():
     assert {"plant", "quintic_source", "orbit_angle_reference", "gain_updater", "modal_controller"} <= names
     ctx = arm.create_context()
     assert ctx.num_continuous_states() == 8  # the plant's [q; v]
-    # reference unwrap anchor (1 group) + gain updater (gains, bookkeeping)
-    # + run monitor (maxima, the update count at its last fold)
-    assert ctx.num_discrete_state_groups() == 5
-    assert ctx.num_abstract_states() == 1  # the log of update times
+    # reference unwrap anchor (1 group) + gain updater (gains, bookkeeping) + run monitor (maxima);
+    # no hold: the torque just after each update is in the updater's log
+    assert ctx.num_discrete_state_groups() == 4
+    assert ctx.num_abstract_states() == 1  # the gain updater's log: each update's time and the torque just after it
     assert arm.controller_plant is not arm.plant
 
 
@@ -47,7 +47,7 @@ def test_diagram_structure_pseudo_inverse():
     assert "resolved_rate_reference" in names
     ctx = arm.create_context()
     assert ctx.num_continuous_states() == 12  # plant 8 + θ_d 4
-    assert ctx.num_discrete_state_groups() == 4  # gain updater (2) + run monitor (2)
+    assert ctx.num_discrete_state_groups() == 3  # gain updater (2) + run monitor (1)
 
 
 def _coriolis_from_closed_form(q, v, payload, h=1e-6):

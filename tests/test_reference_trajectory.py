@@ -272,7 +272,7 @@ def test_trajectory_diagram_structure(scheme):
     assert not names & {"quintic_source", "orbit_angle_reference", "resolved_rate_reference"}
     ctx = arm.create_context()
     assert ctx.num_continuous_states() == 8  # the plant only: θ_d is not integrated online
-    assert ctx.num_discrete_state_groups() == 4  # the gain updater's (2) and the run monitor's (its maxima, the update count at its last fold)
+    assert ctx.num_discrete_state_groups() == 3  # the gain updater's (2) and the run monitor's maxima (1)
     assert arm.reference_path == "trajectory" and arm.reference_fit.max_rate_error_rad_s <= 0.5e-9
 
 

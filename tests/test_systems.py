@@ -372,6 +372,84 @@ def test_gain_updater_contexts_with_different_models_share_one_scratch_plant_cor
     assert upd.update_count(a) == 3 and upd.update_count(b) == 3
 
 
+@pytest.mark.parametrize("controller", ["primitives", "leafsystem"])
+def test_gain_updater_records_its_controllers_torque_with_the_new_gains(controller):
+    """With ``controller=``, each update records τ⁺ = −G_new (x − x_d), eq. (9) with the gains it
+    just computed (eq. 11 from the closed-form M): checked by hand, with numpy, to 1e-12 relative.
+    40 updates: the log's capacity doubles twice (at 16 and 32 records) and keeps every record."""
+    from diagrams.systems import ModalController, modal_controller_diagram
+
+    plant = make_plant()
+    ctl = modal_controller_diagram(4) if controller == "primitives" else ModalController(4)
+    upd = GainUpdater(plant, ModalPoles.equal(2.4, 0.7), controller=ctl)
+    assert upd.records_torque_after_update and upd.GetInputPort("desired_state").size() == 8
+    ctx = upd.CreateDefaultContext()
+    rng = np.random.default_rng(7)
+    expected = []
+    for k in range(40):
+        x, xd = rng.uniform(-1.5, 1.5, 8), rng.uniform(-1.5, 1.5, 8)
+        upd.GetInputPort("measured_state").FixValue(ctx, x)
+        upd.GetInputPort("desired_state").FixValue(ctx, xd)
+        ctx.SetTime(0.5 * k)
+        upd.update_now(ctx)
+        Kp, Kr = equal_pole_gains(mass_matrix(x[:4]), 2.4, 0.7)
+        expected.append(-(np.hstack([Kp, Kr]) @ (x - xd)))
+    np.testing.assert_array_equal(upd.update_times(ctx), 0.5 * np.arange(40))
+    assert upd.update_count(ctx) == 40
+    got = upd.torques_after_update(ctx)
+    assert got.shape == (40, 4)
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+    # a copy: writing into it does not change the record
+    got[:] = 0.0
+    assert np.abs(upd.torques_after_update(ctx)).max() > 0
+
+
+def test_gain_updater_without_a_controller_records_times_only():
+    from diagrams.systems.gain_updater import TorqueAfterUpdateLog
+
+    upd = GainUpdater(make_plant(), ModalPoles.equal(2.4, 1.0))
+    assert not upd.records_torque_after_update and not upd.HasInputPort("desired_state")
+    ctx = upd.CreateDefaultContext()
+    upd.get_input_port().FixValue(ctx, np.zeros(8))
+    upd.update_now(ctx)
+    np.testing.assert_array_equal(upd.update_times(ctx), [0.0])
+    with pytest.raises(RuntimeError, match="built without a controller"):
+        upd.torques_after_update(ctx)
+    with pytest.raises(ValueError, match="records no torque after its updates"):
+        TorqueAfterUpdateLog(upd)
+    # continuous mode has no updates to record after: the controller is not used
+    from diagrams.systems import modal_controller_diagram
+
+    cont = GainUpdater(make_plant(), ModalPoles.equal(2.4, 1.0), mode="continuous", controller=modal_controller_diagram(4))
+    assert not cont.records_torque_after_update and not cont.HasInputPort("desired_state")
+
+
+def test_the_diagrams_torque_after_update_log_is_the_controller_output_just_after_each_update():
+    """In a run, each record equals the diagram's own controller output evaluated, after the run,
+    at that update's instant: state from the per-step log (a step ends at every update), θ_d from
+    the joint trajectory, the gains recomputed (eq. 11) from that state.  To 1e-12 relative."""
+    import diagrams.simulation as simulation
+    from diagrams.scenario import load_scenario
+
+    _, s = load_scenario("fig4", ["duration_s=2", "sim_time_s=3", "log_at=steps"])
+    arm = simulation.build_diagram(s)
+    ctx = arm.create_context()
+    sim = Simulator(arm.diagram, ctx)
+    sim.Initialize()
+    sim.AdvanceTo(s.sim_time)  # the update at t = 3 s is still pending: AdvanceTo stops before it
+    rec = arm.step_loggers[simulation.TORQUE_AFTER_UPDATE].FindLog(ctx)
+    times, taus = rec.sample_times(), rec.data().T
+    np.testing.assert_array_equal(times, 0.25 * np.arange(12))
+    states = arm.step_loggers["state"].FindLog(ctx)
+    desired = arm.step_loggers["desired_state"].FindLog(ctx)
+    for t, tau in zip(times, taus):
+        i = int(np.flatnonzero(states.sample_times() == t)[-1])
+        x, xd = states.data()[:, i], desired.data()[:, i]
+        Kp, Kr = equal_pole_gains(mass_matrix(x[:4]), s.omega_rad_s, s.zeta)
+        want = -(np.hstack([Kp, Kr]) @ (x - xd))
+        np.testing.assert_allclose(tau, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
+
+
 @pytest.mark.parametrize(
     "name, overrides",
     [

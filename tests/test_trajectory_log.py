@@ -130,7 +130,9 @@ def test_no_logger_is_connected_to_the_trajectory_sources_and_applied_torque_sha
     graph = arm.diagram.GetGraphvizString()
     for sink in sinks:
         assert sink.get_name().startswith("step_log_")
-    assert {sink.get_name() for sink in sinks} == {"step_log_state", "step_log_torque", "step_log_torque_after_update"}
+    # the torque just after each gain update is the GainUpdater's own record, not a logger
+    assert {sink.get_name() for sink in sinks} == {"step_log_state", "step_log_torque"}
+    assert not isinstance(arm.step_loggers["torque_after_update"], VectorLogSink)
     assert arm.step_loggers["applied_torque"] is arm.step_loggers["torque"]
     assert all(src.get_name() in graph for src in sources)
     # with a drive between the controller and the plant, the applied torque is logged on its own

@@ -527,11 +527,9 @@ def simulate_task(
     plant, updater, monitor = arm.plant, arm.gain_updater, arm.monitor
     n = plant.num_positions()
     states, switches, snapshots, captured = [], [], [], {}
-    # The torque just after each gain update, sampled in C++ (diagrams.simulation.TORQUE_AFTER_UPDATE):
-    # split at the boundaries by log index, the hold cleared at each so that no
-    # value of a segment is held into the next.
-    hold = arm.diagram.GetSubsystemByName(TORQUE_AFTER_UPDATE) if arm.diagram.HasSubsystemNamed(TORQUE_AFTER_UPDATE) else None
-    hold_log = arm.step_loggers.get(TORQUE_AFTER_UPDATE) if hold is not None else None
+    # The torque just after each gain update, recorded by the updater (diagrams.simulation.TORQUE_AFTER_UPDATE):
+    # split at the boundaries by update index; a boundary's own update (update_now) starts the next segment.
+    after_log = arm.step_loggers.get(TORQUE_AFTER_UPDATE)
     splits = []
 
     def record(context):
@@ -561,9 +559,8 @@ def simulate_task(
                 mc = monitor.GetMyMutableContextFromRoot(context)
                 snapshots.append(monitor.stats(mc))
                 monitor.reset(mc)
-            if hold is not None:
-                splits.append(hold_log.FindLog(context).num_samples())
-                hold.GetMyMutableContextFromRoot(context).get_mutable_discrete_state(0).SetFromVector(np.zeros(n))
+            if after_log is not None:
+                splits.append(after_log.FindLog(context).num_samples())
             set_payload_mass(plant, plant.GetMyMutableContextFromRoot(context), seg.payload_mass_kg)
             uc = updater.GetMyMutableContextFromRoot(context)
             updater.set_model_payload_mass(uc, seg.controller_payload_mass_kg)
@@ -593,8 +590,8 @@ def simulate_task(
     finals[-1] = result.final_q  # after the pending events at the end (none change the state)
     if monitor is not None:
         snapshots.append(monitor.stats(monitor.GetMyContextFromRoot(context)))
-    if hold is not None and snapshots:  # each segment's torques just after its gain updates
-        after = hold_log.FindLog(context).data().T
+    if after_log is not None and snapshots:  # each segment's torques just after its gain updates
+        after = after_log.FindLog(context).data().T
         for k, (lo, hi) in enumerate(zip([0] + splits, splits + [len(after)])):
             snapshots[k] = run_stats.with_torques(snapshots[k], after[lo:hi])
     numbers = segment_stats(

@@ -139,14 +139,25 @@ class GainUpdater(LeafSystem):
         the check from it, one C++-evaluated port instead of the measured state
         and the book (about half the cost of a 10 ms check);
         :func:`connect_pitch_deviation` wires it.  Same decisions to the bit.
+    controller : System, optional
+        The modal controller that the gains feed (ports ``measured_state``,
+        ``desired_state``, ``gains`` → ``torque``; :class:`ModalController` or
+        :func:`modal_controller_diagram`).  If given (held modes), the updater
+        also has a ``desired_state`` input and records, at every update, the
+        torque that this controller gives with the new gains: the value just
+        after the jump, which no integrator step end shows
+        (:meth:`torques_after_update`).  It is evaluated on a context of the
+        controller's own, with the same three inputs as the controller in the
+        diagram sees just after the update, so it is that torque to the bit.
 
     The joint count n is ``controller_plant.num_positions()``.
 
     Input ports
     -----------
-    measured_state (2n)  [θ, θ̇]; only θ is used
+    measured_state (2n)  [θ, θ̇]; the gains use θ only (the controller, if given, all of it)
     pitch_deviation (p)  only with ``deviation_input``: θ_i − (θ_i at the last
                          update) for the p watched pitch joints
+    desired_state (2n)   only with ``controller``: [θ_d, θ̇_d], as the controller sees it
 
     Output ports
     ------------
@@ -157,9 +168,10 @@ class GainUpdater(LeafSystem):
     -----
     State: discrete group 0 holds the gains, group 1 holds [update count,
     time of the last update, the pitch angles at the last update]; an abstract state
-    holds the update times (a BasicVector).  All updates are unrestricted updates
-    (one initialisation event at t = 0 and one periodic event), so that the
-    gains, the count and the log of times change together.
+    holds the log of updates (a BasicVector of one record per update: its time,
+    and with ``controller`` the n torques just after it).  All updates are
+    unrestricted updates (one initialisation event at t = 0 and one periodic
+    event), so that the gains, the count and the log change together.
 
     The mass matrix is evaluated in a scratch context of ``controller_plant``
     that is entirely overwritten (positions and payload mass) before each use;
@@ -179,6 +191,7 @@ class GainUpdater(LeafSystem):
         model_payload=None,
         apply_payload=None,
         deviation_input: bool = False,
+        controller=None,
     ):
         super().__init__()
         try:
@@ -206,6 +219,7 @@ class GainUpdater(LeafSystem):
             raise ValueError(f"model payload parameters must be finite, got {params.tolist()!r}")
         self._n = n
         self._pitch = pitch
+        self._pitch_index = np.array(pitch, dtype=int)
         self._apply_payload = set_point_payload if apply_payload is None else apply_payload
         self._plant = controller_plant
         self._scratch = controller_plant.CreateDefaultContext()
@@ -224,11 +238,26 @@ class GainUpdater(LeafSystem):
         self._payload_param = self.DeclareNumericParameter(BasicVector(np.concatenate([params, [1.0]])))
         self._gains = self.DeclareDiscreteState(size)
         self._book = self.DeclareDiscreteState(2 + len(pitch))  # count, last time, pitch angles at last update
-        # The log of update times, as a C++ value (a BasicVector that grows by one
-        # per update): Drake clones the abstract state at every unrestricted
-        # update, every 10 ms in pitch_angle mode, and a Python value would be
-        # cloned by a Python deepcopy.
-        self._times = self.DeclareAbstractState(AbstractValue.Make(BasicVector(np.zeros(0))))
+        # The log of updates, as a C++ value (a BasicVector): Drake clones the
+        # abstract state at every unrestricted update, every 10 ms in pitch_angle
+        # mode, and a Python value would be cloned by a Python deepcopy.  A record
+        # is [t] or, with a controller, [t, τ⁺ (n)]; the first (update count)
+        # records are in use, and the vector's capacity doubles when it is full,
+        # so that an update writes one record in place instead of copying the log.
+        self._log = self.DeclareAbstractState(AbstractValue.Make(BasicVector(np.zeros(0))))
+        self._controller = None
+        self._record = 1
+        if controller is not None and self._mode is not GainUpdateMode.CONTINUOUS:
+            self._xd = self.DeclareVectorInputPort("desired_state", 2 * n)
+            self._controller = controller
+            self._controller_context = controller.CreateDefaultContext()
+            # Fixed once; each update overwrites their values in place (the context sees the change).
+            self._fixed = [
+                controller.GetInputPort(name).FixValue(self._controller_context, np.zeros(size))
+                for name, size in (("measured_state", 2 * n), ("desired_state", 2 * n), ("gains", gains_size(n)))
+            ]
+            self._controller_torque = controller.GetOutputPort("torque")
+            self._record = 1 + n
 
         if self._mode is GainUpdateMode.CONTINUOUS:
             self.DeclareVectorOutputPort(
@@ -364,33 +393,68 @@ class GainUpdater(LeafSystem):
 
     def update_times(self, context) -> np.ndarray:
         """Times (s) of the gain updates so far (held modes)."""
-        return np.array(context.get_abstract_state(self._times).get_value().get_value(), dtype=float)
+        return self._records(context)[:, 0].copy()
+
+    @property
+    def records_torque_after_update(self) -> bool:
+        """Whether the updater was given a ``controller`` and records the torque just after each update."""
+        return self._controller is not None
+
+    def torques_after_update(self, context) -> np.ndarray:
+        """(k, n): the controller's torque just after each of the k updates so far (Nm).
+
+        Only with ``controller`` (:attr:`records_torque_after_update`); row i
+        belongs to ``update_times(context)[i]``.
+        """
+        if self._controller is None:
+            raise RuntimeError("this GainUpdater was built without a controller: it records no torque after its updates")
+        return self._records(context)[:, 1:].copy()
+
+    def _records(self, context) -> np.ndarray:
+        """(update count, record width) view of the log in ``context`` (read-only use)."""
+        k = int(context.get_discrete_state(self._book).GetAtIndex(0))
+        log = context.get_abstract_state(self._log).get_value().get_value()
+        return log[: k * self._record].reshape(k, self._record)
 
     # ------------------------------------------------------------------ #
     # The two event handlers run at every update (81 times in a Fig. 4 run) and,
     # in pitch_angle mode, at every check (every 10 ms): plain floats and as few
     # calls into pydrake as they can make (the payload is written into the
     # scratch context only when it changed; eq. 11 is one matrix product).
-    def _update(self, context, state, q=None):
-        if q is None:
-            q = self._x.Eval(context)[: self._n]
+    def _update(self, context, state, x=None):
+        if x is None:
+            x = self._x.Eval(context)
+        q = x[: self._n]
         t = context.get_time()
         gains = self._gains_at(context.get_numeric_parameter(self._payload_param).get_value().tolist(), q)
         state.get_mutable_discrete_state(self._gains).SetFromVector(gains)
-        book = state.get_mutable_discrete_state(self._book)
-        qs = q.tolist()
-        book.SetFromVector([book.GetAtIndex(0) + 1.0, t] + [qs[i] for i in self._pitch])
-        times = state.get_mutable_abstract_state(self._times)
-        times.set_value(BasicVector(np.append(times.get_value().get_value(), t)))
+        book = state.get_mutable_discrete_state(self._book).get_mutable_value()  # a view: written in place
+        k = int(book[0])
+        book[0] = k + 1
+        book[1] = t
+        book[2:] = q[self._pitch_index]
+        w = self._record
+        value = state.get_mutable_abstract_state(self._log)
+        log = value.get_mutable_value().get_mutable_value()
+        if (k + 1) * w > len(log):  # full: double the capacity (the records so far are kept)
+            value.set_value(BasicVector(np.concatenate([log, np.zeros(max(len(log), 16 * w))])))
+            log = value.get_mutable_value().get_mutable_value()
+        log[k * w] = t
+        if self._controller is not None:  # the controller's torque with the new gains: what it gives just after this update
+            fx, fd, fg = self._fixed
+            fx.GetMutableData().get_mutable_value().SetFromVector(x)
+            fd.GetMutableData().get_mutable_value().SetFromVector(self._xd.Eval(context))
+            fg.GetMutableData().get_mutable_value().SetFromVector(gains)
+            log[k * w + 1 : (k + 1) * w] = self._controller_torque.Eval(self._controller_context)
 
     def _check_pitch(self, context, state):
-        q = self._x.Eval(context)[: self._n]
-        qs = q.tolist()
+        x = self._x.Eval(context)
+        qs = x[: self._n].tolist()
         book = context.get_discrete_state(self._book).get_value().tolist()
         threshold = self._threshold
         for k, i in enumerate(self._pitch):
             if abs(qs[i] - book[2 + k]) >= threshold:
-                self._update(context, state, q)
+                self._update(context, state, x)
                 return EventStatus.Succeeded()
         # Tell Drake that the state is unchanged, so that it neither copies it
         # back nor invalidates what depends on it.
@@ -406,3 +470,33 @@ class GainUpdater(LeafSystem):
 
     def _calc_continuous_gains(self, context, output):
         output.SetFromVector(self.compute_gains(context, self._x.Eval(context)[: self._n]))
+
+
+class TorqueAfterUpdateLog:
+    """The torques just after a :class:`GainUpdater`'s updates, read like a ``VectorLogSink``.
+
+    ``FindLog(root_context)`` returns the updater's records
+    (:meth:`GainUpdater.torques_after_update` at :meth:`GainUpdater.update_times`)
+    as a :class:`~diagrams.analysis.trajectory_log.SampledLog`: one sample per
+    update, data (n, k).  Nothing is logged during the run beyond the record
+    each update writes into the updater's state.
+    """
+
+    def __init__(self, updater: GainUpdater):
+        if not updater.records_torque_after_update:
+            raise ValueError("the GainUpdater records no torque after its updates: build it with controller=")
+        self._updater = updater
+        self._name = ""
+
+    def set_name(self, name: str) -> None:
+        self._name = name
+
+    def get_name(self) -> str:
+        return self._name
+
+    def FindLog(self, context):
+        from diagrams.analysis.trajectory_log import SampledLog
+
+        uc = self._updater.GetMyContextFromRoot(context)
+        records = self._updater._records(uc)
+        return SampledLog(records[:, 0].copy(), records[:, 1:].T.copy())

@@ -12,11 +12,11 @@ class RunMonitor(LeafSystem):
 
     The summary's maxima are taken over every integrator step
     (:mod:`diagrams.simulation`, module notes): C++ per-step loggers record
-    each step's end, and a C++ ``ZeroOrderHold`` samples the torque just after
-    each gain update, where it jumps.  What neither shows is a change made
-    from Python between two ``AdvanceTo`` calls, such as a task's payload and
-    gain change at a segment boundary (:mod:`diagrams.planning.task`), and the
-    final context.  :meth:`fold_final` folds such an instant into the maxima
+    each step's end, and the GainUpdater records the torque just after each
+    of its updates, where it jumps.  What neither shows is the rest of a
+    change made from Python between two ``AdvanceTo`` calls, such as a task's
+    payload and gain change at a segment boundary (:mod:`diagrams.planning.task`),
+    and the final context.  :meth:`fold_final` folds such an instant into the maxima
     held here; nothing in this system runs during a step.
 
     Parameters
