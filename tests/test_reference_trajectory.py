@@ -230,6 +230,42 @@ def test_the_quintic_trajectory_is_the_hermite_interpolant_with_accelerations_at
         fit_hermite(sample, 0.0, 2.0, degree=4)
 
 
+def test_the_bulk_built_trajectory_is_the_polynomial_built_one_to_the_bit(rng):
+    """_quintic_piecewise builds the PiecewisePolynomial through pydrake's serialisation
+    attributes (one C++ call); it must be the trajectory of the documented Polynomial
+    constructor: the same values, derivatives and TrajectorySource output, compared as bytes,
+    at random times, at every knot and outside the span, on a Fig. 4 fit and on coefficients
+    spanning 10 decades with zeros."""
+    from pydrake.systems.primitives import TrajectorySource
+
+    from diagrams.planning.reference_trajectory import _piecewise_from_coefficients, _piecewise_from_polynomials
+
+    fit = joint_reference(_scenario(""))
+    b = fit.breaks_s
+    coeffs = np.array([[fit.trajectory.getPolynomial(k, r, 0).GetCoefficients() for r in range(4)] for k in range(len(b) - 1)])
+    k = 30
+    odd = rng.normal(size=(k, 3, 6)) * 10.0 ** rng.integers(-8, 3, size=(k, 3, 6))
+    odd[4, 1, 5] = odd[9, 2, :] = 0.0
+    for t_knots, c in ((b, coeffs), (np.cumsum(rng.uniform(0.01, 0.5, k + 1)), odd)):
+        fast = _piecewise_from_coefficients(t_knots, c)
+        assert fast is not None, "this pydrake no longer takes the bulk path: the reference fit is ~3 ms slower"
+        slow = _piecewise_from_polynomials(t_knots, c)
+        t = np.concatenate([rng.uniform(t_knots[0] - 1.0, t_knots[-1] + 1.0, 2000), t_knots])
+        assert fast.vector_values(t).tobytes() == slow.vector_values(t).tobytes()
+        assert fast.MakeDerivative().vector_values(t).tobytes() == slow.MakeDerivative().vector_values(t).tobytes()
+        outs = []
+        for traj in (fast, slow):
+            source = TrajectorySource(traj, output_derivative_order=1)
+            ctx = source.CreateDefaultContext()
+            rows = []
+            for ti in t[::37]:
+                ctx.SetTime(ti)
+                rows.append(source.get_output_port().Eval(ctx).copy())
+            outs.append(np.array(rows).tobytes())
+        assert outs[0] == outs[1]
+    assert _piecewise_from_coefficients(b[:-1], coeffs) is None  # one break too few: refused, not half-built
+
+
 def test_the_scenario_reference_is_quintic_with_a_fraction_of_the_cubic_knots():
     """joint_reference fits the quintic; on Fig. 4 it needs a fraction of the cubic's knots at the same bounds."""
     from diagrams.planning.reference_trajectory import orbit_angle_sampler

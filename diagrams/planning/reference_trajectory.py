@@ -215,8 +215,6 @@ def _quintic_piecewise(t, y, dy, ddy) -> PiecewisePolynomial:
     Each segment's polynomial is in τ = t − t_k (Drake's convention), with the
     coefficients that match y, ẏ, ÿ at both ends.
     """
-    from pydrake.polynomial import Polynomial
-
     h = np.diff(t)[:, None]
     y0, y1, v0, v1, a0, a1 = y[:-1], y[1:], dy[:-1], dy[1:], ddy[:-1], ddy[1:]
     d0 = y1 - y0 - v0 * h - 0.5 * a0 * h * h
@@ -226,10 +224,49 @@ def _quintic_piecewise(t, y, dy, ddy) -> PiecewisePolynomial:
     c4 = (-30 * d0 + 14 * d1 - 2 * d2) / (2 * h**4)
     c5 = (12 * d0 - 6 * d1 + d2) / (2 * h**5)
     coeffs = np.stack([y0, v0, 0.5 * a0, c3, c4, c5], axis=-1)  # (segments, n, 6)
-    k, n = coeffs.shape[:2]
+    fast = _piecewise_from_coefficients(t, coeffs)
+    return fast if fast is not None else _piecewise_from_polynomials(t, coeffs)
+
+
+def _piecewise_from_polynomials(t, coeffs) -> PiecewisePolynomial:
+    """The ``PiecewisePolynomial`` with segment polynomials ``coeffs`` (segments, n, degree + 1), ascending in τ.
+
+    One ``Polynomial`` per segment and row, through the documented constructor
+    (about 3.5 ms for 200 segments of 4 rows).
+    """
+    from pydrake.polynomial import Polynomial
+
+    k, n, m = coeffs.shape
     polys = np.empty(k * n, dtype=object)
-    polys[:] = [Polynomial(c) for c in coeffs.reshape(k * n, 6)]  # one list: no per-segment arrays to fill
+    polys[:] = [Polynomial(c) for c in coeffs.reshape(k * n, m)]  # one list: no per-segment arrays to fill
     return PiecewisePolynomial(list(polys.reshape(k, n, 1)), t.tolist())
+
+
+def _piecewise_from_coefficients(t, coeffs):
+    """As :func:`_piecewise_from_polynomials`, in one call: or None where this pydrake cannot.
+
+    pydrake binds ``PiecewisePolynomial``'s YAML serialisation as the
+    attributes ``_breaks`` and ``_polynomials`` (segments, rows, cols,
+    coefficients), which build the same polynomials from the coefficients in
+    C++ (about 0.4 ms instead of 3.5 for 200 segments of 4 rows; the same
+    values and derivatives to the bit, tests/test_reference_trajectory.py).
+    They are not a documented API, so the result is checked (segment count,
+    rows, and the first and last segments' coefficients), and None is returned
+    if anything differs or the attributes are missing.
+    """
+    k, n, m = coeffs.shape
+    try:
+        traj = PiecewisePolynomial()
+        traj._breaks = np.asarray(t, dtype=float)
+        traj._polynomials = np.ascontiguousarray(coeffs[:, :, None, :])
+        ok = traj.get_number_of_segments() == k and traj.rows() == n and traj.cols() == 1
+        for seg in (0, k - 1):
+            ok = ok and all(
+                np.array_equal(traj.getPolynomial(seg, row, 0).GetCoefficients(), coeffs[seg, row]) for row in (0, n - 1)
+            )
+    except (AttributeError, TypeError, ValueError, RuntimeError):
+        return None
+    return traj if ok else None
 
 
 @dataclass
