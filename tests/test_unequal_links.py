@@ -73,6 +73,26 @@ def feasible_brute_force(p, theta3, L1, L2, n_theta2=4000):
     return z.max(axis=1) >= abs(p[2])
 
 
+def decidable_by_the_grid(p, theta3, L1, L2, n_theta2=4000):
+    """Where :func:`feasible_brute_force` can decide: the θ3 whose margin max_θ2 z(θ2) − |p_z|
+    exceeds the θ2 grid's own error.
+
+    On a grid of step h the scanned maximum of z(θ2) = |w_xz| cos(θ2 − φ) falls short of the
+    true one, |w_xz| = √(w_x² + w_z²), by up to |w_xz| h²/8; a point within that of the
+    boundary (a tip exactly on the edge of the complete-orbit region, say) is not decided by
+    the scan, as the edges of a limited interval are not (they are excluded the same way).
+    Only this exclusion uses the closed-form maximum; the answer is the scan's.
+    """
+    r = np.linalg.norm(p)
+    c4 = np.clip((r * r - L1 * L1 - L2 * L2) / (2 * L1 * L2), -1.0, 1.0)
+    theta4 = math.acos(c4)
+    t3 = np.atleast_1d(theta3)
+    w = np.array([L1 * Z + Rz(a) @ Ry(theta4) @ (L2 * Z) for a in t3])
+    peak = np.hypot(w[:, 0], w[:, 2])
+    h = 2 * math.pi / n_theta2
+    return np.abs(peak - abs(p[2])) > 2.0 * peak * h * h / 8 + 1e-12
+
+
 @st.composite
 def unequal_arm_points(draw):
     """(L1, L2, q, p) with |L1 − L2| ≥ 0.05 m, away from the singular shells."""
@@ -129,7 +149,12 @@ def test_batch_and_scalar_ik_agree_for_every_branch(arm):
 @given(arm=unequal_arm_points())
 @settings(max_examples=60)
 def test_orbit_limits_are_the_brute_force_feasible_set(arm):
-    """contains(θ3) and IK's success equal the brute-force answer over a θ3 grid, both intervals."""
+    """contains(θ3) and IK's success equal the brute-force answer over a θ3 grid, both intervals.
+
+    Grid points the scan cannot decide (within its error of a boundary) are left out; with
+    them, the tip q = (0, 0, 0, 1.5), L2/L1 = 1.19, which lies on the complete-orbit
+    boundary, failed by the scan's error at θ3 = ±π/2 (it is also checked by hand below).
+    """
     L1, L2, _, p = arm
     lim = orbit_angle_limits(p, L1=L1, L2=L2)
     a = float(lim.half_width_rad)
@@ -137,6 +162,8 @@ def test_orbit_limits_are_the_brute_force_feasible_set(arm):
     if not lim.full_circle:
         edges = np.array([-a, a, math.pi - a, -math.pi + a])
         t3 = t3[np.min(np.abs(t3[:, None] - edges[None, :]), axis=1) > 5e-3]
+    t3 = t3[decidable_by_the_grid(p, t3, L1, L2)]  # a tip on the complete-orbit boundary: the scan cannot tell
+    assume(len(t3) > 0)
     bf = feasible_brute_force(p, t3, L1, L2)
     np.testing.assert_array_equal(lim.contains(t3), bf)
     for elbow, shoulder in ((1, 1), (-1, -1)):
@@ -148,6 +175,24 @@ def test_orbit_limits_are_the_brute_force_feasible_set(arm):
         bad = float(t3[np.flatnonzero(~bf)[0]])
         with pytest.raises(OrbitLimitError):
             inverse_kinematics(list(p), bad, L1=L1, L2=L2)
+
+
+@pytest.mark.parametrize("L1, L2, theta4", [(1.0, 1.19, 1.5), (1.3, 0.7, 2.0), (0.8, 1.0, 0.9)])
+def test_a_tip_on_the_complete_orbit_boundary_is_reached_at_a_quarter_turn(L1, L2, theta4):
+    """q = (0, 0, 0, θ4) puts the tip at ρ = L2 sin θ4 from the shoulder axis, so D = ρ² − L2² s4² sin²θ3
+    is 0 at θ3 = ±π/2: on the boundary, which is inclusive.  By hand: IK at ±π/2 reaches the tip to
+    1e-12 m (the case the brute-force scan above cannot decide), and the limits say the full circle
+    or a half-width of π/2.  The half-width is asin(ρ / (L2 s4)) of a ratio 1 to rounding, where asin's
+    slope is infinite: a ratio 1 − 1e-16 gives π/2 − 1.5e-8, so it is π/2 to 1e-7 only, and
+    contains(±π/2) is not asserted for the limited case."""
+    p = forward_kinematics(np.array([0.0, 0.0, 0.0, theta4]), L1, L2)
+    lim = orbit_angle_limits(p, L1=L1, L2=L2)
+    assert lim.full_circle or float(lim.half_width_rad) == pytest.approx(math.pi / 2, abs=1e-7)
+    for t3 in (math.pi / 2, -math.pi / 2):
+        if lim.full_circle:
+            assert bool(lim.contains(np.array([t3]))[0])
+        q = np.asarray(inverse_kinematics(list(p), t3, L1=L1, L2=L2))
+        np.testing.assert_allclose(forward_kinematics(q, L1, L2), p, rtol=0, atol=1e-12)
 
 
 def test_a_limited_point_with_unequal_links_by_hand():
