@@ -542,6 +542,8 @@ def build_diagram(
         time_step=0.0,
         joint_limits_rad=scenario.joint_limits_rad,
         before_finalize=None if wall is None else (lambda p: register_wall(p, wall)),
+        # the arm has no collision geometry: only a wall's contact or a drawing needs the two wired
+        connect_geometry=wall is not None or meshcat is not None,
     )
     plant.set_name("plant")
     # The controller's own model, not in the diagram: a copy of the arm just parsed

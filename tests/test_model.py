@@ -144,3 +144,40 @@ def test_the_plant_saturates_actuation_at_the_effort_limit(plant):
 def test_gravity_can_be_switched_on():
     p = make_plant(gravity=True)
     np.testing.assert_allclose(p.gravity_field().gravity_vector(), [0, 0, -9.81])
+
+
+def test_the_simulated_plant_is_wired_to_its_scene_graph_only_where_something_needs_it(monkeypatch):
+    """build_diagram wires plant and SceneGraph (poses one way, the query object the other) only
+    for a wall's contact or a Meshcat drawing; the arm has no collision geometry, so a run is the
+    same without the wiring: q, τ and the summary of a Fig. 4 run equal, as bytes, those of the
+    same run with the plant and SceneGraph wired as AddMultibodyPlantSceneGraph does."""
+    import diagrams.arm.model as model
+    import diagrams.simulation as simulation
+    from pydrake.geometry import Role
+    from diagrams.scenario import load_scenario
+
+    def wired(arm):
+        sg, plant = arm.scene_graph, arm.plant
+        ports = {(id(sys), i) for sys, i in arm.diagram.connection_map()}
+        pose = (id(sg), sg.get_source_pose_port(plant.get_source_id()).get_index())
+        query = (id(plant), plant.get_geometry_query_input_port().get_index())
+        assert (pose in ports) == (query in ports)
+        return pose in ports
+
+    _, s = load_scenario("fig4", ["duration_s=2", "sim_time_s=3"])
+    arm = simulation.build_diagram(s)
+    assert not wired(arm)
+    assert arm.scene_graph.model_inspector().NumGeometriesWithRole(Role.kIllustration) > 0  # still registered
+    assert arm.scene_graph.model_inspector().NumGeometriesWithRole(Role.kProximity) == 0  # nothing to collide
+    _, w = load_scenario("fig4", ["duration_s=2", "sim_time_s=3", "wall.point=[-1.5, 0, 0]", "wall.normal=[1, 0, 0]"])
+    assert wired(simulation.build_diagram(w))
+    a = simulation.simulate(s, diagram=arm)
+    real = model.add_arm_with_scene_graph
+    monkeypatch.setattr(simulation, "add_arm_with_scene_graph", lambda *args, **kw: real(*args, **{**kw, "connect_geometry": True}))
+    wired_arm = simulation.build_diagram(s)
+    assert wired(wired_arm)
+    b = simulation.simulate(s, diagram=wired_arm)
+    assert a.q.tobytes() == b.q.tobytes() and a.tau.tobytes() == b.tau.tobytes()
+    sa, sb = a.summary(), b.summary()
+    sa.pop("wall_time_s"), sb.pop("wall_time_s")
+    assert sa == sb

@@ -121,12 +121,22 @@ def make_plant(time_step: float = 0.0, gravity: bool = False, joint_limits_rad=N
     return plant
 
 
-def add_arm_with_scene_graph(builder, time_step: float = 0.0, gravity: bool = False, joint_limits_rad=None, before_finalize=None):
+def add_arm_with_scene_graph(
+    builder, time_step: float = 0.0, gravity: bool = False, joint_limits_rad=None, before_finalize=None, connect_geometry: bool = True
+):
     """Add a finalised arm plant and a SceneGraph to a ``DiagramBuilder``.
 
     ``joint_limits_rad`` is as for :func:`add_arm`.  ``before_finalize``, if
     given, is called with the plant just before ``Finalize`` (to register
     collision geometry, e.g. :func:`diagrams.control.wall.register_wall`).
+
+    ``connect_geometry`` (default True) wires the plant and the SceneGraph to
+    each other, as ``AddMultibodyPlantSceneGraph`` does: the poses to the
+    SceneGraph, its query object back to the plant.  A diagram whose plant has
+    no collision geometry and that nothing draws can leave them apart: the
+    geometry is still registered (the SceneGraph's model inspector sees it),
+    but no state change then reaches the SceneGraph (measured: 3 % of a sweep
+    run's ``AdvanceTo``).  Evaluating the SceneGraph's query port is then an error.
 
     Returns
     -------
@@ -134,7 +144,14 @@ def add_arm_with_scene_graph(builder, time_step: float = 0.0, gravity: bool = Fa
     """
     if not (math.isfinite(time_step) and time_step >= 0):
         raise ValueError(f"time_step must be finite and >= 0 s, got {time_step!r}")
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=time_step)
+    if connect_geometry:
+        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=time_step)
+    else:
+        from pydrake.geometry import SceneGraph
+
+        plant = builder.AddNamedSystem("plant", MultibodyPlant(time_step))
+        scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
+        plant.RegisterAsSourceForSceneGraph(scene_graph)
     add_arm(plant, gravity=gravity, joint_limits_rad=joint_limits_rad)
     if before_finalize is not None:
         before_finalize(plant)
