@@ -266,6 +266,31 @@ def test_the_bulk_built_trajectory_is_the_polynomial_built_one_to_the_bit(rng):
     assert _piecewise_from_coefficients(b[:-1], coeffs) is None  # one break too few: refused, not half-built
 
 
+def test_a_bulk_build_that_does_not_read_back_is_refused_and_the_documented_path_is_used(monkeypatch):
+    """If the serialisation attributes stop meaning what they do in pydrake 1.51 (simulated: a
+    PiecewisePolynomial whose polynomials read back otherwise), the bulk build returns None and
+    _quintic_piecewise builds the trajectory through Polynomial objects instead."""
+    import diagrams.planning.reference_trajectory as rt
+    from pydrake.polynomial import Polynomial
+    from pydrake.trajectories import PiecewisePolynomial
+
+    class Drifted(PiecewisePolynomial):
+        def getPolynomial(self, segment, row=0, col=0):
+            c = PiecewisePolynomial.getPolynomial(self, segment, row, col).GetCoefficients()
+            return Polynomial(c[::-1].copy())
+
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.1, 0.5, 9))
+    c = rng.normal(size=(8, 2, 6))
+    monkeypatch.setattr(rt, "PiecewisePolynomial", Drifted)
+    assert rt._piecewise_from_coefficients(t, c) is None
+    y, dy, ddy = rng.normal(size=(3, 9, 2))
+    built = rt._quintic_piecewise(t, y, dy, ddy)  # through the fallback: Polynomial objects
+    monkeypatch.undo()
+    np.testing.assert_allclose(built.vector_values(t), y.T, rtol=0, atol=1e-12)
+    assert built.vector_values(t).tobytes() == rt._quintic_piecewise(t, y, dy, ddy).vector_values(t).tobytes()
+
+
 def test_the_scenario_reference_is_quintic_with_a_fraction_of_the_cubic_knots():
     """joint_reference fits the quintic; on Fig. 4 it needs a fraction of the cubic's knots at the same bounds."""
     from diagrams.planning.reference_trajectory import orbit_angle_sampler

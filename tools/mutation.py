@@ -86,6 +86,8 @@ TESTS = {
     "systems/modal_controller.py": ("test_systems.py", "test_poles.py"),
     "systems/references.py": ("test_systems.py", "test_orbit_reference_unwrap.py", "test_closed_loop.py"),
     "systems/trajectory_source.py": ("test_systems.py", "test_closed_loop.py"),
+    "planning/reference_trajectory.py": ("test_reference_trajectory.py",),
+    "arm/model.py": ("test_model.py",),
 }
 
 
@@ -262,6 +264,10 @@ CATALOGUE = [
     M("simulation.py", "                    group[name].set_trajectory(new)", "                    pass", "reference logs left on the old trajectory after a swap", tests=("test_trajectory_log.py",)),
     M("simulation.py", "applied_is_torque = _same_port(applied_port, torque_port)", "applied_is_torque = True", "the drive's output logged as the commanded torque", tests=("test_trajectory_log.py",)),
     M("simulation.py", "        step_loggers[TORQUE_AFTER_UPDATE] = TorqueAfterUpdateLog(gain_updater)", "        pass", "the torque just after each update left out of the summary", tests=("test_run_monitor.py",)),
+    M("simulation.py", "        connect_geometry=wall is not None or meshcat is not None,", "        connect_geometry=meshcat is not None,", "a wall's contact without the SceneGraph's query", tests=("test_model.py",)),
+    M("planning/reference_trajectory.py", "        traj._polynomials = np.ascontiguousarray(coeffs[:, :, None, :])", "        traj._polynomials = np.ascontiguousarray(coeffs[:, :, None, ::-1])", "bulk-built polynomials with their coefficients reversed"),
+    M("planning/reference_trajectory.py", "    return traj if ok else None", "    return traj", "a bulk-built trajectory returned unchecked"),
+    M("arm/model.py", "        plant.RegisterAsSourceForSceneGraph(scene_graph)", "        pass", "unwired plant not registered with the SceneGraph (no geometry)"),
     M("analysis/trajectory_log.py", "        if outside.any():\n            rate[:, outside] = 0.0", "        if False:\n            rate[:, outside] = 0.0", "reference rate not zeroed outside the trajectory's span"),
     M("analysis/trajectory_log.py", "outside = (t < traj.start_time()) | (t > traj.end_time())", "outside = t > traj.end_time()", "rate zeroed after the span only"),
     M("analysis/trajectory_log.py", "if last is not None and np.array_equal(last.sample_times(), t):", "if last is not None:", "a cached log returned for other sample times"),
