@@ -4,8 +4,8 @@ A sweep run (``diagrams.analysis.batch.run_sample``) on a reused diagram is:
 load the scenario (skipped when the worker is handed ``Sample.scenario``),
 validate it (skipped likewise), fit the joint reference, swap it into the
 ``TrajectorySource`` systems (``UpdateTrajectory``), simulate (``AdvanceTo``,
-with the gain updates in Python; the torque just after each update is sampled
-in C++, and the RunMonitor folds only the final context), summarise.  This
+with the gain updates in Python, each also recording the torque just after it,
+and the RunMonitor folding only the final context), summarise.  This
 times each piece on ``random_goals`` samples (Fig. 4's controller between
 random start and goal points, T = 10 s, 20 s simulated, ``log_at: steps``),
 and the whole ``run_sample`` both ways, interleaved, as a ratio.
