@@ -55,6 +55,14 @@ def fk_rot(q, L1, L2):
     return Rz(q[0]) @ Ry(q[1]) @ (L1 * Z + Rz(q[2]) @ Ry(q[3]) @ (L2 * Z))
 
 
+def _tips_in_link1(p, theta3, L1, L2):
+    """(k, 3): the tip in link 1's frame, w = L1 ẑ + Rz(θ3) Ry(θ4) L2 ẑ, for each θ3 (θ4 from |p|, the law of cosines)."""
+    r = np.linalg.norm(p)
+    c4 = np.clip((r * r - L1 * L1 - L2 * L2) / (2 * L1 * L2), -1.0, 1.0)
+    theta4 = math.acos(c4)
+    return np.array([L1 * Z + Rz(a) @ Ry(theta4) @ (L2 * Z) for a in np.atleast_1d(theta3)])
+
+
 def feasible_brute_force(p, theta3, L1, L2, n_theta2=4000):
     """Whether some (θ1, θ2) puts the tip at p, for each θ3 (θ4 from the law of cosines).
 
@@ -63,11 +71,7 @@ def feasible_brute_force(p, theta3, L1, L2, n_theta2=4000):
     gives ẑ·Ry(θ2) w = p_z.  z(θ2) is continuous and odd under θ2 → θ2 + π, so it
     takes p_z iff max over θ2 of z(θ2) ≥ |p_z|; scan θ2 on a grid.
     """
-    r = np.linalg.norm(p)
-    c4 = np.clip((r * r - L1 * L1 - L2 * L2) / (2 * L1 * L2), -1.0, 1.0)
-    theta4 = math.acos(c4)
-    t3 = np.atleast_1d(theta3)
-    w = np.array([L1 * Z + Rz(a) @ Ry(theta4) @ (L2 * Z) for a in t3])  # (k, 3)
+    w = _tips_in_link1(p, theta3, L1, L2)
     t2 = np.linspace(-math.pi, math.pi, n_theta2, endpoint=False)
     z = -np.sin(t2)[None, :] * w[:, :1] + np.cos(t2)[None, :] * w[:, 2:]
     return z.max(axis=1) >= abs(p[2])
@@ -83,11 +87,7 @@ def decidable_by_the_grid(p, theta3, L1, L2, n_theta2=4000):
     the scan, as the edges of a limited interval are not (they are excluded the same way).
     Only this exclusion uses the closed-form maximum; the answer is the scan's.
     """
-    r = np.linalg.norm(p)
-    c4 = np.clip((r * r - L1 * L1 - L2 * L2) / (2 * L1 * L2), -1.0, 1.0)
-    theta4 = math.acos(c4)
-    t3 = np.atleast_1d(theta3)
-    w = np.array([L1 * Z + Rz(a) @ Ry(theta4) @ (L2 * Z) for a in t3])
+    w = _tips_in_link1(p, theta3, L1, L2)
     peak = np.hypot(w[:, 0], w[:, 2])
     h = 2 * math.pi / n_theta2
     return np.abs(peak - abs(p[2])) > 2.0 * peak * h * h / 8 + 1e-12
