@@ -424,6 +424,18 @@ def test_gain_updater_without_a_controller_records_times_only():
     assert not cont.records_torque_after_update and not cont.HasInputPort("desired_state")
 
 
+def test_an_updater_that_records_the_torque_after_updates_needs_its_desired_state_connected():
+    """connect_gain_updater refuses to leave the recording updater's desired_state unconnected."""
+    from diagrams.simulation import connect_gain_updater
+    from diagrams.systems import modal_controller_diagram
+
+    builder = DiagramBuilder()
+    upd = builder.AddSystem(GainUpdater(make_plant(), ModalPoles.equal(2.4, 1.0), controller=modal_controller_diagram(4)))
+    state = builder.AddSystem(ConstantVectorSource(np.zeros(8)))
+    with pytest.raises(ValueError, match="records the torque after its updates: connect its desired_state too"):
+        connect_gain_updater(builder, upd, state.get_output_port())
+
+
 def test_the_diagrams_torque_after_update_log_is_the_controller_output_just_after_each_update():
     """In a run, each record equals the diagram's own controller output evaluated, after the run,
     at that update's instant: state from the per-step log (a step ends at every update), θ_d from
