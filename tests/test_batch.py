@@ -229,6 +229,48 @@ def test_run_sample_equals_simulate_whether_or_not_the_diagram_is_reused():
     assert rows[2]["reused_diagram"] == hasattr(ArmDiagram, "retarget")
 
 
+def test_threads_of_one_worker_do_not_share_a_diagram():
+    """Two threads of one worker (``dask worker --nthreads 2``) each retarget their own diagram.
+
+    ``ArmDiagram.retarget`` swaps the trajectories inside the systems, so one
+    diagram shared by two threads could have its reference swapped under a
+    running simulation: with a per-process cache, 1–2 of these 8 rows came out
+    different from the serial ones, with status ``ok``.  Checked directly (the
+    cache hands each thread its own diagram, and the same one again) and end
+    to end (rows from two threads at once equal the serial rows bit for bit).
+    """
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from diagrams.analysis.batch import _diagram_for
+
+    samples = [s for s in expand(spec_from_yaml(
+        "scenario: fig4\nset: [sim_time_s=2.5, duration_s=2.0]\nrandom: {n: 10, seed: 7, points: {start: complete_orbit, goal: complete_orbit}}\n"
+    )) if s.valid][:8]
+    assert len(samples) == 8
+    got = {}
+
+    def both(tag):
+        got[tag] = [_diagram_for(samples[0].scenario)[0], _diagram_for(samples[1].scenario)[0]]
+
+    threads = [threading.Thread(target=both, args=(tag,)) for tag in ("a", "b")]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert got["a"][0] is got["a"][1] and got["b"][0] is got["b"][1]  # reused within a thread
+    assert got["a"][0] is not got["b"][0]  # never shared between threads
+
+    args = [(s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides, s.scenario) for s in samples]
+    serial = [run_sample(*a) for a in args]
+    with ThreadPoolExecutor(2) as pool:
+        parallel = list(pool.map(lambda a: run_sample(*a), args))
+    ignore = {"run_wall_time_s", "wall_time_s", "worker", "reused_diagram"}
+    for s_row, p_row in zip(serial, parallel):
+        assert s_row["status"] == p_row["status"] == "ok"
+        assert {k: v for k, v in s_row.items() if k not in ignore} == {k: v for k, v in p_row.items() if k not in ignore}
+
+
 def _leaves(obj, path=""):
     """(path, type, value) of every leaf of a scenario, SimulatorConfig fields included."""
     import dataclasses

@@ -88,6 +88,7 @@ TESTS = {
     "systems/trajectory_source.py": ("test_systems.py", "test_closed_loop.py"),
     "planning/reference_trajectory.py": ("test_reference_trajectory.py",),
     "arm/model.py": ("test_model.py",),
+    "analysis/batch.py": ("test_batch.py",),
 }
 
 
@@ -265,6 +266,7 @@ CATALOGUE = [
     M("simulation.py", "applied_is_torque = _same_port(applied_port, torque_port)", "applied_is_torque = True", "the drive's output logged as the commanded torque", tests=("test_trajectory_log.py",)),
     M("simulation.py", "        step_loggers[TORQUE_AFTER_UPDATE] = TorqueAfterUpdateLog(gain_updater)", "        pass", "the torque just after each update left out of the summary", tests=("test_run_monitor.py",)),
     M("simulation.py", "        connect_geometry=wall is not None or meshcat is not None,", "        connect_geometry=meshcat is not None,", "a wall's contact without the SceneGraph's query", tests=("test_model.py",)),
+    M("analysis/batch.py", "_CACHES = threading.local()", "_CACHES = type(\"Shared\", (), {})()", "one diagram cache shared by a worker's threads", tests=("test_batch.py",)),
     M("planning/reference_trajectory.py", "        traj._polynomials = np.ascontiguousarray(coeffs[:, :, None, :])", "        traj._polynomials = np.ascontiguousarray(coeffs[:, :, None, ::-1])", "bulk-built polynomials with their coefficients reversed"),
     M("planning/reference_trajectory.py", "    return traj if ok else None", "    return traj", "a bulk-built trajectory returned unchecked"),
     M("arm/model.py", "        plant.RegisterAsSourceForSceneGraph(scene_graph)", "        pass", "unwired plant not registered with the SceneGraph (no geometry)"),

@@ -46,6 +46,7 @@ import os
 import re
 import socket
 import sys
+import threading
 import time
 import typing
 import warnings
@@ -681,9 +682,23 @@ def _row(sample_index, run_id, status, error, wall, inputs, outputs, overrides, 
 # --------------------------------------------------------------------------- #
 # One run, on a worker
 # --------------------------------------------------------------------------- #
-#: Per-process cache of built diagrams, keyed by :func:`structural_key`.
-_DIAGRAM_CACHE: "dict" = {}
+#: Per-thread caches of built diagrams, each keyed by :func:`structural_key`.
+#: Per thread, not per process: a worker with several threads (``dask worker
+#: --nthreads 2``, the default on a 2-core machine) runs two samples at once, and
+#: ``ArmDiagram.retarget`` swaps the trajectories inside the diagram's systems.
+#: With one cache for both threads a run's reference could be swapped under it
+#: mid-run: 2 of 8 rows came out wrong, with status ``ok``, before this was per
+#: thread (tests/test_batch.py::test_threads_of_one_worker_do_not_share_a_diagram).
+_CACHES = threading.local()
 _CACHE_SIZE = 8
+
+
+def _diagram_cache() -> dict:
+    """The calling thread's cache of built diagrams."""
+    cache = getattr(_CACHES, "diagrams", None)
+    if cache is None:
+        cache = _CACHES.diagrams = {}
+    return cache
 
 
 def structural_key(s: Scenario) -> tuple:
@@ -720,7 +735,8 @@ def _diagram_for(s: Scenario, validated: bool = False):
     if s.task:  # a task builds its own diagram (diagrams.planning.task): simulate(s, diagram=None)
         return None, False
     key = structural_key(s)
-    arm = _DIAGRAM_CACHE.get(key)
+    cache = _diagram_cache()
+    arm = cache.get(key)
     if arm is not None and hasattr(arm, "retarget"):
         try:
             arm.retarget(s, validated=validated)
@@ -728,10 +744,10 @@ def _diagram_for(s: Scenario, validated: bool = False):
         except ValueError:
             pass
     arm = build_diagram(s)
-    _DIAGRAM_CACHE.pop(key, None)
-    _DIAGRAM_CACHE[key] = arm
-    while len(_DIAGRAM_CACHE) > _CACHE_SIZE:
-        _DIAGRAM_CACHE.pop(next(iter(_DIAGRAM_CACHE)))
+    cache.pop(key, None)
+    cache[key] = arm
+    while len(cache) > _CACHE_SIZE:
+        cache.pop(next(iter(cache)))
     return arm, False
 
 
