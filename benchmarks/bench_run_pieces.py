@@ -3,7 +3,7 @@
 A sweep run (``diagrams.analysis.batch.run_sample``) on a reused diagram is:
 load the scenario (skipped when the worker is handed ``Sample.scenario``),
 validate it (skipped likewise), fit the joint reference, swap it into the
-``TrajectorySource`` systems (``UpdateTrajectory``), simulate (``AdvanceTo``,
+``TrajectorySource`` systems (``UpdateTrajectory``), simulate on the diagram's reused context (``AdvanceTo``,
 with the gain updates in Python, each also recording the torque just after it,
 and the RunMonitor folding only the final context), summarise.  This
 times each piece on ``random_goals`` samples (Fig. 4's controller between
@@ -90,7 +90,7 @@ def main():
         t4 = time.perf_counter()
         for k in spent:
             spent[k] = 0.0
-        result = simulate(sc, diagram=arm)
+        result = simulate(sc, diagram=arm, reuse_context=True)  # as run_sample runs it
         result.summary()
         t5 = time.perf_counter()
         inside = dict(spent)  # before run_sample, whose runs add to it

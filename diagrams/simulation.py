@@ -90,13 +90,14 @@ readable, AutoDiff-capable :class:`~diagrams.systems.ModalController`.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput, TrajectorySource, VectorLogSink
 
 from diagrams.analysis import run_stats
 from diagrams.analysis.trajectory_log import TrajectoryLog
@@ -204,6 +205,9 @@ class ArmDiagram:
     monitor: RunMonitor | None = None
     step_loggers: dict | None = None
     applied_torque_port: object = None  #: the plant's actuation source (after sampler, delay, drive)
+    #: thread id -> this diagram's reusable context for that thread (:meth:`create_context`)
+    _contexts: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    _sinks: list | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def n_joints(self) -> int:
@@ -306,11 +310,60 @@ class ArmDiagram:
                 if isinstance(group.get(name), TrajectoryLog):
                     group[name].set_trajectory(new)
 
-    def create_context(self):
-        """A root context with the scenario's initial state and payload set."""
-        context = self.diagram.CreateDefaultContext()
+    def create_context(self, reuse: bool = False):
+        """A root context with the scenario's initial state and payload set.
+
+        Parameters
+        ----------
+        reuse : bool
+            Return this diagram's own context for the calling thread, reset
+            (:meth:`reset_context`), instead of a new one.  A sweep worker runs
+            every sample this way (:func:`diagrams.analysis.batch.run_sample`).
+            Why: a new context is hundreds of small allocations, and Drake's
+            per-step work walks them.  Made in a process that has allocated
+            and freed much else since the diagram was built (a Dask worker, or
+            any process after ``import distributed``), new contexts made
+            ``AdvanceTo`` of Drake's C++ ``InverseDynamicsController`` (no
+            Python at all) 1.15–1.29× slower, while one context made early and
+            reset between runs did not slow (scratch experiment, described in
+            the closing note of issue 9).  We measured the effect, not its
+            mechanism; memory locality is the likely one.  The context
+            returned earlier is overwritten by the next call from the same
+            thread: results already returned by :func:`simulate` hold copies,
+            not views of it.
+        """
+        if reuse:
+            context = self._contexts.get(threading.get_ident())
+            if context is None:
+                context = self._contexts[threading.get_ident()] = self.diagram.CreateDefaultContext()
+            else:
+                self.reset_context(context)
+        else:
+            context = self.diagram.CreateDefaultContext()
         self.set_initial_conditions(context)
         return context
+
+    def reset_context(self, context) -> None:
+        """Put ``context`` back as ``diagram.CreateDefaultContext()`` made it.
+
+        Default state and parameters (``SetDefaultContext``), time 0, no
+        accuracy, and every ``VectorLogSink``'s log emptied: the logs live in
+        the context and ``SetDefaultContext`` does not touch them.  A run on
+        the reset context gives the bytes a run on a new one gives
+        (tests/test_simulation_reuse.py).
+        """
+        self.diagram.SetDefaultContext(context)
+        context.SetTime(0.0)
+        context.SetAccuracy(None)
+        for sink in self._log_sinks:
+            sink.FindMutableLog(context).Clear()
+
+    @property
+    def _log_sinks(self) -> list:
+        """Every ``VectorLogSink`` in the diagram, nested diagrams included."""
+        if self._sinks is None:
+            self._sinks = _systems_of_type(self.diagram, VectorLogSink)
+        return self._sinks
 
     def set_initial_conditions(self, context) -> None:
         plant_context = self.plant.GetMyMutableContextFromRoot(context)
@@ -319,6 +372,17 @@ class ArmDiagram:
         set_payload_mass(self.plant, plant_context, self.scenario.payload_mass_kg)
         upd_context = self.gain_updater.GetMyMutableContextFromRoot(context)
         self.gain_updater.set_model_payload_mass(upd_context, self.scenario.controller_payload_mass_kg)
+
+
+def _systems_of_type(diagram, cls) -> list:
+    """The systems of ``diagram`` that are instances of ``cls``, searching nested diagrams too."""
+    found = []
+    for system in diagram.GetSystems():
+        if isinstance(system, cls):
+            found.append(system)
+        elif isinstance(system, Diagram):
+            found.extend(_systems_of_type(system, cls))
+    return found
 
 
 def _add_reference(builder, scenario: Scenario, reference: str):
@@ -873,6 +937,7 @@ def simulate(
     reference: str = "trajectory",
     controller: str = "primitives",
     boundaries=(),
+    reuse_context: bool = False,
 ):
     """Run ``scenario`` and return its :class:`SimulationResult`.
 
@@ -902,6 +967,10 @@ def simulate(
         ``simulator.AdvanceTo(time_s)``, then ``action(context)`` may change the
         root context (a payload, a parameter) before the run resumes in the
         same simulator (:mod:`diagrams.planning.task`).
+    reuse_context : bool
+        Run on ``diagram``'s own context, reset, instead of a new one
+        (``ArmDiagram.create_context(reuse=True)``): the same result, and
+        faster when one diagram runs many scenarios, as on a sweep worker.
 
     Raises
     ------
@@ -923,7 +992,7 @@ def simulate(
             progress_interval_s=progress_interval_s, controller=controller,
         )
     arm = diagram or build_diagram(scenario, meshcat=meshcat, log_gains=log_gains, reference=reference, controller=controller)
-    context = arm.create_context()
+    context = arm.create_context(reuse=reuse_context)
     simulator = Simulator(arm.diagram, context)
     ApplySimulatorConfig(scenario.simulator, simulator)
     visualizer = None

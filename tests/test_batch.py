@@ -271,6 +271,20 @@ def test_threads_of_one_worker_do_not_share_a_diagram():
         assert {k: v for k, v in s_row.items() if k not in ignore} == {k: v for k, v in p_row.items() if k not in ignore}
 
 
+def test_a_sweep_run_uses_its_diagrams_reusable_context():
+    """``run_sample`` runs on the cached diagram's own context (``simulate(reuse_context=True)``), not a new one each run."""
+    from diagrams.analysis.batch import _diagram_for
+
+    a, b = expand(spec_from_yaml(SHORT + "grid: {'goal[0]': [0.6, 0.4]}\n"))
+    run_sample(a.scenario_yaml, a.run_id, a.index, a.inputs, a.overrides, a.scenario)
+    arm, _ = _diagram_for(b.scenario, validated=True)
+    context = arm.create_context(reuse=True)  # the context the run above used, reset
+    row = run_sample(b.scenario_yaml, b.run_id, b.index, b.inputs, b.overrides, b.scenario)
+    assert row["status"] == "ok" and row["reused_diagram"]
+    assert context.get_time() == pytest.approx(1.0)  # the run advanced this very context to sim_time_s
+    assert list(arm._contexts.values()) == [context]
+
+
 def _leaves(obj, path=""):
     """(path, type, value) of every leaf of a scenario, SimulatorConfig fields included."""
     import dataclasses

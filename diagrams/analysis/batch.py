@@ -778,7 +778,7 @@ def run_sample(scenario_yaml: str, run_id: str, sample_index: int, inputs: dict,
             # numpy's overflow warnings of a diverging run would flood the worker's
             # stderr; the run still fails loudly, as a 'failed' row.
             warnings.simplefilter("ignore", RuntimeWarning)
-            result = simulate(scenario, diagram=arm)
+            result = simulate(scenario, diagram=arm, reuse_context=arm is not None)
         outputs = _summary_columns(result.summary(), inputs)
         status, error = "ok", None
     except Exception as exc:  # a failed run is data, not the end of the sweep
