@@ -711,6 +711,30 @@ def test_cli_errors_exit_2(tmp_path, capsys):
     assert main(["sweep", str(spec), "--output", str(tmp_path / "o"), "--workers", "0"]) == 2
 
 
+def test_a_bad_output_or_too_many_local_workers_is_one_line_and_exit_2(tmp_path, capsys):
+    """Found by trying: ``--workers 1000`` and an ``--output`` that is a file ended in tracebacks."""
+    import os
+
+    from diagrams.analysis.batch import max_local_workers
+    from diagrams.cli import main
+
+    assert max_local_workers() == 2 * (os.cpu_count() or 1)
+    spec = _spec("scenario: fig4\n" + SHORT + "grid: {omega_rad_s: [2.0]}\n", tmp_path)
+    a_file = tmp_path / "a_file"
+    a_file.write_text("not a directory")
+    too_many = str(max_local_workers() + 1)
+    for output, extra, words in [
+        (a_file, [], ["--output", "is a file"]),
+        (a_file / "sub", [], ["cannot create the output directory", "Not a directory"]),
+        (tmp_path / "o", ["--workers", too_many], [f"--workers {too_many}", f"1 to {max_local_workers()}", "--scheduler"]),
+    ]:
+        capsys.readouterr()
+        assert main(["sweep", str(spec), "--output", str(output), *extra]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and all(w in err[0] for w in words), err
+    assert a_file.read_text() == "not a directory" and not (tmp_path / "o").exists()  # nothing written
+
+
 def test_shipped_specs_load_and_the_bandwidth_grid_is_valid():
     from diagrams.analysis.batch import list_specs, load_spec
 

@@ -942,8 +942,24 @@ def _connect(workers, scheduler):
             return Client(scheduler, timeout="10s"), None
         except (OSError, TimeoutError, ValueError) as exc:
             raise SweepError(f"cannot reach the Dask scheduler at {scheduler!r}: {str(exc).splitlines()[0]}") from None
-    cluster = local_cluster(workers)
+    try:
+        cluster = local_cluster(workers)
+    except Exception as exc:  # e.g. a process or semaphore limit of the machine
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise SweepError(f"cannot start a local cluster of {workers} worker(s): {type(exc).__name__}: {first}") from None
     return Client(cluster), cluster
+
+
+def max_local_workers() -> int:
+    """The most worker processes :func:`run_sweep` starts on this machine: 2 per core.
+
+    Each worker runs one single-threaded run at a time, so more workers than
+    cores buy no speed; past a few per core the machine runs out of processes
+    or memory first (``--workers 1000`` ended in a traceback from
+    ``multiprocessing`` before this limit).  A larger cluster is an existing
+    one, given by ``--scheduler``.
+    """
+    return 2 * (os.cpu_count() or 1)
 
 
 #: Dask settings of the embedded LocalCluster's workers.  Dask's statistical profiler
@@ -1023,9 +1039,19 @@ def run_sweep(
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise SweepError(f"--workers must be an integer >= 1, got {workers!r}")
+    if client is None and not scheduler and workers > max_local_workers():
+        raise SweepError(
+            f"--workers {workers} is more than this machine's local cluster takes: 1 to {max_local_workers()} "
+            f"(2 per core, {os.cpu_count() or 1} cores); use --scheduler for a larger cluster"
+        )
     _base_data(_base_text(spec), spec.set)  # a missing or mistyped base fails before anything is created
     out = Path(output)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise SweepError(f"--output {str(out)!r} is a file, not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SweepError(f"cannot create the output directory {str(out)!r}: {exc.strerror or exc}") from None
     lock = _Lock(out)
     t0 = time.perf_counter()
     own = None

@@ -10,7 +10,9 @@
 writes ``DIR/results.parquet``.  Ctrl-C (SIGINT) or SIGTERM stops it, leaves
 the table of every finished run, prints one line and exits with 130 (143 for
 SIGTERM); ``--resume`` continues it.  A bad spec, a locked or non-empty
-``DIR`` or an unreachable scheduler is a one-line error with exit status 2.
+``DIR``, a ``DIR`` that is a file or cannot be made, more ``--workers`` than
+the local cluster takes (2 per core) or an unreachable scheduler is a
+one-line error with exit status 2.
 """
 
 from __future__ import annotations
@@ -112,7 +114,7 @@ def register(subparsers) -> None:
     sw = subparsers.add_parser("sweep", help="run many scenarios from a sweep spec on Dask; write DIR/results.parquet")
     sw.add_argument("spec", help="sweep spec YAML (see the README's section on sweeps)")
     sw.add_argument("--output", required=True, help="output directory (results.parquet, parts/, spec.yaml)")
-    sw.add_argument("--workers", type=_positive_int, help="worker processes of the embedded LocalCluster (default 2)")
+    sw.add_argument("--workers", type=_positive_int, help="worker processes of the embedded LocalCluster (default 2; at most 2 per core)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask scheduler, e.g. tcp://HOST:8786")
     sw.add_argument("--resume", action="store_true", help="continue the sweep in --output, skipping runs already done")
     sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a base-scenario field; repeatable")
