@@ -733,6 +733,12 @@ def test_a_bad_output_or_too_many_local_workers_is_one_line_and_exit_2(tmp_path,
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and all(w in err[0] for w in words), err
     assert a_file.read_text() == "not a directory" and not (tmp_path / "o").exists()  # nothing written
+    # a sweep that stops before writing anything leaves no empty directory behind
+    assert main(["sweep", str(spec), "--output", str(tmp_path / "o2"), "--scheduler", "not-an-address"]) == 2
+    assert "cannot reach the Dask scheduler" in capsys.readouterr().err and not (tmp_path / "o2").exists()
+    (tmp_path / "mine").mkdir()
+    assert main(["sweep", str(spec), "--output", str(tmp_path / "mine"), "--scheduler", "not-an-address"]) == 2
+    assert (tmp_path / "mine").is_dir()  # a directory the user made is left, with the lock file
 
 
 def test_shipped_specs_load_and_the_bandwidth_grid_is_valid():

@@ -1048,6 +1048,7 @@ def run_sweep(
     out = Path(output)
     if out.exists() and not out.is_dir():
         raise SweepError(f"--output {str(out)!r} is a file, not a directory")
+    created = not out.exists()
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -1144,7 +1145,18 @@ def run_sweep(
     finally:
         if own is not None:
             _close(*own)
-        lock.release()
+        if created and [p.name for p in out.iterdir()] == [LOCK_FILE]:
+            # stopped before writing anything (an unreachable scheduler, Ctrl-C while
+            # validating): leave no empty directory behind.  The lock file goes while
+            # the lock is held; rmdir only removes a directory that is still empty.
+            lock.path.unlink(missing_ok=True)
+            lock.release()
+            try:
+                out.rmdir()
+            except OSError:
+                pass
+        else:
+            lock.release()
 
 
 def _close(client, cluster):
