@@ -272,7 +272,7 @@ CATALOGUE = [
     M("simulation.py", "            sink.FindMutableLog(context).Clear()", "            pass", "a reused context keeps the last run's logs", tests=("test_simulation_reuse.py",)),
     M("simulation.py", "            context = self._contexts.get(threading.get_ident())", "            context = next(iter(self._contexts.values()), None)", "one reusable context shared by every thread", tests=("test_simulation_reuse.py",)),
     M("analysis/batch.py", "_CACHES = threading.local()", "_CACHES = type(\"Shared\", (), {})()", "one diagram cache shared by a worker's threads", tests=("test_batch.py",)),
-    M("analysis/batch.py", "diagram=arm, reuse_context=arm is not None)", "diagram=arm, reuse_context=False)", "sweep runs on a new context each (slower: contexts far from the diagram)", tests=("test_batch.py",)),
+    M("analysis/batch.py", "diagram=arm, reuse_context=arm is not None)", "diagram=arm, reuse_context=False)", "sweep runs on a new context each (same rows, slower on a worker)", tests=("test_batch.py",)),
     M("planning/reference_trajectory.py", "        traj._polynomials = np.ascontiguousarray(coeffs[:, :, None, :])", "        traj._polynomials = np.ascontiguousarray(coeffs[:, :, None, ::-1])", "bulk-built polynomials with their coefficients reversed"),
     M("planning/reference_trajectory.py", "    return traj if ok else None", "    return traj", "a bulk-built trajectory returned unchecked"),
     M("arm/model.py", "        plant.RegisterAsSourceForSceneGraph(scene_graph)", "        pass", "unwired plant not registered with the SceneGraph (no geometry)"),

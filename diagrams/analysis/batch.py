@@ -687,7 +687,7 @@ def _row(sample_index, run_id, status, error, wall, inputs, outputs, overrides, 
 #: --nthreads 2``, the default on a 2-core machine) runs two samples at once, and
 #: ``ArmDiagram.retarget`` swaps the trajectories inside the diagram's systems.
 #: With one cache for both threads a run's reference could be swapped under it
-#: mid-run: 2 of 8 rows came out wrong, with status ``ok``, before this was per
+#: mid-run: 1–2 of 8 rows came out wrong, with status ``ok``, before this was per
 #: thread (tests/test_batch.py::test_threads_of_one_worker_do_not_share_a_diagram).
 _CACHES = threading.local()
 _CACHE_SIZE = 8
@@ -954,10 +954,9 @@ def max_local_workers() -> int:
     """The most worker processes :func:`run_sweep` starts on this machine: 2 per core.
 
     Each worker runs one single-threaded run at a time, so more workers than
-    cores buy no speed; past a few per core the machine runs out of processes
-    or memory first (``--workers 1000`` ended in a traceback from
-    ``multiprocessing`` before this limit).  A larger cluster is an existing
-    one, given by ``--scheduler``.
+    cores buy no speed, and far more exhaust the machine (``--workers 1000``
+    ended in a traceback from ``multiprocessing`` before this limit).  A
+    larger cluster is an existing one, given by ``--scheduler``.
     """
     return 2 * (os.cpu_count() or 1)
 
@@ -1145,7 +1144,7 @@ def run_sweep(
     finally:
         if own is not None:
             _close(*own)
-        if created and [p.name for p in out.iterdir()] == [LOCK_FILE]:
+        if created and _holds_only(out, LOCK_FILE):
             # stopped before writing anything (an unreachable scheduler, Ctrl-C while
             # validating): leave no empty directory behind.  The lock file goes while
             # the lock is held; rmdir only removes a directory that is still empty.
@@ -1157,6 +1156,14 @@ def run_sweep(
                 pass
         else:
             lock.release()
+
+
+def _holds_only(folder: Path, name: str) -> bool:
+    """Whether ``folder`` holds exactly one entry, ``name`` (False if it cannot be read)."""
+    try:
+        return [p.name for p in folder.iterdir()] == [name]
+    except OSError:
+        return False
 
 
 def _close(client, cluster):
