@@ -766,6 +766,38 @@ def test_resume_runs_failed_rows_again_and_keeps_one_row_each(client, tmp_path):
     assert len(list((tmp_path / "out" / "parts").glob("*.json"))) == 3
 
 
+def test_rows_record_their_software_and_resume_counts_rows_other_versions_made(client, tmp_path, capsys):
+    """The run_id hashes the scenario, not the code: a resumed sweep says which kept rows other software made."""
+    import json
+    from importlib import metadata
+
+    from diagrams.analysis.batch import PARTS_DIR, software_versions
+    from diagrams.cli import main
+
+    mine = software_versions()
+    assert f"drake {metadata.version('drake')}" in mine and f"numpy {metadata.version('numpy')}" in mine
+    spec_text = "scenario: fig4\n" + SHORT + "grid: {omega_rad_s: [2.0, 2.5, 3.0]}\n"
+    first = run_sweep(spec_from_yaml(spec_text), tmp_path / "out", client=client)
+    assert first.counts == {"ok": 3} and first.kept_other_versions == {}
+    rows = load_results(tmp_path / "out").to_pylist()
+    assert [r["versions"] for r in rows] == [mine] * 3
+    parts = sorted((tmp_path / "out" / PARTS_DIR).glob("*.json"))
+    older = json.loads(parts[0].read_text())
+    older["versions"] = "redundant-arm 0.0.9, drake 1.40.0"
+    parts[0].write_text(json.dumps(older))
+    legacy = json.loads(parts[1].read_text())
+    del legacy["versions"]  # a row written before the column existed
+    parts[1].write_text(json.dumps(legacy))
+    again = run_sweep(spec_from_yaml(spec_text), tmp_path / "out", client=client, resume=True)
+    assert (again.skipped, again.ran) == (3, 0)  # kept, not rerun: the scenario is what keys a run
+    assert again.kept_other_versions == {"redundant-arm 0.0.9, drake 1.40.0": 1, "not recorded": 1}
+    capsys.readouterr()
+    spec = _spec(spec_text, tmp_path)
+    assert main(["sweep", str(spec), "--output", str(tmp_path / "out"), "--resume", "--scheduler", client.scheduler.address, "--quiet"]) == 0
+    note = [line for line in capsys.readouterr().err.splitlines() if "note:" in line]
+    assert len(note) == 1 and "2 row(s) kept from before" in note[0] and "redundant-arm 0.0.9" in note[0] and "not recorded" in note[0]
+
+
 def test_a_json_part_round_trips_its_row_exactly_and_wins_over_a_legacy_parquet_part(tmp_path):
     from diagrams.analysis.batch import PARTS_DIR, _read_parts, _row, _table, _write_atomic, _write_part
 

@@ -273,6 +273,8 @@ CATALOGUE = [
     M("simulation.py", "            context = self._contexts.get(threading.get_ident())", "            context = next(iter(self._contexts.values()), None)", "one reusable context shared by every thread", tests=("test_simulation_reuse.py",)),
     M("analysis/batch.py", "_CACHES = threading.local()", "_CACHES = type(\"Shared\", (), {})()", "one diagram cache shared by a worker's threads", tests=("test_batch.py",)),
     M("analysis/batch.py", "diagram=arm, reuse_context=arm is not None)", "diagram=arm, reuse_context=False)", "sweep runs on a new context each (same rows, slower on a worker)", tests=("test_batch.py",)),
+    M("analysis/batch.py", "            if rid in done and rows[rid].get(\"versions\") != software_versions():", "            if False:", "resume silent about kept rows that other software made", tests=("test_batch.py",)),
+    M("analysis/batch.py", "            \"versions\": software_versions(),", "            \"versions\": None,", "rows without the software that made them", tests=("test_batch.py",)),
     M("planning/reference_trajectory.py", "        traj._polynomials = np.ascontiguousarray(coeffs[:, :, None, :])", "        traj._polynomials = np.ascontiguousarray(coeffs[:, :, None, ::-1])", "bulk-built polynomials with their coefficients reversed"),
     M("planning/reference_trajectory.py", "    return traj if ok else None", "    return traj", "a bulk-built trajectory returned unchecked"),
     M("arm/model.py", "        plant.RegisterAsSourceForSceneGraph(scene_graph)", "        pass", "unwired plant not registered with the SceneGraph (no geometry)"),

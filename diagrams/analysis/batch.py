@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import dataclasses
 import fcntl
+import functools
 import hashlib
 import itertools
 import json
@@ -80,8 +81,10 @@ __all__ = [
     "list_specs",
     "load_results",
     "load_spec",
+    "max_local_workers",
     "run_sample",
     "run_sweep",
+    "software_versions",
     "spec_from_yaml",
     "structural_key",
 ]
@@ -658,6 +661,20 @@ def _summary_columns(summary: dict, inputs: dict) -> dict:
     return out
 
 
+@functools.lru_cache(maxsize=1)
+def software_versions() -> str:
+    """What a results row was made with, as its ``versions`` column records it.
+
+    This package, Drake, numpy, python-control and Python, as installed in this
+    process (:func:`diagrams.provenance.versions`): ``"redundant-arm 0.1.0,
+    drake 1.51.1, ..."``.  ``--resume`` compares it with the rows it keeps.
+    """
+    from diagrams.provenance import versions
+
+    v = versions()
+    return ", ".join(f"{name} {v.get(name)}" for name in ("redundant-arm", "drake", "numpy", "control", "python"))
+
+
 def _row(sample_index, run_id, status, error, wall, inputs, outputs, overrides, scenario_yaml, worker="", reused=False):
     row = {
         "run_id": run_id,
@@ -672,6 +689,7 @@ def _row(sample_index, run_id, status, error, wall, inputs, outputs, overrides, 
         {
             "worker": worker,
             "reused_diagram": bool(reused),
+            "versions": software_versions(),
             "overrides": " ".join(overrides),
             "scenario_yaml": scenario_yaml,
         }
@@ -811,14 +829,14 @@ def _table(rows):
     for row in rows:
         for k in row:
             keys.setdefault(k, None)
-    tail = ["worker", "reused_diagram", "overrides", "scenario_yaml"]
+    tail = ["worker", "reused_diagram", "versions", "overrides", "scenario_yaml"]
     order = [k for k in keys if k not in tail] + [k for k in tail if k in keys]
     cols = {}
     for k in order:
         values = [row.get(k) for row in rows]
         if any(isinstance(v, float) for v in values):  # ints and floats in one column: floats
             values = [float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in values]
-        cols[k] = pa.array(values, type=pa.string() if k in ("error", "scenario_yaml", "overrides") else None)
+        cols[k] = pa.array(values, type=pa.string() if k in ("error", "scenario_yaml", "overrides", "versions") else None)
     return pa.table(cols) if cols else pa.table({k: pa.array([], pa.string()) for k in META_COLUMNS})
 
 
@@ -932,6 +950,9 @@ class SweepReport:
     counts: dict  #: status -> rows in the table
     wall_time_s: float
     table: object = None  #: the pyarrow.Table written to results.parquet
+    #: --resume: the rows kept from before that other software made, by their
+    #: ``versions`` (``"not recorded"`` for rows older than the column) -> count
+    kept_other_versions: dict = field(default_factory=dict)
 
 
 def _connect(workers, scheduler):
@@ -1010,7 +1031,10 @@ def run_sweep(
     resume : bool
         Continue a sweep in ``output``: runs whose ``run_id`` already has an
         ``ok`` or ``invalid`` row are skipped, ``failed`` ones run again.
-        Without it, an ``output`` holding results is refused.
+        Without it, an ``output`` holding results is refused.  The run_id
+        hashes the resolved scenario, not the software: kept rows that other
+        versions made (their ``versions`` column, :func:`software_versions`)
+        are kept and counted in ``SweepReport.kept_other_versions``.
     quiet : bool
         No progress bar (tqdm, on stderr).
     client : distributed.Client, optional
@@ -1079,6 +1103,11 @@ def run_sweep(
         (out / SPEC_COPY).write_text(spec_text + "\n")
         done = {rid for rid, row in rows.items() if row.get("status") in ("ok", "invalid")}
         skipped = sum(1 for rid in unique if rid in done)
+        other_versions = {}
+        for rid in unique:
+            if rid in done and rows[rid].get("versions") != software_versions():
+                made_by = rows[rid].get("versions") or "not recorded"
+                other_versions[made_by] = other_versions.get(made_by, 0) + 1
         todo = [s for rid, s in unique.items() if rid not in done]
 
         def record(row):
@@ -1140,7 +1169,7 @@ def run_sweep(
                 bar.close()
                 table = consolidate()  # also on Ctrl-C: every finished run is in the table
         counts = {k: int(v) for k, v in zip(*np.unique(table.column("status").to_numpy(zero_copy_only=False), return_counts=True))} if table.num_rows else {}
-        return SweepReport(out, len(samples), len(unique), skipped, ran, counts, time.perf_counter() - t0, table)
+        return SweepReport(out, len(samples), len(unique), skipped, ran, counts, time.perf_counter() - t0, table, other_versions)
     finally:
         if own is not None:
             _close(*own)

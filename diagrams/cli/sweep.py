@@ -83,6 +83,15 @@ def cmd_sweep(args) -> int:
         f"skipped {report.skipped} already done; table {counts}; {report.wall_time_s:.1f} s"
     )
     print(f"wrote {report.output / 'results.parquet'}")
+    if report.kept_other_versions:
+        from diagrams.analysis.batch import software_versions
+
+        made = "; ".join(f"{n} by {v}" for v, n in report.kept_other_versions.items())
+        print(
+            f"redundant-arm sweep: note: {sum(report.kept_other_versions.values())} row(s) kept from before were made by other "
+            f"software ({made}), not by {software_versions()}; their 'versions' column says so; sweep into a new --output to rerun them",
+            file=sys.stderr,
+        )
     if args.plot:
         _plot(report.output, None, None, None, None)
     return 0
