@@ -235,12 +235,14 @@ class ArmDiagram:
 
         The joint and tip trajectories are recomputed for ``scenario`` and
         swapped into the C++ ``TrajectorySource`` systems
-        (``TrajectorySource.UpdateTrajectory``); the payload masses and the
-        initial state come from ``self.scenario`` whenever a context is set up
-        (:meth:`create_context`), so they follow too.  Start, goal, duration,
-        simulated time, redundancy scheme, orbit angle, branch, payloads and
-        integrator settings may all change.  What is built into the systems may
-        not: the poles, the gain-update settings, the log period and ``log_at``.
+        (``TrajectorySource.UpdateTrajectory``), and the poles into the gain
+        updater (:meth:`~diagrams.systems.GainUpdater.set_poles`); the payload
+        masses and the initial state come from ``self.scenario`` whenever a
+        context is set up (:meth:`create_context`), so they follow too.  Start,
+        goal, duration, simulated time, redundancy scheme, orbit angle, branch,
+        payloads, poles (ω and ζ, equal or per mode) and integrator settings may
+        all change.  What is built into the systems may not: the gain-update
+        settings, the log period and ``log_at``.
 
         A retargeted diagram simulates exactly as a freshly built one
         (tests/test_reference_trajectory.py checks 1e-9 relative).
@@ -248,7 +250,8 @@ class ArmDiagram:
         unless ``validated`` says that it already has been (a sweep's samples
         are validated when the sweep is expanded).  The
         trajectories live in the systems, not in a context, so every context
-        of this diagram sees the new ones.
+        of this diagram sees the new ones; so are the poles, and a context
+        set up after the call gets their gains at its first update.
 
         Raises
         ------
@@ -269,7 +272,6 @@ class ArmDiagram:
         old = self.scenario
         built_in = {
             "arm": (old.arm, scenario.arm),
-            "poles": (old.poles, scenario.poles),
             "gain_update.mode": (old.gain_update.mode, scenario.gain_update.mode),
             "gain_update.period_s": (old.gain_update.period_s, scenario.gain_update.period_s),
             "gain_update.threshold_deg": (old.gain_update.threshold_deg, scenario.gain_update.threshold_deg),
@@ -290,6 +292,7 @@ class ArmDiagram:
         except RuntimeError as exc:
             raise ValueError(f"retarget cannot fit the trajectory reference of this scenario ({exc}); build a new diagram") from None
         self.set_trajectories(fit.trajectory, tip_reference(scenario))
+        self.gain_updater.set_poles(scenario.poles)
         self.reference_fit = fit
         self.scenario = scenario
         self.q_start = scenario.start_configuration()

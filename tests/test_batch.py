@@ -229,6 +229,21 @@ def test_run_sample_equals_simulate_whether_or_not_the_diagram_is_reused():
     assert rows[2]["reused_diagram"] == hasattr(ArmDiagram, "retarget")
 
 
+def test_a_sweep_over_the_poles_reuses_its_diagram_and_equals_simulate():
+    """ω and ζ are retargeted (``GainUpdater.set_poles``), not rebuilt: the bandwidth rule's grid reuses one diagram."""
+    from diagrams.scenario import scenario_from_yaml
+    from diagrams.simulation import simulate
+
+    samples = expand(spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.0, 3.0, 4.8], zeta: [0.8, 1.0]}\n"))
+    rows = [run_sample(s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides, s.scenario) for s in samples]
+    assert [r["status"] for r in rows] == ["ok"] * 6
+    assert all(r["reused_diagram"] for r in rows[1:])
+    for s, row in zip(samples, rows):
+        ref = simulate(scenario_from_yaml(s.scenario_yaml)).summary()
+        assert row["max_tip_error_m"] == ref["max_tip_error_m"] and row["final_tip_error_m"] == ref["final_tip_error_m"]
+        assert [row[f"max_abs_torque_Nm[{i}]"] for i in range(4)] == ref["max_abs_torque_Nm"]
+
+
 def test_threads_of_one_worker_do_not_share_a_diagram():
     """Two threads of one worker (``dask worker --nthreads 2``) each retarget their own diagram.
 

@@ -396,6 +396,9 @@ RETARGET = [
     "redundancy: {scheme: orbit_angle, orbit_angle_rad: 0.0, elbow: 1, shoulder: -1}\n",
     "start: [0.96, -0.4, 0.35]\ngoal: [-0.94, 0.54, -0.006]\nduration_s: 3.0\nsim_time_s: 1.5\n"
     "redundancy: {scheme: pseudo_inverse}\n",
+    "duration_s: 2.0\nsim_time_s: 1.5\nomega_rad_s: 3.7\nzeta: 0.8\n",  # other equal poles
+    "duration_s: 2.0\nsim_time_s: 1.5\nmodal_poles: [{omega_rad_s: 2.0, zeta: 0.7}, {omega_rad_s: 3.0, zeta: 0.8}, "
+    "{omega_rad_s: 4.0, zeta: 0.9}, {omega_rad_s: 5.0, zeta: 1.0}]\n",  # one pair per mode (eq. 9)
 ]
 
 
@@ -417,11 +420,35 @@ def test_retarget_equals_a_fresh_build():
         _assert_results_equal(simulate(s, diagram=arm, chunks=1), simulate(s, chunks=1))
 
 
+def test_retargeted_poles_give_the_bytes_of_a_fresh_build():
+    """ω and ζ live in the gain updater (``GainUpdater.set_poles``), not in the diagram's structure.
+
+    Before, a change of poles was refused and a sweep over ω rebuilt its
+    diagram for every run.  The gains are computed from the same numbers
+    either way, so the runs must agree bit for bit, in the held and the
+    continuous modes, and back again to the poles the diagram was built with.
+    """
+    from diagrams.control.modal import ModalPoles
+
+    for mode in ("periodic", "continuous"):
+        base = _scenario(f"duration_s: 2.0\nsim_time_s: 1.5\ngain_update: {{mode: {mode}}}\n")
+        arm = build_diagram(base)
+        for extra in RETARGET[-2:] + [""]:
+            s = _scenario(f"gain_update: {{mode: {mode}}}\n" + extra) if extra else base
+            arm.retarget(s)
+            assert arm.gain_updater.poles == s.poles
+            a, b = simulate(s, diagram=arm, chunks=1), simulate(s, chunks=1)
+            for field in ("t", "q", "v", "tau", "tip", "q_desired", "v_desired", "gain_update_times"):
+                np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=f"{mode} {extra!r}: {field}")
+            assert {k: v for k, v in a.summary().items() if k != "wall_time_s"} == {k: v for k, v in b.summary().items() if k != "wall_time_s"}
+    with pytest.raises(ValueError, match="one pair per joint"):
+        arm.gain_updater.set_poles(ModalPoles.equal(2.0, 1.0, n=3))
+
+
 def test_retarget_refuses_what_is_built_in():
     s = _scenario("sim_time_s: 1.0\n")
     arm = build_diagram(s)
     for extra, field in [
-        ("omega_rad_s: 3.0\n", "poles"),
         ("gain_update: {mode: pitch_angle}\n", "gain_update.mode"),
         ("gain_update: {period_s: 0.1}\n", "gain_update.period_s"),
         ("log_period_s: 0.02\n", "log_period_s"),

@@ -271,6 +271,8 @@ CATALOGUE = [
     M("simulation.py", "        context.SetAccuracy(None)", "        pass", "a reused context keeps an accuracy set on it", tests=("test_simulation_reuse.py",)),
     M("simulation.py", "            sink.FindMutableLog(context).Clear()", "            pass", "a reused context keeps the last run's logs", tests=("test_simulation_reuse.py",)),
     M("simulation.py", "            context = self._contexts.get(threading.get_ident())", "            context = next(iter(self._contexts.values()), None)", "one reusable context shared by every thread", tests=("test_simulation_reuse.py",)),
+    M("simulation.py", "        self.gain_updater.set_poles(scenario.poles)\n", "", "retargeted poles left out of the gains", tests=("test_reference_trajectory.py",)),
+    M("systems/gain_updater.py", "        self._equal_blocks = {}\n", "", "gains of the old poles cached across set_poles", tests=("test_reference_trajectory.py",)),
     M("analysis/batch.py", "_CACHES = threading.local()", "_CACHES = type(\"Shared\", (), {})()", "one diagram cache shared by a worker's threads", tests=("test_batch.py",)),
     M("analysis/batch.py", "diagram=arm, reuse_context=arm is not None)", "diagram=arm, reuse_context=False)", "sweep runs on a new context each (same rows, slower on a worker)", tests=("test_batch.py",)),
     M("analysis/batch.py", "            if rid in done and rows[rid].get(\"versions\") != software_versions():", "            if False:", "resume silent about kept rows that other software made", tests=("test_batch.py",)),

@@ -287,6 +287,27 @@ class GainUpdater(LeafSystem):
     def poles(self) -> ModalPoles:
         return self._poles
 
+    def set_poles(self, poles: ModalPoles) -> None:
+        """Compute the gains with ``poles`` from now on, as if the updater had been built with them.
+
+        Like a ``TrajectorySource``'s trajectory (``UpdateTrajectory``), the
+        poles live in the system, not in a context: a context set up after
+        this call (``ArmDiagram.create_context``) gets gains of the new poles
+        at its first update, the one at t = 0.  ``ArmDiagram.retarget`` uses
+        it, so that a sweep over ω or ζ reuses its diagram.
+
+        Raises
+        ------
+        ValueError
+            If ``poles`` does not have one (ω, ζ) pair per joint.
+        """
+        if not isinstance(poles, ModalPoles) or len(poles.omega_rad_s) != self._n:
+            got = len(poles.omega_rad_s) if isinstance(poles, ModalPoles) else type(poles).__name__
+            raise ValueError(f"poles must be ModalPoles with one pair per joint ({self._n}), got {got}")
+        self._poles = poles
+        self._equal = poles.is_equal
+        self._equal_blocks = {}
+
     @property
     def num_joints(self) -> int:
         """n, the controller model's joint count."""
