@@ -235,9 +235,12 @@ def test_a_sweep_over_the_poles_reuses_its_diagram_and_equals_simulate():
     from diagrams.simulation import simulate
 
     samples = expand(spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.0, 3.0, 4.8], zeta: [0.8, 1.0]}\n"))
+    per_mode = "modal_poles=[{omega_rad_s: 2.0, zeta: 0.7}, {omega_rad_s: 3.0, zeta: 0.8}, {omega_rad_s: 4.0, zeta: 0.9}, {omega_rad_s: 5.0, zeta: 1.0}]"
+    samples += expand(spec_from_yaml(SHORT.replace("]", f", '{per_mode}']") + "grid: {duration_s: [1.0]}\n"))  # one pair per mode
+    assert samples[-1].scenario.modal_poles and not samples[0].scenario.modal_poles
     rows = [run_sample(s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides, s.scenario) for s in samples]
-    assert [r["status"] for r in rows] == ["ok"] * 6
-    assert all(r["reused_diagram"] for r in rows[1:])
+    assert [r["status"] for r in rows] == ["ok"] * 7
+    assert all(r["reused_diagram"] for r in rows[1:])  # per-mode poles too: not part of the structural key
     for s, row in zip(samples, rows):
         ref = simulate(scenario_from_yaml(s.scenario_yaml)).summary()
         assert row["max_tip_error_m"] == ref["max_tip_error_m"] and row["final_tip_error_m"] == ref["final_tip_error_m"]

@@ -723,8 +723,10 @@ def structural_key(s: Scenario) -> tuple:
     """The part of a scenario that fixes the diagram's structure.
 
     Two scenarios with the same key can share one built diagram if it can be
-    retargeted (``ArmDiagram.retarget``); start, goal, T, poles, payload and
-    the orbit-angle branch are then context values or swapped trajectories.
+    retargeted (``ArmDiagram.retarget``); start, goal, T, payload and the
+    orbit-angle branch are then context values or swapped trajectories, and
+    the poles, equal or per mode, are swapped into the gain updater
+    (``GainUpdater.set_poles``), so they are not part of the key.
     """
     g = s.gain_update
     return (
@@ -734,7 +736,6 @@ def structural_key(s: Scenario) -> tuple:
         float(g.period_s),
         float(g.check_period_s),
         float(s.log_period_s),
-        len(s.modal_poles),
     )
 
 
