@@ -176,8 +176,8 @@ def build_full_diagram(scenario, meshcat=None, log_gains: bool = False, referenc
 
     monitor, step_loggers, loggers = add_monitor_and_loggers(
         builder, scenario, plant, ctrl.GetOutputPort("torque"), applied_port, tip_port, desired_port,
-        _tool_position_point, updater if log_gains else None,
-        trajectories={"tip_desired": tip, "desired_state": fit.trajectory}, gain_updater=updater,
+        _tool_position_point, updater,
+        trajectories={"tip_desired": tip, "desired_state": fit.trajectory}, log_gains=log_gains,
     )
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer

@@ -483,8 +483,8 @@ def _same_port(a, b) -> bool:
 
 
 def add_monitor_and_loggers(
-    builder, scenario, plant, torque_port, applied_port, tip_port, desired_port, tip_point, updater=None, trajectories=None,
-    gain_updater=None,
+    builder, scenario, plant, torque_port, applied_port, tip_port, desired_port, tip_point, gain_updater=None, trajectories=None,
+    log_gains: bool = False,
 ):
     """Add the RunMonitor and the loggers that every arm's diagram carries.
 
@@ -503,7 +503,7 @@ def add_monitor_and_loggers(
       sees: the final context and a task's boundaries.
 
     The ``log_*`` loggers sample on the clock of :func:`sample_period_s`.  With
-    ``updater`` the held gains are logged too.
+    ``log_gains`` the held gains (``gain_updater``'s ``gains`` output) are logged too.
 
     ``trajectories`` maps ``"tip_desired"`` and ``"desired_state"`` to the
     trajectories of the C++ ``TrajectorySource`` systems behind ``tip_port``
@@ -520,6 +520,8 @@ def add_monitor_and_loggers(
         ``step_loggers`` has ``torque_after_update`` only with held gains; it is
         not one of ``loggers`` (the result's columns).
     """
+    if log_gains and gain_updater is None:
+        raise ValueError("log_gains needs the gain_updater whose gains it logs")
     n = plant.num_positions()
     monitor = builder.AddNamedSystem("run_monitor", RunMonitor(n, tip_point))
     builder.Connect(torque_port, monitor.GetInputPort("torque"))
@@ -545,14 +547,14 @@ def add_monitor_and_loggers(
     period = sample_period_s(scenario)
     if period is None:  # log_at: steps -- the samples are the step ends; nothing cuts a step
         step_loggers = log_all(references)
-        if updater is not None:
-            step_loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder)
+        if log_gains:
+            step_loggers["gains"] = LogVectorOutput(gain_updater.GetOutputPort("gains"), builder)
         loggers = dict(step_loggers)
     else:
         step_loggers = log_all(references[:1])  # no summary number needs θ_d at every step
         loggers = log_all(references, period)
-        if updater is not None:
-            loggers["gains"] = LogVectorOutput(updater.GetOutputPort("gains"), builder, period)
+        if log_gains:
+            loggers["gains"] = LogVectorOutput(gain_updater.GetOutputPort("gains"), builder, period)
     if gain_updater is not None and gain_updater.records_torque_after_update:  # held gains
         step_loggers[TORQUE_AFTER_UPDATE] = TorqueAfterUpdateLog(gain_updater)
     named = set()
@@ -649,7 +651,7 @@ def build_diagram(
     n = plant.num_positions()
     monitor, step_loggers, loggers = add_monitor_and_loggers(
         builder, scenario, plant, controller.GetOutputPort("torque"), applied_port, tip_port, desired_port,
-        forward_kinematics_point, updater if log_gains else None, trajectories=trajectories, gain_updater=updater,
+        forward_kinematics_point, updater, trajectories=trajectories, log_gains=log_gains,
     )
     period = sample_period_s(scenario)
     if wall is not None:

@@ -560,7 +560,7 @@ def simulate_task(
                 snapshots.append(monitor.stats(mc))
                 monitor.reset(mc)
             if after_log is not None:
-                splits.append(after_log.FindLog(context).num_samples())
+                splits.append(updater.update_count(updater.GetMyContextFromRoot(context)))
             set_payload_mass(plant, plant.GetMyMutableContextFromRoot(context), seg.payload_mass_kg)
             uc = updater.GetMyMutableContextFromRoot(context)
             updater.set_model_payload_mass(uc, seg.controller_payload_mass_kg)

@@ -519,5 +519,4 @@ class TorqueAfterUpdateLog:
         from diagrams.analysis.trajectory_log import SampledLog
 
         uc = self._updater.GetMyContextFromRoot(context)
-        records = self._updater._records(uc)
-        return SampledLog(records[:, 0].copy(), records[:, 1:].T.copy())
+        return SampledLog(self._updater.update_times(uc), np.ascontiguousarray(self._updater.torques_after_update(uc).T))
