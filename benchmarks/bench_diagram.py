@@ -8,7 +8,7 @@ integrator settings and the same loggers during the run: the state and the
 torque, in C++, on the 10 ms clock, or, for ``fig4_steps`` (``log_at: steps``),
 at every step's end with no clock on either side.  Neither side logs the
 references during the run: ours reads them from their trajectories afterwards
-(``diagrams.analysis.trajectory_log.TrajectoryLog``, outside the timed span),
+(``diagrams.monitoring.trajectory_log.TrajectoryLog``, outside the timed span),
 and the C++ side reads the tip path so, for its tracking error.  Ours is timed as ``simulate()`` reports it
 (``wall_time_s``: Initialize to the end), the C++ diagram over the same span.
 
@@ -42,12 +42,12 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
 import diagrams.systems
-from diagrams.analysis.trajectory_log import TrajectoryLog
+from diagrams.monitoring.trajectory_log import TrajectoryLog
 from diagrams.arm.kinematics import forward_kinematics
 from diagrams.arm.model import add_arm_with_scene_graph, make_plant
 from diagrams.planning.reference_trajectory import joint_reference, tip_reference
-from diagrams.scenario import load_scenario
-from diagrams.simulation import build_diagram, sample_period_s, simulate
+from diagrams.config.scenario import load_scenario
+from diagrams.simulation.diagram import build_diagram, sample_period_s, simulate
 
 #: name -> (scenario, overrides, target ratio)
 CASES = {

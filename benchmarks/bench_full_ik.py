@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from diagrams.arm import full_kinematics as fk
+from diagrams.arm.seven_dof import pose_kinematics as fk
 
 
 def _median_time(fn, repeats):
@@ -47,7 +47,7 @@ def drake_ik(p, R, theta3, rng):
     from pydrake.multibody.inverse_kinematics import InverseKinematics
     from pydrake.solvers import Solve
 
-    from diagrams.arm.full_model import make_full_plant, tool_frame
+    from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
 
     plant = make_full_plant()
     ctx = plant.CreateDefaultContext()

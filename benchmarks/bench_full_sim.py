@@ -20,8 +20,8 @@ import statistics
 import time
 
 from diagrams.planning.reference_trajectory import joint_reference
-from diagrams.scenario import load_scenario
-from diagrams.simulation import build_diagram, simulate
+from diagrams.config.scenario import load_scenario
+from diagrams.simulation.diagram import build_diagram, simulate
 
 CASES = {
     "full_move_and_turn": ("full_move_and_turn", []),
@@ -32,7 +32,7 @@ CASES = {
 
 
 def _timed_reference(scenario) -> float:
-    from diagrams.planning.full_reference import _integrate_full
+    from diagrams.planning.seven_dof.pose_reference import _integrate_full
 
     _integrate_full.cache_clear()  # time the resolved-rate integration too, not only the fit
     t0 = time.perf_counter()

@@ -139,7 +139,7 @@ def main(argv=None):
     # ------------------------------------------------------------------ sweeps
     from diagrams.control.poles import batched_poles, closed_loop_poles
     from diagrams.control.stiffness import cartesian_stiffness, stiffness_ellipsoid
-    from diagrams.analysis.sweep import workspace_configurations
+    from diagrams.control.workspace_poles import workspace_configurations
 
     _, q = workspace_configurations(args.grid)
     N = len(q)

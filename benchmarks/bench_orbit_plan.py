@@ -31,8 +31,8 @@ def main(argv=None) -> int:
         ap.error(f"--rounds must be >= 1, got {args.rounds}")
 
     from diagrams.planning import orbit_planning
-    from diagrams.scenario import ScenarioError, load_scenario
-    from diagrams.simulation import simulate
+    from diagrams.config.scenario import ScenarioError, load_scenario
+    from diagrams.simulation.diagram import simulate
 
     held = load_scenario("fig4_obstacle", ["redundancy.scheme=orbit_angle"])[1]
     clearance = load_scenario("fig4_obstacle")[1]

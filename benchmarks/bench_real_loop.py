@@ -5,7 +5,7 @@ machine's load falls on both alike; the ratio printed is the median of the
 per-pair ratios of ``simulate()``'s ``wall_time_s``, with their spread:
 
 * ``sensor``: Fig. 4 at 1 kHz with a 1024-count encoder and noise on θ and θ̇
-  (the Python :class:`~diagrams.systems.sensor.JointSensor`, one update and
+  (the Python :class:`~diagrams.systems.joint_sensor.JointSensor`, one update and
   about one output evaluation per sample) against Fig. 4 at 1 kHz with the ideal
   sensor;
 * ``dc``: Fig. 4 with the default dc drive (C++ ``LinearSystem``; the −ω_c and
@@ -23,8 +23,8 @@ from __future__ import annotations
 import argparse
 import statistics
 
-from diagrams.scenario import load_scenario
-from diagrams.simulation import simulate
+from diagrams.config.scenario import load_scenario
+from diagrams.simulation.diagram import simulate
 
 #: name -> (baseline overrides, case overrides)
 CASES = {

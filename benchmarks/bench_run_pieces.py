@@ -1,6 +1,6 @@
 """Benchmark: where one sweep run's time goes, in this process, piece by piece.
 
-A sweep run (``diagrams.analysis.batch.run_sample``) on a reused diagram is:
+A sweep run (``diagrams.studies.sweeps.run_sample``) on a reused diagram is:
 load the scenario (skipped when the worker is handed ``Sample.scenario``),
 validate it (skipped likewise), fit the joint reference, swap it into the
 ``TrajectorySource`` systems (``UpdateTrajectory``), simulate on the diagram's reused context (``AdvanceTo``,
@@ -39,10 +39,10 @@ def main():
 
     from pydrake.common.yaml import yaml_load_typed
 
-    from diagrams.analysis import batch
+    from diagrams.studies import sweeps as batch
     from diagrams.planning.reference_trajectory import joint_reference
-    from diagrams.scenario import Scenario, validate
-    from diagrams.simulation import simulate
+    from diagrams.config.scenario import Scenario, validate
+    from diagrams.simulation.diagram import simulate
     from diagrams.systems import gain_updater, run_monitor
 
     spent = {"gain updates (Python)": 0.0, "RunMonitor folds (Python)": 0.0}
@@ -132,8 +132,8 @@ def _compare_with_shipped(spec, samples, sets):
 
     import numpy as np
 
-    from diagrams.analysis import batch
-    from diagrams.simulation import simulate
+    from diagrams.studies import sweeps as batch
+    from diagrams.simulation.diagram import simulate
 
     shipped = copy.deepcopy(spec)
     shipped.set = [x for x in spec.set if x not in sets]

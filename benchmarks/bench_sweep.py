@@ -1,4 +1,4 @@
-"""Benchmark: sweeps on Dask (``diagrams.analysis.batch``) against runs in a serial loop.
+"""Benchmark: sweeps on Dask (``diagrams.studies.sweeps``) against runs in a serial loop.
 
 Three measurements, each with a baseline timed in the same run:
 
@@ -35,10 +35,10 @@ from pathlib import Path
 
 
 def _cluster(n):
-    """The sweep's own embedded cluster (diagrams.analysis.batch.local_cluster), with n workers."""
+    """The sweep's own embedded cluster (diagrams.studies.sweeps.local_cluster), with n workers."""
     from distributed import Client
 
-    from diagrams.analysis.batch import local_cluster
+    from diagrams.studies.sweeps import local_cluster
 
     cluster = local_cluster(n)
     return Client(cluster), cluster
@@ -46,7 +46,7 @@ def _cluster(n):
 
 def _spec(n, seed, sets=()):
     """``random_goals`` with ``n`` samples drawn from ``seed``, and the ``--set`` overrides in its ``set:``."""
-    from diagrams.analysis.batch import load_spec
+    from diagrams.studies.sweeps import load_spec
 
     spec = load_spec("random_goals")
     spec.random.n = n
@@ -57,8 +57,8 @@ def _spec(n, seed, sets=()):
 
 def _warm(client):
     """Import the package and run one short simulation on every worker."""
-    from diagrams.analysis.batch import run_sample
-    from diagrams.scenario import load_scenario, scenario_to_yaml
+    from diagrams.studies.sweeps import run_sample
+    from diagrams.config.scenario import load_scenario, scenario_to_yaml
 
     _, s = load_scenario("fig4", ["duration_s=0.05"])  # 0.1 s simulated
     y = scenario_to_yaml(s)
@@ -92,9 +92,9 @@ def main():
         if getattr(args, name) < 2:
             ap.error(f"--{name.replace('_', '-')} must be >= 2, got {getattr(args, name)}")
 
-    from diagrams.analysis.batch import SweepError, expand, run_sweep
-    from diagrams.scenario import scenario_from_yaml
-    from diagrams.simulation import simulate
+    from diagrams.studies.sweeps import SweepError, expand, run_sweep
+    from diagrams.config.scenario import scenario_from_yaml
+    from diagrams.simulation.diagram import simulate
 
     try:
         samples = [s for s in expand(_spec(max(args.baseline_runs, args.per_run) + 5, seed=101, sets=args.set)) if s.valid]
@@ -119,7 +119,7 @@ def main():
         f"{serial:.3f} s median per run ({len(base)} runs)"
     )
     log_at = {scenario_from_yaml(s.scenario_yaml).log_at for s in samples}
-    print(f"          the sweep's runs have log_at: {', '.join(sorted(log_at))} (diagrams.analysis.batch.SWEEP_LOG_AT)")
+    print(f"          the sweep's runs have log_at: {', '.join(sorted(log_at))} (diagrams.studies.sweeps.SWEEP_LOG_AT)")
     # The floor: Drake's C++ InverseDynamicsController on the same runs, same plant,
     # integrator and per-step loggers, AdvanceTo alone (benchmarks/bench_diagram.py).
     sys.path.insert(0, str(Path(__file__).resolve().parent))

@@ -29,9 +29,9 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import Solve
 
-from diagrams.arm.full_model import make_full_plant, tool_frame
+from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
 from diagrams.arm.model import make_plant, tip_frame
-from diagrams.teleop import POLL_RATE_HZ, TIP_SLIDERS, Teleop, teleop_step
+from diagrams.apps.teleoperation import POLL_RATE_HZ, TIP_SLIDERS, Teleop, teleop_step
 
 
 def _targets(plant, frame, n, rng):

@@ -7,7 +7,7 @@ handling (:func:`diagrams.cli.main`) was not running yet.  Here a Ctrl-C
 during that import gives the command line's one line and exit status 130.  A
 SIGINT that lands while a C extension initialises can come out as an
 ImportError instead, so an ImportError after a Ctrl-C counts as the interrupt
-too (as in :class:`diagrams.cli._SigintSeen`).  What comes before this module runs,
+too (as in :class:`diagrams.cli.main._SigintSeen`).  What comes before this module runs,
 the interpreter's start-up and the import of this module (the first ~30 ms here), is not covered.
 """
 
@@ -16,12 +16,12 @@ from __future__ import annotations
 import signal
 import sys
 
-#: As diagrams.cli.EXIT_INTERRUPTED (not imported: that import is what this guards).
+#: As diagrams.cli.main.EXIT_INTERRUPTED (not imported: that import is what this guards).
 _EXIT_INTERRUPTED = 130
 
 
 def run() -> None:
-    """Import :mod:`diagrams.cli` under a Ctrl-C guard, then run :func:`diagrams.cli.run`."""
+    """Import :mod:`diagrams.cli` under a Ctrl-C guard, then run :func:`diagrams.cli.main.run`."""
     seen = []
 
     def interrupted(signum, frame):
@@ -32,7 +32,7 @@ def run() -> None:
     if guard:
         signal.signal(signal.SIGINT, interrupted)
     try:
-        from diagrams.cli import run as cli_run
+        from diagrams.cli.main import run as cli_run
     except KeyboardInterrupt:
         _leave()
     except ImportError:

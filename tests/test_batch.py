@@ -1,4 +1,4 @@
-"""Sweeps (diagrams.analysis.batch, ``redundant-arm sweep``): spec, expansion, Dask execution, resume, plots.
+"""Sweeps (diagrams.studies.sweeps, ``redundant-arm sweep``): spec, expansion, Dask execution, resume, plots.
 
 Independent references: the run count is the product of the list lengths;
 run ids are recomputed with hashlib from ``scenario_to_yaml`` of a scenario
@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from diagrams.analysis.batch import SweepError, expand, load_results, run_sample, run_sweep, spec_from_yaml
+from diagrams.studies.sweeps import SweepError, expand, load_results, run_sample, run_sweep, spec_from_yaml
 
 SHORT = "set: [sim_time_s=1.0, duration_s=1.0]\n"
 
@@ -43,7 +43,7 @@ def _rel(a, b):
 
 
 def _sha(scenario) -> str:
-    from diagrams.scenario import scenario_to_yaml
+    from diagrams.config.scenario import scenario_to_yaml
 
     return hashlib.sha256(scenario_to_yaml(scenario).encode()).hexdigest()[:16]
 
@@ -90,7 +90,7 @@ def test_expansion_errors_name_the_field():
 
 
 def test_relative_scenario_file_is_resolved_against_the_spec_folder(tmp_path, monkeypatch):
-    from diagrams.analysis.batch import load_spec
+    from diagrams.studies.sweeps import load_spec
 
     (tmp_path / "sub").mkdir()
     (tmp_path / "sub" / "base.yaml").write_text("duration_s: 3.5\nsim_time_s: 4.0\n")
@@ -105,7 +105,7 @@ def test_relative_scenario_file_is_resolved_against_the_spec_folder(tmp_path, mo
 # Expansion
 # --------------------------------------------------------------------------- #
 def test_runs_log_at_the_step_ends_unless_the_base_or_the_spec_says_otherwise(tmp_path):
-    from diagrams.analysis.batch import load_spec
+    from diagrams.studies.sweeps import load_spec
 
     (default,) = expand(spec_from_yaml(SHORT))
     (by_set,) = expand(spec_from_yaml("set: [sim_time_s=1.0, duration_s=1.0, log_at=clock]\n"))
@@ -140,7 +140,7 @@ def test_expansion_counts_are_grid_product_times_random_n():
 
 
 def test_sample_is_the_scenario_with_its_overrides_and_run_id_is_its_hash():
-    from diagrams.scenario import load_scenario
+    from diagrams.config.scenario import load_scenario
 
     spec = spec_from_yaml("scenario: fig5\n" + SHORT + "grid: {'goal[2]': [-0.7], gain_update.period_s: [0.1]}\n")
     (s,) = expand(spec)
@@ -152,7 +152,7 @@ def test_sample_is_the_scenario_with_its_overrides_and_run_id_is_its_hash():
 
 
 def test_an_indexed_field_inside_a_list_of_mappings():
-    from diagrams.scenario import load_scenario
+    from diagrams.config.scenario import load_scenario
 
     poles = "[" + ", ".join(f"{{omega_rad_s: {w}, zeta: 1.0}}" for w in (1.0, 2.0, 3.0, 4.0)) + "]"
     spec = spec_from_yaml(f'set: ["modal_poles={poles}", sim_time_s=1.0, allow_truncated_run=true]\n' + "grid: {'modal_poles[1].zeta': [0.7, 0.9]}\n")
@@ -211,8 +211,8 @@ def test_resample_invalid_draws_valid_samples_only():
 # One run on a worker: the cached diagram gives the same result as a fresh build
 # --------------------------------------------------------------------------- #
 def test_run_sample_equals_simulate_whether_or_not_the_diagram_is_reused():
-    from diagrams.scenario import load_scenario
-    from diagrams.simulation import simulate
+    from diagrams.config.scenario import load_scenario
+    from diagrams.simulation.diagram import simulate
 
     a, b = expand(spec_from_yaml(SHORT + "grid: {'goal[0]': [0.6, 0.4], omega_rad_s: [3.0]}\n"))
     rows = [run_sample(s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides) for s in (a, b, a)]
@@ -224,15 +224,15 @@ def test_run_sample_equals_simulate_whether_or_not_the_diagram_is_reused():
         assert _rel([row[f"max_abs_torque_Nm[{i}]"] for i in range(4)], ref["max_abs_torque_Nm"]) <= 1e-9
         assert _rel(row["max_tip_error_m"], ref["max_tip_error_m"]) <= 1e-9
         assert _rel([row[f"final_joint_angles_rad[{i}]"] for i in range(4)], ref["final_joint_angles_rad"]) <= 1e-9
-    from diagrams.simulation import ArmDiagram
+    from diagrams.simulation.diagram import ArmDiagram
 
     assert rows[2]["reused_diagram"] == hasattr(ArmDiagram, "retarget")
 
 
 def test_a_sweep_over_the_poles_reuses_its_diagram_and_equals_simulate():
     """ω and ζ are retargeted (``GainUpdater.set_poles``), not rebuilt: the bandwidth rule's grid reuses one diagram."""
-    from diagrams.scenario import scenario_from_yaml
-    from diagrams.simulation import simulate
+    from diagrams.config.scenario import scenario_from_yaml
+    from diagrams.simulation.diagram import simulate
 
     samples = expand(spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.0, 3.0, 4.8], zeta: [0.8, 1.0]}\n"))
     per_mode = "modal_poles=[{omega_rad_s: 2.0, zeta: 0.7}, {omega_rad_s: 3.0, zeta: 0.8}, {omega_rad_s: 4.0, zeta: 0.9}, {omega_rad_s: 5.0, zeta: 1.0}]"
@@ -260,7 +260,7 @@ def test_threads_of_one_worker_do_not_share_a_diagram():
     import threading
     from concurrent.futures import ThreadPoolExecutor
 
-    from diagrams.analysis.batch import _diagram_for
+    from diagrams.studies.sweeps import _diagram_for
 
     samples = [s for s in expand(spec_from_yaml(
         "scenario: fig4\nset: [sim_time_s=2.5, duration_s=2.0]\nrandom: {n: 10, seed: 7, points: {start: complete_orbit, goal: complete_orbit}}\n"
@@ -291,7 +291,7 @@ def test_threads_of_one_worker_do_not_share_a_diagram():
 
 def test_a_sweep_run_uses_its_diagrams_reusable_context():
     """``run_sample`` runs on the cached diagram's own context (``simulate(reuse_context=True)``), not a new one each run."""
-    from diagrams.analysis.batch import _diagram_for
+    from diagrams.studies.sweeps import _diagram_for
 
     a, b = expand(spec_from_yaml(SHORT + "grid: {'goal[0]': [0.6, 0.4]}\n"))
     run_sample(a.scenario_yaml, a.run_id, a.index, a.inputs, a.overrides, a.scenario)
@@ -333,7 +333,7 @@ def test_a_samples_scenario_object_is_its_yaml_and_runs_to_the_same_row():
 
     from pydrake.common.yaml import yaml_load_typed
 
-    from diagrams.scenario import Scenario
+    from diagrams.config.scenario import Scenario
 
     samples = expand(spec_from_yaml(SHORT + "grid: {'goal[0]': [0.6, 0.4], omega_rad_s: [3, 2.5]}\n"))
     assert len(samples) == 4 and all(s.valid for s in samples)
@@ -364,7 +364,7 @@ def test_a_run_that_raises_is_a_failed_row():
 def client():
     from distributed import Client
 
-    from diagrams.analysis.batch import local_cluster
+    from diagrams.studies.sweeps import local_cluster
 
     cluster = local_cluster(2)  # the sweep's own embedded cluster
     c = Client(cluster)
@@ -376,8 +376,8 @@ def client():
 def test_small_sweep_on_a_two_worker_local_cluster(client, tmp_path):
     import pyarrow.parquet as pq
 
-    from diagrams.scenario import load_scenario
-    from diagrams.simulation import simulate
+    from diagrams.config.scenario import load_scenario
+    from diagrams.simulation.diagram import simulate
 
     spec = spec_from_yaml(
         "set: [sim_time_s=1.0, duration_s=1.0, allow_truncated_run=true]\n"
@@ -415,7 +415,7 @@ def test_the_embedded_clusters_workers_run_without_dasks_profiler(client):
     """LOCAL_WORKER_CONFIG reaches the worker processes, and leaves this process's config alone."""
     import dask
 
-    from diagrams.analysis.batch import LOCAL_WORKER_CONFIG
+    from diagrams.studies.sweeps import LOCAL_WORKER_CONFIG
 
     assert LOCAL_WORKER_CONFIG == {"distributed.worker.profile.enabled": False}
     seen = client.run(lambda: dask.config.get("distributed.worker.profile.enabled"))
@@ -424,7 +424,7 @@ def test_the_embedded_clusters_workers_run_without_dasks_profiler(client):
 
 
 def test_runs_per_task_is_one_for_small_sweeps_and_at_most_the_cap():
-    from diagrams.analysis.batch import RUNS_PER_TASK, runs_per_task
+    from diagrams.studies.sweeps import RUNS_PER_TASK, runs_per_task
 
     assert runs_per_task(8, 2) == 1 and runs_per_task(0, 2) == 1 and runs_per_task(31, 2) == 1
     assert runs_per_task(100, 2) == 6 and runs_per_task(1000, 2) == RUNS_PER_TASK == 8
@@ -433,7 +433,7 @@ def test_runs_per_task_is_one_for_small_sweeps_and_at_most_the_cap():
 
 def test_several_runs_a_task_give_the_same_rows(client, tmp_path, monkeypatch):
     """A sweep sent three runs a task (as a large sweep sends up to RUNS_PER_TASK) gives the rows of one run a task."""
-    import diagrams.analysis.batch as batch
+    import diagrams.studies.sweeps as batch
 
     spec = spec_from_yaml(SHORT + "grid: {'goal[0]': [0.6, 0.5, 0.4, 0.3], omega_rad_s: [2.4, 3.0]}\n")
     single = run_sweep(spec, tmp_path / "one", client=client).table.to_pylist()
@@ -456,7 +456,7 @@ def test_a_worker_dying_inside_a_task_of_several_runs_fails_only_its_culprit(tmp
 
     from distributed.diagnostics.plugin import WorkerPlugin
 
-    import diagrams.analysis.batch as batch
+    import diagrams.studies.sweeps as batch
 
     class DieOnRun(WorkerPlugin):  # local, so that cloudpickle sends it by value
         """The worker process exits (as on a segfault) when it starts run ``run_id``; installed on
@@ -466,7 +466,7 @@ def test_a_worker_dying_inside_a_task_of_several_runs_fails_only_its_culprit(tmp
             self.run_id = run_id
 
         def setup(self, worker):
-            import diagrams.analysis.batch as batch
+            import diagrams.studies.sweeps as batch
 
             real, doomed = batch.run_sample, self.run_id
 
@@ -514,7 +514,7 @@ def test_invalid_samples_are_recorded_and_not_run(client, tmp_path):
 
 
 def test_output_dir_is_locked_and_not_silently_reused(client, tmp_path):
-    from diagrams.analysis.batch import LOCK_FILE, _Lock
+    from diagrams.studies.sweeps import LOCK_FILE, _Lock
 
     spec = spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.4]}\n")
     out = tmp_path / "out"
@@ -576,7 +576,7 @@ def _stop(proc, sig):
 def test_interrupt_kill_and_resume_lose_no_row_and_duplicate_none(client, tmp_path):
     import pyarrow.parquet as pq
 
-    from diagrams.analysis.batch import load_spec
+    from diagrams.studies.sweeps import load_spec
 
     spec = _spec(SHORT + "grid: {omega_rad_s: [1.6, 1.8, 2.0, 2.2, 2.4, 2.6, 2.8, 3.0, 3.2, 3.4]}\n", tmp_path)
     out = tmp_path / "out"
@@ -685,7 +685,7 @@ def test_sweep_against_a_localhost_scheduler(scheduler, tmp_path):
 # --------------------------------------------------------------------------- #
 def _fake_table(tmp_path):
     """A results directory with a known 2 × 3 grid of values (no simulation needed)."""
-    from diagrams.analysis.batch import PARTS_DIR, _row, _table, _write_atomic
+    from diagrams.studies.sweeps import PARTS_DIR, _row, _table, _write_atomic
 
     out = tmp_path / "plotted"
     (out / PARTS_DIR).mkdir(parents=True)
@@ -703,7 +703,7 @@ def test_heatmap_cells_are_the_mean_value_per_grid_cell(tmp_path):
     import matplotlib
 
     matplotlib.use("Agg")
-    from diagrams.analysis.batch_plots import plot_heatmap, save_sweep_plots
+    from diagrams.plots.sweep_plots import plot_heatmap, save_sweep_plots
 
     out = _fake_table(tmp_path)
     ax = plot_heatmap(load_results(out), "omega_rad_s", "duration_s")
@@ -733,7 +733,7 @@ def test_a_bad_output_or_too_many_local_workers_is_one_line_and_exit_2(tmp_path,
     """Found by trying: ``--workers 1000`` and an ``--output`` that is a file ended in tracebacks."""
     import os
 
-    from diagrams.analysis.batch import max_local_workers
+    from diagrams.studies.sweeps import max_local_workers
     from diagrams.cli import main
 
     assert max_local_workers() == 2 * (os.cpu_count() or 1)
@@ -760,7 +760,7 @@ def test_a_bad_output_or_too_many_local_workers_is_one_line_and_exit_2(tmp_path,
 
 
 def test_shipped_specs_load_and_the_bandwidth_grid_is_valid():
-    from diagrams.analysis.batch import list_specs, load_spec
+    from diagrams.studies.sweeps import list_specs, load_spec
 
     assert {"bandwidth_rule", "random_goals"} <= set(list_specs())
     samples = expand(load_spec("bandwidth_rule"))
@@ -789,7 +789,7 @@ def test_rows_record_their_software_and_resume_counts_rows_other_versions_made(c
     import json
     from importlib import metadata
 
-    from diagrams.analysis.batch import PARTS_DIR, software_versions
+    from diagrams.studies.sweeps import PARTS_DIR, software_versions
     from diagrams.cli import main
 
     mine = software_versions()
@@ -817,7 +817,7 @@ def test_rows_record_their_software_and_resume_counts_rows_other_versions_made(c
 
 
 def test_a_json_part_round_trips_its_row_exactly_and_wins_over_a_legacy_parquet_part(tmp_path):
-    from diagrams.analysis.batch import PARTS_DIR, _read_parts, _row, _table, _write_atomic, _write_part
+    from diagrams.studies.sweeps import PARTS_DIR, _read_parts, _row, _table, _write_atomic, _write_part
 
     out = tmp_path / "o"
     (out / PARTS_DIR).mkdir(parents=True)

@@ -15,9 +15,9 @@ import pytest
 
 from diagrams.arm.clearance import LINK_CAPSULE_RADIUS_M, ClearanceModel
 from diagrams.arm.kinematics import elbow_position, forward_kinematics
-from diagrams.analysis.run_stats import joint_limit_violation_rad
-from diagrams.scenario import ObstacleConfig, SphereConfig, load_scenario, scenario_from_yaml
-from diagrams.simulation import simulate
+from diagrams.monitoring.run_stats import joint_limit_violation_rad
+from diagrams.config.scenario import ObstacleConfig, SphereConfig, load_scenario, scenario_from_yaml
+from diagrams.simulation.diagram import simulate
 
 
 def _segments(q):
@@ -129,7 +129,7 @@ def test_obstacles_are_drawn_but_do_not_touch_the_arm():
     is in the SceneGraph with an illustration role and no proximity role."""
     from pydrake.geometry import Role
 
-    from diagrams.simulation import build_diagram
+    from diagrams.simulation.diagram import build_diagram
 
     _, free = load_scenario("fig4", ["duration_s=2"])
     _, blocked = load_scenario("fig4", ["duration_s=2", HIT])

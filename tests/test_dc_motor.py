@@ -26,10 +26,10 @@ from diagrams.control.dc_motor import (
     set_reflected_inertia,
     torque_transfer_functions,
 )
-from diagrams.control.margins import loop_margins
+from diagrams.control.loop_margins import loop_margins
 from diagrams.arm.model import make_plant
-from diagrams.scenario import DcMotorConfig, load_scenario
-from diagrams.simulation import build_diagram, simulate
+from diagrams.config.scenario import DcMotorConfig, load_scenario
+from diagrams.simulation.diagram import build_diagram, simulate
 
 N_JOINTS = 4
 
@@ -97,7 +97,7 @@ def test_the_simplified_transfer_functions():
 
 def test_margins_model_the_dc_drive_as_its_current_loop_lag():
     """With the PI zero on the armature pole the dc drive in the mode loop is ω_c/(s + ω_c), which
-    diagrams.control.margins models as a first-order drive at current_bandwidth_hz: its margins
+    diagrams.control.loop_margins models as a first-order drive at current_bandwidth_hz: its margins
     equal those of the loop built here from the drive's own transfer function."""
     c = DcMotorConfig(current_bandwidth_hz=5.0)  # slow, so that it matters
     omega, zeta = 2.4, 1.0

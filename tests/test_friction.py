@@ -20,8 +20,8 @@ import pytest
 from diagrams.cli import main
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.control.friction import JointFriction, friction_torque, per_joint
-from diagrams.scenario import FrictionConfig, load_scenario, scenario_from_yaml
-from diagrams.simulation import simulate
+from diagrams.config.scenario import FrictionConfig, load_scenario, scenario_from_yaml
+from diagrams.simulation.diagram import simulate
 
 
 def test_friction_torque_is_the_documented_law():

@@ -23,11 +23,11 @@ from hypothesis import strategies as st
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from diagrams.arm import full_kinematics as fk
+from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm.parameters import EFFORT_LIMIT_NM, JOINT_NAMES
 from diagrams.cli import main
-from diagrams.arm.full_arm import FULL_ARM_WRIST, FULL_JOINT_NAMES, TOOL_LENGTH_M
-from diagrams.arm.full_model import full_joint_names, full_sdf_path, make_full_plant, tool_frame
+from diagrams.arm.seven_dof.geometry import FULL_ARM_WRIST, FULL_JOINT_NAMES, TOOL_LENGTH_M
+from diagrams.arm.seven_dof.drake_model import full_joint_names, full_sdf_path, make_full_plant, tool_frame
 from diagrams.arm.kinematics import BRANCHES, IKStatus, OrbitLimitError, UnreachableError
 from diagrams.arm.kinematics import branch_of as kin_branch_of
 from diagrams.arm.model import make_plant, tip_frame
@@ -159,7 +159,7 @@ def test_default_configuration_has_no_contact():
     """Collision geometry must not touch at q = 0 or at a bent pose (no spurious contact forces)."""
     from pydrake.systems.framework import DiagramBuilder
 
-    from diagrams.arm.full_model import add_full_arm_with_scene_graph
+    from diagrams.arm.seven_dof.drake_model import add_full_arm_with_scene_graph
 
     builder = DiagramBuilder()
     plant, sg = add_full_arm_with_scene_graph(builder)

@@ -15,13 +15,13 @@ import json
 import numpy as np
 import pytest
 
-from diagrams.arm.full_model import make_full_plant, tool_frame
-from diagrams.arm import full_kinematics as fk
+from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
+from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.cli import main
-from diagrams.planning.full_path import pose_path
-from diagrams.planning.full_reference import full_joint_reference, pose_rpys
+from diagrams.planning.seven_dof.pose_path import pose_path
+from diagrams.planning.seven_dof.pose_reference import full_joint_reference, pose_rpys
 from diagrams.planning.trajectory import minimum_jerk_profile
-from diagrams.scenario import ScenarioError, load_scenario
+from diagrams.config.scenario import ScenarioError, load_scenario
 
 PLANE_Z_M = 0.3
 PLANNED = [

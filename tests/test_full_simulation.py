@@ -37,16 +37,17 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import ConstantVectorSource, Linearize
 
-from diagrams.arm import full_kinematics as fk
+from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.cli import main
-from diagrams.arm.full_model import make_full_plant, tool_frame
-from diagrams.planning.full_path import pose_path
-from diagrams.arm.full_payload import payload_parameters, set_rigid_payload
-from diagrams.planning.full_reference import full_joint_reference, pose_rpys
+from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
+from diagrams.planning.seven_dof.pose_path import pose_path
+from diagrams.arm.seven_dof.rigid_payload import payload_parameters, set_rigid_payload
+from diagrams.planning.seven_dof.pose_reference import full_joint_reference, pose_rpys
 from diagrams.control.modal import ModalPoles, gains_to_vector, joint_gains
-from diagrams.scenario import ScenarioError, load_scenario, scenario_from_yaml, validate
-from diagrams.simulation import build_diagram, simulate
-from diagrams.systems import GainUpdater, ModalController
+from diagrams.config.scenario import ScenarioError, load_scenario, scenario_from_yaml, validate
+from diagrams.simulation.diagram import build_diagram, simulate
+from diagrams.systems.gain_updater import GainUpdater
+from diagrams.systems.modal_controller import ModalController
 
 N = 7
 EQUAL = ModalPoles.equal(2.4, 0.7, n=N)
@@ -273,7 +274,7 @@ def test_shipped_full_scenario_runs_and_tracks():
     assert max(sampled) <= summary["max_orientation_error_rad"] + 1e-12
     assert max(sampled) > 0.5 * summary["max_orientation_error_rad"]  # and the step maxima are not inflated
     # plots for 7 joints: every joint has its named curve
-    from diagrams.analysis.plots import plot_overview
+    from diagrams.plots.figures import plot_overview
 
     fig = plot_overview(r, title=name)
     labels = fig.axes[1].get_legend_handles_labels()[1]
@@ -372,7 +373,7 @@ def test_the_positioning_arm_refuses_full_arm_fields():
 
 def test_a_pseudo_inverse_path_through_the_wrist_singularity_is_named():
     """The J⁺ path is checked after integration (validate sees only the θ3 = 0 solution)."""
-    from diagrams.planning.full_reference import _check_resolved_path
+    from diagrams.planning.seven_dof.pose_reference import _check_resolved_path
 
     q0 = np.array([0.3, -0.7, 0.4, -1.1, 0.5, 0.9, -0.2])
 
@@ -399,7 +400,7 @@ def test_both_controllers_agree_on_the_full_arm():
 
 def test_the_hand_folded_into_the_arm_is_refused_and_named():
     """Start orientation with the tool pointing back along link 2: SceneGraph finds the fingers inside link 2."""
-    from diagrams.planning.full_reference import first_self_collision
+    from diagrams.planning.seven_dof.pose_reference import first_self_collision
 
     with pytest.raises(ScenarioError, match=r"collide with itself at 0\.0% of the way.*finger_minus_x_collision and link2_collision overlap"):
         scenario_from_yaml(BASE.replace("start_rpy: [1.5, 0.0, 3.14]", "start_rpy: [3.0, 0.2, 0.0]"))

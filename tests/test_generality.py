@@ -9,10 +9,12 @@ of that plant and eq. (9)/(11) written out by hand.
 import numpy as np
 import pytest
 
-from diagrams.arm.full_model import make_full_plant
+from diagrams.arm.seven_dof.drake_model import make_full_plant
 from diagrams.arm.model import make_plant
 from diagrams.control.modal import ModalPoles, gains_from_vector, gains_size, gains_to_vector
-from diagrams.systems import GainUpdater, ModalController, ResolvedRateReference, modal_controller_diagram
+from diagrams.systems.gain_updater import GainUpdater
+from diagrams.systems.modal_controller import ModalController, modal_controller_diagram
+from diagrams.systems.references import ResolvedRateReference
 from diagrams.systems.gain_updater import pitch_joint_indices
 
 

@@ -8,7 +8,7 @@ import pytest
 
 from diagrams.arm import kinematics as kin
 from diagrams.cli import main
-from diagrams.scenario import ScenarioError, load_scenario, scenario_from_yaml, scenario_to_yaml
+from diagrams.config.scenario import ScenarioError, load_scenario, scenario_from_yaml, scenario_to_yaml
 
 LIMITS = [[-1.0, 1.0], [-2.0, 0.5], [-2.5, 2.9], [-3.0, 3.0]]
 
@@ -86,7 +86,7 @@ def test_the_plant_reports_the_limits():
 
 
 def test_the_scenario_plant_carries_the_limits():
-    from diagrams.simulation import build_diagram
+    from diagrams.simulation.diagram import build_diagram
 
     _, s = load_scenario("fig4")
     q = kin.inverse_kinematics(np.linspace(s.start, s.goal, 2001), 0.0, -1, 1)

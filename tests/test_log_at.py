@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-from diagrams.preflight import check_stability, estimate_work
-from diagrams.scenario import ScenarioError, load_scenario
-from diagrams.simulation import build_diagram, sample_period_s, simulate
+from diagrams.simulation.preflight import check_stability, estimate_work
+from diagrams.config.scenario import ScenarioError, load_scenario
+from diagrams.simulation.diagram import build_diagram, sample_period_s, simulate
 
 
 @pytest.fixture(scope="module")

@@ -27,7 +27,7 @@ import pytest
 
 from diagrams.cli import main
 from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
-from diagrams.scenario import load_scenario
+from diagrams.config.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")

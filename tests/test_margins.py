@@ -1,4 +1,4 @@
-"""Per-mode loop margins (diagrams.control.margins) against hand derivations, python-control and Drake.
+"""Per-mode loop margins (diagrams.control.loop_margins) against hand derivations, python-control and Drake.
 
 Hand derivations used here (independent of the module):
 
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from diagrams.control import margins as mg
+from diagrams.control import loop_margins as mg
 from diagrams.cli import main
 from diagrams.control.modal import ModalPoles, joint_gains, modal_decomposition
 from diagrams.control.poles import linearize_plant

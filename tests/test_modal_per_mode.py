@@ -18,8 +18,8 @@ import pytest
 from diagrams.arm.model import make_plant, set_payload_mass
 from diagrams.control.modal import ModalPoles, joint_gains, modal_gains
 from diagrams.control.poles import closed_loop, closed_loop_poles, linearize_closed_loop_diagram
-from diagrams.scenario import load_scenario
-from diagrams.simulation import build_diagram
+from diagrams.config.scenario import load_scenario
+from diagrams.simulation.diagram import build_diagram
 
 OMEGA = 2.4
 ZETAS = (0.5, 0.8, 1.3, 2.0)

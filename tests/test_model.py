@@ -152,9 +152,9 @@ def test_the_simulated_plant_is_wired_to_its_scene_graph_only_where_something_ne
     same without the wiring: q, τ and the summary of a Fig. 4 run equal, as bytes, those of the
     same run with the plant and SceneGraph wired as AddMultibodyPlantSceneGraph does."""
     import diagrams.arm.model as model
-    import diagrams.simulation as simulation
+    import diagrams.simulation.diagram as simulation
     from pydrake.geometry import Role
-    from diagrams.scenario import load_scenario
+    from diagrams.config.scenario import load_scenario
 
     def wired(arm):
         sg, plant = arm.scene_graph, arm.plant

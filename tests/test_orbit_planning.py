@@ -20,8 +20,8 @@ from diagrams.arm.clearance import ClearanceModel
 from diagrams.arm.kinematics import inverse_kinematics
 from diagrams.planning.orbit_planning import MAX_SPEED_FACTOR, planned_orbit_joint_state
 from diagrams.planning.reference_trajectory import joint_reference
-from diagrams.scenario import ScenarioError, load_scenario
-from diagrams.simulation import simulate
+from diagrams.config.scenario import ScenarioError, load_scenario
+from diagrams.simulation.diagram import simulate
 from diagrams.control.stiffness import compliance_dcgain
 from diagrams.planning.trajectory import minimum_jerk_profile, quintic_tip_path
 
@@ -297,7 +297,7 @@ def test_bad_planned_orbit_fields_one_line_exit_2(overrides, text, capsys, tmp_p
 # --------------------------------------------------------------------------- #
 def test_feasible_band_is_feasible_at_cell_by_cell():
     from diagrams.arm.feasibility import feasible_at
-    from diagrams.analysis.plots import feasible_band
+    from diagrams.plots.figures import feasible_band
 
     s = _scenario(*NO_OBSTACLES, "redundancy.objective=joint_centering", f"joint_limits_rad={LIMITS}")
     t = np.linspace(0.0, s.duration_s, 13)

@@ -22,9 +22,10 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
-from diagrams.scenario import load_scenario
-from diagrams.simulation import simulate
-from diagrams.systems import OrbitAngleReference, QuinticTrajectorySource
+from diagrams.config.scenario import load_scenario
+from diagrams.simulation.diagram import simulate
+from diagrams.systems.references import OrbitAngleReference
+from diagrams.systems.trajectory_source import QuinticTrajectorySource
 
 START = (0.74, -0.33, -0.12)
 GOAL = (-1.17, 1.3, 0.63)

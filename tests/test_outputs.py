@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from diagrams.outputs import OutputBusyError, OutputDir, OutputPathError, atomic_write_text, check_output_file
+from diagrams.outputs.output_dir import OutputBusyError, OutputDir, OutputPathError, atomic_write_text, check_output_file
 
 CLI = [sys.executable, "-u", "-m", "diagrams.cli"]
 
@@ -205,7 +205,7 @@ def test_sigint_during_the_imports_is_an_interrupt_not_an_import_error(tmp_path)
 
 def test_an_import_error_without_an_interrupt_is_not_called_one(monkeypatch):
     """The ImportError rule above applies only after a SIGINT: a real one still raises."""
-    import diagrams.cli as cli
+    import diagrams.cli.main as cli
 
     def broken(args, worker):
         raise ImportError("no module named 'something_missing'")
@@ -217,7 +217,7 @@ def test_an_import_error_without_an_interrupt_is_not_called_one(monkeypatch):
 
 def test_an_import_error_after_a_sigint_is_the_interrupt(monkeypatch, capsys):
     """What pydrake's module initialisation does with a KeyboardInterrupt, re-enacted in-process."""
-    import diagrams.cli as cli
+    import diagrams.cli.main as cli
 
     def interrupted_import(args, worker):
         try:
@@ -279,8 +279,8 @@ def test_two_runs_into_one_folder(tmp_path):
 @pytest.mark.parametrize("log_period_s", [0.05, 0.37, 7.0, 100.0])
 def test_a_coarse_log_changes_no_summary_number(log_period_s):
     """The summary is taken at every integrator step, not from the samples."""
-    from diagrams.scenario import load_scenario
-    from diagrams.simulation import simulate
+    from diagrams.config.scenario import load_scenario
+    from diagrams.simulation.diagram import simulate
 
     _, fine = load_scenario("fig4")
     _, coarse = load_scenario("fig4", [f"log_period_s={log_period_s}"])
@@ -303,8 +303,8 @@ def test_the_peak_includes_both_sides_of_every_gain_update(overrides, rtol):
     integrator steps between samples can add (the Fig. 4 run steps on the log
     clock, so there it is equal)."""
     from diagrams.control.modal import gains_from_vector
-    from diagrams.scenario import load_scenario
-    from diagrams.simulation import simulate
+    from diagrams.config.scenario import load_scenario
+    from diagrams.simulation.diagram import simulate
 
     _, s = load_scenario("fig4", overrides)
     r = simulate(s, log_gains=True)
@@ -349,7 +349,7 @@ def test_summary_records_provenance(tmp_path):
     assert s["scenario"]["omega_rad_s"] == 3.0 and s["scenario"]["zeta"] == 0.9 and s["overrides"] == ["zeta=0.9"]
     assert s["versions"]["drake"] == metadata.version("drake") and s["versions"]["numpy"] == np.__version__
     assert s["versions"]["control"] == metadata.version("control")
-    from diagrams.scenario import scenario_from_yaml
+    from diagrams.config.scenario import scenario_from_yaml
     from pydrake.common.yaml import yaml_dump
 
     # the recorded scenario reproduces the run

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from diagrams.arm.kinematics import forward_kinematics
-from diagrams.scenario import load_scenario
-from diagrams.simulation import simulate
+from diagrams.config.scenario import load_scenario
+from diagrams.simulation.diagram import simulate
 
 pytestmark = pytest.mark.slow
 

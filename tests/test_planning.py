@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 from diagrams.cli import main
-from diagrams.planning.duration import plan_move
-from diagrams.scenario import Scenario, scenario_from_yaml
-from diagrams.simulation import simulate
+from diagrams.studies.move_planning import plan_move
+from diagrams.config.scenario import Scenario, scenario_from_yaml
+from diagrams.simulation.diagram import simulate
 from diagrams.planning.trajectory import quintic_tip_path
 
 #: The paper's Fig. 4–6 move.

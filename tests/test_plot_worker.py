@@ -1,4 +1,4 @@
-"""overview.png drawn by the second process (diagrams.analysis.plot_worker) is the figure the
+"""overview.png drawn by the second process (diagrams.plots.plot_worker) is the figure the
 process itself would draw, and a worker that fails costs nothing but time.
 
 Independent check: the same result saved by ``save_overview`` in this process; the PNG
@@ -12,10 +12,10 @@ import sys
 
 import pytest
 
-from diagrams.analysis import plot_worker
+from diagrams.plots import plot_worker
 from diagrams.cli import main
-from diagrams.scenario import load_scenario
-from diagrams.simulation import simulate
+from diagrams.config.scenario import load_scenario
+from diagrams.simulation.diagram import simulate
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +32,7 @@ def test_the_workers_png_is_the_one_this_process_draws(results, name, tmp_path):
     import matplotlib
 
     matplotlib.use("Agg")
-    from diagrams.analysis.plots import save_overview
+    from diagrams.plots.figures import save_overview
 
     result = results[name]
     (tmp_path / "worker").mkdir()

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from diagrams.control.real_loop import drive_time_constant_s, gain_update_torque_steps
-from diagrams.scenario import load_scenario
-from diagrams.simulation import simulate
+from diagrams.config.scenario import load_scenario
+from diagrams.simulation.diagram import simulate
 
 
 def _run(*overrides):
@@ -145,7 +145,7 @@ def test_the_drive_output_obeys_its_equation():
 
 
 def test_the_work_estimate_counts_the_controller_rate():
-    from diagrams.preflight import WorkLimitError, check_work, estimate_work
+    from diagrams.simulation.preflight import WorkLimitError, check_work, estimate_work
 
     _, s = load_scenario("fig4", ["controller.rate_hz=1e5"])
     assert estimate_work(s).integrator_steps >= 20 * 1e5
@@ -170,7 +170,7 @@ def _delayed_run(omega, delay_samples, rate_hz=100.0):
 @pytest.mark.parametrize("omega", [2.4, 4.8])
 def test_the_loop_diverges_at_the_delay_python_control_predicts(omega):
     """Issue 12: the delay at which the simulated Fig. 4 loop first diverges is within
-    10 % of the prediction of diagrams.control.margins (each mode's loop with the zero-order
+    10 % of the prediction of diagrams.control.loop_margins (each mode's loop with the zero-order
     hold and the delay, exact in discrete time, closed in python-control).
 
     At 100 Hz the prediction is 264.8 ms for ω = 2.4 rad/s and 129.9 ms for 4.8:
@@ -178,7 +178,7 @@ def test_the_loop_diverges_at_the_delay_python_control_predicts(omega):
     far below the limit; 10 % more must drive the torque past the 200 Nm limit.
     (Measured with 60 s runs: for ω = 2.4 the first diverging delay is 27 samples,
     the next whole sample above the predicted 26.5.)"""
-    from diagrams.control.margins import critical_delay_s
+    from diagrams.control.loop_margins import critical_delay_s
 
     rate = 100.0
     predicted = critical_delay_s(omega, 1.0, rate_hz=rate) * rate  # samples
@@ -190,7 +190,7 @@ def test_the_loop_diverges_at_the_delay_python_control_predicts(omega):
 
 def test_saturation_is_seen_on_either_side():
     """A run whose commanded torque exceeds the limit only on the negative side is saturated."""
-    from diagrams.simulation import SimulationResult
+    from diagrams.simulation.diagram import SimulationResult
 
     k, n = 5, 4
     tau = np.zeros((k, n))

@@ -24,9 +24,11 @@ from pydrake.systems.primitives import LogVectorOutput
 from diagrams.planning.joint_paths import orbit_angle_joint_path, orbit_angle_rates
 from diagrams.arm.kinematics import inverse_kinematics
 from diagrams.planning.reference_trajectory import fit_cubic_hermite, fit_hermite, hermite5_eval, joint_reference, tip_reference
-from diagrams.scenario import load_scenario, scenario_from_yaml
-from diagrams.simulation import build_diagram, simulate
-from diagrams.systems import ModalController, QuinticTrajectorySource, ResolvedRateReference, modal_controller_diagram
+from diagrams.config.scenario import load_scenario, scenario_from_yaml
+from diagrams.simulation.diagram import build_diagram, simulate
+from diagrams.systems.modal_controller import ModalController, modal_controller_diagram
+from diagrams.systems.trajectory_source import QuinticTrajectorySource
+from diagrams.systems.references import ResolvedRateReference
 from diagrams.planning.trajectory import quintic_tip_path
 
 TOL_RAD = 1e-9  # the issue's bound, on values (rad) and rates (rad/s)
@@ -562,7 +564,7 @@ def test_a_sampler_that_is_not_smooth_is_refused():
 def test_a_reference_that_cannot_be_fitted_falls_back_to_the_closed_form_systems(monkeypatch):
     """If the fit fails, the diagram serves the closed form from the LeafSystems (and
     says so), and retarget refuses with a ValueError so that a caller rebuilds."""
-    import diagrams.simulation as simulation
+    import diagrams.simulation.diagram as simulation
 
     def refuse(*args, **kwargs):
         raise RuntimeError("the reference could not be fitted (forced by the test)")

@@ -32,9 +32,9 @@ from diagrams.planning.resolved_rate import (
     scenario_joint_path,
     singularity_measure_sq,
 )
-from diagrams.analysis.run_stats import joint_limit_violation_rad
-from diagrams.scenario import ScenarioError, load_scenario
-from diagrams.simulation import build_diagram, simulate
+from diagrams.monitoring.run_stats import joint_limit_violation_rad
+from diagrams.config.scenario import ScenarioError, load_scenario
+from diagrams.simulation.diagram import build_diagram, simulate
 
 RNG = np.random.default_rng(20261213)
 #: θ3 of the pseudo-inverse goes to 0.62 rad on the Fig. 4/5 path; these limits stop it at 0.4 rad.

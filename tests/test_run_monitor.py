@@ -3,7 +3,7 @@
 The held gains jump at an update, so the torque does too, and no integrator
 step ends just after the jump.  The GainUpdater evaluates its controller with
 the new gains in the update itself and records that value
-(diagrams.simulation.TORQUE_AFTER_UPDATE); an earlier version sampled it with a
+(diagrams.simulation.diagram.TORQUE_AFTER_UPDATE); an earlier version sampled it with a
 C++ ZeroOrderHold at the updater's ticks, and before that a Python RunMonitor
 event folded it in at every tick.  Checked against that Python fold (re-created
 here: a discrete update at each tick, which Drake runs after the unrestricted
@@ -16,9 +16,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import diagrams.simulation as simulation
-from diagrams.scenario import load_scenario
-from diagrams.systems import RunMonitor
+import diagrams.simulation.diagram as simulation
+from diagrams.config.scenario import load_scenario
+from diagrams.systems.run_monitor import RunMonitor
 from diagrams.systems.gain_updater import update_ticks
 
 
@@ -92,7 +92,7 @@ def test_the_sample_after_an_update_is_what_sets_the_peak():
 
 def test_with_torques_folds_only_the_torque_maxima():
     """run_stats.with_torques: hand values; the tip error and rates are left as they were."""
-    from diagrams.analysis import run_stats
+    from diagrams.monitoring import run_stats
 
     base = run_stats.RunStats(np.array([1.0, 2.0]), 0.5, np.array([0.1, 0.2]))
     out = run_stats.with_torques(base, [[-3.0, 1.0], [0.5, -1.5]])

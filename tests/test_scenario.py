@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from diagrams.scenario import (
+from diagrams.config.scenario import (
     Scenario,
     ScenarioError,
     apply_overrides,
@@ -194,7 +194,7 @@ def test_the_singular_path_check_refuses_exactly_where_the_svd_is_below_the_boun
     screens with the eigenvalues of J Jᵀ and takes the SVD within 2 % of the bound (_SCREEN_MARGIN);
     it must refuse exactly when the SVD, computed here, is below 1e-3 m/rad, and report the SVD's σ."""
     from diagrams.arm.kinematics import inverse_kinematics, tip_jacobian
-    from diagrams.scenario import MIN_PATH_SINGULAR_VALUE, PATH_CHECK_SAMPLES
+    from diagrams.config.scenario import MIN_PATH_SINGULAR_VALUE, PATH_CHECK_SAMPLES
 
     start, goal = [-0.5, d, 1.0], [0.5, d, 1.0]
     frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)

@@ -8,7 +8,7 @@ are documented with the work bounds of the preflight.
 
 import pytest
 
-from diagrams.scenario import ScenarioError, load_scenario
+from diagrams.config.scenario import ScenarioError, load_scenario
 
 POSITIVE_FIELDS = [
     "duration_s",

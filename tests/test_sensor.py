@@ -21,10 +21,10 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from diagrams.cli import main
 from diagrams.arm.kinematics import forward_kinematics, tip_jacobian
-from diagrams.scenario import SensorConfig, load_scenario
-from diagrams.control.sensor import encoder_resolution_rad, measure, noise_row, quantize_angle, sensor_is_ideal
-from diagrams.simulation import build_diagram, simulate
-from diagrams.systems.sensor import JointSensor
+from diagrams.config.scenario import SensorConfig, load_scenario
+from diagrams.control.sensor_model import encoder_resolution_rad, measure, noise_row, quantize_angle, sensor_is_ideal
+from diagrams.simulation.diagram import build_diagram, simulate
+from diagrams.systems.joint_sensor import JointSensor
 
 
 # --------------------------------------------------------------------------- #

@@ -18,8 +18,8 @@ import threading
 import numpy as np
 import pytest
 
-from diagrams.scenario import load_scenario
-from diagrams.simulation import SimulationDiverged, build_diagram, simulate
+from diagrams.config.scenario import load_scenario
+from diagrams.simulation.diagram import SimulationDiverged, build_diagram, simulate
 
 _ARRAYS = ("t", "q", "v", "tau", "tau_applied", "tip", "tip_desired", "q_desired", "v_desired", "gain_update_times")
 

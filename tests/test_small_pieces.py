@@ -19,7 +19,7 @@ from diagrams.planning.joint_paths import orbit_angle_joint_path, orbit_angle_ra
 from diagrams.arm.kinematics import inverse_kinematics
 from diagrams.control.modal import ModalPoles, modal_decomposition
 from diagrams.control.poles import relative_pole_error
-from diagrams.analysis.sweep import SweepResult
+from diagrams.control.workspace_poles import SweepResult
 
 START, GOAL = np.array([0.74, -0.33, -0.12]), np.array([-1.17, 1.3, 0.63])
 THETA3, ELBOW, SHOULDER = 0.94, -1, -1
@@ -108,7 +108,7 @@ def test_pitch_drift_moves_the_named_pitch_joint(joint, index):
     """Gains ω² M(q), 2ζω M(q) from Drake's M at q, plant at q + Δ on θ2 (shoulder) or θ4
     (elbow): the relative pole error, by hand from the eigenvalues, is pitch_drift's."""
     from diagrams.arm.model import make_plant
-    from diagrams.analysis.sweep import pitch_drift
+    from diagrams.control.workspace_poles import pitch_drift
 
     plant = make_plant()
     ctx = plant.CreateDefaultContext()

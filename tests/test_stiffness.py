@@ -21,7 +21,7 @@ from diagrams.control.stiffness import (
     tip_force_response,
     workspace_deflection,
 )
-from diagrams.analysis.sweep import nominal_configuration, workspace_configurations
+from diagrams.control.workspace_poles import nominal_configuration, workspace_configurations
 
 EQUAL = ModalPoles.equal(2.4, 1.0)
 DISTINCT = ModalPoles((1.3, 2.4, 3.1, 4.7), (0.45, 0.7, 0.6, 0.85))

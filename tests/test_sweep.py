@@ -18,7 +18,7 @@ from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.kinematics import forward_kinematics, in_complete_orbit_region, tip_jacobian
 from diagrams.control.modal import ModalPoles, joint_gains
 from diagrams.control.poles import closed_loop_poles, match_poles, relative_pole_error
-from diagrams.analysis.sweep import (
+from diagrams.control.workspace_poles import (
     CONTROLLERS,
     compare_controllers,
     mass_change_table,

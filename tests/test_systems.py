@@ -37,14 +37,10 @@ from diagrams.control.modal import (
     modal_torque,
 )
 from diagrams.arm.model import make_plant
-from diagrams.systems import (
-    GainUpdater,
-    ModalController,
-    ModalController_,
-    OrbitAngleReference,
-    QuinticTrajectorySource,
-    ResolvedRateReference,
-)
+from diagrams.systems.gain_updater import GainUpdater
+from diagrams.systems.modal_controller import ModalController, ModalController_
+from diagrams.systems.references import OrbitAngleReference, ResolvedRateReference
+from diagrams.systems.trajectory_source import QuinticTrajectorySource
 from diagrams.planning.trajectory import quintic_tip_path
 
 START = np.array([-0.8, 1.0, 0.6])
@@ -377,7 +373,7 @@ def test_gain_updater_records_its_controllers_torque_with_the_new_gains(controll
     """With ``controller=``, each update records τ⁺ = −G_new (x − x_d), eq. (9) with the gains it
     just computed (eq. 11 from the closed-form M): checked by hand, with numpy, to 1e-12 relative.
     40 updates: the log's capacity doubles twice (at 16 and 32 records) and keeps every record."""
-    from diagrams.systems import ModalController, modal_controller_diagram
+    from diagrams.systems.modal_controller import ModalController, modal_controller_diagram
 
     plant = make_plant()
     ctl = modal_controller_diagram(4) if controller == "primitives" else ModalController(4)
@@ -418,7 +414,7 @@ def test_gain_updater_without_a_controller_records_times_only():
     with pytest.raises(ValueError, match="records no torque after its updates"):
         TorqueAfterUpdateLog(upd)
     # continuous mode has no updates to record after: the controller is not used
-    from diagrams.systems import modal_controller_diagram
+    from diagrams.systems.modal_controller import modal_controller_diagram
 
     cont = GainUpdater(make_plant(), ModalPoles.equal(2.4, 1.0), mode="continuous", controller=modal_controller_diagram(4))
     assert not cont.records_torque_after_update and not cont.HasInputPort("desired_state")
@@ -426,8 +422,8 @@ def test_gain_updater_without_a_controller_records_times_only():
 
 def test_an_updater_that_records_the_torque_after_updates_needs_its_desired_state_connected():
     """connect_gain_updater refuses to leave the recording updater's desired_state unconnected."""
-    from diagrams.simulation import connect_gain_updater
-    from diagrams.systems import modal_controller_diagram
+    from diagrams.simulation.diagram import connect_gain_updater
+    from diagrams.systems.modal_controller import modal_controller_diagram
 
     builder = DiagramBuilder()
     upd = builder.AddSystem(GainUpdater(make_plant(), ModalPoles.equal(2.4, 1.0), controller=modal_controller_diagram(4)))
@@ -440,8 +436,8 @@ def test_the_diagrams_torque_after_update_log_is_the_controller_output_just_afte
     """In a run, each record equals the diagram's own controller output evaluated, after the run,
     at that update's instant: state from the per-step log (a step ends at every update), θ_d from
     the joint trajectory, the gains recomputed (eq. 11) from that state.  To 1e-12 relative."""
-    import diagrams.simulation as simulation
-    from diagrams.scenario import load_scenario
+    import diagrams.simulation.diagram as simulation
+    from diagrams.config.scenario import load_scenario
 
     _, s = load_scenario("fig4", ["duration_s=2", "sim_time_s=3", "log_at=steps"])
     arm = simulation.build_diagram(s)
@@ -474,8 +470,8 @@ def test_the_cxx_pitch_deviation_makes_the_python_checks_decisions(name, overrid
     """pitch_angle mode's 10 ms check reads θ_i − b_k from C++ primitives (connect_pitch_deviation)
     instead of the measured state and the book: the same updates at the same instants, the same
     gains and the same summary, to the bit, on both arms (θ2, θ4; θ2, θ4, θ6)."""
-    import diagrams.simulation as simulation
-    from diagrams.scenario import load_scenario
+    import diagrams.simulation.diagram as simulation
+    from diagrams.config.scenario import load_scenario
 
     _, s = load_scenario(name, overrides)
     with_port = simulation.simulate(s, log_gains=True)

@@ -1,9 +1,9 @@
-"""Tasks (diagrams.planning.task): several moves in one diagram and one simulator.
+"""Tasks (diagrams.planning.task_path): several moves in one diagram and one simulator.
 
 Independent references used here: the closed-form rod model's M(θ)
 (:func:`diagrams.arm.dynamics.mass_matrix`) and eq. (11) by hand (Kp = ω² M,
 Kr = 2ζω M) for what the plant and the controller hold after a switch;
-``diagrams.planning.duration.plan_move`` called directly for the auto durations; the
+``diagrams.studies.move_planning.plan_move`` called directly for the auto durations; the
 equivalent single-move scenario for a one-segment task; and plain numpy over
 the logged arrays for the per-segment numbers and the continuity.
 """
@@ -20,10 +20,10 @@ from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
 from diagrams.control.modal import gains_from_vector
 from diagrams.arm.model import make_plant, set_payload_mass
-from diagrams.planning.duration import plan_move
-from diagrams.scenario import Scenario, ScenarioError, load_scenario, scenario_from_yaml
-from diagrams.simulation import simulate
-from diagrams.planning.task import TaskResult, resolve_task, simulate_task, task_references
+from diagrams.studies.move_planning import plan_move
+from diagrams.config.scenario import Scenario, ScenarioError, load_scenario, scenario_from_yaml
+from diagrams.simulation.diagram import simulate
+from diagrams.planning.task_path import TaskResult, resolve_task, simulate_task, task_references
 
 #: Three short numeric segments whose boundaries (2.5 s, 4.5 s) are on the 0.01 s log clock.
 NUMERIC_TASK = """
@@ -66,7 +66,7 @@ def test_shipped_task_runs_and_its_durations_are_the_plans(shipped):
     # home again: the final tip error is measured against the start point, independently
     assert np.linalg.norm(forward_kinematics(r.final_q) - np.asarray(s.start)) == pytest.approx(summary["final_tip_error_m"], abs=1e-12)
     assert summary["final_tip_error_m"] < 1e-3
-    # every auto duration and ω is what diagrams.planning.duration gives for that segment on its own
+    # every auto duration and ω is what diagrams.studies.move_planning gives for that segment on its own
     for seg in r.segments:
         plan = plan_move(seg.start, seg.goal, payload_mass_kg=seg.payload_mass_kg, base=Scenario())
         assert seg.duration_s == pytest.approx(plan.duration_s, rel=1e-12)
@@ -135,7 +135,7 @@ def test_controller_payload_error_changes_the_model_not_the_plant(numeric):
     assert not np.allclose(r.tau, numeric.tau, atol=1e-6)  # the controller sees a different M
     # in a single move too: the controller's parameter, not the plant's
     from diagrams.arm.model import payload_mass
-    from diagrams.simulation import build_diagram
+    from diagrams.simulation.diagram import build_diagram
 
     s = Scenario(payload_mass_kg=40.0, controller_payload_error=-0.5)
     arm = build_diagram(s)
@@ -359,7 +359,7 @@ class _FakePlan:
 def test_gain_updater_pole_scale_and_update_now():
     from diagrams.arm.model import make_plant
     from diagrams.control.modal import ModalPoles, equal_pole_gains, gains_to_vector
-    from diagrams.systems import GainUpdater
+    from diagrams.systems.gain_updater import GainUpdater
 
     upd = GainUpdater(make_plant(), ModalPoles.equal(2.4, 1.0), model_payload_mass_kg=10.0)
     ctx = upd.CreateDefaultContext()
@@ -380,7 +380,7 @@ def test_gain_updater_pole_scale_and_update_now():
 
 
 def test_task_scenarios_refuse_the_single_move_diagram_paths():
-    from diagrams.simulation import build_diagram
+    from diagrams.simulation.diagram import build_diagram
 
     s = scenario_from_yaml(NUMERIC_TASK)
     with pytest.raises(ValueError, match="builds its own diagram"):

@@ -23,11 +23,11 @@ import numpy as np
 import pytest
 from pydrake.math import RollPitchYaw
 
-from diagrams.arm import full_kinematics as fk
+from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm import kinematics as kin
 from diagrams.arm.parameters import NASA_ARM
 from diagrams.cli import main
-from diagrams.teleop import (
+from diagrams.apps.teleoperation import (
     BRANCH_SLIDERS,
     ORBIT_SLIDER,
     RPY_SLIDERS,
@@ -51,7 +51,7 @@ def _circ(a):
 
 @pytest.fixture(scope="module")
 def plants():
-    from diagrams.arm.full_model import make_full_plant
+    from diagrams.arm.seven_dof.drake_model import make_full_plant
     from diagrams.arm.model import make_plant
 
     out = {}

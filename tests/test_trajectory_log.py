@@ -1,4 +1,4 @@
-"""The reference logs computed after the run (``diagrams.analysis.trajectory_log``).
+"""The reference logs computed after the run (``diagrams.monitoring.trajectory_log``).
 
 On the trajectory path the tip path [x_d; ẋ_d] and the joint reference
 [θ_d; θ̇_d] come from C++ ``TrajectorySource`` systems, and their logs are
@@ -16,9 +16,9 @@ import pytest
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource, VectorLogSink
 from pydrake.trajectories import PiecewisePolynomial
 
-from diagrams.analysis.trajectory_log import TrajectoryLog
-from diagrams.scenario import load_scenario, scenario_from_yaml
-from diagrams.simulation import build_diagram, simulate
+from diagrams.monitoring.trajectory_log import TrajectoryLog
+from diagrams.config.scenario import load_scenario, scenario_from_yaml
+from diagrams.simulation.diagram import build_diagram, simulate
 
 
 def _source_output(source, times) -> np.ndarray:
@@ -179,7 +179,7 @@ def test_retarget_and_a_task_move_the_logs_with_the_sources():
 def test_a_logger_of_the_source_in_the_same_run_agrees_to_the_bit(monkeypatch):
     """An extra C++ per-step logger on the joint source, in the run itself, against the TrajectoryLog."""
     _, s = load_scenario("fig4", ["log_at=steps", "sim_time_s=12"])
-    from diagrams import simulation
+    from diagrams.simulation.diagram import diagram as simulation
 
     real = simulation.add_monitor_and_loggers
     extra = {}

@@ -18,8 +18,8 @@ from pydrake.systems.analysis import SimulatorConfig
 
 from diagrams.cli import main
 from diagrams.arm.kinematics import forward_kinematics
-from diagrams.scenario import ScenarioError, WallConfig, load_scenario, scenario_from_yaml
-from diagrams.simulation import build_diagram, simulate
+from diagrams.config.scenario import ScenarioError, WallConfig, load_scenario, scenario_from_yaml
+from diagrams.simulation.diagram import build_diagram, simulate
 from diagrams.control.wall import slide_force_N, steady_force, stick_force_N, unit_normal, wall_goal, wall_push_study
 
 POINT = (0.6, 1.2, -0.8)
@@ -171,7 +171,7 @@ def test_preflight_counts_the_contact_spring_from_drakes_plant():
     from pydrake.multibody.tree import JacobianWrtVariable
 
     from diagrams.arm.model import make_plant, tip_frame
-    from diagrams.preflight import estimate_work
+    from diagrams.simulation.preflight import estimate_work
 
     s = scenario_from_yaml(
         "start: [0.6, 1.2, -0.7]\nduration_s: 2\nsim_time_s: 4\n"

@@ -44,7 +44,7 @@ _MAX_DISTANCE_M = 1e3
 
 
 def obstacle_geometries(obstacles):
-    """(name, shape, X_WG) of each obstacle config (:class:`diagrams.scenario.ObstacleConfig`)."""
+    """(name, shape, X_WG) of each obstacle config (:class:`diagrams.config.scenario.ObstacleConfig`)."""
     from pydrake.geometry import Box, Cylinder, Sphere
     from pydrake.math import RigidTransform, RollPitchYaw
 
@@ -91,7 +91,7 @@ class ClearanceModel:
 
     Examples
     --------
-    >>> from diagrams.scenario import load_scenario               # doctest: +SKIP
+    >>> from diagrams.config.scenario import load_scenario               # doctest: +SKIP
     >>> _, s = load_scenario("fig4", ["obstacles=[{sphere: {center: [0, 1.2, 0], radius: 0.2}}]"])
     >>> ClearanceModel(s.obstacles).clearance(s.start_configuration())
     """

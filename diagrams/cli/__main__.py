@@ -1,5 +1,5 @@
 """``python -m diagrams.cli``: the ``redundant-arm`` command."""
 
-from diagrams.cli import run
+from diagrams.cli.main import run
 
 run()

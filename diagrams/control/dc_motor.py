@@ -16,7 +16,7 @@ The loop's zero is put on the armature pole, K_p = L ω_c, K_i = R ω_c with
 
 (:func:`torque_transfer_functions`): the command is followed with a first-order
 lag of bandwidth ``current_bandwidth_hz`` -- the same as ``first_order`` at
-that bandwidth, so :mod:`diagrams.control.margins` models a dc drive with
+that bandwidth, so :mod:`diagrams.control.loop_margins` models a dc drive with
 ``drive_bandwidth_hz = current_bandwidth_hz`` -- and the back-EMF adds a torque
 that vanishes at rest and in steady motion (the integrator rejects it) and acts
 like an extra inertia N² k_t k_e / (R ω_c) at low frequency (0.064 kg m² with

@@ -100,7 +100,7 @@ class JointFriction(LeafSystem):
 
 
 def add_joint_friction(builder, plant, config) -> JointFriction:
-    """Add a :class:`JointFriction` of ``config`` (a :class:`~diagrams.scenario.FrictionConfig`)
+    """Add a :class:`JointFriction` of ``config`` (a :class:`~diagrams.config.scenario.FrictionConfig`)
     between ``plant``'s state output and its ``applied_generalized_force`` input.
 
     The number of joints is read from the plant.

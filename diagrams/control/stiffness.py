@@ -37,7 +37,7 @@ from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.kinematics import _as_joints, forward_kinematics, inverse_kinematics, tip_jacobian
 from diagrams.control.modal import ModalPoles
 from diagrams.control.poles import _check_payload, _check_q, as_joint_gains, closed_loop
-from diagrams.analysis.sweep import _stats
+from diagrams.control.workspace_poles import _stats
 
 __all__ = [
     "PAPER_PATH",

@@ -184,7 +184,7 @@ def register_wall(plant, wall) -> None:
     ----------
     plant : MultibodyPlant
         Not yet finalised, holding the arm (with its ``tip`` frame).
-    wall : diagrams.scenario.WallConfig
+    wall : diagrams.config.scenario.WallConfig
     """
     from pydrake.geometry import HalfSpace, Sphere
     from pydrake.math import RigidTransform
@@ -324,14 +324,14 @@ def wall_push_study(
     depth_m, friction, approach_m, duration_s, settle_s, omega_rad_s, stiffness_N_m, stiction_tolerance_m_s
         As named; ``omega_rad_s`` is the equal-pole ω (ζ = 1).
     **scenario_fields
-        Further :class:`~diagrams.scenario.Scenario` fields (e.g. ``redundancy``).
+        Further :class:`~diagrams.config.scenario.Scenario` fields (e.g. ``redundancy``).
 
     Returns
     -------
     list of WallPush
     """
-    from diagrams.scenario import Scenario, WallConfig
-    from diagrams.simulation import simulate
+    from diagrams.config.scenario import Scenario, WallConfig
+    from diagrams.simulation.diagram import simulate
     from diagrams.control.stiffness import cartesian_stiffness
 
     out = []

@@ -18,7 +18,7 @@ subject, at every s, to
   (whatever the objective: an arm that hits an obstacle is never the plan);
 * the elbow on the normal's side of the plane, for ``elbow_height``;
 * the reduced tip Jacobian [J₁ J₂ J₄] away from singular (its smallest singular
-  value ≥ 2 × the 1e-3 m/rad of :func:`diagrams.scenario.validate`), since the
+  value ≥ 2 × the 1e-3 m/rad of :func:`diagrams.config.scenario.validate`), since the
   rates of the other joints solve it;
 * |θ̇3| ≤ ω_max, i.e. |θ3'(s)| ≤ ω_max / max ṡ = ω_max · 8T/15.
 
@@ -94,7 +94,7 @@ DEFAULT_MAX_ORBIT_RATE_RAD_S = 0.5
 DEFAULT_CLEARANCE_MARGIN_M = 0.05
 #: max ṡ = 15 / (8 T) for the minimum-jerk profile of eq. (14).
 MAX_SPEED_FACTOR = 15.0 / 8.0
-#: Dense samples of the verification (as ``diagrams.scenario.PATH_CHECK_SAMPLES``).
+#: Dense samples of the verification (as ``diagrams.config.scenario.PATH_CHECK_SAMPLES``).
 VERIFY_SAMPLES = 2001
 #: Smallest singular value of [J₁ J₂ J₄] allowed at a planned node and along the plan (m/rad).
 MIN_NODE_SINGULAR_VALUE = 2e-3
@@ -708,7 +708,7 @@ def plan_for_scenario(scenario) -> OrbitPlan:
     path = None
     start, goal = scenario.start, scenario.goal
     if scenario.arm == "full":  # θ3 places the elbow about the wrist centre's path, which is not straight when the tool turns
-        from diagrams.planning.full_reference import wrist_centre_at_fractions
+        from diagrams.planning.seven_dof.pose_reference import wrist_centre_at_fractions
 
         path = lambda s: wrist_centre_at_fractions(scenario, s)  # noqa: E731
         start, goal = path(np.zeros(1))[0], path(np.ones(1))[0]

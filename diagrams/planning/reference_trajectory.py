@@ -731,7 +731,7 @@ def joint_reference(
 
     Parameters
     ----------
-    scenario : diagrams.scenario.Scenario
+    scenario : diagrams.config.scenario.Scenario
         A validated scenario (``redundancy.scheme`` ``orbit_angle``,
         ``pseudo_inverse``, ``damped_least_squares`` or ``null_space``).
     tol_rad, tol_rad_s : float
@@ -753,13 +753,13 @@ def joint_reference(
 
     Examples
     --------
-    >>> from diagrams.scenario import load_scenario
+    >>> from diagrams.config.scenario import load_scenario
     >>> fit = joint_reference(load_scenario("fig4")[1])
     >>> fit.max_error_rad <= 0.5e-10 and fit.max_rate_error_rad_s <= 0.5e-9
     True
     """
-    if getattr(scenario, "arm", "positioning") == "full":  # the 7-DOF arm's pose path (diagrams.planning.full_reference)
-        from diagrams.planning.full_reference import full_joint_reference
+    if getattr(scenario, "arm", "positioning") == "full":  # the 7-DOF arm's pose path (diagrams.planning.seven_dof.pose_reference)
+        from diagrams.planning.seven_dof.pose_reference import full_joint_reference
 
         return full_joint_reference(scenario, tol_rad, tol_rad_s)
     r = scenario.redundancy
@@ -790,7 +790,7 @@ def tip_reference(scenario) -> PiecewisePolynomial:
     The degree-5 polynomial through six samples of eq. (14) is eq. (14)
     itself (up to rounding); after T the trajectory holds the goal.  With
     ``TrajectorySource(..., output_derivative_order=1)`` it gives [x_d; ẋ_d],
-    the ``tip_state`` layout of :class:`~diagrams.systems.QuinticTrajectorySource`.
+    the ``tip_state`` layout of :class:`~diagrams.systems.trajectory_source.QuinticTrajectorySource`.
     """
     T = float(scenario.duration_s)
     t = np.linspace(0.0, T, 6)

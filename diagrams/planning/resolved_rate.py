@@ -38,7 +38,7 @@ field f is what distinguishes the schemes:
 
 All functions take arrays with the joints on the last axis and read the number
 of joints (and of task rows) from them; the full arm
-(:mod:`diagrams.planning.full_reference`) calls the same damping law,
+(:mod:`diagrams.planning.seven_dof.pose_reference`) calls the same damping law,
 singularity measure, projector and objectives on its 6×7 pose Jacobian, where
 σ̃² = 1/tr((J Jᵀ)⁻¹) lies in [σ_min²/6, σ_min²].
 
@@ -517,7 +517,7 @@ def resolved_rate_joint_path(spec_or_scenario, tol_rad: float = 1e-10, tol_slope
 
     Parameters
     ----------
-    spec_or_scenario : RateFieldSpec or diagrams.scenario.Scenario
+    spec_or_scenario : RateFieldSpec or diagrams.config.scenario.Scenario
     tol_rad : float
         Bound on the RK4 error (rad), half of it by the Richardson estimate
         (:func:`diagrams.planning.reference_trajectory.integrate_path`).

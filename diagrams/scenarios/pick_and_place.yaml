@@ -1,7 +1,7 @@
 # Pick a 100 kg payload at one point, carry it to another, release it, and
 # return, every duration planned by the paper's procedure (duration_s: auto:
 # a 3 Nm peak torque, 0.5 m/s tip speed, poles at the 4/T Hz rule, eq. 16
-# iterated against a verifying simulation; see diagrams.planning.task, diagrams.planning.duration).
+# iterated against a verifying simulation; see diagrams.planning.task_path, diagrams.studies.move_planning).
 # The payload attaches at the start of the carry and detaches at the start of
 # the return; the dwells are the grasp, the release and a final settle.
 description: "pick and place: 100 kg carried from a pick point to a place point and back home, durations auto"

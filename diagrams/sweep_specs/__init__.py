@@ -1,1 +1,1 @@
-"""Sweep specs shipped with the package (``redundant-arm sweep NAME``); see :mod:`diagrams.analysis.batch`."""
+"""Sweep specs shipped with the package (``redundant-arm sweep NAME``); see :mod:`diagrams.studies.sweeps`."""

@@ -133,7 +133,7 @@ class GainUpdater(LeafSystem):
     apply_payload : callable(plant, plant_context, parameters), optional
         Writes the payload parameters into a context of ``controller_plant``;
         default :func:`set_point_payload` (the positioning arm's point mass).
-        The full arm passes :func:`diagrams.arm.full_payload.set_rigid_payload`.
+        The full arm passes :func:`diagrams.arm.seven_dof.rigid_payload.set_rigid_payload`.
     deviation_input : bool
         ``pitch_angle`` mode only: declare a ``pitch_deviation`` input and read
         the check from it, one C++-evaluated port instead of the measured state
@@ -387,7 +387,7 @@ class GainUpdater(LeafSystem):
         """Recompute the held gains at the current time and state, as an update event would.
 
         Used between ``AdvanceTo`` calls when the model (payload, poles) changes
-        (:mod:`diagrams.planning.task`); it is counted and logged like any update.  A
+        (:mod:`diagrams.planning.task_path`); it is counted and logged like any update.  A
         no-op in ``continuous`` mode, whose gains follow the parameters anyway.
         """
         if self._mode is not GainUpdateMode.CONTINUOUS:
@@ -498,7 +498,7 @@ class TorqueAfterUpdateLog:
 
     ``FindLog(root_context)`` returns the updater's records
     (:meth:`GainUpdater.torques_after_update` at :meth:`GainUpdater.update_times`)
-    as a :class:`~diagrams.analysis.trajectory_log.SampledLog`: one sample per
+    as a :class:`~diagrams.monitoring.trajectory_log.SampledLog`: one sample per
     update, data (n, k).  Nothing is logged during the run beyond the record
     each update writes into the updater's state.
     """
@@ -516,7 +516,7 @@ class TorqueAfterUpdateLog:
         return self._name
 
     def FindLog(self, context):
-        from diagrams.analysis.trajectory_log import SampledLog
+        from diagrams.monitoring.trajectory_log import SampledLog
 
         uc = self._updater.GetMyContextFromRoot(context)
         return SampledLog(self._updater.update_times(uc), np.ascontiguousarray(self._updater.torques_after_update(uc).T))

@@ -21,7 +21,7 @@ def _define_template():
             """τ = −S Kp Sᵀ (θ − θ_d) − S Kr Sᵀ (θ̇ − θ̇_d)  (eq. 9).
 
             The joint-space gains S Kp Sᵀ and S Kr Sᵀ come in on the ``gains`` port
-            (from a :class:`~diagrams.systems.GainUpdater`) as the row-major n×2n
+            (from a :class:`~diagrams.systems.gain_updater.GainUpdater`) as the row-major n×2n
             block G = [S Kp Sᵀ | S Kr Sᵀ] (:func:`diagrams.control.modal.gains_to_vector`),
             so that τ = −G [θ − θ_d; θ̇ − θ̇_d].  With equal poles they are ω² M and 2ζω M,
             which is eq. (11).  The desired rate is fed forward (project choice);

@@ -4,18 +4,18 @@ from __future__ import annotations
 
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from diagrams.analysis import run_stats
+from diagrams.monitoring import run_stats
 
 
 class RunMonitor(LeafSystem):
-    """Holds running maxima (:mod:`diagrams.analysis.run_stats`) folded in at instants chosen by Python.
+    """Holds running maxima (:mod:`diagrams.monitoring.run_stats`) folded in at instants chosen by Python.
 
     The summary's maxima are taken over every integrator step
-    (:mod:`diagrams.simulation`, module notes): C++ per-step loggers record
+    (:mod:`diagrams.simulation.diagram`, module notes): C++ per-step loggers record
     each step's end, and the GainUpdater records the torque just after each
     of its updates, where it jumps.  What neither shows is the rest of a
     change made from Python between two ``AdvanceTo`` calls, such as a task's
-    payload and gain change at a segment boundary (:mod:`diagrams.planning.task`),
+    payload and gain change at a segment boundary (:mod:`diagrams.planning.task_path`),
     and the final context.  :meth:`fold_final` folds such an instant into the maxima
     held here; nothing in this system runs during a step.
 

@@ -1,0 +1,91 @@
+"""``redundant-arm teleop``: drive the arm from sliders in Meshcat (:mod:`diagrams.apps.teleoperation`).
+
+::
+
+    redundant-arm teleop [--arm positioning|full] [--duration S]
+
+Prints the Meshcat URL, then polls the sliders at about 30 Hz until the Stop
+button in Meshcat is clicked, ``--duration`` seconds have passed, or Ctrl-C
+(exit status 130, one line).  Meshcat's server lives in this process, so it
+closes when the command ends.  Without a terminal (stdin not a TTY, as under
+``nohup`` or a pipe) and without ``--duration``, the command says so and runs
+for :data:`DEFAULT_UNATTENDED_DURATION_S`.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+
+__all__ = ["DEFAULT_UNATTENDED_DURATION_S", "MAX_DURATION_S", "cmd_teleop", "register"]
+
+#: How long ``teleop`` runs without a terminal and without ``--duration`` (s).
+DEFAULT_UNATTENDED_DURATION_S = 600.0
+#: The largest ``--duration`` accepted (s): one day.
+MAX_DURATION_S = 86400.0
+
+
+def register(subparsers) -> None:
+    """Add the ``teleop`` subcommand to the main parser's subparsers."""
+    from diagrams.cli.main import _finite
+
+    tp = subparsers.add_parser("teleop", help="move the arm with sliders in Meshcat (closed-form IK, orbit angle, branch)")
+    tp.add_argument(
+        "--arm",
+        choices=("positioning", "full"),
+        default="positioning",
+        help="the paper's 4-DOF positioning arm (default; the tip is the wrist centre) or the full 7-DOF arm "
+        "(the tip is the tool frame, with roll, pitch and yaw sliders)",
+    )
+    tp.add_argument(
+        "--duration",
+        type=_finite("--duration", 0.0, MAX_DURATION_S, "s"),
+        metavar="S",
+        help="stop after S seconds (default: until Stop is clicked or Ctrl-C; without a terminal, "
+        f"{DEFAULT_UNATTENDED_DURATION_S:g} s)",
+    )
+    tp.set_defaults(func=cmd_teleop)
+
+
+def cmd_teleop(args) -> int:
+    """Body of ``teleop`` (``args``: arm, duration)."""
+    from diagrams.apps.teleoperation import STOP_BUTTON, Teleop
+
+    duration = args.duration
+    unattended = duration is None and not (sys.stdin is not None and sys.stdin.isatty())
+    if unattended:
+        duration = DEFAULT_UNATTENDED_DURATION_S
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    drake_log.setLevel(max(level, logging.WARNING))  # its "listening" line: the URL is printed below
+    try:
+        teleop = Teleop(args.arm)
+    finally:
+        drake_log.setLevel(level)
+    print(f"Meshcat teleop of the {args.arm} arm at {teleop.web_url}", flush=True)
+    if unattended:
+        how_long = f"no terminal: running for {duration:g} s (pass --duration S to change)"
+    elif duration is not None:
+        how_long = f"running for {duration:g} s"
+    else:
+        how_long = "running"
+    print(
+        f"  {how_long}, or until '{STOP_BUTTON}' is clicked in Meshcat or Ctrl-C; "
+        "Meshcat's server closes when this command ends",
+        flush=True,
+    )
+    outcome = teleop.run(duration, report=_report)
+    pose = teleop.pose
+    print(f"teleop {'stopped' if outcome == 'stopped' else 'ended after ' + format(duration, 'g') + ' s'}; "
+          f"last joint angles (rad): {[round(float(x), 6) for x in pose.q]}")
+    return 0
+
+
+def _report(pose) -> None:
+    """One line whenever the target becomes (un)reachable or the orbit angle starts or stops being clamped."""
+    if not pose.reachable:
+        print(f"  target out of reach; holding the last pose ({pose.message})", flush=True)
+    elif pose.clamped:
+        print(f"  {pose.message}", flush=True)
+    else:
+        print(f"  following: orbit angle {pose.orbit_angle_rad:.6g} rad, branch {pose.branch}", flush=True)

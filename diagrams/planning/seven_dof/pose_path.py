@@ -1,0 +1,117 @@
+"""The full arm's tool-pose path: eq. (14) for the position, the geodesic for the orientation.
+
+Position
+    The tool-frame position follows eq. (14) exactly as the positioning arm's
+    tip does: p(t) = p_i + s(t) (p_f − p_i), with the quintic time scaling
+    s(t) = 10τ³ − 15τ⁴ + 6τ⁵, τ = t/T (:func:`diagrams.planning.trajectory.quintic_tip_path`).
+Orientation
+    The tool frame turns along the geodesic of SO(3) between the start and goal
+    orientations (a slerp of their quaternions) with the *same* s(t)::
+
+        R(t) = R_i · exp(s(t) φ [k]×),      (k, φ) the axis-angle of R_iᵀ R_f,
+
+    so that both finish together and both start and stop with zero velocity and
+    acceleration.  The world angular velocity is ω(t) = ṡ(t) φ R_i k: its
+    direction is fixed, because exp(s φ [k]×) k = k.
+
+Orientations are given as Drake ``RollPitchYaw`` angles (rad), the convention
+of ``redundant-arm ik --arm full --rpy``.  Start and goal must not be a half
+turn apart (φ ≥ π − :data:`MAX_TURN_MARGIN_RAD`), where the geodesic is not
+unique.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from diagrams.arm.seven_dof.pose_kinematics import rpy_to_rotation
+from diagrams.planning.trajectory import minimum_jerk_profile, quintic_tip_path
+
+__all__ = ["MAX_TURN_MARGIN_RAD", "PosePath", "geodesic", "pose_path"]
+
+#: A turn within this of π (rad) is refused: its geodesic is (nearly) not unique.
+MAX_TURN_MARGIN_RAD = 1e-3
+
+
+class PosePath(NamedTuple):
+    """Samples of the tool-pose path at k times."""
+
+    position: np.ndarray  #: (k, 3) m
+    velocity: np.ndarray  #: (k, 3) m/s
+    rotation: np.ndarray  #: (k, 3, 3)
+    angular_velocity: np.ndarray  #: (k, 3) rad/s, in the world
+
+
+def geodesic(start_rpy, goal_rpy):
+    """The turn from the start to the goal orientation: (R_i, k, φ).
+
+    Parameters
+    ----------
+    start_rpy, goal_rpy : array_like, shape (3,)
+        Drake roll-pitch-yaw angles (rad).
+
+    Returns
+    -------
+    R_i : ndarray (3, 3)
+    axis : ndarray (3,)
+        Unit axis k of R_iᵀ R_f, in the start tool frame ([0, 0, 1] when φ = 0).
+    angle : float
+        φ in [0, π) (rad).
+
+    Raises
+    ------
+    ValueError
+        If the two orientations are within :data:`MAX_TURN_MARGIN_RAD` of a half turn apart.
+    """
+    R0 = rpy_to_rotation(start_rpy)
+    R1 = rpy_to_rotation(goal_rpy)
+    M = R0.T @ R1
+    v = np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+    sin = 0.5 * np.linalg.norm(v)
+    cos = 0.5 * (np.trace(M) - 1.0)
+    angle = math.atan2(sin, cos)
+    if angle >= math.pi - MAX_TURN_MARGIN_RAD:
+        raise ValueError(
+            f"start_rpy {list(map(float, start_rpy))} and goal_rpy {list(map(float, goal_rpy))} are {angle:.6g} rad apart, "
+            f"within {MAX_TURN_MARGIN_RAD:g} rad of a half turn, where the geodesic between them is not unique"
+        )
+    if sin < 1e-12:
+        return R0, np.array([0.0, 0.0, 1.0]), 0.0
+    return R0, v / (2.0 * sin), angle
+
+
+def _rotation_about(axis, angle):
+    """exp(angle [axis]×) for a unit axis and angles of shape (k,): (k, 3, 3), Rodrigues."""
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    a = np.asarray(angle, dtype=float)[..., None, None]
+    return np.eye(3) + np.sin(a) * K + (1.0 - np.cos(a)) * (K @ K)
+
+
+def pose_path(t, start, goal, start_rpy, goal_rpy, duration_s: float) -> PosePath:
+    """The tool pose and its velocity at times ``t`` (eq. 14 and the geodesic, same s(t)).
+
+    Parameters
+    ----------
+    t : array_like, shape (k,)
+        Times (s); clamped to [0, T] by the time scaling.
+    start, goal : array_like, shape (3,)
+        Tool-frame positions (m).
+    start_rpy, goal_rpy : array_like, shape (3,)
+        Tool-frame orientations, Drake roll-pitch-yaw (rad).
+    duration_s : float
+        T (s).
+
+    Returns
+    -------
+    PosePath
+    """
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    p, v, _ = quintic_tip_path(t, start, goal, duration_s)
+    s, s_dot, _ = minimum_jerk_profile(t, duration_s)
+    R0, axis, angle = geodesic(start_rpy, goal_rpy)
+    R = R0 @ _rotation_about(axis, np.atleast_1d(s) * angle)
+    w = np.atleast_1d(s_dot)[:, None] * (angle * (R0 @ axis))[None, :]
+    return PosePath(np.atleast_2d(p), np.atleast_2d(v), R, w)

@@ -1,0 +1,1106 @@
+"""The closed-loop diagram of a scenario, and running it.
+
+::
+
+    QuinticTrajectorySource ──tip_state [x_d; ẋ_d]──▶ reference ──desired_state──┐
+                                                (OrbitAngleReference or       │
+                                                 ResolvedRateReference)       ▼
+    plant (MultibodyPlant, continuous) ──state──▶ GainUpdater ──gains──▶ ModalController
+          ▲                               └──────────────────────────────▶     │
+          └────────────────────────────── actuation ◀──── torque ─────────────┘
+
+The GainUpdater evaluates M(θ) on its own plant (the controller's model), whose
+payload mass is set independently of the simulated plant's.
+
+Friction and a wall
+-------------------
+A scenario's ``friction`` adds a :class:`~diagrams.control.friction.JointFriction`
+from the plant's state to its ``applied_generalized_force`` input (not the
+actuation input: the 200 Nm clamp acts on the drive alone).  A ``wall`` adds
+its half-space and the tip's contact sphere to the plant before ``Finalize``
+(:func:`diagrams.control.wall.register_wall`) and a
+:class:`~diagrams.control.wall.TipContactForce` on the plant's contact results, logged
+as ``contact_force_N``; ``goal_behind_wall_m`` moves the goal
+(:func:`diagrams.config.scenario.resolve_wall_goal`).  Without them none of these
+systems or geometries exists, so the paper's runs are unchanged.
+
+The realistic loop of issue 12 is off by default: a ``sensor``
+(:mod:`diagrams.control.sensor_model`) puts a ``joint_sensor`` between the plant's state and
+what the GainUpdater and the ModalController measure (the loggers and the
+RunMonitor keep the true state), and :func:`~diagrams.control.real_loop.add_actuation_chain`
+puts the sampler, delay and drive between the torque and the plant; a dc drive
+also gives both plants the reflected rotor inertia (:mod:`diagrams.control.dc_motor`).
+
+Full-resolution summaries
+-------------------------
+The summary's maxima of |τ|, the tip error and |θ̇| (peak torque, saturation,
+largest error) are taken over every integrator step, so that they do not
+depend on the logging: C++ per-step loggers record each step's end, the
+:class:`~diagrams.systems.gain_updater.GainUpdater` records the torque just after each of
+its updates, where it jumps and no step ends (``torque_after_update``; its
+controller evaluated with the new gains, in the update itself), and a
+:class:`~diagrams.systems.run_monitor.RunMonitor` folds the instants that only Python sees
+(the final context, a task's boundaries).  No Python runs for them during a
+step beyond the gain updates themselves.  The loggers sample on a fixed clock of :data:`MONITOR_PERIOD_S`
+(or ``log_period_s`` if that is finer); a coarser ``log_period_s`` only thins
+the samples kept in :class:`SimulationResult`, so it changes neither the
+integrator's steps nor any summary number.  Final values are read from the
+final context.
+
+With ``log_at: steps`` there is no clock: the samples are the per-step
+loggers' step ends (thinned to the one nearest each multiple of
+``log_period_s``), and the integrator's error control alone sets the steps.
+That run is a different, coarser sequence of steps of the same integration,
+so its summary agrees with the clock's within the integrator's accuracy
+(tests/test_log_at.py), and it is the faster one (sweeps use it).
+
+Two interchangeable reference paths (``build_diagram(..., reference=...)``):
+
+``"trajectory"`` (default)
+    The joint reference is computed once, before the run, as a quintic Hermite
+    trajectory (:mod:`diagrams.planning.reference_trajectory`, within 1e-10 rad and
+    1e-9 rad/s of the closed form or of a tight offline integration) and served
+    by Drake's C++ ``TrajectorySource`` (``joint_trajectory``, output
+    [θ_d; θ̇_d]); the quintic tip path, needed only for the ``tip_desired``
+    log, is a second ``TrajectorySource`` (``tip_trajectory``, [x_d; ẋ_d]).
+    :meth:`ArmDiagram.retarget` swaps both for another start, goal, duration or
+    redundancy resolution without rebuilding.  Neither source is logged during
+    the run: the ``tip_desired`` and ``desired_state`` logs evaluate their
+    trajectories at the state log's sample times when they are read
+    (:class:`~diagrams.monitoring.trajectory_log.TrajectoryLog`, the sources'
+    own output to the bit), which spares a publish per step for each.
+``"leafsystem"``
+    The readable path drawn above: ``QuinticTrajectorySource`` and
+    ``OrbitAngleReference`` or ``ResolvedRateReference``, evaluated in Python
+    during the run.  The two agree to about 1e-9 relative in every logged signal
+    (tests/test_reference_trajectory.py).
+
+The full 7-DOF arm (``arm: full``) has its own diagram of the same shape,
+built by :func:`diagrams.simulation.seven_dof_diagram.build_full_diagram` (``build_diagram``
+dispatches to it): 7 joints, the tool frame tracked, a rigid payload, and the
+orientation errors in the summary; the trajectory reference path only.
+
+Two interchangeable controllers (``build_diagram(..., controller=...)``), both
+eq. (9) on the held gains with the same ports: ``"primitives"`` (default), a
+Diagram of C++ primitives (:func:`~diagrams.systems.modal_controller.modal_controller_diagram`)
+that evaluates the torque without calling Python, and ``"leafsystem"``, the
+readable, AutoDiff-capable :class:`~diagrams.systems.modal_controller.ModalController`.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput, TrajectorySource, VectorLogSink
+
+from diagrams.monitoring import run_stats
+from diagrams.monitoring.trajectory_log import TrajectoryLog
+from diagrams.arm.parameters import EFFORT_LIMIT_NM
+from diagrams.arm.clearance import ClearanceModel, add_obstacles_to_scene
+from diagrams.control.dc_motor import set_reflected_inertia
+from diagrams.arm.kinematics import forward_kinematics, forward_kinematics_point
+from diagrams.arm.model import add_arm_with_scene_graph, set_payload_mass
+from diagrams.control.real_loop import add_actuation_chain
+from diagrams.control.friction import add_joint_friction
+from diagrams.control.wall import TipContactForce, register_wall, steady_force, unit_normal
+from diagrams.planning.reference_trajectory import ReferenceFit, joint_reference, tip_reference
+from diagrams.config.scenario import Scenario, resolve_wall_goal, validate
+from diagrams.control.sensor_model import add_sensor
+from diagrams.systems.gain_updater import GainUpdater
+from diagrams.systems.references import OrbitAngleReference, PlannedOrbitReference, ResolvedRateReference
+from diagrams.systems.trajectory_source import QuinticTrajectorySource
+from diagrams.systems.run_monitor import RunMonitor
+from diagrams.systems.modal_controller import modal_controller_diagram
+from diagrams.systems.gain_updater import TorqueAfterUpdateLog, connect_pitch_deviation
+
+__all__ = [
+    "CONTROLLER_PATHS",
+    "MONITOR_PERIOD_S",
+    "REFERENCE_PATHS",
+    "ArmDiagram",
+    "SimulationDiverged",
+    "SimulationResult",
+    "TORQUE_AFTER_UPDATE",
+    "add_gain_updater",
+    "connect_gain_updater",
+    "add_monitor_and_loggers",
+    "build_diagram",
+    "sample_period_s",
+    "simulate",
+]
+
+#: The clock (s) on which the loggers sample, whatever ``log_period_s`` is,
+#: unless ``log_period_s`` is finer.  It also bounds the integrator's steps.
+#: Not used with ``log_at: steps``.
+MONITOR_PERIOD_S = 0.01
+
+
+def sample_period_s(scenario: Scenario) -> float | None:
+    """Period (s) of the loggers' clock: ``min(MONITOR_PERIOD_S, log_period_s)``.
+
+    None with ``log_at: steps``, where the samples are the integrator's step
+    ends and no clock ends a step.
+    """
+    if scenario.log_at == "steps":
+        return None
+    return min(MONITOR_PERIOD_S, float(scenario.log_period_s))
+
+
+class SimulationDiverged(RuntimeError):
+    """The simulation produced a non-finite state or the integrator failed.
+
+    Attributes
+    ----------
+    time_s : float
+        Simulated time at which it was detected.
+    reason : str
+        One line saying what was detected.
+    """
+
+    def __init__(self, time_s: float, reason: str):
+        self.time_s = float(time_s)
+        self.reason = reason
+        super().__init__(f"simulation diverged at t = {self.time_s:.6g} s ({reason})")
+
+#: The values of ``build_diagram(..., reference=...)``.
+REFERENCE_PATHS = ("trajectory", "leafsystem")
+#: The values of ``build_diagram(..., controller=...)``.
+CONTROLLER_PATHS = ("primitives", "leafsystem")
+
+
+@dataclass
+class ArmDiagram:
+    """A built diagram and handles to its parts.
+
+    ``source`` outputs the tip path [x_d; ẋ_d] and ``reference`` the joint
+    reference [θ_d; θ̇_d]: C++ ``TrajectorySource`` systems on the
+    ``"trajectory"`` path, the Python LeafSystems on the ``"leafsystem"`` path
+    (``reference_path`` says which).  ``reference_fit`` is the fitted joint
+    reference on the trajectory path, else None.
+    """
+
+    diagram: object
+    plant: object
+    scene_graph: object
+    controller_plant: object
+    source: object
+    reference: object
+    gain_updater: GainUpdater
+    controller: object
+    loggers: dict
+    scenario: Scenario
+    q_start: np.ndarray
+    reference_path: str = "leafsystem"
+    reference_fit: ReferenceFit | None = None
+    monitor: RunMonitor | None = None
+    step_loggers: dict | None = None
+    applied_torque_port: object = None  #: the plant's actuation source (after sampler, delay, drive)
+    #: thread id -> this diagram's reusable context for that thread (:meth:`create_context`)
+    _contexts: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    _sinks: list | None = field(default=None, init=False, repr=False, compare=False)
+
+    @property
+    def n_joints(self) -> int:
+        return self.plant.num_positions()
+
+    def tip_position(self, q) -> np.ndarray:
+        """The tracked point at configurations ``q`` (..., n): the positioning arm's tip, eq. (1)."""
+        return forward_kinematics(q)
+
+    def finish_result(self, result, context) -> None:
+        """Add arm-specific numbers to a finished run's result (none for the positioning arm)."""
+
+    @property
+    def tip_state_port(self):
+        """The output port of [x_d; ẋ_d] (6)."""
+        return self.source.get_output_port(0) if self.reference_path == "trajectory" else self.source.GetOutputPort("tip_state")
+
+    @property
+    def desired_state_port(self):
+        """The output port of [θ_d; θ̇_d] (8) that drives the controller."""
+        return self.reference.get_output_port(0) if self.reference_path == "trajectory" else self.reference.GetOutputPort("desired_state")
+
+    def retarget(self, scenario: Scenario, validated: bool = False) -> None:
+        """Point this diagram at ``scenario`` without rebuilding it.
+
+        The joint and tip trajectories are recomputed for ``scenario`` and
+        swapped into the C++ ``TrajectorySource`` systems
+        (``TrajectorySource.UpdateTrajectory``), and the poles into the gain
+        updater (:meth:`~diagrams.systems.gain_updater.GainUpdater.set_poles`); the payload
+        masses and the initial state come from ``self.scenario`` whenever a
+        context is set up (:meth:`create_context`), so they follow too.  Start,
+        goal, duration, simulated time, redundancy scheme, orbit angle, branch,
+        payloads, poles (ω and ζ, equal or per mode) and integrator settings may
+        all change.  What is built into the systems may not: the gain-update
+        settings, the log period and ``log_at``.
+
+        A retargeted diagram simulates exactly as a freshly built one
+        (tests/test_reference_trajectory.py checks 1e-9 relative).
+        ``scenario`` is validated first (:func:`~diagrams.config.scenario.validate`)
+        unless ``validated`` says that it already has been (a sweep's samples
+        are validated when the sweep is expanded).  The
+        trajectories live in the systems, not in a context, so every context
+        of this diagram sees the new ones; so are the poles, and a context
+        set up after the call gets their gains at its first update.
+
+        Raises
+        ------
+        ValueError
+            If the diagram was built with ``reference="leafsystem"`` (whose
+            sources hold the path in Python attributes), or if ``scenario``
+            differs in something built into the diagram.
+        """
+        if self.reference_path != "trajectory":
+            raise ValueError(
+                f"retarget needs a diagram built with reference='trajectory', this one has reference={self.reference_path!r}"
+            )
+        if scenario.task:
+            raise ValueError("retarget cannot take a scenario with a task (diagrams.planning.task_path builds its own diagram)")
+        if not validated:
+            validate(scenario)
+        scenario = resolve_wall_goal(scenario)
+        old = self.scenario
+        built_in = {
+            "arm": (old.arm, scenario.arm),
+            "gain_update.mode": (old.gain_update.mode, scenario.gain_update.mode),
+            "gain_update.period_s": (old.gain_update.period_s, scenario.gain_update.period_s),
+            "gain_update.threshold_deg": (old.gain_update.threshold_deg, scenario.gain_update.threshold_deg),
+            "gain_update.check_period_s": (old.gain_update.check_period_s, scenario.gain_update.check_period_s),
+            "log_period_s": (old.log_period_s, scenario.log_period_s),
+            "log_at": (old.log_at, scenario.log_at),
+            "controller": (old.controller, scenario.controller),
+            "motor": (old.motor, scenario.motor),
+            "friction": (old.friction, scenario.friction),
+            "wall": (old.wall, scenario.wall),
+            "sensor": (old.sensor, scenario.sensor),
+        }
+        for name, (a, b) in built_in.items():
+            if a != b:
+                raise ValueError(f"retarget cannot change '{name}' (built into the diagram: {a!r}, asked {b!r}); build a new diagram")
+        try:
+            fit = joint_reference(scenario)
+        except RuntimeError as exc:
+            raise ValueError(f"retarget cannot fit the trajectory reference of this scenario ({exc}); build a new diagram") from None
+        self.set_trajectories(fit.trajectory, tip_reference(scenario))
+        self.gain_updater.set_poles(scenario.poles)
+        self.reference_fit = fit
+        self.scenario = scenario
+        self.q_start = scenario.start_configuration()
+
+    def set_trajectories(self, joint, tip) -> None:
+        """Serve ``joint`` ([θ_d; θ̇_d]) and ``tip`` ([x_d; ẋ_d]) from the two ``TrajectorySource`` systems.
+
+        ``UpdateTrajectory`` on both, and on the logs that evaluate them after
+        the run (:class:`~diagrams.monitoring.trajectory_log.TrajectoryLog`), so
+        that the logs show what the sources served.  Trajectory path only.
+        """
+        if self.reference_path != "trajectory":
+            raise ValueError(f"set_trajectories needs a diagram built with reference='trajectory', this one has reference={self.reference_path!r}")
+        self.reference.UpdateTrajectory(joint)
+        self.source.UpdateTrajectory(tip)
+        for group in (self.loggers, self.step_loggers or {}):
+            for name, new in (("desired_state", joint), ("tip_desired", tip)):
+                if isinstance(group.get(name), TrajectoryLog):
+                    group[name].set_trajectory(new)
+
+    def create_context(self, reuse: bool = False):
+        """A root context with the scenario's initial state and payload set.
+
+        Parameters
+        ----------
+        reuse : bool
+            Return this diagram's own context for the calling thread, reset
+            (:meth:`reset_context`), instead of a new one.  A sweep worker runs
+            every sample this way (:func:`diagrams.studies.sweeps.run_sample`).
+            Why: a new context is hundreds of small allocations, and Drake's
+            per-step work walks them.  Made in a process that has allocated
+            and freed much else since the diagram was built (a Dask worker, or
+            any process after ``import distributed``), new contexts made
+            ``AdvanceTo`` of Drake's C++ ``InverseDynamicsController`` (no
+            Python at all) 1.15–1.29× slower, while one context made early and
+            reset between runs did not slow (scratch experiment, described in
+            the closing note of issue 9).  We measured the effect, not its
+            mechanism; memory locality is the likely one.  The context
+            returned earlier is overwritten by the next call from the same
+            thread: results already returned by :func:`simulate` hold copies,
+            not views of it.
+        """
+        if reuse:
+            context = self._contexts.get(threading.get_ident())
+            if context is None:
+                context = self._contexts[threading.get_ident()] = self.diagram.CreateDefaultContext()
+            else:
+                self.reset_context(context)
+        else:
+            context = self.diagram.CreateDefaultContext()
+        self.set_initial_conditions(context)
+        return context
+
+    def reset_context(self, context) -> None:
+        """Put ``context`` back as ``diagram.CreateDefaultContext()`` made it.
+
+        Default state and parameters (``SetDefaultContext``), time 0, no
+        accuracy, and every ``VectorLogSink``'s log emptied: the logs live in
+        the context and ``SetDefaultContext`` does not touch them.  A run on
+        the reset context gives the bytes a run on a new one gives
+        (tests/test_simulation_reuse.py).
+        """
+        self.diagram.SetDefaultContext(context)
+        context.SetTime(0.0)
+        context.SetAccuracy(None)
+        for sink in self._log_sinks:
+            sink.FindMutableLog(context).Clear()
+
+    @property
+    def _log_sinks(self) -> list:
+        """Every ``VectorLogSink`` in the diagram, nested diagrams included."""
+        if self._sinks is None:
+            self._sinks = _systems_of_type(self.diagram, VectorLogSink)
+        return self._sinks
+
+    def set_initial_conditions(self, context) -> None:
+        plant_context = self.plant.GetMyMutableContextFromRoot(context)
+        self.plant.SetPositions(plant_context, self.q_start)
+        self.plant.SetVelocities(plant_context, np.zeros(self.plant.num_velocities()))
+        set_payload_mass(self.plant, plant_context, self.scenario.payload_mass_kg)
+        upd_context = self.gain_updater.GetMyMutableContextFromRoot(context)
+        self.gain_updater.set_model_payload_mass(upd_context, self.scenario.controller_payload_mass_kg)
+
+
+def _systems_of_type(diagram, cls) -> list:
+    """The systems of ``diagram`` that are instances of ``cls``, searching nested diagrams too."""
+    found = []
+    for system in diagram.GetSystems():
+        if isinstance(system, cls):
+            found.append(system)
+        elif isinstance(system, Diagram):
+            found.extend(_systems_of_type(system, cls))
+    return found
+
+
+def _add_reference(builder, scenario: Scenario, reference: str):
+    """Add the tip source and the joint reference.
+
+    Returns (source, reference, fit, tip port, desired port, trajectories):
+    ``trajectories`` holds the served trajectories by log name (``tip_desired``,
+    ``desired_state``) on the trajectory path, for :func:`add_monitor_and_loggers`;
+    it is empty on the LeafSystem path.
+    """
+    offline_only = scenario.redundancy.scheme in ("damped_least_squares", "null_space")
+    if reference == "leafsystem" and offline_only:
+        raise ValueError(
+            f"reference='leafsystem' serves the orbit_angle and pseudo_inverse schemes only; "
+            f"{scenario.redundancy.scheme} needs reference='trajectory'"
+        )
+    if reference == "trajectory":
+        try:
+            fit = joint_reference(scenario)
+        except RuntimeError as exc:
+            if offline_only:  # no LeafSystem serves these schemes
+                raise ValueError(f"the {scenario.redundancy.scheme} joint reference cannot be fitted: {exc}") from None
+            # The error-bounded fit did not converge (seen on about 5 % of random
+            # start/goal pairs whose path passes some centimetres from the shoulder
+            # roll axis): serve the same closed form from the readable LeafSystems.
+            return _add_reference(builder, scenario, "leafsystem")
+        tip = tip_reference(scenario)
+        source = builder.AddNamedSystem("tip_trajectory", TrajectorySource(tip, output_derivative_order=1))
+        joint = builder.AddNamedSystem("joint_trajectory", TrajectorySource(fit.trajectory, output_derivative_order=1))
+        trajectories = {"tip_desired": tip, "desired_state": fit.trajectory}
+        return source, joint, fit, source.get_output_port(0), joint.get_output_port(0), trajectories
+    source = builder.AddNamedSystem(
+        "quintic_source", QuinticTrajectorySource(scenario.start, scenario.goal, scenario.duration_s)
+    )
+    q_start = scenario.start_configuration()
+    r = scenario.redundancy
+    if r.scheme == "orbit_angle":
+        joint = builder.AddNamedSystem(
+            "orbit_angle_reference", OrbitAngleReference(q_start, r.orbit_angle_rad, r.elbow, r.shoulder)
+        )
+    elif r.scheme == "planned_orbit":
+        joint = builder.AddNamedSystem(
+            "planned_orbit_reference",
+            PlannedOrbitReference(q_start, scenario.orbit_plan(), scenario.start, scenario.goal, r.elbow, r.shoulder),
+        )
+    else:
+        joint = builder.AddNamedSystem("resolved_rate_reference", ResolvedRateReference(q_start))
+    builder.Connect(source.GetOutputPort("tip_state"), joint.GetInputPort("tip_state"))
+    return source, joint, None, source.GetOutputPort("tip_state"), joint.GetOutputPort("desired_state"), {}
+
+
+def add_gain_updater(builder, scenario, controller_plant, controller=None, **payload):
+    """Add the :class:`~diagrams.systems.gain_updater.GainUpdater` of ``scenario`` on ``controller_plant``.
+
+    Its poles and gain-update settings are the scenario's; ``payload`` holds the
+    GainUpdater's payload arguments (the positioning arm's point mass, or the
+    full arm's rigid-payload parameters and their ``apply_payload``).
+    ``controller`` (the modal controller the gains feed) makes it record the
+    torque just after each update (:data:`TORQUE_AFTER_UPDATE`).
+    Connect its inputs with :func:`connect_gain_updater`.
+    """
+    g = scenario.gain_update
+    updater = GainUpdater(
+        controller_plant,
+        scenario.poles,
+        mode=g.mode,
+        period_s=g.period_s,
+        threshold_deg=g.threshold_deg,
+        check_period_s=g.check_period_s,
+        deviation_input=g.mode == "pitch_angle",  # the 10 ms check reads one C++ port
+        controller=controller,
+        **payload,
+    )
+    return builder.AddNamedSystem("gain_updater", updater)
+
+
+def connect_gain_updater(builder, updater, measured_state_port, desired_state_port=None) -> None:
+    """Feed ``updater`` the measured state, in ``pitch_angle`` mode its C++ pitch deviation, and the
+    desired state if it records the torque after its updates (the ports its controller reads)."""
+    builder.Connect(measured_state_port, updater.GetInputPort("measured_state"))
+    if updater.HasInputPort("pitch_deviation"):
+        connect_pitch_deviation(builder, updater, measured_state_port)
+    if updater.HasInputPort("desired_state"):
+        if desired_state_port is None:
+            raise ValueError("the GainUpdater records the torque after its updates: connect its desired_state too")
+        builder.Connect(desired_state_port, updater.GetInputPort("desired_state"))
+
+
+#: Name of the log of the torque just after each gain update (``step_loggers``), recorded by the GainUpdater.
+TORQUE_AFTER_UPDATE = "torque_after_update"
+
+
+def _same_port(a, b) -> bool:
+    return a.get_system() is b.get_system() and a.get_index() == b.get_index()
+
+
+def add_monitor_and_loggers(
+    builder, scenario, plant, torque_port, applied_port, tip_port, desired_port, tip_point, gain_updater=None, trajectories=None,
+    log_gains: bool = False,
+):
+    """Add the RunMonitor and the loggers that every arm's diagram carries.
+
+    The summary's running maxima are taken over every integrator step (module
+    notes), in three parts:
+
+    * the ``step_log_*`` loggers record every step's end in C++;
+    * with held gains, ``gain_updater`` (built with its ``controller``)
+      records at each update the torque the controller gives with the new
+      gains: the value just after a jump, which no step end shows.
+      ``step_loggers["torque_after_update"]`` reads those records
+      (:class:`~diagrams.systems.gain_updater.TorqueAfterUpdateLog`); nothing is
+      logged for them during a step;
+    * the :class:`~diagrams.systems.run_monitor.RunMonitor` (``tip_point(q)`` is the tracked
+      point's FK, the tip or the tool) folds the instants that only Python
+      sees: the final context and a task's boundaries.
+
+    The ``log_*`` loggers sample on the clock of :func:`sample_period_s`.  With
+    ``log_gains`` the held gains (``gain_updater``'s ``gains`` output) are logged too.
+
+    ``trajectories`` maps ``"tip_desired"`` and ``"desired_state"`` to the
+    trajectories of the C++ ``TrajectorySource`` systems behind ``tip_port``
+    and ``desired_port``, where they are such sources: those two signals are
+    then not logged during the run but evaluated at the state log's sample
+    times when read (:class:`~diagrams.monitoring.trajectory_log.TrajectoryLog`;
+    the same values to the bit, without a publish per step).  When
+    ``applied_port`` is ``torque_port`` (no sampler, delay or drive), the
+    ``applied_torque`` log is the ``torque`` logger itself.
+
+    Returns
+    -------
+    monitor, step_loggers, loggers
+        ``step_loggers`` has ``torque_after_update`` only with held gains; it is
+        not one of ``loggers`` (the result's columns).
+    """
+    if log_gains and gain_updater is None:
+        raise ValueError("log_gains needs the gain_updater whose gains it logs")
+    n = plant.num_positions()
+    monitor = builder.AddNamedSystem("run_monitor", RunMonitor(n, tip_point))
+    builder.Connect(torque_port, monitor.GetInputPort("torque"))
+    builder.Connect(plant.get_state_output_port(), monitor.GetInputPort("measured_state"))
+    builder.Connect(tip_port, monitor.GetInputPort("tip_desired_state"))
+    trajectories = trajectories or {}
+    applied_is_torque = _same_port(applied_port, torque_port)
+    sources = {"tip_desired": tip_port.get_system(), "desired_state": desired_port.get_system()}
+
+    def log_all(references, *period):  # one set of loggers: per step (no period) or on the clock
+        out = {"state": LogVectorOutput(plant.get_state_output_port(), builder, *period)}
+        out["torque"] = LogVectorOutput(torque_port, builder, *period)
+        for name, port in references:
+            if name in trajectories:  # a TrajectorySource's output: evaluated after the run
+                out[name] = TrajectoryLog(out["state"], trajectories[name], source=sources[name])
+            else:
+                out[name] = LogVectorOutput(port, builder, *period)
+        out["applied_torque"] = out["torque"] if applied_is_torque else LogVectorOutput(applied_port, builder, *period)
+        return out
+
+    # every integrator step's end, in C++ (per-step publish; no Python call)
+    references = [("tip_desired", tip_port), ("desired_state", desired_port)]
+    period = sample_period_s(scenario)
+    if period is None:  # log_at: steps -- the samples are the step ends; nothing cuts a step
+        step_loggers = log_all(references)
+        if log_gains:
+            step_loggers["gains"] = LogVectorOutput(gain_updater.GetOutputPort("gains"), builder)
+        loggers = dict(step_loggers)
+    else:
+        step_loggers = log_all(references[:1])  # no summary number needs θ_d at every step
+        loggers = log_all(references, period)
+        if log_gains:
+            loggers["gains"] = LogVectorOutput(gain_updater.GetOutputPort("gains"), builder, period)
+    if gain_updater is not None and gain_updater.records_torque_after_update:  # held gains
+        step_loggers[TORQUE_AFTER_UPDATE] = TorqueAfterUpdateLog(gain_updater)
+    named = set()
+    for prefix, group in (("step_log", step_loggers), ("log", loggers)):
+        for name, logger in group.items():
+            if id(logger) not in named:  # a logger that serves two names (applied_torque, steps mode) keeps its first
+                logger.set_name(f"{prefix}_{name}")
+                named.add(id(logger))
+    return monitor, step_loggers, loggers
+
+
+def build_diagram(
+    scenario: Scenario,
+    meshcat=None,
+    log_gains: bool = False,
+    reference: str = "trajectory",
+    controller: str = "primitives",
+) -> ArmDiagram:
+    """Build the closed-loop diagram of ``scenario``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Validated again here.
+    meshcat : pydrake.geometry.Meshcat, optional
+        If given, the arm is drawn in it.
+    log_gains : bool
+        Also log the held gain vector (2n² values per sample).
+    reference : {"trajectory", "leafsystem"}
+        How the reference is served: precomputed trajectories in C++
+        ``TrajectorySource`` systems (the default, and the fast one), or the
+        Python LeafSystems that compute it during the run (see the module notes).
+    controller : {"primitives", "leafsystem"}
+        Eq. (9) from C++ primitives (the default, and the fast one) or the
+        Python :class:`~diagrams.systems.modal_controller.ModalController`; same ports, same
+        torque to rounding.
+    """
+    if reference not in REFERENCE_PATHS:
+        raise ValueError(f"reference must be one of {', '.join(REFERENCE_PATHS)}; got {reference!r}")
+    if controller not in CONTROLLER_PATHS:
+        raise ValueError(f"controller must be one of {', '.join(CONTROLLER_PATHS)}; got {controller!r}")
+    if scenario.task:
+        raise ValueError("a scenario with a task builds its own diagram: run it with simulate (diagrams.planning.task_path.simulate_task)")
+    validate(scenario)
+    scenario = resolve_wall_goal(scenario)
+    if scenario.arm == "full":  # the 7-DOF arm: its own diagram, same structure (diagrams.simulation.seven_dof_diagram)
+        from diagrams.simulation.seven_dof_diagram import build_full_diagram
+
+        return build_full_diagram(scenario, meshcat=meshcat, log_gains=log_gains, reference=reference, controller=controller)
+    builder = DiagramBuilder()
+    wall = scenario.wall
+    plant, scene_graph = add_arm_with_scene_graph(
+        builder,
+        time_step=0.0,
+        joint_limits_rad=scenario.joint_limits_rad,
+        before_finalize=None if wall is None else (lambda p: register_wall(p, wall)),
+        # the arm has no collision geometry: only a wall's contact or a drawing needs the two wired
+        connect_geometry=wall is not None or meshcat is not None,
+    )
+    plant.set_name("plant")
+    # The controller's own model, not in the diagram: a copy of the arm just parsed
+    # (System.Clone, 0.6 ms, where parsing the SDF again takes about 60 ms).  It
+    # carries the wall's geometry and the joint limits too, which M(θ) does not see.
+    controller_plant = plant.Clone()
+    if scenario.motor.model == "dc":  # rotor inertia N² J_m reflected through the gear (diagrams.control.dc_motor)
+        set_reflected_inertia(plant, scenario.motor.dc)
+        if scenario.motor.dc.model_rotor_inertia:
+            set_reflected_inertia(controller_plant, scenario.motor.dc)
+
+    source, reference_sys, fit, tip_port, desired_port, trajectories = _add_reference(builder, scenario, reference)
+    q_start = scenario.start_configuration()
+
+    if controller == "primitives":
+        controller = builder.AddSystem(modal_controller_diagram(controller_plant.num_positions()))
+    else:
+        from diagrams.systems.modal_controller import ModalController  # defined on first use (diagrams.systems.modal_controller)
+
+        controller = builder.AddNamedSystem("modal_controller", ModalController(controller_plant.num_positions()))
+    updater = add_gain_updater(
+        builder, scenario, controller_plant, controller=controller, model_payload_mass_kg=scenario.controller_payload_mass_kg
+    )
+    measured_port = add_sensor(builder, scenario, plant.get_state_output_port(), plant.num_positions())
+    connect_gain_updater(builder, updater, measured_port, desired_port)
+    builder.Connect(measured_port, controller.GetInputPort("measured_state"))
+    builder.Connect(desired_port, controller.GetInputPort("desired_state"))
+    builder.Connect(updater.GetOutputPort("gains"), controller.GetInputPort("gains"))
+    applied_port = add_actuation_chain(
+        builder, scenario, controller.GetOutputPort("torque"), plant.num_positions(), plant.get_state_output_port()
+    )
+    builder.Connect(applied_port, plant.get_actuation_input_port())
+    if scenario.friction is not None:
+        add_joint_friction(builder, plant, scenario.friction)
+
+    n = plant.num_positions()
+    monitor, step_loggers, loggers = add_monitor_and_loggers(
+        builder, scenario, plant, controller.GetOutputPort("torque"), applied_port, tip_port, desired_port,
+        forward_kinematics_point, updater, trajectories=trajectories, log_gains=log_gains,
+    )
+    period = sample_period_s(scenario)
+    if wall is not None:
+        tip_force = builder.AddNamedSystem("tip_contact_force", TipContactForce(plant, wall.normal))
+        builder.Connect(plant.get_contact_results_output_port(), tip_force.get_input_port(0))
+        step_loggers["contact_force"] = LogVectorOutput(tip_force.GetOutputPort("force"), builder)
+        step_loggers["contact_force"].set_name("step_log_contact_force")
+        if period is None:
+            loggers["contact_force"] = step_loggers["contact_force"]
+        else:
+            loggers["contact_force"] = LogVectorOutput(tip_force.GetOutputPort("force"), builder, period)
+            loggers["contact_force"].set_name("log_contact_force")
+
+    add_obstacles_to_scene(scene_graph, scenario.obstacles)  # drawn, not touched (diagrams.arm.clearance)
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer
+
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+
+    diagram = builder.Build()
+    diagram.set_name("redundant_arm_modal_control")
+    return ArmDiagram(
+        diagram,
+        plant,
+        scene_graph,
+        controller_plant,
+        source,
+        reference_sys,
+        updater,
+        controller,
+        loggers,
+        scenario,
+        q_start,
+        reference_path="trajectory" if fit is not None else "leafsystem",
+        reference_fit=fit,
+        monitor=monitor,
+        step_loggers=step_loggers,
+        applied_torque_port=applied_port,
+    )
+
+
+@dataclass
+class SimulationResult:
+    """One run: the logged samples, and the summary at full resolution.
+
+    The arrays ``t`` .. ``v_desired`` are the logged samples, one every
+    ``log_period_s`` (taken from a clock of :data:`MONITOR_PERIOD_S`, or finer,
+    so their times are the clock's ticks nearest the requested ones), and the
+    final instant is always the last sample.  ``stats`` and the ``final_*``
+    fields do not come from these samples: see :mod:`diagrams.monitoring.run_stats`.
+    """
+
+    t: np.ndarray  #: (k,) s
+    q: np.ndarray  #: (k, n) rad
+    v: np.ndarray  #: (k, n) rad/s
+    tau: np.ndarray  #: (k, n) Nm, commanded by the modal controller (eq. 9)
+    tip: np.ndarray  #: (k, 3) m, FK of q
+    tip_desired: np.ndarray  #: (k, 3) m
+    q_desired: np.ndarray  #: (k, n) rad
+    v_desired: np.ndarray  #: (k, n) rad/s
+    gain_update_times: np.ndarray  #: s; empty in continuous mode
+    gain_updates: int  #: updates (continuous mode: derivative evaluations, see summary())
+    sim_time_s: float
+    wall_time_s: float
+    goal: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    integrator_steps: int = 0
+    gains: np.ndarray | None = None  #: (k, 2n²) held gains, if logged (see diagrams.control.modal.gains_from_vector)
+    stats: run_stats.RunStats | None = None  #: running maxima over every integrator step
+    final_q: np.ndarray | None = None  #: (n,) rad, from the final context
+    final_v: np.ndarray | None = None  #: (n,) rad/s, from the final context
+    max_torque_rate_Nm_s: float | None = None  #: of the applied torque, between integrator steps (run_stats.max_rate)
+    #: (k, n) Nm, at the plant's actuation input, after the sampler, delay and
+    #: drive (diagrams.control.real_loop); equal to ``tau`` in the paper's ideal loop.
+    #: The plant clamps it to the 200 Nm effort limit.
+    tau_applied: np.ndarray | None = None
+    #: (k, 3) N, the wall's contact force on the tip (world frame) at each logged sample; None without a wall
+    contact_force_N: np.ndarray | None = None
+    #: (k,) N, its component along the wall's unit normal; None without a wall
+    contact_normal_force_N: np.ndarray | None = None
+    #: N: the mean normal force over the last 10 % of the run (diagrams.control.wall.steady_force), and the
+    #: largest normal force over every integrator step; None without a wall
+    steady_contact_force_N: float | None = None
+    max_contact_force_N: float | None = None
+    #: whether the normal force's spread over that last 10 % is within 1 % of its mean (or 1 mN); None without a wall
+    contact_force_settled: bool | None = None
+    #: (k,) m, the smallest link–obstacle signed distance at each logged sample; None without obstacles
+    clearance_m: np.ndarray | None = None
+    #: over every integrator step: the smallest clearance (m, None without obstacles), the largest
+    #: joint-limit violation (rad, 0 within the limits or without any) and the range of θ3 (rad)
+    min_clearance_m: float | None = None
+    max_joint_limit_violation_rad: float = 0.0
+    orbit_angle_range_rad: tuple | None = None
+    #: (3,) m, the tracked point at the final configuration; None: the positioning arm's FK of ``final_q``
+    final_tip_m: np.ndarray | None = None
+    #: arm-specific summary entries (the full arm's orientation errors), merged into summary()
+    extra_summary: dict = field(default_factory=dict)
+    #: max over the logged samples of |FK(θ_d) − x_d| (m): how far the joint
+    #: reference's own tip leaves the quintic path (≈ 0 for the exact schemes;
+    #: damped_least_squares leaves it near singularities)
+    max_reference_tip_deviation_m: float | None = None
+
+    def __post_init__(self):
+        if self.stats is None:  # built from samples alone (tests, notebooks)
+            err = np.linalg.norm(self.tip - self.tip_desired, axis=1)
+            self.stats = run_stats.RunStats(np.abs(self.tau).max(axis=0), float(err.max()), np.abs(self.v).max(axis=0))
+        if self.final_q is None:
+            self.final_q = self.q[-1].copy()
+        if self.final_v is None:
+            self.final_v = self.v[-1].copy()
+        if self.tau_applied is None:
+            self.tau_applied = self.tau
+        if self.max_reference_tip_deviation_m is None and self.q_desired.shape[1] == 4 and len(self.q_desired):
+            dev = np.linalg.norm(forward_kinematics(self.q_desired) - self.tip_desired, axis=1)
+            self.max_reference_tip_deviation_m = float(dev.max())
+        if self.orbit_angle_range_rad is None and self.q.shape[1] > 2:
+            self.orbit_angle_range_rad = (float(self.q[:, 2].min()), float(self.q[:, 2].max()))
+
+    @property
+    def peak_torque_Nm(self) -> np.ndarray:
+        """max |τ_i| over the run, per joint, at every integrator step (Nm)."""
+        return self.stats.max_abs_torque_Nm
+
+    @property
+    def saturated(self) -> bool:
+        """True if a commanded torque exceeded the 200 Nm effort limit, where the
+        plant applies the saturated value instead (see :mod:`diagrams.arm.model`).
+        Judged at every integrator step, not from the logged samples."""
+        return bool(self.stats.max_abs_torque_Nm.max() > EFFORT_LIMIT_NM)
+
+    def summary(self) -> dict:
+        """The ``summary.json`` record (full resolution; see the class docstring)."""
+        final_tip = forward_kinematics(self.final_q) if self.final_tip_m is None else np.asarray(self.final_tip_m)
+        return {
+            "max_abs_torque_Nm": self.stats.max_abs_torque_Nm.tolist(),
+            "max_tip_error_m": float(self.stats.max_tip_error_m),
+            "max_joint_rate_rad_s": float(self.stats.max_abs_joint_rate_rad_s.max()),
+            "final_tip_error_m": float(np.linalg.norm(final_tip - self.goal)),
+            "final_joint_angles_rad": self.final_q.tolist(),
+            "saturated": self.saturated,
+            "max_torque_rate_Nm_s": None if self.max_torque_rate_Nm_s is None else float(self.max_torque_rate_Nm_s),
+            "min_clearance_m": None if self.min_clearance_m is None else float(self.min_clearance_m),
+            "steady_contact_force_N": None if self.steady_contact_force_N is None else float(self.steady_contact_force_N),
+            "max_contact_force_N": None if self.max_contact_force_N is None else float(self.max_contact_force_N),
+            "contact_force_settled": None if self.contact_force_settled is None else bool(self.contact_force_settled),
+            "max_joint_limit_violation_rad": float(self.max_joint_limit_violation_rad),
+            "orbit_angle_range_rad": None if self.orbit_angle_range_rad is None else [float(a) for a in self.orbit_angle_range_rad],
+            "max_reference_tip_deviation_m": (
+                None if self.max_reference_tip_deviation_m is None else float(self.max_reference_tip_deviation_m)
+            ),
+            "gain_updates": int(self.gain_updates),
+            "integrator_steps": int(self.integrator_steps),
+            "sim_time_s": float(self.sim_time_s),
+            "wall_time_s": float(self.wall_time_s),
+        } | self.extra_summary
+
+    def save_npz(self, path) -> None:
+        """Write the logged samples to ``path`` (an open binary file or a path)."""
+        np.savez(
+            path,
+            t=self.t,
+            q=self.q,
+            v=self.v,
+            tau=self.tau,
+            tau_applied=self.tau_applied,
+            **({"clearance_m": self.clearance_m} if self.clearance_m is not None else {}),
+            **({"contact_force_N": self.contact_force_N} if self.contact_force_N is not None else {}),
+            **({"contact_normal_force_N": self.contact_normal_force_N} if self.contact_normal_force_N is not None else {}),
+            tip=self.tip,
+            tip_desired=self.tip_desired,
+            q_desired=self.q_desired,
+            v_desired=self.v_desired,
+            gain_update_times=self.gain_update_times,
+        )
+
+
+def _geometry_outputs(arm: ArmDiagram, context, scenario: Scenario, q_logged: np.ndarray, n: int) -> dict:
+    """Clearance, joint-limit violation and θ3 range: at every step's end, and at the logged samples."""
+    q_steps = arm.step_loggers["state"].FindLog(context).data().T[:, :n]
+    out = {"orbit_angle_range_rad": (float(q_steps[:, 2].min()), float(q_steps[:, 2].max()))}
+    if scenario.joint_limits_rad is not None:
+        out["max_joint_limit_violation_rad"] = float(run_stats.joint_limit_violation_rad(q_steps, scenario.joint_limits_rad).max())
+    if scenario.obstacles:
+        model = ClearanceModel(scenario.obstacles)
+        out["min_clearance_m"] = float(model.clearances(q_steps).min())
+        out["clearance_m"] = model.clearances(q_logged)
+    return out
+
+
+def _contact_outputs(arm: ArmDiagram, context, scenario: Scenario, t: np.ndarray, columns: dict) -> dict:
+    """The wall's force on the tip: logged samples, steady value (last 10 %) and largest normal force (every step)."""
+    if scenario.wall is None:
+        return {}
+    n_hat = unit_normal(scenario.wall.normal)
+    force = columns["contact_force"]
+    normal = force @ n_hat
+    steady, _, settled = steady_force(t, normal)
+    steps = arm.step_loggers["contact_force"].FindLog(context).data().T @ n_hat
+    return {
+        "contact_force_N": force,
+        "contact_normal_force_N": normal,
+        "steady_contact_force_N": steady,
+        "max_contact_force_N": float(max(steps.max(initial=0.0), normal.max(initial=0.0))),
+        "contact_force_settled": settled,
+    }
+
+
+def _eval(port, root_context):
+    """Evaluate an output port of any subsystem from the root context."""
+    return port.Eval(port.get_system().GetMyContextFromRoot(root_context))
+
+
+def _full_resolution_stats(arm: ArmDiagram, context, n: int):
+    """The run's maxima: every step's end and just after every gain update (C++ logs), and the RunMonitor's instants."""
+    if arm.monitor is None or arm.step_loggers is None:
+        return None
+    logs = {name: logger.FindLog(context) for name, logger in arm.step_loggers.items()}
+    x = logs["state"].data().T
+    tau = logs["torque"].data().T
+    tip_d = logs["tip_desired"].data().T[:, :3]
+    q = x[:, :n]
+    try:
+        steps = run_stats.from_samples(tau, q, x[:, n:], arm.tip_position(q), tip_d)
+    except FloatingPointError:
+        bad = ~(np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(tau), axis=1))
+        t_bad = logs["state"].sample_times()[int(np.argmax(bad))] if bad.any() else context.get_time()
+        raise SimulationDiverged(t_bad, "non-finite torque or state") from None
+    if TORQUE_AFTER_UPDATE in logs:  # the torque just after each gain update, held to the next tick
+        after = logs[TORQUE_AFTER_UPDATE].data().T
+        try:
+            steps = run_stats.with_torques(steps, after)
+        except FloatingPointError:
+            bad = ~np.all(np.isfinite(after), axis=1)
+            raise SimulationDiverged(logs[TORQUE_AFTER_UPDATE].sample_times()[int(np.argmax(bad))], "non-finite torque just after a gain update") from None
+    return run_stats.combine(steps, arm.monitor.stats(arm.monitor.GetMyContextFromRoot(context)))
+
+
+def _last_of_each_instant(t: np.ndarray, columns: dict):
+    """Keep, of samples at the same instant, the last one (per-step logs repeat the final instant)."""
+    if len(t) < 2:
+        return t, columns
+    keep = np.append(np.diff(t) > 0.0, True)
+    return t[keep], {name: col[keep] for name, col in columns.items()}
+
+
+def _thin(t: np.ndarray, period_s: float) -> np.ndarray:
+    """Indices of the samples nearest each multiple of ``period_s``, and the last one."""
+    if len(t) == 0:
+        return np.zeros(0, dtype=int)
+    wanted = np.arange(0.0, t[-1] + 0.5 * period_s, period_s)
+    idx = np.clip(np.searchsorted(t, wanted), 0, len(t) - 1)
+    lower = np.clip(idx - 1, 0, len(t) - 1)
+    idx = np.where(np.abs(t[lower] - wanted) <= np.abs(t[idx] - wanted), lower, idx)
+    return np.unique(np.append(idx, len(t) - 1))
+
+
+class _Progress:
+    """Simulator monitor: reports progress by simulated time and by wall time."""
+
+    def __init__(self, progress, t_end, wall_interval_s, chunks):
+        self.progress = progress
+        self.t_end = t_end
+        self.wall_interval = wall_interval_s
+        self.step = t_end / max(1, int(chunks))
+        self.next_t = self.step
+        self.last_wall = time.perf_counter()
+
+    def __call__(self, context):
+        from pydrake.systems.framework import EventStatus
+
+        t = context.get_time()
+        now = time.perf_counter()
+        if self.progress is not None and t < self.t_end and (t >= self.next_t or now - self.last_wall >= self.wall_interval):
+            self.progress(t / self.t_end, t)
+            self.last_wall = now
+            while self.next_t <= t:
+                self.next_t += self.step
+        return EventStatus.Succeeded()
+
+
+def simulate(
+    scenario: Scenario,
+    progress=None,
+    meshcat=None,
+    chunks: int = 20,
+    diagram: ArmDiagram | None = None,
+    log_gains: bool = False,
+    progress_interval_s: float = 1.0,
+    reference: str = "trajectory",
+    controller: str = "primitives",
+    boundaries=(),
+    reuse_context: bool = False,
+):
+    """Run ``scenario`` and return its :class:`SimulationResult`.
+
+    A scenario with a ``task`` is run by :func:`diagrams.planning.task_path.simulate_task`
+    (same parameters; a :class:`~diagrams.planning.task_path.TaskResult`).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    progress : callable(fraction: float, sim_time_s: float), optional
+        Called each time another 1/``chunks`` of the simulated time has passed,
+        or ``progress_interval_s`` of wall time, whichever is first, and once
+        at the end with fraction 1.
+    meshcat : Meshcat, optional
+        Draw the arm; the run is recorded for replay.
+    chunks : int
+        Number of progress reports by simulated time.
+    diagram : ArmDiagram, optional
+        A diagram already built for this scenario.
+    log_gains : bool
+        Log the held gains into ``SimulationResult.gains`` (ignored if
+        ``diagram`` is given; build it with ``log_gains=True`` instead).
+    progress_interval_s : float
+        Longest wall time (s) between progress reports.
+    boundaries : sequence of (time_s, action)
+        Instants, increasing and inside (0, sim_time), where the run stops:
+        ``simulator.AdvanceTo(time_s)``, then ``action(context)`` may change the
+        root context (a payload, a parameter) before the run resumes in the
+        same simulator (:mod:`diagrams.planning.task_path`).
+    reuse_context : bool
+        Run on ``diagram``'s own context, reset, instead of a new one
+        (``ArmDiagram.create_context(reuse=True)``): the same result, and
+        faster when one diagram runs many scenarios, as on a sweep worker.
+
+    Raises
+    ------
+    SimulationDiverged
+        A non-finite state or torque, or an integrator failure; says when.
+    reference, controller : str
+        The reference path and the controller of a diagram built here (see
+        :func:`build_diagram`; ignored if ``diagram`` is given).
+    """
+    scenario = resolve_wall_goal(scenario)
+    if scenario.task:
+        from diagrams.planning.task_path import simulate_task
+
+        if diagram is not None or reference != "trajectory":
+            raise ValueError("a scenario with a task runs on its own diagram with reference='trajectory' (diagrams.planning.task_path)")
+
+        return simulate_task(
+            scenario, progress=progress, meshcat=meshcat, chunks=chunks, log_gains=log_gains,
+            progress_interval_s=progress_interval_s, controller=controller,
+        )
+    arm = diagram or build_diagram(scenario, meshcat=meshcat, log_gains=log_gains, reference=reference, controller=controller)
+    context = arm.create_context(reuse=reuse_context)
+    simulator = Simulator(arm.diagram, context)
+    ApplySimulatorConfig(scenario.simulator, simulator)
+    visualizer = None
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer
+
+        for sys in arm.diagram.GetSystems():
+            if isinstance(sys, MeshcatVisualizer):
+                visualizer = sys
+        if visualizer is not None:
+            visualizer.StartRecording(set_transforms_while_recording=True)
+
+    t_end = scenario.sim_time
+    if progress is not None:  # a Python call per step, so only when asked for
+        simulator.set_monitor(_Progress(progress, t_end, progress_interval_s, chunks))
+    wall0 = time.perf_counter()
+    try:
+        simulator.Initialize()
+        for t_stop, action in boundaries:
+            simulator.AdvanceTo(t_stop)
+            action(context)
+        simulator.AdvanceTo(t_end)
+        # Handle the events due exactly at t_end (a gain update at a multiple of the
+        # period), so that the count includes every update at t <= t_end.
+        simulator.AdvancePendingEvents()
+        if arm.monitor is not None:
+            arm.monitor.fold_final(arm.monitor.GetMyMutableContextFromRoot(context))
+    except FloatingPointError as exc:
+        raise SimulationDiverged(context.get_time(), str(exc)) from None
+    except RuntimeError as exc:
+        if isinstance(exc, SimulationDiverged):
+            raise
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise SimulationDiverged(context.get_time(), reason) from None
+    wall = time.perf_counter() - wall0
+    if progress is not None:
+        progress(1.0, context.get_time())
+    if visualizer is not None:
+        visualizer.StopRecording()
+        visualizer.PublishRecording()
+
+    n = arm.n_joints
+    plant_context = arm.plant.GetMyContextFromRoot(context)
+    final_x = arm.plant.GetPositionsAndVelocities(plant_context)
+    logs = {name: logger.FindLog(context) for name, logger in arm.loggers.items()}
+    t = logs["state"].sample_times()
+    columns = {name: log.data().T for name, log in logs.items()}
+    if sample_period_s(scenario) is None:  # step ends: the last is logged twice (AdvancePendingEvents at t_end)
+        t, columns = _last_of_each_instant(t, columns)
+    if len(t) == 0 or t[-1] < context.get_time() - 1e-12:  # the final instant is always a sample
+        t = np.append(t, context.get_time())
+        finals = {
+            "state": final_x,
+            "torque": arm.controller.GetOutputPort("torque").Eval(arm.controller.GetMyContextFromRoot(context)),
+            "tip_desired": arm.tip_state_port.Eval(arm.source.GetMyContextFromRoot(context)),
+            "desired_state": arm.desired_state_port.Eval(arm.reference.GetMyContextFromRoot(context)),
+            "applied_torque": _eval(arm.applied_torque_port, context),
+        }
+        if "contact_force" in columns:
+            finals["contact_force"] = _eval(arm.diagram.GetSubsystemByName("tip_contact_force").GetOutputPort("force"), context)
+        if "gains" in columns:
+            finals["gains"] = arm.gain_updater.GetOutputPort("gains").Eval(arm.gain_updater.GetMyContextFromRoot(context))
+        columns = {name: np.vstack([col.reshape(-1, len(finals[name])), finals[name]]) for name, col in columns.items()}
+    clock = sample_period_s(scenario)
+    keep = _thin(t, scenario.log_period_s) if clock is None or scenario.log_period_s > clock else np.arange(len(t))
+    t = t[keep]
+    columns = {name: col[keep] for name, col in columns.items()}
+    x = columns["state"]
+    q, v = x[:, :n], x[:, n:]
+    xd = columns["desired_state"]
+    upd_ctx = arm.gain_updater.GetMyContextFromRoot(context)
+    if arm.gain_updater.mode.value == "continuous":
+        times = np.zeros(0)
+        count = simulator.get_integrator().get_num_derivative_evaluations()
+    else:
+        times = arm.gain_updater.update_times(upd_ctx)
+        count = arm.gain_updater.update_count(upd_ctx)
+    stats = _full_resolution_stats(arm, context, n)
+    applied = arm.step_loggers["applied_torque"].FindLog(context) if arm.step_loggers else None
+    torque_rate = run_stats.max_rate(applied.sample_times(), applied.data().T) if applied is not None else None
+    result = SimulationResult(
+        t=t,
+        q=q,
+        v=v,
+        tau=columns["torque"],
+        tau_applied=columns["applied_torque"],
+        tip=arm.tip_position(q),
+        tip_desired=columns["tip_desired"][:, :3],
+        q_desired=xd[:, :n],
+        v_desired=xd[:, n:],
+        gain_update_times=times,
+        gain_updates=int(count),
+        sim_time_s=float(context.get_time()),
+        wall_time_s=wall,
+        goal=np.asarray(scenario.goal, float),
+        integrator_steps=simulator.get_num_steps_taken(),
+        gains=columns["gains"] if "gains" in columns else None,
+        stats=stats,
+        final_q=final_x[:n].copy(),
+        final_v=final_x[n:].copy(),
+        max_torque_rate_Nm_s=torque_rate,
+        **_geometry_outputs(arm, context, scenario, q, n),
+        **_contact_outputs(arm, context, scenario, t, columns),
+    )
+    arm.finish_result(result, context)
+    if not (np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.tau))):
+        raise SimulationDiverged(result.sim_time_s, "non-finite states or torques in the log")
+    if not math.isclose(result.sim_time_s, t_end, rel_tol=0, abs_tol=1e-9):
+        raise RuntimeError(f"simulation stopped at {result.sim_time_s} s, expected {t_end} s")
+    return result

@@ -1,0 +1,277 @@
+"""Preflight: how much work a scenario asks for, checked before it runs.
+
+A run's cost is set by how many integrator steps it takes.  Before
+simulating, :func:`estimate_work` bounds that number from below by every
+mechanism that forces steps, and :func:`check_work` refuses a scenario above
+the documented bounds unless it is explicitly allowed (``--allow-long``):
+
+* the step cap ``simulator.max_step_size``;
+* the loggers' clock (:data:`diagrams.simulation.diagram.MONITOR_PERIOD_S`, or a finer
+  ``log_period_s``), each tick of which ends a step (none with ``log_at:
+  steps``, where the samples are the step ends);
+* the discrete events: gain updates every ``gain_update.period_s`` (or
+  pitch checks every ``gain_update.check_period_s``) and the orbit-angle
+  reference's unwrap refresh;
+* stiffness: an error-controlled explicit integrator keeps |λ h| ≲ 2.5,
+  where λ is the fastest closed-loop pole, ω (ζ + √(ζ² − 1)) for ζ ≥ 1 and
+  ω otherwise; with a wall, the tip on the contact spring,
+  √(k_w / m) (:func:`contact_frequency_rad_s`), counts as a pole too.  (The
+  regularised friction of a sticking contact or of stalled Coulomb joint
+  friction is stiffer still, by an amount that depends on the force; it is
+  not counted, so the bound stays a lower bound.)
+
+Without error control the step is fixed, and :func:`check_stability` refuses
+an explicit method whose stability function R exceeds 1 in magnitude at
+h λ for any assigned closed-loop pole λ = ω (−ζ ± √(ζ² − 1)): such a run
+can only diverge.
+
+The estimate is a lower bound: error control may take more steps.  On this
+project's reference machine one step of the Fig. 4 diagram costs about
+0.3–0.5 ms, so :data:`MAX_STEPS` is a run of the order of minutes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from diagrams.config.scenario import Scenario, ScenarioError
+
+__all__ = [
+    "MAX_LOG_SAMPLES",
+    "MAX_STEPS",
+    "WorkEstimate",
+    "WorkLimitError",
+    "check_stability",
+    "check_work",
+    "estimate_work",
+]
+
+#: Largest estimated number of integrator steps run without ``--allow-long``.
+MAX_STEPS = 500_000
+#: Largest number of samples the loggers may hold without ``--allow-long``
+#: (each holds about 40 doubles, so 10⁶ samples are about 320 MB).
+MAX_LOG_SAMPLES = 1_000_000
+#: |λ h| an explicit Runge–Kutta integrator keeps stable (RK2–RK5: 2–3.2).
+_EXPLICIT_STABILITY = 2.5
+_IMPLICIT = {"implicit_euler", "radau1", "radau3", "velocity_implicit_euler"}
+#: The unwrap-anchor refresh period of :class:`~diagrams.systems.references.OrbitAngleReference`.
+_UNWRAP_PERIOD_S = 0.1
+
+
+class WorkLimitError(ScenarioError):
+    """The scenario asks for more work than the documented bounds."""
+
+
+@dataclass(frozen=True)
+class WorkEstimate:
+    """Lower bounds on the work of one run."""
+
+    sim_time_s: float
+    integrator_steps: int  #: lower bound
+    binding: str  #: what sets ``integrator_steps``
+    events: int  #: discrete event instants
+    log_samples: int  #: samples the loggers hold
+    fastest_pole_rad_s: float
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def _fastest_pole(s: Scenario) -> float:
+    poles = [(p.omega_rad_s, p.zeta) for p in s.modal_poles] or [(s.omega_rad_s, s.zeta)]
+    fastest = max(w * (z + math.sqrt(z * z - 1.0)) if z >= 1.0 else w for w, z in poles)
+    if s.motor.model == "first_order":  # the drive's own pole
+        fastest = max(fastest, 2.0 * math.pi * s.motor.bandwidth_hz)
+    if s.wall is not None:  # the tip on the wall's contact spring
+        fastest = max(fastest, contact_frequency_rad_s(s))
+    for lam in _dc_drive_poles(s):  # the dc drive's current loop and armature
+        fastest = max(fastest, -lam.real)
+    return fastest
+
+
+def contact_frequency_rad_s(s: Scenario) -> float:
+    """√(k_w / m) of the tip on the wall's contact spring (rad/s), or 0 without a wall.
+
+    m is the smallest eigenvalue of the task-space inertia (J M⁻¹ Jᵀ)⁻¹ at the
+    goal (where the tip meets the wall when pushed), with the simulated payload;
+    the spring is then the fastest mode of the run while the tip is in contact.
+    """
+    if s.wall is None:
+        return 0.0
+    import numpy as np
+
+    from diagrams.arm.dynamics import mass_matrix
+    from diagrams.arm.kinematics import tip_jacobian
+    from diagrams.config.scenario import resolve_wall_goal
+
+    s = resolve_wall_goal(s)
+    q = inverse_kinematics_of_goal(s)
+    J = tip_jacobian(q)
+    lam = np.linalg.eigvalsh(J @ np.linalg.solve(mass_matrix(q, s.payload_mass_kg), J.T))  # 1/m, largest
+    return math.sqrt(s.wall.stiffness_N_m * float(lam.max()))
+
+
+def inverse_kinematics_of_goal(s: Scenario):
+    """The goal's configuration on the scenario's branch (θ3 = orbit angle, or 0)."""
+    from diagrams.arm.kinematics import inverse_kinematics
+
+    r = s.redundancy
+    return inverse_kinematics(s.goal, r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0, r.elbow, r.shoulder)
+
+
+def _dc_drive_poles(s: Scenario) -> list:
+    """The dc drive's poles: −2π current_bandwidth_hz and the armature's −R/L (diagrams.control.dc_motor)."""
+    if s.motor.model != "dc":
+        return []
+    dc = s.motor.dc
+    return [complex(-2.0 * math.pi * dc.current_bandwidth_hz), complex(-dc.resistance_ohm / dc.inductance_H)]
+
+
+def _sensor_period_s(s: Scenario):
+    """The period of a non-ideal sensor's own clock under a continuous controller, else None."""
+    from diagrams.control.sensor_model import sensor_is_ideal
+
+    if s.controller.rate_hz is not None or sensor_is_ideal(s.sensor):
+        return None
+    return s.sensor.sample_period_s
+
+
+def estimate_work(s: Scenario) -> WorkEstimate:
+    """Lower bounds on the integrator steps, events and log samples of ``s``."""
+    from diagrams.simulation.diagram import sample_period_s
+
+    T = s.sim_time
+    clock = sample_period_s(s)  # None with log_at: steps (no clock ends a step)
+    g = s.gain_update
+    rates = {f"simulator.max_step_size = {s.simulator.max_step_size:g} s": 1.0 / s.simulator.max_step_size}
+    if clock is not None:
+        rates[f"the log clock of {clock:g} s"] = 1.0 / clock
+    events = 0.0
+    if g.mode == "periodic":
+        rates[f"gain_update.period_s = {g.period_s:g} s"] = 1.0 / g.period_s
+        events += T / g.period_s
+    elif g.mode == "pitch_angle":
+        rates[f"gain_update.check_period_s = {g.check_period_s:g} s"] = 1.0 / g.check_period_s
+        events += T / g.check_period_s
+    if s.redundancy.scheme == "orbit_angle":
+        events += T / _UNWRAP_PERIOD_S
+    if s.controller.rate_hz is not None:
+        rates[f"controller.rate_hz = {s.controller.rate_hz:g} Hz"] = s.controller.rate_hz
+        events += T * s.controller.rate_hz
+    h_sensor = _sensor_period_s(s)
+    if h_sensor is not None:
+        rates[f"sensor.sample_period_s = {h_sensor:g} s"] = 1.0 / h_sensor
+        events += T / h_sensor
+    lam = _fastest_pole(s)
+    if s.simulator.integration_scheme not in _IMPLICIT:
+        rates[f"stability of the explicit integrator at the fastest pole, {lam:.3g} rad/s"] = lam / _EXPLICIT_STABILITY
+    binding = max(rates, key=rates.get)
+    steps = int(math.ceil(T * rates[binding]))
+    # log_at: steps keeps at most one sample per step end, but thinning them to
+    # log_period_s still walks every multiple of it, so the bound stays T / log_period_s
+    samples = int(math.floor(T / (s.log_period_s if clock is None else clock))) + 2
+    return WorkEstimate(
+        sim_time_s=T,
+        integrator_steps=steps,
+        binding=binding,
+        events=int(math.ceil(events)),
+        log_samples=samples,
+        fastest_pole_rad_s=lam,
+    )
+
+
+#: Stability functions R(z) of Drake's explicit integrators (the linear test
+#: equation y' = λ y advances by y ← R(h λ) y).  Runge–Kutta 2 and 3 are
+#: truncated exponentials; Drake's RK5 is Dormand–Prince, whose R has the
+#: extra z⁶/600 term; the semi-explicit (symplectic) Euler is judged like
+#: RK2, whose region is close to its own on the damped oscillator.
+_STABILITY_POLYNOMIALS = {
+    "explicit_euler": (1, 1),
+    "runge_kutta2": (1, 1, 1 / 2),
+    "semi_explicit_euler": (1, 1, 1 / 2),
+    "runge_kutta3": (1, 1, 1 / 2, 1 / 6),
+    "bogacki_shampine3": (1, 1, 1 / 2, 1 / 6),
+    "runge_kutta5": (1, 1, 1 / 2, 1 / 6, 1 / 24, 1 / 120, 1 / 600),
+}
+
+
+def _closed_loop_poles(s: Scenario) -> list:
+    poles = [(p.omega_rad_s, p.zeta) for p in s.modal_poles] or [(s.omega_rad_s, s.zeta)]
+    out = []
+    for w, z in poles:
+        root = complex(z * z - 1.0) ** 0.5
+        out += [w * (-z + root), w * (-z - root)]
+    if s.motor.model == "first_order":
+        out.append(complex(-2.0 * math.pi * s.motor.bandwidth_hz))
+    if s.wall is not None:  # undamped at rest: the Hunt–Crossley damping grows with the force
+        w = contact_frequency_rad_s(s)
+        out += [complex(0.0, w), complex(0.0, -w)]
+    return out + _dc_drive_poles(s)
+
+
+def _longest_step(s: Scenario) -> float:
+    from diagrams.simulation.diagram import sample_period_s
+
+    h = min(s.simulator.max_step_size, sample_period_s(s) or math.inf)
+    if s.controller.rate_hz is not None:
+        h = min(h, 1.0 / s.controller.rate_hz)
+    if _sensor_period_s(s) is not None:
+        h = min(h, _sensor_period_s(s))
+    g = s.gain_update
+    if g.mode == "periodic":
+        h = min(h, g.period_s)
+    elif g.mode == "pitch_angle":
+        h = min(h, g.check_period_s)
+    return h
+
+
+def check_stability(s: Scenario) -> None:
+    """Refuse an explicit integrator with fixed steps that cannot be stable.
+
+    Without error control the step is fixed at the longest one allowed, h; an
+    explicit method then diverges if |λ h| exceeds its stability limit at the
+    fastest closed-loop pole λ.  Raised as a :class:`ScenarioError` naming the
+    fields to change.
+    """
+    sim = s.simulator
+    coeffs = _STABILITY_POLYNOMIALS.get(sim.integration_scheme)
+    if sim.use_error_control or coeffs is None:
+        return
+    h = _longest_step(s)
+    for lam in _closed_loop_poles(s):
+        z = h * lam
+        growth = abs(sum(c * z**k for k, c in enumerate(coeffs)))
+        if growth > 1.0 + 1e-12:
+            raise ScenarioError(
+                f"simulator.integration_scheme {sim.integration_scheme} with fixed steps of {h:g} s is unstable at the "
+                f"closed-loop pole {lam.real:.4g}{lam.imag:+.4g}j rad/s (each step multiplies its mode by {growth:.6g}); "
+                "use simulator.use_error_control: true, a smaller simulator.max_step_size, or slower or better damped poles"
+            )
+
+
+def check_work(s: Scenario, allow_long: bool = False) -> WorkEstimate:
+    """Estimate the work of ``s`` and refuse it above the bounds unless ``allow_long``.
+
+    Raises
+    ------
+    WorkLimitError
+        One line naming the estimate, what sets it, and the bound.
+    ScenarioError
+        A fixed-step explicit integrator that is unstable (:func:`check_stability`).
+    """
+    check_stability(s)
+    w = estimate_work(s)
+    if allow_long:
+        return w
+    if w.integrator_steps > MAX_STEPS:
+        raise WorkLimitError(
+            f"this run needs at least {w.integrator_steps:.3g} integrator steps over {w.sim_time_s:g} s "
+            f"(set by {w.binding}), above the bound of {MAX_STEPS:.3g}; change that, or pass --allow-long"
+        )
+    if w.log_samples > MAX_LOG_SAMPLES:
+        raise WorkLimitError(
+            f"this run would log {w.log_samples:.3g} samples (sim_time_s / {w.sim_time_s / max(w.log_samples - 2, 1):g} s), "
+            f"above the bound of {MAX_LOG_SAMPLES:.3g}; raise log_period_s, or pass --allow-long"
+        )
+    return w

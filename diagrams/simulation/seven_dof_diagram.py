@@ -1,0 +1,205 @@
+"""The closed loop of a full-arm scenario (``arm: full``): modal control of all seven joints.
+
+The same diagram as the positioning arm's (:mod:`diagrams.simulation.diagram`), with the
+7-DOF plant (``sdf/redundant_arm_7dof.sdf``)::
+
+    TrajectorySource (tool position, eq. 14) ─────────────────────────▶ RunMonitor
+    TrajectorySource (θ_d; θ̇_d, 7 joints) ──desired_state──▶ ModalController (eq. 9, 7×14 gains)
+    plant (7 DOF, continuous) ──state──▶ GainUpdater (ZOH, M(θ) of a separate 7-DOF plant) ──gains──┘
+          ▲──────────────────────────── actuation ◀── [sampler, delay, drive] ◀── torque
+
+* The joint reference is precomputed (:mod:`diagrams.planning.seven_dof.pose_reference`: the
+  closed-form full-pose IK at the held orbit angle, or the 6×7 resolved rate)
+  and served by C++ ``TrajectorySource`` systems, as for the positioning arm;
+  the Python ``"leafsystem"`` reference path is the positioning arm's only.
+* Seven modes: ``modal_poles`` lists 7 poles (or none, for equal poles).
+* The payload is a rigid body at the tool frame (:mod:`diagrams.arm.seven_dof.rigid_payload`),
+  in the simulated plant and, if ``model_payload``, in the controller's model.
+* No self-contact: the arm's collision geometry is filtered out of contact, as
+  the positioning arm (whose SDF has none) is simulated without contact.
+* The tracked point is the tool frame's position (``start``/``goal``, as
+  ``ik --arm full --tip``); the summary adds the orientation error of the tool
+  frame against the geodesic path (max over every integrator step's end, and
+  final; rad), ``max_orientation_error_rad`` and ``final_orientation_error_rad``,
+  and the final error against ``goal_rpy``; and how far the joint reference's
+  own tool pose leaves the pose path at the logged samples,
+  ``max_reference_tip_deviation_m`` (m) and ``max_reference_orientation_deviation_rad``
+  (≈ 0 but for ``damped_least_squares`` near a singularity).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.tree import BodyIndex
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
+
+from diagrams.arm.seven_dof import pose_kinematics as fk
+from diagrams.arm.seven_dof.drake_model import add_full_arm_with_scene_graph, make_full_plant
+from diagrams.planning.seven_dof.pose_path import pose_path
+from diagrams.arm.seven_dof.rigid_payload import payload_parameters, set_rigid_payload
+from diagrams.planning.seven_dof.pose_reference import pose_rpys
+from diagrams.control.real_loop import add_actuation_chain
+from diagrams.planning.reference_trajectory import joint_reference, tip_reference
+from diagrams.simulation.diagram import CONTROLLER_PATHS, ArmDiagram, add_gain_updater, add_monitor_and_loggers, connect_gain_updater
+from diagrams.systems.modal_controller import modal_controller_diagram
+
+__all__ = ["FullArmDiagram", "build_full_diagram", "orientation_errors_rad", "scenario_payload"]
+
+
+def scenario_payload(scenario, model: bool = False) -> np.ndarray:
+    """The payload parameters [m, Ixx, Iyy, Izz, offset] of the simulated plant, or of the controller's model."""
+    if model and not scenario.model_payload:
+        return np.zeros(5)
+    inertia = scenario.payload_inertia_kg_m2 or [0.0, 0.0, 0.0]
+    return payload_parameters(scenario.payload_mass_kg, inertia, scenario.payload_offset_m)
+
+
+def orientation_errors_rad(scenario, t, q) -> np.ndarray:
+    """Angle (rad) between the tool frame's orientation at ``q`` (k, 7) and the path's at ``t`` (k,)."""
+    start_rpy, goal_rpy = pose_rpys(scenario)
+    R_d = pose_path(t, scenario.start, scenario.goal, start_rpy, goal_rpy, float(scenario.duration_s)).rotation
+    return fk.rotation_error_rad(fk.forward_kinematics(q).rotation, R_d)
+
+
+def _exclude_self_contact(plant, scene_graph) -> None:
+    """No contact between the arm's own bodies, as in the positioning arm (whose SDF has no collision geometry).
+
+    The full arm's collision geometry (palm, fingers, links) is for Meshcat and
+    clearance queries; a continuous plant would otherwise push the folded-back
+    hand off link 2 with penalty forces that the modal model knows nothing about.
+    """
+    from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
+
+    ids = [g for i in range(plant.num_bodies()) for g in plant.GetCollisionGeometriesForBody(plant.get_body(BodyIndex(i)))]
+    if ids:
+        scene_graph.collision_filter_manager().Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(ids)))
+
+
+def _tool_position_point(q):
+    return fk.forward_kinematics(np.asarray(q, dtype=float)).position.tolist()
+
+
+@dataclass
+class FullArmDiagram(ArmDiagram):
+    """An :class:`~diagrams.simulation.diagram.ArmDiagram` of the full arm: the tool frame is tracked."""
+
+    def tip_position(self, q) -> np.ndarray:
+        """The tool frame's position at configurations ``q`` (..., 7) (m)."""
+        return fk.forward_kinematics(q).position
+
+    def set_initial_conditions(self, context) -> None:
+        plant_context = self.plant.GetMyMutableContextFromRoot(context)
+        self.plant.SetPositions(plant_context, self.q_start)
+        self.plant.SetVelocities(plant_context, np.zeros(self.plant.num_velocities()))
+        set_rigid_payload(self.plant, plant_context, scenario_payload(self.scenario))
+        upd_context = self.gain_updater.GetMyMutableContextFromRoot(context)
+        self.gain_updater.set_model_payload(upd_context, scenario_payload(self.scenario, model=True))
+
+    def finish_result(self, result, context) -> None:
+        """Orientation errors at every integrator step's end and at the end; the final tool position."""
+        s = self.scenario
+        log = self.step_loggers["state"].FindLog(context)
+        n = self.n_joints
+        q_steps = log.data().T[:, :n]
+        err = orientation_errors_rad(s, log.sample_times(), q_steps) if len(q_steps) else np.zeros(0)
+        final = fk.forward_kinematics(result.final_q)
+        _, goal_rpy = pose_rpys(s)
+        final_err = float(fk.rotation_error_rad(final.rotation, fk.rpy_to_rotation(goal_rpy)))
+        result.final_tip_m = final.position
+        # how far the joint reference's own tool pose leaves the pose path (≈ 0 except for damped_least_squares)
+        qd = np.asarray(result.q_desired, float)
+        if len(qd):
+            ref = fk.forward_kinematics(qd)
+            result.max_reference_tip_deviation_m = float(np.linalg.norm(ref.position - result.tip_desired, axis=1).max())
+            ref_rot = float(orientation_errors_rad(s, result.t, qd).max())
+        else:
+            ref_rot = None
+        result.extra_summary = {
+            "arm": "full",
+            "max_orientation_error_rad": float(max(err.max(initial=0.0), final_err)),
+            "final_orientation_error_rad": final_err,
+            "max_reference_orientation_deviation_rad": ref_rot,
+        }
+
+
+def build_full_diagram(scenario, meshcat=None, log_gains: bool = False, reference: str = "trajectory", controller: str = "primitives"):
+    """Build the closed loop of a validated full-arm scenario (see the module notes).
+
+    Called by :func:`diagrams.simulation.diagram.build_diagram` for ``arm: full``; the
+    parameters are its own.
+
+    Raises
+    ------
+    ValueError
+        ``reference="leafsystem"`` (the full arm's reference is precomputed only),
+        or an unknown ``controller``.
+    """
+    if reference != "trajectory":
+        raise ValueError(f"reference must be 'trajectory' with arm: full (its reference is precomputed); got {reference!r}")
+    if controller not in CONTROLLER_PATHS:
+        raise ValueError(f"controller must be one of {', '.join(CONTROLLER_PATHS)}; got {controller!r}")
+    builder = DiagramBuilder()
+    plant, scene_graph = add_full_arm_with_scene_graph(builder, time_step=0.0)
+    plant.set_name("plant")
+    _exclude_self_contact(plant, scene_graph)
+    controller_plant = make_full_plant()  # the controller's own model, not in the diagram
+    n = plant.num_positions()
+
+    try:
+        fit = joint_reference(scenario)
+    except (RuntimeError, FloatingPointError) as exc:
+        raise ValueError(f"the full arm's joint reference could not be precomputed: {str(exc).splitlines()[0]}") from None
+    tip = tip_reference(scenario)
+    source = builder.AddNamedSystem("tip_trajectory", TrajectorySource(tip, output_derivative_order=1))
+    joint = builder.AddNamedSystem("joint_trajectory", TrajectorySource(fit.trajectory, output_derivative_order=1))
+    tip_port, desired_port = source.get_output_port(0), joint.get_output_port(0)
+
+    if controller == "primitives":
+        ctrl = builder.AddSystem(modal_controller_diagram(n))
+    else:
+        from diagrams.systems.modal_controller import ModalController  # defined on first use (diagrams.systems.modal_controller)
+
+        ctrl = builder.AddNamedSystem("modal_controller", ModalController(n))
+    updater = add_gain_updater(
+        builder, scenario, controller_plant, controller=ctrl,
+        model_payload=scenario_payload(scenario, model=True), apply_payload=set_rigid_payload,
+    )
+    connect_gain_updater(builder, updater, plant.get_state_output_port(), desired_port)
+    builder.Connect(plant.get_state_output_port(), ctrl.GetInputPort("measured_state"))
+    builder.Connect(desired_port, ctrl.GetInputPort("desired_state"))
+    builder.Connect(updater.GetOutputPort("gains"), ctrl.GetInputPort("gains"))
+    applied_port = add_actuation_chain(builder, scenario, ctrl.GetOutputPort("torque"), n)
+    builder.Connect(applied_port, plant.get_actuation_input_port())
+
+    monitor, step_loggers, loggers = add_monitor_and_loggers(
+        builder, scenario, plant, ctrl.GetOutputPort("torque"), applied_port, tip_port, desired_port,
+        _tool_position_point, updater,
+        trajectories={"tip_desired": tip, "desired_state": fit.trajectory}, log_gains=log_gains,
+    )
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer
+
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+    diagram = builder.Build()
+    diagram.set_name("redundant_arm_7dof_modal_control")
+    return FullArmDiagram(
+        diagram,
+        plant,
+        scene_graph,
+        controller_plant,
+        source,
+        joint,
+        updater,
+        ctrl,
+        loggers,
+        scenario,
+        scenario.start_configuration(),
+        reference_path="trajectory",
+        reference_fit=fit,
+        monitor=monitor,
+        step_loggers=step_loggers,
+        applied_torque_port=applied_port,
+    )

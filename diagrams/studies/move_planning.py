@@ -1,0 +1,399 @@
+"""Plan one point-to-point move the paper's way: its duration T and pole frequency ω.
+
+The paper's procedure ("Path Planning in the Presence of a Tip Payload", eq. 16,
+and "Path Planning", the 4/T Hz rule) is automated here for one straight move
+of the quintic path (eq. 14) from ``start`` to ``goal`` with a payload held:
+
+Rules
+-----
+ω from T (bandwidth rule)
+    The poles are "no higher than that required for tracking": Hollars' rule
+    asks for at least 4/T Hz, so ω = c · 2π·4/T with the bandwidth factor
+    c = 1 by default (the rule met exactly, 2.513 rad/s at T = 10 s).  The
+    paper's own 2.4 rad/s at 10 s and 1.2 rad/s at 20 s are c = 0.955
+    (ω T = 24); pass ``bandwidth_factor=24 / (8 * math.pi)`` to reproduce them.
+    Fixing ω T fixes the tracking error as a function of t/T, which is what
+    makes eq. 16's 1/T² law hold.
+Torque rule (``"torque_fraction"``)
+    The peak commanded torque of the move, payload included (and modelled in
+    the controller's M), is ``torque_fraction`` × 200 Nm.  Eq. 16 says the
+    peak scales as 1/T² along a fixed path with ω T fixed, so from a
+    simulated peak τ at T the next duration is T ← T √(τ / τ_target); each
+    new T is simulated, and the iteration stops when the simulated peak is
+    within ``tolerance`` (relative) of the target.  The first T comes from
+    the design model alone (τ_ff = M(θ_d) θ̈_d along the desired joint
+    path, exactly ∝ 1/T²), so typically two or three simulations suffice.
+    The default fraction, 0.015 (3 Nm), is the paper's nominal Fig. 4 peak.
+Tip-speed rule (``"tip_speed"``)
+    The tip never moves faster than ``tip_speed_m_s`` (the paper's
+    requirement is 0.5 m/s): the quintic's peak speed is 1.875 d/T at
+    t = T/2, so T ≥ 1.875 d / v.  The peak, not the average d/T, is used:
+    a requirement on the arm's speed is one the tip meets at every instant.
+Bandwidth rule (``"bandwidth"``)
+    The rule's minimum bandwidth c·2π·4/T must not exceed the highest pole
+    frequency allowed, ``max_omega_rad_s`` (default the scenario range's
+    1000 rad/s; set it lower for a drive's bandwidth), so T ≥ c·2π·4/ω_max.
+
+T is the largest of the three; ``binding_rule`` says which.  When a lower
+bound binds, the simulated peak is below the target (and reported).
+
+Distance
+--------
+The paper also asks that the nominal duration "be varied with trajectory
+distance in order to keep the average tip velocity constant".  Planning each
+move by the torque rule instead gives, along a path of a fixed shape
+(inertia-dominated torque ∝ d/T²), T ∝ √d and an average tip speed d/T ∝ √d:
+a longer move is planned faster, up to the tip-speed rule.  A constant
+average tip speed (T ∝ d) keeps the peak torque only at the one distance it
+was tuned for, below the target for longer moves and above it for shorter.
+
+References
+----------
+Eqs. 14 and 16 and the sections "Path Planning" and "Path Planning in the
+Presence of a Tip Payload"; ``../shared/paper/EQUATIONS.md``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from diagrams.arm.parameters import EFFORT_LIMIT_NM, MAX_PAYLOAD_KG
+from diagrams.config.scenario import DURATION_RANGE_S, OMEGA_RANGE_RAD_S, Scenario, validate
+
+__all__ = [
+    "DEFAULT_TIP_SPEED_M_S",
+    "DEFAULT_TORQUE_FRACTION",
+    "MovePlan",
+    "PEAK_SPEED_FACTOR",
+    "PlanIteration",
+    "feedforward_peak_torque_Nm",
+    "plan_move",
+    "rule_omega_rad_s",
+]
+
+#: The paper's nominal peak (about 3 Nm in Fig. 4) as a fraction of 200 Nm.
+DEFAULT_TORQUE_FRACTION = 3.0 / EFFORT_LIMIT_NM
+#: The paper's tip-speed requirement (m/s).
+DEFAULT_TIP_SPEED_M_S = 0.5
+#: Default relative tolerance on the simulated peak torque.
+DEFAULT_TOLERANCE = 0.02
+#: Default most simulations of the torque rule.
+DEFAULT_MAX_ITERATIONS = 8
+#: Peak speed of the quintic (eq. 14) over its average: ṡ(1/2) = 30/16.
+PEAK_SPEED_FACTOR = 1.875
+#: Hollars' rule in cycles per duration: a bandwidth of at least 4/T Hz.
+_RULE_CYCLES = 4.0
+#: Samples of the design-model torque estimate along the path.
+_FF_SAMPLES = 401
+
+
+def rule_omega_rad_s(duration_s: float, bandwidth_factor: float = 1.0) -> float:
+    """ω = c · 2π·4/T (rad/s): the 4/T Hz rule scaled by the bandwidth factor c."""
+    return bandwidth_factor * 2.0 * math.pi * _RULE_CYCLES / duration_s
+
+
+@dataclass
+class PlanIteration:
+    """One simulation of the torque rule's iteration."""
+
+    duration_s: float
+    omega_rad_s: float
+    predicted_peak_torque_Nm: float  #: the prediction for this T before it was simulated
+    peak_torque_Nm: float  #: simulated (full resolution)
+    predicted_by: str  #: "design model" (the first) or "eq. 16" (a correction)
+
+
+@dataclass
+class MovePlan:
+    """The outcome of :func:`plan_move`.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The planned move, ready to simulate (T, ω, payload modelled, 2 T simulated).
+    duration_s, omega_rad_s : float
+        T (s) and the equal-pole ω (rad/s).
+    peak_torque_Nm : float
+        The peak |τ| of the verifying simulation (the last iteration).
+    predicted_peak_torque_Nm : float
+        What the model predicted for the final T before it was simulated.
+    target_peak_torque_Nm : float
+        ``torque_fraction`` × 200 Nm.
+    binding_rule : str
+        ``"torque_fraction"``, ``"tip_speed"`` or ``"bandwidth"``.
+    history : list of PlanIteration
+    """
+
+    scenario: Scenario
+    start: list
+    goal: list
+    distance_m: float
+    payload_mass_kg: float
+    torque_fraction: float
+    tip_speed_m_s: float
+    bandwidth_factor: float
+    max_omega_rad_s: float
+    tolerance: float
+    duration_s: float
+    omega_rad_s: float
+    peak_torque_Nm: float
+    predicted_peak_torque_Nm: float
+    target_peak_torque_Nm: float
+    binding_rule: str
+    lower_bounds_s: dict
+    history: list = field(default_factory=list)
+
+    @property
+    def iterations(self) -> int:
+        """Simulations run (the last one verifies the plan)."""
+        return len(self.history)
+
+    @property
+    def average_tip_speed_m_s(self) -> float:
+        return self.distance_m / self.duration_s
+
+    @property
+    def peak_tip_speed_m_s(self) -> float:
+        return PEAK_SPEED_FACTOR * self.distance_m / self.duration_s
+
+    def as_dict(self) -> dict:
+        """The plan's numbers for JSON (not the scenario)."""
+        return {
+            "start_m": list(self.start),
+            "goal_m": list(self.goal),
+            "distance_m": self.distance_m,
+            "payload_mass_kg": self.payload_mass_kg,
+            "duration_s": self.duration_s,
+            "omega_rad_s": self.omega_rad_s,
+            "peak_torque_Nm": self.peak_torque_Nm,
+            "predicted_peak_torque_Nm": self.predicted_peak_torque_Nm,
+            "target_peak_torque_Nm": self.target_peak_torque_Nm,
+            "torque_fraction": self.torque_fraction,
+            "peak_torque_fraction": self.peak_torque_Nm / EFFORT_LIMIT_NM,
+            "binding_rule": self.binding_rule,
+            "iterations": self.iterations,
+            "tolerance": self.tolerance,
+            "average_tip_speed_m_s": self.average_tip_speed_m_s,
+            "peak_tip_speed_m_s": self.peak_tip_speed_m_s,
+            "tip_speed_limit_m_s": self.tip_speed_m_s,
+            "bandwidth_factor": self.bandwidth_factor,
+            "bandwidth_rule_rad_s": rule_omega_rad_s(self.duration_s),
+            "max_omega_rad_s": self.max_omega_rad_s,
+            "lower_bounds_s": dict(self.lower_bounds_s),
+            "sim_time_s": self.scenario.sim_time,
+            "history": [dataclasses.asdict(h) for h in self.history],
+        }
+
+
+def feedforward_peak_torque_Nm(scenario: Scenario) -> float:
+    """max |M(θ_d) θ̈_d| of the design model along the scenario's desired joint path.
+
+    The desired joint path is the closed-form IK with θ3 held (at the orbit
+    angle, or 0 for the pseudo-inverse scheme, an approximation there), on the
+    scenario's branch; θ̈_d is its second time derivative along eq. 14, and M
+    includes the payload.  It is exactly ∝ 1/T² and is only the iteration's
+    first guess: the simulated peak also holds the tracking lag and the
+    velocity terms.
+    """
+    from diagrams.arm.dynamics import mass_matrix
+    from diagrams.arm.kinematics import inverse_kinematics
+    from diagrams.planning.trajectory import minimum_jerk_profile
+
+    T = float(scenario.duration_s)
+    r = scenario.redundancy
+    theta3 = r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0
+    start, goal = np.asarray(scenario.start, float), np.asarray(scenario.goal, float)
+    # θ(u) on a uniform path fraction u, its u-derivatives, then the chain rule along s(t)
+    u = np.linspace(0.0, 1.0, _FF_SAMPLES)
+    q = np.unwrap(inverse_kinematics(start + u[:, None] * (goal - start), theta3, r.elbow, r.shoulder), axis=0)
+    d1 = np.gradient(q, u, axis=0, edge_order=2)
+    d2 = np.gradient(d1, u, axis=0, edge_order=2)
+    t = np.linspace(0.0, T, _FF_SAMPLES)
+    s, s_dot, s_ddot = minimum_jerk_profile(t, T)
+    n = q.shape[1]
+    q = np.stack([np.interp(s, u, q[:, j]) for j in range(n)], axis=1)
+    d1 = np.stack([np.interp(s, u, d1[:, j]) for j in range(n)], axis=1)
+    d2 = np.stack([np.interp(s, u, d2[:, j]) for j in range(n)], axis=1)
+    qdd = d2 * (s_dot**2)[:, None] + d1 * s_ddot[:, None]
+    M = mass_matrix(q, scenario.payload_mass_kg)
+    tau = np.einsum("kij,kj->ki", M, qdd)
+    return float(np.max(np.abs(tau)))
+
+
+def _check_number(name, value, lo, hi, unit, lo_open=False):
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    ok = ok and (value > lo if lo_open else value >= lo) and value <= hi
+    if not ok:
+        left = "(" if lo_open else "["
+        raise ValueError(f"{name} must be in {left}{lo:g}, {hi:g}]{unit}, got {value!r}")
+    return float(value)
+
+
+def plan_move(
+    start,
+    goal,
+    payload_mass_kg: float = 0.0,
+    torque_fraction: float = DEFAULT_TORQUE_FRACTION,
+    tip_speed_m_s: float = DEFAULT_TIP_SPEED_M_S,
+    base: Scenario | None = None,
+    tolerance: float = DEFAULT_TOLERANCE,
+    max_iterations: int = DEFAULT_MAX_ITERATIONS,
+    bandwidth_factor: float = 1.0,
+    max_omega_rad_s: float = OMEGA_RANGE_RAD_S[1],
+    allow_long: bool = False,
+    simulate=None,
+) -> MovePlan:
+    """T and ω of one move by the paper's procedure (see the module docstring).
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (3,)
+        Tip start and goal (m).
+    payload_mass_kg : float
+        Held during the move, in [0, 100] kg; modelled in the controller's M.
+    torque_fraction : float
+        Target peak commanded torque as a fraction of 200 Nm, in (0, 1].
+    tip_speed_m_s : float
+        Largest tip speed (m/s), > 0; the quintic's peak is 1.875 d/T.
+    base : Scenario, optional
+        Everything else (branch, redundancy scheme, gain updates, ζ,
+        integrator, logging); default :class:`Scenario`.  Its start, goal,
+        duration, poles (equal poles at ω), payload and simulated time (2 T)
+        are replaced.
+    tolerance : float
+        Relative tolerance on the simulated peak, in [1e-4, 0.5].
+    max_iterations : int
+        Most simulations, in [1, 50].
+    bandwidth_factor : float
+        c in ω = c·2π·4/T, in [0.1, 10]; 1 meets the 4/T Hz rule exactly.
+    max_omega_rad_s : float
+        Highest pole frequency allowed (rad/s), within the scenario range.
+    allow_long : bool
+        Skip the work bounds of :func:`diagrams.simulation.preflight.check_work`.
+    simulate : callable, optional
+        ``simulate(scenario) -> SimulationResult``; default
+        :func:`diagrams.simulation.diagram.simulate`.
+
+    Returns
+    -------
+    MovePlan
+
+    Raises
+    ------
+    ValueError
+        One line, for a parameter out of range, start == goal, or a move the
+        scenario validation refuses (:class:`ScenarioError`: unreachable,
+        infeasible orbit angle, singular), or when the torque rule does not
+        converge within ``max_iterations``.
+    """
+    from diagrams.studies.payload_scaling import peak_torque_Nm
+    from diagrams.simulation.preflight import check_work
+
+    if simulate is None:
+        from diagrams.simulation.diagram import simulate
+    base = Scenario() if base is None else base
+    payload = _check_number("payload mass", payload_mass_kg, 0.0, MAX_PAYLOAD_KG, " kg")
+    fraction = _check_number("torque fraction", torque_fraction, 0.0, 1.0, " of 200 Nm", lo_open=True)
+    v_max = _check_number("tip speed", tip_speed_m_s, 0.0, 1e3, " m/s", lo_open=True)
+    tol = _check_number("tolerance", tolerance, 1e-4, 0.5, "")
+    c = _check_number("bandwidth factor", bandwidth_factor, 0.1, 10.0, "")
+    w_max = _check_number("max omega", max_omega_rad_s, OMEGA_RANGE_RAD_S[0], OMEGA_RANGE_RAD_S[1], " rad/s")
+    if not (isinstance(max_iterations, int) and 1 <= max_iterations <= 50):
+        raise ValueError(f"max iterations must be an integer in [1, 50], got {max_iterations!r}")
+    start = np.asarray(start, float).reshape(-1)
+    goal = np.asarray(goal, float).reshape(-1)
+    for name, p in (("start", start), ("goal", goal)):
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise ValueError(f"{name} must be 3 finite coordinates (m), got {p.tolist()}")
+    d = float(np.linalg.norm(goal - start))
+    if d < 1e-9:
+        raise ValueError(f"start {start.tolist()} and goal {goal.tolist()} coincide (distance {d:.3g} m < 1e-9 m); a move needs two points")
+
+    def scenario_at(T):
+        s = dataclasses.replace(
+            base,
+            start=start.tolist(),
+            goal=goal.tolist(),
+            duration_s=float(T),
+            sim_time_s=None,
+            allow_truncated_run=False,
+            omega_rad_s=min(rule_omega_rad_s(T, c), w_max),  # min: round-off at the bandwidth bound
+            modal_poles=[],
+            payload_mass_kg=payload,
+            model_payload=True,
+        )
+        validate(s)  # ScenarioError names the field or the first bad point of the path
+        check_work(s, allow_long=allow_long)
+        return s
+
+    lower = {
+        "tip_speed": PEAK_SPEED_FACTOR * d / v_max,
+        "bandwidth": rule_omega_rad_s(1.0, c) / w_max,
+    }
+    lo_rule = max(lower, key=lower.get)
+    T_lo = lower[lo_rule]
+    if T_lo > DURATION_RANGE_S[1]:
+        raise ValueError(
+            f"the {lo_rule.replace('_', ' ')} rule needs T >= {T_lo:.4g} s, above the longest duration {DURATION_RANGE_S[1]:g} s"
+        )
+    target = fraction * EFFORT_LIMIT_NM
+    probe = scenario_at(max(float(base.duration_s), T_lo, DURATION_RANGE_S[0]))
+    tau_ff = feedforward_peak_torque_Nm(probe) * probe.duration_s**2  # at T = 1 s
+    if not tau_ff > 0:
+        raise ValueError(f"the design model commands no torque along the move from {start.tolist()} to {goal.tolist()}")
+    T = math.sqrt(tau_ff / target)
+    predicted_by = "design model"
+    T_new = max(T, T_lo, DURATION_RANGE_S[0])
+    predicted = tau_ff / T_new**2
+    T = T_new
+    history = []
+    scenario = None
+    for _ in range(max_iterations):
+        scenario = scenario_at(T)
+        peak = peak_torque_Nm(simulate(scenario))
+        history.append(PlanIteration(float(T), float(scenario.omega_rad_s), float(predicted), float(peak), predicted_by))
+        at_bound = T <= T_lo * (1.0 + 1e-12)
+        if abs(peak / target - 1.0) <= tol or (at_bound and peak <= target * (1.0 + tol)):
+            rule = lo_rule if at_bound and peak < target * (1.0 - tol) else "torque_fraction"
+            return MovePlan(
+                scenario=scenario,
+                start=start.tolist(),
+                goal=goal.tolist(),
+                distance_m=d,
+                payload_mass_kg=payload,
+                torque_fraction=fraction,
+                tip_speed_m_s=v_max,
+                bandwidth_factor=c,
+                max_omega_rad_s=w_max,
+                tolerance=tol,
+                duration_s=float(T),
+                omega_rad_s=float(scenario.omega_rad_s),
+                peak_torque_Nm=float(peak),
+                predicted_peak_torque_Nm=float(predicted),
+                target_peak_torque_Nm=float(target),
+                binding_rule=rule,
+                lower_bounds_s={k: float(v) for k, v in lower.items()},
+                history=history,
+            )
+        if not peak > 0:
+            raise ValueError(f"the simulated move at T = {T:.6g} s commands no torque; nothing to scale")
+        # eq. 16: peak ∝ 1/T², so T ← T √(τ/τ_target), but not below the lower bounds
+        T_new = max(T * math.sqrt(peak / target), T_lo, DURATION_RANGE_S[0])
+        predicted = peak * (T / T_new) ** 2
+        predicted_by = "eq. 16"
+        if T_new > DURATION_RANGE_S[1]:
+            raise ValueError(
+                f"the torque rule needs T = {T_new:.4g} s for {target:g} Nm, above the longest duration {DURATION_RANGE_S[1]:g} s; "
+                "raise the torque fraction"
+            )
+        T = T_new
+    last = history[-1]
+    raise ValueError(
+        f"the torque rule did not converge within {max_iterations} simulations: at T = {last.duration_s:.6g} s the peak is "
+        f"{last.peak_torque_Nm:.6g} Nm against a target of {target:.6g} Nm ± {tol:.1%}; raise max iterations or the tolerance"
+    )
+
