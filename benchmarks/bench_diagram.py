@@ -3,7 +3,7 @@
 Each case is built a second way: Drake's C++ ``InverseDynamicsController``
 (computed torque, kp = ω², kd = 2ζω, no integral term) on the same plant, fed
 the same joint reference through a C++ ``TrajectorySource`` (our own
-:func:`diagrams.planning.reference_trajectory.joint_reference`), with the scenario's
+:func:`diagrams.planning.scenario_reference.joint_reference`), with the scenario's
 integrator settings and the same loggers during the run: the state and the
 torque, in C++, on the 10 ms clock, or, for ``fig4_steps`` (``log_at: steps``),
 at every step's end with no clock on either side.  Neither side logs the
@@ -45,9 +45,12 @@ import diagrams.systems
 from diagrams.monitoring.trajectory_log import TrajectoryLog
 from diagrams.arm.kinematics import forward_kinematics
 from diagrams.arm.model import add_arm_with_scene_graph, make_plant
-from diagrams.planning.reference_trajectory import joint_reference, tip_reference
-from diagrams.config.scenario import load_scenario
-from diagrams.simulation.diagram import build_diagram, sample_period_s, simulate
+from diagrams.planning.scenario_reference import joint_reference, tip_reference
+from diagrams.simulation.validation import load_scenario
+from diagrams.simulation.diagram import build_diagram
+from diagrams.simulation.run import simulate
+from diagrams.simulation.arm_diagram import sample_period_s
+from diagrams.planning.scenario_reference import start_configuration
 
 #: name -> (scenario, overrides, target ratio)
 CASES = {
@@ -88,7 +91,7 @@ class CppIdc:
     def run(self):
         s = self.scenario
         context = self.diagram.CreateDefaultContext()
-        self.plant.SetPositions(self.plant.GetMyMutableContextFromRoot(context), s.start_configuration())
+        self.plant.SetPositions(self.plant.GetMyMutableContextFromRoot(context), start_configuration(s))
         sim = Simulator(self.diagram, context)
         ApplySimulatorConfig(s.simulator, sim)
         t0 = time.perf_counter()

@@ -19,9 +19,10 @@ import argparse
 import statistics
 import time
 
-from diagrams.planning.reference_trajectory import joint_reference
-from diagrams.config.scenario import load_scenario
-from diagrams.simulation.diagram import build_diagram, simulate
+from diagrams.planning.scenario_reference import joint_reference
+from diagrams.simulation.validation import load_scenario
+from diagrams.simulation.diagram import build_diagram
+from diagrams.simulation.run import simulate
 
 CASES = {
     "full_move_and_turn": ("full_move_and_turn", []),
@@ -32,7 +33,7 @@ CASES = {
 
 
 def _timed_reference(scenario) -> float:
-    from diagrams.planning.seven_dof.pose_reference import _integrate_full
+    from diagrams.planning.pose_reference import _integrate_full
 
     _integrate_full.cache_clear()  # time the resolved-rate integration too, not only the fit
     t0 = time.perf_counter()

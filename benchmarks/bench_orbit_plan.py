@@ -31,8 +31,9 @@ def main(argv=None) -> int:
         ap.error(f"--rounds must be >= 1, got {args.rounds}")
 
     from diagrams.planning import orbit_planning
-    from diagrams.config.scenario import ScenarioError, load_scenario
-    from diagrams.simulation.diagram import simulate
+    from diagrams.config.scenario import ScenarioError
+    from diagrams.simulation.validation import load_scenario
+    from diagrams.simulation.run import simulate
 
     held = load_scenario("fig4_obstacle", ["redundancy.scheme=orbit_angle"])[1]
     clearance = load_scenario("fig4_obstacle")[1]

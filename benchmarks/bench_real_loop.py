@@ -23,8 +23,8 @@ from __future__ import annotations
 import argparse
 import statistics
 
-from diagrams.config.scenario import load_scenario
-from diagrams.simulation.diagram import simulate
+from diagrams.simulation.validation import load_scenario
+from diagrams.simulation.run import simulate
 
 #: name -> (baseline overrides, case overrides)
 CASES = {

@@ -31,7 +31,7 @@ def main(argv=None) -> int:
         raise SystemExit("--rounds must be >= 1")
 
     from diagrams.planning import resolved_rate
-    from diagrams.config.scenario import load_scenario
+    from diagrams.simulation.validation import load_scenario
 
     limits = "joint_limits_rad=[[-3.2,3.2],[-0.5,3.2],[-0.3,0.4],[-2.5,0]]"
     cases = {

@@ -40,9 +40,10 @@ def main():
     from pydrake.common.yaml import yaml_load_typed
 
     from diagrams.studies import sweeps as batch
-    from diagrams.planning.reference_trajectory import joint_reference
-    from diagrams.config.scenario import Scenario, validate
-    from diagrams.simulation.diagram import simulate
+    from diagrams.planning.scenario_reference import joint_reference
+    from diagrams.config.scenario import Scenario
+    from diagrams.simulation.validation import validate
+    from diagrams.simulation.run import simulate
     from diagrams.systems import gain_updater, run_monitor
 
     spent = {"gain updates (Python)": 0.0, "RunMonitor folds (Python)": 0.0}
@@ -133,7 +134,7 @@ def _compare_with_shipped(spec, samples, sets):
     import numpy as np
 
     from diagrams.studies import sweeps as batch
-    from diagrams.simulation.diagram import simulate
+    from diagrams.simulation.run import simulate
 
     shipped = copy.deepcopy(spec)
     shipped.set = [x for x in spec.set if x not in sets]

@@ -58,7 +58,8 @@ def _spec(n, seed, sets=()):
 def _warm(client):
     """Import the package and run one short simulation on every worker."""
     from diagrams.studies.sweeps import run_sample
-    from diagrams.config.scenario import load_scenario, scenario_to_yaml
+    from diagrams.simulation.validation import load_scenario
+    from diagrams.config.scenario import scenario_to_yaml
 
     _, s = load_scenario("fig4", ["duration_s=0.05"])  # 0.1 s simulated
     y = scenario_to_yaml(s)
@@ -93,8 +94,8 @@ def main():
             ap.error(f"--{name.replace('_', '-')} must be >= 2, got {getattr(args, name)}")
 
     from diagrams.studies.sweeps import SweepError, expand, run_sweep
-    from diagrams.config.scenario import scenario_from_yaml
-    from diagrams.simulation.diagram import simulate
+    from diagrams.simulation.validation import scenario_from_yaml
+    from diagrams.simulation.run import simulate
 
     try:
         samples = [s for s in expand(_spec(max(args.baseline_runs, args.per_run) + 5, seed=101, sets=args.set)) if s.valid]

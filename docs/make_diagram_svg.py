@@ -25,7 +25,7 @@ GRAPHVIZ_OPTIONS = {"plant/split": "I/O"}
 
 def graphviz_source(scenario_name: str = "fig4", max_depth: int = 1) -> str:
     """The Graphviz (dot) text of the scenario's closed-loop diagram."""
-    from diagrams.config.scenario import load_scenario
+    from diagrams.simulation.validation import load_scenario
     from diagrams.simulation.diagram import build_diagram
 
     _, scenario = load_scenario(scenario_name)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 
 # --------------------------------------------------------------------------- #
 # The table: (argv, text that the one stderr line must contain)
@@ -273,7 +273,7 @@ def test_a_folder_named_like_a_shipped_scenario_does_not_shadow_it(tmp_path, mon
     monkeypatch.chdir(tmp_path)
     (tmp_path / "fig5").mkdir()
     (tmp_path / "fig4").write_text("omega_rad_s: -1\n")
-    from diagrams.config.scenario import load_scenario
+    from diagrams.simulation.validation import load_scenario
 
     name, s = load_scenario("fig5")
     assert name == "fig5" and s.redundancy.scheme == "pseudo_inverse"

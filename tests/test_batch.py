@@ -140,7 +140,7 @@ def test_expansion_counts_are_grid_product_times_random_n():
 
 
 def test_sample_is_the_scenario_with_its_overrides_and_run_id_is_its_hash():
-    from diagrams.config.scenario import load_scenario
+    from diagrams.simulation.validation import load_scenario
 
     spec = spec_from_yaml("scenario: fig5\n" + SHORT + "grid: {'goal[2]': [-0.7], gain_update.period_s: [0.1]}\n")
     (s,) = expand(spec)
@@ -152,7 +152,7 @@ def test_sample_is_the_scenario_with_its_overrides_and_run_id_is_its_hash():
 
 
 def test_an_indexed_field_inside_a_list_of_mappings():
-    from diagrams.config.scenario import load_scenario
+    from diagrams.simulation.validation import load_scenario
 
     poles = "[" + ", ".join(f"{{omega_rad_s: {w}, zeta: 1.0}}" for w in (1.0, 2.0, 3.0, 4.0)) + "]"
     spec = spec_from_yaml(f'set: ["modal_poles={poles}", sim_time_s=1.0, allow_truncated_run=true]\n' + "grid: {'modal_poles[1].zeta': [0.7, 0.9]}\n")
@@ -211,8 +211,8 @@ def test_resample_invalid_draws_valid_samples_only():
 # One run on a worker: the cached diagram gives the same result as a fresh build
 # --------------------------------------------------------------------------- #
 def test_run_sample_equals_simulate_whether_or_not_the_diagram_is_reused():
-    from diagrams.config.scenario import load_scenario
-    from diagrams.simulation.diagram import simulate
+    from diagrams.simulation.validation import load_scenario
+    from diagrams.simulation.run import simulate
 
     a, b = expand(spec_from_yaml(SHORT + "grid: {'goal[0]': [0.6, 0.4], omega_rad_s: [3.0]}\n"))
     rows = [run_sample(s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides) for s in (a, b, a)]
@@ -224,15 +224,15 @@ def test_run_sample_equals_simulate_whether_or_not_the_diagram_is_reused():
         assert _rel([row[f"max_abs_torque_Nm[{i}]"] for i in range(4)], ref["max_abs_torque_Nm"]) <= 1e-9
         assert _rel(row["max_tip_error_m"], ref["max_tip_error_m"]) <= 1e-9
         assert _rel([row[f"final_joint_angles_rad[{i}]"] for i in range(4)], ref["final_joint_angles_rad"]) <= 1e-9
-    from diagrams.simulation.diagram import ArmDiagram
+    from diagrams.simulation.arm_diagram import ArmDiagram
 
     assert rows[2]["reused_diagram"] == hasattr(ArmDiagram, "retarget")
 
 
 def test_a_sweep_over_the_poles_reuses_its_diagram_and_equals_simulate():
     """ω and ζ are retargeted (``GainUpdater.set_poles``), not rebuilt: the bandwidth rule's grid reuses one diagram."""
-    from diagrams.config.scenario import scenario_from_yaml
-    from diagrams.simulation.diagram import simulate
+    from diagrams.simulation.validation import scenario_from_yaml
+    from diagrams.simulation.run import simulate
 
     samples = expand(spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.0, 3.0, 4.8], zeta: [0.8, 1.0]}\n"))
     per_mode = "modal_poles=[{omega_rad_s: 2.0, zeta: 0.7}, {omega_rad_s: 3.0, zeta: 0.8}, {omega_rad_s: 4.0, zeta: 0.9}, {omega_rad_s: 5.0, zeta: 1.0}]"
@@ -376,8 +376,8 @@ def client():
 def test_small_sweep_on_a_two_worker_local_cluster(client, tmp_path):
     import pyarrow.parquet as pq
 
-    from diagrams.config.scenario import load_scenario
-    from diagrams.simulation.diagram import simulate
+    from diagrams.simulation.validation import load_scenario
+    from diagrams.simulation.run import simulate
 
     spec = spec_from_yaml(
         "set: [sim_time_s=1.0, duration_s=1.0, allow_truncated_run=true]\n"
@@ -667,7 +667,7 @@ def scheduler(tmp_path):
 
 
 def test_sweep_against_a_localhost_scheduler(scheduler, tmp_path):
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     address, worker_pids = scheduler
     assert address.startswith("tcp://127.0.0.1:")
@@ -718,7 +718,7 @@ def test_heatmap_cells_are_the_mean_value_per_grid_cell(tmp_path):
 
 
 def test_cli_errors_exit_2(tmp_path, capsys):
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     assert main(["sweep", str(tmp_path / "missing.yaml"), "--output", str(tmp_path / "o")]) == 2
     spec = _spec("grid: {omgea: [1]}\n", tmp_path)
@@ -734,7 +734,7 @@ def test_a_bad_output_or_too_many_local_workers_is_one_line_and_exit_2(tmp_path,
     import os
 
     from diagrams.studies.sweeps import max_local_workers
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     assert max_local_workers() == 2 * (os.cpu_count() or 1)
     spec = _spec("scenario: fig4\n" + SHORT + "grid: {omega_rad_s: [2.0]}\n", tmp_path)
@@ -790,7 +790,7 @@ def test_rows_record_their_software_and_resume_counts_rows_other_versions_made(c
     from importlib import metadata
 
     from diagrams.studies.sweeps import PARTS_DIR, software_versions
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     mine = software_versions()
     assert f"drake {metadata.version('drake')}" in mine and f"numpy {metadata.version('numpy')}" in mine

@@ -16,8 +16,10 @@ import pytest
 from diagrams.arm.clearance import LINK_CAPSULE_RADIUS_M, ClearanceModel
 from diagrams.arm.kinematics import elbow_position, forward_kinematics
 from diagrams.monitoring.run_stats import joint_limit_violation_rad
-from diagrams.config.scenario import ObstacleConfig, SphereConfig, load_scenario, scenario_from_yaml
-from diagrams.simulation.diagram import simulate
+from diagrams.config.scenario import ObstacleConfig, SphereConfig
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml
+from diagrams.simulation.run import simulate
+from diagrams.planning.scenario_reference import start_configuration
 
 
 def _segments(q):
@@ -100,7 +102,7 @@ def test_box_and_cylinder_clearance_match_dense_sampling(rng):
 
 def test_an_obstacle_at_the_elbow_is_a_penetration_of_both_radii():
     _, s = load_scenario("fig4")
-    q = s.start_configuration()
+    q = start_configuration(s)
     e = elbow_position(q)
     model = ClearanceModel([ObstacleConfig(sphere=SphereConfig(e.tolist(), 0.2))])
     for d in model.pair_distances(q).values():
@@ -146,7 +148,7 @@ def test_obstacles_are_drawn_but_do_not_touch_the_arm():
 
 
 def test_no_obstacles_means_null_clearance(tmp_path):
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     assert main(["simulate", "--set", "duration_s=1", "--quiet", "--no-plots", "--output", str(tmp_path / "o")]) == 0
     import json

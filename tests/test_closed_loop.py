@@ -11,8 +11,9 @@ from diagrams.arm.parameters import EFFORT_LIMIT_NM
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.kinematics import inverse_kinematics
 from diagrams.control.modal import equal_pole_gains, gains_from_vector, gains_to_vector
-from diagrams.config.scenario import scenario_from_yaml
-from diagrams.simulation.diagram import build_diagram, simulate
+from diagrams.simulation.validation import scenario_from_yaml
+from diagrams.simulation.diagram import build_diagram
+from diagrams.simulation.run import simulate
 from diagrams.planning.trajectory import quintic_tip_path
 from diagrams.planning.joint_paths import orbit_angle_rates, unwrap_to
 

@@ -18,7 +18,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorC
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Sine
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.control.dc_motor import (
     add_dc_drive,
     current_loop_gains,
@@ -28,8 +28,10 @@ from diagrams.control.dc_motor import (
 )
 from diagrams.control.loop_margins import loop_margins
 from diagrams.arm.model import make_plant
-from diagrams.config.scenario import DcMotorConfig, load_scenario
-from diagrams.simulation.diagram import build_diagram, simulate
+from diagrams.config.scenario import DcMotorConfig
+from diagrams.simulation.validation import load_scenario
+from diagrams.simulation.diagram import build_diagram
+from diagrams.simulation.run import simulate
 
 N_JOINTS = 4
 

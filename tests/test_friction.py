@@ -17,11 +17,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.control.friction import JointFriction, friction_torque, per_joint
-from diagrams.config.scenario import FrictionConfig, load_scenario, scenario_from_yaml
-from diagrams.simulation.diagram import simulate
+from diagrams.config.scenario import FrictionConfig
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml
+from diagrams.simulation.run import simulate
 
 
 def test_friction_torque_is_the_documented_law():

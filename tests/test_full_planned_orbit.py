@@ -17,11 +17,13 @@ import pytest
 
 from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
 from diagrams.arm.seven_dof import pose_kinematics as fk
-from diagrams.cli import main
-from diagrams.planning.seven_dof.pose_path import pose_path
-from diagrams.planning.seven_dof.pose_reference import full_joint_reference, pose_rpys
+from diagrams.cli.main import main
+from diagrams.planning.pose_path import pose_path
+from diagrams.planning.pose_reference import full_joint_reference, pose_rpys
 from diagrams.planning.trajectory import minimum_jerk_profile
-from diagrams.config.scenario import ScenarioError, load_scenario
+from diagrams.config.scenario import ScenarioError
+from diagrams.simulation.validation import load_scenario
+from diagrams.planning.orbit_planning import plan_for_scenario
 
 PLANE_Z_M = 0.3
 PLANNED = [
@@ -34,7 +36,7 @@ PLANNED = [
 @pytest.fixture(scope="module")
 def planned():
     _, s = load_scenario("full_move_and_turn", PLANNED)
-    return s, s.orbit_plan(), full_joint_reference(s)
+    return s, plan_for_scenario(s), full_joint_reference(s)
 
 
 def _values(traj, t):

@@ -30,9 +30,9 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
-from diagrams.cli import main
-from diagrams.planning.seven_dof.pose_path import pose_path
-from diagrams.planning.seven_dof.pose_reference import (
+from diagrams.cli.main import main
+from diagrams.planning.pose_path import pose_path
+from diagrams.planning.pose_reference import (
     FullRateSpec,
     full_joint_reference,
     full_rate_field,
@@ -48,7 +48,8 @@ from diagrams.planning.resolved_rate import (
     singularity_measure_sq,
 )
 from diagrams.planning.trajectory import minimum_jerk_profile
-from diagrams.config.scenario import ScenarioError, scenario_from_yaml
+from diagrams.config.scenario import ScenarioError
+from diagrams.simulation.validation import scenario_from_yaml
 
 POSES = """
 arm: full
@@ -364,7 +365,7 @@ def test_the_cli_prints_the_singularity_warning_once(tmp_path, capsys):
 
 def test_a_null_space_path_into_the_stretched_arm_is_refused_in_one_line(capsys, tmp_path, monkeypatch):
     """J⁺ (and the null-space term) has no bounded rate at |p| = 2.2 m: refused before integrating, named, exit 2."""
-    import diagrams.planning.seven_dof.pose_reference as fr
+    import diagrams.planning.pose_reference as fr
 
     text = STRETCH.replace("2.1999", "2.2").replace("damped_least_squares", "null_space")
     rc = main(["simulate", "--quiet", "--no-plots", "--scenario", _write(tmp_path, text), "--output", str(tmp_path / "out")])

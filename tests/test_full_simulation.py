@@ -38,16 +38,19 @@ from pydrake.systems.framework import DiagramBuilder, InputPortSelection, Output
 from pydrake.systems.primitives import ConstantVectorSource, Linearize
 
 from diagrams.arm.seven_dof import pose_kinematics as fk
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
-from diagrams.planning.seven_dof.pose_path import pose_path
+from diagrams.planning.pose_path import pose_path
 from diagrams.arm.seven_dof.rigid_payload import payload_parameters, set_rigid_payload
-from diagrams.planning.seven_dof.pose_reference import full_joint_reference, pose_rpys
+from diagrams.planning.pose_reference import full_joint_reference, pose_rpys
 from diagrams.control.modal import ModalPoles, gains_to_vector, joint_gains
-from diagrams.config.scenario import ScenarioError, load_scenario, scenario_from_yaml, validate
-from diagrams.simulation.diagram import build_diagram, simulate
+from diagrams.config.scenario import ScenarioError
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml, validate
+from diagrams.simulation.diagram import build_diagram
+from diagrams.simulation.run import simulate
 from diagrams.systems.gain_updater import GainUpdater
 from diagrams.systems.modal_controller import ModalController
+from diagrams.control.modal import scenario_poles
 
 N = 7
 EQUAL = ModalPoles.equal(2.4, 0.7, n=N)
@@ -291,7 +294,7 @@ def test_per_mode_poles_and_the_pseudo_inverse_run_on_the_full_arm():
         + "modal_poles: [" + ", ".join(f"{{omega_rad_s: {w}, zeta: 1.0}}" for w in (2.0, 2.2, 2.4, 2.6, 2.8, 3.0, 3.2)) + "]\n"
         + "sim_time_s: 12.0\n"
     )
-    assert s.poles == ModalPoles((2.0, 2.2, 2.4, 2.6, 2.8, 3.0, 3.2), (1.0,) * 7)
+    assert scenario_poles(s) == ModalPoles((2.0, 2.2, 2.4, 2.6, 2.8, 3.0, 3.2), (1.0,) * 7)
     r = simulate(s)
     summary = r.summary()
     assert summary["max_tip_error_m"] < 0.03 and summary["max_orientation_error_rad"] < 0.05
@@ -373,7 +376,7 @@ def test_the_positioning_arm_refuses_full_arm_fields():
 
 def test_a_pseudo_inverse_path_through_the_wrist_singularity_is_named():
     """The J⁺ path is checked after integration (validate sees only the θ3 = 0 solution)."""
-    from diagrams.planning.seven_dof.pose_reference import _check_resolved_path
+    from diagrams.planning.pose_reference import _check_resolved_path
 
     q0 = np.array([0.3, -0.7, 0.4, -1.1, 0.5, 0.9, -0.2])
 
@@ -400,7 +403,7 @@ def test_both_controllers_agree_on_the_full_arm():
 
 def test_the_hand_folded_into_the_arm_is_refused_and_named():
     """Start orientation with the tool pointing back along link 2: SceneGraph finds the fingers inside link 2."""
-    from diagrams.planning.seven_dof.pose_reference import first_self_collision
+    from diagrams.planning.pose_reference import first_self_collision
 
     with pytest.raises(ScenarioError, match=r"collide with itself at 0\.0% of the way.*finger_minus_x_collision and link2_collision overlap"):
         scenario_from_yaml(BASE.replace("start_rpy: [1.5, 0.0, 3.14]", "start_rpy: [3.0, 0.2, 0.0]"))

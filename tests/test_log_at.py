@@ -14,8 +14,11 @@ import pytest
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from diagrams.simulation.preflight import check_stability, estimate_work
-from diagrams.config.scenario import ScenarioError, load_scenario
-from diagrams.simulation.diagram import build_diagram, sample_period_s, simulate
+from diagrams.config.scenario import ScenarioError
+from diagrams.simulation.validation import load_scenario
+from diagrams.simulation.diagram import build_diagram
+from diagrams.simulation.run import simulate
+from diagrams.simulation.arm_diagram import sample_period_s
 
 
 @pytest.fixture(scope="module")

@@ -25,9 +25,9 @@ import re
 import numpy as np
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
-from diagrams.config.scenario import load_scenario
+from diagrams.simulation.validation import load_scenario
 
 
 @pytest.fixture(scope="module")

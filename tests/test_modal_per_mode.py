@@ -17,9 +17,11 @@ import pytest
 
 from diagrams.arm.model import make_plant, set_payload_mass
 from diagrams.control.modal import ModalPoles, joint_gains, modal_gains
-from diagrams.control.poles import closed_loop, closed_loop_poles, linearize_closed_loop_diagram
-from diagrams.config.scenario import load_scenario
+from diagrams.control.poles import closed_loop, closed_loop_poles
+from diagrams.simulation.held_pose import linearize_closed_loop_diagram
+from diagrams.simulation.validation import load_scenario
 from diagrams.simulation.diagram import build_diagram
+from diagrams.control.modal import scenario_poles
 
 OMEGA = 2.4
 ZETAS = (0.5, 0.8, 1.3, 2.0)
@@ -109,7 +111,7 @@ def test_scenario_modal_poles_reach_the_gain_updater():
     """A scenario with per-mode ζ: the GainUpdater's initial gains give the hand poles on Drake's M."""
     text_poles = "[" + ",".join(f"{{omega_rad_s: {OMEGA}, zeta: {z}}}" for z in ZETAS) + "]"
     _, scenario = load_scenario("fig4", [f"modal_poles={text_poles}"])
-    assert scenario.poles.zeta == ZETAS
+    assert scenario_poles(scenario).zeta == ZETAS
     arm = build_diagram(scenario)
     ctx = arm.create_context()
     upd_ctx = arm.gain_updater.GetMyContextFromRoot(ctx)

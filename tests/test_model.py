@@ -154,7 +154,7 @@ def test_the_simulated_plant_is_wired_to_its_scene_graph_only_where_something_ne
     import diagrams.arm.model as model
     import diagrams.simulation.diagram as simulation
     from pydrake.geometry import Role
-    from diagrams.config.scenario import load_scenario
+    from diagrams.simulation.validation import load_scenario
 
     def wired(arm):
         sg, plant = arm.scene_graph, arm.plant
@@ -171,12 +171,12 @@ def test_the_simulated_plant_is_wired_to_its_scene_graph_only_where_something_ne
     assert arm.scene_graph.model_inspector().NumGeometriesWithRole(Role.kProximity) == 0  # nothing to collide
     _, w = load_scenario("fig4", ["duration_s=2", "sim_time_s=3", "wall.point=[-1.5, 0, 0]", "wall.normal=[1, 0, 0]"])
     assert wired(simulation.build_diagram(w))
-    a = simulation.simulate(s, diagram=arm)
+    a = simulation.simulate_move(s, diagram=arm)
     real = model.add_arm_with_scene_graph
     monkeypatch.setattr(simulation, "add_arm_with_scene_graph", lambda *args, **kw: real(*args, **{**kw, "connect_geometry": True}))
     wired_arm = simulation.build_diagram(s)
     assert wired(wired_arm)
-    b = simulation.simulate(s, diagram=wired_arm)
+    b = simulation.simulate_move(s, diagram=wired_arm)
     assert a.q.tobytes() == b.q.tobytes() and a.tau.tobytes() == b.tau.tobytes()
     sa, sb = a.summary(), b.summary()
     sa.pop("wall_time_s"), sb.pop("wall_time_s")

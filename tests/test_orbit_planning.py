@@ -15,15 +15,18 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.clearance import ClearanceModel
 from diagrams.arm.kinematics import inverse_kinematics
 from diagrams.planning.orbit_planning import MAX_SPEED_FACTOR, planned_orbit_joint_state
-from diagrams.planning.reference_trajectory import joint_reference
-from diagrams.config.scenario import ScenarioError, load_scenario
-from diagrams.simulation.diagram import simulate
+from diagrams.planning.scenario_reference import joint_reference
+from diagrams.config.scenario import ScenarioError
+from diagrams.simulation.validation import load_scenario
+from diagrams.simulation.run import simulate
 from diagrams.control.stiffness import compliance_dcgain
 from diagrams.planning.trajectory import minimum_jerk_profile, quintic_tip_path
+from diagrams.planning.orbit_planning import plan_for_scenario
+from diagrams.control.modal import scenario_poles
 
 NO_OBSTACLES = ["obstacles=[]"]
 #: The same path, θ3 held at 0, no obstacles: for the path geometry alone.
@@ -50,7 +53,7 @@ def test_shipped_obstacle_scenario_collides_at_theta3_zero_and_is_avoided_when_p
     assert held["min_clearance_m"] < 0.0  # θ3 = 0 passes through the sphere (measured: -0.19 m)
     assert planned["min_clearance_m"] >= margin  # measured: 0.58 m
     # the plan itself was verified against the same margin
-    assert planned_s.orbit_plan().min_clearance_m >= margin
+    assert plan_for_scenario(planned_s).min_clearance_m >= margin
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -104,14 +107,14 @@ def test_stiffness_objective_raises_directional_stiffness_over_theta3_zero():
     """nᵀKn along x, with K⁻¹ from python-control's DC gain of the closed loop
     (diagrams.control.stiffness.compliance_dcgain), not from the planner's eq. 13."""
     s = _scenario(*NO_OBSTACLES, "redundancy.objective=stiffness", "redundancy.stiffness_direction=[2, 0, 0]")
-    plan = s.orbit_plan()
+    plan = plan_for_scenario(s)
     frac = np.linspace(0.0, 1.0, 21)
     p = _path(s, frac)
     n = np.array([1.0, 0.0, 0.0])
 
     def k(theta3):
         q = inverse_kinematics(p, theta3, -1, 1)
-        return np.array([n @ np.linalg.inv(compliance_dcgain(qi, s.poles)) @ n for qi in q])
+        return np.array([n @ np.linalg.inv(compliance_dcgain(qi, scenario_poles(s))) @ n for qi in q])
 
     planned, held = k(plan.theta3(frac)), k(np.zeros_like(frac))
     factor = planned.mean() / held.mean()
@@ -132,7 +135,7 @@ LIMITS = [[0.5, 3.5], [0.3, 2.8], [-1.5, 1.5], [-3.0, -0.2]]
 
 def test_joint_centering_stays_within_limits_and_near_the_pointwise_best():
     s = _scenario(*NO_OBSTACLES, "redundancy.objective=joint_centering", f"joint_limits_rad={LIMITS}")
-    plan = s.orbit_plan()
+    plan = plan_for_scenario(s)
     limits = np.array(LIMITS)
     frac = np.linspace(0.0, 1.0, 41)
     p = _path(s, frac)
@@ -158,7 +161,7 @@ def test_elbow_height_keeps_the_elbow_above_the_plane_by_drake_plant():
     from diagrams.arm.model import make_plant
 
     s = _scenario(*NO_OBSTACLES, "redundancy.objective=elbow_height", "redundancy.elbow_plane={point: [0, 0, -0.5], normal: [0, 0, 1]}")
-    plan = s.orbit_plan()
+    plan = plan_for_scenario(s)
     plant = make_plant()
     ctx = plant.CreateDefaultContext()
     body = plant.GetBodyByName("link2")
@@ -183,7 +186,7 @@ def test_elbow_height_keeps_the_elbow_above_the_plane_by_drake_plant():
 # --------------------------------------------------------------------------- #
 def test_reference_matches_closed_form_at_planned_theta3_and_respects_the_rate_bound():
     s = _scenario("redundancy.max_orbit_rate_rad_s=0.2", "redundancy.objective=clearance")
-    plan = s.orbit_plan()
+    plan = plan_for_scenario(s)
     T = s.duration_s
     fit = joint_reference(s)
     t = np.linspace(0.0, T, 1001)
@@ -223,7 +226,7 @@ def test_joint_state_feeds_theta3_rate_forward():
     from diagrams.arm.kinematics import tip_jacobian
 
     s = _scenario()
-    plan = s.orbit_plan()
+    plan = plan_for_scenario(s)
     t = np.linspace(0.5, 9.5, 7)
     p, v, _ = quintic_tip_path(t, s.start, s.goal, s.duration_s)
     sf, sd, _ = minimum_jerk_profile(t, s.duration_s)

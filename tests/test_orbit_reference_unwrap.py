@@ -22,8 +22,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
-from diagrams.config.scenario import load_scenario
-from diagrams.simulation.diagram import simulate
+from diagrams.simulation.validation import load_scenario
+from diagrams.simulation.run import simulate
 from diagrams.systems.references import OrbitAngleReference
 from diagrams.systems.trajectory_source import QuinticTrajectorySource
 

@@ -279,8 +279,8 @@ def test_two_runs_into_one_folder(tmp_path):
 @pytest.mark.parametrize("log_period_s", [0.05, 0.37, 7.0, 100.0])
 def test_a_coarse_log_changes_no_summary_number(log_period_s):
     """The summary is taken at every integrator step, not from the samples."""
-    from diagrams.config.scenario import load_scenario
-    from diagrams.simulation.diagram import simulate
+    from diagrams.simulation.validation import load_scenario
+    from diagrams.simulation.run import simulate
 
     _, fine = load_scenario("fig4")
     _, coarse = load_scenario("fig4", [f"log_period_s={log_period_s}"])
@@ -303,8 +303,8 @@ def test_the_peak_includes_both_sides_of_every_gain_update(overrides, rtol):
     integrator steps between samples can add (the Fig. 4 run steps on the log
     clock, so there it is equal)."""
     from diagrams.control.modal import gains_from_vector
-    from diagrams.config.scenario import load_scenario
-    from diagrams.simulation.diagram import simulate
+    from diagrams.simulation.validation import load_scenario
+    from diagrams.simulation.run import simulate
 
     _, s = load_scenario("fig4", overrides)
     r = simulate(s, log_gains=True)
@@ -325,7 +325,7 @@ def test_the_peak_includes_both_sides_of_every_gain_update(overrides, rtol):
 
 
 def test_an_overridden_duration_simulates_two_T(tmp_path, capsys):
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     assert main(["simulate", "--set", "duration_s=3", "--quiet", "--no-plots", "--output", str(tmp_path / "o")]) == 0
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
@@ -339,7 +339,7 @@ def test_an_overridden_duration_simulates_two_T(tmp_path, capsys):
 def test_summary_records_provenance(tmp_path):
     from importlib import metadata
 
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     scenario_file = tmp_path / "mine.yaml"
     scenario_file.write_text("duration_s: 1.0\nomega_rad_s: 3.0\n")
@@ -349,7 +349,7 @@ def test_summary_records_provenance(tmp_path):
     assert s["scenario"]["omega_rad_s"] == 3.0 and s["scenario"]["zeta"] == 0.9 and s["overrides"] == ["zeta=0.9"]
     assert s["versions"]["drake"] == metadata.version("drake") and s["versions"]["numpy"] == np.__version__
     assert s["versions"]["control"] == metadata.version("control")
-    from diagrams.config.scenario import scenario_from_yaml
+    from diagrams.simulation.validation import scenario_from_yaml
     from pydrake.common.yaml import yaml_dump
 
     # the recorded scenario reproduces the run

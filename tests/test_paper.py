@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from diagrams.arm.kinematics import forward_kinematics
-from diagrams.config.scenario import load_scenario
-from diagrams.simulation.diagram import simulate
+from diagrams.simulation.validation import load_scenario
+from diagrams.simulation.run import simulate
 
 pytestmark = pytest.mark.slow
 

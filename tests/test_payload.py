@@ -6,7 +6,8 @@ import math
 import pytest
 
 from diagrams.studies.payload_scaling import bandwidth_rule_rad_s, peak_torque_Nm, scale_for_payload, scaled_scenario
-from diagrams.config.scenario import ModalPole, load_scenario
+from diagrams.config.scenario import ModalPole
+from diagrams.simulation.validation import load_scenario
 
 
 @pytest.fixture(scope="module")

@@ -16,8 +16,8 @@ import pytest
 from diagrams.arm.model import make_plant, set_payload_mass
 from diagrams.control.modal import ModalPoles
 from diagrams.studies.payload_scaling import peak_torque_Nm, scale_for_payload, scaled_scenario
-from diagrams.config.scenario import load_scenario
-from diagrams.simulation.diagram import simulate
+from diagrams.simulation.validation import load_scenario
+from diagrams.simulation.run import simulate
 from diagrams.control.workspace_poles import compare_controllers, nominal_configuration
 
 POLES = ModalPoles.equal(2.4, 0.7)

@@ -15,10 +15,11 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.studies.move_planning import plan_move
-from diagrams.config.scenario import Scenario, scenario_from_yaml
-from diagrams.simulation.diagram import simulate
+from diagrams.config.scenario import Scenario
+from diagrams.simulation.validation import scenario_from_yaml
+from diagrams.simulation.run import simulate
 from diagrams.planning.trajectory import quintic_tip_path
 
 #: The paper's Fig. 4–6 move.

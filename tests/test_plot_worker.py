@@ -13,9 +13,9 @@ import sys
 import pytest
 
 from diagrams.plots import plot_worker
-from diagrams.cli import main
-from diagrams.config.scenario import load_scenario
-from diagrams.simulation.diagram import simulate
+from diagrams.cli.main import main
+from diagrams.simulation.validation import load_scenario
+from diagrams.simulation.run import simulate
 
 
 @pytest.fixture(scope="module")

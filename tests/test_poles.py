@@ -31,12 +31,12 @@ from diagrams.control.poles import (
     closed_loop_matrix,
     closed_loop_poles,
     frequency_damping,
-    linearize_closed_loop_diagram,
     linearize_plant,
     match_poles,
     plant_matrices,
     relative_pole_error,
 )
+from diagrams.simulation.held_pose import linearize_closed_loop_diagram
 from diagrams.systems.modal_controller import ModalController
 
 EPS = np.finfo(float).eps

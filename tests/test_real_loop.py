@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from diagrams.control.real_loop import drive_time_constant_s, gain_update_torque_steps
-from diagrams.config.scenario import load_scenario
-from diagrams.simulation.diagram import simulate
+from diagrams.simulation.validation import load_scenario
+from diagrams.simulation.run import simulate
 
 
 def _run(*overrides):

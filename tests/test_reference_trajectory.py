@@ -23,13 +23,17 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from diagrams.planning.joint_paths import orbit_angle_joint_path, orbit_angle_rates
 from diagrams.arm.kinematics import inverse_kinematics
-from diagrams.planning.reference_trajectory import fit_cubic_hermite, fit_hermite, hermite5_eval, joint_reference, tip_reference
-from diagrams.config.scenario import load_scenario, scenario_from_yaml
-from diagrams.simulation.diagram import build_diagram, simulate
+from diagrams.planning.reference_trajectory import fit_cubic_hermite, fit_hermite, hermite5_eval
+from diagrams.planning.scenario_reference import joint_reference, tip_reference
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml
+from diagrams.simulation.diagram import build_diagram
+from diagrams.simulation.run import simulate
 from diagrams.systems.modal_controller import ModalController, modal_controller_diagram
 from diagrams.systems.trajectory_source import QuinticTrajectorySource
 from diagrams.systems.references import ResolvedRateReference
 from diagrams.planning.trajectory import quintic_tip_path
+from diagrams.control.modal import scenario_poles
+from diagrams.planning.scenario_reference import start_configuration
 
 TOL_RAD = 1e-9  # the issue's bound, on values (rad) and rates (rad/s)
 
@@ -83,7 +87,7 @@ def test_orbit_angle_reference_matches_the_closed_form(name, rng):
     t = np.sort(np.concatenate([rng.uniform(0.0, T, 20000), [0.0, T]]))
     p, v, _ = quintic_tip_path(t, s.start, s.goal, T)
     r = s.redundancy
-    q_exp = orbit_angle_joint_path(p, r.orbit_angle_rad, r.elbow, r.shoulder, q_start=s.start_configuration())
+    q_exp = orbit_angle_joint_path(p, r.orbit_angle_rad, r.elbow, r.shoulder, q_start=start_configuration(s))
     qd_exp = orbit_angle_rates(q_exp, v)
     q, qd = _values(fit.trajectory, t)
     np.testing.assert_array_less(np.abs(q - q_exp).max(), TOL_RAD)
@@ -108,7 +112,7 @@ def test_reference_holds_the_goal_after_T(name):
     ctx = arm.diagram.CreateDefaultContext()
     r = s.redundancy
     path = quintic_tip_path(np.linspace(0, s.duration_s, 4001), s.start, s.goal, s.duration_s)[0]
-    q_goal = orbit_angle_joint_path(path, r.orbit_angle_rad, r.elbow, r.shoulder, q_start=s.start_configuration())[-1]
+    q_goal = orbit_angle_joint_path(path, r.orbit_angle_rad, r.elbow, r.shoulder, q_start=start_configuration(s))[-1]
     for t in (s.duration_s + 1e-6, 1.5 * s.duration_s, 2 * s.duration_s, 5 * s.duration_s):
         ctx.SetTime(t)
         xd = arm.desired_state_port.Eval(arm.reference.GetMyContextFromRoot(ctx))
@@ -133,7 +137,7 @@ def _rk5_resolved_rate(s, h=0.01):
     """θ_d, θ̇_d of eq. (15) by Drake's RK5 (accuracy 1e-12) on the LeafSystem path, sampled every h."""
     b = DiagramBuilder()
     src = b.AddSystem(QuinticTrajectorySource(s.start, s.goal, s.duration_s))
-    ref = b.AddSystem(ResolvedRateReference(s.start_configuration()))
+    ref = b.AddSystem(ResolvedRateReference(start_configuration(s)))
     b.Connect(src.GetOutputPort("tip_state"), ref.GetInputPort("tip_state"))
     log = LogVectorOutput(ref.GetOutputPort("desired_state"), b, h)
     diagram = b.Build()
@@ -300,7 +304,7 @@ def test_the_scenario_reference_is_quintic_with_a_fraction_of_the_cubic_knots():
     s = _scenario("")
     fit = joint_reference(s)
     r = s.redundancy
-    sample = orbit_angle_sampler(s.start, s.goal, s.duration_s, r.orbit_angle_rad, r.elbow, r.shoulder, s.start_configuration())
+    sample = orbit_angle_sampler(s.start, s.goal, s.duration_s, r.orbit_angle_rad, r.elbow, r.shoulder, start_configuration(s))
     cubic = fit_cubic_hermite(sample, 0.0, s.duration_s, 1e-10, 1e-9, rate_relative=True)
     assert fit.degree == 5 and cubic.degree == 3
     assert len(fit.breaks_s) * 4 < len(cubic.breaks_s)
@@ -438,7 +442,7 @@ def test_retargeted_poles_give_the_bytes_of_a_fresh_build():
         for extra in RETARGET[-2:] + [""]:
             s = _scenario(f"gain_update: {{mode: {mode}}}\n" + extra) if extra else base
             arm.retarget(s)
-            assert arm.gain_updater.poles == s.poles
+            assert arm.scenario_poles(gain_updater) == scenario_poles(s)
             a, b = simulate(s, diagram=arm, chunks=1), simulate(s, chunks=1)
             for field in ("t", "q", "v", "tau", "tip", "q_desired", "v_desired", "gain_update_times"):
                 np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=f"{mode} {extra!r}: {field}")
@@ -531,7 +535,7 @@ def test_paths_near_the_roll_axis_are_fitted_within_the_reported_bounds(name, rn
     if s.redundancy.scheme == "orbit_angle":
         t = np.sort(np.concatenate([rng.uniform(0.0, T, 20000), np.linspace(0.0, T, 200001)]))
         p, v, _ = quintic_tip_path(t, s.start, s.goal, T)
-        q_exp = orbit_angle_joint_path(p, 0.0, s.redundancy.elbow, s.redundancy.shoulder, q_start=s.start_configuration())
+        q_exp = orbit_angle_joint_path(p, 0.0, s.redundancy.elbow, s.redundancy.shoulder, q_start=start_configuration(s))
         qd_exp = orbit_angle_rates(q_exp, v)
     else:
         t, x = _rk5_resolved_rate(s)

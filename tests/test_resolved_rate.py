@@ -14,9 +14,9 @@ import warnings
 import numpy as np
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.kinematics import forward_kinematics, tip_jacobian
-from diagrams.planning.reference_trajectory import joint_reference
+from diagrams.planning.scenario_reference import joint_reference
 from diagrams.planning.resolved_rate import (
     RateFieldSpec,
     SingularPathWarning,
@@ -33,8 +33,11 @@ from diagrams.planning.resolved_rate import (
     singularity_measure_sq,
 )
 from diagrams.monitoring.run_stats import joint_limit_violation_rad
-from diagrams.config.scenario import ScenarioError, load_scenario
-from diagrams.simulation.diagram import build_diagram, simulate
+from diagrams.config.scenario import ScenarioError
+from diagrams.simulation.validation import load_scenario
+from diagrams.simulation.diagram import build_diagram
+from diagrams.simulation.run import simulate
+from diagrams.planning.scenario_reference import start_configuration
 
 RNG = np.random.default_rng(20261213)
 #: θ3 of the pseudo-inverse goes to 0.62 rad on the Fig. 4/5 path; these limits stop it at 0.4 rad.
@@ -252,7 +255,7 @@ def test_dls_bounds_joint_rates_near_the_folded_arm_where_the_pseudo_inverse_doe
     path = scenario_joint_path(s)
     assert path.sigma_min_m_rad.min() < 1e-3  # it passes near a singularity
     bound = _dls_rate_bound(s, path.max_tip_deviation_m)
-    q0 = s.start_configuration()
+    q0 = start_configuration(s)
     arrays = dls_vs_pseudo_inverse(s.start, s.goal, q0, duration_s=s.duration_s)
     assert arrays["pinv"]["max_joint_rate_rad_s"].max() > 2 * bound  # 15 and 32 rad/s against bounds of ~3.3
     assert arrays["dls"]["max_joint_rate_rad_s"].max() <= bound

@@ -3,7 +3,7 @@
 The held gains jump at an update, so the torque does too, and no integrator
 step ends just after the jump.  The GainUpdater evaluates its controller with
 the new gains in the update itself and records that value
-(diagrams.simulation.diagram.TORQUE_AFTER_UPDATE); an earlier version sampled it with a
+(diagrams.simulation.arm_diagram.TORQUE_AFTER_UPDATE); an earlier version sampled it with a
 C++ ZeroOrderHold at the updater's ticks, and before that a Python RunMonitor
 event folded it in at every tick.  Checked against that Python fold (re-created
 here: a discrete update at each tick, which Drake runs after the unrestricted
@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 import diagrams.simulation.diagram as simulation
-from diagrams.config.scenario import load_scenario
+import diagrams.simulation.arm_diagram as arm_diagram
+from diagrams.simulation.validation import load_scenario
 from diagrams.systems.run_monitor import RunMonitor
 from diagrams.systems.gain_updater import update_ticks
 
@@ -61,9 +62,9 @@ def test_the_recorded_torque_after_each_update_gives_the_python_folds_summary(na
     period, offset = update_ticks(g.mode, g.period_s, g.check_period_s)
     summaries, folds = {}, {}
     for label, cls in (("recorded", _Counting), ("python", _folding_at_ticks(period, offset))):
-        monkeypatch.setattr(simulation, "RunMonitor", cls)
+        monkeypatch.setattr(arm_diagram, "RunMonitor", cls)
         cls.folds = 0
-        summaries[label] = simulation.simulate(s).summary()
+        summaries[label] = simulation.simulate_move(s).summary()
         summaries[label].pop("wall_time_s")
         folds[label] = cls.folds
     a, b = summaries["recorded"], summaries["python"]
@@ -83,9 +84,9 @@ def test_the_sample_after_an_update_is_what_sets_the_peak():
     """With the updater's records left out, the peak drops: they carry the one-sided values."""
     _, s = load_scenario("fig4", ["duration_s=2", "gain_update.period_s=0.5"])
     arm = simulation.build_diagram(s)
-    with_hold = simulation.simulate(s, diagram=arm).summary()["max_abs_torque_Nm"]
+    with_hold = simulation.simulate_move(s, diagram=arm).summary()["max_abs_torque_Nm"]
     del arm.step_loggers[simulation.TORQUE_AFTER_UPDATE]
-    without = simulation.simulate(s, diagram=arm).summary()["max_abs_torque_Nm"]
+    without = simulation.simulate_move(s, diagram=arm).summary()["max_abs_torque_Nm"]
     assert all(a >= b for a, b in zip(with_hold, without))
     assert max(a / b for a, b in zip(with_hold, without)) > 1 + 1e-3
 

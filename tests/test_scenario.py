@@ -6,16 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from diagrams.config.scenario import (
-    Scenario,
-    ScenarioError,
-    apply_overrides,
-    list_scenarios,
-    load_scenario,
-    scenario_from_yaml,
-    scenario_to_yaml,
-    validate,
-)
+from diagrams.config.scenario import Scenario, ScenarioError, apply_overrides, list_scenarios, scenario_to_yaml
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml, validate
+from diagrams.control.modal import scenario_poles
+from diagrams.planning.scenario_reference import start_configuration
 
 
 def test_named_scenarios_are_the_papers_runs():
@@ -31,7 +25,7 @@ def test_named_scenarios_are_the_papers_runs():
         assert (s.redundancy.scheme, s.duration_s, s.sim_time, s.omega_rad_s, s.payload_mass_kg) == (scheme, T, sim, w, m)
         assert (s.redundancy.elbow, s.redundancy.shoulder, s.zeta, s.gain_update.period_s) == (-1, 1, 1.0, 0.25)
         assert s.start == [-0.8, 1.0, 0.6] and s.goal == [0.6, 1.2, -0.8]
-        assert s.poles.is_equal and s.model_payload
+        assert scenario_poles(s).is_equal and s.model_payload
 
 
 def test_defaults_from_an_empty_document():
@@ -55,7 +49,7 @@ def test_inline_yaml_and_nested_fields():
         """
     )
     assert s.sim_time == 7.5
-    assert s.poles.omega_rad_s == (1.0, 2.0, 3.0, 4.0) and s.poles.zeta == (0.7, 0.8, 0.9, 1.0)
+    assert scenario_poles(s).omega_rad_s == (1.0, 2.0, 3.0, 4.0) and scenario_poles(s).zeta == (0.7, 0.8, 0.9, 1.0)
     assert s.gain_update.mode == "pitch_angle" and s.gain_update.period_s == 0.25  # untouched default
     assert s.simulator.integration_scheme == "runge_kutta5" and s.simulator.max_step_size == 0.05
 
@@ -132,7 +126,7 @@ def test_start_configuration_is_on_the_scenario_branch():
     from diagrams.arm.kinematics import branch_of, forward_kinematics
 
     _, s = load_scenario("fig4")
-    q = s.start_configuration()
+    q = start_configuration(s)
     np.testing.assert_allclose(forward_kinematics(q), s.start, atol=1e-12)
     assert branch_of(q) == (-1, 1) and q[2] == 0.0 and math.isfinite(q.sum())
     assert isinstance(s, Scenario)
@@ -194,7 +188,7 @@ def test_the_singular_path_check_refuses_exactly_where_the_svd_is_below_the_boun
     screens with the eigenvalues of J Jᵀ and takes the SVD within 2 % of the bound (_SCREEN_MARGIN);
     it must refuse exactly when the SVD, computed here, is below 1e-3 m/rad, and report the SVD's σ."""
     from diagrams.arm.kinematics import inverse_kinematics, tip_jacobian
-    from diagrams.config.scenario import MIN_PATH_SINGULAR_VALUE, PATH_CHECK_SAMPLES
+    from diagrams.simulation.validation import MIN_PATH_SINGULAR_VALUE, PATH_CHECK_SAMPLES
 
     start, goal = [-0.5, d, 1.0], [0.5, d, 1.0]
     frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)

@@ -8,7 +8,10 @@ are documented with the work bounds of the preflight.
 
 import pytest
 
-from diagrams.config.scenario import ScenarioError, load_scenario
+from diagrams.config.scenario import ScenarioError
+from diagrams.simulation.validation import load_scenario
+from diagrams.control.modal import scenario_poles
+from diagrams.planning.scenario_reference import start_configuration
 
 POSITIVE_FIELDS = [
     "duration_s",
@@ -63,7 +66,7 @@ def test_values_in_range_are_accepted(override):
     _, s = load_scenario("fig4", [override])
     key, value = override.split("=", 1)
     if key == "modal_poles":
-        assert s.poles.zeta == (0.5, 0.8, 1.3, 2.0) and s.poles.omega_rad_s == (2.4,) * 4
+        assert scenario_poles(s).zeta == (0.5, 0.8, 1.3, 2.0) and scenario_poles(s).omega_rad_s == (2.4,) * 4
     elif "." in key:
         assert getattr(s.gain_update, key.split(".")[1]) == float(value)
     else:
@@ -87,6 +90,6 @@ def test_controller_payload_follows_model_payload():
 def test_pseudo_inverse_starts_from_theta3_zero():
     """The pseudo-inverse scheme starts at the IK with θ3 = 0 whatever orbit_angle_rad says."""
     _, s = load_scenario("fig5", ["redundancy.orbit_angle_rad=0.3"])
-    assert s.start_configuration()[2] == 0.0
+    assert start_configuration(s)[2] == 0.0
     _, s = load_scenario("fig4", ["redundancy.orbit_angle_rad=0.3"])
-    assert s.start_configuration()[2] == 0.3
+    assert start_configuration(s)[2] == 0.3

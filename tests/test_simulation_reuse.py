@@ -18,8 +18,10 @@ import threading
 import numpy as np
 import pytest
 
-from diagrams.config.scenario import load_scenario
-from diagrams.simulation.diagram import SimulationDiverged, build_diagram, simulate
+from diagrams.simulation.validation import load_scenario
+from diagrams.simulation.arm_diagram import SimulationDiverged
+from diagrams.simulation.diagram import build_diagram
+from diagrams.simulation.run import simulate
 
 _ARRAYS = ("t", "q", "v", "tau", "tau_applied", "tip", "tip_desired", "q_desired", "v_desired", "gain_update_times")
 

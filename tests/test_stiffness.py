@@ -18,9 +18,9 @@ from diagrams.control.stiffness import (
     deflection_range,
     plot_stiffness_ellipsoids,
     stiffness_ellipsoid,
-    tip_force_response,
     workspace_deflection,
 )
+from diagrams.studies.tip_force import tip_force_response
 from diagrams.control.workspace_poles import nominal_configuration, workspace_configurations
 
 EQUAL = ModalPoles.equal(2.4, 1.0)

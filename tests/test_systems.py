@@ -422,7 +422,7 @@ def test_gain_updater_without_a_controller_records_times_only():
 
 def test_an_updater_that_records_the_torque_after_updates_needs_its_desired_state_connected():
     """connect_gain_updater refuses to leave the recording updater's desired_state unconnected."""
-    from diagrams.simulation.diagram import connect_gain_updater
+    from diagrams.simulation.arm_diagram import connect_gain_updater
     from diagrams.systems.modal_controller import modal_controller_diagram
 
     builder = DiagramBuilder()
@@ -437,7 +437,8 @@ def test_the_diagrams_torque_after_update_log_is_the_controller_output_just_afte
     at that update's instant: state from the per-step log (a step ends at every update), θ_d from
     the joint trajectory, the gains recomputed (eq. 11) from that state.  To 1e-12 relative."""
     import diagrams.simulation.diagram as simulation
-    from diagrams.config.scenario import load_scenario
+    import diagrams.simulation.arm_diagram as arm_diagram
+    from diagrams.simulation.validation import load_scenario
 
     _, s = load_scenario("fig4", ["duration_s=2", "sim_time_s=3", "log_at=steps"])
     arm = simulation.build_diagram(s)
@@ -471,10 +472,11 @@ def test_the_cxx_pitch_deviation_makes_the_python_checks_decisions(name, overrid
     instead of the measured state and the book: the same updates at the same instants, the same
     gains and the same summary, to the bit, on both arms (θ2, θ4; θ2, θ4, θ6)."""
     import diagrams.simulation.diagram as simulation
-    from diagrams.config.scenario import load_scenario
+    import diagrams.simulation.arm_diagram as arm_diagram
+    from diagrams.simulation.validation import load_scenario
 
     _, s = load_scenario(name, overrides)
-    with_port = simulation.simulate(s, log_gains=True)
+    with_port = simulation.simulate_move(s, log_gains=True)
     real = GainUpdater
 
     class WithoutPort(real):
@@ -482,8 +484,8 @@ def test_the_cxx_pitch_deviation_makes_the_python_checks_decisions(name, overrid
             k["deviation_input"] = False
             super().__init__(*a, **k)
 
-    monkeypatch.setattr(simulation, "GainUpdater", WithoutPort)
-    without = simulation.simulate(s, log_gains=True)
+    monkeypatch.setattr(arm_diagram, "GainUpdater", WithoutPort)
+    without = simulation.simulate_move(s, log_gains=True)
     assert with_port.gain_updates == without.gain_updates > 3
     np.testing.assert_array_equal(with_port.gain_update_times, without.gain_update_times)
     np.testing.assert_array_equal(with_port.gains, without.gains)

@@ -15,15 +15,18 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
 from diagrams.control.modal import gains_from_vector
 from diagrams.arm.model import make_plant, set_payload_mass
 from diagrams.studies.move_planning import plan_move
-from diagrams.config.scenario import Scenario, ScenarioError, load_scenario, scenario_from_yaml
-from diagrams.simulation.diagram import simulate
-from diagrams.planning.task_path import TaskResult, resolve_task, simulate_task, task_references
+from diagrams.config.scenario import Scenario, ScenarioError
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml
+from diagrams.simulation.run import simulate
+from diagrams.studies.tasks import run_task
+from diagrams.simulation.task_run import TaskResult, simulate_task
+from diagrams.planning.task_path import resolve_task, task_references
 
 #: Three short numeric segments whose boundaries (2.5 s, 4.5 s) are on the 0.01 s log clock.
 NUMERIC_TASK = """
@@ -37,13 +40,13 @@ task:
 
 
 def _run(text, overrides=(), **kw):
-    return simulate(scenario_from_yaml(text, overrides), **kw)
+    return run_task(scenario_from_yaml(text, overrides), **kw)
 
 
 @pytest.fixture(scope="module")
 def shipped():
     _, s = load_scenario("pick_and_place")
-    return s, simulate(s)
+    return s, run_task(s)
 
 
 @pytest.fixture(scope="module")

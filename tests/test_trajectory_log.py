@@ -17,8 +17,9 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource, Vector
 from pydrake.trajectories import PiecewisePolynomial
 
 from diagrams.monitoring.trajectory_log import TrajectoryLog
-from diagrams.config.scenario import load_scenario, scenario_from_yaml
-from diagrams.simulation.diagram import build_diagram, simulate
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml
+from diagrams.simulation.diagram import build_diagram
+from diagrams.simulation.run import simulate
 
 
 def _source_output(source, times) -> np.ndarray:
@@ -203,7 +204,7 @@ def test_a_trajectory_swapped_into_the_source_behind_the_logs_back_raises():
     _, s = load_scenario("fig4", ["log_at=steps", "sim_time_s=12"])
     _, other = load_scenario("fig4", ["log_at=steps", "sim_time_s=12", "goal=[0.9, 0.9, 0.3]", "duration_s=6"])
     arm = build_diagram(s)
-    from diagrams.planning.reference_trajectory import joint_reference
+    from diagrams.planning.scenario_reference import joint_reference
 
     arm.reference.UpdateTrajectory(joint_reference(other).trajectory)  # not arm.set_trajectories
     with pytest.raises(RuntimeError, match="serves another trajectory.*set_trajectories"):

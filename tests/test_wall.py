@@ -16,11 +16,14 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import SimulatorConfig
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.kinematics import forward_kinematics
-from diagrams.config.scenario import ScenarioError, WallConfig, load_scenario, scenario_from_yaml
-from diagrams.simulation.diagram import build_diagram, simulate
-from diagrams.control.wall import slide_force_N, steady_force, stick_force_N, unit_normal, wall_goal, wall_push_study
+from diagrams.config.scenario import ScenarioError, WallConfig
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml
+from diagrams.simulation.diagram import build_diagram
+from diagrams.simulation.run import simulate
+from diagrams.control.wall import slide_force_N, steady_force, stick_force_N, unit_normal, wall_goal
+from diagrams.studies.wall_push import wall_push_study
 
 POINT = (0.6, 1.2, -0.8)
 IMPLICIT = SimulatorConfig(integration_scheme="implicit_euler", max_step_size=0.05, accuracy=1e-6, use_error_control=True)

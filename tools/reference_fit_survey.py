@@ -3,7 +3,7 @@
 Draws start and goal uniformly in the cube [-1.6, 1.6]³ m and T in [2, 20] s,
 keeps the moves that the scenario validation accepts (reachable, feasible,
 away from singularities), fits each one's joint reference
-(:func:`diagrams.planning.reference_trajectory.joint_reference`) and prints how many
+(:func:`diagrams.planning.scenario_reference.joint_reference`) and prints how many
 converged, how many stopped at the rounding floor of the rate error, how many
 failed, and the largest errors reached::
 
@@ -29,8 +29,9 @@ def main(argv=None) -> int:
     if args.n < 1:
         parser.error(f"--n must be >= 1, got {args.n}")
 
-    from diagrams.planning.reference_trajectory import joint_reference
-    from diagrams.scenario import ScenarioError, load_scenario, validate
+    from diagrams.planning.scenario_reference import joint_reference
+    from diagrams.config.scenario import ScenarioError
+    from diagrams.simulation.validation import load_scenario, validate
 
     _, base = load_scenario("fig4")
     rng = np.random.default_rng(args.seed)

@@ -51,6 +51,8 @@ from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm import kinematics as kin
 from diagrams.arm.parameters import JOINT_NAMES, NASA_ARM
 from diagrams.arm.seven_dof.geometry import FULL_JOINT_NAMES, TOOL_LENGTH_M
+from diagrams.arm.model import add_arm_with_scene_graph
+from diagrams.arm.seven_dof.drake_model import add_full_arm_with_scene_graph
 
 __all__ = [
     "ARMS",
@@ -377,11 +379,9 @@ class Teleop:
         self.meshcat = Meshcat() if meshcat is None else meshcat
         builder = DiagramBuilder()
         if full:
-            from diagrams.arm.seven_dof.drake_model import add_full_arm_with_scene_graph
 
             self.plant, scene_graph = add_full_arm_with_scene_graph(builder)
         else:
-            from diagrams.arm.model import add_arm_with_scene_graph
 
             self.plant, scene_graph = add_arm_with_scene_graph(builder)
         self.visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, self.meshcat)

@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from diagrams.arm.parameters import NASA_ARM
+from diagrams.arm.model import add_arm
 
 __all__ = [
     "LINK_CAPSULE_RADIUS_M",
@@ -93,7 +94,8 @@ class ClearanceModel:
     --------
     >>> from diagrams.config.scenario import load_scenario               # doctest: +SKIP
     >>> _, s = load_scenario("fig4", ["obstacles=[{sphere: {center: [0, 1.2, 0], radius: 0.2}}]"])
-    >>> ClearanceModel(s.obstacles).clearance(s.start_configuration())
+    >>> from diagrams.planning.scenario_reference import start_configuration
+    >>> ClearanceModel(s.obstacles).clearance(start_configuration(s))
     """
 
     def __init__(self, obstacles):
@@ -102,7 +104,6 @@ class ClearanceModel:
         from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, CoulombFriction
         from pydrake.systems.framework import DiagramBuilder
 
-        from diagrams.arm.model import add_arm
 
         if not obstacles:
             raise ValueError("ClearanceModel needs at least one obstacle")

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from diagrams.arm.parameters import NASA_ARM, ArmParameters
-from diagrams.arm.kinematics import _as_joints, tip_jacobian
+from diagrams.arm.kinematics import as_joints, tip_jacobian
 
 __all__ = ["mass_matrix"]
 
@@ -52,7 +52,7 @@ def mass_matrix(q, payload_mass_kg: float = 0.0, arm: ArmParameters = NASA_ARM) 
     Rz(θ1)Ry(θ2)Rz(θ3)ŷ), I the rod inertia about the centre of mass and J the
     tip Jacobian of :func:`diagrams.arm.kinematics.tip_jacobian`.
     """
-    q = _as_joints(q)
+    q = as_joints(q)
     if not (np.isfinite(payload_mass_kg) and payload_mass_kg >= 0):
         raise ValueError(f"payload_mass_kg must be finite and >= 0, got {payload_mass_kg!r}")
     L1, L2 = arm.L1_m, arm.L2_m

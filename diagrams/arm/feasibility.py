@@ -252,7 +252,7 @@ def _geometry(p, elbow, shoulder, L1, L2, reachable=None) -> _Geometry:
     lim = kin.orbit_angle_limits(pp, L1=L1, L2=L2)  # raises UnreachableError naming the point
     x, y, z = pp[:, 0], pp[:, 1], pp[:, 2]
     r = np.sqrt(x * x + y * y + z * z)
-    g, h = kin._elbow_terms(r, L1, L2)
+    g, h = kin.elbow_terms(r, L1, L2)
     sg, sh = np.sqrt(g), np.sqrt(h)
     theta4 = elbow * 2.0 * np.arctan2(sg, sh)  # as the IK tree computes it
     k = L2 * elbow * sg * sh
@@ -274,7 +274,7 @@ def _accepted_by_ik(g: _Geometry, theta3, inward, max_steps: int = 64):
     t = np.array(theta3, dtype=float)
     for _ in range(max_steps):
         B = g.k * np.sin(t)
-        bad = g.rho2 - B * B < -kin._D_RTOL * (g.rho2 + B * B)
+        bad = g.rho2 - B * B < -kin.D_RTOL * (g.rho2 + B * B)
         if not bad.any():
             break
         t = np.where(bad, np.nextafter(t, inward), t)
@@ -335,7 +335,7 @@ def _unwrapped_joint(theta2, c: _Gathered, theta3, derivative: bool = False):
 
 def _joint_values(g: _Geometry, theta3):
     """IK joint angles at θ3 (N, K) → (N, K, 4), with D clamped at the orbit limit."""
-    q, _ = kin._ik_batch(g.p[:, None, :], theta3, g.elbow, g.shoulder, g.L1, g.L2)
+    q, _ = kin.ik_batch(g.p[:, None, :], theta3, g.elbow, g.shoulder, g.L1, g.L2)
     return q
 
 
@@ -757,7 +757,7 @@ def feasible_sets_all_branches(p, joint_limits=None, *, L1: float = _L1, L2: flo
 # --------------------------------------------------------------------------- #
 def _reachable_mask(p, L1, L2):
     r = np.linalg.norm(p, axis=-1)
-    tol = kin._REACH_RTOL * (L1 + L2)
+    tol = kin.REACH_RTOL * (L1 + L2)
     return (r <= L1 + L2 + tol) & (r >= abs(L1 - L2) - tol)
 
 

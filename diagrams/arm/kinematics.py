@@ -80,8 +80,8 @@ __all__ = [
 
 _L1 = NASA_ARM.L1_m
 _L2 = NASA_ARM.L2_m
-_REACH_RTOL = 1e-12
-_D_RTOL = 1e-12
+REACH_RTOL = 1e-12
+D_RTOL = 1e-12
 #: Absolute tolerance on the orbit angle at the feasibility boundary (rad): an
 #: angle within this of a feasible one is feasible.  Without it, on the z axis
 #: (where only θ3 = 0 and π are feasible) the float nearest π, whose sine is
@@ -143,14 +143,14 @@ BRANCHES = (Branch(+1, +1), Branch(+1, -1), Branch(-1, +1), Branch(-1, -1))
 # --------------------------------------------------------------------------- #
 # Input checking
 # --------------------------------------------------------------------------- #
-def _as_points(p, name: str = "p") -> np.ndarray:
+def as_points(p, name: str = "p") -> np.ndarray:
     p = np.asarray(p, dtype=float)
     if p.shape[-1:] != (3,):
         raise ValueError(f"{name} must have shape (..., 3), got shape {p.shape}")
     return p
 
 
-def _as_joints(q, name: str = "q") -> np.ndarray:
+def as_joints(q, name: str = "q") -> np.ndarray:
     q = np.asarray(q, dtype=float)
     if q.shape[-1:] != (4,):
         raise ValueError(f"{name} must have shape (..., 4), got shape {q.shape}")
@@ -159,19 +159,19 @@ def _as_joints(q, name: str = "q") -> np.ndarray:
     return q
 
 
-def _check_lengths(L1: float, L2: float) -> None:
+def check_lengths(L1: float, L2: float) -> None:
     if not (math.isfinite(L1) and math.isfinite(L2) and L1 > 0 and L2 > 0):
         raise ValueError(f"link lengths must be finite and > 0, got L1={L1!r}, L2={L2!r}")
 
 
-def _check_sign(value, name: str) -> np.ndarray:
+def check_sign(value, name: str) -> np.ndarray:
     v = np.asarray(value)
     if not np.all((v == 1) | (v == -1)):
         raise ValueError(f"{name} must be +1 or -1, got {value!r}")
     return v.astype(float)
 
 
-def _index_text(shape: tuple, flat_index: int) -> str:
+def index_text(shape: tuple, flat_index: int) -> str:
     if shape == ():
         return ""
     index = tuple(int(i) for i in np.unravel_index(flat_index, shape))
@@ -205,7 +205,7 @@ def forward_kinematics(q, L1: float = _L1, L2: float = _L2) -> np.ndarray:
     >>> forward_kinematics([0.0, 0.0, 0.0, 0.0])
     array([0., 0., 2.])
     """
-    q = _as_joints(q)
+    q = as_joints(q)
     return np.stack(_tip_components(np.cos(q), np.sin(q), L1, L2), axis=-1)
 
 
@@ -239,7 +239,7 @@ def forward_kinematics_point(q, L1: float = _L1, L2: float = _L2) -> tuple:
 
 def elbow_position(q, L1: float = _L1) -> np.ndarray:
     """Elbow position L1 Rz(θ1) Ry(θ2) ẑ (m), shape (..., 3)."""
-    q = _as_joints(q)
+    q = as_joints(q)
     c1, c2 = np.cos(q[..., 0]), np.cos(q[..., 1])
     s1, s2 = np.sin(q[..., 0]), np.sin(q[..., 1])
     return L1 * np.stack([c1 * s2, s1 * s2, c2], axis=-1)
@@ -262,7 +262,7 @@ def tip_jacobian(q, L1: float = _L1, L2: float = _L2) -> np.ndarray:
         point on it: a1 = ẑ and a2 = Rz(θ1) ŷ through the shoulder, a3 = link 1's
         axis and a4 = Rz(θ1) Ry(θ2) Rz(θ3) ŷ through the elbow.
     """
-    q = _as_joints(q)
+    q = as_joints(q)
     c = np.cos(q)
     s = np.sin(q)
     c1, c2, c3, c4 = np.moveaxis(c, -1, 0)
@@ -299,7 +299,7 @@ def _limits_text(x, y, z, L1, L2) -> str:
 
 def _elbow_terms_scalar(r, L1, L2):
     """g = 1 − cos θ4 and h = 1 + cos θ4 from the triangle, without cancellation."""
-    tol = _REACH_RTOL * (L1 + L2)
+    tol = REACH_RTOL * (L1 + L2)
     d = abs(L1 - L2)
     if r >= L1 + L2 - tol:
         return 0.0, 2.0  # fully extended (within tol of the outer shell)
@@ -316,13 +316,13 @@ def _unreachable_message(p, r, L1, L2) -> str:
     )
 
 
-def _ik_scalar(x, y, z, theta3, elbow, shoulder, L1, L2) -> np.ndarray:
+def ik_scalar(x, y, z, theta3, elbow, shoulder, L1, L2) -> np.ndarray:
     """Fast path for one point with scalar θ3 (plain ``math``, about 2 µs); returns a tuple."""
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z) and math.isfinite(theta3)):
         raise ValueError(f"tip position and orbit angle must be finite, got p={[x, y, z]}, orbit_angle={theta3}")
     rho2 = x * x + y * y
     r = math.sqrt(rho2 + z * z)
-    tol = _REACH_RTOL * (L1 + L2)
+    tol = REACH_RTOL * (L1 + L2)
     if r > L1 + L2 + tol or r < abs(L1 - L2) - tol:
         raise UnreachableError(_unreachable_message([x, y, z], r, L1, L2))
     g, h = _elbow_terms_scalar(r, L1, L2)
@@ -337,7 +337,7 @@ def _ik_scalar(x, y, z, theta3, elbow, shoulder, L1, L2) -> np.ndarray:
     B2 = B * B
     D = rho2 - B2  # = A² + C² − z², without its cancellation near full extension
     if D < 0.0:
-        if D < -(_D_RTOL * (rho2 + B2) + (_ORBIT_ATOL * L2 * s4) ** 2):
+        if D < -(D_RTOL * (rho2 + B2) + (_ORBIT_ATOL * L2 * s4) ** 2):
             raise OrbitLimitError(
                 f"orbit angle {theta3:.9g} rad is infeasible at tip {[x, y, z]}: "
                 f"{_limits_text(x, y, z, L1, L2)}"
@@ -351,9 +351,9 @@ def _ik_scalar(x, y, z, theta3, elbow, shoulder, L1, L2) -> np.ndarray:
     return (theta1, theta2, theta3, theta4)
 
 
-def _elbow_terms(r, L1, L2):
+def elbow_terms(r, L1, L2):
     """Vectorised g = 1 − cos θ4 and h = 1 + cos θ4 (see :func:`_elbow_terms_scalar`)."""
-    tol = _REACH_RTOL * (L1 + L2)
+    tol = REACH_RTOL * (L1 + L2)
     d = abs(L1 - L2)
     k = 1.0 / (2.0 * L1 * L2)
     g = (L1 + L2) - r
@@ -375,11 +375,11 @@ def _elbow_terms(r, L1, L2):
     return g, h
 
 
-def _ik_batch(p, theta3, elbow, shoulder, L1, L2):
+def ik_batch(p, theta3, elbow, shoulder, L1, L2):
     """Vectorised IK; returns (q, status).  Entries of q where status != OK are finite garbage."""
     if p.ndim == 1:  # one point: the in-place steps below need arrays, not numpy scalars
         p = p[None, :]
-        q, status = _ik_batch(p, theta3, elbow, shoulder, L1, L2)
+        q, status = ik_batch(p, theta3, elbow, shoulder, L1, L2)
         if q.shape[0] == 1 and np.ndim(theta3) == 0 and np.ndim(elbow) == 0 and np.ndim(shoulder) == 0:
             return q[0], status[0]
         return q, status
@@ -393,12 +393,12 @@ def _ik_batch(p, theta3, elbow, shoulder, L1, L2):
     np.sqrt(r, out=r)
     shape = np.broadcast_shapes(r.shape, np.shape(theta3), np.shape(elbow), np.shape(shoulder))
     status = np.zeros(shape, dtype=np.int8)
-    tol = _REACH_RTOL * (L1 + L2)
+    tol = REACH_RTOL * (L1 + L2)
     d = abs(L1 - L2)
     out_of_reach = (r > L1 + L2 + tol) | (r < d - tol)
     if out_of_reach.any():
         status[np.broadcast_to(out_of_reach, shape)] = IKStatus.UNREACHABLE
-    g, h = _elbow_terms(r, L1, L2)
+    g, h = elbow_terms(r, L1, L2)
     sg = np.sqrt(g, out=g)
     sh = np.sqrt(h)
     theta4 = np.arctan2(sg, sh)
@@ -419,7 +419,7 @@ def _ik_batch(p, theta3, elbow, shoulder, L1, L2):
     B = (L2 * s3) * s4
     B2 = B * B
     D = rho2 - B2  # = A² + C² − z², without its cancellation near full extension
-    bad_orbit = D < -(_D_RTOL * (rho2 + B2) + (_ORBIT_ATOL * L2 * s4) ** 2)
+    bad_orbit = D < -(D_RTOL * (rho2 + B2) + (_ORBIT_ATOL * L2 * s4) ** 2)
     if bad_orbit.any():
         status[(status == IKStatus.OK) & np.broadcast_to(bad_orbit, shape)] = IKStatus.ORBIT_LIMIT
     np.maximum(D, 0.0, out=D)
@@ -523,24 +523,24 @@ def inverse_kinematics(
         and np.ndim(p) == 1
     ):
         if not (L1 > 0 and L2 > 0 and math.isfinite(L1) and math.isfinite(L2)):
-            _check_lengths(L1, L2)
+            check_lengths(L1, L2)
         x, y, z = p
-        return np.array(_ik_scalar(float(x), float(y), float(z), float(orbit_angle), float(elbow), float(shoulder), L1, L2))
-    _check_lengths(L1, L2)
+        return np.array(ik_scalar(float(x), float(y), float(z), float(orbit_angle), float(elbow), float(shoulder), L1, L2))
+    check_lengths(L1, L2)
     if errors not in ("raise", "mask"):
         raise ValueError(f"errors must be 'raise' or 'mask', got {errors!r}")
-    elbow_a = _check_sign(elbow, "elbow")
-    shoulder_a = _check_sign(shoulder, "shoulder")
-    p = _as_points(p)
+    elbow_a = check_sign(elbow, "elbow")
+    shoulder_a = check_sign(shoulder, "shoulder")
+    p = as_points(p)
     theta3 = np.asarray(orbit_angle, dtype=float)
     finite = np.isfinite(p).all(axis=-1) & np.isfinite(theta3)
     if not finite.all():
         if errors == "raise":
             idx = int(np.flatnonzero(~np.broadcast_to(finite, np.broadcast_shapes(finite.shape)))[0])
-            raise ValueError(f"{_index_text(finite.shape, idx)}tip position and orbit angle must be finite")
+            raise ValueError(f"{index_text(finite.shape, idx)}tip position and orbit angle must be finite")
         p = np.where(np.isfinite(p), p, 0.0)
         theta3 = np.where(np.isfinite(theta3), theta3, 0.0)
-    q, status = _ik_batch(p, theta3 if theta3.ndim else float(theta3), elbow_a, shoulder_a, L1, L2)
+    q, status = ik_batch(p, theta3 if theta3.ndim else float(theta3), elbow_a, shoulder_a, L1, L2)
     if not finite.all():
         status[np.broadcast_to(~finite, status.shape)] = IKStatus.NON_FINITE
     bad = status != IKStatus.OK
@@ -550,7 +550,7 @@ def inverse_kinematics(
         return IKResult(q, status)
     if bad.any():
         idx = int(np.flatnonzero(bad)[0])
-        where = _index_text(status.shape, idx)
+        where = index_text(status.shape, idx)
         pi = np.broadcast_to(p, status.shape + (3,)).reshape(-1, 3)[idx]
         t3 = float(np.broadcast_to(theta3, status.shape).reshape(-1)[idx])
         code = status.reshape(-1)[idx]
@@ -590,7 +590,7 @@ def branch_of(q, L1: float = _L1, L2: float = _L2) -> Branch:
     the tip's radial coordinate in the plane of link 1 (see the module notes).
     Zero maps to +1.  For a batch, the fields are integer arrays.
     """
-    q = _as_joints(q)
+    q = as_joints(q)
     c2, s2 = np.cos(q[..., 1]), np.sin(q[..., 1])
     c3 = np.cos(q[..., 2])
     c4, s4 = np.cos(q[..., 3]), np.sin(q[..., 3])
@@ -628,8 +628,8 @@ def nearest_solution(
     -------
     q : ndarray, shape (..., 4), or IKResult with ``errors="mask"``.
     """
-    q_prev = _as_joints(q_previous, "q_previous")
-    p = _as_points(p)
+    q_prev = as_joints(q_previous, "q_previous")
+    p = as_points(p)
     elbow = np.array([b.elbow for b in BRANCHES], dtype=float)
     shoulder = np.array([b.shoulder for b in BRANCHES], dtype=float)
     theta3 = np.asarray(orbit_angle, dtype=float)[..., None]
@@ -704,7 +704,7 @@ class OrbitLimits(NamedTuple):
 def first_out_of_reach(points, *, L1: float = _L1, L2: float = _L2):
     """The first of ``points`` outside the reachable shell |L1 − L2| ≤ |p| ≤ L1 + L2.
 
-    With the IK's own tolerance (``_REACH_RTOL`` (L1 + L2)), so a point this
+    With the IK's own tolerance (``REACH_RTOL`` (L1 + L2)), so a point this
     accepts the IK accepts too.
 
     Parameters
@@ -718,7 +718,7 @@ def first_out_of_reach(points, *, L1: float = _L1, L2: float = _L2):
         The first point out of reach and its distance from the shoulder.
     """
     reach = np.linalg.norm(np.asarray(points, dtype=float), axis=-1)
-    tol = _REACH_RTOL * (L1 + L2)
+    tol = REACH_RTOL * (L1 + L2)
     bad = (reach > L1 + L2 + tol) | (reach < abs(L1 - L2) - tol)
     if not bad.any():
         return None
@@ -754,18 +754,18 @@ def orbit_angle_limits(p, *, L1: float = _L1, L2: float = _L2) -> OrbitLimits:
     ValueError
         If a point is not finite.
     """
-    _check_lengths(L1, L2)
-    p = _as_points(p)
+    check_lengths(L1, L2)
+    p = as_points(p)
     if not np.all(np.isfinite(p)):
         raise ValueError("tip positions must be finite")
     r = np.linalg.norm(p, axis=-1)
-    tol = _REACH_RTOL * (L1 + L2)
+    tol = REACH_RTOL * (L1 + L2)
     bad = (r > L1 + L2 + tol) | (r < abs(L1 - L2) - tol)
     if np.any(bad):
         idx = int(np.flatnonzero(bad)[0])
         pi = p.reshape(-1, 3)[idx]
-        raise UnreachableError(_index_text(bad.shape, idx) + _unreachable_message(pi.tolist(), float(r.reshape(-1)[idx]), L1, L2))
-    g, h = _elbow_terms(np.atleast_1d(r).astype(float), L1, L2)
+        raise UnreachableError(index_text(bad.shape, idx) + _unreachable_message(pi.tolist(), float(r.reshape(-1)[idx]), L1, L2))
+    g, h = elbow_terms(np.atleast_1d(r).astype(float), L1, L2)
     g, h = g.reshape(r.shape), h.reshape(r.shape)
     # D = ρ² − L2² s4² sin²θ3 ≥ 0 (ρ² = x² + y²), the same condition as
     # cos²θ3 ≥ (z² − A²)/(L2² s4²) because ρ² + z² = r² = A² + L2² s4².

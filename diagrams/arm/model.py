@@ -37,6 +37,7 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
 from diagrams.arm.parameters import JOINT_NAMES, MAX_PAYLOAD_KG
+from diagrams.arm.feasibility import check_joint_limits
 
 __all__ = [
     "PACKAGE_NAME",
@@ -86,7 +87,6 @@ def add_arm(plant: MultibodyPlant, gravity: bool = False, joint_limits_rad=None)
         Position limits ``[lo, hi]`` (rad) per joint of ``JOINT_NAMES``, set on the
         plant as given (see the module notes); None (the paper's case) sets none.
     """
-    from diagrams.arm.feasibility import check_joint_limits
 
     limits = check_joint_limits(joint_limits_rad, "joint_limits_rad")
     parser = Parser(plant)

@@ -21,8 +21,8 @@ PITCH_JOINTS = (1, 3)
 #: The joint torque capability the paper sizes the arm for (Nm).
 EFFORT_LIMIT_NM = 200.0
 
-#: The largest payload the paper's requirements ask for (kg).
-MAX_PAYLOAD_KG = 100.0
+#: The largest payload the paper's requirements ask for (kg); the scenario's bound, in its table of ranges.
+from diagrams.config.ranges import MAX_PAYLOAD_KG  # noqa: E402
 
 
 @dataclass(frozen=True)

@@ -61,7 +61,8 @@ def cmd_poles(args) -> int:
 
     from diagrams.arm.dynamics import mass_matrix
     from diagrams.control.modal import modal_decomposition
-    from diagrams.control.poles import closed_loop_poles, linearize_closed_loop_diagram, match_poles
+    from diagrams.control.poles import closed_loop_poles, match_poles
+    from diagrams.simulation.held_pose import linearize_closed_loop_diagram
 
     q = np.asarray(args.q, float)
     poles = _poles_from_args(args)
@@ -168,7 +169,7 @@ def cmd_stiffness(args) -> int:
 def cmd_payload_scaling(args) -> int:
     """Eq. (16): simulate nominal, payload and scaled runs; print T′, ω′ and the peak torques."""
     from diagrams.studies.payload_scaling import scale_for_payload
-    from diagrams.config.scenario import load_scenario
+    from diagrams.simulation.validation import load_scenario
 
     from diagrams.simulation.preflight import check_work
 

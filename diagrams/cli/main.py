@@ -211,8 +211,9 @@ def _simulate(args, worker) -> int:
     from diagrams.outputs.output_dir import OutputDir, atomic_write_text, check_output_file
     from diagrams.simulation.preflight import check_work
     from diagrams.outputs.provenance import provenance
-    from diagrams.config.scenario import read_scenario_source, scenario_from_yaml
-    from diagrams.simulation.diagram import simulate
+    from diagrams.config.scenario import read_scenario_source
+    from diagrams.simulation.validation import scenario_from_yaml
+    from diagrams.simulation.run import simulate
 
     source, text = read_scenario_source(args.scenario)
     overrides = list(args.set) + (["allow_truncated_run=true"] if args.allow_truncated else [])
@@ -253,7 +254,7 @@ def _simulate(args, worker) -> int:
                 overview, why = worker.wait()
                 if overview is None:
                     print(f"redundant-arm simulate: the plot worker did not draw overview.png ({why}); drawing it here", file=sys.stderr)
-            from diagrams.plots.plot_worker import wants_redundancy_plot  # (no matplotlib import)
+            from diagrams.plots.plot_choice import wants_redundancy_plot  # (no matplotlib import)
 
             redundancy = args.plots != "all" and wants_redundancy_plot(scenario)  # θ3 against its band, clearance(t)
             if overview is None or redundancy or getattr(result, "contact_force_N", None) is not None:
@@ -532,7 +533,7 @@ def main(argv=None) -> int:
         print(f"{command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except Exception as exc:
-        from diagrams.simulation.diagram import SimulationDiverged
+        from diagrams.simulation.arm_diagram import SimulationDiverged
 
         if not isinstance(exc, SimulationDiverged):
             raise

@@ -32,7 +32,7 @@ __all__ = ["cmd_plan", "register"]
 def cmd_plan(args) -> int:
     """Plan the move and print it (a table, or JSON with ``--json``)."""
     from diagrams.studies.move_planning import plan_move
-    from diagrams.config.scenario import load_scenario
+    from diagrams.simulation.validation import load_scenario
 
     name, base = load_scenario(args.scenario) if args.scenario else ("default", None)
     plan = plan_move(

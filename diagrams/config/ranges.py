@@ -1,7 +1,7 @@
-"""Allowed ranges of the user's inputs that several modules check.
+"""Allowed ranges of the user's inputs: every range the scenario checks, in one table.
 
-Kept in a module of its own, with no heavy imports, so that the command line
-can validate its arguments without loading Drake.
+Kept in a module of its own, with no imports, so that the command line can
+validate its arguments without loading Drake, and every layer can read them.
 """
 
 #: Allowed range of every pole's natural frequency ω (rad/s).  The paper's
@@ -13,3 +13,43 @@ ZETA_RANGE = (1e-3, 1e2)
 DURATION_RANGE_S = (1e-3, 1e5)
 #: Largest pitch-angle threshold for gain updates (deg).
 MAX_THRESHOLD_DEG = 180.0
+
+#: The values of the scenario field ``arm``.
+ARMS = ("positioning", "full")
+#: Allowed sample rates of the digital controller (Hz).
+RATE_RANGE_HZ = (0.1, 1e5)
+#: Allowed computation delays (samples).
+MAX_DELAY_SAMPLES = 10_000
+#: Allowed drive bandwidths (Hz).
+DRIVE_BANDWIDTH_RANGE_HZ = (1e-2, 1e4)
+MOTOR_MODELS = ("none", "first_order", "dc")
+#: Allowed depth of a goal behind the wall (m).
+GOAL_BEHIND_WALL_RANGE_M = (0.0, 0.5)
+#: Allowed wall contact stiffness (N/m), dissipation (s/m), friction and stiction tolerance (m/s).
+WALL_STIFFNESS_RANGE_N_M = (1.0, 1e8)
+WALL_DISSIPATION_RANGE_S_M = (0.0, 1e3)
+WALL_FRICTION_RANGE = (0.0, 10.0)
+STICTION_TOLERANCE_RANGE_M_S = (1e-8, 1.0)
+#: Allowed friction smoothing velocity (rad/s).
+FRICTION_SMOOTHING_RANGE_RAD_S = (1e-8, 10.0)
+#: Most obstacles a scenario may list.
+MAX_OBSTACLES = 100
+#: Allowed clearance margins (m) and orbit-rate bounds (rad/s) of planned_orbit.
+CLEARANCE_MARGIN_RANGE_M = (0.0, 1.0)
+ORBIT_RATE_RANGE_RAD_S = (1e-3, 100.0)
+#: Allowed λ_max and ε of the damped_least_squares scheme (m/rad).
+DLS_DAMPING_RANGE_M_RAD = (1e-4, 10.0)
+#: Allowed tip-error feedback of the damped_least_squares scheme (per unit path fraction).
+DLS_PATH_GAIN_RANGE = (0.0, 1000.0)
+#: Allowed gains k of the null_space scheme (rad² per unit path fraction).
+NULL_SPACE_GAIN_RANGE = (0.0, 100.0)
+#: Joints of each value of the scenario field ``arm`` (one modal pole pair per joint); the arm
+#: layer's joint names (``diagrams.arm.parameters.JOINT_NAMES`` and the 7-DOF arm's) have these lengths.
+ARM_JOINT_COUNTS = {"positioning": 4, "full": 7}
+#: Largest payload the scenario allows (kg), ``diagrams.arm.parameters.MAX_PAYLOAD_KG``.
+MAX_PAYLOAD_KG = 100.0
+#: The tip-speed rule of a move planned with ``duration_s: auto``: the quintic's peak tip
+#: speed is 1.875 d / T, held at or below this speed (m/s).
+DEFAULT_TIP_SPEED_M_S = 0.5
+#: Peak speed of the quintic of eq. (14) over its mean speed, 15/8.
+PEAK_SPEED_FACTOR = 1.875

@@ -43,9 +43,15 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
 from pydrake.systems.analysis import SimulatorConfig
 
-from diagrams.arm.parameters import MAX_PAYLOAD_KG
-from diagrams.arm.kinematics import OrbitLimitError, UnreachableError, inverse_kinematics, orbit_angle_limits
-from diagrams.control.modal import ModalPoles
+from diagrams.config.ranges import (  # re-exported: the ranges other modules name through the scenario
+    ARM_JOINT_COUNTS,
+    DEFAULT_TIP_SPEED_M_S,
+    DURATION_RANGE_S,
+    MAX_THRESHOLD_DEG,
+    OMEGA_RANGE_RAD_S,
+    PEAK_SPEED_FACTOR,
+    ZETA_RANGE,
+)
 
 __all__ = [
     "BoxConfig",
@@ -69,11 +75,11 @@ __all__ = [
     "apply_overrides",
     "list_scenarios",
     "is_file_reference",
-    "load_scenario",
+    "read_scenario",
+    "parse_scenario",
+    "task_time_lower_bound_s",
     "read_scenario_source",
-    "scenario_from_yaml",
     "scenario_to_yaml",
-    "validate",
 ]
 
 #: The integrator settings the paper's scenarios use unless told otherwise.
@@ -87,7 +93,8 @@ DEFAULT_SIMULATOR = dict(
 #: Where the logged samples come from (``Scenario.log_at``).
 LOG_SOURCES = ("clock", "steps")
 
-_INTEGRATORS = (
+#: The values of ``simulator.integration_scheme`` (Drake's SimulatorConfig).
+INTEGRATORS = (
     "bogacki_shampine3",
     "explicit_euler",
     "implicit_euler",
@@ -505,56 +512,51 @@ class Scenario:
         With a ``task``: the task's time Σ (T_k + dwell_k), exact when no
         duration is ``auto`` and otherwise a lower bound, each ``auto`` move
         counted at the tip-speed rule's shortest T (what the work bounds of
-        :mod:`diagrams.simulation.preflight` need; :func:`diagrams.planning.task_path.resolve_task`
+        :mod:`diagrams.simulation.preflight` need; :func:`diagrams.studies.tasks.resolve_task`
         gives the exact time).
         """
         if self.task:
-            from diagrams.planning.task_path import task_time_lower_bound_s
-
             return task_time_lower_bound_s(self)
         return 2.0 * self.duration_s if self.sim_time_s is None else float(self.sim_time_s)
 
     @property
-    def poles(self) -> ModalPoles:
-        """The assigned poles as :class:`~diagrams.control.modal.ModalPoles`."""
-        if self.modal_poles:
-            return ModalPoles(tuple(p.omega_rad_s for p in self.modal_poles), tuple(p.zeta for p in self.modal_poles))
-        return ModalPoles.equal(self.omega_rad_s, self.zeta, n=self.num_joints)
-
-    @property
     def num_joints(self) -> int:
         """n, the joint count of the scenario's arm (one modal pole pair per joint)."""
-        from diagrams.arm.parameters import JOINT_NAMES
-        from diagrams.arm.seven_dof.geometry import FULL_JOINT_NAMES
-
-        return len(FULL_JOINT_NAMES) if self.arm == "full" else len(JOINT_NAMES)
+        return ARM_JOINT_COUNTS["full" if self.arm == "full" else "positioning"]
 
     @property
     def controller_payload_mass_kg(self) -> float:
         """The payload mass in the controller's model (kg)."""
         return self.payload_mass_kg * (1.0 + self.controller_payload_error) if self.model_payload else 0.0
 
-    def start_configuration(self) -> np.ndarray:
-        """IK of the start point on the scenario's branch (θ3 = orbit angle, 0
-        for the pseudo-inverse scheme, or the plan's θ3(0) for planned_orbit);
-        for ``arm: full`` the full-pose IK of the start pose
-        (:func:`diagrams.planning.seven_dof.pose_reference.full_start_configuration`)."""
-        r = self.redundancy
-        if self.arm == "full":
-            from diagrams.planning.seven_dof.pose_reference import full_start_configuration
 
-            return full_start_configuration(self)
-        if r.scheme == "planned_orbit":
-            theta3 = float(self.orbit_plan().theta3(0.0)[0])
+def task_time_lower_bound_s(s: Scenario) -> float:
+    """Σ (T_k + dwell_k) of a task, each ``auto`` T at its tip-speed bound 1.875 d / 0.5 m/s (s).
+
+    Exact without ``auto`` segments; otherwise a lower bound of the planned
+    task's time (:func:`diagrams.studies.move_planning.plan_move` never goes below it).
+
+    Parameters
+    ----------
+    s : Scenario
+        A scenario with a ``task``.
+
+    Returns
+    -------
+    float
+        The task's simulated time, or its lower bound (s).
+    """
+    total, start = 0.0, np.asarray(s.start, float)
+    for seg in s.task:
+        goal = np.asarray(seg.goal, float) if len(seg.goal) == 3 else start
+        if seg.duration_s is None:
+            d = float(np.linalg.norm(goal - start))
+            total += max(PEAK_SPEED_FACTOR * d / DEFAULT_TIP_SPEED_M_S, DURATION_RANGE_S[0])
         else:
-            theta3 = 0.0 if r.scheme == "pseudo_inverse" else r.orbit_angle_rad
-        return inverse_kinematics(self.start, theta3, r.elbow, r.shoulder)
-
-    def orbit_plan(self):
-        """The planned θ3(s) of the planned_orbit scheme (computed once; diagrams.planning.orbit_planning)."""
-        from diagrams.planning.orbit_planning import plan_for_scenario
-
-        return plan_for_scenario(self)
+            total += float(seg.duration_s)
+        total += float(seg.dwell_s)
+        start = goal
+    return total
 
 
 # --------------------------------------------------------------------------- #
@@ -564,17 +566,17 @@ def _is_number(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
-def _simulator_fields() -> dict:
+def simulator_fields() -> dict:
     return {f.name: f.type for f in SimulatorConfig.__fields__}
 
 
-def _check_against(schema, data, path: str) -> dict:
+def check_against_schema(schema, data, path: str) -> dict:
     """Walk ``data`` against ``schema``; return it with numeric strings made floats."""
     if dataclasses.is_dataclass(schema):
         hints = typing.get_type_hints(schema)
         fields = {f.name: hints[f.name] for f in dataclasses.fields(schema)}
     elif schema is SimulatorConfig:
-        fields = _simulator_fields()
+        fields = simulator_fields()
     else:  # pragma: no cover - only called on the two kinds above
         raise TypeError(schema)
     where = f"'{path}'" if path else "the scenario"
@@ -618,7 +620,7 @@ def _check_value(tp, value, path: str):
             raise ScenarioError(f"scenario field '{path}' must be a list, got {value!r}")
         return [_check_value(args[0], item, f"{path}[{i}]") for i, item in enumerate(value)]
     if dataclasses.is_dataclass(tp) or tp is SimulatorConfig:
-        return _check_against(tp, value, path)
+        return check_against_schema(tp, value, path)
     if tp is bool:
         if not isinstance(value, bool):
             raise ScenarioError(f"scenario field '{path}' must be true or false, got {value!r}")
@@ -713,7 +715,7 @@ def read_scenario_source(name_or_file: str) -> typing.Tuple[ScenarioSource, str]
     return ScenarioSource(name, "shipped", name), _decode(ref.read_bytes(), f"shipped scenario {name!r}")
 
 
-def _read_yaml_text(name_or_file: str) -> typing.Tuple[str, str]:
+def read_yaml_text(name_or_file: str) -> typing.Tuple[str, str]:
     """(name, text) of a named scenario or a YAML file."""
     source, text = read_scenario_source(name_or_file)
     return source.name, text
@@ -807,40 +809,54 @@ def _parsed_yaml(text: str, where: str):
         raise ScenarioError(f"{where}: cannot parse YAML: {first}") from None
 
 
-def scenario_from_yaml(text: str, overrides=(), where: str = "the scenario YAML") -> Scenario:
-    """Build and validate a :class:`Scenario` from YAML text and overrides.
+def parse_scenario(text: str, overrides=(), where: str = "the scenario YAML") -> Scenario:
+    """A :class:`Scenario` from YAML text and overrides, its keys and types checked.
 
-    ``where`` names the text's origin in error messages.
+    Unknown keys and values of the wrong type raise :class:`ScenarioError`
+    naming the field path; ranges and the path's geometry are checked by
+    :func:`diagrams.simulation.validation.validate` (which
+    :func:`diagrams.simulation.validation.scenario_from_yaml` calls).
+
+    Parameters
+    ----------
+    text : str
+        The YAML document.
+    overrides : iterable of str
+        ``key=value`` strings (:func:`apply_overrides`).
+    where : str
+        The text's origin, for error messages.
+
+    Returns
+    -------
+    Scenario
     """
     data = copy.deepcopy(_parsed_yaml(text, where))
     data = apply_overrides(data or {}, overrides)
-    data = _check_against(Scenario, data, "")
+    data = check_against_schema(Scenario, data, "")
     try:
-        scenario = yaml_load_typed(schema=Scenario, data=yaml_dump(data) if data else "{}")
+        return yaml_load_typed(schema=Scenario, data=yaml_dump(data) if data else "{}")
     except (RuntimeError, ValueError) as exc:  # already walked, so this is unexpected
         raise ScenarioError(f"invalid scenario: {exc}") from None
-    validate(scenario)
-    return resolve_wall_goal(scenario)
 
 
-def load_scenario(name_or_file: str = "fig4", overrides=()) -> typing.Tuple[str, "Scenario"]:
-    """Load a named scenario (see :func:`list_scenarios`) or a YAML file.
+def read_scenario(name_or_file: str = "fig4", overrides=()) -> typing.Tuple[str, "Scenario"]:
+    """Read a named scenario (see :func:`list_scenarios`) or a YAML file, keys and types checked.
 
     Parameters
     ----------
     name_or_file : str
         A shipped scenario's name, or a path to a YAML file.
     overrides : iterable of str
-        ``key=value`` strings; dotted keys reach nested fields
-        (``redundancy.scheme=pseudo_inverse``) and values are YAML
-        (``start=[0.5,-1.2,0.3]``).
+        ``key=value`` strings; dotted keys reach nested fields.
 
     Returns
     -------
-    name, scenario
+    name : str
+    scenario : Scenario
+        Not yet validated (:func:`diagrams.simulation.validation.load_scenario` validates).
     """
     source, text = read_scenario_source(name_or_file)
-    return source.name, scenario_from_yaml(text, overrides, where=source.describe())
+    return source.name, parse_scenario(text, overrides, where=source.describe())
 
 
 def scenario_to_yaml(scenario: Scenario) -> str:
@@ -848,574 +864,3 @@ def scenario_to_yaml(scenario: Scenario) -> str:
     from pydrake.common.yaml import yaml_dump_typed
 
     return yaml_dump_typed(scenario)
-
-
-# --------------------------------------------------------------------------- #
-# Validation
-# --------------------------------------------------------------------------- #
-def _positive(name, value, unit):
-    if not (math.isfinite(value) and value > 0):
-        unit = f" {unit}" if unit else ""
-        raise ScenarioError(f"scenario field '{name}' must be finite and > 0{unit}, got {value!r}")
-
-
-def _in_range(name, value, lo, hi, unit):
-    unit = f" {unit}" if unit else ""
-    if not (math.isfinite(value) and lo <= value <= hi):
-        raise ScenarioError(f"scenario field '{name}' must be in [{lo:g}, {hi:g}]{unit}, got {value!r}")
-
-
-def _point(name, value):
-    if len(value) != 3 or not all(math.isfinite(v) for v in value):
-        raise ScenarioError(f"scenario field '{name}' must be 3 finite coordinates (m), got {value!r}")
-
-
-from diagrams.config.ranges import DURATION_RANGE_S, MAX_THRESHOLD_DEG, OMEGA_RANGE_RAD_S, ZETA_RANGE  # noqa: E402  (re-exported)
-
-#: Samples along the path checked by :func:`validate`.
-PATH_CHECK_SAMPLES = 2001
-#: Smallest singular value of the tip Jacobian allowed along the path (m/rad).
-MIN_PATH_SINGULAR_VALUE = 1e-3
-#: Points whose σ from the eigenvalues of J Jᵀ is below this multiple of the bound get an SVD.
-_SCREEN_MARGIN = 1.02
-
-
-def wall_goal_depth_m(s: Scenario):
-    """d of ``goal_behind_wall_m`` (top level or in ``wall``), or None."""
-    top = s.goal_behind_wall_m
-    inner = s.wall.goal_behind_wall_m if s.wall is not None else None
-    if top is not None and inner is not None and top != inner:
-        raise ScenarioError(
-            f"scenario fields 'goal_behind_wall_m' = {top!r} and 'wall.goal_behind_wall_m' = {inner!r} disagree; give one"
-        )
-    return top if top is not None else inner
-
-
-def resolve_wall_goal(s: Scenario) -> Scenario:
-    """``s`` with ``goal`` moved to wall.point − d n̂ when ``goal_behind_wall_m`` = d is given (else ``s``).
-
-    A copy; idempotent.  :func:`validate` checks the moved goal.
-    """
-    d = wall_goal_depth_m(s)
-    if d is None:
-        return s
-    if s.wall is None:
-        raise ScenarioError(f"scenario field 'goal_behind_wall_m' = {d!r} needs a 'wall' ({{point, normal}})")
-    _in_range("goal_behind_wall_m", d, *GOAL_BEHIND_WALL_RANGE_M, "m")
-    _check_wall(s.wall)
-    from diagrams.control.wall import wall_goal
-
-    return dataclasses.replace(s, goal=[float(v) for v in wall_goal(s.wall.point, s.wall.normal, d)])
-
-
-def validate(s: Scenario) -> None:
-    """Check ranges and the path's geometry; raise :class:`ScenarioError` naming the field or point."""
-    arm = _check_arm(s)  # first: the arm sets the joint count that modal_poles must match
-    s = resolve_wall_goal(s)
-    _point("start", s.start)
-    _point("goal", s.goal)
-    _in_range("duration_s", s.duration_s, *DURATION_RANGE_S, "s")
-    if s.sim_time_s is not None:
-        _positive("sim_time_s", s.sim_time_s, "s")
-        if s.sim_time_s < s.duration_s and not s.allow_truncated_run:
-            raise ScenarioError(
-                f"scenario field 'sim_time_s' = {s.sim_time_s:g} s is shorter than duration_s = {s.duration_s:g} s, "
-                "so the run would stop before the path ends; set sim_time_s >= duration_s (or null for 2 T), "
-                "or allow_truncated_run: true"
-            )
-    _in_range("omega_rad_s", s.omega_rad_s, *OMEGA_RANGE_RAD_S, "rad/s")
-    _in_range("zeta", s.zeta, *ZETA_RANGE, "")
-    n = s.num_joints
-    if s.modal_poles and len(s.modal_poles) != n:
-        raise ScenarioError(
-            f"scenario field 'modal_poles' must list {n} poles (one per mode of the {n}-joint arm) or none, got {len(s.modal_poles)}"
-        )
-    for i, p in enumerate(s.modal_poles):
-        _in_range(f"modal_poles[{i}].omega_rad_s", p.omega_rad_s, *OMEGA_RANGE_RAD_S, "rad/s")
-        _in_range(f"modal_poles[{i}].zeta", p.zeta, *ZETA_RANGE, "")
-    g = s.gain_update
-    modes = ("periodic", "pitch_angle", "continuous")
-    if g.mode not in modes:
-        raise ScenarioError(f"scenario field 'gain_update.mode' must be one of {', '.join(modes)}; got {g.mode!r}")
-    _positive("gain_update.period_s", g.period_s, "s")
-    _in_range("gain_update.threshold_deg", g.threshold_deg, 1e-6, MAX_THRESHOLD_DEG, "deg")
-    _positive("gain_update.check_period_s", g.check_period_s, "s")
-    r = s.redundancy
-    schemes = ("orbit_angle", "pseudo_inverse", "planned_orbit", "damped_least_squares", "null_space")
-    if r.scheme not in schemes:
-        raise ScenarioError(f"scenario field 'redundancy.scheme' must be one of {', '.join(schemes)}; got {r.scheme!r}")
-    if getattr(s, "arm", "positioning") == "full":  # before the planner's own fields, which do not apply
-        from diagrams.planning.seven_dof.pose_reference import check_full_scheme
-
-        check_full_scheme(s)
-    _check_planned_orbit_fields(s)
-    if not math.isfinite(r.orbit_angle_rad):
-        raise ScenarioError(f"scenario field 'redundancy.orbit_angle_rad' must be finite, got {r.orbit_angle_rad!r}")
-    for name in ("elbow", "shoulder"):
-        if getattr(r, name) not in (1, -1):
-            raise ScenarioError(f"scenario field 'redundancy.{name}' must be +1 or -1, got {getattr(r, name)!r}")
-    if not (math.isfinite(s.payload_mass_kg) and 0 <= s.payload_mass_kg <= MAX_PAYLOAD_KG):
-        raise ScenarioError(f"scenario field 'payload_mass_kg' must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {s.payload_mass_kg!r}")
-    _in_range("controller_payload_error", s.controller_payload_error, -1.0, 1.0, "")
-    if s.model_payload and s.controller_payload_mass_kg > MAX_PAYLOAD_KG:
-        raise ScenarioError(
-            f"scenario field 'controller_payload_error' = {s.controller_payload_error:g} makes the controller model "
-            f"{s.controller_payload_mass_kg:g} kg for a {s.payload_mass_kg:g} kg payload; the model allows at most {MAX_PAYLOAD_KG:g} kg"
-        )
-    _positive("log_period_s", s.log_period_s, "s")
-    if s.log_at not in LOG_SOURCES:
-        raise ScenarioError(f"scenario field 'log_at' must be one of {', '.join(LOG_SOURCES)}; got {s.log_at!r}")
-    sim = s.simulator
-    if sim.integration_scheme not in _INTEGRATORS:
-        raise ScenarioError(
-            f"scenario field 'simulator.integration_scheme' must be one of {', '.join(_INTEGRATORS)}; "
-            f"got {sim.integration_scheme!r}"
-        )
-    _positive("simulator.max_step_size", sim.max_step_size, "s")
-    _positive("simulator.accuracy", sim.accuracy, "")
-    if sim.start_time != 0.0:
-        raise ScenarioError(f"scenario field 'simulator.start_time' must be 0 s, got {sim.start_time!r}")
-    _check_resolved_rate_fields(s)
-    _check_real_loop(s)
-    _check_friction(s)
-    if s.wall is not None:
-        _check_wall(s.wall)
-        _check_wall_start(s)
-    _check_obstacles(s)
-    if arm == "full":
-        if s.task:
-            raise ScenarioError("scenario field 'task' is not supported with arm: full (tasks run the positioning arm); use single moves")
-        from diagrams.planning.seven_dof.pose_reference import check_full_scenario
-
-        check_full_scenario(s)  # the full arm's fields, and its pose path
-        return
-    if s.task:  # each segment's path is checked instead of start -> goal
-        from diagrams.planning.task_path import check_task
-
-        check_task(s)
-        return
-    if r.scheme in ("damped_least_squares", "null_space"):
-        _check_resolved_rate_path(s)
-    else:
-        _check_path(s)
-    _check_joint_limits(s)
-
-
-#: The values of the scenario field ``arm``.
-ARMS = ("positioning", "full")
-
-
-def _check_arm(s: Scenario) -> str:
-    """``arm`` is known, and the full arm's fields are left unset for the positioning arm."""
-    if s.arm not in ARMS:
-        raise ScenarioError(f"scenario field 'arm' must be one of {', '.join(ARMS)}; got {s.arm!r}")
-    if s.arm == "positioning":
-        given = {
-            "start_rpy": s.start_rpy is not None,
-            "goal_rpy": s.goal_rpy is not None,
-            "payload_inertia_kg_m2": s.payload_inertia_kg_m2 is not None,
-            "payload_offset_m": s.payload_offset_m != 0.0,
-            "redundancy.wrist": s.redundancy.wrist != 1,
-        }
-        for name, set_ in given.items():
-            if set_:
-                raise ScenarioError(
-                    f"scenario field '{name}' applies only with arm: full (the positioning arm has no wrist; its payload is a point)"
-                )
-    return s.arm
-
-
-#: Allowed sample rates of the digital controller (Hz).
-RATE_RANGE_HZ = (0.1, 1e5)
-#: Allowed computation delays (samples).
-MAX_DELAY_SAMPLES = 10_000
-#: Allowed drive bandwidths (Hz).
-DRIVE_BANDWIDTH_RANGE_HZ = (1e-2, 1e4)
-MOTOR_MODELS = ("none", "first_order", "dc")
-
-
-#: Allowed depth of a goal behind the wall (m).
-GOAL_BEHIND_WALL_RANGE_M = (0.0, 0.5)
-#: Allowed wall contact stiffness (N/m), dissipation (s/m), friction and stiction tolerance (m/s).
-WALL_STIFFNESS_RANGE_N_M = (1.0, 1e8)
-WALL_DISSIPATION_RANGE_S_M = (0.0, 1e3)
-WALL_FRICTION_RANGE = (0.0, 10.0)
-STICTION_TOLERANCE_RANGE_M_S = (1e-8, 1.0)
-#: Allowed friction smoothing velocity (rad/s).
-FRICTION_SMOOTHING_RANGE_RAD_S = (1e-8, 10.0)
-
-
-def _check_friction(s: Scenario) -> None:
-    f = s.friction
-    if f is None:
-        return
-    from diagrams.arm.parameters import JOINT_NAMES
-    from diagrams.control.friction import per_joint
-
-    n = len(JOINT_NAMES)  # the simulated plant's joints, in its order (diagrams.arm.model checks it)
-    for name in ("viscous_Nm_s_rad", "coulomb_Nm"):
-        try:
-            per_joint(getattr(f, name), n, f"friction.{name}")
-        except ValueError as exc:
-            raise ScenarioError(str(exc)) from None
-    _in_range("friction.smoothing_velocity_rad_s", f.smoothing_velocity_rad_s, *FRICTION_SMOOTHING_RANGE_RAD_S, "rad/s")
-
-
-def _check_wall(w) -> None:
-    _point("wall.point", w.point)
-    from diagrams.control.wall import unit_normal
-
-    try:
-        unit_normal(w.normal, "wall.normal")
-    except ValueError as exc:
-        raise ScenarioError(str(exc)) from None
-    _in_range("wall.stiffness_N_m", w.stiffness_N_m, *WALL_STIFFNESS_RANGE_N_M, "N/m")
-    _in_range("wall.dissipation_s_m", w.dissipation_s_m, *WALL_DISSIPATION_RANGE_S_M, "s/m")
-    _in_range("wall.friction", w.friction, *WALL_FRICTION_RANGE, "")
-    _in_range("wall.stiction_tolerance_m_s", w.stiction_tolerance_m_s, *STICTION_TOLERANCE_RANGE_M_S, "m/s")
-    if w.goal_behind_wall_m is not None:
-        _in_range("wall.goal_behind_wall_m", w.goal_behind_wall_m, *GOAL_BEHIND_WALL_RANGE_M, "m")
-
-
-def _check_wall_start(s: Scenario) -> None:
-    """The start tip must be on the wall's free side: (start − point)·n̂ ≥ 0."""
-    from diagrams.control.wall import unit_normal
-
-    n = unit_normal(s.wall.normal)
-    depth = -float((np.asarray(s.start, float) - np.asarray(s.wall.point, float)) @ n)
-    if depth > 0:
-        raise ScenarioError(
-            f"scenario field 'start' {list(s.start)!r} is {depth:.6g} m inside the wall (its solid side is "
-            f"(x - wall.point)·normal < 0); start on the free side, (start - point)·normal >= 0"
-        )
-
-
-#: Most obstacles a scenario may list.
-MAX_OBSTACLES = 100
-
-
-def _vector(name, value, n, positive=False, unit="m"):
-    if len(value) != n or not all(math.isfinite(v) for v in value) or (positive and not all(v > 0 for v in value)):
-        what = f"{n} finite{' positive' if positive else ''} numbers ({unit})"
-        raise ScenarioError(f"scenario field '{name}' must be {what}, got {value!r}")
-
-
-def _check_obstacles(s: Scenario) -> None:
-    if len(s.obstacles) > MAX_OBSTACLES:
-        raise ScenarioError(f"scenario field 'obstacles' lists {len(s.obstacles)} obstacles; at most {MAX_OBSTACLES}")
-    for i, ob in enumerate(s.obstacles):
-        where = f"obstacles[{i}]"
-        given = [k for k in ("sphere", "box", "cylinder") if getattr(ob, k) is not None]
-        if len(given) != 1:
-            raise ScenarioError(
-                f"scenario field '{where}' must give exactly one of sphere, box, cylinder; got {', '.join(given) or 'none'}"
-            )
-        kind, shape = ob.shape
-        _vector(f"{where}.{kind}.center", shape.center, 3)
-        if kind in ("sphere", "cylinder"):
-            _positive(f"{where}.{kind}.radius", shape.radius, "m")
-        if kind == "cylinder":
-            _positive(f"{where}.{kind}.length", shape.length, "m")
-        if kind == "box":
-            _vector(f"{where}.box.size", shape.size, 3, positive=True)
-        if kind in ("box", "cylinder"):
-            _vector(f"{where}.{kind}.rpy", shape.rpy, 3, unit="rad")
-
-
-def _check_real_loop(s: Scenario) -> None:
-    c, m = s.controller, s.motor
-    if c.rate_hz is not None:
-        _in_range("controller.rate_hz", c.rate_hz, *RATE_RANGE_HZ, "Hz")
-    if not (0 <= c.delay_samples <= MAX_DELAY_SAMPLES):
-        raise ScenarioError(f"scenario field 'controller.delay_samples' must be in [0, {MAX_DELAY_SAMPLES}], got {c.delay_samples!r}")
-    if c.delay_samples and c.rate_hz is None:
-        raise ScenarioError(
-            f"scenario field 'controller.delay_samples' = {c.delay_samples} needs controller.rate_hz (a delay is counted in samples)"
-        )
-    if m.model not in MOTOR_MODELS:
-        raise ScenarioError(f"scenario field 'motor.model' must be one of {', '.join(MOTOR_MODELS)}; got {m.model!r}")
-    _in_range("motor.bandwidth_hz", m.bandwidth_hz, *DRIVE_BANDWIDTH_RANGE_HZ, "Hz")
-    from diagrams.control.dc_motor import check_dc_motor
-    from diagrams.control.sensor_model import check_sensor
-
-    try:
-        check_sensor(s.sensor, "sensor")
-        if m.model == "dc":
-            check_dc_motor(m.dc, "motor.dc")
-    except ValueError as exc:
-        raise ScenarioError(str(exc)) from None
-
-
-#: Allowed clearance margins (m) and orbit-rate bounds (rad/s) of planned_orbit.
-CLEARANCE_MARGIN_RANGE_M = (0.0, 1.0)
-ORBIT_RATE_RANGE_RAD_S = (1e-3, 100.0)
-
-
-def _check_planned_orbit_fields(s: Scenario) -> None:
-    """The planned_orbit fields of ``redundancy``: one line naming the bad value and its range."""
-    from diagrams.planning.objectives import OBJECTIVES
-
-    r = s.redundancy
-    if r.objective_name not in OBJECTIVES:
-        raise ScenarioError(f"scenario field 'redundancy.objective' must be one of {', '.join(OBJECTIVES)}; got {r.objective_name!r}")
-    _in_range("redundancy.clearance_margin_m", r.clearance_margin_m, *CLEARANCE_MARGIN_RANGE_M, "m")
-    _in_range("redundancy.max_orbit_rate_rad_s", r.max_orbit_rate_rad_s, *ORBIT_RATE_RANGE_RAD_S, "rad/s")
-
-    def nonzero(name, v):
-        if len(v) != 3 or not all(math.isfinite(x) for x in v) or math.sqrt(sum(x * x for x in v)) < 1e-9:
-            raise ScenarioError(f"scenario field '{name}' must be 3 finite numbers, not all zero, got {v!r}")
-
-    nonzero("redundancy.stiffness_direction", r.stiffness_direction)
-    if r.elbow_plane is not None:
-        _point("redundancy.elbow_plane.point", r.elbow_plane.point)
-        nonzero("redundancy.elbow_plane.normal", r.elbow_plane.normal)
-    if r.scheme != "planned_orbit":
-        return
-    needs = {
-        "clearance": (not s.obstacles, "at least one entry in 'obstacles'"),
-        "joint_centering": (s.joint_limits_rad is None, "'joint_limits_rad'"),
-        "elbow_height": (r.elbow_plane is None, "'redundancy.elbow_plane' {point, normal}"),
-    }
-    missing, what = needs.get(r.objective_name, (False, ""))
-    if missing:
-        raise ScenarioError(f"scenario field 'redundancy.objective' = {r.objective_name} needs {what}")
-
-
-def _check_planned_orbit_path(s: Scenario) -> None:
-    """Plan θ3(s) once (cached); a path with no feasible plan is refused naming its first blocking point."""
-    from diagrams.arm.feasibility import check_joint_limits
-    from diagrams.planning.orbit_planning import OrbitPlanningError
-
-    try:
-        check_joint_limits(s.joint_limits_rad, "scenario field 'joint_limits_rad'")
-    except ValueError as exc:
-        raise ScenarioError(str(exc)) from None
-    try:
-        s.orbit_plan()
-    except (OrbitPlanningError, ValueError) as exc:
-        raise ScenarioError(str(exc).splitlines()[0]) from None
-
-
-def _check_path(s: Scenario) -> None:
-    from diagrams.arm.kinematics import tip_jacobian
-
-    start = np.asarray(s.start, float)
-    goal = np.asarray(s.goal, float)
-    for name, p in (("start", start), ("goal", goal)):
-        try:
-            orbit_angle_limits(p)
-        except UnreachableError as exc:
-            raise ScenarioError(f"scenario field '{name}': {exc}") from None
-    if s.redundancy.scheme == "planned_orbit":  # the plan is verified along the path (diagrams.planning.orbit_planning)
-        _check_planned_orbit_path(s)
-        return
-    # The path is the straight segment (eq. 14); reachability of the ends
-    # implies it for a ball but not for the shell |L1 − L2| > 0, so check all.
-    frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
-    path = start + frac[:, None] * (goal - start)
-    r = s.redundancy
-    theta3 = r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0
-    res = inverse_kinematics(path, theta3, r.elbow, r.shoulder, errors="mask")
-    if not res.valid.all():
-        i = int(np.flatnonzero(~res.valid)[0])
-        try:
-            inverse_kinematics(path[i], theta3, r.elbow, r.shoulder)
-        except (UnreachableError, OrbitLimitError) as exc:
-            what = "the orbit angle is infeasible" if isinstance(exc, OrbitLimitError) else "unreachable"
-            raise ScenarioError(
-                f"the path leaves the region where {'θ3 = %g rad' % theta3} is feasible at "
-                f"{frac[i]:.1%} of the way, tip {np.round(path[i], 6).tolist()} ({what}): {exc}"
-            ) from None
-    if r.scheme == "orbit_angle":
-        J = tip_jacobian(res.q)[..., [0, 1, 3]]
-        what = "with θ3 held"
-    else:
-        J = tip_jacobian(res.q)
-        what = "(checked along the θ3 = 0 solution)"
-    # Screen with the eigenvalues of J Jᵀ (σ², half the cost of a batched SVD), then take the
-    # SVD where σ might be below the bound: eigvalsh errs by ~1e-14 here, far inside the
-    # screen's 2 % margin on σ, so the points refused and the σ reported are the SVD's.
-    sigma2 = np.linalg.eigvalsh(J @ np.swapaxes(J, -1, -2))[:, 0]
-    near = np.flatnonzero(sigma2 < (_SCREEN_MARGIN * MIN_PATH_SINGULAR_VALUE) ** 2)
-    smin = np.full(len(J), np.inf)
-    if len(near):
-        smin[near] = np.linalg.svd(J[near], compute_uv=False)[:, -1]
-    if np.any(smin < MIN_PATH_SINGULAR_VALUE):
-        i = int(np.argmax(smin < MIN_PATH_SINGULAR_VALUE))
-        raise ScenarioError(
-            f"the path passes a kinematic singularity at {frac[i]:.1%} of the way, tip "
-            f"{np.round(path[i], 6).tolist()}: the tip Jacobian {what} has smallest singular value "
-            f"{smin[i]:.2e} m/rad < {MIN_PATH_SINGULAR_VALUE:g} (fully extended, or on the shoulder roll axis)"
-        )
-
-
-#: Allowed λ_max and ε of the damped_least_squares scheme (m/rad).
-DLS_DAMPING_RANGE_M_RAD = (1e-4, 10.0)
-#: Allowed tip-error feedback of the damped_least_squares scheme (per unit path fraction).
-DLS_PATH_GAIN_RANGE = (0.0, 1000.0)
-#: Allowed gains k of the null_space scheme (rad² per unit path fraction).
-NULL_SPACE_GAIN_RANGE = (0.0, 100.0)
-
-
-def _check_resolved_rate_fields(s: Scenario) -> None:
-    """The damped_least_squares and null_space fields (ranges always; the objective for null_space)."""
-    from diagrams.planning.resolved_rate import OBJECTIVES
-
-    r = s.redundancy
-    _in_range("redundancy.dls_damping_max_m_rad", r.dls_damping_max_m_rad, *DLS_DAMPING_RANGE_M_RAD, "m/rad")
-    _in_range("redundancy.dls_singular_threshold_m_rad", r.dls_singular_threshold_m_rad, *DLS_DAMPING_RANGE_M_RAD, "m/rad")
-    _in_range("redundancy.dls_path_gain", r.dls_path_gain, *DLS_PATH_GAIN_RANGE, "per unit path fraction")
-    _in_range("redundancy.null_space_gain", r.null_space_gain, *NULL_SPACE_GAIN_RANGE, "rad² per unit path fraction")
-    if r.scheme != "null_space":
-        return
-    if r.objective_name not in OBJECTIVES:
-        raise ScenarioError(
-            f"scenario field 'redundancy.objective' must be one of {', '.join(OBJECTIVES)} with the null_space scheme; "
-            f"got {r.objective_name!r}"
-        )
-    if OBJECTIVES[r.objective_name][1] and s.joint_limits_rad is None and s.arm != "full":  # full: full_reference checks
-        raise ScenarioError(
-            f"scenario field 'redundancy.objective' = {r.objective_name} needs joint_limits_rad (four [lo, hi] pairs, rad); got null"
-        )
-
-
-def _check_resolved_rate_path(s: Scenario) -> None:
-    """damped_least_squares and null_space: the path reachable, the start feasible, the integrated path regular.
-
-    The joint path is integrated here (and cached for the run,
-    :func:`diagrams.planning.resolved_rate.resolved_rate_joint_path`), so its own
-    configurations are checked, not an approximation: null_space refuses a
-    path whose smallest singular value falls below MIN_PATH_SINGULAR_VALUE;
-    damped_least_squares allows it, with a :class:`SingularPathWarning` that
-    names the point and the tip's largest deviation from the path.
-    """
-    import warnings
-
-    from diagrams.arm.feasibility import check_joint_limits
-    from diagrams.planning.joint_paths import SingularConfigurationError
-    from diagrams.planning.resolved_rate import SingularPathWarning, scenario_joint_path
-
-    start, goal = np.asarray(s.start, float), np.asarray(s.goal, float)
-    frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
-    path = start + frac[:, None] * (goal - start)
-    for name, p in (("start", start), ("goal", goal)):
-        try:
-            orbit_angle_limits(p)
-        except UnreachableError as exc:
-            raise ScenarioError(f"scenario field '{name}': {exc}") from None
-    from diagrams.arm.kinematics import first_out_of_reach
-    from diagrams.arm.parameters import NASA_ARM
-
-    L1, L2 = NASA_ARM.L1_m, NASA_ARM.L2_m
-    out = first_out_of_reach(path, L1=L1, L2=L2)
-    if out is not None:
-        i, reach = out
-        raise ScenarioError(
-            f"the path leaves the workspace at {frac[i]:.1%} of the way, tip {np.round(path[i], 6).tolist()} "
-            f"(distance {reach:.9g} m from the shoulder; reachable distances are [{abs(L1 - L2):g}, {L1 + L2:g}] m)"
-        )
-    r = s.redundancy
-    try:
-        inverse_kinematics(start, r.orbit_angle_rad, r.elbow, r.shoulder)
-    except OrbitLimitError as exc:
-        raise ScenarioError(f"scenario field 'redundancy.orbit_angle_rad' (the {r.scheme} start): {exc}") from None
-    try:
-        check_joint_limits(s.joint_limits_rad, "scenario field 'joint_limits_rad'")
-    except ValueError as exc:
-        raise ScenarioError(str(exc)) from None
-    if r.scheme == "null_space":  # refuse a singular path cheaply, before integrating (as for pseudo_inverse)
-        from diagrams.arm.kinematics import tip_jacobian
-
-        res = inverse_kinematics(path, r.orbit_angle_rad, r.elbow, r.shoulder, errors="mask")
-        smin = np.where(res.valid, np.linalg.svd(tip_jacobian(res.q), compute_uv=False)[:, -1], np.inf)
-        if np.any(smin < MIN_PATH_SINGULAR_VALUE):
-            i = int(np.argmax(smin < MIN_PATH_SINGULAR_VALUE))
-            raise ScenarioError(
-                f"the path passes a kinematic singularity at {frac[i]:.1%} of the way, tip {np.round(path[i], 6).tolist()}: "
-                f"the tip Jacobian (checked along the θ3 = {r.orbit_angle_rad:g} rad solution) has smallest singular value "
-                f"{smin[i]:.2e} m/rad < {MIN_PATH_SINGULAR_VALUE:g} (fully extended, or folded at the shoulder)"
-            )
-    try:
-        rr = scenario_joint_path(s)
-    except SingularConfigurationError as exc:
-        raise ScenarioError(f"the {r.scheme} joint path meets a kinematic singularity: {exc}") from None
-    low = rr.sigma_min_m_rad < MIN_PATH_SINGULAR_VALUE
-    if low.any():
-        i = int(np.flatnonzero(low)[0])
-        where = (
-            f"at {rr.s[i]:.1%} of the way, tip {np.round(start + rr.s[i] * (goal - start), 6).tolist()}: the tip Jacobian "
-            f"along the {r.scheme} joint path has smallest singular value {rr.sigma_min_m_rad[i]:.2e} m/rad < "
-            f"{MIN_PATH_SINGULAR_VALUE:g}"
-        )
-        if r.scheme == "null_space":
-            raise ScenarioError(f"the path passes a kinematic singularity {where} (fully extended or folded)")
-        warnings.warn(
-            SingularPathWarning(
-                f"the path passes near a kinematic singularity {where}; damped least squares keeps the joint rates "
-                f"bounded, and the reference tip leaves the path by up to {rr.max_tip_deviation_m:.3g} m"
-            ),
-            stacklevel=3,
-        )
-
-
-def _check_joint_limits(s: Scenario) -> None:
-    """``joint_limits_rad``: 4 finite [lo, hi] pairs, and the path within them (first blocking point named)."""
-    from diagrams.arm.feasibility import check_joint_limits, explain_infeasible, feasible_at, feasible_orbit_set
-
-    try:
-        limits = check_joint_limits(s.joint_limits_rad, "scenario field 'joint_limits_rad'")
-    except ValueError as exc:
-        raise ScenarioError(str(exc)) from None
-    if limits is None:
-        return
-    r = s.redundancy
-    if r.scheme == "planned_orbit":  # the plan keeps them (verified densely by diagrams.planning.orbit_planning)
-        return
-    start = np.asarray(s.start, float)
-    if r.scheme == "orbit_angle":
-        frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
-        path = start + frac[:, None] * (np.asarray(s.goal, float) - start)
-        theta3 = r.orbit_angle_rad
-        where = "the path"
-    else:  # a resolved-rate path, integrated offline: check it whole
-        _check_resolved_rate_limits(s, limits)
-        return
-    ok = feasible_at(path, theta3, (r.elbow, r.shoulder), limits)
-    if not ok.all():
-        i = int(np.flatnonzero(~ok)[0])
-        why = explain_infeasible(path[i], theta3, (r.elbow, r.shoulder), limits)
-        there = feasible_orbit_set(path[i], (r.elbow, r.shoulder), limits).describe()
-        raise ScenarioError(
-            f"{where} violates 'joint_limits_rad' at {frac[i]:.1%} of the way, tip "
-            f"{np.round(path[i], 6).tolist()}, θ3 = {theta3:g} rad: {why}; feasible orbit angles there: {there}"
-        )
-
-
-def _check_resolved_rate_limits(s: Scenario, limits) -> None:
-    """The integrated joint path of a resolved-rate scheme within ``joint_limits_rad`` (first blocking point named)."""
-    from diagrams.arm.parameters import JOINT_NAMES
-    from diagrams.arm.feasibility import LIMIT_TOL_RAD
-    from diagrams.planning.joint_paths import SingularConfigurationError
-    from diagrams.planning.resolved_rate import scenario_joint_path
-    from diagrams.monitoring.run_stats import joint_limit_violation_rad
-
-    r = s.redundancy
-    try:
-        rr = scenario_joint_path(s)
-    except SingularConfigurationError as exc:
-        raise ScenarioError(f"the {r.scheme} joint path meets a kinematic singularity: {exc}") from None
-    viol = joint_limit_violation_rad(rr.q, limits)
-    bad = viol > LIMIT_TOL_RAD
-    if bad.any():
-        i = int(np.flatnonzero(bad.any(axis=1))[0])
-        j = int(np.argmax(viol[i]))
-        start, goal = np.asarray(s.start, float), np.asarray(s.goal, float)
-        tip = start + rr.s[i] * (goal - start)
-        what = f"the {r.scheme} start configuration (θ3 = {rr.q[0, 2]:g} rad)" if i == 0 else f"the {r.scheme} joint path"
-        raise ScenarioError(
-            f"{what} violates 'joint_limits_rad' at {rr.s[i]:.1%} of the way, tip "
-            f"{np.round(tip, 6).tolist()}: {JOINT_NAMES[j]} = {rr.q[i, j]:.6g} rad is {viol[i, j]:.3g} rad outside "
-            f"[{limits[j, 0]:g}, {limits[j, 1]:g}] rad"
-            + ("; the null_space scheme with objective joint_centering may keep it inside" if r.scheme != "null_space" else
-               "; raise redundancy.null_space_gain, or choose another start orbit angle")
-        )

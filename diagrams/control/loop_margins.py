@@ -48,6 +48,7 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from diagrams.config.scenario import OMEGA_RANGE_RAD_S, ZETA_RANGE
 
 # control and scipy are imported where used: ``redundant-arm --help`` builds every
 # subcommand's parser, and python-control takes seconds to import.
@@ -99,7 +100,6 @@ def _check(name, value, lo, hi, unit="", lo_open=False):
 
 
 def _check_args(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz):
-    from diagrams.config.scenario import OMEGA_RANGE_RAD_S, ZETA_RANGE
 
     omega = _check("omega", omega, *OMEGA_RANGE_RAD_S, " rad/s")
     zeta = _check("zeta", zeta, *ZETA_RANGE)

@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from diagrams.arm.parameters import JOINT_NAMES
 
 __all__ = [
     "GAINS_SIZE",
@@ -87,7 +88,6 @@ class ModalPoles:
         the paper's positioning arm, ``len(diagrams.arm.parameters.JOINT_NAMES)`` (4).
         """
         if n is None:
-            from diagrams.arm.parameters import JOINT_NAMES
 
             n = len(JOINT_NAMES)
         n = int(n)
@@ -110,6 +110,25 @@ class ModalPoles:
         root = w * np.sqrt((z * z - 1).astype(complex))
         return np.concatenate([-z * w + root, -z * w - root])
 
+
+
+def scenario_poles(scenario) -> ModalPoles:
+    """The poles a scenario assigns: its ``modal_poles``, or all modes at (``omega_rad_s``, ``zeta``).
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        Its ``modal_poles`` (one per mode, or none), ``omega_rad_s``, ``zeta``
+        and ``num_joints`` are read.
+
+    Returns
+    -------
+    ModalPoles
+        One (ω, ζ) per joint of the scenario's arm.
+    """
+    if scenario.modal_poles:
+        return ModalPoles(tuple(p.omega_rad_s for p in scenario.modal_poles), tuple(p.zeta for p in scenario.modal_poles))
+    return ModalPoles.equal(scenario.omega_rad_s, scenario.zeta, n=scenario.num_joints)
 
 def _check_mass_matrix(M) -> np.ndarray:
     M = np.asarray(M, dtype=float)

@@ -39,25 +39,22 @@ from typing import NamedTuple
 
 import control
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder, InputPortSelection, OutputPortSelection
-from pydrake.systems.primitives import ConstantVectorSource, Linearize
+from pydrake.systems.primitives import Linearize
 
 from diagrams.arm.parameters import MAX_PAYLOAD_KG
 from diagrams.arm.dynamics import mass_matrix
-from diagrams.arm.kinematics import _as_joints
+from diagrams.arm.kinematics import as_joints
 from diagrams.control.modal import GAINS_SIZE, ModalPoles, gains_from_vector, gains_to_vector, joint_gains
 from diagrams.arm.model import make_plant, set_payload_mass
 
 __all__ = [
     "PoleReport",
-    "add_held_setpoint_loop",
     "as_joint_gains",
     "batched_poles",
     "closed_loop",
     "closed_loop_matrix",
     "closed_loop_poles",
     "frequency_damping",
-    "linearize_closed_loop_diagram",
     "linearize_plant",
     "match_poles",
     "plant_matrices",
@@ -74,7 +71,7 @@ def _plant():
     return make_plant(time_step=0.0)
 
 
-def _check_q(q) -> np.ndarray:
+def check_configuration(q) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     if q.shape != (N_JOINTS,):
         raise ValueError(f"q must be 4 joint angles (rad), got shape {q.shape}")
@@ -83,7 +80,7 @@ def _check_q(q) -> np.ndarray:
     return q
 
 
-def _check_payload(payload_mass_kg: float) -> float:
+def check_payload_mass(payload_mass_kg: float) -> float:
     if not (math.isfinite(payload_mass_kg) and 0.0 <= payload_mass_kg <= MAX_PAYLOAD_KG):
         raise ValueError(f"payload_mass_kg must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {payload_mass_kg!r}")
     return float(payload_mass_kg)
@@ -170,8 +167,8 @@ def linearize_plant(q, payload_mass_kg: float = 0.0) -> control.StateSpace:
 
 def _linearized(q, payload_mass_kg):
     """(:func:`linearize_plant`'s StateSpace, Drake's M(q)) from one plant Context."""
-    q = _check_q(q)
-    payload_mass_kg = _check_payload(payload_mass_kg)
+    q = check_configuration(q)
+    payload_mass_kg = check_payload_mass(payload_mass_kg)
     plant, context = _plant_context(q, payload_mass_kg)
     u = plant.get_actuation_input_port()
     u.FixValue(context, np.zeros(N_JOINTS))
@@ -235,47 +232,6 @@ def closed_loop_poles(q, gains, payload_mass_kg: float = 0.0) -> PoleReport:
     return PoleReport(np.asarray(control.poles(sys)), np.asarray(wn), np.asarray(zeta))
 
 
-# --------------------------------------------------------------------------- #
-# 2. One Drake diagram, plant + ModalController, linearised whole
-# --------------------------------------------------------------------------- #
-def add_held_setpoint_loop(builder, q, gains_vector=None):
-    """Add the continuous plant and a ModalController holding the set-point [q, 0].
-
-    The set-point and the gains (eq. 9) come from ``ConstantVectorSource`` systems,
-    so the gains are frozen: the loop of a held configuration, as linearised by
-    :func:`linearize_closed_loop_diagram` and pushed by
-    :func:`diagrams.control.stiffness.tip_force_response`.
-
-    Parameters
-    ----------
-    builder : DiagramBuilder
-    q : ndarray, shape (4,)
-        Set-point (rad).
-    gains_vector : array_like, shape (32,), optional
-        The controller's gain vector (:func:`diagrams.control.modal.gains_to_vector`);
-        default zeros, to be set later in the source's context.
-
-    Returns
-    -------
-    plant : MultibodyPlant
-        Named "plant"; its actuation is connected, its other inputs are free.
-    gains_source : ConstantVectorSource
-        Named "gains".
-    """
-    from diagrams.systems.modal_controller import ModalController
-
-    g = np.zeros(GAINS_SIZE) if gains_vector is None else np.asarray(gains_vector, dtype=float)
-    plant = builder.AddNamedSystem("plant", make_plant(time_step=0.0))
-    controller = builder.AddNamedSystem("modal_controller", ModalController())
-    desired = builder.AddNamedSystem("desired_state", ConstantVectorSource(np.concatenate([q, np.zeros(N_JOINTS)])))
-    held = builder.AddNamedSystem("gains", ConstantVectorSource(g))
-    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("measured_state"))
-    builder.Connect(desired.get_output_port(), controller.GetInputPort("desired_state"))
-    builder.Connect(held.get_output_port(), controller.GetInputPort("gains"))
-    builder.Connect(controller.GetOutputPort("torque"), plant.get_actuation_input_port())
-    return plant, held
-
-
 def set_at_rest(plant, root_context, q, payload_mass_kg: float):
     """Put ``plant`` at rest at q with the payload, in a root context; return its context."""
     plant_context = plant.GetMyMutableContextFromRoot(root_context)
@@ -283,46 +239,6 @@ def set_at_rest(plant, root_context, q, payload_mass_kg: float):
     plant.SetPositions(plant_context, q)
     plant.SetVelocities(plant_context, np.zeros(N_JOINTS))
     return plant_context
-
-
-def linearize_closed_loop_diagram(q, gains, payload_mass_kg: float = 0.0) -> control.StateSpace:
-    """Linearise plant + ModalController as one Drake diagram at (q, v = 0).
-
-    The set-point [q, 0] and the gains come from ``ConstantVectorSource``; the
-    controller's torque drives the plant's actuation.  ``Linearize`` converts the
-    whole diagram to AutoDiffXd, which needs every system, the ModalController
-    included, to support it (``ToAutoDiffXdMaybe``).
-
-    Parameters
-    ----------
-    q, gains, payload_mass_kg
-        As for :func:`closed_loop`.
-
-    Returns
-    -------
-    control.StateSpace
-        The autonomous closed loop: 8 states, no inputs, output the plant state.
-    """
-    q = _check_q(q)
-    payload_mass_kg = _check_payload(payload_mass_kg)
-    if not isinstance(gains, ModalPoles):
-        as_joint_gains(gains)  # check before building
-    builder = DiagramBuilder()
-    plant, held = add_held_setpoint_loop(builder, q)
-    builder.ExportOutput(plant.get_state_output_port(), "state")
-    diagram = builder.Build()
-    context = diagram.CreateDefaultContext()
-    plant_context = set_at_rest(plant, context, q, payload_mass_kg)
-    # ModalPoles become gains on the Drake plant's own M(q), as in closed_loop
-    Kp, Kr = as_joint_gains(gains, plant.CalcMassMatrix(plant_context))
-    held.get_mutable_source_value(held.GetMyMutableContextFromRoot(context)).SetFromVector(gains_to_vector(Kp, Kr))
-    lin = Linearize(
-        diagram,
-        context,
-        input_port_index=InputPortSelection.kNoInput,
-        output_port_index=OutputPortSelection.kUseFirstOutputIfItExists,
-    )
-    return control.ss(lin.A(), np.zeros((8, 0)), lin.C(), np.zeros((8, 0)))
 
 
 # --------------------------------------------------------------------------- #
@@ -397,13 +313,13 @@ def batched_poles(q, gains, payload_mass_kg: float = 0.0, q_gains=None, model_pa
     -------
     ndarray of complex, shape (..., 8)
     """
-    q = _as_joints(q)
-    payload_mass_kg = _check_payload(payload_mass_kg)
+    q = as_joints(q)
+    payload_mass_kg = check_payload_mass(payload_mass_kg)
     M = mass_matrix(q, payload_mass_kg)
     if isinstance(gains, ModalPoles):
-        model_m = payload_mass_kg if model_payload_mass_kg is None else _check_payload(model_payload_mass_kg)
+        model_m = payload_mass_kg if model_payload_mass_kg is None else check_payload_mass(model_payload_mass_kg)
         same = q_gains is None and model_m == payload_mass_kg
-        Mg = M if same else mass_matrix(q if q_gains is None else _as_joints(q_gains, "q_gains"), model_m)
+        Mg = M if same else mass_matrix(q if q_gains is None else as_joints(q_gains, "q_gains"), model_m)
         Kp, Kr = as_joint_gains(gains, Mg)
     else:
         Kp, Kr = as_joint_gains(gains)

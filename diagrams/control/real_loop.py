@@ -27,6 +27,7 @@ The defaults add nothing, so the paper's runs are unchanged.
 from __future__ import annotations
 
 import math
+from diagrams.control.dc_motor import add_dc_drive
 
 __all__ = ["add_actuation_chain", "drive_time_constant_s", "gain_update_torque_steps", "sample_period_s_of"]
 
@@ -76,7 +77,6 @@ def add_actuation_chain(builder, scenario, commanded_port, n_joints: int, state_
         builder.Connect(port, drive.get_input_port())
         port = drive.get_output_port()
     elif m.model == "dc":
-        from diagrams.control.dc_motor import add_dc_drive
 
         if state_port is None:
             raise ValueError("the dc drive needs the plant's state port (its back-EMF reads θ̇)")

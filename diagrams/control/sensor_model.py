@@ -46,11 +46,13 @@ import numpy as np
 __all__ = [
     "NOISE_BLOCK",
     "RATE_SOURCES",
-    "add_sensor",
+    "PreparedSensor",
     "check_sensor",
     "encoder_resolution_rad",
     "measure",
+    "measure_prepared",
     "noise_row",
+    "quantize",
     "quantize_angle",
     "sample_index",
     "sensor_is_ideal",
@@ -129,11 +131,15 @@ def measure(x, previous_q, config, k: int, period_s: float) -> np.ndarray:
         The sample period h (s).
     """
     x = np.asarray(x, float)
-    return _measure(x, np.asarray(previous_q, float), _Prepared.of(config, x.size // 2), int(k), float(period_s))
+    return measure_prepared(x, np.asarray(previous_q, float), PreparedSensor.of(config, x.size // 2), int(k), float(period_s))
 
 
-class _Prepared:
-    """The numbers of a SensorConfig that :func:`_measure` needs, computed once."""
+class PreparedSensor:
+    """The numbers of a SensorConfig that :func:`measure_prepared` needs, computed once.
+
+    Build with :meth:`of`; :func:`measure` prepares one for each call,
+    :class:`~diagrams.systems.joint_sensor.JointSensor` once.
+    """
 
     __slots__ = ("delta", "std_q", "std_v", "seed", "difference", "noisy", "scale")
 
@@ -149,11 +155,31 @@ class _Prepared:
         return p
 
 
-def _quantize(theta: np.ndarray, delta: float) -> np.ndarray:
+def quantize(theta: np.ndarray, delta: float) -> np.ndarray:
+    """θ rounded to the nearest multiple of the encoder resolution ``delta`` (rad); a copy when ``delta`` is 0."""
     return delta * np.rint(theta / delta) if delta else theta.copy()
 
 
-def _measure(x: np.ndarray, previous_q: np.ndarray, p: _Prepared, k: int, h: float) -> np.ndarray:
+def measure_prepared(x: np.ndarray, previous_q: np.ndarray, p: PreparedSensor, k: int, h: float) -> np.ndarray:
+    """:func:`measure` with the sensor's numbers prepared (:class:`PreparedSensor`), for a LeafSystem's every sample.
+
+    Parameters
+    ----------
+    x : ndarray (2n,)
+        The true state [θ; θ̇].
+    previous_q : ndarray (n,)
+        The previous sample's quantised angles (for ``encoder_difference``).
+    p : PreparedSensor
+    k : int
+        The sample index (its noise row).
+    h : float
+        The sample period (s).
+
+    Returns
+    -------
+    ndarray (2n,)
+        The measured state [θ_m; θ̇_m].
+    """
     n = x.size // 2
     out = x.copy()
     if p.delta:
@@ -202,21 +228,3 @@ def check_sensor(config, where: str = "sensor") -> None:
     if c.rate_source not in RATE_SOURCES:
         raise ValueError(f"scenario field '{where}.rate_source' must be one of {', '.join(RATE_SOURCES)}; got {c.rate_source!r}")
     _range(f"{where}.sample_period_s", c.sample_period_s, *SAMPLE_PERIOD_RANGE_S, "s")
-
-
-def add_sensor(builder, scenario, state_port, n_joints: int):
-    """Add the scenario's sensor after the plant's ``state_port``; return the measured-state port.
-
-    An ideal sensor (the default) adds nothing and returns ``state_port``.
-    With a continuous controller the sensor holds its measurement over its
-    period (see the module notes and :class:`~diagrams.systems.joint_sensor.JointSensor`).
-    """
-    if sensor_is_ideal(scenario.sensor):
-        return state_port
-    from diagrams.systems.joint_sensor import JointSensor
-
-    h = sensor_period_s(scenario)
-    hold = scenario.controller.rate_hz is None
-    sensor = builder.AddNamedSystem("joint_sensor", JointSensor(scenario.sensor, h, n_joints, hold=hold))
-    builder.Connect(state_port, sensor.get_input_port())
-    return sensor.get_output_port()

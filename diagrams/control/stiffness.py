@@ -28,27 +28,24 @@ Eqs. 9, 11, 12 and 13 of the paper; ``../shared/paper/EQUATIONS.md``,
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import control
 import numpy as np
 
 from diagrams.arm.dynamics import mass_matrix
-from diagrams.arm.kinematics import _as_joints, forward_kinematics, inverse_kinematics, tip_jacobian
+from diagrams.arm.kinematics import as_joints, inverse_kinematics, tip_jacobian
+from diagrams.control.workspace_poles import percentile_summary
 from diagrams.control.modal import ModalPoles
-from diagrams.control.poles import _check_payload, _check_q, as_joint_gains, closed_loop
-from diagrams.control.workspace_poles import _stats
+from diagrams.control.poles import as_joint_gains, check_configuration, check_payload_mass, closed_loop
 
 __all__ = [
     "PAPER_PATH",
-    "TipForceResponse",
     "cartesian_compliance",
     "cartesian_stiffness",
     "compliance_dcgain",
     "deflection_range",
     "plot_stiffness_ellipsoids",
     "stiffness_ellipsoid",
-    "tip_force_response",
     "workspace_deflection",
 ]
 
@@ -83,8 +80,8 @@ def cartesian_compliance(q, gains, payload_mass_kg: float = 0.0) -> np.ndarray:
     ndarray, shape (..., 3, 3)
         Symmetric positive semi-definite (singular where J is).
     """
-    q = _as_joints(q)
-    payload_mass_kg = _check_payload(payload_mass_kg)
+    q = as_joints(q)
+    payload_mass_kg = check_payload_mass(payload_mass_kg)
     Kp = _joint_position_gain(q, gains, payload_mass_kg)
     J = tip_jacobian(q)
     C = J @ np.linalg.solve(Kp, np.swapaxes(J, -1, -2))
@@ -118,7 +115,7 @@ def cartesian_stiffness(q, gains, payload_mass_kg: float = 0.0) -> np.ndarray:
     >>> K.shape
     (3, 3)
     """
-    q = _as_joints(q)
+    q = as_joints(q)
     C = cartesian_compliance(q, gains, payload_mass_kg)
     ev = np.linalg.eigvalsh(C)
     cond = ev[..., -1] / np.maximum(ev[..., 0], np.finfo(float).tiny)
@@ -192,7 +189,7 @@ def workspace_deflection(q, omega_rad_s: float = 2.4, force_N: float = 100.0, pa
         "configurations": int(np.size(lo)),
         "min_m": lo,
         "max_m": hi,
-        "summary": {"stiffest_direction_m": _stats(lo), "most_compliant_direction_m": _stats(hi)},
+        "summary": {"stiffest_direction_m": percentile_summary(lo), "most_compliant_direction_m": percentile_summary(hi)},
     }
 
 
@@ -210,7 +207,7 @@ def compliance_dcgain(q, gains, payload_mass_kg: float = 0.0) -> np.ndarray:
     ndarray, shape (3, 3)
         m/N.
     """
-    q = _check_q(q)
+    q = check_configuration(q)
     J = tip_jacobian(q)
     force_in = control.ss([], [], [], J.T)  # static gain: F (N) → τ = Jᵀ F (Nm)
     deflection_out = control.ss([], [], [], np.hstack([J, np.zeros((3, 4))]))  # [Δq; v] → J Δq (m)
@@ -220,146 +217,6 @@ def compliance_dcgain(q, gains, payload_mass_kg: float = 0.0) -> np.ndarray:
 
 # --------------------------------------------------------------------------- #
 # Verification by simulation
-# --------------------------------------------------------------------------- #
-@dataclass
-class TipForceResponse:
-    """The tip's response to a constant force at a held set-point.
-
-    Attributes
-    ----------
-    t : ndarray, (k,)
-        s.
-    deflection_m : ndarray, (k, 3)
-        FK(q(t)) − FK(q0).
-    predicted_m : ndarray, (3,)
-        K⁻¹ F from eq. (13).
-    force_N : ndarray, (3,)
-        Applied to the tip, world frame.
-    tolerance : float
-        Relative error defining "settled".
-    settling_time_s : float
-        The first time after which |Δx(t) − K⁻¹F| ≤ tolerance · |K⁻¹F| holds
-        for every later sample (inf if it never does).
-    final_relative_error : float
-        |Δx(t_end) − K⁻¹F| / |K⁻¹F|.
-    """
-
-    t: np.ndarray
-    deflection_m: np.ndarray
-    predicted_m: np.ndarray
-    force_N: np.ndarray
-    tolerance: float
-    settling_time_s: float
-    final_relative_error: float
-
-
-def tip_force_response(
-    q,
-    force_N,
-    poles: ModalPoles | None = None,
-    sim_time_s: float = 10.0,
-    payload_mass_kg: float = 0.0,
-    tolerance: float = 1e-3,
-    accuracy: float = 1e-11,
-    log_period_s: float = 0.01,
-) -> TipForceResponse:
-    """Simulate a constant tip force on the arm held at q with gains frozen at q.
-
-    The diagram: the continuous plant starting at rest at q, the
-    ModalController with the set-point [q, 0] and the gains (eq. 9 or 11 at q)
-    from ``ConstantVectorSource``, and a constant ``ExternallyAppliedSpatialForce``
-    at the tip frame on the plant's ``applied_spatial_force`` input.
-
-    Parameters
-    ----------
-    q : array_like, shape (4,)
-        Set-point (rad), away from singularities.
-    force_N : array_like, shape (3,)
-        Force applied to the tip (N), world frame.  Keep it small: the
-        stiffness is the linearisation of the steady state.  The equilibrium
-        G Δθ = J(q0 + Δθ)ᵀ F and the deflection FK(q0 + Δθ) − FK(q0) differ
-        from their linear forms by terms of order |Δθ|² (relative error of
-        order |Δθ|), so a 1e-3 relative check needs |Δθ| well under 1e-3 rad.
-    poles : ModalPoles, optional
-        Default: all at ω = 2.4 rad/s, ζ = 1.
-    sim_time_s : float
-        Simulated time (s).
-    payload_mass_kg : float
-        Payload of the plant and of the controller's model (kg).
-    tolerance : float
-        Relative error that counts as settled.
-    accuracy : float
-        Integrator accuracy (runge_kutta5 with error control); it must be far
-        below ``tolerance`` times the deflection.
-    log_period_s : float
-
-    Returns
-    -------
-    TipForceResponse
-    """
-    from pydrake.common.value import AbstractValue
-    from pydrake.multibody.math import SpatialForce
-    from pydrake.multibody.plant import ExternallyAppliedSpatialForce
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import ConstantValueSource, LogVectorOutput
-
-    from diagrams.arm.model import tip_frame
-    from diagrams.control.modal import gains_to_vector
-    from diagrams.control.poles import add_held_setpoint_loop, set_at_rest
-
-    q = _check_q(q)
-    poles = ModalPoles.equal(2.4, 1.0) if poles is None else poles
-    F = np.asarray(force_N, dtype=float)
-    if F.shape != (3,) or not np.all(np.isfinite(F)):
-        raise ValueError(f"force_N must be 3 finite components (N), got {F.tolist()}")
-    for name, v in (("sim_time_s", sim_time_s), ("tolerance", tolerance), ("accuracy", accuracy), ("log_period_s", log_period_s)):
-        if not (math.isfinite(v) and v > 0):
-            raise ValueError(f"{name} must be finite and > 0, got {v!r}")
-    payload_mass_kg = _check_payload(payload_mass_kg)
-    K = cartesian_stiffness(q, poles, payload_mass_kg)
-    predicted = np.linalg.solve(K, F)
-    if not np.any(F):
-        raise ValueError("force_N must not be zero: the relative error is undefined")
-
-    builder = DiagramBuilder()
-    g = gains_to_vector(*as_joint_gains(poles, mass_matrix(q, payload_mass_kg)))
-    plant, _ = add_held_setpoint_loop(builder, q, g)
-    frame = tip_frame(plant)
-    push = ExternallyAppliedSpatialForce()
-    push.body_index = frame.body().index()
-    push.p_BoBq_B = frame.GetFixedPoseInBodyFrame().translation()
-    push.F_Bq_W = SpatialForce(np.zeros(3), F)
-    source = builder.AddNamedSystem("tip_force", ConstantValueSource(AbstractValue.Make([push])))
-    builder.Connect(source.get_output_port(), plant.get_applied_spatial_force_input_port())
-    logger = LogVectorOutput(plant.get_state_output_port(), builder, log_period_s)
-    diagram = builder.Build()
-
-    context = diagram.CreateDefaultContext()
-    set_at_rest(plant, context, q, payload_mass_kg)
-    simulator = Simulator(diagram, context)
-    ApplySimulatorConfig(
-        SimulatorConfig(integration_scheme="runge_kutta5", max_step_size=0.05, accuracy=accuracy, use_error_control=True),
-        simulator,
-    )
-    simulator.AdvanceTo(sim_time_s)
-    log = logger.FindLog(context)
-    t = log.sample_times()
-    qs = log.data()[:4].T
-    deflection = forward_kinematics(qs) - forward_kinematics(q)
-    err = np.linalg.norm(deflection - predicted, axis=1) / np.linalg.norm(predicted)
-    outside = np.flatnonzero(err > tolerance)
-    if outside.size == 0:
-        settle = float(t[0])
-    elif outside[-1] == len(t) - 1:
-        settle = math.inf
-    else:
-        settle = float(t[outside[-1] + 1])
-    return TipForceResponse(t, deflection, predicted, F, float(tolerance), settle, float(err[-1]))
-
-
-# --------------------------------------------------------------------------- #
-# Ellipsoids along the paper's path
 # --------------------------------------------------------------------------- #
 def plot_stiffness_ellipsoids(
     start=PAPER_PATH[0],

@@ -41,9 +41,9 @@ import numpy as np
 
 from diagrams.arm.parameters import NASA_ARM, PITCH_JOINTS
 from diagrams.arm.dynamics import mass_matrix
-from diagrams.arm.kinematics import _as_joints, forward_kinematics, in_complete_orbit_region, inverse_kinematics, tip_jacobian
+from diagrams.arm.kinematics import as_joints, forward_kinematics, in_complete_orbit_region, inverse_kinematics, tip_jacobian
 from diagrams.control.modal import ModalPoles, joint_gains
-from diagrams.control.poles import _check_payload, closed_loop_matrix, frequency_damping, relative_pole_error
+from diagrams.control.poles import check_payload_mass, closed_loop_matrix, frequency_damping, relative_pole_error
 
 __all__ = [
     "CONTROLLERS",
@@ -175,9 +175,9 @@ def compare_controllers(q, poles: ModalPoles, q_nominal=None, payload_mass_kg: f
     dict
         ``{"modal" | "constant" | "diagonal": complex ndarray (N, 8)}``.
     """
-    q = _as_joints(q)
-    payload_mass_kg = _check_payload(payload_mass_kg)
-    q0 = nominal_configuration() if q_nominal is None else _as_joints(q_nominal, "q_nominal")
+    q = as_joints(q)
+    payload_mass_kg = check_payload_mass(payload_mass_kg)
+    q0 = nominal_configuration() if q_nominal is None else as_joints(q_nominal, "q_nominal")
     M = mass_matrix(q, payload_mass_kg)
     out = {"modal": np.linalg.eigvals(closed_loop_matrix(M, *joint_gains(M, poles)))}
     for name, (Kp, Kr) in _nominal_gains(poles, q0, payload_mass_kg).items():
@@ -185,7 +185,7 @@ def compare_controllers(q, poles: ModalPoles, q_nominal=None, payload_mass_kg: f
     return out
 
 
-def _stats(x) -> dict:
+def percentile_summary(x) -> dict:
     """min, p5, median, p95 and max of all entries of ``x``, as floats."""
     x = np.asarray(x).reshape(-1)
     p = np.percentile(x, [0, 5, 50, 95, 100])
@@ -246,8 +246,8 @@ class SweepResult:
                 {
                     "controller": name,
                     "configurations": int(len(self.q)),
-                    "wn_rad_s": _stats(wn),
-                    "zeta": _stats(zeta),
+                    "wn_rad_s": percentile_summary(wn),
+                    "zeta": percentile_summary(zeta),
                     "max_pole_error": float(self.pole_error(name).max()),
                     "unstable": int(np.sum(np.any(p.real >= 0, axis=-1))),
                     "zeta_below_0_5": float(np.mean(np.any(zeta < 0.5, axis=-1))),
@@ -312,7 +312,7 @@ def workspace_sweep(
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
     t0 = time.perf_counter()
     p, q = workspace_configurations(n_per_axis, orbit_angles_rad, branches)
-    q0 = nominal_configuration() if q_nominal is None else _as_joints(q_nominal, "q_nominal")
+    q0 = nominal_configuration() if q_nominal is None else as_joints(q_nominal, "q_nominal")
     parts = []
     for i in range(0, len(q), chunk):
         parts.append(compare_controllers(q[i : i + chunk], poles, q0, payload_mass_kg))
@@ -368,7 +368,7 @@ def stale_gain_poles(q_a, q_b, poles: ModalPoles, payload_mass_kg: float = 0.0) 
     -------
     complex ndarray, shape broadcast(q_a, q_b)[:-1] + (8,)
     """
-    payload_mass_kg = _check_payload(payload_mass_kg)
+    payload_mass_kg = check_payload_mass(payload_mass_kg)
     Kp, Kr = joint_gains(mass_matrix(q_a, payload_mass_kg), poles)
     return np.linalg.eigvals(closed_loop_matrix(mass_matrix(q_b, payload_mass_kg), Kp, Kr))
 
@@ -410,7 +410,7 @@ def pitch_drift(q, steps_rad, poles: ModalPoles, joint: str = "shoulder", payloa
     zeta_min : ndarray, shape (N, K)
         Smallest damping ratio of the 8 poles.
     """
-    q = _as_joints(q)
+    q = as_joints(q)
     if joint not in ("shoulder", "elbow"):
         raise ValueError(f"joint must be 'shoulder' or 'elbow', got {joint!r}")
     steps = np.asarray(steps_rad, dtype=float).reshape(-1)
@@ -502,8 +502,8 @@ def max_pitch_step(
         raise ValueError(f"max_step_rad must be finite and > 0 rad, got {max_step_rad!r}")
     if not (math.isfinite(resolution_rad) and 0 < resolution_rad <= max_step_rad):
         raise ValueError(f"resolution_rad must be in (0, max_step_rad] rad, got {resolution_rad!r}")
-    payload_mass_kg = _check_payload(payload_mass_kg)
-    qa = _as_joints(q)
+    payload_mass_kg = check_payload_mass(payload_mass_kg)
+    qa = as_joints(q)
     single = qa.ndim == 1
     qa = np.atleast_2d(qa)
     assigned = poles.s_plane()
@@ -598,8 +598,8 @@ def mass_matrix_change(q, step_rad: float = math.radians(5.0), joint: str = "eit
     """
     if not (math.isfinite(step_rad) and step_rad > 0):
         raise ValueError(f"step_rad must be finite and > 0 rad, got {step_rad!r}")
-    payload_mass_kg = _check_payload(payload_mass_kg)
-    qa = _as_joints(q)
+    payload_mass_kg = check_payload_mass(payload_mass_kg)
+    qa = as_joints(q)
     i2, i4 = PITCH_JOINTS
     e2, e4 = np.eye(4)[i2], np.eye(4)[i4]
     offsets = {
@@ -636,7 +636,7 @@ def mass_change_table(q, step_rad: float = math.radians(5.0), bins=EXTENSION_BIN
         each measure of :class:`MassChange`, its median, 95th percentile, max
         and the fraction of configurations under ``threshold``.
     """
-    qa = _as_joints(q)
+    qa = as_joints(q)
     ch = mass_matrix_change(qa, step_rad, "either", payload_mass_kg)
     ext = np.linalg.norm(forward_kinematics(qa), axis=-1) / _REACH
     rows = []

@@ -6,6 +6,7 @@ import datetime
 import platform
 import sys
 from importlib import metadata
+from diagrams.config.scenario import scenario_to_yaml
 
 __all__ = ["provenance", "versions"]
 
@@ -39,7 +40,6 @@ def provenance(scenario, source, overrides, argv=None) -> dict:
     """
     from pydrake.common.yaml import yaml_load
 
-    from diagrams.config.scenario import scenario_to_yaml
 
     return {
         "scenario": yaml_load(data=scenario_to_yaml(scenario)),

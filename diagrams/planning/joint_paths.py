@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from diagrams.arm.parameters import NASA_ARM
-from diagrams.arm.kinematics import _ik_scalar, inverse_kinematics, tip_jacobian
+from diagrams.arm.kinematics import ik_scalar, inverse_kinematics, tip_jacobian
 
 __all__ = [
     "SingularConfigurationError",
@@ -38,7 +38,7 @@ def unwrap_to(q, q_near):
     return q + _TWO_PI * np.round((np.asarray(q_near, dtype=float) - q) / _TWO_PI)
 
 
-def _tip_jacobian_columns(q):
+def tip_jacobian_columns(q):
     """The four columns of the tip Jacobian for one configuration, as float triples."""
     c1, s1 = math.cos(q[0]), math.sin(q[0])
     c2, s2 = math.cos(q[1]), math.sin(q[1])
@@ -64,7 +64,7 @@ def _tip_jacobian_columns(q):
     return j1, j2, j3, j4
 
 
-def _solve3(a, b, c, v):
+def solve3(a, b, c, v):
     """Solve [a b c] w = v (columns a, b, c) by Cramer's rule; None if nearly singular."""
     m0 = b[1] * c[2] - b[2] * c[1]
     m1 = a[1] * c[2] - a[2] * c[1]
@@ -85,8 +85,8 @@ def _orbit_angle_rates_scalar(q, v):
     Returns None if the determinant is too small to trust (the caller then takes
     the general path, which raises with the singular value in its message).
     """
-    j1, j2, _, j4 = _tip_jacobian_columns(q)
-    w = _solve3(j1, j2, j4, v)
+    j1, j2, _, j4 = tip_jacobian_columns(q)
+    w = solve3(j1, j2, j4, v)
     if w is None:
         return None
     return (w[0], w[1], 0.0, w[2])
@@ -94,10 +94,10 @@ def _orbit_angle_rates_scalar(q, v):
 
 def _pseudo_inverse_rates_scalar(q, v):
     """J⁺ v = Jᵀ (J Jᵀ)⁻¹ v for one configuration, plain floats; None if nearly singular."""
-    cols = _tip_jacobian_columns(q)
-    # J Jᵀ = Σ_i j_i j_iᵀ (symmetric 3×3), stored by columns for _solve3
+    cols = tip_jacobian_columns(q)
+    # J Jᵀ = Σ_i j_i j_iᵀ (symmetric 3×3), stored by columns for solve3
     g = [[sum(c[r] * c[k] for c in cols) for r in range(3)] for k in range(3)]
-    lam = _solve3(g[0], g[1], g[2], v)
+    lam = solve3(g[0], g[1], g[2], v)
     if lam is None:
         return None
     return tuple(c[0] * lam[0] + c[1] * lam[1] + c[2] * lam[2] for c in cols)
@@ -217,7 +217,7 @@ def orbit_angle_reference_point(p, v, orbit_angle: float, elbow: int, shoulder: 
         [θ_d (rad), θ̇_d (rad/s)].
     """
     x, y, z = p.tolist() if isinstance(p, np.ndarray) else p
-    q = _ik_scalar(float(x), float(y), float(z), float(orbit_angle), float(elbow), float(shoulder), _L1, _L2)
+    q = ik_scalar(float(x), float(y), float(z), float(orbit_angle), float(elbow), float(shoulder), _L1, _L2)
     near = q_near.tolist() if isinstance(q_near, np.ndarray) else q_near
     q = [qi + _TWO_PI * round((ni - qi) / _TWO_PI) for qi, ni in zip(q, near)]
     rates = _orbit_angle_rates_scalar(q, v.tolist() if isinstance(v, np.ndarray) else v)
@@ -250,3 +250,25 @@ def orbit_angle_joint_path(points, orbit_angle: float, elbow: int, shoulder: int
     if q_start is not None:
         q[0] = unwrap_to(q[0], q_start)
     return np.unwrap(q, axis=0) if len(q) > 1 else q
+
+
+def branch_start_configuration(scenario) -> np.ndarray:
+    """IK of a scenario's start point on its branch, θ3 = its orbit angle (0 for ``pseudo_inverse``).
+
+    The start of every scheme of the positioning arm but ``planned_orbit``,
+    whose θ3(0) comes from its plan
+    (:func:`diagrams.planning.scenario_reference.start_configuration` covers every scheme).
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A scenario of the positioning arm.
+
+    Returns
+    -------
+    ndarray
+        θ (4,), rad.
+    """
+    r = scenario.redundancy
+    theta3 = 0.0 if r.scheme == "pseudo_inverse" else r.orbit_angle_rad
+    return inverse_kinematics(scenario.start, theta3, r.elbow, r.shoulder)

@@ -39,6 +39,7 @@ import math
 import numpy as np
 
 from diagrams.arm.kinematics import elbow_position
+from diagrams.control.stiffness import cartesian_compliance, MAX_COMPLIANCE_CONDITION
 
 __all__ = [
     "OBJECTIVES",
@@ -65,7 +66,7 @@ def _joints(q) -> np.ndarray:
     return q
 
 
-def _unit(v, name: str) -> np.ndarray:
+def unit_vector(v, name: str) -> np.ndarray:
     v = np.asarray(v, dtype=float)
     norm = float(np.linalg.norm(v)) if v.shape == (3,) else 0.0
     if not (math.isfinite(norm) and norm > 1e-12):
@@ -109,10 +110,9 @@ def stiffness_objective(q, direction, gains, payload_mass_kg: float = 0.0) -> np
         nᵀ K n; 0 where the compliance is singular (K unbounded along some
         direction is not counted as stiff: a singular pose is no goal).
     """
-    from diagrams.control.stiffness import MAX_COMPLIANCE_CONDITION, cartesian_compliance
 
     q = _joints(q)
-    n = _unit(direction, "stiffness direction")
+    n = unit_vector(direction, "stiffness direction")
     C = cartesian_compliance(q, gains, payload_mass_kg)
     ev = np.linalg.eigvalsh(C)
     ok = ev[..., -1] < MAX_COMPLIANCE_CONDITION * np.maximum(ev[..., 0], np.finfo(float).tiny)
@@ -175,7 +175,7 @@ def elbow_height_objective(q, plane_point, plane_normal) -> np.ndarray:
     ndarray, shape (...)
     """
     q = _joints(q)
-    n = _unit(plane_normal, "elbow plane normal")
+    n = unit_vector(plane_normal, "elbow plane normal")
     p0 = np.asarray(plane_point, dtype=float)
     if p0.shape != (3,) or not np.all(np.isfinite(p0)):
         raise ValueError(f"elbow plane point must be 3 finite numbers (m), got {np.asarray(plane_point).tolist()!r}")

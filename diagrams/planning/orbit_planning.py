@@ -5,7 +5,7 @@ with the minimum-jerk fraction s(t) ∈ [0, 1].  The planner chooses the orbit
 angle as a function of that fraction, θ3 = θ3(s); then θ̇3 = θ3'(s) ṡ(t) is
 zero at both ends (ṡ(0) = ṡ(T) = 0) whatever θ3(s) is, the closed-form tree of
 Fig. 2 gives θ1, θ2, θ4 at θ3(s(t)), and θ̇3 is fed forward with the other
-rates (:func:`diagrams.planning.reference_trajectory.planned_orbit_sampler`).
+rates (:func:`diagrams.planning.orbit_planning.planned_orbit_sampler`).
 
 Problem
 -------
@@ -18,7 +18,7 @@ subject, at every s, to
   (whatever the objective: an arm that hits an obstacle is never the plan);
 * the elbow on the normal's side of the plane, for ``elbow_height``;
 * the reduced tip Jacobian [J₁ J₂ J₄] away from singular (its smallest singular
-  value ≥ 2 × the 1e-3 m/rad of :func:`diagrams.config.scenario.validate`), since the
+  value ≥ 2 × the 1e-3 m/rad of :func:`diagrams.simulation.validation.validate`), since the
   rates of the other joints solve it;
 * |θ̇3| ≤ ω_max, i.e. |θ3'(s)| ≤ ω_max / max ṡ = ω_max · 8T/15.
 
@@ -71,9 +71,14 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram, Solve
 from pydrake.trajectories import PiecewisePolynomial
 
+from diagrams.control.modal import scenario_poles
+from diagrams.planning.joint_paths import unwrap_to
+from diagrams.planning.pose_path import wrist_centre_at_fractions
+from diagrams.planning.trajectory import minimum_jerk_profile, quintic_tip_path
 from diagrams.arm.feasibility import feasible_at, feasible_orbit_set, feasible_orbit_sets
 from diagrams.arm.kinematics import inverse_kinematics, tip_jacobian
-from diagrams.planning.objectives import OBJECTIVE_UNITS, OBJECTIVES, _unit, elbow_height_objective, objective_value
+from diagrams.planning.objectives import OBJECTIVE_UNITS, OBJECTIVES, unit_vector, elbow_height_objective, objective_value
+from diagrams.arm.clearance import ClearanceModel
 
 __all__ = [
     "DEFAULT_CLEARANCE_MARGIN_M",
@@ -94,7 +99,7 @@ DEFAULT_MAX_ORBIT_RATE_RAD_S = 0.5
 DEFAULT_CLEARANCE_MARGIN_M = 0.05
 #: max ṡ = 15 / (8 T) for the minimum-jerk profile of eq. (14).
 MAX_SPEED_FACTOR = 15.0 / 8.0
-#: Dense samples of the verification (as ``diagrams.config.scenario.PATH_CHECK_SAMPLES``).
+#: Dense samples of the verification (as ``diagrams.simulation.validation.PATH_CHECK_SAMPLES``).
 VERIFY_SAMPLES = 2001
 #: Smallest singular value of [J₁ J₂ J₄] allowed at a planned node and along the plan (m/rad).
 MIN_NODE_SINGULAR_VALUE = 2e-3
@@ -419,7 +424,6 @@ def plan_orbit(
             )
     model = clearance_model
     if obstacles and model is None:
-        from diagrams.arm.clearance import ClearanceModel
 
         model = ClearanceModel(obstacles)
     params = {}
@@ -430,7 +434,7 @@ def plan_orbit(
     elif objective == "stiffness":
         if gains is None:
             raise ValueError("objective 'stiffness' needs the controller's gains (poles)")
-        params = {"direction": _unit(stiffness_direction, "stiffness direction"), "gains": gains, "payload_mass_kg": payload_mass_kg}
+        params = {"direction": unit_vector(stiffness_direction, "stiffness direction"), "gains": gains, "payload_mass_kg": payload_mass_kg}
     elif objective == "joint_centering":
         if joint_limits is None:
             raise ValueError("objective 'joint_centering' needs joint_limits_rad")
@@ -438,7 +442,7 @@ def plan_orbit(
     else:
         if elbow_plane is None:
             raise ValueError("objective 'elbow_height' needs an elbow plane {point, normal}")
-        params = {"plane_point": np.asarray(elbow_plane[0], dtype=float), "plane_normal": _unit(elbow_plane[1], "elbow plane normal")}
+        params = {"plane_point": np.asarray(elbow_plane[0], dtype=float), "plane_normal": unit_vector(elbow_plane[1], "elbow plane normal")}
         if params["plane_point"].shape != (3,) or not np.all(np.isfinite(params["plane_point"])):
             raise ValueError(f"elbow plane point must be 3 finite numbers (m), got {params['plane_point'].tolist()!r}")
     H_fn = _objective_fn(objective, params)
@@ -670,7 +674,7 @@ def _scenario_key(scenario) -> str:
     return repr(
         (
             list(map(float, scenario.start)), list(map(float, scenario.goal)), float(scenario.duration_s),
-            r, scenario.obstacles, scenario.joint_limits_rad, scenario.poles, float(scenario.controller_payload_mass_kg),
+            r, scenario.obstacles, scenario.joint_limits_rad, scenario_poles(scenario), float(scenario.controller_payload_mass_kg),
             scenario.arm, scenario.start_rpy, scenario.goal_rpy,
         )
     )
@@ -686,7 +690,7 @@ def tracking_allowance_m(scenario) -> float:
     simulated.  Times 1.5 for the links, in [1 cm, 20 cm].
     """
     dist = float(np.linalg.norm(np.asarray(scenario.goal, float) - np.asarray(scenario.start, float)))
-    omega = min(scenario.poles.omega_rad_s)
+    omega = min(scenario_poles(scenario).omega_rad_s)
     lag = _MAX_ACCEL_FACTOR * dist / (float(scenario.duration_s) ** 2 * omega**2)
     return float(np.clip(1.5 * lag, 0.01, 0.2))
 
@@ -708,8 +712,6 @@ def plan_for_scenario(scenario) -> OrbitPlan:
     path = None
     start, goal = scenario.start, scenario.goal
     if scenario.arm == "full":  # θ3 places the elbow about the wrist centre's path, which is not straight when the tool turns
-        from diagrams.planning.seven_dof.pose_reference import wrist_centre_at_fractions
-
         path = lambda s: wrist_centre_at_fractions(scenario, s)  # noqa: E731
         start, goal = path(np.zeros(1))[0], path(np.ones(1))[0]
     plan = plan_orbit(
@@ -723,7 +725,7 @@ def plan_for_scenario(scenario) -> OrbitPlan:
         clearance_margin_m=r.clearance_margin_m,
         max_orbit_rate_rad_s=r.max_orbit_rate_rad_s,
         stiffness_direction=r.stiffness_direction,
-        gains=scenario.poles,
+        gains=scenario_poles(scenario),
         payload_mass_kg=scenario.controller_payload_mass_kg,
         elbow_plane=plane,
         tracking_allowance_m=tracking_allowance_m(scenario),
@@ -733,3 +735,29 @@ def plan_for_scenario(scenario) -> OrbitPlan:
         _PLAN_CACHE.pop(next(iter(_PLAN_CACHE)))
     _PLAN_CACHE[key] = plan
     return plan
+
+
+def planned_orbit_sampler(start, goal, duration_s: float, plan, elbow: int, shoulder: int, q_start):
+    """The planned-orbit reference as a ``sample(t, near)`` function.
+
+    θ_d is the Fig. 2 solution at the quintic tip position with θ3 = θ3(s(t))
+    of the plan (:mod:`diagrams.planning.orbit_planning`), unwrapped as in
+    :func:`orbit_angle_sampler`; θ̇_d feeds θ̇3 = θ3'(s) ṡ forward and solves
+    [J₁ J₂ J₄] (θ̇1, θ̇2, θ̇4) = ẋ − J₃ θ̇3
+    (:func:`diagrams.planning.orbit_planning.planned_orbit_joint_state`).
+    """
+    q_start = np.asarray(q_start, dtype=float)
+
+    def sample(t, near):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        p, v, _ = quintic_tip_path(t, start, goal, duration_s)
+        s, s_dot, _ = minimum_jerk_profile(t, duration_s)
+        q, q_dot = planned_orbit_joint_state(p, v, s, s_dot, plan, elbow, shoulder)
+        if near is None:
+            q[0] = unwrap_to(q[0], q_start)
+            q = np.unwrap(q, axis=0)
+        else:
+            q = unwrap_to(q, near)
+        return q, q_dot
+
+    return sample

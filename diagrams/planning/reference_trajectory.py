@@ -55,7 +55,7 @@ from typing import Callable
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
-from diagrams.planning.joint_paths import _solve3, _tip_jacobian_columns, pseudo_inverse_rates, unwrap_to
+from diagrams.planning.joint_paths import solve3, tip_jacobian_columns, pseudo_inverse_rates, unwrap_to
 from diagrams.arm.kinematics import inverse_kinematics, tip_jacobian
 from diagrams.planning.trajectory import minimum_jerk_profile, quintic_tip_path
 
@@ -69,13 +69,10 @@ __all__ = [
     "hermite5_eval",
     "hermite_eval",
     "integrate_path",
-    "joint_reference",
     "orbit_angle_sampler",
-    "planned_orbit_sampler",
     "pseudo_inverse_sampler",
     "rate_field_sampler",
     "resolved_rate_path",
-    "tip_reference",
 ]
 
 #: Default bound on |θ_d − closed form| (rad): ten times below the 1e-9 rad that
@@ -482,14 +479,14 @@ def _orbit_angle_rates_batch(q, v):
 
 def _pseudo_inverse_rates_unrolled(q, v):
     """J⁺ v = Jᵀ (J Jᵀ)⁻¹ v for one configuration, plain floats, None if singular (eq. 15)."""
-    a, b, c, d = _tip_jacobian_columns(q)
+    a, b, c, d = tip_jacobian_columns(q)
     g00 = a[0] * a[0] + b[0] * b[0] + c[0] * c[0] + d[0] * d[0]
     g01 = a[0] * a[1] + b[0] * b[1] + c[0] * c[1] + d[0] * d[1]
     g02 = a[0] * a[2] + b[0] * b[2] + c[0] * c[2] + d[0] * d[2]
     g11 = a[1] * a[1] + b[1] * b[1] + c[1] * c[1] + d[1] * d[1]
     g12 = a[1] * a[2] + b[1] * b[2] + c[1] * c[2] + d[1] * d[2]
     g22 = a[2] * a[2] + b[2] * b[2] + c[2] * c[2] + d[2] * d[2]
-    lam = _solve3((g00, g01, g02), (g01, g11, g12), (g02, g12, g22), v)
+    lam = solve3((g00, g01, g02), (g01, g11, g12), (g02, g12, g22), v)
     if lam is None:
         return None
     l0, l1, l2 = lam
@@ -518,34 +515,6 @@ def orbit_angle_sampler(start, goal, duration_s: float, orbit_angle: float, elbo
         else:
             q = unwrap_to(q, near)
         return q, _orbit_angle_rates_batch(q, v)
-
-    return sample
-
-
-def planned_orbit_sampler(start, goal, duration_s: float, plan, elbow: int, shoulder: int, q_start):
-    """The planned-orbit reference as a ``sample(t, near)`` function.
-
-    θ_d is the Fig. 2 solution at the quintic tip position with θ3 = θ3(s(t))
-    of the plan (:mod:`diagrams.planning.orbit_planning`), unwrapped as in
-    :func:`orbit_angle_sampler`; θ̇_d feeds θ̇3 = θ3'(s) ṡ forward and solves
-    [J₁ J₂ J₄] (θ̇1, θ̇2, θ̇4) = ẋ − J₃ θ̇3
-    (:func:`diagrams.planning.orbit_planning.planned_orbit_joint_state`).
-    """
-    from diagrams.planning.orbit_planning import planned_orbit_joint_state
-
-    q_start = np.asarray(q_start, dtype=float)
-
-    def sample(t, near):
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        p, v, _ = quintic_tip_path(t, start, goal, duration_s)
-        s, s_dot, _ = minimum_jerk_profile(t, duration_s)
-        q, q_dot = planned_orbit_joint_state(p, v, s, s_dot, plan, elbow, shoulder)
-        if near is None:
-            q[0] = unwrap_to(q[0], q_start)
-            q = np.unwrap(q, axis=0)
-        else:
-            q = unwrap_to(q, near)
-        return q, q_dot
 
     return sample
 
@@ -719,80 +688,3 @@ def pseudo_inverse_sampler(start, goal, duration_s: float, q_start, tol_rad: flo
     s_grid, Theta = resolved_rate_path(start, goal, q_start, tol_rad)
     delta = np.asarray(goal, dtype=float) - np.asarray(start, dtype=float)
     return rate_field_sampler(lambda s, q: _pseudo_inverse_rates_batch(q, delta), s_grid, Theta, duration_s)
-
-
-# --------------------------------------------------------------------------- #
-# A scenario's references
-# --------------------------------------------------------------------------- #
-def joint_reference(
-    scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD, tol_rad_s: float = DEFAULT_RATE_TOLERANCE_RAD_S
-) -> ReferenceFit:
-    """The joint reference [θ_d; θ̇_d] of ``scenario`` as a quintic Hermite trajectory (:func:`fit_hermite`).
-
-    Parameters
-    ----------
-    scenario : diagrams.config.scenario.Scenario
-        A validated scenario (``redundancy.scheme`` ``orbit_angle``,
-        ``pseudo_inverse``, ``damped_least_squares`` or ``null_space``).
-    tol_rad, tol_rad_s : float
-        Bounds on the value error (rad) and the rate error (rad/s) against the
-        closed form (orbit angle) or the offline integration (pseudo-inverse).
-        The rate bound is raised to 1e-9 of the largest rate where that is
-        larger, and may stop at the rounding floor (paths passing millimetres
-        from the shoulder roll axis, where θ̇1 reaches tens of rad/s); the fit
-        reports the bound used and what it reached
-        (:func:`fit_hermite`, Notes).
-
-    Returns
-    -------
-    ReferenceFit
-        ``trajectory`` has one row per joint and spans [0, T]; it holds its end
-        value (the goal configuration, zero rate) after T.  Feed it to
-        ``TrajectorySource(trajectory, output_derivative_order=1)`` for the
-        ``desired_state`` layout [θ_d; θ̇_d].
-
-    Examples
-    --------
-    >>> from diagrams.config.scenario import load_scenario
-    >>> fit = joint_reference(load_scenario("fig4")[1])
-    >>> fit.max_error_rad <= 0.5e-10 and fit.max_rate_error_rad_s <= 0.5e-9
-    True
-    """
-    if getattr(scenario, "arm", "positioning") == "full":  # the 7-DOF arm's pose path (diagrams.planning.seven_dof.pose_reference)
-        from diagrams.planning.seven_dof.pose_reference import full_joint_reference
-
-        return full_joint_reference(scenario, tol_rad, tol_rad_s)
-    r = scenario.redundancy
-    q_start = scenario.start_configuration()
-    T = float(scenario.duration_s)
-    if r.scheme == "orbit_angle":
-        sample = orbit_angle_sampler(scenario.start, scenario.goal, T, r.orbit_angle_rad, r.elbow, r.shoulder, q_start)
-    elif r.scheme == "pseudo_inverse":
-        sample = pseudo_inverse_sampler(scenario.start, scenario.goal, T, q_start, tol_rad)
-    elif r.scheme == "planned_orbit":
-        sample = planned_orbit_sampler(scenario.start, scenario.goal, T, scenario.orbit_plan(), r.elbow, r.shoulder, q_start)
-    elif r.scheme in ("damped_least_squares", "null_space"):
-        from diagrams.planning.resolved_rate import scenario_joint_path
-
-        path = scenario_joint_path(scenario, tol_rad, tol_rad_s)
-        sample = rate_field_sampler(path.field, path.s, path.q, T)
-    else:
-        raise ValueError(
-            "redundancy scheme must be orbit_angle, pseudo_inverse, planned_orbit, damped_least_squares or null_space, "
-            f"got {r.scheme!r}"
-        )
-    return fit_hermite(sample, 0.0, T, tol_rad, tol_rad_s, rate_relative=True)
-
-
-def tip_reference(scenario) -> PiecewisePolynomial:
-    """The quintic tip path of eq. (14) as an exact single-segment polynomial on [0, T].
-
-    The degree-5 polynomial through six samples of eq. (14) is eq. (14)
-    itself (up to rounding); after T the trajectory holds the goal.  With
-    ``TrajectorySource(..., output_derivative_order=1)`` it gives [x_d; ẋ_d],
-    the ``tip_state`` layout of :class:`~diagrams.systems.trajectory_source.QuinticTrajectorySource`.
-    """
-    T = float(scenario.duration_s)
-    t = np.linspace(0.0, T, 6)
-    p, _, _ = quintic_tip_path(t, scenario.start, scenario.goal, T)
-    return PiecewisePolynomial.LagrangeInterpolatingPolynomial(t.tolist(), p.T)

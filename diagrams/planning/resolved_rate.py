@@ -38,7 +38,7 @@ field f is what distinguishes the schemes:
 
 All functions take arrays with the joints on the last axis and read the number
 of joints (and of task rows) from them; the full arm
-(:mod:`diagrams.planning.seven_dof.pose_reference`) calls the same damping law,
+(:mod:`diagrams.planning.pose_reference`) calls the same damping law,
 singularity measure, projector and objectives on its 6×7 pose Jacobian, where
 σ̃² = 1/tr((J Jᵀ)⁻¹) lies in [σ_min²/6, σ_min²].
 
@@ -64,8 +64,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from diagrams.arm.parameters import NASA_ARM
-from diagrams.planning.joint_paths import SingularConfigurationError
-from diagrams.arm.kinematics import forward_kinematics, tip_jacobian
+from diagrams.arm.kinematics import forward_kinematics, forward_kinematics_point, tip_jacobian
+from diagrams.planning.joint_paths import (
+    solve3,
+    tip_jacobian_columns,
+    branch_start_configuration,
+    SingularConfigurationError,
+)
+from diagrams.planning.reference_trajectory import integrate_path, rate_field_sampler, resolved_rate_path
+from diagrams.planning.trajectory import quintic_tip_path
 
 __all__ = [
     "DEFAULT_DLS_DAMPING_MAX_M_RAD",
@@ -345,7 +352,7 @@ class RateFieldSpec:
             r.scheme,
             tuple(float(x) for x in scenario.start),
             tuple(float(x) for x in scenario.goal),
-            tuple(float(x) for x in scenario.start_configuration()),
+            tuple(float(x) for x in branch_start_configuration(scenario)),
             float(r.dls_damping_max_m_rad),
             float(r.dls_singular_threshold_m_rad),
             float(r.dls_path_gain),
@@ -420,8 +427,6 @@ def _scalar_field(spec: RateFieldSpec, f_batch):
 
     Used for the 4-joint arm only; other arms use ``f_batch`` point by point.
     """
-    from diagrams.planning.joint_paths import _solve3, _tip_jacobian_columns
-    from diagrams.arm.kinematics import forward_kinematics_point
 
     if len(spec.q_start) != 4:
         return None
@@ -445,7 +450,7 @@ def _scalar_field(spec: RateFieldSpec, f_batch):
         lam_max2, eps2, ke = spec.dls_damping_max_m_rad**2, spec.dls_singular_threshold_m_rad**2, spec.dls_path_gain
 
         def f(s, q):
-            cols = _tip_jacobian_columns(q)
+            cols = tip_jacobian_columns(q)
             g00, g01, g02, g11, g12, g22 = gram(cols)
             m2 = g00 * g11 - g01 * g01 + g00 * g22 - g02 * g02 + g11 * g22 - g12 * g12
             det = g00 * (g11 * g22 - g12 * g12) - g01 * (g01 * g22 - g12 * g02) + g02 * (g01 * g12 - g11 * g02)
@@ -453,7 +458,7 @@ def _scalar_field(spec: RateFieldSpec, f_batch):
             lam2 = lam_max2 * u * u * u if u > 0.0 else 0.0
             p = forward_kinematics_point(q)
             v = [di + ke * (xi + s * di - pi) for di, xi, pi in zip(d, x0, p)]
-            w = _solve3((g00 + lam2, g01, g02), (g01, g11 + lam2, g12), (g02, g12, g22 + lam2), v)
+            w = solve3((g00 + lam2, g01, g02), (g01, g11 + lam2, g12), (g02, g12, g22 + lam2), v)
             if w is None:
                 return f_batch(np.array([s]), np.array([q]))[0].tolist()  # raises if singular
             return back(cols, w)
@@ -481,11 +486,11 @@ def _scalar_field(spec: RateFieldSpec, f_batch):
             return None
 
         def f(s, q):
-            cols = _tip_jacobian_columns(q)
+            cols = tip_jacobian_columns(q)
             g00, g01, g02, g11, g12, g22 = gram(cols)
             gq = [k * x for x in grad(q)]
             r = [d[i] - sum(c[i] * gi for c, gi in zip(cols, gq)) for i in range(3)]
-            w = _solve3((g00, g01, g02), (g01, g11, g12), (g02, g12, g22), r)
+            w = solve3((g00, g01, g02), (g01, g11, g12), (g02, g12, g22), r)
             if w is None:
                 return f_batch(np.array([s]), np.array([q]))[0].tolist()  # raises if singular
             return [gi + bi for gi, bi in zip(gq, back(cols, w))]
@@ -496,7 +501,6 @@ def _scalar_field(spec: RateFieldSpec, f_batch):
 
 @functools.lru_cache(maxsize=32)
 def _integrate(spec: RateFieldSpec, tol_rad: float, tol_slope: float | None) -> ResolvedRatePath:
-    from diagrams.planning.reference_trajectory import integrate_path, resolved_rate_path
 
     f = rate_field(spec)
     if spec.scheme == "pseudo_inverse":  # the unrolled fast path of eq. (15)
@@ -543,7 +547,7 @@ def scenario_joint_path(scenario, tol_rad: float = 1e-10, tol_rad_s: float = 1e-
 
     The per-step bound of :func:`resolved_rate_joint_path` is ``tol_rad_s`` T / 1.875
     (ṡ ≤ 1.875 / T along eq. 14), so that the reference sampled from it meets
-    the rate tolerance of :func:`diagrams.planning.reference_trajectory.joint_reference`;
+    the rate tolerance of :func:`diagrams.planning.scenario_reference.joint_reference`;
     the scenario checks and the reference share this one (cached) path.
     """
     return resolved_rate_joint_path(scenario, tol_rad, tol_slope=float(tol_rad_s) * float(scenario.duration_s) / 1.875)
@@ -583,8 +587,6 @@ def dls_vs_pseudo_inverse(
         entries are NaN-free only if its path avoids the singularity exactly
         (else it raises :class:`SingularConfigurationError`).
     """
-    from diagrams.planning.reference_trajectory import rate_field_sampler
-    from diagrams.planning.trajectory import quintic_tip_path
 
     t = np.linspace(0.0, float(duration_s), int(samples))
     out = {"t_s": t}

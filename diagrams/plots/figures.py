@@ -11,8 +11,12 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from diagrams.plots.plot_worker import wants_redundancy_plot  # noqa: F401  (re-exported; defined without matplotlib)
+from diagrams.plots.plot_choice import wants_redundancy_plot
 from diagrams.arm.seven_dof.geometry import FULL_JOINT_NAMES  # the positioning joints first, then the wrist
+from diagrams.arm.clearance import ClearanceModel
+from diagrams.arm.feasibility import feasible_orbit_sets
+from diagrams.arm.kinematics import inverse_kinematics
+from diagrams.planning.trajectory import quintic_tip_path
 
 _JOINT_LABELS = [f"θ{i + 1} {n.replace('_', ' ')}" for i, n in enumerate(FULL_JOINT_NAMES)] + [f"θ{i + 1}" for i in range(len(FULL_JOINT_NAMES), 16)]
 
@@ -237,8 +241,6 @@ def feasible_band(scenario, t, n_theta: int = 360):
     (orbit limit and the scenario's joint limits) on the scenario's branch.
     Returns (mask, theta_grid).
     """
-    from diagrams.arm.feasibility import feasible_orbit_sets
-    from diagrams.planning.trajectory import quintic_tip_path
 
     p, _, _ = quintic_tip_path(np.asarray(t, float), scenario.start, scenario.goal, scenario.duration_s)
     r = scenario.redundancy
@@ -255,9 +257,6 @@ def obstacle_band(scenario, t, n_theta: int = 72):
 
     Returns (mask, theta_grid, t).
     """
-    from diagrams.arm.clearance import ClearanceModel
-    from diagrams.arm.kinematics import inverse_kinematics
-    from diagrams.planning.trajectory import quintic_tip_path
 
     mask, grid = feasible_band(scenario, t, n_theta)
     p, _, _ = quintic_tip_path(np.asarray(t, float), scenario.start, scenario.goal, scenario.duration_s)

@@ -34,15 +34,6 @@ OVERVIEW_FIELDS = ("t", "tip", "tip_desired", "tau", "q", "gain_update_times", "
 TIMEOUT_S = 60.0
 
 
-def wants_redundancy_plot(scenario) -> bool:
-    """Whether a run has a redundancy figure (redundancy.png): a planned orbit angle, or obstacles.
-
-    Here, not in :mod:`diagrams.plots.figures`, so that the command line can ask
-    without importing matplotlib; ``plots`` re-exports it.
-    """
-    return scenario is not None and (scenario.redundancy.scheme == "planned_orbit" or bool(scenario.obstacles))
-
-
 def overview_data(result) -> dict:
     """The part of ``result`` that :func:`~diagrams.plots.figures.plot_overview` reads, as plain values."""
     data = {name: getattr(result, name) for name in OVERVIEW_FIELDS if getattr(result, name, None) is not None}

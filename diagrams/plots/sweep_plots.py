@@ -19,6 +19,8 @@ import re
 from pathlib import Path
 
 import numpy as np
+from diagrams.config.scenario import Scenario
+from diagrams.studies.sweeps import load_results, SPEC_COPY
 
 __all__ = ["DEFAULT_VALUE", "column", "input_columns", "plot_heatmap", "plot_scatter", "save_sweep_plots", "varying_inputs"]
 
@@ -31,7 +33,6 @@ HEATMAP_BINS = 12
 
 
 def _scenario_fields() -> set:
-    from diagrams.config.scenario import Scenario
 
     return {f.name for f in dataclasses.fields(Scenario)}
 
@@ -198,7 +199,6 @@ def save_sweep_plots(out, value=None, heatmap=None, scatter=None, color=None) ->
     """
     import matplotlib.pyplot as plt
 
-    from diagrams.studies.sweeps import SPEC_COPY, load_results
 
     out = Path(out)
     table = load_results(out)

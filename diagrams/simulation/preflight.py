@@ -6,7 +6,7 @@ mechanism that forces steps, and :func:`check_work` refuses a scenario above
 the documented bounds unless it is explicitly allowed (``--allow-long``):
 
 * the step cap ``simulator.max_step_size``;
-* the loggers' clock (:data:`diagrams.simulation.diagram.MONITOR_PERIOD_S`, or a finer
+* the loggers' clock (:data:`diagrams.simulation.arm_diagram.MONITOR_PERIOD_S`, or a finer
   ``log_period_s``), each tick of which ends a step (none with ``log_at:
   steps``, where the samples are the step ends);
 * the discrete events: gain updates every ``gain_update.period_s`` (or
@@ -36,6 +36,11 @@ import math
 from dataclasses import dataclass
 
 from diagrams.config.scenario import Scenario, ScenarioError
+from diagrams.arm.dynamics import mass_matrix
+from diagrams.arm.kinematics import inverse_kinematics, tip_jacobian
+from diagrams.control.sensor_model import sensor_is_ideal
+from diagrams.simulation.arm_diagram import sample_period_s
+from diagrams.simulation.validation import resolve_wall_goal
 
 __all__ = [
     "MAX_LOG_SAMPLES",
@@ -101,9 +106,6 @@ def contact_frequency_rad_s(s: Scenario) -> float:
         return 0.0
     import numpy as np
 
-    from diagrams.arm.dynamics import mass_matrix
-    from diagrams.arm.kinematics import tip_jacobian
-    from diagrams.config.scenario import resolve_wall_goal
 
     s = resolve_wall_goal(s)
     q = inverse_kinematics_of_goal(s)
@@ -114,7 +116,6 @@ def contact_frequency_rad_s(s: Scenario) -> float:
 
 def inverse_kinematics_of_goal(s: Scenario):
     """The goal's configuration on the scenario's branch (θ3 = orbit angle, or 0)."""
-    from diagrams.arm.kinematics import inverse_kinematics
 
     r = s.redundancy
     return inverse_kinematics(s.goal, r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0, r.elbow, r.shoulder)
@@ -130,7 +131,6 @@ def _dc_drive_poles(s: Scenario) -> list:
 
 def _sensor_period_s(s: Scenario):
     """The period of a non-ideal sensor's own clock under a continuous controller, else None."""
-    from diagrams.control.sensor_model import sensor_is_ideal
 
     if s.controller.rate_hz is not None or sensor_is_ideal(s.sensor):
         return None
@@ -139,7 +139,6 @@ def _sensor_period_s(s: Scenario):
 
 def estimate_work(s: Scenario) -> WorkEstimate:
     """Lower bounds on the integrator steps, events and log samples of ``s``."""
-    from diagrams.simulation.diagram import sample_period_s
 
     T = s.sim_time
     clock = sample_period_s(s)  # None with log_at: steps (no clock ends a step)
@@ -211,7 +210,6 @@ def _closed_loop_poles(s: Scenario) -> list:
 
 
 def _longest_step(s: Scenario) -> float:
-    from diagrams.simulation.diagram import sample_period_s
 
     h = min(s.simulator.max_step_size, sample_period_s(s) or math.inf)
     if s.controller.rate_hz is not None:

@@ -8,7 +8,7 @@ The same diagram as the positioning arm's (:mod:`diagrams.simulation.diagram`), 
     plant (7 DOF, continuous) ──state──▶ GainUpdater (ZOH, M(θ) of a separate 7-DOF plant) ──gains──┘
           ▲──────────────────────────── actuation ◀── [sampler, delay, drive] ◀── torque
 
-* The joint reference is precomputed (:mod:`diagrams.planning.seven_dof.pose_reference`: the
+* The joint reference is precomputed (:mod:`diagrams.planning.pose_reference`: the
   closed-form full-pose IK at the held orbit angle, or the 6×7 resolved rate)
   and served by C++ ``TrajectorySource`` systems, as for the positioning arm;
   the Python ``"leafsystem"`` reference path is the positioning arm's only.
@@ -38,12 +38,14 @@ from pydrake.systems.primitives import TrajectorySource
 
 from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm.seven_dof.drake_model import add_full_arm_with_scene_graph, make_full_plant
-from diagrams.planning.seven_dof.pose_path import pose_path
+from diagrams.planning.pose_path import pose_path
 from diagrams.arm.seven_dof.rigid_payload import payload_parameters, set_rigid_payload
-from diagrams.planning.seven_dof.pose_reference import pose_rpys
+from diagrams.planning.pose_reference import pose_rpys
 from diagrams.control.real_loop import add_actuation_chain
-from diagrams.planning.reference_trajectory import joint_reference, tip_reference
-from diagrams.simulation.diagram import CONTROLLER_PATHS, ArmDiagram, add_gain_updater, add_monitor_and_loggers, connect_gain_updater
+from diagrams.planning.scenario_reference import joint_reference, tip_reference
+from diagrams.simulation.arm_diagram import CONTROLLER_PATHS, ArmDiagram, add_gain_updater, add_monitor_and_loggers, connect_gain_updater
+from diagrams.planning.scenario_reference import start_configuration
+from diagrams.systems import modal_controller  # its ModalController is defined on first use
 from diagrams.systems.modal_controller import modal_controller_diagram
 
 __all__ = ["FullArmDiagram", "build_full_diagram", "orientation_errors_rad", "scenario_payload"]
@@ -84,7 +86,7 @@ def _tool_position_point(q):
 
 @dataclass
 class FullArmDiagram(ArmDiagram):
-    """An :class:`~diagrams.simulation.diagram.ArmDiagram` of the full arm: the tool frame is tracked."""
+    """An :class:`~diagrams.simulation.arm_diagram.ArmDiagram` of the full arm: the tool frame is tracked."""
 
     def tip_position(self, q) -> np.ndarray:
         """The tool frame's position at configurations ``q`` (..., 7) (m)."""
@@ -160,9 +162,8 @@ def build_full_diagram(scenario, meshcat=None, log_gains: bool = False, referenc
     if controller == "primitives":
         ctrl = builder.AddSystem(modal_controller_diagram(n))
     else:
-        from diagrams.systems.modal_controller import ModalController  # defined on first use (diagrams.systems.modal_controller)
 
-        ctrl = builder.AddNamedSystem("modal_controller", ModalController(n))
+        ctrl = builder.AddNamedSystem("modal_controller", modal_controller.ModalController(n))
     updater = add_gain_updater(
         builder, scenario, controller_plant, controller=ctrl,
         model_payload=scenario_payload(scenario, model=True), apply_payload=set_rigid_payload,
@@ -196,7 +197,7 @@ def build_full_diagram(scenario, meshcat=None, log_gains: bool = False, referenc
         ctrl,
         loggers,
         scenario,
-        scenario.start_configuration(),
+        start_configuration(scenario),
         reference_path="trajectory",
         reference_fit=fit,
         monitor=monitor,

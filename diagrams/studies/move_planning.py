@@ -62,7 +62,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from diagrams.arm.parameters import EFFORT_LIMIT_NM, MAX_PAYLOAD_KG
-from diagrams.config.scenario import DURATION_RANGE_S, OMEGA_RANGE_RAD_S, Scenario, validate
+from diagrams.config.ranges import DEFAULT_TIP_SPEED_M_S, DURATION_RANGE_S, OMEGA_RANGE_RAD_S, PEAK_SPEED_FACTOR
+from diagrams.config.scenario import Scenario
+from diagrams.simulation.run import simulate as simulate_once
+from diagrams.simulation.validation import validate
+from diagrams.arm.dynamics import mass_matrix
+from diagrams.arm.kinematics import inverse_kinematics
+from diagrams.planning.trajectory import minimum_jerk_profile
+from diagrams.simulation.preflight import check_work
+from diagrams.studies.payload_scaling import peak_torque_Nm
 
 __all__ = [
     "DEFAULT_TIP_SPEED_M_S",
@@ -77,14 +85,10 @@ __all__ = [
 
 #: The paper's nominal peak (about 3 Nm in Fig. 4) as a fraction of 200 Nm.
 DEFAULT_TORQUE_FRACTION = 3.0 / EFFORT_LIMIT_NM
-#: The paper's tip-speed requirement (m/s).
-DEFAULT_TIP_SPEED_M_S = 0.5
 #: Default relative tolerance on the simulated peak torque.
 DEFAULT_TOLERANCE = 0.02
 #: Default most simulations of the torque rule.
 DEFAULT_MAX_ITERATIONS = 8
-#: Peak speed of the quintic (eq. 14) over its average: ṡ(1/2) = 30/16.
-PEAK_SPEED_FACTOR = 1.875
 #: Hollars' rule in cycles per duration: a bandwidth of at least 4/T Hz.
 _RULE_CYCLES = 4.0
 #: Samples of the design-model torque estimate along the path.
@@ -199,9 +203,6 @@ def feedforward_peak_torque_Nm(scenario: Scenario) -> float:
     first guess: the simulated peak also holds the tracking lag and the
     velocity terms.
     """
-    from diagrams.arm.dynamics import mass_matrix
-    from diagrams.arm.kinematics import inverse_kinematics
-    from diagrams.planning.trajectory import minimum_jerk_profile
 
     T = float(scenario.duration_s)
     r = scenario.redundancy
@@ -276,7 +277,7 @@ def plan_move(
         Skip the work bounds of :func:`diagrams.simulation.preflight.check_work`.
     simulate : callable, optional
         ``simulate(scenario) -> SimulationResult``; default
-        :func:`diagrams.simulation.diagram.simulate`.
+        :func:`diagrams.simulation.run.simulate`.
 
     Returns
     -------
@@ -290,11 +291,9 @@ def plan_move(
         infeasible orbit angle, singular), or when the torque rule does not
         converge within ``max_iterations``.
     """
-    from diagrams.studies.payload_scaling import peak_torque_Nm
-    from diagrams.simulation.preflight import check_work
 
     if simulate is None:
-        from diagrams.simulation.diagram import simulate
+        simulate = simulate_once
     base = Scenario() if base is None else base
     payload = _check_number("payload mass", payload_mass_kg, 0.0, MAX_PAYLOAD_KG, " kg")
     fraction = _check_number("torque fraction", torque_fraction, 0.0, 1.0, " of 200 Nm", lo_open=True)

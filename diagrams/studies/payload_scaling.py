@@ -38,7 +38,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from diagrams.arm.parameters import MAX_PAYLOAD_KG
-from diagrams.config.scenario import ModalPole, Scenario, validate
+from diagrams.config.scenario import ModalPole, Scenario
+from diagrams.simulation.run import simulate as simulate_once
+from diagrams.simulation.validation import validate
 from diagrams.planning.trajectory import bandwidth_rule_rad_s
 
 __all__ = [
@@ -147,7 +149,7 @@ def scale_for_payload(scenario: Scenario, payload_mass_kg: float, verify: bool =
         Also simulate the scaled scenario and record its peak torque.
     simulate : callable, optional
         ``simulate(scenario) -> SimulationResult``; default
-        :func:`diagrams.simulation.diagram.simulate`.
+        :func:`diagrams.simulation.run.simulate`.
 
     Returns
     -------
@@ -167,7 +169,7 @@ def scale_for_payload(scenario: Scenario, payload_mass_kg: float, verify: bool =
             f"start {list(scenario.start)} and goal coincide: the nominal run commands no torque, so there is nothing to scale against"
         )
     if simulate is None:
-        from diagrams.simulation.diagram import simulate
+        simulate = simulate_once
     nominal = dataclasses.replace(scenario, payload_mass_kg=0.0)
     loaded = dataclasses.replace(scenario, payload_mass_kg=float(payload_mass_kg))
     tau_n = peak_torque_Nm(simulate(nominal))

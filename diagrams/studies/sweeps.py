@@ -24,7 +24,7 @@ the product of the grid with the random samples: ``len(grid) × n`` (the same
 ``n`` draws at every grid point, so grid points are compared on the same
 samples); a spec with only a grid has ``len(grid)`` runs, with only
 ``random``, ``n``.  Each run is a list of ``key=value`` override strings,
-resolved by :func:`diagrams.config.scenario.scenario_from_yaml`, so a run is valid
+resolved by :func:`diagrams.simulation.validation.scenario_from_yaml`, so a run is valid
 exactly when the scenario is.
 
 :func:`expand` validates every sample before anything runs;
@@ -60,13 +60,18 @@ from diagrams.simulation.preflight import check_work
 from diagrams.config.scenario import (
     Scenario,
     ScenarioError,
-    _check_against,
-    _read_yaml_text,
-    _simulator_fields,
+    check_against_schema,
+    read_yaml_text,
+    simulator_fields,
     apply_overrides,
-    scenario_from_yaml,
     scenario_to_yaml,
 )
+from diagrams.simulation.validation import scenario_from_yaml
+from diagrams.arm.kinematics import in_complete_orbit_region
+from diagrams.arm.parameters import NASA_ARM
+from diagrams.outputs.provenance import versions
+from diagrams.simulation.diagram import build_diagram
+from diagrams.simulation.run import simulate
 
 __all__ = [
     "META_COLUMNS",
@@ -209,7 +214,7 @@ def spec_from_yaml(text: str, base_dir=None) -> SweepSpec:
     Values of the swept fields are not checked here: a sample whose scenario
     is invalid becomes an ``invalid`` row (see :func:`expand`).  Field paths
     are checked against the :class:`~diagrams.config.scenario.Scenario` dataclasses
-    (their type hints, as ``_check_against`` walks them).  The spec is walked
+    (their type hints, as ``check_against_schema`` walks them).  The spec is walked
     by hand, not by ``yaml_load_typed``, because grid values may be of any
     type (numbers, strings, points, lists of poles).
 
@@ -283,7 +288,6 @@ def spec_from_yaml(text: str, base_dir=None) -> SweepSpec:
             raise _err(f"random.points.{name}", f"conflicts with the swept field '{clash[0]}'")
         setattr(r.points, name, pts[name])
     if pts.get("radius_m") is not None:
-        from diagrams.arm.parameters import NASA_ARM
 
         rad = pts["radius_m"]
         if not isinstance(rad, list) or len(rad) != 2:
@@ -344,7 +348,7 @@ def _fields_of(tp) -> dict:
     from pydrake.systems.analysis import SimulatorConfig
 
     if tp is SimulatorConfig:
-        return _simulator_fields()
+        return simulator_fields()
     hints = typing.get_type_hints(tp)
     return {f.name: hints[f.name] for f in dataclasses.fields(tp)}
 
@@ -450,7 +454,7 @@ def _base_text(spec: SweepSpec) -> str:
     if spec.base_dir is not None and (p.suffix in (".yaml", ".yml")) and not p.is_absolute():
         name = str(Path(spec.base_dir) / p)
     try:
-        text = _read_yaml_text(name)[1]
+        text = read_yaml_text(name)[1]
     except ScenarioError as exc:
         raise _err("scenario", f"is not usable: {exc}") from None
     return _with_sweep_defaults(text)
@@ -478,7 +482,7 @@ def _base_data(text: str, sets) -> dict:
 
     try:
         data = apply_overrides(yaml_load(data=text) if text.strip() else {}, sets)
-        data = _check_against(Scenario, data, "")
+        data = check_against_schema(Scenario, data, "")
         scenario = yaml_load_typed(schema=Scenario, data=yaml_dump(data) if data else "{}")
     except ScenarioError as exc:
         raise _err("scenario", f"(with its set: overrides) is not usable: {exc}") from None
@@ -490,8 +494,6 @@ def _sha(text: str) -> str:
 
 
 def _sample_points(rng, region: str, radius_m, n_tries: int = 10000) -> list:
-    from diagrams.arm.parameters import NASA_ARM
-    from diagrams.arm.kinematics import in_complete_orbit_region
 
     lo, hi = radius_m or (abs(NASA_ARM.L1_m - NASA_ARM.L2_m), NASA_ARM.L1_m + NASA_ARM.L2_m)
     for _ in range(n_tries // 64):
@@ -669,7 +671,6 @@ def software_versions() -> str:
     process (:func:`diagrams.outputs.provenance.versions`): ``"redundant-arm 0.1.0,
     drake 1.51.1, ..."``.  ``--resume`` compares it with the rows it keeps.
     """
-    from diagrams.outputs.provenance import versions
 
     v = versions()
     return ", ".join(f"{name} {v.get(name)}" for name in ("redundant-arm", "drake", "numpy", "control", "python"))
@@ -746,10 +747,9 @@ def _diagram_for(s: Scenario, validated: bool = False):
     ``retarget(scenario)`` method (which must make it equivalent to
     ``build_diagram(scenario)``); otherwise, or if ``retarget`` refuses with a
     ValueError, it builds a new one.  ``validated``: ``s`` has passed
-    :func:`~diagrams.config.scenario.validate` (a sample of :func:`expand`), so
+    :func:`~diagrams.simulation.validation.validate` (a sample of :func:`expand`), so
     ``retarget`` need not check it again.
     """
-    from diagrams.simulation.diagram import build_diagram
 
     if s.task:  # a task builds its own diagram (diagrams.planning.task_path): simulate(s, diagram=None)
         return None, False
@@ -781,7 +781,6 @@ def run_sample(scenario_yaml: str, run_id: str, sample_index: int, inputs: dict,
     the run then neither parses the YAML nor validates it again.  Without it,
     the YAML is loaded and validated here.
     """
-    from diagrams.simulation.diagram import simulate
 
     t0 = time.perf_counter()
     worker = f"{socket.gethostname()}:{os.getpid()}"

@@ -16,6 +16,7 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, Nume
 
 from diagrams.arm.parameters import MAX_PAYLOAD_KG
 from diagrams.control.modal import ModalPoles, gains_size, gains_to_vector, joint_gains
+from diagrams.monitoring.trajectory_log import SampledLog
 
 
 #: Returned by a check that updates nothing (one object: building one costs about 2 µs a check).
@@ -516,7 +517,6 @@ class TorqueAfterUpdateLog:
         return self._name
 
     def FindLog(self, context):
-        from diagrams.monitoring.trajectory_log import SampledLog
 
         uc = self._updater.GetMyContextFromRoot(context)
         return SampledLog(self._updater.update_times(uc), np.ascontiguousarray(self._updater.torques_after_update(uc).T))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from diagrams.control.sensor_model import _measure, _Prepared, _quantize, sample_index
+from diagrams.control.sensor_model import PreparedSensor, measure_prepared, quantize, sample_index, sensor_is_ideal, sensor_period_s
 
 
 class JointSensor(LeafSystem):
@@ -44,7 +44,7 @@ class JointSensor(LeafSystem):
         super().__init__()
         self._h = float(period_s)
         self._n = int(n_joints)
-        self._p = _Prepared.of(config, self._n)
+        self._p = PreparedSensor.of(config, self._n)
         self._hold = bool(hold)
         n = self._n
         self._x = self.DeclareVectorInputPort("state", 2 * n)
@@ -66,9 +66,9 @@ class JointSensor(LeafSystem):
     def _write(self, context, discrete_state, x, previous_q):
         n = self._n
         s = np.empty(3 * n + 1)
-        s[:n] = _quantize(x[:n], self._p.delta)
+        s[:n] = quantize(x[:n], self._p.delta)
         if self._hold:  # the held measurement; a sampled controller reads the output directly
-            s[n : 3 * n] = _measure(x, previous_q, self._p, sample_index(context.get_time(), self._h), self._h)
+            s[n : 3 * n] = measure_prepared(x, previous_q, self._p, sample_index(context.get_time(), self._h), self._h)
         else:
             s[n : 3 * n] = 0.0
         s[-1] = 1.0
@@ -79,7 +79,7 @@ class JointSensor(LeafSystem):
 
     def _initialize(self, context, discrete_state):
         x = self._x.Eval(context)
-        self._write(context, discrete_state, x, _quantize(x[: self._n], self._p.delta))
+        self._write(context, discrete_state, x, quantize(x[: self._n], self._p.delta))
 
     def _calc(self, context, output):
         s = context.get_discrete_state(self._s).get_value()
@@ -89,5 +89,21 @@ class JointSensor(LeafSystem):
             return
         x = self._x.Eval(context)
         k = sample_index(context.get_time(), self._h)
-        previous = s[:n] if s[-1] == 1.0 else _quantize(x[:n], self._p.delta)
-        output.SetFromVector(_measure(x, previous, self._p, k, self._h))
+        previous = s[:n] if s[-1] == 1.0 else quantize(x[:n], self._p.delta)
+        output.SetFromVector(measure_prepared(x, previous, self._p, k, self._h))
+
+
+def add_sensor(builder, scenario, state_port, n_joints: int):
+    """Add the scenario's sensor after the plant's ``state_port``; return the measured-state port.
+
+    An ideal sensor (the default) adds nothing and returns ``state_port``.
+    With a continuous controller the sensor holds its measurement over its
+    period (see the module notes and :class:`~diagrams.systems.joint_sensor.JointSensor`).
+    """
+    if sensor_is_ideal(scenario.sensor):
+        return state_port
+    h = sensor_period_s(scenario)
+    hold = scenario.controller.rate_hz is None
+    sensor = builder.AddNamedSystem("joint_sensor", JointSensor(scenario.sensor, h, n_joints, hold=hold))
+    builder.Connect(state_port, sensor.get_input_port())
+    return sensor.get_output_port()

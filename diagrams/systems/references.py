@@ -7,7 +7,8 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from diagrams.planning.joint_paths import orbit_angle_reference_point, pseudo_inverse_rates
+from diagrams.planning.joint_paths import orbit_angle_reference_point, pseudo_inverse_rates, unwrap_to
+from diagrams.planning.orbit_planning import planned_orbit_joint_state
 
 
 class _AnchoredReference(LeafSystem):
@@ -167,8 +168,6 @@ class PlannedOrbitReference(_AnchoredReference):
         self._delta_over_d2 = delta / d2 if d2 > 0 else np.zeros(3)
 
     def _desired_state(self, context):
-        from diagrams.planning.joint_paths import unwrap_to
-        from diagrams.planning.orbit_planning import planned_orbit_joint_state
 
         tip = self._tip.Eval(context)
         p, v = tip[:3], tip[3:]

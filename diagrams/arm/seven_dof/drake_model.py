@@ -18,7 +18,7 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
 from diagrams.arm.parameters import JOINT_NAMES
-from diagrams.arm.model import PACKAGE_NAME
+from diagrams.arm.model import PACKAGE_NAME, sdf_path
 
 __all__ = [
     "FULL_SDF_FILENAME",
@@ -35,7 +35,6 @@ FULL_SDF_FILENAME = "redundant_arm_7dof.sdf"
 
 def full_sdf_path() -> Path:
     """Filesystem path of the full arm's SDF, found as package data of ``diagrams.sdf``."""
-    from diagrams.arm.model import sdf_path
 
     return sdf_path(FULL_SDF_FILENAME)
 

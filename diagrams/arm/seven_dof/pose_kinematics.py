@@ -132,7 +132,7 @@ def wrap_angle(angle) -> np.ndarray:
     return np.where(outside, wrapped, a)
 
 
-def _as_joints(q, name: str = "q") -> np.ndarray:
+def as_joints(q, name: str = "q") -> np.ndarray:
     q = np.asarray(q, dtype=float)
     if q.shape[-1:] != (_N,):
         raise ValueError(f"{name} must have shape (..., {_N}), got shape {q.shape}")
@@ -163,7 +163,7 @@ def _as_rotations(R, name: str = "R") -> np.ndarray:
     bad = (dev > _ROTATION_TOL) | (det < 0)
     if np.any(bad):
         idx = int(np.flatnonzero(bad)[0])
-        where = kin._index_text(bad.shape, idx)
+        where = kin.index_text(bad.shape, idx)
         Ri = Rf.reshape(-1, 3, 3)[idx]
         raise ValueError(
             f"{where}{name} must be a rotation matrix (|RᵀR − I| <= {_ROTATION_TOL:g}, det R = +1), "
@@ -311,7 +311,7 @@ def forward_kinematics(q, tool_length_m: float = TOOL_LENGTH_M, L1: float = _L1,
     >>> forward_kinematics(np.zeros(7)).position
     array([0. , 0. , 2.2])
     """
-    q = _as_joints(q)
+    q = as_joints(q)
     _check_tool_length(tool_length_m)
     e = _mul(_positioning_rotation(q), _zyz(q[..., 4], q[..., 5], q[..., 6]))
     p = kin.forward_kinematics(q[..., :_NP], L1, L2) + tool_length_m * np.stack([e[2], e[5], e[8]], axis=-1)
@@ -339,7 +339,7 @@ def tool_jacobian(q, tool_length_m: float = TOOL_LENGTH_M, L1: float = _L1, L2: 
         i and oᵢ a point on it: the shoulder for θ1, θ2, the elbow for θ3, θ4
         and the wrist centre for θ5, θ6, θ7.
     """
-    q = _as_joints(q)
+    q = as_joints(q)
     _check_tool_length(tool_length_m)
     frames = _frames(q)
     p = kin.forward_kinematics(q[..., :_NP], L1, L2) + tool_length_m * frames[-1][..., :, 2]
@@ -373,7 +373,7 @@ def orbit_angle_limits(p, R, *, tool_length_m: float = TOOL_LENGTH_M, L1: float 
     diagrams.arm.kinematics.OrbitLimits
     """
     R = _as_rotations(R)
-    return kin.orbit_angle_limits(wrist_centre(kin._as_points(p), R, tool_length_m), L1=L1, L2=L2)
+    return kin.orbit_angle_limits(wrist_centre(kin.as_points(p), R, tool_length_m), L1=L1, L2=L2)
 
 
 def wrist_angles(R_wrist, wrist=1) -> np.ndarray:
@@ -402,7 +402,7 @@ def wrist_angles(R_wrist, wrist=1) -> np.ndarray:
     is well conditioned even where θ5 is not.
     """
     R = np.asarray(R_wrist, dtype=float)
-    w = kin._check_sign(wrist, "wrist")
+    w = kin.check_sign(wrist, "wrist")
     return _wrist_angles(R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1], R[..., 0, 2], R[..., 1, 2], R[..., 2, 2], w)
 
 
@@ -456,9 +456,9 @@ def _solve(p, R, theta3, elbow, shoulder, wrist, tool_length_m, L1, L2):
 
 
 def _prepare(p, R, orbit_angle, tool_length_m, L1, L2):
-    kin._check_lengths(L1, L2)
+    kin.check_lengths(L1, L2)
     _check_tool_length(tool_length_m)
-    p = kin._as_points(p)
+    p = kin.as_points(p)
     R = _as_rotations(R)
     theta3 = np.asarray(orbit_angle, dtype=float)
     finite = np.isfinite(p).all(axis=-1) & np.isfinite(R).all(axis=(-2, -1)) & np.isfinite(theta3)
@@ -472,7 +472,7 @@ def _prepare(p, R, orbit_angle, tool_length_m, L1, L2):
 def _raise_first(p, R, theta3, status, tool_length_m, L1, L2):
     """Raise the error of the first point whose status is not OK."""
     idx = int(np.flatnonzero(status != IKStatus.OK)[0])
-    where = kin._index_text(status.shape, idx)
+    where = kin.index_text(status.shape, idx)
     pi = np.broadcast_to(p, status.shape + (3,)).reshape(-1, 3)[idx]
     Ri = np.broadcast_to(R, status.shape + (3, 3)).reshape(-1, 3, 3)[idx]
     t3 = float(np.broadcast_to(theta3, status.shape).reshape(-1)[idx])
@@ -504,7 +504,7 @@ def _rzry_scalar(a: float, b: float):
     return (ca * cb, -sa, ca * sb, sa * cb, ca, sa * sb, -sb, 0.0, cb)
 
 
-def _ik_scalar(p, R, theta3, elbow, shoulder, wrist, tool_length_m, L1, L2) -> np.ndarray:
+def ik_scalar(p, R, theta3, elbow, shoulder, wrist, tool_length_m, L1, L2) -> np.ndarray:
     """One pose, one branch, in plain floats (same maths as the batch path, a few µs)."""
     return _ik_scalar_branches(p, R, theta3, ((elbow, shoulder, wrist),), tool_length_m, L1, L2)[0]
 
@@ -533,7 +533,7 @@ def _ik_scalar_branches(p, R, theta3, branches, tool_length_m, L1, L2) -> np.nda
         key = (elbow, shoulder)
         if key not in cache:
             try:
-                t1, t2, _, t4 = kin._ik_scalar(*w, theta3, float(elbow), float(shoulder), L1, L2)
+                t1, t2, _, t4 = kin.ik_scalar(*w, theta3, float(elbow), float(shoulder), L1, L2)
             except (UnreachableError, OrbitLimitError) as exc:
                 raise _reraise_for_tool(exc, tool_length_m) from None
             c1, s1, c2, s2, c4, s4 = math.cos(t1), math.sin(t1), math.cos(t2), math.sin(t2), math.cos(t4), math.sin(t4)
@@ -603,12 +603,12 @@ def inverse_kinematics(
         and _single_pose(p, R, orbit_angle)
         and all(isinstance(b, _NUMBER) and (b == 1 or b == -1) for b in (elbow, shoulder, wrist))
     ):
-        return _ik_scalar(p, R, float(orbit_angle), elbow, shoulder, wrist, tool_length_m, L1, L2)
+        return ik_scalar(p, R, float(orbit_angle), elbow, shoulder, wrist, tool_length_m, L1, L2)
     if errors not in ("raise", "mask"):
         raise ValueError(f"errors must be 'raise' or 'mask', got {errors!r}")
-    elbow_a = kin._check_sign(elbow, "elbow")
-    shoulder_a = kin._check_sign(shoulder, "shoulder")
-    wrist_a = kin._check_sign(wrist, "wrist")
+    elbow_a = kin.check_sign(elbow, "elbow")
+    shoulder_a = kin.check_sign(shoulder, "shoulder")
+    wrist_a = kin.check_sign(wrist, "wrist")
     p, R, theta3, finite = _prepare(p, R, orbit_angle, tool_length_m, L1, L2)
     q, status = _solve(p, R, theta3, elbow_a, shoulder_a, wrist_a, tool_length_m, L1, L2)
     return _finish(q, status, finite, errors, p, R, theta3, tool_length_m, L1, L2)
@@ -689,7 +689,7 @@ def branch_of(q, L1: float = _L1, L2: float = _L2) -> FullBranch:
     ``wrist`` is the sign of sin θ6, with 0 mapped to +1; the others are
     :func:`diagrams.arm.kinematics.branch_of` of θ1..θ4.
     """
-    q = _as_joints(q)
+    q = as_joints(q)
     b = kin.branch_of(q[..., :_NP], L1, L2)
     wrist = np.where(np.sin(q[..., 5]) < 0, -1, 1)
     if q.ndim == 1:
@@ -726,7 +726,7 @@ def nearest_solution(
     -------
     q : ndarray, shape (..., 7), or IKResult with ``errors="mask"``.
     """
-    q_prev = _as_joints(q_previous, "q_previous")
+    q_prev = as_joints(q_previous, "q_previous")
     if errors == "raise" and q_prev.ndim == 1 and _single_pose(p, R, orbit_angle):
         res = IKResult(solutions_array(p, R, orbit_angle, tool_length_m=tool_length_m, L1=L1, L2=L2), IKStatus.OK)
     else:

@@ -6,7 +6,7 @@ Four redundancy schemes, as for the positioning arm (``redundancy.scheme``);
 ``orbit_angle``
     θ3 held at ``redundancy.orbit_angle_rad``; θ_d(t) is the closed-form
     full-pose IK (:func:`diagrams.arm.seven_dof.pose_kinematics.inverse_kinematics`) of the
-    pose path (:mod:`diagrams.planning.seven_dof.pose_path`) on the scenario's branch (``elbow``,
+    pose path (:mod:`diagrams.planning.pose_path`) on the scenario's branch (``elbow``,
     ``shoulder``, ``wrist``), each sample shifted by the multiples of 2π nearest
     its neighbour, which along a path kept away from the singularities is what
     :func:`~diagrams.arm.seven_dof.pose_kinematics.nearest_solution` returns (a test checks
@@ -71,7 +71,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from diagrams.arm.seven_dof import pose_kinematics as fk
-from diagrams.planning.seven_dof.pose_path import _rotation_about, geodesic, pose_path
+from diagrams.planning.pose_path import (
+    geodesic,
+    pose_path,
+    pose_rpys,
+    rotation_about,
+    scenario_pose_path,
+    times_of_fractions,
+    wrist_centre_at_fractions,
+)
 from diagrams.planning.joint_paths import SingularConfigurationError
 from diagrams.planning.resolved_rate import (
     DEFAULT_DLS_DAMPING_MAX_M_RAD,
@@ -84,9 +92,15 @@ from diagrams.planning.resolved_rate import (
     null_space_rates,
 )
 from diagrams.planning.joint_paths import unwrap_to
-from diagrams.arm.kinematics import OrbitLimitError, UnreachableError
 from diagrams.planning.reference_trajectory import DEFAULT_RATE_TOLERANCE_RAD_S, DEFAULT_TOLERANCE_RAD, fit_hermite
 from diagrams.planning.trajectory import minimum_jerk_profile
+from diagrams.arm.kinematics import first_out_of_reach, OrbitLimitError, UnreachableError
+from diagrams.arm.parameters import NASA_ARM
+from diagrams.arm.seven_dof.drake_model import add_full_arm_with_scene_graph
+from diagrams.arm.seven_dof.rigid_payload import check_payload
+from diagrams.config.scenario import ScenarioError
+from diagrams.control.sensor_model import sensor_is_ideal
+from diagrams.planning.orbit_planning import OrbitPlanningError, plan_for_scenario
 
 __all__ = [
     "FULL_NULL_SPACE_OBJECTIVES",
@@ -135,15 +149,6 @@ COLLISION_CHECK_STRIDE = 4
 _HELD_COLUMNS = [0, 1, 3, 4, 5, 6]
 
 
-def pose_rpys(scenario):
-    """(start_rpy, goal_rpy) of a full-arm scenario, nulls as [0, 0, 0]."""
-    zero = [0.0, 0.0, 0.0]
-    return (
-        list(scenario.start_rpy) if scenario.start_rpy is not None else zero,
-        list(scenario.goal_rpy) if scenario.goal_rpy is not None else zero,
-    )
-
-
 def _branch(scenario):
     r = scenario.redundancy
     return r.elbow, r.shoulder, r.wrist
@@ -154,23 +159,12 @@ def full_start_configuration(scenario) -> np.ndarray:
     pseudo_inverse, or the plan's θ3(0) for planned_orbit)."""
     r = scenario.redundancy
     if r.scheme == "planned_orbit":
-        theta3 = float(scenario.orbit_plan().theta3(0.0)[0])
+        theta3 = float(plan_for_scenario(scenario).theta3(0.0)[0])
     else:
         theta3 = 0.0 if r.scheme == "pseudo_inverse" else r.orbit_angle_rad
     start_rpy, _ = pose_rpys(scenario)
     elbow, shoulder, wrist = _branch(scenario)
     return fk.inverse_kinematics(np.asarray(scenario.start, float), fk.rpy_to_rotation(start_rpy), theta3, elbow, shoulder, wrist)
-
-
-def _path(scenario, t):
-    start_rpy, goal_rpy = pose_rpys(scenario)
-    return pose_path(t, scenario.start, scenario.goal, start_rpy, goal_rpy, float(scenario.duration_s))
-
-
-def wrist_centre_at_fractions(scenario, frac) -> np.ndarray:
-    """The wrist centre (m), (k, 3), of a full-arm scenario's pose path at path fractions ``frac``."""
-    path = _path(scenario, _times_of_fractions(np.asarray(frac, float), float(scenario.duration_s)))
-    return fk.wrist_centre(path.position, path.rotation)
 
 
 def full_planned_orbit_sampler(scenario):
@@ -183,12 +177,12 @@ def full_planned_orbit_sampler(scenario):
     """
     elbow, shoulder, wrist = _branch(scenario)
     q_start = full_start_configuration(scenario)
-    plan = scenario.orbit_plan()
+    plan = plan_for_scenario(scenario)
     T = float(scenario.duration_s)
 
     def sample(t, near):
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        path = _path(scenario, t)
+        path = scenario_pose_path(scenario, t)
         s, s_dot, _ = minimum_jerk_profile(t, T)
         s, s_dot = np.atleast_1d(s), np.atleast_1d(s_dot)
         theta3, theta3_dot = plan.theta3(s), plan.dtheta3_ds(s) * s_dot
@@ -219,7 +213,7 @@ def full_orbit_angle_sampler(scenario):
     q_start = full_start_configuration(scenario)
 
     def sample(t, near):
-        path = _path(scenario, t)
+        path = scenario_pose_path(scenario, t)
         q = fk.inverse_kinematics(path.position, path.rotation, r.orbit_angle_rad, elbow, shoulder, wrist)
         if near is None:
             q[0] = unwrap_to(q[0], q_start)
@@ -320,7 +314,7 @@ def _pose_at_fraction(spec: FullRateSpec, s, turn=None):
     s = np.atleast_1d(np.asarray(s, float))
     p0 = np.asarray(spec.start, float)
     p = p0 + s[:, None] * (np.asarray(spec.goal, float) - p0)
-    return p, R0 @ _rotation_about(axis, s * angle)
+    return p, R0 @ rotation_about(axis, s * angle)
 
 
 def full_rate_field(spec: FullRateSpec):
@@ -543,7 +537,6 @@ def full_joint_reference(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD, tol_r
 # --------------------------------------------------------------------------- #
 def check_full_scheme(s) -> None:
     """``redundancy.scheme`` is one the full arm runs (planned_orbit is the positioning arm's only); one-line ScenarioError."""
-    from diagrams.config.scenario import ScenarioError
 
     r = s.redundancy
     if r.scheme not in FULL_SCHEMES:
@@ -559,8 +552,6 @@ def check_full_scheme(s) -> None:
 
 def check_full_scenario(s) -> None:
     """The full arm's fields and pose path; raise :class:`~diagrams.config.scenario.ScenarioError` (one line)."""
-    from diagrams.arm.seven_dof.rigid_payload import check_payload
-    from diagrams.config.scenario import ScenarioError
 
     r = s.redundancy
     check_full_scheme(s)
@@ -588,7 +579,6 @@ def check_full_scenario(s) -> None:
         raise ScenarioError("scenario field 'wall' is not available with arm: full (contact is modelled for the positioning arm); set it to null")
     if s.motor.model == "dc":
         raise ScenarioError("scenario field 'motor.model' = dc is not available with arm: full (the dc drive is modelled for the positioning arm); use none or first_order")
-    from diagrams.control.sensor_model import sensor_is_ideal
 
     if not sensor_is_ideal(s.sensor):
         raise ScenarioError("scenario field 'sensor' is not available with arm: full (the sensor is modelled for the positioning arm); leave it ideal")
@@ -612,7 +602,6 @@ def _check_rate_scheme_path(s) -> None:
     :func:`full_resolved_rate_path`), so its own configurations are checked
     (:func:`_check_resolved_path`), not those of a held orbit angle.
     """
-    from diagrams.config.scenario import ScenarioError
 
     r = s.redundancy
     start_rpy, _ = pose_rpys(s)
@@ -622,9 +611,7 @@ def _check_rate_scheme_path(s) -> None:
     except (UnreachableError, OrbitLimitError, ValueError) as exc:
         raise ScenarioError(f"scenario field 'redundancy.orbit_angle_rad' (the {r.scheme} start): {str(exc).splitlines()[0]}") from None
     frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
-    path = _path(s, _times_of_fractions(frac, float(s.duration_s)))
-    from diagrams.arm.kinematics import first_out_of_reach
-    from diagrams.arm.parameters import NASA_ARM
+    path = scenario_pose_path(s, times_of_fractions(frac, float(s.duration_s)))
 
     L1, L2 = NASA_ARM.L1_m, NASA_ARM.L2_m
     out = first_out_of_reach(fk.wrist_centre(path.position, path.rotation), L1=L1, L2=L2)
@@ -650,20 +637,18 @@ def _check_rate_scheme_path(s) -> None:
 
 
 def _check_pose_path(s) -> None:
-    from diagrams.config.scenario import ScenarioError
 
     T = float(s.duration_s)
     frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
     # sample by path fraction: t with s(t) = frac is not needed, the fractions cover the path
-    t = _times_of_fractions(frac, T)
-    path = _path(s, t)
+    t = times_of_fractions(frac, T)
+    path = scenario_pose_path(s, t)
     r = s.redundancy
     held = r.scheme in ("orbit_angle", "planned_orbit")  # θ3 prescribed along the path
     if r.scheme == "planned_orbit":
-        from diagrams.planning.orbit_planning import OrbitPlanningError
 
         try:
-            theta3 = s.orbit_plan().theta3(frac)
+            theta3 = plan_for_scenario(s).theta3(frac)
         except (OrbitPlanningError, ValueError) as exc:
             raise ScenarioError(str(exc).splitlines()[0]) from None
     else:
@@ -710,7 +695,6 @@ def _check_pose_path(s) -> None:
 
 def _refuse_singular(smin, frac, position, jacobian: str, why: str) -> None:
     """Raise a ScenarioError at the first path sample whose smallest singular value is below MIN_POSE_SINGULAR_VALUE."""
-    from diagrams.config.scenario import ScenarioError  # local, like the checks above
 
     if np.any(smin < MIN_POSE_SINGULAR_VALUE):
         i = int(np.argmax(smin < MIN_POSE_SINGULAR_VALUE))
@@ -746,7 +730,6 @@ def first_self_collision(q):
     if not _COLLISION_MODEL:
         from pydrake.systems.framework import DiagramBuilder
 
-        from diagrams.arm.seven_dof.drake_model import add_full_arm_with_scene_graph
 
         builder = DiagramBuilder()
         plant, scene_graph = add_full_arm_with_scene_graph(builder)
@@ -769,16 +752,3 @@ def first_self_collision(q):
             depth, names = max(hits)
             return i, f"{names[0]} and {names[1]} overlap by {depth:.3g} m (the hand folded into the arm)"
     return None
-
-
-def _times_of_fractions(frac, T):
-    """Times t in [0, T] with s(t) = frac (s is monotone; bisection, 60 halvings)."""
-    lo = np.zeros_like(frac)
-    hi = np.full_like(frac, T)
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        s, _, _ = minimum_jerk_profile(mid, T)
-        below = s < frac
-        lo = np.where(below, mid, lo)
-        hi = np.where(below, hi, mid)
-    return 0.5 * (lo + hi)

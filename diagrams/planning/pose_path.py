@@ -27,6 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm.seven_dof.pose_kinematics import rpy_to_rotation
 from diagrams.planning.trajectory import minimum_jerk_profile, quintic_tip_path
 
@@ -83,7 +84,7 @@ def geodesic(start_rpy, goal_rpy):
     return R0, v / (2.0 * sin), angle
 
 
-def _rotation_about(axis, angle):
+def rotation_about(axis, angle):
     """exp(angle [axis]×) for a unit axis and angles of shape (k,): (k, 3, 3), Rodrigues."""
     K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
     a = np.asarray(angle, dtype=float)[..., None, None]
@@ -112,6 +113,40 @@ def pose_path(t, start, goal, start_rpy, goal_rpy, duration_s: float) -> PosePat
     p, v, _ = quintic_tip_path(t, start, goal, duration_s)
     s, s_dot, _ = minimum_jerk_profile(t, duration_s)
     R0, axis, angle = geodesic(start_rpy, goal_rpy)
-    R = R0 @ _rotation_about(axis, np.atleast_1d(s) * angle)
+    R = R0 @ rotation_about(axis, np.atleast_1d(s) * angle)
     w = np.atleast_1d(s_dot)[:, None] * (angle * (R0 @ axis))[None, :]
     return PosePath(np.atleast_2d(p), np.atleast_2d(v), R, w)
+
+
+def pose_rpys(scenario):
+    """(start_rpy, goal_rpy) of a full-arm scenario, nulls as [0, 0, 0]."""
+    zero = [0.0, 0.0, 0.0]
+    return (
+        list(scenario.start_rpy) if scenario.start_rpy is not None else zero,
+        list(scenario.goal_rpy) if scenario.goal_rpy is not None else zero,
+    )
+
+
+def times_of_fractions(frac, T):
+    """Times t in [0, T] with s(t) = frac (s is monotone; bisection, 60 halvings)."""
+    lo = np.zeros_like(frac)
+    hi = np.full_like(frac, T)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        s, _, _ = minimum_jerk_profile(mid, T)
+        below = s < frac
+        lo = np.where(below, mid, lo)
+        hi = np.where(below, hi, mid)
+    return 0.5 * (lo + hi)
+
+
+def scenario_pose_path(scenario, t):
+    """The pose path of a full-arm scenario at times ``t`` (s), :func:`pose_path` of its start and goal poses."""
+    start_rpy, goal_rpy = pose_rpys(scenario)
+    return pose_path(t, scenario.start, scenario.goal, start_rpy, goal_rpy, float(scenario.duration_s))
+
+
+def wrist_centre_at_fractions(scenario, frac) -> np.ndarray:
+    """The wrist centre (m), (k, 3), of a full-arm scenario's pose path at path fractions ``frac``."""
+    path = scenario_pose_path(scenario, times_of_fractions(np.asarray(frac, float), float(scenario.duration_s)))
+    return fk.wrist_centre(path.position, path.rotation)
