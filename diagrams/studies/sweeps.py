@@ -72,6 +72,7 @@ from diagrams.arm.parameters import NASA_ARM
 from diagrams.outputs.provenance import versions
 from diagrams.simulation.diagram import build_diagram
 from diagrams.simulation.run import simulate
+from diagrams.studies.tasks import run_task
 
 __all__ = [
     "META_COLUMNS",
@@ -751,7 +752,7 @@ def _diagram_for(s: Scenario, validated: bool = False):
     ``retarget`` need not check it again.
     """
 
-    if s.task:  # a task builds its own diagram (diagrams.planning.task_path): simulate(s, diagram=None)
+    if s.task:  # a task builds its own diagram (diagrams.simulation.task_run): run_task(s)
         return None, False
     key = structural_key(s)
     cache = _diagram_cache()
@@ -796,7 +797,10 @@ def run_sample(scenario_yaml: str, run_id: str, sample_index: int, inputs: dict,
             # numpy's overflow warnings of a diverging run would flood the worker's
             # stderr; the run still fails loudly, as a 'failed' row.
             warnings.simplefilter("ignore", RuntimeWarning)
-            result = simulate(scenario, diagram=arm, reuse_context=arm is not None)
+            if scenario.task:  # its auto durations are planned first (diagrams.studies.tasks)
+                result = run_task(scenario)
+            else:
+                result = simulate(scenario, diagram=arm, reuse_context=arm is not None)
         outputs = _summary_columns(result.summary(), inputs)
         status, error = "ok", None
     except Exception as exc:  # a failed run is data, not the end of the sweep
