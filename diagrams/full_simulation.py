@@ -97,6 +97,7 @@ class FullArmDiagram(ArmDiagram):
         set_rigid_payload(self.plant, plant_context, scenario_payload(self.scenario))
         upd_context = self.gain_updater.GetMyMutableContextFromRoot(context)
         self.gain_updater.set_model_payload(upd_context, scenario_payload(self.scenario, model=True))
+        self.gain_updater.set_poles(upd_context, self.scenario.poles)  # retarget may have changed them
 
     def finish_result(self, result, context) -> None:
         """Orientation errors at every integrator step's end and at the end; the final tool position."""

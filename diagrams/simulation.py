@@ -235,10 +235,11 @@ class ArmDiagram:
 
         The joint and tip trajectories are recomputed for ``scenario`` and
         swapped into the C++ ``TrajectorySource`` systems
-        (``TrajectorySource.UpdateTrajectory``), and the poles into the gain
-        updater (:meth:`~diagrams.systems.GainUpdater.set_poles`); the payload
-        masses and the initial state come from ``self.scenario`` whenever a
-        context is set up (:meth:`create_context`), so they follow too.  Start,
+        (``TrajectorySource.UpdateTrajectory``); the poles, the payload
+        masses and the initial state are context values that come from
+        ``self.scenario`` whenever a context is set up (:meth:`create_context`:
+        :meth:`~diagrams.systems.GainUpdater.set_poles` and the payload
+        setters), so they follow too.  Start,
         goal, duration, simulated time, redundancy scheme, orbit angle, branch,
         payloads, poles (ω and ζ, equal or per mode) and integrator settings may
         all change.  What is built into the systems may not: the gain-update
@@ -250,8 +251,12 @@ class ArmDiagram:
         unless ``validated`` says that it already has been (a sweep's samples
         are validated when the sweep is expanded).  The
         trajectories live in the systems, not in a context, so every context
-        of this diagram sees the new ones; so are the poles, and a context
-        set up after the call gets their gains at its first update.
+        of this diagram sees the new ones.  The poles live in the context:
+        one set up by :meth:`create_context` (new or reused) after the call
+        gets the new poles' gains at its first update, while a context made
+        otherwise (``diagram.CreateDefaultContext()``) holds the poles the
+        diagram was built with until :meth:`set_initial_conditions` is
+        applied to it.
 
         Raises
         ------
@@ -292,7 +297,6 @@ class ArmDiagram:
         except RuntimeError as exc:
             raise ValueError(f"retarget cannot fit the trajectory reference of this scenario ({exc}); build a new diagram") from None
         self.set_trajectories(fit.trajectory, tip_reference(scenario))
-        self.gain_updater.set_poles(scenario.poles)
         self.reference_fit = fit
         self.scenario = scenario
         self.q_start = scenario.start_configuration()
@@ -369,12 +373,14 @@ class ArmDiagram:
         return self._sinks
 
     def set_initial_conditions(self, context) -> None:
+        """Write ``self.scenario``'s start state, payloads and poles into the root ``context``."""
         plant_context = self.plant.GetMyMutableContextFromRoot(context)
         self.plant.SetPositions(plant_context, self.q_start)
         self.plant.SetVelocities(plant_context, np.zeros(self.plant.num_velocities()))
         set_payload_mass(self.plant, plant_context, self.scenario.payload_mass_kg)
         upd_context = self.gain_updater.GetMyMutableContextFromRoot(context)
         self.gain_updater.set_model_payload_mass(upd_context, self.scenario.controller_payload_mass_kg)
+        self.gain_updater.set_poles(upd_context, self.scenario.poles)  # retarget may have changed them
 
 
 def _systems_of_type(diagram, cls) -> list:

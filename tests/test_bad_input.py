@@ -340,15 +340,15 @@ def test_divergence_is_one_line_with_its_own_status_and_writes_nothing(tmp_path,
 
     import diagrams.systems.gain_updater as gu
 
-    real = gu.GainUpdater._gains_at
+    real = gu.GainUpdater._gains_in  # every gain computation of a context goes through it
     calls = []
 
-    def faulty(self, params, q):
+    def faulty(self, context, q):
         calls.append(1)
-        g = real(self, params, q)
+        g = real(self, context, q)
         return g * np.nan if len(calls) >= 3 else g
 
-    monkeypatch.setattr(gu.GainUpdater, "_gains_at", faulty)
+    monkeypatch.setattr(gu.GainUpdater, "_gains_in", faulty)
     out = tmp_path / "out"
     rc = main(["simulate", "--quiet", "--no-plots", "--output", str(out)])
     err = capsys.readouterr().err.splitlines()

@@ -230,7 +230,7 @@ def test_run_sample_equals_simulate_whether_or_not_the_diagram_is_reused():
 
 
 def test_a_sweep_over_the_poles_reuses_its_diagram_and_equals_simulate():
-    """ω and ζ are retargeted (``GainUpdater.set_poles``), not rebuilt: the bandwidth rule's grid reuses one diagram."""
+    """ω and ζ are written into the reused context (``GainUpdater.set_poles``), not rebuilt: the bandwidth rule's grid reuses one diagram."""
     from diagrams.scenario import scenario_from_yaml
     from diagrams.simulation import simulate
 

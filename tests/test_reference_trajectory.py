@@ -421,28 +421,41 @@ def test_retarget_equals_a_fresh_build():
 
 
 def test_retargeted_poles_give_the_bytes_of_a_fresh_build():
-    """ω and ζ live in the gain updater (``GainUpdater.set_poles``), not in the diagram's structure.
+    """ω and ζ are a parameter of the gain updater's context (``GainUpdater.set_poles``), not the diagram's structure.
 
     Before, a change of poles was refused and a sweep over ω rebuilt its
     diagram for every run.  The gains are computed from the same numbers
     either way, so the runs must agree bit for bit, in the held and the
-    continuous modes, and back again to the poles the diagram was built with.
+    continuous modes, and back again to the poles the diagram was built with;
+    the reused diagram runs on its reused context (``reuse_context=True``,
+    as a sweep does), which must take each scenario's poles.
     """
     from diagrams.control.modal import ModalPoles
 
     for mode in ("periodic", "continuous"):
         base = _scenario(f"duration_s: 2.0\nsim_time_s: 1.5\ngain_update: {{mode: {mode}}}\n")
         arm = build_diagram(base)
+        upd = arm.gain_updater
+        assert upd.default_poles == base.poles
         for extra in RETARGET[-2:] + [""]:
             s = _scenario(f"gain_update: {{mode: {mode}}}\n" + extra) if extra else base
             arm.retarget(s)
-            assert arm.gain_updater.poles == s.poles
-            a, b = simulate(s, diagram=arm, chunks=1), simulate(s, chunks=1)
+            assert upd.default_poles == base.poles  # the system is not changed: the context is
+            assert upd.poles(upd.GetMyContextFromRoot(arm.create_context(reuse=True))) == s.poles
+            assert upd.poles(upd.GetMyContextFromRoot(arm.create_context())) == s.poles
+            a, b = simulate(s, diagram=arm, chunks=1, reuse_context=True), simulate(s, chunks=1)
             for field in ("t", "q", "v", "tau", "tip", "q_desired", "v_desired", "gain_update_times"):
                 np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=f"{mode} {extra!r}: {field}")
             assert {k: v for k, v in a.summary().items() if k != "wall_time_s"} == {k: v for k, v in b.summary().items() if k != "wall_time_s"}
     with pytest.raises(ValueError, match="one pair per joint"):
-        arm.gain_updater.set_poles(ModalPoles.equal(2.0, 1.0, n=3))
+        arm.gain_updater.set_poles(arm.gain_updater.CreateDefaultContext(), ModalPoles.equal(2.0, 1.0, n=3))
+    # two contexts of the one diagram, each set up for its own scenario, keep their own poles
+    other = _scenario(f"gain_update: {{mode: {mode}}}\n" + RETARGET[-1])
+    arm.retarget(other)
+    a = arm.create_context()
+    arm.retarget(base)
+    b = arm.create_context()
+    assert upd.poles(upd.GetMyContextFromRoot(a)) == other.poles != base.poles == upd.poles(upd.GetMyContextFromRoot(b))
 
 
 def test_retarget_refuses_what_is_built_in():

@@ -335,7 +335,7 @@ def test_gain_updater_structure_and_initial_gains():
     assert ins == {"measured_state": 8} and outs == {"gains": 32, "update_book": 4}
     ctx = upd.CreateDefaultContext()
     assert ctx.num_discrete_state_groups() == 2 and ctx.num_abstract_states() == 1
-    assert ctx.num_numeric_parameter_groups() == 1
+    assert ctx.num_numeric_parameter_groups() == 2  # [payload, pole scale], [ω…, ζ…]
     q = np.array([0.1, 1.0, 0.2, -0.9])
     upd.get_input_port().FixValue(ctx, np.concatenate([q, np.zeros(4)]))
     _assert_matrix_close(upd.compute_gains(ctx, q), gains_to_vector(*equal_pole_gains(mass_matrix(q), 2.4)), 1e-12)
@@ -370,6 +370,113 @@ def test_gain_updater_contexts_with_different_models_share_one_scratch_plant_cor
     upd.update_now(a)
     _assert_matrix_close(upd.get_output_port(0).Eval(a), expected(10.0, 1.0), 1e-12)
     assert upd.update_count(a) == 3 and upd.update_count(b) == 3
+
+
+PER_MODE = ModalPoles((1.0, 2.0, 3.0, 4.0), (0.7, 0.8, 0.9, 1.0))
+
+
+def test_gain_updater_contexts_with_different_poles_get_their_own_gains():
+    """The poles are a parameter of the context: three contexts of one updater hold the built
+    equal poles, per-mode poles and other equal poles, and alternate.  Each gets the gains of its
+    own poles, from the closed-form M(q) (diagrams.arm.dynamics) and diagrams.control.modal: eq. (11)
+    for equal poles, eq. (9) for per-mode ones, also with a pole scale; 1e-12 relative (1e-10 for
+    eq. (9), whose eigenvectors carry the rounding of two ways of computing M)."""
+    plant = make_plant()
+    built = ModalPoles.equal(2.4, 0.8)
+    upd = GainUpdater(plant, built)
+    q = np.array([0.3, 0.9, -0.4, -1.1])
+    M = mass_matrix(q)
+    a, b, c = upd.CreateDefaultContext(), upd.CreateDefaultContext(), upd.CreateDefaultContext()
+    for ctx in (a, b, c):
+        upd.get_input_port().FixValue(ctx, np.concatenate([q, np.zeros(4)]))
+    upd.set_poles(b, PER_MODE)
+    upd.set_poles(c, ((3.7,) * 4, (0.6,) * 4))  # as (ω, ζ) sequences
+    assert upd.default_poles == built and upd.poles(a) == built
+    assert upd.poles(b) == PER_MODE and upd.poles(c) == ModalPoles.equal(3.7, 0.6)
+    want = {
+        "a": (gains_to_vector(*equal_pole_gains(M, 2.4, 0.8)), 1e-12),
+        "b": (gains_to_vector(*modal_gains(M, PER_MODE)), 1e-10),
+        "c": (gains_to_vector(*equal_pole_gains(M, 3.7, 0.6)), 1e-12),
+    }
+    assert np.abs(want["a"][0] - want["b"][0]).max() > 1.0 and np.abs(want["a"][0] - want["c"][0]).max() > 1.0
+    for name in "abcbacab":
+        ctx = {"a": a, "b": b, "c": c}[name]
+        expected, rel = want[name]
+        _assert_matrix_close(upd.compute_gains(ctx, q), expected, rel)
+        upd.update_now(ctx)
+        _assert_matrix_close(upd.get_output_port(0).Eval(ctx), expected, rel)
+    # the pole scale applies to the context's own poles
+    upd.set_pole_scale(b, 0.5)
+    scaled = ModalPoles((0.5, 1.0, 1.5, 2.0), PER_MODE.zeta)
+    assert upd.scaled_poles(b) == scaled and upd.poles(b) == PER_MODE and upd.scaled_poles(a) == built
+    _assert_matrix_close(upd.compute_gains(b, q), gains_to_vector(*modal_gains(M, scaled)), 1e-10)
+    _assert_matrix_close(upd.compute_gains(a, q), want["a"][0], 1e-12)
+    # the held gains change at the next update, not before
+    upd.set_poles(a, PER_MODE)
+    _assert_matrix_close(upd.get_output_port(0).Eval(a), want["a"][0], 1e-12)
+    upd.update_now(a)
+    _assert_matrix_close(upd.get_output_port(0).Eval(a), want["b"][0], 1e-10)
+    # a reset context holds the built poles again
+    upd.SetDefaultContext(b)
+    assert upd.poles(b) == built and upd.pole_scale(b) == 1.0
+
+
+def test_continuous_gains_follow_the_poles_in_the_context():
+    """In continuous mode the gains output depends on the poles parameter: a change is seen at the next Eval."""
+    upd = GainUpdater(make_plant(), ModalPoles.equal(1.5, 0.9), mode="continuous")
+    q = np.array([1.0, -0.4, 2.0, 1.9])
+    ctx = upd.CreateDefaultContext()
+    upd.get_input_port().FixValue(ctx, np.concatenate([q, np.zeros(4)]))
+    M = mass_matrix(q)
+    _assert_matrix_close(upd.get_output_port().Eval(ctx), gains_to_vector(*equal_pole_gains(M, 1.5, 0.9)), 1e-12)
+    upd.set_poles(ctx, PER_MODE)
+    _assert_matrix_close(upd.get_output_port().Eval(ctx), gains_to_vector(*modal_gains(M, PER_MODE)), 1e-10)
+    upd.set_poles(ctx, ModalPoles.equal(2.2, 1.1))
+    _assert_matrix_close(upd.get_output_port().Eval(ctx), gains_to_vector(*equal_pole_gains(M, 2.2, 1.1)), 1e-12)
+
+
+@pytest.mark.parametrize(
+    "poles, match",
+    [
+        (ModalPoles.equal(2.4, 1.0, n=3), r"one pair per joint \(4 omegas and 4 zetas\), got 3 omegas and 3 zetas"),
+        (((1.0, 2.0, 3.0, 4.0), (1.0, 1.0, 1.0)), r"one pair per joint \(4 omegas and 4 zetas\), got 4 omegas and 3 zetas"),
+        (((1.0, 2.0, 3.0, math.nan), (1.0,) * 4), r"omega_rad_s\[3\] must be finite and > 0 rad/s, got nan"),
+        (((1.0, math.inf, 3.0, 4.0), (1.0,) * 4), r"omega_rad_s\[1\] must be finite and > 0 rad/s, got inf"),
+        (((1.0, 2.0, -3.0, 4.0), (1.0,) * 4), r"omega_rad_s\[2\] must be finite and > 0 rad/s, got -3.0"),
+        (((1.0, 2.0, 3.0, 4.0), (1.0, 0.0, 1.0, 1.0)), r"zeta\[1\] must be finite and > 0, got 0.0"),
+        (((1.0, 2.0, 3.0, 4.0), (1.0, 1.0, 1.0, -math.inf)), r"zeta\[3\] must be finite and > 0, got -inf"),
+        ((2.4, 1.0, 0.5), r"poles must be ModalPoles or \(omega_rad_s, zeta\) sequences, got \(2.4, 1.0, 0.5\)"),
+    ],
+)
+def test_set_poles_refuses_bad_poles_and_leaves_the_context_alone(poles, match):
+    upd = GainUpdater(make_plant(), ModalPoles.equal(2.4, 0.8))
+    ctx = upd.CreateDefaultContext()
+    upd.set_poles(ctx, PER_MODE)
+    with pytest.raises(ValueError, match=match):
+        upd.set_poles(ctx, poles)
+    assert upd.poles(ctx) == PER_MODE
+    with pytest.raises(ValueError, match=match):  # the constructor checks its poles the same way
+        GainUpdater(make_plant(), poles)
+
+
+def test_a_context_cloned_after_set_poles_keeps_the_poles():
+    """Clone() copies the poles parameter: the clone computes the gains of the poles set before
+    cloning (eq. 9 against diagrams.control.modal), and a later change to either is not seen by the other."""
+    upd = GainUpdater(make_plant(), ModalPoles.equal(2.4, 0.8))
+    q = np.array([-0.2, 0.7, 0.5, -1.3])
+    M = mass_matrix(q)
+    ctx = upd.CreateDefaultContext()
+    upd.get_input_port().FixValue(ctx, np.concatenate([q, np.zeros(4)]))
+    upd.set_poles(ctx, PER_MODE)
+    clone = ctx.Clone()
+    assert upd.poles(clone) == PER_MODE
+    upd.set_poles(ctx, ModalPoles.equal(3.0, 1.0))
+    assert upd.poles(clone) == PER_MODE and upd.poles(ctx) == ModalPoles.equal(3.0, 1.0)
+    upd.update_now(clone)
+    _assert_matrix_close(upd.get_output_port(0).Eval(clone), gains_to_vector(*modal_gains(M, PER_MODE)), 1e-10)
+    _assert_matrix_close(upd.compute_gains(ctx, q), gains_to_vector(*equal_pole_gains(M, 3.0, 1.0)), 1e-12)
+    upd.set_poles(clone, ModalPoles.equal(1.2, 0.5))
+    assert upd.poles(ctx) == ModalPoles.equal(3.0, 1.0)
 
 
 @pytest.mark.parametrize("controller", ["primitives", "leafsystem"])

@@ -725,7 +725,8 @@ def structural_key(s: Scenario) -> tuple:
     Two scenarios with the same key can share one built diagram if it can be
     retargeted (``ArmDiagram.retarget``); start, goal, T, payload and the
     orbit-angle branch are then context values or swapped trajectories, and
-    the poles, equal or per mode, are swapped into the gain updater
+    the poles, equal or per mode, are a parameter of the gain updater's
+    context, written when the run's context is set up
     (``GainUpdater.set_poles``), so they are not part of the key.
     """
     g = s.gain_update

@@ -107,7 +107,10 @@ class GainUpdater(LeafSystem):
         The controller's model of the arm: a separate, finalised plant of the
         same SDF (not the simulated one), so that its payload can differ.
     poles : ModalPoles
-        Assigned closed-loop poles; equal poles take the eq. (11) fast path.
+        Assigned closed-loop poles, one (ω, ζ) pair per joint: the default
+        value of the poles parameter (:attr:`default_poles`), which
+        :meth:`set_poles` changes per context.  Equal poles take the eq. (11)
+        fast path.
     mode : GainUpdateMode or str
         ``periodic``, ``pitch_angle`` or ``continuous``.
     period_s : float
@@ -166,6 +169,12 @@ class GainUpdater(LeafSystem):
 
     Notes
     -----
+    Parameters: numeric group 0 holds [payload parameters..., pole scale k],
+    group 1 the poles [ω_1 … ω_n, ζ_1 … ζ_n]; the gains are computed from the
+    values in the context (:meth:`set_model_payload`, :meth:`set_pole_scale`,
+    :meth:`set_poles`), so two contexts of one updater may hold different
+    models and poles.
+
     State: discrete group 0 holds the gains, group 1 holds [update count,
     time of the last update, the pitch angles at the last update]; an abstract state
     holds the log of updates (a BasicVector of one record per update: its time,
@@ -224,9 +233,10 @@ class GainUpdater(LeafSystem):
         self._plant = controller_plant
         self._scratch = controller_plant.CreateDefaultContext()
         self._applied = None  # the payload parameters last written into the scratch context
-        self._poles = poles
-        self._equal = poles.is_equal
-        self._equal_blocks = {}  # pole scale k -> [ω²k² I | 2ζωk I] (eq. 11 as one product)
+        self._default_poles = ModalPoles(*self._pole_lists(poles))
+        # (pole scale k, ω_1..ω_n, ζ_1..ζ_n) -> what the gains need for those poles: with equal poles
+        # the block [ω²k² I | 2ζωk I] (eq. 11 as one product), otherwise the scaled ModalPoles
+        self._pole_plans = {}
         self._period = float(period_s)
         self._threshold = math.radians(threshold_deg)
         self._check_period = float(check_period_s)
@@ -234,8 +244,11 @@ class GainUpdater(LeafSystem):
         size = gains_size(n)
         self._x = self.DeclareVectorInputPort("measured_state", 2 * n)
         # The controller's model, one parameter group: [payload parameters..., pole scale k],
-        # with every ω_i -> k ω_i (k = 1: the poles as built; a task changes it per segment).
+        # with every ω_i of the poles parameter -> k ω_i (k = 1 by default; a task changes it per segment).
         self._payload_param = self.DeclareNumericParameter(BasicVector(np.concatenate([params, [1.0]])))
+        # The poles, a second group: [ω_1 ... ω_n, ζ_1 ... ζ_n] (set_poles changes them per context).
+        d = self._default_poles
+        self._poles_param = self.DeclareNumericParameter(BasicVector(np.array(d.omega_rad_s + d.zeta, dtype=float)))
         self._gains = self.DeclareDiscreteState(size)
         self._book = self.DeclareDiscreteState(2 + len(pitch))  # count, last time, pitch angles at last update
         # The log of updates, as a C++ value (a BasicVector): Drake clones the
@@ -264,7 +277,11 @@ class GainUpdater(LeafSystem):
                 "gains",
                 BasicVector(size),
                 self._calc_continuous_gains,
-                prerequisites_of_calc={self._x.ticket(), self.numeric_parameter_ticket(NumericParameterIndex(self._payload_param))},
+                prerequisites_of_calc={
+                    self._x.ticket(),
+                    self.numeric_parameter_ticket(NumericParameterIndex(self._payload_param)),
+                    self.numeric_parameter_ticket(NumericParameterIndex(self._poles_param)),
+                },
             )
         else:
             self.DeclareStateOutputPort("gains", self._gains)
@@ -284,29 +301,75 @@ class GainUpdater(LeafSystem):
         return self._mode
 
     @property
-    def poles(self) -> ModalPoles:
-        return self._poles
+    def default_poles(self) -> ModalPoles:
+        """The poles the updater was built with: those of a new (or default-reset) context."""
+        return self._default_poles
 
-    def set_poles(self, poles: ModalPoles) -> None:
-        """Compute the gains with ``poles`` from now on, as if the updater had been built with them.
+    def poles(self, context) -> ModalPoles:
+        """The poles held in ``context`` (as :meth:`set_poles` wrote them; :meth:`pole_scale` not applied).
 
-        Like a ``TrajectorySource``'s trajectory (``UpdateTrajectory``), the
-        poles live in the system, not in a context: a context set up after
-        this call (``ArmDiagram.create_context``) gets gains of the new poles
-        at its first update, the one at t = 0.  ``ArmDiagram.retarget`` uses
-        it, so that a sweep over ω or ζ reuses its diagram.
+        Parameters
+        ----------
+        context : Context
+            A context of this updater.
+
+        Returns
+        -------
+        ModalPoles
+            One (ω, ζ) pair per joint.
+        """
+        values = context.get_numeric_parameter(self._poles_param).get_value().tolist()
+        return ModalPoles(tuple(values[: self._n]), tuple(values[self._n :]))
+
+    def set_poles(self, context, poles) -> None:
+        """Compute the gains in ``context`` with ``poles`` from its next update on.
+
+        The poles are a numeric parameter of the context, like the payload
+        (:meth:`set_model_payload_mass`): other contexts of this updater keep
+        theirs, a clone of ``context`` takes them along, and ``SetDefaultContext``
+        puts back :attr:`default_poles`.  ``ArmDiagram.create_context`` writes
+        its scenario's poles, so that a sweep over ω or ζ reuses its diagram
+        (``ArmDiagram.retarget``).  The held gains change at the next update
+        (:meth:`update_now` for one at once); in ``continuous`` mode the
+        ``gains`` output follows at once.
+
+        Parameters
+        ----------
+        context : Context
+            A context of this updater.
+        poles : ModalPoles or (sequence, sequence)
+            One (ω, ζ) pair per joint: a :class:`ModalPoles`, or the n
+            frequencies ω_i (rad/s) and the n damping ratios ζ_i.
 
         Raises
         ------
         ValueError
-            If ``poles`` does not have one (ω, ζ) pair per joint.
+            If there is not one ω and one ζ per joint, or an ω or ζ is not
+            finite and > 0 (the value is named).
         """
-        if not isinstance(poles, ModalPoles) or len(poles.omega_rad_s) != self._n:
-            got = len(poles.omega_rad_s) if isinstance(poles, ModalPoles) else type(poles).__name__
-            raise ValueError(f"poles must be ModalPoles with one pair per joint ({self._n}), got {got}")
-        self._poles = poles
-        self._equal = poles.is_equal
-        self._equal_blocks = {}
+        w, z = self._pole_lists(poles)
+        context.get_mutable_numeric_parameter(self._poles_param).SetFromVector(np.array(w + z, dtype=float))
+
+    def _pole_lists(self, poles) -> tuple:
+        """(ω tuple, ζ tuple) of ``poles`` (ModalPoles or a pair of sequences), checked for this updater."""
+        if isinstance(poles, ModalPoles):
+            w, z = poles.omega_rad_s, poles.zeta
+        else:
+            try:
+                w, z = poles
+            except (TypeError, ValueError):
+                raise ValueError(f"poles must be ModalPoles or (omega_rad_s, zeta) sequences, got {poles!r}") from None
+        w = tuple(float(x) for x in np.atleast_1d(w))
+        z = tuple(float(x) for x in np.atleast_1d(z))
+        n = self._n
+        if len(w) != n or len(z) != n:
+            raise ValueError(f"poles must have one pair per joint ({n} omegas and {n} zetas), got {len(w)} omegas and {len(z)} zetas")
+        for i, (wi, zi) in enumerate(zip(w, z)):
+            if not (math.isfinite(wi) and wi > 0):
+                raise ValueError(f"omega_rad_s[{i}] must be finite and > 0 rad/s, got {wi!r}")
+            if not (math.isfinite(zi) and zi > 0):
+                raise ValueError(f"zeta[{i}] must be finite and > 0, got {zi!r}")
+        return w, z
 
     @property
     def num_joints(self) -> int:
@@ -333,28 +396,46 @@ class GainUpdater(LeafSystem):
         return self._plant.CalcMassMatrix(self._scratch)
 
     def compute_gains(self, context, q) -> np.ndarray:
-        """The gain vector at configuration ``q``: eq. (11) or eq. (9)."""
-        return self._gains_at(context.get_numeric_parameter(self._payload_param).get_value().tolist(), q)
+        """The gain vector at configuration ``q`` with the model and poles held in ``context``: eq. (11) or eq. (9)."""
+        return self._gains_in(context, q)
 
-    def _gains_at(self, params: list, q) -> np.ndarray:
-        """The gain vector at ``q`` for the parameter group ``params``.
+    def _gains_in(self, context, q) -> np.ndarray:
+        """The gain vector at ``q`` for the payload, pole scale and poles held in ``context``."""
+        params = context.get_numeric_parameter(self._payload_param).get_value().tolist()
+        poles = context.get_numeric_parameter(self._poles_param).get_value().tolist()
+        return self._gains_at(params, poles, q)
 
-        With equal poles, eq. (11) as one product G = M [ω²k² I | 2ζωk I]
-        (the block's matrix cached per pole scale k); otherwise
-        :func:`~diagrams.control.modal.joint_gains` (eq. 9).
+    def _gains_at(self, params: list, poles: list, q) -> np.ndarray:
+        """The gain vector at ``q`` for the payload group ``params`` ([payload..., k]) and ``poles`` ([ω..., ζ...]).
+
+        With equal poles, eq. (11) as one product G = M [ω²k² I | 2ζωk I];
+        otherwise :func:`~diagrams.control.modal.joint_gains` (eq. 9) with
+        every ω scaled by k.  What the poles and k give (the block, or the
+        scaled poles) is cached per (k, poles).
         """
         M = self._mass_matrix(params, q)
         k = params[-1]
-        if self._equal:
-            C = self._equal_blocks.get(k)
-            if C is None:
-                w, z = k * self._poles.omega_rad_s[0], self._poles.zeta[0]
-                C = self._equal_blocks[k] = np.hstack([(w * w) * np.eye(self._n), (2.0 * z * w) * np.eye(self._n)])
-            G = M @ C
+        key = (k, *poles)
+        plan = self._pole_plans.get(key)
+        if plan is None:
+            plan = self._pole_plan(poles, k)
+            if len(self._pole_plans) >= 256:  # a long sweep over the poles: keep the cache small
+                self._pole_plans.clear()
+            self._pole_plans[key] = plan
+        if isinstance(plan, np.ndarray):
+            G = M @ plan
             if not math.isfinite(G.sum()):  # one reduction: NaN or inf anywhere
                 raise ValueError("M must be finite")
             return G.ravel()
-        return gains_to_vector(*joint_gains(M, self._scaled_poles(k)))
+        return gains_to_vector(*joint_gains(M, plan))
+
+    def _pole_plan(self, poles: list, k: float):
+        """For equal ``poles`` the eq. (11) block [ω²k² I | 2ζωk I]; otherwise the poles with every ω scaled by k."""
+        n = self._n
+        if len(set(poles[:n])) == 1 and len(set(poles[n:])) == 1:  # ModalPoles.is_equal
+            w, z = k * poles[0], poles[n]
+            return np.hstack([(w * w) * np.eye(n), (2.0 * z * w) * np.eye(n)])
+        return self._scaled_poles(poles, k)
 
     def set_model_payload_mass(self, context, mass_kg: float) -> None:
         """Change the controller model's payload mass in ``context``."""
@@ -362,18 +443,19 @@ class GainUpdater(LeafSystem):
             raise ValueError(f"model payload mass must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {mass_kg!r}")
         context.get_mutable_numeric_parameter(self._payload_param).SetAtIndex(0, float(mass_kg))
 
-    def poles_in(self, context) -> ModalPoles:
-        """The poles used in ``context``: the built ones with every ω scaled by :meth:`pole_scale`."""
-        return self._scaled_poles(self.pole_scale(context))
+    def scaled_poles(self, context) -> ModalPoles:
+        """The poles the gains in ``context`` are computed for: :meth:`poles` with every ω scaled by :meth:`pole_scale`."""
+        return self._scaled_poles(context.get_numeric_parameter(self._poles_param).get_value().tolist(), self.pole_scale(context))
 
-    def _scaled_poles(self, k: float) -> ModalPoles:
-        """The built poles with every ω scaled by k."""
+    def _scaled_poles(self, poles: list, k: float) -> ModalPoles:
+        """The poles [ω_1..ω_n, ζ_1..ζ_n] as ModalPoles, with every ω scaled by k."""
+        n = self._n
         if k == 1.0:
-            return self._poles
-        return ModalPoles(tuple(k * w for w in self._poles.omega_rad_s), self._poles.zeta)
+            return ModalPoles(tuple(poles[:n]), tuple(poles[n:]))
+        return ModalPoles(tuple(k * w for w in poles[:n]), tuple(poles[n:]))
 
     def pole_scale(self, context) -> float:
-        """The factor k applied to every built pole frequency in ``context`` (default 1)."""
+        """The factor k applied to every pole frequency of :meth:`poles` in ``context`` (default 1)."""
         return float(context.get_numeric_parameter(self._payload_param).get_value()[-1])
 
     def set_pole_scale(self, context, scale: float) -> None:
@@ -447,7 +529,7 @@ class GainUpdater(LeafSystem):
             x = self._x.Eval(context)
         q = x[: self._n]
         t = context.get_time()
-        gains = self._gains_at(context.get_numeric_parameter(self._payload_param).get_value().tolist(), q)
+        gains = self._gains_in(context, q)
         state.get_mutable_discrete_state(self._gains).SetFromVector(gains)
         book = state.get_mutable_discrete_state(self._book).get_mutable_value()  # a view: written in place
         k = int(book[0])
