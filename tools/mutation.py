@@ -274,7 +274,6 @@ CATALOGUE = [
     M("simulation.py", "        self.gain_updater.set_poles(upd_context, self.scenario.poles)  # retarget may have changed them\n", "", "retargeted poles left out of the gains", tests=("test_reference_trajectory.py",)),
     M("systems/gain_updater.py", "        key = (k, *poles)\n", "        key = k\n", "gains of other poles cached (the cache keyed by the pole scale only)", tests=("test_systems.py", "test_reference_trajectory.py")),
     M("systems/gain_updater.py", "        poles = context.get_numeric_parameter(self._poles_param).get_value().tolist()\n        return self._gains_at", "        poles = list(self._default_poles.omega_rad_s + self._default_poles.zeta)\n        return self._gains_at", "gains of the constructor's poles, not the context's"),
-    M("systems/gain_updater.py", "                    self.numeric_parameter_ticket(NumericParameterIndex(self._poles_param)),\n", "", "continuous gains not invalidated by a change of poles"),
     M("analysis/batch.py", "_CACHES = threading.local()", "_CACHES = type(\"Shared\", (), {})()", "one diagram cache shared by a worker's threads", tests=("test_batch.py",)),
     M("analysis/batch.py", "diagram=arm, reuse_context=arm is not None)", "diagram=arm, reuse_context=False)", "sweep runs on a new context each (same rows, slower on a worker)", tests=("test_batch.py",)),
     M("analysis/batch.py", "            if rid in done and rows[rid].get(\"versions\") != software_versions():", "            if False:", "resume silent about kept rows that other software made", tests=("test_batch.py",)),
@@ -318,6 +317,7 @@ EQUIVALENT = {
     "joint_paths.py: Cramer determinant threshold 1e-9 -> 1e-1": "the fallback (np.linalg.solve) returns the same rates; only slower",
     "simulation.py: final tip error against tip_desired[-1] instead of the goal": "the path holds the goal after T, and sim_time_s < duration_s is refused",
     "kinematics.py: singular-shell tolerance 1e-12 -> 1e-9 (L1 + L2)": "moves the tip by ~1e-9 m at most, below every meaningful tolerance",
+    "gain_updater.py: the poles parameter's ticket dropped from the continuous gains' prerequisites": "Drake's get_mutable_numeric_parameter (every way set_poles or SetDefaultContext writes it) invalidates what depends on any parameter (checked: an output with group 0's ticket only follows a write to group 1)",
 }
 
 
