@@ -43,6 +43,7 @@ from diagrams.arm.seven_dof.rigid_payload import payload_parameters, set_rigid_p
 from diagrams.planning.pose_reference import pose_rpys
 from diagrams.control.real_loop import add_actuation_chain
 from diagrams.planning.scenario_reference import joint_reference, tip_reference
+from diagrams.control.modal import scenario_poles
 from diagrams.simulation.arm_diagram import CONTROLLER_PATHS, ArmDiagram, add_gain_updater, add_monitor_and_loggers, connect_gain_updater
 from diagrams.planning.scenario_reference import start_configuration
 from diagrams.systems import modal_controller  # its ModalController is defined on first use
@@ -99,6 +100,7 @@ class FullArmDiagram(ArmDiagram):
         set_rigid_payload(self.plant, plant_context, scenario_payload(self.scenario))
         upd_context = self.gain_updater.GetMyMutableContextFromRoot(context)
         self.gain_updater.set_model_payload(upd_context, scenario_payload(self.scenario, model=True))
+        self.gain_updater.set_poles(upd_context, scenario_poles(self.scenario))  # retarget may have changed them
 
     def finish_result(self, result, context) -> None:
         """Orientation errors at every integrator step's end and at the end; the final tool position."""
