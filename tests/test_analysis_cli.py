@@ -154,13 +154,13 @@ def test_payload_scaling_json(capsys, tmp_path):
 
 def test_payload_scaling_table(capsys, tmp_path, monkeypatch):
     """The table, with a stand-in simulator (the numbers are tested above and in test_payload)."""
-    import diagrams.simulation.diagram
+    import diagrams.studies.payload_scaling
 
     class Result:
         def __init__(self, tau):
             self.tau = np.array([[tau]])
 
-    monkeypatch.setattr(diagrams.simulation.diagram, "simulate", lambda s: Result((3.0 if s.payload_mass_kg == 0 else 12.0) * (10 / s.duration_s) ** 2))
+    monkeypatch.setattr(diagrams.studies.payload_scaling, "simulate_once", lambda s: Result((3.0 if s.payload_mass_kg == 0 else 12.0) * (10 / s.duration_s) ** 2))
     status, out, _ = run(["payload-scaling", "--payload", "100"], capsys)
     assert status == 0
     assert "scenario fig4, payload 100 kg" in out

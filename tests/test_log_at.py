@@ -18,6 +18,7 @@ from diagrams.config.scenario import ScenarioError
 from diagrams.simulation.validation import load_scenario
 from diagrams.simulation.diagram import build_diagram
 from diagrams.simulation.run import simulate
+from diagrams.studies.tasks import run_task
 from diagrams.simulation.arm_diagram import sample_period_s
 
 
@@ -114,7 +115,7 @@ def test_the_full_arm_and_a_task_log_at_steps_too(name):
     runs = {}
     for log_at in ("clock", "steps"):
         _, s = load_scenario(name, [f"log_at={log_at}"])
-        runs[log_at] = simulate(s)
+        runs[log_at] = run_task(s)  # plans a task's auto durations first
     clock, steps = runs["clock"], runs["steps"]
     assert steps.integrator_steps < 0.5 * clock.integrator_steps
     # (a task's `auto` durations come from planning runs of their own, so its

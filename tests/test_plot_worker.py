@@ -16,6 +16,7 @@ from diagrams.plots import plot_worker
 from diagrams.cli.main import main
 from diagrams.simulation.validation import load_scenario
 from diagrams.simulation.run import simulate
+from diagrams.studies.tasks import run_task
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +24,7 @@ def results():
     out = {}
     for name, overrides in (("fig4", ["duration_s=1"]), ("pick_and_place", []), ("full_move_and_turn", ["duration_s=1", "sim_time_s=1.5"])):
         _, s = load_scenario(name, overrides)
-        out[name] = simulate(s)
+        out[name] = run_task(s)  # plans a task's auto durations first
     return out
 
 

@@ -581,6 +581,7 @@ def test_a_sampler_that_is_not_smooth_is_refused():
 def test_a_reference_that_cannot_be_fitted_falls_back_to_the_closed_form_systems(monkeypatch):
     """If the fit fails, the diagram serves the closed form from the LeafSystems (and
     says so), and retarget refuses with a ValueError so that a caller rebuilds."""
+    import diagrams.simulation.arm_diagram as arm_diagram
     import diagrams.simulation.diagram as simulation
 
     def refuse(*args, **kwargs):
@@ -588,7 +589,8 @@ def test_a_reference_that_cannot_be_fitted_falls_back_to_the_closed_form_systems
 
     _, s = load_scenario("fig4", ["sim_time_s=1", "allow_truncated_run=true"])
     fitted = build_diagram(load_scenario("fig4")[1])  # before the fit is made to fail
-    monkeypatch.setattr(simulation, "joint_reference", refuse)
+    monkeypatch.setattr(simulation, "joint_reference", refuse)  # build_diagram's
+    monkeypatch.setattr(arm_diagram, "joint_reference", refuse)  # ArmDiagram.retarget's
     arm = build_diagram(s)
     assert arm.reference_path == "leafsystem" and arm.reference_fit is None
     fallback = simulate(s, diagram=arm).summary()

@@ -180,7 +180,7 @@ def test_retarget_and_a_task_move_the_logs_with_the_sources():
 def test_a_logger_of_the_source_in_the_same_run_agrees_to_the_bit(monkeypatch):
     """An extra C++ per-step logger on the joint source, in the run itself, against the TrajectoryLog."""
     _, s = load_scenario("fig4", ["log_at=steps", "sim_time_s=12"])
-    from diagrams.simulation.diagram import diagram as simulation
+    import diagrams.simulation.diagram as simulation
 
     real = simulation.add_monitor_and_loggers
     extra = {}

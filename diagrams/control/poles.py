@@ -37,7 +37,8 @@ import functools
 import math
 from typing import NamedTuple
 
-import control
+from typing import TYPE_CHECKING
+
 import numpy as np
 from pydrake.systems.primitives import Linearize
 
@@ -46,6 +47,9 @@ from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.kinematics import as_joints
 from diagrams.control.modal import GAINS_SIZE, ModalPoles, gains_from_vector, gains_to_vector, joint_gains
 from diagrams.arm.model import make_plant, set_payload_mass
+
+if TYPE_CHECKING:  # the annotations only
+    import control
 
 __all__ = [
     "PoleReport",
@@ -167,6 +171,8 @@ def linearize_plant(q, payload_mass_kg: float = 0.0) -> control.StateSpace:
 
 def _linearized(q, payload_mass_kg):
     """(:func:`linearize_plant`'s StateSpace, Drake's M(q)) from one plant Context."""
+    import control  # python-control (with scipy.signal and matplotlib) only where it is used: not on the simulate path
+
     q = check_configuration(q)
     payload_mass_kg = check_payload_mass(payload_mass_kg)
     plant, context = _plant_context(q, payload_mass_kg)
@@ -200,6 +206,8 @@ def closed_loop(q, gains, payload_mass_kg: float = 0.0) -> control.StateSpace:
     control.StateSpace
         8 states, 4 inputs, 8 outputs.
     """
+    import control  # python-control (with scipy.signal and matplotlib) only where it is used: not on the simulate path
+
     plant_ss, M = _linearized(q, payload_mass_kg)
     Kp, Kr = as_joint_gains(gains, M)
     if Kp.shape != (N_JOINTS, N_JOINTS):
@@ -227,6 +235,8 @@ class PoleReport(NamedTuple):
 
 def closed_loop_poles(q, gains, payload_mass_kg: float = 0.0) -> PoleReport:
     """Poles, ω_n and ζ of :func:`closed_loop` via ``control.poles`` and ``control.damp``."""
+    import control  # python-control (with scipy.signal and matplotlib) only where it is used: not on the simulate path
+
     sys = closed_loop(q, gains, payload_mass_kg)
     wn, zeta, poles = control.damp(sys, doprint=False)
     return PoleReport(np.asarray(control.poles(sys)), np.asarray(wn), np.asarray(zeta))

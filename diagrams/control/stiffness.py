@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import math
 
-import control
 import numpy as np
 
 from diagrams.arm.dynamics import mass_matrix
@@ -207,6 +206,8 @@ def compliance_dcgain(q, gains, payload_mass_kg: float = 0.0) -> np.ndarray:
     ndarray, shape (3, 3)
         m/N.
     """
+    import control  # python-control (with scipy.signal and matplotlib) only where it is used: not on the simulate path
+
     q = check_configuration(q)
     J = tip_jacobian(q)
     force_in = control.ss([], [], [], J.T)  # static gain: F (N) → τ = Jᵀ F (Nm)

@@ -16,9 +16,8 @@ from pydrake.systems.framework import DiagramBuilder, InputPortSelection, Output
 from pydrake.systems.primitives import ConstantVectorSource, Linearize
 
 from diagrams.arm.model import make_plant
-from diagrams.arm.parameters import N_JOINTS
 from diagrams.control.modal import GAINS_SIZE, ModalPoles, gains_to_vector
-from diagrams.control.poles import as_joint_gains, check_configuration, check_payload_mass, set_at_rest
+from diagrams.control.poles import N_JOINTS, as_joint_gains, check_configuration, check_payload_mass, set_at_rest
 from diagrams.systems import modal_controller  # its ModalController is defined on first use
 
 __all__ = ["add_held_setpoint_loop", "linearize_closed_loop_diagram"]

@@ -21,7 +21,7 @@ from diagrams.control.wall import (
     DEFAULT_WALL_STIFFNESS_N_M,
 )
 from diagrams.control.wall import slide_force_N, steady_force, stick_force_N, unit_normal, wall_goal
-from diagrams.simulation.diagram import simulate
+from diagrams.simulation.run import simulate
 
 __all__ = ["WallPush", "wall_push_study"]
 
