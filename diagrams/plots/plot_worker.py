@@ -146,7 +146,7 @@ def main() -> int:
         import matplotlib
 
         matplotlib.use("Agg")
-        from diagrams.plots.figures import save_overview
+        from diagrams.plots.figures import save_overview  # here: this process exists to import matplotlib off the main one
 
         job = pickle.loads(sys.stdin.buffer.read())
         save_overview(result_view(job["data"]), job["out_dir"], title=job["title"])
