@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 
 # --------------------------------------------------------------------------- #
 # The table: (argv, text that the one stderr line must contain)

@@ -667,7 +667,7 @@ def scheduler(tmp_path):
 
 
 def test_sweep_against_a_localhost_scheduler(scheduler, tmp_path):
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     address, worker_pids = scheduler
     assert address.startswith("tcp://127.0.0.1:")
@@ -718,7 +718,7 @@ def test_heatmap_cells_are_the_mean_value_per_grid_cell(tmp_path):
 
 
 def test_cli_errors_exit_2(tmp_path, capsys):
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     assert main(["sweep", str(tmp_path / "missing.yaml"), "--output", str(tmp_path / "o")]) == 2
     spec = _spec("grid: {omgea: [1]}\n", tmp_path)
@@ -734,7 +734,7 @@ def test_a_bad_output_or_too_many_local_workers_is_one_line_and_exit_2(tmp_path,
     import os
 
     from diagrams.studies.sweeps import max_local_workers
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     assert max_local_workers() == 2 * (os.cpu_count() or 1)
     spec = _spec("scenario: fig4\n" + SHORT + "grid: {omega_rad_s: [2.0]}\n", tmp_path)
@@ -790,7 +790,7 @@ def test_rows_record_their_software_and_resume_counts_rows_other_versions_made(c
     from importlib import metadata
 
     from diagrams.studies.sweeps import PARTS_DIR, software_versions
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     mine = software_versions()
     assert f"drake {metadata.version('drake')}" in mine and f"numpy {metadata.version('numpy')}" in mine

@@ -146,7 +146,7 @@ def test_obstacles_are_drawn_but_do_not_touch_the_arm():
 
 
 def test_no_obstacles_means_null_clearance(tmp_path):
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     assert main(["simulate", "--set", "duration_s=1", "--quiet", "--no-plots", "--output", str(tmp_path / "o")]) == 0
     import json

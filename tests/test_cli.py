@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 
 SUMMARY_KEYS = {
     "max_abs_torque_Nm",

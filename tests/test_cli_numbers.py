@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.model import make_plant
 
 TIP = (0.3, 0.2, 1.0)
@@ -96,7 +96,7 @@ def test_poles_json_modal_inertias_and_poles_by_hand(capsys):
 
 @pytest.mark.parametrize("value", ["0", "2", "+0", "-2", "1.0"])
 def test_a_branch_sign_other_than_plus_or_minus_one_is_refused_by_the_parser(capsys, value):
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     assert main(["stiffness", "--tip", "0", "1", "0", "--elbow", value]) == 2
     err = capsys.readouterr().err.splitlines()

@@ -18,7 +18,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorC
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Sine
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.control.dc_motor import (
     add_dc_drive,
     current_loop_gains,

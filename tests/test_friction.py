@@ -17,7 +17,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.control.friction import JointFriction, friction_torque, per_joint
 from diagrams.config.scenario import FrictionConfig, load_scenario, scenario_from_yaml

@@ -25,7 +25,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm.parameters import EFFORT_LIMIT_NM, JOINT_NAMES
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.seven_dof.geometry import FULL_ARM_WRIST, FULL_JOINT_NAMES, TOOL_LENGTH_M
 from diagrams.arm.seven_dof.drake_model import full_joint_names, full_sdf_path, make_full_plant, tool_frame
 from diagrams.arm.kinematics import BRANCHES, IKStatus, OrbitLimitError, UnreachableError

@@ -17,7 +17,7 @@ import pytest
 
 from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
 from diagrams.arm.seven_dof import pose_kinematics as fk
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.planning.seven_dof.pose_path import pose_path
 from diagrams.planning.seven_dof.pose_reference import full_joint_reference, pose_rpys
 from diagrams.planning.trajectory import minimum_jerk_profile

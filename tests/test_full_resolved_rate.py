@@ -30,7 +30,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.planning.seven_dof.pose_path import pose_path
 from diagrams.planning.seven_dof.pose_reference import (
     FullRateSpec,

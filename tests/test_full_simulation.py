@@ -38,7 +38,7 @@ from pydrake.systems.framework import DiagramBuilder, InputPortSelection, Output
 from pydrake.systems.primitives import ConstantVectorSource, Linearize
 
 from diagrams.arm.seven_dof import pose_kinematics as fk
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
 from diagrams.planning.seven_dof.pose_path import pose_path
 from diagrams.arm.seven_dof.rigid_payload import payload_parameters, set_rigid_payload

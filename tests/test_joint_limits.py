@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from diagrams.arm import kinematics as kin
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.config.scenario import ScenarioError, load_scenario, scenario_from_yaml, scenario_to_yaml
 
 LIMITS = [[-1.0, 1.0], [-2.0, 0.5], [-2.5, 2.9], [-3.0, 3.0]]

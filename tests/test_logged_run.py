@@ -25,7 +25,7 @@ import re
 import numpy as np
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
 from diagrams.config.scenario import load_scenario
 

@@ -18,7 +18,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from diagrams.control import loop_margins as mg
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.control.modal import ModalPoles, joint_gains, modal_decomposition
 from diagrams.control.poles import linearize_plant
 

@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.clearance import ClearanceModel
 from diagrams.arm.kinematics import inverse_kinematics
 from diagrams.planning.orbit_planning import MAX_SPEED_FACTOR, planned_orbit_joint_state

@@ -325,7 +325,7 @@ def test_the_peak_includes_both_sides_of_every_gain_update(overrides, rtol):
 
 
 def test_an_overridden_duration_simulates_two_T(tmp_path, capsys):
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     assert main(["simulate", "--set", "duration_s=3", "--quiet", "--no-plots", "--output", str(tmp_path / "o")]) == 0
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
@@ -339,7 +339,7 @@ def test_an_overridden_duration_simulates_two_T(tmp_path, capsys):
 def test_summary_records_provenance(tmp_path):
     from importlib import metadata
 
-    from diagrams.cli import main
+    from diagrams.cli.main import main
 
     scenario_file = tmp_path / "mine.yaml"
     scenario_file.write_text("duration_s: 1.0\nomega_rad_s: 3.0\n")

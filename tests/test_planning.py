@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.studies.move_planning import plan_move
 from diagrams.config.scenario import Scenario, scenario_from_yaml
 from diagrams.simulation.diagram import simulate

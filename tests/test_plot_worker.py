@@ -13,7 +13,7 @@ import sys
 import pytest
 
 from diagrams.plots import plot_worker
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.config.scenario import load_scenario
 from diagrams.simulation.diagram import simulate
 

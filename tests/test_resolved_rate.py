@@ -14,7 +14,7 @@ import warnings
 import numpy as np
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.kinematics import forward_kinematics, tip_jacobian
 from diagrams.planning.reference_trajectory import joint_reference
 from diagrams.planning.resolved_rate import (

@@ -19,7 +19,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.kinematics import forward_kinematics, tip_jacobian
 from diagrams.config.scenario import SensorConfig, load_scenario
 from diagrams.control.sensor_model import encoder_resolution_rad, measure, noise_row, quantize_angle, sensor_is_ideal

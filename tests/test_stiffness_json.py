@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
 from diagrams.arm.model import make_plant, tip_frame
 

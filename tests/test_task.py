@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
 from diagrams.control.modal import gains_from_vector

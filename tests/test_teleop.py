@@ -26,7 +26,7 @@ from pydrake.math import RollPitchYaw
 from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm import kinematics as kin
 from diagrams.arm.parameters import NASA_ARM
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.apps.teleoperation import (
     BRANCH_SLIDERS,
     ORBIT_SLIDER,

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import SimulatorConfig
 
-from diagrams.cli import main
+from diagrams.cli.main import main
 from diagrams.arm.kinematics import forward_kinematics
 from diagrams.config.scenario import ScenarioError, WallConfig, load_scenario, scenario_from_yaml
 from diagrams.simulation.diagram import build_diagram, simulate
