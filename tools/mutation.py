@@ -80,8 +80,9 @@ TESTS = {
     "simulation.py": ("test_closed_loop.py", "test_logged_run.py", "test_paper.py"),
     "analysis/trajectory_log.py": ("test_trajectory_log.py",),
     "analysis/run_stats.py": ("test_logged_run.py", "test_run_monitor.py", "test_closed_loop.py", "test_paper.py"),
-    "cli/__init__.py": ("test_cli_numbers.py", "test_cli.py", "test_logged_run.py"),
-    "cli/analysis.py": ("test_cli_numbers.py", "test_stiffness_json.py", "test_analysis_cli.py", "test_payload_runs.py"),
+    "cli/main.py": ("test_cli_numbers.py", "test_cli.py", "test_logged_run.py"),
+    "cli/arguments.py": ("cli/test_arguments.py", "test_cli_numbers.py", "test_analysis_cli.py"),
+    "cli/analysis_commands.py": ("test_cli_numbers.py", "test_stiffness_json.py", "test_analysis_cli.py", "test_payload_runs.py"),
     "systems/gain_updater.py": ("test_systems.py", "test_closed_loop.py", "test_run_monitor.py"),
     "systems/modal_controller.py": ("test_systems.py", "test_poles.py"),
     "systems/references.py": ("test_systems.py", "test_orbit_reference_unwrap.py", "test_closed_loop.py"),
@@ -301,7 +302,7 @@ CATALOGUE = [
     M("cli/main.py", "\" \".join(f\"{x:8.3f}\" for x in tau))", "\" \".join(f\"{x:8.3f}\" for x in sorted(tau)))", "printed torques reordered"),
     M("cli/main.py", '    print(f"  {\'final tip error (mm)\':34s} {s[\'final_tip_error_m\'] * 1e3:8.4f}")', '    print(f"  {\'final tip error (mm)\':34s} {s[\'max_tip_error_m\'] * 1e3:8.4f}")', "wrong value printed"),
     M("cli/main.py", "    sols = kin.all_solutions(p, theta3)", "    sols = kin.all_solutions(p, -theta3)", "orbit angle sign flipped in ik"),
-    M("cli/main.py", '    if text not in ("+1", "1", "-1"):', '    if text not in ("+1", "1", "-1", "0"):', "0 accepted as a sign"),
+    M("cli/arguments.py", '    if text not in ("+1", "1", "-1"):', '    if text not in ("+1", "1", "-1", "0"):', "0 accepted as a sign"),
 ]
 
 #: Mutants considered and left out because no behaviour can distinguish them.

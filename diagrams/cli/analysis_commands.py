@@ -18,6 +18,7 @@ import json
 
 import numpy as np
 
+from diagrams.cli.arguments import finite, sign, wrap_angle
 from diagrams.config.ranges import OMEGA_RANGE_RAD_S, ZETA_RANGE
 
 __all__ = ["cmd_payload_scaling", "cmd_poles", "cmd_stiffness", "register"]
@@ -121,9 +122,7 @@ def cmd_stiffness(args) -> int:
 
     p = np.asarray(args.tip, float)
     _check_range("--omega", args.omega, OMEGA_RANGE_RAD_S, " rad/s")
-    from diagrams.cli.main import _wrap
-
-    args.orbit_angle = _wrap(args.orbit_angle)
+    args.orbit_angle = wrap_angle(args.orbit_angle)
     q = inverse_kinematics(p, args.orbit_angle, args.elbow, args.shoulder)
     poles = ModalPoles.equal(args.omega, DEFAULT_ZETA)
     K = cartesian_stiffness(q, poles)
@@ -202,16 +201,14 @@ def register(subparsers) -> None:
     subparsers
         The object returned by ``ArgumentParser.add_subparsers``.
     """
-    from diagrams.cli.main import _finite, _sign
-
     sp = subparsers.add_parser("poles", help="closed-loop poles at a configuration (Drake Linearize + python-control)")
-    sp.add_argument("--q", nargs=4, type=_finite("joint angle"), required=True, metavar=("Q1", "Q2", "Q3", "Q4"), help="joint angles (rad)")
-    sp.add_argument("--omega", type=_finite("omega"), help=f"equal-pole natural frequency (rad/s), default {DEFAULT_OMEGA_RAD_S}")
-    sp.add_argument("--zeta", type=_finite("zeta"), help=f"equal-pole damping ratio, default {DEFAULT_ZETA}")
+    sp.add_argument("--q", nargs=4, type=finite("joint angle"), required=True, metavar=("Q1", "Q2", "Q3", "Q4"), help="joint angles (rad)")
+    sp.add_argument("--omega", type=finite("omega"), help=f"equal-pole natural frequency (rad/s), default {DEFAULT_OMEGA_RAD_S}")
+    sp.add_argument("--zeta", type=finite("zeta"), help=f"equal-pole damping ratio, default {DEFAULT_ZETA}")
     sp.add_argument(
         "--modal-poles",
         nargs="+",
-        type=_finite("modal pole"),
+        type=finite("modal pole"),
         metavar="W Z",
         help="per-mode poles: ω1 ζ1 ω2 ζ2 ω3 ζ3 ω4 ζ4, modes by increasing modal inertia",
     )
@@ -219,16 +216,16 @@ def register(subparsers) -> None:
     sp.set_defaults(func=cmd_poles)
 
     st = subparsers.add_parser("stiffness", help="Cartesian stiffness (eq. 13) at a tip position")
-    st.add_argument("--tip", nargs=3, type=_finite("tip coordinate"), required=True, metavar=("X", "Y", "Z"), help="tip position (m)")
-    st.add_argument("--orbit-angle", type=_finite("orbit angle"), default=0.0, help="θ3 (rad), default 0")
-    st.add_argument("--elbow", type=_sign, default=-1, help="sign of θ4, default -1 (the fig4 branch)")
-    st.add_argument("--shoulder", type=_sign, default=1, help="sign of √D, default +1 (the fig4 branch)")
-    st.add_argument("--omega", type=_finite("omega"), default=DEFAULT_OMEGA_RAD_S, help=f"all poles at ω (rad/s), default {DEFAULT_OMEGA_RAD_S}")
+    st.add_argument("--tip", nargs=3, type=finite("tip coordinate"), required=True, metavar=("X", "Y", "Z"), help="tip position (m)")
+    st.add_argument("--orbit-angle", type=finite("orbit angle"), default=0.0, help="θ3 (rad), default 0")
+    st.add_argument("--elbow", type=sign, default=-1, help="sign of θ4, default -1 (the fig4 branch)")
+    st.add_argument("--shoulder", type=sign, default=1, help="sign of √D, default +1 (the fig4 branch)")
+    st.add_argument("--omega", type=finite("omega"), default=DEFAULT_OMEGA_RAD_S, help=f"all poles at ω (rad/s), default {DEFAULT_OMEGA_RAD_S}")
     st.add_argument("--json", action="store_true", help="machine-readable output")
     st.set_defaults(func=cmd_stiffness)
 
     ps = subparsers.add_parser("payload-scaling", help="eq. (16): stretch T for a payload, verified by simulation")
     ps.add_argument("--scenario", default="fig4", help="a named scenario or a YAML file, default fig4")
-    ps.add_argument("--payload", type=_finite("payload"), required=True, metavar="KG", help="payload mass (kg), in (0, 100]")
+    ps.add_argument("--payload", type=finite("payload"), required=True, metavar="KG", help="payload mass (kg), in (0, 100]")
     ps.add_argument("--json", action="store_true", help="machine-readable output")
     ps.set_defaults(func=cmd_payload_scaling)

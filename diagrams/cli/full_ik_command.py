@@ -15,7 +15,7 @@ import numpy as np
 
 from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm.seven_dof.geometry import TOOL_LENGTH_M
-from diagrams.cli.main import _wrap_intervals
+from diagrams.cli.arguments import wrap_intervals
 
 __all__ = ["cmd_ik_full", "drake_pose_errors"]
 
@@ -79,7 +79,7 @@ def cmd_ik_full(args) -> int:
         "wrist_centre_m": fk.wrist_centre(p, R).tolist(),
         "orbit_angle_rad": theta3,
         "complete_orbit": bool(limits.full_circle),
-        "feasible_orbit_intervals_rad": _wrap_intervals(limits.intervals()),
+        "feasible_orbit_intervals_rad": wrap_intervals(limits.intervals()),
         "solutions": rows,
     }
     if args.json:

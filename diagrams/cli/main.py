@@ -16,84 +16,24 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
-import re
 import sys
+
+from diagrams.cli.arguments import (
+    EXIT_BAD_INPUT,
+    EXIT_DIVERGED,
+    EXIT_INTERRUPTED,
+    ArgumentParser,
+    CliError,
+    UsageError,
+    finite,
+    one_line,
+    wrap_angle,
+    wrap_intervals,
+)
 
 # numpy and the kinematics are imported where they are used: this module is imported
 # before anything else runs, and `simulate` starts its plot worker first
 # (diagrams.plots.plot_worker), so what it imports here delays that worker.
-
-#: Exit statuses (see the module docstring).
-EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 2, 3, 130
-
-
-class CliError(Exception):
-    """A bad argument: reported in one line, exit status 2."""
-
-
-class _ArgumentError(Exception):
-    """argparse's own complaint, raised instead of printing usage and exiting."""
-
-
-class ArgumentParser(argparse.ArgumentParser):
-    """argparse with one-line errors and every float spelling accepted as a value.
-
-    Stock argparse takes ``-1e-3`` for an option (only ``-1`` and ``-.5`` look
-    like negative numbers to it) and prints its usage before an error; here any
-    negative number is a value and an error is one line.
-    """
-
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
-        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
-
-    def error(self, message):
-        raise _ArgumentError(f"{self.prog}: error: {message}")
-
-
-def _wrap(angle: float) -> float:
-    """An angle wrapped to (−π, π]."""
-    a = math.remainder(float(angle), 2.0 * math.pi)
-    return math.pi if a == -math.pi else a
-
-
-def _wrap_intervals(intervals) -> list:
-    """Feasible orbit-angle intervals [(lo, hi)] re-expressed inside (−π, π]."""
-    out = []
-    for lo, hi in intervals:
-        if hi - lo >= 2.0 * math.pi - 1e-15:
-            return [[-math.pi, math.pi]]
-        a, b = _wrap(lo), _wrap(hi)
-        if a <= b:
-            out.append([a, b])
-        else:  # crosses ±π
-            out.extend([[a, math.pi], [-math.pi, b]])
-    return sorted(out)
-
-
-def _finite(name, lo=None, hi=None, unit=""):
-    """An argparse type: a finite float, optionally within [lo, hi]."""
-    unit = f" {unit}" if unit else ""
-
-    def parse(text):
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
-        if (lo is not None and value < lo) or (hi is not None and value > hi):
-            raise argparse.ArgumentTypeError(f"{name} must be in [{lo:g}, {hi:g}]{unit}, got {text!r}")
-        return value
-
-    return parse
-
-
-def _sign(text):
-    if text not in ("+1", "1", "-1"):
-        raise argparse.ArgumentTypeError(f"must be +1 or -1, got {text!r}")
-    return int(text)
 
 
 # --------------------------------------------------------------------------- #
@@ -111,12 +51,12 @@ def cmd_ik(args) -> int:
     from diagrams.arm import kinematics as kin
 
     p = np.array(args.tip)
-    theta3 = _wrap(args.orbit_angle)
+    theta3 = wrap_angle(args.orbit_angle)
     limits = kin.orbit_angle_limits(p)
     sols = kin.all_solutions(p, theta3)
     rows = []
     for b, q in sols.items():
-        q = np.array([_wrap(a) for a in q])
+        q = np.array([wrap_angle(a) for a in q])
         rows.append(
             {
                 "elbow": b.elbow,
@@ -129,7 +69,7 @@ def cmd_ik(args) -> int:
         "tip_m": p.tolist(),
         "orbit_angle_rad": theta3,
         "complete_orbit": bool(limits.full_circle),
-        "feasible_orbit_intervals_rad": _wrap_intervals(limits.intervals()),
+        "feasible_orbit_intervals_rad": wrap_intervals(limits.intervals()),
         "solutions": rows,
     }
     if args.json:
@@ -375,17 +315,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sim.add_argument(
         "--wait",
-        type=_finite("--wait", 0.0, 86400.0, "s"),
+        type=finite("--wait", 0.0, 86400.0, "s"),
         metavar="SECONDS",
         help="with --meshcat: keep its server up this long after the run",
     )
     sim.set_defaults(func=cmd_simulate)
 
     ik = sub.add_parser("ik", help="the four closed-form IK branches of Fig. 2 at a tip position")
-    ik.add_argument("--tip", nargs=3, type=_finite("tip coordinate"), metavar=("X", "Y", "Z"), default=[-0.8, 1.0, 0.6])
-    ik.add_argument("--orbit-angle", type=_finite("orbit angle"), default=0.0, help="θ3 (rad), default 0; reported wrapped to (−π, π]")
+    ik.add_argument("--tip", nargs=3, type=finite("tip coordinate"), metavar=("X", "Y", "Z"), default=[-0.8, 1.0, 0.6])
+    ik.add_argument("--orbit-angle", type=finite("orbit angle"), default=0.0, help="θ3 (rad), default 0; reported wrapped to (−π, π]")
     ik.add_argument("--arm", choices=("positioning", "full"), default="positioning", help="the paper's 4-DOF positioning arm (default) or the full 7-DOF arm, whose --tip is the tool frame")
-    ik.add_argument("--rpy", nargs=3, type=_finite("rpy angle"), metavar=("R", "P", "Y"), help="tool orientation as Drake's RollPitchYaw (rad), --arm full only; default 0 0 0")
+    ik.add_argument("--rpy", nargs=3, type=finite("rpy angle"), metavar=("R", "P", "Y"), help="tool orientation as Drake's RollPitchYaw (rad), --arm full only; default 0 0 0")
     ik.add_argument("--json", action="store_true", help="machine-readable output")
     ik.set_defaults(func=cmd_ik)
 
@@ -459,7 +399,7 @@ class _project_warnings_to_stderr:
         def show(message, category, filename, lineno, file=None, line=None):
             if not issubclass(category, SingularPathWarning):
                 return previous(message, category, filename, lineno, file, line)
-            text = _one_line(message)
+            text = one_line(message)
             if text not in seen:
                 seen.add(text)
                 print(f"{self.command}: warning: {text}", file=sys.stderr, flush=True)
@@ -510,7 +450,7 @@ def main(argv=None) -> int:
         parser = build_parser()
         try:
             args = parser.parse_args(argv)
-        except _ArgumentError as exc:
+        except UsageError as exc:
             print(str(exc), file=sys.stderr)
             return EXIT_BAD_INPUT
         command = f"redundant-arm {args.command}"
@@ -529,7 +469,7 @@ def main(argv=None) -> int:
         print(f"{command}: interrupted; nothing was written", file=sys.stderr)
         return EXIT_INTERRUPTED
     except (CliError, ValueError) as exc:  # UnreachableError, OrbitLimitError, ScenarioError, OutputPathError
-        print(f"{command}: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"{command}: error: {one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except Exception as exc:
         from diagrams.simulation.diagram import SimulationDiverged
@@ -537,7 +477,7 @@ def main(argv=None) -> int:
         if not isinstance(exc, SimulationDiverged):
             raise
         print(
-            f"{command}: error: {_one_line(exc)}; nothing was written. Hint: lower omega_rad_s, or choose a "
+            f"{command}: error: {one_line(exc)}; nothing was written. Hint: lower omega_rad_s, or choose a "
             "smaller simulator.max_step_size, error control (simulator.use_error_control: true) or an implicit "
             "integrator (simulator.integration_scheme: radau3)",
             file=sys.stderr,
@@ -626,9 +566,3 @@ def _early_plot_worker(argv):
     from diagrams.plots.plot_worker import OverviewWorker
 
     return OverviewWorker()
-
-
-def _one_line(exc) -> str:
-    text = " ".join(str(exc).split())
-    return text or type(exc).__name__
-

@@ -18,6 +18,7 @@ import json
 import math
 
 from diagrams.cli.analysis_commands import _poles_from_args
+from diagrams.cli.arguments import finite
 from diagrams.control.loop_margins import DELAY_RANGE_S, DRIVE_BANDWIDTH_RANGE_HZ, PADE_ORDER, PADE_ORDER_RANGE, RATE_RANGE_HZ, mode_margins
 
 __all__ = ["cmd_margins", "register"]
@@ -87,36 +88,35 @@ def register(subparsers) -> None:
         The object returned by ``ArgumentParser.add_subparsers``.
     """
     from diagrams.cli.analysis_commands import DEFAULT_OMEGA_RAD_S, DEFAULT_ZETA
-    from diagrams.cli.main import _finite
 
     mp = subparsers.add_parser("margins", help="per-mode gain/phase/delay margins with drive, delay and sample rate (python-control)")
-    mp.add_argument("--omega", type=_finite("omega"), help=f"equal-pole natural frequency (rad/s), default {DEFAULT_OMEGA_RAD_S}")
-    mp.add_argument("--zeta", type=_finite("zeta"), help=f"equal-pole damping ratio, default {DEFAULT_ZETA}")
+    mp.add_argument("--omega", type=finite("omega"), help=f"equal-pole natural frequency (rad/s), default {DEFAULT_OMEGA_RAD_S}")
+    mp.add_argument("--zeta", type=finite("zeta"), help=f"equal-pole damping ratio, default {DEFAULT_ZETA}")
     mp.add_argument(
         "--modal-poles",
         nargs="+",
-        type=_finite("modal pole"),
+        type=finite("modal pole"),
         metavar="W Z",
         help="per-mode poles: ω1 ζ1 ω2 ζ2 ω3 ζ3 ω4 ζ4, modes by increasing modal inertia",
     )
     mp.add_argument(
         "--drive-bandwidth-hz",
-        type=_finite("--drive-bandwidth-hz", *DRIVE_BANDWIDTH_RANGE_HZ, "Hz"),
+        type=finite("--drive-bandwidth-hz", *DRIVE_BANDWIDTH_RANGE_HZ, "Hz"),
         metavar="B",
         help="first-order torque lag bandwidth (Hz); default none (ideal drive)",
     )
     mp.add_argument(
-        "--delay-s", type=_finite("--delay-s", *DELAY_RANGE_S, "s"), default=0.0, metavar="D", help="loop delay (s), default 0"
+        "--delay-s", type=finite("--delay-s", *DELAY_RANGE_S, "s"), default=0.0, metavar="D", help="loop delay (s), default 0"
     )
     mp.add_argument(
         "--rate-hz",
-        type=_finite("--rate-hz", *RATE_RANGE_HZ, "Hz"),
+        type=finite("--rate-hz", *RATE_RANGE_HZ, "Hz"),
         metavar="R",
         help="ZOH controller sample rate (Hz); default none (continuous)",
     )
     mp.add_argument(
         "--pade-order",
-        type=_finite("--pade-order", *PADE_ORDER_RANGE),
+        type=finite("--pade-order", *PADE_ORDER_RANGE),
         default=PADE_ORDER,
         metavar="N",
         help=f"Padé order of the delay in the continuous loop (cross-check), default {PADE_ORDER}",

@@ -25,6 +25,8 @@ import json
 
 import numpy as np
 
+from diagrams.cli.arguments import finite
+
 __all__ = ["cmd_orbit", "register"]
 
 _TEXT = {"orbit limit": "orbit limit (Fig. 3, D = 0)", "wrap": "±π cut (continues across)"}
@@ -86,14 +88,12 @@ def register(subparsers) -> None:
     subparsers
         The object returned by ``ArgumentParser.add_subparsers``.
     """
-    from diagrams.cli.main import _finite
-
     op = subparsers.add_parser("orbit", help="feasible orbit angles at a tip, per branch, with joint limits (exact intervals)")
-    op.add_argument("--tip", nargs=3, type=_finite("tip coordinate"), required=True, metavar=("X", "Y", "Z"), help="tip position (m)")
+    op.add_argument("--tip", nargs=3, type=finite("tip coordinate"), required=True, metavar=("X", "Y", "Z"), help="tip position (m)")
     op.add_argument(
         "--joint-limits",
         nargs="+",
-        type=_finite("joint limit"),
+        type=finite("joint limit"),
         metavar="LO HI",
         help="lo hi (rad) for each joint θ1..θ4, 8 numbers; a joint is within them when some 2π-equivalent is",
     )

@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 
 from diagrams.arm.parameters import EFFORT_LIMIT_NM, MAX_PAYLOAD_KG
+from diagrams.cli.arguments import finite
 from diagrams.studies.move_planning import (
     DEFAULT_MAX_ITERATIONS,
     DEFAULT_TIP_SPEED_M_S,
@@ -82,32 +83,30 @@ def cmd_plan(args) -> int:
 
 def register(subparsers) -> None:
     """Add the ``plan`` subcommand to the main parser's subparsers."""
-    from diagrams.cli.main import _finite
-
     p = subparsers.add_parser("plan", help="T and ω of one move by the paper's procedure (eq. 16 iterated, 4/T Hz rule)")
-    p.add_argument("--start", nargs=3, type=_finite("start coordinate", -1e3, 1e3, "m"), required=True, metavar=("X", "Y", "Z"), help="tip start (m)")
-    p.add_argument("--goal", nargs=3, type=_finite("goal coordinate", -1e3, 1e3, "m"), required=True, metavar=("X", "Y", "Z"), help="tip goal (m)")
-    p.add_argument("--payload", type=_finite("--payload", 0.0, MAX_PAYLOAD_KG, "kg"), default=0.0, metavar="KG", help="payload held (kg), in [0, 100], default 0")
+    p.add_argument("--start", nargs=3, type=finite("start coordinate", -1e3, 1e3, "m"), required=True, metavar=("X", "Y", "Z"), help="tip start (m)")
+    p.add_argument("--goal", nargs=3, type=finite("goal coordinate", -1e3, 1e3, "m"), required=True, metavar=("X", "Y", "Z"), help="tip goal (m)")
+    p.add_argument("--payload", type=finite("--payload", 0.0, MAX_PAYLOAD_KG, "kg"), default=0.0, metavar="KG", help="payload held (kg), in [0, 100], default 0")
     p.add_argument(
         "--torque-fraction",
-        type=_finite("--torque-fraction", 0.0, 1.0, "of 200 Nm"),
+        type=finite("--torque-fraction", 0.0, 1.0, "of 200 Nm"),
         default=DEFAULT_TORQUE_FRACTION,
         metavar="F",
         help=f"target peak torque as a fraction of 200 Nm, in (0, 1], default {DEFAULT_TORQUE_FRACTION:g} (the paper's 3 Nm)",
     )
     p.add_argument(
         "--tip-speed",
-        type=_finite("--tip-speed", 0.0, 1e3, "m/s"),
+        type=finite("--tip-speed", 0.0, 1e3, "m/s"),
         default=DEFAULT_TIP_SPEED_M_S,
         metavar="V",
         help=f"largest (peak) tip speed (m/s), > 0, default {DEFAULT_TIP_SPEED_M_S:g}",
     )
-    p.add_argument("--tolerance", type=_finite("--tolerance", 1e-4, 0.5), default=DEFAULT_TOLERANCE, metavar="R", help=f"relative tolerance on the simulated peak, default {DEFAULT_TOLERANCE:g}")
+    p.add_argument("--tolerance", type=finite("--tolerance", 1e-4, 0.5), default=DEFAULT_TOLERANCE, metavar="R", help=f"relative tolerance on the simulated peak, default {DEFAULT_TOLERANCE:g}")
     p.add_argument("--max-iterations", type=int, default=DEFAULT_MAX_ITERATIONS, metavar="N", help=f"most simulations, in [1, 50], default {DEFAULT_MAX_ITERATIONS}")
-    p.add_argument("--bandwidth-factor", type=_finite("--bandwidth-factor", 0.1, 10.0), default=1.0, metavar="C", help="ω = C · 2π·4/T; default 1 (the 4/T Hz rule), the paper's 2.4 rad/s at 10 s is 0.955")
+    p.add_argument("--bandwidth-factor", type=finite("--bandwidth-factor", 0.1, 10.0), default=1.0, metavar="C", help="ω = C · 2π·4/T; default 1 (the 4/T Hz rule), the paper's 2.4 rad/s at 10 s is 0.955")
     p.add_argument(
         "--max-omega",
-        type=_finite("--max-omega", *OMEGA_RANGE_RAD_S, "rad/s"),
+        type=finite("--max-omega", *OMEGA_RANGE_RAD_S, "rad/s"),
         default=OMEGA_RANGE_RAD_S[1],
         metavar="W",
         help=f"highest pole frequency allowed (rad/s), default {OMEGA_RANGE_RAD_S[1]:g}",

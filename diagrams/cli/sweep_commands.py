@@ -21,6 +21,8 @@ import signal
 import sys
 from pathlib import Path
 
+from diagrams.cli.arguments import positive_int
+
 __all__ = ["cmd_sweep", "cmd_sweep_plot", "register"]
 
 
@@ -30,18 +32,6 @@ class _Terminated(KeyboardInterrupt):
 
 def _on_sigterm(signum, frame):
     raise _Terminated()
-
-
-def _positive_int(text):
-    import argparse
-
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
-    return value
 
 
 def cmd_sweep(args) -> int:
@@ -123,7 +113,7 @@ def register(subparsers) -> None:
     sw = subparsers.add_parser("sweep", help="run many scenarios from a sweep spec on Dask; write DIR/results.parquet")
     sw.add_argument("spec", help="sweep spec YAML (see the README's section on sweeps)")
     sw.add_argument("--output", required=True, help="output directory (results.parquet, parts/, spec.yaml)")
-    sw.add_argument("--workers", type=_positive_int, help="worker processes of the embedded LocalCluster (default 2; at most 2 per core)")
+    sw.add_argument("--workers", type=positive_int, help="worker processes of the embedded LocalCluster (default 2; at most 2 per core)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask scheduler, e.g. tcp://HOST:8786")
     sw.add_argument("--resume", action="store_true", help="continue the sweep in --output, skipping runs already done")
     sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a base-scenario field; repeatable")

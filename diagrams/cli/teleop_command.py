@@ -17,6 +17,8 @@ from __future__ import annotations
 import logging
 import sys
 
+from diagrams.cli.arguments import finite
+
 __all__ = ["DEFAULT_UNATTENDED_DURATION_S", "MAX_DURATION_S", "cmd_teleop", "register"]
 
 #: How long ``teleop`` runs without a terminal and without ``--duration`` (s).
@@ -27,8 +29,6 @@ MAX_DURATION_S = 86400.0
 
 def register(subparsers) -> None:
     """Add the ``teleop`` subcommand to the main parser's subparsers."""
-    from diagrams.cli.main import _finite
-
     tp = subparsers.add_parser("teleop", help="move the arm with sliders in Meshcat (closed-form IK, orbit angle, branch)")
     tp.add_argument(
         "--arm",
@@ -39,7 +39,7 @@ def register(subparsers) -> None:
     )
     tp.add_argument(
         "--duration",
-        type=_finite("--duration", 0.0, MAX_DURATION_S, "s"),
+        type=finite("--duration", 0.0, MAX_DURATION_S, "s"),
         metavar="S",
         help="stop after S seconds (default: until Stop is clicked or Ctrl-C; without a terminal, "
         f"{DEFAULT_UNATTENDED_DURATION_S:g} s)",
