@@ -1,14 +1,16 @@
 """The ``redundant-arm`` console script's entry point.
 
-It exists for the first ~45 ms of a run: ``from diagrams.cli import run``
-imports the command line (numpy among it), and a Ctrl-C in that time used to
-end in Python's own KeyboardInterrupt traceback, because the command line's
-handling (:func:`diagrams.cli.main`) was not running yet.  Here a Ctrl-C
-during that import gives the command line's one line and exit status 130.  A
-SIGINT that lands while a C extension initialises can come out as an
-ImportError instead, so an ImportError after a Ctrl-C counts as the interrupt
-too (as in :class:`diagrams.cli.main._SigintSeen`).  What comes before this module runs,
-the interpreter's start-up and the import of this module (the first ~30 ms here), is not covered.
+It exists for the first milliseconds of a run: ``from diagrams.cli.main import
+run`` imports the command line (its parser and the light modules it needs;
+each command's heavy modules come later, inside :func:`diagrams.cli.main.main`),
+and a Ctrl-C in that time used to end in Python's own KeyboardInterrupt
+traceback, because the command line's handling (:func:`diagrams.cli.main.main`)
+was not running yet.  Here a Ctrl-C during that import gives the command line's
+one line and exit status 130.  A SIGINT that lands while a C extension
+initialises can come out as an ImportError instead, so an ImportError after a
+Ctrl-C counts as the interrupt too (as in ``diagrams.cli.main``'s
+``_SigintSeen``).  What comes before this module runs, the interpreter's
+start-up and the import of this module (the first ~30 ms here), is not covered.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from __future__ import annotations
 import signal
 import sys
 
-#: As diagrams.cli.main.EXIT_INTERRUPTED (not imported: that import is what this guards).
+#: As diagrams.cli.arguments.EXIT_INTERRUPTED (not imported: importing diagrams.cli is what this guards).
 _EXIT_INTERRUPTED = 130
 
 
@@ -32,7 +34,7 @@ def run() -> None:
     if guard:
         signal.signal(signal.SIGINT, interrupted)
     try:
-        from diagrams.cli.main import run as cli_run
+        from diagrams.cli.main import run as cli_run  # here, not at the top: under the Ctrl-C guard
     except KeyboardInterrupt:
         _leave()
     except ImportError:

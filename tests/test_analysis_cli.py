@@ -6,24 +6,24 @@ import json
 import numpy as np
 import pytest
 
-from diagrams.cli import analysis_commands as analysis_cli
+from diagrams.cli import analysis_commands, plan_commands
+from diagrams.cli.arguments import UsageError
+from diagrams.cli.parser import build_parser
 from diagrams.control.modal import ModalPoles
 from diagrams.control.stiffness import cartesian_stiffness
 from diagrams.arm.kinematics import inverse_kinematics
 
 
 def parser():
-    ap = argparse.ArgumentParser(prog="redundant-arm")
-    sub = ap.add_subparsers(dest="command", required=True)
-    analysis_cli.register(sub)
-    return ap
+    return build_parser()
 
 
 def run(argv, capsys):
-    """Parse and run like diagrams.cli.main: (exit status, stdout, stderr); ValueError → 2."""
+    """Parse and run like diagrams.cli.main (its command modules): (exit status, stdout, stderr); ValueError → 2."""
     args = parser().parse_args(argv)
+    module = plan_commands if args.command == "payload-scaling" else analysis_commands
     try:
-        status = args.func(args)
+        status = module.run(args)
     except ValueError as exc:
         print(f"redundant-arm {args.command}: error: {exc}", file=__import__("sys").stderr)
         status = 2
@@ -31,10 +31,19 @@ def run(argv, capsys):
     return status, out.out, out.err
 
 
-def test_register_adds_exactly_the_three_subcommands():
-    ap = parser()
-    sub = next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction))
-    assert sorted(sub.choices) == ["payload-scaling", "poles", "stiffness"]
+@pytest.mark.parametrize(
+    "module, command, function",
+    [
+        (analysis_commands, "poles", "cmd_poles"),
+        (analysis_commands, "stiffness", "cmd_stiffness"),
+        (analysis_commands, "margins", "cmd_margins"),
+        (plan_commands, "plan", "cmd_plan"),
+        (plan_commands, "payload-scaling", "cmd_payload_scaling"),
+    ],
+)
+def test_each_command_module_runs_its_subcommands(monkeypatch, module, command, function):
+    monkeypatch.setattr(module, function, lambda args: f"ran {args.command}")
+    assert module.run(argparse.Namespace(command=command)) == f"ran {command}"
 
 
 # --------------------------------------------------------------------------- #
@@ -77,11 +86,10 @@ def test_poles_bad_values_are_one_line_errors(capsys, argv, message):
     assert message in err and err.count("\n") == 1
 
 
-def test_non_numbers_are_rejected_by_the_parser(capsys):
-    with pytest.raises(SystemExit) as exc:
+def test_non_numbers_are_rejected_by_the_parser():
+    with pytest.raises(UsageError) as exc:
         parser().parse_args(["poles", "--q", "0", "1", "0", "nan"])
-    assert exc.value.code == 2
-    assert "joint angle must be finite, got 'nan'" in capsys.readouterr().err
+    assert str(exc.value) == "redundant-arm poles: error: argument --q: joint angle must be finite, got 'nan'"
 
 
 # --------------------------------------------------------------------------- #
@@ -122,10 +130,10 @@ def test_stiffness_bad_values_are_one_line_errors(capsys, argv, message):
     assert message in err and err.count("\n") == 1
 
 
-def test_stiffness_bad_sign_is_rejected_by_the_parser(capsys):
-    with pytest.raises(SystemExit):
+def test_stiffness_bad_sign_is_rejected_by_the_parser():
+    with pytest.raises(UsageError) as exc:
         parser().parse_args(["stiffness", "--tip", "0", "1", "0", "--elbow", "2"])
-    assert "must be +1 or -1, got '2'" in capsys.readouterr().err
+    assert str(exc.value) == "redundant-arm stiffness: error: argument --elbow: must be +1 or -1, got '2'"
 
 
 # --------------------------------------------------------------------------- #

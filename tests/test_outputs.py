@@ -206,11 +206,12 @@ def test_sigint_during_the_imports_is_an_interrupt_not_an_import_error(tmp_path)
 def test_an_import_error_without_an_interrupt_is_not_called_one(monkeypatch):
     """The ImportError rule above applies only after a SIGINT: a real one still raises."""
     import diagrams.cli.main as cli
+    import diagrams.cli.simulate_command as simulate_command
 
     def broken(args, worker):
         raise ImportError("no module named 'something_missing'")
 
-    monkeypatch.setattr(cli, "_simulate", broken)
+    monkeypatch.setattr(simulate_command, "_simulate", broken)
     with pytest.raises(ImportError, match="something_missing"):
         cli.main(["simulate", "--no-plots"])
 
@@ -218,6 +219,7 @@ def test_an_import_error_without_an_interrupt_is_not_called_one(monkeypatch):
 def test_an_import_error_after_a_sigint_is_the_interrupt(monkeypatch, capsys):
     """What pydrake's module initialisation does with a KeyboardInterrupt, re-enacted in-process."""
     import diagrams.cli.main as cli
+    import diagrams.cli.simulate_command as simulate_command
 
     def interrupted_import(args, worker):
         try:
@@ -227,7 +229,7 @@ def test_an_import_error_after_a_sigint_is_the_interrupt(monkeypatch, capsys):
             raise ImportError("initialization failed") from None
         raise AssertionError("no SIGINT arrived")
 
-    monkeypatch.setattr(cli, "_simulate", interrupted_import)
+    monkeypatch.setattr(simulate_command, "_simulate", interrupted_import)
     assert cli.main(["simulate", "--no-plots"]) == 130
     assert capsys.readouterr().err == "redundant-arm simulate: interrupted; nothing was written\n"
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored

@@ -85,7 +85,7 @@ class _Spy(plot_worker.OverviewWorker):
         (["simulate", "--set", "duration_s=1", "--quiet"], 1, 0),  # started before argparse, used
         (["simulate", "--set", "duration_s=1", "--quiet", "--no-plots"], 0, 0),
         (["simulate", "--set", "duration_s=1", "--quiet", "--plots", "none"], 0, 0),
-        (["simulate", "--set", "duration_s=1", "--quiet", "--plots=overview"], 1, 0),  # started by cmd_simulate
+        (["simulate", "--set", "duration_s=1", "--quiet", "--plots=overview"], 1, 0),  # started by simulate_command.run
         (["simulate", "--set", "duration_s=1", "--quiet", "--no-plot"], 0, 0),  # argparse's abbreviation
         (["simulate", "--set", "duration_s=-1", "--quiet"], 1, 2),  # bad input: the worker is stopped
         (["simulate", "--bogus"], 1, 2),  # a usage error: started on the words, stopped by main

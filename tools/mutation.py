@@ -80,8 +80,9 @@ TESTS = {
     "simulation.py": ("test_closed_loop.py", "test_logged_run.py", "test_paper.py"),
     "analysis/trajectory_log.py": ("test_trajectory_log.py",),
     "analysis/run_stats.py": ("test_logged_run.py", "test_run_monitor.py", "test_closed_loop.py", "test_paper.py"),
-    "cli/main.py": ("test_cli_numbers.py", "test_cli.py", "test_logged_run.py"),
     "cli/arguments.py": ("cli/test_arguments.py", "test_cli_numbers.py", "test_analysis_cli.py"),
+    "cli/simulate_command.py": ("test_cli_numbers.py", "test_cli.py", "test_logged_run.py"),
+    "cli/ik_command.py": ("test_cli_numbers.py", "test_cli.py"),
     "cli/analysis_commands.py": ("test_cli_numbers.py", "test_stiffness_json.py", "test_analysis_cli.py", "test_payload_runs.py"),
     "systems/gain_updater.py": ("test_systems.py", "test_closed_loop.py", "test_run_monitor.py"),
     "systems/modal_controller.py": ("test_systems.py", "test_poles.py"),
@@ -297,11 +298,11 @@ CATALOGUE = [
     M("simulation/diagram.py", "            v=self.v,\n", "            v=self.q,\n", "log.npz holds q as v"),
     M("simulation/diagram.py", "        tip=arm.tip_position(q),", "        tip=arm.tip_position(xd[:, :n]),", "tip from the reference, not the state"),
     # ---- CLI ----------------------------------------------------------------------------------
-    M("cli/main.py", '    print(f"  {\'max tip tracking error (mm)\':34s} {s[\'max_tip_error_m\'] * 1e3:8.2f}")', '    print(f"  {\'max tip tracking error (mm)\':34s} {s[\'max_tip_error_m\'] * 1e2:8.2f}")', "wrong unit factor in the printed table"),
-    M("cli/main.py", '    q = np.degrees(s["final_joint_angles_rad"])', '    q = np.asarray(s["final_joint_angles_rad"])', "radians printed as degrees"),
-    M("cli/main.py", "\" \".join(f\"{x:8.3f}\" for x in tau))", "\" \".join(f\"{x:8.3f}\" for x in sorted(tau)))", "printed torques reordered"),
-    M("cli/main.py", '    print(f"  {\'final tip error (mm)\':34s} {s[\'final_tip_error_m\'] * 1e3:8.4f}")', '    print(f"  {\'final tip error (mm)\':34s} {s[\'max_tip_error_m\'] * 1e3:8.4f}")', "wrong value printed"),
-    M("cli/main.py", "    sols = kin.all_solutions(p, theta3)", "    sols = kin.all_solutions(p, -theta3)", "orbit angle sign flipped in ik"),
+    M("cli/simulate_command.py", '    print(f"  {\'max tip tracking error (mm)\':34s} {s[\'max_tip_error_m\'] * 1e3:8.2f}")', '    print(f"  {\'max tip tracking error (mm)\':34s} {s[\'max_tip_error_m\'] * 1e2:8.2f}")', "wrong unit factor in the printed table"),
+    M("cli/simulate_command.py", '    q = np.degrees(s["final_joint_angles_rad"])', '    q = np.asarray(s["final_joint_angles_rad"])', "radians printed as degrees"),
+    M("cli/simulate_command.py", "\" \".join(f\"{x:8.3f}\" for x in tau))", "\" \".join(f\"{x:8.3f}\" for x in sorted(tau)))", "printed torques reordered"),
+    M("cli/simulate_command.py", '    print(f"  {\'final tip error (mm)\':34s} {s[\'final_tip_error_m\'] * 1e3:8.4f}")', '    print(f"  {\'final tip error (mm)\':34s} {s[\'max_tip_error_m\'] * 1e3:8.4f}")', "wrong value printed"),
+    M("cli/ik_command.py", "    sols = kin.all_solutions(p, theta3)", "    sols = kin.all_solutions(p, -theta3)", "orbit angle sign flipped in ik"),
     M("cli/arguments.py", '    if text not in ("+1", "1", "-1"):', '    if text not in ("+1", "1", "-1", "0"):', "0 accepted as a sign"),
 ]
 

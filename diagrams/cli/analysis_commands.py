@@ -1,38 +1,61 @@
-"""Analysis subcommands of ``redundant-arm``: ``poles``, ``stiffness`` and ``payload-scaling``.
+"""Analysis subcommands of ``redundant-arm``: ``poles``, ``stiffness`` and ``margins``.
 
-:func:`register` adds them to the main parser's subparsers.  Each prints a
-readable table, or JSON with ``--json``; bad input raises ``ValueError`` with a
-one-line message naming the value, which ``diagrams.cli.main`` reports with
-exit status 2.
+The linear analyses of the modal controller, in python-control (and Drake's
+``Linearize``).  Each prints a readable table, or JSON with ``--json``; bad
+input raises ``ValueError`` with a one-line message naming the value, which
+``diagrams.cli.main`` reports with exit status 2.  Their options are in
+:mod:`diagrams.cli.parser`.
 
 ::
 
     redundant-arm poles --q Q1 Q2 Q3 Q4 [--omega W --zeta Z | --modal-poles W1 Z1 ... W4 Z4]
     redundant-arm stiffness --tip X Y Z [--orbit-angle A --elbow ±1 --shoulder ±1] [--omega W]
-    redundant-arm payload-scaling [--scenario S] --payload KG
+    redundant-arm margins [--omega W --zeta Z | --modal-poles W1 Z1 ... Wn Zn]
+                          [--drive-bandwidth-hz B] [--delay-s D] [--rate-hz R]
+                          [--pade-order N] [--json]
+
+``margins`` gives the per-mode loop margins (issue 12, item 5).  Each mode's
+loop is L = (ω² + 2ζωs)/s² with the drive lag, the delay and the sampling of
+:mod:`diagrams.control.loop_margins`; the modal inertia cancels, so the modes
+differ only by their (ω, ζ), and with equal poles (eq. 11) all four loops are
+the same.
 """
 
 from __future__ import annotations
 
 import json
 
+import control
 import numpy as np
 
-from diagrams.cli.arguments import finite, sign, wrap_angle
+from diagrams.arm.dynamics import mass_matrix
+from diagrams.arm.kinematics import inverse_kinematics
+from diagrams.cli.arguments import wrap_angle
+from diagrams.cli.parser import DEFAULT_OMEGA_RAD_S, DEFAULT_ZETA
 from diagrams.config.ranges import OMEGA_RANGE_RAD_S, ZETA_RANGE
+from diagrams.control.loop_margins import PADE_ORDER_RANGE, mode_margins
+from diagrams.control.modal import ModalPoles, modal_decomposition
+from diagrams.control.poles import closed_loop_poles, linearize_closed_loop_diagram, match_poles
+from diagrams.control.stiffness import cartesian_stiffness, compliance_dcgain, stiffness_ellipsoid
 
-__all__ = ["cmd_payload_scaling", "cmd_poles", "cmd_stiffness", "register"]
+__all__ = ["cmd_margins", "cmd_poles", "cmd_stiffness", "run"]
 
-DEFAULT_OMEGA_RAD_S = 2.4
-DEFAULT_ZETA = 1.0
+
+def run(args) -> int:
+    """Run ``poles``, ``stiffness`` or ``margins``, whichever ``args.command`` names.
+
+    Returns
+    -------
+    int
+        The exit status, 0 (bad input raises ``ValueError``).
+    """
+    return {"poles": cmd_poles, "stiffness": cmd_stiffness, "margins": cmd_margins}[args.command](args)
 
 
 # --------------------------------------------------------------------------- #
 # poles
 # --------------------------------------------------------------------------- #
 def _poles_from_args(args):
-    from diagrams.control.modal import ModalPoles
-
     if args.modal_poles is not None:
         if args.omega is not None or args.zeta is not None:
             raise ValueError("give either --omega/--zeta or --modal-poles, not both")
@@ -58,12 +81,6 @@ def _check_range(flag, value, bounds, unit):
 
 def cmd_poles(args) -> int:
     """Closed-loop poles at q: Drake ``Linearize`` + python-control, against the assigned ones."""
-    import control
-
-    from diagrams.arm.dynamics import mass_matrix
-    from diagrams.control.modal import modal_decomposition
-    from diagrams.control.poles import closed_loop_poles, linearize_closed_loop_diagram, match_poles
-
     q = np.asarray(args.q, float)
     poles = _poles_from_args(args)
     lam, _ = modal_decomposition(mass_matrix(q))
@@ -116,10 +133,6 @@ def cmd_poles(args) -> int:
 # --------------------------------------------------------------------------- #
 def cmd_stiffness(args) -> int:
     """Cartesian stiffness (eq. 13) at a tip position, and what 100 N does there."""
-    from diagrams.arm.kinematics import inverse_kinematics
-    from diagrams.control.modal import ModalPoles
-    from diagrams.control.stiffness import cartesian_stiffness, compliance_dcgain, stiffness_ellipsoid
-
     p = np.asarray(args.tip, float)
     _check_range("--omega", args.omega, OMEGA_RANGE_RAD_S, " rad/s")
     args.orbit_angle = wrap_angle(args.orbit_angle)
@@ -162,70 +175,58 @@ def cmd_stiffness(args) -> int:
 
 
 # --------------------------------------------------------------------------- #
-# payload-scaling
+# margins
 # --------------------------------------------------------------------------- #
-def cmd_payload_scaling(args) -> int:
-    """Eq. (16): simulate nominal, payload and scaled runs; print T′, ω′ and the peak torques."""
-    from diagrams.studies.payload_scaling import scale_for_payload
-    from diagrams.config.scenario import load_scenario
+def _fmt(value, spec, none="—"):
+    return none if value is None else format(value, spec)
 
-    from diagrams.simulation.preflight import check_work
 
-    name, scenario = load_scenario(args.scenario)
-    check_work(scenario)
-    res = scale_for_payload(scenario, args.payload, verify=True)
-    out = {"scenario": name, **res.as_dict()}
+def cmd_margins(args) -> int:
+    """Print per-mode gain, phase and delay margins, critical delay and drive bandwidth."""
+    poles = _poles_from_args(args)
+    pade_order = args.pade_order
+    if pade_order != int(pade_order):
+        raise ValueError(f"--pade-order must be an integer in [{PADE_ORDER_RANGE[0]}, {PADE_ORDER_RANGE[1]}], got {pade_order:g}")
+    cache = {}
+    rows = []
+    for i, (w, z) in enumerate(zip(poles.omega_rad_s, poles.zeta)):
+        if (w, z) not in cache:
+            cache[(w, z)] = mode_margins(w, z, args.drive_bandwidth_hz, args.delay_s, args.rate_hz, int(pade_order))
+        rows.append({"mode": i + 1, **cache[(w, z)]})
+    out = {
+        "drive_bandwidth_hz": args.drive_bandwidth_hz,
+        "delay_s": args.delay_s,
+        "rate_hz": args.rate_hz,
+        "pade_order": int(pade_order),
+        "loop": "per mode L = (ω² + 2ζωs)/s² · drive · delay, broken at the plant input; modal inertia cancels",
+        "null_means": "gain_margin, gain_margin_dB: infinite; phase_crossover_rad_s: none; critical_delay_s: never "
+        "unstable; critical_drive_bandwidth_hz: no drive bandwidth stabilises; critical_delay_pade_s, "
+        "first_unstable_delay_samples: not computed (sampled / continuous loop)",
+        "modes": rows,
+        "stable": all(r["stable"] for r in rows),
+    }
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
-    print(f"scenario {name}, payload {res.payload_mass_kg:g} kg (eq. 16: T′ = T √(τ_payload/τ_nominal), ω′ = ω T/T′)")
-    print(f"  {'':28s} {'T (s)':>8s} {'ω (rad/s)':>10s} {'rule 2π·4/T':>12s} {'peak |τ| (Nm)':>14s}")
-    print(f"  {'nominal, no payload':28s} {res.duration_s:8.3f} {res.omega_rad_s:10.4f} {res.bandwidth_rule_rad_s:12.4f} {res.peak_torque_nominal_Nm:14.4f}")
-    print(f"  {'payload, nominal T':28s} {res.duration_s:8.3f} {res.omega_rad_s:10.4f} {res.bandwidth_rule_rad_s:12.4f} {res.peak_torque_payload_Nm:14.4f}")
+    drive = "ideal drive" if args.drive_bandwidth_hz is None else f"first-order drive {args.drive_bandwidth_hz:g} Hz"
+    rate = "continuous" if args.rate_hz is None else f"ZOH at {args.rate_hz:g} Hz (exact discrete loop)"
+    print(f"per-mode loop margins: {drive}, delay {args.delay_s:g} s, {rate}")
     print(
-        f"  {'payload, scaled T′':28s} {res.scaled_duration_s:8.3f} {res.scaled_omega_rad_s:10.4f} "
-        f"{res.scaled_bandwidth_rule_rad_s:12.4f} {res.peak_torque_scaled_Nm:14.4f}"
+        f"  {'mode':>4s} {'ω':>8s} {'ζ':>6s} {'GM (dB)':>8s} {'PM (deg)':>8s} {'ω_c':>8s} {'DM (ms)':>9s}"
+        f" {'τ_crit (ms)':>11s} {'B_crit (Hz)':>11s} {'stable':>6s}"
     )
-    print(
-        f"  T′/T = {res.time_scale:.4f}; scaled peak / nominal peak = "
-        f"{res.peak_torque_scaled_Nm / res.peak_torque_nominal_Nm:.4f}"
-    )
+    for r in rows:
+        gm = "inf" if r["gain_margin_dB"] is None else f"{r['gain_margin_dB']:.2f}"
+        bw = r["critical_drive_bandwidth_hz"]
+        print(
+            f"  {r['mode']:4d} {r['omega_rad_s']:8.3f} {r['zeta']:6.3f} {gm:>8s} {r['phase_margin_deg']:8.2f}"
+            f" {_fmt(r['crossover_rad_s'], '8.3f'):>8s} {_fmt(None if r['delay_margin_s'] is None else r['delay_margin_s'] * 1e3, '9.3f'):>9s}"
+            f" {_fmt(None if r['critical_delay_s'] is None else r['critical_delay_s'] * 1e3, '11.3f'):>11s}"
+            f" {'none' if bw is None else f'{bw:.4g}':>11s} {'yes' if r['stable'] else 'NO':>6s}"
+        )
+    print("  GM gain margin, PM phase margin, ω_c crossover (rad/s), DM delay margin PM/ω_c;")
+    print("  τ_crit: delay at which the mode goes unstable (with this drive and rate);")
+    print("  B_crit: lowest first-order drive bandwidth keeping it stable (with this delay and rate; none: no drive does)")
+    if args.rate_hz is not None:
+        print(f"  first unstable whole-sample delay: {', '.join(str(r['first_unstable_delay_samples']) for r in rows)} samples")
     return 0
-
-
-def register(subparsers) -> None:
-    """Add the ``poles``, ``stiffness`` and ``payload-scaling`` subcommands.
-
-    Parameters
-    ----------
-    subparsers
-        The object returned by ``ArgumentParser.add_subparsers``.
-    """
-    sp = subparsers.add_parser("poles", help="closed-loop poles at a configuration (Drake Linearize + python-control)")
-    sp.add_argument("--q", nargs=4, type=finite("joint angle"), required=True, metavar=("Q1", "Q2", "Q3", "Q4"), help="joint angles (rad)")
-    sp.add_argument("--omega", type=finite("omega"), help=f"equal-pole natural frequency (rad/s), default {DEFAULT_OMEGA_RAD_S}")
-    sp.add_argument("--zeta", type=finite("zeta"), help=f"equal-pole damping ratio, default {DEFAULT_ZETA}")
-    sp.add_argument(
-        "--modal-poles",
-        nargs="+",
-        type=finite("modal pole"),
-        metavar="W Z",
-        help="per-mode poles: ω1 ζ1 ω2 ζ2 ω3 ζ3 ω4 ζ4, modes by increasing modal inertia",
-    )
-    sp.add_argument("--json", action="store_true", help="machine-readable output")
-    sp.set_defaults(func=cmd_poles)
-
-    st = subparsers.add_parser("stiffness", help="Cartesian stiffness (eq. 13) at a tip position")
-    st.add_argument("--tip", nargs=3, type=finite("tip coordinate"), required=True, metavar=("X", "Y", "Z"), help="tip position (m)")
-    st.add_argument("--orbit-angle", type=finite("orbit angle"), default=0.0, help="θ3 (rad), default 0")
-    st.add_argument("--elbow", type=sign, default=-1, help="sign of θ4, default -1 (the fig4 branch)")
-    st.add_argument("--shoulder", type=sign, default=1, help="sign of √D, default +1 (the fig4 branch)")
-    st.add_argument("--omega", type=finite("omega"), default=DEFAULT_OMEGA_RAD_S, help=f"all poles at ω (rad/s), default {DEFAULT_OMEGA_RAD_S}")
-    st.add_argument("--json", action="store_true", help="machine-readable output")
-    st.set_defaults(func=cmd_stiffness)
-
-    ps = subparsers.add_parser("payload-scaling", help="eq. (16): stretch T for a payload, verified by simulation")
-    ps.add_argument("--scenario", default="fig4", help="a named scenario or a YAML file, default fig4")
-    ps.add_argument("--payload", type=finite("payload"), required=True, metavar="KG", help="payload mass (kg), in (0, 100]")
-    ps.add_argument("--json", action="store_true", help="machine-readable output")
-    ps.set_defaults(func=cmd_payload_scaling)

@@ -14,10 +14,11 @@ import json
 import numpy as np
 
 from diagrams.arm.seven_dof import pose_kinematics as fk
+from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
 from diagrams.arm.seven_dof.geometry import TOOL_LENGTH_M
 from diagrams.cli.arguments import wrap_intervals
 
-__all__ = ["cmd_ik_full", "drake_pose_errors"]
+__all__ = ["drake_pose_errors", "run"]
 
 
 def drake_pose_errors(q_list, p_target, R_target):
@@ -33,8 +34,6 @@ def drake_pose_errors(q_list, p_target, R_target):
     -------
     list of (float, float)
     """
-    from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
-
     plant = make_full_plant()
     ctx = plant.CreateDefaultContext()
     frame = tool_frame(plant)
@@ -51,8 +50,19 @@ def drake_pose_errors(q_list, p_target, R_target):
     return out
 
 
-def cmd_ik_full(args) -> int:
-    """Body of ``ik --arm full`` (``args``: tip, rpy, orbit_angle, json)."""
+def run(args) -> int:
+    """Run ``ik --arm full`` (``args``: tip, rpy, orbit_angle, json); :mod:`diagrams.cli.ik_command` calls it.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    ValueError
+        An unreachable wrist centre, with one line.
+    """
     p = np.array(args.tip, dtype=float)
     rpy = np.array(args.rpy if args.rpy is not None else (0.0, 0.0, 0.0), dtype=float)
     R = fk.rpy_to_rotation(rpy)

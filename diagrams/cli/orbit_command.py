@@ -16,7 +16,8 @@ bound: the orbit limit of Fig. 3 (D = 0), a named joint's limit, or the ±π cut
                    "bounds": [[reason_lo, reason_hi], ...], "theta4_rad": ..., "note": ...}, ...]}
 
 An unreachable tip or bad limits raise ``ValueError`` with one line, which
-``diagrams.cli.main`` reports with exit status 2.
+``diagrams.cli.main`` reports with exit status 2.  Its options are in
+:mod:`diagrams.cli.parser`.
 """
 
 from __future__ import annotations
@@ -25,17 +26,16 @@ import json
 
 import numpy as np
 
-from diagrams.cli.arguments import finite
+from diagrams.arm.feasibility import check_joint_limits, feasible_sets_all_branches
+from diagrams.arm.kinematics import orbit_angle_limits
+from diagrams.arm.parameters import JOINT_NAMES
 
-__all__ = ["cmd_orbit", "register"]
+__all__ = ["run"]
 
 _TEXT = {"orbit limit": "orbit limit (Fig. 3, D = 0)", "wrap": "±π cut (continues across)"}
 
 
 def _limits_from_args(values):
-    from diagrams.arm.parameters import JOINT_NAMES
-    from diagrams.arm.feasibility import check_joint_limits
-
     if values is None:
         return None
     n = len(JOINT_NAMES)
@@ -47,12 +47,14 @@ def _limits_from_args(values):
     return check_joint_limits(np.reshape(values, (n, 2)), "--joint-limits")
 
 
-def cmd_orbit(args) -> int:
-    """Print the feasible orbit-angle intervals and their bounds, per branch."""
-    from diagrams.arm.parameters import JOINT_NAMES
-    from diagrams.arm.feasibility import feasible_sets_all_branches
-    from diagrams.arm.kinematics import orbit_angle_limits
+def run(args) -> int:
+    """Run ``orbit``: print the feasible orbit-angle intervals and their bounds, per branch.
 
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     p = np.asarray(args.tip, float)
     limits = _limits_from_args(args.joint_limits)
     orbit_angle_limits(p)  # an unreachable tip: one line naming its distance and the reachable range
@@ -78,24 +80,3 @@ def cmd_orbit(args) -> int:
         for (lo, hi), (rl, rh) in zip(s.intervals, s.reasons):
             print(f"    [{lo:+.9f}, {hi:+.9f}] rad   lower end: {_TEXT.get(rl, rl)};  upper end: {_TEXT.get(rh, rh)}")
     return 0
-
-
-def register(subparsers) -> None:
-    """Add the ``orbit`` subcommand.
-
-    Parameters
-    ----------
-    subparsers
-        The object returned by ``ArgumentParser.add_subparsers``.
-    """
-    op = subparsers.add_parser("orbit", help="feasible orbit angles at a tip, per branch, with joint limits (exact intervals)")
-    op.add_argument("--tip", nargs=3, type=finite("tip coordinate"), required=True, metavar=("X", "Y", "Z"), help="tip position (m)")
-    op.add_argument(
-        "--joint-limits",
-        nargs="+",
-        type=finite("joint limit"),
-        metavar="LO HI",
-        help="lo hi (rad) for each joint θ1..θ4, 8 numbers; a joint is within them when some 2π-equivalent is",
-    )
-    op.add_argument("--json", action="store_true", help="machine-readable output")
-    op.set_defaults(func=cmd_orbit)

@@ -1,6 +1,6 @@
 """Sweep subcommands of ``redundant-arm``: ``sweep`` and ``sweep-plot``.
 
-:func:`register` adds them to the main parser's subparsers::
+Their options are in :mod:`diagrams.cli.parser`::
 
     redundant-arm sweep SPEC.yaml --output DIR [--workers N | --scheduler tcp://HOST:8786]
                         [--resume] [--set KEY=VALUE ...] [--quiet] [--plot]
@@ -21,9 +21,22 @@ import signal
 import sys
 from pathlib import Path
 
-from diagrams.cli.arguments import positive_int
+from diagrams.cli.arguments import EXIT_INTERRUPTED, EXIT_TERMINATED
+from diagrams.plots.sweep_plots import save_sweep_plots
+from diagrams.studies.sweeps import RESULTS_FILE, load_results, load_spec, run_sweep, software_versions
 
-__all__ = ["cmd_sweep", "cmd_sweep_plot", "register"]
+__all__ = ["cmd_sweep", "cmd_sweep_plot", "run"]
+
+
+def run(args) -> int:
+    """Run ``sweep`` or ``sweep-plot``, whichever ``args.command`` names.
+
+    Returns
+    -------
+    int
+        The exit status: 0, or 130 (SIGINT) / 143 (SIGTERM) for a stopped sweep.
+    """
+    return {"sweep": cmd_sweep, "sweep-plot": cmd_sweep_plot}[args.command](args)
 
 
 class _Terminated(KeyboardInterrupt):
@@ -35,8 +48,7 @@ def _on_sigterm(signum, frame):
 
 
 def cmd_sweep(args) -> int:
-    from diagrams.studies.sweeps import load_spec, run_sweep
-
+    """Run the sweep spec into ``--output`` and print what it did."""
     if args.scheduler and args.workers is not None:
         raise ValueError("give --workers (embedded LocalCluster) or --scheduler (an existing cluster), not both")
     spec = load_spec(args.spec)
@@ -52,8 +64,6 @@ def cmd_sweep(args) -> int:
             quiet=args.quiet,
         )
     except KeyboardInterrupt as exc:
-        from diagrams.studies.sweeps import RESULTS_FILE, load_results
-
         try:
             n = load_results(args.output).num_rows
         except ValueError:
@@ -64,7 +74,7 @@ def cmd_sweep(args) -> int:
             "continue with --resume",
             file=sys.stderr,
         )
-        return 143 if isinstance(exc, _Terminated) else 130
+        return EXIT_TERMINATED if isinstance(exc, _Terminated) else EXIT_INTERRUPTED
     finally:
         signal.signal(signal.SIGTERM, previous)
     counts = ", ".join(f"{report.counts.get(k, 0)} {k}" for k in ("ok", "failed", "invalid"))
@@ -74,8 +84,6 @@ def cmd_sweep(args) -> int:
     )
     print(f"wrote {report.output / 'results.parquet'}")
     if report.kept_other_versions:
-        from diagrams.studies.sweeps import software_versions
-
         made = "; ".join(f"{n} by {v}" for v, n in report.kept_other_versions.items())
         print(
             f"redundant-arm sweep: note: {sum(report.kept_other_versions.values())} row(s) kept from before were made by other "
@@ -90,41 +98,12 @@ def cmd_sweep(args) -> int:
 def _plot(out, value, heatmap, scatter, color) -> None:
     import matplotlib
 
-    matplotlib.use("Agg")
-    from diagrams.plots.sweep_plots import save_sweep_plots
-
+    matplotlib.use("Agg")  # before save_sweep_plots imports pyplot; files only
     for path in save_sweep_plots(out, value=value, heatmap=heatmap, scatter=scatter, color=color):
         print(f"wrote {path}")
 
 
 def cmd_sweep_plot(args) -> int:
+    """Write the figures of a finished sweep in ``args.dir``."""
     _plot(Path(args.dir), args.value, args.heatmap, args.scatter, args.color)
     return 0
-
-
-def register(subparsers) -> None:
-    """Add the ``sweep`` and ``sweep-plot`` subcommands.
-
-    Parameters
-    ----------
-    subparsers
-        The object returned by ``ArgumentParser.add_subparsers``.
-    """
-    sw = subparsers.add_parser("sweep", help="run many scenarios from a sweep spec on Dask; write DIR/results.parquet")
-    sw.add_argument("spec", help="sweep spec YAML (see the README's section on sweeps)")
-    sw.add_argument("--output", required=True, help="output directory (results.parquet, parts/, spec.yaml)")
-    sw.add_argument("--workers", type=positive_int, help="worker processes of the embedded LocalCluster (default 2; at most 2 per core)")
-    sw.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask scheduler, e.g. tcp://HOST:8786")
-    sw.add_argument("--resume", action="store_true", help="continue the sweep in --output, skipping runs already done")
-    sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a base-scenario field; repeatable")
-    sw.add_argument("--quiet", action="store_true", help="no progress bar")
-    sw.add_argument("--plot", action="store_true", help="also write the sweep-plot figures at the end")
-    sw.set_defaults(func=cmd_sweep)
-
-    sp = subparsers.add_parser("sweep-plot", help="plots of a finished sweep: a heatmap over two fields and a scatter")
-    sp.add_argument("dir", help="a sweep's output directory")
-    sp.add_argument("--value", help="summary quantity to plot (default max_tip_error_m)")
-    sp.add_argument("--heatmap", nargs=2, metavar=("X", "Y"), help="input columns of the heatmap (default: the first two varying)")
-    sp.add_argument("--scatter", metavar="X", help="input column of the scatter (default: the first varying)")
-    sp.add_argument("--color", metavar="C", help="colour the scatter by this column")
-    sp.set_defaults(func=cmd_sweep_plot)

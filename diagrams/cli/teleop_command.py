@@ -9,7 +9,8 @@ button in Meshcat is clicked, ``--duration`` seconds have passed, or Ctrl-C
 (exit status 130, one line).  Meshcat's server lives in this process, so it
 closes when the command ends.  Without a terminal (stdin not a TTY, as under
 ``nohup`` or a pipe) and without ``--duration``, the command says so and runs
-for :data:`DEFAULT_UNATTENDED_DURATION_S`.
+for :data:`~diagrams.cli.parser.DEFAULT_UNATTENDED_DURATION_S`.  Its options are
+in :mod:`diagrams.cli.parser`.
 """
 
 from __future__ import annotations
@@ -17,40 +18,20 @@ from __future__ import annotations
 import logging
 import sys
 
-from diagrams.cli.arguments import finite
+from diagrams.apps.teleoperation import STOP_BUTTON, Teleop
+from diagrams.cli.parser import DEFAULT_UNATTENDED_DURATION_S
 
-__all__ = ["DEFAULT_UNATTENDED_DURATION_S", "MAX_DURATION_S", "cmd_teleop", "register"]
-
-#: How long ``teleop`` runs without a terminal and without ``--duration`` (s).
-DEFAULT_UNATTENDED_DURATION_S = 600.0
-#: The largest ``--duration`` accepted (s): one day.
-MAX_DURATION_S = 86400.0
+__all__ = ["run"]
 
 
-def register(subparsers) -> None:
-    """Add the ``teleop`` subcommand to the main parser's subparsers."""
-    tp = subparsers.add_parser("teleop", help="move the arm with sliders in Meshcat (closed-form IK, orbit angle, branch)")
-    tp.add_argument(
-        "--arm",
-        choices=("positioning", "full"),
-        default="positioning",
-        help="the paper's 4-DOF positioning arm (default; the tip is the wrist centre) or the full 7-DOF arm "
-        "(the tip is the tool frame, with roll, pitch and yaw sliders)",
-    )
-    tp.add_argument(
-        "--duration",
-        type=finite("--duration", 0.0, MAX_DURATION_S, "s"),
-        metavar="S",
-        help="stop after S seconds (default: until Stop is clicked or Ctrl-C; without a terminal, "
-        f"{DEFAULT_UNATTENDED_DURATION_S:g} s)",
-    )
-    tp.set_defaults(func=cmd_teleop)
+def run(args) -> int:
+    """Run ``teleop`` (``args``: arm, duration) until Stop, the duration or Ctrl-C.
 
-
-def cmd_teleop(args) -> int:
-    """Body of ``teleop`` (``args``: arm, duration)."""
-    from diagrams.apps.teleoperation import STOP_BUTTON, Teleop
-
+    Returns
+    -------
+    int
+        The exit status, 0 (Ctrl-C comes out as ``KeyboardInterrupt``).
+    """
     duration = args.duration
     unattended = duration is None and not (sys.stdin is not None and sys.stdin.isatty())
     if unattended:

@@ -1,0 +1,119 @@
+"""The time-scaling subcommands of ``redundant-arm``: ``plan`` and ``payload-scaling``.
+
+::
+
+    redundant-arm plan --start X Y Z --goal X Y Z [--payload KG] [--torque-fraction F]
+                       [--tip-speed V] [--tolerance R] [--bandwidth-factor C] [--max-omega W]
+                       [--scenario S] [--allow-long] [--json]
+    redundant-arm payload-scaling [--scenario S] --payload KG [--json]
+
+``plan`` prints the plan (T, ω, the rule that bound T), the peak torque the model
+predicted for the final T and the peak of the verifying simulation, and every
+iteration.  See :mod:`diagrams.studies.move_planning` for the rules.
+``payload-scaling`` applies eq. (16) once, T′ = T √(τ_payload/τ_nominal) and
+ω′ = ω T/T′ (:mod:`diagrams.studies.payload_scaling`), and simulates the
+nominal, payload and scaled runs.  Both verify by simulation.  Bad input raises
+``ValueError`` with one line, reported by ``diagrams.cli.main`` with exit
+status 2.  Their options are in :mod:`diagrams.cli.parser`.
+"""
+
+from __future__ import annotations
+
+import json
+
+from diagrams.arm.parameters import EFFORT_LIMIT_NM
+from diagrams.config.scenario import load_scenario
+from diagrams.simulation.preflight import check_work
+from diagrams.studies.move_planning import plan_move
+from diagrams.studies.payload_scaling import scale_for_payload
+
+__all__ = ["cmd_payload_scaling", "cmd_plan", "run"]
+
+
+def run(args) -> int:
+    """Run ``plan`` or ``payload-scaling``, whichever ``args.command`` names.
+
+    Returns
+    -------
+    int
+        The exit status, 0 (bad input raises ``ValueError``).
+    """
+    return {"plan": cmd_plan, "payload-scaling": cmd_payload_scaling}[args.command](args)
+
+
+# --------------------------------------------------------------------------- #
+# plan
+# --------------------------------------------------------------------------- #
+def cmd_plan(args) -> int:
+    """Plan the move and print it (a table, or JSON with ``--json``)."""
+    name, base = load_scenario(args.scenario) if args.scenario else ("default", None)
+    plan = plan_move(
+        args.start,
+        args.goal,
+        payload_mass_kg=args.payload,
+        torque_fraction=args.torque_fraction,
+        tip_speed_m_s=args.tip_speed,
+        base=base,
+        tolerance=args.tolerance,
+        max_iterations=args.max_iterations,
+        bandwidth_factor=args.bandwidth_factor,
+        max_omega_rad_s=args.max_omega,
+        allow_long=args.allow_long,
+    )
+    out = {"base_scenario": name, **plan.as_dict()}
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(
+        f"move {plan.start} → {plan.goal} m ({plan.distance_m:.4g} m), payload {plan.payload_mass_kg:g} kg (modelled), "
+        f"base scenario {name}"
+    )
+    print(f"  {'duration T (s)':38s} {plan.duration_s:10.4f}   bound by: {plan.binding_rule}")
+    print(f"  {'pole frequency ω (rad/s)':38s} {plan.omega_rad_s:10.4f}   = {plan.bandwidth_factor:g} · 2π·4/T")
+    print(
+        f"  {'target peak torque (Nm)':38s} {plan.target_peak_torque_Nm:10.4f}   "
+        f"= {plan.torque_fraction:g} × {EFFORT_LIMIT_NM:g} Nm, tolerance {plan.tolerance:.1%}"
+    )
+    print(f"  {'predicted peak torque (Nm)':38s} {plan.predicted_peak_torque_Nm:10.4f}   (before the verifying simulation)")
+    print(f"  {'simulated peak torque (Nm)':38s} {plan.peak_torque_Nm:10.4f}   (verifying simulation, {plan.scenario.sim_time:g} s)")
+    print(
+        f"  {'tip speed, average / peak (m/s)':38s} {plan.average_tip_speed_m_s:10.4f} {plan.peak_tip_speed_m_s:8.4f}   "
+        f"limit {plan.tip_speed_m_s:g} on the peak"
+    )
+    bounds = ", ".join(f"{k.replace('_', ' ')} {v:.4g} s" for k, v in plan.lower_bounds_s.items())
+    print(f"  {'lower bounds on T':38s} {bounds}")
+    print(f"  iterations: {plan.iterations}")
+    print(f"    {'#':>2s} {'T (s)':>10s} {'ω (rad/s)':>10s} {'predicted (Nm)':>15s} {'simulated (Nm)':>15s}  predicted by")
+    for i, h in enumerate(plan.history, 1):
+        print(
+            f"    {i:2d} {h.duration_s:10.4f} {h.omega_rad_s:10.4f} {h.predicted_peak_torque_Nm:15.4f} "
+            f"{h.peak_torque_Nm:15.4f}  {h.predicted_by}"
+        )
+    return 0
+
+
+# --------------------------------------------------------------------------- #
+# payload-scaling
+# --------------------------------------------------------------------------- #
+def cmd_payload_scaling(args) -> int:
+    """Eq. (16): simulate nominal, payload and scaled runs; print T′, ω′ and the peak torques."""
+    name, scenario = load_scenario(args.scenario)
+    check_work(scenario)
+    res = scale_for_payload(scenario, args.payload, verify=True)
+    out = {"scenario": name, **res.as_dict()}
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"scenario {name}, payload {res.payload_mass_kg:g} kg (eq. 16: T′ = T √(τ_payload/τ_nominal), ω′ = ω T/T′)")
+    print(f"  {'':28s} {'T (s)':>8s} {'ω (rad/s)':>10s} {'rule 2π·4/T':>12s} {'peak |τ| (Nm)':>14s}")
+    print(f"  {'nominal, no payload':28s} {res.duration_s:8.3f} {res.omega_rad_s:10.4f} {res.bandwidth_rule_rad_s:12.4f} {res.peak_torque_nominal_Nm:14.4f}")
+    print(f"  {'payload, nominal T':28s} {res.duration_s:8.3f} {res.omega_rad_s:10.4f} {res.bandwidth_rule_rad_s:12.4f} {res.peak_torque_payload_Nm:14.4f}")
+    print(
+        f"  {'payload, scaled T′':28s} {res.scaled_duration_s:8.3f} {res.scaled_omega_rad_s:10.4f} "
+        f"{res.scaled_bandwidth_rule_rad_s:12.4f} {res.peak_torque_scaled_Nm:14.4f}"
+    )
+    print(
+        f"  T′/T = {res.time_scale:.4f}; scaled peak / nominal peak = "
+        f"{res.peak_torque_scaled_Nm / res.peak_torque_nominal_Nm:.4f}"
+    )
+    return 0

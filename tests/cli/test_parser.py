@@ -1,0 +1,99 @@
+"""diagrams.cli.parser and the dispatch in diagrams.cli.main: a light parser, one command module per subcommand."""
+
+import argparse
+import json
+import subprocess
+import sys
+
+import pytest
+
+from diagrams.cli import main as cli_main
+from diagrams.cli import parser as cli_parser
+
+SUBCOMMANDS = ["simulate", "ik", "poles", "stiffness", "payload-scaling", "orbit", "teleop", "plan", "sweep", "sweep-plot", "margins"]
+
+
+def _subcommands(ap):
+    return next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction)).choices
+
+
+def test_the_parser_has_every_subcommand_in_order():
+    assert list(_subcommands(cli_parser.build_parser())) == SUBCOMMANDS
+
+
+def test_the_defaults_repeated_from_heavy_modules_equal_their_sources():
+    """The help texts print them, and the parser must not import pydrake (move_planning), numpy (loop_margins) or dataclasses."""
+    from diagrams.arm import parameters
+    from diagrams.control import loop_margins
+    from diagrams.studies import move_planning
+
+    assert cli_parser.EFFORT_LIMIT_NM == parameters.EFFORT_LIMIT_NM
+    assert cli_parser.MAX_PAYLOAD_KG == parameters.MAX_PAYLOAD_KG
+    assert cli_parser.PLAN_TORQUE_FRACTION == move_planning.DEFAULT_TORQUE_FRACTION
+    assert cli_parser.PLAN_TIP_SPEED_M_S == move_planning.DEFAULT_TIP_SPEED_M_S
+    assert cli_parser.PLAN_TOLERANCE == move_planning.DEFAULT_TOLERANCE
+    assert cli_parser.PLAN_MAX_ITERATIONS == move_planning.DEFAULT_MAX_ITERATIONS
+    assert cli_parser.MARGINS_PADE_ORDER == loop_margins.PADE_ORDER
+    assert cli_parser.MARGINS_DRIVE_BANDWIDTH_RANGE_HZ == loop_margins.DRIVE_BANDWIDTH_RANGE_HZ
+    assert cli_parser.MARGINS_DELAY_RANGE_S == loop_margins.DELAY_RANGE_S
+    assert cli_parser.MARGINS_RATE_RANGE_HZ == loop_margins.RATE_RANGE_HZ
+    assert cli_parser.MARGINS_PADE_ORDER_RANGE == loop_margins.PADE_ORDER_RANGE
+
+
+def test_the_parsed_defaults():
+    ap = cli_parser.build_parser()
+    plan = ap.parse_args(["plan", "--start", "0", "0", "1", "--goal", "0", "1", "0"])
+    assert (plan.torque_fraction, plan.tip_speed, plan.tolerance, plan.max_iterations) == (3.0 / 200.0, 0.5, 0.02, 8)
+    assert plan.max_omega == 1e3 and plan.payload == 0.0
+    margins = ap.parse_args(["margins"])
+    assert (margins.omega, margins.zeta, margins.pade_order, margins.delay_s, margins.rate_hz) == (None, None, 6, 0.0, None)
+    assert ap.parse_args(["stiffness", "--tip", "0", "1", "0"]).omega == cli_parser.DEFAULT_OMEGA_RAD_S == 2.4
+    assert ap.parse_args(["teleop"]).duration is None
+
+
+@pytest.mark.parametrize("command", SUBCOMMANDS)
+def test_every_subcommand_has_a_module_that_runs_it(command):
+    module = cli_main._command_module(argparse.Namespace(command=command, arm="positioning"))
+    assert module.__name__.startswith("diagrams.cli.") and module.__name__.endswith(("_command", "_commands"))
+    assert callable(module.run)
+
+
+def test_building_the_parser_imports_nothing_heavy():
+    """The command line's own modules and the parser: the standard library and constants only."""
+    code = (
+        "import sys, json; from diagrams.cli.main import main; from diagrams.cli.parser import build_parser; "
+        "build_parser().parse_args(['ik']); "
+        "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
+        "('numpy', 'pydrake', 'matplotlib', 'control', 'scipy', 'dask', 'pyarrow', 'dataclasses') or m.startswith('diagrams.'))))"
+    )
+    loaded = json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+    assert loaded == [
+        "diagrams.cli",
+        "diagrams.cli.arguments",
+        "diagrams.cli.main",
+        "diagrams.cli.parser",
+        "diagrams.config",
+        "diagrams.config.ranges",
+        "diagrams.plots",
+        "diagrams.plots.plot_worker",
+    ]
+
+
+@pytest.mark.parametrize(
+    "argv, heavy, light",
+    [
+        (["ik", "--json"], [], ["pydrake", "matplotlib", "control"]),
+        (["orbit", "--tip", "0.2", "0.1", "1.2", "--json"], [], ["pydrake", "matplotlib", "control"]),
+        (["teleop", "--duration", "-1"], [], ["numpy", "pydrake"]),  # refused by the parser
+        (["ik", "--arm", "full", "--json"], ["pydrake"], ["matplotlib", "control"]),
+    ],
+)
+def test_a_command_imports_only_what_it_needs(argv, heavy, light):
+    code = (
+        "import sys; from diagrams.cli.main import main; status = main(sys.argv[1:]); "
+        "print('loaded:', *(m for m in ('numpy', 'pydrake', 'matplotlib', 'control') if m in sys.modules), file=sys.stderr)"
+    )
+    p = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True, timeout=300)
+    loaded = p.stderr.splitlines()[-1].split()
+    assert loaded[0] == "loaded:", p.stderr
+    assert all(m in loaded for m in heavy) and not any(m in loaded for m in light), loaded
