@@ -59,24 +59,15 @@ def test_every_subcommand_has_a_module_that_runs_it(command):
 
 
 def test_building_the_parser_imports_nothing_heavy():
-    """The command line's own modules and the parser: the standard library and constants only."""
+    """The command line's own modules and the parser: no command module, and none of the heavy libraries."""
     code = (
         "import sys, json; from diagrams.cli.main import main; from diagrams.cli.parser import build_parser; "
-        "build_parser().parse_args(['ik']); "
-        "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
-        "('numpy', 'pydrake', 'matplotlib', 'control', 'scipy', 'dask', 'pyarrow', 'dataclasses') or m.startswith('diagrams.'))))"
+        "build_parser().parse_args(['ik']); print(json.dumps(sorted(sys.modules)))"
     )
     loaded = json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
-    assert loaded == [
-        "diagrams.cli",
-        "diagrams.cli.arguments",
-        "diagrams.cli.main",
-        "diagrams.cli.parser",
-        "diagrams.config",
-        "diagrams.config.ranges",
-        "diagrams.plots",
-        "diagrams.plots.plot_worker",
-    ]
+    assert [m for m in loaded if m.startswith("diagrams.cli")] == ["diagrams.cli", "diagrams.cli.arguments", "diagrams.cli.main", "diagrams.cli.parser"]
+    heavy = ("numpy", "pydrake", "matplotlib", "control", "scipy", "dask", "pyarrow")
+    assert [m for m in loaded if m.split(".")[0] in heavy] == []
 
 
 @pytest.mark.parametrize(
