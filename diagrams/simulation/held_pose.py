@@ -29,7 +29,7 @@ def add_held_setpoint_loop(builder, q, gains_vector=None):
     The set-point and the gains (eq. 9) come from ``ConstantVectorSource`` systems,
     so the gains are frozen: the loop of a held configuration, as linearised by
     :func:`linearize_closed_loop_diagram` and pushed by
-    :func:`diagrams.control.stiffness.tip_force_response`.
+    :func:`diagrams.studies.tip_force.tip_force_response`.
 
     Parameters
     ----------
