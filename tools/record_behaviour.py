@@ -16,6 +16,10 @@ Runs, through the installed ``redundant-arm`` console script:
     python tools/record_behaviour.py compare before.json    # after it: exit 1 on any difference
 
 ``compare`` records anew and prints every entry that differs, to the bit.
+
+``tools/behaviour_5187698.json`` is the record made at commit 5187698, the last one
+before the package was regrouped into layers; ``compare`` against it on a later
+commit shows what a change has altered since (on this machine's floating point).
 """
 
 from __future__ import annotations
@@ -58,6 +62,9 @@ CLI_EXAMPLES = [
     ["simulate", "--set", "gain_update.period_s=1e-6"],
     ["simulate", "--scenario", "nosuch"],
 ]
+
+#: Results-table columns that vary from run to run (wall times, the worker, the software's versions).
+VOLATILE_COLUMNS = {"run_wall_time_s", "wall_time_s", "worker", "versions", "host", "pid"}
 
 #: summary.json keys that vary from run to run or with the checkout's place.
 VOLATILE = {"wall_time_s", "finished_utc", "versions", "command_line", "scenario_source", "output_dir"}
@@ -114,7 +121,7 @@ def record() -> dict:
             import pyarrow.parquet as pq
 
             t = pq.read_table(table).to_pydict()
-            drop = [c for c in t if any(w in c for w in ("wall", "time_utc", "host", "worker", "version", "finished", "pid"))]
+            drop = [c for c in t if c in VOLATILE_COLUMNS or c.endswith("_utc")]
             rows = {k: v for k, v in t.items() if k not in drop}
             order = sorted(range(len(rows["run_id"] if "run_id" in rows else next(iter(rows.values())))),
                            key=lambda i: str(rows.get("run_id", rows.get("index", list(range(10**6))))[i]))
