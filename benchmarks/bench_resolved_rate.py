@@ -30,7 +30,7 @@ def main(argv=None) -> int:
     if args.rounds < 1:
         raise SystemExit("--rounds must be >= 1")
 
-    from diagrams.planning import resolved_rate
+    from diagrams.planning import joint_paths, resolved_rate
     from diagrams.simulation.validation import load_scenario
 
     limits = "joint_limits_rad=[[-3.2,3.2],[-0.5,3.2],[-0.3,0.4],[-2.5,0]]"
@@ -43,7 +43,7 @@ def main(argv=None) -> int:
         ],
     }
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", resolved_rate.SingularPathWarning)
+        warnings.simplefilter("ignore", joint_paths.SingularPathWarning)
         scenarios = {name: load_scenario("fig4", ov)[1] for name, ov in cases.items()}
     times = {name: [] for name in cases}
     steps = {}

@@ -40,8 +40,8 @@ from diagrams.planning.pose_reference import (
     pose_rpys,
     rotation_vector,
 )
+from diagrams.planning.joint_paths import SingularPathWarning
 from diagrams.planning.resolved_rate import (
-    SingularPathWarning,
     damped_least_squares_rates,
     dls_damping_sq,
     null_space_rates,

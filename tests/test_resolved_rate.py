@@ -19,7 +19,6 @@ from diagrams.arm.kinematics import forward_kinematics, tip_jacobian
 from diagrams.planning.scenario_reference import joint_reference
 from diagrams.planning.resolved_rate import (
     RateFieldSpec,
-    SingularPathWarning,
     _scalar_field,
     damped_least_squares_rates,
     dls_damping_sq,
@@ -32,6 +31,7 @@ from diagrams.planning.resolved_rate import (
     scenario_joint_path,
     singularity_measure_sq,
 )
+from diagrams.planning.joint_paths import SingularPathWarning
 from diagrams.monitoring.run_stats import joint_limit_violation_rad
 from diagrams.config.scenario import ScenarioError
 from diagrams.simulation.validation import load_scenario
@@ -249,7 +249,7 @@ def _dls_rate_bound(scenario, max_dev_m):
 
 
 @pytest.mark.parametrize("case", sorted(NEAR_SHOULDER))
-@pytest.mark.filterwarnings("ignore::diagrams.planning.resolved_rate.SingularPathWarning")
+@pytest.mark.filterwarnings("ignore::diagrams.planning.joint_paths.SingularPathWarning")
 def test_dls_bounds_joint_rates_near_the_folded_arm_where_the_pseudo_inverse_does_not(case):
     s = _dls(NEAR_SHOULDER[case] + ["sim_time_s=10"])
     path = scenario_joint_path(s)

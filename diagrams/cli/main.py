@@ -100,7 +100,7 @@ class _project_warnings_to_stderr:
         self.command = command
 
     def __enter__(self):
-        from diagrams.planning.resolved_rate import SingularPathWarning  # numpy: imported once the command is known
+        from diagrams.planning.joint_paths import SingularPathWarning  # numpy: imported once the command is known
 
         self._ctx = warnings.catch_warnings()
         self._ctx.__enter__()

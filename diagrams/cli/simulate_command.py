@@ -29,6 +29,7 @@ from diagrams.simulation.validation import scenario_from_yaml
 from diagrams.outputs.output_dir import OutputDir, atomic_write_text, check_output_file
 from diagrams.outputs.provenance import provenance
 from diagrams.plots import plot_worker
+from diagrams.plots.plot_choice import wants_redundancy_plot
 from diagrams.studies.tasks import run_task
 from diagrams.simulation.preflight import check_work
 
@@ -133,7 +134,7 @@ def _simulate(args, worker) -> int:
                 overview, why = worker.wait()
                 if overview is None:
                     print(f"redundant-arm simulate: the plot worker did not draw overview.png ({why}); drawing it here", file=sys.stderr)
-            redundancy = args.plots != "all" and plot_worker.wants_redundancy_plot(scenario)  # θ3 against its band, clearance(t)
+            redundancy = args.plots != "all" and wants_redundancy_plot(scenario)  # θ3 against its band, clearance(t)
             if overview is None or redundancy or getattr(result, "contact_force_N", None) is not None:
                 import matplotlib
 

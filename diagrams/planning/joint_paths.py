@@ -28,6 +28,14 @@ _L1, _L2 = NASA_ARM.L1_m, NASA_ARM.L2_m
 MIN_SINGULAR_VALUE = 1e-6
 
 
+class SingularPathWarning(UserWarning):
+    """The path passes near a kinematic singularity, which the chosen scheme allows.
+
+    Here, beside :class:`SingularConfigurationError`, so that the command line can
+    catch it without importing the resolved-rate schemes (and pydrake).
+    """
+
+
 class SingularConfigurationError(ValueError):
     """The tip Jacobian is (numerically) singular, so joint rates are unbounded."""
 

@@ -32,7 +32,7 @@ Four redundancy schemes, as for the positioning arm (``redundancy.scheme``);
     per unit path fraction (|ξ + k_e e| / (2 λ_max) at σ_min = 0), and the
     pose leaves the path by a bounded amount, reported in the summary
     (``max_reference_tip_deviation_m``, ``max_reference_orientation_deviation_rad``);
-    such paths are allowed with a :class:`~diagrams.planning.resolved_rate.SingularPathWarning`.
+    such paths are allowed with a :class:`~diagrams.planning.joint_paths.SingularPathWarning`.
 ``null_space`` (gradient projection)
     dΘ/ds = J⁺ ξ + k (I − J⁺ J) ∇H with the 7×7 projector (its range is the
     1-D self-motion), :func:`~diagrams.planning.resolved_rate.null_space_rates`.
@@ -87,10 +87,10 @@ from diagrams.planning.resolved_rate import (
     DEFAULT_DLS_SINGULAR_THRESHOLD_M_RAD,
     DEFAULT_NULL_SPACE_GAIN,
     OBJECTIVES as RR_OBJECTIVES,
-    SingularPathWarning,
     damped_least_squares_rates,
     null_space_rates,
 )
+from diagrams.planning.joint_paths import SingularPathWarning
 from diagrams.planning.joint_paths import unwrap_to
 from diagrams.planning.reference_trajectory import DEFAULT_RATE_TOLERANCE_RAD_S, DEFAULT_TOLERANCE_RAD, fit_hermite
 from diagrams.planning.trajectory import minimum_jerk_profile

@@ -83,7 +83,6 @@ __all__ = [
     "OFFLINE_SCHEMES",
     "RateFieldSpec",
     "ResolvedRatePath",
-    "SingularPathWarning",
     "damped_least_squares_rates",
     "dls_damping_sq",
     "dls_vs_pseudo_inverse",
@@ -114,10 +113,6 @@ DEFAULT_NULL_SPACE_GAIN = 1.0
 MAX_STEPS = 2**16
 
 _TWO_PI = 2.0 * math.pi
-
-
-class SingularPathWarning(UserWarning):
-    """The path passes near a kinematic singularity, which the chosen scheme allows."""
 
 
 # --------------------------------------------------------------------------- #

@@ -65,7 +65,8 @@ from diagrams.monitoring.run_stats import joint_limit_violation_rad
 from diagrams.planning.joint_paths import SingularConfigurationError
 from diagrams.planning.objectives import OBJECTIVES as PLANNED_ORBIT_OBJECTIVES
 from diagrams.planning.orbit_planning import OrbitPlanningError
-from diagrams.planning.resolved_rate import OBJECTIVES as RESOLVED_RATE_OBJECTIVES, scenario_joint_path, SingularPathWarning
+from diagrams.planning.joint_paths import SingularPathWarning
+from diagrams.planning.resolved_rate import OBJECTIVES as RESOLVED_RATE_OBJECTIVES, scenario_joint_path
 from diagrams.planning.pose_reference import check_full_scenario, check_full_scheme
 from diagrams.planning.task_path import MAX_DWELL_S, MAX_SEGMENTS, SINGLE_MOVE_FIELDS, TASK_SCHEMES, segment_scenario
 from diagrams.planning.orbit_planning import plan_for_scenario
