@@ -169,6 +169,8 @@ def self_motion_arcs(wrist_centre, elbow: int, shoulder: int, n: int = CIRCLE_PO
         The positioning branch that traces the arcs.
     n : int
         Points per arc (≥ 2).
+    L1, L2 : float
+        Link lengths (m); default: the NASA arm's.
 
     Returns
     -------
@@ -447,13 +449,23 @@ class Teleop:
         duration_s : float, optional
             Stop after this long (s); default: only on Stop or Ctrl-C.
         rate_hz : float
-            Polling rate.
+            Polling rate (Hz).
         report : callable, optional
             Called with the :class:`TeleopPose` at the first step and whenever
             its status (reachable, clamped) changes, e.g. to print it.
 
-        Returns ``"stopped"`` or ``"timeout"``.  Ctrl-C (KeyboardInterrupt)
-        is passed on to the caller after the Stop button is removed.
+        Returns
+        -------
+        str
+            ``"stopped"`` or ``"timeout"``.
+
+        Raises
+        ------
+        ValueError
+            A negative or non-finite ``duration_s``, or a ``rate_hz`` that is not
+            finite and > 0.
+        KeyboardInterrupt
+            Ctrl-C is passed on to the caller after the Stop button is removed.
         """
         if duration_s is not None and not (math.isfinite(duration_s) and duration_s >= 0):
             raise ValueError(f"duration must be finite and >= 0 s, got {duration_s!r}")

@@ -45,7 +45,21 @@ _MAX_DISTANCE_M = 1e3
 
 
 def obstacle_geometries(obstacles):
-    """(name, shape, X_WG) of each obstacle config (:class:`diagrams.config.scenario.ObstacleConfig`)."""
+    """(name, shape, X_WG) of each obstacle config (:class:`diagrams.config.scenario.ObstacleConfig`).
+
+    Parameters
+    ----------
+    obstacles : sequence of ObstacleConfig
+        Spheres, boxes and cylinders, each with its ``center`` (m); a box's or
+        cylinder's ``rpy`` (rad) orients it.
+
+    Returns
+    -------
+    list of tuple
+        One ``(name, shape, X_WG)`` per obstacle, in order: the name
+        ``obstacle_<i>_<kind>``, the Drake ``Sphere``, ``Box`` or ``Cylinder``,
+        and its pose in the world (``RigidTransform``).
+    """
     from pydrake.geometry import Box, Cylinder, Sphere
     from pydrake.math import RigidTransform, RollPitchYaw
 
@@ -67,7 +81,20 @@ def obstacle_geometries(obstacles):
 def add_obstacles_to_scene(scene_graph, obstacles) -> list:
     """Register the obstacles as anchored, illustration-only geometry (drawn, not touched).
 
-    Call before the diagram is built.  Returns the geometry ids.
+    Call before the diagram is built.
+
+    Parameters
+    ----------
+    scene_graph : pydrake.geometry.SceneGraph
+        The scene graph to draw them in; a source named ``obstacles`` is
+        registered on it when there is at least one obstacle.
+    obstacles : sequence of ObstacleConfig
+        As for :func:`obstacle_geometries`; may be empty.
+
+    Returns
+    -------
+    list of GeometryId
+        The anchored geometries, one per obstacle (empty without obstacles).
     """
     from pydrake.geometry import GeometryInstance, MakePhongIllustrationProperties
 
@@ -139,10 +166,28 @@ class ClearanceModel:
 
     @property
     def n_obstacles(self) -> int:
+        """The number of obstacles registered."""
         return len(self._obstacle_ids)
 
     def pair_distances(self, q) -> dict:
-        """Signed distance (m) of every (link, obstacle) pair at one configuration."""
+        """Signed distance (m) of every (link, obstacle) pair at one configuration.
+
+        Parameters
+        ----------
+        q : array_like, shape (4,)
+            Joint angles θ1..θ4 (rad) of the positioning arm.
+
+        Returns
+        -------
+        dict
+            ``{(link_name, obstacle_name): distance}`` (m), negative for a
+            penetration depth.
+
+        Raises
+        ------
+        RuntimeError
+            If SceneGraph did not measure every link–obstacle pair.
+        """
         self._plant.SetPositions(self._plant_context, np.asarray(q, float))
         query = self._scene_graph.get_query_output_port().Eval(self._sg_context)
         out = {}
@@ -158,9 +203,26 @@ class ClearanceModel:
         return out
 
     def clearance(self, q) -> float:
-        """The smallest link–obstacle signed distance (m) at one configuration."""
+        """The smallest link–obstacle signed distance (m) at one configuration.
+
+        Parameters
+        ----------
+        q : array_like, shape (4,)
+            Joint angles θ1..θ4 (rad), as for :meth:`pair_distances`.
+        """
         return min(self.pair_distances(q).values())
 
     def clearances(self, q_samples) -> np.ndarray:
-        """The smallest link–obstacle signed distance (m) at each row of ``q_samples``."""
+        """The smallest link–obstacle signed distance (m) at each row of ``q_samples``.
+
+        Parameters
+        ----------
+        q_samples : array_like, shape (k, 4)
+            Joint angles θ1..θ4 (rad), one configuration per row.
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            :meth:`clearance` of each row (m).
+        """
         return np.array([self.clearance(q) for q in np.asarray(q_samples, float)])

@@ -148,7 +148,18 @@ _EPS4 = 4.0 * np.finfo(float).eps
 
 
 def wrap_angle(a):
-    """Angle(s) wrapped to (−π, π] (rad)."""
+    """Angle(s) wrapped to (−π, π] (rad).
+
+    Parameters
+    ----------
+    a : float or array_like
+        Angle(s) (rad), any value.
+
+    Returns
+    -------
+    ndarray
+        Same shape as ``a``; −π is returned as π.
+    """
     a = np.asarray(a, dtype=float)
     w = np.remainder(a + _PI, _TWO_PI) - _PI  # [−π, π)
     return np.where(w <= -_PI, _PI, w)
@@ -475,14 +486,27 @@ class FeasibleSet(NamedTuple):
 
     @property
     def branch(self) -> Branch:
+        """The branch as a :class:`~diagrams.arm.kinematics.Branch`."""
         return Branch(self.elbow, self.shoulder)
 
     @property
     def empty(self) -> bool:
+        """True when no orbit angle is feasible (no intervals); ``note`` says why."""
         return not self.intervals
 
     def contains(self, orbit_angle) -> np.ndarray:
-        """Whether θ3 lies in one of the intervals (after wrapping to (−π, π]; ends included)."""
+        """Whether θ3 lies in one of the intervals (after wrapping to (−π, π]; ends included).
+
+        Parameters
+        ----------
+        orbit_angle : float or array_like
+            θ3 (rad), any 2π-equivalent.
+
+        Returns
+        -------
+        bool or ndarray of bool
+            A bool for a scalar ``orbit_angle``, else one per element.
+        """
         t = wrap_angle(orbit_angle)
         out = np.zeros(t.shape, bool)
         for lo, hi in self.intervals:
@@ -562,7 +586,17 @@ class FeasibleSets(NamedTuple):
         return FeasibleSet(self.elbow, self.shoulder, ivs, reasons, float(self.theta4_rad[t]) + 0.0, note)
 
     def contains(self, orbit_angle) -> np.ndarray:
-        """Per tip, whether θ3 (shape (N,), wrapped) lies in one of its intervals."""
+        """Per tip, whether θ3 (wrapped to (−π, π]) lies in one of its intervals.
+
+        Parameters
+        ----------
+        orbit_angle : float or array_like, shape (N,)
+            θ3 (rad), one per tip or one for all.
+
+        Returns
+        -------
+        ndarray of bool, shape (N,)
+        """
         t = wrap_angle(np.broadcast_to(orbit_angle, (len(self),)))
         inside = (t[self.tip] >= self.lo) & (t[self.tip] <= self.hi)
         return np.bincount(self.tip[inside], minlength=len(self)) > 0
@@ -704,6 +738,30 @@ def _reason(g, lim, bp, q, orbit_mid, joints_mid, feas_arc, tip, bp_i, arc_i):
 def feasible_orbit_set(p, branch=Branch(1, 1), joint_limits=None, *, L1: float = _L1, L2: float = _L2) -> FeasibleSet:
     """The feasible orbit-angle set at one tip on one branch; see :func:`feasible_orbit_sets`.
 
+    Parameters
+    ----------
+    p : array_like, shape (3,)
+        A reachable tip position (m).
+    branch : Branch or (elbow, shoulder)
+        The IK branch (Fig. 2), each sign ±1.
+    joint_limits : None or array_like, shape (n, 2)
+        ``[lo, hi]`` per joint (rad), see the module notes; None for none.
+    L1, L2 : float
+        Link lengths (m).
+
+    Returns
+    -------
+    FeasibleSet
+        When it is empty because of the joint limits, its ``note`` names the
+        joints whose limits exclude every orbit-feasible angle.
+
+    Raises
+    ------
+    UnreachableError
+        The tip is outside the reachable shell.
+    ValueError
+        A tip that is not 3 finite coordinates, bad limits or a bad branch.
+
     Examples
     --------
     >>> s = feasible_orbit_set([0.2, 0.1, 1.2], Branch(elbow=1, shoulder=1))
@@ -748,7 +806,22 @@ def _empty_note(p, branch, limits, L1, L2) -> str:
 
 
 def feasible_sets_all_branches(p, joint_limits=None, *, L1: float = _L1, L2: float = _L2) -> dict:
-    """``{Branch: FeasibleSet}`` at one tip, for the four branches in :data:`~diagrams.arm.kinematics.BRANCHES` order."""
+    """``{Branch: FeasibleSet}`` at one tip, for the four branches in :data:`~diagrams.arm.kinematics.BRANCHES` order.
+
+    Parameters
+    ----------
+    p : array_like, shape (3,)
+        A reachable tip position (m).
+    joint_limits : None or array_like, shape (n, 2)
+        ``[lo, hi]`` per joint (rad); None for none.
+    L1, L2 : float
+        Link lengths (m).
+
+    Returns
+    -------
+    dict
+        :func:`feasible_orbit_set` of each branch.
+    """
     return {b: feasible_orbit_set(p, b, joint_limits, L1=L1, L2=L2) for b in kin.BRANCHES}
 
 
@@ -806,7 +879,27 @@ def feasible_at(p, theta3, branch=Branch(1, 1), joint_limits=None, *, L1: float 
 
 
 def explain_infeasible(p, theta3, branch=Branch(1, 1), joint_limits=None, *, L1: float = _L1, L2: float = _L2) -> str:
-    """What blocks θ3 at one tip ("" if it is feasible): the orbit limit or the named joints."""
+    """What blocks θ3 at one tip ("" if it is feasible): the orbit limit or the named joints.
+
+    Parameters
+    ----------
+    p : array_like, shape (3,)
+        Tip position (m); an unreachable tip is reported as such.
+    theta3 : float
+        Orbit angle θ3 (rad).
+    branch : Branch or (elbow, shoulder)
+        The IK branch (Fig. 2), each sign ±1.
+    joint_limits : None or array_like, shape (n, 2)
+        ``[lo, hi]`` per joint (rad); None for none.
+    L1, L2 : float
+        Link lengths (m).
+
+    Returns
+    -------
+    str
+        The violated bounds, joined by "; ": the orbit limit (Fig. 3) and each
+        joint outside its limits with its angle; "" when θ3 is feasible.
+    """
     elbow, shoulder = _branch(branch)
     lim = _limits(joint_limits)
     p = np.asarray(p, dtype=float).reshape(1, 3)

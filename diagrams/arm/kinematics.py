@@ -144,6 +144,20 @@ BRANCHES = (Branch(+1, +1), Branch(+1, -1), Branch(-1, +1), Branch(-1, -1))
 # Input checking
 # --------------------------------------------------------------------------- #
 def as_points(p, name: str = "p") -> np.ndarray:
+    """``p`` as a float array of positions, shape (..., 3).
+
+    Parameters
+    ----------
+    p : array_like, shape (..., 3)
+        Positions (m); not checked for finiteness.
+    name : str
+        What to call ``p`` in the error message.
+
+    Raises
+    ------
+    ValueError
+        If the last axis is not of length 3.
+    """
     p = np.asarray(p, dtype=float)
     if p.shape[-1:] != (3,):
         raise ValueError(f"{name} must have shape (..., 3), got shape {p.shape}")
@@ -151,6 +165,20 @@ def as_points(p, name: str = "p") -> np.ndarray:
 
 
 def as_joints(q, name: str = "q") -> np.ndarray:
+    """``q`` as a finite float array of joint vectors θ1..θ4, shape (..., 4).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Joint angles (rad).
+    name : str
+        What to call ``q`` in the error message.
+
+    Raises
+    ------
+    ValueError
+        If the last axis is not of length 4, or an entry is not finite.
+    """
     q = np.asarray(q, dtype=float)
     if q.shape[-1:] != (4,):
         raise ValueError(f"{name} must have shape (..., 4), got shape {q.shape}")
@@ -160,11 +188,37 @@ def as_joints(q, name: str = "q") -> np.ndarray:
 
 
 def check_lengths(L1: float, L2: float) -> None:
+    """Refuse link lengths that are not finite and > 0.
+
+    Parameters
+    ----------
+    L1, L2 : float
+        Link lengths (m).
+
+    Raises
+    ------
+    ValueError
+        If either is not finite and > 0.
+    """
     if not (math.isfinite(L1) and math.isfinite(L2) and L1 > 0 and L2 > 0):
         raise ValueError(f"link lengths must be finite and > 0, got L1={L1!r}, L2={L2!r}")
 
 
 def check_sign(value, name: str) -> np.ndarray:
+    """A branch sign (or array of them) checked to be ±1, as floats.
+
+    Parameters
+    ----------
+    value : int or array_like
+        +1 or −1 everywhere.
+    name : str
+        What to call it in the error message (``elbow``, ``shoulder``).
+
+    Raises
+    ------
+    ValueError
+        If an entry is neither +1 nor −1.
+    """
     v = np.asarray(value)
     if not np.all((v == 1) | (v == -1)):
         raise ValueError(f"{name} must be +1 or -1, got {value!r}")
@@ -172,6 +226,20 @@ def check_sign(value, name: str) -> np.ndarray:
 
 
 def index_text(shape: tuple, flat_index: int) -> str:
+    """The prefix of an error message naming one point of a batch.
+
+    Parameters
+    ----------
+    shape : tuple of int
+        The batch shape; ``()`` for a single point.
+    flat_index : int
+        The point's index into the flattened batch.
+
+    Returns
+    -------
+    str
+        ``"point i of a batch of shape (…): "``, or "" for a single point.
+    """
     if shape == ():
         return ""
     index = tuple(int(i) for i in np.unravel_index(flat_index, shape))
@@ -228,6 +296,18 @@ def forward_kinematics_point(q, L1: float = _L1, L2: float = _L2) -> tuple:
 
     The same formula as :func:`forward_kinematics`, without numpy's per-call
     overhead, for code called at every integrator step.
+
+    Parameters
+    ----------
+    q : sequence of 4 float
+        Joint angles θ1..θ4 (rad); not checked.
+    L1, L2 : float
+        Link lengths (m).
+
+    Returns
+    -------
+    tuple of float
+        ``(x, y, z)`` of the tip (m).
     """
     q1, q2, q3, q4 = (float(a) for a in q)
     c1, s1, c2, s2 = math.cos(q1), math.sin(q1), math.cos(q2), math.sin(q2)
@@ -238,7 +318,15 @@ def forward_kinematics_point(q, L1: float = _L1, L2: float = _L2) -> tuple:
 
 
 def elbow_position(q, L1: float = _L1) -> np.ndarray:
-    """Elbow position L1 Rz(θ1) Ry(θ2) ẑ (m), shape (..., 3)."""
+    """Elbow position L1 Rz(θ1) Ry(θ2) ẑ (m), shape (..., 3).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Joint angles θ1..θ4 (rad); only θ1 and θ2 move the elbow.
+    L1 : float
+        Length of link 1 (m).
+    """
     q = as_joints(q)
     c1, c2 = np.cos(q[..., 0]), np.cos(q[..., 1])
     s1, s2 = np.sin(q[..., 0]), np.sin(q[..., 1])
@@ -317,7 +405,36 @@ def _unreachable_message(p, r, L1, L2) -> str:
 
 
 def ik_scalar(x, y, z, theta3, elbow, shoulder, L1, L2) -> np.ndarray:
-    """Fast path for one point with scalar θ3 (plain ``math``, about 2 µs); returns a tuple."""
+    """Fast path for one point with scalar θ3 (plain ``math``, about 2 µs); returns a tuple.
+
+    The Fig. 2 tree of :func:`inverse_kinematics` for one point, without its
+    input checks on the signs and lengths.
+
+    Parameters
+    ----------
+    x, y, z : float
+        Tip position (m).
+    theta3 : float
+        Orbit angle θ3 (rad).
+    elbow, shoulder : float
+        Branch signs, +1.0 or −1.0 (not checked).
+    L1, L2 : float
+        Link lengths (m), finite and > 0 (not checked).
+
+    Returns
+    -------
+    tuple of float
+        ``(θ1, θ2, θ3, θ4)`` (rad), θ3 as given.
+
+    Raises
+    ------
+    ValueError
+        A non-finite position or orbit angle.
+    UnreachableError
+        The tip is outside the reachable shell.
+    OrbitLimitError
+        θ3 is outside the feasible set at the tip (Fig. 3).
+    """
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z) and math.isfinite(theta3)):
         raise ValueError(f"tip position and orbit angle must be finite, got p={[x, y, z]}, orbit_angle={theta3}")
     rho2 = x * x + y * y
@@ -352,7 +469,21 @@ def ik_scalar(x, y, z, theta3, elbow, shoulder, L1, L2) -> np.ndarray:
 
 
 def elbow_terms(r, L1, L2):
-    """Vectorised g = 1 − cos θ4 and h = 1 + cos θ4 (see :func:`_elbow_terms_scalar`)."""
+    """Vectorised g = 1 − cos θ4 and h = 1 + cos θ4 (see :func:`_elbow_terms_scalar`).
+
+    Parameters
+    ----------
+    r : ndarray
+        Tip distances |p| from the shoulder (m), at least 1-d (masked in place).
+    L1, L2 : float
+        Link lengths (m).
+
+    Returns
+    -------
+    g, h : ndarray
+        Same shape as ``r``, each clipped at 0; within the reach tolerance of
+        the outer (inner) shell, exactly (0, 2) (or (2, 0)).
+    """
     tol = REACH_RTOL * (L1 + L2)
     d = abs(L1 - L2)
     k = 1.0 / (2.0 * L1 * L2)
@@ -376,7 +507,29 @@ def elbow_terms(r, L1, L2):
 
 
 def ik_batch(p, theta3, elbow, shoulder, L1, L2):
-    """Vectorised IK; returns (q, status).  Entries of q where status != OK are finite garbage."""
+    """Vectorised IK; returns (q, status).  Entries of q where status != OK are finite garbage.
+
+    The Fig. 2 tree of :func:`inverse_kinematics`, after its input checks.
+
+    Parameters
+    ----------
+    p : ndarray, shape (..., 3)
+        Finite tip positions (m).
+    theta3 : float or ndarray
+        Orbit angles θ3 (rad), broadcastable to p's batch shape.
+    elbow, shoulder : float or ndarray
+        Branch signs ±1, broadcastable to p's batch shape.
+    L1, L2 : float
+        Link lengths (m).
+
+    Returns
+    -------
+    q : ndarray, shape (..., 4)
+        Joint angles (rad) over the broadcast batch shape.
+    status : ndarray of int8
+        An :class:`IKStatus` code per point (``UNREACHABLE`` or
+        ``ORBIT_LIMIT``; never ``NON_FINITE``, which the caller sets).
+    """
     if p.ndim == 1:  # one point: the in-place steps below need arrays, not numpy scalars
         p = p[None, :]
         q, status = ik_batch(p, theta3, elbow, shoulder, L1, L2)
@@ -589,6 +742,17 @@ def branch_of(q, L1: float = _L1, L2: float = _L2) -> Branch:
     ``elbow`` is the sign of θ4 and ``shoulder`` the sign of P = A s2 + C c2,
     the tip's radial coordinate in the plane of link 1 (see the module notes).
     Zero maps to +1.  For a batch, the fields are integer arrays.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Joint angles θ1..θ4 (rad).
+    L1, L2 : float
+        Link lengths (m).
+
+    Returns
+    -------
+    Branch
     """
     q = as_joints(q)
     c2, s2 = np.cos(q[..., 1]), np.sin(q[..., 1])
@@ -687,7 +851,17 @@ class OrbitLimits(NamedTuple):
         return [(-a, a), (math.pi - a, math.pi + a)]
 
     def contains(self, orbit_angle) -> np.ndarray:
-        """Whether θ3 is feasible (broadcasts against the batch)."""
+        """Whether θ3 is feasible (broadcasts against the batch).
+
+        Parameters
+        ----------
+        orbit_angle : float or array_like
+            θ3 (rad), any 2π-equivalent; the boundary is included to 1e-12 rad.
+
+        Returns
+        -------
+        ndarray of bool
+        """
         t = np.asarray(orbit_angle, dtype=float)
         # distance to the nearest of 0 and π, modulo π
         d = np.abs((t + 0.5 * math.pi) % math.pi - 0.5 * math.pi)
@@ -711,6 +885,8 @@ def first_out_of_reach(points, *, L1: float = _L1, L2: float = _L2):
     ----------
     points : array_like, shape (k, 3)
         Tip (or wrist-centre) positions (m).
+    L1, L2 : float
+        Link lengths (m).
 
     Returns
     -------
@@ -777,5 +953,19 @@ def orbit_angle_limits(p, *, L1: float = _L1, L2: float = _L2) -> OrbitLimits:
 
 
 def in_complete_orbit_region(p, *, L1: float = _L1, L2: float = _L2) -> np.ndarray:
-    """True where every orbit angle is feasible (z² ≤ A²; for L1 = L2, outside the two spheres)."""
+    """True where every orbit angle is feasible (z² ≤ A²; for L1 = L2, outside the two spheres).
+
+    Parameters
+    ----------
+    p : array_like, shape (..., 3)
+        Reachable tip positions (m).
+    L1, L2 : float
+        Link lengths (m).
+
+    Returns
+    -------
+    ndarray of bool, shape (...)
+        ``full_circle`` of :func:`orbit_angle_limits` (which raises for an
+        unreachable or non-finite point).
+    """
     return orbit_angle_limits(p, L1=L1, L2=L2).full_circle

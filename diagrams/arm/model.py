@@ -58,7 +58,22 @@ SDF_FILENAME = "redundant_arm.sdf"
 
 def sdf_path(filename: str = SDF_FILENAME) -> Path:
     """Filesystem path of a model shipped as package data of ``diagrams.sdf``
-    (by default the positioning arm's SDF)."""
+    (by default the positioning arm's SDF).
+
+    Parameters
+    ----------
+    filename : str
+        The file's name inside ``diagrams.sdf``; default :data:`SDF_FILENAME`.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    FileNotFoundError
+        If the package holds no such file.
+    """
     ref = resources.files("diagrams.sdf").joinpath(filename)
     # The wheel and the editable install both hold real files, so this is a path.
     with contextlib.ExitStack() as stack:
@@ -126,21 +141,38 @@ def add_arm_with_scene_graph(
 ):
     """Add a finalised arm plant and a SceneGraph to a ``DiagramBuilder``.
 
-    ``joint_limits_rad`` is as for :func:`add_arm`.  ``before_finalize``, if
-    given, is called with the plant just before ``Finalize`` (to register
-    collision geometry, e.g. :func:`diagrams.control.wall.register_wall`).
-
-    ``connect_geometry`` (default True) wires the plant and the SceneGraph to
-    each other, as ``AddMultibodyPlantSceneGraph`` does: the poses to the
-    SceneGraph, its query object back to the plant.  A diagram whose plant has
-    no collision geometry and that nothing draws can leave them apart: the
-    geometry is still registered (the SceneGraph's model inspector sees it),
-    but no state change then reaches the SceneGraph (measured: 3 % of a sweep
-    run's ``AdvanceTo``).  Evaluating the SceneGraph's query port is then an error.
+    Parameters
+    ----------
+    builder : DiagramBuilder
+        Receives the plant and the SceneGraph (named ``plant`` and
+        ``scene_graph``).
+    time_step : float
+        The plant's time step (s); 0 (the default) gives a continuous plant.
+    gravity : bool
+        Off by default (space), as for :func:`add_arm`.
+    joint_limits_rad : None or array_like, shape (n, 2)
+        Position limits per joint (rad), as for :func:`add_arm`.
+    before_finalize : callable, optional
+        Called with the plant just before ``Finalize`` (to register collision
+        geometry, e.g. :func:`diagrams.control.wall.register_wall`).
+    connect_geometry : bool
+        Whether to wire the plant and the SceneGraph to each other (default
+        True), as ``AddMultibodyPlantSceneGraph`` does: the poses to the
+        SceneGraph, its query object back to the plant.  A diagram whose plant
+        has no collision geometry and that nothing draws can leave them apart:
+        the geometry is still registered (the SceneGraph's model inspector sees
+        it), but no state change then reaches the SceneGraph (measured: 3 % of
+        a sweep run's ``AdvanceTo``).  Evaluating the SceneGraph's query port is
+        then an error.
 
     Returns
     -------
     plant, scene_graph
+
+    Raises
+    ------
+    ValueError
+        A ``time_step`` that is not finite and >= 0 s.
     """
     if not (math.isfinite(time_step) and time_step >= 0):
         raise ValueError(f"time_step must be finite and >= 0 s, got {time_step!r}")
@@ -168,7 +200,13 @@ def _check_joint_order(plant: MultibodyPlant) -> None:
 
 
 def tip_frame(plant: MultibodyPlant):
-    """The ``tip`` frame (wrist centre) of the arm."""
+    """The ``tip`` frame (wrist centre) of the arm.
+
+    Parameters
+    ----------
+    plant : MultibodyPlant
+        A plant holding the arm (:func:`add_arm`).
+    """
     return plant.GetFrameByName("tip")
 
 
@@ -189,5 +227,13 @@ def set_payload_mass(plant: MultibodyPlant, context, mass_kg: float) -> None:
 
 
 def payload_mass(plant: MultibodyPlant, context) -> float:
-    """The payload mass (kg) held in ``context``."""
+    """The payload mass (kg) held in ``context``.
+
+    Parameters
+    ----------
+    plant : MultibodyPlant
+        A plant holding the arm (:func:`add_arm`).
+    context : Context
+        The plant's own context.
+    """
     return float(plant.GetBodyByName("payload").get_mass(context))

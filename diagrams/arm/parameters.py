@@ -46,12 +46,34 @@ class ArmParameters:
     radius_m: float = 0.05
 
     def transverse_inertia(self, link: int) -> float:
-        """Rod inertia about an axis through the COM normal to the rod, m L² / 12 (kg m²)."""
+        """Rod inertia about an axis through the COM normal to the rod, m L² / 12 (kg m²).
+
+        Parameters
+        ----------
+        link : {1, 2}
+            Which link.
+
+        Raises
+        ------
+        ValueError
+            For a link other than 1 or 2.
+        """
         m, L = self._mass_length(link)
         return m * L * L / 12.0
 
     def axial_inertia(self, link: int) -> float:
-        """Rod inertia about its own axis, m r² / 2 (kg m²)."""
+        """Rod inertia about its own axis, m r² / 2 (kg m²).
+
+        Parameters
+        ----------
+        link : {1, 2}
+            Which link.
+
+        Raises
+        ------
+        ValueError
+            For a link other than 1 or 2.
+        """
         m, _ = self._mass_length(link)
         return 0.5 * m * self.radius_m**2
 

@@ -84,9 +84,26 @@ def make_full_plant(time_step: float = 0.0, gravity: bool = False) -> MultibodyP
 def add_full_arm_with_scene_graph(builder, time_step: float = 0.0, gravity: bool = False):
     """Add a finalised full-arm plant and a SceneGraph to a ``DiagramBuilder``.
 
+    Parameters
+    ----------
+    builder : DiagramBuilder
+        Receives the plant and the SceneGraph (``AddMultibodyPlantSceneGraph``).
+    time_step : float
+        The plant's time step (s); 0 (the default) gives a continuous plant.
+    gravity : bool
+        Off by default (space).
+
     Returns
     -------
     plant, scene_graph
+
+    Raises
+    ------
+    ValueError
+        A ``time_step`` that is not finite and >= 0 s.
+    RuntimeError
+        If the model's joints are not the four positioning joints followed by
+        a three-joint revolute wrist.
     """
     _check_time_step(time_step)
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=time_step)
@@ -97,7 +114,13 @@ def add_full_arm_with_scene_graph(builder, time_step: float = 0.0, gravity: bool
 
 
 def full_joint_names(plant: MultibodyPlant) -> tuple[str, ...]:
-    """Names of the plant's single-DOF joints in position order, read from the model."""
+    """Names of the plant's single-DOF joints in position order, read from the model.
+
+    Parameters
+    ----------
+    plant : MultibodyPlant
+        A finalised plant; joints without positions (welds) are left out.
+    """
     joints = [plant.get_joint(j) for j in plant.GetJointIndices()]
     moving = sorted((j for j in joints if j.num_positions() > 0), key=lambda j: j.position_start())
     return tuple(j.name() for j in moving)
@@ -121,5 +144,11 @@ def _check_full_joint_order(plant: MultibodyPlant) -> None:
 
 
 def tool_frame(plant: MultibodyPlant):
-    """The ``tool`` frame of the full arm (``tool_length_m`` beyond the wrist centre)."""
+    """The ``tool`` frame of the full arm (``tool_length_m`` beyond the wrist centre).
+
+    Parameters
+    ----------
+    plant : MultibodyPlant
+        A plant holding the full arm (:func:`add_full_arm`).
+    """
     return plant.GetFrameByName("tool")

@@ -54,7 +54,13 @@ class WristParameters:
     hand_radius_m: float = 0.04
 
     def housing_inertia(self, mass_kg: float) -> float:
-        """Solid-sphere inertia 2/5 m r² about any axis through the wrist centre (kg m²)."""
+        """Solid-sphere inertia 2/5 m r² about any axis through the wrist centre (kg m²).
+
+        Parameters
+        ----------
+        mass_kg : float
+            The housing's mass m (kg); r is ``housing_radius_m``.
+        """
         return 0.4 * mass_kg * self.housing_radius_m**2
 
     def hand_inertia_about_com(self) -> tuple[float, float, float]:

@@ -121,7 +121,18 @@ class Pose(NamedTuple):
 # Small helpers
 # --------------------------------------------------------------------------- #
 def wrap_angle(angle) -> np.ndarray:
-    """Wrap angle(s) to (−π, π]; values already in that interval are returned exactly."""
+    """Wrap angle(s) to (−π, π]; values already in that interval are returned exactly.
+
+    Parameters
+    ----------
+    angle : float or array_like
+        Angle(s) (rad), any value.
+
+    Returns
+    -------
+    ndarray
+        Same shape as ``angle``.
+    """
     a = np.asarray(angle, dtype=float)
     outside = (a > _PI) | (a <= -_PI)
     if not np.any(outside):
@@ -133,6 +144,20 @@ def wrap_angle(angle) -> np.ndarray:
 
 
 def as_joints(q, name: str = "q") -> np.ndarray:
+    """``q`` as a finite float array of full-arm joint vectors θ1..θ7, shape (..., 7).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 7)
+        Joint angles (rad).
+    name : str
+        What to call ``q`` in the error message.
+
+    Raises
+    ------
+    ValueError
+        If the last axis is not of length 7, or an entry is not finite.
+    """
     q = np.asarray(q, dtype=float)
     if q.shape[-1:] != (_N,):
         raise ValueError(f"{name} must have shape (..., {_N}), got shape {q.shape}")
@@ -261,6 +286,16 @@ def rotation_error_rad(R_a, R_b) -> np.ndarray:
     Evaluated as ``atan2(|vee(M − Mᵀ)| / 2, (tr M − 1) / 2)``, i.e. from
     sin θ and cos θ together, which keeps full precision for small angles
     (where ``arccos`` of the trace alone would lose half the digits).
+
+    Parameters
+    ----------
+    R_a, R_b : array_like, shape (..., 3, 3)
+        Rotation matrices (not checked), broadcast against each other.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        In [0, π] (rad).
     """
     R_a = np.asarray(R_a, dtype=float)
     R_b = np.asarray(R_b, dtype=float)
@@ -358,7 +393,22 @@ def tool_jacobian(q, tool_length_m: float = TOOL_LENGTH_M, L1: float = _L1, L2: 
 # Inverse kinematics
 # --------------------------------------------------------------------------- #
 def wrist_centre(p, R, tool_length_m: float = TOOL_LENGTH_M) -> np.ndarray:
-    """Wrist centre ``p − tool_length · R ẑ`` of tool pose(s) (m), shape (..., 3)."""
+    """Wrist centre ``p − tool_length · R ẑ`` of tool pose(s) (m), shape (..., 3).
+
+    Parameters
+    ----------
+    p : array_like, shape (..., 3)
+        Tool-frame positions in the world (m).
+    R : array_like, shape (..., 3, 3)
+        Tool-frame orientations; only the z column (the tool axis) is used.
+    tool_length_m : float
+        Wrist centre to tool frame along the tool axis (m), finite and >= 0.
+
+    Raises
+    ------
+    ValueError
+        A ``tool_length_m`` that is not finite and >= 0.
+    """
     _check_tool_length(tool_length_m)
     p = np.asarray(p, dtype=float)
     R = np.asarray(R, dtype=float)
@@ -368,9 +418,25 @@ def wrist_centre(p, R, tool_length_m: float = TOOL_LENGTH_M) -> np.ndarray:
 def orbit_angle_limits(p, R, *, tool_length_m: float = TOOL_LENGTH_M, L1: float = _L1, L2: float = _L2):
     """The feasible orbit angles at tool pose(s): those of the wrist centre (Fig. 3).
 
+    Parameters
+    ----------
+    p : array_like, shape (..., 3)
+        Tool-frame positions in the world (m).
+    R : array_like, shape (..., 3, 3)
+        Tool-frame orientations (rotation matrices).
+    tool_length_m, L1, L2 : float
+        Tool length and link lengths (m).
+
     Returns
     -------
     diagrams.arm.kinematics.OrbitLimits
+
+    Raises
+    ------
+    UnreachableError
+        A wrist centre outside the reachable shell.
+    ValueError
+        A matrix that is not a rotation, a bad tool length or a non-finite point.
     """
     R = _as_rotations(R)
     return kin.orbit_angle_limits(wrist_centre(kin.as_points(p), R, tool_length_m), L1=L1, L2=L2)
@@ -505,7 +571,33 @@ def _rzry_scalar(a: float, b: float):
 
 
 def ik_scalar(p, R, theta3, elbow, shoulder, wrist, tool_length_m, L1, L2) -> np.ndarray:
-    """One pose, one branch, in plain floats (same maths as the batch path, a few µs)."""
+    """One pose, one branch, in plain floats (same maths as the batch path, a few µs).
+
+    Parameters
+    ----------
+    p : sequence of 3 float
+        Tool-frame position in the world (m).
+    R : array_like, shape (3, 3)
+        Tool-frame orientation (a rotation matrix).
+    theta3 : float
+        Orbit angle θ3 (rad); wrapped to (−π, π] if it is not already.
+    elbow, shoulder, wrist : {+1, -1}
+        The branch (not checked).
+    tool_length_m, L1, L2 : float
+        Tool length and link lengths (m).
+
+    Returns
+    -------
+    ndarray, shape (7,)
+        θ1..θ7 (rad), each in (−π, π].
+
+    Raises
+    ------
+    UnreachableError, OrbitLimitError
+        As for :func:`inverse_kinematics`, said of the wrist centre.
+    ValueError
+        A non-finite input, a negative tool length, or a matrix that is not a rotation.
+    """
     return _ik_scalar_branches(p, R, theta3, ((elbow, shoulder, wrist),), tool_length_m, L1, L2)[0]
 
 
@@ -643,6 +735,11 @@ def solutions_array(
     The positioning tree is evaluated once per positioning branch (four times)
     and the wrist once per wrist branch, which is the fast form for batches.
 
+    Parameters
+    ----------
+    p, R, orbit_angle, tool_length_m, L1, L2, errors
+        As for :func:`inverse_kinematics`.
+
     Returns
     -------
     q : ndarray, shape (..., 8, 7), or IKResult (``q`` of that shape and a
@@ -669,6 +766,11 @@ def solutions_array(
 def all_solutions(p, R, orbit_angle=0.0, *, tool_length_m: float = TOOL_LENGTH_M, L1: float = _L1, L2: float = _L2, errors="raise"):
     """The eight IK branches (elbow × shoulder × wrist) at a tool pose and orbit angle.
 
+    Parameters
+    ----------
+    p, R, orbit_angle, tool_length_m, L1, L2, errors
+        As for :func:`inverse_kinematics`.
+
     Returns
     -------
     dict
@@ -688,6 +790,18 @@ def branch_of(q, L1: float = _L1, L2: float = _L2) -> FullBranch:
 
     ``wrist`` is the sign of sin θ6, with 0 mapped to +1; the others are
     :func:`diagrams.arm.kinematics.branch_of` of θ1..θ4.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 7)
+        Joint angles θ1..θ7 (rad).
+    L1, L2 : float
+        Link lengths (m).
+
+    Returns
+    -------
+    FullBranch
+        Integer fields for one configuration, integer arrays for a batch.
     """
     q = as_joints(q)
     b = kin.branch_of(q[..., :_NP], L1, L2)
@@ -721,6 +835,8 @@ def nearest_solution(
         As for :func:`inverse_kinematics`.
     q_previous : array_like, shape (..., 7)
         Reference configuration(s), broadcastable against the batch.
+    tool_length_m, L1, L2, errors
+        As for :func:`inverse_kinematics`.
 
     Returns
     -------

@@ -45,6 +45,22 @@ def check_payload(mass_kg: float, inertia_kg_m2, offset_m: float, where: str = "
     The moments must be finite, in [0, :data:`MAX_PAYLOAD_INERTIA_KG_M2`], obey
     the triangle inequalities of a rigid body (Ixx + Iyy ≥ Izz and cyclic), and
     be zero when the mass is zero.
+
+    Parameters
+    ----------
+    mass_kg : float
+        In [0, :data:`~diagrams.arm.parameters.MAX_PAYLOAD_KG`] kg.
+    inertia_kg_m2 : sequence of 3 float
+        Principal moments [Ixx, Iyy, Izz] about the centre of mass (kg m²).
+    offset_m : float
+        Centre of mass along the tool z axis (m), in :data:`PAYLOAD_OFFSET_RANGE_M`.
+    where : str
+        What the message calls the payload (e.g. the scenario key).
+
+    Raises
+    ------
+    ValueError
+        The first check that fails, in one line naming the value.
     """
     if not (math.isfinite(mass_kg) and 0.0 <= mass_kg <= MAX_PAYLOAD_KG):
         raise ValueError(f"{where} mass must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {mass_kg!r}")
@@ -65,7 +81,26 @@ def check_payload(mass_kg: float, inertia_kg_m2, offset_m: float, where: str = "
 
 
 def payload_parameters(mass_kg: float, inertia_kg_m2=(0.0, 0.0, 0.0), offset_m: float = 0.0) -> np.ndarray:
-    """The five payload parameters [m, Ixx, Iyy, Izz, offset], checked."""
+    """The five payload parameters [m, Ixx, Iyy, Izz, offset], checked.
+
+    Parameters
+    ----------
+    mass_kg : float
+        Mass (kg).
+    inertia_kg_m2 : sequence of 3 float
+        Principal moments about the centre of mass (kg m²); default a point mass.
+    offset_m : float
+        Centre of mass along the tool z axis (m); default 0, at the tool frame.
+
+    Returns
+    -------
+    ndarray, shape (5,)
+
+    Raises
+    ------
+    ValueError
+        As for :func:`check_payload`.
+    """
     check_payload(mass_kg, inertia_kg_m2, offset_m)
     return np.array([mass_kg, *inertia_kg_m2, offset_m], dtype=float)
 
@@ -76,6 +111,16 @@ def payload_spatial_inertia(parameters) -> SpatialInertia:
     ``MakeFromCentralInertia(m, [0, 0, offset], diag(Ixx, Iyy, Izz))``: the
     central inertia, shifted to the tool frame by the parallel-axis theorem
     (Drake does the shift).  A zero mass gives a zero inertia.
+
+    Parameters
+    ----------
+    parameters : array_like, shape (5,)
+        [m (kg), Ixx, Iyy, Izz (kg m²), offset (m)], as :func:`payload_parameters`
+        returns them (not checked here).
+
+    Returns
+    -------
+    pydrake.multibody.tree.SpatialInertia
     """
     m, Ixx, Iyy, Izz, offset = (float(x) for x in np.asarray(parameters, dtype=float).ravel())
     if m == 0.0:
@@ -89,5 +134,14 @@ def set_rigid_payload(plant, plant_context, parameters) -> None:
     The ``payload`` body's frame is the tool frame (the SDF welds it there with
     an identity pose), so its body-frame inertia is :func:`payload_spatial_inertia`.
     The signature is the one :class:`~diagrams.systems.gain_updater.GainUpdater` takes as ``apply_payload``.
+
+    Parameters
+    ----------
+    plant : MultibodyPlant
+        A plant holding the full arm.
+    plant_context : Context
+        The plant's own context, changed in place.
+    parameters : array_like, shape (5,)
+        [m, Ixx, Iyy, Izz, offset], as for :func:`payload_spatial_inertia`.
     """
     plant.GetBodyByName("payload").SetSpatialInertiaInBodyFrame(plant_context, payload_spatial_inertia(parameters))
