@@ -567,11 +567,35 @@ def _is_number(x) -> bool:
 
 
 def simulator_fields() -> dict:
+    """``{name: type}`` of the fields of Drake's ``SimulatorConfig``."""
     return {f.name: f.type for f in SimulatorConfig.__fields__}
 
 
 def check_against_schema(schema, data, path: str) -> dict:
-    """Walk ``data`` against ``schema``; return it with numeric strings made floats."""
+    """Walk ``data`` against ``schema``; return it with numeric strings made floats.
+
+    Parameters
+    ----------
+    schema : type
+        A dataclass of this module, or Drake's ``SimulatorConfig``.
+    data : dict
+        The YAML mapping for it.
+    path : str
+        The dotted field name of ``data`` in the scenario, for the messages
+        ("" for the scenario itself).
+
+    Returns
+    -------
+    dict
+        The fields of ``data``, each checked against its type; a field the schema
+        lists in ``AUTO_FIELDS`` given as ``auto`` becomes None.
+
+    Raises
+    ------
+    ScenarioError
+        ``data`` is not a mapping, or holds an unknown field or a value of the
+        wrong type or out of range.
+    """
     if dataclasses.is_dataclass(schema):
         hints = typing.get_type_hints(schema)
         fields = {f.name: hints[f.name] for f in dataclasses.fields(schema)}
@@ -662,6 +686,16 @@ def is_file_reference(name_or_file: str) -> bool:
     ``.yml`` is a file path; any other is the name of a shipped scenario.  So
     ``fig5`` is always the shipped scenario, even beside a file or folder of
     that name, and a file without a suffix is given as ``./fig5``.
+
+    Parameters
+    ----------
+    name_or_file : str or path-like
+        What the user gave.
+
+    Returns
+    -------
+    bool
+        True for a file path.
     """
     text = str(name_or_file)
     seps = [os.sep] + ([os.altsep] if os.altsep else [])
@@ -677,6 +711,7 @@ class ScenarioSource:
     location: str  #: the shipped name, or the file's absolute path
 
     def describe(self) -> str:
+        """``shipped scenario 'name'`` or ``scenario file '/abs/path'``, for messages."""
         return f"shipped scenario {self.location!r}" if self.kind == "shipped" else f"scenario file {self.location!r}"
 
 
@@ -692,7 +727,25 @@ def _decode(data: bytes, where: str) -> str:
 
 
 def read_scenario_source(name_or_file: str) -> typing.Tuple[ScenarioSource, str]:
-    """The source and YAML text of a shipped scenario or a file (see :func:`is_file_reference`)."""
+    """The source and YAML text of a shipped scenario or a file (see :func:`is_file_reference`).
+
+    Parameters
+    ----------
+    name_or_file : str or path-like
+        A shipped scenario's name, or the path of a YAML file.
+
+    Returns
+    -------
+    source : ScenarioSource
+    text : str
+        The YAML text, decoded as UTF-8.
+
+    Raises
+    ------
+    ScenarioError
+        An unknown name, a missing or unreadable file, a folder, or a file that
+        is not UTF-8 text.
+    """
     if is_file_reference(name_or_file):
         path = Path(name_or_file)
         where = f"scenario file {str(name_or_file)!r}"
@@ -716,7 +769,20 @@ def read_scenario_source(name_or_file: str) -> typing.Tuple[ScenarioSource, str]
 
 
 def read_yaml_text(name_or_file: str) -> typing.Tuple[str, str]:
-    """(name, text) of a named scenario or a YAML file."""
+    """(name, text) of a named scenario or a YAML file.
+
+    Parameters
+    ----------
+    name_or_file : str or path-like
+        As for :func:`read_scenario_source`, which raises the same errors.
+
+    Returns
+    -------
+    name : str
+        The shipped name, or the file's stem.
+    text : str
+        The YAML text.
+    """
     source, text = read_scenario_source(name_or_file)
     return source.name, text
 
@@ -772,7 +838,27 @@ def _parse_override(text: str):
 
 
 def apply_overrides(data: dict, overrides) -> dict:
-    """Apply ``key=value`` overrides (dotted keys for nested fields) to a YAML mapping."""
+    """Apply ``key=value`` overrides (dotted keys for nested fields) to a YAML mapping.
+
+    Parameters
+    ----------
+    data : dict or None
+        The scenario's YAML mapping; not changed (copied along each dotted path).
+    overrides : iterable of str, optional
+        ``key=value`` texts, applied in order; the value is parsed as YAML, and
+        an empty value gives None.
+
+    Returns
+    -------
+    dict
+        A new mapping, with missing intermediate mappings created.
+
+    Raises
+    ------
+    ScenarioError
+        An override without ``=``, with an empty field name, with a value that
+        is not YAML, or whose dotted path runs through a field that is not a mapping.
+    """
     data = dict(data or {})
     for text in overrides or ():
         key, value = _parse_override(text)
@@ -860,7 +946,13 @@ def read_scenario(name_or_file: str = "fig4", overrides=()) -> typing.Tuple[str,
 
 
 def scenario_to_yaml(scenario: Scenario) -> str:
-    """The scenario as YAML (every field, defaults included)."""
+    """The scenario as YAML (every field, defaults included).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Written with Drake's ``yaml_dump_typed``.
+    """
     from pydrake.common.yaml import yaml_dump_typed
 
     return yaml_dump_typed(scenario)

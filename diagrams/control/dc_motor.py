@@ -77,7 +77,20 @@ DC_RANGES = {
 
 
 def check_dc_motor(config, where: str = "motor.dc") -> None:
-    """Raise a one-line ValueError naming the first out-of-range parameter of ``config``."""
+    """Raise a one-line ValueError naming the first out-of-range parameter of ``config``.
+
+    Parameters
+    ----------
+    config : diagrams.config.scenario.DcMotorConfig
+        The drive's parameters (``motor.dc``).
+    where : str
+        The scenario key the message names the fields under.
+
+    Raises
+    ------
+    ValueError
+        A parameter outside its range in :data:`DC_RANGES`.
+    """
     for name, (lo, hi, unit, _) in DC_RANGES.items():
         value = getattr(config, name)
         unit = f" {unit}" if unit else ""
@@ -90,13 +103,24 @@ def current_loop_gains(config) -> tuple[float, float]:
 
     The zero K_i / K_p = R / L cancels the armature pole, leaving the
     current's closed loop ω_c / (s + ω_c).
+
+    Parameters
+    ----------
+    config : diagrams.config.scenario.DcMotorConfig
+        The drive's parameters (``motor.dc``).
     """
     wc = 2.0 * math.pi * config.current_bandwidth_hz
     return config.inductance_H * wc, config.resistance_ohm * wc
 
 
 def reflected_inertia_kg_m2(config) -> float:
-    """The rotor inertia seen at the joint: N² J_m (kg m²)."""
+    """The rotor inertia seen at the joint: N² J_m (kg m²).
+
+    Parameters
+    ----------
+    config : diagrams.config.scenario.DcMotorConfig
+        The drive's parameters (``motor.dc``).
+    """
     return config.gear_ratio**2 * config.rotor_inertia_kg_m2
 
 
@@ -105,6 +129,18 @@ def dc_drive_matrices(config, n_joints: int):
 
     State [i (n, A); z (n, A s) = ∫ (i* − i) dt], input [τ* (n, Nm); θ (n); θ̇ (n)]
     (the plant's state), output the joint torque τ = N k_t i (n, Nm).
+
+    Parameters
+    ----------
+    config : diagrams.config.scenario.DcMotorConfig
+        The drive's parameters (``motor.dc``).
+    n_joints : int
+        n, the number of joints; every joint gets the same drive.
+
+    Returns
+    -------
+    A, B, C, D : ndarray
+        Shapes (2n, 2n), (2n, 3n), (n, 2n) and (n, 3n).
     """
     n = int(n_joints)
     L, R, kt, ke, N = (config.inductance_H, config.resistance_ohm, config.torque_constant_Nm_A, config.back_emf_V_s_rad, config.gear_ratio)
@@ -124,6 +160,16 @@ def torque_transfer_functions(config):
     Built from the loop's parts, not from the simplified form: the armature
     P(s) = 1 / (L s + R), the PI C(s) = K_p + K_i / s, so that
     i = C P / (1 + C P) · i* − k_e N P / (1 + C P) · θ̇, and τ = N k_t i.
+
+    Parameters
+    ----------
+    config : diagrams.config.scenario.DcMotorConfig
+        The drive's parameters (``motor.dc``).
+
+    Returns
+    -------
+    command, back_emf : control.TransferFunction
+        τ/τ* and τ/θ̇ (Nm per rad/s), each reduced with ``minreal``.
     """
     import control as ct
 
@@ -141,6 +187,13 @@ def set_reflected_inertia(plant, config) -> None:
 
     ``MultibodyPlant`` adds N² J_m to the diagonal of M(θ) for contexts
     created afterwards.
+
+    Parameters
+    ----------
+    plant : MultibodyPlant
+        Its joint actuators are changed in place.
+    config : diagrams.config.scenario.DcMotorConfig
+        The drive's parameters (``motor.dc``).
     """
     from pydrake.multibody.tree import JointActuatorIndex
 
@@ -153,7 +206,24 @@ def set_reflected_inertia(plant, config) -> None:
 def add_dc_drive(builder, config, torque_port, state_port, n_joints: int):
     """Add the dc drives between ``torque_port`` (τ*) and the returned joint-torque port.
 
-    ``state_port`` is the plant's [θ; θ̇] (the back-EMF reads θ̇).
+    Parameters
+    ----------
+    builder : DiagramBuilder
+        Receives a ``Multiplexer`` (``dc_drive_inputs``) and the drives'
+        ``LinearSystem`` (``dc_drives``).
+    config : diagrams.config.scenario.DcMotorConfig
+        The drive's parameters (``motor.dc``).
+    torque_port : OutputPort
+        The commanded joint torques τ* (Nm), size n.
+    state_port : OutputPort
+        The plant's [θ; θ̇] (the back-EMF reads θ̇), size 2n.
+    n_joints : int
+        n, the number of joints.
+
+    Returns
+    -------
+    OutputPort
+        The joint torques τ (Nm) to apply to the plant.
     """
     from pydrake.systems.primitives import LinearSystem, Multiplexer
 

@@ -45,7 +45,26 @@ DEFAULT_SMOOTHING_VELOCITY_RAD_S = 1.0e-4
 
 
 def per_joint(values, n: int, name: str) -> np.ndarray:
-    """One value for every joint (a number or a 1-list) or ``n`` values, each finite and ≥ 0."""
+    """One value for every joint (a number or a 1-list) or ``n`` values, each finite and ≥ 0.
+
+    Parameters
+    ----------
+    values : float or array_like
+        One value, or one per joint.
+    n : int
+        The number of joints.
+    name : str
+        The scenario field, for the message.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+
+    Raises
+    ------
+    ValueError
+        Neither one nor ``n`` values, or a value that is not finite and ≥ 0.
+    """
     v = np.atleast_1d(np.asarray(values, dtype=float)).ravel()
     if v.size == 1:
         v = np.full(n, float(v[0]))
@@ -81,6 +100,18 @@ class JointFriction(LeafSystem):
     Input ``state`` [θ; θ̇] (2n, the plant's state); output
     ``generalized_force`` (n, Nm), for the plant's
     ``applied_generalized_force`` input.
+
+    Parameters
+    ----------
+    viscous_Nm_s_rad, coulomb_Nm : array_like, shape (n,)
+        b (Nm·s/rad) and F_c (Nm) per joint; n is their length.
+    smoothing_velocity_rad_s : float
+        v_s > 0 (rad/s), default :data:`DEFAULT_SMOOTHING_VELOCITY_RAD_S`.
+
+    Raises
+    ------
+    ValueError
+        A ``smoothing_velocity_rad_s`` that is not finite and > 0.
     """
 
     def __init__(self, viscous_Nm_s_rad, coulomb_Nm, smoothing_velocity_rad_s: float = DEFAULT_SMOOTHING_VELOCITY_RAD_S):
@@ -103,7 +134,23 @@ def add_joint_friction(builder, plant, config) -> JointFriction:
     """Add a :class:`JointFriction` of ``config`` (a :class:`~diagrams.config.scenario.FrictionConfig`)
     between ``plant``'s state output and its ``applied_generalized_force`` input.
 
-    The number of joints is read from the plant.
+    Parameters
+    ----------
+    builder : DiagramBuilder
+        Receives the system, named ``joint_friction``.
+    plant : MultibodyPlant
+        The simulated plant; its number of velocities is the number of joints.
+    config : diagrams.config.scenario.FrictionConfig
+        b and F_c (one value or one per joint) and v_s.
+
+    Returns
+    -------
+    JointFriction
+
+    Raises
+    ------
+    ValueError
+        As for :func:`per_joint` and :class:`JointFriction`.
     """
     n = plant.num_velocities()
     friction = builder.AddNamedSystem(

@@ -123,12 +123,26 @@ def _check_pade_order(pade_order):
 # closed forms
 # --------------------------------------------------------------------------- #
 def pd_crossover_rad_s(omega, zeta):
-    """Gain crossover of L = (ω² + 2ζωs)/s²: ω √(2ζ² + √(4ζ⁴ + 1)) (rad/s)."""
+    """Gain crossover of L = (ω² + 2ζωs)/s²: ω √(2ζ² + √(4ζ⁴ + 1)) (rad/s).
+
+    Parameters
+    ----------
+    omega : float
+        The mode's natural frequency ω (rad/s).
+    zeta : float
+        Its damping ratio ζ.
+    """
     return omega * math.sqrt(2 * zeta**2 + math.sqrt(4 * zeta**4 + 1))
 
 
 def pd_phase_margin_deg(zeta):
-    """Phase margin of L = (ω² + 2ζωs)/s²: atan(2ζ ω_c/ω) (deg), independent of ω."""
+    """Phase margin of L = (ω² + 2ζωs)/s²: atan(2ζ ω_c/ω) (deg), independent of ω.
+
+    Parameters
+    ----------
+    zeta : float
+        The mode's damping ratio ζ.
+    """
     return math.degrees(math.atan(2 * zeta * pd_crossover_rad_s(1.0, zeta)))
 
 
@@ -137,6 +151,11 @@ def pd_delay_margin_constant(zeta):
 
     c = atan(2ζ k)/k, k = √(2ζ² + √(4ζ⁴ + 1)); c(1) ≈ 0.6474 (dimensionless:
     seconds times rad/s).
+
+    Parameters
+    ----------
+    zeta : float
+        The mode's damping ratio ζ.
     """
     k = pd_crossover_rad_s(1.0, zeta)
     return math.atan(2 * zeta * k) / k
@@ -307,6 +326,17 @@ def closed_loop_stable(omega, zeta, drive_bandwidth_hz=None, delay_s=0.0, rate_h
     delay is below its delay margin PM/ω_c, which is exact for whole-sample
     delays (z^{−d} only rotates the phase by −ω d T) and within one sample
     otherwise.
+
+    Parameters
+    ----------
+    omega, zeta, drive_bandwidth_hz, delay_s, rate_hz, pade_order, sampling
+        As for :func:`mode_loop`.
+
+    Returns
+    -------
+    bool
+        Continuous: every closed-loop eigenvalue has a negative real part;
+        discrete: every one is inside the unit circle.
     """
     if rate_hz is not None and sampling == "zoh" and delay_s * rate_hz > MAX_EIG_DELAY_SAMPLES:
         if not _is_stable(mode_loop(omega, zeta, drive_bandwidth_hz, 0.0, rate_hz)):
@@ -548,6 +578,8 @@ def critical_delay_s(omega, zeta, drive_bandwidth_hz=None, rate_hz=None, method=
         included); when the delay margin exceeds ``MAX_EIG_DELAY_SAMPLES``
         samples it is the discrete delay margin PM/ω_c itself (exact for whole
         samples).
+    pade_order : int
+        Order of the Padé delay of ``method="pade"`` (continuous loop only).
 
     Returns
     -------
@@ -593,6 +625,9 @@ def critical_drive_bandwidth_hz(omega, zeta, delay_s=0.0, rate_hz=None, pade_ord
     ----------
     omega, zeta, delay_s, rate_hz
         As for :func:`mode_loop`.
+    pade_order : int
+        Passed to :func:`loop_margins`, whose ``stable`` (the test used here)
+        does not depend on it.
 
     Returns
     -------
@@ -645,6 +680,20 @@ def mode_margins(omega, zeta, drive_bandwidth_hz=None, delay_s=0.0, rate_hz=None
     ``rate_hz``: the smallest whole number of samples that destabilises), and
     ``critical_drive_bandwidth_hz`` (with the delay and rate given; None for
     "unstable with any drive").
+
+    Parameters
+    ----------
+    omega, zeta, drive_bandwidth_hz, delay_s, rate_hz
+        As for :func:`mode_loop`.
+    pade_order : int
+        Order of the Padé delay in :func:`loop_margins`'s ``stable_pade`` and
+        in ``critical_delay_pade_s``.
+
+    Returns
+    -------
+    dict
+        The keys above; ``critical_delay_s`` is None when the mode is stable
+        with every delay considered.
     """
     m = loop_margins(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz, pade_order)
     tau = critical_delay_s(omega, zeta, drive_bandwidth_hz, rate_hz)

@@ -42,7 +42,18 @@ GAINS_SIZE = 32
 
 
 def gains_size(n_joints: int) -> int:
-    """Length 2n² of the flattened gain vector of an n-joint arm (the n×2n block [Kp | Kr])."""
+    """Length 2n² of the flattened gain vector of an n-joint arm (the n×2n block [Kp | Kr]).
+
+    Parameters
+    ----------
+    n_joints : int
+        n ≥ 1.
+
+    Raises
+    ------
+    ValueError
+        If ``n_joints`` is not an integer ≥ 1.
+    """
     n = int(n_joints)
     if n < 1 or n != n_joints:
         raise ValueError(f"the number of joints must be an integer >= 1, got {n_joints!r}")
@@ -84,8 +95,20 @@ class ModalPoles:
     def equal(cls, omega_rad_s: float, zeta: float = 1.0, n: int | None = None) -> "ModalPoles":
         """All n modes at the same (ω, ζ), eqs. (10)–(11).
 
-        ``n`` is the arm's joint count (``plant.num_positions()``); None means
-        the paper's positioning arm, ``len(diagrams.arm.parameters.JOINT_NAMES)`` (4).
+        Parameters
+        ----------
+        omega_rad_s : float
+            ω > 0 (rad/s) of every mode.
+        zeta : float
+            ζ > 0 of every mode.
+        n : int, optional
+            The arm's joint count (``plant.num_positions()``); None means the
+            paper's positioning arm, ``len(diagrams.arm.parameters.JOINT_NAMES)`` (4).
+
+        Raises
+        ------
+        ValueError
+            An ``n`` below 1, or a pole that :class:`ModalPoles` refuses.
         """
         if n is None:
 
@@ -220,7 +243,20 @@ def modal_gains(M, poles: ModalPoles):
 
 
 def joint_gains(M, poles: ModalPoles):
-    """Gains for ``poles``: the eq. (11) fast path if they are all equal, else eq. (9)."""
+    """Gains for ``poles``: the eq. (11) fast path if they are all equal, else eq. (9).
+
+    Parameters
+    ----------
+    M : array_like, shape (..., n, n)
+        Mass matrix M(θ) (kg m²).
+    poles : ModalPoles
+        n pole pairs (:func:`equal_pole_gains` or :func:`modal_gains`).
+
+    Returns
+    -------
+    Kp_joint, Kr_joint : ndarray, shape (..., n, n)
+        S Kp Sᵀ (Nm/rad) and S Kr Sᵀ (Nm s/rad).
+    """
     if poles.is_equal:
         return equal_pole_gains(M, poles.omega_rad_s[0], poles.zeta[0])
     return modal_gains(M, poles)
@@ -230,6 +266,15 @@ def gains_to_vector(Kp_joint, Kr_joint) -> np.ndarray:
     """Flatten to the layout of the gain ports: the n×2n block [Kp | Kr], row-major.
 
     With this layout eq. (9) is one product, τ = −G [e; ė] with G the block.
+
+    Parameters
+    ----------
+    Kp_joint, Kr_joint : array_like, shape (n, n)
+        S Kp Sᵀ (Nm/rad) and S Kr Sᵀ (Nm s/rad).
+
+    Returns
+    -------
+    ndarray, shape (2n²,)
     """
     return np.hstack([np.asarray(Kp_joint), np.asarray(Kr_joint)]).ravel()
 
@@ -237,8 +282,23 @@ def gains_to_vector(Kp_joint, Kr_joint) -> np.ndarray:
 def gains_from_vector(g, n_joints: int | None = None):
     """Inverse of :func:`gains_to_vector`: (Kp_joint, Kr_joint), each n×n.
 
-    ``n_joints`` defaults to the n with 2n² = len(g); when given, the length
-    must match it.
+    Parameters
+    ----------
+    g : array_like, shape (2n²,)
+        The flattened block [Kp | Kr].
+    n_joints : int, optional
+        n; by default the n with 2n² = len(g).  When given, the length must
+        match it.
+
+    Returns
+    -------
+    Kp_joint, Kr_joint : ndarray, shape (n, n)
+        Copies, not views of ``g``.
+
+    Raises
+    ------
+    ValueError
+        If ``g`` is not a vector of 2n² entries.
     """
     g = np.asarray(g)
     if n_joints is None:

@@ -72,6 +72,18 @@ def _plant():
 
 
 def check_configuration(q) -> np.ndarray:
+    """``q`` as 4 finite joint angles θ1..θ4 (rad), a float array of shape (4,).
+
+    Parameters
+    ----------
+    q : array_like, shape (4,)
+        Joint angles (rad).
+
+    Raises
+    ------
+    ValueError
+        A shape other than (4,), or an entry that is not finite.
+    """
     q = np.asarray(q, dtype=float)
     if q.shape != (N_JOINTS,):
         raise ValueError(f"q must be 4 joint angles (rad), got shape {q.shape}")
@@ -81,6 +93,18 @@ def check_configuration(q) -> np.ndarray:
 
 
 def check_payload_mass(payload_mass_kg: float) -> float:
+    """The payload mass as a float, checked to be in [0, 100] kg.
+
+    Parameters
+    ----------
+    payload_mass_kg : float
+        Tip payload (kg).
+
+    Raises
+    ------
+    ValueError
+        Outside [0, :data:`~diagrams.arm.parameters.MAX_PAYLOAD_KG`] kg, or not finite.
+    """
     if not (math.isfinite(payload_mass_kg) and 0.0 <= payload_mass_kg <= MAX_PAYLOAD_KG):
         raise ValueError(f"payload_mass_kg must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {payload_mass_kg!r}")
     return float(payload_mass_kg)
@@ -226,14 +250,45 @@ class PoleReport(NamedTuple):
 
 
 def closed_loop_poles(q, gains, payload_mass_kg: float = 0.0) -> PoleReport:
-    """Poles, ω_n and ζ of :func:`closed_loop` via ``control.poles`` and ``control.damp``."""
+    """Poles, ω_n and ζ of :func:`closed_loop` via ``control.poles`` and ``control.damp``.
+
+    Parameters
+    ----------
+    q : array_like, shape (4,)
+        Linearisation point and set-point (rad).
+    gains : ModalPoles, (Kp_joint, Kr_joint) or array_like (32,)
+        As for :func:`closed_loop`.
+    payload_mass_kg : float
+        Payload of the plant (kg), in [0, 100].
+
+    Returns
+    -------
+    PoleReport
+    """
     sys = closed_loop(q, gains, payload_mass_kg)
     wn, zeta, poles = control.damp(sys, doprint=False)
     return PoleReport(np.asarray(control.poles(sys)), np.asarray(wn), np.asarray(zeta))
 
 
 def set_at_rest(plant, root_context, q, payload_mass_kg: float):
-    """Put ``plant`` at rest at q with the payload, in a root context; return its context."""
+    """Put ``plant`` at rest at q with the payload, in a root context; return its context.
+
+    Parameters
+    ----------
+    plant : MultibodyPlant
+        A plant holding the arm.
+    root_context : Context
+        The context of the diagram holding ``plant`` (or the plant's own).
+    q : array_like, shape (4,)
+        Joint angles (rad); the velocities are set to 0.
+    payload_mass_kg : float
+        Tip payload (kg), in [0, 100].
+
+    Returns
+    -------
+    Context
+        The plant's own context, changed in place.
+    """
     plant_context = plant.GetMyMutableContextFromRoot(root_context)
     set_payload_mass(plant, plant_context, payload_mass_kg)
     plant.SetPositions(plant_context, q)
@@ -271,8 +326,15 @@ def plant_matrices(M):
 def closed_loop_matrix(M, Kp_joint, Kr_joint) -> np.ndarray:
     """A_cl = [[0, I], [−M⁻¹ Kp, −M⁻¹ Kr]] of the plant M with the gains (eq. 9).
 
-    ``M`` is the plant's mass matrix where the loop is evaluated; the gains may
-    come from another configuration (stale gains).  Batched over leading axes.
+    Batched over leading axes.
+
+    Parameters
+    ----------
+    M : array_like, shape (..., n, n)
+        The plant's mass matrix (kg m²) where the loop is evaluated.
+    Kp_joint, Kr_joint : array_like, shape (..., n, n)
+        S Kp Sᵀ (Nm/rad) and S Kr Sᵀ (Nm s/rad); they may come from another
+        configuration (stale gains).  Broadcast against ``M``.
 
     Returns
     -------
@@ -329,9 +391,19 @@ def batched_poles(q, gains, payload_mass_kg: float = 0.0, q_gains=None, model_pa
 def frequency_damping(poles):
     """ω_n = |p| and ζ = −Re p / |p|, the definitions of ``control.damp``, batched.
 
+    Parameters
+    ----------
+    poles : array_like of complex
+        Continuous-time poles (rad/s).
+
     Returns
     -------
     wn_rad_s, zeta : ndarray, the shape of ``poles``
+
+    Raises
+    ------
+    ValueError
+        A pole at the origin.
     """
     p = np.asarray(poles)
     wn = np.abs(p)
@@ -368,12 +440,24 @@ def relative_pole_error(poles, assigned) -> np.ndarray:
 def match_poles(poles, assigned):
     """Pair computed poles with assigned ones (optimal assignment on |p − a|).
 
+    Parameters
+    ----------
+    poles : array_like of complex, shape (k,)
+        The computed poles (flattened).
+    assigned : array_like of complex, shape (k,)
+        The assigned poles, e.g. ``ModalPoles.s_plane()``.
+
     Returns
     -------
     matched : ndarray of complex, shape (k,)
         ``poles`` reordered so that ``matched[j]`` goes with ``assigned[j]``.
     error : ndarray, shape (k,)
         |matched − assigned|.
+
+    Raises
+    ------
+    ValueError
+        If the two do not hold as many poles.
     """
     from scipy.optimize import linear_sum_assignment
 

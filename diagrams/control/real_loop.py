@@ -33,14 +33,36 @@ __all__ = ["add_actuation_chain", "drive_time_constant_s", "gain_update_torque_s
 
 
 def drive_time_constant_s(bandwidth_hz: float) -> float:
-    """Time constant (s) of a first-order drive of bandwidth ``bandwidth_hz``: 1/(2π f)."""
+    """Time constant (s) of a first-order drive of bandwidth ``bandwidth_hz``: 1/(2π f).
+
+    Parameters
+    ----------
+    bandwidth_hz : float
+        f (Hz), finite and > 0.
+
+    Raises
+    ------
+    ValueError
+        A bandwidth that is not finite and > 0.
+    """
     if not (math.isfinite(bandwidth_hz) and bandwidth_hz > 0):
         raise ValueError(f"drive bandwidth must be finite and > 0 Hz, got {bandwidth_hz!r}")
     return 1.0 / (2.0 * math.pi * bandwidth_hz)
 
 
 def sample_period_s_of(rate_hz: float) -> float:
-    """Sample period (s) of a controller running at ``rate_hz``."""
+    """Sample period (s) of a controller running at ``rate_hz``.
+
+    Parameters
+    ----------
+    rate_hz : float
+        The controller's rate (Hz), finite and > 0.
+
+    Raises
+    ------
+    ValueError
+        A rate that is not finite and > 0.
+    """
     if not (math.isfinite(rate_hz) and rate_hz > 0):
         raise ValueError(f"controller rate must be finite and > 0 Hz, got {rate_hz!r}")
     return 1.0 / rate_hz
@@ -49,13 +71,32 @@ def sample_period_s_of(rate_hz: float) -> float:
 def add_actuation_chain(builder, scenario, commanded_port, n_joints: int, state_port=None):
     """Add the sampler, delay and drive of ``scenario`` after ``commanded_port``.
 
-    ``state_port`` (the plant's [θ; θ̇]) is needed by the dc drive's back-EMF.
+    Parameters
+    ----------
+    builder : DiagramBuilder
+        Receives the systems (``controller_sampler``, ``joint_drives`` or the
+        dc drive's).
+    scenario : diagrams.config.scenario.Scenario
+        Its ``controller`` (``rate_hz``, ``delay_samples``) and ``motor``
+        (``model``, ``bandwidth_hz``, ``dc``) are read.
+    commanded_port : OutputPort
+        The controller's commanded torque (Nm), size ``n_joints``.
+    n_joints : int
+        The number of joints.
+    state_port : OutputPort, optional
+        The plant's [θ; θ̇]; needed by the dc drive's back-EMF.
 
     Returns
     -------
     port
         The output port to connect to the plant's actuation input (the
         ``commanded_port`` itself when the scenario asks for none of them).
+
+    Raises
+    ------
+    ValueError
+        A dc drive without ``state_port``, or a rate or bandwidth that is not
+        finite and > 0.
     """
     from pydrake.systems.primitives import DiscreteTimeDelay, FirstOrderLowPassFilter, ZeroOrderHold
 
@@ -95,9 +136,18 @@ def gain_update_torque_steps(result, window_s: float = 0.01):
     what the paper expects ("the dynamics of the joint motor will smooth these
     jumps").
 
+    Parameters
+    ----------
+    result : SimulationResult
+        A run with its ``t``, ``tau_applied`` and ``gain_update_times``.
+    window_s : float
+        How long after each update the second sample is read (s).
+
     Returns
     -------
     ndarray, shape (k, n)
+        One row per update after the first that falls on a logged sample and
+        whose window ends inside the log.
     """
     import numpy as np
 

@@ -75,7 +75,18 @@ SAMPLE_PERIOD_RANGE_S = (1e-5, 0.1)
 
 
 def encoder_resolution_rad(counts_per_rev: int | None) -> float:
-    """One count of an encoder of ``counts_per_rev`` counts per revolution (rad): 2π / counts; 0 if None."""
+    """One count of an encoder of ``counts_per_rev`` counts per revolution (rad): 2π / counts; 0 if None.
+
+    Parameters
+    ----------
+    counts_per_rev : int or None
+        Counts per revolution (≥ 1); None for no encoder.
+
+    Raises
+    ------
+    ValueError
+        A count that is not an integer ≥ 1.
+    """
     if counts_per_rev is None:
         return 0.0
     if not (isinstance(counts_per_rev, (int, np.integer)) and counts_per_rev >= 1):
@@ -87,6 +98,18 @@ def quantize_angle(theta, counts_per_rev: int | None):
     """θ rounded to the nearest encoder count (rad); θ itself without an encoder (None).
 
     The error |q(θ) − θ| is at most half a count, π / counts.
+
+    Parameters
+    ----------
+    theta : array_like
+        Joint angles θ (rad).
+    counts_per_rev : int or None
+        As for :func:`encoder_resolution_rad`.
+
+    Returns
+    -------
+    ndarray
+        A new array, the shape of ``theta``.
     """
     theta = np.asarray(theta, float)
     delta = encoder_resolution_rad(counts_per_rev)
@@ -96,7 +119,15 @@ def quantize_angle(theta, counts_per_rev: int | None):
 
 
 def sample_index(t: float, period_s: float) -> int:
-    """The index k of the sample whose hold [k h, (k+1) h) contains t (robust to rounding at k h)."""
+    """The index k of the sample whose hold [k h, (k+1) h) contains t (robust to rounding at k h).
+
+    Parameters
+    ----------
+    t : float
+        Time (s).
+    period_s : float
+        The sample period h (s).
+    """
     return int(math.floor(t / period_s + 1e-6))
 
 
@@ -108,7 +139,27 @@ def _noise_block(seed: int, block: int, width: int) -> np.ndarray:
 
 
 def noise_row(seed: int, k: int, width: int) -> np.ndarray:
-    """The standard normal noise of sample k (``width`` values), a pure function of (seed, k)."""
+    """The standard normal noise of sample k (``width`` values), a pure function of (seed, k).
+
+    Parameters
+    ----------
+    seed : int
+        The sensor's seed.
+    k : int
+        The sample index, ≥ 0.
+    width : int
+        How many values (2n: θ then θ̇).
+
+    Returns
+    -------
+    ndarray, shape (width,)
+        Read-only: a row of the cached block of :data:`NOISE_BLOCK` samples.
+
+    Raises
+    ------
+    ValueError
+        A negative ``k``.
+    """
     if k < 0:
         raise ValueError(f"sample index must be >= 0, got {k}")
     return _noise_block(int(seed), k // NOISE_BLOCK, int(width))[k % NOISE_BLOCK]
@@ -145,6 +196,19 @@ class PreparedSensor:
 
     @classmethod
     def of(cls, config, n_joints: int):
+        """Prepare ``config`` for an arm of ``n_joints`` joints.
+
+        Parameters
+        ----------
+        config : SensorConfig
+            The scenario's ``sensor``.
+        n_joints : int
+            n; the noise scale is [σ_θ (n); σ_θ̇ (n)].
+
+        Returns
+        -------
+        PreparedSensor
+        """
         p = cls()
         p.delta = encoder_resolution_rad(config.counts_per_rev)
         p.std_q, p.std_v = float(config.angle_noise_std_rad), float(config.rate_noise_std_rad_s)
@@ -156,7 +220,15 @@ class PreparedSensor:
 
 
 def quantize(theta: np.ndarray, delta: float) -> np.ndarray:
-    """θ rounded to the nearest multiple of the encoder resolution ``delta`` (rad); a copy when ``delta`` is 0."""
+    """θ rounded to the nearest multiple of the encoder resolution ``delta`` (rad); a copy when ``delta`` is 0.
+
+    Parameters
+    ----------
+    theta : ndarray
+        Joint angles θ (rad).
+    delta : float
+        Δ = 2π / counts (rad), or 0 for no encoder.
+    """
     return delta * np.rint(theta / delta) if delta else theta.copy()
 
 
@@ -192,7 +264,13 @@ def measure_prepared(x: np.ndarray, previous_q: np.ndarray, p: PreparedSensor, k
 
 
 def sensor_is_ideal(config) -> bool:
-    """True if ``config`` measures the true state (the paper's case): no counts, no noise, tachometer."""
+    """True if ``config`` measures the true state (the paper's case): no counts, no noise, tachometer.
+
+    Parameters
+    ----------
+    config : SensorConfig
+        The scenario's ``sensor``.
+    """
     return (
         config.counts_per_rev is None
         and config.angle_noise_std_rad == 0
@@ -202,7 +280,13 @@ def sensor_is_ideal(config) -> bool:
 
 
 def sensor_period_s(scenario) -> float:
-    """The sensor's sample period (s): the controller's when it is sampled, else ``sensor.sample_period_s``."""
+    """The sensor's sample period (s): the controller's when it is sampled, else ``sensor.sample_period_s``.
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        Its ``controller.rate_hz`` and ``sensor.sample_period_s`` are read.
+    """
     rate = scenario.controller.rate_hz
     return 1.0 / rate if rate is not None else float(scenario.sensor.sample_period_s)
 
@@ -214,7 +298,20 @@ def _range(name, value, lo, hi, unit):
 
 
 def check_sensor(config, where: str = "sensor") -> None:
-    """Raise a one-line ValueError naming the first out-of-range field of ``config``."""
+    """Raise a one-line ValueError naming the first out-of-range field of ``config``.
+
+    Parameters
+    ----------
+    config : SensorConfig
+        The scenario's ``sensor``.
+    where : str
+        The scenario key the message names the fields under.
+
+    Raises
+    ------
+    ValueError
+        The first field out of its range, or an unknown ``rate_source``.
+    """
     c = config
     if c.counts_per_rev is not None and not (COUNTS_RANGE[0] <= c.counts_per_rev <= COUNTS_RANGE[1]):
         raise ValueError(

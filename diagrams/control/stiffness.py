@@ -158,11 +158,23 @@ def stiffness_ellipsoid(K):
 def deflection_range(q, gains, force_N: float = 100.0, payload_mass_kg: float = 0.0):
     """Smallest and largest tip deflection |K⁻¹ F| over the directions of a force of |F| = ``force_N``.
 
+    Parameters
+    ----------
+    q, gains, payload_mass_kg
+        As for :func:`cartesian_compliance`.
+    force_N : float
+        |F| (N), finite and ≥ 0; the paper's requirement is 100 N.
+
     Returns
     -------
     min_m, max_m : ndarray, shape (...)
         Linearised deflections (m): ``force_N`` over the largest and the
         smallest principal stiffness.
+
+    Raises
+    ------
+    ValueError
+        A ``force_N`` that is not finite and ≥ 0, or bad ``q``, ``gains`` or payload.
     """
     if not (math.isfinite(force_N) and force_N >= 0):
         raise ValueError(f"force_N must be finite and >= 0 N, got {force_N!r}")
@@ -173,12 +185,24 @@ def deflection_range(q, gains, force_N: float = 100.0, payload_mass_kg: float = 
 def workspace_deflection(q, omega_rad_s: float = 2.4, force_N: float = 100.0, payload_mass_kg: float = 0.0) -> dict:
     """The paper's 100 N tip-force requirement at equal poles ω: deflections over ``q``.
 
+    Parameters
+    ----------
+    q : array_like, shape (N, 4)
+        Configurations (rad).
+    omega_rad_s : float
+        ω of every mode (rad/s); ζ does not enter K.
+    force_N : float
+        |F| (N).
+    payload_mass_kg : float
+        Payload in the controller's model (kg).
+
     Returns
     -------
     dict
-        ``min_m`` and ``max_m`` (each (N,)), per configuration the deflection in
-        the stiffest and the most compliant direction, and their percentiles
-        ``summary`` (over configurations).
+        ``omega_rad_s``, ``force_N``, ``configurations`` (N), ``min_m`` and
+        ``max_m`` (each (N,)), per configuration the deflection in the stiffest
+        and the most compliant direction, and their percentiles ``summary``
+        (over configurations).
     """
     poles = ModalPoles.equal(omega_rad_s, 1.0)  # ζ does not enter K
     lo, hi = deflection_range(q, poles, force_N, payload_mass_kg)
@@ -201,6 +225,16 @@ def compliance_dcgain(q, gains, payload_mass_kg: float = 0.0) -> np.ndarray:
     Jᵀ (a tip force F in N becomes the joint torque Jᵀ F) and the output map
     [J, 0] (the tip deflection J Δq in m); ``control.dcgain`` of the result is
     J G⁻¹ Jᵀ = K⁻¹ (eq. 13).
+
+    Parameters
+    ----------
+    q : array_like, shape (4,)
+        Configuration (rad), the set-point.
+    gains : ModalPoles, (Kp_joint, Kr_joint) or array_like (32,)
+        As for :func:`diagrams.control.poles.closed_loop` (ModalPoles on the
+        plant's own M(q)).
+    payload_mass_kg : float
+        Payload of the plant (kg).
 
     Returns
     -------
@@ -236,6 +270,25 @@ def plot_stiffness_ellipsoids(
     proportional to the principal stiffnesses (the largest drawn ``scale_m``
     long; default a third of the spacing between points).  Poles all at
     ``omega_rad_s``; θ3 and the branch as for the fig4 scenario unless told.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (3,)
+        Ends of the straight tip path (m); default the paper's (Figs. 4–6).
+    n : int
+        Number of points, ≥ 2, ends included.
+    omega_rad_s : float
+        ω of every mode (rad/s).
+    orbit_angle_rad : float
+        θ3 (rad) at every point.
+    elbow, shoulder : {+1, -1}
+        The IK branch.
+    payload_mass_kg : float
+        Payload in the controller's model (kg).
+    scale_m : float, optional
+        Drawn length of the largest semi-axis (m).
+    path : str or path-like, optional
+        Where to save the figure (120 dpi); None: not saved.
 
     Returns
     -------

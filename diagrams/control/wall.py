@@ -106,7 +106,25 @@ SETTLED_ABSOLUTE_N = 1e-3
 
 
 def unit_normal(normal, name: str = "wall.normal") -> np.ndarray:
-    """``normal`` / |``normal``|; a zero, non-finite or non-3 vector raises ValueError."""
+    """``normal`` / |``normal``|; a zero, non-finite or non-3 vector raises ValueError.
+
+    Parameters
+    ----------
+    normal : array_like, shape (3,)
+        The wall's normal, pointing into free space (any length > 1e-12).
+    name : str
+        The scenario field, for the message.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        n̂.
+
+    Raises
+    ------
+    ValueError
+        Not 3 finite numbers, or a zero vector.
+    """
     n = np.asarray(normal, dtype=float)
     if n.shape != (3,) or not np.all(np.isfinite(n)):
         raise ValueError(f"scenario field '{name}' must be 3 finite numbers, got {list(np.ravel(normal))!r}")
@@ -117,12 +135,32 @@ def unit_normal(normal, name: str = "wall.normal") -> np.ndarray:
 
 
 def wall_goal(point, normal, depth_m: float) -> np.ndarray:
-    """The goal ``depth_m`` behind the wall: point − d n̂ (m)."""
+    """The goal ``depth_m`` behind the wall: point − d n̂ (m).
+
+    Parameters
+    ----------
+    point : array_like, shape (3,)
+        A point of the wall plane (m).
+    normal : array_like, shape (3,)
+        The wall's normal, into free space (normalised here).
+    depth_m : float
+        d (m), how far behind the wall the goal lies.
+    """
     return np.asarray(point, float) - float(depth_m) * unit_normal(normal)
 
 
 def stick_force_N(K, normal, depth_m: float) -> float:
-    """Normal force (N) of a tip stuck at the goal's foot: d n̂ᵀK n̂ (eq. 12 with Δx = d n̂)."""
+    """Normal force (N) of a tip stuck at the goal's foot: d n̂ᵀK n̂ (eq. 12 with Δx = d n̂).
+
+    Parameters
+    ----------
+    K : array_like, shape (3, 3)
+        Cartesian stiffness (N/m), eq. (13).
+    normal : array_like, shape (3,)
+        The wall's normal (normalised here).
+    depth_m : float
+        d (m), the goal's depth behind the wall.
+    """
     n = unit_normal(normal)
     return float(depth_m * n @ np.asarray(K, float) @ n)
 
@@ -130,7 +168,16 @@ def stick_force_N(K, normal, depth_m: float) -> float:
 def slide_force_N(K, normal, depth_m: float, wall_stiffness_N_m: float = math.inf) -> float:
     """Normal force (N) of a tip sliding on a frictionless wall: d / (n̂ᵀK⁻¹n̂ + 1/k_w).
 
-    ``wall_stiffness_N_m`` = inf (the default) is the rigid wall of eq. 12.
+    Parameters
+    ----------
+    K : array_like, shape (3, 3)
+        Cartesian stiffness (N/m), eq. (13).
+    normal : array_like, shape (3,)
+        The wall's normal (normalised here).
+    depth_m : float
+        d (m), the goal's depth behind the wall.
+    wall_stiffness_N_m : float
+        k_w (N/m); inf (the default) is the rigid wall of eq. 12.
     """
     n = unit_normal(normal)
     compliance = float(n @ np.linalg.solve(np.asarray(K, float), n))
@@ -145,6 +192,26 @@ def steady_force(t, force_N, fraction: float = STEADY_WINDOW_FRACTION):
     by the time they cover); ``spread`` is max − min over the window;
     ``settled`` is spread ≤ max(:data:`SETTLED_RELATIVE` · |mean|,
     :data:`SETTLED_ABSOLUTE_N`).
+
+    Parameters
+    ----------
+    t : array_like, shape (k,)
+        Sample times (s), increasing.
+    force_N : array_like, shape (k,)
+        The contact force at those times (N).
+    fraction : float
+        The window, as a fraction of the run's duration.
+
+    Returns
+    -------
+    mean, spread : float
+        (N).
+    settled : bool
+
+    Raises
+    ------
+    ValueError
+        If there are no samples.
     """
     t = np.asarray(t, float)
     f = np.asarray(force_N, float)

@@ -76,7 +76,22 @@ _REACH = NASA_ARM.L1_m + NASA_ARM.L2_m
 
 
 def nominal_configuration(tip=PAPER_PATH_MIDPOINT, orbit_angle_rad: float = 0.0, branch=FIG4_BRANCH) -> np.ndarray:
-    """IK of the nominal tip position on a branch: where the constant gains are tuned."""
+    """IK of the nominal tip position on a branch: where the constant gains are tuned.
+
+    Parameters
+    ----------
+    tip : array_like, shape (3,)
+        Tip position (m); default the midpoint of the paper's path.
+    orbit_angle_rad : float
+        θ3 (rad).
+    branch : (elbow, shoulder)
+        The IK branch; default the fig4 branch (−1, +1).
+
+    Returns
+    -------
+    ndarray, shape (4,)
+        θ1..θ4 (rad).
+    """
     return inverse_kinematics(tip, orbit_angle_rad, branch[0], branch[1])
 
 
@@ -186,7 +201,18 @@ def compare_controllers(q, poles: ModalPoles, q_nominal=None, payload_mass_kg: f
 
 
 def percentile_summary(x) -> dict:
-    """min, p5, median, p95 and max of all entries of ``x``, as floats."""
+    """min, p5, median, p95 and max of all entries of ``x``, as floats.
+
+    Parameters
+    ----------
+    x : array_like
+        Any shape; flattened.
+
+    Returns
+    -------
+    dict
+        Keys ``min``, ``p5``, ``median``, ``p95``, ``max``.
+    """
     x = np.asarray(x).reshape(-1)
     p = np.percentile(x, [0, 5, 50, 95, 100])
     return dict(zip(("min", "p5", "median", "p95", "max"), (float(v) for v in p)))
@@ -221,13 +247,30 @@ class SweepResult:
     payload_mass_kg: float = 0.0
 
     def frequency_damping(self, controller: str):
-        """(ω_n, ζ), each (N, 8), of one controller's poles."""
+        """(ω_n, ζ), each (N, 8), of one controller's poles.
+
+        Parameters
+        ----------
+        controller : str
+            A key of ``closed_loop_poles`` (:data:`CONTROLLERS`).
+
+        Raises
+        ------
+        ValueError
+            An unknown controller.
+        """
         if controller not in self.closed_loop_poles:
             raise ValueError(f"controller must be one of {', '.join(self.closed_loop_poles)}, got {controller!r}")
         return frequency_damping(self.closed_loop_poles[controller])
 
     def pole_error(self, controller: str) -> np.ndarray:
-        """Relative pole error per configuration (N,), :func:`~diagrams.control.poles.relative_pole_error`."""
+        """Relative pole error per configuration (N,), :func:`~diagrams.control.poles.relative_pole_error`.
+
+        Parameters
+        ----------
+        controller : str
+            A key of ``closed_loop_poles`` (:data:`CONTROLLERS`).
+        """
         return relative_pole_error(self.closed_loop_poles[controller], self.poles.s_plane())
 
     def table(self) -> list:
@@ -329,6 +372,17 @@ def plot_sweep(result: SweepResult, path=None):
     gravity M does not depend on θ1, so with a fixed orbit angle and branch every
     point on a circle about the z axis has the same poles.  Colour: the largest
     |ω_n/ω − 1| over the 8 poles (log scale; the worst at each (ρ, z) cell).
+
+    Parameters
+    ----------
+    result : SweepResult
+        From :func:`workspace_sweep`.
+    path : str or path-like, optional
+        Where to save the figure (120 dpi); None: not saved.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     import matplotlib.pyplot as plt
     from matplotlib.colors import LogNorm
@@ -363,6 +417,17 @@ def plot_sweep(result: SweepResult, path=None):
 # --------------------------------------------------------------------------- #
 def stale_gain_poles(q_a, q_b, poles: ModalPoles, payload_mass_kg: float = 0.0) -> np.ndarray:
     """Poles of the plant at q_b with the gains computed at q_a (batched).
+
+    Parameters
+    ----------
+    q_a : array_like, shape (..., 4)
+        Where the gains are computed (rad).
+    q_b : array_like, shape (..., 4)
+        Where the plant is (rad), broadcast against ``q_a``.
+    poles : ModalPoles
+        The assigned poles.
+    payload_mass_kg : float
+        Payload of the plant and of the controller's model (kg).
 
     Returns
     -------
@@ -425,7 +490,28 @@ def pitch_drift(q, steps_rad, poles: ModalPoles, joint: str = "shoulder", payloa
 
 
 def plot_pitch_drift(q, poles: ModalPoles, max_step_deg: float = 15.0, n_steps: int = 61, path=None, payload_mass_kg=0.0):
-    """Relative pole error against Δθ2 and Δθ4 (median, 95th percentile and max over ``q``)."""
+    """Relative pole error against Δθ2 and Δθ4 (median, 95th percentile and max over ``q``).
+
+    Parameters
+    ----------
+    q : array_like, shape (N, 4)
+        Configurations where the gains are computed (rad).
+    poles : ModalPoles
+        The assigned poles; the title shows the first mode's.
+    max_step_deg : float
+        The steps run from −max_step_deg to +max_step_deg (deg).
+    n_steps : int
+        Number of steps.
+    path : str or path-like, optional
+        Where to save the figure (120 dpi); None: not saved.
+    payload_mass_kg : float
+        Payload of the plant and of the controller's model (kg).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels, shoulder and elbow pitch (:func:`pitch_drift`).
+    """
     import matplotlib.pyplot as plt
 
     steps_deg = np.linspace(-max_step_deg, max_step_deg, n_steps)
@@ -629,12 +715,27 @@ EXTENSION_BINS = (0.0, 0.5, 0.75, 0.9, 0.95, 1.0)
 def mass_change_table(q, step_rad: float = math.radians(5.0), bins=EXTENSION_BINS, threshold: float = 0.10, payload_mass_kg=0.0):
     """The distribution of :func:`mass_matrix_change` over ``q``, binned by extension |p|/(L1+L2).
 
+    Parameters
+    ----------
+    q : array_like, shape (N, 4)
+        Configurations q_a (rad).
+    step_rad : float
+        |Δ| (rad) of the pitch step (``joint="either"``); the paper's is 5°.
+    bins : sequence of float
+        Bin edges of the extension; the last bin includes its upper edge.
+    threshold : float
+        The relative change the last statistic counts configurations under
+        (the paper's 10 %).
+    payload_mass_kg : float
+        Payload (kg).
+
     Returns
     -------
     list of dict
         One row per bin (and a last row ``"all"``): ``bin``, ``count`` and, for
         each measure of :class:`MassChange`, its median, 95th percentile, max
-        and the fraction of configurations under ``threshold``.
+        and the fraction of configurations under ``threshold`` (only for a
+        bin that holds configurations).
     """
     qa = as_joints(q)
     ch = mass_matrix_change(qa, step_rad, "either", payload_mass_kg)
