@@ -43,14 +43,31 @@ __all__ = [
 
 
 def size(n_joints: int) -> int:
-    """Length of the running-max vector for ``n_joints`` joints."""
+    """Length of the running-max vector for ``n_joints`` joints: 2n + 1.
+
+    Parameters
+    ----------
+    n_joints : int
+        n ≥ 1.
+
+    Raises
+    ------
+    ValueError
+        An ``n_joints`` below 1.
+    """
     if n_joints < 1:
         raise ValueError(f"n_joints must be >= 1, got {n_joints!r}")
     return 2 * n_joints + 1
 
 
 def initial(n_joints: int) -> np.ndarray:
-    """The running-max vector before any sample: all zeros (every entry is a max of |·|)."""
+    """The running-max vector before any sample: all zeros (every entry is a max of |·|).
+
+    Parameters
+    ----------
+    n_joints : int
+        n ≥ 1.
+    """
     return np.zeros(size(n_joints))
 
 
@@ -98,7 +115,23 @@ class RunStats(NamedTuple):
 
 
 def unpack(stats) -> RunStats:
-    """Split a running-max vector into its named parts."""
+    """Split a running-max vector into its named parts.
+
+    Parameters
+    ----------
+    stats : array_like, shape (2n + 1,)
+        A running-max vector (see the module docstring).
+
+    Returns
+    -------
+    RunStats
+        With copies of the torque and rate maxima.
+
+    Raises
+    ------
+    ValueError
+        If ``stats`` is not a vector of odd length.
+    """
     stats = np.asarray(stats, float)
     n = (stats.shape[0] - 1) // 2
     if stats.shape != (size(n),):
@@ -109,7 +142,24 @@ def unpack(stats) -> RunStats:
 def from_samples(torque_Nm, q_rad, v_rad_s, tip_m, tip_desired_m) -> RunStats:
     """The maxima over a batch of samples (arrays of shape (k, n) and (k, 3)).
 
-    A non-finite sample raises ``FloatingPointError``, as in :func:`fold`.
+    Parameters
+    ----------
+    torque_Nm, q_rad, v_rad_s : array_like, shape (k, n)
+        Commanded torque (Nm), joint angles (rad) and rates (rad/s); the angles
+        are only checked to be finite.
+    tip_m, tip_desired_m : array_like, shape (k, 3)
+        Actual tip position FK(θ) and commanded tip position x_d (m).
+
+    Returns
+    -------
+    RunStats
+
+    Raises
+    ------
+    ValueError
+        With no samples (k = 0).
+    FloatingPointError
+        A non-finite sample, as in :func:`fold`.
     """
     tau = np.abs(np.asarray(torque_Nm, float))
     v = np.abs(np.asarray(v_rad_s, float))
@@ -127,6 +177,17 @@ def with_torques(stats: RunStats, torque_Nm) -> RunStats:
     For instants where only the torque is new (just after a gain update: the
     state and x_d are those of the step end already counted).  No samples
     (k = 0) change nothing; a non-finite one raises ``FloatingPointError``.
+
+    Parameters
+    ----------
+    stats : RunStats
+        The maxima so far.
+    torque_Nm : array_like, shape (k, n)
+        Commanded torques (Nm).
+
+    Returns
+    -------
+    RunStats
     """
     tau = np.abs(np.asarray(torque_Nm, float))
     if tau.shape[0] == 0:
@@ -137,7 +198,13 @@ def with_torques(stats: RunStats, torque_Nm) -> RunStats:
 
 
 def combine(a: RunStats, b: RunStats) -> RunStats:
-    """Entry-by-entry maximum of two :class:`RunStats`."""
+    """Entry-by-entry maximum of two :class:`RunStats`.
+
+    Parameters
+    ----------
+    a, b : RunStats
+        Of the same number of joints.
+    """
     return RunStats(
         np.maximum(a.max_abs_torque_Nm, b.max_abs_torque_Nm),
         max(float(a.max_tip_error_m), float(b.max_tip_error_m)),
@@ -151,6 +218,18 @@ def max_rate(t_s, y) -> float:
     Samples at the same instant (Δt ≤ 1e-12 s) are skipped.  On per-step
     samples a jump of Δy shows as Δy/h, h the step after it, so the result
     bounds a smooth signal's rate and flags a jump as large.
+
+    Parameters
+    ----------
+    t_s : array_like, shape (k,)
+        Sample times (s), non-decreasing.
+    y : array_like, shape (k,) or (k, m)
+        The samples; the maximum is over every column.
+
+    Returns
+    -------
+    float
+        0 with fewer than two samples at distinct instants.
     """
     t = np.asarray(t_s, float)
     y = np.asarray(y, float).reshape(len(t), -1)

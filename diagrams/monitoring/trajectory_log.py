@@ -24,7 +24,15 @@ __all__ = ["SampledLog", "TrajectoryLog"]
 
 
 class SampledLog:
-    """Samples with the reading interface of Drake's ``VectorLog``: ``sample_times()``, ``data()``, ``num_samples()``."""
+    """Samples with the reading interface of Drake's ``VectorLog``: ``sample_times()``, ``data()``, ``num_samples()``.
+
+    Parameters
+    ----------
+    times : ndarray, shape (k,)
+        Sample times (s); held, not copied.
+    data : ndarray, shape (size, k)
+        One column per sample time; held, not copied.
+    """
 
     def __init__(self, times: np.ndarray, data: np.ndarray):
         self._t = times
@@ -39,6 +47,7 @@ class SampledLog:
         return self._data
 
     def num_samples(self) -> int:
+        """The number of samples k."""
         return len(self._t)
 
 
@@ -53,6 +62,8 @@ class TrajectoryLog:
     trajectory : pydrake.trajectories.Trajectory
         The source's trajectory; :meth:`set_trajectory` follows an
         ``UpdateTrajectory`` of the source.
+    name : str
+        The log's name (:meth:`get_name`), used in error messages.
     source : TrajectorySource, optional
         The source itself.  Each new log is then checked against the source's
         own output at its first, middle and last sample times, so that a
@@ -76,23 +87,55 @@ class TrajectoryLog:
         self.set_trajectory(trajectory)
 
     def set_trajectory(self, trajectory) -> None:
-        """Follow the source's ``UpdateTrajectory(trajectory)``."""
+        """Follow the source's ``UpdateTrajectory(trajectory)``.
+
+        Parameters
+        ----------
+        trajectory : pydrake.trajectories.Trajectory
+            The source's new trajectory; the log last read is forgotten.
+        """
         self._trajectory = trajectory
         self._derivative = None  # made on first read, as the source makes its own
         self._last = None  # the last log read: the same times give the same samples
 
     @property
     def trajectory(self):
+        """The trajectory the log is evaluated from (the last one set)."""
         return self._trajectory
 
     def set_name(self, name: str) -> None:
+        """Rename the log, as ``VectorLogSink.set_name``.
+
+        Parameters
+        ----------
+        name : str
+            The new name.
+        """
         self._name = name
 
     def get_name(self) -> str:
+        """The log's name, as ``VectorLogSink.get_name``."""
         return self._name
 
     def FindLog(self, context) -> SampledLog:  # noqa: N802 (VectorLogSink's name)
-        """[y; ẏ] at the clock's sample times in ``context``, shape (2 rows, k) as ``VectorLog.data()``."""
+        """[y; ẏ] at the clock's sample times in ``context``, shape (2 rows, k) as ``VectorLog.data()``.
+
+        Parameters
+        ----------
+        context : Context
+            The diagram's root context, as for ``VectorLogSink.FindLog``: the
+            clock's log is found in it.
+
+        Returns
+        -------
+        SampledLog
+            The same object as the last call when the sample times are equal.
+
+        Raises
+        ------
+        RuntimeError
+            With a ``source``, if the source's output differs from the log.
+        """
         t = self._clock.FindLog(context).sample_times()
         last = self._last
         if last is not None and np.array_equal(last.sample_times(), t):  # read again (the summary, then the columns)

@@ -140,6 +140,25 @@ class OutputDir:
 
     # ------------------------------------------------------------------ #
     def open(self) -> "OutputDir":
+        """Check the target, take its lock and create the temporary folder :attr:`path`.
+
+        The target's parent folder is created if needed; the lock is the file
+        ``.<name>.lock`` beside the target, held with ``flock`` until the
+        ``with`` block is left.
+
+        Returns
+        -------
+        OutputDir
+            ``self``.
+
+        Raises
+        ------
+        OutputPathError
+            The target is a file, a file lies on the way to it, or its parent
+            cannot be created or written in.
+        OutputBusyError
+            Another run holds the target's lock.
+        """
         t = self.target
         if t.exists() and not t.is_dir():
             raise OutputPathError(f"{self.flag} {str(t)!r} exists and is not a folder; give a folder path")
@@ -227,6 +246,23 @@ def check_output_file(path, flag: str) -> Path:
     The parent folder is created if needed, and a temporary file is created in
     it and removed, so that a read-only place or a path through a file is
     reported now rather than after a long run.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file to be written.
+    flag : str
+        The option name used in error messages, e.g. ``"--html"``.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    OutputPathError
+        ``path`` is or names a folder, a file lies on the way to it, or its
+        folder cannot be written in.
     """
     p = Path(path)
     if p.is_dir():
@@ -245,7 +281,19 @@ def check_output_file(path, flag: str) -> Path:
 
 
 def atomic_write_bytes(path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and ``os.replace``."""
+    """Write ``data`` to ``path`` through a temporary file and ``os.replace``.
+
+    The temporary file is made in ``path``'s folder (which must exist), synced
+    to disk, then renamed over ``path``; on any error it is removed and the
+    error re-raised, and ``path`` is left as it was.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file to write.
+    data : bytes
+        Its new content.
+    """
     p = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.absolute().parent)
     try:
@@ -261,5 +309,13 @@ def atomic_write_bytes(path, data: bytes) -> None:
 
 
 def atomic_write_text(path, text: str) -> None:
-    """Write ``text`` (UTF-8) to ``path`` atomically; see :func:`atomic_write_bytes`."""
+    """Write ``text`` (UTF-8) to ``path`` atomically; see :func:`atomic_write_bytes`.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file to write.
+    text : str
+        Its new content, encoded as UTF-8.
+    """
     atomic_write_bytes(path, text.encode("utf-8"))
