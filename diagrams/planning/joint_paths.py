@@ -33,13 +33,40 @@ class SingularConfigurationError(ValueError):
 
 
 def unwrap_to(q, q_near):
-    """Shift every angle of ``q`` by the multiple of 2π that brings it nearest ``q_near``."""
+    """Shift every angle of ``q`` by the multiple of 2π that brings it nearest ``q_near``.
+
+    Parameters
+    ----------
+    q : array_like
+        Angles (rad).
+    q_near : array_like
+        Reference angles (rad), broadcast against ``q``.
+
+    Returns
+    -------
+    ndarray
+        ``q`` + 2π k, k integers chosen per entry.
+    """
     q = np.asarray(q, dtype=float)
     return q + _TWO_PI * np.round((np.asarray(q_near, dtype=float) - q) / _TWO_PI)
 
 
 def tip_jacobian_columns(q):
-    """The four columns of the tip Jacobian for one configuration, as float triples."""
+    """The four columns of the tip Jacobian for one configuration, as float triples.
+
+    The columns of :func:`diagrams.arm.kinematics.tip_jacobian` in plain
+    floats, for the NASA arm's link lengths.
+
+    Parameters
+    ----------
+    q : sequence of 4 float
+        θ1..θ4 (rad).
+
+    Returns
+    -------
+    tuple of 4 tuple of float
+        ∂p/∂θ_i (m/rad), i = 1..4.
+    """
     c1, s1 = math.cos(q[0]), math.sin(q[0])
     c2, s2 = math.cos(q[1]), math.sin(q[1])
     c3, s3 = math.cos(q[2]), math.sin(q[2])
@@ -65,7 +92,20 @@ def tip_jacobian_columns(q):
 
 
 def solve3(a, b, c, v):
-    """Solve [a b c] w = v (columns a, b, c) by Cramer's rule; None if nearly singular."""
+    """Solve [a b c] w = v (columns a, b, c) by Cramer's rule; None if nearly singular.
+
+    Parameters
+    ----------
+    a, b, c : sequence of 3 float
+        The matrix's columns.
+    v : sequence of 3 float
+        The right-hand side.
+
+    Returns
+    -------
+    tuple of 3 float or None
+        w; None when |det [a b c]| < 1e-9.
+    """
     m0 = b[1] * c[2] - b[2] * c[1]
     m1 = a[1] * c[2] - a[2] * c[1]
     m2 = a[1] * b[2] - a[2] * b[1]
@@ -155,6 +195,15 @@ def orbit_angle_rates(q, tip_velocity):
 def pseudo_inverse(J):
     """J⁺ = Jᵀ (J Jᵀ)⁻¹ for a full-row-rank 3×4 Jacobian (eq. 15).
 
+    Parameters
+    ----------
+    J : array_like, shape (..., 3, 4)
+        Tip Jacobian (m/rad).
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 3)
+
     Raises
     ------
     SingularConfigurationError
@@ -211,10 +260,31 @@ def orbit_angle_reference_point(p, v, orbit_angle: float, elbow: int, shoulder: 
     floats throughout; equal to :func:`inverse_kinematics`, :func:`unwrap_to`
     and :func:`orbit_angle_rates` composed (a test checks this).
 
+    Parameters
+    ----------
+    p : sequence of 3 float or ndarray
+        Tip position (m).
+    v : sequence of 3 float or ndarray
+        Tip velocity ẋ (m/s).
+    orbit_angle : float
+        θ3 (rad).
+    elbow, shoulder : {+1, -1}
+        The branch.
+    q_near : sequence of 4 float or ndarray
+        The configuration (rad) whose 2π offsets the solution takes, e.g. the
+        previous reference.
+
     Returns
     -------
     ndarray, shape (8,)
         [θ_d (rad), θ̇_d (rad/s)].
+
+    Raises
+    ------
+    UnreachableError, OrbitLimitError
+        As for :func:`~diagrams.arm.kinematics.inverse_kinematics`.
+    SingularConfigurationError
+        As for :func:`orbit_angle_rates`.
     """
     x, y, z = p.tolist() if isinstance(p, np.ndarray) else p
     q = ik_scalar(float(x), float(y), float(z), float(orbit_angle), float(elbow), float(shoulder), _L1, _L2)

@@ -67,6 +67,20 @@ def _joints(q) -> np.ndarray:
 
 
 def unit_vector(v, name: str) -> np.ndarray:
+    """``v`` / |``v``| for a 3-vector.
+
+    Parameters
+    ----------
+    v : array_like, shape (3,)
+        Any non-zero finite vector.
+    name : str
+        What to call it in the error message.
+
+    Raises
+    ------
+    ValueError
+        Not 3 finite numbers, or a norm of at most 1e-12.
+    """
     v = np.asarray(v, dtype=float)
     norm = float(np.linalg.norm(v)) if v.shape == (3,) else 0.0
     if not (math.isfinite(norm) and norm > 1e-12):

@@ -175,18 +175,39 @@ class OrbitPlan:
         self._d = self.theta3_of_s.derivative(1)
 
     def theta3(self, s) -> np.ndarray:
-        """θ3 at path fractions ``s`` (clipped to [0, 1]) (rad)."""
+        """θ3 at path fractions ``s`` (clipped to [0, 1]) (rad).
+
+        Parameters
+        ----------
+        s : float or array_like, shape (k,)
+            Path fractions.
+
+        Returns
+        -------
+        ndarray, shape (k,)
+        """
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
         return self.theta3_of_s.vector_values(s)[0]
 
     def dtheta3_ds(self, s) -> np.ndarray:
-        """θ3'(s) (rad per unit fraction); 0 outside (0, 1)."""
+        """θ3'(s) (rad per unit fraction); 0 outside (0, 1).
+
+        Parameters
+        ----------
+        s : float or array_like, shape (k,)
+            Path fractions.
+
+        Returns
+        -------
+        ndarray, shape (k,)
+        """
         s = np.atleast_1d(np.asarray(s, dtype=float))
         out = self._d.vector_values(np.clip(s, 0.0, 1.0))[0]
         return np.where((s > 0.0) & (s < 1.0), out, 0.0)
 
     @property
     def min_clearance_m(self) -> Optional[float]:
+        """The smallest verified clearance (m), or None without obstacles."""
         return None if self.clearance_check_m is None else float(self.clearance_check_m.min())
 
 
@@ -688,6 +709,12 @@ def tracking_allowance_m(scenario) -> float:
     is fed back too), so the tip lags by about max |ẍ_d| / ω_min² =
     (10/√3) |x_f − x_i| / (T² ω_min²): 2.0 cm for Fig. 4 against the 2.0 cm
     simulated.  Times 1.5 for the links, in [1 cm, 20 cm].
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        Its ``start``, ``goal`` (m), ``duration_s`` (s) and poles are read;
+        ω_min is the slowest assigned mode's.
     """
     dist = float(np.linalg.norm(np.asarray(scenario.goal, float) - np.asarray(scenario.start, float)))
     omega = min(scenario_poles(scenario).omega_rad_s)
@@ -697,6 +724,17 @@ def tracking_allowance_m(scenario) -> float:
 
 def plan_for_scenario(scenario) -> OrbitPlan:
     """The orbit-angle plan of a ``planned_orbit`` scenario, computed once and cached.
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A ``planned_orbit`` scenario; its path, duration, branch, objective,
+        limits, obstacles, poles and controller payload go to :func:`plan_orbit`
+        (for the full arm, along the wrist centre's path).
+
+    Returns
+    -------
+    OrbitPlan
 
     Raises
     ------
@@ -745,6 +783,26 @@ def planned_orbit_sampler(start, goal, duration_s: float, plan, elbow: int, shou
     :func:`orbit_angle_sampler`; θ̇_d feeds θ̇3 = θ3'(s) ṡ forward and solves
     [J₁ J₂ J₄] (θ̇1, θ̇2, θ̇4) = ẋ − J₃ θ̇3
     (:func:`diagrams.planning.orbit_planning.planned_orbit_joint_state`).
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (3,)
+        x_i, x_f of the quintic tip path, eq. (14) (m).
+    duration_s : float
+        T (s).
+    plan : OrbitPlan
+        θ3(s) along the path.
+    elbow, shoulder : {+1, -1}
+        The branch (Fig. 2).
+    q_start : array_like, shape (4,)
+        The configuration (rad) whose 2π offsets the first sample takes.
+
+    Returns
+    -------
+    callable
+        ``sample(t, near) -> (q, q_dot)``: θ_d (rad) and θ̇_d (rad/s), each
+        (k, 4), at the times ``t`` (s), as for
+        :func:`~diagrams.planning.reference_trajectory.orbit_angle_sampler`.
     """
     q_start = np.asarray(q_start, dtype=float)
 

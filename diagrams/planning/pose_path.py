@@ -85,7 +85,20 @@ def geodesic(start_rpy, goal_rpy):
 
 
 def rotation_about(axis, angle):
-    """exp(angle [axis]×) for a unit axis and angles of shape (k,): (k, 3, 3), Rodrigues."""
+    """exp(angle [axis]×) for a unit axis and angles of shape (k,): (k, 3, 3), Rodrigues.
+
+    Parameters
+    ----------
+    axis : array_like, shape (3,)
+        Unit rotation axis (not normalised here).
+    angle : float or array_like, shape (k,)
+        Angles (rad).
+
+    Returns
+    -------
+    ndarray, shape (k, 3, 3)
+        (3, 3) for a scalar ``angle``.
+    """
     K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
     a = np.asarray(angle, dtype=float)[..., None, None]
     return np.eye(3) + np.sin(a) * K + (1.0 - np.cos(a)) * (K @ K)
@@ -119,7 +132,17 @@ def pose_path(t, start, goal, start_rpy, goal_rpy, duration_s: float) -> PosePat
 
 
 def pose_rpys(scenario):
-    """(start_rpy, goal_rpy) of a full-arm scenario, nulls as [0, 0, 0]."""
+    """(start_rpy, goal_rpy) of a full-arm scenario, nulls as [0, 0, 0].
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        Its ``start_rpy`` and ``goal_rpy`` (rad, or None) are read.
+
+    Returns
+    -------
+    start_rpy, goal_rpy : list of float
+    """
     zero = [0.0, 0.0, 0.0]
     return (
         list(scenario.start_rpy) if scenario.start_rpy is not None else zero,
@@ -128,7 +151,20 @@ def pose_rpys(scenario):
 
 
 def times_of_fractions(frac, T):
-    """Times t in [0, T] with s(t) = frac (s is monotone; bisection, 60 halvings)."""
+    """Times t in [0, T] with s(t) = frac (s is monotone; bisection, 60 halvings).
+
+    Parameters
+    ----------
+    frac : ndarray
+        Path fractions s in [0, 1].
+    T : float
+        The duration (s) of the minimum-jerk profile (eq. 14).
+
+    Returns
+    -------
+    ndarray
+        t (s), the shape of ``frac``.
+    """
     lo = np.zeros_like(frac)
     hi = np.full_like(frac, T)
     for _ in range(60):
@@ -141,12 +177,38 @@ def times_of_fractions(frac, T):
 
 
 def scenario_pose_path(scenario, t):
-    """The pose path of a full-arm scenario at times ``t`` (s), :func:`pose_path` of its start and goal poses."""
+    """The pose path of a full-arm scenario at times ``t`` (s), :func:`pose_path` of its start and goal poses.
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A full-arm scenario: its ``start``, ``goal`` (m), orientations
+        (:func:`pose_rpys`) and ``duration_s`` (s) are read.
+    t : array_like, shape (k,)
+        Times (s).
+
+    Returns
+    -------
+    PosePath
+
+    Raises
+    ------
+    ValueError
+        As for :func:`geodesic`.
+    """
     start_rpy, goal_rpy = pose_rpys(scenario)
     return pose_path(t, scenario.start, scenario.goal, start_rpy, goal_rpy, float(scenario.duration_s))
 
 
 def wrist_centre_at_fractions(scenario, frac) -> np.ndarray:
-    """The wrist centre (m), (k, 3), of a full-arm scenario's pose path at path fractions ``frac``."""
+    """The wrist centre (m), (k, 3), of a full-arm scenario's pose path at path fractions ``frac``.
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A full-arm scenario, as for :func:`scenario_pose_path`.
+    frac : array_like, shape (k,)
+        Path fractions s in [0, 1].
+    """
     path = scenario_pose_path(scenario, times_of_fractions(np.asarray(frac, float), float(scenario.duration_s)))
     return fk.wrist_centre(path.position, path.rotation)

@@ -156,7 +156,18 @@ def _branch(scenario):
 
 def full_start_configuration(scenario) -> np.ndarray:
     """Closed-form IK of the start pose on the scenario's branch (θ3 = orbit angle, 0 for
-    pseudo_inverse, or the plan's θ3(0) for planned_orbit)."""
+    pseudo_inverse, or the plan's θ3(0) for planned_orbit).
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A full-arm scenario (``arm: full``).
+
+    Returns
+    -------
+    ndarray, shape (7,)
+        θ1..θ7 (rad).
+    """
     r = scenario.redundancy
     if r.scheme == "planned_orbit":
         theta3 = float(plan_for_scenario(scenario).theta3(0.0)[0])
@@ -174,6 +185,20 @@ def full_planned_orbit_sampler(scenario):
     (:func:`diagrams.planning.orbit_planning.plan_for_scenario`, planned along the
     wrist centre's path); θ̇ feeds θ̇3 = θ3'(s) ṡ forward and solves the other six
     from the 6×6 reduced tool Jacobian: J_red θ̇_others = V − J₃ θ̇3.
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A full-arm scenario (``arm: full``).
+        Its scheme is ``planned_orbit``.
+
+    Returns
+    -------
+    callable
+        ``sample(t, near) -> (q, q_dot)``: θ_d (rad) and θ̇_d (rad/s), each
+        (k, 7), at the times ``t`` (k,) (s), as
+        :func:`~diagrams.planning.reference_trajectory.fit_hermite` samples it.
+        The sampler raises ``FloatingPointError`` where the rates are not finite.
     """
     elbow, shoulder, wrist = _branch(scenario)
     q_start = full_start_configuration(scenario)
@@ -207,7 +232,25 @@ def full_planned_orbit_sampler(scenario):
 
 
 def full_orbit_angle_sampler(scenario):
-    """The closed-form orbit-angle reference of a full-arm scenario as a ``sample(t, near)`` function."""
+    """The closed-form orbit-angle reference of a full-arm scenario as a ``sample(t, near)`` function.
+
+    θ_d is the closed-form full-pose IK at θ3 = ``redundancy.orbit_angle_rad``,
+    unwrapped as in :func:`~diagrams.planning.reference_trajectory.orbit_angle_sampler`;
+    θ̇_d solves the 6×6 reduced tool Jacobian (θ̇3 = 0) for the pose path's twist.
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A full-arm scenario (``arm: full``).
+
+    Returns
+    -------
+    callable
+        ``sample(t, near) -> (q, q_dot)``: θ_d (rad) and θ̇_d (rad/s), each
+        (k, 7), at the times ``t`` (k,) (s), as
+        :func:`~diagrams.planning.reference_trajectory.fit_hermite` samples it.
+        The sampler raises ``FloatingPointError`` where the rates are not finite.
+    """
     r = scenario.redundancy
     elbow, shoulder, wrist = _branch(scenario)
     q_start = full_start_configuration(scenario)
@@ -249,6 +292,27 @@ def full_pseudo_inverse_sampler(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD
     Integrated by :func:`full_resolved_rate_path` (cached), then checked
     (:func:`_check_resolved_path`): :func:`check_full_scenario` sees only the
     θ3 = 0 solution.
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A full-arm scenario (``arm: full``).
+        Its scheme is ``pseudo_inverse``.
+    tol_rad : float
+        Tolerance of the path's integration (rad).
+
+    Returns
+    -------
+    callable
+        ``sample(t, near) -> (q, q_dot)``: θ_d (rad) and θ̇_d (rad/s), each
+        (k, 7), at the times ``t`` (k,) (s), as
+        :func:`~diagrams.planning.reference_trajectory.fit_hermite` samples it.
+
+    Raises
+    ------
+    ValueError
+        If the integrated path meets a singularity or makes the arm collide
+        with itself.
     """
     path = full_resolved_rate_path(scenario, tol_rad)
     _check_resolved_path(path.theta, scenario)
@@ -260,6 +324,15 @@ def rotation_vector(R) -> np.ndarray:
 
     Used for the orientation error R_d Rᵀ fed back by damped least squares; a
     half turn (|r| = π, no unique axis) is never reached by a small error.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Rotation matrices (not checked).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
     """
     R = np.asarray(R, float)
     v = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], axis=-1)
@@ -291,7 +364,14 @@ class FullRateSpec:
 
     @classmethod
     def of(cls, scenario) -> "FullRateSpec":
-        """The spec of a full-arm scenario's resolved-rate scheme."""
+        """The spec of a full-arm scenario's resolved-rate scheme.
+
+        Parameters
+        ----------
+        scenario : diagrams.config.scenario.Scenario
+            A full-arm scenario; its path, start configuration
+            (:func:`full_start_configuration`) and ``redundancy`` settings are read.
+        """
         r = scenario.redundancy
         a, b = pose_rpys(scenario)
         floats = lambda xs: tuple(float(x) for x in xs)  # noqa: E731
@@ -304,7 +384,13 @@ class FullRateSpec:
 
 
 def full_objective_name(redundancy) -> str:
-    """``redundancy.objective`` of a full-arm null_space scheme, ``elbow_height`` when null."""
+    """``redundancy.objective`` of a full-arm null_space scheme, ``elbow_height`` when null.
+
+    Parameters
+    ----------
+    redundancy : diagrams.config.scenario.RedundancyConfig
+        A scenario's ``redundancy``.
+    """
     return redundancy.objective if redundancy.objective is not None else "elbow_height"
 
 
@@ -320,9 +406,20 @@ def _pose_at_fraction(spec: FullRateSpec, s, turn=None):
 def full_rate_field(spec: FullRateSpec):
     """The field dΘ/ds = f(s, Θ) of a full-arm resolved-rate scheme (see the module notes).
 
+    Parameters
+    ----------
+    spec : FullRateSpec
+        The scheme (``pseudo_inverse``, ``damped_least_squares`` or
+        ``null_space``), the pose path and the scheme's settings.
+
     Returns
     -------
     callable(s: ndarray (k,), q: ndarray (k, 7)) -> ndarray (k, 7)
+
+    Raises
+    ------
+    ValueError
+        Another scheme, or start and goal orientations a half turn apart.
     """
     turn = R0, axis, angle = geodesic(spec.start_rpy, spec.goal_rpy)
     xi = np.concatenate([angle * (R0 @ axis), np.asarray(spec.goal, float) - np.asarray(spec.start, float)])
@@ -366,10 +463,12 @@ class FullRatePath:
 
     @property
     def max_tip_deviation_m(self) -> float:
+        """The largest |p(Θ(s)) − p_d(s)| on the check grid (m)."""
         return float(self.tip_deviation_m.max())
 
     @property
     def max_orientation_deviation_rad(self) -> float:
+        """The largest angle between R(Θ(s)) and R_d(s) on the check grid (rad)."""
         return float(self.orientation_deviation_rad.max())
 
 
@@ -434,17 +533,46 @@ def _integrate_full(spec: FullRateSpec, tol_rad: float) -> FullRatePath:
 def full_resolved_rate_path(spec_or_scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD) -> FullRatePath:
     """The integrated joint path of a full-arm resolved-rate scheme (DOP853, rtol 1e-13; cached by its spec).
 
+    Parameters
+    ----------
+    spec_or_scenario : FullRateSpec or diagrams.config.scenario.Scenario
+        The spec, or a full-arm scenario to take it from (:meth:`FullRateSpec.of`).
+    tol_rad : float
+        The integrator's absolute tolerance is 0.01 ``tol_rad`` (rad).
+
+    Returns
+    -------
+    FullRatePath
+
     Raises
     ------
     ValueError
-        If the path meets an exact singularity where the scheme's rates are not finite.
+        If the path meets an exact singularity where the scheme's rates are not
+        finite, needs more than :data:`MAX_FIELD_EVALUATIONS` rate evaluations,
+        or cannot be integrated.
     """
     spec = spec_or_scenario if isinstance(spec_or_scenario, FullRateSpec) else FullRateSpec.of(spec_or_scenario)
     return _integrate_full(spec, float(tol_rad))
 
 
 def full_rate_sampler(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD):
-    """The damped_least_squares or null_space reference as a ``sample(t, near)`` function (θ̇ = ṡ f(s, Θ(s)))."""
+    """The damped_least_squares or null_space reference as a ``sample(t, near)`` function (θ̇ = ṡ f(s, Θ(s))).
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A full-arm scenario (``arm: full``).
+    tol_rad : float
+        Tolerance of the path's integration (rad), as for :func:`full_resolved_rate_path`.
+
+    Returns
+    -------
+    callable
+        ``sample(t, near) -> (q, q_dot)``: θ_d (rad) and θ̇_d (rad/s), each
+        (k, 7), at the times ``t`` (k,) (s), as
+        :func:`~diagrams.planning.reference_trajectory.fit_hermite` samples it.
+        ``near`` is not used: Θ(s) is the integrated path's dense output.
+    """
     path = full_resolved_rate_path(scenario, tol_rad)
     T = float(scenario.duration_s)
 
@@ -513,10 +641,25 @@ def _check_resolved_path(theta_of_s, scenario, scheme: str = "pseudo_inverse", p
 def full_joint_reference(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD, tol_rad_s: float = DEFAULT_RATE_TOLERANCE_RAD_S):
     """The 7-joint reference [θ_d; θ̇_d] of a full-arm scenario as a quintic Hermite trajectory.
 
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A full-arm scenario (``arm: full``).
+    tol_rad, tol_rad_s : float
+        Bounds on the fit's value (rad) and rate (rad/s) errors
+        (:func:`~diagrams.planning.reference_trajectory.fit_hermite`); ``tol_rad``
+        is also the integration tolerance of the resolved-rate schemes.
+
     Returns
     -------
     diagrams.planning.reference_trajectory.ReferenceFit
         Seven rows, on [0, T]; after T it holds the goal configuration.
+
+    Raises
+    ------
+    ValueError
+        A scheme the full arm does not run, or a resolved-rate path that
+        cannot be integrated or checked.
     """
     scheme = scenario.redundancy.scheme
     if scheme == "orbit_angle":
@@ -536,7 +679,19 @@ def full_joint_reference(scenario, tol_rad: float = DEFAULT_TOLERANCE_RAD, tol_r
 # Checks
 # --------------------------------------------------------------------------- #
 def check_full_scheme(s) -> None:
-    """``redundancy.scheme`` is one the full arm runs (planned_orbit is the positioning arm's only); one-line ScenarioError."""
+    """``redundancy.scheme`` is one the full arm runs (planned_orbit is the positioning arm's only); one-line ScenarioError.
+
+    Parameters
+    ----------
+    s : diagrams.config.scenario.Scenario
+        A full-arm scenario.
+
+    Raises
+    ------
+    ScenarioError
+        A scheme not in :data:`FULL_SCHEMES`, or a ``planned_orbit`` objective
+        the full arm does not support.
+    """
 
     r = s.redundancy
     if r.scheme not in FULL_SCHEMES:
@@ -551,7 +706,19 @@ def check_full_scheme(s) -> None:
 
 
 def check_full_scenario(s) -> None:
-    """The full arm's fields and pose path; raise :class:`~diagrams.config.scenario.ScenarioError` (one line)."""
+    """The full arm's fields and pose path; raise :class:`~diagrams.config.scenario.ScenarioError` (one line).
+
+    Parameters
+    ----------
+    s : diagrams.config.scenario.Scenario
+        A full-arm scenario.
+
+    Raises
+    ------
+    ScenarioError
+        The first field the full arm does not support or that is out of range,
+        or the first bad point of the pose path (see the module notes).
+    """
 
     r = s.redundancy
     check_full_scheme(s)
@@ -723,9 +890,16 @@ def first_self_collision(q):
     the paper's, which the 4-DOF model (without collision geometry) does not
     check either, so a tight elbow fold (link 1 against link 2) is allowed.
 
+    Parameters
+    ----------
+    q : array_like, shape (k, 7)
+        Configurations θ1..θ7 (rad), checked in order.
+
     Returns
     -------
     (int, str) or None
+        The index and a text naming the two overlapping geometries and the
+        depth (m); None if the hand touches the arm nowhere.
     """
     if not _COLLISION_MODEL:
         from pydrake.systems.framework import DiagramBuilder

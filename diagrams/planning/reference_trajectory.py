@@ -155,6 +155,19 @@ def hermite5_eval(t, a, b, ya, yb, ma, mb, aa, ab):
 
     As :func:`hermite_eval`, with the second derivatives ``aa``, ``ab`` at a and
     b as well (each (k, n)).
+
+    Parameters
+    ----------
+    t, a, b : ndarray, shape (k,)
+        Evaluation times and the interval ends (s).
+    ya, yb, ma, mb : ndarray, shape (k, n)
+        Values and first derivatives at a and b.
+    aa, ab : ndarray, shape (k, n)
+        Second derivatives at a and b.
+
+    Returns
+    -------
+    y, y_dot : ndarray, shape (k, n)
     """
     h = (b - a)[:, None]
     u = ((t - a)[:, None]) / h
@@ -283,7 +296,17 @@ class ReferenceFit:
 
 
 def fit_cubic_hermite(*args, **kwargs) -> ReferenceFit:
-    """:func:`fit_hermite` with ``degree=3``: a cubic Hermite spline through exact samples."""
+    """:func:`fit_hermite` with ``degree=3``: a cubic Hermite spline through exact samples.
+
+    Parameters
+    ----------
+    *args, **kwargs
+        As for :func:`fit_hermite`, except ``degree``.
+
+    Returns
+    -------
+    ReferenceFit
+    """
     return fit_hermite(*args, degree=3, **kwargs)
 
 
@@ -503,6 +526,26 @@ def orbit_angle_sampler(start, goal, duration_s: float, orbit_angle: float, elbo
     nearest ``q_start`` and the rest follow continuously (``np.unwrap``); with
     ``near`` each sample goes to the offsets nearest it.  θ̇_d solves the tip
     velocity equation with θ̇3 = 0 (:func:`diagrams.planning.joint_paths.orbit_angle_rates`).
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (3,)
+        x_i, x_f of the quintic tip path, eq. (14) (m).
+    duration_s : float
+        T (s).
+    orbit_angle : float
+        θ3 (rad), held.
+    elbow, shoulder : {+1, -1}
+        The branch (Fig. 2).
+    q_start : array_like, shape (4,)
+        The configuration (rad) whose 2π offsets the first sample takes.
+
+    Returns
+    -------
+    callable
+        ``sample(t, near) -> (q, q_dot)``: θ_d (rad) and θ̇_d (rad/s), each
+        (k, 4), at the times ``t`` (k,) (s); ``near`` is None or a (k, 4)
+        configuration whose 2π offsets to take.
     """
     q_start = np.asarray(q_start, dtype=float)
 
@@ -684,6 +727,28 @@ def pseudo_inverse_sampler(start, goal, duration_s: float, q_start, tol_rad: flo
     θ_d(t) = Θ(s(t)) of :func:`resolved_rate_path`, between its grid points by
     :func:`rate_field_sampler`; θ̇_d = J⁺(θ_d) ẋ_d(t), the exact rate of
     eq. (15) at the sampled θ_d.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (3,)
+        x_i, x_f of the quintic tip path, eq. (14) (m).
+    duration_s : float
+        T (s).
+    q_start : array_like, shape (4,)
+        Θ(0) (rad), the start of the integration.
+    tol_rad : float
+        Tolerance of the path's integration (rad), as for :func:`resolved_rate_path`.
+
+    Returns
+    -------
+    callable
+        ``sample(t, near) -> (q, q_dot)`` at the times ``t`` (k,) (s), as from
+        :func:`rate_field_sampler`.
+
+    Raises
+    ------
+    SingularConfigurationError
+        If the path meets a singularity of J.
     """
     s_grid, Theta = resolved_rate_path(start, goal, q_start, tol_rad)
     delta = np.asarray(goal, dtype=float) - np.asarray(start, dtype=float)

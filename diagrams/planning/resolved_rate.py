@@ -144,6 +144,16 @@ def singularity_measure_sq(JJt):
     2×2 minors m₂, written out); 0 where J has rank m − 2 or less.  For m ≠ 3
     (the full arm's 6×7 pose Jacobian) σ̃² = 1 / Σ 1/λᵢ over the eigenvalues
     λᵢ of G, the same symmetric function, 0 where one of them is 0.
+
+    Parameters
+    ----------
+    JJt : array_like, shape (..., m, m)
+        G = J Jᵀ, symmetric positive semi-definite.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        σ̃² (the units of G: m²/rad² for the tip Jacobian).
     """
     G = np.asarray(JJt, float)
     if G.shape[-1] != 3:
@@ -263,6 +273,8 @@ def elbow_height(q, plane=None, L1_m: float = NASA_ARM.L1_m):
     q : array_like, shape (..., n)
     plane : (point, normal) or None
         The normal need not be of unit length (it is normalised here).
+    L1_m : float
+        Length of link 1 (m).
 
     Returns
     -------
@@ -345,7 +357,15 @@ class RateFieldSpec:
 
     @classmethod
     def of(cls, scenario) -> "RateFieldSpec":
-        """The spec of a scenario's resolved-rate scheme."""
+        """The spec of a scenario's resolved-rate scheme.
+
+        Parameters
+        ----------
+        scenario : diagrams.config.scenario.Scenario
+            A scenario of the positioning arm; its path, start configuration
+            (:func:`~diagrams.planning.joint_paths.branch_start_configuration`),
+            joint limits and ``redundancy`` settings are read.
+        """
         r = scenario.redundancy
         lim = scenario.joint_limits_rad
         return cls(
@@ -366,9 +386,20 @@ class RateFieldSpec:
 def rate_field(spec: RateFieldSpec):
     """The vectorised field dΘ/ds = f(s, Θ) of a resolved-rate scheme (see the module notes).
 
+    Parameters
+    ----------
+    spec : RateFieldSpec
+        The scheme (``pseudo_inverse``, ``damped_least_squares`` or
+        ``null_space``), the straight tip path and the scheme's settings.
+
     Returns
     -------
     callable(s: ndarray (k,), q: ndarray (k, n)) -> ndarray (k, n)
+
+    Raises
+    ------
+    ValueError
+        Another scheme.
     """
     start = np.asarray(spec.start, float)
     delta = np.asarray(spec.goal, float) - start
@@ -407,6 +438,7 @@ class ResolvedRatePath:
 
     @property
     def max_tip_deviation_m(self) -> float:
+        """The largest |FK(Θ(s)) − x_d(s)| on the grid (m)."""
         return float(self.tip_deviation_m.max())
 
     def joint_rates_per_unit_path(self) -> np.ndarray:
@@ -549,6 +581,24 @@ def scenario_joint_path(scenario, tol_rad: float = 1e-10, tol_rad_s: float = 1e-
     (ṡ ≤ 1.875 / T along eq. 14), so that the reference sampled from it meets
     the rate tolerance of :func:`diagrams.planning.scenario_reference.joint_reference`;
     the scenario checks and the reference share this one (cached) path.
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A resolved-rate scenario of the positioning arm.
+    tol_rad : float
+        Bound on the integration error (rad).
+    tol_rad_s : float
+        The reference's rate tolerance (rad/s).
+
+    Returns
+    -------
+    ResolvedRatePath
+
+    Raises
+    ------
+    SingularConfigurationError
+        If the path meets a singularity (pseudo-inverse, null space).
     """
     return resolved_rate_joint_path(scenario, tol_rad, tol_slope=float(tol_rad_s) * float(scenario.duration_s) / 1.875)
 

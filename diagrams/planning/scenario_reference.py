@@ -124,6 +124,16 @@ def tip_reference(scenario) -> PiecewisePolynomial:
     itself (up to rounding); after T the trajectory holds the goal.  With
     ``TrajectorySource(..., output_derivative_order=1)`` it gives [x_d; ẋ_d],
     the ``tip_state`` layout of :class:`~diagrams.systems.trajectory_source.QuinticTrajectorySource`.
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        Its ``start``, ``goal`` (m) and ``duration_s`` (s) are read.
+
+    Returns
+    -------
+    PiecewisePolynomial
+        Three rows, x_d (m).
     """
     T = float(scenario.duration_s)
     t = np.linspace(0.0, T, 6)

@@ -128,14 +128,17 @@ class ResolvedSegment:
 
     @property
     def t_move_end_s(self) -> float:
+        """When the move ends and the dwell begins, on the task's clock (s)."""
         return self.t_start_s + self.duration_s
 
     @property
     def t_end_s(self) -> float:
+        """When the segment ends, its dwell included, on the task's clock (s)."""
         return self.t_start_s + self.duration_s + self.dwell_s
 
     @property
     def distance_m(self) -> float:
+        """The straight-line length |goal − start| of the move (m)."""
         return float(np.linalg.norm(np.subtract(self.goal, self.start)))
 
 
@@ -147,7 +150,28 @@ TASK_SCHEMES = ("orbit_angle", "pseudo_inverse")
 
 
 def segment_scenario(scenario: Scenario, start, goal, duration_s: float, payload_mass_kg: float, omega_rad_s=None) -> Scenario:
-    """The single-move scenario of one segment (no task, 2 T simulated)."""
+    """The single-move scenario of one segment (no task, 2 T simulated).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The task's scenario; everything but the fields below is kept.
+    start, goal : array_like, shape (3,)
+        The segment's tip path ends (m).
+    duration_s : float
+        T of the move (s).
+    payload_mass_kg : float
+        The payload carried on this segment (kg).
+    omega_rad_s : float, optional
+        Equal-pole ω (rad/s) of an auto segment; it replaces the scenario's
+        poles (``modal_poles`` cleared).  None keeps them.
+
+    Returns
+    -------
+    Scenario
+        A copy (``dataclasses.replace``) with an empty ``task``, the default
+        ``sim_time_s`` and ``allow_truncated_run`` off.
+    """
     changes = dict(
         task=[],
         start=[float(x) for x in start],

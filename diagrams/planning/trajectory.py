@@ -89,6 +89,16 @@ def bandwidth_rule_rad_s(T: float) -> float:
 
     For the paper's T = 10 s this is 2.51 rad/s; the paper uses 2.4 rad/s, 4.5 %
     below it.
+
+    Parameters
+    ----------
+    T : float
+        The move's duration (s), finite and > 0.
+
+    Raises
+    ------
+    ValueError
+        A ``T`` that is not finite and > 0.
     """
     _check_duration(T)
     return 2.0 * math.pi * 4.0 / T
