@@ -66,7 +66,20 @@ def _mark_segments(ax, result):
 
 
 def plot_tip(result, title: str = ""):
-    """Tip x, y, z: actual against commanded (the paper's top panels)."""
+    """Tip x, y, z: actual against commanded (the paper's top panels).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run (its ``t``, ``tip``, ``tip_desired``, ``tau``, ``q``, ``q_desired``
+        and gain-update times, as the plot needs).
+    title : str
+        Shown above the plot; "" for none.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, axes = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True)
     for i, (ax, c) in enumerate(zip(axes, "xyz")):
         ax.plot(result.t, result.tip_desired[:, i], "k--", lw=1.2, label="commanded")
@@ -82,7 +95,20 @@ def plot_tip(result, title: str = ""):
 
 
 def plot_torques(result, title: str = ""):
-    """Commanded joint torques, with the gain-update instants marked."""
+    """Commanded joint torques, with the gain-update instants marked.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run (its ``t``, ``tip``, ``tip_desired``, ``tau``, ``q``, ``q_desired``
+        and gain-update times, as the plot needs).
+    title : str
+        Shown above the plot; "" for none.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = plt.subplots(figsize=(7, 4))
     _mark_updates(ax, result.gain_update_times, result.t[-1])
     _mark_segments(ax, result)
@@ -101,7 +127,20 @@ def plot_torques(result, title: str = ""):
 
 
 def plot_joints(result, title: str = ""):
-    """Joint angles (deg), actual and desired."""
+    """Joint angles (deg), actual and desired.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run (its ``t``, ``tip``, ``tip_desired``, ``tau``, ``q``, ``q_desired``
+        and gain-update times, as the plot needs).
+    title : str
+        Shown above the plot; "" for none.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = plt.subplots(figsize=(7, 4))
     for i in range(result.q.shape[1]):
         (line,) = ax.plot(result.t, np.degrees(result.q[:, i]), lw=1.4, label=_JOINT_LABELS[i])
@@ -117,7 +156,20 @@ def plot_joints(result, title: str = ""):
 
 
 def plot_overview(result, title: str = ""):
-    """The paper's three panels in one figure: tip coordinates, joint torques, joint angles."""
+    """The paper's three panels in one figure: tip coordinates, joint torques, joint angles.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run (its ``t``, ``tip``, ``tip_desired``, ``tau``, ``q``, ``q_desired``
+        and gain-update times, as the plot needs).
+    title : str
+        Shown above the plot; "" for none.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     # fixed margins: no layout engine measuring every text again and again
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
     fig.subplots_adjust(left=0.05, right=0.99, bottom=0.22, top=0.76 if title else 0.86, wspace=0.22)
@@ -159,7 +211,25 @@ def plot_overview(result, title: str = ""):
 
 def plot_contact_force(result, title: str = ""):
     """The wall's force on the tip over time: its normal part and the magnitude of the whole
-    force (top), and the same around the steady value (bottom; impacts go off its scale)."""
+    force (top), and the same around the steady value (bottom; impacts go off its scale).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run with a wall: its ``contact_force_N``, ``contact_normal_force_N``
+        (N) and steady and largest forces are read.
+    title : str
+        Shown above the plot; "" for none.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Raises
+    ------
+    ValueError
+        If the run had no wall (no ``contact_force_N``).
+    """
     if getattr(result, "contact_force_N", None) is None:
         raise ValueError("this run has no wall, so no contact force to plot")
     fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
@@ -183,7 +253,17 @@ def plot_contact_force(result, title: str = ""):
 
 
 def save_contact(result, out_dir, title: str = "") -> list[Path]:
-    """Write contact.png into ``out_dir`` if the run had a wall; return the paths written ([] without)."""
+    """Write contact.png into ``out_dir`` if the run had a wall; return the paths written ([] without).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run, with or without a wall.
+    out_dir : str or path-like
+        The folder to write into; created if needed.
+    title : str
+        Shown above the plot; "" for none.
+    """
     if getattr(result, "contact_force_N", None) is None:
         return []
     out_dir = Path(out_dir)
@@ -196,7 +276,18 @@ def save_contact(result, out_dir, title: str = "") -> list[Path]:
 
 
 def save_overview(result, out_dir, title: str = "") -> Path:
-    """Write overview.png (the paper's three panels) into ``out_dir``; return its path."""
+    """Write overview.png (the paper's three panels) into ``out_dir``; return its path.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run (its ``t``, ``tip``, ``tip_desired``, ``tau``, ``q``, ``q_desired``
+        and gain-update times, as the plot needs).
+    out_dir : str or path-like
+        The folder to write into. It must exist.
+    title : str
+        Shown above the plot; "" for none.
+    """
     out_dir = Path(out_dir)
     fig = plot_overview(result, title)
     path = out_dir / "overview.png"
@@ -209,6 +300,23 @@ def save_all(result, out_dir, title: str = "", scenario=None) -> list[Path]:
     """Write overview.png, tip.png, torques.png and joints.png into ``out_dir``; return the paths.
 
     With a ``scenario`` that plans θ3 or has obstacles, redundancy.png too.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run (its ``t``, ``tip``, ``tip_desired``, ``tau``, ``q``, ``q_desired``
+        and gain-update times, as the plot needs).
+    out_dir : str or path-like
+        The folder to write into; created if needed.
+    title : str
+        Shown above the plot; "" for none.
+    scenario : diagrams.config.scenario.Scenario, optional
+        The run's scenario, for redundancy.png
+        (:func:`~diagrams.plots.plot_choice.wants_redundancy_plot`).
+
+    Returns
+    -------
+    list of pathlib.Path
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -240,6 +348,21 @@ def feasible_band(scenario, t, n_theta: int = 360):
     From the exact intervals of :func:`diagrams.arm.feasibility.feasible_orbit_sets`
     (orbit limit and the scenario's joint limits) on the scenario's branch.
     Returns (mask, theta_grid).
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        Its quintic tip path (eq. 14), branch and joint limits are read.
+    t : array_like, shape (k,)
+        Times (s).
+    n_theta : int
+        Points of the θ3 grid, uniform on [−π, π].
+
+    Returns
+    -------
+    mask : ndarray of bool, shape (n_theta, k)
+    theta_grid : ndarray, shape (n_theta,)
+        θ3 (rad).
     """
 
     p, _, _ = quintic_tip_path(np.asarray(t, float), scenario.start, scenario.goal, scenario.duration_s)
@@ -255,7 +378,24 @@ def feasible_band(scenario, t, n_theta: int = 360):
 def obstacle_band(scenario, t, n_theta: int = 72):
     """(n_theta, len(t)) mask: feasible θ3 whose clearance (SceneGraph) is below the margin.
 
-    Returns (mask, theta_grid, t).
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A scenario with obstacles; as for :func:`feasible_band`, and its
+        ``redundancy.clearance_margin_m`` (m).
+    t : array_like, shape (k,)
+        Times (s).
+    n_theta : int
+        Points of the θ3 grid, uniform on [−π, π].
+
+    Returns
+    -------
+    mask : ndarray of bool, shape (n_theta, k)
+        True where θ3 is feasible and closer than the margin to an obstacle.
+    theta_grid : ndarray, shape (n_theta,)
+        θ3 (rad).
+    times : ndarray, shape (k,)
+        ``t`` as floats (s).
     """
 
     mask, grid = feasible_band(scenario, t, n_theta)
@@ -270,7 +410,22 @@ def obstacle_band(scenario, t, n_theta: int = 72):
 
 
 def plot_redundancy(result, scenario, title: str = ""):
-    """θ3(t) against its feasible band (per path sample), and clearance(t) when there are obstacles."""
+    """θ3(t) against its feasible band (per path sample), and clearance(t) when there are obstacles.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of the positioning arm: its ``t``, ``q``, ``q_desired`` and,
+        with obstacles, ``clearance_m`` are read.
+    scenario : diagrams.config.scenario.Scenario
+        The run's scenario (its path, branch, limits and obstacles).
+    title : str
+        Shown above the plot; "" for none.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     has_clearance = getattr(result, "clearance_m", None) is not None
     fig, axes = plt.subplots(1, 2 if has_clearance else 1, figsize=(12 if has_clearance else 7, 4.2), squeeze=False)
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.14, top=0.80 if title else 0.88, wspace=0.25)
@@ -331,7 +486,17 @@ def _time_with_gaps(t, angle):
 
 
 def save_redundancy(result, scenario, out_dir, title: str = "") -> Path:
-    """Write redundancy.png (θ3 against its band, clearance) into ``out_dir``; return its path."""
+    """Write redundancy.png (θ3 against its band, clearance) into ``out_dir``; return its path.
+
+    Parameters
+    ----------
+    result, scenario
+        As for :func:`plot_redundancy`.
+    out_dir : str or path-like
+        The folder to write into. It must exist.
+    title : str
+        Shown above the plot; "" for none.
+    """
     path = Path(out_dir) / "redundancy.png"
     fig = plot_redundancy(result, scenario, title)
     fig.savefig(path, **SAVE_OPTIONS)

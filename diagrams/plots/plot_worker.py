@@ -35,7 +35,19 @@ TIMEOUT_S = 60.0
 
 
 def overview_data(result) -> dict:
-    """The part of ``result`` that :func:`~diagrams.plots.figures.plot_overview` reads, as plain values."""
+    """The part of ``result`` that :func:`~diagrams.plots.figures.plot_overview` reads, as plain values.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run; of :data:`OVERVIEW_FIELDS`, the attributes it has (not None)
+        are taken, and its ``stats.max_tip_error_m`` (m) if it has stats.
+
+    Returns
+    -------
+    dict
+        Picklable: ``{field: value}``, and ``max_tip_error_m``.
+    """
     data = {name: getattr(result, name) for name in OVERVIEW_FIELDS if getattr(result, name, None) is not None}
     stats = getattr(result, "stats", None)
     if stats is not None:
@@ -44,7 +56,19 @@ def overview_data(result) -> dict:
 
 
 def result_view(data: dict):
-    """An object with the attributes of :func:`overview_data`'s dict, for the plot functions."""
+    """An object with the attributes of :func:`overview_data`'s dict, for the plot functions.
+
+    Parameters
+    ----------
+    data : dict
+        As :func:`overview_data` returns it.
+
+    Returns
+    -------
+    types.SimpleNamespace
+        One attribute per field, and ``stats.max_tip_error_m`` when ``data``
+        has it.
+    """
     view = types.SimpleNamespace(**{k: v for k, v in data.items() if k != "max_tip_error_m"})
     if "max_tip_error_m" in data:
         view.stats = types.SimpleNamespace(max_tip_error_m=data["max_tip_error_m"])
@@ -72,7 +96,17 @@ class OverviewWorker:
         """Hand the worker its job and return at once: it draws while the caller goes on.
 
         The pipes are served by a thread (``communicate``), so neither side can
-        block the other whatever the worker prints.
+        block the other whatever the worker prints.  If the worker did not
+        start, nothing is handed over and :meth:`wait` says why.
+
+        Parameters
+        ----------
+        result : SimulationResult
+            The run to draw (:func:`overview_data` of it is pickled).
+        out_dir : str or path-like
+            The folder the worker writes ``overview.png`` into.
+        title : str
+            The figure's title.
         """
         import threading
 
@@ -122,7 +156,13 @@ class OverviewWorker:
         return None, lines[-1] if lines else f"exit status {proc.returncode}"
 
     def finish(self, result, out_dir, title: str = ""):
-        """:meth:`submit`, then :meth:`wait`: ``(path, None)`` or ``(None, reason)``."""
+        """:meth:`submit`, then :meth:`wait`: ``(path, None)`` or ``(None, reason)``.
+
+        Parameters
+        ----------
+        result, out_dir, title
+            As for :meth:`submit`.
+        """
         self.submit(result, out_dir, title)
         return self.wait()
 

@@ -38,7 +38,18 @@ def _scenario_fields() -> set:
 
 
 def input_columns(table) -> list:
-    """Columns of ``table`` that are scenario inputs (dotted names of :class:`~diagrams.config.scenario.Scenario`)."""
+    """Columns of ``table`` that are scenario inputs (dotted names of :class:`~diagrams.config.scenario.Scenario`).
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+        A sweep's results (:func:`~diagrams.studies.sweeps.load_results`).
+
+    Returns
+    -------
+    list of str
+        In the table's order.
+    """
     names = _scenario_fields()
     return [c for c in table.column_names if re.split(r"[.\[]", c, maxsplit=1)[0] in names]
 
@@ -49,7 +60,22 @@ def _require(table, name: str, what: str) -> None:
 
 
 def column(table, name: str, rows=None) -> np.ndarray:
-    """Column ``name`` as a float array (null -> NaN), optionally at a boolean mask ``rows``."""
+    """Column ``name`` as a float array (null -> NaN), optionally at a boolean mask ``rows``.
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+        A sweep's results (:func:`~diagrams.studies.sweeps.load_results`).
+    name : str
+        A numeric column.
+    rows : ndarray of bool, optional
+        Which rows to keep; None for all.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is not a column.
+    """
     _require(table, name, "column")
     values = table.column(name).to_pylist()
     out = np.array([np.nan if v is None else v for v in values], dtype=float)
@@ -68,7 +94,20 @@ def _is_numeric(table, name) -> bool:
 
 
 def varying_inputs(table, spec_file=None) -> list:
-    """Numeric input columns with more than one value, the spec's swept fields first."""
+    """Numeric input columns with more than one value, the spec's swept fields first.
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+        A sweep's results (:func:`~diagrams.studies.sweeps.load_results`).
+    spec_file : str or path-like, optional
+        The sweep's spec as JSON (its ``grid`` and ``random`` fields give the
+        order); ignored when None or not a file.
+
+    Returns
+    -------
+    list of str
+    """
     cols = [c for c in input_columns(table) if _is_numeric(table, c)]
     varying = [c for c in cols if len(np.unique(column(table, c)[~np.isnan(column(table, c))])) > 1]
     first = []
@@ -105,6 +144,14 @@ def plot_heatmap(table, x: str, y: str, value: str = DEFAULT_VALUE, ax=None, log
 
     Parameters
     ----------
+    table : pyarrow.Table
+        A sweep's results (:func:`~diagrams.studies.sweeps.load_results`).
+    x, y : str
+        The input columns along the axes.
+    value : str
+        The column whose mean fills the cells.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw; by default a new figure's.
     log : bool, optional
         Logarithmic colour scale; by default when the values are positive and
         span more than a factor of 100.
@@ -114,6 +161,11 @@ def plot_heatmap(table, x: str, y: str, value: str = DEFAULT_VALUE, ax=None, log
     Returns
     -------
     matplotlib.axes.Axes
+
+    Raises
+    ------
+    ValueError
+        A name that is not a column, or no ``ok`` run.
     """
     import matplotlib.pyplot as plt
     from matplotlib.colors import LogNorm
@@ -160,7 +212,30 @@ def plot_heatmap(table, x: str, y: str, value: str = DEFAULT_VALUE, ax=None, log
 
 
 def plot_scatter(table, x: str, y: str = DEFAULT_VALUE, color: str | None = None, ax=None):
-    """``y`` against ``x`` for the ``ok`` runs; failed and invalid runs are marked along the bottom."""
+    """``y`` against ``x`` for the ``ok`` runs; failed and invalid runs are marked along the bottom.
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+        A sweep's results (:func:`~diagrams.studies.sweeps.load_results`).
+    x : str
+        The input column along the x axis.
+    y : str
+        The summary column plotted.
+    color : str, optional
+        A column that colours the ``ok`` points.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw; by default a new figure's.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Raises
+    ------
+    ValueError
+        A name that is not a column.
+    """
     import matplotlib.pyplot as plt
 
     for name, what in ((x, "scatter x"), (y, "value")) + (((color, "colour"),) if color else ()):
@@ -192,10 +267,31 @@ def save_sweep_plots(out, value=None, heatmap=None, scatter=None, color=None) ->
     two varying inputs (the spec's swept fields first; skipped if fewer than
     two vary); the scatter against the first varying input.
 
+    Parameters
+    ----------
+    out : str or path-like
+        The sweep's output folder.
+    value : str, optional
+        The summary column plotted.
+    heatmap : (str, str), optional
+        The heatmap's x and y columns.
+    scatter : str, optional
+        The scatter's x column.
+    color : str, optional
+        A column that colours the scatter.
+
     Returns
     -------
     list of Path
         The files written.
+
+    Raises
+    ------
+    SweepError
+        No sweep results in ``out``.
+    ValueError
+        A name that is not a column, no varying input and no ``scatter``, or
+        (heatmap) no ``ok`` run.
     """
     import matplotlib.pyplot as plt
 
