@@ -67,6 +67,11 @@ def sample_period_s(scenario: Scenario) -> float | None:
 
     None with ``log_at: steps``, where the samples are the integrator's step
     ends and no clock ends a step.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its ``log_at`` and ``log_period_s`` (s) are read.
     """
     if scenario.log_at == "steps":
         return None
@@ -75,6 +80,13 @@ def sample_period_s(scenario: Scenario) -> float | None:
 
 class SimulationDiverged(RuntimeError):
     """The simulation produced a non-finite state or the integrator failed.
+
+    Parameters
+    ----------
+    time_s : float
+        Simulated time at which it was detected (s).
+    reason : str
+        One line saying what was detected.
 
     Attributes
     ----------
@@ -128,14 +140,34 @@ class ArmDiagram:
 
     @property
     def n_joints(self) -> int:
+        """The simulated plant's number of positions."""
         return self.plant.num_positions()
 
     def tip_position(self, q) -> np.ndarray:
-        """The tracked point at configurations ``q`` (..., n): the positioning arm's tip, eq. (1)."""
+        """The tracked point at configurations ``q`` (..., n): the positioning arm's tip, eq. (1).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., 4)
+            Joint angles (rad).
+
+        Returns
+        -------
+        ndarray, shape (..., 3)
+            (m).
+        """
         return forward_kinematics(q)
 
     def finish_result(self, result, context) -> None:
-        """Add arm-specific numbers to a finished run's result (none for the positioning arm)."""
+        """Add arm-specific numbers to a finished run's result (none for the positioning arm).
+
+        Parameters
+        ----------
+        result : SimulationResult
+            The finished run's result, changed in place by subclasses.
+        context : Context
+            The root context the run ended in.
+        """
 
     @property
     def tip_state_port(self):
@@ -170,12 +202,20 @@ class ArmDiagram:
         of this diagram sees the new ones; so are the poles, and a context
         set up after the call gets their gains at its first update.
 
+        Parameters
+        ----------
+        scenario : Scenario
+            The new scenario, without a ``task``.
+        validated : bool
+            Whether ``scenario`` has been validated already.
+
         Raises
         ------
         ValueError
             If the diagram was built with ``reference="leafsystem"`` (whose
-            sources hold the path in Python attributes), or if ``scenario``
-            differs in something built into the diagram.
+            sources hold the path in Python attributes), if ``scenario`` has a
+            task, fails validation, differs in something built into the
+            diagram, or its joint reference cannot be fitted.
         """
         if self.reference_path != "trajectory":
             raise ValueError(
@@ -220,6 +260,18 @@ class ArmDiagram:
         ``UpdateTrajectory`` on both, and on the logs that evaluate them after
         the run (:class:`~diagrams.monitoring.trajectory_log.TrajectoryLog`), so
         that the logs show what the sources served.  Trajectory path only.
+
+        Parameters
+        ----------
+        joint : pydrake.trajectories.Trajectory
+            The joint reference θ_d(t) (its derivative gives θ̇_d).
+        tip : pydrake.trajectories.Trajectory
+            The tip path x_d(t).
+
+        Raises
+        ------
+        ValueError
+            If the diagram was built with ``reference="leafsystem"``.
         """
         if self.reference_path != "trajectory":
             raise ValueError(f"set_trajectories needs a diagram built with reference='trajectory', this one has reference={self.reference_path!r}")
@@ -271,6 +323,11 @@ class ArmDiagram:
         the context and ``SetDefaultContext`` does not touch them.  A run on
         the reset context gives the bytes a run on a new one gives
         (tests/test_simulation_reuse.py).
+
+        Parameters
+        ----------
+        context : Context
+            A root context of this diagram, changed in place.
         """
         self.diagram.SetDefaultContext(context)
         context.SetTime(0.0)
@@ -286,6 +343,15 @@ class ArmDiagram:
         return self._sinks
 
     def set_initial_conditions(self, context) -> None:
+        """Set the scenario's start: θ = ``q_start`` at rest, and both payload masses.
+
+        Parameters
+        ----------
+        context : Context
+            A root context of this diagram, changed in place: the plant gets
+            ``payload_mass_kg`` and the gain updater's model
+            ``controller_payload_mass_kg``.
+        """
         plant_context = self.plant.GetMyMutableContextFromRoot(context)
         self.plant.SetPositions(plant_context, self.q_start)
         self.plant.SetVelocities(plant_context, np.zeros(self.plant.num_velocities()))
@@ -295,7 +361,19 @@ class ArmDiagram:
 
 
 def systems_of_type(diagram, cls) -> list:
-    """The systems of ``diagram`` that are instances of ``cls``, searching nested diagrams too."""
+    """The systems of ``diagram`` that are instances of ``cls``, searching nested diagrams too.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The diagram to search.
+    cls : type
+        The system class (a nested diagram that is not one is searched, not returned).
+
+    Returns
+    -------
+    list of System
+    """
     found = []
     for system in diagram.GetSystems():
         if isinstance(system, cls):
@@ -314,6 +392,23 @@ def add_gain_updater(builder, scenario, controller_plant, controller=None, **pay
     ``controller`` (the modal controller the gains feed) makes it record the
     torque just after each update (:data:`TORQUE_AFTER_UPDATE`).
     Connect its inputs with :func:`connect_gain_updater`.
+
+    Parameters
+    ----------
+    builder : DiagramBuilder
+        Receives the updater, named ``gain_updater``.
+    scenario : Scenario
+        Its poles and ``gain_update`` settings are read.
+    controller_plant : MultibodyPlant
+        The controller's model of the arm.
+    controller : System, optional
+        The modal controller the gains feed.
+    **payload
+        The GainUpdater's payload arguments, passed on as given.
+
+    Returns
+    -------
+    GainUpdater
     """
     g = scenario.gain_update
     updater = GainUpdater(
@@ -332,7 +427,24 @@ def add_gain_updater(builder, scenario, controller_plant, controller=None, **pay
 
 def connect_gain_updater(builder, updater, measured_state_port, desired_state_port=None) -> None:
     """Feed ``updater`` the measured state, in ``pitch_angle`` mode its C++ pitch deviation, and the
-    desired state if it records the torque after its updates (the ports its controller reads)."""
+    desired state if it records the torque after its updates (the ports its controller reads).
+
+    Parameters
+    ----------
+    builder : DiagramBuilder
+        The builder holding ``updater``.
+    updater : GainUpdater
+        As :func:`add_gain_updater` made it.
+    measured_state_port : OutputPort
+        The measured [θ; θ̇] the controller reads.
+    desired_state_port : OutputPort, optional
+        [θ_d; θ̇_d]; needed when the updater has a ``desired_state`` input.
+
+    Raises
+    ------
+    ValueError
+        If the updater needs the desired state and none is given.
+    """
     builder.Connect(measured_state_port, updater.GetInputPort("measured_state"))
     if updater.HasInputPort("pitch_deviation"):
         connect_pitch_deviation(builder, updater, measured_state_port)
@@ -382,11 +494,41 @@ def add_monitor_and_loggers(
     ``applied_port`` is ``torque_port`` (no sampler, delay or drive), the
     ``applied_torque`` log is the ``torque`` logger itself.
 
+    Parameters
+    ----------
+    builder : DiagramBuilder
+        Receives the monitor (``run_monitor``) and the loggers.
+    scenario : Scenario
+        Its ``log_at`` and ``log_period_s`` set the loggers' clock.
+    plant : MultibodyPlant
+        The simulated plant (its state output is logged).
+    torque_port : OutputPort
+        The controller's commanded torque τ (Nm).
+    applied_port : OutputPort
+        The torque applied to the plant (after sampler, delay and drive).
+    tip_port : OutputPort
+        The tip reference [x_d; ẋ_d].
+    desired_port : OutputPort
+        The joint reference [θ_d; θ̇_d].
+    tip_point : callable
+        ``tip_point(q)``: FK of the tracked point (m), for the monitor.
+    gain_updater : GainUpdater, optional
+        The updater; needed for ``log_gains`` and for the torque after updates.
+    trajectories : dict, optional
+        ``{"tip_desired" | "desired_state": Trajectory}``, as described above.
+    log_gains : bool
+        Log the held gains too.
+
     Returns
     -------
     monitor, step_loggers, loggers
         ``step_loggers`` has ``torque_after_update`` only with held gains; it is
         not one of ``loggers`` (the result's columns).
+
+    Raises
+    ------
+    ValueError
+        ``log_gains`` without a ``gain_updater``.
     """
     if log_gains and gain_updater is None:
         raise ValueError("log_gains needs the gain_updater whose gains it logs")

@@ -436,7 +436,18 @@ class SimulationResult:
         } | self.extra_summary
 
     def save_npz(self, path) -> None:
-        """Write the logged samples to ``path`` (an open binary file or a path)."""
+        """Write the logged samples to ``path`` (an open binary file or a path).
+
+        One ``numpy.savez`` archive: ``t``, ``q``, ``v``, ``tau``,
+        ``tau_applied``, ``tip``, ``tip_desired``, ``q_desired``, ``v_desired``,
+        ``gain_update_times``, and the clearance and contact forces when the
+        run has them.
+
+        Parameters
+        ----------
+        path : str, path-like or file
+            Where to write (``numpy.savez`` adds ``.npz`` to a name without it).
+        """
         np.savez(
             path,
             t=self.t,

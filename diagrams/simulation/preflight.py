@@ -80,6 +80,7 @@ class WorkEstimate:
     fastest_pole_rad_s: float
 
     def as_dict(self) -> dict:
+        """The fields as a JSON-ready dict."""
         return dict(self.__dict__)
 
 
@@ -101,6 +102,11 @@ def contact_frequency_rad_s(s: Scenario) -> float:
     m is the smallest eigenvalue of the task-space inertia (J M⁻¹ Jᵀ)⁻¹ at the
     goal (where the tip meets the wall when pushed), with the simulated payload;
     the spring is then the fastest mode of the run while the tip is in contact.
+
+    Parameters
+    ----------
+    s : Scenario
+        Its ``wall`` (``stiffness_N_m``, N/m), goal, branch and payload are read.
     """
     if s.wall is None:
         return 0.0
@@ -115,7 +121,21 @@ def contact_frequency_rad_s(s: Scenario) -> float:
 
 
 def inverse_kinematics_of_goal(s: Scenario):
-    """The goal's configuration on the scenario's branch (θ3 = orbit angle, or 0)."""
+    """The goal's configuration on the scenario's branch (θ3 = orbit angle, or 0).
+
+    θ3 is ``redundancy.orbit_angle_rad`` for the ``orbit_angle`` scheme, 0
+    for every other.
+
+    Parameters
+    ----------
+    s : Scenario
+        The scenario to run.
+
+    Returns
+    -------
+    ndarray, shape (4,)
+        θ1..θ4 (rad).
+    """
 
     r = s.redundancy
     return inverse_kinematics(s.goal, r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0, r.elbow, r.shoulder)
@@ -138,7 +158,17 @@ def _sensor_period_s(s: Scenario):
 
 
 def estimate_work(s: Scenario) -> WorkEstimate:
-    """Lower bounds on the integrator steps, events and log samples of ``s``."""
+    """Lower bounds on the integrator steps, events and log samples of ``s``.
+
+    Parameters
+    ----------
+    s : Scenario
+        The scenario to run.
+
+    Returns
+    -------
+    WorkEstimate
+    """
 
     T = s.sim_time
     clock = sample_period_s(s)  # None with log_at: steps (no clock ends a step)
@@ -231,6 +261,16 @@ def check_stability(s: Scenario) -> None:
     explicit method then diverges if |λ h| exceeds its stability limit at the
     fastest closed-loop pole λ.  Raised as a :class:`ScenarioError` naming the
     fields to change.
+
+    Parameters
+    ----------
+    s : Scenario
+        The scenario to run.
+
+    Raises
+    ------
+    ScenarioError
+        A fixed-step explicit integrator that is unstable at some pole.
     """
     sim = s.simulator
     coeffs = _STABILITY_POLYNOMIALS.get(sim.integration_scheme)
@@ -250,6 +290,18 @@ def check_stability(s: Scenario) -> None:
 
 def check_work(s: Scenario, allow_long: bool = False) -> WorkEstimate:
     """Estimate the work of ``s`` and refuse it above the bounds unless ``allow_long``.
+
+    Parameters
+    ----------
+    s : Scenario
+        The scenario to run.
+    allow_long : bool
+        Return the estimate whatever it is (``--allow-long``); the stability
+        check still applies.
+
+    Returns
+    -------
+    WorkEstimate
 
     Raises
     ------

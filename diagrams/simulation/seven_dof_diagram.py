@@ -52,7 +52,26 @@ __all__ = ["FullArmDiagram", "build_full_diagram", "orientation_errors_rad", "sc
 
 
 def scenario_payload(scenario, model: bool = False) -> np.ndarray:
-    """The payload parameters [m, Ixx, Iyy, Izz, offset] of the simulated plant, or of the controller's model."""
+    """The payload parameters [m, Ixx, Iyy, Izz, offset] of the simulated plant, or of the controller's model.
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A full-arm scenario: its ``payload_mass_kg``, ``payload_inertia_kg_m2``
+        (None: a point mass), ``payload_offset_m`` and ``model_payload``.
+    model : bool
+        The controller's model's payload: zeros unless ``model_payload``.
+
+    Returns
+    -------
+    ndarray, shape (5,)
+        [kg, kg m², kg m², kg m², m].
+
+    Raises
+    ------
+    ValueError
+        As for :func:`~diagrams.arm.seven_dof.rigid_payload.check_payload`.
+    """
     if model and not scenario.model_payload:
         return np.zeros(5)
     inertia = scenario.payload_inertia_kg_m2 or [0.0, 0.0, 0.0]
@@ -60,7 +79,22 @@ def scenario_payload(scenario, model: bool = False) -> np.ndarray:
 
 
 def orientation_errors_rad(scenario, t, q) -> np.ndarray:
-    """Angle (rad) between the tool frame's orientation at ``q`` (k, 7) and the path's at ``t`` (k,)."""
+    """Angle (rad) between the tool frame's orientation at ``q`` (k, 7) and the path's at ``t`` (k,).
+
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A full-arm scenario, whose pose path (eq. 14 and the geodesic) gives
+        the desired orientations.
+    t : array_like, shape (k,)
+        Times (s).
+    q : array_like, shape (k, 7)
+        Joint angles θ1..θ7 (rad) at those times.
+
+    Returns
+    -------
+    ndarray, shape (k,)
+    """
     start_rpy, goal_rpy = pose_rpys(scenario)
     R_d = pose_path(t, scenario.start, scenario.goal, start_rpy, goal_rpy, float(scenario.duration_s)).rotation
     return fk.rotation_error_rad(fk.forward_kinematics(q).rotation, R_d)
@@ -89,10 +123,25 @@ class FullArmDiagram(ArmDiagram):
     """An :class:`~diagrams.simulation.arm_diagram.ArmDiagram` of the full arm: the tool frame is tracked."""
 
     def tip_position(self, q) -> np.ndarray:
-        """The tool frame's position at configurations ``q`` (..., 7) (m)."""
+        """The tool frame's position at configurations ``q`` (..., 7) (m).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., 7)
+            Joint angles θ1..θ7 (rad).
+        """
         return fk.forward_kinematics(q).position
 
     def set_initial_conditions(self, context) -> None:
+        """Set the scenario's start: θ = ``q_start`` at rest, and both rigid payloads.
+
+        Parameters
+        ----------
+        context : Context
+            A root context of this diagram, changed in place: the plant gets
+            :func:`scenario_payload` and the gain updater's model
+            ``scenario_payload(..., model=True)``.
+        """
         plant_context = self.plant.GetMyMutableContextFromRoot(context)
         self.plant.SetPositions(plant_context, self.q_start)
         self.plant.SetVelocities(plant_context, np.zeros(self.plant.num_velocities()))
@@ -101,7 +150,19 @@ class FullArmDiagram(ArmDiagram):
         self.gain_updater.set_model_payload(upd_context, scenario_payload(self.scenario, model=True))
 
     def finish_result(self, result, context) -> None:
-        """Orientation errors at every integrator step's end and at the end; the final tool position."""
+        """Orientation errors at every integrator step's end and at the end; the final tool position.
+
+        Sets ``result.final_tip_m``, ``result.max_reference_tip_deviation_m``
+        (when there are logged samples) and ``result.extra_summary`` (see the
+        module notes).
+
+        Parameters
+        ----------
+        result : SimulationResult
+            The finished run's result, changed in place.
+        context : Context
+            The root context the run ended in (its per-step state log is read).
+        """
         s = self.scenario
         log = self.step_loggers["state"].FindLog(context)
         n = self.n_joints
@@ -133,11 +194,29 @@ def build_full_diagram(scenario, meshcat=None, log_gains: bool = False, referenc
     Called by :func:`diagrams.simulation.diagram.build_diagram` for ``arm: full``; the
     parameters are its own.
 
+    Parameters
+    ----------
+    scenario : diagrams.config.scenario.Scenario
+        A validated full-arm scenario (not validated again here).
+    meshcat : pydrake.geometry.Meshcat, optional
+        If given, the arm is drawn in it.
+    log_gains : bool
+        Also log the held gain vector (2n² = 98 values per sample).
+    reference : {"trajectory"}
+        The only path the full arm has.
+    controller : {"primitives", "leafsystem"}
+        As for :func:`~diagrams.simulation.diagram.build_diagram`.
+
+    Returns
+    -------
+    FullArmDiagram
+
     Raises
     ------
     ValueError
         ``reference="leafsystem"`` (the full arm's reference is precomputed only),
-        or an unknown ``controller``.
+        an unknown ``controller``, or a joint reference that could not be
+        precomputed.
     """
     if reference != "trajectory":
         raise ValueError(f"reference must be 'trajectory' with arm: full (its reference is precomputed); got {reference!r}")

@@ -58,6 +58,14 @@ class TaskResult(SimulationResult):
         return [s.t_start_s for s in self.segments[1:]]
 
     def segments_summary(self) -> list:
+        """One JSON-ready dict per segment: its path, times, duration, poles and payloads.
+
+        Each holds the segment's ``index``, ``start_m``, ``goal_m``, times on
+        the task's clock (``t_start_s``, ``t_move_end_s``, ``t_end_s``),
+        ``duration_s``, ``duration_auto``, ``dwell_s``, ``distance_m``,
+        ``omega_rad_s``, both payloads, the segment's numbers at full
+        resolution, and ``plan`` for an ``auto`` segment.
+        """
         out = []
         for seg, num in zip(self.segments, self.segment_numbers):
             rec = {
@@ -87,7 +95,13 @@ class TaskResult(SimulationResult):
         return out
 
     def save_npz(self, path) -> None:
-        """The logged samples (:meth:`SimulationResult.save_npz`) and ``segment_times_s``: (start, move end, end) per segment."""
+        """The logged samples (:meth:`SimulationResult.save_npz`) and ``segment_times_s``: (start, move end, end) per segment.
+
+        Parameters
+        ----------
+        path : str, path-like or file
+            Where to write, as for :meth:`SimulationResult.save_npz`.
+        """
         import io
 
         buf = io.BytesIO()
@@ -99,6 +113,7 @@ class TaskResult(SimulationResult):
         np.savez(path, **arrays)
 
     def summary(self) -> dict:
+        """The run's summary, with ``task_time_s`` and ``segments`` (:meth:`segments_summary`)."""
         out = super().summary()
         out["task_time_s"] = self.segments[-1].t_end_s if self.segments else 0.0
         out["segments"] = self.segments_summary()

@@ -100,7 +100,23 @@ _SCREEN_MARGIN = 1.02
 
 
 def wall_goal_depth_m(s: Scenario):
-    """d of ``goal_behind_wall_m`` (top level or in ``wall``), or None."""
+    """d of ``goal_behind_wall_m`` (top level or in ``wall``), or None.
+
+    Parameters
+    ----------
+    s : Scenario
+        Its ``goal_behind_wall_m`` and ``wall.goal_behind_wall_m`` (m) are read.
+
+    Returns
+    -------
+    float or None
+        d (m).
+
+    Raises
+    ------
+    ScenarioError
+        If both are given and differ.
+    """
     top = s.goal_behind_wall_m
     inner = s.wall.goal_behind_wall_m if s.wall is not None else None
     if top is not None and inner is not None and top != inner:
@@ -114,6 +130,21 @@ def resolve_wall_goal(s: Scenario) -> Scenario:
     """``s`` with ``goal`` moved to wall.point − d n̂ when ``goal_behind_wall_m`` = d is given (else ``s``).
 
     A copy; idempotent.  :func:`validate` checks the moved goal.
+
+    Parameters
+    ----------
+    s : Scenario
+        The scenario, with or without a wall.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        A d without a wall, a d out of range, a bad wall, or two values of d
+        that disagree (:func:`wall_goal_depth_m`).
     """
     d = wall_goal_depth_m(s)
     if d is None:
@@ -127,7 +158,20 @@ def resolve_wall_goal(s: Scenario) -> Scenario:
 
 
 def validate(s: Scenario) -> None:
-    """Check ranges and the path's geometry; raise :class:`ScenarioError` naming the field or point."""
+    """Check ranges and the path's geometry; raise :class:`ScenarioError` naming the field or point.
+
+    Parameters
+    ----------
+    s : Scenario
+        The scenario to check.
+        Checked with its wall goal resolved (:func:`resolve_wall_goal`).
+
+    Raises
+    ------
+    ScenarioError
+        The first field out of range or unsupported, or the first point of
+        the path that is unreachable, infeasible or too near a singularity.
+    """
     arm = _check_arm(s)  # first: the arm sets the joint count that modal_poles must match
     s = resolve_wall_goal(s)
     _point("start", s.start)
@@ -591,6 +635,16 @@ def check_task(s: Scenario) -> None:
     Called by :func:`validate` when ``task`` is not empty.
     Each segment's path is checked as a single move (reachable, feasible at
     the orbit angle, away from singularities, within joint limits).
+
+    Parameters
+    ----------
+    s : Scenario
+        A scenario with a non-empty ``task``.
+
+    Raises
+    ------
+    ScenarioError
+        The first field or segment that fails.
     """
     n = len(s.task)
     if n > MAX_SEGMENTS:
