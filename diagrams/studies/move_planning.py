@@ -96,7 +96,15 @@ _FF_SAMPLES = 401
 
 
 def rule_omega_rad_s(duration_s: float, bandwidth_factor: float = 1.0) -> float:
-    """ω = c · 2π·4/T (rad/s): the 4/T Hz rule scaled by the bandwidth factor c."""
+    """ω = c · 2π·4/T (rad/s): the 4/T Hz rule scaled by the bandwidth factor c.
+
+    Parameters
+    ----------
+    duration_s : float
+        T (s).
+    bandwidth_factor : float
+        c.
+    """
     return bandwidth_factor * 2.0 * math.pi * _RULE_CYCLES / duration_s
 
 
@@ -158,10 +166,12 @@ class MovePlan:
 
     @property
     def average_tip_speed_m_s(self) -> float:
+        """The distance over T (m/s)."""
         return self.distance_m / self.duration_s
 
     @property
     def peak_tip_speed_m_s(self) -> float:
+        """The peak tip speed of eq. (14): :data:`PEAK_SPEED_FACTOR` times the average (m/s)."""
         return PEAK_SPEED_FACTOR * self.distance_m / self.duration_s
 
     def as_dict(self) -> dict:
@@ -202,6 +212,16 @@ def feedforward_peak_torque_Nm(scenario: Scenario) -> float:
     includes the payload.  It is exactly ∝ 1/T² and is only the iteration's
     first guess: the simulated peak also holds the tracking lag and the
     velocity terms.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its path, ``duration_s``, branch, orbit angle and payload are read.
+
+    Returns
+    -------
+    float
+        (Nm).
     """
 
     T = float(scenario.duration_s)

@@ -58,7 +58,13 @@ MIN_NOMINAL_TORQUE_NM = 1e-9
 
 def peak_torque_Nm(result) -> float:
     """The largest |τ| over all joints of a run (Nm), at full resolution
-    (every integrator step, :attr:`SimulationResult.peak_torque_Nm`)."""
+    (every integrator step, :attr:`SimulationResult.peak_torque_Nm`).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run; without ``peak_torque_Nm``, its logged ``tau`` is used.
+    """
     peak = getattr(result, "peak_torque_Nm", None)
     return float(np.max(peak if peak is not None else np.abs(result.tau)))
 
@@ -70,6 +76,24 @@ def scaled_scenario(scenario: Scenario, time_scale: float) -> Scenario:
     ``sim_time_s``, meaning 2 T, stays null), and every pole frequency is
     divided by it (ω′ = ω T/T′); damping ratios, the path, the payload and the
     gain-update settings are kept.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The nominal scenario.
+    time_scale : float
+        T′/T, finite and > 0 (eq. 16's √(τ_payload/τ_nominal) for a payload).
+
+    Returns
+    -------
+    Scenario
+        Validated.
+
+    Raises
+    ------
+    ValueError
+        A ``time_scale`` that is not finite and > 0; a ``ScenarioError`` if
+        the scaled scenario is invalid.
     """
     if not (math.isfinite(time_scale) and time_scale > 0):
         raise ValueError(f"time_scale must be finite and > 0, got {time_scale!r}")

@@ -219,6 +219,18 @@ def spec_from_yaml(text: str, base_dir=None) -> SweepSpec:
     by hand, not by ``yaml_load_typed``, because grid values may be of any
     type (numbers, strings, points, lists of poles).
 
+    Parameters
+    ----------
+    text : str
+        The spec's YAML; empty text is the empty spec.
+    base_dir : str or path-like, optional
+        The folder a relative ``scenario:`` file is resolved against (the
+        spec file's own); None for a shipped spec.
+
+    Returns
+    -------
+    SweepSpec
+
     Raises
     ------
     SweepError
@@ -317,6 +329,21 @@ def load_spec(name_or_file) -> SweepSpec:
     """Load a sweep spec file, or a shipped one by name (:func:`list_specs`).
 
     A relative ``scenario:`` file is resolved against the spec file's folder.
+
+    Parameters
+    ----------
+    name_or_file : str or path-like
+        An existing file, or the name of a shipped spec.
+
+    Returns
+    -------
+    SweepSpec
+
+    Raises
+    ------
+    SweepError
+        Neither an existing file nor a shipped spec, or a bad spec
+        (:func:`spec_from_yaml`).
     """
     from importlib import resources
 
@@ -446,6 +473,7 @@ class Sample:
 
     @property
     def valid(self) -> bool:
+        """True when the sample's scenario is valid (no ``error``)."""
         return self.error is None
 
 
@@ -627,6 +655,18 @@ def flatten(obj, prefix: str = "") -> dict:
     """Nested mappings and lists as one flat dict: ``a.b``, ``a[0]``, ``a[1].b``.
 
     An empty list gives no column.  numpy scalars become Python numbers.
+
+    Parameters
+    ----------
+    obj : object
+        A dict, list, tuple or ndarray, nested to any depth, or a leaf value.
+    prefix : str
+        The name of ``obj`` itself ("" at the top).
+
+    Returns
+    -------
+    dict
+        ``{dotted name: leaf value}``.
     """
     out = {}
     if isinstance(obj, dict):
@@ -729,6 +769,17 @@ def structural_key(s: Scenario) -> tuple:
     orbit-angle branch are then context values or swapped trajectories, and
     the poles, equal or per mode, are swapped into the gain updater
     (``GainUpdater.set_poles``), so they are not part of the key.
+
+    Parameters
+    ----------
+    s : Scenario
+        The scenario.
+
+    Returns
+    -------
+    tuple
+        The redundancy scheme, ``log_at``, the gain-update mode, period and
+        check period (s), and ``log_period_s`` (s).
     """
     g = s.gain_update
     return (
@@ -781,6 +832,28 @@ def run_sample(scenario_yaml: str, run_id: str, sample_index: int, inputs: dict,
     ``scenario_yaml`` was dumped from (``Sample.scenario`` of :func:`expand`);
     the run then neither parses the YAML nor validates it again.  Without it,
     the YAML is loaded and validated here.
+
+    Parameters
+    ----------
+    scenario_yaml : str
+        The resolved scenario (``Sample.scenario_yaml``).
+    run_id : str
+        The sample's run id, copied into the row.
+    sample_index : int
+        The sample's position in the expansion, copied into the row.
+    inputs : dict
+        The flattened inputs (``Sample.inputs``), copied into the row.
+    overrides : list of str
+        The sample's ``key=value`` overrides, joined into the row's ``overrides``.
+    scenario : Scenario, optional
+        The validated scenario, as above.
+
+    Returns
+    -------
+    dict
+        The row: ids, ``status`` (``ok`` or ``failed``), ``error``, wall time,
+        the inputs, the summary's columns, the worker, whether a built diagram
+        was reused, the software versions, the overrides and the YAML.
     """
 
     t0 = time.perf_counter()
@@ -810,12 +883,37 @@ def run_sample(scenario_yaml: str, run_id: str, sample_index: int, inputs: dict,
 
 
 def run_samples(batch) -> list:
-    """:func:`run_sample` of each argument tuple in ``batch``, in order: several runs in one Dask task."""
+    """:func:`run_sample` of each argument tuple in ``batch``, in order: several runs in one Dask task.
+
+    Parameters
+    ----------
+    batch : iterable of tuple
+        The positional arguments of each :func:`run_sample` call.
+
+    Returns
+    -------
+    list of dict
+        The rows, in order.
+    """
     return [run_sample(*args) for args in batch]
 
 
 def runs_per_task(n_runs: int, n_workers: int) -> int:
-    """How many runs :func:`run_sweep` puts in one task (see :data:`RUNS_PER_TASK`)."""
+    """How many runs :func:`run_sweep` puts in one task (see :data:`RUNS_PER_TASK`).
+
+    Parameters
+    ----------
+    n_runs : int
+        The sweep's number of runs.
+    n_workers : int
+        The number of workers (at least 1 is assumed).
+
+    Returns
+    -------
+    int
+        ``n_runs // (8 n_workers)``, clipped to [1, :data:`RUNS_PER_TASK`]: about
+        eight tasks per worker at least.
+    """
     return max(1, min(RUNS_PER_TASK, n_runs // (8 * max(1, n_workers))))
 
 
@@ -908,6 +1006,20 @@ def load_results(out) -> "pyarrow.Table":  # noqa: F821
     Reads the part files, so it includes runs that finished after the last
     consolidation of ``results.parquet`` (for instance when the sweep was
     killed with SIGKILL).
+
+    Parameters
+    ----------
+    out : str or path-like
+        The sweep's output folder.
+
+    Returns
+    -------
+    pyarrow.Table
+
+    Raises
+    ------
+    SweepError
+        If ``out`` holds neither part files nor ``results.parquet``.
     """
     out = Path(out)
     rows = _read_parts(out)
@@ -997,7 +1109,18 @@ def local_cluster(workers: int, **kwargs):
     """The embedded ``LocalCluster``: ``workers`` single-threaded worker processes on 127.0.0.1.
 
     Its workers get :data:`LOCAL_WORKER_CONFIG`; the dashboard is on a free
-    port of 127.0.0.1.  ``kwargs`` go to ``LocalCluster``.
+    port of 127.0.0.1.
+
+    Parameters
+    ----------
+    workers : int
+        The number of worker processes.
+    **kwargs
+        Passed to ``distributed.LocalCluster``, over the defaults above.
+
+    Returns
+    -------
+    distributed.LocalCluster
     """
     import logging
 

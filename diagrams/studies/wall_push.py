@@ -35,6 +35,11 @@ class WallPush:
     ``at_rest_N`` (n̂ᵀK (x_goal − x_tip), eq. 12 with the tip's actual rest
     point, wherever it stuck), ``K`` (3×3 at the settled configuration),
     ``result`` (the SimulationResult).
+
+    Parameters
+    ----------
+    **kw
+        The attributes above, by name; each becomes an attribute as given.
     """
 
     def __init__(self, **kw):
@@ -47,9 +52,11 @@ class WallPush:
 
     @property
     def relative_error(self) -> float:
+        """|simulated − predicted| / predicted (dimensionless)."""
         return abs(self.simulated_N - self.predicted_N) / self.predicted_N
 
     def as_dict(self) -> dict:
+        """The push's numbers for JSON (not ``K`` or ``result``), with the prediction and its error."""
         return {
             "normal": self.normal.tolist(),
             "depth_m": self.depth_m,
@@ -98,6 +105,8 @@ def wall_push_study(
         A point of every wall (m), reachable, where the tip meets it.
     depth_m, friction, approach_m, duration_s, settle_s, omega_rad_s, stiffness_N_m, stiction_tolerance_m_s
         As named; ``omega_rad_s`` is the equal-pole ω (ζ = 1).
+    dissipation_s_m : float
+        The wall's Hunt–Crossley dissipation (s/m).
     **scenario_fields
         Further :class:`~diagrams.config.scenario.Scenario` fields (e.g. ``redundancy``).
 
