@@ -32,6 +32,15 @@ def connect_pitch_deviation(builder, updater, measured_state_port) -> None:
     Each entry is θ_i·1 + b_k·(−1), exactly θ_i − b_k, so the check decides as
     the Python one does.  ``update_book`` is a state output, so the loop has
     no direct feedthrough.
+
+    Parameters
+    ----------
+    builder : DiagramBuilder
+        The builder holding ``updater``; receives the three primitives.
+    updater : GainUpdater
+        Built with ``deviation_input=True``.
+    measured_state_port : OutputPort
+        The measured [θ; θ̇] (2n) the updater reads.
     """
     from pydrake.systems.primitives import Adder, MatrixGain
 
@@ -59,6 +68,16 @@ def pitch_joint_indices(plant) -> tuple:
     For the positioning arm these are θ2 and θ4 (``shoulder_pitch``,
     ``elbow_pitch``), the joints the paper's gain-update criterion watches;
     for the full arm the wrist pitch θ6 (``wrist_pitch``) is watched too.
+
+    Parameters
+    ----------
+    plant : MultibodyPlant
+        A finalised plant of the arm.
+
+    Returns
+    -------
+    tuple of int
+        Sorted.
     """
     out = []
     for index in plant.GetJointIndices():
@@ -69,7 +88,17 @@ def pitch_joint_indices(plant) -> tuple:
 
 
 def set_point_payload(plant, plant_context, parameters) -> None:
-    """Payload model of the positioning arm: ``parameters[0]`` kg as a point mass on body ``payload``."""
+    """Payload model of the positioning arm: ``parameters[0]`` kg as a point mass on body ``payload``.
+
+    Parameters
+    ----------
+    plant : MultibodyPlant
+        The controller's plant of the positioning arm.
+    plant_context : Context
+        A context of ``plant``, changed in place.
+    parameters : array_like
+        The payload parameters; only the first, the mass (kg), is used.
+    """
     plant.GetBodyByName("payload").SetMass(plant_context, float(parameters[0]))
 
 
@@ -90,6 +119,24 @@ def update_ticks(mode, period_s: float, check_period_s: float):
     updates declares its own event with the same two numbers, so that Drake
     computes the same instants to the bit (offset + k·period), and orders
     it after the update (unrestricted updates come before discrete ones).
+
+    Parameters
+    ----------
+    mode : GainUpdateMode or str
+        ``periodic``, ``pitch_angle`` or ``continuous``.
+    period_s : float
+        The update period of ``periodic`` mode (s).
+    check_period_s : float
+        The check period of ``pitch_angle`` mode (s).
+
+    Returns
+    -------
+    (float, float) or None
+
+    Raises
+    ------
+    ValueError
+        An unknown mode.
     """
     mode = GainUpdateMode(mode)
     if mode is GainUpdateMode.PERIODIC:
@@ -101,6 +148,8 @@ def update_ticks(mode, period_s: float, check_period_s: float):
 
 class GainUpdater(LeafSystem):
     """Holds the joint-space modal gains [vec(S Kp Sᵀ), vec(S Kr Sᵀ)] in discrete state.
+
+    The joint count n is ``controller_plant.num_positions()``.
 
     Parameters
     ----------
@@ -151,7 +200,13 @@ class GainUpdater(LeafSystem):
         controller's own, with the same three inputs as the controller in the
         diagram sees just after the update, so it is that torque to the bit.
 
-    The joint count n is ``controller_plant.num_positions()``.
+    Raises
+    ------
+    ValueError
+        An unknown mode, ``deviation_input`` outside ``pitch_angle`` mode, a
+        period, threshold or payload out of range, a plant with other than one
+        velocity per position, bad ``pitch_joints``, or non-finite payload
+        parameters.
 
     Input ports
     -----------
@@ -282,10 +337,12 @@ class GainUpdater(LeafSystem):
     # ------------------------------------------------------------------ #
     @property
     def mode(self) -> GainUpdateMode:
+        """When the held gains are recomputed."""
         return self._mode
 
     @property
     def poles(self) -> ModalPoles:
+        """The poles the gains are computed for (as built, or as :meth:`set_poles` set them)."""
         return self._poles
 
     def set_poles(self, poles: ModalPoles) -> None:
@@ -296,6 +353,11 @@ class GainUpdater(LeafSystem):
         this call (``ArmDiagram.create_context``) gets gains of the new poles
         at its first update, the one at t = 0.  ``ArmDiagram.retarget`` uses
         it, so that a sweep over ω or ζ reuses its diagram.
+
+        Parameters
+        ----------
+        poles : ModalPoles
+            One (ω, ζ) pair per joint.
 
         Raises
         ------
@@ -320,7 +382,20 @@ class GainUpdater(LeafSystem):
         return self._pitch
 
     def mass_matrix(self, context, q) -> np.ndarray:
-        """The controller model's M(q), with the payload parameters held in ``context``."""
+        """The controller model's M(q), with the payload parameters held in ``context``.
+
+        Parameters
+        ----------
+        context : Context
+            The updater's own context (``GetMyContextFromRoot``).
+        q : array_like, shape (n,)
+            Joint angles (rad).
+
+        Returns
+        -------
+        ndarray, shape (n, n)
+            (kg m²).
+        """
         return self._mass_matrix(context.get_numeric_parameter(self._payload_param).get_value().tolist(), q)
 
     def _mass_matrix(self, params: list, q) -> np.ndarray:
@@ -334,7 +409,21 @@ class GainUpdater(LeafSystem):
         return self._plant.CalcMassMatrix(self._scratch)
 
     def compute_gains(self, context, q) -> np.ndarray:
-        """The gain vector at configuration ``q``: eq. (11) or eq. (9)."""
+        """The gain vector at configuration ``q``: eq. (11) or eq. (9).
+
+        Parameters
+        ----------
+        context : Context
+            The updater's own context (``GetMyContextFromRoot``).
+            Its payload parameters and pole scale are used.
+        q : array_like, shape (n,)
+            Joint angles (rad).
+
+        Returns
+        -------
+        ndarray, shape (2n²,)
+            The n×2n block [S Kp Sᵀ | S Kr Sᵀ], row-major.
+        """
         return self._gains_at(context.get_numeric_parameter(self._payload_param).get_value().tolist(), q)
 
     def _gains_at(self, params: list, q) -> np.ndarray:
@@ -358,13 +447,32 @@ class GainUpdater(LeafSystem):
         return gains_to_vector(*joint_gains(M, self._scaled_poles(k)))
 
     def set_model_payload_mass(self, context, mass_kg: float) -> None:
-        """Change the controller model's payload mass in ``context``."""
+        """Change the controller model's payload mass in ``context``.
+
+        Parameters
+        ----------
+        context : Context
+            The updater's own context (``GetMyMutableContextFromRoot``), changed in place.
+        mass_kg : float
+            In [0, 100] kg; the first payload parameter.
+
+        Raises
+        ------
+        ValueError
+            A mass out of range.
+        """
         if not (math.isfinite(mass_kg) and 0 <= mass_kg <= MAX_PAYLOAD_KG):
             raise ValueError(f"model payload mass must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {mass_kg!r}")
         context.get_mutable_numeric_parameter(self._payload_param).SetAtIndex(0, float(mass_kg))
 
     def poles_in(self, context) -> ModalPoles:
-        """The poles used in ``context``: the built ones with every ω scaled by :meth:`pole_scale`."""
+        """The poles used in ``context``: the built ones with every ω scaled by :meth:`pole_scale`.
+
+        Parameters
+        ----------
+        context : Context
+            The updater's own context (``GetMyContextFromRoot``).
+        """
         return self._scaled_poles(self.pole_scale(context))
 
     def _scaled_poles(self, k: float) -> ModalPoles:
@@ -374,11 +482,30 @@ class GainUpdater(LeafSystem):
         return ModalPoles(tuple(k * w for w in self._poles.omega_rad_s), self._poles.zeta)
 
     def pole_scale(self, context) -> float:
-        """The factor k applied to every built pole frequency in ``context`` (default 1)."""
+        """The factor k applied to every built pole frequency in ``context`` (default 1).
+
+        Parameters
+        ----------
+        context : Context
+            The updater's own context (``GetMyContextFromRoot``).
+        """
         return float(context.get_numeric_parameter(self._payload_param).get_value()[-1])
 
     def set_pole_scale(self, context, scale: float) -> None:
-        """Scale every pole frequency by ``scale`` (> 0) in ``context``; ζ unchanged."""
+        """Scale every pole frequency by ``scale`` (> 0) in ``context``; ζ unchanged.
+
+        Parameters
+        ----------
+        context : Context
+            The updater's own context (``GetMyMutableContextFromRoot``), changed in place.
+        scale : float
+            k, finite and > 0.
+
+        Raises
+        ------
+        ValueError
+            A scale that is not finite and > 0.
+        """
         if not (math.isfinite(scale) and scale > 0):
             raise ValueError(f"pole scale must be finite and > 0, got {scale!r}")
         param = context.get_mutable_numeric_parameter(self._payload_param)
@@ -390,16 +517,43 @@ class GainUpdater(LeafSystem):
         Used between ``AdvanceTo`` calls when the model (payload, poles) changes
         (:mod:`diagrams.planning.task_path`); it is counted and logged like any update.  A
         no-op in ``continuous`` mode, whose gains follow the parameters anyway.
+
+        Parameters
+        ----------
+        context : Context
+            The updater's own context (``GetMyMutableContextFromRoot``), changed in place.
         """
         if self._mode is not GainUpdateMode.CONTINUOUS:
             self._update(context, context.get_mutable_state())
 
     def model_payload_mass(self, context) -> float:
-        """The controller model's payload mass held in ``context`` (kg)."""
+        """The controller model's payload mass held in ``context`` (kg).
+
+        Parameters
+        ----------
+        context : Context
+            The updater's own context (``GetMyContextFromRoot``).
+        """
         return float(context.get_numeric_parameter(self._payload_param)[0])
 
     def set_model_payload(self, context, parameters) -> None:
-        """Change the controller model's whole payload parameter vector in ``context``."""
+        """Change the controller model's whole payload parameter vector in ``context``.
+
+        The pole scale is kept.
+
+        Parameters
+        ----------
+        context : Context
+            The updater's own context (``GetMyMutableContextFromRoot``), changed in place.
+        parameters : array_like
+            As many finite numbers as the payload parameters the updater was
+            built with; the first, the mass, in [0, 100] kg.
+
+        Raises
+        ------
+        ValueError
+            The wrong number of parameters, a non-finite one, or a mass out of range.
+        """
         param = context.get_mutable_numeric_parameter(self._payload_param)
         values = np.asarray(parameters, dtype=float).ravel()
         size = param.size() - 1  # the last entry is the pole scale
@@ -410,11 +564,23 @@ class GainUpdater(LeafSystem):
         param.SetFromVector(np.concatenate([values, [param[size]]]))
 
     def update_count(self, context) -> int:
-        """Number of gain updates so far (held modes)."""
+        """Number of gain updates so far (held modes).
+
+        Parameters
+        ----------
+        context : Context
+            The updater's own context (``GetMyContextFromRoot``).
+        """
         return int(context.get_discrete_state(self._book).GetAtIndex(0))
 
     def update_times(self, context) -> np.ndarray:
-        """Times (s) of the gain updates so far (held modes)."""
+        """Times (s) of the gain updates so far (held modes).
+
+        Parameters
+        ----------
+        context : Context
+            The updater's own context (``GetMyContextFromRoot``).
+        """
         return self._records(context)[:, 0].copy()
 
     @property
@@ -427,6 +593,16 @@ class GainUpdater(LeafSystem):
 
         Only with ``controller`` (:attr:`records_torque_after_update`); row i
         belongs to ``update_times(context)[i]``.
+
+        Parameters
+        ----------
+        context : Context
+            The updater's own context (``GetMyContextFromRoot``).
+
+        Raises
+        ------
+        RuntimeError
+            If the updater was built without a controller.
         """
         if self._controller is None:
             raise RuntimeError("this GainUpdater was built without a controller: it records no torque after its updates")
@@ -502,6 +678,16 @@ class TorqueAfterUpdateLog:
     as a :class:`~diagrams.monitoring.trajectory_log.SampledLog`: one sample per
     update, data (n, k).  Nothing is logged during the run beyond the record
     each update writes into the updater's state.
+
+    Parameters
+    ----------
+    updater : GainUpdater
+        Built with a ``controller``.
+
+    Raises
+    ------
+    ValueError
+        If ``updater`` records no torque after its updates.
     """
 
     def __init__(self, updater: GainUpdater):
@@ -511,12 +697,32 @@ class TorqueAfterUpdateLog:
         self._name = ""
 
     def set_name(self, name: str) -> None:
+        """Name the log, as ``VectorLogSink.set_name``.
+
+        Parameters
+        ----------
+        name : str
+            The new name.
+        """
         self._name = name
 
     def get_name(self) -> str:
+        """The log's name, as ``VectorLogSink.get_name``."""
         return self._name
 
     def FindLog(self, context):
+        """The torques just after the updates so far, as ``VectorLogSink.FindLog``.
+
+        Parameters
+        ----------
+        context : Context
+            The diagram's root context.
+
+        Returns
+        -------
+        SampledLog
+            Sample times: the update times (s); data (n, k): the torques (Nm).
+        """
 
         uc = self._updater.GetMyContextFromRoot(context)
         return SampledLog(self._updater.update_times(uc), np.ascontiguousarray(self._updater.torques_after_update(uc).T))

@@ -61,6 +61,7 @@ class JointSensor(LeafSystem):
 
     @property
     def period_s(self) -> float:
+        """The sample period h (s)."""
         return self._h
 
     def _write(self, context, discrete_state, x, previous_q):
@@ -99,6 +100,23 @@ def add_sensor(builder, scenario, state_port, n_joints: int):
     An ideal sensor (the default) adds nothing and returns ``state_port``.
     With a continuous controller the sensor holds its measurement over its
     period (see the module notes and :class:`~diagrams.systems.joint_sensor.JointSensor`).
+
+    Parameters
+    ----------
+    builder : DiagramBuilder
+        Receives the sensor, named ``joint_sensor``.
+    scenario : diagrams.config.scenario.Scenario
+        Its ``sensor`` and ``controller.rate_hz`` are read; the period is
+        :func:`~diagrams.control.sensor_model.sensor_period_s`.
+    state_port : OutputPort
+        The plant's true [θ; θ̇] (2n).
+    n_joints : int
+        n.
+
+    Returns
+    -------
+    OutputPort
+        The measured [θ_m; θ̇_m] (2n).
     """
     if sensor_is_ideal(scenario.sensor):
         return state_port

@@ -62,6 +62,23 @@ class OrbitAngleReference(_AnchoredReference):
     the reference stays continuous (no 2π jumps where atan2 wraps) as long as no
     joint moves by π within one period.
 
+    Parameters
+    ----------
+    q_start : array_like, shape (4,)
+        The start configuration (rad), the first anchor.
+    orbit_angle : float
+        θ3 (rad), held.
+    elbow, shoulder : {+1, -1}
+        The branch (Fig. 2).
+    unwrap_period_s : float
+        How often the anchor is refreshed (s).
+
+    Raises
+    ------
+    ValueError
+        An ``unwrap_period_s`` that is not finite and > 0, a branch sign other
+        than ±1, or a ``q_start`` that is not a vector of finite angles.
+
     Input ports
     -----------
     tip_state (6)  [x_d (m), ẋ_d (m/s)]
@@ -131,6 +148,15 @@ class ResolvedRateReference(LeafSystem):
         return q, self._rates_fn(q, self._tip.Eval(context)[3:])
 
     def DoCalcTimeDerivatives(self, context, derivatives):
+        """θ̇_d = J⁺(θ_d) ẋ_d (eq. 15), Drake's continuous-state derivative.
+
+        Parameters
+        ----------
+        context : Context
+            This system's context: θ_d is its continuous state, ẋ_d its input.
+        derivatives : ContinuousState
+            Set to θ̇_d (rad/s).
+        """
         _, q_dot = self._rates(context)
         derivatives.get_mutable_vector().SetFromVector(q_dot)
 
@@ -149,6 +175,25 @@ class PlannedOrbitReference(_AnchoredReference):
     trajectory path samples.  θ_d is unwrapped to the 2π offsets nearest a
     discrete anchor refreshed every ``unwrap_period_s``, as in
     :class:`OrbitAngleReference`.
+
+    Parameters
+    ----------
+    q_start : array_like, shape (4,)
+        The start configuration (rad), the first anchor.
+    plan : OrbitPlan
+        θ3(s) along the path.
+    start, goal : array_like, shape (3,)
+        x_i, x_f of the straight tip path (m), to read s off the tip.
+    elbow, shoulder : {+1, -1}
+        The branch (Fig. 2).
+    unwrap_period_s : float
+        How often the anchor is refreshed (s).
+
+    Raises
+    ------
+    ValueError
+        An ``unwrap_period_s`` that is not finite and > 0, a branch sign other
+        than ±1, or a ``q_start`` that is not a vector of finite angles.
 
     Input ports
     -----------

@@ -60,13 +60,41 @@ class RunMonitor(LeafSystem):
         )
 
     def fold_final(self, context) -> None:
-        """Fold the current sample of ``context`` (the final one, or a boundary's) into the maxima."""
+        """Fold the current sample of ``context`` (the final one, or a boundary's) into the maxima.
+
+        Parameters
+        ----------
+        context : Context
+            The monitor's own context (``GetMyMutableContextFromRoot``),
+            changed in place; its inputs are evaluated.
+
+        Raises
+        ------
+        FloatingPointError
+            A non-finite torque, state or tip error (:func:`~diagrams.monitoring.run_stats.fold`).
+        """
         context.get_mutable_discrete_state(self._stats).SetFromVector(self._folded(context))
 
     def reset(self, context) -> None:
-        """Start the maxima afresh in ``context`` (a task's next segment)."""
+        """Start the maxima afresh in ``context`` (a task's next segment).
+
+        Parameters
+        ----------
+        context : Context
+            The monitor's own context, changed in place.
+        """
         context.get_mutable_discrete_state(self._stats).SetFromVector(run_stats.initial(self._n))
 
     def stats(self, context) -> run_stats.RunStats:
-        """The running maxima held in ``context``."""
+        """The running maxima held in ``context``.
+
+        Parameters
+        ----------
+        context : Context
+            The monitor's own context (``GetMyContextFromRoot``).
+
+        Returns
+        -------
+        RunStats
+        """
         return run_stats.unpack(context.get_discrete_state(self._stats).get_value())

@@ -13,7 +13,20 @@ __all__ = ["TipContactForce", "tip_contact_force"]
 
 
 def tip_contact_force(contact_results, tip_body_index) -> np.ndarray:
-    """Sum of the contact forces on the tip body (N, world frame)."""
+    """Sum of the contact forces on the tip body (N, world frame).
+
+    Parameters
+    ----------
+    contact_results : pydrake.multibody.plant.ContactResults
+        The plant's point-pair contacts.
+    tip_body_index : BodyIndex
+        The tip's body; a pair's force counts with the sign that makes it the
+        force on this body.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+    """
     f = np.zeros(3)
     for i in range(contact_results.num_point_pair_contacts()):
         info = contact_results.point_pair_contact_info(i)
@@ -31,6 +44,18 @@ class TipContactForce(LeafSystem):
     ``force`` (3, N, world frame, summed over the tip's contacts: the force
     the wall exerts on the tip) and ``normal_force`` (1, N, its component
     along the wall's unit normal, ≥ 0 when pushing).
+
+    Parameters
+    ----------
+    plant : MultibodyPlant
+        The simulated plant, with a ``tip`` frame.
+    normal : array_like, shape (3,)
+        The wall's normal, into free space (normalised here).
+
+    Raises
+    ------
+    ValueError
+        A normal that is not 3 finite numbers, or zero.
     """
 
     def __init__(self, plant, normal):

@@ -14,6 +14,18 @@ class QuinticTrajectorySource(LeafSystem):
     The path runs from ``start`` at t = 0 to ``goal`` at t = T and holds the goal
     afterwards.  Every output depends on time only.
 
+    Parameters
+    ----------
+    start, goal : array_like, shape (3,)
+        x_i and x_f (m).
+    duration_s : float
+        T (s), finite and > 0.
+
+    Raises
+    ------
+    ValueError
+        Ends that are not 3-vectors, or a bad T.
+
     Output ports
     ------------
     position (3)      m
@@ -44,6 +56,7 @@ class QuinticTrajectorySource(LeafSystem):
 
     @property
     def duration_s(self) -> float:
+        """T (s)."""
         return self._T
 
     def _calc_position(self, context, output):
