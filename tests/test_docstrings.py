@@ -43,6 +43,7 @@ import importlib.util
 import inspect
 import pkgutil
 import re
+import typing
 import warnings
 
 import pytest
@@ -350,7 +351,7 @@ def test_docstrings(module_name):
     try:
         module = importlib.import_module(module_name)
     except ImportError as exc:  # not a docstring problem, but nothing in it can be checked
-        pytest.fail(f"cannot import {module_name} to check its docstrings: {exc!r}")
+        pytest.fail(f"cannot import {module_name} to check its docstrings: {exc!r}", pytrace=False)
     _, problems = check_module(module)
     if problems:
         pytest.fail(format_problems(module_name, problems), pytrace=False)
@@ -360,7 +361,7 @@ def test_cli_modules_are_the_only_ones_skipped():
     """The skip list names only the CLI modules, and each still exists (drop it when it goes)."""
     for name in KNOWN_CLI_MODULES:
         assert name in ("diagrams.cli", "diagrams._entry")
-        importlib.util.find_spec(name)  # raises if the module is gone
+        assert importlib.util.find_spec(name) is not None, f"{name} is gone: drop it from KNOWN_CLI_MODULES"
     assert not any(_skipped(m) for m in package_modules())
     assert "diagrams.control.modal" in package_modules()
 
@@ -453,9 +454,70 @@ def test_checker_reports_a_bad_docstring():
     assert "documented but not in the signature: gain" in text
 
 
+class _InitDocumented:
+    """A class whose constructor is documented in ``__init__``'s docstring."""
+
+    def __init__(self, x, *, y=0.0):
+        """Store them.
+
+        Parameters
+        ----------
+        x, y : float
+            Two values (m).
+        """
+        self.x, self.y = x, y
+
+
+@dataclasses.dataclass
+class _Fields:
+    """A dataclass: its generated ``__init__`` needs no Parameters section.
+
+    Attributes
+    ----------
+    a : float
+    """
+
+    a: float = 0.0
+
+
+class _Tuple(typing.NamedTuple):
+    """A NamedTuple: only the docstring is checked."""
+
+    a: float
+
+
+@dataclasses.dataclass
+class _Undocumented:
+    a: float = 0.0
+
+
+def _returns_its_parameter(theta):
+    """Wrap an angle (deliberately wrong docstring, for the self-test).
+
+    Parameters
+    ----------
+    theta : float
+        An angle (rad).
+
+    Returns
+    -------
+    theta : float
+        The same name as the parameter: reported.
+    """
+    return theta
+
+
 def test_checker_accepts_a_good_docstring():
     assert check_callable(_good_function) == []
     assert check_class(_GoodClass) == {}
+    assert check_class(_InitDocumented) == {}
+    assert check_class(_Fields) == {}
+    assert check_class(_Tuple) == {}
+
+
+def test_checker_reports_a_generated_docstring_and_a_returned_parameter():
+    assert check_class(_Undocumented) == {"_Undocumented": ["no docstring"]}
+    assert check_callable(_returns_its_parameter) == ["parameter 'theta' listed under 'Returns'"]
 
 
 def test_checker_reports_a_bad_class():
