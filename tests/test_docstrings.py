@@ -28,6 +28,11 @@ accepts both.  A dataclass's generated ``__init__`` and a NamedTuple's generated
 ``__new__`` are exempt, so field-only classes need only a docstring (their fields
 usually sit under "Attributes").  Properties need only a docstring.
 
+Methods are those written in the module: a function that a library puts on the class
+(pydrake's ``TemplateSystem`` adds ``ToAutoDiffXd`` and the like) is not checked.  A
+name a module defines lazily, in a module ``__getattr__`` (``ModalController``), is
+checked when it has been defined by the time the module's case runs.
+
 numpydoc's own warnings while parsing (an unknown section name, an underline of the
 wrong length) are reported as well, since they mean a section numpydoc did not read.
 The house's "Input ports"/"Output ports" sections of a Drake system's docstring are
@@ -293,6 +298,8 @@ def check_class(cls) -> dict[str, list[str]]:
         else:
             continue
         func = inspect.unwrap(func)
+        if getattr(func, "__module__", None) != cls.__module__:
+            continue  # put on the class by a library (pydrake's TemplateSystem adds ToAutoDiffXd, ...)
         msgs = check_callable(func, drop_first=drop)
         if msgs:
             out[where] = msgs
@@ -316,6 +323,14 @@ def public_objects(module) -> list[tuple[str, object]]:
     return out
 
 
+def _checked_member(cls, attr) -> bool:
+    """Whether :func:`check_class` checks this entry of the class's ``__dict__`` (for the count)."""
+    if isinstance(attr, property) or type(attr).__name__ == "cached_property":
+        return True
+    func = attr.__func__ if isinstance(attr, (staticmethod, classmethod)) else attr
+    return inspect.isfunction(func) and getattr(inspect.unwrap(func), "__module__", None) == cls.__module__
+
+
 def check_module(module) -> tuple[int, dict[str, list[str]]]:
     """(number of objects checked, problems per object) for one module."""
     problems: dict[str, list[str]] = {}
@@ -323,12 +338,7 @@ def check_module(module) -> tuple[int, dict[str, list[str]]]:
     for name, obj in public_objects(module):
         if inspect.isclass(obj):
             found = check_class(obj)
-            count += 1 + sum(
-                1
-                for n, a in obj.__dict__.items()
-                if not n.startswith("_")
-                and (isinstance(a, (property, staticmethod, classmethod)) or inspect.isfunction(a))
-            )
+            count += 1 + sum(1 for n, a in obj.__dict__.items() if not n.startswith("_") and _checked_member(obj, a))
             problems.update(found)
         else:
             count += 1
