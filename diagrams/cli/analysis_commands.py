@@ -45,6 +45,11 @@ __all__ = ["cmd_margins", "cmd_poles", "cmd_stiffness", "run"]
 def run(args) -> int:
     """Run ``poles``, ``stiffness`` or ``margins``, whichever ``args.command`` names.
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
     Returns
     -------
     int
@@ -81,7 +86,18 @@ def _check_range(flag, value, bounds, unit):
 
 
 def cmd_poles(args) -> int:
-    """Closed-loop poles at q: Drake ``Linearize`` + python-control, against the assigned ones."""
+    """Closed-loop poles at q: Drake ``Linearize`` + python-control, against the assigned ones.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
+    Returns
+    -------
+    int
+        The exit status (:mod:`diagrams.cli.arguments`).
+    """
     q = np.asarray(args.q, float)
     poles = _poles_from_args(args)
     lam, _ = modal_decomposition(mass_matrix(q))
@@ -133,7 +149,18 @@ def cmd_poles(args) -> int:
 # stiffness
 # --------------------------------------------------------------------------- #
 def cmd_stiffness(args) -> int:
-    """Cartesian stiffness (eq. 13) at a tip position, and what 100 N does there."""
+    """Cartesian stiffness (eq. 13) at a tip position, and what 100 N does there.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
+    Returns
+    -------
+    int
+        The exit status (:mod:`diagrams.cli.arguments`).
+    """
     p = np.asarray(args.tip, float)
     _check_range("--omega", args.omega, OMEGA_RANGE_RAD_S, " rad/s")
     args.orbit_angle = wrap_angle(args.orbit_angle)
@@ -183,7 +210,18 @@ def _fmt(value, spec, none="—"):
 
 
 def cmd_margins(args) -> int:
-    """Print per-mode gain, phase and delay margins, critical delay and drive bandwidth."""
+    """Print per-mode gain, phase and delay margins, critical delay and drive bandwidth.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
+    Returns
+    -------
+    int
+        The exit status (:mod:`diagrams.cli.arguments`).
+    """
     poles = _poles_from_args(args)
     pade_order = args.pade_order
     if pade_order != int(pade_order):

@@ -76,6 +76,11 @@ class ArgumentParser(argparse.ArgumentParser):
     negative number (``-1e-3``, ``-inf``, ``-nan`` too) is a value, and an error
     raises :class:`UsageError` with one line.  Subparsers made by
     ``add_subparsers().add_parser`` are of this class too.
+
+    Parameters
+    ----------
+    *args, **kwargs
+        As ``argparse.ArgumentParser``.
     """
 
     def __init__(self, *args, **kwargs):
@@ -83,7 +88,13 @@ class ArgumentParser(argparse.ArgumentParser):
         self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
 
     def error(self, message):
-        """Raise :class:`UsageError` (``"PROG: error: MESSAGE"``) instead of exiting."""
+        """Raise :class:`UsageError` (``"PROG: error: MESSAGE"``) instead of exiting.
+
+        Parameters
+        ----------
+        message : str
+            argparse's complaint, raised as one line instead of printed with the usage.
+        """
         raise UsageError(f"{self.prog}: error: {message}")
 
 

@@ -53,6 +53,11 @@ def drake_pose_errors(q_list, p_target, R_target):
 def run(args) -> int:
     """Run ``ik --arm full`` (``args``: tip, rpy, orbit_angle, json); :mod:`diagrams.cli.ik_command` calls it.
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
     Returns
     -------
     int

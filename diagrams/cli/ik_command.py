@@ -27,6 +27,11 @@ __all__ = ["run"]
 def run(args) -> int:
     """Run ``ik`` (``args``: tip, orbit_angle, arm, rpy, json); ``--arm full`` is :mod:`diagrams.cli.full_ik_command`.
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
     Returns
     -------
     int

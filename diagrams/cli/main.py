@@ -146,7 +146,18 @@ def run() -> None:
 
 
 def main(argv=None) -> int:
-    """Run the command line; return the exit status (see the module docstring)."""
+    """Run the command line; return the exit status (see the module docstring).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after the program's name; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status (:mod:`diagrams.cli.arguments`).
+    """
 
     if not isinstance(sys.stdout, _QuietPipe):
         sys.stdout = _QuietPipe(sys.stdout)

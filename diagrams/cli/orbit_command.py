@@ -50,6 +50,11 @@ def _limits_from_args(values):
 def run(args) -> int:
     """Run ``orbit``: print the feasible orbit-angle intervals and their bounds, per branch.
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
     Returns
     -------
     int

@@ -33,6 +33,11 @@ __all__ = ["cmd_payload_scaling", "cmd_plan", "run"]
 def run(args) -> int:
     """Run ``plan`` or ``payload-scaling``, whichever ``args.command`` names.
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
     Returns
     -------
     int
@@ -45,7 +50,18 @@ def run(args) -> int:
 # plan
 # --------------------------------------------------------------------------- #
 def cmd_plan(args) -> int:
-    """Plan the move and print it (a table, or JSON with ``--json``)."""
+    """Plan the move and print it (a table, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
+    Returns
+    -------
+    int
+        The exit status (:mod:`diagrams.cli.arguments`).
+    """
     name, base = load_scenario(args.scenario) if args.scenario else ("default", None)
     plan = plan_move(
         args.start,
@@ -96,7 +112,18 @@ def cmd_plan(args) -> int:
 # payload-scaling
 # --------------------------------------------------------------------------- #
 def cmd_payload_scaling(args) -> int:
-    """Eq. (16): simulate nominal, payload and scaled runs; print T′, ω′ and the peak torques."""
+    """Eq. (16): simulate nominal, payload and scaled runs; print T′, ω′ and the peak torques.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
+    Returns
+    -------
+    int
+        The exit status (:mod:`diagrams.cli.arguments`).
+    """
     name, scenario = load_scenario(args.scenario)
     check_work(scenario)
     res = scale_for_payload(scenario, args.payload, verify=True)

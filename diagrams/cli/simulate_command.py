@@ -74,6 +74,11 @@ def _title(name, scenario, overrides) -> str:
 def run(args) -> int:
     """Run ``simulate`` (``args`` as :func:`diagrams.cli.parser.build_parser` parses them).
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
     Returns
     -------
     int

@@ -31,6 +31,11 @@ __all__ = ["cmd_sweep", "cmd_sweep_plot", "run"]
 def run(args) -> int:
     """Run ``sweep`` or ``sweep-plot``, whichever ``args.command`` names.
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
     Returns
     -------
     int
@@ -48,7 +53,18 @@ def _on_sigterm(signum, frame):
 
 
 def cmd_sweep(args) -> int:
-    """Run the sweep spec into ``--output`` and print what it did."""
+    """Run the sweep spec into ``--output`` and print what it did.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
+    Returns
+    -------
+    int
+        The exit status (:mod:`diagrams.cli.arguments`).
+    """
     if args.scheduler and args.workers is not None:
         raise ValueError("give --workers (embedded LocalCluster) or --scheduler (an existing cluster), not both")
     spec = load_spec(args.spec)
@@ -104,6 +120,17 @@ def _plot(out, value, heatmap, scatter, color) -> None:
 
 
 def cmd_sweep_plot(args) -> int:
-    """Write the figures of a finished sweep in ``args.dir``."""
+    """Write the figures of a finished sweep in ``args.dir``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
+    Returns
+    -------
+    int
+        The exit status (:mod:`diagrams.cli.arguments`).
+    """
     _plot(Path(args.dir), args.value, args.heatmap, args.scatter, args.color)
     return 0

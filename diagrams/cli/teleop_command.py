@@ -27,6 +27,11 @@ __all__ = ["run"]
 def run(args) -> int:
     """Run ``teleop`` (``args``: arm, duration) until Stop, the duration or Ctrl-C.
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`diagrams.cli.parser.build_parser`).
+
     Returns
     -------
     int
