@@ -18,9 +18,7 @@ install chromium``; or point ``REDUNDANT_ARM_CHROMIUM`` at a binary).
 from __future__ import annotations
 
 import base64
-import os
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -28,33 +26,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-#: Screenshot size (px).
-WINDOW = (1024, 768)
-#: Rows at the top that Meshcat's "Open Controls" bar may cover (px).
-GUI_BAR_ROWS = 24
+from helpers import CHROMIUM, GUI_BAR_ROWS, WINDOW, arm_masks, needs_chromium
+
 #: Virtual time before the screenshots (ms): early (the replay has just started)
 #: and late (the replay of the 2.5 s run has finished and is clamped at its end).
 EARLY_MS, LATE_MS = 200, 6000
 CHROMIUM_TIMEOUT_S = 120
-
-
-def _find_chromium() -> str | None:
-    env = os.environ.get("REDUNDANT_ARM_CHROMIUM")
-    if env:
-        return env if Path(env).is_file() else shutil.which(env)
-    for name in ("/usr/bin/chromium", "chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
-        found = shutil.which(name)
-        if found:
-            return found
-    return None
-
-
-CHROMIUM = _find_chromium()
-needs_chromium = pytest.mark.skipif(
-    CHROMIUM is None,
-    reason="no Chromium found (install Debian's 'chromium' package or set REDUNDANT_ARM_CHROMIUM); "
-    "the Meshcat replay cannot be rendered",
-)
 
 
 # --------------------------------------------------------------------------- #
@@ -127,23 +104,6 @@ def screenshots(replay, tmp_path_factory):
 # Pixel classes: the arm's materials in sdf/redundant_arm.sdf, by hue
 # (shading changes brightness, not hue; Meshcat's background and grid are grey)
 # --------------------------------------------------------------------------- #
-def _hsv(rgb):
-    from matplotlib.colors import rgb_to_hsv
-
-    hsv = rgb_to_hsv(np.clip(rgb, 0.0, 1.0))
-    return hsv[..., 0] * 360.0, hsv[..., 1], hsv[..., 2]
-
-
-def arm_masks(rgb) -> dict:
-    """Boolean masks of link 2 (diffuse 0.2 0.45 0.8), the joints (0.8 0.5 0.1) and the payload (0.85 0.15 0.15)."""
-    h, s, v = _hsv(rgb)
-    return {
-        "link2 blue": (h > 200) & (h < 230) & (s > 0.45) & (v > 0.25),
-        "joint orange": (h > 20) & (h < 45) & (s > 0.6) & (v > 0.3),
-        "payload red": ((h < 12) | (h > 348)) & (s > 0.6) & (v > 0.3),
-    }
-
-
 #: Least pixel count of each class in a 1024x744 view.  Measured with Drake
 #: 1.51.1's default Meshcat camera: about 650-1400 blue, 560-640 orange and
 #: 50-140 red; Meshcat's own axis triad adds well under 100 blue or orange.

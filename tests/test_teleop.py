@@ -37,7 +37,7 @@ from diagrams.apps.teleoperation import (
     clamp_orbit_angle,
     teleop_step,
 )
-from test_meshcat_html import CHROMIUM, GUI_BAR_ROWS, WINDOW, arm_masks, needs_chromium
+from helpers import CHROMIUM, GUI_BAR_ROWS, WINDOW, arm_masks, needs_chromium
 
 L1, L2 = NASA_ARM.L1_m, NASA_ARM.L2_m
 POS_TOL_M = 1e-9

@@ -1,0 +1,55 @@
+"""Helpers that several test files share: headless Chromium and the arm's colours in a screenshot.
+
+Imported as ``from helpers import ...``: pytest puts this folder on ``sys.path`` (the rootdir
+``conftest.py`` lives here, and the tests use the default ``prepend`` import mode).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+#: Screenshot size (px).
+WINDOW = (1024, 768)
+#: Rows at the top that Meshcat's "Open Controls" bar may cover (px).
+GUI_BAR_ROWS = 24
+
+
+def _find_chromium() -> str | None:
+    env = os.environ.get("REDUNDANT_ARM_CHROMIUM")
+    if env:
+        return env if Path(env).is_file() else shutil.which(env)
+    for name in ("/usr/bin/chromium", "chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
+        found = shutil.which(name)
+        if found:
+            return found
+    return None
+
+
+CHROMIUM = _find_chromium()
+needs_chromium = pytest.mark.skipif(
+    CHROMIUM is None,
+    reason="no Chromium found (install Debian's 'chromium' package or set REDUNDANT_ARM_CHROMIUM); "
+    "the Meshcat replay cannot be rendered",
+)
+
+
+def _hsv(rgb):
+    from matplotlib.colors import rgb_to_hsv
+
+    hsv = rgb_to_hsv(np.clip(rgb, 0.0, 1.0))
+    return hsv[..., 0] * 360.0, hsv[..., 1], hsv[..., 2]
+
+
+def arm_masks(rgb) -> dict:
+    """Boolean masks of link 2 (diffuse 0.2 0.45 0.8), the joints (0.8 0.5 0.1) and the payload (0.85 0.15 0.15)."""
+    h, s, v = _hsv(rgb)
+    return {
+        "link2 blue": (h > 200) & (h < 230) & (s > 0.45) & (v > 0.25),
+        "joint orange": (h > 20) & (h < 45) & (s > 0.6) & (v > 0.3),
+        "payload red": ((h < 12) | (h > 348)) & (s > 0.6) & (v > 0.3),
+    }
