@@ -330,7 +330,7 @@ def test_cli_runs_a_task_and_writes_segments(tmp_path, capsys):
 def test_the_readme_task_example_loads():
     from pathlib import Path
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
     text = readme.split("## Tasks: several moves in one run")[1].split("```yaml\n")[1].split("```")[0]
     s = scenario_from_yaml(text)
     assert [seg.duration_s for seg in s.task] == [None, None, 12.5]

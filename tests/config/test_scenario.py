@@ -149,7 +149,7 @@ def test_the_readme_scenario_example(tmp_path):
         "omega_rad_s: 3.0\n"
         "redundancy: {orbit_angle_rad: 0.5236}\n"
     )
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
     assert path.read_text().replace('"', "") in readme.replace('"', ""), "README's example differs from this test's"
     _, s = load_scenario(str(path))
     assert s.omega_rad_s == 3.0 and s.redundancy.orbit_angle_rad == 0.5236

@@ -16,7 +16,7 @@ fixture), since a serial pytest run leaves one of the two cores idle.
 
 To clear a notebook's outputs before committing::
 
-    python tests/test_notebooks.py --clear notebooks/NAME.ipynb
+    python tests/notebooks/test_notebooks.py --clear notebooks/NAME.ipynb
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from pathlib import Path
 
 import pytest
 
-NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
+NOTEBOOK_DIR = Path(__file__).resolve().parents[2] / "notebooks"
 NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
 #: The environment variable that puts a notebook on its short path.
 SHORT_PATH_ENV = "REDUNDANT_ARM_NOTEBOOK_TEST"
@@ -39,7 +39,7 @@ _ids = [p.name for p in NOTEBOOKS]
 
 
 def _clear_command(path: Path) -> str:
-    return f"python tests/test_notebooks.py --clear notebooks/{path.name}"
+    return f"python tests/notebooks/test_notebooks.py --clear notebooks/{path.name}"
 
 
 def _read(path: Path):
@@ -124,7 +124,7 @@ PARALLEL_NOTEBOOKS = 2
 def executed(request, tmp_path_factory):
     """name -> (exit status, output) of every selected notebook, executed PARALLEL_NOTEBOOKS at a time.
 
-    Each runs in a subprocess (``python tests/test_notebooks.py --execute``),
+    Each runs in a subprocess (``python tests/notebooks/test_notebooks.py --execute``),
     so that two kernels and their clients share nothing.
     """
     import subprocess
@@ -160,7 +160,7 @@ def test_notebook_executes(path, executed):
 
 
 # --------------------------------------------------------------------------- #
-# python tests/test_notebooks.py --clear notebooks/NAME.ipynb [...]
+# python tests/notebooks/test_notebooks.py --clear notebooks/NAME.ipynb [...]
 # --------------------------------------------------------------------------- #
 def clear_outputs(path: Path) -> None:
     """Clear every code cell's outputs and execution count, and saved widget state, in place."""
@@ -182,7 +182,7 @@ if __name__ == "__main__":
         print(why, end="")
         sys.exit(1 if why else 0)
     if not args or args[0] != "--clear" or len(args) < 2:
-        sys.exit("usage: python tests/test_notebooks.py --clear NOTEBOOK.ipynb [...]")
+        sys.exit("usage: python tests/notebooks/test_notebooks.py --clear NOTEBOOK.ipynb [...]")
     for name in args[1:]:
         clear_outputs(Path(name))
         print(f"cleared {name}")

@@ -405,7 +405,7 @@ def test_the_notebooks_extra_brings_jupyterlab_and_ipywidgets():
     import tomllib
     from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     extras = tomllib.loads((root / "pyproject.toml").read_text())["project"]["optional-dependencies"]
     names = {re.split(r"[<>=!~\[ ;]", req, maxsplit=1)[0].lower() for req in extras["notebooks"]}
     assert {"jupyterlab", "ipywidgets"} <= names, extras["notebooks"]
