@@ -8,12 +8,14 @@ the model it loads both come from that directory, not from the source tree.
 
 import json
 import os
+import re
 import subprocess
 import sys
 import zipfile
 from pathlib import Path
 
 import pytest
+
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -59,3 +61,14 @@ def test_installed_wheel_finds_its_sdf_outside_the_checkout(wheel, tmp_path):
     assert Path(info["pkg"]).is_relative_to(site), info
     assert Path(info["sdf"]).is_relative_to(site), info
     assert info["nq"] == 4
+
+
+def test_the_notebooks_extra_brings_jupyterlab_and_ipywidgets():
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    extras = tomllib.loads((root / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    names = {re.split(r"[<>=!~\[ ;]", req, maxsplit=1)[0].lower() for req in extras["notebooks"]}
+    assert {"jupyterlab", "ipywidgets"} <= names, extras["notebooks"]
+    assert "pip install -e '.[notebooks]'" in (root / "README.md").read_text()

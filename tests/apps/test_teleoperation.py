@@ -26,7 +26,6 @@ from pydrake.math import RollPitchYaw
 from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm import kinematics as kin
 from diagrams.arm.parameters import NASA_ARM
-from diagrams.cli.main import main
 from diagrams.apps.teleoperation import (
     BRANCH_SLIDERS,
     ORBIT_SLIDER,
@@ -308,28 +307,6 @@ def test_run_reports_the_clamp_and_stops_on_time(meshcat):
         tp.close()
 
 
-def test_teleop_cli_prints_the_url_and_ends(capsys, monkeypatch):
-    import sys
-
-    monkeypatch.setattr(sys, "stdin", None)  # no terminal
-    assert main(["teleop", "--arm", "full", "--duration", "0.2"]) == 0
-    out = capsys.readouterr().out
-    assert re.search(r"Meshcat teleop of the full arm at http://\S+:\d+", out), out
-    assert "server closes when this command ends" in out and "ended after 0.2 s" in out
-    assert "following: orbit angle 0 rad" in out  # the status line of the first step
-
-
-@pytest.mark.parametrize("argv, text", [
-    (["teleop", "--arm", "left"], "invalid choice: 'left'"),
-    (["teleop", "--duration", "-1"], "--duration must be in [0, 86400] s, got '-1'"),
-    (["teleop", "--duration", "nan"], "--duration must be finite, got 'nan'"),
-])  # fmt: skip
-def test_teleop_cli_bad_input(argv, text, capsys):
-    assert main(argv) == 2
-    err = capsys.readouterr().err.splitlines()
-    assert len(err) == 1 and text in err[0], err
-
-
 # --------------------------------------------------------------------------- #
 # In headless Chromium
 # --------------------------------------------------------------------------- #
@@ -399,14 +376,3 @@ def test_sliders_exist_in_chromium_and_setting_one_moves_the_arm(meshcat, tmp_pa
         assert moved > 20.0, f"link 2 moved only {moved:.1f} px on the page"
     finally:
         tp.close()
-
-
-def test_the_notebooks_extra_brings_jupyterlab_and_ipywidgets():
-    import tomllib
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[2]
-    extras = tomllib.loads((root / "pyproject.toml").read_text())["project"]["optional-dependencies"]
-    names = {re.split(r"[<>=!~\[ ;]", req, maxsplit=1)[0].lower() for req in extras["notebooks"]}
-    assert {"jupyterlab", "ipywidgets"} <= names, extras["notebooks"]
-    assert "pip install -e '.[notebooks]'" in (root / "README.md").read_text()

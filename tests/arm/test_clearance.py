@@ -15,9 +15,8 @@ import pytest
 
 from diagrams.arm.clearance import LINK_CAPSULE_RADIUS_M, ClearanceModel
 from diagrams.arm.kinematics import elbow_position, forward_kinematics
-from diagrams.monitoring.run_stats import joint_limit_violation_rad
 from diagrams.config.scenario import ObstacleConfig, SphereConfig
-from diagrams.simulation.validation import load_scenario, scenario_from_yaml
+from diagrams.simulation.validation import load_scenario
 from diagrams.simulation.run import simulate
 from diagrams.planning.scenario_reference import start_configuration
 
@@ -156,32 +155,3 @@ def test_no_obstacles_means_null_clearance(tmp_path):
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["min_clearance_m"] is None and summary["max_joint_limit_violation_rad"] == 0.0
     assert "clearance_m" not in np.load(tmp_path / "o" / "log.npz").files
-
-
-@pytest.mark.parametrize(
-    "q, limits, expected",
-    [
-        ([0.5], [[0.0, 1.0]], 0.0),
-        ([1.25], [[0.0, 1.0]], 0.25),
-        ([-0.25], [[0.0, 1.0]], 0.25),
-        ([0.5 + 2 * math.pi], [[0.0, 1.0]], 0.0),  # a 2π-equivalent is inside
-        ([-3.2], [[-3.0, 3.0]], 2 * math.pi - 6.2),  # ≡ 3.083, 0.083 past the upper end
-        ([3.0 + math.pi], [[-1.0, 1.0]], 0.0),  # ≡ 3 − π = −0.14, inside
-        ([2.5], [[-1.0, 1.0]], 1.5),  # nearer to 1 (1.5) than to −1 + 2π (2.28)
-        ([10.0], [[-4.0, 4.0]], 0.0),  # width ≥ 2π: no limit at all
-    ],
-)
-def test_joint_limit_violation_by_hand(q, limits, expected):
-    got = joint_limit_violation_rad(np.array([q]), np.array(limits))
-    assert got.shape == (1, 1)
-    assert got[0, 0] == pytest.approx(expected, abs=1e-12)
-
-
-def test_the_summary_reports_a_joint_limit_violation_the_run_makes():
-    """With θ3's limits [−0.01, 0.01] the path is feasible (θ3 is held at 0), but the
-    tracking error moves θ3 by up to the orbit_angle_range the run reports."""
-    _, s = load_scenario("fig4", ["joint_limits_rad=[[-4,4],[-4,4],[-0.01,0.01],[-4,4]]"])
-    r = simulate(s).summary()
-    lo, hi = r["orbit_angle_range_rad"]
-    assert lo < -0.01 or hi > 0.01
-    assert r["max_joint_limit_violation_rad"] == pytest.approx(max(-0.01 - lo, hi - 0.01, 0.0), abs=1e-12)

@@ -1,6 +1,6 @@
 """The closed-form mass matrix for arms other than the paper's, against an independent model.
 
-The Drake plant (tests/test_model.py) has the paper's L1 = L2 and m1 = m2, so
+The Drake plant (tests/arm/test_model.py) has the paper's L1 = L2 and m1 = m2, so
 a swapped length or mass cannot show there.  Here M(θ) is rebuilt from first
 principles with rotation matrices:
 

@@ -1,8 +1,6 @@
-"""The Drake plant from the SDF against the closed form (and hand calculations).
+"""Tests of :mod:`diagrams.arm.model`.
 
-FK is compared with the plant's tip-frame pose to 1e-12 m and the Jacobian with
-``CalcJacobianTranslationalVelocity`` to 1e-12: both are exact computations in
-double precision, so any larger difference would be a modelling error.
+The Drake model of the arm: a ``MultibodyPlant`` loaded from the shipped SDF.
 """
 
 import math
@@ -11,12 +9,19 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from diagrams.arm.parameters import EFFORT_LIMIT_NM, JOINT_NAMES, NASA_ARM
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.kinematics import forward_kinematics, tip_jacobian
 from diagrams.arm.model import make_plant, payload_mass, sdf_path, set_payload_mass, tip_frame
+from diagrams.arm.parameters import EFFORT_LIMIT_NM, JOINT_NAMES, NASA_ARM
 
 
+# --------------------------------------------------------------------------- #
+# The Drake plant from the SDF against the closed form (and hand calculations).
+#
+# FK is compared with the plant's tip-frame pose to 1e-12 m and the Jacobian with
+# ``CalcJacobianTranslationalVelocity`` to 1e-12: both are exact computations in
+# double precision, so any larger difference would be a modelling error.
+# --------------------------------------------------------------------------- #
 @pytest.fixture
 def ctx(plant):
     return plant.CreateDefaultContext()
@@ -146,38 +151,19 @@ def test_gravity_can_be_switched_on():
     np.testing.assert_allclose(p.gravity_field().gravity_vector(), [0, 0, -9.81])
 
 
-def test_the_simulated_plant_is_wired_to_its_scene_graph_only_where_something_needs_it(monkeypatch):
-    """build_diagram wires plant and SceneGraph (poses one way, the query object the other) only
-    for a wall's contact or a Meshcat drawing; the arm has no collision geometry, so a run is the
-    same without the wiring: q, τ and the summary of a Fig. 4 run equal, as bytes, those of the
-    same run with the plant and SceneGraph wired as AddMultibodyPlantSceneGraph does."""
-    import diagrams.arm.model as model
-    import diagrams.simulation.diagram as simulation
-    from pydrake.geometry import Role
-    from diagrams.simulation.validation import load_scenario
+LIMITS = [[-1.0, 1.0], [-2.0, 0.5], [-2.5, 2.9], [-3.0, 3.0]]
 
-    def wired(arm):
-        sg, plant = arm.scene_graph, arm.plant
-        ports = {(id(sys), i) for sys, i in arm.diagram.connection_map()}
-        pose = (id(sg), sg.get_source_pose_port(plant.get_source_id()).get_index())
-        query = (id(plant), plant.get_geometry_query_input_port().get_index())
-        assert (pose in ports) == (query in ports)
-        return pose in ports
 
-    _, s = load_scenario("fig4", ["duration_s=2", "sim_time_s=3"])
-    arm = simulation.build_diagram(s)
-    assert not wired(arm)
-    assert arm.scene_graph.model_inspector().NumGeometriesWithRole(Role.kIllustration) > 0  # still registered
-    assert arm.scene_graph.model_inspector().NumGeometriesWithRole(Role.kProximity) == 0  # nothing to collide
-    _, w = load_scenario("fig4", ["duration_s=2", "sim_time_s=3", "wall.point=[-1.5, 0, 0]", "wall.normal=[1, 0, 0]"])
-    assert wired(simulation.build_diagram(w))
-    a = simulation.simulate_move(s, diagram=arm)
-    real = model.add_arm_with_scene_graph
-    monkeypatch.setattr(simulation, "add_arm_with_scene_graph", lambda *args, **kw: real(*args, **{**kw, "connect_geometry": True}))
-    wired_arm = simulation.build_diagram(s)
-    assert wired(wired_arm)
-    b = simulation.simulate_move(s, diagram=wired_arm)
-    assert a.q.tobytes() == b.q.tobytes() and a.tau.tobytes() == b.tau.tobytes()
-    sa, sb = a.summary(), b.summary()
-    sa.pop("wall_time_s"), sb.pop("wall_time_s")
-    assert sa == sb
+# --------------------------------------------------------------------------- #
+# The plant carries the limits
+# --------------------------------------------------------------------------- #
+def test_the_plant_reports_the_limits():
+    from diagrams.arm.model import make_plant
+
+    plant = make_plant(joint_limits_rad=LIMITS)
+    np.testing.assert_array_equal(plant.GetPositionLowerLimits(), [lo for lo, _ in LIMITS])
+    np.testing.assert_array_equal(plant.GetPositionUpperLimits(), [hi for _, hi in LIMITS])
+    free = make_plant()
+    assert np.all(np.isinf(free.GetPositionLowerLimits())) and np.all(np.isinf(free.GetPositionUpperLimits()))
+    with pytest.raises(ValueError, match="joint_limits_rad: elbow_pitch limits need lo <= hi"):
+        make_plant(joint_limits_rad=LIMITS[:3] + [[1.0, 0.0]])

@@ -1,17 +1,26 @@
-"""The analysis subcommands: poles, stiffness, payload-scaling (tables, --json, one-line errors)."""
+"""Tests of :mod:`diagrams.cli.analysis_commands`.
+
+Analysis subcommands of ``redundant-arm``: ``poles``, ``stiffness`` and ``payload-scaling``.
+"""
 
 import argparse
 import json
 
 import numpy as np
 import pytest
+from pydrake.multibody.tree import JacobianWrtVariable
 
+from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
+from diagrams.arm.model import make_plant, tip_frame
 from diagrams.cli import analysis_commands as analysis_cli
+from diagrams.cli.main import main
 from diagrams.control.modal import ModalPoles
 from diagrams.control.stiffness import cartesian_stiffness
-from diagrams.arm.kinematics import inverse_kinematics
 
 
+# --------------------------------------------------------------------------- #
+# The analysis subcommands: poles, stiffness, payload-scaling (tables, --json, one-line errors).
+# --------------------------------------------------------------------------- #
 def parser():
     ap = argparse.ArgumentParser(prog="redundant-arm")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -179,3 +188,106 @@ def test_payload_scaling_bad_values_are_one_line_errors(capsys, argv, message):
     status, out, err = run(["payload-scaling", *argv], capsys)
     assert status == 2 and out == ""
     assert message in err and err.count("\n") == 1
+
+
+def test_poles_json_modal_inertias_and_poles_by_hand(capsys):
+    q = [0.3, 1.0, 0.2, -1.2]
+    wz = [(1.0, 0.5), (2.0, 0.6), (2.0, 1.4), (4.0, 0.8)]
+    assert main(["poles", "--q", *map(str, q), "--modal-poles", *[str(x) for p in wz for x in p], "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q)
+    lam = np.linalg.eigvalsh(plant.CalcMassMatrix(ctx))
+    for r in d["poles"]:
+        i = r["mode"] - 1
+        w, z = wz[i]
+        assert r["modal_inertia_kg_m2"] == pytest.approx(lam[i], rel=1e-10)
+        root = w * np.sqrt(complex(z * z - 1))
+        expected = {-z * w + root, -z * w - root}
+        assigned = complex(*r["assigned"])
+        closed = complex(*r["closed_loop"])
+        assert min(abs(assigned - e) for e in expected) < 1e-12
+        assert abs(closed - assigned) < 1e-8
+    assert d["assigned_zeta"] == [z for _, z in wz] and d["assigned_omega_rad_s"] == [w for w, _ in wz]
+
+
+@pytest.mark.parametrize("value", ["0", "2", "+0", "-2", "1.0"])
+def test_a_branch_sign_other_than_plus_or_minus_one_is_refused_by_the_parser(capsys, value):
+    from diagrams.cli.main import main
+
+    assert main(["stiffness", "--tip", "0", "1", "0", "--elbow", value]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and f"must be +1 or -1, got '{value}'" in err[0]
+
+
+# --------------------------------------------------------------------------- #
+# The JSON of ``redundant-arm stiffness``, against Drake's plant and the eigen-relations.
+#
+# Expected values: K = ω² (J M⁻¹ Jᵀ)⁻¹ (eqs. 11, 13) with J and M from Drake's
+# ``CalcJacobianTranslationalVelocity`` and ``CalcMassMatrix`` at the IK
+# configuration, and the principal directions checked by what they must be (unit
+# length, mutually orthogonal, K v = k v), read back from the printed JSON.
+# Tolerance 1e-9 relative to the largest stiffness (K is inverted from a
+# well-conditioned 3×3 compliance).
+# --------------------------------------------------------------------------- #
+def drake_stiffness(q, omega):
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q)
+    J = plant.CalcJacobianTranslationalVelocity(
+        ctx, JacobianWrtVariable.kV, tip_frame(plant), np.zeros(3), plant.world_frame(), plant.world_frame()
+    )
+    M = plant.CalcMassMatrix(ctx)
+    return omega**2 * np.linalg.inv(J @ np.linalg.solve(M, J.T))
+
+
+CASES = [
+    (["--tip", "-0.8", "1.0", "0.6"], (-0.8, 1.0, 0.6), 0.0, -1, 1, 2.4),
+    (["--tip", "0.6", "1.2", "-0.8", "--orbit-angle", "0.3", "--elbow", "+1", "--shoulder", "-1", "--omega", "4.8"], (0.6, 1.2, -0.8), 0.3, 1, -1, 4.8),
+    (["--tip", "1.1", "-0.4", "0.9", "--orbit-angle", "-0.7", "--omega", "1.5"], (1.1, -0.4, 0.9), -0.7, -1, 1, 1.5),
+]
+
+
+@pytest.mark.parametrize("argv, tip, theta3, elbow, shoulder, omega", CASES)
+def test_stiffness_json_is_drakes_and_its_directions_are_eigenvectors(capsys, argv, tip, theta3, elbow, shoulder, omega):
+    assert main(["stiffness", *argv, "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    q = np.array(d["q_rad"])
+    # the configuration: on the asked branch, θ3 as asked, tip where asked
+    np.testing.assert_allclose(forward_kinematics(q), tip, atol=1e-12)
+    assert q[2] == pytest.approx(theta3, abs=1e-15)
+    assert np.sign(q[3]) == elbow
+    np.testing.assert_allclose(q, inverse_kinematics(tip, theta3, elbow, shoulder), atol=1e-12)
+    K_expected = drake_stiffness(q, omega)
+    K = np.array(d["stiffness_N_per_m"])
+    scale = np.abs(K_expected).max()
+    np.testing.assert_allclose(K, K_expected, atol=1e-9 * scale)
+    k = np.array(d["principal_stiffness_N_per_m"])
+    V = np.array(d["principal_directions"])  # one direction per row, matching k
+    assert V.shape == (3, 3) and k.shape == (3,)
+    assert np.all(np.diff(k) > 0)
+    np.testing.assert_allclose(k, np.linalg.eigvalsh(K_expected), atol=1e-9 * scale)
+    np.testing.assert_allclose(np.linalg.norm(V, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(V @ V.T, np.eye(3), atol=1e-12)
+    for ki, vi in zip(k, V):
+        np.testing.assert_allclose(K_expected @ vi, ki * vi, atol=1e-9 * scale)
+    defl = d["deflection_under_100N_m"]
+    assert defl["stiffest_direction"] == pytest.approx(100.0 / k.max(), rel=1e-12)
+    assert defl["most_compliant_direction"] == pytest.approx(100.0 / k.min(), rel=1e-12)
+    # the deflection along the most compliant direction under 100 N along it: K⁻¹ F
+    np.testing.assert_allclose(np.linalg.solve(K_expected, 100.0 * V[0]), defl["most_compliant_direction"] * V[0], atol=1e-8 * defl["most_compliant_direction"])
+    assert d["omega_rad_s"] == omega and d["elbow"] == elbow and d["shoulder"] == shoulder
+
+
+def test_the_stiffness_table_prints_the_principal_directions(capsys):
+    """The table's rows: k, then the unit direction, as in the JSON."""
+    argv = ["stiffness", "--tip", "1.1", "-0.4", "0.9", "--orbit-angle", "-0.7"]
+    assert main([*argv, "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    for k, v in zip(d["principal_stiffness_N_per_m"], d["principal_directions"]):
+        line = next(line for line in out.splitlines() if f"{k:27.4f}" in line)
+        assert f"[{v[0]:+.4f} {v[1]:+.4f} {v[2]:+.4f}]" in line
+        assert f"{100.0 / k:8.4f} m" in line

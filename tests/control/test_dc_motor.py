@@ -18,7 +18,6 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorC
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Sine
 
-from diagrams.cli.main import main
 from diagrams.control.dc_motor import (
     add_dc_drive,
     current_loop_gains,
@@ -189,27 +188,3 @@ def test_defaults_leave_the_paper_runs_unchanged():
     ).summary()
     for key in ("max_abs_torque_Nm", "max_tip_error_m", "final_tip_error_m", "final_joint_angles_rad", "integrator_steps"):
         assert a[key] == b[key], key
-
-
-@pytest.mark.parametrize(
-    "override, expected",
-    [
-        ("motor.model=servo", "'motor.model' must be one of none, first_order, dc; got 'servo'"),
-        ("motor.dc.inductance_H=0", "'motor.dc.inductance_H' must be in [1e-06, 1] H, got 0.0"),
-        ("motor.dc.resistance_ohm=-1", "'motor.dc.resistance_ohm' must be in [0.001, 100] Ω, got -1.0"),
-        ("motor.dc.torque_constant_Nm_A=inf", "'motor.dc.torque_constant_Nm_A' must be in [0.001, 10] Nm/A, got inf"),
-        ("motor.dc.back_emf_V_s_rad=-0.1", "'motor.dc.back_emf_V_s_rad' must be in [0, 10] V s/rad, got -0.1"),
-        ("motor.dc.gear_ratio=0.5", "'motor.dc.gear_ratio' must be in [1, 10000], got 0.5"),
-        ("motor.dc.rotor_inertia_kg_m2=2", "'motor.dc.rotor_inertia_kg_m2' must be in [0, 1] kg m², got 2.0"),
-        ("motor.dc.current_bandwidth_hz=nan", "'motor.dc.current_bandwidth_hz' must be in [1, 100000] Hz, got nan"),
-        ("motor.dc.model_rotor_inertia=3", "'motor.dc.model_rotor_inertia' must be true or false, got 3"),
-        ("motor.dc.voltage=48", "unknown scenario field 'motor.dc.voltage'"),
-    ],
-)
-def test_bad_dc_values_are_one_line_with_exit_2(override, expected, tmp_path, capsys):
-    argv = ["simulate", "--scenario", "fig4", "--quiet", "--no-plots", "--set", "motor.model=dc", "--set", override]
-    rc = main(argv + ["--output", str(tmp_path / "out")])
-    err = capsys.readouterr().err.splitlines()
-    assert rc == 2
-    assert len(err) == 1 and expected in err[0], err
-    assert not (tmp_path / "out").exists()

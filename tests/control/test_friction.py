@@ -17,7 +17,6 @@ import dataclasses
 import numpy as np
 import pytest
 
-from diagrams.cli.main import main
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.control.friction import JointFriction, friction_torque, per_joint
 from diagrams.config.scenario import FrictionConfig
@@ -51,24 +50,6 @@ def test_one_number_means_every_joint():
     s = scenario_from_yaml("friction: {coulomb_Nm: 1.5, viscous_Nm_s_rad: [1, 2, 3, 4]}")
     assert s.friction.coulomb_Nm == [1.5]
     assert s.friction.viscous_Nm_s_rad == [1.0, 2.0, 3.0, 4.0]
-
-
-@pytest.mark.parametrize(
-    "override, word",
-    [
-        ("friction.coulomb_Nm=[1, 2]", "friction.coulomb_Nm"),
-        ("friction.coulomb_Nm=-1", "friction.coulomb_Nm"),
-        ("friction.viscous_Nm_s_rad=[1, 2, .nan, 0]", "friction.viscous_Nm_s_rad"),
-        ("friction.smoothing_velocity_rad_s=0", "friction.smoothing_velocity_rad_s"),
-        ("friction.coulomb_Nm=abc", "friction.coulomb_Nm"),
-        ("friction.sticky=1", "friction.sticky"),
-    ],
-)
-def test_bad_friction_is_one_line_and_exit_2(override, word, tmp_path, capsys):
-    rc = main(["simulate", "--scenario", "fig4", "--set", override, "--output", str(tmp_path / "o"), "--quiet"])
-    err = capsys.readouterr().err.strip()
-    assert rc == 2
-    assert len(err.splitlines()) == 1 and word in err and "Traceback" not in err
 
 
 def _coulomb_run(joint: int, level_Nm: float):
@@ -131,4 +112,3 @@ def test_zero_friction_changes_nothing_bit_for_bit():
     zero = simulate(dataclasses.replace(s, friction=FrictionConfig(viscous_Nm_s_rad=[0.0], coulomb_Nm=[0.0]))).summary()
     for key in ("max_abs_torque_Nm", "max_tip_error_m", "final_joint_angles_rad", "final_tip_error_m", "integrator_steps"):
         assert zero[key] == base[key], key
-

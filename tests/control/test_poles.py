@@ -1,44 +1,40 @@
-"""Linearised pole placement (eqs. 7–11): Drake Linearize + python-control, the one-diagram
-cross-check and the batched numpy path.
+"""Tests of :mod:`diagrams.control.poles`.
 
-Tolerances
-----------
-* Eigenvalues of a diagonalisable matrix with well-separated (or semisimple)
-  eigenvalues are computed to a few ε‖A‖; with ‖A_cl‖ ≲ 60 here that is
-  ~1e-14, so 1e-8 (the issue's figure) has six orders of margin.
-* With ζ = 1 each mode is a defective double pole (a 2×2 Jordan block).  A
-  backward-stable eigensolver returns the eigenvalues of A + E, ‖E‖ ≈ ε‖A‖,
-  and a perturbation E splits a Jordan block of eigenvalue −ω by about
-  √(‖E‖ ω).  The gains also carry the rounding of M⁻¹ S Kp Sᵀ, of order
-  ε κ(M) ‖A‖.  So the pole error bound is √(ε κ(M) ‖A‖ ω): 2e-7 to 9e-6 at
-  the random configurations (κ(M) from 10 to ~4000).  Over 400 random
-  configurations the observed error was at most 0.45 of it; the tests allow
-  3× the bound.  The characteristic polynomial (symmetric functions
-  of each eigenvalue cluster) is well conditioned even so, and is compared to
-  a relative 1e-10.
+Linearised pole placement: Drake's ``Linearize``, closed in python-control (eqs. 7–11).
 """
+
+import math
 
 import control
 import numpy as np
 import pytest
 
 from diagrams.arm.dynamics import mass_matrix
-from diagrams.control.modal import ModalPoles, gains_to_vector, joint_gains
-from diagrams.control.poles import (
-    as_joint_gains,
-    batched_poles,
-    closed_loop,
-    closed_loop_matrix,
-    closed_loop_poles,
-    frequency_damping,
-    linearize_plant,
-    match_poles,
-    plant_matrices,
-    relative_pole_error,
-)
-from diagrams.simulation.held_pose import linearize_closed_loop_diagram
-from diagrams.systems.modal_controller import ModalController
+from diagrams.arm.model import make_plant, set_payload_mass
+from diagrams.control.modal import ModalPoles, joint_gains
+from diagrams.control.poles import as_joint_gains, batched_poles, closed_loop, closed_loop_matrix, closed_loop_poles, frequency_damping, linearize_plant, match_poles, plant_matrices, relative_pole_error
 
+
+# --------------------------------------------------------------------------- #
+# Linearised pole placement (eqs. 7–11): Drake Linearize + python-control, the one-diagram
+# cross-check and the batched numpy path.
+#
+# Tolerances
+# ----------
+# * Eigenvalues of a diagonalisable matrix with well-separated (or semisimple)
+#   eigenvalues are computed to a few ε‖A‖; with ‖A_cl‖ ≲ 60 here that is
+#   ~1e-14, so 1e-8 (the issue's figure) has six orders of margin.
+# * With ζ = 1 each mode is a defective double pole (a 2×2 Jordan block).  A
+#   backward-stable eigensolver returns the eigenvalues of A + E, ‖E‖ ≈ ε‖A‖,
+#   and a perturbation E splits a Jordan block of eigenvalue −ω by about
+#   √(‖E‖ ω).  The gains also carry the rounding of M⁻¹ S Kp Sᵀ, of order
+#   ε κ(M) ‖A‖.  So the pole error bound is √(ε κ(M) ‖A‖ ω): 2e-7 to 9e-6 at
+#   the random configurations (κ(M) from 10 to ~4000).  Over 400 random
+#   configurations the observed error was at most 0.45 of it; the tests allow
+#   3× the bound.  The characteristic polynomial (symmetric functions
+#   of each eigenvalue cluster) is well conditioned even so, and is compared to
+#   a relative 1e-10.
+# --------------------------------------------------------------------------- #
 EPS = np.finfo(float).eps
 EQUAL_07 = ModalPoles.equal(2.4, 0.7)
 # Distinct per mode, and with distinct imaginary parts ω√(1−ζ²), so that sorting
@@ -143,38 +139,6 @@ def test_payload_in_the_model_keeps_the_poles_and_leaving_it_out_slows_them(rng)
 
 
 # --------------------------------------------------------------------------- #
-# Cross-check: the whole diagram linearised by Drake
-# --------------------------------------------------------------------------- #
-def test_modal_controller_supports_autodiff_and_symbolic():
-    """Linearize needs every system of the diagram in AutoDiffXd."""
-    c = ModalController()
-    assert c.ToAutoDiffXdMaybe() is not None
-    assert c.ToSymbolicMaybe() is not None
-
-
-@pytest.mark.parametrize("poles", [EQUAL_07, DISTINCT, EQUAL_1], ids=["equal-zeta0.7", "distinct", "equal-zeta1"])
-def test_one_diagram_linearization_gives_the_same_closed_loop(rng, poles):
-    """Plant + ModalController linearised as one diagram: the same A as the plant
-    closed in python-control (1e-10 relative), hence the same poles."""
-    for q in random_configurations(rng, 3):
-        d = linearize_closed_loop_diagram(q, poles)
-        cl = closed_loop(q, poles)
-        np.testing.assert_allclose(d.A, cl.A, rtol=0, atol=1e-10 * np.abs(cl.A).max())
-        tol = 1e-8 if min(poles.zeta) < 1 else jordan_tolerance(d.A, mass_matrix(q), max(poles.omega_rad_s))
-        assert match_poles(control.poles(d), poles.s_plane())[1].max() <= tol
-
-
-def test_diagram_linearization_takes_explicit_gains(rng):
-    """Stale gains (from another configuration) as a 32-vector: the diagram's A is
-    [[0, I], [−M⁻¹Kp, −M⁻¹Kr]] with the plant's M at q and the given gains."""
-    q, q_other = random_configurations(rng, 2)
-    Kp, Kr = joint_gains(mass_matrix(q_other), EQUAL_07)
-    d = linearize_closed_loop_diagram(q, gains_to_vector(Kp, Kr))
-    A = closed_loop_matrix(mass_matrix(q), Kp, Kr)
-    np.testing.assert_allclose(d.A, A, rtol=0, atol=1e-10 * np.abs(A).max())
-
-
-# --------------------------------------------------------------------------- #
 # Batched path
 # --------------------------------------------------------------------------- #
 def test_batched_poles_match_python_control_and_are_vectorised(rng):
@@ -225,3 +189,116 @@ def test_bad_dimensions_and_values_raise():
         match_poles(np.ones(8), np.ones(6))
     with pytest.raises(ValueError, match="origin"):
         frequency_damping([0.0, -1.0])
+
+
+OMEGA = 2.4
+
+
+ZETAS = (0.5, 0.8, 1.3, 2.0)
+
+
+POLES = ModalPoles((OMEGA,) * 4, ZETAS)
+
+
+def hand_poles(omegas, zetas):
+    """−ζω ± ω√(ζ² − 1) per mode, sorted."""
+    out = []
+    for w, z in zip(omegas, zetas):
+        root = w * np.sqrt(complex(z * z - 1))
+        out += [-z * w + root, -z * w - root]
+    return np.sort_complex(np.array(out))
+
+
+def drake_mass_matrix(q, payload_kg=0.0):
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+    set_payload_mass(plant, ctx, payload_kg)
+    plant.SetPositions(ctx, q)
+    return plant.CalcMassMatrix(ctx)
+
+
+CONFIGS = [np.array(q) for q in ([0.3, 1.1, 0.0, -1.2], [-2.0, 0.4, 0.9, -2.1], [1.0, -0.7, -2.5, 0.8])]
+
+
+@pytest.mark.parametrize("q", CONFIGS)
+def test_closed_loop_poles_are_the_hand_poles(q):
+    """Drake's linearised plant closed with python-control: the 8 poles, two per mode."""
+    report = closed_loop_poles(q, POLES)
+    np.testing.assert_allclose(np.sort_complex(report.poles), hand_poles((OMEGA,) * 4, ZETAS), atol=1e-8)
+    # control.damp's ζ: each assigned ζ appears (twice for an underdamped pair)
+    for z in ZETAS:
+        if z < 1:
+            assert np.sum(np.isclose(report.zeta, z, atol=1e-8)) == 2
+
+
+def test_a_mode_started_alone_decays_with_its_own_zeta():
+    """Initial error along mode i, at rest: the closed loop keeps it along s_i, and its
+    time response is the second-order one of (ω, ζ_i) (matrix exponential of the
+    python-control closed loop against the scalar formula)."""
+    from scipy.linalg import expm
+
+    q = CONFIGS[0]
+    M = drake_mass_matrix(q)
+    lam, S = np.linalg.eigh(M)
+    A = closed_loop(q, POLES).A
+    t = 0.7
+    for i, z in enumerate(ZETAS):
+        x0 = np.concatenate([S[:, i], np.zeros(4)])
+        x = expm(A * t) @ x0
+        w = OMEGA
+        if z < 1:
+            wd = w * math.sqrt(1 - z * z)
+            eta = math.exp(-z * w * t) * (math.cos(wd * t) + z * w / wd * math.sin(wd * t))
+        else:
+            r1, r2 = -z * w + w * math.sqrt(z * z - 1), -z * w - w * math.sqrt(z * z - 1)
+            eta = (r1 * math.exp(r2 * t) - r2 * math.exp(r1 * t)) / (r1 - r2)
+        np.testing.assert_allclose(x[:4], eta * S[:, i], atol=1e-9)
+
+
+LOADED_POLES = ModalPoles.equal(2.4, 0.7)
+
+
+def drake_M(q, payload_kg):
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+    set_payload_mass(plant, ctx, payload_kg)
+    plant.SetPositions(ctx, q)
+    return plant.CalcMassMatrix(ctx)
+
+
+def ordered(p):
+    """Poles sorted by (real, imaginary part), rounded to 1e-6 so that repeated poles sort alike."""
+    p = np.asarray(p)
+    return p[np.lexsort((np.round(p.imag, 6), np.round(p.real, 6)))]
+
+
+def equal_hand_poles(omega, zeta, n=4):
+    root = omega * np.sqrt(complex(zeta * zeta - 1))
+    return ordered([-zeta * omega + root, -zeta * omega - root] * n)
+
+
+def loop_poles(M_plant, Kp, Kr):
+    A = np.block([[np.zeros((4, 4)), np.eye(4)], [-np.linalg.solve(M_plant, Kp), -np.linalg.solve(M_plant, Kr)]])
+    return ordered(np.linalg.eigvals(A))
+
+
+def test_batched_poles_with_the_payload_left_out_of_the_model():
+    """Plant 100 kg, controller model 0 kg: the poles are those of ω² M_model, 2ζω M_model on
+    M_plant (Drake, each with its payload); with the model right they are the assigned ones."""
+    from diagrams.control.poles import batched_poles
+
+    qs = np.array([[0.3, 1.1, 0.0, -1.2], [-2.0, 0.4, 0.9, -2.1]])
+    w, z = 2.4, 0.7
+    got = batched_poles(qs, LOADED_POLES, payload_mass_kg=100.0, model_payload_mass_kg=0.0)
+    right = batched_poles(qs, LOADED_POLES, payload_mass_kg=100.0)
+    for k, q in enumerate(qs):
+        Mp, Mm = drake_M(q, 100.0), drake_M(q, 0.0)
+        np.testing.assert_allclose(ordered(got[k]), loop_poles(Mp, w * w * Mm, 2 * z * w * Mm), atol=1e-8)
+        np.testing.assert_allclose(ordered(right[k]), equal_hand_poles(w, z), atol=1e-8)
+
+
+def test_relative_pole_error_by_hand():
+    assigned = np.array([-1.0 + 1j, -1.0 - 1j])
+    # each computed pole's distance to the nearest assigned one, relative to that one; the worst
+    p = np.array([-1.0 + 1.1j, -1.0 - 1j, -1.2 + 1j])
+    assert relative_pole_error(p, assigned) == pytest.approx(0.2 / math.sqrt(2), rel=1e-12)

@@ -144,15 +144,6 @@ def test_the_drive_output_obeys_its_equation():
     assert np.abs(residual[smooth]).max() < 1e-4 * np.abs(u).max() + 1e-9
 
 
-def test_the_work_estimate_counts_the_controller_rate():
-    from diagrams.simulation.preflight import WorkLimitError, check_work, estimate_work
-
-    _, s = load_scenario("fig4", ["controller.rate_hz=1e5"])
-    assert estimate_work(s).integrator_steps >= 20 * 1e5
-    with pytest.raises(WorkLimitError, match=r"controller.rate_hz = 100000 Hz"):
-        check_work(s)
-
-
 def _delayed_run(omega, delay_samples, rate_hz=100.0):
     """The Fig. 4 run with a sampled, delayed controller, to 4 s after the move.
 
@@ -186,24 +177,3 @@ def test_the_loop_diverges_at_the_delay_python_control_predicts(omega):
     assert not saturated and decay < 0.5
     saturated, _ = _delayed_run(omega, math.ceil(1.1 * predicted), rate)
     assert saturated
-
-
-def test_saturation_is_seen_on_either_side():
-    """A run whose commanded torque exceeds the limit only on the negative side is saturated."""
-    from diagrams.simulation.diagram import SimulationResult
-
-    k, n = 5, 4
-    tau = np.zeros((k, n))
-    tau[2, 1] = -250.0
-    z = np.zeros((k, n))
-    r = SimulationResult(
-        t=np.arange(k, dtype=float), q=z, v=z, tau=tau, tip=np.zeros((k, 3)), tip_desired=np.zeros((k, 3)),
-        q_desired=z, v_desired=z, gain_update_times=np.zeros(0), gain_updates=0, sim_time_s=4.0, wall_time_s=0.0,
-    )
-    assert r.saturated and r.summary()["saturated"] is True
-    tau[2, 1] = -150.0
-    r2 = SimulationResult(
-        t=np.arange(k, dtype=float), q=z, v=z, tau=tau, tip=np.zeros((k, 3)), tip_desired=np.zeros((k, 3)),
-        q_desired=z, v_desired=z, gain_update_times=np.zeros(0), gain_updates=0, sim_time_s=4.0, wall_time_s=0.0,
-    )
-    assert not r2.saturated

@@ -1,28 +1,27 @@
-"""Cartesian stiffness, eq. (13): closed forms, python-control's DC gain, and a simulation.
+"""Tests of :mod:`diagrams.control.stiffness`.
 
-Sign convention (diagrams.control.stiffness): F is the force applied TO the tip; the
-tip settles at Δx = K⁻¹ F.
+Cartesian (tip-space) stiffness of the modal position controller, eqs. (12)–(13).
 """
 
 import numpy as np
 import pytest
+from pydrake.multibody.tree import JacobianWrtVariable
 
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.kinematics import inverse_kinematics, tip_jacobian
+from diagrams.arm.model import make_plant, tip_frame
 from diagrams.control.modal import ModalPoles, joint_gains, modal_decomposition
-from diagrams.control.stiffness import (
-    PAPER_PATH,
-    cartesian_compliance,
-    cartesian_stiffness,
-    compliance_dcgain,
-    deflection_range,
-    plot_stiffness_ellipsoids,
-    stiffness_ellipsoid,
-    workspace_deflection,
-)
-from diagrams.studies.tip_force import tip_force_response
+from diagrams.control.stiffness import PAPER_PATH, cartesian_compliance, cartesian_stiffness, compliance_dcgain, deflection_range, plot_stiffness_ellipsoids, stiffness_ellipsoid, workspace_deflection
 from diagrams.control.workspace_poles import nominal_configuration, workspace_configurations
+from diagrams.studies.tip_force import tip_force_response
 
+
+# --------------------------------------------------------------------------- #
+# Cartesian stiffness, eq. (13): closed forms, python-control's DC gain, and a simulation.
+#
+# Sign convention (diagrams.control.stiffness): F is the force applied TO the tip; the
+# tip settles at Δx = K⁻¹ F.
+# --------------------------------------------------------------------------- #
 EQUAL = ModalPoles.equal(2.4, 1.0)
 DISTINCT = ModalPoles((1.3, 2.4, 3.1, 4.7), (0.45, 0.7, 0.6, 0.85))
 
@@ -105,39 +104,6 @@ def test_bad_input():
 
 
 # --------------------------------------------------------------------------- #
-# Verified by simulation
-# --------------------------------------------------------------------------- #
-#: A force small enough that the deflection (~1e-4 m, Δθ ~ 1e-4 rad) is in the
-#: linear range: the residual nonlinearity is of relative order |Δθ| ~ 1e-4.
-SMALL_FORCE_N = np.array([0.005, -0.003, 0.008])
-
-
-@pytest.fixture(scope="module")
-def pushed():
-    q = nominal_configuration()
-    return q, tip_force_response(q, SMALL_FORCE_N), tip_force_response(q, 0.5 * SMALL_FORCE_N)
-
-
-def test_simulated_deflection_is_compliance_times_force(pushed):
-    """Steady state Δx = K⁻¹F to a relative 1e-3, settled within 4.5 s (ζ = 1 at 2.4 rad/s:
-    (1 + ωt) e^(−ωt) = 1e-3 at t = 3.85 s)."""
-    q, r, _ = pushed
-    np.testing.assert_allclose(r.predicted_m, np.linalg.solve(cartesian_stiffness(q, EQUAL), SMALL_FORCE_N), rtol=1e-12)
-    assert r.final_relative_error <= 1e-3
-    assert 3.0 < r.settling_time_s < 4.5
-    assert np.dot(r.deflection_m[-1], r.force_N) > 0  # it yields the way it is pushed
-    assert r.t[-1] == pytest.approx(10.0)
-
-
-def test_remaining_error_is_the_nonlinearity_not_the_integrator(pushed):
-    """Half the force halves the relative error (0.4–0.6×): the residual is first order in
-    the deflection, i.e. the geometry, not integration error (accuracy 1e-11)."""
-    _, r, r_half = pushed
-    assert 1e-6 < r.final_relative_error
-    assert 0.4 < r_half.final_relative_error / r.final_relative_error < 0.6
-
-
-# --------------------------------------------------------------------------- #
 # The paper's 100 N requirement
 # --------------------------------------------------------------------------- #
 def test_hundred_newtons_at_2_4_rad_s_over_the_workspace():
@@ -164,3 +130,66 @@ def test_ellipsoid_plot_along_the_paper_path(tmp_path):
     assert (tmp_path / "ellipsoids.png").stat().st_size > 10_000
     q = inverse_kinematics(np.array(PAPER_PATH), 0.0, -1, 1)
     assert np.all(np.isfinite(cartesian_stiffness(q, EQUAL)))
+
+
+# --------------------------------------------------------------------------- #
+# The JSON of ``redundant-arm stiffness``, against Drake's plant and the eigen-relations.
+#
+# Expected values: K = ω² (J M⁻¹ Jᵀ)⁻¹ (eqs. 11, 13) with J and M from Drake's
+# ``CalcJacobianTranslationalVelocity`` and ``CalcMassMatrix`` at the IK
+# configuration, and the principal directions checked by what they must be (unit
+# length, mutually orthogonal, K v = k v), read back from the printed JSON.
+# Tolerance 1e-9 relative to the largest stiffness (K is inverted from a
+# well-conditioned 3×3 compliance).
+# --------------------------------------------------------------------------- #
+def drake_J_M(q, payload_kg=0.0):
+    from diagrams.arm.model import set_payload_mass
+
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+    set_payload_mass(plant, ctx, payload_kg)
+    plant.SetPositions(ctx, q)
+    J = plant.CalcJacobianTranslationalVelocity(
+        ctx, JacobianWrtVariable.kV, tip_frame(plant), np.zeros(3), plant.world_frame(), plant.world_frame()
+    )
+    return J, plant.CalcMassMatrix(ctx)
+
+
+@pytest.mark.parametrize("payload", [0.0, 100.0])
+def test_stiffness_with_a_payload_uses_the_loaded_mass_matrix(payload):
+    """Eq. (13) with equal poles: K = ω² (J M⁻¹ Jᵀ)⁻¹ on the loaded arm's M (Drake, payload set),
+    and per-mode poles: K = (J S Kp⁻¹ Sᵀ Jᵀ)⁻¹ with S, λ from numpy's eigh of that M."""
+    from diagrams.control.modal import ModalPoles
+    from diagrams.control.stiffness import cartesian_stiffness
+
+    q = np.array([0.4, 1.1, 0.3, -1.3])
+    J, M = drake_J_M(q, payload)
+    K = cartesian_stiffness(q, ModalPoles.equal(2.4, 1.0), payload)
+    expected = 2.4**2 * np.linalg.inv(J @ np.linalg.solve(M, J.T))
+    np.testing.assert_allclose(K, expected, atol=1e-9 * np.abs(expected).max())
+    w = np.array([1.0, 2.0, 3.0, 4.0])
+    lam, S = np.linalg.eigh(M)
+    G = S @ np.diag(lam * w**2) @ S.T
+    expected = np.linalg.inv(J @ np.linalg.solve(G, J.T))
+    K = cartesian_stiffness(q, ModalPoles(tuple(w), (0.7,) * 4), payload)
+    np.testing.assert_allclose(K, expected, atol=1e-9 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("theta4, singular", [(1e-7, True), (1e-4, False)])
+def test_the_singularity_threshold_is_the_documented_condition_number(theta4, singular):
+    """Near full extension the compliance's smallest eigenvalue shrinks like θ4²: θ4 = 1e-7
+    gives cond ≈ 1e14 (above the 1e12 bound: refused), θ4 = 1e-4 gives ≈ 1e8 (accepted)."""
+    from diagrams.control.modal import ModalPoles
+    from diagrams.control.stiffness import MAX_COMPLIANCE_CONDITION, cartesian_compliance, cartesian_stiffness
+
+    q = [0.0, 0.3, 0.0, theta4]
+    ev = np.linalg.eigvalsh(cartesian_compliance(q, ModalPoles.equal(2.4)))
+    cond = ev[-1] / ev[0]
+    assert (cond > MAX_COMPLIANCE_CONDITION) == singular
+    if singular:
+        with pytest.raises(ValueError, match="kinematic singularity"):
+            cartesian_stiffness(q, ModalPoles.equal(2.4))
+    else:
+        K = cartesian_stiffness(q, ModalPoles.equal(2.4))
+        J, M = drake_J_M(np.array(q))
+        np.testing.assert_allclose(K, 2.4**2 * np.linalg.inv(J @ np.linalg.solve(M, J.T)), rtol=1e-6 * cond / 1e8)

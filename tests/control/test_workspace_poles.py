@@ -1,12 +1,6 @@
-"""Workspace sweeps: modal against constant gains, stale gains, the 5° claim, max_pitch_step.
+"""Tests of :mod:`diagrams.control.workspace_poles`.
 
-The batched path is checked against Drake's Linearize + python-control in
-test_poles.py; here the sweep's numbers are checked against closed forms:
-
-* frozen equal-pole gains G = ω²M0, 2ζωM0 on a plant M: M⁻¹Kp and M⁻¹Kr
-  share the eigenvectors of N = M⁻¹M0 (eigenvalues μ > 0), so the loop splits
-  into s² + 2ζωμ s + ω²μ = 0, one per μ.  This covers the ``constant``
-  controller and every stale-gain case.
+Workspace sweeps: why the paper uses modal control, and how often its gains must be updated.
 """
 
 import math
@@ -16,23 +10,23 @@ import pytest
 
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.kinematics import forward_kinematics, in_complete_orbit_region, tip_jacobian
+from diagrams.arm.model import make_plant, set_payload_mass
 from diagrams.control.modal import ModalPoles, joint_gains
 from diagrams.control.poles import closed_loop_poles, match_poles, relative_pole_error
-from diagrams.control.workspace_poles import (
-    CONTROLLERS,
-    compare_controllers,
-    mass_change_table,
-    mass_matrix_change,
-    max_pitch_step,
-    nominal_configuration,
-    pitch_drift,
-    plot_pitch_drift,
-    plot_sweep,
-    stale_gain_poles,
-    workspace_configurations,
-    workspace_sweep,
-)
+from diagrams.control.workspace_poles import CONTROLLERS, SweepResult, compare_controllers, mass_change_table, mass_matrix_change, max_pitch_step, nominal_configuration, pitch_drift, plot_pitch_drift, plot_sweep, stale_gain_poles, workspace_configurations, workspace_sweep
 
+
+# --------------------------------------------------------------------------- #
+# Workspace sweeps: modal against constant gains, stale gains, the 5° claim, max_pitch_step.
+#
+# The batched path is checked against Drake's Linearize + python-control in
+# test_poles.py; here the sweep's numbers are checked against closed forms:
+#
+# * frozen equal-pole gains G = ω²M0, 2ζωM0 on a plant M: M⁻¹Kp and M⁻¹Kr
+#   share the eigenvectors of N = M⁻¹M0 (eigenvalues μ > 0), so the loop splits
+#   into s² + 2ζωμ s + ω²μ = 0, one per μ.  This covers the ``constant``
+#   controller and every stale-gain case.
+# --------------------------------------------------------------------------- #
 EQUAL_07 = ModalPoles.equal(2.4, 0.7)
 EQUAL_1 = ModalPoles.equal(2.4, 1.0)
 
@@ -295,3 +289,100 @@ def test_sweep_in_chunks_reports_progress_and_equals_one_batch(sweep1):
         np.testing.assert_array_equal(r.closed_loop_poles[name], sweep1.closed_loop_poles[name])
     with pytest.raises(ValueError, match="chunk must be an integer >= 1, got 0"):
         workspace_sweep(EQUAL_1, chunk=0)
+
+
+POLES = ModalPoles.equal(2.4, 0.7)
+
+
+def drake_M(q, payload_kg):
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+    set_payload_mass(plant, ctx, payload_kg)
+    plant.SetPositions(ctx, q)
+    return plant.CalcMassMatrix(ctx)
+
+
+def ordered(p):
+    """Poles sorted by (real, imaginary part), rounded to 1e-6 so that repeated poles sort alike."""
+    p = np.asarray(p)
+    return p[np.lexsort((np.round(p.imag, 6), np.round(p.real, 6)))]
+
+
+def hand_poles(omega, zeta, n=4):
+    root = omega * np.sqrt(complex(zeta * zeta - 1))
+    return ordered([-zeta * omega + root, -zeta * omega - root] * n)
+
+
+def loop_poles(M_plant, Kp, Kr):
+    A = np.block([[np.zeros((4, 4)), np.eye(4)], [-np.linalg.solve(M_plant, Kp), -np.linalg.solve(M_plant, Kr)]])
+    return ordered(np.linalg.eigvals(A))
+
+
+@pytest.mark.parametrize("payload", [0.0, 100.0])
+def test_constant_gains_are_tuned_on_the_loaded_arm(payload):
+    """compare_controllers with a payload: the constant gains are ω² M(q0), 2ζω M(q0) of the
+    loaded arm, so at q0 their poles are the assigned ones; elsewhere they are the poles of the
+    frozen gains on the loaded plant; the diagonal PD uses diag M(q0)."""
+    q0 = nominal_configuration()
+    qs = np.array([q0, [0.3, 1.1, 0.0, -1.2], [-2.0, 0.4, 0.9, -2.1]])
+    out = compare_controllers(qs, POLES, q0, payload_mass_kg=payload)
+    M0 = drake_M(q0, payload)
+    w, z = 2.4, 0.7
+    np.testing.assert_allclose(ordered(out["constant"][0]), hand_poles(w, z), atol=1e-8)
+    for k, q in enumerate(qs):
+        M = drake_M(q, payload)
+        np.testing.assert_allclose(ordered(out["modal"][k]), hand_poles(w, z), atol=1e-8)
+        np.testing.assert_allclose(ordered(out["constant"][k]), loop_poles(M, w * w * M0, 2 * z * w * M0), atol=1e-8)
+        D0 = np.diag(np.diag(M0))
+        np.testing.assert_allclose(ordered(out["diagonal"][k]), loop_poles(M, w * w * D0, 2 * z * w * D0), atol=1e-8)
+    if payload:
+        # and the payload matters: gains tuned on the empty arm would not place the loaded poles
+        M0_empty = drake_M(q0, 0.0)
+        wrong = loop_poles(M0, w * w * M0_empty, 2 * z * w * M0_empty)
+        assert np.abs(wrong - hand_poles(w, z)).max() > 0.1
+
+
+def test_sweep_table_statistics_by_hand():
+    """ω_n = 1, 2, ..., 101 on every pole of 101 configurations (real poles −k): the
+    percentiles of the 808 values are min 1, p5 6, median 51, p95 96, max 101, and ζ = 1."""
+    N = 101
+    wn = np.arange(1, N + 1, dtype=float)
+    poles = np.repeat(-wn[:, None], 8, axis=1).astype(complex)
+    res = SweepResult(np.zeros((N, 3)), np.zeros((N, 4)), ModalPoles.equal(1.0, 1.0), np.zeros(4), {"modal": poles})
+    (row,) = res.table()
+    assert row["wn_rad_s"] == {"min": 1.0, "p5": 6.0, "median": 51.0, "p95": 96.0, "max": 101.0}
+    assert row["zeta"] == {"min": 1.0, "p5": 1.0, "median": 1.0, "p95": 1.0, "max": 1.0}
+    assert row["unstable"] == 0 and row["zeta_below_0_5"] == 0.0
+    assert row["max_pole_error"] == pytest.approx(100.0)  # |−101 − (−1)| / 1
+
+
+@pytest.mark.parametrize("joint, index", [("shoulder", 1), ("elbow", 3)])
+def test_pitch_drift_moves_the_named_pitch_joint(joint, index):
+    """Gains ω² M(q), 2ζω M(q) from Drake's M at q, plant at q + Δ on θ2 (shoulder) or θ4
+    (elbow): the relative pole error, by hand from the eigenvalues, is pitch_drift's."""
+    from diagrams.arm.model import make_plant
+    from diagrams.control.workspace_poles import pitch_drift
+
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+
+    def M(q):
+        plant.SetPositions(ctx, q)
+        return plant.CalcMassMatrix(ctx)
+
+    q = np.array([0.2, 0.9, 0.4, -1.4])
+    steps = np.radians([-10.0, 5.0, 12.0])
+    w, z = 2.4, 0.7
+    err, _, zeta_min = pitch_drift(q[None], steps, ModalPoles.equal(w, z), joint)
+    root = w * np.sqrt(complex(z * z - 1))
+    assigned = np.array([-z * w + root, -z * w - root])
+    for k, d in enumerate(steps):
+        qb = q.copy()
+        qb[index] += d
+        Mb = M(qb)
+        A = np.block([[np.zeros((4, 4)), np.eye(4)], [-np.linalg.solve(Mb, w * w * M(q)), -np.linalg.solve(Mb, 2 * z * w * M(q))]])
+        p = np.linalg.eigvals(A)
+        expected = max(min(abs(pi - a) / abs(a) for a in assigned) for pi in p)
+        assert err[0, k] == pytest.approx(expected, rel=1e-8)
+        assert zeta_min[0, k] == pytest.approx(min(-p.real / abs(p)), rel=1e-8)
+        assert expected > 1e-3  # the step does move the poles

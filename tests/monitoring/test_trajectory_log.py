@@ -123,26 +123,6 @@ def test_reference_logs_equal_the_sources_output_at_every_sample(name, overrides
         assert np.any(arm.loggers["state"].FindLog(ctx).sample_times() == T)
 
 
-def test_no_logger_is_connected_to_the_trajectory_sources_and_applied_torque_shares_the_torque_log():
-    _, s = load_scenario("fig4", ["log_at=steps"])
-    arm = build_diagram(s)
-    sinks = [sys for sys in arm.diagram.GetSystems() if isinstance(sys, VectorLogSink)]
-    sources = {arm.source, arm.reference}
-    graph = arm.diagram.GetGraphvizString()
-    for sink in sinks:
-        assert sink.get_name().startswith("step_log_")
-    # the torque just after each gain update is the GainUpdater's own record, not a logger
-    assert {sink.get_name() for sink in sinks} == {"step_log_state", "step_log_torque"}
-    assert not isinstance(arm.step_loggers["torque_after_update"], VectorLogSink)
-    assert arm.step_loggers["applied_torque"] is arm.step_loggers["torque"]
-    assert all(src.get_name() in graph for src in sources)
-    # with a drive between the controller and the plant, the applied torque is logged on its own
-    _, d = load_scenario("fig4", ["log_at=steps", "motor.model=first_order"])
-    driven = build_diagram(d)
-    assert driven.step_loggers["applied_torque"] is not driven.step_loggers["torque"]
-    assert isinstance(driven.step_loggers["applied_torque"], VectorLogSink)
-
-
 def test_the_leafsystem_path_logs_its_reference_in_cpp_and_agrees():
     _, s = load_scenario("fig4", ["log_at=steps", "sim_time_s=12"])
     leaf = build_diagram(s, reference="leafsystem")

@@ -1,11 +1,6 @@
-"""The planned_orbit scheme: θ3(s) planned along the path (diagrams.planning.orbit_planning).
+"""Tests of :mod:`diagrams.planning.orbit_planning`.
 
-Every check is against something computed independently of the planner:
-the SceneGraph clearance of the *simulated* motion, python-control's DC gain of
-the closed loop (``compliance_dcgain``) for the stiffness, the joint angles
-compared with the limits by hand, the elbow position from Drake's
-``MultibodyPlant``, brute-force scans over θ3, and the closed-form IK at the
-plan's θ3(t) for the reference.
+Planning the orbit angle θ3 along the tip path: the ``planned_orbit`` redundancy scheme.
 """
 
 from __future__ import annotations
@@ -15,19 +10,30 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.cli.main import main
 from diagrams.arm.clearance import ClearanceModel
 from diagrams.arm.kinematics import inverse_kinematics
-from diagrams.planning.orbit_planning import MAX_SPEED_FACTOR, planned_orbit_joint_state
-from diagrams.planning.scenario_reference import joint_reference
+from diagrams.arm.seven_dof.drake_model import make_full_plant
 from diagrams.config.scenario import ScenarioError
-from diagrams.simulation.validation import load_scenario
-from diagrams.simulation.run import simulate
-from diagrams.control.stiffness import compliance_dcgain
-from diagrams.planning.trajectory import minimum_jerk_profile, quintic_tip_path
-from diagrams.planning.orbit_planning import plan_for_scenario
 from diagrams.control.modal import scenario_poles
+from diagrams.control.stiffness import compliance_dcgain
+from diagrams.planning.orbit_planning import MAX_SPEED_FACTOR, plan_for_scenario, planned_orbit_joint_state
+from diagrams.planning.pose_reference import full_joint_reference
+from diagrams.planning.scenario_reference import joint_reference
+from diagrams.planning.trajectory import minimum_jerk_profile, quintic_tip_path
+from diagrams.simulation.run import simulate
+from diagrams.simulation.validation import load_scenario
 
+
+# --------------------------------------------------------------------------- #
+# The planned_orbit scheme: θ3(s) planned along the path (diagrams.planning.orbit_planning).
+#
+# Every check is against something computed independently of the planner:
+# the SceneGraph clearance of the *simulated* motion, python-control's DC gain of
+# the closed loop (``compliance_dcgain``) for the stiffness, the joint angles
+# compared with the limits by hand, the elbow position from Drake's
+# ``MultibodyPlant``, brute-force scans over θ3, and the closed-form IK at the
+# plan's θ3(t) for the reference.
+# --------------------------------------------------------------------------- #
 NO_OBSTACLES = ["obstacles=[]"]
 #: The same path, θ3 held at 0, no obstacles: for the path geometry alone.
 PATH_ONLY = ["obstacles=[]", "redundancy.scheme=orbit_angle"]
@@ -212,15 +218,6 @@ def test_reference_matches_closed_form_at_planned_theta3_and_respects_the_rate_b
     assert abs(plan.max_orbit_rate_rad_s - np.abs(plan.dtheta3_ds(np.linspace(0, 1, 20001))).max() * MAX_SPEED_FACTOR / T) < 1e-3
 
 
-def test_leafsystem_reference_matches_trajectory_reference():
-    s = _scenario("sim_time_s=3", "allow_truncated_run=true")  # the first 3 s: the Python path is slow
-    a = simulate(s, reference="trajectory").summary()
-    b = simulate(s, reference="leafsystem").summary()
-    for key in ("max_tip_error_m", "min_clearance_m", "peak_torque_Nm"):
-        if key in a:
-            assert np.allclose(a[key], b[key], rtol=1e-6, atol=1e-9), key
-
-
 def test_joint_state_feeds_theta3_rate_forward():
     """ẋ = J θ̇ with θ̇3 = θ3'(s) ṡ: the tip velocity is reproduced by the full Jacobian."""
     from diagrams.arm.kinematics import tip_jacobian
@@ -271,56 +268,6 @@ def test_blocked_path_names_the_first_blocking_point():
     assert best < 0.05 + 0.005
 
 
-@pytest.mark.parametrize(
-    "overrides, text",
-    [
-        (["redundancy.objective=bogus"], "'redundancy.objective' must be one of clearance, stiffness, joint_centering, elbow_height; got 'bogus'"),
-        (["redundancy.clearance_margin_m=-0.1"], "'redundancy.clearance_margin_m' must be in [0, 1] m, got -0.1"),
-        (["redundancy.max_orbit_rate_rad_s=0"], "'redundancy.max_orbit_rate_rad_s' must be in [0.001, 100] rad/s, got 0"),
-        (["redundancy.stiffness_direction=[0, 0, 0]"], "'redundancy.stiffness_direction' must be 3 finite numbers, not all zero"),
-        (["obstacles=[]"], "'redundancy.objective' = clearance needs at least one entry in 'obstacles'"),
-        (["redundancy.objective=joint_centering"], "joint_centering needs 'joint_limits_rad'"),
-        (["redundancy.objective=elbow_height"], "elbow_height needs 'redundancy.elbow_plane'"),
-        (["redundancy.objective=elbow_height", "redundancy.elbow_plane={point: [0, 0, 0], normal: [0, 0, 0]}"], "'redundancy.elbow_plane.normal' must be 3 finite"),
-    ],
-)
-def test_bad_planned_orbit_fields_one_line_exit_2(overrides, text, capsys, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    argv = ["simulate", "--scenario", "fig4_obstacle", "--quiet", "--no-plots"]
-    for o in overrides:
-        argv += ["--set", o]
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and text in err, err
-    assert not any(tmp_path.iterdir())
-
-
-# --------------------------------------------------------------------------- #
-# Plots
-# --------------------------------------------------------------------------- #
-def test_feasible_band_is_feasible_at_cell_by_cell():
-    from diagrams.arm.feasibility import feasible_at
-    from diagrams.plots.figures import feasible_band
-
-    s = _scenario(*NO_OBSTACLES, "redundancy.objective=joint_centering", f"joint_limits_rad={LIMITS}")
-    t = np.linspace(0.0, s.duration_s, 13)
-    mask, grid = feasible_band(s, t, 91)
-    p = quintic_tip_path(t, s.start, s.goal, s.duration_s)[0]
-    brute = feasible_at(np.broadcast_to(p[None], (len(grid), len(t), 3)), grid[:, None], (-1, 1), LIMITS)
-    assert np.array_equal(mask, brute)
-    assert 0 < mask.mean() < 1  # the limits cut the band
-
-
-def test_simulate_writes_the_redundancy_plot(tmp_path, capsys):
-    import json
-
-    out = tmp_path / "run"
-    assert main(["simulate", "--scenario", "fig4_obstacle", "--quiet", "--output", str(out), "--set", "sim_time_s=10"]) == 0
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["min_clearance_m"] >= 0.05
-    assert (out / "redundancy.png").stat().st_size > 10_000 and (out / "overview.png").exists()
-
-
 @pytest.mark.parametrize("overrides", [[], ["duration_s=5"], ["duration_s=4", "omega_rad_s=4"]])
 def test_tracking_allowance_predicts_the_simulated_tip_lag(overrides):
     """The clearance buffer's lag estimate, max |ẍ_d| / ω², against the simulated largest tip error."""
@@ -332,17 +279,47 @@ def test_tracking_allowance_predicts_the_simulated_tip_lag(overrides):
     assert abs(predicted / simulated - 1) < 0.05  # measured 1.7 %, 3.1 %, 0.4 %
 
 
-def test_objective_values_by_hand():
-    from diagrams.planning.objectives import objective_value
+PLANE_Z_M = 0.3
 
-    lim = [[-1.0, 1.0], [-1.0, 1.0], [-1.0, 1.0], [-4.0, 4.0]]  # the last is wider than 2π: no limit
-    q = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [1.5, 0.5, 0.0, 0.0], [0.0, 0.0, TWO_PI + 0.5, 3.0]])
-    got = objective_value("joint_centering", q, joint_limits_rad=lim)
-    # worst normalised distance + 0.05 × mean: centred; on a limit; 0.5 rad outside; 2π-equivalent inside
-    expected = [1.0 + 0.05, 0.0 + 0.05 * 2 / 3, -0.5 + 0.05 * (-0.5 + 0.5 + 1) / 3, 0.5 + 0.05 * (1 + 1 + 0.5) / 3]
-    assert np.allclose(got, expected, atol=1e-12)
-    # elbow at L1 (1, 0, 0) rotated: θ2 = π/2 puts it on +x; plane through (0.25, 0, 0) with normal (2, 0, 0)
-    h = objective_value("elbow_height", [[0.0, math.pi / 2, 0.3, -1.0]], plane_point=[0.25, 0, 0], plane_normal=[2, 0, 0])
-    assert np.allclose(h, [0.75], atol=1e-12)
-    with pytest.raises(ValueError, match="objective must be one of"):
-        objective_value("bogus", q)
+
+PLANNED = [
+    "redundancy.scheme=planned_orbit",
+    "redundancy.objective=elbow_height",
+    f"redundancy.elbow_plane={{point: [0, 0, {PLANE_Z_M}], normal: [0, 0, 1]}}",
+]
+
+
+@pytest.fixture(scope="module")
+def planned():
+    _, s = load_scenario("full_move_and_turn", PLANNED)
+    return s, plan_for_scenario(s), full_joint_reference(s)
+
+
+def _values(traj, t):
+    return traj.vector_values(list(t)).T, traj.MakeDerivative().vector_values(list(t)).T
+
+
+def test_the_plan_keeps_the_elbow_above_its_plane_in_drake_and_moves_it_within_the_rate_bound(planned):
+    s, plan, fit = planned
+    T = s.duration_s
+    t = np.linspace(0.0, T, 2001)
+    q, qd = _values(fit.trajectory, t)
+    plant = make_full_plant()
+    ctx = plant.CreateDefaultContext()
+    elbow = plant.GetBodyByName("elbow_roll_body")
+    z = []
+    for qi in q[::20]:
+        plant.SetPositions(ctx, qi)
+        z.append(elbow.EvalPoseInWorld(ctx).translation()[2])
+    assert min(z) > PLANE_Z_M  # the constraint, in Drake's model
+    # with θ3 = 0 held the elbow drops below the plane somewhere: the plan is doing something
+    _, held = load_scenario("full_move_and_turn")
+    qh, _ = _values(full_joint_reference(held).trajectory, t[::20])
+    zh = []
+    for qi in qh:
+        plant.SetPositions(ctx, qi)
+        zh.append(elbow.EvalPoseInWorld(ctx).translation()[2])
+    assert min(zh) < PLANE_Z_M
+    # |θ̇3| within the bound, and at rest at both ends
+    assert np.abs(qd[:, 2]).max() <= s.redundancy.max_orbit_rate_rad_s + 1e-9
+    assert np.abs(qd[0]).max() < 1e-12 and np.abs(qd[-1]).max() < 1e-12

@@ -1,23 +1,6 @@
-"""damped_least_squares and null_space with the full 7-DOF arm (``arm: full``, issue 11 item 4).
+"""Tests of :mod:`diagrams.planning.pose_reference`.
 
-Every number is checked against something computed independently of the code under test:
-
-* the rate fields, pointwise: Drake's ``CalcJacobianSpatialVelocity`` and an SVD
-  (J* = V diag(σ/(σ² + λ²)) Uᵀ, the null space as the last right singular vector);
-* the offline integration (DOP853, rtol 1e-13): SciPy's LSODA (Adams/BDF
-  multistep, another family) at rtol 1e-12;
-* the fitted reference: Drake's ``CalcRelativeTransform`` and its Jacobian
-  against the pose path and the integrated path;
-* the DLS rate bound: a brute-force maximum over σ of the damped gain, as for
-  the positioning arm (``tests/test_resolved_rate.py``).
-
-Tolerances
-----------
-DLS against J⁺ far from singularities: the damping is exactly 0 where σ̃ ≥ ε and
-the pose error is at the integration's 1e-12 level, so the two paths agree to
-1e-9 rad.  Integration against LSODA: both below 1e-11 rad of the exact path on
-these metre-scale paths; 1e-9 is allowed.  Fit against the integrated path: the
-Hermite fit's 1e-10 rad, through lever arms < 7 m: 1e-9 m and rad.
+The full arm's joint reference along a tool-pose path, and the checks of a full-arm scenario.
 """
 
 import json
@@ -31,26 +14,37 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
 from diagrams.cli.main import main
-from diagrams.planning.pose_path import pose_path
-from diagrams.planning.pose_reference import (
-    FullRateSpec,
-    full_joint_reference,
-    full_rate_field,
-    full_resolved_rate_path,
-    pose_rpys,
-    rotation_vector,
-)
-from diagrams.planning.resolved_rate import (
-    SingularPathWarning,
-    damped_least_squares_rates,
-    dls_damping_sq,
-    null_space_rates,
-    singularity_measure_sq,
-)
-from diagrams.planning.trajectory import minimum_jerk_profile
 from diagrams.config.scenario import ScenarioError
-from diagrams.simulation.validation import scenario_from_yaml
+from diagrams.planning.orbit_planning import plan_for_scenario
+from diagrams.planning.pose_path import pose_path
+from diagrams.planning.pose_reference import FullRateSpec, full_joint_reference, full_rate_field, full_resolved_rate_path, pose_rpys, rotation_vector
+from diagrams.planning.resolved_rate import SingularPathWarning
+from diagrams.planning.trajectory import minimum_jerk_profile
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml
 
+
+# --------------------------------------------------------------------------- #
+# damped_least_squares and null_space with the full 7-DOF arm (``arm: full``, issue 11 item 4).
+#
+# Every number is checked against something computed independently of the code under test:
+#
+# * the rate fields, pointwise: Drake's ``CalcJacobianSpatialVelocity`` and an SVD
+#   (J* = V diag(σ/(σ² + λ²)) Uᵀ, the null space as the last right singular vector);
+# * the offline integration (DOP853, rtol 1e-13): SciPy's LSODA (Adams/BDF
+#   multistep, another family) at rtol 1e-12;
+# * the fitted reference: Drake's ``CalcRelativeTransform`` and its Jacobian
+#   against the pose path and the integrated path;
+# * the DLS rate bound: a brute-force maximum over σ of the damped gain, as for
+#   the positioning arm (``tests/planning/test_resolved_rate.py``).
+#
+# Tolerances
+# ----------
+# DLS against J⁺ far from singularities: the damping is exactly 0 where σ̃ ≥ ε and
+# the pose error is at the integration's 1e-12 level, so the two paths agree to
+# 1e-9 rad.  Integration against LSODA: both below 1e-11 rad of the exact path on
+# these metre-scale paths; 1e-9 is allowed.  Fit against the integrated path: the
+# Hermite fit's 1e-10 rad, through lever arms < 7 m: 1e-9 m and rad.
+# --------------------------------------------------------------------------- #
 POSES = """
 arm: full
 start: [0.7, 0.9, 0.5]
@@ -92,59 +86,6 @@ def _scenario(text, **kw):
 def _pinv_spec(spec: FullRateSpec) -> FullRateSpec:
     """The pseudo-inverse path from the same start configuration."""
     return FullRateSpec("pseudo_inverse", spec.start, spec.goal, spec.start_rpy, spec.goal_rpy, spec.q_start)
-
-
-def _random_configurations(rng, k):
-    q = rng.uniform(-math.pi, math.pi, (k, 7))
-    q[:, 5] = rng.uniform(0.3, 2.8, k) * rng.choice([-1, 1], k)  # the wrist bent
-    q[:, 3] = rng.uniform(0.3, 2.8, k)  # the elbow bent
-    return q
-
-
-def _drake_jacobian(plant, ctx, q):
-    plant.SetPositions(ctx, q)
-    return plant.CalcJacobianSpatialVelocity(
-        ctx, JacobianWrtVariable.kV, tool_frame(plant), [0, 0, 0], plant.world_frame(), plant.world_frame()
-    )
-
-
-# --------------------------------------------------------------------------- #
-# The shared formulas on the 6×7 Jacobian, against Drake and SVDs
-# --------------------------------------------------------------------------- #
-def test_singularity_measure_of_the_pose_jacobian_is_one_over_the_trace_of_the_inverse(rng):
-    plant = make_full_plant()
-    ctx = plant.CreateDefaultContext()
-    for q in _random_configurations(rng, 50):
-        J = _drake_jacobian(plant, ctx, q)
-        sig = np.linalg.svd(J, compute_uv=False)
-        measure = float(singularity_measure_sq(J @ J.T))
-        assert measure == pytest.approx(1.0 / np.sum(1.0 / sig**2), rel=1e-10)
-        assert sig[-1] ** 2 / 6 * (1 - 1e-12) <= measure <= sig[-1] ** 2 * (1 + 1e-12)
-    assert float(singularity_measure_sq(np.diag([1.0, 2.0, 3.0, 4.0, 5.0, 0.0]))) == 0.0
-
-
-def test_dls_and_null_space_rates_of_the_pose_jacobian_match_the_svd_formulas(rng):
-    plant = make_full_plant()
-    ctx = plant.CreateDefaultContext()
-    lam_max, eps = 0.1, 0.3  # a threshold large enough for the damping to be on at some of these
-    damped = 0
-    for q in _random_configurations(rng, 60):
-        J = _drake_jacobian(plant, ctx, q)
-        v = rng.normal(size=6)
-        U, sig, Vt = np.linalg.svd(J)
-        lam2 = float(dls_damping_sq(1.0 / np.sum(1.0 / sig**2), lam_max, eps))
-        damped += lam2 > 0
-        expected = Vt[:6].T @ ((sig / (sig**2 + lam2)) * (U.T @ v))
-        np.testing.assert_allclose(damped_least_squares_rates(fk.tool_jacobian(q), v, lam_max, eps), expected, rtol=0, atol=1e-10)
-        # the null-space term: k (n·∇H) n, n the last right singular vector (the 1-D self-motion)
-        grad = rng.normal(size=7)
-        term = null_space_rates(J, np.zeros(6), grad, 2.0)
-        n = Vt[-1]
-        np.testing.assert_allclose(term, 2.0 * (n @ grad) * n, rtol=0, atol=1e-12)
-        assert np.abs(J @ term).max() < 1e-12
-        # and J⁺ v from the SVD
-        np.testing.assert_allclose(null_space_rates(J, v, grad, 0.0), Vt[:6].T @ ((U.T @ v) / sig), rtol=0, atol=1e-10)
-    assert damped >= 5
 
 
 def test_rotation_vector_is_drakes_angle_axis(rng):
@@ -307,62 +248,6 @@ def test_dls_allows_with_a_warning_a_path_past_the_wrist_singularity_that_the_ot
     assert np.abs(np.sin(path.q[:, 5])).min() < 0.05
 
 
-# --------------------------------------------------------------------------- #
-# The CLI: a run of each scheme, and bad values
-# --------------------------------------------------------------------------- #
-@pytest.mark.parametrize("scheme", ["damped_least_squares", "null_space"])
-def test_simulate_cli_runs_each_scheme_on_the_full_arm(scheme, tmp_path):
-    out = tmp_path / "out"
-    rc = main(["simulate", "--quiet", "--no-plots", "--scenario", "full_move_and_turn", "--set", f"redundancy.scheme={scheme}",
-               "--output", str(out)])
-    assert rc == 0
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["arm"] == "full" and summary["scenario"]["redundancy"]["scheme"] == scheme
-    assert len(summary["final_joint_angles_rad"]) == 7
-    # the run ends at the goal pose (the reference does, and the loop settles in the extra 10 s)
-    assert summary["final_tip_error_m"] < 1e-6 and summary["final_orientation_error_rad"] < 1e-6
-    assert summary["max_reference_tip_deviation_m"] < 1e-9 and summary["max_reference_orientation_deviation_rad"] < 1e-9
-    s = _scenario(POSES + f"redundancy: {{scheme: {scheme}, {BRANCH}}}\n")
-    assert summary["final_joint_angles_rad"] == pytest.approx(full_resolved_rate_path(s).q[-1].tolist(), abs=1e-6)
-
-
-SIM = ["simulate", "--quiet", "--no-plots", "--scenario", "full_move_and_turn"]
-BAD = [
-    (["redundancy.scheme=null_space", "redundancy.objective=joint_centering"],
-     "'redundancy.objective' = joint_centering is not available with arm: full and the null_space scheme"),
-    (["redundancy.scheme=null_space", "redundancy.objective=stiffness"], "'redundancy.objective' must be one of"),
-    (["redundancy.scheme=damped_least_squares", "redundancy.dls_damping_max_m_rad=0"], "'redundancy.dls_damping_max_m_rad'"),
-    (["redundancy.scheme=damped_least_squares", "redundancy.dls_path_gain=-1"], "'redundancy.dls_path_gain'"),
-    (["redundancy.scheme=null_space", "redundancy.null_space_gain=1e6"], "'redundancy.null_space_gain'"),
-    (["redundancy.scheme=planned_orbit", "redundancy.objective=joint_centering"], "'redundancy.objective' = joint_centering is not available with arm: full and planned_orbit"),
-    (["redundancy.scheme=damped_least_squares", "redundancy.orbit_angle_rad=2.5", "start=[0.0, 0.3, 1.95]", "start_rpy=[0, 0, 0]"],
-     "'redundancy.orbit_angle_rad' (the damped_least_squares start)"),
-    (["redundancy.scheme=null_space", "goal=[3, 0, 0]"], "the tool path leaves the workspace at"),
-]
-
-
-@pytest.mark.parametrize("sets, expected", BAD, ids=[" ".join(e)[:60] for e, _ in BAD])
-def test_bad_values_are_one_line_and_exit_2(sets, expected, tmp_path, capsys):
-    rc = main(SIM + sum((["--set", x] for x in sets), []) + ["--output", str(tmp_path / "out")])
-    err = capsys.readouterr().err
-    assert rc == 2, err
-    assert len(err.splitlines()) == 1, err
-    assert expected in err, err
-    assert "Traceback" not in err and not (tmp_path / "out").exists()
-
-
-def test_the_cli_prints_the_singularity_warning_once(tmp_path, capsys):
-    path = tmp_path / "graze.yaml"
-    path.write_text(GRAZE + "redundancy: {scheme: damped_least_squares}\n")
-    rc = main(["simulate", "--quiet", "--no-plots", "--scenario", str(path), "--output", str(tmp_path / "out")])
-    err = capsys.readouterr().err
-    assert rc == 0
-    assert err.count("warning:") == 1 and "near the wrist singularity" in err and "Traceback" not in err
-    assert len(err.strip().splitlines()) == 1
-    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert 1e-3 < summary["max_reference_tip_deviation_m"] < 0.02
-
-
 def test_a_null_space_path_into_the_stretched_arm_is_refused_in_one_line(capsys, tmp_path, monkeypatch):
     """J⁺ (and the null-space term) has no bounded rate at |p| = 2.2 m: refused before integrating, named, exit 2."""
     import diagrams.planning.pose_reference as fr
@@ -396,3 +281,107 @@ def test_null_space_elbow_height_follows_the_elbow_plane_on_the_full_arm():
         ns = full_resolved_rate_path(_scenario(POSES + base + f", elbow_plane: {{point: [0, 0, 0], normal: {n}}}}}\n"))
         side = lambda q: elbow_height_objective(q[:, :4], (0, 0, 0), n).mean()  # noqa: E731  (m)
         assert side(ns.q) > side(pinv.q) + 0.5, n
+
+
+PLANE_Z_M = 0.3
+
+
+PLANNED = [
+    "redundancy.scheme=planned_orbit",
+    "redundancy.objective=elbow_height",
+    f"redundancy.elbow_plane={{point: [0, 0, {PLANE_Z_M}], normal: [0, 0, 1]}}",
+]
+
+
+@pytest.fixture(scope="module")
+def planned():
+    _, s = load_scenario("full_move_and_turn", PLANNED)
+    return s, plan_for_scenario(s), full_joint_reference(s)
+
+
+def _values(traj, t):
+    return traj.vector_values(list(t)).T, traj.MakeDerivative().vector_values(list(t)).T
+
+
+def test_the_reference_puts_the_tool_on_the_pose_path_with_the_planned_orbit_angle(planned, rng):
+    s, plan, fit = planned
+    T = s.duration_s
+    t = np.sort(np.concatenate([rng.uniform(0.0, T, 400), [0.0, T]]))
+    q, qd = _values(fit.trajectory, t)
+    a, b = pose_rpys(s)
+    path = pose_path(t, s.start, s.goal, a, b, T)
+    plant = make_full_plant()
+    ctx = plant.CreateDefaultContext()
+    for i in range(len(t)):
+        plant.SetPositions(ctx, q[i])
+        X = plant.CalcRelativeTransform(ctx, plant.world_frame(), tool_frame(plant))
+        assert np.linalg.norm(X.translation() - path.position[i]) < 1e-9
+        assert fk.rotation_error_rad(X.rotation().matrix(), path.rotation[i]) < 1e-9
+    frac, frac_dot, _ = minimum_jerk_profile(t, T)
+    np.testing.assert_allclose(q[:, 2], plan.theta3(frac), atol=1e-9)  # θ3 is the plan's
+    np.testing.assert_allclose(qd[:, 2], plan.dtheta3_ds(frac) * frac_dot, atol=1e-8)  # and fed forward
+    # the rates move the tool along the path: J θ̇ = (ω, v) of eq. (14) and the geodesic
+    J = fk.tool_jacobian(q)
+    twist = np.concatenate([path.angular_velocity, path.velocity], axis=-1)
+    np.testing.assert_allclose(np.einsum("kij,kj->ki", J, qd), twist, atol=1e-8)
+
+
+BASE = POSES + "redundancy: {orbit_angle_rad: 0.3, elbow: -1, shoulder: 1, wrist: 1}\n"
+
+
+@pytest.mark.parametrize("scheme", ["orbit_angle", "pseudo_inverse"])
+def test_reference_matches_the_pose_path_by_drakes_fk(scheme):
+    s = scenario_from_yaml(POSES + f"redundancy: {{scheme: {scheme}, orbit_angle_rad: 0.3, elbow: -1, shoulder: 1, wrist: 1}}\n")
+    fit = full_joint_reference(s)
+    t = np.linspace(0.0, 10.0, 201)
+    a, b = pose_rpys(s)
+    path = pose_path(t, s.start, s.goal, a, b, 10.0)
+    plant = make_full_plant()
+    ctx = plant.CreateDefaultContext()
+    tool, world = tool_frame(plant), plant.world_frame()
+    pos_err = rot_err = twist_err = 0.0
+    for i, ti in enumerate(t):
+        q, qd = fit.trajectory.value(ti).ravel(), fit.trajectory.EvalDerivative(ti, 1).ravel()
+        plant.SetPositions(ctx, q)
+        X = plant.CalcRelativeTransform(ctx, world, tool)
+        pos_err = max(pos_err, np.linalg.norm(X.translation() - path.position[i]))
+        rot_err = max(rot_err, float(fk.rotation_error_rad(X.rotation().matrix(), path.rotation[i])))
+        J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, tool, [0, 0, 0], world, world)
+        twist_err = max(twist_err, np.abs(J @ qd - np.concatenate([path.angular_velocity[i], path.velocity[i]])).max())
+        if scheme == "orbit_angle":
+            assert q[2] == pytest.approx(0.3, abs=1e-10)
+            # continuity by nearest_solution: the reference is the IK solution nearest itself
+            np.testing.assert_allclose(fk.nearest_solution(path.position[i], path.rotation[i], 0.3, q), q, atol=1e-9)
+        else:  # J⁺: the rate is the least-norm one, in the row space of J
+            null = np.linalg.svd(J)[2][-1]
+            assert abs(null @ qd) < 1e-8
+    assert pos_err < 1e-9 and rot_err < 1e-9, (pos_err, rot_err)
+    assert twist_err < 1e-8
+
+
+def test_a_pseudo_inverse_path_through_the_wrist_singularity_is_named():
+    """The J⁺ path is checked after integration (validate sees only the θ3 = 0 solution)."""
+    from diagrams.planning.pose_reference import _check_resolved_path
+
+    q0 = np.array([0.3, -0.7, 0.4, -1.1, 0.5, 0.9, -0.2])
+
+    def through_zero(s):  # θ6 goes from 0.9 rad through 0 at s = 0.6
+        q = np.repeat(q0[:, None], len(s), axis=1)
+        q[5] = 0.9 * (1 - s / 0.6)
+        return q
+
+    with pytest.raises(ValueError, match=r"meets the wrist singularity \(θ6 = .*at 5\d\.\d% of the way"):
+        _check_resolved_path(through_zero, None)
+    _check_resolved_path(lambda s: np.repeat(q0[:, None], len(s), axis=1), None)  # a bent wrist passes
+
+
+def test_the_hand_folded_into_the_arm_is_refused_and_named():
+    """Start orientation with the tool pointing back along link 2: SceneGraph finds the fingers inside link 2."""
+    from diagrams.planning.pose_reference import first_self_collision
+
+    with pytest.raises(ScenarioError, match=r"collide with itself at 0\.0% of the way.*finger_minus_x_collision and link2_collision overlap"):
+        scenario_from_yaml(BASE.replace("start_rpy: [1.5, 0.0, 3.14]", "start_rpy: [3.0, 0.2, 0.0]"))
+    # independently: a wrist bent by 175° puts the hand into link 2, a straight wrist does not
+    q = np.array([[0.3, -0.7, 0.4, -1.1, 0.0, 0.0, 0.0], [0.3, -0.7, 0.4, -1.1, 0.0, np.radians(175), 0.0]])
+    hit = first_self_collision(q)
+    assert hit is not None and hit[0] == 1 and "link2_collision" in hit[1]

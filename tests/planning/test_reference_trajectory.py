@@ -22,37 +22,16 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from diagrams.planning.joint_paths import orbit_angle_joint_path, orbit_angle_rates
-from diagrams.arm.kinematics import inverse_kinematics
 from diagrams.planning.reference_trajectory import fit_cubic_hermite, fit_hermite, hermite5_eval
-from diagrams.planning.scenario_reference import joint_reference, tip_reference
+from diagrams.planning.scenario_reference import joint_reference
 from diagrams.simulation.validation import load_scenario, scenario_from_yaml
 from diagrams.simulation.diagram import build_diagram
-from diagrams.simulation.run import simulate
-from diagrams.systems.modal_controller import ModalController, modal_controller_diagram
 from diagrams.systems.trajectory_source import QuinticTrajectorySource
 from diagrams.systems.references import ResolvedRateReference
 from diagrams.planning.trajectory import quintic_tip_path
-from diagrams.control.modal import scenario_poles
 from diagrams.planning.scenario_reference import start_configuration
 
 TOL_RAD = 1e-9  # the issue's bound, on values (rad) and rates (rad/s)
-
-ORBIT_SCENARIOS = {
-    "fig4": "",
-    # another start and goal, crossing the workspace the other way
-    "unequal_path": "start: [0.96, -0.4, 0.35]\ngoal: [-0.94, 0.54, -0.006]\nduration_s: 7.0\n",
-    # another orbit angle on the paper's path
-    "orbit_angle_0.3": "redundancy: {scheme: orbit_angle, orbit_angle_rad: 0.3, elbow: -1, shoulder: 1}\n",
-    # the other elbow and shoulder branch
-    "other_branch": "start: [0.5, -1.0, 0.6]\ngoal: [-0.3, -1.2, -0.7]\n"
-    "redundancy: {scheme: orbit_angle, orbit_angle_rad: 0.0, elbow: 1, shoulder: -1}\n",
-    # θ1 turns by more than π
-    "joint_beyond_pi": "start: [-0.0624, 0.6983, -0.1417]\ngoal: [-0.756, -1.493, 0.327]\nduration_s: 12.0\n"
-    "redundancy: {scheme: orbit_angle, orbit_angle_rad: 1.2, elbow: -1, shoulder: -1}\n",
-    # θ1 passes ±π, where atan2 wraps, so the unwrap matters
-    "across_the_wrap": "start: [-1.2, 0.6, -0.3]\ngoal: [-0.9, -0.7, 0.4]\n"
-    "redundancy: {scheme: orbit_angle, orbit_angle_rad: 0.0, elbow: 1, shoulder: 1}\n",
-}
 
 
 FIG4 = """
@@ -79,60 +58,6 @@ def _values(traj, t):
     return traj.vector_values(list(t)).T, traj.MakeDerivative().vector_values(list(t)).T
 
 
-@pytest.mark.parametrize("name", sorted(ORBIT_SCENARIOS))
-def test_orbit_angle_reference_matches_the_closed_form(name, rng):
-    s = _scenario(ORBIT_SCENARIOS[name])
-    T = s.duration_s
-    fit = joint_reference(s)
-    t = np.sort(np.concatenate([rng.uniform(0.0, T, 20000), [0.0, T]]))
-    p, v, _ = quintic_tip_path(t, s.start, s.goal, T)
-    r = s.redundancy
-    q_exp = orbit_angle_joint_path(p, r.orbit_angle_rad, r.elbow, r.shoulder, q_start=start_configuration(s))
-    qd_exp = orbit_angle_rates(q_exp, v)
-    q, qd = _values(fit.trajectory, t)
-    np.testing.assert_array_less(np.abs(q - q_exp).max(), TOL_RAD)
-    # rates: 1e-9 rad/s, or 1e-9 of the largest rate where that is larger (fit_cubic_hermite, Notes)
-    rate_bound = max(TOL_RAD, 1e-9 * np.abs(qd_exp).max())
-    assert fit.rate_tolerance_rad_s <= rate_bound * 1.001 and not fit.rate_floor_reached
-    np.testing.assert_array_less(np.abs(qd - qd_exp).max(), rate_bound)
-    np.testing.assert_allclose(q[:, 2], r.orbit_angle_rad, atol=1e-12)  # θ3 held
-    # the cases are what they claim
-    if name == "joint_beyond_pi":
-        assert np.ptp(q_exp[:, 0]) > math.pi
-    if name == "across_the_wrap":
-        assert np.ptp(inverse_kinematics(p, r.orbit_angle_rad, r.elbow, r.shoulder)[:, 0]) > 1.9 * math.pi
-        assert np.abs(np.diff(q[:, 0])).max() < 0.01  # while the reference stays continuous
-
-
-@pytest.mark.parametrize("name", ["fig4", "across_the_wrap"])
-def test_reference_holds_the_goal_after_T(name):
-    """Through the C++ TrajectorySource, as the diagram sees it: θ_d = IK(goal), θ̇_d = 0 for t > T."""
-    s = _scenario(ORBIT_SCENARIOS[name])
-    arm = build_diagram(s)
-    ctx = arm.diagram.CreateDefaultContext()
-    r = s.redundancy
-    path = quintic_tip_path(np.linspace(0, s.duration_s, 4001), s.start, s.goal, s.duration_s)[0]
-    q_goal = orbit_angle_joint_path(path, r.orbit_angle_rad, r.elbow, r.shoulder, q_start=start_configuration(s))[-1]
-    for t in (s.duration_s + 1e-6, 1.5 * s.duration_s, 2 * s.duration_s, 5 * s.duration_s):
-        ctx.SetTime(t)
-        xd = arm.desired_state_port.Eval(arm.reference.GetMyContextFromRoot(ctx))
-        np.testing.assert_allclose(xd[:4], q_goal, rtol=0, atol=1e-12)
-        np.testing.assert_array_equal(xd[4:], 0.0)
-        tip = arm.tip_state_port.Eval(arm.source.GetMyContextFromRoot(ctx))
-        np.testing.assert_allclose(tip[:3], s.goal, rtol=0, atol=1e-12)
-        np.testing.assert_array_equal(tip[3:], 0.0)
-
-
-def test_tip_reference_is_eq14(rng):
-    s = _scenario(ORBIT_SCENARIOS["unequal_path"])
-    traj = tip_reference(s)
-    t = rng.uniform(0, s.duration_s, 2000)
-    p, v, _ = quintic_tip_path(t, s.start, s.goal, s.duration_s)
-    pt, vt = _values(traj, t)
-    np.testing.assert_allclose(pt, p, rtol=0, atol=1e-13)
-    np.testing.assert_allclose(vt, v, rtol=0, atol=1e-13)
-
-
 def _rk5_resolved_rate(s, h=0.01):
     """θ_d, θ̇_d of eq. (15) by Drake's RK5 (accuracy 1e-12) on the LeafSystem path, sampled every h."""
     b = DiagramBuilder()
@@ -147,25 +72,6 @@ def _rk5_resolved_rate(s, h=0.01):
     sim.AdvanceTo(s.duration_s + 1.0)
     data = log.FindLog(ctx)
     return data.sample_times(), data.data().T
-
-
-@pytest.mark.parametrize(
-    "extra",
-    [
-        "redundancy: {scheme: pseudo_inverse}\n",
-        "start: [0.5, -1.0, 0.6]\ngoal: [-0.3, -1.2, -0.7]\nduration_s: 6.0\n"
-        "redundancy: {scheme: pseudo_inverse, elbow: 1, shoulder: -1}\n",
-    ],
-    ids=["fig5", "other_path_and_branch"],
-)
-def test_pseudo_inverse_reference_matches_a_tight_rk5_integration(extra):
-    s = _scenario(extra)
-    t, x = _rk5_resolved_rate(s)
-    q, qd = _values(joint_reference(s).trajectory, t)
-    np.testing.assert_array_less(np.abs(q - x[:, :4]).max(), TOL_RAD)
-    np.testing.assert_array_less(np.abs(qd - x[:, 4:]).max(), TOL_RAD)
-    # held after T (exactly 0 through the TrajectorySource, which zeroes derivatives beyond T)
-    assert np.abs(x[-1, 4:]).max() == 0.0 and np.abs(qd[t > s.duration_s]).max() < 1e-15
 
 
 def test_fit_cubic_hermite_meets_its_tolerance_on_a_known_function(rng):
@@ -314,209 +220,6 @@ def test_the_scenario_reference_is_quintic_with_a_fraction_of_the_cubic_knots():
     assert np.abs(y - ye).max() < 1e-10 and np.abs(dy - dye).max() < 1e-9
 
 
-@pytest.mark.parametrize("tol", [0.0, -1.0, float("nan"), 1e-16])
-def test_bad_tolerance_raises(tol):
-    with pytest.raises(ValueError, match="tolerance"):
-        joint_reference(_scenario(""), tol_rad=tol)
-
-
-def test_bad_paths_raise():
-    s = _scenario("sim_time_s: 1.0\n")
-    with pytest.raises(ValueError, match="reference must be one of trajectory, leafsystem; got 'cpp'"):
-        build_diagram(s, reference="cpp")
-    with pytest.raises(ValueError, match="controller must be one of primitives, leafsystem"):
-        build_diagram(s, controller="python")
-
-
-# --------------------------------------------------------------------------- #
-# The diagram
-# --------------------------------------------------------------------------- #
-@pytest.mark.parametrize("scheme", ["orbit_angle", "pseudo_inverse"])
-def test_trajectory_diagram_structure(scheme):
-    arm = build_diagram(_scenario(f"redundancy: {{scheme: {scheme}}}\nsim_time_s: 1.0\n"))
-    names = {s.get_name() for s in arm.diagram.GetSystems()}
-    assert {"plant", "tip_trajectory", "joint_trajectory", "gain_updater", "modal_controller"} <= names
-    assert not names & {"quintic_source", "orbit_angle_reference", "resolved_rate_reference"}
-    ctx = arm.create_context()
-    assert ctx.num_continuous_states() == 8  # the plant only: θ_d is not integrated online
-    assert ctx.num_discrete_state_groups() == 3  # the gain updater's (2) and the run monitor's maxima (1)
-    assert arm.reference_path == "trajectory" and arm.reference_fit.max_rate_error_rad_s <= 0.5e-9
-
-
-def test_primitive_controller_equals_the_python_modal_controller(rng):
-    cpp, py = modal_controller_diagram(), ModalController()
-    for _ in range(20):
-        x, xd, g = rng.normal(size=8), rng.normal(size=8), rng.normal(scale=10, size=32)
-        out = []
-        for system in (cpp, py):
-            ctx = system.CreateDefaultContext()
-            system.GetInputPort("measured_state").FixValue(ctx, x)
-            system.GetInputPort("desired_state").FixValue(ctx, xd)
-            system.GetInputPort("gains").FixValue(ctx, g)
-            out.append(system.GetOutputPort("torque").Eval(ctx).copy())
-        expected = -g.reshape(4, 8) @ (x - xd)  # eq. (9), by hand
-        np.testing.assert_allclose(out[0], expected, rtol=1e-14, atol=1e-13)
-        np.testing.assert_allclose(out[1], expected, rtol=1e-14, atol=1e-13)
-
-
-def _summary_numbers(res):
-    s = res.summary()
-    return np.array(s["max_abs_torque_Nm"]), s["max_tip_error_m"], np.array(s["final_joint_angles_rad"])
-
-
-def _assert_same_run(fast, slow, rtol):
-    tau_f, err_f, q_f = _summary_numbers(fast)
-    tau_s, err_s, q_s = _summary_numbers(slow)
-    np.testing.assert_allclose(tau_f, tau_s, rtol=rtol, atol=0)
-    np.testing.assert_allclose(err_f, err_s, rtol=rtol, atol=0)
-    # final angles: relative to 1 rad, since θ3 ends at 0 in Figs. 4 and 6
-    np.testing.assert_allclose(q_f, q_s, rtol=rtol, atol=rtol)
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("name", ["fig4", "fig6"])
-def test_paper_runs_agree_with_the_leafsystem_path(name):
-    _, s = load_scenario(name)
-    fast = simulate(s, chunks=1)
-    slow = simulate(s, chunks=1, reference="leafsystem", controller="leafsystem")
-    _assert_same_run(fast, slow, 1e-6)
-
-
-@pytest.mark.slow
-def test_fig5_agrees_with_the_leafsystem_path():
-    """At the default accuracy (1e-6) the LeafSystem path integrates θ_d online with
-    RK3 in 10 ms steps, 5e-9 rad off eq. (15), which moves Fig. 5's peak torque by
-    1.4e-6 relative (as much as the plant's own integration error does: tightening
-    the accuracy to 1e-8 moves it by 1.4e-6 too).  Both paths are therefore compared
-    at accuracy 1e-8, where the online integration is 6e-10 rad off."""
-    _, s = load_scenario("fig5", ["simulator.accuracy=1e-8"])  # the shipped scenario
-    fast = simulate(s, chunks=1)
-    slow = simulate(s, chunks=1, reference="leafsystem", controller="leafsystem")
-    _assert_same_run(fast, slow, 1e-6)
-    np.testing.assert_allclose(fast.q_desired, slow.q_desired, rtol=0, atol=2e-9)
-
-
-RETARGET = [
-    "",
-    "start: [0.5, -1.0, 0.6]\ngoal: [-0.3, -1.2, -0.7]\nduration_s: 3.0\nsim_time_s: 1.5\npayload_mass_kg: 30.0\n"
-    "redundancy: {scheme: orbit_angle, orbit_angle_rad: 0.0, elbow: 1, shoulder: -1}\n",
-    "start: [0.96, -0.4, 0.35]\ngoal: [-0.94, 0.54, -0.006]\nduration_s: 3.0\nsim_time_s: 1.5\n"
-    "redundancy: {scheme: pseudo_inverse}\n",
-    "duration_s: 2.0\nsim_time_s: 1.5\nomega_rad_s: 3.7\nzeta: 0.8\n",  # other equal poles
-    "duration_s: 2.0\nsim_time_s: 1.5\nmodal_poles: [{omega_rad_s: 2.0, zeta: 0.7}, {omega_rad_s: 3.0, zeta: 0.8}, "
-    "{omega_rad_s: 4.0, zeta: 0.9}, {omega_rad_s: 5.0, zeta: 1.0}]\n",  # one pair per mode (eq. 9)
-]
-
-
-def _assert_results_equal(a, b, rtol=1e-9):
-    for field in ("t", "q", "v", "tau", "tip", "tip_desired", "q_desired", "v_desired", "gain_update_times"):
-        x, y = getattr(a, field), getattr(b, field)
-        assert x.shape == y.shape, field
-        np.testing.assert_allclose(x, y, rtol=rtol, atol=rtol * max(1.0, np.abs(y).max()), err_msg=field)
-    assert a.gain_updates == b.gain_updates and a.integrator_steps == b.integrator_steps
-
-
-def test_retarget_equals_a_fresh_build():
-    base = _scenario("duration_s: 2.0\nsim_time_s: 1.5\n")
-    arm = build_diagram(base)
-    for extra in RETARGET[1:] + RETARGET[:1]:
-        s = _scenario(extra) if extra else base
-        arm.retarget(s)
-        assert arm.scenario is s
-        _assert_results_equal(simulate(s, diagram=arm, chunks=1), simulate(s, chunks=1))
-
-
-def test_retargeted_poles_give_the_bytes_of_a_fresh_build():
-    """ω and ζ are a parameter of the gain updater's context (``GainUpdater.set_poles``), not the diagram's structure.
-
-    Before, a change of poles was refused and a sweep over ω rebuilt its
-    diagram for every run.  The gains are computed from the same numbers
-    either way, so the runs must agree bit for bit, in the held and the
-    continuous modes, and back again to the poles the diagram was built with;
-    the reused diagram runs on its reused context (``reuse_context=True``,
-    as a sweep does), which must take each scenario's poles.
-    """
-    from diagrams.control.modal import ModalPoles
-
-    for mode in ("periodic", "continuous"):
-        base = _scenario(f"duration_s: 2.0\nsim_time_s: 1.5\ngain_update: {{mode: {mode}}}\n")
-        arm = build_diagram(base)
-        upd = arm.gain_updater
-        assert upd.default_poles == scenario_poles(base)
-        for extra in RETARGET[-2:] + [""]:
-            s = _scenario(f"gain_update: {{mode: {mode}}}\n" + extra) if extra else base
-            arm.retarget(s)
-            assert upd.default_poles == scenario_poles(base)  # the system is not changed: the context is
-            assert upd.poles(upd.GetMyContextFromRoot(arm.create_context(reuse=True))) == scenario_poles(s)
-            assert upd.poles(upd.GetMyContextFromRoot(arm.create_context())) == scenario_poles(s)
-            a, b = simulate(s, diagram=arm, chunks=1, reuse_context=True), simulate(s, chunks=1)
-            for field in ("t", "q", "v", "tau", "tip", "q_desired", "v_desired", "gain_update_times"):
-                np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=f"{mode} {extra!r}: {field}")
-            assert {k: v for k, v in a.summary().items() if k != "wall_time_s"} == {k: v for k, v in b.summary().items() if k != "wall_time_s"}
-    with pytest.raises(ValueError, match="one pair per joint"):
-        arm.gain_updater.set_poles(arm.gain_updater.CreateDefaultContext(), ModalPoles.equal(2.0, 1.0, n=3))
-    # two contexts of the one diagram, each set up for its own scenario, keep their own poles
-    other = _scenario(f"gain_update: {{mode: {mode}}}\n" + RETARGET[-1])
-    arm.retarget(other)
-    a = arm.create_context()
-    arm.retarget(base)
-    b = arm.create_context()
-    assert upd.poles(upd.GetMyContextFromRoot(a)) == scenario_poles(other) != scenario_poles(base) == upd.poles(upd.GetMyContextFromRoot(b))
-
-
-def test_retarget_refuses_what_is_built_in():
-    s = _scenario("sim_time_s: 1.0\n")
-    arm = build_diagram(s)
-    for extra, field in [
-        ("gain_update: {mode: pitch_angle}\n", "gain_update.mode"),
-        ("gain_update: {period_s: 0.1}\n", "gain_update.period_s"),
-        ("log_period_s: 0.02\n", "log_period_s"),
-    ]:
-        with pytest.raises(ValueError, match=f"retarget cannot change '{field}'"):
-            arm.retarget(_scenario("sim_time_s: 1.0\n" + extra))
-    with pytest.raises(ValueError, match="reference='trajectory'"):
-        build_diagram(s, reference="leafsystem").retarget(s)
-
-
-def _python_calls_into_systems(run):
-    """Calls from Drake into methods defined in diagrams/systems during ``run()``."""
-    import sys
-    from pathlib import Path
-
-    import diagrams.systems
-
-    root = str(Path(diagrams.systems.__file__).resolve().parent)
-    count = 0
-
-    def profile(frame, event, arg):
-        nonlocal count
-        if event == "call" and frame.f_code.co_filename.startswith(root):
-            if frame.f_back is None or not frame.f_back.f_code.co_filename.startswith(root):
-                count += 1
-
-    sys.setprofile(profile)
-    try:
-        result = run()
-    finally:
-        sys.setprofile(None)
-    return count, result
-
-
-def test_default_diagram_runs_python_only_at_gain_updates():
-    """With the C++ reference and controller, Python runs at the held-gain updates only
-    (the update and the RunMonitor's sample just after it, plus the initialisation),
-    not at every step."""
-    s = _scenario("sim_time_s: 2.0\n")
-    fast = build_diagram(s)
-    calls, res = _python_calls_into_systems(lambda: simulate(s, diagram=fast, chunks=1))
-    assert res.gain_updates == 9  # t = 0, 0.25, ..., 2.0
-    assert calls <= 3 * res.gain_updates
-    # the counter does see the Python path: several calls per integrator step
-    slow = build_diagram(s, reference="leafsystem", controller="leafsystem")
-    calls_slow, res_slow = _python_calls_into_systems(lambda: simulate(s, diagram=slow, chunks=1))
-    assert calls_slow > 3 * res_slow.integrator_steps
-
-
 NEAR_THE_ROLL_AXIS = {
     # a random move of the sweep benchmark, 5 cm from the shoulder roll axis at 1.7 m/s
     "5cm": ["start=[-1.7473084895603144, -0.750116482647314, -0.0061564794403809785]",
@@ -576,23 +279,3 @@ def test_a_sampler_that_is_not_smooth_is_refused():
 
     with pytest.raises(RuntimeError, match="could not be fitted"):
         fit_cubic_hermite(sample, 0.0, 2.1, tol_rad=1e-10, tol_rad_s=1e-9)
-
-
-def test_a_reference_that_cannot_be_fitted_falls_back_to_the_closed_form_systems(monkeypatch):
-    """If the fit fails, the diagram serves the closed form from the LeafSystems (and
-    says so), and retarget refuses with a ValueError so that a caller rebuilds."""
-    import diagrams.simulation.diagram as simulation
-
-    def refuse(*args, **kwargs):
-        raise RuntimeError("the reference could not be fitted (forced by the test)")
-
-    _, s = load_scenario("fig4", ["sim_time_s=1", "allow_truncated_run=true"])
-    fitted = build_diagram(load_scenario("fig4")[1])  # before the fit is made to fail
-    monkeypatch.setattr(simulation, "joint_reference", refuse)
-    arm = build_diagram(s)
-    assert arm.reference_path == "leafsystem" and arm.reference_fit is None
-    fallback = simulate(s, diagram=arm).summary()
-    explicit = simulate(s, reference="leafsystem").summary()
-    assert fallback["max_abs_torque_Nm"] == explicit["max_abs_torque_Nm"]
-    with pytest.raises(ValueError, match="retarget cannot fit"):
-        fitted.retarget(s)

@@ -1,44 +1,35 @@
-"""The resolved-rate alternatives: damped least squares and null-space gradient projection.
+"""Tests of :mod:`diagrams.planning.resolved_rate`.
 
-Independent references: singular-value decompositions and ``np.linalg.pinv``
-for the rate formulas, central finite differences for the objective gradients,
-Drake's ``Simulator`` (RK5, error-controlled) on an ODE LeafSystem for the
-offline integration, a hand-derived rate bound for DLS, and the simulated
-runs for the joint limits.
+Resolved-rate alternatives to the pseudo-inverse of eq. (15): damped least squares and null-space projection.
 """
 
-import json
 import math
 import warnings
 
 import numpy as np
 import pytest
+from pydrake.multibody.tree import JacobianWrtVariable
 
-from diagrams.cli.main import main
 from diagrams.arm.kinematics import forward_kinematics, tip_jacobian
-from diagrams.planning.scenario_reference import joint_reference
-from diagrams.planning.resolved_rate import (
-    RateFieldSpec,
-    SingularPathWarning,
-    _scalar_field,
-    damped_least_squares_rates,
-    dls_damping_sq,
-    dls_vs_pseudo_inverse,
-    elbow_height,
-    joint_centering,
-    null_space_projection,
-    null_space_rates,
-    rate_field,
-    scenario_joint_path,
-    singularity_measure_sq,
-)
-from diagrams.monitoring.run_stats import joint_limit_violation_rad
+from diagrams.arm.seven_dof import pose_kinematics as fk
+from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
 from diagrams.config.scenario import ScenarioError
-from diagrams.simulation.validation import load_scenario
-from diagrams.simulation.diagram import build_diagram
+from diagrams.monitoring.run_stats import joint_limit_violation_rad
+from diagrams.planning.resolved_rate import RateFieldSpec, SingularPathWarning, _scalar_field, damped_least_squares_rates, dls_damping_sq, dls_vs_pseudo_inverse, elbow_height, joint_centering, null_space_projection, null_space_rates, rate_field, scenario_joint_path, singularity_measure_sq
+from diagrams.planning.scenario_reference import joint_reference, start_configuration
 from diagrams.simulation.run import simulate
-from diagrams.planning.scenario_reference import start_configuration
+from diagrams.simulation.validation import load_scenario
 
+
+# --------------------------------------------------------------------------- #
+# The resolved-rate alternatives: damped least squares and null-space gradient projection.
+#
+# Independent references: singular-value decompositions and ``np.linalg.pinv``
+# for the rate formulas, central finite differences for the objective gradients,
+# Drake's ``Simulator`` (RK5, error-controlled) on an ODE LeafSystem for the
+# offline integration, a hand-derived rate bound for DLS, and the simulated
+# runs for the joint limits.
+# --------------------------------------------------------------------------- #
 RNG = np.random.default_rng(20261213)
 #: θ3 of the pseudo-inverse goes to 0.62 rad on the Fig. 4/5 path; these limits stop it at 0.4 rad.
 LIMITS = [[-3.2, 3.2], [-0.5, 3.2], [-0.3, 0.4], [-2.5, 0.0]]
@@ -284,16 +275,6 @@ def test_dls_allows_with_a_warning_a_path_that_the_other_schemes_refuse():
     assert 1e-3 < path.max_tip_deviation_m < 0.05
 
 
-def test_the_cli_prints_the_singularity_warning_once(tmp_path, capsys):
-    rc = main(["simulate", "--set", "redundancy.scheme=damped_least_squares", *sum((["--set", o] for o in NEAR_SHOULDER["horizontal"]), []),
-               "--set", "sim_time_s=1", "--allow-truncated", "--plots", "none", "--quiet", "--output", str(tmp_path)])
-    err = capsys.readouterr().err
-    assert rc == 0
-    assert err.count("warning:") == 1 and "near a kinematic singularity" in err and "Traceback" not in err
-    assert len(err.strip().splitlines()) == 1
-    assert json.loads((tmp_path / "summary.json").read_text())["max_reference_tip_deviation_m"] >= 0
-
-
 # --------------------------------------------------------------------------- #
 # null_space: joint limits that the pseudo-inverse violates
 # --------------------------------------------------------------------------- #
@@ -320,39 +301,6 @@ def test_null_space_elbow_height_raises_the_elbow_over_the_pseudo_inverse():
 def test_null_space_refuses_a_path_through_a_singularity():
     with pytest.raises(ScenarioError, match="singularity"):
         load_scenario("fig4", ["redundancy.scheme=null_space", "redundancy.objective=elbow_height", "start=[-0.8,0,0]", "goal=[0.8,0,0]"])
-
-
-# --------------------------------------------------------------------------- #
-# Bad input
-# --------------------------------------------------------------------------- #
-@pytest.mark.parametrize(
-    "overrides,needle",
-    [
-        (["redundancy.scheme=damped_least_squares", "redundancy.dls_damping_max_m_rad=0"], "redundancy.dls_damping_max_m_rad"),
-        (["redundancy.dls_damping_max_m_rad=.nan"], "redundancy.dls_damping_max_m_rad"),
-        (["redundancy.dls_singular_threshold_m_rad=100"], "redundancy.dls_singular_threshold_m_rad"),
-        (["redundancy.dls_path_gain=-1"], "redundancy.dls_path_gain"),
-        (["redundancy.null_space_gain=1000"], "redundancy.null_space_gain"),
-        (["redundancy.scheme=null_space", "redundancy.objective=comfort"], "redundancy.objective"),
-        (["redundancy.scheme=null_space"], "needs joint_limits_rad"),
-        (["redundancy.scheme=damped_least_square"], "redundancy.scheme"),
-        (["redundancy.scheme=null_space", f"joint_limits_rad={[[-3.2, 3.2], [-0.5, 3.2], [0.1, 0.4], [-2.5, 0.0]]}"], "joint_limits_rad"),
-    ],
-)
-def test_bad_fields_are_one_line_and_exit_2(overrides, needle, capsys, tmp_path):
-    args = ["simulate", "--plots", "none", "--quiet", "--output", str(tmp_path / "out")]
-    for o in overrides:
-        args += ["--set", o]
-    assert main(args) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and needle in err, err
-    assert not (tmp_path / "out").exists()
-
-
-def test_the_leafsystem_reference_refuses_the_offline_schemes():
-    s = load_scenario("fig4", ["redundancy.scheme=null_space", "redundancy.objective=elbow_height"])[1]
-    with pytest.raises(ValueError, match="reference='trajectory'"):
-        build_diagram(s, reference="leafsystem")
 
 
 # --------------------------------------------------------------------------- #
@@ -397,3 +345,56 @@ def test_null_space_elbow_height_follows_the_elbow_plane():
     below = lambda q: elbow_height_objective(q, (0, 0, 0), (0, 0, -1)).mean()  # noqa: E731  mean depth of the elbow (m)
     assert below(down.q) > below(pinv.q) + 1e-3 > below(up.q) + 2e-3
     assert down.max_tip_deviation_m < 1e-9
+
+
+def _random_configurations(rng, k):
+    q = rng.uniform(-math.pi, math.pi, (k, 7))
+    q[:, 5] = rng.uniform(0.3, 2.8, k) * rng.choice([-1, 1], k)  # the wrist bent
+    q[:, 3] = rng.uniform(0.3, 2.8, k)  # the elbow bent
+    return q
+
+
+def _drake_jacobian(plant, ctx, q):
+    plant.SetPositions(ctx, q)
+    return plant.CalcJacobianSpatialVelocity(
+        ctx, JacobianWrtVariable.kV, tool_frame(plant), [0, 0, 0], plant.world_frame(), plant.world_frame()
+    )
+
+
+# --------------------------------------------------------------------------- #
+# The shared formulas on the 6×7 Jacobian, against Drake and SVDs
+# --------------------------------------------------------------------------- #
+def test_singularity_measure_of_the_pose_jacobian_is_one_over_the_trace_of_the_inverse(rng):
+    plant = make_full_plant()
+    ctx = plant.CreateDefaultContext()
+    for q in _random_configurations(rng, 50):
+        J = _drake_jacobian(plant, ctx, q)
+        sig = np.linalg.svd(J, compute_uv=False)
+        measure = float(singularity_measure_sq(J @ J.T))
+        assert measure == pytest.approx(1.0 / np.sum(1.0 / sig**2), rel=1e-10)
+        assert sig[-1] ** 2 / 6 * (1 - 1e-12) <= measure <= sig[-1] ** 2 * (1 + 1e-12)
+    assert float(singularity_measure_sq(np.diag([1.0, 2.0, 3.0, 4.0, 5.0, 0.0]))) == 0.0
+
+
+def test_dls_and_null_space_rates_of_the_pose_jacobian_match_the_svd_formulas(rng):
+    plant = make_full_plant()
+    ctx = plant.CreateDefaultContext()
+    lam_max, eps = 0.1, 0.3  # a threshold large enough for the damping to be on at some of these
+    damped = 0
+    for q in _random_configurations(rng, 60):
+        J = _drake_jacobian(plant, ctx, q)
+        v = rng.normal(size=6)
+        U, sig, Vt = np.linalg.svd(J)
+        lam2 = float(dls_damping_sq(1.0 / np.sum(1.0 / sig**2), lam_max, eps))
+        damped += lam2 > 0
+        expected = Vt[:6].T @ ((sig / (sig**2 + lam2)) * (U.T @ v))
+        np.testing.assert_allclose(damped_least_squares_rates(fk.tool_jacobian(q), v, lam_max, eps), expected, rtol=0, atol=1e-10)
+        # the null-space term: k (n·∇H) n, n the last right singular vector (the 1-D self-motion)
+        grad = rng.normal(size=7)
+        term = null_space_rates(J, np.zeros(6), grad, 2.0)
+        n = Vt[-1]
+        np.testing.assert_allclose(term, 2.0 * (n @ grad) * n, rtol=0, atol=1e-12)
+        assert np.abs(J @ term).max() < 1e-12
+        # and J⁺ v from the SVD
+        np.testing.assert_allclose(null_space_rates(J, v, grad, 0.0), Vt[:6].T @ ((U.T @ v) / sig), rtol=0, atol=1e-10)
+    assert damped >= 5

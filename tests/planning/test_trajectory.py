@@ -1,8 +1,6 @@
-"""Eq. (14) for any duration, on both code paths, against the polynomial written out.
+"""Tests of :mod:`diagrams.planning.trajectory`.
 
-s(τ) = 10τ³ − 15τ⁴ + 6τ⁵, ṡ = (30τ² − 60τ³ + 30τ⁴)/T, s̈ = (60τ − 180τ² + 120τ³)/T²,
-τ = clip(t/T, 0, 1).  Durations below 1 s matter as much as the paper's 10 s.
-Tolerance 1e-12 relative (a few roundings of a degree-5 polynomial).
+The quintic minimum-jerk tip path (eq. 14) and the bandwidth rule that goes with it.
 """
 
 import math
@@ -10,10 +8,16 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.control.modal import gains_from_vector
 from diagrams.planning.trajectory import bandwidth_rule_rad_s, minimum_jerk_profile, quintic_tip_path
 
 
+# --------------------------------------------------------------------------- #
+# Eq. (14) for any duration, on both code paths, against the polynomial written out.
+#
+# s(τ) = 10τ³ − 15τ⁴ + 6τ⁵, ṡ = (30τ² − 60τ³ + 30τ⁴)/T, s̈ = (60τ − 180τ² + 120τ³)/T²,
+# τ = clip(t/T, 0, 1).  Durations below 1 s matter as much as the paper's 10 s.
+# Tolerance 1e-12 relative (a few roundings of a degree-5 polynomial).
+# --------------------------------------------------------------------------- #
 def by_hand(t, T):
     tau = min(max(t / T, 0.0), 1.0)
     return (
@@ -55,6 +59,19 @@ def test_bad_duration_names_it(T):
         bandwidth_rule_rad_s(T)
 
 
-def test_bad_gain_vector_names_its_shape():
-    with pytest.raises(ValueError, match=r"gain vector must have 2n² entries for n joints \(32 for 4, 98 for 7\), got shape \(31,\)"):
-        gains_from_vector(np.zeros(31))
+START = np.array([-0.8, 1.0, 0.6])
+
+
+GOAL = np.array([0.6, 1.2, -0.8])
+
+
+def test_quintic_path_is_eq14():
+    T = 7.0
+    for t in np.linspace(0, T, 15):
+        tau = t / T
+        p, v, a = quintic_tip_path(t, START, GOAL, T)
+        np.testing.assert_allclose(p, START + (10 * tau**3 - 15 * tau**4 + 6 * tau**5) * (GOAL - START), atol=1e-15)
+        np.testing.assert_allclose(v, (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / T * (GOAL - START), atol=1e-15)
+        np.testing.assert_allclose(a, (60 * tau - 180 * tau**2 + 120 * tau**3) / T**2 * (GOAL - START), atol=1e-15)
+    with pytest.raises(ValueError, match=r"duration T must be finite and > 0 s"):
+        quintic_tip_path(0.0, START, GOAL, 0.0)

@@ -13,7 +13,6 @@ import sys
 import pytest
 
 from diagrams.plots import plot_worker
-from diagrams.cli.main import main
 from diagrams.simulation.validation import load_scenario
 from diagrams.simulation.run import simulate
 
@@ -55,52 +54,6 @@ def test_a_failing_worker_reports_why_and_leaves_no_file(results, tmp_path, comm
     path, why = plot_worker.OverviewWorker(command).finish(results["fig4"], tmp_path)
     assert path is None and reason in why
     assert not (tmp_path / "overview.png").exists()
-
-
-def test_the_command_line_draws_the_overview_itself_when_the_worker_fails(tmp_path, monkeypatch, capsys):
-    real = plot_worker.OverviewWorker.__init__
-
-    def broken(self, command=None):
-        real(self, [sys.executable, "-c", "import sys; sys.stderr.write('no matplotlib here\\n'); sys.exit(1)"])
-
-    monkeypatch.setattr(plot_worker.OverviewWorker, "__init__", broken)
-    out = tmp_path / "o"
-    assert main(["simulate", "--set", "duration_s=1", "--quiet", "--output", str(out)]) == 0
-    err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["redundant-arm simulate: the plot worker did not draw overview.png (no matplotlib here); drawing it here"]
-    assert (out / "overview.png").stat().st_size > 10_000
-
-
-class _Spy(plot_worker.OverviewWorker):
-    made = []
-
-    def __init__(self, command=None):
-        super().__init__(command)
-        type(self).made.append(self)
-
-
-@pytest.mark.parametrize(
-    "argv, started, rc",
-    [
-        (["simulate", "--set", "duration_s=1", "--quiet"], 1, 0),  # started before argparse, used
-        (["simulate", "--set", "duration_s=1", "--quiet", "--no-plots"], 0, 0),
-        (["simulate", "--set", "duration_s=1", "--quiet", "--plots", "none"], 0, 0),
-        (["simulate", "--set", "duration_s=1", "--quiet", "--plots=overview"], 1, 0),  # started by cmd_simulate
-        (["simulate", "--set", "duration_s=1", "--quiet", "--no-plot"], 0, 0),  # argparse's abbreviation
-        (["simulate", "--set", "duration_s=-1", "--quiet"], 1, 2),  # bad input: the worker is stopped
-        (["simulate", "--bogus"], 1, 2),  # a usage error: started on the words, stopped by main
-    ],
-)
-def test_the_worker_is_started_only_for_the_overview_and_never_outlives_the_command(tmp_path, monkeypatch, argv, started, rc):
-    monkeypatch.setattr(plot_worker, "OverviewWorker", _Spy)
-    _Spy.made = []
-    out = tmp_path / "o"
-    assert main(argv + ["--output", str(out)]) == rc
-    assert len(_Spy.made) == started
-    for w in _Spy.made:
-        assert w._proc is None  # handed its job or closed: nothing left running
-    if rc == 0:
-        assert (out / "overview.png").exists() == bool(started)
 
 
 def test_a_worker_closed_after_its_job_was_handed_over_leaves_nothing_running(results, tmp_path):

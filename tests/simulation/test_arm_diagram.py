@@ -1,13 +1,6 @@
-"""A diagram's reusable context (``ArmDiagram.create_context(reuse=True)``, ``simulate(reuse_context=True)``).
+"""Tests of :mod:`diagrams.simulation.arm_diagram`.
 
-A sweep worker runs every sample on one context per diagram, reset between
-runs, because contexts allocated later lie far from the diagram in memory
-and slow Drake's per-step work (see ``ArmDiagram.create_context``).  The
-independent reference here is a run on a new context
-(``CreateDefaultContext``), the path every run took before: a run on the
-reset context must give the same bytes, whatever ran on it before (another
-scenario, a run that failed part-way), and results returned earlier must not
-change when the context is used again.
+ArmDiagram: one built diagram of an arm under modal control, and the pieces every arm's diagram shares.
 """
 
 from __future__ import annotations
@@ -17,12 +10,29 @@ import threading
 
 import numpy as np
 import pytest
+from pydrake.common.yaml import yaml_dump, yaml_load
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.primitives import VectorLogSink
 
-from diagrams.simulation.validation import load_scenario
-from diagrams.simulation.arm_diagram import SimulationDiverged
+from diagrams.control.modal import scenario_poles
+from diagrams.simulation.arm_diagram import SimulationDiverged, sample_period_s
 from diagrams.simulation.diagram import build_diagram
 from diagrams.simulation.run import simulate
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml
 
+
+# --------------------------------------------------------------------------- #
+# A diagram's reusable context (``ArmDiagram.create_context(reuse=True)``, ``simulate(reuse_context=True)``).
+#
+# A sweep worker runs every sample on one context per diagram, reset between
+# runs, because contexts allocated later lie far from the diagram in memory
+# and slow Drake's per-step work (see ``ArmDiagram.create_context``).  The
+# independent reference here is a run on a new context
+# (``CreateDefaultContext``), the path every run took before: a run on the
+# reset context must give the same bytes, whatever ran on it before (another
+# scenario, a run that failed part-way), and results returned earlier must not
+# change when the context is used again.
+# --------------------------------------------------------------------------- #
 _ARRAYS = ("t", "q", "v", "tau", "tau_applied", "tip", "tip_desired", "q_desired", "v_desired", "gain_update_times")
 
 
@@ -137,3 +147,217 @@ def test_each_thread_gets_its_own_reusable_context():
     assert theirs[0] is theirs[1]  # reused within the thread
     assert theirs[0] is not mine  # never shared between threads
     assert arm.create_context() is not mine  # without reuse, a new context as before
+
+
+# --------------------------------------------------------------------------- #
+# ``log_at``: samples on the 10 ms clock, or at the integrator's own step ends.
+#
+# With ``log_at: steps`` no clock ends a step, so the integrator's error control
+# alone chooses the steps.  The independent checks: the same run on the clock
+# (another step sequence of the same error-controlled integration, so the two
+# agree within the integrator's accuracy, not to rounding), Drake's own
+# per-step loggers, and the step counts the simulator reports.
+# --------------------------------------------------------------------------- #
+@pytest.fixture(scope="module")
+def fig4_both():
+    out = {}
+    for log_at in ("clock", "steps"):
+        _, s = load_scenario("fig4", [f"log_at={log_at}"])
+        arm = build_diagram(s)
+        out[log_at] = (arm, simulate(s, diagram=arm))
+    return out
+
+
+def test_steps_take_fewer_steps_and_agree_with_the_clock_within_the_integrator_accuracy(fig4_both):
+    clock, steps = fig4_both["clock"][1], fig4_both["steps"][1]
+    # The 10 ms clock ends 2000 steps of the 20 s run by itself; error control
+    # alone needs fewer than half as many on Fig. 4 (measured 740 against 2002).
+    assert clock.integrator_steps >= 2000
+    assert steps.integrator_steps < 0.5 * clock.integrator_steps
+    a, b = clock.summary(), steps.summary()
+    # accuracy 1e-6 per step: the peaks and errors agree to well under 1e-4
+    # relative (measured 1.4e-5 on the torque peaks, 7e-6 on the tip error)
+    np.testing.assert_allclose(b["max_abs_torque_Nm"], a["max_abs_torque_Nm"], rtol=1e-4)
+    np.testing.assert_allclose(b["max_tip_error_m"], a["max_tip_error_m"], rtol=1e-4)
+    np.testing.assert_allclose(b["max_joint_rate_rad_s"], a["max_joint_rate_rad_s"], rtol=1e-4)
+    np.testing.assert_allclose(b["final_joint_angles_rad"], a["final_joint_angles_rad"], atol=1e-9)
+    assert b["gain_updates"] == a["gain_updates"] == 81  # at t = 0 and every 0.25 s to 20 s
+
+
+def test_step_samples_are_the_step_ends_and_end_at_the_final_instant(fig4_both):
+    arm, r = fig4_both["steps"]
+    assert sample_period_s(arm.scenario) is None
+    assert r.t[0] == 0.0 and r.t[-1] == pytest.approx(20.0, abs=1e-12)
+    assert np.all(np.diff(r.t) > 0)
+    # the clock's ticks are not among them (a 10 ms grid would be)
+    assert np.count_nonzero(np.isclose(np.mod(r.t + 1e-9, 0.01), 0.0, atol=1e-6)) < 0.5 * len(r.t)
+    # every sample is a step end seen by Drake's per-step logger (the same values)
+    ctx = arm.create_context()
+    sim = Simulator(arm.diagram, ctx)
+    ApplySimulatorConfig(arm.scenario.simulator, sim)
+    sim.Initialize()
+    sim.AdvanceTo(arm.scenario.sim_time)
+    assert len(r.t) >= 0.9 * sim.get_num_steps_taken()  # log_period_s = 10 ms keeps nearly every step
+    log = arm.step_loggers["torque"].FindLog(ctx)
+    idx = np.searchsorted(log.sample_times(), r.t)
+    np.testing.assert_array_equal(log.sample_times()[idx], r.t)
+    np.testing.assert_allclose(log.data().T[idx], r.tau, rtol=0, atol=1e-12)
+
+
+def test_a_coarser_log_period_thins_the_step_samples_and_changes_no_summary():
+    _, fine = load_scenario("fig5", ["log_at=steps"])
+    _, coarse = load_scenario("fig5", ["log_at=steps", "log_period_s=1.0"])
+    a, b = simulate(fine), simulate(coarse)
+    assert len(b.t) == 21  # 0, 1, ..., 20 s
+    # each kept sample is the step end nearest a whole second (steps are at most 0.05 s)
+    assert np.all(np.abs(b.t - np.round(b.t)) <= 0.025 + 1e-12)
+    assert set(b.t.tolist()) <= set(a.t.tolist())
+    sa, sb = a.summary(), b.summary()
+    for key in ("max_abs_torque_Nm", "max_tip_error_m", "final_joint_angles_rad", "integrator_steps", "gain_updates"):
+        assert sa[key] == sb[key], key
+
+
+def test_retarget_refuses_another_log_at(fig4_both):
+    arm = fig4_both["steps"][0]
+    _, other = load_scenario("fig4", ["log_at=clock"])
+    with pytest.raises(ValueError, match="cannot change 'log_at'"):
+        arm.retarget(other)
+
+
+@pytest.mark.parametrize("name", ["full_move_and_turn", "pick_and_place"])
+def test_the_full_arm_and_a_task_log_at_steps_too(name):
+    runs = {}
+    for log_at in ("clock", "steps"):
+        _, s = load_scenario(name, [f"log_at={log_at}"])
+        runs[log_at] = simulate(s)
+    clock, steps = runs["clock"], runs["steps"]
+    assert steps.integrator_steps < 0.5 * clock.integrator_steps
+    # (a task's `auto` durations come from planning runs of their own, so its
+    # length moves with log_at too, within the same accuracy)
+    assert np.all(np.diff(steps.t) > 0) and steps.t[-1] == pytest.approx(steps.sim_time_s, abs=1e-12)
+    assert steps.sim_time_s == pytest.approx(clock.sim_time_s, rel=1e-5)
+    a, b = clock.summary(), steps.summary()
+    np.testing.assert_allclose(b["max_abs_torque_Nm"], a["max_abs_torque_Nm"], rtol=1e-4)
+    np.testing.assert_allclose(b["max_tip_error_m"], a["max_tip_error_m"], rtol=1e-4)
+
+
+FIG4 = """
+start: [-0.8, 1.0, 0.6]
+goal: [0.6, 1.2, -0.8]
+duration_s: 10.0
+sim_time_s: 20.0
+allow_truncated_run: true  # several tests look at the first seconds only
+omega_rad_s: 2.4
+zeta: 1.0
+gain_update: {mode: periodic, period_s: 0.25}
+redundancy: {scheme: orbit_angle, orbit_angle_rad: 0.0, elbow: -1, shoulder: 1}
+"""
+
+
+def _scenario(extra: str):
+    """Fig. 4 with the top-level fields of ``extra`` (YAML) replaced."""
+    data = yaml_load(data=FIG4)
+    data.update(yaml_load(data=extra) if extra.strip() else {})
+    return scenario_from_yaml(yaml_dump(data))
+
+
+RETARGET = [
+    "",
+    "start: [0.5, -1.0, 0.6]\ngoal: [-0.3, -1.2, -0.7]\nduration_s: 3.0\nsim_time_s: 1.5\npayload_mass_kg: 30.0\n"
+    "redundancy: {scheme: orbit_angle, orbit_angle_rad: 0.0, elbow: 1, shoulder: -1}\n",
+    "start: [0.96, -0.4, 0.35]\ngoal: [-0.94, 0.54, -0.006]\nduration_s: 3.0\nsim_time_s: 1.5\n"
+    "redundancy: {scheme: pseudo_inverse}\n",
+    "duration_s: 2.0\nsim_time_s: 1.5\nomega_rad_s: 3.7\nzeta: 0.8\n",  # other equal poles
+    "duration_s: 2.0\nsim_time_s: 1.5\nmodal_poles: [{omega_rad_s: 2.0, zeta: 0.7}, {omega_rad_s: 3.0, zeta: 0.8}, "
+    "{omega_rad_s: 4.0, zeta: 0.9}, {omega_rad_s: 5.0, zeta: 1.0}]\n",  # one pair per mode (eq. 9)
+]
+
+
+def _assert_results_equal(a, b, rtol=1e-9):
+    for field in ("t", "q", "v", "tau", "tip", "tip_desired", "q_desired", "v_desired", "gain_update_times"):
+        x, y = getattr(a, field), getattr(b, field)
+        assert x.shape == y.shape, field
+        np.testing.assert_allclose(x, y, rtol=rtol, atol=rtol * max(1.0, np.abs(y).max()), err_msg=field)
+    assert a.gain_updates == b.gain_updates and a.integrator_steps == b.integrator_steps
+
+
+def test_retarget_equals_a_fresh_build():
+    base = _scenario("duration_s: 2.0\nsim_time_s: 1.5\n")
+    arm = build_diagram(base)
+    for extra in RETARGET[1:] + RETARGET[:1]:
+        s = _scenario(extra) if extra else base
+        arm.retarget(s)
+        assert arm.scenario is s
+        _assert_results_equal(simulate(s, diagram=arm, chunks=1), simulate(s, chunks=1))
+
+
+def test_retargeted_poles_give_the_bytes_of_a_fresh_build():
+    """ω and ζ are a parameter of the gain updater's context (``GainUpdater.set_poles``), not the diagram's structure.
+
+    Before, a change of poles was refused and a sweep over ω rebuilt its
+    diagram for every run.  The gains are computed from the same numbers
+    either way, so the runs must agree bit for bit, in the held and the
+    continuous modes, and back again to the poles the diagram was built with;
+    the reused diagram runs on its reused context (``reuse_context=True``,
+    as a sweep does), which must take each scenario's poles.
+    """
+    from diagrams.control.modal import ModalPoles
+
+    for mode in ("periodic", "continuous"):
+        base = _scenario(f"duration_s: 2.0\nsim_time_s: 1.5\ngain_update: {{mode: {mode}}}\n")
+        arm = build_diagram(base)
+        upd = arm.gain_updater
+        assert upd.default_poles == scenario_poles(base)
+        for extra in RETARGET[-2:] + [""]:
+            s = _scenario(f"gain_update: {{mode: {mode}}}\n" + extra) if extra else base
+            arm.retarget(s)
+            assert upd.default_poles == scenario_poles(base)  # the system is not changed: the context is
+            assert upd.poles(upd.GetMyContextFromRoot(arm.create_context(reuse=True))) == scenario_poles(s)
+            assert upd.poles(upd.GetMyContextFromRoot(arm.create_context())) == scenario_poles(s)
+            a, b = simulate(s, diagram=arm, chunks=1, reuse_context=True), simulate(s, chunks=1)
+            for field in ("t", "q", "v", "tau", "tip", "q_desired", "v_desired", "gain_update_times"):
+                np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=f"{mode} {extra!r}: {field}")
+            assert {k: v for k, v in a.summary().items() if k != "wall_time_s"} == {k: v for k, v in b.summary().items() if k != "wall_time_s"}
+    with pytest.raises(ValueError, match="one pair per joint"):
+        arm.gain_updater.set_poles(arm.gain_updater.CreateDefaultContext(), ModalPoles.equal(2.0, 1.0, n=3))
+    # two contexts of the one diagram, each set up for its own scenario, keep their own poles
+    other = _scenario(f"gain_update: {{mode: {mode}}}\n" + RETARGET[-1])
+    arm.retarget(other)
+    a = arm.create_context()
+    arm.retarget(base)
+    b = arm.create_context()
+    assert upd.poles(upd.GetMyContextFromRoot(a)) == scenario_poles(other) != scenario_poles(base) == upd.poles(upd.GetMyContextFromRoot(b))
+
+
+def test_retarget_refuses_what_is_built_in():
+    s = _scenario("sim_time_s: 1.0\n")
+    arm = build_diagram(s)
+    for extra, field in [
+        ("gain_update: {mode: pitch_angle}\n", "gain_update.mode"),
+        ("gain_update: {period_s: 0.1}\n", "gain_update.period_s"),
+        ("log_period_s: 0.02\n", "log_period_s"),
+    ]:
+        with pytest.raises(ValueError, match=f"retarget cannot change '{field}'"):
+            arm.retarget(_scenario("sim_time_s: 1.0\n" + extra))
+    with pytest.raises(ValueError, match="reference='trajectory'"):
+        build_diagram(s, reference="leafsystem").retarget(s)
+
+
+def test_no_logger_is_connected_to_the_trajectory_sources_and_applied_torque_shares_the_torque_log():
+    _, s = load_scenario("fig4", ["log_at=steps"])
+    arm = build_diagram(s)
+    sinks = [sys for sys in arm.diagram.GetSystems() if isinstance(sys, VectorLogSink)]
+    sources = {arm.source, arm.reference}
+    graph = arm.diagram.GetGraphvizString()
+    for sink in sinks:
+        assert sink.get_name().startswith("step_log_")
+    # the torque just after each gain update is the GainUpdater's own record, not a logger
+    assert {sink.get_name() for sink in sinks} == {"step_log_state", "step_log_torque"}
+    assert not isinstance(arm.step_loggers["torque_after_update"], VectorLogSink)
+    assert arm.step_loggers["applied_torque"] is arm.step_loggers["torque"]
+    assert all(src.get_name() in graph for src in sources)
+    # with a drive between the controller and the plant, the applied torque is logged on its own
+    _, d = load_scenario("fig4", ["log_at=steps", "motor.model=first_order"])
+    driven = build_diagram(d)
+    assert driven.step_loggers["applied_torque"] is not driven.step_loggers["torque"]
+    assert isinstance(driven.step_loggers["applied_torque"], VectorLogSink)

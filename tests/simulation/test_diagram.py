@@ -1,22 +1,26 @@
-"""The assembled diagram: structure, closed-loop dynamics, and the zero-order hold on the gains."""
-
-import math
+"""Tests of :mod:`diagrams.simulation.diagram`: The closed-loop diagram of a scenario, and running it."""
 
 import numpy as np
 import pytest
+from pydrake.common.yaml import yaml_dump, yaml_load
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.primitives import LogVectorOutput
 
-from diagrams.arm.parameters import EFFORT_LIMIT_NM
+from diagrams.arm import kinematics as kin
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.kinematics import inverse_kinematics
-from diagrams.control.modal import equal_pole_gains, gains_from_vector, gains_to_vector
-from diagrams.simulation.validation import scenario_from_yaml
+from diagrams.arm.parameters import EFFORT_LIMIT_NM
+from diagrams.config.scenario import Scenario
+from diagrams.control.modal import gains_from_vector
+from diagrams.planning.joint_paths import orbit_angle_rates, unwrap_to
+from diagrams.planning.trajectory import quintic_tip_path
 from diagrams.simulation.diagram import build_diagram
 from diagrams.simulation.run import simulate
-from diagrams.planning.trajectory import quintic_tip_path
-from diagrams.planning.joint_paths import orbit_angle_rates, unwrap_to
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml
 
+
+# --------------------------------------------------------------------------- #
+# The assembled diagram: structure, closed-loop dynamics, and the zero-order hold on the gains.
+# --------------------------------------------------------------------------- #
 SHORT = """
 start: [-0.8, 1.0, 0.6]
 goal: [0.6, 1.2, -0.8]
@@ -101,62 +105,250 @@ def test_closed_loop_derivatives_are_Minv_tau_minus_Cv(payload, modelled, rng):
     np.testing.assert_allclose(plant_xdot[4:], expected, rtol=1e-9, atol=1e-12)
 
 
+def test_paper_scenario_is_still_the_4dof_arm():
+    _, s = load_scenario("fig4")
+    arm = build_diagram(s)
+    assert arm.plant.num_positions() == 4 and arm.gain_updater.GetOutputPort("gains").size() == 32
+    assert arm.gain_updater.pitch_joints == (1, 3)
+    assert "max_orientation_error_rad" not in simulate(s).summary()
+
+
+def test_the_scenario_plant_carries_the_limits():
+    from diagrams.simulation.diagram import build_diagram
+
+    _, s = load_scenario("fig4")
+    q = kin.inverse_kinematics(np.linspace(s.start, s.goal, 2001), 0.0, -1, 1)
+    limits = [[float(a) - 0.1, float(b) + 0.1] for a, b in zip(q.min(axis=0), q.max(axis=0))]
+    s.joint_limits_rad = limits
+    d = build_diagram(s)
+    np.testing.assert_array_equal(d.plant.GetPositionLowerLimits(), [lo for lo, _ in limits])
+    np.testing.assert_array_equal(d.plant.GetPositionUpperLimits(), [hi for _, hi in limits])
+
+
+def test_the_simulated_plant_is_wired_to_its_scene_graph_only_where_something_needs_it(monkeypatch):
+    """build_diagram wires plant and SceneGraph (poses one way, the query object the other) only
+    for a wall's contact or a Meshcat drawing; the arm has no collision geometry, so a run is the
+    same without the wiring: q, τ and the summary of a Fig. 4 run equal, as bytes, those of the
+    same run with the plant and SceneGraph wired as AddMultibodyPlantSceneGraph does."""
+    import diagrams.arm.model as model
+    import diagrams.simulation.diagram as simulation
+    from pydrake.geometry import Role
+    from diagrams.simulation.validation import load_scenario
+
+    def wired(arm):
+        sg, plant = arm.scene_graph, arm.plant
+        ports = {(id(sys), i) for sys, i in arm.diagram.connection_map()}
+        pose = (id(sg), sg.get_source_pose_port(plant.get_source_id()).get_index())
+        query = (id(plant), plant.get_geometry_query_input_port().get_index())
+        assert (pose in ports) == (query in ports)
+        return pose in ports
+
+    _, s = load_scenario("fig4", ["duration_s=2", "sim_time_s=3"])
+    arm = simulation.build_diagram(s)
+    assert not wired(arm)
+    assert arm.scene_graph.model_inspector().NumGeometriesWithRole(Role.kIllustration) > 0  # still registered
+    assert arm.scene_graph.model_inspector().NumGeometriesWithRole(Role.kProximity) == 0  # nothing to collide
+    _, w = load_scenario("fig4", ["duration_s=2", "sim_time_s=3", "wall.point=[-1.5, 0, 0]", "wall.normal=[1, 0, 0]"])
+    assert wired(simulation.build_diagram(w))
+    a = simulation.simulate_move(s, diagram=arm)
+    real = model.add_arm_with_scene_graph
+    monkeypatch.setattr(simulation, "add_arm_with_scene_graph", lambda *args, **kw: real(*args, **{**kw, "connect_geometry": True}))
+    wired_arm = simulation.build_diagram(s)
+    assert wired(wired_arm)
+    b = simulation.simulate_move(s, diagram=wired_arm)
+    assert a.q.tobytes() == b.q.tobytes() and a.tau.tobytes() == b.tau.tobytes()
+    sa, sb = a.summary(), b.summary()
+    sa.pop("wall_time_s"), sb.pop("wall_time_s")
+    assert sa == sb
+
+
+def test_saturation_is_seen_on_either_side():
+    """A run whose commanded torque exceeds the limit only on the negative side is saturated."""
+    from diagrams.simulation.diagram import SimulationResult
+
+    k, n = 5, 4
+    tau = np.zeros((k, n))
+    tau[2, 1] = -250.0
+    z = np.zeros((k, n))
+    r = SimulationResult(
+        t=np.arange(k, dtype=float), q=z, v=z, tau=tau, tip=np.zeros((k, 3)), tip_desired=np.zeros((k, 3)),
+        q_desired=z, v_desired=z, gain_update_times=np.zeros(0), gain_updates=0, sim_time_s=4.0, wall_time_s=0.0,
+    )
+    assert r.saturated and r.summary()["saturated"] is True
+    tau[2, 1] = -150.0
+    r2 = SimulationResult(
+        t=np.arange(k, dtype=float), q=z, v=z, tau=tau, tip=np.zeros((k, 3)), tip_desired=np.zeros((k, 3)),
+        q_desired=z, v_desired=z, gain_update_times=np.zeros(0), gain_updates=0, sim_time_s=4.0, wall_time_s=0.0,
+    )
+    assert not r2.saturated
+
+
+FIG4 = """
+start: [-0.8, 1.0, 0.6]
+goal: [0.6, 1.2, -0.8]
+duration_s: 10.0
+sim_time_s: 20.0
+allow_truncated_run: true  # several tests look at the first seconds only
+omega_rad_s: 2.4
+zeta: 1.0
+gain_update: {mode: periodic, period_s: 0.25}
+redundancy: {scheme: orbit_angle, orbit_angle_rad: 0.0, elbow: -1, shoulder: 1}
+"""
+
+
+def _reference_scenario(extra: str):
+    """Fig. 4 with the top-level fields of ``extra`` (YAML) replaced."""
+    data = yaml_load(data=FIG4)
+    data.update(yaml_load(data=extra) if extra.strip() else {})
+    return scenario_from_yaml(yaml_dump(data))
+
+
+def test_bad_paths_raise():
+    s = _reference_scenario("sim_time_s: 1.0\n")
+    with pytest.raises(ValueError, match="reference must be one of trajectory, leafsystem; got 'cpp'"):
+        build_diagram(s, reference="cpp")
+    with pytest.raises(ValueError, match="controller must be one of primitives, leafsystem"):
+        build_diagram(s, controller="python")
+
+
 # --------------------------------------------------------------------------- #
-# The zero-order hold
+# The diagram
 # --------------------------------------------------------------------------- #
-@pytest.mark.parametrize("sim_time, period", [(3.0, 0.25), (3.1, 0.25), (1.0, 0.3), (2.0, 0.1)])
-def test_periodic_update_count(sim_time, period):
-    s = _scenario(f"gain_update: {{mode: periodic, period_s: {period}}}\n", sim_time_s=sim_time)
-    res = simulate(s, chunks=1)
-    expected = math.floor(sim_time / period + 1e-9) + 1  # t = 0, period, 2 period, ... <= sim_time
-    assert res.gain_updates == expected
-    np.testing.assert_allclose(res.gain_update_times, np.arange(expected) * period, atol=1e-9)
+@pytest.mark.parametrize("scheme", ["orbit_angle", "pseudo_inverse"])
+def test_trajectory_diagram_structure(scheme):
+    arm = build_diagram(_reference_scenario(f"redundancy: {{scheme: {scheme}}}\nsim_time_s: 1.0\n"))
+    names = {s.get_name() for s in arm.diagram.GetSystems()}
+    assert {"plant", "tip_trajectory", "joint_trajectory", "gain_updater", "modal_controller"} <= names
+    assert not names & {"quintic_source", "orbit_angle_reference", "resolved_rate_reference"}
+    ctx = arm.create_context()
+    assert ctx.num_continuous_states() == 8  # the plant only: θ_d is not integrated online
+    assert ctx.num_discrete_state_groups() == 3  # the gain updater's (2) and the run monitor's maxima (1)
+    assert arm.reference_path == "trajectory" and arm.reference_fit.max_rate_error_rad_s <= 0.5e-9
 
 
-def test_gains_are_held_between_updates():
-    s = _scenario("gain_update: {mode: periodic, period_s: 0.25}\nlog_period_s: 0.005\n")
-    res = simulate(s, chunks=1, log_gains=True)
-    t, G, q = res.t, res.gains, res.q
-    updates = np.arange(0.0, s.sim_time + 1e-9, 0.25)
-    for k, t_k in enumerate(updates):
-        # samples strictly after this update and at or before the next one
-        t_next = updates[k + 1] if k + 1 < len(updates) else np.inf
-        sel = (t > t_k + 1e-9) & (t <= t_next + 1e-9)
-        if not sel.any():
-            continue
-        block = G[sel]
-        np.testing.assert_array_equal(block, np.broadcast_to(block[0], block.shape))  # constant: a hold
-        # ... equal to eq. (11) from the measured q at the update instant
-        i_k = int(np.argmin(np.abs(t - t_k)))
-        expected = gains_to_vector(*equal_pole_gains(mass_matrix(q[i_k]), 2.4, 1.0))
-        np.testing.assert_allclose(block[0], expected, rtol=0, atol=1e-9 * np.abs(expected).max())
-    # and the held gains do change from one update to the next (the arm moves)
-    assert np.abs(np.diff(G, axis=0)).max() > 1e-3
+def _summary_numbers(res):
+    s = res.summary()
+    return np.array(s["max_abs_torque_Nm"]), s["max_tip_error_m"], np.array(s["final_joint_angles_rad"])
 
 
-def test_pitch_angle_mode_updates_by_the_5_degree_rule():
-    """Replay the rule on the logged pitch angles: an update at a check instant iff
-    θ2 or θ4 has moved ≥ 5° since the previous update."""
-    check = 0.01
-    # 10 s: long enough for the pitch joints to sweep many 5° steps
-    s = _scenario(f"gain_update: {{mode: pitch_angle, threshold_deg: 5.0, check_period_s: {check}}}\nlog_period_s: {check}\n", 10.0)
-    res = simulate(s, chunks=1)
-    times = res.gain_update_times
-    assert res.gain_updates == len(times) >= 5
-    assert times[0] == 0.0
-    # replay at the check instants (log samples are at the same instants)
-    thr = math.radians(5.0)
-    last = res.q[0, [1, 3]]
-    replay = [0.0]
-    for tk, qk in zip(res.t[1:], res.q[1:]):
-        if np.max(np.abs(qk[[1, 3]] - last)) >= thr:
-            replay.append(tk)
-            last = qk[[1, 3]]
-    np.testing.assert_allclose(times, replay, atol=1e-9)
+def _assert_same_run(fast, slow, rtol):
+    tau_f, err_f, q_f = _summary_numbers(fast)
+    tau_s, err_s, q_s = _summary_numbers(slow)
+    np.testing.assert_allclose(tau_f, tau_s, rtol=rtol, atol=0)
+    np.testing.assert_allclose(err_f, err_s, rtol=rtol, atol=0)
+    # final angles: relative to 1 rad, since θ3 ends at 0 in Figs. 4 and 6
+    np.testing.assert_allclose(q_f, q_s, rtol=rtol, atol=rtol)
 
 
-def test_continuous_mode_counts_gain_evaluations():
-    s = _scenario("gain_update: {mode: continuous}\n")
-    res = simulate(s, chunks=1)
-    assert len(res.gain_update_times) == 0
-    assert res.gain_updates > res.integrator_steps  # at least one evaluation per step
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["fig4", "fig6"])
+def test_paper_runs_agree_with_the_leafsystem_path(name):
+    _, s = load_scenario(name)
+    fast = simulate(s, chunks=1)
+    slow = simulate(s, chunks=1, reference="leafsystem", controller="leafsystem")
+    _assert_same_run(fast, slow, 1e-6)
+
+
+@pytest.mark.slow
+def test_fig5_agrees_with_the_leafsystem_path():
+    """At the default accuracy (1e-6) the LeafSystem path integrates θ_d online with
+    RK3 in 10 ms steps, 5e-9 rad off eq. (15), which moves Fig. 5's peak torque by
+    1.4e-6 relative (as much as the plant's own integration error does: tightening
+    the accuracy to 1e-8 moves it by 1.4e-6 too).  Both paths are therefore compared
+    at accuracy 1e-8, where the online integration is 6e-10 rad off."""
+    _, s = load_scenario("fig5", ["simulator.accuracy=1e-8"])  # the shipped scenario
+    fast = simulate(s, chunks=1)
+    slow = simulate(s, chunks=1, reference="leafsystem", controller="leafsystem")
+    _assert_same_run(fast, slow, 1e-6)
+    np.testing.assert_allclose(fast.q_desired, slow.q_desired, rtol=0, atol=2e-9)
+
+
+def _python_calls_into_systems(run):
+    """Calls from Drake into methods defined in diagrams/systems during ``run()``."""
+    import sys
+    from pathlib import Path
+
+    import diagrams.systems
+
+    root = str(Path(diagrams.systems.__file__).resolve().parent)
+    count = 0
+
+    def profile(frame, event, arg):
+        nonlocal count
+        if event == "call" and frame.f_code.co_filename.startswith(root):
+            if frame.f_back is None or not frame.f_back.f_code.co_filename.startswith(root):
+                count += 1
+
+    sys.setprofile(profile)
+    try:
+        result = run()
+    finally:
+        sys.setprofile(None)
+    return count, result
+
+
+def test_default_diagram_runs_python_only_at_gain_updates():
+    """With the C++ reference and controller, Python runs at the held-gain updates only
+    (the update and the RunMonitor's sample just after it, plus the initialisation),
+    not at every step."""
+    s = _reference_scenario("sim_time_s: 2.0\n")
+    fast = build_diagram(s)
+    calls, res = _python_calls_into_systems(lambda: simulate(s, diagram=fast, chunks=1))
+    assert res.gain_updates == 9  # t = 0, 0.25, ..., 2.0
+    assert calls <= 3 * res.gain_updates
+    # the counter does see the Python path: several calls per integrator step
+    slow = build_diagram(s, reference="leafsystem", controller="leafsystem")
+    calls_slow, res_slow = _python_calls_into_systems(lambda: simulate(s, diagram=slow, chunks=1))
+    assert calls_slow > 3 * res_slow.integrator_steps
+
+
+def test_a_reference_that_cannot_be_fitted_falls_back_to_the_closed_form_systems(monkeypatch):
+    """If the fit fails, the diagram serves the closed form from the LeafSystems (and
+    says so), and retarget refuses with a ValueError so that a caller rebuilds."""
+    import diagrams.simulation.diagram as simulation
+
+    def refuse(*args, **kwargs):
+        raise RuntimeError("the reference could not be fitted (forced by the test)")
+
+    _, s = load_scenario("fig4", ["sim_time_s=1", "allow_truncated_run=true"])
+    fitted = build_diagram(load_scenario("fig4")[1])  # before the fit is made to fail
+    monkeypatch.setattr(simulation, "joint_reference", refuse)
+    arm = build_diagram(s)
+    assert arm.reference_path == "leafsystem" and arm.reference_fit is None
+    fallback = simulate(s, diagram=arm).summary()
+    explicit = simulate(s, reference="leafsystem").summary()
+    assert fallback["max_abs_torque_Nm"] == explicit["max_abs_torque_Nm"]
+    with pytest.raises(ValueError, match="retarget cannot fit"):
+        fitted.retarget(s)
+
+
+def test_the_leafsystem_reference_refuses_the_offline_schemes():
+    s = load_scenario("fig4", ["redundancy.scheme=null_space", "redundancy.objective=elbow_height"])[1]
+    with pytest.raises(ValueError, match="reference='trajectory'"):
+        build_diagram(s, reference="leafsystem")
+
+
+#: Three short numeric segments whose boundaries (2.5 s, 4.5 s) are on the 0.01 s log clock.
+NUMERIC_TASK = """
+start: [-0.8, 1.0, 0.6]
+omega_rad_s: 3.0
+task:
+  - {goal: [-0.6, 1.1, 0.3], payload_mass_kg: 0.0, duration_s: 2.0, dwell_s: 0.5}
+  - {goal: [-0.3, 1.2, 0.0], payload_mass_kg: 60.0, duration_s: 1.5, dwell_s: 0.5}
+  - {goal: [-0.6, 1.1, 0.2], payload_mass_kg: 0.0, duration_s: 2.0, dwell_s: 0.5}
+"""
+
+
+def test_task_scenarios_refuse_the_single_move_diagram_paths():
+    from diagrams.simulation.diagram import build_diagram
+
+    s = scenario_from_yaml(NUMERIC_TASK)
+    with pytest.raises(ValueError, match="builds its own diagram"):
+        build_diagram(s)
+    arm = build_diagram(Scenario())
+    with pytest.raises(ValueError, match="retarget cannot take a scenario with a task"):
+        arm.retarget(s)
+    with pytest.raises(ValueError, match="runs on its own diagram"):
+        simulate(s, diagram=arm)
+    with pytest.raises(ValueError, match="runs on its own diagram"):
+        simulate(s, reference="leafsystem")

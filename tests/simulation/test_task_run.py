@@ -10,23 +10,16 @@ the logged arrays for the per-segment numbers and the continuity.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
 
-from diagrams.cli.main import main
 from diagrams.arm.dynamics import mass_matrix
-from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
 from diagrams.control.modal import gains_from_vector
 from diagrams.arm.model import make_plant, set_payload_mass
-from diagrams.studies.move_planning import plan_move
-from diagrams.config.scenario import Scenario, ScenarioError
-from diagrams.simulation.validation import load_scenario, scenario_from_yaml
-from diagrams.simulation.run import simulate
+from diagrams.config.scenario import Scenario
+from diagrams.simulation.validation import scenario_from_yaml
 from diagrams.studies.tasks import run_task
-from diagrams.simulation.task_run import TaskResult, simulate_task
-from diagrams.planning.task_path import resolve_task, task_references
 
 #: Three short numeric segments whose boundaries (2.5 s, 4.5 s) are on the 0.01 s log clock.
 NUMERIC_TASK = """
@@ -44,46 +37,8 @@ def _run(text, overrides=(), **kw):
 
 
 @pytest.fixture(scope="module")
-def shipped():
-    _, s = load_scenario("pick_and_place")
-    return s, run_task(s)
-
-
-@pytest.fixture(scope="module")
 def numeric():
     return _run(NUMERIC_TASK)
-
-
-# --------------------------------------------------------------------------- #
-def test_shipped_task_runs_and_its_durations_are_the_plans(shipped):
-    s, r = shipped
-    assert isinstance(r, TaskResult) and len(r.segments) == 3
-    assert [seg.payload_mass_kg for seg in r.segments] == [0.0, 100.0, 0.0]  # pick, carry, return
-    assert all(seg.auto for seg in r.segments)
-    np.testing.assert_allclose(r.segments[-1].goal, s.start)  # it returns home
-    total = sum(seg.duration_s + seg.dwell_s for seg in r.segments)
-    assert r.sim_time_s == pytest.approx(total, abs=1e-9)
-    summary = r.summary()
-    assert len(summary["segments"]) == 3 and summary["task_time_s"] == pytest.approx(total, abs=1e-9)
-    assert not summary["saturated"]
-    # home again: the final tip error is measured against the start point, independently
-    assert np.linalg.norm(forward_kinematics(r.final_q) - np.asarray(s.start)) == pytest.approx(summary["final_tip_error_m"], abs=1e-12)
-    assert summary["final_tip_error_m"] < 1e-3
-    # every auto duration and ω is what diagrams.studies.move_planning gives for that segment on its own
-    for seg in r.segments:
-        plan = plan_move(seg.start, seg.goal, payload_mass_kg=seg.payload_mass_kg, base=Scenario())
-        assert seg.duration_s == pytest.approx(plan.duration_s, rel=1e-12)
-        assert seg.omega_rad_s == pytest.approx(plan.omega_rad_s, rel=1e-12)
-        assert summary["segments"][seg.index]["duration_auto"] is True
-    # carrying 100 kg takes longer than the empty moves (eq. 16: T grows with the payload)
-    assert r.segments[1].duration_s > 1.3 * max(r.segments[0].duration_s, r.segments[2].duration_s)
-
-
-def test_each_auto_segment_peaks_near_the_plans_target(shipped):
-    # the task's segments start from rest-ish (after a dwell), as the plan's verifying runs do
-    _, r = shipped
-    for seg, num in zip(r.segments, r.summary()["segments"]):
-        assert max(num["max_abs_torque_Nm"]) == pytest.approx(3.0, rel=0.05)  # the issue's 5 %
 
 
 def test_payload_switches_in_the_plant_and_the_controller(numeric):
@@ -173,29 +128,6 @@ def test_state_is_continuous_across_the_boundaries(numeric):
     assert np.all(r.q_desired[:, 3] < 0) and np.all(r.q[:, 3] < 0)
 
 
-def test_references_are_continuous_and_each_segment_starts_where_the_last_ended():
-    for scheme in ("orbit_angle", "pseudo_inverse"):
-        s = scenario_from_yaml(NUMERIC_TASK, [f"redundancy.scheme={scheme}"])
-        segs = resolve_task(s)
-        joint, tip, ends = task_references(s, segs)
-        D = joint.MakeDerivative()
-        for seg, q_end in zip(segs[1:], ends[:-1]):
-            t_b = seg.t_start_s
-            left, right = joint.value(t_b - 1e-9).ravel(), joint.value(t_b + 1e-9).ravel()
-            assert np.abs(right - left).max() < 1e-8
-            np.testing.assert_allclose(joint.value(t_b).ravel(), q_end, atol=1e-12)
-            assert np.abs(D.value(t_b).ravel()).max() < 1e-9
-            np.testing.assert_allclose(tip.value(t_b).ravel(), seg.start, atol=1e-12)
-            # each segment's end configuration puts the tip on its goal
-            np.testing.assert_allclose(forward_kinematics(q_end), seg.start, atol=1e-9)
-        if scheme == "pseudo_inverse":
-            # eq. (15) is integrated from the previous end: θ3 has drifted, it is not IK at θ3 = 0
-            q_ik0 = inverse_kinematics(segs[1].start, 0.0, -1, 1)
-            assert abs(ends[0][2]) > 1e-3 and np.abs(ends[0] - q_ik0).max() > 1e-3
-        else:
-            assert max(abs(q[2]) for q in ends) < 1e-12
-
-
 @pytest.mark.parametrize("scheme", ["orbit_angle", "pseudo_inverse"])
 def test_one_segment_task_equals_the_single_move(scheme):
     common = f"start: [-0.8, 1.0, 0.6]\nredundancy: {{scheme: {scheme}}}\n"
@@ -233,165 +165,3 @@ def test_per_segment_numbers_agree_with_the_logged_arrays(numeric):
     whole = r.summary()
     np.testing.assert_array_equal(np.max([n["max_abs_torque_Nm"] for n in segs], axis=0), whole["max_abs_torque_Nm"])
     assert max(n["max_tip_error_m"] for n in segs) == whole["max_tip_error_m"]
-
-
-def test_auto_and_numeric_segments_mix_with_per_segment_poles():
-    text = (
-        "start: [-0.8, 1.0, 0.6]\nomega_rad_s: 3.0\nlog_period_s: 1.0\ntask:\n"
-        "  - {goal: [-0.6, 1.1, 0.3], duration_s: 2.0}\n"
-        "  - {goal: [-0.3, 1.2, 0.0], payload_mass_kg: 50, duration_s: auto, dwell_s: 0.5}\n"
-    )
-    r = _run(text)
-    seg = r.segments[1]
-    plan = plan_move(seg.start, seg.goal, payload_mass_kg=50.0, base=Scenario(omega_rad_s=3.0, log_period_s=1.0))
-    assert seg.auto and seg.duration_s == pytest.approx(plan.duration_s, rel=1e-12)
-    sw = r.switches[0]
-    assert sw.pole_scale == (1.0, pytest.approx(plan.omega_rad_s / 3.0, rel=1e-12))
-    Kp, _ = gains_from_vector(sw.gains[1])
-    M = plan.omega_rad_s**2 * mass_matrix(r.boundary_states[0][1], 50.0)
-    np.testing.assert_allclose(Kp, M, rtol=0, atol=1e-9 * np.abs(M).max())
-
-
-# --------------------------------------------------------------------------- #
-BAD = [
-    ("goal: [0.0, 1.0, 0.0]\ntask: [{goal: [-0.6, 1.1, 0.3]}]", "'goal' = [0.0, 1.0, 0.0] cannot be used with 'task'"),
-    ("duration_s: 5\ntask: [{goal: [-0.6, 1.1, 0.3]}]", "'duration_s' = 5.0 cannot be used with 'task'"),
-    ("payload_mass_kg: 5\ntask: [{goal: [-0.6, 1.1, 0.3]}]", "'payload_mass_kg' = 5.0 cannot be used with 'task'"),
-    ("sim_time_s: 50\ntask: [{goal: [-0.6, 1.1, 0.3]}]", "'sim_time_s' = 50.0 cannot be used with 'task'"),
-    ("task: [{goal: [-0.6, 1.1, 0.3], duration_s: fast}]", "'task[0].duration_s' must be a number or auto, got 'fast'"),
-    ("task: [{goal: [-0.6, 1.1, 0.3], duration_s: -1}]", "'task[0].duration_s' must be auto or in ["),
-    ("task: [{goal: [-0.6, 1.1, 0.3], dwell_s: -1}]", "'task[0].dwell_s' must be in [0, "),
-    ("task: [{goal: [-0.6, 1.1, 0.3], payload_mass_kg: 150}]", "'task[0].payload_mass_kg' must be in [0, 100] kg, got 150"),
-    ("task: [{goal: [-0.6, 1.1]}]", "'task[0].goal' must be 3 finite coordinates (m)"),
-    ("task: [{payload_mass_kg: 1}]", "'task[0].goal' must be 3 finite coordinates (m), got []"),
-    ("task: [{goal: [-0.6, 1.1, 0.3], speed: 1}]", "unknown scenario field 'task[0].speed'; allowed: goal, payload_mass_kg, duration_s, dwell_s"),
-    ("task: {goal: [-0.6, 1.1, 0.3]}", "scenario field 'task' must be a list"),
-    ("task: [{goal: [5.0, 0.0, 0.0], duration_s: 2}]", "task[0] (from [-0.8, 1.0, 0.6] to [5.0, 0.0, 0.0]): scenario field 'goal'"),
-    ("task: [{goal: [-0.8, 1.0, 0.6]}]", "'task[0].duration_s' is auto but the segment does not move"),
-    (
-        "modal_poles: [{omega_rad_s: 2}, {omega_rad_s: 2}, {omega_rad_s: 3}, {omega_rad_s: 3}]\ntask: [{goal: [-0.6, 1.1, 0.3]}]",
-        "'task[0].duration_s' is auto, which sets equal poles",
-    ),
-    ("controller_payload_error: 2\ntask: [{goal: [-0.6, 1.1, 0.3], duration_s: 2}]", "'controller_payload_error' must be in [-1, 1], got 2.0"),
-    (
-        "controller_payload_error: 0.5\ntask: [{goal: [-0.6, 1.1, 0.3], payload_mass_kg: 80, duration_s: 2}]",
-        "makes the controller model 120 kg for the 80 kg of 'task[0].payload_mass_kg'",
-    ),
-    ("controller_payload_error: 0.5\npayload_mass_kg: 80", "makes the controller model 120 kg for a 80 kg payload"),
-    ("task: [" + ", ".join(["{goal: [-0.6, 1.1, 0.3], duration_s: 1}"] * 51) + "]", "lists 51 segments; at most 50"),
-    # a scheme a task does not run is refused, not silently replaced by another
-    (
-        "redundancy: {scheme: planned_orbit, objective: stiffness}\ntask: [{goal: [-0.6, 1.1, 0.3], duration_s: 2}]",
-        "'redundancy.scheme' = 'planned_orbit' is not available in a task",
-    ),
-    (
-        "arm: full\ntask: [{goal: [-0.6, 1.1, 0.3], duration_s: 2}]",
-        "scenario field 'task' is not supported with arm: full",
-    ),
-]
-
-
-@pytest.mark.parametrize("text, words", BAD)
-def test_bad_task_values_are_one_line(text, words):
-    with pytest.raises(ScenarioError) as info:
-        scenario_from_yaml("start: [-0.8, 1.0, 0.6]\n" + text)
-    msg = str(info.value)
-    assert words in msg and "\n" not in msg
-
-
-@pytest.mark.parametrize("text, words", [BAD[4], BAD[7], BAD[0]])
-def test_cli_bad_task_exit_2(tmp_path, capsys, text, words):
-    path = tmp_path / "bad.yaml"
-    path.write_text("start: [-0.8, 1.0, 0.6]\n" + text + "\n")
-    out = tmp_path / "out"
-    assert main(["simulate", "--scenario", str(path), "--output", str(out), "--quiet"]) == 2
-    err = capsys.readouterr().err
-    assert words in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
-    assert not out.exists()
-
-
-def test_cli_runs_a_task_and_writes_segments(tmp_path, capsys):
-    import json
-
-    path = tmp_path / "task.yaml"
-    path.write_text(NUMERIC_TASK + "log_period_s: 0.1\n")
-    out = tmp_path / "out"
-    assert main(["simulate", "--scenario", str(path), "--output", str(out), "--plots", "none", "--quiet"]) == 0
-    summary = json.loads((out / "summary.json").read_text())
-    assert [s["payload_mass_kg"] for s in summary["segments"]] == [0.0, 60.0, 0.0]
-    assert summary["sim_time_s"] == pytest.approx(7.0, abs=1e-9) and summary["task_time_s"] == pytest.approx(7.0)
-    assert "task of 3 segments" in capsys.readouterr().out
-    log = np.load(out / "log.npz")
-    assert log["t"][-1] == pytest.approx(7.0, abs=1e-9)
-    np.testing.assert_allclose(log["segment_times_s"], [[0, 2, 2.5], [2.5, 4, 4.5], [4.5, 6.5, 7]], atol=1e-12)
-    assert math.isclose(summary["final_tip_error_m"], np.linalg.norm(forward_kinematics(np.array(summary["final_joint_angles_rad"])) - [-0.6, 1.1, 0.2]), rel_tol=1e-9)
-
-
-def test_the_readme_task_example_loads():
-    from pathlib import Path
-
-    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
-    text = readme.split("## Tasks: several moves in one run")[1].split("```yaml\n")[1].split("```")[0]
-    s = scenario_from_yaml(text)
-    assert [seg.duration_s for seg in s.task] == [None, None, 12.5]
-    assert [seg.payload_mass_kg for seg in s.task] == [0.0, 100.0, 0.0] and s.task[2].dwell_s == 2.0
-
-
-def test_work_bounds_count_the_whole_task(numeric, tmp_path, capsys):
-    # exact without auto segments; a lower bound (the tip-speed rule's T) with them
-    s = scenario_from_yaml(NUMERIC_TASK)
-    assert s.sim_time == pytest.approx(numeric.sim_time_s, abs=1e-12) == pytest.approx(7.0)
-    _, shipped = load_scenario("pick_and_place")
-    segs = resolve_task(shipped, plan=lambda a, b, payload_mass_kg, base: _FakePlan(1.875 * np.linalg.norm(np.subtract(b, a)) / 0.5))
-    assert shipped.sim_time == pytest.approx(segs[-1].t_end_s, rel=1e-12)
-    # a task of 50 long holds at a fast gain-update rate is refused before it runs (status 2)
-    path = tmp_path / "long.yaml"
-    path.write_text("gain_update: {period_s: 0.001}\ntask: [" + ", ".join(["{goal: [-0.6, 1.1, 0.3], duration_s: 100}"] * 50) + "]\n")
-    assert main(["simulate", "--scenario", str(path), "--output", str(tmp_path / "o"), "--quiet"]) == 2
-    assert "over 5000 s" in capsys.readouterr().err
-
-
-class _FakePlan:
-    """A stand-in for plan_move's result in the bound check (T only)."""
-
-    def __init__(self, T):
-        self.duration_s = float(T)
-        self.omega_rad_s = 2 * math.pi * 4 / self.duration_s
-
-
-def test_gain_updater_pole_scale_and_update_now():
-    from diagrams.arm.model import make_plant
-    from diagrams.control.modal import ModalPoles, equal_pole_gains, gains_to_vector
-    from diagrams.systems.gain_updater import GainUpdater
-
-    upd = GainUpdater(make_plant(), ModalPoles.equal(2.4, 1.0), model_payload_mass_kg=10.0)
-    ctx = upd.CreateDefaultContext()
-    q = np.array([0.1, 1.0, 0.2, -0.9])
-    upd.get_input_port().FixValue(ctx, np.concatenate([q, np.zeros(4)]))
-    assert upd.pole_scale(ctx) == 1.0 and upd.model_payload_mass(ctx) == 10.0
-    upd.set_pole_scale(ctx, 0.5)
-    upd.set_model_payload_mass(ctx, 30.0)
-    expected = gains_to_vector(*equal_pole_gains(mass_matrix(q, 30.0), 1.2, 1.0))  # eq. (11) at ω = 0.5 · 2.4
-    assert np.abs(upd.compute_gains(ctx, q) - expected).max() <= 1e-9 * np.abs(expected).max()
-    ctx.SetTime(1.234)
-    upd.update_now(ctx)
-    assert upd.update_count(ctx) == 1 and upd.update_times(ctx).tolist() == [1.234]
-    held = upd.GetOutputPort("gains").Eval(ctx)
-    assert np.abs(held - expected).max() <= 1e-9 * np.abs(expected).max()
-    with pytest.raises(ValueError, match="pole scale must be finite and > 0"):
-        upd.set_pole_scale(ctx, 0.0)
-
-
-def test_task_scenarios_refuse_the_single_move_diagram_paths():
-    from diagrams.simulation.diagram import build_diagram
-
-    s = scenario_from_yaml(NUMERIC_TASK)
-    with pytest.raises(ValueError, match="builds its own diagram"):
-        build_diagram(s)
-    arm = build_diagram(Scenario())
-    with pytest.raises(ValueError, match="retarget cannot take a scenario with a task"):
-        arm.retarget(s)
-    with pytest.raises(ValueError, match="runs on its own diagram"):
-        simulate(s, diagram=arm)
-    with pytest.raises(ValueError, match="runs on its own diagram"):
-        simulate(s, reference="leafsystem")

@@ -1,18 +1,28 @@
-"""Every numeric scenario field that must be positive refuses 0, negatives, inf and NaN.
+"""Tests of :mod:`diagrams.simulation.validation`.
 
-``threshold_deg`` and ``log_period_s`` were accepted unchecked once; this table
-covers each positive field, naming it in a one-line ScenarioError (a
-ValueError).  Only the lower bound (> 0, finite) is tested here; upper bounds
-are documented with the work bounds of the preflight.
+Validation of a scenario: ranges, and the geometry of its path, before anything runs.
 """
 
+import math
+
+import numpy as np
 import pytest
 
-from diagrams.config.scenario import ScenarioError
-from diagrams.simulation.validation import load_scenario
+from diagrams.arm import kinematics as kin
+from diagrams.cli.main import main
+from diagrams.config.scenario import ScenarioError, list_scenarios
 from diagrams.control.modal import scenario_poles
-from diagrams.planning.scenario_reference import start_configuration
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml, validate
 
+
+# --------------------------------------------------------------------------- #
+# Every numeric scenario field that must be positive refuses 0, negatives, inf and NaN.
+#
+# ``threshold_deg`` and ``log_period_s`` were accepted unchecked once; this table
+# covers each positive field, naming it in a one-line ScenarioError (a
+# ValueError).  Only the lower bound (> 0, finite) is tested here; upper bounds
+# are documented with the work bounds of the preflight.
+# --------------------------------------------------------------------------- #
 POSITIVE_FIELDS = [
     "duration_s",
     "sim_time_s",
@@ -73,23 +83,449 @@ def test_values_in_range_are_accepted(override):
         assert getattr(s, key) == float(value)
 
 
-def test_sim_time_defaults_to_twice_the_duration():
-    _, s = load_scenario("fig4", ["sim_time_s=null", "duration_s=7"])
-    assert s.sim_time_s is None and s.sim_time == 14.0
-    _, s = load_scenario("fig4", ["sim_time_s=30"])
-    assert s.sim_time == 30.0
+def test_a_folder_named_like_a_shipped_scenario_does_not_shadow_it(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "fig5").mkdir()
+    (tmp_path / "fig4").write_text("omega_rad_s: -1\n")
+    from diagrams.simulation.validation import load_scenario
+
+    name, s = load_scenario("fig5")
+    assert name == "fig5" and s.redundancy.scheme == "pseudo_inverse"
+    name, s = load_scenario("fig4")
+    assert s.omega_rad_s == 2.4
+    with pytest.raises(ValueError, match=r"'omega_rad_s' must be in \[0.001, 1000\] rad/s, got -1.0"):
+        load_scenario("./fig4")
 
 
-def test_controller_payload_follows_model_payload():
-    _, s = load_scenario("payload_T10", ["model_payload=false"])
-    assert s.payload_mass_kg == 100.0 and s.controller_payload_mass_kg == 0.0
-    _, s = load_scenario("payload_T10")
-    assert s.controller_payload_mass_kg == 100.0
+@pytest.mark.parametrize(
+    "override, expected",
+    [
+        ("motor.model=servo", "'motor.model' must be one of none, first_order, dc; got 'servo'"),
+        ("motor.dc.inductance_H=0", "'motor.dc.inductance_H' must be in [1e-06, 1] H, got 0.0"),
+        ("motor.dc.resistance_ohm=-1", "'motor.dc.resistance_ohm' must be in [0.001, 100] Ω, got -1.0"),
+        ("motor.dc.torque_constant_Nm_A=inf", "'motor.dc.torque_constant_Nm_A' must be in [0.001, 10] Nm/A, got inf"),
+        ("motor.dc.back_emf_V_s_rad=-0.1", "'motor.dc.back_emf_V_s_rad' must be in [0, 10] V s/rad, got -0.1"),
+        ("motor.dc.gear_ratio=0.5", "'motor.dc.gear_ratio' must be in [1, 10000], got 0.5"),
+        ("motor.dc.rotor_inertia_kg_m2=2", "'motor.dc.rotor_inertia_kg_m2' must be in [0, 1] kg m², got 2.0"),
+        ("motor.dc.current_bandwidth_hz=nan", "'motor.dc.current_bandwidth_hz' must be in [1, 100000] Hz, got nan"),
+        ("motor.dc.model_rotor_inertia=3", "'motor.dc.model_rotor_inertia' must be true or false, got 3"),
+        ("motor.dc.voltage=48", "unknown scenario field 'motor.dc.voltage'"),
+    ],
+)
+def test_bad_dc_values_are_one_line_with_exit_2(override, expected, tmp_path, capsys):
+    argv = ["simulate", "--scenario", "fig4", "--quiet", "--no-plots", "--set", "motor.model=dc", "--set", override]
+    rc = main(argv + ["--output", str(tmp_path / "out")])
+    err = capsys.readouterr().err.splitlines()
+    assert rc == 2
+    assert len(err) == 1 and expected in err[0], err
+    assert not (tmp_path / "out").exists()
 
 
-def test_pseudo_inverse_starts_from_theta3_zero():
-    """The pseudo-inverse scheme starts at the IK with θ3 = 0 whatever orbit_angle_rad says."""
-    _, s = load_scenario("fig5", ["redundancy.orbit_angle_rad=0.3"])
-    assert start_configuration(s)[2] == 0.0
-    _, s = load_scenario("fig4", ["redundancy.orbit_angle_rad=0.3"])
-    assert start_configuration(s)[2] == 0.3
+@pytest.mark.parametrize(
+    "override, word",
+    [
+        ("friction.coulomb_Nm=[1, 2]", "friction.coulomb_Nm"),
+        ("friction.coulomb_Nm=-1", "friction.coulomb_Nm"),
+        ("friction.viscous_Nm_s_rad=[1, 2, .nan, 0]", "friction.viscous_Nm_s_rad"),
+        ("friction.smoothing_velocity_rad_s=0", "friction.smoothing_velocity_rad_s"),
+        ("friction.coulomb_Nm=abc", "friction.coulomb_Nm"),
+        ("friction.sticky=1", "friction.sticky"),
+    ],
+)
+def test_bad_friction_is_one_line_and_exit_2(override, word, tmp_path, capsys):
+    rc = main(["simulate", "--scenario", "fig4", "--set", override, "--output", str(tmp_path / "o"), "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert len(err.splitlines()) == 1 and word in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    "sets, words",
+    [
+        (["redundancy.scheme=planned_orbit", "redundancy.objective=stiffness"],
+         "'redundancy.objective' = stiffness is not available with arm: full and planned_orbit"),
+        (["redundancy.scheme=planned_orbit", "redundancy.objective=elbow_height"], "elbow_height needs 'redundancy.elbow_plane'"),
+        (["redundancy.scheme=planned_orbit", "redundancy.objective=elbow_height",
+          "redundancy.elbow_plane={point: [0, 0, 5], normal: [0, 0, 1]}"], "planned_orbit:"),
+    ],
+)
+def test_bad_full_arm_plans_are_one_line(sets, words, tmp_path, capsys):
+    with pytest.raises(ScenarioError, match=None) as info:
+        load_scenario("full_move_and_turn", sets)
+    assert words in str(info.value) and "\n" not in str(info.value)
+    rc = main(["simulate", "--scenario", "full_move_and_turn", *sum((["--set", x] for x in sets), []),
+               "--output", str(tmp_path / "o"), "--no-plots", "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and "Traceback" not in err and not (tmp_path / "o").exists()
+
+
+SIM = ["simulate", "--quiet", "--no-plots", "--scenario", "full_move_and_turn"]
+
+
+BAD = [
+    (["redundancy.scheme=null_space", "redundancy.objective=joint_centering"],
+     "'redundancy.objective' = joint_centering is not available with arm: full and the null_space scheme"),
+    (["redundancy.scheme=null_space", "redundancy.objective=stiffness"], "'redundancy.objective' must be one of"),
+    (["redundancy.scheme=damped_least_squares", "redundancy.dls_damping_max_m_rad=0"], "'redundancy.dls_damping_max_m_rad'"),
+    (["redundancy.scheme=damped_least_squares", "redundancy.dls_path_gain=-1"], "'redundancy.dls_path_gain'"),
+    (["redundancy.scheme=null_space", "redundancy.null_space_gain=1e6"], "'redundancy.null_space_gain'"),
+    (["redundancy.scheme=planned_orbit", "redundancy.objective=joint_centering"], "'redundancy.objective' = joint_centering is not available with arm: full and planned_orbit"),
+    (["redundancy.scheme=damped_least_squares", "redundancy.orbit_angle_rad=2.5", "start=[0.0, 0.3, 1.95]", "start_rpy=[0, 0, 0]"],
+     "'redundancy.orbit_angle_rad' (the damped_least_squares start)"),
+    (["redundancy.scheme=null_space", "goal=[3, 0, 0]"], "the tool path leaves the workspace at"),
+]
+
+
+@pytest.mark.parametrize("sets, expected", BAD, ids=[" ".join(e)[:60] for e, _ in BAD])
+def test_bad_values_are_one_line_and_exit_2(sets, expected, tmp_path, capsys):
+    rc = main(SIM + sum((["--set", x] for x in sets), []) + ["--output", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert len(err.splitlines()) == 1, err
+    assert expected in err, err
+    assert "Traceback" not in err and not (tmp_path / "out").exists()
+
+
+BAD_FULL_ARM = [
+    (["--set", "arm=scara"], "'arm' must be one of positioning, full; got 'scara'"),
+    (["--set", "start_rpy=[1, 2]"], "'start_rpy' must be 3 finite angles"),
+    (["--set", "goal_rpy=[0, .nan, 0]"], "'goal_rpy' must be 3 finite angles"),
+    (["--set", "start_rpy=[0,0,0]", "--set", "goal_rpy=[3.14159265,0,0]"], "within 0.001 rad of a half turn"),
+    (["--set", "payload_inertia_kg_m2=[1, 0, 0]"], "is not that of a rigid body"),
+    (["--set", "payload_inertia_kg_m2=[1, 1]"], "'payload_inertia_kg_m2': payload inertia must be 3 moments"),
+    (["--set", "payload_inertia_kg_m2=[-1, 1, 1]"], "in [0, 50] kg m², got [-1.0, 1.0, 1.0]"),
+    (["--set", "payload_mass_kg=0"], "needs a mass > 0 kg"),
+    (["--set", "payload_offset_m=5"], "'payload_offset_m': payload offset must be in [-0.5, 1] m"),
+    (["--set", "redundancy.wrist=0"], "'redundancy.wrist' must be +1 or -1, got 0"),
+    (["--set", "modal_poles=[{omega_rad_s: 1},{omega_rad_s: 1},{omega_rad_s: 1},{omega_rad_s: 1}]"], "'modal_poles' must list 7 poles"),
+    (["--set", "goal=[3, 0, 0]"], "the tool path leaves the region"),
+    (
+        ["--set", "start=[0.0, 0.3, 1.95]", "--set", "start_rpy=[0, 0, 0]", "--set", "redundancy.orbit_angle_rad=2.5"],
+        "θ3 = 2.5 rad is feasible at 0.0% of the way",
+    ),
+    (["--set", "goal_rpy=[1.5, 0.0, 3.14]", "--set", "start_rpy=[0, 0, 0]", "--set", "start=[0, 0.9, 1.2]"], "wrist singularity"),
+    (["--set", "joint_limits_rad=[[-1,1],[-1,1],[-1,1],[-1,1],[-1,1],[-1,1],[-1,1]]"], "'joint_limits_rad' is not available with arm: full"),
+    (["--set", "obstacles=[{sphere: {center: [0,0,3], radius: 0.1}}]"], "'obstacles' is not available with arm: full"),
+    (["--set", "arm=positioning"], "'start_rpy' applies only with arm: full"),
+]
+
+
+@pytest.mark.parametrize("extra, expected", BAD_FULL_ARM, ids=[" ".join(e)[:50] for e, _ in BAD_FULL_ARM])
+def test_bad_full_arm_fields_are_one_line_exit_2(extra, expected, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    rc = main(SIM + extra + ["--output", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    lines = err.splitlines()
+    assert rc == 2, err
+    assert len(lines) == 1, lines
+    assert expected in lines[0], lines[0]
+    assert "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_positioning_arm_refuses_full_arm_fields():
+    base = "start: [-0.8, 1.0, 0.6]\ngoal: [0.6, 1.2, -0.8]\n"
+    for extra, field in [
+        ("goal_rpy: [0, 0, 1]\n", "goal_rpy"),
+        ("payload_inertia_kg_m2: [1, 1, 1]\n", "payload_inertia_kg_m2"),
+        ("payload_offset_m: 0.1\n", "payload_offset_m"),
+        ("redundancy: {wrist: -1}\n", "redundancy.wrist"),
+    ]:
+        with pytest.raises(ScenarioError, match=rf"'{field}' applies only with arm: full"):
+            validate(scenario_from_yaml(base + extra))
+
+
+@pytest.mark.parametrize(
+    "value, match",
+    [
+        ("[[-3, 3], [-3, 3], [-3, 3]]", "'joint_limits_rad' must be 4 \\[lo, hi\\] pairs"),
+        ("[[-3, 3], [-3, 3], [3, -3], [-3, 3]]", "'joint_limits_rad': elbow_roll limits need lo <= hi"),
+        ("[[-3, 3], [-3, .inf], [-3, 3], [-3, 3]]", "'joint_limits_rad': shoulder_pitch limits must be finite"),
+        ("[[-3, 3, 1], [-3, 3], [-3, 3], [-3, 3]]", "'joint_limits_rad' must be 4"),
+        ("[1, 2]", "'joint_limits_rad\\[0\\]' must be a list"),
+        ("[[a, 3], [-3, 3], [-3, 3], [-3, 3]]", "'joint_limits_rad\\[0\\]\\[0\\]' must be a number"),
+    ],
+)
+def test_bad_joint_limits_name_the_field(value, match):
+    with pytest.raises(ScenarioError, match=match) as exc:
+        scenario_from_yaml(f"joint_limits_rad: {value}")
+    assert "\n" not in str(exc.value)
+
+
+def test_a_path_that_leaves_the_limits_names_the_first_blocking_point():
+    """fig4 (θ3 = 0, elbow −1, shoulder +1) with θ1 ≥ 1.5: brute force finds where θ1 drops below."""
+    _, s = load_scenario("fig4")
+    frac = np.linspace(0, 1, 2001)
+    path = np.asarray(s.start) + frac[:, None] * (np.asarray(s.goal) - np.asarray(s.start))
+    q = kin.inverse_kinematics(path, 0.0, -1, 1)
+    i = int(np.flatnonzero(q[:, 0] < 1.5)[0])  # θ1 is within (−π, π] here, so no 2π shift is needed
+    assert 0 < i < 2000
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario("fig4", ["joint_limits_rad=[[1.5, 3], [-9, 9], [-9, 9], [-9, 9]]"])
+    msg = str(exc.value)
+    assert f"{frac[i]:.1%} of the way" in msg and str(np.round(path[i], 6).tolist()) in msg
+    assert "shoulder_roll" in msg and "\n" not in msg
+    # the same limits, shifted by 2π, block at the same point
+    with pytest.raises(ScenarioError, match=f"{frac[i]:.1%} of the way".replace(".", "\\.")):
+        load_scenario("fig4", [f"joint_limits_rad=[[{1.5 + 2 * math.pi}, {3 + 2 * math.pi}], [-9, 9], [-9, 9], [-9, 9]]"])
+    # limits that hold the whole path pass
+    lo, hi = q.min(axis=0), q.max(axis=0)
+    ok = [[float(a) - 1e-3, float(b) + 1e-3] for a, b in zip(lo, hi)]
+    assert load_scenario("fig4", [f"joint_limits_rad={ok}"])[1].joint_limits_rad == ok
+
+
+def test_pseudo_inverse_start_is_checked():
+    q0 = kin.inverse_kinematics([-0.8, 1.0, 0.6], 0.0, -1, 1)
+    bad = [[-9, 9], [float(q0[1]) + 0.1, float(q0[1]) + 1], [-9, 9], [-9, 9]]
+    with pytest.raises(ScenarioError, match="pseudo_inverse start configuration.*shoulder_pitch"):
+        load_scenario("fig5", [f"joint_limits_rad={bad}"])
+
+
+def test_log_at_is_validated_in_one_line():
+    with pytest.raises(ScenarioError, match=r"'log_at' must be one of clock, steps; got 'step'"):
+        load_scenario("fig4", ["log_at=step"])
+
+
+@pytest.mark.parametrize(
+    "overrides, text",
+    [
+        (["redundancy.objective=bogus"], "'redundancy.objective' must be one of clearance, stiffness, joint_centering, elbow_height; got 'bogus'"),
+        (["redundancy.clearance_margin_m=-0.1"], "'redundancy.clearance_margin_m' must be in [0, 1] m, got -0.1"),
+        (["redundancy.max_orbit_rate_rad_s=0"], "'redundancy.max_orbit_rate_rad_s' must be in [0.001, 100] rad/s, got 0"),
+        (["redundancy.stiffness_direction=[0, 0, 0]"], "'redundancy.stiffness_direction' must be 3 finite numbers, not all zero"),
+        (["obstacles=[]"], "'redundancy.objective' = clearance needs at least one entry in 'obstacles'"),
+        (["redundancy.objective=joint_centering"], "joint_centering needs 'joint_limits_rad'"),
+        (["redundancy.objective=elbow_height"], "elbow_height needs 'redundancy.elbow_plane'"),
+        (["redundancy.objective=elbow_height", "redundancy.elbow_plane={point: [0, 0, 0], normal: [0, 0, 0]}"], "'redundancy.elbow_plane.normal' must be 3 finite"),
+    ],
+)
+def test_bad_planned_orbit_fields_one_line_exit_2(overrides, text, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    argv = ["simulate", "--scenario", "fig4_obstacle", "--quiet", "--no-plots"]
+    for o in overrides:
+        argv += ["--set", o]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and text in err, err
+    assert not any(tmp_path.iterdir())
+
+
+# --------------------------------------------------------------------------- #
+# Bad input
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize(
+    "overrides,needle",
+    [
+        (["redundancy.scheme=damped_least_squares", "redundancy.dls_damping_max_m_rad=0"], "redundancy.dls_damping_max_m_rad"),
+        (["redundancy.dls_damping_max_m_rad=.nan"], "redundancy.dls_damping_max_m_rad"),
+        (["redundancy.dls_singular_threshold_m_rad=100"], "redundancy.dls_singular_threshold_m_rad"),
+        (["redundancy.dls_path_gain=-1"], "redundancy.dls_path_gain"),
+        (["redundancy.null_space_gain=1000"], "redundancy.null_space_gain"),
+        (["redundancy.scheme=null_space", "redundancy.objective=comfort"], "redundancy.objective"),
+        (["redundancy.scheme=null_space"], "needs joint_limits_rad"),
+        (["redundancy.scheme=damped_least_square"], "redundancy.scheme"),
+        (["redundancy.scheme=null_space", f"joint_limits_rad={[[-3.2, 3.2], [-0.5, 3.2], [0.1, 0.4], [-2.5, 0.0]]}"], "joint_limits_rad"),
+    ],
+)
+def test_bad_fields_are_one_line_and_exit_2(overrides, needle, capsys, tmp_path):
+    args = ["simulate", "--plots", "none", "--quiet", "--output", str(tmp_path / "out")]
+    for o in overrides:
+        args += ["--set", o]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err, err
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    "overrides, match",
+    [
+        (["foo=1"], r"unknown scenario field 'foo'; allowed: description, start"),
+        (["gain_update.mod=1"], r"unknown scenario field 'gain_update\.mod'; allowed: mode, period_s"),
+        (["simulator.acuracy=1"], r"unknown scenario field 'simulator\.acuracy'"),
+        (["start=hello"], r"'start' must be a list, got 'hello'"),
+        (["start=[1,2]"], r"'start' must be 3 finite coordinates \(m\), got \[1\.0, 2\.0\]"),
+        (["duration_s=0"], r"'duration_s' must be in \[0\.001, 100000\] s, got 0\.0"),
+        (["omega_rad_s=-1"], r"'omega_rad_s' must be in \[0\.001, 1000\] rad/s, got -1\.0"),
+        (["zeta=0"], r"'zeta' must be in \[0\.001, 100\], got 0\.0"),
+        (["sim_time_s=-2"], r"'sim_time_s' must be finite and > 0 s"),
+        (["payload_mass_kg=120"], r"'payload_mass_kg' must be in \[0, 100\] kg, got 120\.0"),
+        (["model_payload=3"], r"'model_payload' must be true or false, got 3"),
+        (["gain_update.mode=sometimes"], r"'gain_update\.mode' must be one of periodic, pitch_angle, continuous"),
+        (["gain_update.period_s=0"], r"'gain_update\.period_s' must be finite and > 0 s"),
+        (["redundancy.scheme=magic"], r"'redundancy\.scheme' must be one of orbit_angle, pseudo_inverse"),
+        (["redundancy.elbow=0"], r"'redundancy\.elbow' must be \+1 or -1, got 0"),
+        (["modal_poles=[{omega_rad_s: 1}]"], r"'modal_poles' must list 4 poles"),
+        (["modal_poles=[{omega_rad_s: 1},{omega_rad_s: 1},{omega_rad_s: 1},{omega_rad_s: -1}]"], r"'modal_poles\[3\]\.omega_rad_s' must be"),
+        (["simulator.integration_scheme=rk9"], r"'simulator\.integration_scheme' must be one of"),
+        (["omega_rad_s"], r"must have the form key=value"),
+        (["start=[3,0,0]"], r"'start': tip position \[3\.0, 0\.0, 0\.0\] is at distance 3 m .* reachable distances are \[0, 2\] m"),
+    ],
+)
+def test_bad_fields_are_named(overrides, match):
+    with pytest.raises(ScenarioError, match=match):
+        load_scenario("fig4", overrides)
+
+
+def test_path_outside_the_feasible_orbit_region_names_the_first_point():
+    with pytest.raises(ScenarioError, match=r"leaves the region where θ3 = 1\.2 rad is feasible at .*% of the way, tip \[") as exc:
+        load_scenario("fig4", ["redundancy.orbit_angle_rad=1.2", "start=[1.2,0.4,0.1]", "goal=[0.3,0.2,1.0]"])
+    assert "feasible orbit angles are" in str(exc.value)
+
+
+def test_path_through_a_singularity_is_rejected():
+    with pytest.raises(ScenarioError, match=r"passes a kinematic singularity at .* of the way"):
+        load_scenario("fig4", ["start=[0.2,0,1.0]", "goal=[-0.2,0,1.0]"])  # through the shoulder roll axis
+
+
+def test_unknown_scenario_name_lists_the_named_ones():
+    with pytest.raises(ScenarioError, match=r"unknown scenario 'fig9'; shipped scenarios are .*fig4"):
+        load_scenario("fig9")
+    with pytest.raises(ScenarioError, match="does not exist"):
+        load_scenario("/no/such/file.yaml")
+
+
+@pytest.mark.parametrize("name", list_scenarios())
+def test_every_shipped_scenario_loads_and_validates(name):
+    # load_scenario validates: reachable ends, the path inside the feasible orbit region
+    _, s = load_scenario(name)
+    validate(s)
+    assert s.description, f"{name}.yaml has no description"
+
+
+@pytest.mark.parametrize("d", [0.9e-3, 0.999e-3, 1.0e-3, 1.001e-3, 1.019e-3, 1.021e-3, 1.2e-3])
+def test_the_singular_path_check_refuses_exactly_where_the_svd_is_below_the_bound(d):
+    """A straight path at distance d from the shoulder roll axis (z), θ3 = 0: its smallest singular
+    value is d (the Jacobian's θ1 column is ẑ × p, of length d at the closest point).  The check
+    screens with the eigenvalues of J Jᵀ and takes the SVD within 2 % of the bound (_SCREEN_MARGIN);
+    it must refuse exactly when the SVD, computed here, is below 1e-3 m/rad, and report the SVD's σ."""
+    from diagrams.arm.kinematics import inverse_kinematics, tip_jacobian
+    from diagrams.simulation.validation import MIN_PATH_SINGULAR_VALUE, PATH_CHECK_SAMPLES
+
+    start, goal = [-0.5, d, 1.0], [0.5, d, 1.0]
+    frac = np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)
+    path = np.array(start) + frac[:, None] * (np.array(goal) - np.array(start))
+    smin = np.linalg.svd(tip_jacobian(inverse_kinematics(path, 0.0, -1, 1))[..., [0, 1, 3]], compute_uv=False)[:, -1]
+    assert abs(smin.min() - d) < 1e-12
+    bad = np.flatnonzero(smin < MIN_PATH_SINGULAR_VALUE)
+    if len(bad) == 0:
+        load_scenario("fig4", [f"start={start}", f"goal={goal}"])
+        return
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("fig4", [f"start={start}", f"goal={goal}"])
+    assert f"at {frac[bad[0]]:.1%} of the way" in str(err.value)
+    assert f"smallest singular value {smin[bad[0]]:.2e} m/rad < 0.001" in str(err.value)
+
+
+@pytest.mark.parametrize(
+    "override, expected",
+    [
+        ("sensor.counts_per_rev=0", "'sensor.counts_per_rev' must be null or an integer in [4, 2147483648], got 0"),
+        ("sensor.counts_per_rev=1.5", "'sensor.counts_per_rev' must be an integer, got 1.5"),
+        ("sensor.angle_noise_std_rad=-1e-3", "'sensor.angle_noise_std_rad' must be in [0, 1] rad, got -0.001"),
+        ("sensor.rate_noise_std_rad_s=nan", "'sensor.rate_noise_std_rad_s' must be in [0, 100] rad/s, got nan"),
+        ("sensor.seed=-1", "'sensor.seed' must be an integer in [0, 4294967295], got -1"),
+        ("sensor.rate_source=gyro", "'sensor.rate_source' must be one of tachometer, encoder_difference; got 'gyro'"),
+        ("sensor.sample_period_s=0", "'sensor.sample_period_s' must be in [1e-05, 0.1] s, got 0.0"),
+        ("sensor.resolution=3", "unknown scenario field 'sensor.resolution'"),
+    ],
+)
+def test_bad_sensor_values_are_one_line_with_exit_2(override, expected, tmp_path, capsys):
+    rc = main(["simulate", "--scenario", "fig4", "--quiet", "--no-plots", "--set", override, "--output", str(tmp_path / "out")])
+    err = capsys.readouterr().err.splitlines()
+    assert rc == 2
+    assert len(err) == 1 and expected in err[0], err
+    assert not (tmp_path / "out").exists()
+
+
+BAD_TASK = [
+    ("goal: [0.0, 1.0, 0.0]\ntask: [{goal: [-0.6, 1.1, 0.3]}]", "'goal' = [0.0, 1.0, 0.0] cannot be used with 'task'"),
+    ("duration_s: 5\ntask: [{goal: [-0.6, 1.1, 0.3]}]", "'duration_s' = 5.0 cannot be used with 'task'"),
+    ("payload_mass_kg: 5\ntask: [{goal: [-0.6, 1.1, 0.3]}]", "'payload_mass_kg' = 5.0 cannot be used with 'task'"),
+    ("sim_time_s: 50\ntask: [{goal: [-0.6, 1.1, 0.3]}]", "'sim_time_s' = 50.0 cannot be used with 'task'"),
+    ("task: [{goal: [-0.6, 1.1, 0.3], duration_s: fast}]", "'task[0].duration_s' must be a number or auto, got 'fast'"),
+    ("task: [{goal: [-0.6, 1.1, 0.3], duration_s: -1}]", "'task[0].duration_s' must be auto or in ["),
+    ("task: [{goal: [-0.6, 1.1, 0.3], dwell_s: -1}]", "'task[0].dwell_s' must be in [0, "),
+    ("task: [{goal: [-0.6, 1.1, 0.3], payload_mass_kg: 150}]", "'task[0].payload_mass_kg' must be in [0, 100] kg, got 150"),
+    ("task: [{goal: [-0.6, 1.1]}]", "'task[0].goal' must be 3 finite coordinates (m)"),
+    ("task: [{payload_mass_kg: 1}]", "'task[0].goal' must be 3 finite coordinates (m), got []"),
+    ("task: [{goal: [-0.6, 1.1, 0.3], speed: 1}]", "unknown scenario field 'task[0].speed'; allowed: goal, payload_mass_kg, duration_s, dwell_s"),
+    ("task: {goal: [-0.6, 1.1, 0.3]}", "scenario field 'task' must be a list"),
+    ("task: [{goal: [5.0, 0.0, 0.0], duration_s: 2}]", "task[0] (from [-0.8, 1.0, 0.6] to [5.0, 0.0, 0.0]): scenario field 'goal'"),
+    ("task: [{goal: [-0.8, 1.0, 0.6]}]", "'task[0].duration_s' is auto but the segment does not move"),
+    (
+        "modal_poles: [{omega_rad_s: 2}, {omega_rad_s: 2}, {omega_rad_s: 3}, {omega_rad_s: 3}]\ntask: [{goal: [-0.6, 1.1, 0.3]}]",
+        "'task[0].duration_s' is auto, which sets equal poles",
+    ),
+    ("controller_payload_error: 2\ntask: [{goal: [-0.6, 1.1, 0.3], duration_s: 2}]", "'controller_payload_error' must be in [-1, 1], got 2.0"),
+    (
+        "controller_payload_error: 0.5\ntask: [{goal: [-0.6, 1.1, 0.3], payload_mass_kg: 80, duration_s: 2}]",
+        "makes the controller model 120 kg for the 80 kg of 'task[0].payload_mass_kg'",
+    ),
+    ("controller_payload_error: 0.5\npayload_mass_kg: 80", "makes the controller model 120 kg for a 80 kg payload"),
+    ("task: [" + ", ".join(["{goal: [-0.6, 1.1, 0.3], duration_s: 1}"] * 51) + "]", "lists 51 segments; at most 50"),
+    # a scheme a task does not run is refused, not silently replaced by another
+    (
+        "redundancy: {scheme: planned_orbit, objective: stiffness}\ntask: [{goal: [-0.6, 1.1, 0.3], duration_s: 2}]",
+        "'redundancy.scheme' = 'planned_orbit' is not available in a task",
+    ),
+    (
+        "arm: full\ntask: [{goal: [-0.6, 1.1, 0.3], duration_s: 2}]",
+        "scenario field 'task' is not supported with arm: full",
+    ),
+]
+
+
+@pytest.mark.parametrize("text, words", BAD_TASK)
+def test_bad_task_values_are_one_line(text, words):
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_yaml("start: [-0.8, 1.0, 0.6]\n" + text)
+    msg = str(info.value)
+    assert words in msg and "\n" not in msg
+
+
+@pytest.mark.parametrize("text, words", [BAD_TASK[4], BAD_TASK[7], BAD_TASK[0]])
+def test_cli_bad_task_exit_2(tmp_path, capsys, text, words):
+    path = tmp_path / "bad.yaml"
+    path.write_text("start: [-0.8, 1.0, 0.6]\n" + text + "\n")
+    out = tmp_path / "out"
+    assert main(["simulate", "--scenario", str(path), "--output", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert words in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_goal_behind_wall_moves_the_goal_and_both_spellings_agree():
+    text = "start: [0.7, 1.2, -0.8]\nwall: {point: [0.6, 1.2, -0.8], normal: [2, 0, 0]}\n"
+    a = scenario_from_yaml(text + "goal_behind_wall_m: 0.02\n")
+    b = scenario_from_yaml(text.replace("normal: [2, 0, 0]", "normal: [2, 0, 0], goal_behind_wall_m: 0.02"))
+    np.testing.assert_allclose(a.goal, [0.58, 1.2, -0.8], rtol=0, atol=1e-15)
+    assert a.goal == b.goal
+    with pytest.raises(ScenarioError, match="disagree"):
+        scenario_from_yaml(text.replace("normal: [2, 0, 0]", "normal: [2, 0, 0], goal_behind_wall_m: 0.03") + "goal_behind_wall_m: 0.02\n")
+
+
+@pytest.mark.parametrize(
+    "overrides, word",
+    [
+        (["wall={point: [0.6, 1.2, -0.8], normal: [0, 0, 0]}"], "wall.normal"),
+        (["wall={point: [0.6, 1.2, -0.8], normal: [1, 0, 0], stiffness_N_m: -5}"], "wall.stiffness_N_m"),
+        (["wall={point: [0.6, 1.2, -0.8], normal: [1, 0, 0], friction: -0.1}"], "wall.friction"),
+        (["wall={point: [0.6, 1.2, -0.8], normal: [1, 0, 0], dissipation_s_m: .inf}"], "wall.dissipation_s_m"),
+        (["wall={point: [0.6, 1.2], normal: [1, 0, 0]}"], "wall.point"),
+        (["goal_behind_wall_m=0.01"], "needs a 'wall'"),
+        (["wall={point: [0.6, 1.2, -0.8], normal: [1, 0, 0]}", "goal_behind_wall_m=-0.01"], "goal_behind_wall_m"),
+        # the start (-0.8, 1, 0.6) is behind a wall facing -x through x = 0
+        (["wall={point: [0.0, 0.0, 0.0], normal: [1, 0, 0]}"], "inside the wall"),
+        # a goal 0.4 m behind a wall through a far point is out of reach
+        (["wall={point: [1.3, 1.2, -0.8], normal: [-1, 0, 0]}", "goal_behind_wall_m=0.4"], "goal"),
+    ],
+)
+def test_bad_wall_is_one_line_and_exit_2(overrides, word, tmp_path, capsys):
+    args = ["simulate", "--scenario", "fig4", "--output", str(tmp_path / "o"), "--quiet"]
+    for o in overrides:
+        args += ["--set", o]
+    rc = main(args)
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert len(err.splitlines()) == 1 and word in err and "Traceback" not in err

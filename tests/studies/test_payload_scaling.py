@@ -1,15 +1,23 @@
-"""Payload time scaling, eq. (16), verified by simulation; the bandwidth rule."""
+"""Tests of :mod:`diagrams.studies.payload_scaling`.
+
+Payload time scaling, eq. (16): stretch the manoeuvre so the peak torque stays put.
+"""
 
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 
-from diagrams.studies.payload_scaling import bandwidth_rule_rad_s, peak_torque_Nm, scale_for_payload, scaled_scenario
 from diagrams.config.scenario import ModalPole
+from diagrams.simulation.run import simulate
 from diagrams.simulation.validation import load_scenario
+from diagrams.studies.payload_scaling import bandwidth_rule_rad_s, peak_torque_Nm, scale_for_payload, scaled_scenario
 
 
+# --------------------------------------------------------------------------- #
+# Payload time scaling, eq. (16), verified by simulation; the bandwidth rule.
+# --------------------------------------------------------------------------- #
 @pytest.fixture(scope="module")
 def fig4():
     return load_scenario("fig4")[1]
@@ -104,3 +112,73 @@ def test_peak_torque_is_the_max_over_joints_and_time():
         tau = np.array([[0.0, -3.0], [2.5, 1.0]])
 
     assert peak_torque_Nm(R()) == 3.0
+
+
+# --------------------------------------------------------------------------- #
+# Payload runs: the nominal run of eq. (16) carries no payload, and constant gains tuned with one.
+#
+# Expected values are independent of the code under test: the scenarios each run
+# sees are recorded by a stand-in simulator, peak torques are compared with
+# plain ``simulate`` runs of the same scenarios, and the constant-gain poles are
+# the eigenvalues of the closed loop written out on Drake's mass matrix
+# (``CalcMassMatrix`` with the payload set on the plant).
+# --------------------------------------------------------------------------- #
+class _Result:
+    def __init__(self, tau):
+        self.tau = np.array([[tau, -tau / 2]])
+
+
+def test_the_nominal_run_drops_the_scenarios_own_payload():
+    """payload_T10 carries 100 kg; scaling it for 50 kg runs 0 kg, then 50 kg, then 50 kg at T′.
+    Stand-in torque 2 + m/10 Nm at T = 10 s, ∝ 1/T²: T′ = 10 √(7/2) s exactly."""
+    _, scenario = load_scenario("payload_T10")
+    assert scenario.payload_mass_kg == 100.0
+    seen = []
+
+    def fake(s):
+        seen.append((s.payload_mass_kg, s.duration_s, s.omega_rad_s))
+        return _Result((2.0 + s.payload_mass_kg / 10.0) * (10.0 / s.duration_s) ** 2)
+
+    res = scale_for_payload(scenario, 50.0, verify=True, simulate=fake)
+    T2 = 10.0 * math.sqrt(7.0 / 2.0)
+    assert [m for m, _, _ in seen] == [0.0, 50.0, 50.0]
+    assert seen[0][1:] == (10.0, 2.4) and seen[1][1:] == (10.0, 2.4)
+    assert seen[2][1] == pytest.approx(T2, rel=1e-14) and seen[2][2] == pytest.approx(24.0 / T2, rel=1e-14)
+    assert res.peak_torque_nominal_Nm == 2.0 and res.peak_torque_payload_Nm == 7.0
+    assert res.peak_torque_scaled_Nm == pytest.approx(2.0, rel=1e-14)
+    assert res.scenario.payload_mass_kg == 50.0
+    assert scenario.payload_mass_kg == 100.0  # the input is not modified
+
+
+def test_nominal_and_payload_peaks_are_those_of_plain_runs():
+    """With real simulations: the nominal peak of payload_T10 is fig4's (0 kg), and the payload
+    peak is payload_T10's own (100 kg, modelled); the runs are deterministic, so 1e-12."""
+    _, loaded = load_scenario("payload_T10")
+    _, fig4 = load_scenario("fig4")
+    runs = []
+
+    def recording(s):
+        runs.append(simulate(s))
+        return runs[-1]
+
+    res = scale_for_payload(loaded, 100.0, simulate=recording)
+    assert res.peak_torque_nominal_Nm == pytest.approx(float(np.abs(simulate(fig4).tau).max()), rel=1e-12)
+    assert res.peak_torque_payload_Nm == pytest.approx(float(np.abs(runs[1].tau).max()), rel=1e-12)
+    assert res.peak_torque_payload_Nm > 3 * res.peak_torque_nominal_Nm
+
+
+def test_a_pinned_sim_time_scales_with_the_duration():
+    _, fig4 = load_scenario("fig4")
+    s = scaled_scenario(dataclasses.replace(fig4, sim_time_s=25.0), 2.0)
+    assert s.sim_time_s == 50.0 and s.duration_s == 2 * fig4.duration_s
+
+
+def test_zero_nominal_torque_is_refused():
+    _, fig4 = load_scenario("fig4")
+    with pytest.raises(ValueError, match="nothing to scale against"):
+        scale_for_payload(fig4, 10.0, simulate=lambda s: _Result(0.0))
+
+
+def test_peak_torque_counts_negative_torques():
+    assert peak_torque_Nm(_Result(4.0)) == 4.0
+    assert peak_torque_Nm(type("R", (), {"tau": np.array([[1.0, -5.0]])})()) == 5.0

@@ -1,52 +1,37 @@
-"""The LeafSystems on their own: ports, state, and outputs against closed-form numbers.
+"""Tests of :mod:`diagrams.systems.gain_updater`.
 
-Tolerances: outputs that are the same arithmetic as the closed form are held to
-1e-12 (relative where the values are large); derivatives that go through
-Drake's articulated-body algorithm against M⁻¹(τ − Cv) computed separately are
-held to 1e-9 relative (two different O(n) / O(n³) evaluation orders).
+GainUpdater: the modal gains computed at discrete instants and held in between.
 """
 
 import math
 
+import control
 import numpy as np
 import pytest
-from pydrake.autodiffutils import AutoDiffXd
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from pydrake.systems.framework import DiagramBuilder, InputPortSelection, OutputPortSelection
+from pydrake.systems.primitives import ConstantVectorSource, Linearize
 
 from diagrams.arm.dynamics import mass_matrix
-from diagrams.planning.joint_paths import (
-    SingularConfigurationError,
-    orbit_angle_rates,
-    orbit_angle_reference_point,
-    pseudo_inverse,
-    pseudo_inverse_rates,
-    unwrap_to,
-)
-from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics, tip_jacobian
-from diagrams.control.modal import (
-    GAINS_SIZE,
-    ModalPoles,
-    equal_pole_gains,
-    gains_from_vector,
-    gains_to_vector,
-    joint_gains,
-    modal_decomposition,
-    modal_gains,
-    modal_torque,
-)
-from diagrams.arm.model import make_plant
-from diagrams.systems.gain_updater import GainUpdater
-from diagrams.systems.modal_controller import ModalController, ModalController_
-from diagrams.systems.references import OrbitAngleReference, ResolvedRateReference
-from diagrams.systems.trajectory_source import QuinticTrajectorySource
-from diagrams.planning.trajectory import quintic_tip_path
-
-START = np.array([-0.8, 1.0, 0.6])
-GOAL = np.array([0.6, 1.2, -0.8])
+from diagrams.arm.model import make_plant, set_payload_mass
+from diagrams.arm.seven_dof.drake_model import make_full_plant
+from diagrams.arm.seven_dof.rigid_payload import payload_parameters, set_rigid_payload
+from diagrams.control.modal import ModalPoles, equal_pole_gains, gains_from_vector, gains_to_vector, modal_gains, scenario_poles
+from diagrams.simulation.diagram import build_diagram
+from diagrams.simulation.run import simulate
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml
+from diagrams.systems.gain_updater import GainUpdater, pitch_joint_indices
+from diagrams.systems.modal_controller import ModalController
 
 
+# --------------------------------------------------------------------------- #
+# The LeafSystems on their own: ports, state, and outputs against closed-form numbers.
+#
+# Tolerances: outputs that are the same arithmetic as the closed form are held to
+# 1e-12 (relative where the values are large); derivatives that go through
+# Drake's articulated-body algorithm against M⁻¹(τ − Cv) computed separately are
+# held to 1e-9 relative (two different O(n) / O(n³) evaluation orders).
+# --------------------------------------------------------------------------- #
 def _assert_matrix_close(actual, desired, rel):
     """Equal to ``rel`` times the largest entry: zero entries carry rounding of the big ones."""
     np.testing.assert_allclose(actual, desired, rtol=0, atol=rel * np.abs(desired).max())
@@ -56,268 +41,6 @@ def _port_sizes(system):
     ins = {system.get_input_port(i).get_name(): system.get_input_port(i).size() for i in range(system.num_input_ports())}
     outs = {system.get_output_port(i).get_name(): system.get_output_port(i).size() for i in range(system.num_output_ports())}
     return ins, outs
-
-
-# --------------------------------------------------------------------------- #
-# Pure functions under the systems
-# --------------------------------------------------------------------------- #
-def test_modal_decomposition_diagonalises(rng):
-    for q in rng.uniform(-np.pi, np.pi, (20, 4)):
-        M = mass_matrix(q, 30.0)
-        lam, S = modal_decomposition(M)
-        np.testing.assert_allclose(S.T @ S, np.eye(4), atol=1e-12)
-        np.testing.assert_allclose(S.T @ M @ S, np.diag(lam), atol=1e-10 * lam.max())
-        assert np.all(np.diff(lam) >= 0)
-
-
-def test_equal_poles_fast_path_equals_the_eigendecomposition(rng):
-    """eq. (11): S (λω²) Sᵀ = ω² M, so both routes give the same gains."""
-    poles = ModalPoles.equal(2.4, 0.8)
-    for q in rng.uniform(-np.pi, np.pi, (20, 4)):
-        M = mass_matrix(q)
-        Kp_eig, Kr_eig = modal_gains(M, poles)  # forced through eigh
-        Kp, Kr = equal_pole_gains(M, 2.4, 0.8)
-        np.testing.assert_allclose(Kp, Kp_eig, rtol=0, atol=1e-10 * np.abs(Kp).max())
-        np.testing.assert_allclose(Kr, Kr_eig, rtol=0, atol=1e-10 * np.abs(Kr).max())
-        np.testing.assert_array_equal(joint_gains(M, poles)[0], Kp)  # dispatcher takes the fast path
-
-
-def test_modal_gains_give_each_mode_its_pole():
-    """In modal coordinates the gains are diagonal, λᵢωᵢ² and 2λᵢζᵢωᵢ (eq. 7)."""
-    M = mass_matrix([0.3, 1.1, -0.4, 0.9], 20.0)
-    poles = ModalPoles((1.0, 2.0, 3.0, 4.0), (0.5, 0.7, 0.9, 1.1))
-    Kp, Kr = modal_gains(M, poles)
-    lam, S = modal_decomposition(M)
-    w, z = np.array(poles.omega_rad_s), np.array(poles.zeta)
-    np.testing.assert_allclose(S.T @ Kp @ S, np.diag(lam * w**2), atol=1e-9)
-    np.testing.assert_allclose(S.T @ Kr @ S, np.diag(2 * lam * z * w), atol=1e-9)
-
-
-def test_gain_vector_layout_round_trips():
-    Kp = np.arange(16.0).reshape(4, 4)
-    Kr = -np.arange(16.0).reshape(4, 4)
-    g = gains_to_vector(Kp, Kr)
-    assert g.shape == (GAINS_SIZE,)
-    np.testing.assert_array_equal(g.reshape(4, 8), np.hstack([Kp, Kr]))
-    a, b = gains_from_vector(g)
-    np.testing.assert_array_equal(a, Kp)
-    np.testing.assert_array_equal(b, Kr)
-
-
-@pytest.mark.parametrize(
-    "kwargs, match",
-    [
-        (dict(omega_rad_s=(1.0, -1.0), zeta=(1.0, 1.0)), r"omega_rad_s\[1\] must be finite and > 0"),
-        (dict(omega_rad_s=(1.0,), zeta=(0.0,)), r"zeta\[0\] must be finite and > 0"),
-        (dict(omega_rad_s=(1.0, 2.0), zeta=(1.0,)), "one zeta per omega"),
-    ],
-)
-def test_bad_poles(kwargs, match):
-    with pytest.raises(ValueError, match=match):
-        ModalPoles(**kwargs)
-
-
-def test_bad_mass_matrices():
-    with pytest.raises(ValueError, match="square"):
-        equal_pole_gains(np.ones((3, 4)), 1.0)
-    with pytest.raises(ValueError, match="positive definite"):
-        modal_gains(-np.eye(4), ModalPoles.equal(1.0))
-    with pytest.raises(ValueError, match="need 4 modal poles"):
-        modal_gains(np.eye(4), ModalPoles.equal(1.0, n=3))
-
-
-def test_rates_against_numpy(rng):
-    for q in rng.uniform(-np.pi, np.pi, (50, 4)):
-        J = tip_jacobian(q)
-        if np.linalg.svd(J, compute_uv=False)[-1] < 0.05 or np.linalg.svd(J[:, [0, 1, 3]], compute_uv=False)[-1] < 0.05:
-            continue  # well-conditioned draws only: the reference below is itself a numerical solve
-        v = rng.normal(size=3)
-        np.testing.assert_allclose(pseudo_inverse_rates(q, v), np.linalg.pinv(J) @ v, atol=1e-10)
-        np.testing.assert_allclose(pseudo_inverse(J) @ v, np.linalg.pinv(J) @ v, atol=1e-10)
-        w = np.linalg.solve(J[:, [0, 1, 3]], v)
-        np.testing.assert_allclose(orbit_angle_rates(q, v), [w[0], w[1], 0, w[2]], atol=1e-10)
-        # batch path agrees with the scalar path
-        np.testing.assert_allclose(orbit_angle_rates(q[None], v[None])[0], orbit_angle_rates(q, v), atol=1e-10)
-
-
-def test_rates_raise_at_singularities():
-    q_extended = np.array([0.3, 0.7, 0.2, 0.0])
-    with pytest.raises(SingularConfigurationError, match="singular"):
-        pseudo_inverse_rates(q_extended, [0.1, 0, 0])
-    with pytest.raises(SingularConfigurationError, match="singular"):
-        orbit_angle_rates(q_extended, [0.1, 0, 0])
-
-
-def test_reference_point_equals_the_composed_functions(rng):
-    for _ in range(50):
-        q0 = rng.uniform(-np.pi, np.pi, 4)
-        q0[2] = 0.0
-        p = forward_kinematics(q0)
-        v = rng.normal(size=3)
-        near = q0 + rng.uniform(-1, 1, 4) + 2 * np.pi * rng.integers(-2, 3, 4)
-        for elbow, shoulder in ((1, 1), (-1, 1), (1, -1), (-1, -1)):
-            q = unwrap_to(inverse_kinematics(p, 0.0, elbow, shoulder), near)
-            try:
-                expected = np.concatenate([q, orbit_angle_rates(q, v)])
-            except SingularConfigurationError:
-                continue
-            got = orbit_angle_reference_point(p, v, 0.0, elbow, shoulder, near)
-            np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)
-
-
-# --------------------------------------------------------------------------- #
-# QuinticTrajectorySource
-# --------------------------------------------------------------------------- #
-def test_quintic_source_structure_and_outputs():
-    src = QuinticTrajectorySource(START, GOAL, 10.0)
-    ins, outs = _port_sizes(src)
-    assert ins == {} and outs == {"position": 3, "velocity": 3, "acceleration": 3, "tip_state": 6}
-    ctx = src.CreateDefaultContext()
-    assert ctx.num_continuous_states() == 0 and ctx.num_discrete_state_groups() == 0
-    for t in (0.0, 1.3, 5.0, 9.99, 10.0, 15.0):
-        ctx.SetTime(t)
-        p, v, a = quintic_tip_path(t, START, GOAL, 10.0)
-        np.testing.assert_allclose(src.GetOutputPort("position").Eval(ctx), p, atol=1e-15)
-        np.testing.assert_allclose(src.GetOutputPort("velocity").Eval(ctx), v, atol=1e-15)
-        np.testing.assert_allclose(src.GetOutputPort("acceleration").Eval(ctx), a, atol=1e-15)
-        np.testing.assert_allclose(src.GetOutputPort("tip_state").Eval(ctx), np.concatenate([p, v]), atol=1e-15)
-    ctx.SetTime(12.0)
-    np.testing.assert_array_equal(src.GetOutputPort("position").Eval(ctx), GOAL)  # holds the goal after T
-    np.testing.assert_array_equal(src.GetOutputPort("velocity").Eval(ctx), np.zeros(3))
-
-
-def test_quintic_path_is_eq14():
-    T = 7.0
-    for t in np.linspace(0, T, 15):
-        tau = t / T
-        p, v, a = quintic_tip_path(t, START, GOAL, T)
-        np.testing.assert_allclose(p, START + (10 * tau**3 - 15 * tau**4 + 6 * tau**5) * (GOAL - START), atol=1e-15)
-        np.testing.assert_allclose(v, (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / T * (GOAL - START), atol=1e-15)
-        np.testing.assert_allclose(a, (60 * tau - 180 * tau**2 + 120 * tau**3) / T**2 * (GOAL - START), atol=1e-15)
-    with pytest.raises(ValueError, match=r"duration T must be finite and > 0 s"):
-        quintic_tip_path(0.0, START, GOAL, 0.0)
-
-
-# --------------------------------------------------------------------------- #
-# References
-# --------------------------------------------------------------------------- #
-def test_orbit_angle_reference_output():
-    q0 = inverse_kinematics(START, 0.0, -1, 1)
-    ref = OrbitAngleReference(q0, 0.0, -1, 1)
-    ins, outs = _port_sizes(ref)
-    assert ins == {"tip_state": 6} and outs == {"desired_state": 8}
-    ctx = ref.CreateDefaultContext()
-    assert ctx.num_discrete_state_groups() == 1 and ctx.num_continuous_states() == 0
-    p, v, _ = quintic_tip_path(3.0, START, GOAL, 10.0)
-    ref.get_input_port().FixValue(ctx, np.concatenate([p, v]))
-    out = ref.get_output_port().Eval(ctx)
-    q = inverse_kinematics(p, 0.0, -1, 1)
-    np.testing.assert_allclose(out[:4], q, atol=1e-12)
-    assert out[2] == 0.0 and out[6] == 0.0
-    np.testing.assert_allclose(tip_jacobian(out[:4]) @ out[4:], v, atol=1e-12)  # θ̇_d moves the tip at ẋ_d
-
-
-def test_orbit_angle_reference_is_continuous_across_the_atan2_wrap():
-    """A path past the −x axis: θ1 = atan2(y, x) passes ±π; the reference must not jump by 2π."""
-    start, goal = np.array([-1.2, 0.4, 0.3]), np.array([-1.2, -0.4, 0.3])
-    b = DiagramBuilder()
-    src = b.AddSystem(QuinticTrajectorySource(start, goal, 4.0))
-    ref = b.AddSystem(OrbitAngleReference(inverse_kinematics(start, 0.0, -1, 1), 0.0, -1, 1, unwrap_period_s=0.1))
-    b.Connect(src.GetOutputPort("tip_state"), ref.get_input_port())
-    log = LogVectorOutput(ref.get_output_port(), b, 0.01)
-    d = b.Build()
-    sim = Simulator(d)
-    sim.AdvanceTo(5.0)
-    data = log.FindLog(sim.get_context()).data()
-    q = data[:4].T
-    assert np.abs(np.diff(q, axis=0)).max() < 0.05  # continuous
-    assert q[0, 0] < np.pi < q[-1, 0]  # and θ1 really did pass π (wrapped atan2 would jump to −π)
-    np.testing.assert_allclose(forward_kinematics(q[-1]), goal, atol=1e-12)
-
-
-def test_resolved_rate_reference_derivative_is_eq15():
-    q0 = inverse_kinematics(START, 0.0, -1, 1)
-    ref = ResolvedRateReference(q0)
-    ins, outs = _port_sizes(ref)
-    assert ins == {"tip_state": 6} and outs == {"desired_state": 8}
-    ctx = ref.CreateDefaultContext()
-    assert ctx.num_continuous_states() == 4
-    np.testing.assert_array_equal(ctx.get_continuous_state_vector().CopyToVector(), q0)
-    v = np.array([0.05, -0.02, 0.1])
-    ref.get_input_port().FixValue(ctx, np.concatenate([START, v]))
-    J = tip_jacobian(q0)
-    expected = J.T @ np.linalg.solve(J @ J.T, v)
-    np.testing.assert_allclose(ref.EvalTimeDerivatives(ctx).CopyToVector(), expected, atol=1e-12)
-    np.testing.assert_allclose(ref.get_output_port().Eval(ctx), np.concatenate([q0, expected]), atol=1e-12)
-
-
-# --------------------------------------------------------------------------- #
-# ModalController
-# --------------------------------------------------------------------------- #
-def _fixed_controller(g, x, xd):
-    ctl = ModalController()
-    ctx = ctl.CreateDefaultContext()
-    ctl.GetInputPort("measured_state").FixValue(ctx, x)
-    ctl.GetInputPort("desired_state").FixValue(ctx, xd)
-    ctl.GetInputPort("gains").FixValue(ctx, g)
-    return ctl, ctx
-
-
-def test_modal_controller_structure():
-    ctl = ModalController()
-    ins, outs = _port_sizes(ctl)
-    assert ins == {"measured_state": 8, "desired_state": 8, "gains": 32} and outs == {"torque": 4}
-    ctx = ctl.CreateDefaultContext()
-    assert ctx.num_total_states() == 0
-    assert ctl.HasAnyDirectFeedthrough()
-
-
-def test_modal_controller_is_eq9_by_hand(rng):
-    """Per-mode poles: τ = −S Kp Sᵀ e − S Kr Sᵀ ė with S, λ from an independent eig."""
-    q = np.array([0.4, 1.2, -0.3, 0.8])
-    M = mass_matrix(q, 10.0)
-    poles = ModalPoles((1.0, 2.0, 2.5, 3.0), (0.6, 0.8, 1.0, 1.2))
-    lam, S = np.linalg.eig(M)  # unsorted, not eigh: an independent route
-    order = np.argsort(lam)
-    lam, S = lam[order].real, S[:, order].real
-    S /= np.linalg.norm(S, axis=0)
-    w, z = np.array(poles.omega_rad_s), np.array(poles.zeta)
-    Kp = S @ np.diag(lam * w**2) @ S.T
-    Kr = S @ np.diag(2 * lam * z * w) @ S.T
-    x = np.concatenate([q, rng.normal(size=4)])
-    xd = np.concatenate([q + rng.normal(scale=0.1, size=4), rng.normal(size=4)])
-    ctl, ctx = _fixed_controller(gains_to_vector(*modal_gains(M, poles)), x, xd)
-    e, edot = x[:4] - xd[:4], x[4:] - xd[4:]
-    tau = ctl.get_output_port().Eval(ctx)
-    np.testing.assert_allclose(tau, -Kp @ e - Kr @ edot, rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(tau, modal_torque(Kp, Kr, e, edot), rtol=1e-10, atol=1e-12)
-
-
-def test_modal_controller_is_eq11_with_equal_poles(rng):
-    """Equal poles: τ = −M (ω² e + 2ζω ė)."""
-    q = np.array([-0.2, 2.1, 0.5, -1.4])
-    M = mass_matrix(q)
-    w, z = 2.4, 1.0
-    x = np.concatenate([q, rng.normal(size=4)])
-    xd = np.concatenate([q + rng.normal(scale=0.1, size=4), rng.normal(size=4)])
-    ctl, ctx = _fixed_controller(gains_to_vector(*joint_gains(M, ModalPoles.equal(w, z))), x, xd)
-    e, edot = x[:4] - xd[:4], x[4:] - xd[4:]
-    np.testing.assert_allclose(ctl.get_output_port().Eval(ctx), -M @ (w * w * e + 2 * z * w * edot), rtol=1e-12, atol=1e-12)
-
-
-def test_modal_controller_supports_autodiff():
-    ctl = ModalController()
-    ad = ctl.ToAutoDiffXd()
-    assert isinstance(ad, ModalController_[AutoDiffXd])
-    ctx = ad.CreateDefaultContext()
-    K = np.diag([1.0, 2.0, 3.0, 4.0])
-    ad.GetInputPort("gains").FixValue(ctx, gains_to_vector(K, 0.5 * K).astype(object) * AutoDiffXd(1.0))
-    x = np.array([AutoDiffXd(0.1 * i, np.eye(8)[i]) for i in range(8)])
-    ad.GetInputPort("measured_state").FixValue(ctx, x)
-    ad.GetInputPort("desired_state").FixValue(ctx, np.array([AutoDiffXd(0.0)] * 8))
-    tau = ad.get_output_port().Eval(ctx)
-    jac = np.array([t.derivatives() for t in tau])
-    np.testing.assert_allclose(jac, -np.hstack([K, 0.5 * K]), atol=1e-15)  # ∂τ/∂x = −[Kp Kr]
 
 
 # --------------------------------------------------------------------------- #
@@ -634,3 +357,298 @@ def test_continuous_mode_tracks_the_input():
         M = mass_matrix(q)
         _assert_matrix_close(Kp, 1.5**2 * M, 1e-12)
         _assert_matrix_close(Kr, 2 * 0.9 * 1.5 * M, 1e-12)
+
+
+# --------------------------------------------------------------------------- #
+# The assembled diagram: structure, closed-loop dynamics, and the zero-order hold on the gains.
+# --------------------------------------------------------------------------- #
+SHORT = """
+start: [-0.8, 1.0, 0.6]
+goal: [0.6, 1.2, -0.8]
+duration_s: 10.0
+allow_truncated_run: true  # these tests look at the first seconds of the path only
+"""
+
+
+def _scenario(extra="", sim_time_s=3.0):
+    return scenario_from_yaml(SHORT + f"sim_time_s: {sim_time_s}\n" + extra)
+
+
+# --------------------------------------------------------------------------- #
+# The zero-order hold
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("sim_time, period", [(3.0, 0.25), (3.1, 0.25), (1.0, 0.3), (2.0, 0.1)])
+def test_periodic_update_count(sim_time, period):
+    s = _scenario(f"gain_update: {{mode: periodic, period_s: {period}}}\n", sim_time_s=sim_time)
+    res = simulate(s, chunks=1)
+    expected = math.floor(sim_time / period + 1e-9) + 1  # t = 0, period, 2 period, ... <= sim_time
+    assert res.gain_updates == expected
+    np.testing.assert_allclose(res.gain_update_times, np.arange(expected) * period, atol=1e-9)
+
+
+def test_gains_are_held_between_updates():
+    s = _scenario("gain_update: {mode: periodic, period_s: 0.25}\nlog_period_s: 0.005\n")
+    res = simulate(s, chunks=1, log_gains=True)
+    t, G, q = res.t, res.gains, res.q
+    updates = np.arange(0.0, s.sim_time + 1e-9, 0.25)
+    for k, t_k in enumerate(updates):
+        # samples strictly after this update and at or before the next one
+        t_next = updates[k + 1] if k + 1 < len(updates) else np.inf
+        sel = (t > t_k + 1e-9) & (t <= t_next + 1e-9)
+        if not sel.any():
+            continue
+        block = G[sel]
+        np.testing.assert_array_equal(block, np.broadcast_to(block[0], block.shape))  # constant: a hold
+        # ... equal to eq. (11) from the measured q at the update instant
+        i_k = int(np.argmin(np.abs(t - t_k)))
+        expected = gains_to_vector(*equal_pole_gains(mass_matrix(q[i_k]), 2.4, 1.0))
+        np.testing.assert_allclose(block[0], expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+    # and the held gains do change from one update to the next (the arm moves)
+    assert np.abs(np.diff(G, axis=0)).max() > 1e-3
+
+
+def test_pitch_angle_mode_updates_by_the_5_degree_rule():
+    """Replay the rule on the logged pitch angles: an update at a check instant iff
+    θ2 or θ4 has moved ≥ 5° since the previous update."""
+    check = 0.01
+    # 10 s: long enough for the pitch joints to sweep many 5° steps
+    s = _scenario(f"gain_update: {{mode: pitch_angle, threshold_deg: 5.0, check_period_s: {check}}}\nlog_period_s: {check}\n", 10.0)
+    res = simulate(s, chunks=1)
+    times = res.gain_update_times
+    assert res.gain_updates == len(times) >= 5
+    assert times[0] == 0.0
+    # replay at the check instants (log samples are at the same instants)
+    thr = math.radians(5.0)
+    last = res.q[0, [1, 3]]
+    replay = [0.0]
+    for tk, qk in zip(res.t[1:], res.q[1:]):
+        if np.max(np.abs(qk[[1, 3]] - last)) >= thr:
+            replay.append(tk)
+            last = qk[[1, 3]]
+    np.testing.assert_allclose(times, replay, atol=1e-9)
+
+
+def test_continuous_mode_counts_gain_evaluations():
+    s = _scenario("gain_update: {mode: continuous}\n")
+    res = simulate(s, chunks=1)
+    assert len(res.gain_update_times) == 0
+    assert res.gain_updates > res.integrator_steps  # at least one evaluation per step
+
+
+N = 7
+
+
+EQUAL = ModalPoles.equal(2.4, 0.7, n=N)
+
+
+# distinct imaginary parts, so sorting pairs computed and assigned poles
+DISTINCT = ModalPoles((0.9, 1.3, 1.8, 2.4, 3.1, 3.9, 4.7), (0.45, 0.5, 0.6, 0.7, 0.75, 0.8, 0.85))
+
+
+PAYLOAD = payload_parameters(25.0, [0.6, 0.5, 0.3], 0.12)
+
+
+def sorted_poles(p):
+    p = np.asarray(p)
+    return p[np.lexsort((p.real, p.imag))]
+
+
+def random_configurations(rng, k):
+    """Away from the positioning singularities (|θ4| ≥ 0.3) and the wrist's (|sin θ6| ≥ 0.3)."""
+    q = rng.uniform(-np.pi, np.pi, (k, N))
+    q[:, 3] = np.sign(q[:, 3]) * rng.uniform(0.3, np.pi - 0.3, k)
+    q[:, 5] = np.sign(q[:, 5]) * rng.uniform(0.3, np.pi - 0.3, k)
+    return q
+
+
+_PLANT = []
+
+
+def plant_at(q, payload=PAYLOAD):
+    """One shared 7-DOF plant (parsing the SDF takes 0.1 s), a fresh context per call."""
+    if not _PLANT:
+        _PLANT.append(make_full_plant())
+    plant = _PLANT[0]
+    ctx = plant.CreateDefaultContext()
+    set_rigid_payload(plant, ctx, payload)
+    plant.SetPositions(ctx, q)
+    return plant, ctx
+
+
+def held_gains(q, poles, payload=PAYLOAD):
+    """The GainUpdater's gains at q, from its own (separate) controller plant."""
+    upd = GainUpdater(make_full_plant(), poles, mode="continuous", model_payload=payload, apply_payload=set_rigid_payload)
+    ctx = upd.CreateDefaultContext()
+    upd.GetInputPort("measured_state").FixValue(ctx, np.concatenate([q, np.zeros(N)]))
+    return upd.GetOutputPort("gains").Eval(ctx)
+
+
+# --------------------------------------------------------------------------- #
+# Poles of the 7-DOF loop
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("poles", [EQUAL, DISTINCT], ids=["equal", "per-mode"])
+def test_linearised_plant_closed_in_python_control_has_the_assigned_poles(rng, poles):
+    for q in random_configurations(rng, 4):
+        plant, ctx = plant_at(q)
+        u = plant.get_actuation_input_port()
+        u.FixValue(ctx, np.zeros(N))
+        lin = Linearize(plant, ctx, input_port_index=u.get_index(), output_port_index=plant.get_state_output_port().get_index())
+        g = held_gains(q, poles).reshape(N, 2 * N)
+        loop = control.feedback(control.ss(lin.A(), lin.B(), lin.C(), lin.D()), g, sign=-1)
+        p = loop.poles()
+        assert len(p) == 2 * N
+        np.testing.assert_allclose(sorted_poles(p), sorted_poles(poles.s_plane()), rtol=0, atol=1e-7)
+
+
+@pytest.mark.parametrize("poles", [EQUAL, DISTINCT], ids=["equal", "per-mode"])
+def test_linearised_closed_loop_diagram_has_the_assigned_poles(rng, poles):
+    """Plant + ModalController(7) linearised whole by Drake (the controller converts to AutoDiff), gains held."""
+    for q in random_configurations(rng, 3):
+        builder = DiagramBuilder()
+        plant = builder.AddNamedSystem("plant", make_full_plant())
+        ctrl = builder.AddSystem(ModalController(N))
+        desired = builder.AddSystem(ConstantVectorSource(np.concatenate([q, np.zeros(N)])))
+        gains = builder.AddSystem(ConstantVectorSource(held_gains(q, poles)))
+        builder.Connect(plant.get_state_output_port(), ctrl.GetInputPort("measured_state"))
+        builder.Connect(desired.get_output_port(), ctrl.GetInputPort("desired_state"))
+        builder.Connect(gains.get_output_port(), ctrl.GetInputPort("gains"))
+        builder.Connect(ctrl.GetOutputPort("torque"), plant.get_actuation_input_port())
+        builder.ExportOutput(plant.get_state_output_port(), "state")
+        diagram = builder.Build()
+        ctx = diagram.CreateDefaultContext()
+        pc = plant.GetMyMutableContextFromRoot(ctx)
+        set_rigid_payload(plant, pc, PAYLOAD)
+        plant.SetPositions(pc, q)
+        lin = Linearize(diagram, ctx, InputPortSelection.kNoInput, OutputPortSelection.kUseFirstOutputIfItExists)
+        p = control.ss(lin.A(), np.zeros((2 * N, 0)), lin.C(), np.zeros((2 * N, 0))).poles()
+        np.testing.assert_allclose(sorted_poles(p), sorted_poles(poles.s_plane()), rtol=0, atol=1e-7)
+
+
+def test_payload_left_out_of_the_model_slows_the_poles(rng):
+    """M_plant ⪰ M_model: no mode comes out faster than assigned (the Payload section, on 7 joints)."""
+    q = random_configurations(rng, 1)[0]
+    plant, ctx = plant_at(q)
+    u = plant.get_actuation_input_port()
+    u.FixValue(ctx, np.zeros(N))
+    lin = Linearize(plant, ctx, input_port_index=u.get_index(), output_port_index=plant.get_state_output_port().get_index())
+    g = held_gains(q, EQUAL, payload=np.zeros(5)).reshape(N, 2 * N)
+    p = control.feedback(control.ss(lin.A(), lin.B(), lin.C(), lin.D()), g, sign=-1).poles()
+    assert np.all(np.abs(p) <= 2.4 * (1 + 1e-9))
+    assert np.abs(p).min() < 0.99 * 2.4
+
+
+# --------------------------------------------------------------------------- #
+# The control systems take their sizes from the model (issue 11, item 5).
+#
+# The GainUpdater, the ModalController (LeafSystem and primitives) and the
+# references are built on the 7-DOF plant here, and their ports, gains and
+# torques are checked against independent computations: Drake's own mass matrix
+# of that plant and eq. (9)/(11) written out by hand.
+# --------------------------------------------------------------------------- #
+def test_pitch_joints_come_from_the_model_names():
+    assert pitch_joint_indices(make_plant()) == (1, 3)  # θ2, θ4: the paper's criterion
+    assert pitch_joint_indices(make_full_plant()) == (1, 3, 5)  # and the wrist pitch θ6
+
+
+def test_gain_updater_on_the_full_arm_is_omega_squared_M():
+    """Equal poles: the held gains are ω² M and 2ζω M (eq. 11), M from a separate Drake plant."""
+    plant = make_full_plant()
+    upd = GainUpdater(plant, ModalPoles.equal(2.0, 0.8, n=7), mode="continuous")
+    assert upd.GetInputPort("measured_state").size() == 14
+    assert upd.GetOutputPort("gains").size() == 98
+    ctx = upd.CreateDefaultContext()
+    q = np.array([0.3, -0.7, 0.4, -1.1, 0.5, 0.9, -0.2])
+    upd.GetInputPort("measured_state").FixValue(ctx, np.concatenate([q, np.zeros(7)]))
+    other = make_full_plant()
+    oc = other.CreateDefaultContext()
+    other.SetPositions(oc, q)
+    M = other.CalcMassMatrix(oc)
+    Kp, Kr = gains_from_vector(upd.GetOutputPort("gains").Eval(ctx), 7)
+    np.testing.assert_allclose(Kp, 4.0 * M, rtol=0, atol=1e-12 * np.abs(M).max())
+    np.testing.assert_allclose(Kr, 3.2 * M, rtol=0, atol=1e-12 * np.abs(M).max())
+
+
+def test_pitch_angle_mode_watches_the_wrist_pitch():
+    """A 6° move of θ6 alone (the full arm's extra pitch joint) triggers an update at a 5° threshold."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    plant = make_full_plant()
+    q0 = np.array([0.3, -0.7, 0.4, -1.1, 0.5, 0.9, -0.2])
+    builder = DiagramBuilder()
+    src = builder.AddSystem(ConstantVectorSource(np.concatenate([q0, np.zeros(7)])))
+    upd = builder.AddSystem(GainUpdater(plant, ModalPoles.equal(2.0, 1.0, n=7), mode="pitch_angle"))
+    builder.Connect(src.get_output_port(), upd.GetInputPort("measured_state"))
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    sim.AdvanceTo(0.05)
+    uc = upd.GetMyContextFromRoot(ctx)
+    assert upd.update_count(uc) == 1
+    q1 = q0.copy()
+    q1[5] += np.radians(6.0)
+    src.get_mutable_source_value(src.GetMyMutableContextFromRoot(ctx)).SetFromVector(np.concatenate([q1, np.zeros(7)]))
+    sim.AdvanceTo(0.1)
+    assert upd.update_count(uc) == 2
+
+
+OMEGA = 2.4
+
+
+ZETAS = (0.5, 0.8, 1.3, 2.0)
+
+
+def hand_poles(omegas, zetas):
+    """−ζω ± ω√(ζ² − 1) per mode, sorted."""
+    out = []
+    for w, z in zip(omegas, zetas):
+        root = w * np.sqrt(complex(z * z - 1))
+        out += [-z * w + root, -z * w - root]
+    return np.sort_complex(np.array(out))
+
+
+def drake_mass_matrix(q, payload_kg=0.0):
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+    set_payload_mass(plant, ctx, payload_kg)
+    plant.SetPositions(ctx, q)
+    return plant.CalcMassMatrix(ctx)
+
+
+def test_scenario_modal_poles_reach_the_gain_updater():
+    """A scenario with per-mode ζ: the GainUpdater's initial gains give the hand poles on Drake's M."""
+    text_poles = "[" + ",".join(f"{{omega_rad_s: {OMEGA}, zeta: {z}}}" for z in ZETAS) + "]"
+    _, scenario = load_scenario("fig4", [f"modal_poles={text_poles}"])
+    assert scenario_poles(scenario).zeta == ZETAS
+    arm = build_diagram(scenario)
+    ctx = arm.create_context()
+    upd_ctx = arm.gain_updater.GetMyContextFromRoot(ctx)
+    g = arm.gain_updater.compute_gains(upd_ctx, arm.q_start)
+    Kp, Kr = g.reshape(4, 8)[:, :4], g.reshape(4, 8)[:, 4:]
+    M = drake_mass_matrix(arm.q_start)
+    A = np.block([[np.zeros((4, 4)), np.eye(4)], [-np.linalg.solve(M, Kp), -np.linalg.solve(M, Kr)]])
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A)), hand_poles((OMEGA,) * 4, ZETAS), atol=1e-8)
+
+
+def test_gain_updater_pole_scale_and_update_now():
+    from diagrams.arm.model import make_plant
+    from diagrams.control.modal import ModalPoles, equal_pole_gains, gains_to_vector
+    from diagrams.systems.gain_updater import GainUpdater
+
+    upd = GainUpdater(make_plant(), ModalPoles.equal(2.4, 1.0), model_payload_mass_kg=10.0)
+    ctx = upd.CreateDefaultContext()
+    q = np.array([0.1, 1.0, 0.2, -0.9])
+    upd.get_input_port().FixValue(ctx, np.concatenate([q, np.zeros(4)]))
+    assert upd.pole_scale(ctx) == 1.0 and upd.model_payload_mass(ctx) == 10.0
+    upd.set_pole_scale(ctx, 0.5)
+    upd.set_model_payload_mass(ctx, 30.0)
+    expected = gains_to_vector(*equal_pole_gains(mass_matrix(q, 30.0), 1.2, 1.0))  # eq. (11) at ω = 0.5 · 2.4
+    assert np.abs(upd.compute_gains(ctx, q) - expected).max() <= 1e-9 * np.abs(expected).max()
+    ctx.SetTime(1.234)
+    upd.update_now(ctx)
+    assert upd.update_count(ctx) == 1 and upd.update_times(ctx).tolist() == [1.234]
+    held = upd.GetOutputPort("gains").Eval(ctx)
+    assert np.abs(held - expected).max() <= 1e-9 * np.abs(expected).max()
+    with pytest.raises(ValueError, match="pole scale must be finite and > 0"):
+        upd.set_pole_scale(ctx, 0.0)

@@ -1,16 +1,6 @@
-"""The orbit-angle reference on a path where the shoulder roll turns by more than π.
+"""Tests of :mod:`diagrams.systems.references`.
 
-Along start (0.74, −0.33, −0.12) → goal (−1.17, 1.3, 0.63) m with θ3 = 0.94 rad
-on the branch (elbow −1, shoulder −1), θ1 turns by 3.24 rad: more than π from
-where it started, and across the ±π wrap of atan2.  An unwrap anchor that is
-never refreshed (or missing) then shifts the reference by 2π mid-path.
-
-Expected values: the closed-form IK of each desired tip position (eq. 14
-written out), which the reference must equal modulo 2π; continuity (no step
-larger than the path's own per-sample change, < 0.02 rad in 10 ms); and the
-derivative of the reference angles, which must be the reference rates
-(central differences of 10 ms samples; this fast path has |q⃛| up to about
-10 rad/s³, so the truncation h² |q⃛|/6 reaches 2e-4 rad/s: tolerance 1e-3).
+Joint-space references for the tip path: θ3 held fixed, or resolved rate (eq. 15).
 """
 
 import math
@@ -21,12 +11,29 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
-from diagrams.simulation.validation import load_scenario
+from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics, tip_jacobian
+from diagrams.planning.trajectory import quintic_tip_path
 from diagrams.simulation.run import simulate
-from diagrams.systems.references import OrbitAngleReference
+from diagrams.simulation.validation import load_scenario
+from diagrams.systems.references import OrbitAngleReference, ResolvedRateReference
 from diagrams.systems.trajectory_source import QuinticTrajectorySource
 
+
+# --------------------------------------------------------------------------- #
+# The orbit-angle reference on a path where the shoulder roll turns by more than π.
+#
+# Along start (0.74, −0.33, −0.12) → goal (−1.17, 1.3, 0.63) m with θ3 = 0.94 rad
+# on the branch (elbow −1, shoulder −1), θ1 turns by 3.24 rad: more than π from
+# where it started, and across the ±π wrap of atan2.  An unwrap anchor that is
+# never refreshed (or missing) then shifts the reference by 2π mid-path.
+#
+# Expected values: the closed-form IK of each desired tip position (eq. 14
+# written out), which the reference must equal modulo 2π; continuity (no step
+# larger than the path's own per-sample change, < 0.02 rad in 10 ms); and the
+# derivative of the reference angles, which must be the reference rates
+# (central differences of 10 ms samples; this fast path has |q⃛| up to about
+# 10 rad/s³, so the truncation h² |q⃛|/6 reaches 2e-4 rad/s: tolerance 1e-3).
+# --------------------------------------------------------------------------- #
 START = (0.74, -0.33, -0.12)
 GOAL = (-1.17, 1.3, 0.63)
 THETA3, ELBOW, SHOULDER = 0.94, -1, -1
@@ -105,3 +112,89 @@ def test_the_arm_follows_the_reference_through_the_turn():
     assert abs(r.q[-1, 0] - r.q[0, 0]) > math.pi
     assert np.linalg.norm(r.tip[-1] - np.array(GOAL)) < 1e-6
     np.testing.assert_allclose(wrapped(r.q[-1] - inverse_kinematics(GOAL, THETA3, ELBOW, SHOULDER)), 0.0, atol=1e-6)
+
+
+def test_resolved_rate_reference_takes_any_size_and_rates():
+    q0 = np.arange(7.0) / 10
+    ref = ResolvedRateReference(q0, rates=lambda q, v: np.full(7, v[0]))
+    ctx = ref.CreateDefaultContext()
+    ref.GetInputPort("tip_state").FixValue(ctx, [0, 0, 0, 2.0, 0, 0])
+    np.testing.assert_array_equal(ref.GetOutputPort("desired_state").Eval(ctx), np.concatenate([q0, np.full(7, 2.0)]))
+
+
+def _scenario(*overrides):
+    return load_scenario("fig4_obstacle", list(overrides))[1]
+
+
+def test_leafsystem_reference_matches_trajectory_reference():
+    s = _scenario("sim_time_s=3", "allow_truncated_run=true")  # the first 3 s: the Python path is slow
+    a = simulate(s, reference="trajectory").summary()
+    b = simulate(s, reference="leafsystem").summary()
+    for key in ("max_tip_error_m", "min_clearance_m", "peak_torque_Nm"):
+        if key in a:
+            assert np.allclose(a[key], b[key], rtol=1e-6, atol=1e-9), key
+
+
+PATH_START = np.array([-0.8, 1.0, 0.6])
+
+
+PATH_GOAL = np.array([0.6, 1.2, -0.8])
+
+
+def _port_sizes(system):
+    ins = {system.get_input_port(i).get_name(): system.get_input_port(i).size() for i in range(system.num_input_ports())}
+    outs = {system.get_output_port(i).get_name(): system.get_output_port(i).size() for i in range(system.num_output_ports())}
+    return ins, outs
+
+
+# --------------------------------------------------------------------------- #
+# References
+# --------------------------------------------------------------------------- #
+def test_orbit_angle_reference_output():
+    q0 = inverse_kinematics(PATH_START, 0.0, -1, 1)
+    ref = OrbitAngleReference(q0, 0.0, -1, 1)
+    ins, outs = _port_sizes(ref)
+    assert ins == {"tip_state": 6} and outs == {"desired_state": 8}
+    ctx = ref.CreateDefaultContext()
+    assert ctx.num_discrete_state_groups() == 1 and ctx.num_continuous_states() == 0
+    p, v, _ = quintic_tip_path(3.0, PATH_START, PATH_GOAL, 10.0)
+    ref.get_input_port().FixValue(ctx, np.concatenate([p, v]))
+    out = ref.get_output_port().Eval(ctx)
+    q = inverse_kinematics(p, 0.0, -1, 1)
+    np.testing.assert_allclose(out[:4], q, atol=1e-12)
+    assert out[2] == 0.0 and out[6] == 0.0
+    np.testing.assert_allclose(tip_jacobian(out[:4]) @ out[4:], v, atol=1e-12)  # θ̇_d moves the tip at ẋ_d
+
+
+def test_orbit_angle_reference_is_continuous_across_the_atan2_wrap():
+    """A path past the −x axis: θ1 = atan2(y, x) passes ±π; the reference must not jump by 2π."""
+    start, goal = np.array([-1.2, 0.4, 0.3]), np.array([-1.2, -0.4, 0.3])
+    b = DiagramBuilder()
+    src = b.AddSystem(QuinticTrajectorySource(start, goal, 4.0))
+    ref = b.AddSystem(OrbitAngleReference(inverse_kinematics(start, 0.0, -1, 1), 0.0, -1, 1, unwrap_period_s=0.1))
+    b.Connect(src.GetOutputPort("tip_state"), ref.get_input_port())
+    log = LogVectorOutput(ref.get_output_port(), b, 0.01)
+    d = b.Build()
+    sim = Simulator(d)
+    sim.AdvanceTo(5.0)
+    data = log.FindLog(sim.get_context()).data()
+    q = data[:4].T
+    assert np.abs(np.diff(q, axis=0)).max() < 0.05  # continuous
+    assert q[0, 0] < np.pi < q[-1, 0]  # and θ1 really did pass π (wrapped atan2 would jump to −π)
+    np.testing.assert_allclose(forward_kinematics(q[-1]), goal, atol=1e-12)
+
+
+def test_resolved_rate_reference_derivative_is_eq15():
+    q0 = inverse_kinematics(PATH_START, 0.0, -1, 1)
+    ref = ResolvedRateReference(q0)
+    ins, outs = _port_sizes(ref)
+    assert ins == {"tip_state": 6} and outs == {"desired_state": 8}
+    ctx = ref.CreateDefaultContext()
+    assert ctx.num_continuous_states() == 4
+    np.testing.assert_array_equal(ctx.get_continuous_state_vector().CopyToVector(), q0)
+    v = np.array([0.05, -0.02, 0.1])
+    ref.get_input_port().FixValue(ctx, np.concatenate([PATH_START, v]))
+    J = tip_jacobian(q0)
+    expected = J.T @ np.linalg.solve(J @ J.T, v)
+    np.testing.assert_allclose(ref.EvalTimeDerivatives(ctx).CopyToVector(), expected, atol=1e-12)
+    np.testing.assert_allclose(ref.get_output_port().Eval(ctx), np.concatenate([q0, expected]), atol=1e-12)

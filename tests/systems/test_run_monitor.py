@@ -89,17 +89,3 @@ def test_the_sample_after_an_update_is_what_sets_the_peak():
     without = simulation.simulate_move(s, diagram=arm).summary()["max_abs_torque_Nm"]
     assert all(a >= b for a, b in zip(with_hold, without))
     assert max(a / b for a, b in zip(with_hold, without)) > 1 + 1e-3
-
-
-def test_with_torques_folds_only_the_torque_maxima():
-    """run_stats.with_torques: hand values; the tip error and rates are left as they were."""
-    from diagrams.monitoring import run_stats
-
-    base = run_stats.RunStats(np.array([1.0, 2.0]), 0.5, np.array([0.1, 0.2]))
-    out = run_stats.with_torques(base, [[-3.0, 1.0], [0.5, -1.5]])
-    np.testing.assert_array_equal(out.max_abs_torque_Nm, [3.0, 2.0])
-    assert out.max_tip_error_m == 0.5
-    np.testing.assert_array_equal(out.max_abs_joint_rate_rad_s, [0.1, 0.2])
-    assert run_stats.with_torques(base, np.zeros((0, 2))) is base
-    with pytest.raises(FloatingPointError, match="non-finite torque"):
-        run_stats.with_torques(base, [[np.nan, 0.0]])

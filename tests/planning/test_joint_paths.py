@@ -1,0 +1,106 @@
+"""Tests of :mod:`diagrams.planning.joint_paths`.
+
+Joint-space paths for a tip path: θ3 held fixed (closed form) or resolved rate (eq. 15).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics, tip_jacobian
+from diagrams.planning.joint_paths import SingularConfigurationError, orbit_angle_joint_path, orbit_angle_rates, orbit_angle_reference_point, pseudo_inverse, pseudo_inverse_rates, unwrap_to
+
+
+START, GOAL = np.array([0.74, -0.33, -0.12]), np.array([-1.17, 1.3, 0.63])
+
+
+THETA3, ELBOW, SHOULDER = 0.94, -1, -1
+
+
+def Rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def Ry(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def fk_rot(q):
+    z = np.array([0.0, 0.0, 1.0])
+    return Rz(q[0]) @ Ry(q[1]) @ (z + Rz(q[2]) @ Ry(q[3]) @ z)
+
+
+def wrapped(a):
+    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
+
+
+def test_joint_path_is_continuous_closed_form_and_starts_at_q_start():
+    pts = START + np.linspace(0, 1, 400)[:, None] * (GOAL - START)
+    q_closed = inverse_kinematics(pts, THETA3, ELBOW, SHOULDER)
+    q_start = q_closed[0] + 2 * math.pi * np.array([1.0, -1.0, 0.0, 2.0])
+    q = orbit_angle_joint_path(pts, THETA3, ELBOW, SHOULDER, q_start=q_start)
+    np.testing.assert_allclose(q[0], q_start, atol=1e-12)
+    assert np.abs(np.diff(q, axis=0)).max() < 0.1
+    np.testing.assert_allclose(wrapped(q - q_closed), 0.0, atol=1e-12)
+    assert np.ptp(q[:, 0]) > math.pi  # θ1 turns by more than π, without wrapping back
+    q0 = orbit_angle_joint_path(pts, THETA3, ELBOW, SHOULDER)
+    np.testing.assert_allclose(q0[0], q_closed[0], atol=1e-15)
+
+
+def test_orbit_angle_rates_solve_the_rotation_model(rng):
+    h = 1e-6
+    for _ in range(20):
+        q = rng.uniform(-math.pi, math.pi, 4)
+        if abs(math.sin(q[3])) < 0.2 or abs(math.sin(q[1])) < 0.2:
+            continue
+        v = rng.normal(size=3)
+        J = np.stack([(fk_rot(q + h * e) - fk_rot(q - h * e)) / (2 * h) for e in np.eye(4)], -1)
+        Jr = J[:, [0, 1, 3]]
+        if np.linalg.svd(Jr, compute_uv=False)[-1] < 0.05:
+            continue
+        for qq, vv in ((q, v), (q[None], v[None])):
+            w = orbit_angle_rates(qq, vv).reshape(4)
+            assert w[2] == 0.0
+            np.testing.assert_allclose(J @ w, v, atol=1e-7)
+
+
+def test_rates_against_numpy(rng):
+    for q in rng.uniform(-np.pi, np.pi, (50, 4)):
+        J = tip_jacobian(q)
+        if np.linalg.svd(J, compute_uv=False)[-1] < 0.05 or np.linalg.svd(J[:, [0, 1, 3]], compute_uv=False)[-1] < 0.05:
+            continue  # well-conditioned draws only: the reference below is itself a numerical solve
+        v = rng.normal(size=3)
+        np.testing.assert_allclose(pseudo_inverse_rates(q, v), np.linalg.pinv(J) @ v, atol=1e-10)
+        np.testing.assert_allclose(pseudo_inverse(J) @ v, np.linalg.pinv(J) @ v, atol=1e-10)
+        w = np.linalg.solve(J[:, [0, 1, 3]], v)
+        np.testing.assert_allclose(orbit_angle_rates(q, v), [w[0], w[1], 0, w[2]], atol=1e-10)
+        # batch path agrees with the scalar path
+        np.testing.assert_allclose(orbit_angle_rates(q[None], v[None])[0], orbit_angle_rates(q, v), atol=1e-10)
+
+
+def test_rates_raise_at_singularities():
+    q_extended = np.array([0.3, 0.7, 0.2, 0.0])
+    with pytest.raises(SingularConfigurationError, match="singular"):
+        pseudo_inverse_rates(q_extended, [0.1, 0, 0])
+    with pytest.raises(SingularConfigurationError, match="singular"):
+        orbit_angle_rates(q_extended, [0.1, 0, 0])
+
+
+def test_reference_point_equals_the_composed_functions(rng):
+    for _ in range(50):
+        q0 = rng.uniform(-np.pi, np.pi, 4)
+        q0[2] = 0.0
+        p = forward_kinematics(q0)
+        v = rng.normal(size=3)
+        near = q0 + rng.uniform(-1, 1, 4) + 2 * np.pi * rng.integers(-2, 3, 4)
+        for elbow, shoulder in ((1, 1), (-1, 1), (1, -1), (-1, -1)):
+            q = unwrap_to(inverse_kinematics(p, 0.0, elbow, shoulder), near)
+            try:
+                expected = np.concatenate([q, orbit_angle_rates(q, v)])
+            except SingularConfigurationError:
+                continue
+            got = orbit_angle_reference_point(p, v, 0.0, elbow, shoulder, near)
+            np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)

@@ -1,0 +1,126 @@
+"""Tests of :mod:`diagrams.simulation.preflight`.
+
+Preflight: how much work a scenario asks for, checked before it runs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from diagrams.cli.main import main
+from diagrams.config.scenario import ScenarioError
+from diagrams.planning.task_path import resolve_task
+from diagrams.simulation.preflight import check_stability, estimate_work
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml
+from diagrams.studies.tasks import run_task
+
+
+def test_preflight_has_no_log_clock_with_steps():
+    _, clock = load_scenario("fig4", ["simulator.max_step_size=1.0"])
+    _, steps = load_scenario("fig4", ["simulator.max_step_size=1.0", "log_at=steps"])
+    assert "log clock" in estimate_work(clock).binding
+    assert "log clock" not in estimate_work(steps).binding
+    # fixed steps: without the clock the step is the 0.05 s cap.  RK2's
+    # R(z) = 1 + z + z²/2 exceeds 1 in magnitude for real z < -2; at ω = 45 rad/s,
+    # ζ = 1 (a double pole at -45) h λ = -2.25, |R| = 1.28; on the 10 ms clock
+    # h λ = -0.45, |R| = 0.65.
+    fixed = ["simulator.use_error_control=false", "simulator.integration_scheme=runge_kutta2", "omega_rad_s=45"]
+    _, fixed_clock = load_scenario("fig4", fixed)
+    check_stability(fixed_clock)
+    with pytest.raises(ScenarioError, match="fixed steps of 0.05 s is unstable"):
+        _, fixed_steps = load_scenario("fig4", fixed + ["log_at=steps"])
+        check_stability(fixed_steps)
+
+
+def test_a_fine_log_period_is_refused_with_steps_too():
+    """Thinning walks every multiple of log_period_s, so its bound holds without the clock as well."""
+    _, steps = load_scenario("fig4", ["log_period_s=1e-6", "log_at=steps"])
+    w = estimate_work(steps)
+    assert w.log_samples == 20_000_002 and "log clock" not in w.binding
+
+
+def test_the_work_estimate_counts_the_controller_rate():
+    from diagrams.simulation.preflight import WorkLimitError, check_work, estimate_work
+
+    _, s = load_scenario("fig4", ["controller.rate_hz=1e5"])
+    assert estimate_work(s).integrator_steps >= 20 * 1e5
+    with pytest.raises(WorkLimitError, match=r"controller.rate_hz = 100000 Hz"):
+        check_work(s)
+
+
+#: Three short numeric segments whose boundaries (2.5 s, 4.5 s) are on the 0.01 s log clock.
+NUMERIC_TASK = """
+start: [-0.8, 1.0, 0.6]
+omega_rad_s: 3.0
+task:
+  - {goal: [-0.6, 1.1, 0.3], payload_mass_kg: 0.0, duration_s: 2.0, dwell_s: 0.5}
+  - {goal: [-0.3, 1.2, 0.0], payload_mass_kg: 60.0, duration_s: 1.5, dwell_s: 0.5}
+  - {goal: [-0.6, 1.1, 0.2], payload_mass_kg: 0.0, duration_s: 2.0, dwell_s: 0.5}
+"""
+
+
+def _run(text, overrides=(), **kw):
+    return run_task(scenario_from_yaml(text, overrides), **kw)
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    _, s = load_scenario("pick_and_place")
+    return s, run_task(s)
+
+
+@pytest.fixture(scope="module")
+def numeric():
+    return _run(NUMERIC_TASK)
+
+
+def test_work_bounds_count_the_whole_task(numeric, tmp_path, capsys):
+    # exact without auto segments; a lower bound (the tip-speed rule's T) with them
+    s = scenario_from_yaml(NUMERIC_TASK)
+    assert s.sim_time == pytest.approx(numeric.sim_time_s, abs=1e-12) == pytest.approx(7.0)
+    _, shipped = load_scenario("pick_and_place")
+    segs = resolve_task(shipped, plan=lambda a, b, payload_mass_kg, base: _FakePlan(1.875 * np.linalg.norm(np.subtract(b, a)) / 0.5))
+    assert shipped.sim_time == pytest.approx(segs[-1].t_end_s, rel=1e-12)
+    # a task of 50 long holds at a fast gain-update rate is refused before it runs (status 2)
+    path = tmp_path / "long.yaml"
+    path.write_text("gain_update: {period_s: 0.001}\ntask: [" + ", ".join(["{goal: [-0.6, 1.1, 0.3], duration_s: 100}"] * 50) + "]\n")
+    assert main(["simulate", "--scenario", str(path), "--output", str(tmp_path / "o"), "--quiet"]) == 2
+    assert "over 5000 s" in capsys.readouterr().err
+
+
+class _FakePlan:
+    """A stand-in for plan_move's result in the bound check (T only)."""
+
+    def __init__(self, T):
+        self.duration_s = float(T)
+        self.omega_rad_s = 2 * math.pi * 4 / self.duration_s
+
+
+def test_preflight_counts_the_contact_spring_from_drakes_plant():
+    """√(k_w/m), m the smallest task-space inertia at the goal, from Drake's own M and J."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    from diagrams.arm.model import make_plant, tip_frame
+    from diagrams.simulation.preflight import estimate_work
+
+    s = scenario_from_yaml(
+        "start: [0.6, 1.2, -0.7]\nduration_s: 2\nsim_time_s: 4\n"
+        "wall: {point: [0.6, 1.2, -0.8], normal: [0, 0, 1], stiffness_N_m: 1.0e8}\ngoal_behind_wall_m: 0.01\n"
+    )
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+    from diagrams.arm.kinematics import inverse_kinematics
+
+    plant.SetPositions(ctx, inverse_kinematics(s.goal, 0.0, -1, 1))
+    M = plant.CalcMassMatrix(ctx)
+    J = plant.CalcJacobianTranslationalVelocity(
+        ctx, JacobianWrtVariable.kV, tip_frame(plant), np.zeros(3), plant.world_frame(), plant.world_frame()
+    )
+    m_min = 1.0 / np.linalg.eigvalsh(J @ np.linalg.solve(M, J.T)).max()
+    w = estimate_work(s)
+    assert w.fastest_pole_rad_s == pytest.approx(np.sqrt(1e8 / m_min), rel=1e-9)
+    assert w.integrator_steps == int(np.ceil(4.0 * np.sqrt(1e8 / m_min) / 2.5))
+    assert "stability of the explicit integrator" in w.binding
