@@ -30,3 +30,92 @@ def plant():
     from diagrams.arm.model import make_plant
 
     return make_plant()
+
+
+@pytest.fixture(scope="session")
+def full_plant():
+    """The full 7-DOF arm's plant, built once: its model, its kinematics and ``ik --arm full`` share it."""
+    from diagrams.arm.seven_dof.drake_model import make_full_plant
+
+    return make_full_plant()
+
+
+@pytest.fixture
+def fctx(full_plant):
+    return full_plant.CreateDefaultContext()
+
+
+@pytest.fixture(scope="session")
+def planned():
+    """The full arm's planned orbit (``helpers.PLANNED``): (scenario, plan, joint reference).
+
+    Planned once for the tests of the plan, of the reference and of the run."""
+    from helpers import PLANNED
+
+    from diagrams.planning.orbit_planning import plan_for_scenario
+    from diagrams.planning.pose_reference import full_joint_reference
+    from diagrams.simulation.validation import load_scenario
+
+    _, s = load_scenario("full_move_and_turn", PLANNED)
+    return s, plan_for_scenario(s), full_joint_reference(s)
+
+
+@pytest.fixture(scope="session")
+def numeric_task():
+    """``helpers.NUMERIC_TASK`` run once (a TaskResult): the task run's and the preflight's tests read it."""
+    from helpers import NUMERIC_TASK
+
+    from diagrams.simulation.validation import scenario_from_yaml
+    from diagrams.studies.tasks import run_task
+
+    return run_task(scenario_from_yaml(NUMERIC_TASK))
+
+
+@pytest.fixture(scope="session")
+def client():
+    """A Dask client of the sweep's own embedded two-worker cluster (the sweeps and the sweep commands)."""
+    from distributed import Client
+
+    from diagrams.studies.sweeps import local_cluster
+
+    cluster = local_cluster(2)  # the sweep's own embedded cluster
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+# --------------------------------------------------------------------------- #
+# Parallel runs (pytest -n auto, with --dist loadgroup from pyproject.toml)
+# --------------------------------------------------------------------------- #
+#: Fixtures that take seconds to build (a subprocess, a simulation, a cluster, a wheel,
+#: the notebooks).  Every test that uses one of them is sent to the same xdist worker,
+#: so that a module- or session-scoped one is built once per run, not once per worker.
+SHARED_SETUP = (
+    "executed", "wheel", "replay", "screenshots", "run", "runs", "client", "scheduler", "planned",
+    "sweep07", "sweep1", "continuous", "fig4_both", "pushed", "shipped", "numeric_task", "reference_log",
+    "results", "ideal_200hz", "scaling", "plants", "meshcat",
+)  # fmt: skip
+
+#: Groups started first: the longest (the notebooks run two at a time in subprocesses),
+#: so that the other worker is not left alone with them at the end.
+FIRST = ("executed",)
+
+
+def pytest_collection_modifyitems(config, items):
+    first = []
+    for item in items:
+        info = getattr(item, "_fixtureinfo", None)
+        if info is None:
+            continue
+        for name in SHARED_SETUP:
+            defs = info.name2fixturedefs.get(name)
+            if name in item.fixturenames and defs and defs[-1].scope != "function":
+                where = defs[-1].baseid or "tests"
+                item.add_marker(pytest.mark.xdist_group(f"{where}::{name}"))
+                if name in FIRST:
+                    first.append(item)
+                break
+    if first:
+        chosen = set(map(id, first))
+        items[:] = first + [i for i in items if id(i) not in chosen]

@@ -1,4 +1,5 @@
-"""Helpers that several test files share: headless Chromium and the arm's colours in a screenshot.
+"""Helpers that several test files share: headless Chromium, the arm's colours in a screenshot,
+and the full arm's planned-orbit scenario (the ``planned`` fixture of ``conftest.py``).
 
 Imported as ``from helpers import ...``: pytest puts this folder on ``sys.path`` (the rootdir
 ``conftest.py`` lives here, and the tests use the default ``prepend`` import mode).
@@ -53,3 +54,25 @@ def arm_masks(rgb) -> dict:
         "joint orange": (h > 20) & (h < 45) & (s > 0.6) & (v > 0.3),
         "payload red": ((h < 12) | (h > 348)) & (s > 0.6) & (v > 0.3),
     }
+
+
+#: Height (m) of the plane that the full arm's planned orbit keeps the elbow above.
+PLANE_Z_M = 0.3
+
+#: Overrides of ``full_move_and_turn``: the orbit angle planned to keep the elbow above that plane.
+PLANNED = [
+    "redundancy.scheme=planned_orbit",
+    "redundancy.objective=elbow_height",
+    f"redundancy.elbow_plane={{point: [0, 0, {PLANE_Z_M}], normal: [0, 0, 1]}}",
+]
+
+#: A task of three short numeric segments (the ``numeric_task`` fixture of ``conftest.py``),
+#: whose boundaries (2.5 s, 4.5 s) are on the 0.01 s log clock.
+NUMERIC_TASK = """
+start: [-0.8, 1.0, 0.6]
+omega_rad_s: 3.0
+task:
+  - {goal: [-0.6, 1.1, 0.3], payload_mass_kg: 0.0, duration_s: 2.0, dwell_s: 0.5}
+  - {goal: [-0.3, 1.2, 0.0], payload_mass_kg: 60.0, duration_s: 1.5, dwell_s: 0.5}
+  - {goal: [-0.6, 1.1, 0.2], payload_mass_kg: 0.0, duration_s: 2.0, dwell_s: 0.5}
+"""

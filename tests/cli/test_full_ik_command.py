@@ -10,7 +10,7 @@ import pytest
 from pydrake.math import RollPitchYaw
 
 from diagrams.arm.seven_dof import pose_kinematics as fk
-from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
+from diagrams.arm.seven_dof.drake_model import tool_frame
 from diagrams.cli.main import main
 
 
@@ -18,16 +18,6 @@ POS_TOL_M = 1e-9
 
 
 ROT_TOL_RAD = 1e-9
-
-
-@pytest.fixture(scope="module")
-def full_plant():
-    return make_full_plant()
-
-
-@pytest.fixture
-def fctx(full_plant):
-    return full_plant.CreateDefaultContext()
 
 
 # --------------------------------------------------------------------------- #

@@ -28,19 +28,6 @@ def _spec(text: str, tmp_path: Path | None = None, name="spec.yaml"):
     return path
 
 
-@pytest.fixture(scope="module")
-def client():
-    from distributed import Client
-
-    from diagrams.studies.sweeps import local_cluster
-
-    cluster = local_cluster(2)  # the sweep's own embedded cluster
-    c = Client(cluster)
-    yield c
-    c.close()
-    cluster.close()
-
-
 def _cli(spec, out, *extra):
     return subprocess.Popen(
         [sys.executable, "-m", "diagrams.cli", "sweep", str(spec), "--output", str(out), "--workers", "1", "--quiet", *extra],

@@ -23,6 +23,8 @@ from diagrams.planning.trajectory import minimum_jerk_profile, quintic_tip_path
 from diagrams.simulation.run import simulate
 from diagrams.simulation.validation import load_scenario
 
+from helpers import PLANE_Z_M
+
 
 # --------------------------------------------------------------------------- #
 # The planned_orbit scheme: θ3(s) planned along the path (diagrams.planning.orbit_planning).
@@ -277,22 +279,6 @@ def test_tracking_allowance_predicts_the_simulated_tip_lag(overrides):
     simulated = simulate(s).summary()["max_tip_error_m"]
     predicted = tracking_allowance_m(s) / 1.5
     assert abs(predicted / simulated - 1) < 0.05  # measured 1.7 %, 3.1 %, 0.4 %
-
-
-PLANE_Z_M = 0.3
-
-
-PLANNED = [
-    "redundancy.scheme=planned_orbit",
-    "redundancy.objective=elbow_height",
-    f"redundancy.elbow_plane={{point: [0, 0, {PLANE_Z_M}], normal: [0, 0, 1]}}",
-]
-
-
-@pytest.fixture(scope="module")
-def planned():
-    _, s = load_scenario("full_move_and_turn", PLANNED)
-    return s, plan_for_scenario(s), full_joint_reference(s)
 
 
 def _values(traj, t):

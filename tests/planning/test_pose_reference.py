@@ -15,12 +15,11 @@ from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
 from diagrams.cli.main import main
 from diagrams.config.scenario import ScenarioError
-from diagrams.planning.orbit_planning import plan_for_scenario
 from diagrams.planning.pose_path import pose_path
 from diagrams.planning.pose_reference import FullRateSpec, full_joint_reference, full_rate_field, full_resolved_rate_path, pose_rpys, rotation_vector
 from diagrams.planning.resolved_rate import SingularPathWarning
 from diagrams.planning.trajectory import minimum_jerk_profile
-from diagrams.simulation.validation import load_scenario, scenario_from_yaml
+from diagrams.simulation.validation import scenario_from_yaml
 
 
 # --------------------------------------------------------------------------- #
@@ -281,22 +280,6 @@ def test_null_space_elbow_height_follows_the_elbow_plane_on_the_full_arm():
         ns = full_resolved_rate_path(_scenario(POSES + base + f", elbow_plane: {{point: [0, 0, 0], normal: {n}}}}}\n"))
         side = lambda q: elbow_height_objective(q[:, :4], (0, 0, 0), n).mean()  # noqa: E731  (m)
         assert side(ns.q) > side(pinv.q) + 0.5, n
-
-
-PLANE_Z_M = 0.3
-
-
-PLANNED = [
-    "redundancy.scheme=planned_orbit",
-    "redundancy.objective=elbow_height",
-    f"redundancy.elbow_plane={{point: [0, 0, {PLANE_Z_M}], normal: [0, 0, 1]}}",
-]
-
-
-@pytest.fixture(scope="module")
-def planned():
-    _, s = load_scenario("full_move_and_turn", PLANNED)
-    return s, plan_for_scenario(s), full_joint_reference(s)
 
 
 def _values(traj, t):

@@ -15,7 +15,8 @@ from diagrams.config.scenario import ScenarioError
 from diagrams.planning.task_path import resolve_task
 from diagrams.simulation.preflight import check_stability, estimate_work
 from diagrams.simulation.validation import load_scenario, scenario_from_yaml
-from diagrams.studies.tasks import run_task
+
+from helpers import NUMERIC_TASK
 
 
 def test_preflight_has_no_log_clock_with_steps():
@@ -51,36 +52,10 @@ def test_the_work_estimate_counts_the_controller_rate():
         check_work(s)
 
 
-#: Three short numeric segments whose boundaries (2.5 s, 4.5 s) are on the 0.01 s log clock.
-NUMERIC_TASK = """
-start: [-0.8, 1.0, 0.6]
-omega_rad_s: 3.0
-task:
-  - {goal: [-0.6, 1.1, 0.3], payload_mass_kg: 0.0, duration_s: 2.0, dwell_s: 0.5}
-  - {goal: [-0.3, 1.2, 0.0], payload_mass_kg: 60.0, duration_s: 1.5, dwell_s: 0.5}
-  - {goal: [-0.6, 1.1, 0.2], payload_mass_kg: 0.0, duration_s: 2.0, dwell_s: 0.5}
-"""
-
-
-def _run(text, overrides=(), **kw):
-    return run_task(scenario_from_yaml(text, overrides), **kw)
-
-
-@pytest.fixture(scope="module")
-def shipped():
-    _, s = load_scenario("pick_and_place")
-    return s, run_task(s)
-
-
-@pytest.fixture(scope="module")
-def numeric():
-    return _run(NUMERIC_TASK)
-
-
-def test_work_bounds_count_the_whole_task(numeric, tmp_path, capsys):
+def test_work_bounds_count_the_whole_task(numeric_task, tmp_path, capsys):
     # exact without auto segments; a lower bound (the tip-speed rule's T) with them
     s = scenario_from_yaml(NUMERIC_TASK)
-    assert s.sim_time == pytest.approx(numeric.sim_time_s, abs=1e-12) == pytest.approx(7.0)
+    assert s.sim_time == pytest.approx(numeric_task.sim_time_s, abs=1e-12) == pytest.approx(7.0)
     _, shipped = load_scenario("pick_and_place")
     segs = resolve_task(shipped, plan=lambda a, b, payload_mass_kg, base: _FakePlan(1.875 * np.linalg.norm(np.subtract(b, a)) / 0.5))
     assert shipped.sim_time == pytest.approx(segs[-1].t_end_s, rel=1e-12)

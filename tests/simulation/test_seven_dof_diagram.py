@@ -13,12 +13,13 @@ from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
 from diagrams.cli.main import main
 from diagrams.control.modal import ModalPoles, scenario_poles
-from diagrams.planning.orbit_planning import plan_for_scenario
 from diagrams.planning.pose_path import pose_path
-from diagrams.planning.pose_reference import full_joint_reference, pose_rpys
+from diagrams.planning.pose_reference import pose_rpys
 from diagrams.simulation.diagram import build_diagram
 from diagrams.simulation.run import simulate
 from diagrams.simulation.validation import load_scenario, scenario_from_yaml
+
+from helpers import PLANNED
 
 
 # --------------------------------------------------------------------------- #
@@ -145,22 +146,6 @@ def test_both_controllers_agree_on_the_full_arm():
     np.testing.assert_allclose(a["max_abs_torque_Nm"], b["max_abs_torque_Nm"], rtol=1e-7)
     with pytest.raises(ValueError, match="reference must be 'trajectory' with arm: full"):
         build_diagram(s, reference="leafsystem")
-
-
-PLANE_Z_M = 0.3
-
-
-PLANNED = [
-    "redundancy.scheme=planned_orbit",
-    "redundancy.objective=elbow_height",
-    f"redundancy.elbow_plane={{point: [0, 0, {PLANE_Z_M}], normal: [0, 0, 1]}}",
-]
-
-
-@pytest.fixture(scope="module")
-def planned():
-    _, s = load_scenario("full_move_and_turn", PLANNED)
-    return s, plan_for_scenario(s), full_joint_reference(s)
 
 
 def test_simulate_runs_the_full_arm_planned_orbit(planned, tmp_path, capsys):

@@ -21,28 +21,15 @@ from diagrams.config.scenario import Scenario
 from diagrams.simulation.validation import scenario_from_yaml
 from diagrams.studies.tasks import run_task
 
-#: Three short numeric segments whose boundaries (2.5 s, 4.5 s) are on the 0.01 s log clock.
-NUMERIC_TASK = """
-start: [-0.8, 1.0, 0.6]
-omega_rad_s: 3.0
-task:
-  - {goal: [-0.6, 1.1, 0.3], payload_mass_kg: 0.0, duration_s: 2.0, dwell_s: 0.5}
-  - {goal: [-0.3, 1.2, 0.0], payload_mass_kg: 60.0, duration_s: 1.5, dwell_s: 0.5}
-  - {goal: [-0.6, 1.1, 0.2], payload_mass_kg: 0.0, duration_s: 2.0, dwell_s: 0.5}
-"""
+from helpers import NUMERIC_TASK
 
 
 def _run(text, overrides=(), **kw):
     return run_task(scenario_from_yaml(text, overrides), **kw)
 
 
-@pytest.fixture(scope="module")
-def numeric():
-    return _run(NUMERIC_TASK)
-
-
-def test_payload_switches_in_the_plant_and_the_controller(numeric):
-    r = numeric
+def test_payload_switches_in_the_plant_and_the_controller(numeric_task):
+    r = numeric_task
     assert [sw.time_s for sw in r.switches] == pytest.approx([2.5, 4.5], abs=1e-12)
     payloads = [0.0, 60.0, 0.0]
     for sw in r.switches:
@@ -79,9 +66,9 @@ def test_payload_switches_in_the_plant_and_the_controller(numeric):
     assert peaks[1] > 2 * peaks[0]
 
 
-def test_controller_payload_error_changes_the_model_not_the_plant(numeric):
+def test_controller_payload_error_changes_the_model_not_the_plant(numeric_task):
     r = _run(NUMERIC_TASK, ["controller_payload_error=0.25"])
-    for sw, sw0 in zip(r.switches, numeric.switches):
+    for sw, sw0 in zip(r.switches, numeric_task.switches):
         k = sw.segment
         assert sw.plant_payload_kg == sw0.plant_payload_kg
         assert sw.controller_payload_kg[1] == pytest.approx(1.25 * sw0.plant_payload_kg[1], rel=1e-15)
@@ -90,7 +77,7 @@ def test_controller_payload_error_changes_the_model_not_the_plant(numeric):
         M = mass_matrix(q, 1.25 * sw0.plant_payload_kg[1])
         np.testing.assert_allclose(Kp, 9.0 * M, rtol=0, atol=1e-9 * 9.0 * np.abs(M).max())
     assert r.summary()["segments"][1]["controller_payload_mass_kg"] == pytest.approx(75.0)
-    assert not np.allclose(r.tau, numeric.tau, atol=1e-6)  # the controller sees a different M
+    assert not np.allclose(r.tau, numeric_task.tau, atol=1e-6)  # the controller sees a different M
     # in a single move too: the controller's parameter, not the plant's
     from diagrams.arm.model import payload_mass
     from diagrams.simulation.diagram import build_diagram
@@ -102,8 +89,8 @@ def test_controller_payload_error_changes_the_model_not_the_plant(numeric):
     assert arm.gain_updater.model_payload_mass(arm.gain_updater.GetMyContextFromRoot(ctx)) == pytest.approx(20.0)
 
 
-def test_state_is_continuous_across_the_boundaries(numeric):
-    r = numeric
+def test_state_is_continuous_across_the_boundaries(numeric_task):
+    r = numeric_task
     h = 0.01
     tau_max = float(np.max(r.peak_torque_Nm))
     for k, (t_b, q_b, v_b) in enumerate(r.boundary_states[:-1]):
@@ -145,8 +132,8 @@ def test_one_segment_task_equals_the_single_move(scheme):
     np.testing.assert_allclose(st["segments"][0]["max_abs_torque_Nm"], ss["max_abs_torque_Nm"], rtol=1e-9)
 
 
-def test_per_segment_numbers_agree_with_the_logged_arrays(numeric):
-    r = numeric
+def test_per_segment_numbers_agree_with_the_logged_arrays(numeric_task):
+    r = numeric_task
     segs = r.summary()["segments"]
     err = np.linalg.norm(r.tip - r.tip_desired, axis=1)
     for seg, num in zip(r.segments, segs):

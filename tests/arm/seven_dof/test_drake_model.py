@@ -6,22 +6,11 @@ The Drake model of the full 7-DOF arm, loaded from ``redundant_arm_7dof.sdf``.
 import math
 
 import numpy as np
-import pytest
 
 from diagrams.arm.model import make_plant, tip_frame
 from diagrams.arm.parameters import EFFORT_LIMIT_NM, JOINT_NAMES
-from diagrams.arm.seven_dof.drake_model import full_joint_names, full_sdf_path, make_full_plant, tool_frame
+from diagrams.arm.seven_dof.drake_model import full_joint_names, full_sdf_path, tool_frame
 from diagrams.arm.seven_dof.geometry import FULL_ARM_WRIST, FULL_JOINT_NAMES, TOOL_LENGTH_M
-
-
-@pytest.fixture(scope="module")
-def full_plant():
-    return make_full_plant()
-
-
-@pytest.fixture
-def fctx(full_plant):
-    return full_plant.CreateDefaultContext()
 
 
 # --------------------------------------------------------------------------- #

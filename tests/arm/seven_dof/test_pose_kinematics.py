@@ -23,22 +23,12 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from diagrams.arm.seven_dof import pose_kinematics as fk
-from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
+from diagrams.arm.seven_dof.drake_model import tool_frame
 from diagrams.arm.kinematics import BRANCHES, IKStatus, OrbitLimitError, UnreachableError
 from diagrams.arm.kinematics import branch_of as kin_branch_of
 
 POS_TOL_M = 1e-9
 ROT_TOL_RAD = 1e-9
-
-
-@pytest.fixture(scope="module")
-def full_plant():
-    return make_full_plant()
-
-
-@pytest.fixture
-def fctx(full_plant):
-    return full_plant.CreateDefaultContext()
 
 
 def drake_poses(plant, ctx, q):
