@@ -1,0 +1,153 @@
+"""Tests of :mod:`diagrams.config.scenario`.
+
+Scenarios: typed YAML dataclasses describing one simulation of the paper's kind.
+"""
+
+from pathlib import Path
+
+import pytest
+
+from diagrams.config.scenario import ScenarioError, apply_overrides, list_scenarios, scenario_to_yaml
+from diagrams.control.modal import scenario_poles
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml
+
+
+# --------------------------------------------------------------------------- #
+# Scenarios: typed YAML, overrides, and errors that name the field or the point.
+# --------------------------------------------------------------------------- #
+def test_named_scenarios_are_the_papers_runs():
+    assert set(list_scenarios()) >= {"fig4", "fig5", "payload_T10", "fig6"}
+    expected = {
+        "fig4": ("orbit_angle", 10.0, 20.0, 2.4, 0.0),
+        "fig5": ("pseudo_inverse", 10.0, 20.0, 2.4, 0.0),
+        "payload_T10": ("orbit_angle", 10.0, 20.0, 2.4, 100.0),
+        "fig6": ("orbit_angle", 20.0, 40.0, 1.2, 100.0),
+    }
+    for name, (scheme, T, sim, w, m) in expected.items():
+        _, s = load_scenario(name)
+        assert (s.redundancy.scheme, s.duration_s, s.sim_time, s.omega_rad_s, s.payload_mass_kg) == (scheme, T, sim, w, m)
+        assert (s.redundancy.elbow, s.redundancy.shoulder, s.zeta, s.gain_update.period_s) == (-1, 1, 1.0, 0.25)
+        assert s.start == [-0.8, 1.0, 0.6] and s.goal == [0.6, 1.2, -0.8]
+        assert scenario_poles(s).is_equal and s.model_payload
+
+
+def test_defaults_from_an_empty_document():
+    s = scenario_from_yaml("")
+    assert s.sim_time == 2 * s.duration_s == 20.0
+    assert s.simulator.integration_scheme == "runge_kutta3" and s.simulator.accuracy == 1e-6
+
+
+def test_inline_yaml_and_nested_fields():
+    s = scenario_from_yaml(
+        """
+        duration_s: 5.0
+        sim_time_s: 7.5
+        modal_poles:
+          - {omega_rad_s: 1.0, zeta: 0.7}
+          - {omega_rad_s: 2.0, zeta: 0.8}
+          - {omega_rad_s: 3.0, zeta: 0.9}
+          - {omega_rad_s: 4.0}
+        gain_update: {mode: pitch_angle, threshold_deg: 2.5}
+        simulator: {integration_scheme: runge_kutta5, accuracy: 1.0e-8}
+        """
+    )
+    assert s.sim_time == 7.5
+    assert scenario_poles(s).omega_rad_s == (1.0, 2.0, 3.0, 4.0) and scenario_poles(s).zeta == (0.7, 0.8, 0.9, 1.0)
+    assert s.gain_update.mode == "pitch_angle" and s.gain_update.period_s == 0.25  # untouched default
+    assert s.simulator.integration_scheme == "runge_kutta5" and s.simulator.max_step_size == 0.05
+
+
+def test_overrides_reach_nested_fields_and_parse_yaml_values():
+    name, s = load_scenario(
+        "fig4",
+        ["omega_rad_s=3", "redundancy.scheme=pseudo_inverse", "start=[0.5,-1.2,0.3]", "simulator.accuracy=1e-9", "model_payload=false"],
+    )
+    assert name == "fig4"
+    assert s.omega_rad_s == 3.0 and s.redundancy.scheme == "pseudo_inverse"
+    assert s.start == [0.5, -1.2, 0.3] and s.simulator.accuracy == 1e-9 and s.model_payload is False
+    assert apply_overrides({"a": {"b": 1}}, ["a.c=2"]) == {"a": {"b": 1, "c": 2}}
+
+
+def test_round_trip_through_yaml(tmp_path):
+    _, s = load_scenario("fig6")
+    path = tmp_path / "mine.yaml"
+    path.write_text(scenario_to_yaml(s))
+    name, s2 = load_scenario(str(path))
+    assert name == "mine"
+    assert scenario_to_yaml(s2) == scenario_to_yaml(s)  # SimulatorConfig has no __eq__; compare every field via YAML
+
+
+def test_the_readme_scenario_example(tmp_path):
+    """The 'how to add a scenario' example in README.md loads as the text says."""
+    path = tmp_path / "my_run.yaml"
+    path.write_text(
+        '# my_run.yaml: the Fig. 4 manoeuvre with the elbow roll held at 30° and faster poles\n'
+        'description: "orbit angle 30 deg, poles at 3 rad/s"\n'
+        "omega_rad_s: 3.0\n"
+        "redundancy: {orbit_angle_rad: 0.5236}\n"
+    )
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    assert path.read_text().replace('"', "") in readme.replace('"', ""), "README's example differs from this test's"
+    _, s = load_scenario(str(path))
+    assert s.omega_rad_s == 3.0 and s.redundancy.orbit_angle_rad == 0.5236
+    assert s.redundancy.scheme == "orbit_angle" and s.duration_s == 10.0 and s.start == [-0.8, 1.0, 0.6]
+
+
+@pytest.mark.parametrize("name", list_scenarios())
+def test_every_shipped_scenario_pickles_to_the_same_yaml(name):
+    """A Scenario (with its pydrake SimulatorConfig) survives pickle, as a Dask worker receives it."""
+    import pickle
+
+    _, s = load_scenario(name, ["simulator.accuracy=3e-7", "simulator.integration_scheme=runge_kutta5"])
+    back = pickle.loads(pickle.dumps(s))
+    assert back is not s and back.simulator is not s.simulator
+    assert scenario_to_yaml(back) == scenario_to_yaml(s)
+    assert (back.simulator.accuracy, back.simulator.integration_scheme) == (3e-7, "runge_kutta5")
+
+
+def test_a_cached_base_document_is_never_shared_between_scenarios():
+    """scenario_from_yaml caches the parsed text; overrides of one call must not leak into the next."""
+    text = "omega_rad_s: 2.0\ngain_update: {period_s: 0.5}\n"
+    a = scenario_from_yaml(text, ["gain_update.period_s=0.1", "omega_rad_s=3.0"])
+    b = scenario_from_yaml(text)
+    assert (a.gain_update.period_s, a.omega_rad_s) == (0.1, 3.0)
+    assert (b.gain_update.period_s, b.omega_rad_s) == (0.5, 2.0)
+    with pytest.raises(ScenarioError, match="duplicate key 'omega_rad_s'"):  # refused at every call, not only the first
+        scenario_from_yaml("omega_rad_s: 2.0\nomega_rad_s: 3.0\n")
+    with pytest.raises(ScenarioError, match="duplicate key 'omega_rad_s'"):
+        scenario_from_yaml("omega_rad_s: 2.0\nomega_rad_s: 3.0\n")
+
+
+# --------------------------------------------------------------------------- #
+# Scenario field
+# --------------------------------------------------------------------------- #
+def test_joint_limits_default_to_none_and_round_trip():
+    assert scenario_from_yaml("").joint_limits_rad is None
+    s = scenario_from_yaml("joint_limits_rad: [[-3, 3], [-3, 3], [-3.5, 3.5], [-3.1, 3.1]]")
+    assert s.joint_limits_rad == [[-3.0, 3.0], [-3.0, 3.0], [-3.5, 3.5], [-3.1, 3.1]]
+    again = scenario_from_yaml(scenario_to_yaml(s))
+    assert again.joint_limits_rad == s.joint_limits_rad
+
+
+def test_sim_time_defaults_to_twice_the_duration():
+    _, s = load_scenario("fig4", ["sim_time_s=null", "duration_s=7"])
+    assert s.sim_time_s is None and s.sim_time == 14.0
+    _, s = load_scenario("fig4", ["sim_time_s=30"])
+    assert s.sim_time == 30.0
+
+
+def test_controller_payload_follows_model_payload():
+    _, s = load_scenario("payload_T10", ["model_payload=false"])
+    assert s.payload_mass_kg == 100.0 and s.controller_payload_mass_kg == 0.0
+    _, s = load_scenario("payload_T10")
+    assert s.controller_payload_mass_kg == 100.0
+
+
+def test_the_readme_task_example_loads():
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    text = readme.split("## Tasks: several moves in one run")[1].split("```yaml\n")[1].split("```")[0]
+    s = scenario_from_yaml(text)
+    assert [seg.duration_s for seg in s.task] == [None, None, 12.5]
+    assert [seg.payload_mass_kg for seg in s.task] == [0.0, 100.0, 0.0] and s.task[2].dwell_s == 2.0

@@ -1,0 +1,162 @@
+"""Tests of :mod:`diagrams.simulation.seven_dof_diagram`.
+
+The closed loop of a full-arm scenario (``arm: full``): modal control of all seven joints.
+"""
+
+import json
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform, RollPitchYaw
+
+from diagrams.arm.seven_dof import pose_kinematics as fk
+from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
+from diagrams.cli.main import main
+from diagrams.control.modal import ModalPoles, scenario_poles
+from diagrams.planning.pose_path import pose_path
+from diagrams.planning.pose_reference import pose_rpys
+from diagrams.simulation.diagram import build_diagram
+from diagrams.simulation.run import simulate
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml
+
+from helpers import PLANNED
+
+
+# --------------------------------------------------------------------------- #
+# The full 7-DOF arm under modal control (``arm: full``, issue 11 item 4).
+#
+# Every number here is checked against something computed independently of the
+# code under test:
+#
+# * the poles of the 7-DOF loop: Drake's ``Linearize`` of the plant (closed in
+#   python-control) and of the whole plant + ModalController diagram (gains held),
+#   against the assigned poles;
+# * the reference: Drake's plant (``CalcRelativeTransform``,
+#   ``CalcJacobianSpatialVelocity``) at the fitted joint reference, against the
+#   tool-pose path, whose orientation is checked against Drake's own
+#   ``PiecewiseQuaternionSlerp``;
+# * the rigid payload: the change in the plant's and the controller's M(q)
+#   against m J_cᵀ J_c + J_ωᵀ R I_c Rᵀ J_ω written out from the closed-form Jacobian;
+# * the shipped scenario: Drake's FK of the logged states, and fixed bounds.
+#
+# Tolerances
+# ----------
+# Poles: the closed loop is A = [[0, I], [−M⁻¹Kp, −M⁻¹Kr]] with M⁻¹Kp = S diag(ω²) Sᵀ
+# in exact arithmetic; Drake's B = M⁻¹ carries a relative rounding of about
+# ε κ(M), and κ(M) of the full arm reaches ~1e4 (the hand's 0.002 kg m² against
+# the links' 80 kg m²), so ζ ≠ 1 poles (no Jordan blocks) are located to about
+# ε κ(M) ω ≈ 1e-11; the tests allow 1e-7.
+# Reference pose: the fit is within 5e-11 rad of the closed form per joint; the
+# lever arms add up to < 7 m, so the tool position is within 4e-10 m and the
+# orientation within 4e-10 rad: the issue's 1e-9.
+# --------------------------------------------------------------------------- #
+N = 7
+
+POSES = """
+arm: full
+start: [0.7, 0.9, 0.5]
+goal: [-0.6, 1.1, -0.5]
+start_rpy: [1.5, 0.0, 3.14]
+goal_rpy: [3.0, -0.8, 1.57]
+duration_s: 10.0
+"""
+BASE = POSES + "redundancy: {orbit_angle_rad: 0.3, elbow: -1, shoulder: 1, wrist: 1}\n"
+
+
+# --------------------------------------------------------------------------- #
+# The shipped scenario runs and tracks
+# --------------------------------------------------------------------------- #
+def test_shipped_full_scenario_runs_and_tracks():
+    """full_move_and_turn: tool within 25 mm and 40 mrad of the path at every step; at the goal to 1e-6 at 2 T.
+
+    Measured (Drake 1.51): 16.2 mm, 20.0 mrad, final errors ~1e-11; peak torque 3.9 Nm."""
+    name, s = load_scenario("full_move_and_turn")
+    assert s.arm == "full" and s.num_joints == N
+    r = simulate(s)
+    summary = r.summary()
+    assert r.q.shape[1] == N and r.tau.shape[1] == N
+    assert summary["max_tip_error_m"] < 0.025
+    assert summary["max_orientation_error_rad"] < 0.040
+    assert summary["final_tip_error_m"] < 1e-6 and summary["final_orientation_error_rad"] < 1e-6
+    assert not summary["saturated"]
+    assert summary["gain_updates"] == 81  # t = 0, 0.25, ..., 20 s
+    # Drake's FK at the final state, against the goal pose
+    plant = make_full_plant()
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, r.final_q)
+    X = plant.CalcRelativeTransform(ctx, plant.world_frame(), tool_frame(plant))
+    goal = RigidTransform(RollPitchYaw(s.goal_rpy), s.goal)
+    assert np.linalg.norm(X.translation() - goal.translation()) == pytest.approx(summary["final_tip_error_m"], abs=1e-12)
+    angle = float(fk.rotation_error_rad(X.rotation().matrix(), goal.rotation().matrix()))
+    assert angle == pytest.approx(summary["final_orientation_error_rad"], abs=1e-12)
+    # the summary's maxima are at least those of Drake's FK at the logged samples
+    a, b = pose_rpys(s)
+    path = pose_path(r.t, s.start, s.goal, a, b, s.duration_s)
+    sampled = []
+    for i in range(0, len(r.t), 25):
+        plant.SetPositions(ctx, r.q[i])
+        X = plant.CalcRelativeTransform(ctx, plant.world_frame(), tool_frame(plant))
+        sampled.append(float(fk.rotation_error_rad(X.rotation().matrix(), path.rotation[i])))
+        assert np.linalg.norm(X.translation() - r.tip_desired[i]) <= summary["max_tip_error_m"] + 1e-12
+    assert max(sampled) <= summary["max_orientation_error_rad"] + 1e-12
+    assert max(sampled) > 0.5 * summary["max_orientation_error_rad"]  # and the step maxima are not inflated
+    # plots for 7 joints: every joint has its named curve
+    from diagrams.plots.figures import plot_overview
+
+    fig = plot_overview(r, title=name)
+    labels = fig.axes[1].get_legend_handles_labels()[1]
+    assert labels[4:] == ["θ5 wrist roll", "θ6 wrist pitch", "θ7 tool roll"] and "tool position" in fig.axes[0].get_title()
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def test_per_mode_poles_and_the_pseudo_inverse_run_on_the_full_arm():
+    s = scenario_from_yaml(
+        POSES
+        + "redundancy: {scheme: pseudo_inverse, elbow: -1, shoulder: 1, wrist: 1}\n"
+        + "modal_poles: [" + ", ".join(f"{{omega_rad_s: {w}, zeta: 1.0}}" for w in (2.0, 2.2, 2.4, 2.6, 2.8, 3.0, 3.2)) + "]\n"
+        + "sim_time_s: 12.0\n"
+    )
+    assert scenario_poles(s) == ModalPoles((2.0, 2.2, 2.4, 2.6, 2.8, 3.0, 3.2), (1.0,) * 7)
+    r = simulate(s)
+    summary = r.summary()
+    assert summary["max_tip_error_m"] < 0.03 and summary["max_orientation_error_rad"] < 0.05
+    assert summary["final_tip_error_m"] < 1e-3
+
+
+def test_retarget_a_full_arm_diagram():
+    s = scenario_from_yaml(BASE + "sim_time_s: 10.0\n")
+    arm = build_diagram(s)
+    other = scenario_from_yaml(BASE.replace("goal: [-0.6, 1.1, -0.5]", "goal: [-0.5, 1.2, -0.4]") + "sim_time_s: 10.0\n")
+    arm.retarget(other)
+    a = simulate(other, diagram=arm).summary()
+    b = simulate(other).summary()
+    np.testing.assert_allclose(a["final_joint_angles_rad"], b["final_joint_angles_rad"], rtol=1e-9, atol=1e-12)
+    with pytest.raises(ValueError, match="retarget cannot change 'arm'"):
+        arm.retarget(load_scenario("fig4")[1])
+
+
+def test_both_controllers_agree_on_the_full_arm():
+    """The C++-primitives eq. (9) and the Python ModalController(7) give the same run (rounding only)."""
+    s = scenario_from_yaml(BASE + "sim_time_s: 3.0\nallow_truncated_run: true\n")
+    a = simulate(s, controller="primitives").summary()
+    b = simulate(s, controller="leafsystem").summary()
+    np.testing.assert_allclose(a["final_joint_angles_rad"], b["final_joint_angles_rad"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(a["max_abs_torque_Nm"], b["max_abs_torque_Nm"], rtol=1e-7)
+    with pytest.raises(ValueError, match="reference must be 'trajectory' with arm: full"):
+        build_diagram(s, reference="leafsystem")
+
+
+def test_simulate_runs_the_full_arm_planned_orbit(planned, tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["simulate", "--scenario", "full_move_and_turn", *sum((["--set", x] for x in PLANNED), []),
+               "--output", str(out), "--no-plots", "--quiet"])
+    assert rc == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["arm"] == "full" and summary["final_tip_error_m"] < 1e-6 and summary["final_orientation_error_rad"] < 1e-6
+    # the simulated θ3 stays with the plan's (here θ3 = −π throughout, the elbow at its highest), to the
+    # arm's tracking lag in θ3 (0.074 rad measured, with a 16.6 mm tool error)
+    planned_theta3 = planned[1].theta3(np.linspace(0.0, 1.0, 2001))
+    lo, hi = summary["orbit_angle_range_rad"]
+    assert planned_theta3.min() - 0.1 < lo <= hi < planned_theta3.max() + 0.1

@@ -1,0 +1,154 @@
+"""Tasks (diagrams.planning.task_path): several moves in one diagram and one simulator.
+
+Independent references used here: the closed-form rod model's M(θ)
+(:func:`diagrams.arm.dynamics.mass_matrix`) and eq. (11) by hand (Kp = ω² M,
+Kr = 2ζω M) for what the plant and the controller hold after a switch;
+``diagrams.studies.move_planning.plan_move`` called directly for the auto durations; the
+equivalent single-move scenario for a one-segment task; and plain numpy over
+the logged arrays for the per-segment numbers and the continuity.
+"""
+
+from __future__ import annotations
+
+
+import numpy as np
+import pytest
+
+from diagrams.arm.dynamics import mass_matrix
+from diagrams.control.modal import gains_from_vector
+from diagrams.arm.model import make_plant, set_payload_mass
+from diagrams.config.scenario import Scenario
+from diagrams.simulation.validation import scenario_from_yaml
+from diagrams.studies.tasks import run_task
+
+from helpers import NUMERIC_TASK
+
+
+def _run(text, overrides=(), **kw):
+    return run_task(scenario_from_yaml(text, overrides), **kw)
+
+
+def test_payload_switches_in_the_plant_and_the_controller(numeric_task):
+    r = numeric_task
+    assert [sw.time_s for sw in r.switches] == pytest.approx([2.5, 4.5], abs=1e-12)
+    payloads = [0.0, 60.0, 0.0]
+    for sw in r.switches:
+        k = sw.segment
+        assert sw.plant_payload_kg == (payloads[k - 1], payloads[k])
+        assert sw.controller_payload_kg == (payloads[k - 1], payloads[k])
+        q = r.boundary_states[k - 1][1]
+        # the effect on the dynamics: the plant's M is the rod model's with the new payload
+        for M, m in zip(sw.plant_mass_matrix, sw.plant_payload_kg):
+            np.testing.assert_allclose(M, mass_matrix(q, m), rtol=1e-9, atol=1e-9)
+        assert not np.allclose(sw.plant_mass_matrix[0], sw.plant_mass_matrix[1], rtol=1e-3)
+        # and the plant accelerates as M(θ, m_new)⁻¹ (τ − C(θ, θ̇) θ̇), with the bias term from a fresh Drake plant
+        plant = make_plant()
+        pc = plant.CreateDefaultContext()
+        plant.SetPositions(pc, q)
+        plant.SetVelocities(pc, r.boundary_states[k - 1][2])
+        for acc, tau, m in zip(sw.acceleration, sw.torque, sw.plant_payload_kg):
+            set_payload_mass(plant, pc, m)
+            expected = np.linalg.solve(mass_matrix(q, m), tau - plant.CalcBiasTerm(pc))
+            np.testing.assert_allclose(acc, expected, rtol=1e-8, atol=1e-10)
+        # modelled exactly, the new gains scale with the new M (eq. 11), so the torque jumps with the payload
+        # while the acceleration, −ω² e − 2ζω ė up to the velocity terms, hardly moves
+        tau0, tau1 = sw.torque
+        a0, a1 = sw.acceleration
+        assert np.abs(tau1 - tau0).max() > 0.2 * np.abs(tau0).max()
+        assert np.abs(a1 - a0).max() < 0.05 * np.abs(a0).max()
+        # the gains are recomputed at the attach instant from the controller's new model (eq. 11)
+        Kp, Kr = gains_from_vector(sw.gains[1])
+        M = mass_matrix(q, payloads[k])
+        np.testing.assert_allclose(Kp, 3.0**2 * M, rtol=0, atol=1e-9 * 9.0 * np.abs(M).max())
+        np.testing.assert_allclose(Kr, 2 * 1.0 * 3.0 * M, rtol=0, atol=1e-9 * 6.0 * np.abs(M).max())
+    # the 60 kg segment moves more inertia, so it needs more torque
+    peaks = [max(s["max_abs_torque_Nm"]) for s in r.summary()["segments"]]
+    assert peaks[1] > 2 * peaks[0]
+
+
+def test_controller_payload_error_changes_the_model_not_the_plant(numeric_task):
+    r = _run(NUMERIC_TASK, ["controller_payload_error=0.25"])
+    for sw, sw0 in zip(r.switches, numeric_task.switches):
+        k = sw.segment
+        assert sw.plant_payload_kg == sw0.plant_payload_kg
+        assert sw.controller_payload_kg[1] == pytest.approx(1.25 * sw0.plant_payload_kg[1], rel=1e-15)
+        q = r.boundary_states[k - 1][1]
+        Kp, _ = gains_from_vector(sw.gains[1])
+        M = mass_matrix(q, 1.25 * sw0.plant_payload_kg[1])
+        np.testing.assert_allclose(Kp, 9.0 * M, rtol=0, atol=1e-9 * 9.0 * np.abs(M).max())
+    assert r.summary()["segments"][1]["controller_payload_mass_kg"] == pytest.approx(75.0)
+    assert not np.allclose(r.tau, numeric_task.tau, atol=1e-6)  # the controller sees a different M
+    # in a single move too: the controller's parameter, not the plant's
+    from diagrams.arm.model import payload_mass
+    from diagrams.simulation.diagram import build_diagram
+
+    s = Scenario(payload_mass_kg=40.0, controller_payload_error=-0.5)
+    arm = build_diagram(s)
+    ctx = arm.create_context()
+    assert payload_mass(arm.plant, arm.plant.GetMyContextFromRoot(ctx)) == 40.0
+    assert arm.gain_updater.model_payload_mass(arm.gain_updater.GetMyContextFromRoot(ctx)) == pytest.approx(20.0)
+
+
+def test_state_is_continuous_across_the_boundaries(numeric_task):
+    r = numeric_task
+    h = 0.01
+    tau_max = float(np.max(r.peak_torque_Nm))
+    for k, (t_b, q_b, v_b) in enumerate(r.boundary_states[:-1]):
+        i = int(np.argmin(np.abs(r.t - t_b)))
+        assert abs(r.t[i] - t_b) < 1e-9  # the boundary is a logged sample
+        # the logged sample at the boundary is the state of the chunk's final context
+        np.testing.assert_allclose(r.q[i], q_b, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(r.v[i], v_b, rtol=0, atol=1e-12)
+        # around it: |Δv| <= h·a_max and |Δq − h v| <= h²·a_max, with a_max = |τ|max / λmin(M)
+        m_max = max(seg.payload_mass_kg for seg in r.segments)
+        a_max = 2.0 * tau_max / np.linalg.eigvalsh(mass_matrix(q_b, m_max))[0]
+        for j in (i - 1, i + 1):
+            dt = r.t[j] - r.t[i]
+            assert abs(abs(dt) - h) < 1e-9
+            assert np.abs(r.v[j] - r.v[i]).max() <= h * a_max
+            assert np.abs(r.q[j] - r.q[i] - dt * r.v[i]).max() <= h * h * a_max
+        # the reference is continuous too, and at rest there (end of a dwell)
+        assert np.abs(r.q_desired[i + 1] - r.q_desired[i - 1]).max() < 1e-3
+        assert np.abs(r.v_desired[i]).max() < 1e-12
+    # θ3 is held at the orbit angle and the branch (θ4 < 0) kept through every segment
+    assert np.abs(r.q_desired[:, 2]).max() < 1e-9
+    assert np.all(r.q_desired[:, 3] < 0) and np.all(r.q[:, 3] < 0)
+
+
+@pytest.mark.parametrize("scheme", ["orbit_angle", "pseudo_inverse"])
+def test_one_segment_task_equals_the_single_move(scheme):
+    common = f"start: [-0.8, 1.0, 0.6]\nredundancy: {{scheme: {scheme}}}\n"
+    task = _run(common + "task: [{goal: [-0.4, 1.2, 0.1], payload_mass_kg: 40, duration_s: 3.0, dwell_s: 1.5}]\n")
+    single = _run(common + "goal: [-0.4, 1.2, 0.1]\npayload_mass_kg: 40\nduration_s: 3.0\nsim_time_s: 4.5\n")
+    assert task.t.shape == single.t.shape
+    for name in ("t", "q", "v", "tau", "tip", "tip_desired", "q_desired", "v_desired"):
+        a, b = getattr(task, name), getattr(single, name)
+        scale = max(np.abs(b).max(), 1e-300)
+        assert np.abs(a - b).max() <= 1e-9 * scale, name
+    st, ss = task.summary(), single.summary()
+    for key in ("max_abs_torque_Nm", "max_tip_error_m", "final_tip_error_m", "max_joint_rate_rad_s", "gain_updates"):
+        np.testing.assert_allclose(st[key], ss[key], rtol=1e-9, atol=1e-15)
+    # the one segment's numbers are the run's
+    np.testing.assert_allclose(st["segments"][0]["max_abs_torque_Nm"], ss["max_abs_torque_Nm"], rtol=1e-9)
+
+
+def test_per_segment_numbers_agree_with_the_logged_arrays(numeric_task):
+    r = numeric_task
+    segs = r.summary()["segments"]
+    err = np.linalg.norm(r.tip - r.tip_desired, axis=1)
+    for seg, num in zip(r.segments, segs):
+        assert num["t_start_s"] == pytest.approx(seg.t_start_s) and num["duration_s"] == seg.duration_s
+        assert num["t_end_s"] - num["t_start_s"] == pytest.approx(seg.duration_s + seg.dwell_s, abs=1e-12)
+        mask = (r.t >= seg.t_start_s - 1e-9) & (r.t <= seg.t_end_s + 1e-9)
+        logged_peak = np.abs(r.tau[mask]).max(axis=0)
+        # at least the logged samples' peak, and within 2 % of it (the steps between are < 10 ms)
+        assert np.all(np.asarray(num["max_abs_torque_Nm"]) >= logged_peak - 1e-12)
+        assert np.all(np.asarray(num["max_abs_torque_Nm"]) <= 1.02 * logged_peak + 1e-3)
+        assert num["max_tip_error_m"] >= err[mask].max() - 1e-12
+        assert num["max_tip_error_m"] <= 1.02 * err[mask].max()
+        j = int(np.argmin(np.abs(r.t - seg.t_end_s)))
+        assert num["final_tip_error_m"] == pytest.approx(np.linalg.norm(r.tip[j] - np.asarray(seg.goal)), rel=1e-9, abs=1e-12)
+    # the run's maxima are the largest of the segments' (the same instants, split at the boundaries)
+    whole = r.summary()
+    np.testing.assert_array_equal(np.max([n["max_abs_torque_Nm"] for n in segs], axis=0), whole["max_abs_torque_Nm"])
+    assert max(n["max_tip_error_m"] for n in segs) == whole["max_tip_error_m"]
