@@ -540,6 +540,7 @@ class GainUpdater(LeafSystem):
             raise ValueError(f"model payload mass must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {mass_kg!r}")
         context.get_mutable_numeric_parameter(self._payload_param).SetAtIndex(0, float(mass_kg))
 
+    def scaled_poles(self, context) -> ModalPoles:
         """The poles the gains in ``context`` are computed for: :meth:`poles` with every ω scaled by :meth:`pole_scale`.
 
         Parameters
