@@ -18,8 +18,8 @@ JOINT_NAMES = ("shoulder_roll", "shoulder_pitch", "elbow_roll", "elbow_pitch")
 #: Index of the pitch joints (θ2 and θ4) in a joint vector.
 PITCH_JOINTS = (1, 3)
 
-#: The joint torque capability the paper sizes the arm for (Nm).
-EFFORT_LIMIT_NM = 200.0
+#: The joint torque capability the paper sizes the arm for (Nm); the table of ranges holds it for the command line.
+from diagrams.config.ranges import EFFORT_LIMIT_NM  # noqa: E402
 
 #: The largest payload the paper's requirements ask for (kg); the scenario's bound, in its table of ranges.
 from diagrams.config.ranges import MAX_PAYLOAD_KG  # noqa: E402

@@ -21,18 +21,29 @@ imported.  What runs a command is in its command module, which
 ``teleop``                                  :mod:`diagrams.cli.teleop_command`
 ==========================================  =====================================
 
-A few defaults and ranges that the help texts print belong to modules too
-heavy for this one (:mod:`diagrams.studies.move_planning` imports pydrake,
-:mod:`diagrams.control.loop_margins` numpy, :mod:`diagrams.arm.parameters`
-dataclasses, which costs the plot worker's start tens of milliseconds); they
-are repeated here, and ``tests/cli/test_parser.py`` checks that each equals
-its source.
+The defaults and ranges that the help texts print come from the table of
+ranges (:mod:`diagrams.config.ranges`), which imports nothing: the modules that
+use them (:mod:`diagrams.studies.move_planning`, :mod:`diagrams.control.loop_margins`,
+:mod:`diagrams.arm.parameters`) would import pydrake or numpy here.
 """
 
 from __future__ import annotations
 
 from diagrams.cli.arguments import ArgumentParser, finite, positive_int, sign
-from diagrams.config.ranges import OMEGA_RANGE_RAD_S
+from diagrams.config.ranges import (
+    DEFAULT_TIP_SPEED_M_S,
+    EFFORT_LIMIT_NM,
+    MARGINS_DELAY_RANGE_S,
+    MARGINS_DRIVE_BANDWIDTH_RANGE_HZ,
+    MARGINS_PADE_ORDER,
+    MARGINS_PADE_ORDER_RANGE,
+    MARGINS_RATE_RANGE_HZ,
+    MAX_PAYLOAD_KG,
+    OMEGA_RANGE_RAD_S,
+    PLAN_MAX_ITERATIONS,
+    PLAN_TOLERANCE,
+    PLAN_TORQUE_FRACTION,
+)
 
 __all__ = [
     "DEFAULT_OMEGA_RAD_S",
@@ -63,22 +74,8 @@ DEFAULT_UNATTENDED_DURATION_S = 600.0
 #: The largest ``teleop --duration`` accepted (s): one day.
 MAX_DURATION_S = 86400.0
 
-# As diagrams.arm.parameters (pinned by tests/cli/test_parser.py).
-EFFORT_LIMIT_NM = 200.0
-MAX_PAYLOAD_KG = 100.0
-
-# As diagrams.studies.move_planning's DEFAULT_* (pinned by tests/cli/test_parser.py).
-PLAN_TORQUE_FRACTION = 3.0 / EFFORT_LIMIT_NM
-PLAN_TIP_SPEED_M_S = 0.5
-PLAN_TOLERANCE = 0.02
-PLAN_MAX_ITERATIONS = 8
-
-# As diagrams.control.loop_margins's PADE_ORDER and *_RANGE* (pinned by tests/cli/test_parser.py).
-MARGINS_PADE_ORDER = 6
-MARGINS_DRIVE_BANDWIDTH_RANGE_HZ = (1e-3, 1e6)
-MARGINS_DELAY_RANGE_S = (0.0, 10.0)
-MARGINS_RATE_RANGE_HZ = (1e-2, 1e6)
-MARGINS_PADE_ORDER_RANGE = (1, 10)
+#: ``plan``'s default tip speed (m/s), the table's.
+PLAN_TIP_SPEED_M_S = DEFAULT_TIP_SPEED_M_S
 
 def build_parser() -> ArgumentParser:
     """The ``redundant-arm`` parser, with every subcommand.

@@ -53,3 +53,22 @@ MAX_PAYLOAD_KG = 100.0
 DEFAULT_TIP_SPEED_M_S = 0.5
 #: Peak speed of the quintic of eq. (14) over its mean speed, 15/8.
 PEAK_SPEED_FACTOR = 1.875
+#: The joint torque capability the paper sizes the arm for (Nm), ``diagrams.arm.parameters.EFFORT_LIMIT_NM``.
+EFFORT_LIMIT_NM = 200.0
+
+# The defaults of the paper's move planning (``diagrams.studies.move_planning``, ``plan``).
+#: The paper's nominal peak (about 3 Nm in Fig. 4) as a fraction of 200 Nm.
+PLAN_TORQUE_FRACTION = 3.0 / EFFORT_LIMIT_NM
+#: Default relative tolerance on the simulated peak torque.
+PLAN_TOLERANCE = 0.02
+#: Default most simulations of the torque rule.
+PLAN_MAX_ITERATIONS = 8
+
+# The loop margins' inputs (``diagrams.control.loop_margins``, ``margins``).
+#: Default Padé order of e^{−sτ}.
+MARGINS_PADE_ORDER = 6
+#: Accepted drive bandwidths (Hz), delays (s), sample rates (Hz) and Padé orders.
+MARGINS_DRIVE_BANDWIDTH_RANGE_HZ = (1e-3, 1e6)
+MARGINS_DELAY_RANGE_S = (0.0, 10.0)
+MARGINS_RATE_RANGE_HZ = (1e-2, 1e6)
+MARGINS_PADE_ORDER_RANGE = (1, 10)

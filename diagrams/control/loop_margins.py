@@ -48,7 +48,15 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from diagrams.config.scenario import OMEGA_RANGE_RAD_S, ZETA_RANGE
+from diagrams.config.ranges import (
+    MARGINS_DELAY_RANGE_S,
+    MARGINS_DRIVE_BANDWIDTH_RANGE_HZ,
+    MARGINS_PADE_ORDER,
+    MARGINS_PADE_ORDER_RANGE,
+    MARGINS_RATE_RANGE_HZ,
+    OMEGA_RANGE_RAD_S,
+    ZETA_RANGE,
+)
 
 # control and scipy are imported where used: ``redundant-arm --help`` builds every
 # subcommand's parser, and python-control takes seconds to import.
@@ -73,13 +81,13 @@ __all__ = [
     "pd_phase_margin_deg",
 ]
 
-#: Default Padé order of e^{−sτ} in :func:`mode_loop`.
-PADE_ORDER = 6
-#: Accepted drive bandwidths (Hz), delays (s) and sample rates (Hz).
-DRIVE_BANDWIDTH_RANGE_HZ = (1e-3, 1e6)
-DELAY_RANGE_S = (0.0, 10.0)
-RATE_RANGE_HZ = (1e-2, 1e6)
-PADE_ORDER_RANGE = (1, 10)
+#: Default Padé order of e^{−sτ} in :func:`mode_loop`; accepted drive bandwidths (Hz), delays (s), sample rates (Hz)
+#: and Padé orders (in the table of ranges, for the command line).
+PADE_ORDER = MARGINS_PADE_ORDER
+DRIVE_BANDWIDTH_RANGE_HZ = MARGINS_DRIVE_BANDWIDTH_RANGE_HZ
+DELAY_RANGE_S = MARGINS_DELAY_RANGE_S
+RATE_RANGE_HZ = MARGINS_RATE_RANGE_HZ
+PADE_ORDER_RANGE = MARGINS_PADE_ORDER_RANGE
 
 _SAMPLINGS = ("zoh", "half_sample")
 

@@ -62,7 +62,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from diagrams.arm.parameters import EFFORT_LIMIT_NM, MAX_PAYLOAD_KG
-from diagrams.config.ranges import DEFAULT_TIP_SPEED_M_S, DURATION_RANGE_S, OMEGA_RANGE_RAD_S, PEAK_SPEED_FACTOR
+from diagrams.config.ranges import (
+    DEFAULT_TIP_SPEED_M_S,
+    DURATION_RANGE_S,
+    OMEGA_RANGE_RAD_S,
+    PEAK_SPEED_FACTOR,
+    PLAN_MAX_ITERATIONS,
+    PLAN_TOLERANCE,
+    PLAN_TORQUE_FRACTION,
+)
 from diagrams.config.scenario import Scenario
 from diagrams.simulation.run import simulate as simulate_once
 from diagrams.simulation.validation import validate
@@ -83,12 +91,9 @@ __all__ = [
     "rule_omega_rad_s",
 ]
 
-#: The paper's nominal peak (about 3 Nm in Fig. 4) as a fraction of 200 Nm.
-DEFAULT_TORQUE_FRACTION = 3.0 / EFFORT_LIMIT_NM
-#: Default relative tolerance on the simulated peak torque.
-DEFAULT_TOLERANCE = 0.02
-#: Default most simulations of the torque rule.
-DEFAULT_MAX_ITERATIONS = 8
+#: The paper's nominal peak (about 3 Nm in Fig. 4) as a fraction of 200 Nm; default relative tolerance on the
+#: simulated peak torque; default most simulations of the torque rule (in the table of ranges, for the command line).
+DEFAULT_TORQUE_FRACTION, DEFAULT_TOLERANCE, DEFAULT_MAX_ITERATIONS = PLAN_TORQUE_FRACTION, PLAN_TOLERANCE, PLAN_MAX_ITERATIONS
 #: Hollars' rule in cycles per duration: a bandwidth of at least 4/T Hz.
 _RULE_CYCLES = 4.0
 #: Samples of the design-model torque estimate along the path.

@@ -21,23 +21,23 @@ def test_the_parser_has_every_subcommand_in_order():
     assert list(_subcommands(cli_parser.build_parser())) == SUBCOMMANDS
 
 
-def test_the_defaults_repeated_from_heavy_modules_equal_their_sources():
-    """The help texts print them, and the parser must not import pydrake (move_planning), numpy (loop_margins) or dataclasses."""
+def test_the_defaults_the_help_prints_are_the_ones_the_modules_use():
+    """The help texts print the table's defaults (diagrams.config.ranges), and the modules that use them read the same table."""
     from diagrams.arm import parameters
     from diagrams.control import loop_margins
     from diagrams.studies import move_planning
 
-    assert cli_parser.EFFORT_LIMIT_NM == parameters.EFFORT_LIMIT_NM
-    assert cli_parser.MAX_PAYLOAD_KG == parameters.MAX_PAYLOAD_KG
-    assert cli_parser.PLAN_TORQUE_FRACTION == move_planning.DEFAULT_TORQUE_FRACTION
-    assert cli_parser.PLAN_TIP_SPEED_M_S == move_planning.DEFAULT_TIP_SPEED_M_S
-    assert cli_parser.PLAN_TOLERANCE == move_planning.DEFAULT_TOLERANCE
-    assert cli_parser.PLAN_MAX_ITERATIONS == move_planning.DEFAULT_MAX_ITERATIONS
-    assert cli_parser.MARGINS_PADE_ORDER == loop_margins.PADE_ORDER
-    assert cli_parser.MARGINS_DRIVE_BANDWIDTH_RANGE_HZ == loop_margins.DRIVE_BANDWIDTH_RANGE_HZ
-    assert cli_parser.MARGINS_DELAY_RANGE_S == loop_margins.DELAY_RANGE_S
-    assert cli_parser.MARGINS_RATE_RANGE_HZ == loop_margins.RATE_RANGE_HZ
-    assert cli_parser.MARGINS_PADE_ORDER_RANGE == loop_margins.PADE_ORDER_RANGE
+    assert cli_parser.EFFORT_LIMIT_NM == parameters.EFFORT_LIMIT_NM == 200.0
+    assert cli_parser.MAX_PAYLOAD_KG == parameters.MAX_PAYLOAD_KG == 100.0
+    assert cli_parser.PLAN_TORQUE_FRACTION == move_planning.DEFAULT_TORQUE_FRACTION == 3.0 / 200.0
+    assert cli_parser.PLAN_TIP_SPEED_M_S == move_planning.DEFAULT_TIP_SPEED_M_S == 0.5
+    assert cli_parser.PLAN_TOLERANCE == move_planning.DEFAULT_TOLERANCE == 0.02
+    assert cli_parser.PLAN_MAX_ITERATIONS == move_planning.DEFAULT_MAX_ITERATIONS == 8
+    assert cli_parser.MARGINS_PADE_ORDER == loop_margins.PADE_ORDER == 6
+    assert cli_parser.MARGINS_DRIVE_BANDWIDTH_RANGE_HZ == loop_margins.DRIVE_BANDWIDTH_RANGE_HZ == (1e-3, 1e6)
+    assert cli_parser.MARGINS_DELAY_RANGE_S == loop_margins.DELAY_RANGE_S == (0.0, 10.0)
+    assert cli_parser.MARGINS_RATE_RANGE_HZ == loop_margins.RATE_RANGE_HZ == (1e-2, 1e6)
+    assert cli_parser.MARGINS_PADE_ORDER_RANGE == loop_margins.PADE_ORDER_RANGE == (1, 10)
 
 
 def test_the_parsed_defaults():
