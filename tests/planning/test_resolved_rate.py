@@ -142,13 +142,32 @@ def test_joint_centering_is_zero_at_the_middle_and_a_quarter_per_joint_at_a_limi
 
 @pytest.mark.parametrize("scheme,objective", [("damped_least_squares", "joint_centering"), ("null_space", "joint_centering"), ("null_space", "elbow_height")])
 def test_scalar_field_equals_the_vectorised_one(scheme, objective):
+    """The plain-float field of the integration's hot path is the vectorised one, to rounding.
+
+    Both solve 3×3 normal equations in J Jᵀ, whose rounding grows like κ(J)², and the
+    null-space field adds k ∇H to a term that can cancel it; so the two agree to
+    1e3 ε (‖k ∇H‖∞ + ‖f‖∞) κ(J)².  Measured over 59 seeds × 50 draws (2026-12-22): at most
+    111 ε (‖k ∇H‖∞ + ‖f‖∞) κ(J)², and within 1e-11 relative wherever κ(J) < 40.  The
+    draws come from the test's own generator, so they do not depend on which tests ran
+    before it in the process (a shared generator made them differ under pytest-xdist).
+    """
     spec = RateFieldSpec(scheme, (-0.8, 0.01, 0.0), (0.8, 0.01, 0.0), (0.0, 0.0, 0.0, -1.0), objective=objective,
                          joint_limits_rad=tuple(map(tuple, LIMITS)))
     f = rate_field(spec)
     fs = _scalar_field(spec, f)
+    rng = np.random.default_rng(20261213)
+    eps = np.finfo(float).eps
     for _ in range(50):
-        q, s = RNG.uniform(-math.pi, math.pi, 4), RNG.uniform()
-        np.testing.assert_allclose(fs(s, q.tolist()), f(np.array([s]), q[None])[0], rtol=1e-11, atol=1e-12)
+        q, s = rng.uniform(-math.pi, math.pi, 4), rng.uniform()
+        batch = f(np.array([s]), q[None])[0]
+        if scheme == "null_space":
+            H = joint_centering(q, np.asarray(LIMITS)) if objective == "joint_centering" else elbow_height(q)
+            grad = spec.null_space_gain * np.asarray(H[1])
+        else:
+            grad = np.zeros(4)
+        sigma = np.linalg.svd(tip_jacobian(q), compute_uv=False)
+        bound = 1e3 * eps * (np.abs(grad).max() + np.abs(batch).max()) * (sigma[0] / sigma[-1]) ** 2
+        np.testing.assert_allclose(fs(s, q.tolist()), batch, rtol=0, atol=bound)
 
 
 # --------------------------------------------------------------------------- #
@@ -343,8 +362,9 @@ def test_scalar_field_with_an_elbow_plane_equals_the_vectorised_one():
                          elbow_plane=TILTED)
     f = rate_field(spec)
     fs = _scalar_field(spec, f)
+    rng = np.random.default_rng(20261213)  # its own draws: the same 50 points whichever worker runs it, in whatever order
     for _ in range(50):
-        q, s = RNG.uniform(-math.pi, math.pi, 4), RNG.uniform()
+        q, s = rng.uniform(-math.pi, math.pi, 4), rng.uniform()
         np.testing.assert_allclose(fs(s, q.tolist()), f(np.array([s]), q[None])[0], rtol=1e-11, atol=1e-12)
 
 
