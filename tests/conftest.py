@@ -71,9 +71,14 @@ def numeric_task():
     return run_task(scenario_from_yaml(NUMERIC_TASK))
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def client():
-    """A Dask client of the sweep's own embedded two-worker cluster (the sweeps and the sweep commands)."""
+    """A Dask client of the sweep's own embedded two-worker cluster, for one test module (the sweeps, the sweep commands).
+
+    Module-scoped, not session-scoped: a cluster left running beside the rest of its
+    worker's tests (its two processes and event-loop thread) was alive when a later
+    simulation in that worker aborted (Fatal Python error: Aborted, 2026-12-22).
+    """
     from distributed import Client
 
     from diagrams.studies.sweeps import local_cluster

@@ -12,9 +12,7 @@ The parametrisation is over ``notebooks/*.ipynb``, so a new notebook is covered
 as soon as it is added.
 
 They are executed two at a time, each in its own process (the ``executed``
-fixture), since a serial pytest run leaves one of the two cores idle; under
-pytest-xdist (``-n auto``) each is executed when its test runs, so that the
-workers share them out.
+fixture), since a serial pytest run leaves one of the two cores idle.
 
 To clear a notebook's outputs before committing::
 
@@ -129,28 +127,9 @@ def executed(request, tmp_path_factory):
     Each runs in a subprocess (``python tests/notebooks/test_notebooks.py --execute``),
     so that two kernels and their clients share nothing.
     """
-    import os
     import subprocess
     import time
 
-    def run(path):
-        ipython = tmp_path_factory.mktemp(f"ipython_{path.stem}")
-        log = ipython / "output.txt"  # a file, not a pipe: a long traceback cannot block the process
-        with open(log, "w") as out:
-            proc = subprocess.Popen([sys.executable, __file__, "--execute", str(path), str(ipython)], stdout=out, stderr=subprocess.STDOUT)
-        return proc, log
-
-    if os.environ.get("PYTEST_XDIST_WORKER"):
-        # Under pytest-xdist each worker sees every test of the session but runs only some:
-        # execute a notebook when its test asks for it, and let xdist spread them over the workers.
-        class OnDemand(dict):
-            def __missing__(self, name):
-                proc, log = run(NOTEBOOK_DIR / name)
-                proc.wait()
-                self[name] = (proc.returncode, log.read_text())
-                return self[name]
-
-        return OnDemand()
     wanted = [
         item.callspec.params["path"]
         for item in request.session.items
@@ -160,7 +139,11 @@ def executed(request, tmp_path_factory):
     while pending or running:
         while pending and len(running) < PARALLEL_NOTEBOOKS:
             path = pending.pop(0)
-            running[path.name] = run(path)
+            ipython = tmp_path_factory.mktemp(f"ipython_{path.stem}")
+            cmd = [sys.executable, __file__, "--execute", str(path), str(ipython)]
+            log = ipython / "output.txt"  # a file, not a pipe: a long traceback cannot block the process
+            with open(log, "w") as out:
+                running[path.name] = (subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT), log)
         for name, (proc, log) in list(running.items()):
             if proc.poll() is not None:
                 results[name] = (proc.returncode, log.read_text())
