@@ -363,9 +363,14 @@ def test_scalar_field_with_an_elbow_plane_equals_the_vectorised_one():
     f = rate_field(spec)
     fs = _scalar_field(spec, f)
     rng = np.random.default_rng(20261213)  # its own draws: the same 50 points whichever worker runs it, in whatever order
+    eps = np.finfo(float).eps
     for _ in range(50):
         q, s = rng.uniform(-math.pi, math.pi, 4), rng.uniform()
-        np.testing.assert_allclose(fs(s, q.tolist()), f(np.array([s]), q[None])[0], rtol=1e-11, atol=1e-12)
+        batch = f(np.array([s]), q[None])[0]
+        grad = spec.null_space_gain * np.asarray(elbow_height(q, TILTED)[1])
+        sigma = np.linalg.svd(tip_jacobian(q), compute_uv=False)
+        bound = 1e3 * eps * (np.abs(grad).max() + np.abs(batch).max()) * (sigma[0] / sigma[-1]) ** 2  # as in the test above
+        np.testing.assert_allclose(fs(s, q.tolist()), batch, rtol=0, atol=bound)
 
 
 def test_null_space_elbow_height_follows_the_elbow_plane():
