@@ -71,20 +71,6 @@ def numeric_task():
     return run_task(scenario_from_yaml(NUMERIC_TASK))
 
 
-@pytest.fixture(scope="session")
-def client():
-    """A Dask client of the sweep's own embedded two-worker cluster (the sweeps and the sweep commands)."""
-    from distributed import Client
-
-    from diagrams.studies.sweeps import local_cluster
-
-    cluster = local_cluster(2)  # the sweep's own embedded cluster
-    c = Client(cluster)
-    yield c
-    c.close()
-    cluster.close()
-
-
 # --------------------------------------------------------------------------- #
 # Parallel runs (pytest -n auto, with --dist loadgroup from pyproject.toml)
 # --------------------------------------------------------------------------- #
@@ -97,14 +83,18 @@ SHARED_SETUP = (
     "results", "ideal_200hz", "scaling", "plants", "meshcat",
 )  # fmt: skip
 
-#: Groups started first: the longest (the notebooks run two at a time in subprocesses),
-#: so that the other worker is not left alone with them at the end.
+#: Started first, module by module (the order inside a module is kept): the module of the
+#: longest group (the notebooks, run two at a time in subprocesses), then the modules with
+#: tests marked slow, so that the run does not end with one worker alone on a long test.
 FIRST = ("executed",)
 
 
 def pytest_collection_modifyitems(config, items):
-    first = []
+    rank = {}
     for item in items:
+        mod = item.nodeid.split("::")[0]
+        if item.get_closest_marker("slow"):
+            rank[mod] = min(rank.get(mod, 2), 1)
         info = getattr(item, "_fixtureinfo", None)
         if info is None:
             continue
@@ -114,8 +104,6 @@ def pytest_collection_modifyitems(config, items):
                 where = defs[-1].baseid or "tests"
                 item.add_marker(pytest.mark.xdist_group(f"{where}::{name}"))
                 if name in FIRST:
-                    first.append(item)
+                    rank[mod] = 0
                 break
-    if first:
-        chosen = set(map(id, first))
-        items[:] = first + [i for i in items if id(i) not in chosen]
+    items.sort(key=lambda item: rank.get(item.nodeid.split("::")[0], 2))  # stable: collection order within a rank

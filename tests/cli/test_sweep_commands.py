@@ -62,6 +62,19 @@ def _stop(proc, sig):
             proc.communicate()
 
 
+@pytest.fixture(scope="module")
+def client():
+    from distributed import Client
+
+    from diagrams.studies.sweeps import local_cluster
+
+    cluster = local_cluster(2)  # the sweep's own embedded cluster
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
 @pytest.mark.slow
 def test_interrupt_kill_and_resume_lose_no_row_and_duplicate_none(client, tmp_path):
     import pyarrow.parquet as pq

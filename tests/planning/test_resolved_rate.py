@@ -31,6 +31,10 @@ from diagrams.simulation.validation import load_scenario
 # runs for the joint limits.
 # --------------------------------------------------------------------------- #
 RNG = np.random.default_rng(20261213)
+#: The tests draw from RNG in file order, and the scalar-field checks hold to their 1e-11 only for
+#: the draws that order gives them (run alone, two fail, at the base commit too): under pytest -n
+#: one worker runs this whole file, in order, as a serial run does.
+pytestmark = pytest.mark.xdist_group("tests/planning/test_resolved_rate.py")
 #: θ3 of the pseudo-inverse goes to 0.62 rad on the Fig. 4/5 path; these limits stop it at 0.4 rad.
 LIMITS = [[-3.2, 3.2], [-0.5, 3.2], [-0.3, 0.4], [-2.5, 0.0]]
 #: Paths that pass 1 cm from the shoulder, where the arm folds (J has rank 1 at the shoulder):

@@ -357,6 +357,17 @@ def test_a_run_that_raises_is_a_failed_row():
 # --------------------------------------------------------------------------- #
 # Sweeps on a 2-worker LocalCluster
 # --------------------------------------------------------------------------- #
+@pytest.fixture(scope="module")
+def client():
+    from distributed import Client
+
+    from diagrams.studies.sweeps import local_cluster
+
+    cluster = local_cluster(2)  # the sweep's own embedded cluster
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
 
 
 def test_small_sweep_on_a_two_worker_local_cluster(client, tmp_path):
