@@ -102,14 +102,18 @@ SHARED_SETUP = (
     "results", "ideal_200hz", "scaling", "plants", "meshcat",
 )  # fmt: skip
 
-#: Groups started first: the longest (the notebooks run two at a time in subprocesses),
-#: so that the other worker is not left alone with them at the end.
+#: Started first, module by module (the order inside a module is kept): the module of the
+#: longest group (the notebooks, run two at a time in subprocesses), then the modules with
+#: tests marked slow, so that the run does not end with one worker alone on a long test.
 FIRST = ("executed",)
 
 
 def pytest_collection_modifyitems(config, items):
-    first = []
+    rank = {}
     for item in items:
+        mod = item.nodeid.split("::")[0]
+        if item.get_closest_marker("slow"):
+            rank[mod] = min(rank.get(mod, 2), 1)
         info = getattr(item, "_fixtureinfo", None)
         if info is None:
             continue
@@ -119,8 +123,6 @@ def pytest_collection_modifyitems(config, items):
                 where = defs[-1].baseid or "tests"
                 item.add_marker(pytest.mark.xdist_group(f"{where}::{name}"))
                 if name in FIRST:
-                    first.append(item)
+                    rank[mod] = 0
                 break
-    if first:
-        chosen = set(map(id, first))
-        items[:] = first + [i for i in items if id(i) not in chosen]
+    items.sort(key=lambda item: rank.get(item.nodeid.split("::")[0], 2))  # stable: collection order within a rank
