@@ -71,25 +71,6 @@ def numeric_task():
     return run_task(scenario_from_yaml(NUMERIC_TASK))
 
 
-@pytest.fixture(scope="module")
-def client():
-    """A Dask client of the sweep's own embedded two-worker cluster, for one test module (the sweeps, the sweep commands).
-
-    Module-scoped, not session-scoped: a cluster left running beside the rest of its
-    worker's tests (its two processes and event-loop thread) was alive when a later
-    simulation in that worker aborted (Fatal Python error: Aborted, 2026-12-22).
-    """
-    from distributed import Client
-
-    from diagrams.studies.sweeps import local_cluster
-
-    cluster = local_cluster(2)  # the sweep's own embedded cluster
-    c = Client(cluster)
-    yield c
-    c.close()
-    cluster.close()
-
-
 # --------------------------------------------------------------------------- #
 # Parallel runs (pytest -n auto, with --dist loadgroup from pyproject.toml)
 # --------------------------------------------------------------------------- #
