@@ -1085,7 +1085,8 @@ def test_sigint_during_the_write_leaves_one_complete_run(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert "Traceback" not in err
     new_run = {"summary.json", "log.npz", "overview.png", "tip.png", "torques.png", "joints.png"}
-    last = err.strip().splitlines()[-1]
+    # the progress lines were read above: a run that finished before the signal may print nothing more
+    last = err.strip().splitlines()[-1] if err.strip() else ""
     if proc.returncode == 130 and last.endswith("nothing was written"):  # before the swap: the old run
         _assert_one_complete_run(out, "duration_s=1")
         assert "duration_s=1.5" not in json.loads((out / "summary.json").read_text())["command_line"]
