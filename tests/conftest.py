@@ -4,6 +4,11 @@ import os
 
 # files only under test; no display (set before any test imports pyplot)
 os.environ.setdefault("MPLBACKEND", "Agg")
+# Under pytest-xdist each worker is one of the cores' processes: one BLAS thread each, or the
+# workers' BLAS threads (and the CLI and notebook processes they start) oversubscribe the cores.
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(_var, "1")
 
 import numpy as np
 import pytest
