@@ -1,5 +1,5 @@
 """Helpers that several test files share: headless Chromium, the arm's colours in a screenshot,
-and the full arm's planned-orbit scenario (the ``planned`` fixture of ``conftest.py``).
+the hand-computed poles of the pole-placement checks, and the full arm's planned-orbit scenario (the ``planned`` fixture of ``conftest.py``).
 
 Imported as ``from helpers import ...``: pytest puts this folder on ``sys.path`` (the rootdir
 ``conftest.py`` lives here, and the tests use the default ``prepend`` import mode).
@@ -76,3 +76,35 @@ task:
   - {goal: [-0.3, 1.2, 0.0], payload_mass_kg: 60.0, duration_s: 1.5, dwell_s: 0.5}
   - {goal: [-0.6, 1.1, 0.2], payload_mass_kg: 0.0, duration_s: 2.0, dwell_s: 0.5}
 """
+
+
+# --------------------------------------------------------------------------- #
+# Poles by hand, for the pole-placement tests of control.poles and control.workspace_poles
+# --------------------------------------------------------------------------- #
+def drake_M(q, payload_kg):
+    """M(q) of Drake's plant of the positioning arm with a payload (kg), the independent M of the pole checks."""
+    from diagrams.arm.model import make_plant, set_payload_mass
+
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+    set_payload_mass(plant, ctx, payload_kg)
+    plant.SetPositions(ctx, q)
+    return plant.CalcMassMatrix(ctx)
+
+
+def ordered(p):
+    """Poles sorted by (real, imaginary part), rounded to 1e-6 so that repeated poles sort alike."""
+    p = np.asarray(p)
+    return p[np.lexsort((np.round(p.imag, 6), np.round(p.real, 6)))]
+
+
+def equal_hand_poles(omega, zeta, n=4):
+    """The 2n poles −ζω ± ω√(ζ² − 1) of n equal modes, ordered."""
+    root = omega * np.sqrt(complex(zeta * zeta - 1))
+    return ordered([-zeta * omega + root, -zeta * omega - root] * n)
+
+
+def loop_poles(M_plant, Kp, Kr):
+    """Eigenvalues of the PD loop [[0, I], [−M⁻¹Kp, −M⁻¹Kr]] on the plant's M, ordered."""
+    A = np.block([[np.zeros((4, 4)), np.eye(4)], [-np.linalg.solve(M_plant, Kp), -np.linalg.solve(M_plant, Kr)]])
+    return ordered(np.linalg.eigvals(A))

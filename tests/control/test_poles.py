@@ -9,6 +9,8 @@ import control
 import numpy as np
 import pytest
 
+from helpers import drake_M, equal_hand_poles, loop_poles, ordered
+
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.model import make_plant, set_payload_mass
 from diagrams.control.modal import ModalPoles, joint_gains
@@ -256,30 +258,6 @@ def test_a_mode_started_alone_decays_with_its_own_zeta():
 
 
 LOADED_POLES = ModalPoles.equal(2.4, 0.7)
-
-
-def drake_M(q, payload_kg):
-    plant = make_plant()
-    ctx = plant.CreateDefaultContext()
-    set_payload_mass(plant, ctx, payload_kg)
-    plant.SetPositions(ctx, q)
-    return plant.CalcMassMatrix(ctx)
-
-
-def ordered(p):
-    """Poles sorted by (real, imaginary part), rounded to 1e-6 so that repeated poles sort alike."""
-    p = np.asarray(p)
-    return p[np.lexsort((np.round(p.imag, 6), np.round(p.real, 6)))]
-
-
-def equal_hand_poles(omega, zeta, n=4):
-    root = omega * np.sqrt(complex(zeta * zeta - 1))
-    return ordered([-zeta * omega + root, -zeta * omega - root] * n)
-
-
-def loop_poles(M_plant, Kp, Kr):
-    A = np.block([[np.zeros((4, 4)), np.eye(4)], [-np.linalg.solve(M_plant, Kp), -np.linalg.solve(M_plant, Kr)]])
-    return ordered(np.linalg.eigvals(A))
 
 
 def test_batched_poles_with_the_payload_left_out_of_the_model():

@@ -8,9 +8,11 @@ import math
 import numpy as np
 import pytest
 
+from helpers import drake_M, loop_poles, ordered
+from helpers import equal_hand_poles as hand_poles
+
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.kinematics import forward_kinematics, in_complete_orbit_region, tip_jacobian
-from diagrams.arm.model import make_plant, set_payload_mass
 from diagrams.control.modal import ModalPoles, joint_gains
 from diagrams.control.poles import closed_loop_poles, match_poles, relative_pole_error
 from diagrams.control.workspace_poles import CONTROLLERS, SweepResult, compare_controllers, mass_change_table, mass_matrix_change, max_pitch_step, nominal_configuration, pitch_drift, plot_pitch_drift, plot_sweep, stale_gain_poles, workspace_configurations, workspace_sweep
@@ -292,30 +294,6 @@ def test_sweep_in_chunks_reports_progress_and_equals_one_batch(sweep1):
 
 
 POLES = ModalPoles.equal(2.4, 0.7)
-
-
-def drake_M(q, payload_kg):
-    plant = make_plant()
-    ctx = plant.CreateDefaultContext()
-    set_payload_mass(plant, ctx, payload_kg)
-    plant.SetPositions(ctx, q)
-    return plant.CalcMassMatrix(ctx)
-
-
-def ordered(p):
-    """Poles sorted by (real, imaginary part), rounded to 1e-6 so that repeated poles sort alike."""
-    p = np.asarray(p)
-    return p[np.lexsort((np.round(p.imag, 6), np.round(p.real, 6)))]
-
-
-def hand_poles(omega, zeta, n=4):
-    root = omega * np.sqrt(complex(zeta * zeta - 1))
-    return ordered([-zeta * omega + root, -zeta * omega - root] * n)
-
-
-def loop_poles(M_plant, Kp, Kr):
-    A = np.block([[np.zeros((4, 4)), np.eye(4)], [-np.linalg.solve(M_plant, Kp), -np.linalg.solve(M_plant, Kr)]])
-    return ordered(np.linalg.eigvals(A))
 
 
 @pytest.mark.parametrize("payload", [0.0, 100.0])
