@@ -21,12 +21,19 @@ mutant *stale*: it is listed, not counted, and ``--strict`` fails on it.
 Equivalent mutants (no behaviour can tell them apart) are not in the catalogue;
 the ones we considered are listed in ``EQUIVALENT`` with the reason.
 
+More mutants live in ``tools/mutants/*.py``: each file holds a list
+``CATALOGUE`` of ``M(module, old, new, kind, tests=())`` entries (``M`` is
+provided; the file imports nothing from here).  ``--own`` runs each mutant
+against its module's own test file only, ``tests/<layer>/test_<module>.py``,
+which is the score acceptance measures.
+
 Usage::
 
     python tools/mutation.py                 # whole catalogue, threshold 95 %
     python tools/mutation.py --only kinematics --only modal
     python tools/mutation.py --list          # print the catalogue
     python tools/mutation.py --jobs 2        # two copies, two mutants at a time
+    python tools/mutation.py --own --only control/   # own test files only
 
 Exit status: 0 if killed / (killed + survived) >= ``--threshold``, 1 below it,
 2 on a usage error, a dirty tree (without ``--allow-dirty``) or a baseline
@@ -100,6 +107,26 @@ TESTS = {
 
 def M(module, old, new, kind, tests=()):
     return Mutant(module, old, new, kind, tuple(tests))
+
+
+def own_tests(module: str) -> tuple:
+    """The module's own test file: ``arm/seven_dof/geometry.py`` -> ``arm/seven_dof/test_geometry.py``."""
+    path = Path(module)
+    return (str(path.parent / f"test_{path.name}"),)
+
+
+def _extra_catalogue() -> list:
+    """Mutants kept beside this tool in ``tools/mutants/*.py``, each a list ``CATALOGUE`` of :func:`M`."""
+    import importlib.util
+
+    found = []
+    for f in sorted((Path(__file__).resolve().parent / "mutants").glob("*.py")):
+        spec = importlib.util.spec_from_file_location(f"mutants_{f.stem}", f)
+        mod = importlib.util.module_from_spec(spec)
+        mod.M = M  # the catalogue files use M without importing this script
+        spec.loader.exec_module(mod)
+        found += list(mod.CATALOGUE)
+    return found
 
 
 # --------------------------------------------------------------------------- #
@@ -465,11 +492,15 @@ def main(argv=None) -> int:
     ap.add_argument("--list", action="store_true", help="print the catalogue and exit")
     ap.add_argument("--allow-dirty", action="store_true", help="run on uncommitted changes to diagrams/ or tests/")
     ap.add_argument("--strict", action="store_true", help="fail if a mutant is stale")
+    ap.add_argument("--own", action="store_true", help="run only each module's own test file (tests/<layer>/test_<module>.py), as acceptance does")
     args = ap.parse_args(argv)
 
-    muts = [m for m in CATALOGUE if not args.only or any(s in m.module or s in m.kind for s in args.only)]
+    catalogue = CATALOGUE + _extra_catalogue()
+    if args.own:
+        catalogue = [Mutant(m.module, m.old, m.new, m.kind, own_tests(m.module)) for m in catalogue]
+    muts = [m for m in catalogue if not args.only or any(s in m.module or s in m.kind for s in args.only)]
     for m in muts:
-        if m.module not in TESTS:
+        if not m.tests and m.module not in TESTS:
             print(f"no tests mapped for {m.module}", file=sys.stderr)
             return 2
     if args.list:
