@@ -5,23 +5,26 @@ Planning the orbit angle θ3 along the tip path: the ``planned_orbit`` redundanc
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
 import pytest
+from pydrake.trajectories import PiecewisePolynomial
 
 from diagrams.arm.clearance import ClearanceModel
-from diagrams.arm.kinematics import inverse_kinematics
+from diagrams.arm.kinematics import inverse_kinematics, tip_jacobian
 from diagrams.arm.seven_dof.drake_model import make_full_plant
 from diagrams.config.scenario import ScenarioError
 from diagrams.control.modal import scenario_poles
 from diagrams.control.stiffness import compliance_dcgain
+from diagrams.planning import orbit_planning as op
 from diagrams.planning.orbit_planning import MAX_SPEED_FACTOR, plan_for_scenario, planned_orbit_joint_state
 from diagrams.planning.pose_reference import full_joint_reference
 from diagrams.planning.scenario_reference import joint_reference
 from diagrams.planning.trajectory import minimum_jerk_profile, quintic_tip_path
 from diagrams.simulation.run import simulate
-from diagrams.simulation.validation import load_scenario
+from diagrams.simulation.validation import load_scenario, scenario_from_yaml
 
 from helpers import PLANE_Z_M
 
@@ -48,6 +51,184 @@ def _scenario(*overrides):
 
 def _path(s, frac):
     return np.asarray(s.start) + np.asarray(frac)[:, None] * (np.asarray(s.goal) - np.asarray(s.start))
+
+
+# --------------------------------------------------------------------------- #
+# The planner's pieces, against hand-made masks, brute force and finite differences
+# --------------------------------------------------------------------------- #
+
+
+def _mask(rows):
+    return np.array([[c == "#" for c in r] for r in rows])
+
+
+def test_erode_keeps_a_cell_only_if_both_circular_neighbours_are_in():
+    mask = _mask([".###.##.", "###....#", "########", "#.......", "##......"])
+    expected = _mask(["..#.....", "##......", "########", "........", "........"])
+    np.testing.assert_array_equal(op._erode(mask), expected)
+
+
+def test_interval_mask_includes_both_closed_ends():
+    grid = np.array([-1.0, -0.5, 0.0, 0.5, 1.0, 1.5])
+    class Sets:  # two tips: [-0.5, 0.5] and the point 1.5 at tip 0, the point -1 at tip 1; a third tip has none
+        lo = np.array([-0.5, 1.5, -1.0])
+        hi = np.array([0.5, 1.5, -1.0])
+        tip = np.array([0, 0, 1])
+
+        def __len__(self):
+            return 3
+
+    sets = Sets()
+    mask = op._interval_mask(sets, grid)
+    np.testing.assert_array_equal(mask, _mask([".###.#", "#.....", "......"]))
+
+
+def test_corridor_is_the_run_of_allowed_cells_around_each_node():
+    delta = 0.1
+    allowed = _mask(["##.###.#", "########", "##.###.#", "#.######"])
+    idx = np.array([4, 5, 0, 3])
+    theta = np.array([1.0, 2.0, -3.0, 7.0])  # unwrapped node values
+    lo, hi = op._corridor(allowed, idx, theta, delta)
+    # row 0: cells 3, 4, 5 allowed around 4 (holes at 2 and 6)
+    # row 1: no hole: M − 1 cells either way
+    # row 2: around cell 0 the run is 7, 0, 1 (wrapping), holes at 2 and 6
+    # row 3: around cell 3 the run is 2..7, then 0 (hole at 1)
+    np.testing.assert_allclose(lo, [1.0 - 0.1, 2.0 - 0.7, -3.0 - 0.1, 7.0 - 0.1], atol=1e-12)
+    np.testing.assert_allclose(hi, [1.0 + 0.1, 2.0 + 0.7, -3.0 + 0.1, 7.0 + 0.5], atol=1e-12)
+
+
+def _brute_force(score, allowed, K, smooth):
+    """Best sum (minus the move penalty) and best bottleneck over every path, by enumeration."""
+    N, M = score.shape
+    best_sum, best_min = -np.inf, -np.inf
+    for path in itertools.product(range(M), repeat=N):
+        if not all(allowed[k, j] for k, j in enumerate(path)):
+            continue
+        shifts = [((b - a + M // 2) % M) - M // 2 for a, b in zip(path, path[1:])]
+        if any(abs(sh) > K for sh in shifts):
+            continue
+        total = sum(score[k, j] for k, j in enumerate(path)) - sum(smooth * (sh / K) ** 2 for sh in shifts)
+        best_sum = max(best_sum, total)
+        best_min = max(best_min, min(score[k, j] for k, j in enumerate(path)))
+    return best_sum, best_min
+
+
+def test_dp_bottleneck_and_backtrack_match_brute_force():
+    rng = np.random.default_rng(5)
+    grid = -math.pi + 2 * math.pi / 7 * np.arange(7)
+    delta = 2 * math.pi / 7
+    for trial in range(6):
+        score = rng.uniform(0, 1, (4, 7))
+        allowed = rng.uniform(0, 1, (4, 7)) > 0.3
+        allowed[:, trial % 7] = True  # some path exists
+        K, smooth = (1, 0.3) if trial % 2 else (2, 0.05)
+        expected_sum, expected_min = _brute_force(score, allowed, K, smooth)
+        V, back, dead = op._dp(score, allowed, K, smooth)
+        assert dead is None
+        assert float(V.max()) == pytest.approx(expected_sum, abs=1e-12)
+        assert op._bottleneck(score, allowed, K) == pytest.approx(expected_min, abs=1e-12)
+        idx, theta = op._backtrack(V, back, grid, delta)
+        assert all(allowed[k, j] for k, j in enumerate(idx))
+        steps = np.diff(theta) / delta
+        np.testing.assert_allclose(steps, np.round(steps), atol=1e-9)
+        assert np.all(np.abs(np.round(steps)) <= K)
+        np.testing.assert_array_equal((idx[0] + np.cumsum(np.r_[0, np.round(steps)]).astype(int)) % 7, idx)
+        assert theta[0] == grid[idx[0]]
+        total = score[np.arange(4), idx].sum() - (smooth * (np.round(steps) / K) ** 2).sum()
+        assert total == pytest.approx(expected_sum, abs=1e-12)
+
+
+def test_dp_names_the_first_row_no_path_reaches():
+    score = np.ones((4, 6))
+    allowed = _mask(["#.....", "##....", "....#.", "######"])  # row 2 is 3 cells from row 1's best
+    V, back, dead = op._dp(score, allowed, 1, 0.0)
+    assert dead == 2
+    V, back, dead = op._dp(score, allowed, 3, 0.0)
+    assert dead is None
+
+
+def test_subgrid_values_interpolate_periodically_and_nan_next_to_a_bad_node():
+    M, stride = 6, 2
+    q = np.tile(np.arange(M, dtype=float)[None, :, None], (2, 1, 4))  # q[..., 0] = column index
+    ok = np.ones((2, M), bool)
+    ok[1, 2] = False
+
+    def fn(qs):
+        return 10.0 * qs[:, 0]
+
+    out = op._subgrid_values(fn, q, ok, stride)
+    # sub-grid columns 0, 2, 4 -> 0, 20, 40; column 5 between 40 and column 0 (periodic)
+    np.testing.assert_allclose(out[0], [0, 10, 20, 30, 40, 20], atol=1e-12)
+    assert np.isnan(out[1, 1]) and np.isnan(out[1, 2]) and np.isnan(out[1, 3])
+    np.testing.assert_allclose(out[1, [0, 4, 5]], [0, 40, 20], atol=1e-12)
+
+
+def test_reduced_smin_is_the_smallest_singular_value_without_the_theta3_column(rng):
+    q = rng.uniform(-3, 3, (20, 4))
+    J = tip_jacobian(q)
+    expected = np.linalg.svd(J[:, :, [0, 1, 3]], compute_uv=False)[:, -1]
+    np.testing.assert_allclose(op._reduced_smin(q), expected, rtol=1e-9, atol=1e-12)
+
+
+def _plan_of(knots_s, knots_theta):
+    spline = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(list(knots_s), np.array([knots_theta]), False)
+    z = np.zeros(3)
+    return op.OrbitPlan(spline, "clearance", "m", z, z, z, None, 0.0, 1.0, 3, 0.01, 2.0)
+
+
+def test_plan_theta3_is_clipped_and_its_derivative_is_zero_at_and_outside_the_ends():
+    plan = _plan_of([0.0, 0.3, 0.7, 1.0], [0.1, 0.5, -0.2, 0.4])
+    spline = plan.theta3_of_s
+    assert plan.theta3(-0.5)[0] == pytest.approx(0.1, abs=1e-12)
+    assert plan.theta3(1.5)[0] == pytest.approx(0.4, abs=1e-12)
+    s = np.array([0.1, 0.45, 0.9])
+    np.testing.assert_allclose(plan.theta3(s), [spline.value(x)[0, 0] for x in s], atol=1e-12)
+    # the spline's own slope at the ends is not zero, but θ3'(s) is defined as 0 there (ṡ = 0)
+    assert abs(spline.derivative(1).value(0.0)[0, 0]) > 0.1 and abs(spline.derivative(1).value(1.0)[0, 0]) > 0.1
+    np.testing.assert_array_equal(plan.dtheta3_ds([0.0, 1.0, -0.1, 1.2]), [0.0, 0.0, 0.0, 0.0])
+    h = 1e-6
+    fd = (plan.theta3(s + h) - plan.theta3(s - h)) / (2 * h)
+    np.testing.assert_allclose(plan.dtheta3_ds(s), fd, atol=1e-6)
+    assert plan.min_clearance_m is None
+
+
+def test_tracking_allowance_is_the_hand_formula_clipped():
+    def allowance(dist, T, omega):
+        text = f"start: [0.5, 1.0, 0.5]\ngoal: [{0.5 + dist}, 1.0, 0.5]\nduration_s: {T}\nomega_rad_s: {omega}\n"
+        return op.tracking_allowance_m(scenario_from_yaml(text))
+
+    # 1.5 × (10/√3) d / (T² ω²)
+    assert allowance(0.3, 2.0, 3.0) == pytest.approx(1.5 * 10 / math.sqrt(3) * 0.3 / (4.0 * 9.0), rel=1e-12)
+    assert allowance(0.01, 5.0, 10.0) == 0.01
+    assert allowance(0.5, 0.5, 1.0) == 0.2
+
+
+def test_the_rate_bound_in_s_is_the_time_bound_over_max_s_dot():
+    # max ṡ of the minimum-jerk profile is 15/(8T) (at t = T/2)
+    T = 2.0
+    t = np.linspace(0, T, 20001)
+    _, s_dot, _ = minimum_jerk_profile(t, T)
+    assert float(s_dot.max()) == pytest.approx(op.MAX_SPEED_FACTOR / T, rel=1e-9)
+    assert op._MAX_ACCEL_FACTOR == pytest.approx(float(np.abs(minimum_jerk_profile(t, 1.0)[2]).max()), rel=1e-6)
+
+
+def test_plan_orbit_refuses_bad_objectives_and_missing_parameters():
+    start, goal = [-0.8, 1.0, 0.6], [-0.6, 1.1, 0.3]
+    with pytest.raises(ValueError, match="objective must be one of"):
+        op.plan_orbit(start, goal, 2.0, objective="nosuch")
+    with pytest.raises(ValueError, match="needs at least one obstacle"):
+        op.plan_orbit(start, goal, 2.0, objective="clearance")
+    with pytest.raises(ValueError, match="needs the controller's gains"):
+        op.plan_orbit(start, goal, 2.0, objective="stiffness")
+    with pytest.raises(ValueError, match="needs joint_limits_rad"):
+        op.plan_orbit(start, goal, 2.0, objective="joint_centering")
+    with pytest.raises(ValueError, match="needs an elbow plane"):
+        op.plan_orbit(start, goal, 2.0, objective="elbow_height")
+
+
+def test_path_is_the_straight_line_at_the_fractions():
+    p = op._path([1.0, 2.0, 3.0], [3.0, 2.0, -1.0], np.array([0.0, 0.25, 1.0]))
+    np.testing.assert_allclose(p, [[1, 2, 3], [1.5, 2, 2], [3, 2, -1]], atol=1e-15)
 
 
 # --------------------------------------------------------------------------- #
@@ -309,3 +490,4 @@ def test_the_plan_keeps_the_elbow_above_its_plane_in_drake_and_moves_it_within_t
     # |θ̇3| within the bound, and at rest at both ends
     assert np.abs(qd[:, 2]).max() <= s.redundancy.max_orbit_rate_rad_s + 1e-9
     assert np.abs(qd[0]).max() < 1e-12 and np.abs(qd[-1]).max() < 1e-12
+

@@ -204,6 +204,10 @@ def test_segment_scenario_replaces_only_the_single_move_fields():
     assert one.omega_rad_s == s.omega_rad_s and one.modal_poles == s.modal_poles
     two = segment_scenario(s, [0.1, 1.0, 0.2], (0.2, 1.1, 0.3), 1.25, 5.0, omega_rad_s=7.0)
     assert two.omega_rad_s == 7.0 and two.modal_poles == []
+    poles = "modal_poles=[{omega_rad_s: 2},{omega_rad_s: 3},{omega_rad_s: 4},{omega_rad_s: 5}]"
+    s = scenario_from_yaml(NUMERIC_TASK, [poles])
+    assert len(segment_scenario(s, [0.1, 1.0, 0.2], (0.2, 1.1, 0.3), 1.25, 5.0).modal_poles) == 4
+    assert segment_scenario(s, [0.1, 1.0, 0.2], (0.2, 1.1, 0.3), 1.25, 5.0, omega_rad_s=7.0).modal_poles == []
 
 
 def test_task_references_tip_follows_the_shifted_quintics_and_holds_in_dwells():
