@@ -26,6 +26,8 @@ from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm.seven_dof.drake_model import tool_frame
 from diagrams.arm.kinematics import BRANCHES, IKStatus, OrbitLimitError, UnreachableError
 from diagrams.arm.kinematics import branch_of as kin_branch_of
+from diagrams.arm.kinematics import forward_kinematics as kin_forward
+from diagrams.arm.kinematics import orbit_angle_limits as kin_orbit_angle_limits
 
 POS_TOL_M = 1e-9
 ROT_TOL_RAD = 1e-9
@@ -51,6 +53,112 @@ def random_poses(rng, n):
     q = rng.uniform(-np.pi, np.pi, (n, 7))
     pose = fk.forward_kinematics(q)
     return q, pose.position, pose.rotation
+
+
+# --------------------------------------------------------------------------- #
+# Conventions of the docstrings, against hand values
+# --------------------------------------------------------------------------- #
+def _hand_rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _hand_ry(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def test_branch_of_maps_sin_theta6_zero_to_wrist_plus_one():
+    """The docstring: ``wrist`` is the sign of sin θ6, with 0 mapped to +1 (and kin.branch_of: zero maps to +1)."""
+    q = np.array([0.3, 0.8, -0.5, 1.2, 0.4, 0.0, -2.5])
+    assert fk.branch_of(q) == fk.FullBranch(1, 1, 1)
+    q[5] = -0.0
+    assert fk.branch_of(q).wrist == 1
+    q[5] = -1e-300  # sin θ6 < 0, however small
+    assert fk.branch_of(q).wrist == -1
+    q[5] = -2.0
+    assert fk.branch_of(q).wrist == -1
+    q[5] = 2.0
+    assert fk.branch_of(q).wrist == 1
+    batch = np.tile(q, (4, 1))
+    batch[:, 5] = [0.0, -0.5, 0.5, -0.0]
+    batch[:, 3] = [0.0, -0.5, 0.5, 1.0]
+    b = fk.branch_of(batch)
+    np.testing.assert_array_equal(b.wrist, [1, -1, 1, 1])
+    np.testing.assert_array_equal(b.elbow, [1, -1, 1, 1])  # θ4 = 0 maps to elbow +1
+    assert isinstance(fk.branch_of(q).wrist, int)
+    # the positioning arm's labels, zero mapped to +1: θ4 = 0 and P = 0 (θ2 = 0, θ4 = 0: tip on the z axis)
+    assert kin_branch_of([0.0, 0.0, 0.0, 0.0]) == (1, 1)
+    assert kin_branch_of([0.0, 0.0, 0.0, -0.3]).elbow == -1
+    full = fk.branch_of([0.7, 0.0, 0.2, 0.0, 0.0, 0.0, 0.0])
+    assert (full.elbow, full.shoulder, full.wrist) == (1, 1, 1)
+
+
+def test_wrist_centre_steps_back_along_the_z_column_of_R():
+    # Rx(90°): its z column is (0, −1, 0), its z row (0, 1, 0)
+    R = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+    np.testing.assert_allclose(fk.wrist_centre([0.5, 1.0, 0.4], R, 0.25), [0.5, 1.25, 0.4], atol=1e-15)
+    R2 = fk.rpy_to_rotation([0.3, -0.2, 1.0])
+    p = np.array([[0.5, 1.0, 0.4], [0.1, -0.2, 0.3]])
+    w = fk.wrist_centre(p, np.stack([R, R2]), 0.2)
+    np.testing.assert_allclose(w[1], p[1] - 0.2 * np.array([R2[0, 2], R2[1, 2], R2[2, 2]]), atol=1e-15)
+    np.testing.assert_allclose(fk.wrist_centre(p[0], R, 0.0), p[0], atol=0)
+    with pytest.raises(ValueError, match="tool_length_m"):
+        fk.wrist_centre(p[0], R, -0.01)
+    # the IK places the positioning tip at that wrist centre
+    q = fk.inverse_kinematics([0.5, 1.0, 0.4], R, 0.2, tool_length_m=0.25)
+    np.testing.assert_allclose(kin_forward(q[:4]), [0.5, 1.25, 0.4], atol=1e-12)
+    qb = fk.inverse_kinematics(np.array([[0.5, 1.0, 0.4]]), R[None], 0.2, tool_length_m=0.25)
+    np.testing.assert_allclose(kin_forward(qb[0, :4]), [0.5, 1.25, 0.4], atol=1e-12)
+
+
+def test_orbit_angle_limits_are_those_of_the_wrist_centre():
+    R = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+    p = [0.1, -0.3, 1.0]
+    lim = fk.orbit_angle_limits(p, R, tool_length_m=0.2)
+    ref = kin_orbit_angle_limits([0.1, -0.1, 1.0])
+    assert lim.full_circle == ref.full_circle
+    np.testing.assert_allclose(lim.half_width_rad, ref.half_width_rad, atol=0)
+    assert fk.orbit_angle_limits(p, R, tool_length_m=0.2).half_width_rad != kin_orbit_angle_limits(p).half_width_rad
+
+
+def test_wrist_angles_of_a_hand_built_zyz_on_both_branches():
+    a, b, c = 0.7, 1.1, -2.0
+    R = _hand_rz(a) @ _hand_ry(b) @ _hand_rz(c)
+    np.testing.assert_allclose(fk.wrist_angles(R, 1), [a, b, c], atol=1e-14)
+    np.testing.assert_allclose(fk.wrist_angles(R, -1), [a - np.pi, -b, c + np.pi], atol=1e-14)
+    np.testing.assert_allclose(fk.wrist_angles(np.stack([R, R]), np.array([1, -1])), [[a, b, c], [a - np.pi, -b, c + np.pi]], atol=1e-14)
+    # θ6 in (π/2, π) and θ5, θ7 with sin and cos of both signs
+    a, b, c = -2.5, 2.8, 0.4
+    R = _hand_rz(a) @ _hand_ry(b) @ _hand_rz(c)
+    np.testing.assert_allclose(fk.wrist_angles(R), [a, b, c], atol=1e-13)
+    # singular: θ5 = 0, θ6 = 0 or π, θ7 the whole roll
+    np.testing.assert_allclose(fk.wrist_angles(_hand_rz(0.9)), [0.0, 0.0, 0.9], atol=1e-15)
+    np.testing.assert_allclose(fk.wrist_angles(_hand_rz(0.3) @ _hand_ry(np.pi) @ _hand_rz(1.0), -1), [0.0, np.pi, 0.7], atol=1e-12)
+    with pytest.raises(ValueError, match="wrist"):
+        fk.wrist_angles(np.eye(3), 0)
+
+
+def test_rotation_check_tolerance_and_the_pose_fk_by_hand():
+    R = fk.rpy_to_rotation([0.3, -0.2, 1.0])
+    p = [0.5, 1.0, 0.4]
+    fk.inverse_kinematics(p, R + 1e-11)  # within the 1e-9 check
+    fk.inverse_kinematics(np.array([p]), (R + 1e-11)[None])
+    for bad in (R * (1 + 1e-6), R @ np.diag([1.0, 1.0, -1.0])):
+        with pytest.raises(ValueError, match="must be a rotation matrix"):
+            fk.inverse_kinematics(p, bad)
+        with pytest.raises(ValueError, match="must be a rotation matrix"):
+            fk.solutions_array(np.array([p, p]), np.stack([R, bad]))
+    # FK by hand: R_07 = Rz Ry Rz Ry Rz Ry Rz, p = p_tip + tool · R_07 ẑ
+    q = np.array([0.3, 0.8, -0.5, 1.2, 0.4, 0.9, -2.5])
+    R07 = np.eye(3)
+    for i, qi in enumerate(q):
+        R07 = R07 @ (_hand_rz(qi) if i % 2 == 0 else _hand_ry(qi))
+    pose = fk.forward_kinematics(q, tool_length_m=0.3)
+    np.testing.assert_allclose(pose.rotation, R07, atol=1e-14)
+    np.testing.assert_allclose(pose.position, kin_forward(q[:4]) + 0.3 * R07[:, 2], atol=1e-14)
+    with pytest.raises(ValueError, match="finite"):
+        fk.as_joints([0, 0, 0, 0, 0, np.inf, 0])
 
 
 # --------------------------------------------------------------------------- #
