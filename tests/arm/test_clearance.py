@@ -155,3 +155,62 @@ def test_no_obstacles_means_null_clearance(tmp_path):
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["min_clearance_m"] is None and summary["max_joint_limit_violation_rad"] == 0.0
     assert "clearance_m" not in np.load(tmp_path / "o" / "log.npz").files
+
+
+def test_clearance_is_the_smallest_pair_and_clearances_one_per_row(rng):
+    # two spheres on the z axis above the straight-up arm (θ = 0: links along +z, tip at 2 m)
+    near = ObstacleConfig(sphere=SphereConfig([0.5, 0.0, 1.5], 0.1))
+    far = ObstacleConfig(sphere=SphereConfig([0.0, -1.2, 0.5], 0.2))
+    model = ClearanceModel([far, near])
+    assert model.n_obstacles == 2
+    q0 = np.zeros(4)
+    d = model.pair_distances(q0)
+    assert set(d) == {(link, ob) for link in ("link1", "link2") for ob in ("obstacle_0_sphere", "obstacle_1_sphere")}
+    r = LINK_CAPSULE_RADIUS_M
+    # hand: near sphere 0.5 m off link 2's axis (z from 1 to 2 m), far sphere 1.2 m off link 1's axis
+    assert d[("link2", "obstacle_1_sphere")] == pytest.approx(0.5 - r - 0.1, abs=1e-9)
+    assert d[("link1", "obstacle_0_sphere")] == pytest.approx(1.2 - r - 0.2, abs=1e-9)
+    assert model.clearance(q0) == pytest.approx(0.5 - r - 0.1, abs=1e-9)
+    assert model.clearance(q0) == min(d.values())
+    qs = np.vstack([q0, rng.uniform(-3, 3, (3, 4))])
+    c = model.clearances(qs)
+    assert c.shape == (4,)
+    np.testing.assert_allclose(c, [model.clearance(q) for q in qs], atol=0)
+
+
+def test_a_model_needs_an_obstacle_and_every_pair_measured(monkeypatch):
+    with pytest.raises(ValueError, match="at least one obstacle"):
+        ClearanceModel([])
+    model = ClearanceModel([ObstacleConfig(sphere=SphereConfig([0.5, 0.0, 1.5], 0.1))])
+    assert model.n_obstacles == 1 and len(model.pair_distances(np.zeros(4))) == 2
+    monkeypatch.setitem(model._obstacle_ids, object(), "ghost")  # a pair SceneGraph never returns
+    with pytest.raises(RuntimeError, match="measured 2 of 4"):
+        model.pair_distances(np.zeros(4))
+
+
+def test_obstacle_geometries_names_shapes_and_poses():
+    from pydrake.geometry import Box, Cylinder, Sphere, SceneGraph
+
+    from diagrams.arm.clearance import add_obstacles_to_scene, obstacle_geometries
+
+    box = dict(center=[0.9, 0.8, 0.3], size=[0.3, 0.2, 0.4], rpy=[0.2, -0.4, 0.7])
+    cyl = dict(center=[-0.7, 0.9, -0.2], radius=0.15, length=0.6, rpy=[0.9, 0.1, -0.3])
+    sph = dict(center=[0.1, 0.2, 0.3], radius=0.25)
+    text = f"obstacles=[{{sphere: {sph}}}, {{box: {box}}}, {{cylinder: {cyl}}}]".replace("'", "")
+    _, s = load_scenario("fig4", [text])
+    g = obstacle_geometries(s.obstacles)
+    assert [n for n, _, _ in g] == ["obstacle_0_sphere", "obstacle_1_box", "obstacle_2_cylinder"]
+    assert isinstance(g[0][1], Sphere) and g[0][1].radius() == 0.25
+    assert isinstance(g[1][1], Box) and (g[1][1].width(), g[1][1].depth(), g[1][1].height()) == (0.3, 0.2, 0.4)
+    assert isinstance(g[2][1], Cylinder) and (g[2][1].radius(), g[2][1].length()) == (0.15, 0.6)
+    np.testing.assert_allclose(g[0][2].rotation().matrix(), np.eye(3), atol=0)
+    np.testing.assert_allclose(g[1][2].translation(), box["center"], atol=0)
+    np.testing.assert_allclose(g[1][2].rotation().matrix(), _rot(box["rpy"]), atol=1e-15)
+    np.testing.assert_allclose(g[2][2].rotation().matrix(), _rot(cyl["rpy"]), atol=1e-15)
+    sg = SceneGraph()
+    assert add_obstacles_to_scene(sg, []) == []
+    ids = add_obstacles_to_scene(sg, s.obstacles)
+    inspector = sg.model_inspector()
+    assert len(ids) == 3 and [inspector.GetName(i) for i in ids] == ["obstacle_0_sphere", "obstacle_1_box", "obstacle_2_cylinder"]
+    assert all(inspector.GetIllustrationProperties(i) is not None and inspector.GetProximityProperties(i) is None for i in ids)
+    np.testing.assert_allclose(inspector.GetPoseInFrame(ids[2]).translation(), cyl["center"], atol=0)

@@ -51,4 +51,16 @@ CATALOGUE = [
     M("arm/seven_dof/pose_kinematics.py", "    points = (origin, origin, elbow, elbow, wrist, wrist, wrist)", "    points = (origin, origin, origin, elbow, wrist, wrist, wrist)", "θ3's axis through the shoulder in the Jacobian"),
     M("arm/seven_dof/pose_kinematics.py", "FULL_BRANCHES = tuple(FullBranch(b.elbow, b.shoulder, w) for b in BRANCHES for w in (+1, -1))", "FULL_BRANCHES = tuple(FullBranch(b.elbow, b.shoulder, w) for b in BRANCHES for w in (-1, +1))", "wrist branches in the wrong order"),
     M("arm/seven_dof/pose_kinematics.py", "    if not (math.isfinite(tool_length_m) and tool_length_m >= 0):", "    if not math.isfinite(tool_length_m):", "negative tool length accepted"),
+    # ---- arm/clearance.py -----------------------------------------------------------------------
+    M("arm/clearance.py", "body, RigidTransform([0.0, 0.0, 0.5 * length]), Capsule(LINK_CAPSULE_RADIUS_M, length)", "body, RigidTransform([0.0, 0.0, length]), Capsule(LINK_CAPSULE_RADIUS_M, length)", "capsule centred at the link's end, not its middle"),
+    M("arm/clearance.py", "Capsule(LINK_CAPSULE_RADIUS_M, length)", "Capsule(length, LINK_CAPSULE_RADIUS_M)", "capsule radius and length swapped"),
+    M("arm/clearance.py", "for name, length in zip(LINK_NAMES, (NASA_ARM.L1_m, NASA_ARM.L2_m)):", "for name, length in zip(LINK_NAMES, (NASA_ARM.L1_m, NASA_ARM.L1_m)):", "L1 for L2 in link 2's capsule"),
+    M("arm/clearance.py", "            shape = Cylinder(c.radius, c.length)", "            shape = Cylinder(c.length, c.radius)", "cylinder radius and length swapped"),
+    M("arm/clearance.py", "        rpy = getattr(c, \"rpy\", (0.0, 0.0, 0.0))\n", "        rpy = (0.0, 0.0, 0.0)\n", "obstacle orientation ignored"),
+    M("arm/clearance.py", "        return min(self.pair_distances(q).values())", "        return max(self.pair_distances(q).values())", "largest pair distance for the clearance"),
+    M("arm/clearance.py", "        if len(out) != expected:", "        if len(out) > expected:", "a missing pair passes silently"),
+    M("arm/clearance.py", "        out.append((f\"obstacle_{i}_{kind}\", shape, X))", "        out.append((f\"obstacle_{i + 1}_{kind}\", shape, X))", "obstacle names counted from 1"),
+    M("arm/clearance.py", "        if not obstacles:\n            raise ValueError(\"ClearanceModel needs at least one obstacle\")\n", "", "empty obstacle list accepted"),
+    M("arm/clearance.py", "        return len(self._obstacle_ids)", "        return len(self._obstacle_ids) + len(self._link_ids)", "n_obstacles counts the link capsules"),
+    M("arm/clearance.py", "        instance.set_illustration_properties(MakePhongIllustrationProperties(np.array(_OBSTACLE_RGBA)))\n", "", "obstacles registered without an illustration role"),
 ]
