@@ -19,6 +19,8 @@ from diagrams.arm import kinematics as kin
 from diagrams.arm.parameters import JOINT_NAMES
 from diagrams.arm.feasibility import (
     REASONS,
+    FeasibleSet,
+    FeasibleSets,
     check_joint_limits,
     explain_infeasible,
     feasible_at,
@@ -146,6 +148,112 @@ def _check_ends(P, fs, limits, L1=1.0, L2=1.0):
         u = np.remainder(out.q[chk, j] - limits[j, 0], TWO_PI)
         assert np.all(u > w), f"{REASONS[code]}: a point 1e-9 rad outside is still within the limits"
     return len(ends)
+
+
+# --------------------------------------------------------------------------- #
+# The stated conventions, one by one, against hand values
+# --------------------------------------------------------------------------- #
+
+
+def test_wrap_angle_returns_minus_pi_as_pi():
+    np.testing.assert_array_equal(wrap_angle([-math.pi, math.pi, -3 * math.pi, 0.5, -0.5]), [math.pi, math.pi, math.pi, 0.5, -0.5])
+    assert wrap_angle(TWO_PI + 1.0) == pytest.approx(1.0, abs=1e-15)
+    assert wrap_angle(-TWO_PI - 1.0) == pytest.approx(-1.0, abs=1e-15)
+
+
+def test_feasible_set_methods_on_a_hand_built_set():
+    s = FeasibleSet(1, -1, [(-math.pi, -2.5), (-0.5, 0.25), (2.0, math.pi)],
+                    [("wrap", "orbit limit"), ("shoulder_roll lower", "shoulder_roll upper"), ("elbow_roll lower", "wrap")], 0.7, "")
+    assert s.branch == kin.Branch(1, -1) and not s.empty
+    assert s.measure_rad() == pytest.approx((math.pi - 2.5) + 0.75 + (math.pi - 2.0), abs=1e-15)
+    # the piece across the cut is joined again: [2, −2.5 + 2π]
+    assert s.arcs() == [(-0.5, 0.25, "shoulder_roll lower", "shoulder_roll upper"), (2.0, -2.5 + TWO_PI, "elbow_roll lower", "orbit limit")]
+    np.testing.assert_array_equal(s.contains([-0.5, 0.25, 0.26, -0.51, 2.0, 1.99, math.pi, -math.pi, -2.5, -2.49, 0.25 + TWO_PI]),
+                                  [True, True, False, False, True, False, True, True, True, False, True])
+    assert s.contains(0.0) is True and s.contains(1.0) is False
+    d = s.as_dict()
+    assert d == {"elbow": 1, "shoulder": -1, "intervals_rad": [[-math.pi, -2.5], [-0.5, 0.25], [2.0, math.pi]],
+                 "bounds": [["wrap", "orbit limit"], ["shoulder_roll lower", "shoulder_roll upper"], ["elbow_roll lower", "wrap"]],
+                 "theta4_rad": 0.7, "note": ""}
+    assert s.describe().startswith("[-3.141592654 (wrap), -2.500000000 (orbit limit)] ∪ [-0.500000000 (shoulder_roll lower)")
+    whole = FeasibleSet(1, 1, [(-math.pi, math.pi)], [("wrap", "wrap")], 0.1, "")
+    assert whole.arcs() == [(-math.pi, math.pi, "wrap", "wrap")] and whole.measure_rad() == pytest.approx(TWO_PI)
+    empty = FeasibleSet(1, 1, [], [], 0.1, "because")
+    assert empty.empty and empty.describe() == "no feasible orbit angle (because)" and empty.measure_rad() == 0.0
+
+
+def test_feasible_sets_flat_storage_and_contains():
+    fs = FeasibleSets(1, 1, tip=np.array([0, 0, 2]), lo=np.array([-1.0, 2.0, 0.5]), hi=np.array([-0.5, 3.0, 0.5]),
+                      reason_lo=np.array([0, 1, 5]), reason_hi=np.array([0, 2, 6]), offsets=np.array([0, 2, 2, 3]),
+                      theta4_rad=np.array([0.1, 0.2, 0.3]), theta4_ok=np.array([True, False, True]))
+    assert len(fs) == 3
+    np.testing.assert_array_equal(fs.contains(np.array([-0.5, 0.0, 0.5])), [True, False, True])
+    np.testing.assert_array_equal(fs.contains(np.array([-1.0 + TWO_PI, 0.0, 0.5 - TWO_PI])), [True, False, True])
+    np.testing.assert_array_equal(fs.contains(2.5), [True, False, False])
+    s0, s1, s2 = fs[0], fs[1], fs[2]
+    assert s0.intervals == [(-1.0, -0.5), (2.0, 3.0)] and s0.reasons == [(REASONS[0], REASONS[0]), (REASONS[1], REASONS[2])]
+    assert s1.empty and "elbow_pitch" in s1.note and s1.theta4_rad == 0.2
+    assert s2.intervals == [(0.5, 0.5)] and s2.reasons == [(REASONS[5], REASONS[6])] and s2.note == ""
+    fs = FeasibleSets(1, 1, fs.tip[:2], fs.lo[:2], fs.hi[:2], fs.reason_lo[:2], fs.reason_hi[:2],
+                      np.array([0, 2, 2, 2]), fs.theta4_rad, np.array([True, True, True]))
+    assert fs[2].note == "no orbit angle satisfies the orbit limit and every joint limit"
+
+
+def test_the_tolerances_of_the_module_notes():
+    """A joint within 1e-12 rad of its arc is inside, on either side of it; 1e-9 rad away it is not;
+    θ3 within α + 1e-12 of 0 is orbit-feasible, α + 1e-9 is not."""
+    p = [0.2, 0.1, 1.2]
+    alpha = float(kin.orbit_angle_limits(p).half_width_rad)
+    assert feasible_at(p, alpha + 5e-13) and not feasible_at(p, alpha + 1e-9)
+    assert feasible_at(p, math.pi - alpha - 5e-13) and not feasible_at(p, math.pi - alpha - 1e-9)
+    q1 = float(kin.inverse_kinematics(p, 0.1, 1, 1)[0])
+    wide = [-9, 9]
+    for lo_hi, ok in (([q1 + 5e-13, q1 + 1], True), ([q1 + 1e-9, q1 + 1], False),
+                      ([q1 - 1, q1 - 5e-13], True), ([q1 - 1, q1 - 1e-9], False),
+                      ([q1 + TWO_PI - 0.5, q1 + TWO_PI + 0.5], True)):
+        assert feasible_at(p, 0.1, (1, 1), [lo_hi, wide, wide, wide]) is ok, lo_hi
+    # a pair of width 2π is no limit, even with the joint outside [lo, hi] as written
+    assert feasible_at(p, 0.1, (1, 1), [[q1 + 1.0, q1 + 1.0 + TWO_PI], wide, wide, wide])
+
+
+def test_feasible_at_is_false_inside_the_inner_shell_and_broadcasts():
+    L1, L2 = 0.7, 1.3  # reachable distances [0.6, 2.0]
+    assert feasible_at([0.0, 0.3, 0.0], 0.0, L1=L1, L2=L2) is False
+    assert feasible_at([0.0, 0.3, 2.0], 0.0, L1=L1, L2=L2) is False
+    assert feasible_at([0.0, 1.0, 0.3], 0.0, L1=L1, L2=L2) is True
+    out = feasible_at([[0.2, 0.1, 1.2]], [0.0, 1.0, math.pi])
+    assert out.shape == (3,) and out.tolist() == [True, False, True]
+
+
+def test_explain_infeasible_names_each_blocking_bound():
+    p = [0.2, 0.1, 1.2]
+    alpha = float(kin.orbit_angle_limits(p).half_width_rad)
+    text = explain_infeasible(p, 1.0 + TWO_PI, (1, 1))
+    assert text == f"orbit limit (Fig. 3): θ3 = 1 rad is outside |θ3| <= {alpha:.6g} or |θ3 − π| <= {alpha:.6g}"
+    q = kin.inverse_kinematics(p, 0.1, 1, 1)
+    limits = [[-9, 9], [q[1] + 0.1, q[1] + 0.2], [-9, 9], [-9, 9]]
+    text = explain_infeasible(p, 0.1, (1, 1), limits)
+    assert text == f"shoulder_pitch = {q[1]:.6g} rad is outside its limits [{q[1] + 0.1:g}, {q[1] + 0.2:g}] (mod 2π)"
+    assert explain_infeasible([3.0, 0.0, 0.0], 0.0) == "tip [3.0, 0.0, 0.0] is unreachable"
+    assert explain_infeasible(p, 0.1 - TWO_PI, (1, 1)) == ""
+
+
+def test_empty_note_names_the_joints_alone_or_together():
+    p = [-0.8, 1.0, 0.6]  # complete orbit capability
+    th = np.linspace(-math.pi, math.pi, 2001)
+    q = kin.inverse_kinematics(np.broadcast_to(p, (len(th), 3)), th, 1, 1)
+    wide = [-9, 9]
+    # θ3 limited to [−0.3, 0.3] and θ2 limited to where θ3 is outside [−0.5, 0.5]: together empty
+    outside = np.abs(th) > 0.5
+    t2 = q[outside, 1]
+    lim2 = [float(t2.min()), float(t2.max())]
+    inside = (np.remainder(q[:, 1] - lim2[0], TWO_PI) <= lim2[1] - lim2[0])
+    if inside[np.abs(th) <= 0.3].any():
+        pytest.skip("θ2's range over |θ3| > 0.5 covers |θ3| <= 0.3 at this tip")
+    s = feasible_orbit_set(p, (1, 1), [wide, lim2, [-0.3, 0.3], wide])
+    assert s.empty and s.note == "the limits of shoulder_pitch, elbow_roll together exclude every orbit-feasible angle"
+    s = feasible_orbit_set(p, (1, 1), [[0.0, 0.0], [0.0, 0.0], wide, wide])
+    assert s.empty and s.note.startswith("the limits of shoulder_roll, shoulder_pitch each alone")
 
 
 # --------------------------------------------------------------------------- #
@@ -383,3 +491,4 @@ def test_unreachable_and_bad_input_raise():
 def test_reason_names_are_the_joint_names():
     assert REASONS[0] == "orbit limit" and REASONS[-1] == "wrap"
     assert {r.split()[0] for r in REASONS[1:-1]} == set(JOINT_NAMES)
+
