@@ -32,7 +32,7 @@ CATALOGUE = [
     M("planning/orbit_planning.py", "    w = ((np.arange(M) - cols[i0]) % M) / span", "    w = ((np.arange(M) - cols[i1]) % M) / span", "interpolation weight from the wrong neighbour"),
     M("planning/orbit_planning.py", "return float(np.clip(1.5 * lag, 0.01, 0.2))", "return float(np.clip(lag, 0.01, 0.2))", "link factor 1.5 dropped"),
     M("planning/orbit_planning.py", "_MAX_ACCEL_FACTOR = 10.0 / math.sqrt(3.0)", "_MAX_ACCEL_FACTOR = 10.0 / 3.0", "wrong constant for max |s̈| T²"),
-    M("planning/orbit_planning.py", "s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)", "s = np.atleast_1d(np.asarray(s, dtype=float))", "θ3(s) not clipped to [0, 1]"),
+    M("planning/orbit_planning.py", "    rhs = v - J[..., 2] * theta3_dot[:, None]", "    rhs = v + J[..., 2] * theta3_dot[:, None]", "θ̇3's feed-forward with the wrong sign"),
     M("planning/orbit_planning.py", "            return V, back, k\n", "            return V, back, k + 1\n", "dead row off by one"),
     # ---- arm/seven_dof/pose_kinematics.py -------------------------------------------------------
     M("arm/seven_dof/pose_kinematics.py", "wrist = np.where(np.sin(q[..., 5]) < 0, -1, 1)", "wrist = np.where(np.sin(q[..., 5]) <= 0, -1, 1)", "sin θ6 = 0 mapped to wrist −1"),
