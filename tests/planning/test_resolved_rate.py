@@ -441,3 +441,97 @@ def test_dls_and_null_space_rates_of_the_pose_jacobian_match_the_svd_formulas(rn
         # and J⁺ v from the SVD
         np.testing.assert_allclose(null_space_rates(J, v, grad, 0.0), Vt[:6].T @ ((U.T @ v) / sig), rtol=0, atol=1e-10)
     assert damped >= 5
+
+
+# --------------------------------------------------------------------------- #
+# Stated conventions not covered above (own generator: RNG's draw order above is kept)
+# --------------------------------------------------------------------------- #
+def test_joint_centering_ignores_joints_whose_range_spans_two_pi_and_wraps_to_the_middle():
+    lim = np.array([[-math.pi, math.pi], [0.0, 1.0], [-1.0, 3.0 * math.pi], [2.0, 3.0]])  # joints 0, 2: no limit
+    q = np.array([2.5, 0.75 + 2 * math.pi, -0.4, 2.0])
+    H, grad = joint_centering(q, lim)
+    # hand: joint 1 is 0.25 from its middle 0.5 over a width of 1; joint 3 is 0.5 below 2.5 over 1
+    assert H == pytest.approx(-(0.25**2) - 0.5**2, abs=1e-12)
+    np.testing.assert_allclose(grad, [0.0, -2 * 0.25, 0.0, 2 * 0.5], atol=1e-12)
+    # half a turn from the middle: d is taken in [−π, π)
+    H, _ = joint_centering(np.array([0.0, 0.5 + math.pi, 0.0, 2.5]), lim)
+    assert H == pytest.approx(-(math.pi**2), rel=1e-12)
+
+
+def test_elbow_height_normalises_the_plane_normal_and_refuses_a_bad_plane():
+    q = np.array([0.4, 1.1, 0.3, -0.7])
+    e = np.array([math.cos(0.4) * math.sin(1.1), math.sin(0.4) * math.sin(1.1), math.cos(1.1)])  # L1 = 1 m
+    p0, n = np.array([0.1, -0.2, 0.3]), np.array([0.0, 3.0, 4.0])
+    H, grad = elbow_height(q, (p0, n))
+    assert H == pytest.approx(float((e - p0) @ (n / 5.0)), abs=1e-14)
+    h = 1e-6
+    fd = [(elbow_height(q + h * d, (p0, n))[0] - elbow_height(q - h * d, (p0, n))[0]) / (2 * h) for d in np.eye(4)]
+    np.testing.assert_allclose(grad, fd, atol=1e-8)
+    assert grad[2] == 0.0 and grad[3] == 0.0
+    assert elbow_height(q, None)[0] == pytest.approx(math.cos(1.1), abs=1e-15)
+    for bad in (((0, 0, 0), (0, 0, 0)), ((0, 0, 0), (0, 0, 1e-12)), ((0, math.nan, 0), (0, 0, 1)), ((0, 0), (0, 0, 1))):
+        with pytest.raises(ValueError, match="elbow plane must be"):
+            elbow_height(q, bad)
+
+
+def test_singularity_measure_is_zero_at_rank_deficiency_and_one_over_the_trace_of_the_inverse():
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=(5, 3, 3))
+    G = A @ np.swapaxes(A, -1, -2)
+    np.testing.assert_allclose(singularity_measure_sq(G), 1.0 / np.trace(np.linalg.inv(G), axis1=-2, axis2=-1), rtol=1e-10)
+    rank1 = np.outer([1.0, 2.0, 3.0], [1.0, 2.0, 3.0])
+    assert singularity_measure_sq(rank1) == 0.0
+    rank2 = np.diag([2.0, 3.0, 0.0])
+    assert singularity_measure_sq(rank2) == 0.0
+    B = rng.normal(size=(4, 6, 7))
+    G6 = B @ np.swapaxes(B, -1, -2)
+    np.testing.assert_allclose(singularity_measure_sq(G6), 1.0 / np.trace(np.linalg.inv(G6), axis1=-2, axis2=-1), rtol=1e-9)
+    assert singularity_measure_sq(np.diag([1.0, 2.0, 3.0, 4.0, 5.0, 0.0])) == 0.0
+    # the damping law by hand: λ_max² (1 − σ̃²/ε²)³
+    assert dls_damping_sq(0.25 * 0.01, 0.2, 0.1) == pytest.approx(0.04 * 0.75**3, rel=1e-14)
+    assert dls_damping_sq(0.02, 0.2, 0.1) == 0.0
+
+
+def test_rate_fields_by_hand_off_the_path():
+    """f of each scheme at a configuration off the path, against its formula with np.linalg.pinv / the SVD."""
+    rng = np.random.default_rng(11)
+    start, goal = (-0.8, 1.0, 0.6), (-0.6, 1.1, 0.3)
+    q = rng.uniform(-2, 2, (6, 4))
+    s = rng.uniform(0, 1, 6)
+    J = tip_jacobian(q)
+    delta = np.subtract(goal, start)
+    spec = RateFieldSpec("pseudo_inverse", start, goal, tuple(q[0]))
+    np.testing.assert_allclose(rate_field(spec)(s, q), np.einsum("kij,j->ki", np.linalg.pinv(J), delta), atol=1e-9)
+    spec = RateFieldSpec("damped_least_squares", start, goal, tuple(q[0]), 0.3, 0.5, 2.5)
+    v = delta + 2.5 * (np.asarray(start) + s[:, None] * delta - forward_kinematics(q))
+    U, S, Vt = np.linalg.svd(J, full_matrices=False)
+    lam2 = 0.09 * np.maximum(1 - (1.0 / np.sum(1.0 / S**2, axis=1)) / 0.25, 0.0) ** 3
+    expected = np.einsum("kji,kj,klj,kl->ki", Vt, S / (S**2 + lam2[:, None]), U, v)
+    np.testing.assert_allclose(rate_field(spec)(s, q), expected, atol=1e-9)
+    lim = ((-3.0, 3.0), (-0.5, 3.0), (-0.3, 0.4), (-2.5, 0.0))
+    spec = RateFieldSpec("null_space", start, goal, tuple(q[0]), objective="joint_centering", null_space_gain=0.6, joint_limits_rad=lim)
+    g = joint_centering(q, np.asarray(lim))[1]
+    P = np.eye(4) - np.linalg.pinv(J) @ J
+    expected = np.einsum("kij,j->ki", np.linalg.pinv(J), delta) + 0.6 * np.einsum("kij,kj->ki", P, g)
+    np.testing.assert_allclose(rate_field(spec)(s, q), expected, atol=1e-9)
+    # the plain-float field agrees with these (the integration uses it)
+    for sp in (RateFieldSpec("damped_least_squares", start, goal, tuple(q[0]), 0.3, 0.5, 2.5), spec):
+        fs = _scalar_field(sp, rate_field(sp))
+        np.testing.assert_allclose([fs(float(si), list(qi)) for si, qi in zip(s, q)], rate_field(sp)(s, q), atol=1e-9)
+    with pytest.raises(ValueError, match="resolved-rate scheme must be one of"):
+        rate_field(RateFieldSpec("orbit_angle", start, goal, tuple(q[0])))
+
+
+def test_spec_of_a_scenario_reads_every_setting_in_its_place():
+    _, s = load_scenario("fig4", [
+        "redundancy.scheme=null_space", "redundancy.objective=elbow_height",
+        "redundancy.null_space_gain=0.3", "redundancy.elbow_plane={point: [0, 0, 0.1], normal: [0, 0, 2]}",
+    ])
+    spec = RateFieldSpec.of(s)
+    assert spec.scheme == "null_space" and spec.objective == "elbow_height" and spec.null_space_gain == 0.3
+    assert spec.start == tuple(s.start) and spec.goal == tuple(s.goal)
+    assert spec.elbow_plane == ((0.0, 0.0, 0.1), (0.0, 0.0, 2.0)) and spec.joint_limits_rad is None
+    s = _dls(["redundancy.dls_damping_max_m_rad=0.05", "redundancy.dls_singular_threshold_m_rad=0.2", "redundancy.dls_path_gain=4"])
+    spec = RateFieldSpec.of(s)
+    assert (spec.dls_damping_max_m_rad, spec.dls_singular_threshold_m_rad, spec.dls_path_gain) == (0.05, 0.2, 4.0)
+    np.testing.assert_allclose(spec.q_start, start_configuration(s), atol=1e-12)
