@@ -100,4 +100,22 @@ CATALOGUE = [
     M("planning/resolved_rate.py", "            float(r.dls_damping_max_m_rad),\n            float(r.dls_singular_threshold_m_rad),", "            float(r.dls_singular_threshold_m_rad),\n            float(r.dls_damping_max_m_rad),", "λ_max and ε swapped in the spec"),
     M("planning/resolved_rate.py", "            lam2 = lam_max2 * u * u * u if u > 0.0 else 0.0", "            lam2 = lam_max2 * u * u if u > 0.0 else 0.0", "damping law squared (scalar field)"),
     M("planning/resolved_rate.py", "            wsq = [1.0 / (wd * wd) if wd < _TWO_PI else 0.0 for wd in width]", "            wsq = [1.0 / wd if wd < _TWO_PI else 0.0 for wd in width]", "1/width for 1/width² (scalar field)"),
+    # ---- arm/parameters.py ------------------------------------------------------------------------
+    M("arm/parameters.py", "        return 0.5 * m * self.radius_m**2", "        return m * self.radius_m**2", "axial rod inertia without the ½"),
+    M("arm/parameters.py", "        m, _ = self._mass_length(link)\n        return 0.5", "        m, _ = self._mass_length(1)\n        return 0.5", "link 1's mass for every link (axial)"),
+    M("arm/parameters.py", "            return self.m2_kg, self.L2_m", "            return self.m2_kg, self.L1_m", "L1 for L2 of link 2"),
+    M("arm/parameters.py", "            return self.m1_kg, self.L1_m", "            return self.m2_kg, self.L1_m", "m2 for m1 of link 1"),
+    M("arm/parameters.py", "        raise ValueError(f\"link must be 1 or 2, got {link!r}\")", "        return self.m2_kg, self.L2_m", "a bad link number accepted as link 2"),
+    M("arm/parameters.py", "PITCH_JOINTS = (1, 3)", "PITCH_JOINTS = (0, 2)", "roll joints for the pitch joints"),
+    M("arm/parameters.py", "    m1_kg: float = 30.0", "    m1_kg: float = 3.0", "wrong link mass"),
+    M("arm/parameters.py", "    radius_m: float = 0.05", "    radius_m: float = 0.5", "rod radius in dm"),
+    # ---- arm/seven_dof/geometry.py ------------------------------------------------------------------
+    M("arm/seven_dof/geometry.py", "        return 0.4 * mass_kg * self.housing_radius_m**2", "        return 0.4 * mass_kg * self.housing_radius_m", "r for r² in the sphere inertia"),
+    M("arm/seven_dof/geometry.py", "        return 0.4 * mass_kg * self.housing_radius_m**2", "        return 0.5 * mass_kg * self.housing_radius_m**2", "cylinder's ½ for the sphere's 2/5"),
+    M("arm/seven_dof/geometry.py", "        transverse = m * (3.0 * r * r + L * L) / 12.0", "        transverse = m * (r * r + L * L) / 12.0", "3 r² written r² in the cylinder inertia"),
+    M("arm/seven_dof/geometry.py", "        return transverse, transverse, 0.5 * m * r * r", "        return transverse, transverse, m * r * r", "axial cylinder inertia without the ½"),
+    M("arm/seven_dof/geometry.py", "        m, r, L = self.hand_mass_kg, self.hand_radius_m, self.tool_length_m", "        m, r, L = self.hand_mass_kg, self.housing_radius_m, self.tool_length_m", "housing radius for the hand's"),
+    M("arm/seven_dof/geometry.py", "WRIST_JOINTS = tuple(range(len(JOINT_NAMES), len(FULL_JOINT_NAMES)))", "WRIST_JOINTS = tuple(range(len(JOINT_NAMES) - 1, len(FULL_JOINT_NAMES) - 1))", "off-by-one wrist indices"),
+    M("arm/seven_dof/geometry.py", "TOOL_LENGTH_M = 0.2", "TOOL_LENGTH_M = 0.02", "tool length in dm"),
+    M("arm/seven_dof/geometry.py", "    hand_mass_kg: float = 3.0", "    hand_mass_kg: float = 2.0", "wrong hand mass"),
 ]
