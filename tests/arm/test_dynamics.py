@@ -90,3 +90,22 @@ def test_the_first_principles_model_is_the_papers_arm_at_zero():
 def test_negative_payload_is_refused():
     with pytest.raises(ValueError, match="payload_mass_kg must be finite and >= 0"):
         mass_matrix(np.zeros(4), -1.0)
+
+
+@pytest.mark.parametrize("m", [math.nan, math.inf])
+def test_a_non_finite_payload_is_refused(m):
+    with pytest.raises(ValueError, match="payload_mass_kg must be finite and >= 0"):
+        mass_matrix(np.zeros(4), m)
+
+
+def test_mass_matrix_is_symmetric_batched_and_the_payload_adds_m_jt_j(rng):
+    from diagrams.arm.kinematics import tip_jacobian
+
+    q = rng.uniform(-math.pi, math.pi, (3, 2, 4))
+    M0 = mass_matrix(q)
+    assert M0.shape == (3, 2, 4, 4)
+    np.testing.assert_allclose(M0, np.swapaxes(M0, -1, -2), atol=1e-12)
+    assert np.all(np.linalg.eigvalsh(M0) > 0)
+    J = tip_jacobian(q)
+    np.testing.assert_allclose(mass_matrix(q, 7.5) - M0, 7.5 * np.swapaxes(J, -1, -2) @ J, atol=1e-12)
+    np.testing.assert_allclose(mass_matrix(q[1, 0]), M0[1, 0], atol=1e-14)

@@ -167,3 +167,61 @@ def test_the_plant_reports_the_limits():
     assert np.all(np.isinf(free.GetPositionLowerLimits())) and np.all(np.isinf(free.GetPositionUpperLimits()))
     with pytest.raises(ValueError, match="joint_limits_rad: elbow_pitch limits need lo <= hi"):
         make_plant(joint_limits_rad=LIMITS[:3] + [[1.0, 0.0]])
+
+
+# --------------------------------------------------------------------------- #
+# Builders: time step, SceneGraph wiring, the hook before Finalize
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("dt", [-0.001, math.nan, math.inf])
+def test_a_bad_time_step_is_refused(dt):
+    from pydrake.systems.framework import DiagramBuilder
+
+    from diagrams.arm.model import add_arm_with_scene_graph
+
+    with pytest.raises(ValueError, match="time_step must be finite and >= 0 s"):
+        make_plant(time_step=dt)
+    with pytest.raises(ValueError, match="time_step must be finite and >= 0 s"):
+        add_arm_with_scene_graph(DiagramBuilder(), time_step=dt)
+
+
+def test_make_plant_keeps_its_time_step():
+    assert make_plant(time_step=0.002).time_step() == 0.002
+
+
+@pytest.mark.parametrize("connect", [True, False])
+def test_add_arm_with_scene_graph_wires_or_not_and_calls_the_hook(connect):
+    from pydrake.systems.framework import DiagramBuilder
+
+    from diagrams.arm.model import add_arm_with_scene_graph
+
+    builder = DiagramBuilder()
+    seen = []
+
+    def hook(p):
+        seen.append((p.is_finalized(), p.num_joints()))
+
+    plant, sg = add_arm_with_scene_graph(builder, time_step=0.001, gravity=True, joint_limits_rad=LIMITS, before_finalize=hook, connect_geometry=connect)
+    assert len(seen) == 1 and seen[0][0] is False and seen[0][1] >= 4
+    assert plant.is_finalized() and plant.time_step() == 0.001
+    np.testing.assert_allclose(plant.gravity_field().gravity_vector(), [0, 0, -9.81])
+    np.testing.assert_array_equal(plant.GetPositionLowerLimits(), [lo for lo, _ in LIMITS])
+    assert plant.get_name() == "plant" and sg.get_name() == "scene_graph"
+    assert plant.geometry_source_is_registered()
+    assert sg.model_inspector().num_geometries() > 0  # the SDF's visuals, registered either way
+    diagram = builder.Build()
+    wires = {(a.get_name(), b.get_name()) for (a, _), (b, _) in diagram.connection_map().items()}
+    # the poses to the SceneGraph and its query object back to the plant, or neither
+    assert wires == ({("scene_graph", "plant"), ("plant", "scene_graph")} if connect else set())
+
+
+def test_tip_frame_is_the_wrist_centre(plant, ctx):
+    plant.SetPositions(ctx, np.zeros(4))
+    X = plant.CalcRelativeTransform(ctx, plant.world_frame(), tip_frame(plant))
+    np.testing.assert_allclose(X.translation(), [0.0, 0.0, 2.0], atol=1e-12)
+    assert tip_frame(plant).name() == "tip"
+
+
+def test_sdf_path_refuses_a_missing_model():
+    with pytest.raises(FileNotFoundError, match="nosuch.sdf is missing from diagrams.sdf"):
+        sdf_path("nosuch.sdf")
+    assert sdf_path("redundant_arm_7dof.sdf").is_file()

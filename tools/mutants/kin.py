@@ -118,4 +118,22 @@ CATALOGUE = [
     M("arm/seven_dof/geometry.py", "WRIST_JOINTS = tuple(range(len(JOINT_NAMES), len(FULL_JOINT_NAMES)))", "WRIST_JOINTS = tuple(range(len(JOINT_NAMES) - 1, len(FULL_JOINT_NAMES) - 1))", "off-by-one wrist indices"),
     M("arm/seven_dof/geometry.py", "TOOL_LENGTH_M = 0.2", "TOOL_LENGTH_M = 0.02", "tool length in dm"),
     M("arm/seven_dof/geometry.py", "    hand_mass_kg: float = 3.0", "    hand_mass_kg: float = 2.0", "wrong hand mass"),
+    # ---- arm/dynamics.py ----------------------------------------------------------------------------
+    M("arm/dynamics.py", "    a2 = np.stack([-s1, c1, zero], -1)", "    a2 = np.stack([s1, c1, zero], -1)", "flipped sign in the shoulder-pitch axis"),
+    M("arm/dynamics.py", "    vx = c2 * v[..., 0] + s2 * v[..., 2]", "    vx = c2 * v[..., 0] - s2 * v[..., 2]", "flipped sign in link 2's axis (x)"),
+    M("arm/dynamics.py", "    M += transverse * np.einsum(\"...ki,...kj->...ij\", Jw, Jw)", "    M += axial * np.einsum(\"...ki,...kj->...ij\", Jw, Jw)", "axial inertia for transverse"),
+    M("arm/dynamics.py", "    Jw1 = np.stack([a1, a2, 0 * a1, 0 * a1], -1)", "    Jw1 = np.stack([a1, a2, u1, 0 * a1], -1)", "link 1 turned by θ3"),
+    M("arm/dynamics.py", "    r = c_2 - elbow\n", "    r = c_2\n", "lever arm from the shoulder for the elbow joints"),
+    M("arm/dynamics.py", "M += _rod_terms(Jv2, Jw2, u2, arm.m2_kg, arm.transverse_inertia(2), arm.axial_inertia(2))", "M += _rod_terms(Jv2, Jw2, u2, arm.m2_kg, arm.transverse_inertia(1), arm.axial_inertia(2))", "link 1's inertia for link 2"),
+    M("arm/dynamics.py", "        J = tip_jacobian(q, L1, L2)\n", "        J = tip_jacobian(q)\n", "payload Jacobian of the default arm"),
+    # ---- arm/model.py --------------------------------------------------------------------------------
+    M("arm/model.py", "        plant = builder.AddNamedSystem(\"plant\", MultibodyPlant(time_step))", "        plant = builder.AddNamedSystem(\"plant\", MultibodyPlant(0.0))", "time step ignored when unwired"),
+    M("arm/model.py", "    if connect_geometry:\n", "    if True:\n", "connect_geometry ignored"),
+    M("arm/model.py", "    if before_finalize is not None:\n        before_finalize(plant)\n    plant.Finalize()", "    plant.Finalize()\n    if before_finalize is not None:\n        before_finalize(plant)", "hook called after Finalize"),
+    M("arm/model.py", "    if not (math.isfinite(time_step) and time_step >= 0):\n        raise ValueError(f\"time_step must be finite and >= 0 s, got {time_step!r}\")\n    plant = MultibodyPlant", "    plant = MultibodyPlant", "time step not validated (make_plant)"),
+    M("arm/model.py", "            plant.GetJointByName(name, instance).set_position_limits([lo], [hi])", "            plant.GetJointByName(name, instance).set_position_limits([lo], [lo])", "upper limit set to the lower"),
+    M("arm/model.py", "    if not gravity:\n", "    if gravity:\n", "gravity switched the wrong way"),
+    M("arm/model.py", "    if not (math.isfinite(mass_kg) and 0.0 <= mass_kg <= MAX_PAYLOAD_KG):", "    if not (math.isfinite(mass_kg) and 0.0 <= mass_kg):", "payload above 100 kg accepted"),
+    M("arm/model.py", "    return plant.GetFrameByName(\"tip\")", "    return plant.GetFrameByName(\"link2\")", "link 2's frame for the tip"),
+    M("arm/model.py", "        if not Path(path).is_file():", "        if not Path(path).exists():", "a folder accepted as the model"),
 ]
