@@ -224,4 +224,6 @@ def test_tip_frame_is_the_wrist_centre(plant, ctx):
 def test_sdf_path_refuses_a_missing_model():
     with pytest.raises(FileNotFoundError, match="nosuch.sdf is missing from diagrams.sdf"):
         sdf_path("nosuch.sdf")
+    with pytest.raises(FileNotFoundError, match="missing from diagrams.sdf"):
+        sdf_path("")  # the package folder itself is no model
     assert sdf_path("redundant_arm_7dof.sdf").is_file()

@@ -123,3 +123,54 @@ def test_default_configuration_has_no_contact():
     inspector = sg.model_inspector()
     names = {frozenset(plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name() for g in (c.id_A, c.id_B)) for c in pairs}
     assert frozenset({"link1", "link2"}) in names
+
+
+# --------------------------------------------------------------------------- #
+# Builders and the joint-order check
+# --------------------------------------------------------------------------- #
+import pytest  # noqa: E402
+from pydrake.multibody.plant import MultibodyPlant  # noqa: E402
+from pydrake.systems.framework import DiagramBuilder  # noqa: E402
+
+from diagrams.arm.seven_dof import drake_model as dm  # noqa: E402
+
+
+@pytest.mark.parametrize("dt", [-1e-3, math.nan, math.inf])
+def test_a_bad_time_step_is_refused(dt):
+    with pytest.raises(ValueError, match="time_step must be finite and >= 0 s"):
+        dm.make_full_plant(time_step=dt)
+    with pytest.raises(ValueError, match="time_step must be finite and >= 0 s"):
+        dm.add_full_arm_with_scene_graph(DiagramBuilder(), time_step=dt)
+
+
+def test_builders_keep_time_step_and_gravity():
+    p = dm.make_full_plant(time_step=0.002, gravity=True)
+    assert p.time_step() == 0.002 and p.num_positions() == 7
+    np.testing.assert_allclose(p.gravity_field().gravity_vector(), [0, 0, -9.81])
+    assert dm.make_full_plant().time_step() == 0.0
+    plant, sg = dm.add_full_arm_with_scene_graph(DiagramBuilder(), time_step=0.001)
+    assert plant.is_finalized() and plant.time_step() == 0.001 and plant.num_positions() == 7
+    np.testing.assert_array_equal(plant.gravity_field().gravity_vector(), [0, 0, 0])
+    assert plant.geometry_source_is_registered() and sg.model_inspector().num_geometries() > 0
+    assert full_joint_names(plant) == FULL_JOINT_NAMES
+    assert tool_frame(plant).name() == "tool"
+
+
+def test_the_joint_order_check_refuses_the_4dof_arm_and_a_second_arm():
+    from diagrams.arm.model import add_arm
+
+    four = MultibodyPlant(0.0)
+    add_arm(four)
+    four.Finalize()
+    with pytest.raises(RuntimeError, match="expected .* followed by a three-joint wrist"):
+        dm._check_full_joint_order(four)
+    both = MultibodyPlant(0.0)
+    arm = dm.add_full_arm(both)
+    from pydrake.multibody.tree import PrismaticJoint, SpatialInertia
+
+    slider = both.AddRigidBody("slider", arm, SpatialInertia.SolidSphereWithMass(1.0, 0.1))
+    both.AddJoint(PrismaticJoint("slide", both.world_frame(), slider.body_frame(), [1.0, 0.0, 0.0]))
+    both.Finalize()
+    with pytest.raises(RuntimeError, match=r"joint slide \(prismatic\) is at position 7, expected a revolute joint at 7"):
+        dm._check_full_joint_order(both)
+    dm._check_full_joint_order(dm.make_full_plant())  # the full arm alone passes

@@ -71,3 +71,73 @@ def test_rigid_payload_inertia_is_in_both_mass_matrices(rng):
     plant, ctx = plant_at(np.zeros(N))
     I_tool = plant.GetBodyByName("payload").CalcSpatialInertiaInBodyFrame(ctx).CalcRotationalInertia().CopyToFullMatrix3()
     np.testing.assert_allclose(np.diag(I_tool), [Ixx + m * d * d, Iyy + m * d * d, Izz], rtol=1e-14)
+
+
+# --------------------------------------------------------------------------- #
+# check_payload, payload_parameters, payload_spatial_inertia: each rule at its boundary
+# --------------------------------------------------------------------------- #
+import math  # noqa: E402
+
+import pytest  # noqa: E402
+
+from diagrams.arm.seven_dof.rigid_payload import (  # noqa: E402
+    MAX_PAYLOAD_INERTIA_KG_M2,
+    PAYLOAD_OFFSET_RANGE_M,
+    check_payload,
+    payload_spatial_inertia,
+)
+
+
+@pytest.mark.parametrize("m, I, d", [
+    (0.0, [0, 0, 0], 0.0), (100.0, [0, 0, 0], 0.0), (1.0, [50.0, 50.0, 50.0], 0.0),
+    (1.0, [1.0, 2.0, 3.0], 0.0),  # Ixx + Iyy = Izz: a flat plate, allowed
+    (1.0, [0, 0, 0], -0.5), (1.0, [0, 0, 0], 1.0), (1.0, [0, 0, 0.0], 0.0),
+])
+def test_valid_payloads_pass(m, I, d):
+    check_payload(m, I, d)
+    np.testing.assert_array_equal(payload_parameters(m, I, d), [m, *I, d])
+
+
+@pytest.mark.parametrize("m, I, d, match", [
+    (-1e-9, [0, 0, 0], 0.0, r"tool mass must be in \[0, 100\] kg, got -1e-09"),
+    (100.001, [0, 0, 0], 0.0, r"tool mass must be in \[0, 100\] kg"),
+    (math.nan, [0, 0, 0], 0.0, r"tool mass must be in"),
+    (1.0, [0, 0], 0.0, r"tool inertia must be 3 moments \[Ixx, Iyy, Izz\] in \[0, 50\] kg m²"),
+    (1.0, [0, 0, 0, 0], 0.0, r"tool inertia must be 3 moments"),
+    (1.0, [0, -1e-9, 0], 0.0, r"tool inertia must be 3 moments"),
+    (1.0, [0, 0, 50.001], 0.0, r"tool inertia must be 3 moments"),
+    (1.0, [0, math.inf, 0], 0.0, r"tool inertia must be 3 moments"),
+    (1.0, [0, "1", 0], 0.0, r"tool inertia must be 3 moments"),
+    (1.0, [1.0, 2.0, 3.001], 0.0, r"is not that of a rigid body"),
+    (1.0, [3.001, 1.0, 2.0], 0.0, r"is not that of a rigid body"),
+    (1.0, [1.0, 3.001, 2.0], 0.0, r"is not that of a rigid body"),
+    (0.0, [1e-9, 1e-9, 1e-9], 0.0, r"needs a mass > 0 kg \(the mass is 0\)"),
+    (1.0, [0, 0, 0], -0.5001, r"tool offset must be in \[-0.5, 1\] m along the tool axis"),
+    (1.0, [0, 0, 0], 1.0001, r"tool offset must be in"),
+    (1.0, [0, 0, 0], math.nan, r"tool offset must be in"),
+])
+def test_invalid_payloads_are_refused_in_one_line(m, I, d, match):
+    with pytest.raises(ValueError, match=match) as e:
+        check_payload(m, I, d, where="tool")
+    assert "\n" not in str(e.value)
+
+
+def test_limits_and_defaults():
+    assert MAX_PAYLOAD_INERTIA_KG_M2 == 50.0 and PAYLOAD_OFFSET_RANGE_M == (-0.5, 1.0)
+    np.testing.assert_array_equal(payload_parameters(3.0), [3.0, 0.0, 0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="payload mass must be in"):
+        payload_parameters(-1.0)
+
+
+def test_spatial_inertia_is_the_central_inertia_shifted_to_the_tool_frame():
+    m, Ixx, Iyy, Izz, d = 4.0, 0.2, 0.3, 0.4, 0.25
+    M = payload_spatial_inertia([m, Ixx, Iyy, Izz, d])
+    assert M.get_mass() == m
+    np.testing.assert_allclose(M.get_com(), [0.0, 0.0, d], atol=0)
+    # parallel axes by hand: about the tool origin, Ixx + m d², Iyy + m d², Izz
+    I = M.CalcRotationalInertia().CopyToFullMatrix3()
+    np.testing.assert_allclose(I, np.diag([Ixx + m * d * d, Iyy + m * d * d, Izz]), atol=1e-15)
+    Z = payload_spatial_inertia([0.0, 0.0, 0.0, 0.0, 0.3])
+    assert Z.get_mass() == 0.0 and np.all(Z.CalcRotationalInertia().CopyToFullMatrix3() == 0.0)
+    plant, ctx = plant_at(np.zeros(N), payload=np.array([m, Ixx, Iyy, Izz, d]))
+    assert plant.GetBodyByName("payload").get_mass(ctx) == m
