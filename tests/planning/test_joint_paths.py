@@ -104,3 +104,68 @@ def test_reference_point_equals_the_composed_functions(rng):
                 continue
             got = orbit_angle_reference_point(p, v, 0.0, elbow, shoulder, near)
             np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)
+
+
+# --------------------------------------------------------------------------- #
+# The small pieces, against numpy and hand values
+# --------------------------------------------------------------------------- #
+from diagrams.planning.joint_paths import branch_start_configuration, solve3, tip_jacobian_columns  # noqa: E402
+
+
+def test_unwrap_to_shifts_each_angle_by_whole_turns_to_the_nearest():
+    q = np.array([0.5, -3.0, 3.0, 0.0])
+    near = np.array([0.5 + 4 * math.pi + 0.1, 3.0, -3.0, -2 * math.pi - 3.0])
+    out = unwrap_to(q, near)
+    np.testing.assert_allclose(out, [0.5 + 4 * math.pi, -3.0 + 2 * math.pi, 3.0 - 2 * math.pi, -2 * math.pi], atol=1e-12)
+    assert np.all(np.abs(out - near) <= math.pi)
+    # broadcasting: one reference for a batch
+    np.testing.assert_allclose(unwrap_to([[7.0], [-7.0]], 0.0), [[7.0 - 2 * math.pi], [-7.0 + 2 * math.pi]], atol=1e-12)
+
+
+def test_tip_jacobian_columns_are_the_batch_jacobian(rng):
+    for q in rng.uniform(-math.pi, math.pi, (30, 4)):
+        cols = np.array(tip_jacobian_columns(list(q))).T
+        np.testing.assert_allclose(cols, tip_jacobian(q), atol=1e-14)
+
+
+def test_solve3_is_cramers_rule_and_none_when_singular(rng):
+    for _ in range(30):
+        A = rng.normal(size=(3, 3))
+        v = rng.normal(size=3)
+        w = solve3(A[:, 0], A[:, 1], A[:, 2], v)
+        np.testing.assert_allclose(w, np.linalg.solve(A, v), rtol=1e-9, atol=1e-11)
+    assert solve3((1, 0, 0), (0, 1, 0), (1, 1, 0), (1, 2, 3)) is None
+    assert solve3((1, 0, 0), (0, 1, 0), (0, 0, 2e-9), (1, 2, 3)) == pytest.approx((1.0, 2.0, 1.5e9))
+
+
+def test_batch_rates_against_numpy(rng):
+    q = rng.uniform(-np.pi, np.pi, (40, 4))
+    J = tip_jacobian(q)
+    keep = (np.linalg.svd(J, compute_uv=False)[:, -1] > 0.05) & (np.linalg.svd(J[:, :, [0, 1, 3]], compute_uv=False)[:, -1] > 0.05)
+    q, J = q[keep], J[keep]
+    v = rng.normal(size=(len(q), 3))
+    np.testing.assert_allclose(pseudo_inverse_rates(q, v), np.einsum("kij,kj->ki", np.linalg.pinv(J), v), atol=1e-10)
+    np.testing.assert_allclose(pseudo_inverse(J), np.linalg.pinv(J), atol=1e-10)
+    w = orbit_angle_rates(q, v)
+    assert np.all(w[:, 2] == 0.0)
+    np.testing.assert_allclose(np.einsum("kij,kj->ki", J, w), v, atol=1e-10)
+    with pytest.raises(SingularConfigurationError, match="singular"):
+        pseudo_inverse_rates(np.array([[0.3, 0.7, 0.2, 0.0], [0.3, 0.7, 0.2, 1.0]]), np.zeros((2, 3)))
+    with pytest.raises(SingularConfigurationError, match="smallest singular value"):
+        pseudo_inverse(tip_jacobian(np.array([0.3, 0.7, 0.2, 0.0])))
+
+
+def test_branch_start_configuration_uses_theta3_zero_for_the_pseudo_inverse():
+    from diagrams.simulation.validation import load_scenario
+
+    _, s = load_scenario("fig4", ["redundancy.scheme=orbit_angle", "redundancy.orbit_angle_rad=0.3", "redundancy.elbow=1"])
+    q = branch_start_configuration(s)
+    np.testing.assert_allclose(q, inverse_kinematics(s.start, 0.3, 1, s.redundancy.shoulder), atol=1e-15)
+    assert q[2] == pytest.approx(0.3)
+    import dataclasses
+
+    _, s = load_scenario("fig4", ["redundancy.scheme=pseudo_inverse"])
+    s = dataclasses.replace(s, redundancy=dataclasses.replace(s.redundancy, orbit_angle_rad=0.7))  # an inert leftover
+    q = branch_start_configuration(s)
+    assert q[2] == 0.0
+    np.testing.assert_allclose(forward_kinematics(q), s.start, atol=1e-12)

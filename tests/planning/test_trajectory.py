@@ -75,3 +75,19 @@ def test_quintic_path_is_eq14():
         np.testing.assert_allclose(a, (60 * tau - 180 * tau**2 + 120 * tau**3) / T**2 * (GOAL - START), atol=1e-15)
     with pytest.raises(ValueError, match=r"duration T must be finite and > 0 s"):
         quintic_tip_path(0.0, START, GOAL, 0.0)
+
+
+@pytest.mark.parametrize("t", [-3.0, -1e-9, 10.0, 10.5, 1e6])
+def test_path_holds_the_start_before_zero_and_the_goal_after_T_on_both_paths(t):
+    T = 10.0
+    for tt in (t, np.array([t, t])):  # the scalar fast path and the array path
+        s, sd, sdd = minimum_jerk_profile(tt, T)
+        expected = 0.0 if t < 0 else 1.0
+        np.testing.assert_array_equal(s, np.broadcast_to(expected, np.shape(tt)))
+        np.testing.assert_array_equal(sd, np.zeros(np.shape(tt)))
+        np.testing.assert_array_equal(sdd, np.zeros(np.shape(tt)))
+    p, v, a = quintic_tip_path(t, START, GOAL, T)
+    np.testing.assert_array_equal(p, START if t < 0 else GOAL)  # exactly, (1 − s) x_i + s x_f
+    np.testing.assert_array_equal(v, np.zeros(3))
+    # the paper's T = 10 s: 2.51 rad/s
+    assert bandwidth_rule_rad_s(10.0) == pytest.approx(2.513274, abs=1e-6)

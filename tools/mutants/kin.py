@@ -156,4 +156,15 @@ CATALOGUE = [
     M("arm/seven_dof/rigid_payload.py", "    return SpatialInertia.MakeFromCentralInertia(m, np.array([0.0, 0.0, offset]), RotationalInertia(Ixx, Iyy, Izz))", "    return SpatialInertia.MakeFromCentralInertia(m, np.array([0.0, 0.0, -offset]), RotationalInertia(Ixx, Iyy, Izz))", "offset along −z"),
     M("arm/seven_dof/rigid_payload.py", "    return SpatialInertia.MakeFromCentralInertia(m, np.array([0.0, 0.0, offset]), RotationalInertia(Ixx, Iyy, Izz))", "    return SpatialInertia.MakeFromCentralInertia(m, np.array([0.0, 0.0, offset]), RotationalInertia(Izz, Iyy, Ixx))", "moments in the wrong order"),
     M("arm/seven_dof/rigid_payload.py", "    return np.array([mass_kg, *inertia_kg_m2, offset_m], dtype=float)", "    return np.array([mass_kg, offset_m, *inertia_kg_m2], dtype=float)", "parameters in the wrong order"),
+    # ---- planning/trajectory.py -------------------------------------------------------------------------
+    M("planning/trajectory.py", "        tau = min(max(t / T, 0.0), 1.0)  # scalar fast path", "        tau = max(t / T, 0.0)  # scalar fast path", "scalar path not clamped after T"),
+    M("planning/trajectory.py", "        tau = min(max(t / T, 0.0), 1.0)  # scalar fast path", "        tau = min(t / T, 1.0)  # scalar fast path", "scalar path not clamped before 0"),
+    M("planning/trajectory.py", "return (1.0 - s) * start + s * goal, np.asarray(s_dot)[..., None] * d, np.asarray(s_ddot)[..., None] * d", "return (1.0 - s) * start + s * goal, np.asarray(s_dot)[..., None] * d, np.asarray(s_dot)[..., None] * d", "velocity profile for the acceleration"),
+    # ---- planning/joint_paths.py ------------------------------------------------------------------------
+    M("planning/joint_paths.py", "    if abs(det) < 1e-9:\n        return None", "    if abs(det) < 1e-18:\n        return None", "Cramer singular threshold far too small"),
+    M("planning/joint_paths.py", "    w3 = (a[0] * (b[1] * vz - b[2] * vy) - b[0] * (a[1] * vz - a[2] * vy) + vx * m2) / det", "    w3 = (a[0] * (b[1] * vz - b[2] * vy) + b[0] * (a[1] * vz - a[2] * vy) + vx * m2) / det", "flipped sign in Cramer's rule (w3)"),
+    M("planning/joint_paths.py", "    j3 = (c1 * dr3 - s1 * dl3, s1 * dr3 + c1 * dl3, L2 * s2 * s3 * s4)", "    j3 = (c1 * dr3 - s1 * dl3, s1 * dr3 + c1 * dl3, -L2 * s2 * s3 * s4)", "flipped sign in the scalar Jacobian (θ3, z)"),
+    M("planning/joint_paths.py", "    g = [[sum(c[r] * c[k] for c in cols) for r in range(3)] for k in range(3)]", "    g = [[sum(c[r] * c[r] for c in cols) for r in range(3)] for k in range(3)]", "diagonal Gram matrix (scalar pseudo-inverse)"),
+    M("planning/joint_paths.py", "    out[..., [0, 1, 3]] = w\n", "    out[..., [0, 1, 2]] = w\n", "batch rates put θ̇4 in θ̇3's place"),
+    M("planning/joint_paths.py", "    if lam is None or not np.all(np.isfinite(lam)) or np.any(np.linalg.eigvalsh(JJt)[..., 0] < MIN_SINGULAR_VALUE**2):", "    if lam is None or not np.all(np.isfinite(lam)):", "batch singularity check dropped"),
 ]
