@@ -167,4 +167,15 @@ CATALOGUE = [
     M("planning/joint_paths.py", "    g = [[sum(c[r] * c[k] for c in cols) for r in range(3)] for k in range(3)]", "    g = [[sum(c[r] * c[r] for c in cols) for r in range(3)] for k in range(3)]", "diagonal Gram matrix (scalar pseudo-inverse)"),
     M("planning/joint_paths.py", "    out[..., [0, 1, 3]] = w\n", "    out[..., [0, 1, 2]] = w\n", "batch rates put θ̇4 in θ̇3's place"),
     M("planning/joint_paths.py", "    if lam is None or not np.all(np.isfinite(lam)) or np.any(np.linalg.eigvalsh(JJt)[..., 0] < MIN_SINGULAR_VALUE**2):", "    if lam is None or not np.all(np.isfinite(lam)):", "batch singularity check dropped"),
+    # ---- planning/objectives.py -------------------------------------------------------------------------
+    M("planning/objectives.py", "        d_out = -np.minimum(a - hi, lo + two_pi - a)", "        d_out = -(a - hi)", "outside distance only from the upper limit"),
+    M("planning/objectives.py", "        d = np.where(inside, d_in, d_out) / max(0.5 * width, 1e-12)", "        d = np.where(inside, d_in, d_out) / max(width, 1e-12)", "width for half-width"),
+    M("planning/objectives.py", "        if width >= two_pi:\n            continue", "        if width > two_pi:\n            continue", "a 2π range counted as a limit"),
+    M("planning/objectives.py", "    return worst + _CENTERING_TIE_BREAK * (total / count if count else 1.0)", "    return worst + _CENTERING_TIE_BREAK * (total if count else 1.0)", "tie-break on the sum, not the mean"),
+    M("planning/objectives.py", "    return np.where(ok, np.einsum(\"i,...ij,j->...\", n, K, n), 0.0)", "    return np.where(ok, np.einsum(\"i,...ij,j->...\", n, C, n), 0.0)", "compliance for stiffness"),
+    M("planning/objectives.py", "    n = unit_vector(direction, \"stiffness direction\")", "    n = np.asarray(direction, dtype=float)", "stiffness direction not normalised"),
+    M("planning/objectives.py", "    return (elbow_position(q) - p0) @ n", "    return (elbow_position(q) + p0) @ n", "plane point added, not subtracted"),
+    M("planning/objectives.py", "    if not (math.isfinite(norm) and norm > 1e-12):", "    if not math.isfinite(norm):", "zero vector accepted"),
+    M("planning/objectives.py", "    return model.clearances(flat).reshape(q.shape[:-1])", "    return model.clearances(flat)", "clearance batch shape lost"),
+    M("planning/objectives.py", "        return stiffness_objective(q, params[\"direction\"], params[\"gains\"], params.get(\"payload_mass_kg\", 0.0))", "        return stiffness_objective(q, params[\"direction\"], params[\"gains\"])", "payload dropped from the stiffness objective"),
 ]
