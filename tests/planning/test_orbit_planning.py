@@ -192,6 +192,19 @@ def test_plan_theta3_is_clipped_and_its_derivative_is_zero_at_and_outside_the_en
     assert plan.min_clearance_m is None
 
 
+def test_joint_state_on_a_hand_spline_moves_the_tip_at_v_with_theta3_fed_forward():
+    plan = _plan_of([0.0, 0.3, 0.7, 1.0], [0.1, 0.5, -0.2, 0.4])
+    start, goal, T = np.array([-0.8, 1.0, 0.6]), np.array([-0.6, 1.1, 0.3]), 2.0
+    t = np.array([0.3, 1.0, 1.7])
+    p, v, _ = quintic_tip_path(t, start, goal, T)
+    s, s_dot, _ = minimum_jerk_profile(t, T)
+    q, qd = planned_orbit_joint_state(p, v, s, s_dot, plan, -1, 1)
+    np.testing.assert_allclose(q[:, 2], plan.theta3(s), atol=1e-15)
+    np.testing.assert_allclose(q, inverse_kinematics(p, plan.theta3(s), -1, 1), atol=1e-12)
+    np.testing.assert_allclose(qd[:, 2], plan.dtheta3_ds(s) * s_dot, atol=1e-15)
+    np.testing.assert_allclose(np.einsum("kij,kj->ki", tip_jacobian(q), qd), v, atol=1e-12)
+
+
 def test_tracking_allowance_is_the_hand_formula_clipped():
     def allowance(dist, T, omega):
         text = f"start: [0.5, 1.0, 0.5]\ngoal: [{0.5 + dist}, 1.0, 0.5]\nduration_s: {T}\nomega_rad_s: {omega}\n"
