@@ -178,4 +178,15 @@ CATALOGUE = [
     M("planning/objectives.py", "    if not (math.isfinite(norm) and norm > 1e-12):", "    if not math.isfinite(norm):", "zero vector accepted"),
     M("planning/objectives.py", "    return model.clearances(flat).reshape(q.shape[:-1])", "    return model.clearances(flat)", "clearance batch shape lost"),
     M("planning/objectives.py", "        return stiffness_objective(q, params[\"direction\"], params[\"gains\"], params.get(\"payload_mass_kg\", 0.0))", "        return stiffness_objective(q, params[\"direction\"], params[\"gains\"])", "payload dropped from the stiffness objective"),
+    # ---- planning/pose_path.py -------------------------------------------------------------------------
+    M("planning/pose_path.py", "    v = np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])", "    v = np.array([M[1, 2] - M[2, 1], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])", "flipped sign in the axis (x)"),
+    M("planning/pose_path.py", "    cos = 0.5 * (np.trace(M) - 1.0)", "    cos = 0.5 * (np.trace(M) + 1.0)", "wrong constant in the turn angle"),
+    M("planning/pose_path.py", "    if angle >= math.pi - MAX_TURN_MARGIN_RAD:", "    if angle > math.pi:", "half-turn check never fires"),
+    M("planning/pose_path.py", "    return R0, v / (2.0 * sin), angle", "    return R0, v / sin, angle", "axis not of unit length"),
+    M("planning/pose_path.py", "    return np.eye(3) + np.sin(a) * K + (1.0 - np.cos(a)) * (K @ K)", "    return np.eye(3) + np.sin(a) * K - (1.0 - np.cos(a)) * (K @ K)", "flipped sign in Rodrigues' formula"),
+    M("planning/pose_path.py", "    R = R0 @ rotation_about(axis, np.atleast_1d(s) * angle)", "    R = rotation_about(axis, np.atleast_1d(s) * angle) @ R0", "turn applied in the world frame, not the start frame"),
+    M("planning/pose_path.py", "    w = np.atleast_1d(s_dot)[:, None] * (angle * (R0 @ axis))[None, :]", "    w = np.atleast_1d(s_dot)[:, None] * (angle * axis)[None, :]", "angular velocity in the start frame, not the world"),
+    M("planning/pose_path.py", "        below = s < frac\n", "        below = s > frac\n", "bisection walks the wrong way"),
+    M("planning/pose_path.py", "        list(scenario.goal_rpy) if scenario.goal_rpy is not None else zero,", "        list(scenario.start_rpy) if scenario.goal_rpy is not None else zero,", "start orientation for the goal's"),
+    M("planning/pose_path.py", "    return fk.wrist_centre(path.position, path.rotation)", "    return path.position", "tool position for the wrist centre"),
 ]
