@@ -87,6 +87,119 @@ def _pinv_spec(spec: FullRateSpec) -> FullRateSpec:
     return FullRateSpec("pseudo_inverse", spec.start, spec.goal, spec.start_rpy, spec.goal_rpy, spec.q_start)
 
 
+# --------------------------------------------------------------------------- #
+# The fields, the start and the spec by hand (fast: no integration, no fit)
+# --------------------------------------------------------------------------- #
+def _drake_turn(a, b):
+    """(R_i, φ k in the world) of the turn from rpy a to b, by Drake's angle-axis."""
+    from pydrake.math import RollPitchYaw, RotationMatrix
+
+    Ri = RotationMatrix(RollPitchYaw(a))
+    aa = (Ri.inverse() @ RotationMatrix(RollPitchYaw(b))).ToAngleAxis()
+    return Ri.matrix(), aa.angle() * (Ri.matrix() @ aa.axis())
+
+
+def test_full_rate_fields_by_hand_off_the_path(rng):
+    from pydrake.math import RotationMatrix
+    from pydrake.trajectories import PiecewiseQuaternionSlerp
+
+    from diagrams.planning.pose_reference import full_objective_name, full_start_configuration
+    from diagrams.planning.resolved_rate import elbow_height
+
+    s_ = _scenario(POSES + "redundancy: {scheme: damped_least_squares, " + BRANCH + ", dls_damping_max_m_rad: 0.3, dls_singular_threshold_m_rad: 0.6, dls_path_gain: 2.5}")
+    spec = FullRateSpec.of(s_)
+    assert (spec.dls_damping_max_m_rad, spec.dls_singular_threshold_m_rad, spec.dls_path_gain) == (0.3, 0.6, 2.5)
+    assert spec.start == (0.7, 0.9, 0.5) and spec.goal_rpy == (3.0, -0.8, 1.57) and spec.objective == "elbow_height"
+    assert full_objective_name(s_.redundancy) == "elbow_height"
+    q0 = full_start_configuration(s_)
+    np.testing.assert_allclose(spec.q_start, q0, atol=0)
+    assert q0[2] == pytest.approx(0.3, abs=1e-15)
+    pose = fk.forward_kinematics(q0)
+    np.testing.assert_allclose(pose.position, spec.start, atol=1e-12)
+    np.testing.assert_allclose(pose.rotation, fk.rpy_to_rotation(spec.start_rpy), atol=1e-12)
+    assert fk.branch_of(q0) == (-1, 1, 1)
+    Ri, w = _drake_turn(spec.start_rpy, spec.goal_rpy)
+    xi = np.concatenate([w, np.subtract(spec.goal, spec.start)])
+    q = np.asarray(q0) + rng.uniform(-0.2, 0.2, (4, 7))
+    s = np.array([0.1, 0.35, 0.6, 0.9])
+    J = fk.tool_jacobian(q)
+    pinv = np.linalg.pinv(J)
+    pspec = _pinv_spec(spec)
+    np.testing.assert_allclose(full_rate_field(pspec)(s, q), np.einsum("kij,j->ki", pinv, xi), atol=1e-9)
+    # DLS: J* (ξ + k_e e), e = [r(R_d Rᵀ); p_d − p], R_d from Drake's slerp, r from Drake's angle-axis
+    slerp = PiecewiseQuaternionSlerp([0.0, 1.0], [RotationMatrix(Ri), RotationMatrix(fk.rpy_to_rotation(spec.goal_rpy))])
+    pose = fk.forward_kinematics(q)
+    U, S, Vt = np.linalg.svd(J, full_matrices=False)
+    lam2 = 0.09 * np.maximum(1 - (1.0 / np.sum(1.0 / S**2, axis=1)) / 0.36, 0.0) ** 3
+    expected = []
+    for k in range(4):
+        aa = (RotationMatrix(slerp.orientation(s[k]).rotation()) @ RotationMatrix(pose.rotation[k]).inverse()).ToAngleAxis()
+        p_d = np.asarray(spec.start) + s[k] * np.subtract(spec.goal, spec.start)
+        v = xi + 2.5 * np.concatenate([aa.angle() * aa.axis(), p_d - pose.position[k]])
+        expected.append(Vt[k].T @ ((S[k] / (S[k] ** 2 + lam2[k])) * (U[k].T @ v)))
+    np.testing.assert_allclose(full_rate_field(spec)(s, q), expected, atol=1e-9)
+    # null space: J⁺ ξ + k (I − J⁺ J) ∇H, H the elbow height above a plane
+    plane = ((0.0, 0.0, 0.2), (0.0, 1.0, 1.0))
+    nspec = FullRateSpec("null_space", spec.start, spec.goal, spec.start_rpy, spec.goal_rpy, spec.q_start, null_space_gain=0.7, elbow_plane=plane)
+    g = elbow_height(q, plane)[1]
+    expected = np.einsum("kij,j->ki", pinv, xi) + 0.7 * np.einsum("kij,kj->ki", np.eye(7) - pinv @ J, g)
+    np.testing.assert_allclose(full_rate_field(nspec)(s, q), expected, atol=1e-9)
+    with pytest.raises(ValueError, match="full-arm resolved-rate scheme must be one of"):
+        full_rate_field(FullRateSpec("orbit_angle", spec.start, spec.goal, spec.start_rpy, spec.goal_rpy, spec.q_start))
+
+
+def test_full_start_configuration_takes_theta3_zero_for_the_pseudo_inverse():
+    import dataclasses
+
+    from diagrams.planning.pose_reference import full_start_configuration
+
+    s_ = _scenario(POSES + "redundancy: {scheme: pseudo_inverse, elbow: -1, shoulder: 1, wrist: -1}")
+    s_ = dataclasses.replace(s_, redundancy=dataclasses.replace(s_.redundancy, orbit_angle_rad=0.3))  # inert here
+    q0 = full_start_configuration(s_)
+    assert q0[2] == 0.0 and fk.branch_of(q0) == (-1, 1, -1)
+    np.testing.assert_allclose(fk.forward_kinematics(q0).position, s_.start, atol=1e-12)
+
+
+def test_orbit_angle_sampler_holds_theta3_and_solves_the_twist():
+    from diagrams.planning.pose_reference import full_orbit_angle_sampler
+
+    s_ = _scenario(POSES + "redundancy: {scheme: orbit_angle, " + BRANCH + "}")
+    t = np.linspace(0.0, 10.0, 9)
+    q, qd = full_orbit_angle_sampler(s_)(t, None)
+    path = pose_path(t, s_.start, s_.goal, s_.start_rpy, s_.goal_rpy, 10.0)
+    pose = fk.forward_kinematics(q)
+    np.testing.assert_allclose(pose.position, path.position, atol=1e-12)
+    assert fk.rotation_error_rad(pose.rotation, path.rotation).max() < 1e-12
+    np.testing.assert_allclose(np.remainder(q[:, 2] - 0.3 + np.pi, 2 * np.pi) - np.pi, 0.0, atol=1e-12)
+    assert np.all(qd[:, 2] == 0.0)
+    twist = np.concatenate([path.angular_velocity, path.velocity], axis=1)
+    np.testing.assert_allclose(np.einsum("kij,kj->ki", fk.tool_jacobian(q), qd), twist, atol=1e-10)
+    assert np.abs(np.diff(q, axis=0)).max() < np.pi  # unwrapped along the path
+    q2, _ = full_orbit_angle_sampler(s_)(t[3:5], q[2] + 2 * np.pi)
+    np.testing.assert_allclose(q2[0], q[3] + 2 * np.pi, atol=1e-9)
+
+
+@pytest.mark.parametrize("override, match", [
+    ("joint_limits_rad=[[-3,3],[-3,3],[-3,3],[-3,3]]", "'joint_limits_rad' is not available with arm: full"),
+    ("obstacles=[{sphere: {center: [0, 0, 3], radius: 0.1}}]", "'obstacles' is not available with arm: full"),
+    ("motor.model=dc", "'motor.model' = dc is not available with arm: full"),
+    ("redundancy.wrist=0", "'redundancy.wrist' must be \\+1 or -1"),
+    ("start_rpy=[0, 0, .nan]", "'start_rpy' must be 3 finite angles"),
+    ("goal_rpy=[1.5, 0.0, -0.0016]", "within 0.001 rad of a half turn"),
+    ("payload_offset_m=2.0", "'payload_offset_m': payload offset must be in"),
+    ("payload_inertia_kg_m2=[1, 1, 3]", "'payload_inertia_kg_m2': payload inertia"),
+    ("redundancy.scheme=null_space", None),
+])
+def test_fields_the_full_arm_does_not_support_are_refused(override, match):
+    text = POSES + "payload_mass_kg: 10.0\n"
+    if match is None:  # the null_space objective the full arm has no limits for
+        with pytest.raises(ScenarioError, match="'redundancy.objective' = joint_centering is not available with arm: full and the null_space"):
+            _scenario(text, overrides=[override, "redundancy.objective=joint_centering"])
+        return
+    with pytest.raises(ScenarioError, match=match):
+        _scenario(text, overrides=[override])
+
+
 def test_rotation_vector_is_drakes_angle_axis(rng):
     from pydrake.common.eigen_geometry import AngleAxis
     from pydrake.math import RotationMatrix
