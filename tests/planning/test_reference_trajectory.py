@@ -74,6 +74,96 @@ def _rk5_resolved_rate(s, h=0.01):
     return data.sample_times(), data.data().T
 
 
+# --------------------------------------------------------------------------- #
+# The pieces, against polynomials, closed-form ODEs and the kinematics
+# --------------------------------------------------------------------------- #
+def test_hermite_interpolants_reproduce_polynomials_of_their_degree(rng):
+    from diagrams.planning.reference_trajectory import hermite_eval
+
+    a, b = np.array([0.5, -1.0]), np.array([1.25, 2.0])
+    t = np.array([0.8, 1.5])
+    c = rng.normal(size=(6, 2))  # per column: y = Σ c_k t^k, k ≤ 5
+
+    def poly(x, deg, der=0):
+        k = np.arange(deg + 1)
+        coef = c[: deg + 1]
+        if der == 0:
+            return (x[:, None, None] ** k[None, :, None] * coef[None]).sum(axis=1)
+        if der == 1:
+            return (k[None, 1:, None] * x[:, None, None] ** (k[None, 1:, None] - 1) * coef[None, 1:]).sum(axis=1)
+        return (k[None, 2:, None] * (k[None, 2:, None] - 1) * x[:, None, None] ** (k[None, 2:, None] - 2) * coef[None, 2:]).sum(axis=1)
+
+    y, dy = hermite_eval(t, a, b, poly(a, 3), poly(b, 3), poly(a, 3, 1), poly(b, 3, 1))
+    np.testing.assert_allclose(y, poly(t, 3), atol=1e-12)
+    np.testing.assert_allclose(dy, poly(t, 3, 1), atol=1e-12)
+    y, dy = hermite5_eval(t, a, b, poly(a, 5), poly(b, 5), poly(a, 5, 1), poly(b, 5, 1), poly(a, 5, 2), poly(b, 5, 2))
+    np.testing.assert_allclose(y, poly(t, 5), atol=1e-11)
+    np.testing.assert_allclose(dy, poly(t, 5, 1), atol=1e-11)
+
+
+def test_integrate_path_is_fourth_order_rk4_to_its_tolerance():
+    from diagrams.planning.reference_trajectory import integrate_path
+
+    # dΘ/ds = (Θ1, −Θ0), Θ(0) = (0, 1): Θ(s) = (sin s, cos s)
+    def f(s, q):
+        return [q[1], -q[0]]
+
+    s, Th = integrate_path(f, [0.0, 1.0], 1e-10, min_steps=8)
+    assert s[0] == 0.0 and s[-1] == 1.0 and len(s) == len(Th) and (len(s) - 1) % 2 == 0
+    np.testing.assert_allclose(Th, np.stack([np.sin(s), np.cos(s)], axis=1), atol=1e-10)
+    s2, Th2 = integrate_path(lambda s, q: [math.exp(s)], [1.0], 1e-6, min_steps=4)
+    np.testing.assert_allclose(Th2[:, 0], np.exp(s2), atol=1e-6)
+    # the first N is taken when it already meets the tolerance: a linear field is exact
+    s3, _ = integrate_path(lambda s, q: [2.0], [0.0], 1e-10, min_steps=16)
+    assert len(s3) == 33
+    for bad in (1e-15, math.nan, -1.0):
+        with pytest.raises(ValueError, match="reference tolerance must be finite and >= 1e-14 rad"):
+            integrate_path(f, [0.0, 1.0], bad)
+
+
+def test_rate_field_sampler_steps_from_the_grid_point_below():
+    from diagrams.planning.reference_trajectory import rate_field_sampler
+    from diagrams.planning.trajectory import minimum_jerk_profile
+
+    c = np.array([0.5, -1.0])
+    s_grid = np.linspace(0.0, 1.0, 5)
+    Theta = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0], [3.0, 3.0], [4.0, 4.0]])  # not on the field: the step shows
+    sample = rate_field_sampler(lambda s, q: np.broadcast_to(c, q.shape), s_grid, Theta, 2.0)
+    t = np.array([0.0, 0.7, 1.0, 2.0])
+    q, qd = sample(t, None)
+    s, s_dot, _ = minimum_jerk_profile(t, 2.0)
+    i = np.clip(np.floor(s * 4).astype(int), 0, 3)
+    np.testing.assert_allclose(q, Theta[i] + (s - s_grid[i])[:, None] * c, atol=1e-15)
+    np.testing.assert_allclose(qd, s_dot[:, None] * c, atol=1e-15)
+    np.testing.assert_allclose(q[-1], Theta[3] + 0.25 * c, atol=1e-15)  # s = 1 steps from the last interval
+
+
+def test_orbit_angle_and_pseudo_inverse_samplers_follow_the_tip_path():
+    from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics, tip_jacobian
+    from diagrams.planning.reference_trajectory import orbit_angle_sampler, pseudo_inverse_sampler, resolved_rate_path
+
+    start, goal, T = np.array([-0.8, 1.0, 0.6]), np.array([-0.6, 1.1, 0.3]), 2.0
+    q_start = inverse_kinematics(start, 0.4, -1, 1) + 2 * np.pi * np.array([1, 0, -1, 0])
+    t = np.linspace(0.0, T, 11)
+    p, v, _ = quintic_tip_path(t, start, goal, T)
+    q, qd = orbit_angle_sampler(start, goal, T, 0.4, -1, 1, q_start)(t, None)
+    np.testing.assert_allclose(forward_kinematics(q), p, atol=1e-12)
+    np.testing.assert_allclose(q[0], q_start, atol=1e-12)
+    np.testing.assert_allclose(q[:, 2], q_start[2], atol=1e-12)
+    assert np.all(qd[:, 2] == 0.0)
+    np.testing.assert_allclose(np.einsum("kij,kj->ki", tip_jacobian(q), qd), v, atol=1e-12)
+    q2, _ = orbit_angle_sampler(start, goal, T, 0.4, -1, 1, q_start)(t[4:6], q[4:6] + 2 * np.pi)
+    np.testing.assert_allclose(q2, q[4:6] + 2 * np.pi, atol=1e-12)
+    # eq. (15): the integrated path stays on the line, the rates are the minimum-norm ones
+    q0 = inverse_kinematics(start, 0.0, -1, 1)
+    s_grid, Th = resolved_rate_path(start, goal, q0, 1e-10)
+    np.testing.assert_allclose(forward_kinematics(Th), start + s_grid[:, None] * (goal - start), atol=1e-9)
+    q, qd = pseudo_inverse_sampler(start, goal, T, q0)(t, None)
+    np.testing.assert_allclose(forward_kinematics(q), p, atol=1e-9)
+    np.testing.assert_allclose(qd, np.einsum("kij,kj->ki", np.linalg.pinv(tip_jacobian(q)), v), atol=1e-10)
+    np.testing.assert_allclose(q[0], q0, atol=1e-15)
+
+
 def test_fit_cubic_hermite_meets_its_tolerance_on_a_known_function(rng):
     w = np.array([1.3, 7.0])
 

@@ -202,4 +202,17 @@ CATALOGUE = [
     M("planning/pose_reference.py", "    if s.joint_limits_rad is not None:\n", "    if False:\n", "joint limits silently ignored with the full arm"),
     M("planning/pose_reference.py", "    if r.wrist not in (1, -1):", "    if r.wrist not in (1, -1, 0):", "wrist 0 accepted"),
     M("planning/pose_reference.py", "        field = \"payload_offset_m\" if \"offset\" in str(exc) else \"payload_inertia_kg_m2\"", "        field = \"payload_inertia_kg_m2\"", "offset refusal blames the inertia"),
+    # ---- planning/reference_trajectory.py -----------------------------------------------------------------
+    M("planning/reference_trajectory.py", "    y = (2 * u3 - 3 * u2 + 1) * ya + (u3 - 2 * u2 + u) * h * ma + (-2 * u3 + 3 * u2) * yb + (u3 - u2) * h * mb", "    y = (2 * u3 - 3 * u2 + 1) * ya + (u3 - 2 * u2 + u) * ma + (-2 * u3 + 3 * u2) * yb + (u3 - u2) * mb", "slopes not scaled by the interval"),
+    M("planning/reference_trajectory.py", "    dy = ((6 * u2 - 6 * u) * ya + (-6 * u2 + 6 * u) * yb) / h + (3 * u2 - 4 * u + 1) * ma + (3 * u2 - 2 * u) * mb", "    dy = ((6 * u2 - 6 * u) * ya + (-6 * u2 + 6 * u) * yb) + (3 * u2 - 4 * u + 1) * ma + (3 * u2 - 2 * u) * mb", "derivative not divided by h"),
+    M("planning/reference_trajectory.py", "        + (0.5 * h * h) * ((u2 - 3 * u3 + 3 * u4 - u5) * aa + (u3 - 2 * u4 + u5) * ab)", "        + (h * h) * ((u2 - 3 * u3 + 3 * u4 - u5) * aa + (u3 - 2 * u4 + u5) * ab)", "½ dropped from the quintic's curvature terms"),
+    M("planning/reference_trajectory.py", "    if not (math.isfinite(tol) and tol >= 1e-14):", "    if not math.isfinite(tol):", "tolerance floor not checked"),
+    M("planning/reference_trajectory.py", "            q = [a + h / 6.0 * (b + 2.0 * c + 2.0 * d + e) for a, b, c, d, e in zip(q, k1, k2, k3, k4)]", "            q = [a + h / 6.0 * (b + 2.0 * c + c + e) for a, b, c, d, e in zip(q, k1, k2, k3, k4)]", "k3 replaced by k2 in RK4"),
+    M("planning/reference_trajectory.py", "            k4 = f(s + h, [a + h * b for a, b in zip(q, k3)])", "            k4 = f(s + h, [a + h * b for a, b in zip(q, k2)])", "k4 from k2, not k3"),
+    M("planning/reference_trajectory.py", "        err = (fine[::2] - coarse) / 15.0", "        err = (fine[1::2] - coarse[1:]) / 15.0", "Richardson estimate at the wrong points"),
+    M("planning/reference_trajectory.py", "        i = np.clip(np.floor(s * n).astype(int), 0, n - 1)", "        i = np.clip(np.round(s * n).astype(int), 0, n - 1)", "round for floor: the step starts above s"),
+    M("planning/reference_trajectory.py", "        return q, np.atleast_1d(s_dot)[:, None] * f_batch(s, q)", "        return q, f_batch(s, q)", "rate per unit path, not per second"),
+    M("planning/reference_trajectory.py", "            q[0] = unwrap_to(q[0], q_start)\n            q = np.unwrap(q, axis=0)\n        else:\n            q = unwrap_to(q, near)\n        return q, _orbit_angle_rates_batch(q, v)", "            q = np.unwrap(q, axis=0)\n        else:\n            q = unwrap_to(q, near)\n        return q, _orbit_angle_rates_batch(q, v)", "orbit sampler ignores q_start"),
+    M("planning/reference_trajectory.py", "    out[..., [0, 1, 3]] = w\n    return out\n\n\ndef _pseudo", "    out[..., [0, 1, 2]] = w\n    return out\n\n\ndef _pseudo", "θ̇4 put in θ̇3's place (batch)"),
+    M("planning/reference_trajectory.py", "    g12 = a[1] * a[2] + b[1] * b[2] + c[1] * c[2] + d[1] * d[2]", "    g12 = a[1] * a[2] + b[1] * b[2] + c[1] * c[2]", "a column dropped from the Gram matrix"),
 ]
