@@ -644,3 +644,18 @@ def test_the_interval_edges_are_sharp_in_the_scalar_and_the_batch_path(arm):
         assert res.status.tolist() == [2, 0]  # ORBIT_LIMIT, OK
         np.testing.assert_allclose(fk_rot(res.q[1], L1, L2), p, atol=1e-10)
         assert bool(lim.contains(edge - outward * eps)) and not bool(lim.contains(edge + outward * 1e-9 + outward * eps))
+
+
+def test_branch_of_maps_zero_to_plus_one():
+    """The docstring: elbow is the sign of θ4 and shoulder that of P = A s2 + C c2; zero maps to +1."""
+    assert branch_of([0.4, 0.0, 0.0, 0.0]) == (1, 1)  # θ4 = 0 and P = 0: the tip on the z axis
+    assert branch_of([0.4, 0.0, 0.0, -0.0]) == (1, 1)
+    assert branch_of([0.4, 0.0, 0.0, -1e-300]).elbow == -1
+    # P by hand: θ2 = 0.3, θ3 = 0, θ4 = −0.6 (L1 = L2 = 1): P = (1 + cos θ4) sin θ2 + sin θ4 cos θ2
+    P = (1 + math.cos(-0.6)) * math.sin(0.3) + math.sin(-0.6) * math.cos(0.3)
+    assert branch_of([0.0, 0.3, 0.0, -0.6]) == (-1, 1 if P >= 0 else -1)
+    # θ2 = −θ4 / 2 puts the tip on the roll axis: P = 0 exactly only by rounding, so test a P < 0 case too
+    assert branch_of([0.0, -0.5, 0.0, 0.2]).shoulder == -1
+    b = branch_of(np.array([[0.0, 0.0, 0.0, 0.0], [0.0, -0.5, 0.0, 0.2], [0.0, 0.5, 0.0, -0.2]]))
+    np.testing.assert_array_equal(b.elbow, [1, 1, -1])
+    np.testing.assert_array_equal(b.shoulder, [1, -1, 1])

@@ -215,4 +215,7 @@ CATALOGUE = [
     M("planning/reference_trajectory.py", "            q[0] = unwrap_to(q[0], q_start)\n            q = np.unwrap(q, axis=0)\n        else:\n            q = unwrap_to(q, near)\n        return q, _orbit_angle_rates_batch(q, v)", "            q = np.unwrap(q, axis=0)\n        else:\n            q = unwrap_to(q, near)\n        return q, _orbit_angle_rates_batch(q, v)", "orbit sampler ignores q_start"),
     M("planning/reference_trajectory.py", "    out[..., [0, 1, 3]] = w\n    return out\n\n\ndef _pseudo", "    out[..., [0, 1, 2]] = w\n    return out\n\n\ndef _pseudo", "θ̇4 put in θ̇3's place (batch)"),
     M("planning/reference_trajectory.py", "    g12 = a[1] * a[2] + b[1] * b[2] + c[1] * c[2] + d[1] * d[2]", "    g12 = a[1] * a[2] + b[1] * b[2] + c[1] * c[2]", "a column dropped from the Gram matrix"),
+    # ---- arm/kinematics.py (beyond the main catalogue) ------------------------------------------------
+    M("arm/kinematics.py", "    elbow = np.where(q[..., 3] < 0, -1, 1)", "    elbow = np.where(q[..., 3] <= 0, -1, 1)", "θ4 = 0 mapped to elbow −1"),
+    M("arm/kinematics.py", "    shoulder = np.where(P < 0, -1, 1)", "    shoulder = np.where(P <= 0, -1, 1)", "P = 0 mapped to shoulder −1"),
 ]
