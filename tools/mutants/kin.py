@@ -86,7 +86,7 @@ CATALOGUE = [
     M("planning/resolved_rate.py", "    return np.where(u > 0.0, damping_max**2 * u * u * u, 0.0)", "    return np.where(u > 0.0, damping_max**2 * u * u, 0.0)", "damping law squared, not cubed"),
     M("planning/resolved_rate.py", "    u = 1.0 - np.asarray(sigma_min_sq, float) / threshold**2", "    u = 1.0 - np.asarray(sigma_min_sq, float) / threshold", "ε for ε² in the damping law"),
     M("planning/resolved_rate.py", "        + G[..., 0, 0] * G[..., 2, 2] - G[..., 0, 2] ** 2\n", "        + G[..., 0, 0] * G[..., 2, 2] - G[..., 0, 1] ** 2\n", "wrong entry in a 2×2 minor"),
-    M("planning/resolved_rate.py", "        pos = lam[..., 0] > 0.0\n", "        pos = lam[..., -1] > 0.0\n", "rank test on the largest eigenvalue"),
+    M("planning/resolved_rate.py", "        return np.where(pos, 1.0 / np.where(pos, inv.sum(axis=-1), 1.0), 0.0)", "        return np.where(pos, inv.sum(axis=-1), 0.0)", "tr(G⁻¹) for its reciprocal (pose Jacobian)"),
     M("planning/resolved_rate.py", "    A = JJt + lam2[..., None, None] * np.eye(J.shape[-2])", "    A = JJt + lam2[..., None, None]", "damping added to every entry, not the diagonal"),
     M("planning/resolved_rate.py", "    out = g - (np.swapaxes(J, -1, -2) @ w)[..., 0]\n    if not np.all(np.isfinite(out)):\n        raise SingularConfigurationError(\"the null-space projection", "    out = g + (np.swapaxes(J, -1, -2) @ w)[..., 0]\n    if not np.all(np.isfinite(out)):\n        raise SingularConfigurationError(\"the null-space projection", "flipped sign in the projector"),
     M("planning/resolved_rate.py", "    limited = width < _TWO_PI\n    mid", "    limited = width <= _TWO_PI\n    mid", "a 2π range counted as a limit"),
