@@ -149,7 +149,7 @@ CATALOGUE = [
     M("arm/seven_dof/rigid_payload.py", "    if not (math.isfinite(mass_kg) and 0.0 <= mass_kg <= MAX_PAYLOAD_KG):", "    if not (math.isfinite(mass_kg) and 0.0 < mass_kg <= MAX_PAYLOAD_KG):", "zero mass refused"),
     M("arm/seven_dof/rigid_payload.py", "math.isfinite(x) and 0.0 <= x <= MAX_PAYLOAD_INERTIA_KG_M2 for x in I", "math.isfinite(x) and x <= MAX_PAYLOAD_INERTIA_KG_M2 for x in I", "negative moments accepted"),
     M("arm/seven_dof/rigid_payload.py", "    if a + b < c - slack or b + c < a - slack or c + a < b - slack:", "    if a + b < c - slack or b + c < a - slack:", "one triangle inequality dropped"),
-    M("arm/seven_dof/rigid_payload.py", "    if a + b < c - slack or b + c < a - slack or c + a < b - slack:", "    if a + b <= c - slack or b + c <= a - slack or c + a <= b - slack:", "< for <= in the triangle test"),
+    M("arm/seven_dof/rigid_payload.py", "    slack = 1e-12 * max(a, b, c, 1e-300)", "    slack = 0.0", "rounding guard dropped from the triangle test"),
     M("arm/seven_dof/rigid_payload.py", "    slack = 1e-12 * max(a, b, c, 1e-300)", "    slack = 1e-2 * max(a, b, c, 1e-300)", "triangle slack far too loose"),
     M("arm/seven_dof/rigid_payload.py", "    if mass_kg == 0.0 and max(I) > 0.0:", "    if mass_kg == 0.0 and min(I) > 0.0:", "massless inertia check uses min"),
     M("arm/seven_dof/rigid_payload.py", "    if not (math.isfinite(offset_m) and lo <= offset_m <= hi):", "    if not (math.isfinite(offset_m) and lo < offset_m <= hi):", "lower offset bound excluded"),

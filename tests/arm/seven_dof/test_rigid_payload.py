@@ -91,6 +91,7 @@ from diagrams.arm.seven_dof.rigid_payload import (  # noqa: E402
 @pytest.mark.parametrize("m, I, d", [
     (0.0, [0, 0, 0], 0.0), (100.0, [0, 0, 0], 0.0), (1.0, [50.0, 50.0, 50.0], 0.0),
     (1.0, [1.0, 2.0, 3.0], 0.0),  # Ixx + Iyy = Izz: a flat plate, allowed
+    (1.0, [1.0, 2.0, 3.0 + 1e-12], 0.0),  # ... and one rounded up by an ulp or so
     (1.0, [0, 0, 0], -0.5), (1.0, [0, 0, 0], 1.0), (1.0, [0, 0, 0.0], 0.0),
 ])
 def test_valid_payloads_pass(m, I, d):
@@ -111,7 +112,7 @@ def test_valid_payloads_pass(m, I, d):
     (1.0, [1.0, 2.0, 3.001], 0.0, r"is not that of a rigid body"),
     (1.0, [3.001, 1.0, 2.0], 0.0, r"is not that of a rigid body"),
     (1.0, [1.0, 3.001, 2.0], 0.0, r"is not that of a rigid body"),
-    (0.0, [1e-9, 1e-9, 1e-9], 0.0, r"needs a mass > 0 kg \(the mass is 0\)"),
+    (0.0, [0.0, 1e-9, 1e-9], 0.0, r"needs a mass > 0 kg \(the mass is 0\)"),
     (1.0, [0, 0, 0], -0.5001, r"tool offset must be in \[-0.5, 1\] m along the tool axis"),
     (1.0, [0, 0, 0], 1.0001, r"tool offset must be in"),
     (1.0, [0, 0, 0], math.nan, r"tool offset must be in"),
