@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics, tip_jacobian
-from diagrams.planning.joint_paths import SingularConfigurationError, orbit_angle_joint_path, orbit_angle_rates, orbit_angle_reference_point, pseudo_inverse, pseudo_inverse_rates, unwrap_to
+from diagrams.planning.joint_paths import SingularConfigurationError, branch_start_configuration, solve3, tip_jacobian_columns, orbit_angle_joint_path, orbit_angle_rates, orbit_angle_reference_point, pseudo_inverse, pseudo_inverse_rates, unwrap_to
 
 
 START, GOAL = np.array([0.74, -0.33, -0.12]), np.array([-1.17, 1.3, 0.63])
@@ -109,9 +109,6 @@ def test_reference_point_equals_the_composed_functions(rng):
 # --------------------------------------------------------------------------- #
 # The small pieces, against numpy and hand values
 # --------------------------------------------------------------------------- #
-from diagrams.planning.joint_paths import branch_start_configuration, solve3, tip_jacobian_columns  # noqa: E402
-
-
 def test_unwrap_to_shifts_each_angle_by_whole_turns_to_the_nearest():
     q = np.array([0.5, -3.0, 3.0, 0.0])
     near = np.array([0.5 + 4 * math.pi + 0.1, 3.0, -3.0, -2 * math.pi - 3.0])

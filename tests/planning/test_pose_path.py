@@ -3,11 +3,16 @@
 The full arm's tool-pose path: eq. (14) for the position, the geodesic for the orientation.
 """
 
+import math
+
 import numpy as np
+import pytest
 from pydrake.math import RollPitchYaw, RotationMatrix
 
 from diagrams.arm.seven_dof import pose_kinematics as fk
+from diagrams.planning import pose_path as pp
 from diagrams.planning.pose_path import pose_path
+from diagrams.planning.trajectory import minimum_jerk_profile, quintic_tip_path
 
 
 # --------------------------------------------------------------------------- #
@@ -34,14 +39,6 @@ def test_orientation_path_is_drakes_slerp_with_the_quintic_s():
 # --------------------------------------------------------------------------- #
 # The pieces: geodesic, Rodrigues, the times of fractions, the scenario helpers
 # --------------------------------------------------------------------------- #
-import math  # noqa: E402
-
-import pytest  # noqa: E402
-
-from diagrams.planning import pose_path as pp  # noqa: E402
-from diagrams.planning.trajectory import minimum_jerk_profile, quintic_tip_path  # noqa: E402
-
-
 def test_geodesic_axis_and_angle_against_drake_angle_axis():
     a, b = [0.3, -0.2, 1.0], [1.1, 0.4, -0.5]
     R0, k, phi = pp.geodesic(a, b)

@@ -5,10 +5,14 @@ Tasks: the segments of several moves and their references, for ONE diagram and O
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+import pytest
 
 from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
-from diagrams.planning.task_path import resolve_task, task_references
+from diagrams.planning.task_path import ResolvedSegment, resolve_task, segment_scenario, segment_stats, task_references
+from diagrams.planning.trajectory import quintic_tip_path
 from diagrams.simulation.validation import scenario_from_yaml
 
 
@@ -49,14 +53,6 @@ def test_references_are_continuous_and_each_segment_starts_where_the_last_ended(
 # --------------------------------------------------------------------------- #
 # segment_stats against hand-built samples
 # --------------------------------------------------------------------------- #
-import dataclasses
-
-import pytest
-
-from diagrams.planning.task_path import ResolvedSegment, segment_scenario, segment_stats
-from diagrams.planning.trajectory import quintic_tip_path
-
-
 def _two_segments():
     """Segment 0 on [0, 2] s (T 1.5 s + dwell 0.5 s), segment 1 on [2, 4] s (T 1 s + dwell 1 s)."""
     a = ResolvedSegment(0, [0.0, 1.0, 0.5], [0.2, 1.0, 0.5], 1.5, False, None, 0.0, 0.0, 0.5, 0.0)

@@ -6,9 +6,13 @@ The Drake model of the full 7-DOF arm, loaded from ``redundant_arm_7dof.sdf``.
 import math
 
 import numpy as np
+import pytest
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import DiagramBuilder
 
 from diagrams.arm.model import make_plant, tip_frame
 from diagrams.arm.parameters import EFFORT_LIMIT_NM, JOINT_NAMES
+from diagrams.arm.seven_dof import drake_model as dm
 from diagrams.arm.seven_dof.drake_model import full_joint_names, full_sdf_path, tool_frame
 from diagrams.arm.seven_dof.geometry import FULL_ARM_WRIST, FULL_JOINT_NAMES, TOOL_LENGTH_M
 
@@ -128,13 +132,6 @@ def test_default_configuration_has_no_contact():
 # --------------------------------------------------------------------------- #
 # Builders and the joint-order check
 # --------------------------------------------------------------------------- #
-import pytest  # noqa: E402
-from pydrake.multibody.plant import MultibodyPlant  # noqa: E402
-from pydrake.systems.framework import DiagramBuilder  # noqa: E402
-
-from diagrams.arm.seven_dof import drake_model as dm  # noqa: E402
-
-
 @pytest.mark.parametrize("dt", [-1e-3, math.nan, math.inf])
 def test_a_bad_time_step_is_refused(dt):
     with pytest.raises(ValueError, match="time_step must be finite and >= 0 s"):

@@ -3,11 +3,21 @@
 The full arm's payload: a rigid body held at the tool frame.
 """
 
+import math
+
 import numpy as np
+import pytest
 
 from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm.seven_dof.drake_model import make_full_plant
-from diagrams.arm.seven_dof.rigid_payload import payload_parameters, set_rigid_payload
+from diagrams.arm.seven_dof.rigid_payload import (
+    MAX_PAYLOAD_INERTIA_KG_M2,
+    PAYLOAD_OFFSET_RANGE_M,
+    check_payload,
+    payload_parameters,
+    payload_spatial_inertia,
+    set_rigid_payload,
+)
 from diagrams.control.modal import ModalPoles
 from diagrams.systems.gain_updater import GainUpdater
 
@@ -76,18 +86,6 @@ def test_rigid_payload_inertia_is_in_both_mass_matrices(rng):
 # --------------------------------------------------------------------------- #
 # check_payload, payload_parameters, payload_spatial_inertia: each rule at its boundary
 # --------------------------------------------------------------------------- #
-import math  # noqa: E402
-
-import pytest  # noqa: E402
-
-from diagrams.arm.seven_dof.rigid_payload import (  # noqa: E402
-    MAX_PAYLOAD_INERTIA_KG_M2,
-    PAYLOAD_OFFSET_RANGE_M,
-    check_payload,
-    payload_spatial_inertia,
-)
-
-
 @pytest.mark.parametrize("m, I, d", [
     (0.0, [0, 0, 0], 0.0), (100.0, [0, 0, 0], 0.0), (1.0, [50.0, 50.0, 50.0], 0.0),
     (1.0, [1.0, 2.0, 3.0], 0.0),  # Ixx + Iyy = Izz: a flat plate, allowed
