@@ -48,7 +48,7 @@ CATALOGUE = [
     M("arm/seven_dof/pose_kinematics.py", "    m21 = c5 * r21 - s5 * r11\n", "    m21 = c5 * r21 + s5 * r11\n", "flipped sign in θ7 (batch)"),
     M("arm/seven_dof/pose_kinematics.py", "    outside = (a > _PI) | (a <= -_PI)\n", "    outside = (a >= _PI) | (a < -_PI)\n", "wrap to [−π, π) instead of (−π, π]"),
     M("arm/seven_dof/pose_kinematics.py", "    cos = 0.5 * (M[..., 0, 0] + M[..., 1, 1] + M[..., 2, 2] - 1.0)", "    cos = 0.5 * (M[..., 0, 0] + M[..., 1, 1] + M[..., 2, 2] + 1.0)", "wrong constant in the rotation angle"),
-    M("arm/seven_dof/pose_kinematics.py", "    points = (origin, origin, elbow, elbow, wrist, wrist, wrist)", "    points = (origin, origin, origin, elbow, wrist, wrist, wrist)", "θ3's axis through the shoulder in the Jacobian"),
+    M("arm/seven_dof/pose_kinematics.py", "    points = (origin, origin, elbow, elbow, wrist, wrist, wrist)", "    points = (origin, origin, elbow, origin, wrist, wrist, wrist)", "θ4's axis through the shoulder in the Jacobian"),
     M("arm/seven_dof/pose_kinematics.py", "FULL_BRANCHES = tuple(FullBranch(b.elbow, b.shoulder, w) for b in BRANCHES for w in (+1, -1))", "FULL_BRANCHES = tuple(FullBranch(b.elbow, b.shoulder, w) for b in BRANCHES for w in (-1, +1))", "wrist branches in the wrong order"),
     M("arm/seven_dof/pose_kinematics.py", "    if not (math.isfinite(tool_length_m) and tool_length_m >= 0):", "    if not math.isfinite(tool_length_m):", "negative tool length accepted"),
     # ---- arm/clearance.py -----------------------------------------------------------------------
