@@ -183,6 +183,10 @@ def test_a_model_needs_an_obstacle_and_every_pair_measured(monkeypatch):
         ClearanceModel([])
     model = ClearanceModel([ObstacleConfig(sphere=SphereConfig([0.5, 0.0, 1.5], 0.1))])
     assert model.n_obstacles == 1 and len(model.pair_distances(np.zeros(4))) == 2
+    far = ClearanceModel([ObstacleConfig(sphere=SphereConfig([0.0, 0.0, 6.0], 0.5))])  # metres away: still measured
+    d = far.pair_distances(np.zeros(4))
+    assert d[("link2", "obstacle_0_sphere")] == pytest.approx(4.0 - LINK_CAPSULE_RADIUS_M - 0.5, abs=1e-9)
+    assert d[("link1", "obstacle_0_sphere")] == pytest.approx(5.0 - LINK_CAPSULE_RADIUS_M - 0.5, abs=1e-9)
     monkeypatch.setitem(model._obstacle_ids, object(), "ghost")  # a pair SceneGraph never returns
     with pytest.raises(RuntimeError, match="measured 2 of 4"):
         model.pair_distances(np.zeros(4))

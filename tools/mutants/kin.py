@@ -54,7 +54,7 @@ CATALOGUE = [
     # ---- arm/clearance.py -----------------------------------------------------------------------
     M("arm/clearance.py", "body, RigidTransform([0.0, 0.0, 0.5 * length]), Capsule(LINK_CAPSULE_RADIUS_M, length)", "body, RigidTransform([0.0, 0.0, length]), Capsule(LINK_CAPSULE_RADIUS_M, length)", "capsule centred at the link's end, not its middle"),
     M("arm/clearance.py", "Capsule(LINK_CAPSULE_RADIUS_M, length)", "Capsule(length, LINK_CAPSULE_RADIUS_M)", "capsule radius and length swapped"),
-    M("arm/clearance.py", "for name, length in zip(LINK_NAMES, (NASA_ARM.L1_m, NASA_ARM.L2_m)):", "for name, length in zip(LINK_NAMES, (NASA_ARM.L1_m, NASA_ARM.L1_m)):", "L1 for L2 in link 2's capsule"),
+    M("arm/clearance.py", "_MAX_DISTANCE_M = 1e3", "_MAX_DISTANCE_M = 1.0", "far pairs not measured (a bound in the wrong unit)"),
     M("arm/clearance.py", "            shape = Cylinder(c.radius, c.length)", "            shape = Cylinder(c.length, c.radius)", "cylinder radius and length swapped"),
     M("arm/clearance.py", "        rpy = getattr(c, \"rpy\", (0.0, 0.0, 0.0))\n", "        rpy = (0.0, 0.0, 0.0)\n", "obstacle orientation ignored"),
     M("arm/clearance.py", "        return min(self.pair_distances(q).values())", "        return max(self.pair_distances(q).values())", "largest pair distance for the clearance"),
