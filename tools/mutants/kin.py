@@ -71,7 +71,7 @@ CATALOGUE = [
     M("arm/feasibility.py", "    return np.abs(np.remainder(theta3 + 0.5 * _PI, _PI) - 0.5 * _PI)", "    return np.abs(np.remainder(theta3 + 0.5 * _PI, _TWO_PI) - 0.5 * _PI)", "orbit distance forgets the interval around π"),
     M("arm/feasibility.py", "        if lo > hi:\n            raise ValueError(f\"{name}: {JOINT_NAMES[j]} limits need lo <= hi", "        if lo >= hi:\n            raise ValueError(f\"{name}: {JOINT_NAMES[j]} limits need lo <= hi", "<= for < in the limit check (a locked joint refused)"),
     M("arm/feasibility.py", "    return _Limits(arr[:, 0].copy(), arr[:, 1].copy(), w, w < _TWO_PI)", "    return _Limits(arr[:, 0].copy(), arr[:, 1].copy(), w, w < math.pi)", "wrong constant for 'no limit'"),
-    M("arm/feasibility.py", "    out = (ok & t4_ok & ~orbit[:, 0] & ~joints[:, 0].any(axis=-1)).reshape(shape)", "    out = (ok & ~orbit[:, 0] & ~joints[:, 0].any(axis=-1)).reshape(shape)", "θ4's limit ignored in feasible_at"),
+    M("arm/feasibility.py", "    out = (ok & t4_ok & ~orbit[:, 0] & ~joints[:, 0].any(axis=-1)).reshape(shape)", "    out = (t4_ok & ~orbit[:, 0] & ~joints[:, 0].any(axis=-1)).reshape(shape)", "unreachable tips reported feasible"),
     M("arm/feasibility.py", "    return (r <= L1 + L2 + tol) & (r >= abs(L1 - L2) - tol)", "    return r <= L1 + L2 + tol", "inner shell dropped from the reach check"),
     M("arm/feasibility.py", "            out |= (t >= lo) & (t <= hi)", "            out |= (t >= lo) & (t < hi)", "interval's upper end excluded"),
     M("arm/feasibility.py", "        inside = (t[self.tip] >= self.lo) & (t[self.tip] <= self.hi)", "        inside = (t[self.tip] > self.lo) & (t[self.tip] <= self.hi)", "interval's lower end excluded (batch)"),
