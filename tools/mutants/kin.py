@@ -1,6 +1,20 @@
 """Realistic one-line mutants of the arm (diagrams/arm/) and planning (diagrams/planning/) modules.
 
 Each must die in its module's own test file (``tools/mutation.py --own``).
+
+Considered and left out as equivalent (no behaviour tells them apart):
+
+* pose_kinematics.tool_jacobian, θ3's axis point elbow -> shoulder: the axis is link 1's,
+  through both, so axis × (p − o) is the same;
+* clearance, L1 for L2 in link 2's capsule: the clearance model is the NASA arm, L1 = L2;
+* feasibility.feasible_at without ``t4_ok``: θ4's limit is also among the joint checks
+  (the IK's θ4 is g.theta4);
+* orbit_planning.OrbitPlan.theta3 without the clip: Drake's PiecewisePolynomial holds its
+  end values outside [0, 1] itself;
+* resolved_rate.singularity_measure_sq, rank test on the largest eigenvalue: a zero
+  eigenvalue gives 1/inf = 0 either way;
+* rigid_payload, ``<`` for ``<=`` in the triangle test: the two differ only at exactly
+  the slack, not at a + b = c.
 """
 
 CATALOGUE = [
