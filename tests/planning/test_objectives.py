@@ -38,6 +38,8 @@ def test_joint_centering_below_the_lower_limit_and_with_no_limited_joint():
     got = joint_centering_objective([-1.3, 0.0, 0.125, 0.0], lim)
     assert got == pytest.approx(-0.3 + 0.05 * (-0.3 + 0.5) / 2, abs=1e-12)
     assert joint_centering_objective(np.zeros((2, 4)), [[-9, 9]] * 4) == pytest.approx([1.05, 1.05])
+    # a range of exactly 2π is no limit either
+    assert joint_centering_objective([3.0, 0.0, 0.125, 0.0], [[-math.pi, math.pi], [-9, 9], [0.0, 0.5], [-9, 9]]) == pytest.approx(0.5 + 0.05 * 0.5)
     for bad in ([[-1, 1]] * 3, [[1, -1]] * 4, [[0, math.nan]] * 4):
         with pytest.raises(ValueError, match="joint limits must be 4 finite"):
             joint_centering_objective(np.zeros(4), bad)
@@ -47,7 +49,7 @@ def test_stiffness_objective_is_n_k_n_of_eq13_by_hand(rng):
     from diagrams.arm.dynamics import mass_matrix
     from diagrams.arm.kinematics import tip_jacobian
     from diagrams.control.modal import ModalPoles
-    from diagrams.planning.objectives import stiffness_objective
+    from diagrams.planning.objectives import objective_value, stiffness_objective
 
     w = 2.4
     gains = ModalPoles.equal(w, 0.7, n=4)
@@ -60,6 +62,7 @@ def test_stiffness_objective_is_n_k_n_of_eq13_by_hand(rng):
         K = w**2 * np.linalg.inv(J @ np.linalg.solve(mass_matrix(q, m), np.swapaxes(J, -1, -2)))
         expected = np.einsum("i,kij,j->k", n, K, n)
         np.testing.assert_allclose(stiffness_objective(q, 3 * n, gains, m), expected, rtol=1e-8)
+        np.testing.assert_allclose(objective_value("stiffness", q, direction=n, gains=gains, payload_mass_kg=m), expected, rtol=1e-8)
     # a singular pose (fully extended) is no goal: 0
     assert stiffness_objective(np.zeros(4), [0, 0, 1], gains) == 0.0
     with pytest.raises(ValueError, match="stiffness direction must be 3 finite numbers, not all zero"):

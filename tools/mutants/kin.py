@@ -178,7 +178,7 @@ CATALOGUE = [
     M("planning/joint_paths.py", "    if abs(det) < 1e-9:\n        return None", "    if abs(det) < 1e-18:\n        return None", "Cramer singular threshold far too small"),
     M("planning/joint_paths.py", "    w3 = (a[0] * (b[1] * vz - b[2] * vy) - b[0] * (a[1] * vz - a[2] * vy) + vx * m2) / det", "    w3 = (a[0] * (b[1] * vz - b[2] * vy) + b[0] * (a[1] * vz - a[2] * vy) + vx * m2) / det", "flipped sign in Cramer's rule (w3)"),
     M("planning/joint_paths.py", "    j3 = (c1 * dr3 - s1 * dl3, s1 * dr3 + c1 * dl3, L2 * s2 * s3 * s4)", "    j3 = (c1 * dr3 - s1 * dl3, s1 * dr3 + c1 * dl3, -L2 * s2 * s3 * s4)", "flipped sign in the scalar Jacobian (θ3, z)"),
-    M("planning/joint_paths.py", "    g = [[sum(c[r] * c[k] for c in cols) for r in range(3)] for k in range(3)]", "    g = [[sum(c[r] * c[r] for c in cols) for r in range(3)] for k in range(3)]", "diagonal Gram matrix (scalar pseudo-inverse)"),
+    M("planning/joint_paths.py", "    return tuple(c[0] * lam[0] + c[1] * lam[1] + c[2] * lam[2] for c in cols)", "    return tuple(c[0] * lam[0] + c[1] * lam[1] + c[2] * lam[1] for c in cols)", "wrong multiplier index (scalar pseudo-inverse)"),
     M("planning/joint_paths.py", "    out[..., [0, 1, 3]] = w\n", "    out[..., [0, 1, 2]] = w\n", "batch rates put θ̇4 in θ̇3's place"),
     M("planning/joint_paths.py", "    if lam is None or not np.all(np.isfinite(lam)) or np.any(np.linalg.eigvalsh(JJt)[..., 0] < MIN_SINGULAR_VALUE**2):", "    if lam is None or not np.all(np.isfinite(lam)):", "batch singularity check dropped"),
     # ---- planning/objectives.py -------------------------------------------------------------------------
