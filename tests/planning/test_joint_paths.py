@@ -148,9 +148,9 @@ def test_batch_rates_against_numpy(rng):
     np.testing.assert_allclose(np.einsum("kij,kj->ki", J, w), v, atol=1e-10)
     with pytest.raises(SingularConfigurationError, match="singular"):
         pseudo_inverse_rates(np.array([[0.3, 0.7, 0.2, 0.0], [0.3, 0.7, 0.2, 1.0]]), np.zeros((2, 3)))
-    # nearly singular (σ_min ~ 1e-9 m/rad): J Jᵀ solves, but the rates are not to be trusted
+    # nearly singular (σ_min ~ 4e-7 m/rad, below the 1e-6 bound): J Jᵀ solves, but the rates are not to be trusted
     with pytest.raises(SingularConfigurationError, match="singular"):
-        pseudo_inverse_rates(np.array([[0.3, 0.7, 0.2, 1e-9], [0.3, 0.7, 0.2, 1.0]]), np.zeros((2, 3)))
+        pseudo_inverse_rates(np.array([[0.3, 0.7, 0.2, 1e-6], [0.3, 0.7, 0.2, 1.0]]), np.zeros((2, 3)))
     with pytest.raises(SingularConfigurationError, match="smallest singular value"):
         pseudo_inverse(tip_jacobian(np.array([0.3, 0.7, 0.2, 0.0])))
 
