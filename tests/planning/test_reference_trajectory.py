@@ -113,6 +113,24 @@ def test_integrate_path_is_fourth_order_rk4_to_its_tolerance():
     np.testing.assert_allclose(Th, np.stack([np.sin(s), np.cos(s)], axis=1), atol=1e-10)
     s2, Th2 = integrate_path(lambda s, q: [math.exp(s)], [1.0], 1e-6, min_steps=4)
     np.testing.assert_allclose(Th2[:, 0], np.exp(s2), atol=1e-6)
+    # the classical RK4 step itself, written out, on the grid the integrator returns
+    def rk4(g, n):
+        h, y, out = 1.0 / n, np.array([0.3, -0.2]), [np.array([0.3, -0.2])]
+        for i in range(n):
+            x = i * h
+            k1 = g(x, y)
+            k2 = g(x + h / 2, y + h / 2 * k1)
+            k3 = g(x + h / 2, y + h / 2 * k2)
+            k4 = g(x + h, y + h * k3)
+            y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            out.append(y)
+        return np.array(out)
+
+    def g(x, y):
+        return np.array([y[1] * x, -y[0] + y[0] * y[1]])
+
+    s4, Th4 = integrate_path(lambda x, q: list(g(x, np.array(q))), [0.3, -0.2], 1e-8, min_steps=4)
+    np.testing.assert_allclose(Th4, rk4(g, len(s4) - 1), atol=1e-14)
     # the first N is taken when it already meets the tolerance: a linear field is exact
     s3, _ = integrate_path(lambda s, q: [2.0], [0.0], 1e-10, min_steps=16)
     assert len(s3) == 33
