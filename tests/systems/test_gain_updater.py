@@ -20,7 +20,7 @@ from diagrams.control.modal import ModalPoles, equal_pole_gains, gains_from_vect
 from diagrams.simulation.diagram import build_diagram
 from diagrams.simulation.run import simulate
 from diagrams.simulation.validation import load_scenario, scenario_from_yaml
-from diagrams.systems.gain_updater import GainUpdater, pitch_joint_indices
+from diagrams.systems.gain_updater import GainUpdater, pitch_joint_indices, update_ticks
 from diagrams.systems.modal_controller import ModalController
 
 
@@ -652,3 +652,180 @@ def test_gain_updater_pole_scale_and_update_now():
     assert np.abs(held - expected).max() <= 1e-9 * np.abs(expected).max()
     with pytest.raises(ValueError, match="pole scale must be finite and > 0"):
         upd.set_pole_scale(ctx, 0.0)
+
+
+# --------------------------------------------------------------------------- #
+# The pole cache and the conventions the docstrings state (own-file checks of realistic bugs)
+# --------------------------------------------------------------------------- #
+def _plant_M(q, payload_kg=0.0):
+    """M(q) from a fresh Drake plant of the positioning arm (independent of the updater's scratch context)."""
+    plant = make_plant()
+    ctx = plant.CreateDefaultContext()
+    set_payload_mass(plant, ctx, payload_kg)
+    plant.SetPositions(ctx, q)
+    return plant.CalcMassMatrix(ctx)
+
+
+def test_set_poles_with_other_equal_poles_gives_their_gains_not_the_cached_ones():
+    """One context, equal poles set in turn (only ζ changes, only ω changes, both, back again): each
+    time the gains are the hand eq. (11), Kp = ω² M and Kr = 2 ζ ω M on Drake's M(q); a cache of
+    what the poles give, keyed on less than all of them, returns a previous pole's block.
+    Tolerance 1e-12 of the largest entry (the same products)."""
+    upd = GainUpdater(make_plant(), ModalPoles.equal(2.0, 0.7))
+    q = np.array([0.4, 0.8, -0.6, -1.2])
+    M = _plant_M(q)
+    ctx = upd.CreateDefaultContext()
+    upd.get_input_port().FixValue(ctx, np.concatenate([q, np.zeros(4)]))
+    for w, z, k in [(2.0, 0.7, 1.0), (2.0, 1.3, 1.0), (3.1, 1.3, 1.0), (3.1, 0.7, 1.0), (2.0, 0.7, 1.0), (2.0, 0.7, 0.5), (2.0, 1.3, 0.5)]:
+        upd.set_poles(ctx, ModalPoles.equal(w, z))
+        upd.set_pole_scale(ctx, k)
+        G = upd.compute_gains(ctx, q).reshape(4, 8)
+        W = k * w
+        _assert_matrix_close(G[:, :4], W * W * M, 1e-12)
+        _assert_matrix_close(G[:, 4:], 2.0 * z * W * M, 1e-12)
+        upd.update_now(ctx)  # and the held gains are the same
+        _assert_matrix_close(upd.get_output_port(0).Eval(ctx).reshape(4, 8), G, 1e-12)
+
+
+def test_per_mode_poles_that_differ_in_one_zeta_are_not_taken_for_equal_or_cached_ones():
+    """Equal ω and one different ζ are per-mode poles (eq. 9), not eq. (11) with ζ_1; and two
+    per-mode sets that share their first (ω, ζ) each get their own gains.  Checked by the
+    closed-loop poles of M q̈ = −Kp q − Kr q̇ against the hand roots −ζω ± ω√(ζ²−1) (1e-6: repeated roots)."""
+    upd = GainUpdater(make_plant(), ModalPoles.equal(2.0, 0.7))
+    q = np.array([0.4, 0.8, -0.6, -1.2])
+    M = _plant_M(q)
+    ctx = upd.CreateDefaultContext()
+    for poles in [
+        ModalPoles((2.0,) * 4, (0.7, 0.7, 1.5, 0.7)),
+        ModalPoles((2.0, 3.0, 4.0, 5.0), (0.7, 0.8, 0.9, 1.0)),
+        ModalPoles((2.0, 3.5, 4.5, 5.5), (0.7, 0.6, 1.2, 2.0)),
+    ]:
+        upd.set_poles(ctx, poles)
+        G = upd.compute_gains(ctx, q).reshape(4, 8)
+        Kp, Kr = G[:, :4], G[:, 4:]
+        A = np.block([[np.zeros((4, 4)), np.eye(4)], [-np.linalg.solve(M, Kp), -np.linalg.solve(M, Kr)]])
+        got = list(np.linalg.eigvals(A))
+        for want in hand_poles(poles.omega_rad_s, poles.zeta):  # matched one by one: repeated poles sort unstably
+            i = int(np.argmin(np.abs(np.array(got) - want)))
+            assert abs(got.pop(i) - want) < 1e-6, (poles, want)
+
+
+def test_pole_scale_multiplies_omega_only_and_survives_a_payload_change():
+    """scaled_poles: every ω times k, ζ unchanged; set_model_payload keeps k (its docstring) and
+    writes the mass into the first parameter; set_pole_scale writes the last one."""
+    upd = GainUpdater(make_plant(), ModalPoles((1.0, 2.0, 3.0, 4.0), (0.5, 0.6, 0.7, 0.8)), model_payload_mass_kg=5.0)
+    ctx = upd.CreateDefaultContext()
+    upd.set_pole_scale(ctx, 2.0)
+    assert upd.scaled_poles(ctx) == ModalPoles((2.0, 4.0, 6.0, 8.0), (0.5, 0.6, 0.7, 0.8))
+    assert upd.model_payload_mass(ctx) == 5.0 and upd.pole_scale(ctx) == 2.0
+    upd.set_model_payload(ctx, [12.0])
+    assert upd.model_payload_mass(ctx) == 12.0 and upd.pole_scale(ctx) == 2.0
+    upd.set_model_payload_mass(ctx, 7.0)
+    assert upd.model_payload_mass(ctx) == 7.0 and upd.pole_scale(ctx) == 2.0
+    q = np.array([0.1, 1.0, 0.2, -0.9])
+    _assert_matrix_close(upd.mass_matrix(ctx, q), _plant_M(q, 7.0), 1e-12)
+
+
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda u, c: u.set_model_payload(c, [1.0, 2.0]), "must be 1 finite numbers"),
+        (lambda u, c: u.set_model_payload(c, [math.nan]), "must be 1 finite numbers"),
+        (lambda u, c: u.set_model_payload(c, [-1.0]), r"mass must be in \[0, 100\] kg"),
+        (lambda u, c: u.set_model_payload(c, [100.5]), r"mass must be in \[0, 100\] kg"),
+        (lambda u, c: u.set_model_payload_mass(c, 100.5), r"mass must be in \[0, 100\] kg"),
+        (lambda u, c: u.set_model_payload_mass(c, -0.1), r"mass must be in \[0, 100\] kg"),
+        (lambda u, c: u.set_pole_scale(c, -1.0), "pole scale must be finite and > 0"),
+        (lambda u, c: u.set_pole_scale(c, math.inf), "pole scale must be finite and > 0"),
+    ],
+)
+def test_model_setters_refuse_values_out_of_range(call, match):
+    upd = GainUpdater(make_plant(), ModalPoles.equal(2.0, 0.7))
+    ctx = upd.CreateDefaultContext()
+    with pytest.raises(ValueError, match=match):
+        call(upd, ctx)
+    assert upd.model_payload_mass(ctx) == 0.0 and upd.pole_scale(ctx) == 1.0
+    upd.set_model_payload_mass(ctx, 100.0)  # the ends of the range are allowed
+    upd.set_model_payload_mass(ctx, 0.0)
+
+
+def test_update_ticks_periods_and_offsets():
+    """periodic: (period, period), the t = 0 update being the initialisation event; pitch_angle:
+    (check period, 0); continuous: None; an unknown mode is refused."""
+    assert update_ticks("periodic", 0.25, 0.01) == (0.25, 0.25)
+    assert update_ticks("pitch_angle", 0.25, 0.01) == (0.01, 0.0)
+    assert update_ticks("continuous", 0.25, 0.01) is None
+    with pytest.raises(ValueError):
+        update_ticks("sometimes", 0.25, 0.01)
+
+
+def _pitch_sim(threshold_deg, **kwargs):
+    upd = GainUpdater(make_plant(), ModalPoles.equal(2.0, 1.0), mode="pitch_angle", threshold_deg=threshold_deg, check_period_s=0.01, **kwargs)
+    sim = Simulator(upd)
+    ctx = sim.get_mutable_context()
+    port = upd.GetInputPort("measured_state")
+    return upd, sim, ctx, port
+
+
+@pytest.mark.parametrize("joint", [1, 3])
+def test_pitch_angle_check_updates_at_exactly_the_threshold_and_books_the_angles(joint):
+    """A pitch joint moved by exactly the threshold (θ = 0 → radians(5°), so the difference is that
+    float) triggers an update (≥, the paper's rule); just below it does not; a yaw joint never does.
+    update_book holds [count, time of the last update, θ2, θ4 at it]."""
+    upd, sim, ctx, port = _pitch_sim(5.0)
+    q = np.zeros(4)
+    port.FixValue(ctx, np.zeros(8))
+    sim.Initialize()
+    sim.AdvanceTo(0.035)
+    assert upd.update_count(ctx) == 1  # the initialisation event only
+    q[0] = q[2] = 1.0  # yaw joints are not watched
+    q[joint] = np.nextafter(math.radians(5.0), 0.0)
+    port.FixValue(ctx, np.concatenate([q, np.zeros(4)]))
+    sim.AdvanceTo(0.075)
+    assert upd.update_count(ctx) == 1
+    q[joint] = math.radians(5.0)
+    port.FixValue(ctx, np.concatenate([q, np.zeros(4)]))
+    sim.AdvanceTo(0.085)
+    assert upd.update_count(ctx) == 2
+    np.testing.assert_allclose(upd.update_times(ctx), [0.0, 0.08], atol=1e-12)
+    book = upd.GetOutputPort("update_book").Eval(ctx)
+    assert book[0] == 2 and abs(book[1] - 0.08) < 1e-12 and book[2:].tolist() == [q[1], q[3]]
+    # the held gains are those at the new q (Drake's M)
+    M = _plant_M(q)
+    _assert_matrix_close(upd.get_output_port(0).Eval(ctx).reshape(4, 8), np.hstack([4.0 * M, 4.0 * M]), 1e-12)
+
+
+def test_pitch_deviation_input_has_one_entry_per_pitch_joint_and_triggers_at_the_threshold():
+    """deviation_input: the pitch_deviation port is p wide, and |d| ≥ threshold (in radians) updates."""
+    upd, sim, ctx, port = _pitch_sim(5.0, deviation_input=True)
+    dev = upd.GetInputPort("pitch_deviation")
+    assert dev.size() == 2
+    port.FixValue(ctx, np.zeros(8))
+    dev.FixValue(ctx, [0.0, -np.nextafter(math.radians(5.0), 0.0)])
+    sim.Initialize()
+    sim.AdvanceTo(0.035)
+    assert upd.update_count(ctx) == 1
+    dev.FixValue(ctx, [0.0, -math.radians(5.0)])
+    sim.AdvanceTo(0.045)
+    assert upd.update_count(ctx) == 2
+
+
+def test_periodic_updates_at_multiples_of_the_period_with_the_input_then():
+    """periodic: one update at t = 0 and then at k·period, each with the measured q of that instant."""
+    upd = GainUpdater(make_plant(), ModalPoles.equal(3.0, 0.5), mode="periodic", period_s=0.1)
+    sim = Simulator(upd)
+    ctx = sim.get_mutable_context()
+    port = upd.GetInputPort("measured_state")
+    q0 = np.array([0.0, 0.5, 0.0, -0.5])
+    port.FixValue(ctx, np.concatenate([q0, np.zeros(4)]))
+    sim.Initialize()
+    sim.AdvanceTo(0.05)
+    q1 = np.array([0.2, 1.1, -0.3, -1.4])
+    port.FixValue(ctx, np.concatenate([q1, np.zeros(4)]))
+    _assert_matrix_close(upd.get_output_port(0).Eval(ctx).reshape(4, 8)[:, :4], 9.0 * _plant_M(q0), 1e-12)  # held
+    sim.AdvanceTo(0.25)
+    assert upd.update_count(ctx) == 3
+    np.testing.assert_allclose(upd.update_times(ctx), [0.0, 0.1, 0.2], atol=1e-12)
+    G = upd.get_output_port(0).Eval(ctx).reshape(4, 8)
+    _assert_matrix_close(G[:, :4], 9.0 * _plant_M(q1), 1e-12)
+    _assert_matrix_close(G[:, 4:], 3.0 * _plant_M(q1), 1e-12)
