@@ -39,9 +39,9 @@ class QuinticTrajectorySource(LeafSystem):
     def __init__(self, start, goal, duration_s: float):
         super().__init__()
         self._start = np.asarray(start, dtype=float).copy()
-        self._delta = np.asarray(goal, dtype=float) - self._start
-        if self._start.shape != (3,) or self._delta.shape != (3,):
+        if self._start.shape != (3,) or np.shape(goal) != (3,):  # before Δ: ends of other shapes do not broadcast
             raise ValueError(f"start and goal must be 3-vectors, got {np.shape(start)} and {np.shape(goal)}")
+        self._delta = np.asarray(goal, dtype=float) - self._start
         minimum_jerk_profile(0.0, duration_s)  # validates T
         self._T = float(duration_s)
         self._goal = np.asarray(goal, dtype=float).copy()

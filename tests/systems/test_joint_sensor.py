@@ -193,3 +193,102 @@ def test_the_controller_sees_the_backward_difference_of_counts():
         moving += bool(np.any(q != previous))
         previous = q
     assert moving > 100  # the counts do change along the manoeuvre
+
+
+# --------------------------------------------------------------------------- #
+# The LeafSystem's two output conventions (held / current sample), by hand, input changed by FixValue
+# --------------------------------------------------------------------------- #
+COUNTS = 16  # Δ = 2π/16: angles well inside a count and a quantised difference that is not 0
+H = 0.1
+
+
+def _q(theta):
+    d = 2 * math.pi / COUNTS
+    return d * np.rint(np.asarray(theta, float) / d)
+
+
+def _leaf(hold, **cfg):
+    from diagrams.systems.joint_sensor import JointSensor
+
+    sensor = JointSensor(SensorConfig(counts_per_rev=COUNTS, rate_source="encoder_difference", **cfg), H, 2, hold=hold)
+    sim = Simulator(sensor)
+    return sensor, sim, sim.get_mutable_context()
+
+
+X0 = np.array([0.1, -0.5, 3.0, -4.0])
+X1 = np.array([0.9, -1.3, 5.0, 6.0])
+
+
+def test_held_sensor_holds_the_kth_measurement_over_its_period():
+    """hold=True: over [t_k, t_{k+1}) the output is the k-th measurement, [q(θ_k); (q(θ_k) − q(θ_{k−1}))/h],
+    whatever the input does in between (the first sample's difference is 0)."""
+    sensor, sim, ctx = _leaf(True)
+    assert sensor.period_s == H
+    assert sensor.get_input_port().size() == 4 and sensor.get_output_port().size() == 4
+    sensor.get_input_port().FixValue(ctx, X0)
+    sim.Initialize()
+    np.testing.assert_allclose(sensor.get_output_port().Eval(ctx), np.concatenate([_q(X0[:2]), [0.0, 0.0]]), atol=1e-12)
+    sim.AdvanceTo(0.5 * H)
+    sensor.get_input_port().FixValue(ctx, X1)
+    np.testing.assert_allclose(sensor.get_output_port().Eval(ctx), np.concatenate([_q(X0[:2]), [0.0, 0.0]]), atol=1e-12)
+    sim.AdvanceTo(1.5 * H)  # the sample at t = h took X1
+    want = np.concatenate([_q(X1[:2]), (_q(X1[:2]) - _q(X0[:2])) / H])
+    np.testing.assert_allclose(sensor.get_output_port().Eval(ctx), want, atol=1e-9)
+
+
+def test_unheld_sensor_measures_the_current_input_against_the_last_samples_count():
+    """hold=False: the output is the measurement of the current input, its rate the difference
+    from the quantised angle of the last sample (not the last output)."""
+    sensor, sim, ctx = _leaf(False)
+    sensor.get_input_port().FixValue(ctx, X0)
+    sim.Initialize()
+    sim.AdvanceTo(0.5 * H)
+    sensor.get_input_port().FixValue(ctx, X1)
+    want = np.concatenate([_q(X1[:2]), (_q(X1[:2]) - _q(X0[:2])) / H])
+    np.testing.assert_allclose(sensor.get_output_port().Eval(ctx), want, atol=1e-9)
+
+
+def test_before_initialisation_both_give_the_measurement_of_the_input():
+    for hold in (True, False):
+        sensor, sim, ctx = _leaf(hold)
+        sensor.get_input_port().FixValue(ctx, X0)
+        np.testing.assert_allclose(sensor.get_output_port().Eval(ctx), np.concatenate([_q(X0[:2]), [0.0, 0.0]]), atol=1e-12)
+
+
+def test_the_noise_is_that_of_the_current_sample_index_and_scaled_per_half():
+    """At t in [k h, (k+1) h) the noise is noise_row(seed, k), σ_θ on θ and σ_θ̇ on θ̇ (tachometer, no counts)."""
+    from diagrams.control.sensor_model import noise_row
+    from diagrams.systems.joint_sensor import JointSensor
+
+    cfg = SensorConfig(angle_noise_std_rad=0.01, rate_noise_std_rad_s=0.5, seed=7)
+    sensor = JointSensor(cfg, H, 2, hold=False)
+    sim = Simulator(sensor)
+    ctx = sim.get_mutable_context()
+    sensor.get_input_port().FixValue(ctx, X0)
+    sim.Initialize()
+    sim.AdvanceTo(2.5 * H)
+    want = X0 + np.array([0.01, 0.01, 0.5, 0.5]) * noise_row(7, 2, 4)
+    np.testing.assert_allclose(sensor.get_output_port().Eval(ctx), want, rtol=0, atol=1e-15)
+
+
+def test_add_sensor_holds_under_the_continuous_controller_at_the_sensors_period():
+    """add_sensor: nothing added for the ideal sensor; otherwise a sensor named joint_sensor at
+    sample_period_s that holds (rate_hz null), or at 1/rate_hz that does not."""
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from diagrams.systems.joint_sensor import add_sensor
+
+    for overrides, period, hold in (
+        (["sensor.counts_per_rev=4096", "sensor.sample_period_s=0.004"], 0.004, True),
+        (["sensor.counts_per_rev=4096", "controller.rate_hz=250"], 0.004, False),
+    ):
+        scenario = load_scenario("fig4", overrides)[1]
+        b = DiagramBuilder()
+        src = b.AddSystem(ConstantVectorSource(np.zeros(8)))
+        port = add_sensor(b, scenario, src.get_output_port(), 4)
+        sensor = b.GetSubsystemByName("joint_sensor")
+        assert port.size() == 8 and sensor.period_s == pytest.approx(period, rel=1e-15) and sensor._hold is hold
+    b = DiagramBuilder()
+    src = b.AddSystem(ConstantVectorSource(np.zeros(8)))
+    assert add_sensor(b, load_scenario("fig4")[1], src.get_output_port(), 4) is src.get_output_port()
+    assert len(b.GetSystems()) == 1

@@ -125,3 +125,50 @@ def test_modal_controller_supports_autodiff():
     tau = ad.get_output_port().Eval(ctx)
     jac = np.array([t.derivatives() for t in tau])
     np.testing.assert_allclose(jac, -np.hstack([K, 0.5 * K]), atol=1e-15)  # ∂τ/∂x = −[Kp Kr]
+
+
+# --------------------------------------------------------------------------- #
+# Conventions the docstrings state: the row-major n×2n gain block, the port sizes for n,
+# the desired rate fed forward, the refusal of n < 1, the diagram's name
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("make", [ModalController, modal_controller_diagram], ids=["leaf", "primitives"])
+def test_each_gain_entry_multiplies_its_own_error_component(make):
+    """G[i, j] = g[2n·i + j] (row-major): a single 1 at g[2n·i + j] gives τ_i = −e_j and τ_k = 0
+    for k ≠ i; e = [θ − θ_d; θ̇ − θ̇_d] with the desired rate fed forward."""
+    n = 3
+    system = make(n)
+    ctx = system.CreateDefaultContext()
+    x = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+    xd = np.array([0.5, 0.25, 0.125, 1.0, 0.5, 0.25])
+    e = x - xd
+    system.GetInputPort("measured_state").FixValue(ctx, x)
+    system.GetInputPort("desired_state").FixValue(ctx, xd)
+    for i in range(n):
+        for j in range(2 * n):
+            g = np.zeros(2 * n * n)
+            g[2 * n * i + j] = 1.0
+            system.GetInputPort("gains").FixValue(ctx, g)
+            want = np.zeros(n)
+            want[i] = -e[j]
+            np.testing.assert_array_equal(system.GetOutputPort("torque").Eval(ctx), want)
+
+
+@pytest.mark.parametrize("make", [ModalController, modal_controller_diagram], ids=["leaf", "primitives"])
+def test_port_sizes_follow_num_joints_and_n_below_one_is_refused(make):
+    for n in (1, 2, 7):
+        ins, outs = _port_sizes(make(n))
+        assert ins == {"measured_state": 2 * n, "desired_state": 2 * n, "gains": 2 * n * n} and outs == {"torque": n}
+    with pytest.raises(ValueError, match="num_joints must be >= 1, got 0"):
+        make(0)
+
+
+def test_the_primitive_controller_is_named_modal_controller():
+    assert modal_controller_diagram().get_name() == "modal_controller"
+
+
+def test_autodiff_and_symbolic_copies_keep_the_joint_count():
+    """The scalar conversion copies n: a 7-joint controller converts to 7-joint ones."""
+    c = ModalController(7)
+    for converted in (c.ToAutoDiffXd(), c.ToSymbolic()):
+        ins, outs = _port_sizes(converted)
+        assert ins == {"measured_state": 14, "desired_state": 14, "gains": 98} and outs == {"torque": 7}

@@ -198,3 +198,92 @@ def test_resolved_rate_reference_derivative_is_eq15():
     expected = J.T @ np.linalg.solve(J @ J.T, v)
     np.testing.assert_allclose(ref.EvalTimeDerivatives(ctx).CopyToVector(), expected, atol=1e-12)
     np.testing.assert_allclose(ref.get_output_port().Eval(ctx), np.concatenate([q0, expected]), atol=1e-12)
+
+
+# --------------------------------------------------------------------------- #
+# Conventions the docstrings state: the branch and θ3 passed through, the unwrap anchor,
+# the refusals, and the planned-orbit reference reading s off the tip
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("elbow, shoulder", [(1, -1), (-1, -1), (1, 1)])
+def test_orbit_angle_reference_is_the_ik_of_its_branch_and_theta3_unwrapped_to_the_anchor(elbow, shoulder):
+    """θ_d = IK(x_d, θ3, elbow, shoulder) shifted by the 2π multiples nearest the anchor (q_start):
+    an anchor 2π above in θ1 and 2π below in θ4 gives exactly those shifts; θ̇3 = 0 and
+    J θ̇_d = ẋ_d (1e-12)."""
+    theta3 = 0.35
+    p, v, _ = quintic_tip_path(4.0, PATH_START, PATH_GOAL, 10.0)
+    q = inverse_kinematics(p, theta3, elbow, shoulder)
+    anchor = q + np.array([2 * math.pi, 0.0, 0.0, -2 * math.pi])
+    ref = OrbitAngleReference(anchor, theta3, elbow, shoulder)
+    ctx = ref.CreateDefaultContext()
+    ref.get_input_port().FixValue(ctx, np.concatenate([p, v]))
+    out = ref.get_output_port().Eval(ctx)
+    np.testing.assert_allclose(out[:4], anchor, rtol=0, atol=1e-12)
+    assert out[2] == theta3 and out[6] == 0.0
+    np.testing.assert_allclose(tip_jacobian(out[:4]) @ out[4:], v, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(forward_kinematics(out[:4]), p, rtol=0, atol=1e-12)
+
+
+def test_the_anchor_is_refreshed_every_unwrap_period_from_t_0():
+    """The anchor (discrete state) starts at q_start and, at t = 0, k·period, becomes θ_d."""
+    p, v, _ = quintic_tip_path(4.0, PATH_START, PATH_GOAL, 10.0)
+    q = inverse_kinematics(p, 0.0, -1, 1)
+    ref = OrbitAngleReference(q + 0.01, 0.0, -1, 1, unwrap_period_s=0.25)
+    sim = Simulator(ref)
+    ctx = sim.get_mutable_context()
+    ref.get_input_port().FixValue(ctx, np.concatenate([p, v]))
+    np.testing.assert_array_equal(ctx.get_discrete_state_vector().value(), q + 0.01)
+    sim.AdvanceTo(0.1)
+    np.testing.assert_allclose(ctx.get_discrete_state_vector().value(), q, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda: OrbitAngleReference(np.zeros(4), unwrap_period_s=0.0), "unwrap_period_s must be finite and > 0"),
+        (lambda: OrbitAngleReference(np.zeros(4), unwrap_period_s=math.inf), "unwrap_period_s must be finite and > 0"),
+        (lambda: OrbitAngleReference(np.zeros(4), elbow=0), "elbow and shoulder must be"),
+        (lambda: OrbitAngleReference(np.zeros(4), shoulder=2), "elbow and shoulder must be"),
+        (lambda: OrbitAngleReference([0.0, math.nan, 0.0, 0.0]), "q_start must be a vector of finite angles"),
+        (lambda: OrbitAngleReference(np.zeros((2, 2))), "q_start must be a vector of finite angles"),
+        (lambda: ResolvedRateReference([]), "q_start must be a vector of finite angles"),
+        (lambda: ResolvedRateReference([0.0, math.inf]), "q_start must be a vector of finite angles"),
+    ],
+)
+def test_references_refuse_bad_arguments(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()
+
+
+class _LinearPlan:
+    """A hand-made orbit plan: θ3(s) = 0.1 + 0.2 s on [0, 1] (clipped), θ3'(s) = 0.2 inside (0, 1), 0 outside."""
+
+    def theta3(self, s):
+        return 0.1 + 0.2 * np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
+
+    def dtheta3_ds(self, s):
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        return np.where((s > 0.0) & (s < 1.0), 0.2, 0.0)
+
+
+@pytest.mark.parametrize("s_true, s_used", [(0.3, 0.3), (0.75, 0.75), (-0.05, 0.0), (1.05, 1.0)])
+def test_planned_orbit_reference_reads_s_off_the_tip(s_true, s_used):
+    """s = (x_d − x_i)·Δ/|Δ|² clipped to [0, 1], ṡ = ẋ_d·Δ/|Δ|²: θ3 = θ3(s) of the plan, θ̇3 = θ3'(s) ṡ,
+    FK(θ_d) = x_d and J θ̇_d = ẋ_d (1e-12), against a hand-made linear plan."""
+    from diagrams.systems.references import PlannedOrbitReference
+
+    delta = PATH_GOAL - PATH_START
+    p = PATH_START + s_true * delta + np.array([0.0, 0.0, 0.0])
+    s_dot = 0.07
+    v = s_dot * delta + np.array([0.01, -0.02, 0.0])  # a velocity off the path too: ṡ is its projection
+    s_dot_hand = float(v @ delta / (delta @ delta))
+    q0 = inverse_kinematics(p, 0.1 + 0.2 * s_used, -1, 1)
+    ref = PlannedOrbitReference(q0, _LinearPlan(), PATH_START, PATH_GOAL, -1, 1)
+    ctx = ref.CreateDefaultContext()
+    ref.get_input_port().FixValue(ctx, np.concatenate([p, v]))
+    out = ref.get_output_port().Eval(ctx)
+    assert out[2] == pytest.approx(0.1 + 0.2 * s_used, abs=1e-12)
+    inside = 0.0 < s_used < 1.0
+    assert out[6] == pytest.approx(0.2 * s_dot_hand if inside else 0.0, abs=1e-12)
+    np.testing.assert_allclose(forward_kinematics(out[:4]), p, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(tip_jacobian(out[:4]) @ out[4:], v, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(out[:4], q0, rtol=0, atol=1e-12)  # unwrapped to the anchor q0

@@ -89,3 +89,52 @@ def test_the_sample_after_an_update_is_what_sets_the_peak():
     without = simulation.simulate_move(s, diagram=arm).summary()["max_abs_torque_Nm"]
     assert all(a >= b for a, b in zip(with_hold, without))
     assert max(a / b for a, b in zip(with_hold, without)) > 1 + 1e-3
+
+
+# --------------------------------------------------------------------------- #
+# The RunMonitor on its own: ports, the layout of its maxima, fold_final and reset
+# --------------------------------------------------------------------------- #
+def _monitor():
+    from diagrams.arm.kinematics import forward_kinematics_point
+
+    mon = RunMonitor(4, lambda q: forward_kinematics_point(q))
+    ctx = mon.CreateDefaultContext()
+    return mon, ctx
+
+
+def _fix(mon, ctx, tau, q, v, tip_d):
+    mon.GetInputPort("torque").FixValue(ctx, tau)
+    mon.GetInputPort("measured_state").FixValue(ctx, np.concatenate([q, v]))
+    mon.GetInputPort("tip_desired_state").FixValue(ctx, np.concatenate([tip_d, [7.0, 7.0, 7.0]]))
+
+
+def test_run_monitor_ports_and_initial_maxima():
+    mon, ctx = _monitor()
+    ins = {mon.get_input_port(i).get_name(): mon.get_input_port(i).size() for i in range(mon.num_input_ports())}
+    assert ins == {"torque": 4, "measured_state": 8, "tip_desired_state": 6}
+    assert mon.GetOutputPort("stats").size() == 9  # 2n + 1
+    st = mon.stats(ctx)
+    assert st.max_abs_torque_Nm.tolist() == [0.0] * 4 and st.max_tip_error_m == 0.0 and st.max_abs_joint_rate_rad_s.tolist() == [0.0] * 4
+
+
+def test_fold_final_takes_absolute_maxima_per_joint_and_the_tip_error_from_the_state_and_x_d():
+    """Two folds: |τ| and |θ̇| per joint keep the larger of the two samples; the tip error is
+    |FK(θ) − x_d| (eq. 1 by hand), x_d the first three entries of tip_desired_state (the
+    velocity, set to 7, is not used); reset starts afresh.  Exact up to 1e-12 m."""
+    from diagrams.arm.parameters import NASA_ARM
+
+    L1_M, L2_M = NASA_ARM.L1_m, NASA_ARM.L2_m
+    mon, ctx = _monitor()
+    q = np.array([0.0, 0.0, 0.0, 0.0])  # straight up: the tip at (0, 0, L1 + L2)
+    _fix(mon, ctx, [-3.0, 1.0, 0.5, -0.25], q, [0.1, -0.2, 0.3, -0.4], [0.0, 0.0, L1_M + L2_M - 0.25])
+    mon.fold_final(ctx)
+    q2 = np.array([0.0, 0.5 * np.pi, 0.0, 0.0])  # shoulder pitch 90°: the arm along x
+    _fix(mon, ctx, [1.0, -2.0, 0.25, 0.5], q2, [-0.05, 0.6, -0.1, 0.2], [L1_M + L2_M, 0.0, 0.0])
+    mon.fold_final(ctx)
+    st = mon.stats(ctx)
+    np.testing.assert_array_equal(st.max_abs_torque_Nm, [3.0, 2.0, 0.5, 0.5])
+    np.testing.assert_array_equal(st.max_abs_joint_rate_rad_s, [0.1, 0.6, 0.3, 0.4])
+    assert abs(st.max_tip_error_m - 0.25) < 1e-12
+    np.testing.assert_allclose(mon.GetOutputPort("stats").Eval(ctx), [3.0, 2.0, 0.5, 0.5, st.max_tip_error_m, 0.1, 0.6, 0.3, 0.4], rtol=0, atol=0)
+    mon.reset(ctx)
+    assert mon.stats(ctx).max_abs_torque_Nm.tolist() == [0.0] * 4 and mon.stats(ctx).max_tip_error_m == 0.0

@@ -40,3 +40,60 @@ def test_quintic_source_structure_and_outputs():
     ctx.SetTime(12.0)
     np.testing.assert_array_equal(src.GetOutputPort("position").Eval(ctx), GOAL)  # holds the goal after T
     np.testing.assert_array_equal(src.GetOutputPort("velocity").Eval(ctx), np.zeros(3))
+
+
+def _minimum_jerk(t, T):
+    """s, ṡ, s̈ of 10τ³ − 15τ⁴ + 6τ⁵ by hand, τ = t/T clipped to [0, 1]."""
+    tau = min(max(t / T, 0.0), 1.0)
+    inside = 0.0 < t / T < 1.0
+    s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+    sd = (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / T if inside else 0.0
+    sdd = (60 * tau - 180 * tau**2 + 120 * tau**3) / T**2 if inside else 0.0
+    return s, sd, sdd
+
+
+def test_each_axis_follows_its_own_component_of_goal_minus_start():
+    """Against the hand quintic: position (1 − s) start + s goal, velocity ṡ (goal − start),
+    acceleration s̈ (goal − start), per axis (x, y, z distinct); tip_state = [position; velocity].
+    1e-12 m (the same polynomial evaluated in another order)."""
+    start, goal, T = np.array([0.1, -0.7, 0.9]), np.array([0.4, 0.5, -0.3]), 2.5
+    src = QuinticTrajectorySource(start, goal, T)
+    assert src.duration_s == T
+    ctx = src.CreateDefaultContext()
+    for t in (0.0, 0.3, 1.0, 1.25, 2.1, 2.5, 3.0):
+        ctx.SetTime(t)
+        s, sd, sdd = _minimum_jerk(t, T)
+        p, v, a = (1 - s) * start + s * goal, sd * (goal - start), sdd * (goal - start)
+        np.testing.assert_allclose(src.GetOutputPort("position").Eval(ctx), p, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(src.GetOutputPort("velocity").Eval(ctx), v, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(src.GetOutputPort("acceleration").Eval(ctx), a, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(src.GetOutputPort("tip_state").Eval(ctx), np.concatenate([p, v]), rtol=0, atol=1e-12)
+    ctx.SetTime(T)
+    np.testing.assert_array_equal(src.GetOutputPort("tip_state").Eval(ctx)[:3], goal)  # exact at the end
+    ctx.SetTime(0.0)
+    np.testing.assert_array_equal(src.GetOutputPort("tip_state").Eval(ctx)[:3], start)
+
+
+def test_bad_ends_and_durations_are_refused():
+    import math
+
+    import pytest
+
+    with pytest.raises(ValueError, match="3-vectors"):
+        QuinticTrajectorySource([0.0, 1.0], GOAL, 1.0)
+    with pytest.raises(ValueError, match="3-vectors"):
+        QuinticTrajectorySource(START, [0.0, 1.0, 2.0, 3.0], 1.0)
+    for T in (0.0, -1.0, math.inf, math.nan):
+        with pytest.raises(ValueError):
+            QuinticTrajectorySource(START, GOAL, T)
+
+
+def test_the_source_keeps_its_own_copy_of_the_ends():
+    start, goal = START.copy(), GOAL.copy()
+    src = QuinticTrajectorySource(start, goal, 1.0)
+    start[:] = 9.0
+    goal[:] = 9.0
+    ctx = src.CreateDefaultContext()
+    np.testing.assert_array_equal(src.GetOutputPort("position").Eval(ctx), START)
+    ctx.SetTime(1.0)
+    np.testing.assert_array_equal(src.GetOutputPort("position").Eval(ctx), GOAL)
