@@ -354,3 +354,104 @@ def test_task_scenarios_refuse_the_single_move_diagram_paths():
         simulate(s, diagram=arm)
     with pytest.raises(ValueError, match="runs on its own diagram"):
         simulate(s, reference="leafsystem")
+
+
+# --------------------------------------------------------------------------- #
+# SimulationResult on hand-made samples: the summary's keys and values, the defaults a result
+# built from samples takes, log.npz's arrays, and the sample thinning (no simulation: fast)
+# --------------------------------------------------------------------------- #
+def _result(**kw):
+    from diagrams.simulation.diagram import SimulationResult
+
+    t = np.array([0.0, 0.5, 1.0])
+    q = np.array([[0.0, 0.0, 0.1, 0.0], [0.0, 0.5 * np.pi, -0.3, 0.0], [0.0, 0.5 * np.pi, 0.2, 0.0]])
+    v = np.array([[0.1, -0.2, 0.0, 0.3], [-0.5, 0.2, 0.1, 0.0], [0.0, 0.0, 0.0, -0.05]])
+    tau = np.array([[1.0, -2.0, 3.0, 0.0], [-4.0, 1.0, 0.0, 0.5], [0.0, 0.0, -1.0, 0.0]])
+    tip = kin.forward_kinematics(q)
+    tip_d = tip + np.array([[0.0, 0.0, 0.01], [0.03, 0.04, 0.0], [0.0, 0.0, 0.0]])
+    args = dict(
+        t=t, q=q, v=v, tau=tau, tip=tip, tip_desired=tip_d, q_desired=q, v_desired=-v,
+        gain_update_times=np.array([0.0, 0.25]), gain_updates=2, sim_time_s=1.0, wall_time_s=0.3,
+        goal=tip[-1] + np.array([0.0, 0.0, 0.002]), integrator_steps=17,
+    )
+    args.update(kw)
+    return SimulationResult(**args)
+
+
+def test_a_result_from_samples_takes_its_maxima_and_finals_from_them():
+    """Without stats: per-joint max |τ|, max |θ̇| (the summary's max_joint_rate is the largest
+    over joints), the largest |tip − x_d| (0.05 m: the 3-4-5 row), final q/v the last sample's,
+    τ_applied = τ, the θ3 range and the reference's own tip deviation (0: q_desired = q)."""
+    r = _result()
+    np.testing.assert_array_equal(r.peak_torque_Nm, [4.0, 2.0, 3.0, 0.5])
+    s = r.summary()
+    assert s["max_abs_torque_Nm"] == [4.0, 2.0, 3.0, 0.5]
+    assert s["max_joint_rate_rad_s"] == 0.5
+    assert s["max_tip_error_m"] == pytest.approx(0.05, abs=1e-15)
+    assert s["final_tip_error_m"] == pytest.approx(0.002, abs=1e-15)
+    assert s["final_joint_angles_rad"] == r.q[-1].tolist()
+    assert s["orbit_angle_range_rad"] == [-0.3, 0.2]
+    assert s["max_reference_tip_deviation_m"] == pytest.approx(0.05, abs=1e-15)  # |FK(q_d) − x_d|, q_d = q
+    assert s["gain_updates"] == 2 and s["integrator_steps"] == 17 and s["sim_time_s"] == 1.0 and s["wall_time_s"] == 0.3
+    assert s["saturated"] is False and s["max_joint_limit_violation_rad"] == 0.0
+    for key in ("max_torque_rate_Nm_s", "min_clearance_m", "steady_contact_force_N", "max_contact_force_N", "contact_force_settled"):
+        assert s[key] is None, key
+    assert r.tau_applied is r.tau
+    np.testing.assert_array_equal(r.final_v, r.v[-1])
+
+
+def test_the_summary_takes_final_values_from_the_final_context_not_the_samples():
+    final_q = np.array([0.0, 0.0, 0.0, 0.0])  # straight up: FK (0, 0, 2)
+    r = _result(final_q=final_q, final_v=np.zeros(4), goal=np.array([0.0, 0.0, 1.5]))
+    s = r.summary()
+    assert s["final_joint_angles_rad"] == [0.0] * 4
+    assert s["final_tip_error_m"] == pytest.approx(0.5, abs=1e-15)
+    # a tracked point given (the full arm's tool frame) replaces FK(final_q)
+    assert _result(final_tip_m=np.array([0.0, 0.0, 1.0]), goal=np.array([0.0, 0.0, 1.5])).summary()["final_tip_error_m"] == pytest.approx(0.5)
+
+
+def test_saturation_is_strictly_above_the_effort_limit():
+    at = _result(tau=np.array([[EFFORT_LIMIT_NM, 0, 0, 0]] * 3, dtype=float))
+    above = _result(tau=np.array([[0, -np.nextafter(EFFORT_LIMIT_NM, np.inf), 0, 0]] * 3, dtype=float))
+    assert at.saturated is False and at.summary()["saturated"] is False
+    assert above.saturated is True and above.summary()["saturated"] is True
+
+
+def test_the_summary_keeps_optional_values_and_arm_extras():
+    r = _result(
+        max_torque_rate_Nm_s=12.5, min_clearance_m=0.04, steady_contact_force_N=3.0, max_contact_force_N=4.5,
+        contact_force_settled=True, max_joint_limit_violation_rad=0.01, orbit_angle_range_rad=(-1.0, 2.0),
+        max_reference_tip_deviation_m=1e-9, extra_summary={"max_orientation_error_rad": 0.2},
+    )
+    s = r.summary()
+    assert (s["max_torque_rate_Nm_s"], s["min_clearance_m"], s["steady_contact_force_N"], s["max_contact_force_N"]) == (12.5, 0.04, 3.0, 4.5)
+    assert s["contact_force_settled"] is True and s["max_joint_limit_violation_rad"] == 0.01
+    assert s["orbit_angle_range_rad"] == [-1.0, 2.0] and s["max_reference_tip_deviation_m"] == 1e-9
+    assert s["max_orientation_error_rad"] == 0.2
+
+
+def test_log_npz_holds_the_named_arrays(tmp_path):
+    r = _result(tau_applied=np.full((3, 4), 7.0))
+    r.save_npz(tmp_path / "log.npz")
+    with np.load(tmp_path / "log.npz") as z:
+        assert set(z.files) == {"t", "q", "v", "tau", "tau_applied", "tip", "tip_desired", "q_desired", "v_desired", "gain_update_times"}
+        for name in z.files:
+            np.testing.assert_array_equal(z[name], getattr(r, name), err_msg=name)
+    r = _result(clearance_m=np.array([0.1, 0.2, 0.3]), contact_force_N=np.ones((3, 3)), contact_normal_force_N=np.ones(3))
+    r.save_npz(tmp_path / "log2.npz")
+    with np.load(tmp_path / "log2.npz") as z:
+        assert {"clearance_m", "contact_force_N", "contact_normal_force_N"} <= set(z.files)
+        np.testing.assert_array_equal(z["clearance_m"], [0.1, 0.2, 0.3])
+
+
+def test_thin_keeps_the_sample_nearest_each_multiple_and_the_last():
+    from diagrams.simulation.diagram import _last_of_each_instant, _thin
+
+    t = np.array([0.0, 0.08, 0.11, 0.19, 0.26, 0.31, 0.33])
+    # multiples of 0.1: 0 -> 0.0; 0.1 -> 0.11 (nearer than 0.08); 0.2 -> 0.19 (nearer than 0.26); 0.3 -> 0.31; and the last, 0.33
+    assert _thin(t, 0.1).tolist() == [0, 2, 3, 5, 6]
+    assert _thin(np.array([0.0, 0.07, 0.12]), 0.1).tolist() == [0, 2]  # 0.1 -> 0.12 (above it, nearer)
+    assert _thin(np.array([0.0, 0.09, 0.14, 0.2]), 0.1).tolist() == [0, 1, 3]  # 0.1 -> 0.09 (below it, nearer)
+    assert _thin(np.zeros(0), 0.1).tolist() == []
+    t2, cols = _last_of_each_instant(np.array([0.0, 0.5, 1.0, 1.0]), {"x": np.array([1, 2, 3, 4])})
+    assert t2.tolist() == [0.0, 0.5, 1.0] and cols["x"].tolist() == [1, 2, 4]
