@@ -86,3 +86,51 @@ def test_diagram_linearization_takes_explicit_gains(rng):
     d = linearize_closed_loop_diagram(q, gains_to_vector(Kp, Kr))
     A = closed_loop_matrix(mass_matrix(q), Kp, Kr)
     np.testing.assert_allclose(d.A, A, rtol=0, atol=1e-10 * np.abs(A).max())
+
+
+def test_the_payload_is_in_the_linearised_plant_and_the_output_is_the_state():
+    """With a 30 kg payload, explicit gains: A = [[0, I], [−M⁻¹Kp, −M⁻¹Kr]] with M(q, 30 kg) of the
+    closed form (1e-10 relative); C = I (the output is the plant state), no inputs."""
+    q = CONFIGS[0]
+    Kp, Kr = joint_gains(mass_matrix(q), EQUAL_07)
+    d = linearize_closed_loop_diagram(q, gains_to_vector(Kp, Kr), payload_mass_kg=30.0)
+    A = closed_loop_matrix(mass_matrix(q, 30.0), Kp, Kr)
+    np.testing.assert_allclose(d.A, A, rtol=0, atol=1e-10 * np.abs(A).max())
+    np.testing.assert_array_equal(d.C, np.eye(8))
+    assert d.B.shape == (8, 0)
+    # ModalPoles become gains on M(q) with the payload: the assigned poles again
+    p = linearize_closed_loop_diagram(q, POLES, payload_mass_kg=30.0)
+    assert match_poles(control.poles(p), POLES.s_plane())[1].max() <= 1e-8
+
+
+def test_the_held_loop_holds_q_at_rest_with_the_named_sources():
+    """add_held_setpoint_loop: the desired state is [q, 0], the gains source is named gains and
+    defaults to zeros; with the plant at q the controller's torque is 0 (eq. 9 at e = 0)."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from diagrams.simulation.held_pose import add_held_setpoint_loop
+
+    q = CONFIGS[2]
+    builder = DiagramBuilder()
+    plant, held = add_held_setpoint_loop(builder, q)
+    diagram = builder.Build()
+    ctx = diagram.CreateDefaultContext()
+    assert held.get_name() == "gains" and plant.get_name() == "plant"
+    np.testing.assert_array_equal(held.get_source_value(held.GetMyContextFromRoot(ctx)).value(), np.zeros(32))
+    desired = diagram.GetSubsystemByName("desired_state")
+    np.testing.assert_array_equal(desired.get_source_value(desired.GetMyContextFromRoot(ctx)).value(), np.concatenate([q, np.zeros(4)]))
+    Kp, Kr = joint_gains(mass_matrix(q), EQUAL_07)
+    held.get_mutable_source_value(held.GetMyMutableContextFromRoot(ctx)).SetFromVector(gains_to_vector(Kp, Kr))
+    plant_ctx = plant.GetMyMutableContextFromRoot(ctx)
+    plant.SetPositions(plant_ctx, q)
+    ctl = diagram.GetSubsystemByName("modal_controller")
+    np.testing.assert_allclose(ctl.GetOutputPort("torque").Eval(ctl.GetMyContextFromRoot(ctx)), np.zeros(4), atol=1e-12)
+    plant.SetPositions(plant_ctx, q + np.array([0.01, 0, 0, 0]))  # and a displaced arm is pushed back: τ = −Kp e
+    np.testing.assert_allclose(ctl.GetOutputPort("torque").Eval(ctl.GetMyContextFromRoot(ctx)), -Kp[:, 0] * 0.01, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("kwargs", [dict(payload_mass_kg=-1.0), dict(payload_mass_kg=101.0), dict(q=[0.0, 1.0, 0.0]), dict(gains=np.zeros(31))])
+def test_bad_arguments_are_refused_before_building(kwargs):
+    args = dict(q=CONFIGS[0], gains=POLES, payload_mass_kg=0.0) | kwargs
+    with pytest.raises(ValueError):
+        linearize_closed_loop_diagram(**args)
