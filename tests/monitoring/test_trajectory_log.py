@@ -197,3 +197,79 @@ def test_a_trajectory_swapped_into_the_source_behind_the_logs_back_raises():
     src.UpdateTrajectory(b)
     with pytest.raises(RuntimeError, match="serves another trajectory"):
         TrajectoryLog(_Clock([0.0, 0.5, 1.0]), a, source=src, name="x").FindLog(None)
+
+
+# --------------------------------------------------------------------------- #
+# TrajectoryLog on a stub clock and a hand trajectory: y = [t², −t²] on [1, 3] (cubic Hermite
+# reproduces a quadratic exactly), so ẏ = [2t, −2t] inside [1, 3], ends included, and 0 outside
+# --------------------------------------------------------------------------- #
+class _Clock:
+    """A stand-in for a VectorLogSink: FindLog(context) returns a log with the given sample times."""
+
+    def __init__(self, times):
+        self.times = np.asarray(times, dtype=float)
+
+    def FindLog(self, context):  # noqa: N802
+        from diagrams.monitoring.trajectory_log import SampledLog
+
+        return SampledLog(self.times, np.zeros((1, len(self.times))))
+
+
+def _square():
+    from pydrake.trajectories import PiecewisePolynomial
+
+    return PiecewisePolynomial.CubicHermite([1.0, 3.0], np.array([[1.0, 9.0], [-1.0, -9.0]]), np.array([[2.0, 6.0], [-2.0, -6.0]]))
+
+
+def test_the_log_rows_are_the_values_then_the_rates_and_the_rate_is_zero_only_outside_the_span():
+    from diagrams.monitoring.trajectory_log import TrajectoryLog
+
+    t = np.array([0.0, 0.5, 1.0, 2.0, 3.0, 3.5])
+    log = TrajectoryLog(_Clock(t), _square(), name="ref").FindLog(None)
+    assert log.num_samples() == 6 and log.data().shape == (4, 6)
+    np.testing.assert_array_equal(log.sample_times(), t)
+    clipped = np.clip(t, 1.0, 3.0)  # a trajectory holds its end values outside its span
+    np.testing.assert_allclose(log.data()[0], clipped**2, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(log.data()[1], -(clipped**2), rtol=0, atol=1e-12)
+    inside = (t >= 1.0) & (t <= 3.0)
+    np.testing.assert_allclose(log.data()[2], np.where(inside, 2 * t, 0.0), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(log.data()[3], np.where(inside, -2 * t, 0.0), rtol=0, atol=1e-12)
+
+
+def test_an_empty_clock_gives_an_empty_log_of_twice_the_rows():
+    from diagrams.monitoring.trajectory_log import TrajectoryLog
+
+    log = TrajectoryLog(_Clock([]), _square()).FindLog(None)
+    assert log.data().shape == (4, 0) and log.num_samples() == 0
+
+
+def test_the_log_is_cached_per_sample_times_and_forgotten_on_a_swap():
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from diagrams.monitoring.trajectory_log import TrajectoryLog
+
+    clock = _Clock([1.0, 2.0])
+    tl = TrajectoryLog(clock, _square(), name="a")
+    first = tl.FindLog(None)
+    assert tl.FindLog(None) is first  # the same times: the same object
+    clock.times = np.array([1.0, 2.5])
+    second = tl.FindLog(None)
+    assert second is not first
+    np.testing.assert_allclose(second.data()[0], [1.0, 6.25], atol=1e-12)
+    other = PiecewisePolynomial.FirstOrderHold([1.0, 3.0], np.array([[0.0, 2.0], [0.0, 0.0]]))  # y1 = t − 1
+    tl.set_trajectory(other)
+    assert tl.trajectory is other
+    third = tl.FindLog(None)
+    np.testing.assert_allclose(third.data()[0], [0.0, 1.5], atol=1e-12)
+    np.testing.assert_allclose(third.data()[2], [1.0, 1.0], atol=1e-12)  # its own derivative, not the old one's
+    assert tl.get_name() == "a"
+    tl.set_name("b")
+    assert tl.get_name() == "b"
+
+
+def test_a_sampled_log_holds_its_arrays():
+    from diagrams.monitoring.trajectory_log import SampledLog
+
+    t, d = np.array([0.0, 1.0, 2.0]), np.arange(6.0).reshape(2, 3)
+    log = SampledLog(t, d)
+    assert log.sample_times() is t and log.data() is d and log.num_samples() == 3
