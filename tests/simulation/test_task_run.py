@@ -152,3 +152,75 @@ def test_per_segment_numbers_agree_with_the_logged_arrays(numeric_task):
     whole = r.summary()
     np.testing.assert_array_equal(np.max([n["max_abs_torque_Nm"] for n in segs], axis=0), whole["max_abs_torque_Nm"])
     assert max(n["max_tip_error_m"] for n in segs) == whole["max_tip_error_m"]
+
+
+# --------------------------------------------------------------------------- #
+# The TaskResult's own records: segments_summary's keys and values, task_time_s, log.npz's
+# segment_times_s, the boundary times, the final goal, and the pole scale held at each switch
+# --------------------------------------------------------------------------- #
+TASK_GOALS = [[-0.6, 1.1, 0.3], [-0.3, 1.2, 0.0], [-0.6, 1.1, 0.2]]
+
+
+def test_segments_summary_holds_each_segments_path_times_and_payloads(numeric_task):
+    """NUMERIC_TASK by hand: starts at 0, 2.5, 4.5 s (T + dwell = 2.5, 2.0, 2.5 s), payloads 0, 60, 0 kg,
+    goals as written, each start the previous goal, distance |goal − start|."""
+    r = numeric_task
+    segs = r.summary()["segments"]
+    assert [s["index"] for s in segs] == [0, 1, 2]
+    starts = [[-0.8, 1.0, 0.6]] + TASK_GOALS[:2]
+    expect_times = [(0.0, 2.0, 2.5), (2.5, 4.0, 4.5), (4.5, 6.5, 7.0)]
+    for s, start, goal, (t0, t1, t2), T, m in zip(segs, starts, TASK_GOALS, expect_times, (2.0, 1.5, 2.0), (0.0, 60.0, 0.0)):
+        assert s["start_m"] == pytest.approx(start, abs=1e-15) and s["goal_m"] == pytest.approx(goal, abs=1e-15)
+        assert (s["t_start_s"], s["t_move_end_s"], s["t_end_s"]) == pytest.approx((t0, t1, t2), abs=1e-12)
+        assert s["duration_s"] == T and s["dwell_s"] == 0.5 and s["duration_auto"] is False
+        assert s["distance_m"] == pytest.approx(float(np.linalg.norm(np.subtract(goal, start))), rel=1e-15)
+        assert s["payload_mass_kg"] == m and s["controller_payload_mass_kg"] == m
+        assert s["omega_rad_s"] is None and "plan" not in s
+        for key in ("max_abs_torque_Nm", "max_tip_error_m", "final_tip_error_m"):
+            assert key in s, key
+    assert r.summary()["task_time_s"] == pytest.approx(7.0, abs=1e-12)
+    assert r.boundary_times_s == pytest.approx([2.5, 4.5], abs=1e-12)
+    np.testing.assert_array_equal(r.goal, TASK_GOALS[-1])  # the final tip error is against the last goal
+    assert r.summary()["final_tip_error_m"] == pytest.approx(float(np.linalg.norm(r.tip[-1] - np.array(TASK_GOALS[-1]))), abs=1e-9)
+
+
+def test_the_task_log_adds_the_segment_times(numeric_task, tmp_path):
+    r = numeric_task
+    r.save_npz(tmp_path / "log.npz")
+    with np.load(tmp_path / "log.npz") as z:
+        np.testing.assert_allclose(z["segment_times_s"], [[0.0, 2.0, 2.5], [2.5, 4.0, 4.5], [4.5, 6.5, 7.0]], atol=1e-12)
+        np.testing.assert_array_equal(z["q"], r.q)
+        np.testing.assert_array_equal(z["tau_applied"], r.tau_applied)
+
+
+def test_the_pole_scale_is_one_at_every_switch_of_a_fixed_omega_task(numeric_task):
+    for sw in numeric_task.switches:
+        assert sw.pole_scale == (1.0, 1.0)
+
+
+def test_a_segments_own_omega_scales_the_poles_from_that_instant():
+    """A resolved segment with its own ω (as an auto plan gives) sets k = ω_seg / ω_first at its
+    start: the gains after the switch are (k·3)² M and 2·1·(k·3) M (eq. 11 by hand, closed-form M)."""
+    import dataclasses
+
+    from diagrams.planning.task_path import resolve_task
+    from diagrams.simulation.task_run import simulate_task
+
+    s = scenario_from_yaml(NUMERIC_TASK)
+    segs = resolve_task(s)
+    segs = [dataclasses.replace(seg, omega_rad_s=w) for seg, w in zip(segs, (3.0, 4.5, 1.5))]
+    r = simulate_task(s, segments=segs)
+    assert [sw.pole_scale for sw in r.switches] == [(1.0, 1.5), (1.5, 0.5)]
+    for sw, w in zip(r.switches, (4.5, 1.5)):
+        q = r.boundary_states[sw.segment - 1][1]
+        M = mass_matrix(q, sw.plant_payload_kg[1])
+        Kp, Kr = gains_from_vector(sw.gains[1])
+        np.testing.assert_allclose(Kp, w * w * M, rtol=0, atol=1e-9 * w * w * np.abs(M).max())
+        np.testing.assert_allclose(Kr, 2 * w * M, rtol=0, atol=1e-9 * 2 * w * np.abs(M).max())
+
+
+def test_simulate_task_refuses_a_scenario_without_a_task():
+    from diagrams.simulation.task_run import simulate_task
+
+    with pytest.raises(ValueError, match="needs a scenario with a task"):
+        simulate_task(Scenario())
