@@ -66,3 +66,94 @@ def test_a_worker_closed_after_its_job_was_handed_over_leaves_nothing_running(re
     assert proc.poll() is not None and not w._thread.is_alive()
     assert w.wait() == (None, "stopped before it finished")
     assert not (tmp_path / "overview.png").exists()
+
+
+# --------------------------------------------------------------------------- #
+# The job's contents, and the caller's side against stub workers (no simulation: a hand-made result)
+# --------------------------------------------------------------------------- #
+def _stub_result():
+    import types
+
+    import numpy as np
+
+    return types.SimpleNamespace(
+        t=np.array([0.0, 1.0]), tip=np.zeros((2, 3)), tip_desired=np.ones((2, 3)), tau=np.array([[1.0, 2.0], [3.0, -4.0]]),
+        q=np.zeros((2, 2)), gain_update_times=np.array([0.0]), peak_torque_Nm=np.array([3.0, 4.0]), boundary_times_s=None,
+        extra_summary={"arm": "full"}, stats=types.SimpleNamespace(max_tip_error_m=0.25), v=np.ones((2, 2)),
+    )
+
+
+def test_overview_data_takes_the_plotted_fields_that_exist_and_the_max_tip_error():
+    r = _stub_result()
+    data = plot_worker.overview_data(r)
+    assert set(data) == {"t", "tip", "tip_desired", "tau", "q", "gain_update_times", "peak_torque_Nm", "extra_summary", "max_tip_error_m"}
+    assert data["max_tip_error_m"] == 0.25 and data["tau"] is r.tau  # boundary_times_s (None) and v (not plotted) left out
+    del r.stats
+    assert "max_tip_error_m" not in plot_worker.overview_data(r)
+
+
+def test_result_view_gives_back_the_attributes_and_the_stats():
+    data = plot_worker.overview_data(_stub_result())
+    view = plot_worker.result_view(data)
+    assert view.stats.max_tip_error_m == 0.25 and not hasattr(view, "max_tip_error_m")
+    assert view.tau is data["tau"] and view.extra_summary == {"arm": "full"}
+    assert not hasattr(plot_worker.result_view({"t": 1}), "stats")
+
+
+def test_the_worker_is_handed_the_data_the_title_and_the_folder(tmp_path):
+    """A stub worker unpickles its stdin into a file and answers ok after writing overview.png."""
+    import pickle
+
+    code = (
+        "import pickle, sys, pathlib; job = pickle.loads(sys.stdin.buffer.read()); "
+        f"pathlib.Path({str(tmp_path / 'job.pkl')!r}).write_bytes(pickle.dumps(job)); "
+        "pathlib.Path(job['out_dir'], 'overview.png').write_bytes(b'png'); print('ok')"
+    )
+    path, why = plot_worker.OverviewWorker([sys.executable, "-c", code]).finish(_stub_result(), tmp_path, title="T\n2")
+    assert why is None and path == tmp_path / "overview.png"
+    job = pickle.loads((tmp_path / "job.pkl").read_bytes())
+    assert job["title"] == "T\n2" and job["out_dir"] == str(tmp_path) and job["data"]["max_tip_error_m"] == 0.25
+
+
+@pytest.mark.parametrize(
+    "tail, reason",
+    [
+        ("print('ok'); sys.exit(5)", "exit status 5"),  # wrote a file, said ok, but failed
+        ("print('not ok')", "exit status 0"),  # wrote a file but did not say ok
+    ],
+)
+def test_a_worker_that_did_not_finish_cleanly_leaves_no_file(tmp_path, tail, reason):
+    code = f"import sys, pathlib; sys.stdin.buffer.read(); pathlib.Path({str(tmp_path)!r}, 'overview.png').write_bytes(b'x'); {tail}"
+    path, why = plot_worker.OverviewWorker([sys.executable, "-c", code]).finish(_stub_result(), tmp_path)
+    assert path is None and why == reason
+    assert not (tmp_path / "overview.png").exists()
+
+
+def test_a_worker_that_does_not_answer_in_time_is_stopped_and_its_file_removed(tmp_path, monkeypatch):
+    monkeypatch.setattr(plot_worker, "TIMEOUT_S", 0.5)
+    code = f"import sys, time, pathlib; sys.stdin.buffer.read(); pathlib.Path({str(tmp_path)!r}, 'overview.png').write_bytes(b'x'); time.sleep(30)"
+    w = plot_worker.OverviewWorker([sys.executable, "-c", code])
+    proc = w._proc
+    path, why = w.finish(_stub_result(), tmp_path)
+    assert path is None and why == "no answer in 0.5 s"
+    assert proc.poll() is not None and not (tmp_path / "overview.png").exists()
+
+
+def test_the_default_command_is_this_module_by_the_same_python():
+    w = plot_worker.OverviewWorker(["true"])
+    assert w.command == ["true"]
+    w.close()
+    assert plot_worker.OverviewWorker.__init__.__defaults__ == (None,)
+    w = plot_worker.OverviewWorker.__new__(plot_worker.OverviewWorker)
+    import subprocess
+
+    class _NoStart:
+        def __init__(self, *a, **k):
+            raise OSError("no")
+
+    import unittest.mock as mock
+
+    with mock.patch.object(subprocess, "Popen", _NoStart):
+        w.__init__()
+    assert w.command == [sys.executable, "-m", "diagrams.plots.plot_worker"]
+    assert w.wait() == (None, "OSError: no")
