@@ -376,3 +376,66 @@ def test_sliders_exist_in_chromium_and_setting_one_moves_the_arm(meshcat, tmp_pa
         assert moved > 20.0, f"link 2 moved only {moved:.1f} px on the page"
     finally:
         tp.close()
+
+
+# --------------------------------------------------------------------------- #
+# Conventions of the pure functions that the tests above leave open
+# --------------------------------------------------------------------------- #
+def test_a_clamped_angle_stays_in_the_requested_turn_and_goes_to_the_nearer_edge():
+    """|θ3| ≤ α or |θ3 − π| ≤ α: a request 2π·k + x clamps to 2π·k + (the nearest edge to x), by hand."""
+    from diagrams.apps.teleoperation import _wrap
+
+    w = [0.5, 0.0, 1.2]
+    limits = kin.orbit_angle_limits(w)
+    alpha = float(limits.half_width_rad)
+    assert 0.1 < alpha < 1.4
+    for k in (-2, 0, 1, 3):
+        base = 2 * math.pi * k
+        for x, edge in ((alpha + 0.1, alpha), (-alpha - 0.1, -alpha), (math.pi - alpha - 0.1, math.pi - alpha), (-math.pi + alpha + 0.1, -math.pi + alpha)):
+            used, clamped = clamp_orbit_angle(limits, base + x)
+            assert clamped and used == pytest.approx(base + edge, abs=1e-9), (k, x)
+        assert clamp_orbit_angle(limits, base + 0.5 * alpha) == (base + 0.5 * alpha, False)
+    assert _wrap(-math.pi) == math.pi and _wrap(3 * math.pi) == pytest.approx(math.pi) and _wrap(0.25) == 0.25
+
+
+def test_the_clamp_message_names_the_request_and_the_angle_used():
+    w = [0.5, 0.0, 1.2]
+    alpha = float(kin.orbit_angle_limits(w).half_width_rad)
+    pose = teleop_step("positioning", w, None, alpha + 0.2, "auto", None)
+    assert pose.clamped and pose.reachable
+    assert pose.message.startswith(f"orbit angle {alpha + 0.2:.6g} rad is infeasible here (")
+    assert pose.message.endswith(f"using {alpha:.6g} rad")
+    assert pose.requested_orbit_angle_rad == alpha + 0.2 and pose.orbit_angle_rad == pytest.approx(alpha, abs=1e-12)
+    assert pose.q[2] == pytest.approx(alpha, abs=1e-12)  # the θ3 used is the pose's
+    assert teleop_step("positioning", w, None, 0.1, "auto", None).message == ""
+
+
+def test_a_partly_fixed_branch_keeps_the_fixed_label_and_picks_the_nearest_for_the_free_one():
+    """(elbow, 0): the elbow is kept; the shoulder is the one whose solution is nearest q_prev."""
+    p, theta3 = [0.3, 1.1, -0.4], 0.7
+    for elbow in (-1, 1):
+        for shoulder in (-1, 1):
+            q_prev = kin.inverse_kinematics(p, theta3, elbow, shoulder)
+            pose = teleop_step("positioning", p, None, theta3, (elbow, 0), q_prev)
+            assert pose.branch == (elbow, shoulder) and kin.branch_of(pose.q) == (elbow, shoulder)
+            np.testing.assert_allclose(pose.q, q_prev, atol=1e-12)
+            other = teleop_step("positioning", p, None, theta3, (-elbow, 0), q_prev)
+            assert other.branch[0] == -elbow
+
+
+def test_an_unreachable_full_arm_target_names_the_wrist_centre_and_keeps_q_prevs_orbit_angle():
+    q_prev = np.linspace(0.1, 0.7, 7)
+    pose = teleop_step("full", [0.0, 0.0, 2.3], [0.0, 0.0, 0.0], 1.0, "auto", q_prev)
+    assert "wrist centre" in pose.message and "tip position" not in pose.message
+    assert pose.requested_orbit_angle_rad == 1.0 and pose.orbit_angle_rad == q_prev[2]
+    assert pose.branch == tuple(int(x) for x in fk.branch_of(fk.wrap_angle(q_prev)))
+
+
+def test_the_arcs_have_n_points_and_fewer_than_two_are_refused():
+    from diagrams.apps.teleoperation import self_motion_arcs
+
+    pose = teleop_step("positioning", [-0.8, 1.0, 0.6], None, 0.0, "auto", None, n_circle=11)
+    assert [len(a) for a in pose.circle_orbit_angles_rad] == [11]
+    assert pose.circle_orbit_angles_rad[0][0] == -math.pi and pose.circle_orbit_angles_rad[0][-1] == math.pi
+    with pytest.raises(ValueError, match="points per arc must be >= 2, got 1"):
+        self_motion_arcs([-0.8, 1.0, 0.6], -1, 1, 1)
