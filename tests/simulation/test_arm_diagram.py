@@ -362,3 +362,80 @@ def test_no_logger_is_connected_to_the_trajectory_sources_and_applied_torque_sha
     driven = build_diagram(d)
     assert driven.step_loggers["applied_torque"] is not driven.step_loggers["torque"]
     assert isinstance(driven.step_loggers["applied_torque"], VectorLogSink)
+
+
+# --------------------------------------------------------------------------- #
+# Conventions stated by the docstrings: the loggers' clock, the divergence message, the initial
+# conditions a context gets, the gain updater's settings and wiring, systems_of_type
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("extra, expected", [([], 0.01), (["log_period_s=0.002"], 0.002), (["log_period_s=0.05"], 0.01), (["log_at=steps"], None)])
+def test_the_loggers_clock_is_the_finer_of_10_ms_and_the_log_period(extra, expected):
+    assert sample_period_s(load_scenario("fig4", extra)[1]) == expected
+
+
+def test_simulation_diverged_says_when_and_why():
+    e = SimulationDiverged(1.23456789, "non-finite state")
+    assert e.time_s == 1.23456789 and e.reason == "non-finite state"
+    assert str(e) == "simulation diverged at t = 1.23457 s (non-finite state)"
+    assert isinstance(e, RuntimeError)
+
+
+@pytest.fixture(scope="module")
+def loaded_arm():
+    """fig4 with a 20 kg payload modelled 50 % heavy and per-mode poles: built once."""
+    poles = "[{omega_rad_s: 2.0, zeta: 0.7}, {omega_rad_s: 2.5, zeta: 0.8}, {omega_rad_s: 3.0, zeta: 0.9}, {omega_rad_s: 3.5, zeta: 1.0}]"
+    _, s = load_scenario("fig4", ["payload_mass_kg=20", "controller_payload_error=0.5", f"modal_poles={poles}", "gain_update.mode=pitch_angle", "gain_update.threshold_deg=3"])
+    return s, build_diagram(s)
+
+
+def test_a_new_context_holds_the_start_at_rest_both_payloads_and_the_scenarios_poles(loaded_arm):
+    from diagrams.arm.kinematics import forward_kinematics
+    from diagrams.arm.model import payload_mass
+
+    s, arm = loaded_arm
+    for reuse in (False, True):
+        ctx = arm.create_context(reuse=reuse)
+        pc = arm.plant.GetMyContextFromRoot(ctx)
+        np.testing.assert_array_equal(arm.plant.GetPositions(pc), arm.q_start)
+        np.testing.assert_array_equal(arm.plant.GetVelocities(pc), np.zeros(4))
+        np.testing.assert_allclose(forward_kinematics(arm.q_start), s.start, atol=1e-9)
+        assert payload_mass(arm.plant, pc) == 20.0
+        uc = arm.gain_updater.GetMyContextFromRoot(ctx)
+        assert arm.gain_updater.model_payload_mass(uc) == pytest.approx(30.0, rel=1e-15)
+        assert arm.gain_updater.poles(uc) == scenario_poles(s)
+        assert arm.gain_updater.poles(uc).omega_rad_s == (2.0, 2.5, 3.0, 3.5)
+    assert arm.n_joints == 4
+    np.testing.assert_array_equal(arm.tip_position(arm.q_start), forward_kinematics(arm.q_start))
+
+
+def test_the_gain_updater_takes_the_scenarios_settings_and_reads_the_cxx_deviation(loaded_arm):
+    import math
+
+    from diagrams.simulation.arm_diagram import systems_of_type
+    from diagrams.systems.gain_updater import GainUpdater
+
+    s, arm = loaded_arm
+    upd = arm.gain_updater
+    assert upd.get_name() == "gain_updater" and upd.mode.value == "pitch_angle"
+    assert upd._threshold == pytest.approx(math.radians(3.0), rel=1e-15)
+    assert upd.HasInputPort("pitch_deviation") and upd.HasInputPort("desired_state")
+    assert upd.records_torque_after_update
+    assert systems_of_type(arm.diagram, GainUpdater) == [upd]
+    assert len(systems_of_type(arm.diagram, VectorLogSink)) >= 2  # nested diagrams are searched too
+
+
+def test_a_periodic_updater_has_no_deviation_input_and_needs_its_desired_state():
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from diagrams.arm.model import make_plant
+    from diagrams.simulation.arm_diagram import add_gain_updater, connect_gain_updater
+    from diagrams.systems.modal_controller import modal_controller_diagram
+
+    _, s = load_scenario("fig4", ["gain_update.mode=periodic", "gain_update.period_s=0.5"])
+    b = DiagramBuilder()
+    upd = add_gain_updater(b, s, make_plant(), controller=modal_controller_diagram())
+    assert not upd.HasInputPort("pitch_deviation") and upd._period == 0.5
+    src = b.AddSystem(ConstantVectorSource(np.zeros(8)))
+    with pytest.raises(ValueError, match="connect its desired_state too"):
+        connect_gain_updater(b, upd, src.get_output_port())
