@@ -160,3 +160,62 @@ def test_simulate_runs_the_full_arm_planned_orbit(planned, tmp_path, capsys):
     planned_theta3 = planned[1].theta3(np.linspace(0.0, 1.0, 2001))
     lo, hi = summary["orbit_angle_range_rad"]
     assert planned_theta3.min() - 0.1 < lo <= hi < planned_theta3.max() + 0.1
+
+
+# --------------------------------------------------------------------------- #
+# scenario_payload, orientation_errors_rad and a context's initial conditions, by hand
+# --------------------------------------------------------------------------- #
+def test_scenario_payload_lists_mass_inertia_offset_and_zeros_for_an_unmodelled_payload():
+    from diagrams.simulation.seven_dof_diagram import scenario_payload
+
+    s = scenario_from_yaml(BASE + "payload_mass_kg: 12.0\npayload_inertia_kg_m2: [0.5, 0.6, 0.7]\npayload_offset_m: 0.1\n")
+    np.testing.assert_array_equal(scenario_payload(s), [12.0, 0.5, 0.6, 0.7, 0.1])
+    np.testing.assert_array_equal(scenario_payload(s, model=True), [12.0, 0.5, 0.6, 0.7, 0.1])
+    point = scenario_from_yaml(BASE + "payload_mass_kg: 12.0\n")  # no inertia: a point mass at the tool frame
+    np.testing.assert_array_equal(scenario_payload(point), [12.0, 0.0, 0.0, 0.0, 0.0])
+    unmodelled = scenario_from_yaml(BASE + "payload_mass_kg: 12.0\nmodel_payload: false\n")
+    np.testing.assert_array_equal(scenario_payload(unmodelled, model=True), np.zeros(5))
+    np.testing.assert_array_equal(scenario_payload(unmodelled), [12.0, 0.0, 0.0, 0.0, 0.0])
+
+
+def test_orientation_error_is_the_angle_of_a_last_joint_turn_off_the_path():
+    """At t = 0 the start configuration has the path's orientation (error ≈ 0); turning θ7 by 0.2 rad
+    turns the tool frame about its own axis, an error of 0.2 rad (1e-9)."""
+    from diagrams.planning.scenario_reference import start_configuration
+    from diagrams.simulation.seven_dof_diagram import orientation_errors_rad
+
+    s = scenario_from_yaml(BASE)
+    q0 = np.asarray(start_configuration(s), float)
+    q1 = q0.copy()
+    q1[6] += 0.2
+    err = orientation_errors_rad(s, np.array([0.0, 0.0]), np.stack([q0, q1]))
+    assert err.shape == (2,)
+    assert err[0] < 1e-9 and err[1] == pytest.approx(0.2, abs=1e-9)
+
+
+@pytest.fixture(scope="module")
+def full_arm():
+    s = scenario_from_yaml(BASE + "payload_mass_kg: 8.0\npayload_inertia_kg_m2: [0.1, 0.2, 0.3]\npayload_offset_m: 0.05\n")
+    return s, build_diagram(s)
+
+
+def test_a_full_arm_context_holds_the_start_both_rigid_payloads_and_tracks_the_tool_frame(full_arm):
+    """The plant's payload body has the scenario's spatial inertia; the controller's model the same
+    parameters; θ = q_start at rest; tip_position is the tool frame's position by Drake's FK."""
+    s, arm = full_arm
+    ctx = arm.create_context()
+    pc = arm.plant.GetMyContextFromRoot(ctx)
+    np.testing.assert_array_equal(arm.plant.GetPositions(pc), arm.q_start)
+    np.testing.assert_array_equal(arm.plant.GetVelocities(pc), np.zeros(N))
+    body = arm.plant.GetBodyByName("payload")
+    assert body.get_mass(pc) == 8.0
+    np.testing.assert_allclose(body.CalcCenterOfMassInBodyFrame(pc), [0.0, 0.0, 0.05], atol=1e-15)
+    uc = arm.gain_updater.GetMyContextFromRoot(ctx)
+    np.testing.assert_array_equal(uc.get_numeric_parameter(0).get_value()[:5], [8.0, 0.1, 0.2, 0.3, 0.05])
+    assert arm.gain_updater.poles(uc) == scenario_poles(s) and arm.n_joints == N
+    plant = make_full_plant()
+    c = plant.CreateDefaultContext()
+    plant.SetPositions(c, arm.q_start)
+    X = plant.CalcRelativeTransform(c, plant.world_frame(), tool_frame(plant))
+    np.testing.assert_allclose(arm.tip_position(arm.q_start), X.translation(), atol=1e-12)
+    np.testing.assert_allclose(arm.tip_position(arm.q_start), s.start, atol=1e-9)
