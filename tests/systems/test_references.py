@@ -276,7 +276,7 @@ def test_planned_orbit_reference_reads_s_off_the_tip(s_true, s_used):
     s_dot = 0.07
     v = s_dot * delta + np.array([0.01, -0.02, 0.0])  # a velocity off the path too: ṡ is its projection
     s_dot_hand = float(v @ delta / (delta @ delta))
-    q0 = inverse_kinematics(p, 0.1 + 0.2 * s_used, -1, 1)
+    q0 = inverse_kinematics(p, 0.1 + 0.2 * s_used, -1, 1) + np.array([2 * math.pi, 0.0, 0.0, -2 * math.pi])  # anchor a turn away
     ref = PlannedOrbitReference(q0, _LinearPlan(), PATH_START, PATH_GOAL, -1, 1)
     ctx = ref.CreateDefaultContext()
     ref.get_input_port().FixValue(ctx, np.concatenate([p, v]))
@@ -286,4 +286,4 @@ def test_planned_orbit_reference_reads_s_off_the_tip(s_true, s_used):
     assert out[6] == pytest.approx(0.2 * s_dot_hand if inside else 0.0, abs=1e-12)
     np.testing.assert_allclose(forward_kinematics(out[:4]), p, rtol=0, atol=1e-12)
     np.testing.assert_allclose(tip_jacobian(out[:4]) @ out[4:], v, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(out[:4], q0, rtol=0, atol=1e-12)  # unwrapped to the anchor q0
+    np.testing.assert_allclose(out[:4], q0, rtol=0, atol=1e-12)  # unwrapped to the anchor q0: θ1 + 2π, θ4 − 2π
