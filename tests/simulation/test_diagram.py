@@ -455,3 +455,35 @@ def test_thin_keeps_the_sample_nearest_each_multiple_and_the_last():
     assert _thin(np.zeros(0), 0.1).tolist() == []
     t2, cols = _last_of_each_instant(np.array([0.0, 0.5, 1.0, 1.0]), {"x": np.array([1, 2, 3, 4])})
     assert t2.tolist() == [0.0, 0.5, 1.0] and cols["x"].tolist() == [1, 2, 4]
+
+
+# --------------------------------------------------------------------------- #
+# A short run's logged columns against independent values: FK of the logged state, the quintic
+# path, the derivatives of the logged angles, and the Jacobian at the reference
+# --------------------------------------------------------------------------- #
+@pytest.fixture(scope="module")
+def short_run():
+    return simulate(_scenario("log_period_s: 0.01\n", sim_time_s=2.0), chunks=1)
+
+
+def test_the_logged_columns_are_what_their_names_say(short_run):
+    """tip = FK(q) of the state (eq. 1, not of the reference: they differ by > 1 mm while moving);
+    tip_desired = eq. (14) at t; v and v_desired are the time derivatives of q and q_desired
+    (central differences of 10 ms samples, |q⃛| h²/6 < 1e-3 rad/s here); J(θ_d) θ̇_d = ẋ_d (1e-9)."""
+    r = short_run
+    np.testing.assert_allclose(r.tip, kin.forward_kinematics(r.q), rtol=0, atol=1e-12)
+    assert np.abs(kin.forward_kinematics(r.q_desired) - r.tip).max() > 1e-6
+    s = _scenario(sim_time_s=2.0)
+    p, v, _ = quintic_tip_path(r.t, s.start, s.goal, s.duration_s)
+    np.testing.assert_allclose(r.tip_desired, p, rtol=0, atol=1e-9)
+    h = np.diff(r.t)
+    assert np.allclose(h, 0.01, atol=1e-9)
+    np.testing.assert_allclose((r.q[2:] - r.q[:-2]) / 0.02, r.v[1:-1], rtol=0, atol=1e-3)
+    np.testing.assert_allclose((r.q_desired[2:] - r.q_desired[:-2]) / 0.02, r.v_desired[1:-1], rtol=0, atol=1e-3)
+    for k in range(0, len(r.t), 20):
+        np.testing.assert_allclose(kin.tip_jacobian(r.q_desired[k]) @ r.v_desired[k], v[k], rtol=0, atol=1e-9)
+    assert np.abs(r.v).max() > 1e-2 and np.abs(r.v_desired).max() > 1e-2  # the arm moves
+    s_ = r.summary()
+    np.testing.assert_array_equal(s_["final_joint_angles_rad"], r.final_q)
+    np.testing.assert_allclose(r.final_q, r.q[-1], rtol=0, atol=1e-12)  # the last sample is the final instant
+    assert r.t[-1] == pytest.approx(2.0, abs=1e-12)
