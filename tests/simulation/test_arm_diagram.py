@@ -439,3 +439,18 @@ def test_a_periodic_updater_has_no_deviation_input_and_needs_its_desired_state()
     src = b.AddSystem(ConstantVectorSource(np.zeros(8)))
     with pytest.raises(ValueError, match="connect its desired_state too"):
         connect_gain_updater(b, upd, src.get_output_port())
+
+
+def test_the_step_loggers_hold_the_torque_just_after_each_update(loaded_arm):
+    """step_loggers[TORQUE_AFTER_UPDATE] reads the updater's records: one sample per update, at its time."""
+    from diagrams.simulation.arm_diagram import TORQUE_AFTER_UPDATE
+
+    _, arm = loaded_arm
+    ctx = arm.create_context()
+    sim = Simulator(arm.diagram, ctx)
+    sim.AdvanceTo(0.5)
+    log = arm.step_loggers[TORQUE_AFTER_UPDATE].FindLog(ctx)
+    uc = arm.gain_updater.GetMyContextFromRoot(ctx)
+    np.testing.assert_array_equal(log.sample_times(), arm.gain_updater.update_times(uc))
+    np.testing.assert_array_equal(log.data(), arm.gain_updater.torques_after_update(uc).T)
+    assert log.num_samples() >= 1 and log.data().shape[0] == 4
