@@ -829,3 +829,43 @@ def test_periodic_updates_at_multiples_of_the_period_with_the_input_then():
     G = upd.get_output_port(0).Eval(ctx).reshape(4, 8)
     _assert_matrix_close(G[:, :4], 9.0 * _plant_M(q1), 1e-12)
     _assert_matrix_close(G[:, 4:], 3.0 * _plant_M(q1), 1e-12)
+
+
+def test_the_torque_after_update_log_needs_a_controller_and_keeps_its_name():
+    from diagrams.systems.gain_updater import TorqueAfterUpdateLog
+
+    bare = GainUpdater(make_plant(), ModalPoles.equal(2.0, 1.0))
+    assert not bare.records_torque_after_update
+    with pytest.raises(ValueError, match="records no torque after its updates"):
+        TorqueAfterUpdateLog(bare)
+    with pytest.raises(RuntimeError, match="built without a controller"):
+        bare.torques_after_update(bare.CreateDefaultContext())
+    upd = GainUpdater(make_plant(), ModalPoles.equal(2.0, 1.0), controller=ModalController())
+    log = TorqueAfterUpdateLog(upd)
+    assert log.get_name() == ""
+    log.set_name("after")
+    assert log.get_name() == "after"
+
+
+def test_update_now_is_a_no_op_in_continuous_mode_and_counts_in_the_held_modes():
+    cont = GainUpdater(make_plant(), ModalPoles.equal(2.0, 1.0), mode="continuous")
+    ctx = cont.CreateDefaultContext()
+    cont.get_input_port().FixValue(ctx, np.zeros(8))
+    cont.update_now(ctx)
+    assert cont.update_count(ctx) == 0 and len(cont.update_times(ctx)) == 0
+    held = GainUpdater(make_plant(), ModalPoles.equal(2.0, 1.0), mode="pitch_angle")
+    ctx = held.CreateDefaultContext()
+    q = np.array([0.1, 0.2, 0.3, 0.4])
+    held.get_input_port().FixValue(ctx, np.concatenate([q, np.zeros(4)]))
+    for k in range(20):  # past the log's first capacity (16 records): every time kept
+        ctx.SetTime(0.1 * k)
+        held.update_now(ctx)
+    assert held.update_count(ctx) == 20
+    np.testing.assert_allclose(held.update_times(ctx), 0.1 * np.arange(20), rtol=0, atol=1e-15)
+    book = held.GetOutputPort("update_book").Eval(ctx)
+    assert book.tolist() == [20.0, 0.1 * 19, 0.2, 0.4]  # [count, last time, θ2, θ4]
+
+
+def test_the_full_arm_watches_its_three_pitch_joints():
+    assert pitch_joint_indices(make_full_plant()) == (1, 3, 5)
+    assert pitch_joint_indices(make_plant()) == (1, 3)
