@@ -255,19 +255,19 @@ def test_references_refuse_bad_arguments(make, match):
 
 
 class _LinearPlan:
-    """A hand-made orbit plan: θ3(s) = 0.1 + 0.2 s on [0, 1] (clipped), θ3'(s) = 0.2 inside (0, 1), 0 outside."""
+    """A hand-made orbit plan θ3(s) = 0.1 + 0.2 s, θ3'(s) = 0.2, for any s: it does not clip, so
+    only the reference's own clipping keeps s in [0, 1]."""
 
     def theta3(self, s):
-        return 0.1 + 0.2 * np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
+        return 0.1 + 0.2 * np.atleast_1d(np.asarray(s, dtype=float))
 
     def dtheta3_ds(self, s):
-        s = np.atleast_1d(np.asarray(s, dtype=float))
-        return np.where((s > 0.0) & (s < 1.0), 0.2, 0.0)
+        return np.full(np.atleast_1d(s).shape, 0.2)
 
 
 @pytest.mark.parametrize("s_true, s_used", [(0.3, 0.3), (0.75, 0.75), (-0.05, 0.0), (1.05, 1.0)])
 def test_planned_orbit_reference_reads_s_off_the_tip(s_true, s_used):
-    """s = (x_d − x_i)·Δ/|Δ|² clipped to [0, 1], ṡ = ẋ_d·Δ/|Δ|²: θ3 = θ3(s) of the plan, θ̇3 = θ3'(s) ṡ,
+    """s = (x_d − x_i)·Δ/|Δ|² clipped to [0, 1], ṡ = ẋ_d·Δ/|Δ|²: θ3 = θ3(s) of the plan, θ̇3 = θ3'(s) ṡ (ṡ not clipped),
     FK(θ_d) = x_d and J θ̇_d = ẋ_d (1e-12), against a hand-made linear plan."""
     from diagrams.systems.references import PlannedOrbitReference
 
@@ -282,8 +282,7 @@ def test_planned_orbit_reference_reads_s_off_the_tip(s_true, s_used):
     ref.get_input_port().FixValue(ctx, np.concatenate([p, v]))
     out = ref.get_output_port().Eval(ctx)
     assert out[2] == pytest.approx(0.1 + 0.2 * s_used, abs=1e-12)
-    inside = 0.0 < s_used < 1.0
-    assert out[6] == pytest.approx(0.2 * s_dot_hand if inside else 0.0, abs=1e-12)
+    assert out[6] == pytest.approx(0.2 * s_dot_hand, abs=1e-12)
     np.testing.assert_allclose(forward_kinematics(out[:4]), p, rtol=0, atol=1e-12)
     np.testing.assert_allclose(tip_jacobian(out[:4]) @ out[4:], v, rtol=0, atol=1e-12)
     np.testing.assert_allclose(out[:4], q0, rtol=0, atol=1e-12)  # unwrapped to the anchor q0: θ1 + 2π, θ4 − 2π
