@@ -487,3 +487,42 @@ def test_the_logged_columns_are_what_their_names_say(short_run):
     np.testing.assert_array_equal(s_["final_joint_angles_rad"], r.final_q)
     np.testing.assert_allclose(r.final_q, r.q[-1], rtol=0, atol=1e-12)  # the last sample is the final instant
     assert r.t[-1] == pytest.approx(2.0, abs=1e-12)
+
+
+def _drive(progress_obj, times):
+    class _Ctx:
+        def __init__(self, t):
+            self.t = t
+
+        def get_time(self):
+            return self.t
+
+    for t in times:
+        progress_obj(_Ctx(t))
+
+
+def test_progress_reports_once_per_chunk_of_simulated_time_and_never_at_the_end():
+    """chunks = 5 over 10 s, no wall-time reports: a report at the first step at or past 2, 4, 6, 8 s
+    (a step that jumps two chunks reports once), none at t_end (simulate_move reports 1.0 itself)."""
+    from diagrams.simulation.diagram import _Progress
+
+    seen = []
+    p = _Progress(lambda f, t: seen.append((f, t)), 10.0, 1e9, 5)
+    _drive(p, [0.5, 1.99, 2.0, 2.5, 4.1, 7.9, 8.0, 9.99, 10.0])
+    assert seen == [(0.2, 2.0), (0.41, 4.1), (0.79, 7.9), (0.8, 8.0)]
+    seen.clear()
+    everything = _Progress(lambda f, t: seen.append(t), 10.0, 0.0, 5)  # wall interval 0: every step before the end
+    _drive(everything, [0.1, 0.2, 10.0])
+    assert seen == [0.1, 0.2]
+    seen.clear()
+    _drive(_Progress(lambda f, t: seen.append(t), 10.0, 1e9, 0), [5.0, 10.0])  # chunks 0 counts as 1
+    assert seen == []
+    _drive(_Progress(None, 10.0, 0.0, 5), [1.0])  # no callback: nothing to call
+
+
+def test_a_run_reports_progress_ending_with_one():
+    seen = []
+    simulate(_scenario(sim_time_s=1.0), progress=lambda f, t: seen.append((f, t)), chunks=4)
+    assert seen[-1] == (1.0, pytest.approx(1.0, abs=1e-12))
+    fractions = [f for f, _ in seen]
+    assert fractions == sorted(fractions) and len(seen) >= 4 and all(0 < f <= 1 for f in fractions)
