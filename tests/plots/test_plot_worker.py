@@ -157,3 +157,27 @@ def test_the_default_command_is_this_module_by_the_same_python():
         w.__init__()
     assert w.command == [sys.executable, "-m", "diagrams.plots.plot_worker"]
     assert w.wait() == (None, "OSError: no")
+
+
+def test_the_workers_main_draws_the_job_from_stdin_and_says_ok(tmp_path, monkeypatch, capsys):
+    """main() in this process, with the job on a stand-in stdin: overview.png is the figure
+    save_overview draws for the same data and title (equal bytes: Agg is deterministic)."""
+    import io
+    import pickle
+    import types
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from diagrams.plots.figures import save_overview
+
+    r = _stub_result()
+    r.tip_desired = r.tip + 0.01
+    data = plot_worker.overview_data(r)
+    job = pickle.dumps({"data": data, "out_dir": str(tmp_path), "title": "job title"})
+    monkeypatch.setattr(sys, "stdin", types.SimpleNamespace(buffer=io.BytesIO(job)))
+    assert plot_worker.main() == 0
+    assert capsys.readouterr().out == "ok\n"
+    (tmp_path / "here").mkdir()
+    here = save_overview(plot_worker.result_view(data), tmp_path / "here", title="job title")
+    assert (tmp_path / "overview.png").read_bytes() == here.read_bytes()
