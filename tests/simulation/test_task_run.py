@@ -200,7 +200,7 @@ def test_the_pole_scale_is_one_at_every_switch_of_a_fixed_omega_task(numeric_tas
 
 def test_a_segments_own_omega_scales_the_poles_from_that_instant():
     """A resolved segment with its own ω (as an auto plan gives) sets k = ω_seg / ω_first at its
-    start: the gains after the switch are (k·3)² M and 2·1·(k·3) M (eq. 11 by hand, closed-form M)."""
+    start: the gains after the switch are (k·2)² M and 2·1·(k·2) M (eq. 11 by hand, closed-form M)."""
     import dataclasses
 
     from diagrams.planning.task_path import resolve_task
@@ -208,9 +208,9 @@ def test_a_segments_own_omega_scales_the_poles_from_that_instant():
 
     s = scenario_from_yaml(NUMERIC_TASK)
     segs = resolve_task(s)
-    segs = [dataclasses.replace(seg, omega_rad_s=w) for seg, w in zip(segs, (3.0, 4.5, 1.5))]
+    segs = [dataclasses.replace(seg, omega_rad_s=w) for seg, w in zip(segs, (2.0, 4.5, 1.5))]  # the scenario's ω is 3
     r = simulate_task(s, segments=segs)
-    assert [sw.pole_scale for sw in r.switches] == [(1.0, 1.5), (1.5, 0.5)]
+    assert [sw.pole_scale for sw in r.switches] == [(1.0, 2.25), (2.25, 0.75)]  # against the first segment's ω, 2
     for sw, w in zip(r.switches, (4.5, 1.5)):
         q = r.boundary_states[sw.segment - 1][1]
         M = mass_matrix(q, sw.plant_payload_kg[1])

@@ -84,7 +84,7 @@ CATALOGUE = [
     M("simulation/held_pose.py", "    plant_context = set_at_rest(plant, context, q, payload_mass_kg)", "    plant_context = set_at_rest(plant, context, q, 0.0)", "payload left out of the linearised plant"),
     M("simulation/held_pose.py", "ConstantVectorSource(np.concatenate([q, np.zeros(N_JOINTS)]))", "ConstantVectorSource(np.concatenate([np.zeros(N_JOINTS), q]))", "set-point laid out [0, q]"),
     M("simulation/held_pose.py", "    plant = builder.AddNamedSystem(\"plant\", make_plant(time_step=0.0))", "    plant = builder.AddNamedSystem(\"arm\", make_plant(time_step=0.0))", "the plant misnamed"),
-    M("simulation/held_pose.py", "    if not isinstance(gains, ModalPoles):\n        as_joint_gains(gains)  # check before building\n", "", "gains not checked before building"),
+    M("simulation/held_pose.py", "    q = check_configuration(q)\n", "    q = np.asarray(q, dtype=float)\n", "the configuration not checked (a 3-vector builds a bad set-point)"),
     M("simulation/held_pose.py", "    Kp, Kr = as_joint_gains(gains, plant.CalcMassMatrix(plant_context))", "    Kp, Kr = as_joint_gains(gains, plant.CalcMassMatrix(plant.CreateDefaultContext()))", "ModalPoles' gains on M of the default pose"),
     M("simulation/held_pose.py", "    held = builder.AddNamedSystem(\"gains\", ConstantVectorSource(g))", "    held = builder.AddNamedSystem(\"held_gains\", ConstantVectorSource(g))", "gains source misnamed"),
     M("simulation/held_pose.py", "    g = np.zeros(GAINS_SIZE) if gains_vector is None else np.asarray(gains_vector, dtype=float)", "    g = np.ones(GAINS_SIZE) if gains_vector is None else np.asarray(gains_vector, dtype=float)", "default gains not zero"),
