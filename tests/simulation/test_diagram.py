@@ -365,7 +365,7 @@ def _result(**kw):
 
     t = np.array([0.0, 0.5, 1.0])
     q = np.array([[0.0, 0.0, 0.1, 0.0], [0.0, 0.5 * np.pi, -0.3, 0.0], [0.0, 0.5 * np.pi, 0.2, 0.0]])
-    v = np.array([[0.1, -0.2, 0.0, 0.3], [-0.5, 0.2, 0.1, 0.0], [0.0, 0.0, 0.0, -0.05]])
+    v = np.array([[0.1, -0.2, 0.0, 0.3], [-0.5, 0.2, 0.1, 0.0], [0.0, 0.0, 0.0, -0.75]])  # the fastest joint is θ4
     tau = np.array([[1.0, -2.0, 3.0, 0.0], [-4.0, 1.0, 0.0, 0.5], [0.0, 0.0, -1.0, 0.0]])
     tip = kin.forward_kinematics(q)
     tip_d = tip + np.array([[0.0, 0.0, 0.01], [0.03, 0.04, 0.0], [0.0, 0.0, 0.0]])
@@ -386,7 +386,7 @@ def test_a_result_from_samples_takes_its_maxima_and_finals_from_them():
     np.testing.assert_array_equal(r.peak_torque_Nm, [4.0, 2.0, 3.0, 0.5])
     s = r.summary()
     assert s["max_abs_torque_Nm"] == [4.0, 2.0, 3.0, 0.5]
-    assert s["max_joint_rate_rad_s"] == 0.5
+    assert s["max_joint_rate_rad_s"] == 0.75
     assert s["max_tip_error_m"] == pytest.approx(0.05, abs=1e-15)
     assert s["final_tip_error_m"] == pytest.approx(0.002, abs=1e-15)
     assert s["final_joint_angles_rad"] == r.q[-1].tolist()
