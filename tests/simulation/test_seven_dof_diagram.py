@@ -219,3 +219,10 @@ def test_a_full_arm_context_holds_the_start_both_rigid_payloads_and_tracks_the_t
     X = plant.CalcRelativeTransform(c, plant.world_frame(), tool_frame(plant))
     np.testing.assert_allclose(arm.tip_position(arm.q_start), X.translation(), atol=1e-12)
     np.testing.assert_allclose(arm.tip_position(arm.q_start), s.start, atol=1e-9)
+    # model_payload: false (the same diagram, another scenario): the plant keeps the payload, the model has none
+    import dataclasses
+
+    unmodelled = dataclasses.replace(arm, scenario=dataclasses.replace(s, model_payload=False))
+    ctx = unmodelled.create_context()
+    assert arm.plant.GetBodyByName("payload").get_mass(arm.plant.GetMyContextFromRoot(ctx)) == 8.0
+    np.testing.assert_array_equal(arm.gain_updater.GetMyContextFromRoot(ctx).get_numeric_parameter(0).get_value()[:5], np.zeros(5))
