@@ -398,6 +398,11 @@ def test_a_result_from_samples_takes_its_maxima_and_finals_from_them():
         assert s[key] is None, key
     assert r.tau_applied is r.tau
     np.testing.assert_array_equal(r.final_v, r.v[-1])
+    # the reference's own tip deviation is FK(q_d) − x_d, not FK(q) − x_d: θ1 of q_d turned by 0.3 rad
+    qd = r.q + np.array([0.3, 0.0, 0.0, 0.0])
+    dev = np.linalg.norm(kin.forward_kinematics(qd) - r.tip_desired, axis=1).max()
+    assert dev > 0.1
+    assert _result(q_desired=qd).summary()["max_reference_tip_deviation_m"] == pytest.approx(dev, rel=1e-12)
 
 
 def test_the_summary_takes_final_values_from_the_final_context_not_the_samples():
