@@ -439,3 +439,16 @@ def test_the_arcs_have_n_points_and_fewer_than_two_are_refused():
     assert pose.circle_orbit_angles_rad[0][0] == -math.pi and pose.circle_orbit_angles_rad[0][-1] == math.pi
     with pytest.raises(ValueError, match="points per arc must be >= 2, got 1"):
         self_motion_arcs([-0.8, 1.0, 0.6], -1, 1, 1)
+
+
+@pytest.mark.parametrize("arm, n", [("positioning", 4), ("full", 7)])
+def test_the_pose_is_shifted_by_whole_turns_toward_q_prev(arm, n):
+    """q_prev a turn away in two joints (θ1 + 2π, θ4 − 2π): the pose is the same solution shifted by
+    those turns, so it equals q_prev (1e-9), not its wrapped twin."""
+    p, rpy, theta3 = [0.3, 1.1, -0.4], [0.5, 0.2, -0.3], 0.7
+    base = teleop_step(arm, p, rpy, theta3, "auto", None)
+    shift = np.zeros(n)
+    shift[0], shift[3] = 2 * math.pi, -2 * math.pi
+    q_prev = base.q + shift
+    pose = teleop_step(arm, p, rpy, theta3, "auto", q_prev)
+    np.testing.assert_allclose(pose.q, q_prev, rtol=0, atol=1e-9)
