@@ -181,3 +181,10 @@ def test_the_workers_main_draws_the_job_from_stdin_and_says_ok(tmp_path, monkeyp
     (tmp_path / "here").mkdir()
     here = save_overview(plot_worker.result_view(data), tmp_path / "here", title="job title")
     assert (tmp_path / "overview.png").read_bytes() == here.read_bytes()
+
+
+def test_a_failing_worker_is_reported_by_its_last_stderr_line(tmp_path):
+    """A traceback's last line says what went wrong: that one, not the first."""
+    code = "import sys; sys.stdin.buffer.read(); sys.stderr.write('Traceback (most recent call last):\\n  File x\\nValueError: the cause\\n'); sys.exit(1)"
+    path, why = plot_worker.OverviewWorker([sys.executable, "-c", code]).finish(_stub_result(), tmp_path)
+    assert path is None and why == "ValueError: the cause"
