@@ -516,6 +516,10 @@ def test_progress_reports_once_per_chunk_of_simulated_time_and_never_at_the_end(
     _drive(p, [0.5, 1.99, 2.0, 2.5, 4.1, 7.9, 8.0, 9.99, 10.0])
     assert seen == [(0.2, 2.0), (0.41, 4.1), (0.79, 7.9), (0.8, 8.0)]
     seen.clear()
+    p = _Progress(lambda f, t: seen.append((f, t)), 10.0, 1e9, 5)
+    _drive(p, [2.0, 6.5, 7.0, 8.0])  # 2.0 → 6.5 jumps over the 4 s and 6 s marks: the next report is at 8 s
+    assert seen == [(0.2, 2.0), (0.65, 6.5), (0.8, 8.0)]
+    seen.clear()
     everything = _Progress(lambda f, t: seen.append(t), 10.0, 0.0, 5)  # wall interval 0: every step before the end
     _drive(everything, [0.1, 0.2, 10.0])
     assert seen == [0.1, 0.2]
