@@ -454,3 +454,19 @@ def test_the_step_loggers_hold_the_torque_just_after_each_update(loaded_arm):
     np.testing.assert_array_equal(log.sample_times(), arm.gain_updater.update_times(uc))
     np.testing.assert_array_equal(log.data(), arm.gain_updater.torques_after_update(uc).T)
     assert log.num_samples() >= 1 and log.data().shape[0] == 4
+
+
+def test_systems_of_type_searches_nested_diagrams():
+    """The primitive controller is a Diagram holding one Adder and one Gain: found from the outer diagram."""
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import Adder, Gain
+
+    from diagrams.simulation.arm_diagram import systems_of_type
+    from diagrams.systems.modal_controller import modal_controller_diagram
+
+    b = DiagramBuilder()
+    inner = b.AddSystem(modal_controller_diagram())
+    top = b.AddSystem(Gain(2.0, 3))
+    outer = b.Build()
+    assert [s.get_name() for s in systems_of_type(outer, Adder)] == ["state_error"]
+    assert set(map(id, systems_of_type(outer, Gain))) == {id(top), id(inner.GetSubsystemByName("negate_desired"))}
