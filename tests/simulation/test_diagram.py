@@ -354,3 +354,184 @@ def test_task_scenarios_refuse_the_single_move_diagram_paths():
         simulate(s, diagram=arm)
     with pytest.raises(ValueError, match="runs on its own diagram"):
         simulate(s, reference="leafsystem")
+
+
+# --------------------------------------------------------------------------- #
+# SimulationResult on hand-made samples: the summary's keys and values, the defaults a result
+# built from samples takes, log.npz's arrays, and the sample thinning (no simulation: fast)
+# --------------------------------------------------------------------------- #
+def _result(**kw):
+    from diagrams.simulation.diagram import SimulationResult
+
+    t = np.array([0.0, 0.5, 1.0])
+    q = np.array([[0.0, 0.0, 0.1, 0.0], [0.0, 0.5 * np.pi, -0.3, 0.0], [0.0, 0.5 * np.pi, 0.2, 0.0]])
+    v = np.array([[0.1, -0.2, 0.0, 0.3], [-0.5, 0.2, 0.1, 0.0], [0.0, 0.0, 0.0, -0.75]])  # the fastest joint is θ4
+    tau = np.array([[1.0, -2.0, 3.0, 0.0], [-4.0, 1.0, 0.0, 0.5], [0.0, 0.0, -1.0, 0.0]])
+    tip = kin.forward_kinematics(q)
+    tip_d = tip + np.array([[0.0, 0.0, 0.01], [0.03, 0.04, 0.0], [0.0, 0.0, 0.0]])
+    args = dict(
+        t=t, q=q, v=v, tau=tau, tip=tip, tip_desired=tip_d, q_desired=q, v_desired=-v,
+        gain_update_times=np.array([0.0, 0.25]), gain_updates=2, sim_time_s=1.0, wall_time_s=0.3,
+        goal=tip[-1] + np.array([0.0, 0.0, 0.002]), integrator_steps=17,
+    )
+    args.update(kw)
+    return SimulationResult(**args)
+
+
+def test_a_result_from_samples_takes_its_maxima_and_finals_from_them():
+    """Without stats: per-joint max |τ|, max |θ̇| (the summary's max_joint_rate is the largest
+    over joints), the largest |tip − x_d| (0.05 m: the 3-4-5 row), final q/v the last sample's,
+    τ_applied = τ, the θ3 range and the reference's own tip deviation (0: q_desired = q)."""
+    r = _result()
+    np.testing.assert_array_equal(r.peak_torque_Nm, [4.0, 2.0, 3.0, 0.5])
+    s = r.summary()
+    assert s["max_abs_torque_Nm"] == [4.0, 2.0, 3.0, 0.5]
+    assert s["max_joint_rate_rad_s"] == 0.75
+    assert s["max_tip_error_m"] == pytest.approx(0.05, abs=1e-15)
+    assert s["final_tip_error_m"] == pytest.approx(0.002, abs=1e-15)
+    assert s["final_joint_angles_rad"] == r.q[-1].tolist()
+    assert s["orbit_angle_range_rad"] == [-0.3, 0.2]
+    assert s["max_reference_tip_deviation_m"] == pytest.approx(0.05, abs=1e-15)  # |FK(q_d) − x_d|, q_d = q
+    assert s["gain_updates"] == 2 and s["integrator_steps"] == 17 and s["sim_time_s"] == 1.0 and s["wall_time_s"] == 0.3
+    assert s["saturated"] is False and s["max_joint_limit_violation_rad"] == 0.0
+    for key in ("max_torque_rate_Nm_s", "min_clearance_m", "steady_contact_force_N", "max_contact_force_N", "contact_force_settled"):
+        assert s[key] is None, key
+    assert r.tau_applied is r.tau
+    np.testing.assert_array_equal(r.final_v, r.v[-1])
+    # the reference's own tip deviation is FK(q_d) − x_d, not FK(q) − x_d: θ1 of q_d turned by 0.3 rad
+    qd = r.q + np.array([0.3, 0.0, 0.0, 0.0])
+    dev = np.linalg.norm(kin.forward_kinematics(qd) - r.tip_desired, axis=1).max()
+    assert dev > 0.1
+    assert _result(q_desired=qd).summary()["max_reference_tip_deviation_m"] == pytest.approx(dev, rel=1e-12)
+
+
+def test_the_summary_takes_final_values_from_the_final_context_not_the_samples():
+    final_q = np.array([0.0, 0.0, 0.0, 0.0])  # straight up: FK (0, 0, 2)
+    r = _result(final_q=final_q, final_v=np.zeros(4), goal=np.array([0.0, 0.0, 1.5]))
+    s = r.summary()
+    assert s["final_joint_angles_rad"] == [0.0] * 4
+    assert s["final_tip_error_m"] == pytest.approx(0.5, abs=1e-15)
+    # a tracked point given (the full arm's tool frame) replaces FK(final_q)
+    assert _result(final_tip_m=np.array([0.0, 0.0, 1.0]), goal=np.array([0.0, 0.0, 1.5])).summary()["final_tip_error_m"] == pytest.approx(0.5)
+
+
+def test_saturation_is_strictly_above_the_effort_limit():
+    at = _result(tau=np.array([[EFFORT_LIMIT_NM, 0, 0, 0]] * 3, dtype=float))
+    above = _result(tau=np.array([[0, -np.nextafter(EFFORT_LIMIT_NM, np.inf), 0, 0]] * 3, dtype=float))
+    assert at.saturated is False and at.summary()["saturated"] is False
+    assert above.saturated is True and above.summary()["saturated"] is True
+
+
+def test_the_summary_keeps_optional_values_and_arm_extras():
+    r = _result(
+        max_torque_rate_Nm_s=12.5, min_clearance_m=0.04, steady_contact_force_N=3.0, max_contact_force_N=4.5,
+        contact_force_settled=True, max_joint_limit_violation_rad=0.01, orbit_angle_range_rad=(-1.0, 2.0),
+        max_reference_tip_deviation_m=1e-9, extra_summary={"max_orientation_error_rad": 0.2},
+    )
+    s = r.summary()
+    assert (s["max_torque_rate_Nm_s"], s["min_clearance_m"], s["steady_contact_force_N"], s["max_contact_force_N"]) == (12.5, 0.04, 3.0, 4.5)
+    assert s["contact_force_settled"] is True and s["max_joint_limit_violation_rad"] == 0.01
+    assert s["orbit_angle_range_rad"] == [-1.0, 2.0] and s["max_reference_tip_deviation_m"] == 1e-9
+    assert s["max_orientation_error_rad"] == 0.2
+
+
+def test_log_npz_holds_the_named_arrays(tmp_path):
+    r = _result(tau_applied=np.full((3, 4), 7.0))
+    r.save_npz(tmp_path / "log.npz")
+    with np.load(tmp_path / "log.npz") as z:
+        assert set(z.files) == {"t", "q", "v", "tau", "tau_applied", "tip", "tip_desired", "q_desired", "v_desired", "gain_update_times"}
+        for name in z.files:
+            np.testing.assert_array_equal(z[name], getattr(r, name), err_msg=name)
+    r = _result(clearance_m=np.array([0.1, 0.2, 0.3]), contact_force_N=np.ones((3, 3)), contact_normal_force_N=np.ones(3))
+    r.save_npz(tmp_path / "log2.npz")
+    with np.load(tmp_path / "log2.npz") as z:
+        assert {"clearance_m", "contact_force_N", "contact_normal_force_N"} <= set(z.files)
+        np.testing.assert_array_equal(z["clearance_m"], [0.1, 0.2, 0.3])
+
+
+def test_thin_keeps_the_sample_nearest_each_multiple_and_the_last():
+    from diagrams.simulation.diagram import _last_of_each_instant, _thin
+
+    t = np.array([0.0, 0.08, 0.11, 0.19, 0.26, 0.31, 0.33])
+    # multiples of 0.1: 0 -> 0.0; 0.1 -> 0.11 (nearer than 0.08); 0.2 -> 0.19 (nearer than 0.26); 0.3 -> 0.31; and the last, 0.33
+    assert _thin(t, 0.1).tolist() == [0, 2, 3, 5, 6]
+    assert _thin(np.array([0.0, 0.07, 0.12]), 0.1).tolist() == [0, 2]  # 0.1 -> 0.12 (above it, nearer)
+    assert _thin(np.array([0.0, 0.09, 0.14, 0.2]), 0.1).tolist() == [0, 1, 3]  # 0.1 -> 0.09 (below it, nearer)
+    assert _thin(np.zeros(0), 0.1).tolist() == []
+    t2, cols = _last_of_each_instant(np.array([0.0, 0.5, 1.0, 1.0]), {"x": np.array([1, 2, 3, 4])})
+    assert t2.tolist() == [0.0, 0.5, 1.0] and cols["x"].tolist() == [1, 2, 4]
+
+
+# --------------------------------------------------------------------------- #
+# A short run's logged columns against independent values: FK of the logged state, the quintic
+# path, the derivatives of the logged angles, and the Jacobian at the reference
+# --------------------------------------------------------------------------- #
+@pytest.fixture(scope="module")
+def short_run():
+    return simulate(_scenario("log_period_s: 0.01\n", sim_time_s=2.0), chunks=1)
+
+
+def test_the_logged_columns_are_what_their_names_say(short_run):
+    """tip = FK(q) of the state (eq. 1, not of the reference: they differ by > 1 mm while moving);
+    tip_desired = eq. (14) at t; v and v_desired are the time derivatives of q and q_desired
+    (central differences of 10 ms samples, |q⃛| h²/6 < 1e-3 rad/s here); J(θ_d) θ̇_d = ẋ_d (1e-9)."""
+    r = short_run
+    np.testing.assert_allclose(r.tip, kin.forward_kinematics(r.q), rtol=0, atol=1e-12)
+    assert np.abs(kin.forward_kinematics(r.q_desired) - r.tip).max() > 1e-6
+    s = _scenario(sim_time_s=2.0)
+    p, v, _ = quintic_tip_path(r.t, s.start, s.goal, s.duration_s)
+    np.testing.assert_allclose(r.tip_desired, p, rtol=0, atol=1e-9)
+    h = np.diff(r.t)
+    assert np.allclose(h, 0.01, atol=1e-9)
+    np.testing.assert_allclose((r.q[2:] - r.q[:-2]) / 0.02, r.v[1:-1], rtol=0, atol=1e-3)
+    np.testing.assert_allclose((r.q_desired[2:] - r.q_desired[:-2]) / 0.02, r.v_desired[1:-1], rtol=0, atol=1e-3)
+    for k in range(0, len(r.t), 20):
+        np.testing.assert_allclose(kin.tip_jacobian(r.q_desired[k]) @ r.v_desired[k], v[k], rtol=0, atol=1e-9)
+    assert np.abs(r.v).max() > 1e-2 and np.abs(r.v_desired).max() > 1e-2  # the arm moves
+    s_ = r.summary()
+    np.testing.assert_array_equal(s_["final_joint_angles_rad"], r.final_q)
+    np.testing.assert_allclose(r.final_q, r.q[-1], rtol=0, atol=1e-12)  # the last sample is the final instant
+    assert r.t[-1] == pytest.approx(2.0, abs=1e-12)
+
+
+def _drive(progress_obj, times):
+    class _Ctx:
+        def __init__(self, t):
+            self.t = t
+
+        def get_time(self):
+            return self.t
+
+    for t in times:
+        progress_obj(_Ctx(t))
+
+
+def test_progress_reports_once_per_chunk_of_simulated_time_and_never_at_the_end():
+    """chunks = 5 over 10 s, no wall-time reports: a report at the first step at or past 2, 4, 6, 8 s
+    (a step that jumps two chunks reports once), none at t_end (simulate_move reports 1.0 itself)."""
+    from diagrams.simulation.diagram import _Progress
+
+    seen = []
+    p = _Progress(lambda f, t: seen.append((f, t)), 10.0, 1e9, 5)
+    _drive(p, [0.5, 1.99, 2.0, 2.5, 4.1, 7.9, 8.0, 9.99, 10.0])
+    assert seen == [(0.2, 2.0), (0.41, 4.1), (0.79, 7.9), (0.8, 8.0)]
+    seen.clear()
+    p = _Progress(lambda f, t: seen.append((f, t)), 10.0, 1e9, 5)
+    _drive(p, [2.0, 6.5, 7.0, 8.0])  # 2.0 → 6.5 jumps over the 4 s and 6 s marks: the next report is at 8 s
+    assert seen == [(0.2, 2.0), (0.65, 6.5), (0.8, 8.0)]
+    seen.clear()
+    everything = _Progress(lambda f, t: seen.append(t), 10.0, 0.0, 5)  # wall interval 0: every step before the end
+    _drive(everything, [0.1, 0.2, 10.0])
+    assert seen == [0.1, 0.2]
+    seen.clear()
+    _drive(_Progress(lambda f, t: seen.append(t), 10.0, 1e9, 0), [5.0, 10.0])  # chunks 0 counts as 1
+    assert seen == []
+    _drive(_Progress(None, 10.0, 0.0, 5), [1.0])  # no callback: nothing to call
+
+
+def test_a_run_reports_progress_ending_with_one():
+    seen = []
+    simulate(_scenario(sim_time_s=1.0), progress=lambda f, t: seen.append((f, t)), chunks=4)
+    assert seen[-1] == (1.0, pytest.approx(1.0, abs=1e-12))
+    fractions = [f for f, _ in seen]
+    assert fractions == sorted(fractions) and len(seen) >= 4 and all(0 < f <= 1 for f in fractions)
