@@ -205,7 +205,7 @@ def cmd_stiffness(args) -> int:
 # --------------------------------------------------------------------------- #
 # margins
 # --------------------------------------------------------------------------- #
-def _fmt(value, spec, none="—"):
+def _fmt(value, spec, none="none"):
     return none if value is None else format(value, spec)
 
 
@@ -238,7 +238,8 @@ def cmd_margins(args) -> int:
         "rate_hz": args.rate_hz,
         "pade_order": int(pade_order),
         "loop": "per mode L = (ω² + 2ζωs)/s² · drive · delay, broken at the plant input; modal inertia cancels",
-        "null_means": "gain_margin, gain_margin_dB: infinite; phase_crossover_rad_s: none; critical_delay_s: never "
+        "null_means": "gain_margin, gain_margin_dB: infinite in a stable mode, none in an unstable one; "
+        "phase_margin_deg, crossover_rad_s: no gain crossover (none); phase_crossover_rad_s: none; critical_delay_s: never "
         "unstable; critical_drive_bandwidth_hz: no drive bandwidth stabilises; critical_delay_pade_s, "
         "first_unstable_delay_samples: not computed (sampled / continuous loop)",
         "modes": rows,
@@ -255,17 +256,18 @@ def cmd_margins(args) -> int:
         f" {'τ_crit (ms)':>11s} {'B_crit (Hz)':>11s} {'stable':>6s}"
     )
     for r in rows:
-        gm = "inf" if r["gain_margin_dB"] is None else f"{r['gain_margin_dB']:.2f}"
+        gm = _fmt(r["gain_margin_dB"], ".2f", "inf" if r["stable"] else "none")
         bw = r["critical_drive_bandwidth_hz"]
         print(
-            f"  {r['mode']:4d} {r['omega_rad_s']:8.3f} {r['zeta']:6.3f} {gm:>8s} {r['phase_margin_deg']:8.2f}"
+            f"  {r['mode']:4d} {r['omega_rad_s']:8.3f} {r['zeta']:6.3f} {gm:>8s} {_fmt(r['phase_margin_deg'], '8.2f'):>8s}"
             f" {_fmt(r['crossover_rad_s'], '8.3f'):>8s} {_fmt(None if r['delay_margin_s'] is None else r['delay_margin_s'] * 1e3, '9.3f'):>9s}"
             f" {_fmt(None if r['critical_delay_s'] is None else r['critical_delay_s'] * 1e3, '11.3f'):>11s}"
             f" {'none' if bw is None else f'{bw:.4g}':>11s} {'yes' if r['stable'] else 'NO':>6s}"
         )
-    print("  GM gain margin, PM phase margin, ω_c crossover (rad/s), DM delay margin PM/ω_c;")
+    print("  GM gain margin, PM phase margin, ω_c crossover (rad/s), DM delay margin PM/ω_c (none: there is none);")
     print("  τ_crit: delay at which the mode goes unstable (with this drive and rate);")
     print("  B_crit: lowest first-order drive bandwidth keeping it stable (with this delay and rate; none: no drive does)")
     if args.rate_hz is not None:
-        print(f"  first unstable whole-sample delay: {', '.join(str(r['first_unstable_delay_samples']) for r in rows)} samples")
+        first = ", ".join(_fmt(r["first_unstable_delay_samples"], "d", "none") for r in rows)
+        print(f"  first unstable whole-sample delay: {first} samples")
     return 0

@@ -365,12 +365,16 @@ class LoopMargins:
     gain_margin : float
         Smallest factor > 1 by which the loop gain can grow before instability
         (1/|L| at the phase crossovers where |L| < 1); ``inf`` if the phase
-        never reaches −180° there.
+        never reaches −180° there; ``nan`` (none) if the loop is unstable.
     gain_margin_dB : float
+        20 log₁₀ of ``gain_margin`` (``inf`` and ``nan`` as it).
     phase_margin_deg : float
-        180° + ∠L(jω_c) at the gain crossover (wrapped to (−180°, 180°]).
+        180° + ∠L(jω_c) at the gain crossover, the phase unwrapped from −180°
+        at low frequency (never wrapped by 360°: below −180° when a delay has
+        turned it that far); ``nan`` (none) without a gain crossover.
     crossover_rad_s : float
-        Gain crossover ω_c, |L(jω_c)| = 1 (rad/s); the lowest if several.
+        Gain crossover ω_c, |L(jω_c)| = 1 (rad/s); the lowest if several;
+        ``nan`` if there is none (below the Nyquist frequency).
     phase_crossover_rad_s : float
         Frequency of the gain margin (rad/s); ``nan`` if there is none.
     delay_margin_s : float
@@ -401,30 +405,69 @@ class LoopMargins:
 
 def _frequency_response(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz):
     """L(x) on real frequencies x (rad/s), the exact delay e^{−jxτ} or the exact discrete model."""
+    return _loop_response(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz)[0]
+
+
+def _loop_response(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz):
+    """(L, R, extra_lag): L(x) = R(x) · e^{−j·extra_lag(x)}, R's phase slowly varying.
+
+    Continuous: R is the rational part (PD, double integrator, drive) and the
+    lag is x τ; discrete: R is K (zI − Φ)⁻¹ (Γ₀ + Γ₁ z⁻¹) and the lag is m x T
+    (the whole samples of the delay).  The lag is exact and unwrapped, so
+    the unwrapped phase of L is the unwrapped phase of R minus the lag.
+    """
     if rate_hz is None:
         a = None if drive_bandwidth_hz is None else 2 * math.pi * drive_bandwidth_hz
 
-        def L(x):
+        def R(x):
             s = 1j * np.atleast_1d(np.asarray(x, float))
-            out = (omega**2 + 2 * zeta * omega * s) / (s * s) * np.exp(-s * delay_s)
+            out = (omega**2 + 2 * zeta * omega * s) / (s * s)
             return out if a is None else out * a / (s + a)
 
-        return L
-    A, B, K = _mode_plant(omega, zeta, drive_bandwidth_hz)
-    T = 1.0 / rate_hz
-    m, f = _split_delay(delay_s, T)
-    Phi, _ = _zoh_blocks(A, B, T)
-    E0, G0 = _zoh_blocks(A, B, (1 - f) * T)
-    G1 = E0 @ _zoh_blocks(A, B, f * T)[1] if f > 0 else np.zeros_like(G0)
-    n = A.shape[0]
+        def lag(x):
+            return np.atleast_1d(np.asarray(x, float)) * delay_s
 
-    def Ld(x):
-        # L(z) = K (zI − Φ)⁻¹ (Γ₀ z^{−m} + Γ₁ z^{−m−1}), the delay states eliminated
-        z = np.exp(1j * np.atleast_1d(np.asarray(x, float)) * T)
-        G = np.linalg.solve(z[:, None, None] * np.eye(n) - Phi, G0 + G1 / z[:, None, None])
-        return (K @ G)[:, 0, 0] * z ** (-m)
+    else:
+        A, B, K = _mode_plant(omega, zeta, drive_bandwidth_hz)
+        T = 1.0 / rate_hz
+        m, f = _split_delay(delay_s, T)
+        Phi, _ = _zoh_blocks(A, B, T)
+        E0, G0 = _zoh_blocks(A, B, (1 - f) * T)
+        G1 = E0 @ _zoh_blocks(A, B, f * T)[1] if f > 0 else np.zeros_like(G0)
+        n = A.shape[0]
 
-    return Ld
+        def R(x):
+            # L(z) = K (zI − Φ)⁻¹ (Γ₀ z^{−m} + Γ₁ z^{−m−1}), the delay states eliminated
+            z = np.exp(1j * np.atleast_1d(np.asarray(x, float)) * T)
+            G = np.linalg.solve(z[:, None, None] * np.eye(n) - Phi, G0 + G1 / z[:, None, None])
+            return (K @ G)[:, 0, 0]
+
+        def lag(x):
+            return np.atleast_1d(np.asarray(x, float)) * (m * T)
+
+    def L(x):
+        return R(x) * np.exp(-1j * lag(x))
+
+    return L, R, lag
+
+
+def _unwrapped_phase(R, lag, x):
+    """The phase of L = R e^{−j lag} on the increasing grid x, unwrapped and anchored at −π as x → 0.
+
+    The double integrator makes ∠L → −180° at low frequency; the phase is
+    continued from there (never wrapped by 360°), so a loop whose phase falls
+    past −180° − 360° k at its crossover has the phase margin it really has.
+    """
+    ph = np.unwrap(np.angle(R(x)))
+    ph = ph + 2 * math.pi * round((-math.pi - ph[0]) / (2 * math.pi))
+    return ph - lag(x)
+
+
+def _phase_at(R, lag, x_grid, ph_grid, w):
+    """The unwrapped phase of L at one frequency w, snapped to the branch of the grid's unwrapped phase."""
+    ph = float(np.angle(R(w)[0])) - float(lag(w)[0])
+    ref = float(np.interp(math.log(w), np.log(x_grid), ph_grid))
+    return ph + 2 * math.pi * round((ref - ph) / (2 * math.pi))
 
 
 def _grid(omega, drive_bandwidth_hz, delay_s, rate_hz):
@@ -434,6 +477,7 @@ def _grid(omega, drive_bandwidth_hz, delay_s, rate_hz):
         hi = min(hi, max(400.0 / delay_s, 50 * omega))
     if rate_hz is not None:
         hi = min(hi, math.pi * rate_hz * (1 - 1e-9))
+    lo = min(lo, 1e-3 * hi)  # a Nyquist frequency below ω: the grid still starts well below it
     return np.geomspace(lo, hi, 3000)
 
 
@@ -449,7 +493,15 @@ def loop_margins(omega, zeta, drive_bandwidth_hz=None, delay_s=0.0, rate_hz=None
     The margins come from the exact frequency response (the true e^{−jωτ},
     or the exact discrete loop at ``rate_hz``), with crossovers located by
     root-finding on a dense logarithmic grid; python-control's
-    ``stability_margins`` of :func:`mode_loop` agrees (see the tests).
+    ``stability_margins`` of :func:`mode_loop` agrees (see the tests) where
+    its phase margin, wrapped to [−180°, 180°), is the true one.
+
+    The margins agree with the verdict ``stable``: the phase is unwrapped
+    from −180° at low frequency (a delay that turns it past −540° at the
+    crossover gives a phase margin below −180°, not one wrapped back into
+    range), an unstable loop has no gain margin (``nan``) and no delay
+    margin (0), and a loop with no gain crossover below the Nyquist
+    frequency has no phase margin (``nan``).
 
     Parameters
     ----------
@@ -463,26 +515,32 @@ def loop_margins(omega, zeta, drive_bandwidth_hz=None, delay_s=0.0, rate_hz=None
     from scipy.optimize import brentq
 
     omega, zeta, drive_bandwidth_hz, delay_s, rate_hz = _check_args(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz)
-    Lf = _frequency_response(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz)
+    Lf, Rf, lag = _loop_response(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz)
     x = _grid(omega, drive_bandwidth_hz, delay_s, rate_hz)
     H = Lf(x)
     logmag = np.log(np.abs(H))
-    phase = np.unwrap(np.angle(H))
+    phase = _unwrapped_phase(Rf, lag, x)
 
-    # gain crossovers
+    # stability
+    stable_pade = closed_loop_stable(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz, pade_order)
+    if rate_hz is not None:
+        stable = stable_pade
+    else:
+        A, B, K = _mode_plant(omega, zeta, drive_bandwidth_hz)
+        undelayed = bool(np.all(np.linalg.eigvals(A - B @ K).real < 0))
+        dm0 = _delay_margin_undelayed(omega, zeta, drive_bandwidth_hz) if undelayed else 0.0
+        stable = undelayed and delay_s < dm0
+
+    # gain crossovers, and the phase margin at each (unwrapped)
     gc = []
     for i in np.nonzero(np.sign(logmag[:-1]) != np.sign(logmag[1:]))[0]:
         gc.append(math.exp(_refine(lambda t: math.log(abs(Lf(t)[0])), x, i)))
-    pms = []
-    for wc in gc:
-        ph = float(np.angle(Lf(wc)[0]))  # in (−π, π]
-        pm = math.remainder(ph + math.pi, 2 * math.pi)
-        pms.append(pm)
+    pms = [math.pi + _phase_at(Rf, lag, x, phase, wc) for wc in gc]
 
-    # phase crossovers: unwrapped phase crossing −π − 2πk
+    # phase crossovers: unwrapped phase crossing −π − 2πk (a gain margin exists only for a stable loop)
     k = (phase + math.pi) / (2 * math.pi)
     gms, wpcs = [], []
-    for i in np.nonzero(np.floor(k[:-1]) != np.floor(k[1:]))[0]:
+    for i in np.nonzero(np.floor(k[:-1]) != np.floor(k[1:]))[0] if stable else ():
         level = 2 * math.pi * max(math.floor(k[i]), math.floor(k[i + 1])) - math.pi
         t = brentq(
             lambda u: np.interp(u, np.log(x[i : i + 2]), phase[i : i + 2]) - level, math.log(x[i]), math.log(x[i + 1])
@@ -502,37 +560,27 @@ def loop_margins(omega, zeta, drive_bandwidth_hz=None, delay_s=0.0, rate_hz=None
             gms.append(1 / mag)
             wpcs.append(w)
 
-    if rate_hz is not None:  # z = −1: L is real there, a phase crossover if negative
+    if rate_hz is not None and stable:  # z = −1: L is real there, a phase crossover if negative
         w = math.pi * rate_hz
         h = Lf(w)[0]
         if h.real < 0 and abs(h.imag) <= 1e-9 * abs(h) and abs(h) < 1:
             gms.append(1 / abs(h))
             wpcs.append(w)
 
-    # stability
-    A, B, K = _mode_plant(omega, zeta, drive_bandwidth_hz)
-    stable_pade = closed_loop_stable(omega, zeta, drive_bandwidth_hz, delay_s, rate_hz, pade_order)
-    if rate_hz is not None:
-        stable = stable_pade
-    else:
-        undelayed = bool(np.all(np.linalg.eigvals(A - B @ K).real < 0))
-        dm0 = _delay_margin_undelayed(omega, zeta, drive_bandwidth_hz) if undelayed else 0.0
-        stable = undelayed and delay_s < dm0
-
     if gc:
         j = int(np.argmin(gc))
         wc, pm = gc[j], pms[j]
         dm = min((p % (2 * math.pi)) / w for p, w in zip(pms, gc)) if stable else 0.0
     else:
-        wc, pm, dm = math.nan, math.inf, (math.inf if stable else 0.0)
+        wc, pm, dm = math.nan, math.nan, (math.inf if stable else 0.0)
     if gms:
         j = int(np.argmin(gms))
         gm, wpc = gms[j], wpcs[j]
     else:
-        gm, wpc = math.inf, math.nan
+        gm, wpc = (math.inf if stable else math.nan), math.nan
     return LoopMargins(
         gain_margin=float(gm),
-        gain_margin_dB=float(20 * math.log10(gm)) if math.isfinite(gm) else math.inf,
+        gain_margin_dB=float(20 * math.log10(gm)) if math.isfinite(gm) else float(gm),
         phase_margin_deg=float(math.degrees(pm)),
         crossover_rad_s=float(wc),
         phase_crossover_rad_s=float(wpc),

@@ -15,10 +15,16 @@ the documented bounds unless it is explicitly allowed (``--allow-long``):
 * stiffness: an error-controlled explicit integrator keeps |λ h| ≲ 2.5,
   where λ is the fastest closed-loop pole, ω (ζ + √(ζ² − 1)) for ζ ≥ 1 and
   ω otherwise; with a wall, the tip on the contact spring,
-  √(k_w / m) (:func:`contact_frequency_rad_s`), counts as a pole too.  (The
-  regularised friction of a sticking contact or of stalled Coulomb joint
-  friction is stiffer still, by an amount that depends on the force; it is
-  not counted, so the bound stays a lower bound.)
+  √(k_w / m) (:func:`contact_frequency_rad_s`), counts as a pole too;
+* a contact run's friction: while the tip pushes a goal that lies behind the
+  wall, the wall's regularised friction is a damper of slope μ N / v_s
+  (wall.friction, the normal force N = d n̂ᵀK n̂ of eq. 12 at the goal's depth
+  d, wall.stiction_tolerance_m_s), so the explicit integrator keeps
+  |λ h| ≲ 2.5 with λ = μ N / (m v_s) over the time the tip is behind the
+  wall's plane (:func:`contact_friction_rate`).  A wall through the start, or
+  a goal a metre behind it, needs millions of steps; the preflight refuses it
+  before any work.  (Stalled Coulomb joint friction is stiffer still, by an
+  amount that depends on the force; it is not counted.)
 
 Without error control the step is fixed, and :func:`check_stability` refuses
 an explicit method whose stability function R exceeds 1 in magnitude at
@@ -35,10 +41,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from diagrams.config.scenario import Scenario, ScenarioError
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.kinematics import inverse_kinematics, tip_jacobian
+from diagrams.control.modal import scenario_poles
 from diagrams.control.sensor_model import sensor_is_ideal
+from diagrams.control.stiffness import cartesian_stiffness
+from diagrams.control.wall import stick_force_N, unit_normal
 from diagrams.simulation.arm_diagram import sample_period_s
 from diagrams.simulation.validation import resolve_wall_goal
 
@@ -49,6 +60,7 @@ __all__ = [
     "WorkLimitError",
     "check_stability",
     "check_work",
+    "contact_friction_rate",
     "estimate_work",
 ]
 
@@ -120,6 +132,49 @@ def contact_frequency_rad_s(s: Scenario) -> float:
     return math.sqrt(s.wall.stiffness_N_m * float(lam.max()))
 
 
+def contact_friction_rate(s: Scenario) -> tuple:
+    """(λ, t): the sticking wall friction's rate μ N / (m v_s) (1/s) and how long the tip pushes (s).
+
+    N = d n̂ᵀK n̂ (:func:`diagrams.control.wall.stick_force_N`) is the normal
+    force of the tip held at the wall by a goal d behind its plane, K the
+    Cartesian stiffness of eq. (13) at the goal (the controller's payload
+    model), m as in :func:`contact_frequency_rad_s`.  The tip pushes once the
+    reference has crossed the plane: over the fraction d / (d + d₀) of the
+    move (d₀ the start's distance in front of the plane) and the whole hold
+    after it, t = (sim_time − duration) + duration · d / (d + d₀), at most
+    the run's time.
+
+    Parameters
+    ----------
+    s : Scenario
+        Its ``wall`` (``friction``, ``stiction_tolerance_m_s``, ``point``,
+        ``normal``), start, goal, poles, branch and payload are read.
+
+    Returns
+    -------
+    tuple of float
+        (0, 0) without a wall, without friction, with a task, or with the goal
+        on the wall's free side (the tip need not touch it).
+    """
+    if s.wall is None or s.task or s.wall.friction == 0:
+        return 0.0, 0.0
+    s = resolve_wall_goal(s)
+    n = unit_normal(s.wall.normal)
+    point = np.asarray(s.wall.point, float)
+    d = float((point - np.asarray(s.goal, float)) @ n)  # the goal's depth behind the plane
+    if d <= 0:
+        return 0.0, 0.0
+    d0 = max(float((np.asarray(s.start, float) - point) @ n), 0.0)
+    q = inverse_kinematics_of_goal(s)
+    K = cartesian_stiffness(q, scenario_poles(s), s.controller_payload_mass_kg)
+    J = tip_jacobian(q)
+    inv_m = float(np.linalg.eigvalsh(J @ np.linalg.solve(mass_matrix(q, s.payload_mass_kg), J.T)).max())
+    rate = s.wall.friction * stick_force_N(K, n, d) * inv_m / s.wall.stiction_tolerance_m_s
+    T = s.sim_time
+    pushing = min(T, max(T - s.duration_s, 0.0) + min(s.duration_s, T) * d / (d + d0))
+    return float(rate), float(pushing)
+
+
 def inverse_kinematics_of_goal(s: Scenario):
     """The goal's configuration on the scenario's branch (θ3 = orbit angle, or 0).
 
@@ -139,6 +194,12 @@ def inverse_kinematics_of_goal(s: Scenario):
 
     r = s.redundancy
     return inverse_kinematics(s.goal, r.orbit_angle_rad if r.scheme == "orbit_angle" else 0.0, r.elbow, r.shoulder)
+
+
+def _goal_depth_m(s: Scenario) -> float:
+    """How far the (resolved) goal lies behind the wall's plane (m; negative in front)."""
+    s = resolve_wall_goal(s)
+    return float((np.asarray(s.wall.point, float) - np.asarray(s.goal, float)) @ unit_normal(s.wall.normal))
 
 
 def _dc_drive_poles(s: Scenario) -> list:
@@ -197,6 +258,16 @@ def estimate_work(s: Scenario) -> WorkEstimate:
         rates[f"stability of the explicit integrator at the fastest pole, {lam:.3g} rad/s"] = lam / _EXPLICIT_STABILITY
     binding = max(rates, key=rates.get)
     steps = int(math.ceil(T * rates[binding]))
+    if s.simulator.integration_scheme not in _IMPLICIT:
+        rate, pushing = contact_friction_rate(s)
+        friction_steps = int(math.ceil(pushing * rate / _EXPLICIT_STABILITY))
+        if friction_steps > steps:
+            steps = friction_steps
+            binding = (
+                f"the wall's sticking friction while the goal is {_goal_depth_m(s):.3g} m behind the wall for {pushing:.3g} s: "
+                f"wall.friction · N / (m · wall.stiction_tolerance_m_s) = {rate:.3g} 1/s; move the goal or wall.point "
+                "to put the goal at most a few cm behind the plane, lower wall.friction or raise wall.stiction_tolerance_m_s"
+            )
     # log_at: steps keeps at most one sample per step end, but thinning them to
     # log_period_s still walks every multiple of it, so the bound stays T / log_period_s
     samples = int(math.floor(T / (s.log_period_s if clock is None else clock))) + 2
