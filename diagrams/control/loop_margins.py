@@ -765,7 +765,7 @@ def mode_margins(omega, zeta, drive_bandwidth_hz=None, delay_s=0.0, rate_hz=None
         "critical_delay_s": tau if math.isfinite(tau) else None,
         "critical_delay_pade_s": tau_pade,
         "first_unstable_delay_samples": (
-            int(math.floor(tau * rate_hz + 1e-9)) + 1 if rate_hz is not None and math.isfinite(tau) else None
+            (int(math.floor(tau * rate_hz + 1e-9)) + 1 if tau > 0 else 0) if rate_hz is not None and math.isfinite(tau) else None
         ),
         "critical_drive_bandwidth_hz": bw if math.isfinite(bw) else None,
     }
