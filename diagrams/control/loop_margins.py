@@ -470,6 +470,10 @@ def _phase_at(R, lag, x_grid, ph_grid, w):
     return ph + 2 * math.pi * round((ref - ph) / (2 * math.pi))
 
 
+#: A phase margin this close to 0 (rad) is 0: the loop is on the stability boundary.
+_BOUNDARY_RAD = 1e-7
+
+
 def _grid(omega, drive_bandwidth_hz, delay_s, rate_hz):
     lo = 1e-3 * omega
     hi = 1e3 * max(omega, 2 * math.pi * drive_bandwidth_hz if drive_bandwidth_hz else 0.0)
@@ -536,6 +540,11 @@ def loop_margins(omega, zeta, drive_bandwidth_hz=None, delay_s=0.0, rate_hz=None
     for i in np.nonzero(np.sign(logmag[:-1]) != np.sign(logmag[1:]))[0]:
         gc.append(math.exp(_refine(lambda t: math.log(abs(Lf(t)[0])), x, i)))
     pms = [math.pi + _phase_at(Rf, lag, x, phase, wc) for wc in gc]
+    # a crossover on −180° (to rounding: at z = −1, or a loop on the boundary) has PM 0 and is not asymptotically stable
+    pms = [0.0 if abs(p) < _BOUNDARY_RAD else p for p in pms]
+    if stable and any(p == 0.0 for p in pms):
+        stable = False
+        stable_pade = stable_pade and rate_hz is None
 
     # phase crossovers: unwrapped phase crossing −π − 2πk (a gain margin exists only for a stable loop)
     k = (phase + math.pi) / (2 * math.pi)

@@ -376,3 +376,50 @@ def test_cli_bad_input_exits_2_with_one_line(argv, capsys):
     status, out, err = _run(["margins", *argv], capsys)
     assert status == 2 and out == ""
     assert len(err.strip().splitlines()) == 1 and "error" in err
+
+
+def _rows(out):
+    return [ln.split() for ln in out.splitlines() if ln.strip()[:1].isdigit()]
+
+
+def test_cli_a_long_delay_prints_the_unwrapped_phase_margin_and_no_gain_margin(capsys):
+    """--delay-s 1: PM = atan(2ζω_c/ω) − ω_c τ = −206.67° (hand), GM none, stable NO: nothing contradicts."""
+    status, out, err = _run(["margins", "--delay-s", "1"], capsys)
+    assert status == 0, err
+    pm = math.degrees(hand_pm_rad(2.4, 1.0) - hand_crossover(2.4, 1.0) * 1.0)
+    for r in _rows(out):
+        assert r[3] == "none" and float(r[4]) == pytest.approx(pm, abs=0.006) and r[-1] == "NO"
+    status, out, _ = _run(["margins", "--delay-s", "1", "--json"], capsys)
+    for r in json.loads(out)["modes"]:
+        assert r["gain_margin"] is None and r["phase_margin_deg"] == pytest.approx(pm, rel=1e-9) and r["stable"] is False
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--omega", "100", "--rate-hz", "1"],
+        ["--omega", "1000", "--rate-hz", "0.01"],
+        ["--omega", "2.4", "--rate-hz", "0.01", "--delay-s", "10"],
+        ["--omega", "100", "--zeta", "0.7", "--rate-hz", "100", "--delay-s", "0.003"],
+        ["--omega", "0.1", "--zeta", "10", "--rate-hz", "1"],
+    ],
+)
+def test_cli_a_sampled_loop_without_margins_prints_none(argv, capsys):
+    """No gain crossover below the Nyquist frequency (or one on −180°): 'none' in the table, null in JSON, no traceback."""
+    status, out, err = _run(["margins", *argv], capsys)
+    assert status == 0, err
+    for r in _rows(out):
+        assert r[-1] == "NO" and r[3] == "none"
+        assert r[4] == "none" or float(r[4]) <= 0
+    assert "first unstable whole-sample delay: 0, 0, 0, 0 samples" in out or "--delay-s" in argv
+    status, out, _ = _run(["margins", *argv, "--json"], capsys)
+    for r in json.loads(out)["modes"]:
+        assert r["stable"] is False and r["gain_margin"] is None and r["delay_margin_s"] == 0
+        assert r["phase_margin_deg"] is None or r["phase_margin_deg"] <= 0
+
+
+def test_cli_a_stable_loop_prints_inf_gain_margin_and_its_positive_margins(capsys):
+    status, out, err = _run(["margins", "--zeta", "0.7"], capsys)
+    assert status == 0, err
+    for r in _rows(out):
+        assert r[3] == "inf" and float(r[4]) == pytest.approx(math.degrees(hand_pm_rad(2.4, 0.7)), abs=0.006) and r[-1] == "yes"

@@ -386,7 +386,7 @@ def test_a_fractional_delay_keeps_its_fraction():
 # --------------------------------------------------------------------------- #
 # margins that agree with the verdict
 # --------------------------------------------------------------------------- #
-@pytest.mark.parametrize("w,z,tau", [(2.4, 1.0, 1.0), (2.4, 0.7, 0.3), (10.0, 2.5, 0.5), (2.4, 1.0, 3.0)])
+@pytest.mark.parametrize("w,z,tau", [(2.4, 1.0, 1.0), (2.4, 0.7, 0.6), (10.0, 2.5, 0.5), (2.4, 1.0, 3.0)])
 def test_a_long_delay_gives_the_unwrapped_negative_phase_margin(w, z, tau):
     """PM = atan(2ζω_c/ω) − ω_c τ (hand), not wrapped back by 360°; the loop is unstable, so no GM and DM 0."""
     m = mg.loop_margins(w, z, delay_s=tau)
@@ -396,9 +396,10 @@ def test_a_long_delay_gives_the_unwrapped_negative_phase_margin(w, z, tau):
     assert m.phase_margin_deg == pytest.approx(pm, rel=1e-9)
     assert m.crossover_rad_s == pytest.approx(wc, rel=1e-10)
     assert not m.stable and math.isnan(m.gain_margin) and math.isnan(m.gain_margin_dB) and m.delay_margin_s == 0
-    # python-control's phase margin is the same angle, wrapped into [−180°, 180°)
-    _, pm_pc, _, _ = control.margin(control.tf(mg.mode_loop(w, z)) * control.tf(*control.pade(tau, 10)))
-    assert (m.phase_margin_deg - pm_pc) % 360 == pytest.approx(0, abs=0.5) or (m.phase_margin_deg - pm_pc) % 360 == pytest.approx(360, abs=0.5)
+    if wc * tau < 6:  # python-control's phase margin (Padé 10, accurate there) is the same angle wrapped into [−180°, 180°)
+        _, pm_pc, _, _ = control.margin(control.tf(mg.mode_loop(w, z)) * control.tf(*control.pade(tau, 10)))
+        assert abs(math.remainder(m.phase_margin_deg - pm_pc, 360)) < 0.5 and -180 <= pm_pc < 180
+        assert m.phase_margin_deg < -180 or tau < 1.0
     d = m.as_dict()
     assert d["gain_margin"] is None and d["gain_margin_dB"] is None and d["phase_margin_deg"] == pytest.approx(pm)
 
@@ -437,7 +438,11 @@ VERDICT_CASES = [
 ]
 
 
-@pytest.mark.parametrize("case", VERDICT_CASES[::3])
+# and the corners where a crossover falls on −180° (at the Nyquist frequency, or exactly on the boundary)
+VERDICT_CASES = VERDICT_CASES[::3] + [(0.001, 10, None, 0, 0.01), (0.1, 10, None, 0, 1), (100, 0.7, None, 0.003, 100), (100, 1, None, 0, 100)]
+
+
+@pytest.mark.parametrize("case", VERDICT_CASES)
 def test_every_margin_agrees_with_the_stability_verdict(case):
     """Stable: PM > 0, GM > 1, DM > 0.  Unstable: PM ≤ 0 or none, no GM, DM = 0."""
     m = mg.loop_margins(*case)
