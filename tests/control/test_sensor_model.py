@@ -71,3 +71,30 @@ def test_encoder_difference_is_the_backward_difference_of_counts():
     prev = np.array([7 * d, 0.0, -5 * d, 160 * d])
     m = measure(x, prev, cfg, 0, 0.002)
     np.testing.assert_allclose(m[4:], (np.array([10, 0, -3, 163]) * d - prev) / 0.002, rtol=1e-12)
+
+
+# --------------------------------------------------------------------------- #
+# sample_index: the hold [k h, (k+1) h) that contains t, robust at t = k h
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("h", [0.1, 1e-3, 0.01, 1 / 3, 2e-5])
+def test_sample_index_at_each_sample_instant_is_that_sample(h):
+    """t = k·h in floating point (0.7/0.1 = 6.999…9) is sample k, not k − 1; the hold's interior is k too."""
+    from diagrams.control.sensor_model import sample_index
+
+    ks = np.arange(0, 2000)
+    assert any(math.floor(k * h / h) != k for k in ks) or h in (1e-3, 2e-5, 1 / 3)  # the rounding does occur for some h
+    for k in ks:
+        t = float(k * h)
+        assert sample_index(t, h) == k
+        assert sample_index(t + 0.5 * h, h) == k
+        assert sample_index(t + 0.99 * h, h) == k
+    # just before the instant, by more than rounding, is still the previous hold
+    assert sample_index(7 * h - 1e-4 * h, h) == 6
+
+
+def test_sample_index_of_a_time_below_a_sample_by_rounding_alone():
+    from diagrams.control.sensor_model import sample_index
+
+    assert 0.7 / 0.1 < 7 and 0.3 / 0.1 < 3 and 2.3 / 0.1 < 23  # the rounding that the guard absorbs
+    assert sample_index(0.7, 0.1) == 7 and sample_index(2.3, 0.1) == 23 and sample_index(0.3, 0.1) == 3
+    assert sample_index(0.0, 0.1) == 0 and sample_index(0.0999, 0.1) == 0
