@@ -55,3 +55,60 @@ def test_no_wall_no_geometry_and_an_untouched_wall_changes_nothing():
     assert far["steady_contact_force_N"] == 0.0 and far["max_contact_force_N"] == 0.0
     for key in ("max_abs_torque_Nm", "max_tip_error_m", "final_joint_angles_rad", "final_tip_error_m", "integrator_steps"):
         assert far[key] == base[key], key
+
+
+# --------------------------------------------------------------------------- #
+# conventions the docstrings state
+# --------------------------------------------------------------------------- #
+def test_unit_normal_normalises_and_refuses_what_is_not_a_direction():
+    np.testing.assert_allclose(unit_normal([0.0, 3.0, 4.0]), [0.0, 0.6, 0.8], rtol=1e-15)
+    np.testing.assert_allclose(unit_normal([0.0, 0.0, 1e-11]), [0.0, 0.0, 1.0], rtol=1e-15)  # any length > 1e-12
+    assert np.linalg.norm(unit_normal([1e-11, 2e-11, -2e-11])) == pytest.approx(1.0, rel=1e-15)
+    for bad, match in (([0.0, 0.0, 1e-13], "non-zero"), ([1.0, 0.0], "3 finite"), ([np.nan, 0.0, 1.0], "3 finite"), ([np.inf, 0, 0], "3 finite")):
+        with pytest.raises(ValueError, match=match) as info:
+            unit_normal(bad, "wall.normal")
+        assert "wall.normal" in str(info.value) and "\n" not in str(info.value)
+
+
+def test_wall_goal_lies_behind_the_wall_along_minus_n():
+    g = wall_goal([0.6, 1.2, -0.8], [0.0, 0.0, 2.0], 0.05)
+    np.testing.assert_allclose(g, [0.6, 1.2, -0.85], rtol=1e-15)
+    assert (g - np.array([0.6, 1.2, -0.8])) @ np.array([0.0, 0.0, 1.0]) < 0  # on the solid side
+
+
+def test_stick_force_is_n_k_n_with_off_diagonal_terms():
+    """d n̂ᵀK n̂ with a full K (hand: n̂ = (0.6, 0.8, 0), K12 = 50): 0.02 (0.36·100 + 2·0.48·50 + 0.64·300)."""
+    K = np.array([[100.0, 50.0, 10.0], [50.0, 300.0, 20.0], [10.0, 20.0, 500.0]])
+    assert stick_force_N(K, [3.0, 4.0, 0.0], 0.02) == pytest.approx(0.02 * (36 + 48 + 192), rel=1e-14)
+    assert slide_force_N(K, [3.0, 4.0, 0.0], 0.02) == pytest.approx(0.02 / (np.array([0.6, 0.8, 0]) @ np.linalg.solve(K, [0.6, 0.8, 0])), rel=1e-12)
+
+
+def test_the_steady_window_is_the_last_tenth_and_its_spread_is_max_minus_min():
+    t = np.linspace(0.0, 10.0, 1001)
+    f = np.where(t < 1.0, 50.0, 1.0) + np.where(t >= 9.5, 0.004, 0.0)  # a big early transient, a small late step
+    mean, spread, settled = steady_force(t, f)
+    assert spread == pytest.approx(0.004, rel=1e-9)  # max − min over [9, 10]; the transient at t < 1 is out
+    assert mean == pytest.approx(1.0 + 0.004 * 0.505, rel=1e-9)  # trapezoids: the step rises over [9.49, 9.5]
+    assert settled  # 0.004 N <= max(1 % of 1.002 N, 1 mN)
+    _, spread, settled = steady_force(t, f * 0.1)  # 0.4 mN spread on 0.1 N: within the 1 mN floor
+    assert spread == pytest.approx(4e-4, rel=1e-9) and settled
+    _, _, settled = steady_force(t, 1.0 + np.where(t >= 9.5, 0.02, 0.0))  # 20 mN on 1 N: not settled
+    assert not settled
+    mean, spread, _ = steady_force(t, np.where(t >= 9.0, 3.0 - 2.0 * (t - 9.0), 0.0))  # 3 -> 1 N ramp
+    assert spread == pytest.approx(2.0, rel=1e-9) and mean == pytest.approx(2.0, rel=1e-9)
+
+
+def test_each_geometry_gets_twice_the_wall_stiffness_so_the_pair_has_it():
+    """Drake combines point stiffnesses in series, k₁k₂/(k₁ + k₂): 2k with 2k gives k (the module notes)."""
+    from pydrake.geometry import ProximityProperties
+
+    from diagrams.control.wall import _contact_properties
+
+    w = WallConfig(stiffness_N_m=3.0e4, dissipation_s_m=0.7, friction=0.4)
+    props = _contact_properties(w)
+    assert isinstance(props, ProximityProperties)
+    k = props.GetProperty("material", "point_contact_stiffness")
+    assert k == 6.0e4 and k * k / (k + k) == pytest.approx(3.0e4, rel=1e-15)
+    assert props.GetProperty("material", "hunt_crossley_dissipation") == 0.7
+    mu = props.GetProperty("material", "coulomb_friction")
+    assert mu.static_friction() == mu.dynamic_friction() == 0.4
