@@ -33,6 +33,115 @@ CASES = [(1.2, 1.0), (2.4, 1.0), (2.4, 0.7), (10.0, 2.5), (34.0, 1.0), (0.5, 0.2
 
 
 # --------------------------------------------------------------------------- #
+# the closed forms at ζ ≠ 1, against python-control's margin
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("w,z", [(1.2, 0.3), (2.4, 0.7), (10.0, 2.5), (0.5, 0.05)])
+def test_closed_forms_match_python_control_margin_away_from_zeta_1(w, z):
+    """ω_c, PM and c(ζ) against control.margin of the ideal loop (ζ⁴ and ζ² differ only away from ζ = 1)."""
+    gm, pm, _, wgc = control.margin(mg.mode_loop(w, z))
+    assert gm == math.inf or gm is None or not math.isfinite(gm)
+    assert mg.pd_crossover_rad_s(w, z) == pytest.approx(wgc, rel=1e-6)
+    assert mg.pd_crossover_rad_s(w, z) == pytest.approx(hand_crossover(w, z), rel=1e-12)
+    assert mg.pd_phase_margin_deg(z) == pytest.approx(pm, rel=1e-6)
+    assert mg.pd_delay_margin_constant(z) == pytest.approx(math.radians(pm) * w / wgc, rel=1e-6)
+    assert mg.critical_delay_s(w, z, method="pade", pade_order=8) == pytest.approx(mg.pd_delay_margin_constant(z) / w, rel=0.02)
+
+
+# --------------------------------------------------------------------------- #
+# a delay that is a whole number of samples, in floating point
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("k,T", [(3, 0.001), (7, 0.1), (11, 0.1), (3, 0.2), (29, 0.01), (1, 1 / 3)])
+def test_a_whole_sample_delay_is_split_as_whole_samples(k, T):
+    """k·T in floating point (0.7/0.1 = 6.999…9, 1.1/0.1 = 11.0…02) is k samples and no fraction:
+    the discrete loop has the plant's 2 states plus exactly k delay states."""
+    assert mg._split_delay(k * T, T) == (k, 0.0)
+    L = mg.mode_loop(2.4, 1.0, None, k * T, 1 / T)
+    assert L.nstates == 2 + k
+    # and it is z^{-k} times the undelayed loop at every frequency
+    for x in (0.1, 1.0, 3.0):
+        zz = np.exp(1j * x * T)
+        assert L(zz) == pytest.approx(mg.mode_loop(2.4, 1.0, None, 0.0, 1 / T)(zz) * zz**-k, rel=1e-9)
+
+
+def test_a_fractional_delay_keeps_its_fraction():
+    m, f = mg._split_delay(2.5e-3, 1e-3)
+    assert m == 2 and f == pytest.approx(0.5, abs=1e-9)
+    assert mg.mode_loop(2.4, 1.0, None, 2.5e-3, 1e3).nstates == 2 + 3
+    m, f = mg._split_delay(0.99e-3, 1e-3)
+    assert m == 0 and f == pytest.approx(0.99, abs=1e-9)
+
+
+# --------------------------------------------------------------------------- #
+# margins that agree with the verdict
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("w,z,tau", [(2.4, 1.0, 1.0), (2.4, 0.7, 0.6), (10.0, 2.5, 0.5), (2.4, 1.0, 3.0)])
+def test_a_long_delay_gives_the_unwrapped_negative_phase_margin(w, z, tau):
+    """PM = atan(2ζω_c/ω) − ω_c τ (hand), not wrapped back by 360°; the loop is unstable, so no GM and DM 0."""
+    m = mg.loop_margins(w, z, delay_s=tau)
+    wc = hand_crossover(w, z)
+    pm = math.degrees(hand_pm_rad(w, z) - wc * tau)
+    assert pm < 0 and tau > hand_pm_rad(w, z) / wc
+    assert m.phase_margin_deg == pytest.approx(pm, rel=1e-9)
+    assert m.crossover_rad_s == pytest.approx(wc, rel=1e-10)
+    assert not m.stable and math.isnan(m.gain_margin) and math.isnan(m.gain_margin_dB) and m.delay_margin_s == 0
+    if wc * tau < 6:  # python-control's phase margin (Padé 10, accurate there) is the same angle wrapped into [−180°, 180°)
+        _, pm_pc, _, _ = control.margin(control.tf(mg.mode_loop(w, z)) * control.tf(*control.pade(tau, 10)))
+        assert abs(math.remainder(m.phase_margin_deg - pm_pc, 360)) < 0.5 and -180 <= pm_pc < 180
+        assert m.phase_margin_deg < -180 or tau < 1.0
+    d = m.as_dict()
+    assert d["gain_margin"] is None and d["gain_margin_dB"] is None and d["phase_margin_deg"] == pytest.approx(pm)
+
+
+def test_a_short_delay_keeps_a_positive_margin_equal_to_the_hand_value():
+    w, z, tau = 2.4, 0.7, 0.1
+    m = mg.loop_margins(w, z, delay_s=tau)
+    wc = hand_crossover(w, z)
+    assert m.stable and m.phase_margin_deg == pytest.approx(math.degrees(hand_pm_rad(w, z) - wc * tau), rel=1e-9)
+    assert m.delay_margin_s == pytest.approx(hand_pm_rad(w, z) / wc - tau, rel=1e-9)
+    assert 1 < m.gain_margin < math.inf
+
+
+@pytest.mark.parametrize("w,rate", [(100.0, 1.0), (1000.0, 0.01), (2.4, 0.01)])
+def test_a_sampled_loop_without_a_gain_crossover_has_no_margins(w, rate):
+    """|L| > 1 up to the Nyquist frequency π·rate: no crossover, no PM, no GM; unstable (eigenvalues by hand)."""
+    m = mg.loop_margins(w, 1.0, rate_hz=rate)
+    L = mg.mode_loop(w, 1.0, rate_hz=rate)
+    x = np.geomspace(1e-6, math.pi * rate * (1 - 1e-9), 400)
+    assert np.all(np.abs([L(np.exp(1j * xi / rate)) for xi in x]) > 1)
+    eig = np.linalg.eigvals(np.asarray(L.A) - np.asarray(L.B) @ np.asarray(L.C))
+    assert np.abs(eig).max() > 1
+    assert not m.stable and math.isnan(m.phase_margin_deg) and math.isnan(m.crossover_rad_s) and math.isnan(m.gain_margin)
+    d = mg.mode_margins(w, 1.0, None, 0.0, rate)
+    assert d["phase_margin_deg"] is None and d["gain_margin"] is None and d["crossover_rad_s"] is None
+    assert d["critical_delay_s"] == 0.0 and d["first_unstable_delay_samples"] == 0  # unstable with no delay at all
+
+
+VERDICT_CASES = [
+    (w, z, b, d, r)
+    for w in (0.1, 2.4, 100.0)
+    for z in (0.05, 1.0, 10.0)
+    for b in (None, 0.05, 50.0)
+    for d in (0.0, 0.003, 1.0)
+    for r in (None, 1.0, 100.0)
+]
+
+
+# and the corners where a crossover falls on −180° (at the Nyquist frequency, or exactly on the boundary)
+VERDICT_CASES = VERDICT_CASES[::3] + [(0.001, 10, None, 0, 0.01), (0.1, 10, None, 0, 1), (100, 0.7, None, 0.003, 100), (100, 1, None, 0, 100)]
+
+
+@pytest.mark.parametrize("case", VERDICT_CASES)
+def test_every_margin_agrees_with_the_stability_verdict(case):
+    """Stable: PM > 0, GM > 1, DM > 0.  Unstable: PM ≤ 0 or none, no GM, DM = 0."""
+    m = mg.loop_margins(*case)
+    if m.stable:
+        assert (math.isnan(m.phase_margin_deg) or m.phase_margin_deg > 0) and m.gain_margin > 1 and m.delay_margin_s > 0
+    else:
+        assert math.isnan(m.gain_margin) and m.delay_margin_s == 0
+        assert math.isnan(m.phase_margin_deg) or m.phase_margin_deg <= 0
+
+
+# --------------------------------------------------------------------------- #
 # ideal loop: closed forms
 # --------------------------------------------------------------------------- #
 @pytest.mark.parametrize("w,z", CASES)
@@ -343,111 +452,3 @@ def test_stability_agrees_with_the_critical_delay_and_bandwidth_over_random_inpu
         checked += 1
     assert checked >= 5
 
-
-# --------------------------------------------------------------------------- #
-# the closed forms at ζ ≠ 1, against python-control's margin
-# --------------------------------------------------------------------------- #
-@pytest.mark.parametrize("w,z", [(1.2, 0.3), (2.4, 0.7), (10.0, 2.5), (0.5, 0.05)])
-def test_closed_forms_match_python_control_margin_away_from_zeta_1(w, z):
-    """ω_c, PM and c(ζ) against control.margin of the ideal loop (ζ⁴ and ζ² differ only away from ζ = 1)."""
-    gm, pm, _, wgc = control.margin(mg.mode_loop(w, z))
-    assert gm == math.inf or gm is None or not math.isfinite(gm)
-    assert mg.pd_crossover_rad_s(w, z) == pytest.approx(wgc, rel=1e-6)
-    assert mg.pd_crossover_rad_s(w, z) == pytest.approx(hand_crossover(w, z), rel=1e-12)
-    assert mg.pd_phase_margin_deg(z) == pytest.approx(pm, rel=1e-6)
-    assert mg.pd_delay_margin_constant(z) == pytest.approx(math.radians(pm) * w / wgc, rel=1e-6)
-    assert mg.critical_delay_s(w, z, method="pade", pade_order=8) == pytest.approx(mg.pd_delay_margin_constant(z) / w, rel=0.02)
-
-
-# --------------------------------------------------------------------------- #
-# a delay that is a whole number of samples, in floating point
-# --------------------------------------------------------------------------- #
-@pytest.mark.parametrize("k,T", [(3, 0.001), (7, 0.1), (11, 0.1), (3, 0.2), (29, 0.01), (1, 1 / 3)])
-def test_a_whole_sample_delay_is_split_as_whole_samples(k, T):
-    """k·T in floating point (0.7/0.1 = 6.999…9, 1.1/0.1 = 11.0…02) is k samples and no fraction:
-    the discrete loop has the plant's 2 states plus exactly k delay states."""
-    assert mg._split_delay(k * T, T) == (k, 0.0)
-    L = mg.mode_loop(2.4, 1.0, None, k * T, 1 / T)
-    assert L.nstates == 2 + k
-    # and it is z^{-k} times the undelayed loop at every frequency
-    for x in (0.1, 1.0, 3.0):
-        zz = np.exp(1j * x * T)
-        assert L(zz) == pytest.approx(mg.mode_loop(2.4, 1.0, None, 0.0, 1 / T)(zz) * zz**-k, rel=1e-9)
-
-
-def test_a_fractional_delay_keeps_its_fraction():
-    m, f = mg._split_delay(2.5e-3, 1e-3)
-    assert m == 2 and f == pytest.approx(0.5, abs=1e-9)
-    assert mg.mode_loop(2.4, 1.0, None, 2.5e-3, 1e3).nstates == 2 + 3
-    m, f = mg._split_delay(0.99e-3, 1e-3)
-    assert m == 0 and f == pytest.approx(0.99, abs=1e-9)
-
-
-# --------------------------------------------------------------------------- #
-# margins that agree with the verdict
-# --------------------------------------------------------------------------- #
-@pytest.mark.parametrize("w,z,tau", [(2.4, 1.0, 1.0), (2.4, 0.7, 0.6), (10.0, 2.5, 0.5), (2.4, 1.0, 3.0)])
-def test_a_long_delay_gives_the_unwrapped_negative_phase_margin(w, z, tau):
-    """PM = atan(2ζω_c/ω) − ω_c τ (hand), not wrapped back by 360°; the loop is unstable, so no GM and DM 0."""
-    m = mg.loop_margins(w, z, delay_s=tau)
-    wc = hand_crossover(w, z)
-    pm = math.degrees(hand_pm_rad(w, z) - wc * tau)
-    assert pm < 0 and tau > hand_pm_rad(w, z) / wc
-    assert m.phase_margin_deg == pytest.approx(pm, rel=1e-9)
-    assert m.crossover_rad_s == pytest.approx(wc, rel=1e-10)
-    assert not m.stable and math.isnan(m.gain_margin) and math.isnan(m.gain_margin_dB) and m.delay_margin_s == 0
-    if wc * tau < 6:  # python-control's phase margin (Padé 10, accurate there) is the same angle wrapped into [−180°, 180°)
-        _, pm_pc, _, _ = control.margin(control.tf(mg.mode_loop(w, z)) * control.tf(*control.pade(tau, 10)))
-        assert abs(math.remainder(m.phase_margin_deg - pm_pc, 360)) < 0.5 and -180 <= pm_pc < 180
-        assert m.phase_margin_deg < -180 or tau < 1.0
-    d = m.as_dict()
-    assert d["gain_margin"] is None and d["gain_margin_dB"] is None and d["phase_margin_deg"] == pytest.approx(pm)
-
-
-def test_a_short_delay_keeps_a_positive_margin_equal_to_the_hand_value():
-    w, z, tau = 2.4, 0.7, 0.1
-    m = mg.loop_margins(w, z, delay_s=tau)
-    wc = hand_crossover(w, z)
-    assert m.stable and m.phase_margin_deg == pytest.approx(math.degrees(hand_pm_rad(w, z) - wc * tau), rel=1e-9)
-    assert m.delay_margin_s == pytest.approx(hand_pm_rad(w, z) / wc - tau, rel=1e-9)
-    assert 1 < m.gain_margin < math.inf
-
-
-@pytest.mark.parametrize("w,rate", [(100.0, 1.0), (1000.0, 0.01), (2.4, 0.01)])
-def test_a_sampled_loop_without_a_gain_crossover_has_no_margins(w, rate):
-    """|L| > 1 up to the Nyquist frequency π·rate: no crossover, no PM, no GM; unstable (eigenvalues by hand)."""
-    m = mg.loop_margins(w, 1.0, rate_hz=rate)
-    L = mg.mode_loop(w, 1.0, rate_hz=rate)
-    x = np.geomspace(1e-6, math.pi * rate * (1 - 1e-9), 400)
-    assert np.all(np.abs([L(np.exp(1j * xi / rate)) for xi in x]) > 1)
-    eig = np.linalg.eigvals(np.asarray(L.A) - np.asarray(L.B) @ np.asarray(L.C))
-    assert np.abs(eig).max() > 1
-    assert not m.stable and math.isnan(m.phase_margin_deg) and math.isnan(m.crossover_rad_s) and math.isnan(m.gain_margin)
-    d = mg.mode_margins(w, 1.0, None, 0.0, rate)
-    assert d["phase_margin_deg"] is None and d["gain_margin"] is None and d["crossover_rad_s"] is None
-    assert d["critical_delay_s"] == 0.0 and d["first_unstable_delay_samples"] == 0  # unstable with no delay at all
-
-
-VERDICT_CASES = [
-    (w, z, b, d, r)
-    for w in (0.1, 2.4, 100.0)
-    for z in (0.05, 1.0, 10.0)
-    for b in (None, 0.05, 50.0)
-    for d in (0.0, 0.003, 1.0)
-    for r in (None, 1.0, 100.0)
-]
-
-
-# and the corners where a crossover falls on −180° (at the Nyquist frequency, or exactly on the boundary)
-VERDICT_CASES = VERDICT_CASES[::3] + [(0.001, 10, None, 0, 0.01), (0.1, 10, None, 0, 1), (100, 0.7, None, 0.003, 100), (100, 1, None, 0, 100)]
-
-
-@pytest.mark.parametrize("case", VERDICT_CASES)
-def test_every_margin_agrees_with_the_stability_verdict(case):
-    """Stable: PM > 0, GM > 1, DM > 0.  Unstable: PM ≤ 0 or none, no GM, DM = 0."""
-    m = mg.loop_margins(*case)
-    if m.stable:
-        assert (math.isnan(m.phase_margin_deg) or m.phase_margin_deg > 0) and m.gain_margin > 1 and m.delay_margin_s > 0
-    else:
-        assert math.isnan(m.gain_margin) and m.delay_margin_s == 0
-        assert math.isnan(m.phase_margin_deg) or m.phase_margin_deg <= 0
