@@ -188,3 +188,18 @@ def test_defaults_leave_the_paper_runs_unchanged():
     ).summary()
     for key in ("max_abs_torque_Nm", "max_tip_error_m", "final_tip_error_m", "final_joint_angles_rad", "integrator_steps"):
         assert a[key] == b[key], key
+
+
+def test_check_dc_motor_names_the_field_and_keeps_the_closed_bounds():
+    """Each range of DC_RANGES is closed: its ends are accepted (k_e = 0, N = 1, J_m = 0), beyond them refused in one line."""
+    import dataclasses
+
+    from diagrams.control.dc_motor import DC_RANGES, check_dc_motor
+
+    for name, (lo, hi, _, _) in DC_RANGES.items():
+        for ok in (lo, hi):
+            check_dc_motor(dataclasses.replace(DcMotorConfig(), **{name: ok}))
+        for bad in (lo - max(abs(lo), 1e-3) * 0.5, hi * 1.5, math.nan, math.inf):
+            with pytest.raises(ValueError, match=rf"'motor\.dc\.{name}' must be in") as info:
+                check_dc_motor(dataclasses.replace(DcMotorConfig(), **{name: bad}))
+            assert "\n" not in str(info.value)

@@ -112,3 +112,19 @@ def test_zero_friction_changes_nothing_bit_for_bit():
     zero = simulate(dataclasses.replace(s, friction=FrictionConfig(viscous_Nm_s_rad=[0.0], coulomb_Nm=[0.0]))).summary()
     for key in ("max_abs_torque_Nm", "max_tip_error_m", "final_joint_angles_rad", "final_tip_error_m", "integrator_steps"):
         assert zero[key] == base[key], key
+
+
+@pytest.mark.parametrize("bad", [-0.1, [0.5, -1.0, 0.0, 0.0], [1.0, 2.0], [np.nan], [np.inf, 0, 0, 0]])
+def test_per_joint_refuses_negative_non_finite_or_miscounted_values(bad):
+    with pytest.raises(ValueError, match="friction.coulomb_Nm") as info:
+        per_joint(bad, 4, "friction.coulomb_Nm")
+    assert "\n" not in str(info.value)
+    np.testing.assert_array_equal(per_joint([0.0, 0.0, 0.0, 0.0], 4, "x"), np.zeros(4))  # zero is allowed
+
+
+@pytest.mark.parametrize("vs", [0.0, -1e-4, float("inf"), float("nan")])
+def test_the_smoothing_velocity_must_be_finite_and_positive(vs):
+    with pytest.raises(ValueError, match="smoothing velocity"):
+        friction_torque(np.zeros(4), np.zeros(4), np.ones(4), vs)
+    with pytest.raises(ValueError, match="smoothing velocity"):
+        JointFriction([0.0] * 4, [1.0] * 4, vs)

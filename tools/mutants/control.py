@@ -45,7 +45,7 @@ CATALOGUE = [
     M("control/dc_motor.py", "    C = np.hstack([N * kt * I, Z])", "    C = np.hstack([kt * I, Z])", "gear ratio dropped from the joint torque"),
     M("control/dc_motor.py", "Z, -ke * N / L * I]", "Z, ke * N / L * I]", "back-EMF with the wrong sign"),
     M("control/dc_motor.py", "    wc = 2.0 * math.pi * config.current_bandwidth_hz", "    wc = config.current_bandwidth_hz", "Hz for rad/s in the current loop"),
-    M("control/dc_motor.py", "        if not (math.isfinite(value) and lo <= value <= hi):", "        if not (lo <= value <= hi):", "dropped finiteness check"),
+    M("control/dc_motor.py", "        if not (math.isfinite(value) and lo <= value <= hi):", "        if not (math.isfinite(value) and lo < value <= hi):", "< for <= at the lower bound"),
     # ---- friction ----------------------------------------------------------------------------
     M("control/friction.py", "    return np.asarray(viscous_Nm_s_rad, float) * v + np.asarray(coulomb_Nm, float) * np.tanh(v / smoothing_velocity_rad_s)", "    return np.asarray(viscous_Nm_s_rad, float) * v + np.asarray(coulomb_Nm, float) * np.tanh(v * smoothing_velocity_rad_s)", "v·v_s for v/v_s"),
     M("control/friction.py", "    return np.asarray(viscous_Nm_s_rad, float) * v + np.asarray(coulomb_Nm, float) * np.tanh(v / smoothing_velocity_rad_s)", "    return np.asarray(viscous_Nm_s_rad, float) * v - np.asarray(coulomb_Nm, float) * np.tanh(v / smoothing_velocity_rad_s)", "Coulomb friction with the wrong sign"),
