@@ -31,7 +31,11 @@ an explicit method whose stability function R exceeds 1 in magnitude at
 h λ for any assigned closed-loop pole λ = ω (−ζ ± √(ζ² − 1)): such a run
 can only diverge.
 
-The estimate is a lower bound: error control may take more steps.  On this
+The estimate is a lower bound (error control may take more steps), except
+the wall friction's term, an estimate: a tip that slides along the wall
+instead of sticking takes fewer steps (a wall through the start, goal 1.4 m
+behind it: estimated 1.3e6 steps, still unfinished after 900 s here; the
+goal 0.25 m behind: estimated 1.4e5, measured 1.3e5).  On this
 project's reference machine one step of the Fig. 4 diagram costs about
 0.3–0.5 ms, so :data:`MAX_STEPS` is a run of the order of minutes.
 """
