@@ -98,3 +98,31 @@ def test_sample_index_of_a_time_below_a_sample_by_rounding_alone():
     assert 0.7 / 0.1 < 7 and 0.3 / 0.1 < 3 and 2.3 / 0.1 < 23  # the rounding that the guard absorbs
     assert sample_index(0.7, 0.1) == 7 and sample_index(2.3, 0.1) == 23 and sample_index(0.3, 0.1) == 3
     assert sample_index(0.0, 0.1) == 0 and sample_index(0.0999, 0.1) == 0
+
+
+def test_only_the_papers_sensor_is_ideal():
+    """Ideal: no counts, no noise, a tachometer; any one of the four makes it a real sensor."""
+    import dataclasses
+
+    ideal = SensorConfig()
+    assert sensor_is_ideal(ideal)
+    for change in ({"counts_per_rev": 4096}, {"angle_noise_std_rad": 1e-6}, {"rate_noise_std_rad_s": 1e-6}, {"rate_source": "encoder_difference"}):
+        assert not sensor_is_ideal(dataclasses.replace(ideal, **change)), change
+
+
+def test_the_sensor_period_is_the_controllers_when_it_is_sampled():
+    from diagrams.control.sensor_model import sensor_period_s
+    from diagrams.simulation.validation import load_scenario
+
+    _, sampled = load_scenario("fig4", ["controller.rate_hz=250", "sensor.counts_per_rev=4096"])
+    assert sensor_period_s(sampled) == pytest.approx(1 / 250, rel=1e-15)
+    _, own = load_scenario("fig4", ["sensor.sample_period_s=0.002", "sensor.counts_per_rev=4096"])
+    assert sensor_period_s(own) == 0.002
+
+
+def test_encoder_resolution_is_two_pi_over_counts():
+    assert encoder_resolution_rad(4096) == pytest.approx(2 * math.pi / 4096, rel=1e-15)
+    assert encoder_resolution_rad(1) == pytest.approx(2 * math.pi, rel=1e-15) and encoder_resolution_rad(None) == 0.0
+    for bad in (0, -3, 2.5):
+        with pytest.raises(ValueError, match="integer >= 1"):
+            encoder_resolution_rad(bad)

@@ -23,6 +23,11 @@ CATALOGUE = [
     M("control/sensor_model.py", "    return int(math.floor(t / period_s + 1e-6))", "    return int(round(t / period_s))", "round for floor in the sample index"),
     M("control/sensor_model.py", "    return int(math.floor(t / period_s + 1e-6))", "    return int(math.floor(t / period_s + 1e-6)) + 1", "off-by-one sample index"),
     M("control/sensor_model.py", "    return int(math.floor(t / period_s + 1e-6))", "    return int(math.floor(t / period_s + 0.5e-1))", "rounding guard far too loose"),
+    M("control/sensor_model.py", "    return 2.0 * math.pi / int(counts_per_rev)", "    return math.pi / int(counts_per_rev)", "π for 2π in the encoder resolution"),
+    M("control/sensor_model.py", "        and config.rate_source == \"tachometer\"\n", "", "an encoder-difference rate called ideal"),
+    M("control/sensor_model.py", "    return 1.0 / rate if rate is not None else float(scenario.sensor.sample_period_s)", "    return float(scenario.sensor.sample_period_s)", "the sensor's own period under a sampled controller"),
+    M("control/sensor_model.py", "        out[n:] = (out[:n] - previous_q) / h", "        out[n:] = (previous_q - out[:n]) / h", "backward difference with the wrong sign"),
+    M("control/sensor_model.py", "    p.scale = np.repeat([p.std_q, p.std_v], int(n_joints))", "    p.scale = np.tile([p.std_q, p.std_v], int(n_joints))", "noise scales interleaved, not [σ_θ; σ_θ̇]"),
     # ---- wall --------------------------------------------------------------------------------
     M("control/wall.py", "    return np.asarray(point, float) - float(depth_m) * unit_normal(normal)", "    return np.asarray(point, float) + float(depth_m) * unit_normal(normal)", "goal in front of the wall, not behind"),
     M("control/wall.py", "    return float(depth_m * n @ np.asarray(K, float) @ n)", "    return float(depth_m * np.trace(np.asarray(K, float)))", "trace of K for nᵀKn"),
