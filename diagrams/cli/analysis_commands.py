@@ -240,8 +240,8 @@ def cmd_margins(args) -> int:
         "loop": "per mode L = (ω² + 2ζωs)/s² · drive · delay, broken at the plant input; modal inertia cancels",
         "null_means": "gain_margin, gain_margin_dB: infinite in a stable mode, none in an unstable one; "
         "phase_margin_deg, crossover_rad_s: no gain crossover (none); phase_crossover_rad_s: none; critical_delay_s: never "
-        "unstable; critical_drive_bandwidth_hz: no drive bandwidth stabilises; critical_delay_pade_s, "
-        "first_unstable_delay_samples: not computed (sampled / continuous loop)",
+        "unstable; critical_drive_bandwidth_hz: no drive bandwidth stabilises; critical_delay_pade_s: never unstable, "
+        "or not computed (sampled loop); first_unstable_delay_samples: not computed (continuous loop)",
         "modes": rows,
         "stable": all(r["stable"] for r in rows),
     }

@@ -741,7 +741,8 @@ def mode_margins(omega, zeta, drive_bandwidth_hz=None, delay_s=0.0, rate_hz=None
 
     Keys: the inputs, the :class:`LoopMargins` fields, ``critical_delay_s``
     (with the drive and rate given, the delay ignored), ``critical_delay_pade_s``
-    (continuous only, else None), ``first_unstable_delay_samples`` (with
+    (continuous only, else None; None too when stable with every delay
+    considered), ``first_unstable_delay_samples`` (with
     ``rate_hz``: the smallest whole number of samples that destabilises), and
     ``critical_drive_bandwidth_hz`` (with the delay and rate given; None for
     "unstable with any drive").
@@ -772,7 +773,7 @@ def mode_margins(omega, zeta, drive_bandwidth_hz=None, delay_s=0.0, rate_hz=None
         "rate_hz": rate_hz,
         **m.as_dict(),
         "critical_delay_s": tau if math.isfinite(tau) else None,
-        "critical_delay_pade_s": tau_pade,
+        "critical_delay_pade_s": tau_pade if tau_pade is not None and math.isfinite(tau_pade) else None,
         "first_unstable_delay_samples": (
             (int(math.floor(tau * rate_hz + 1e-9)) + 1 if tau > 0 else 0) if rate_hz is not None and math.isfinite(tau) else None
         ),

@@ -423,3 +423,13 @@ def test_cli_a_stable_loop_prints_inf_gain_margin_and_its_positive_margins(capsy
     assert status == 0, err
     for r in _rows(out):
         assert r[3] == "inf" and float(r[4]) == pytest.approx(math.degrees(hand_pm_rad(2.4, 0.7)), abs=0.006) and r[-1] == "yes"
+
+
+def test_cli_json_is_strict_json_when_the_pade_loop_never_goes_unstable(capsys):
+    """ω = 0.001 rad/s: the exact critical delay, 39.6 s (hand: PM/ω_c), lies beyond the 10 s searched with Padé,
+    whose answer is 'never' (null), not Infinity, so the JSON parses with a strict parser."""
+    status, out, err = _run(["margins", "--omega", "0.001", "--zeta", "0.1", "--drive-bandwidth-hz", "0.001", "--delay-s", "1e-6", "--json"], capsys)
+    assert status == 0, err
+    d = json.loads(out, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
+    r = d["modes"][0]
+    assert r["critical_delay_pade_s"] is None and r["critical_delay_s"] > 10.0 and r["stable"] is True
