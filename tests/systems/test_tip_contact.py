@@ -98,3 +98,25 @@ def test_the_system_outputs_the_force_and_its_normal_component():
     assert sys_.GetOutputPort("normal_force").Eval(ctx)[0] == 0.0
     with pytest.raises(ValueError):
         TipContactForce(plant, [0.0, 0.0, 0.0])
+
+
+def test_the_tip_pushed_into_a_wall_feels_it_along_the_unit_normal():
+    """The arm's tip held 1 mm inside a frictionless wall of normal (0, 0, 2) (any length) in the built
+    diagram: the force on the tip points out of the wall, along n̂, and normal_force = |force| ≈ k_w · 1 mm
+    (Drake's point contact, damping 0 at rest)."""
+    from diagrams.arm.kinematics import inverse_kinematics
+    from diagrams.simulation.diagram import build_diagram
+    from diagrams.simulation.validation import load_scenario
+
+    _, s = load_scenario("fig4", ["wall.point=[0.6,1.2,-0.8]", "wall.normal=[0,0,2]", "wall.friction=0", "wall.stiffness_N_m=1e4"])
+    arm = build_diagram(s)
+    ctx = arm.diagram.CreateDefaultContext()
+    pctx = arm.plant.GetMyContextFromRoot(ctx)
+    arm.plant.SetPositions(pctx, inverse_kinematics([0.6, 1.2, -0.801], 0.0, -1, 1))
+    sys_ = arm.diagram.GetSubsystemByName("tip_contact_force")
+    sctx = sys_.GetMyContextFromRoot(ctx)
+    f = sys_.GetOutputPort("force").Eval(sctx)
+    fn = sys_.GetOutputPort("normal_force").Eval(sctx)[0]
+    assert f[2] > 0 and np.hypot(f[0], f[1]) < 1e-9 * f[2]
+    assert fn == pytest.approx(np.linalg.norm(f), rel=1e-12)
+    assert fn == pytest.approx(1e4 * 1e-3, rel=0.05)
