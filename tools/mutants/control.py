@@ -43,7 +43,7 @@ CATALOGUE = [
     M("systems/tip_contact.py", "        elif info.bodyA_index() == tip_body_index:", "        else:", "other bodies' contacts counted"),
     M("systems/tip_contact.py", "    for i in range(contact_results.num_point_pair_contacts()):", "    for i in range(min(1, contact_results.num_point_pair_contacts())):", "only the first contact pair summed"),
     M("systems/tip_contact.py", "        self._n = unit_normal(normal)", "        self._n = np.asarray(normal, float)", "wall normal not normalised"),
-    M("systems/tip_contact.py", "        output.SetAtIndex(0, float(self._force(context) @ self._n))", "        output.SetAtIndex(0, float(np.linalg.norm(self._force(context))))", "normal force as the force's magnitude"),
+    M("systems/tip_contact.py", "        self._tip_body = plant.GetFrameByName(\"tip\").body().index()", "        self._tip_body = plant.world_body().index()", "the wall's body for the tip's"),
     # ---- dc_motor ----------------------------------------------------------------------------
     M("control/dc_motor.py", "    return config.inductance_H * wc, config.resistance_ohm * wc", "    return config.resistance_ohm * wc, config.inductance_H * wc", "swapped PI gains"),
     M("control/dc_motor.py", "    return config.gear_ratio**2 * config.rotor_inertia_kg_m2", "    return config.gear_ratio * config.rotor_inertia_kg_m2", "N for N² in the reflected inertia"),
