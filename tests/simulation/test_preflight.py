@@ -191,3 +191,19 @@ def test_a_shallow_push_is_bounded_by_its_friction_and_passes():
     assert pushing == pytest.approx(10.0 + 10.0 * 0.05 / (0.05 + 1.35), rel=1e-9)
     w = check_work(a)
     assert w.integrator_steps == math.ceil(pushing * rate / 2.5) < 500_000 and "friction" in w.binding
+
+
+def test_the_friction_bound_binds_whenever_it_is_the_largest():
+    """A shallow push (0.05 m) with a 1 ms step cap: the cap asks 20 000 steps, the friction ~48 000; the larger binds."""
+    from diagrams.simulation.preflight import contact_friction_rate
+
+    sets = ["wall.point=[0.6,1.2,-0.75]", "wall.normal=[0,0,1]", "goal_behind_wall_m=0.05"]
+    _, s = load_scenario("fig4", sets + ["simulator.max_step_size=1e-3"])
+    rate, pushing = contact_friction_rate(s)
+    friction_steps = math.ceil(pushing * rate / 2.5)
+    assert 20_000 < friction_steps < 200_000
+    w = estimate_work(s)
+    assert w.integrator_steps == friction_steps and "friction" in w.binding
+    _, capped = load_scenario("fig4", sets + ["simulator.max_step_size=1e-4"])  # now the cap's 200 000 bind
+    w = estimate_work(capped)
+    assert w.integrator_steps == 200_000 and "max_step_size" in w.binding
