@@ -116,6 +116,16 @@ def test_a_sampled_loop_without_a_gain_crossover_has_no_margins(w, rate):
     assert d["critical_delay_s"] == 0.0 and d["first_unstable_delay_samples"] == 0  # unstable with no delay at all
 
 
+def test_mode_margins_are_strict_json_when_the_pade_loop_never_goes_unstable():
+    """ω = 0.001 rad/s: the exact critical delay PM/ω_c (hand) is ~39.6 s, beyond the 10 s the Padé bisection
+    searches, whose 'never' is None, not inf (json.dumps with allow_nan=False accepts the dict)."""
+    import json
+
+    d = mg.mode_margins(0.001, 0.1, 0.001, 1e-6, None)
+    assert d["critical_delay_pade_s"] is None and d["critical_delay_s"] > mg.DELAY_RANGE_S[1]
+    json.dumps(d, allow_nan=False)
+
+
 VERDICT_CASES = [
     (w, z, b, d, r)
     for w in (0.1, 2.4, 100.0)

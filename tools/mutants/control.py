@@ -17,7 +17,8 @@ CATALOGUE = [
     M("control/loop_margins.py", "    if stable and any(p == 0.0 for p in pms):\n        stable = False", "    if stable and any(p == 0.0 for p in pms):\n        stable = True", "a loop on the boundary called stable"),
     M("control/loop_margins.py", "            (int(math.floor(tau * rate_hz + 1e-9)) + 1 if tau > 0 else 0)", "            (int(math.floor(tau * rate_hz + 1e-9)) + 1)", "first unstable delay 1 sample for an unstable loop"),
     M("control/loop_margins.py", "    k = pd_crossover_rad_s(1.0, zeta)\n    return math.atan(2 * zeta * k) / k", "    k = pd_crossover_rad_s(1.0, zeta)\n    return math.atan(2 * zeta * k)", "delay margin constant not divided by ω_c"),
-    M("control/loop_margins.py", "    lo = min(lo, 1e-3 * hi)  # a Nyquist", "    lo = lo  # a Nyquist", "grid below a low Nyquist frequency"),
+    M("control/loop_margins.py", "    return ph - lag(x)", "    return ph + lag(x)", "delay's phase lag added, not subtracted"),
+    M("control/loop_margins.py", "        \"critical_delay_pade_s\": tau_pade if tau_pade is not None and math.isfinite(tau_pade) else None,", "        \"critical_delay_pade_s\": tau_pade,", "infinite Padé critical delay left in the JSON"),
     # ---- sensor_model ------------------------------------------------------------------------
     M("control/sensor_model.py", "    return int(math.floor(t / period_s + 1e-6))", "    return int(math.floor(t / period_s))", "dropped rounding guard at t = k h"),
     M("control/sensor_model.py", "    return int(math.floor(t / period_s + 1e-6))", "    return int(round(t / period_s))", "round for floor in the sample index"),
