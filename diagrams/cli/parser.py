@@ -259,6 +259,7 @@ def _add_sweep(sub) -> None:
     sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a base-scenario field; repeatable")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.add_argument("--plot", action="store_true", help="also write the sweep-plot figures at the end")
+    sw.add_argument("--allow-long", action="store_true", help="run even above the bound on the number of runs (see README, 'Work bounds')")
 
 
 def _add_sweep_plot(sub) -> None:

@@ -72,3 +72,12 @@ MARGINS_DRIVE_BANDWIDTH_RANGE_HZ = (1e-3, 1e6)
 MARGINS_DELAY_RANGE_S = (0.0, 10.0)
 MARGINS_RATE_RANGE_HZ = (1e-2, 1e6)
 MARGINS_PADE_ORDER_RANGE = (1, 10)
+
+# Sweeps (``diagrams.studies.sweeps``, ``sweep``).
+#: Most runs a sweep makes without ``--allow-long`` (its time bound: a run takes seconds).
+MAX_SWEEP_RUNS = 10_000
+#: Most samples a sweep may have at all: its expansion and its table are held in memory,
+#: about 30 kB a sample, so this is about 3 GB; ``--allow-long`` does not lift it.
+MAX_SWEEP_SAMPLES = 100_000
+#: Largest sweep spec file read (bytes); a spec is a few lines.
+MAX_SWEEP_SPEC_BYTES = 1_000_000

@@ -36,6 +36,7 @@ __all__ = [
     "initial",
     "joint_limit_violation_rad",
     "max_rate",
+    "peak_abs_torque_Nm",
     "size",
     "unpack",
     "with_torques",
@@ -195,6 +196,33 @@ def with_torques(stats: RunStats, torque_Nm) -> RunStats:
     if not np.all(np.isfinite(tau)):
         raise FloatingPointError("non-finite torque")
     return stats._replace(max_abs_torque_Nm=np.maximum(stats.max_abs_torque_Nm, tau.max(axis=0)))
+
+
+def peak_abs_torque_Nm(stats: RunStats) -> float:
+    """The peak torque over all joints, max_i max|τ_i| (Nm): the paper's headline number.
+
+    It is the summary's scalar ``peak_abs_torque_Nm``, beside the per-joint
+    ``max_abs_torque_Nm``.
+
+    Parameters
+    ----------
+    stats : RunStats
+        The run's maxima.
+
+    Returns
+    -------
+    float
+        The largest entry of ``stats.max_abs_torque_Nm``.
+
+    Raises
+    ------
+    ValueError
+        If there is no joint.
+    """
+    tau = np.asarray(stats.max_abs_torque_Nm, float).reshape(-1)
+    if tau.size == 0:
+        raise ValueError("peak_abs_torque_Nm needs at least one joint")
+    return float(tau.max())
 
 
 def combine(a: RunStats, b: RunStats) -> RunStats:

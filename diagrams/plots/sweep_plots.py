@@ -14,7 +14,9 @@ From the command line, ``redundant-arm sweep-plot DIR`` (:func:`save_sweep_plots
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import json
+import os
 import re
 from pathlib import Path
 
@@ -30,6 +32,8 @@ DEFAULT_VALUE = "max_tip_error_m"
 MAX_HEATMAP_LEVELS = 25
 #: Bins of a binned heatmap axis.
 HEATMAP_BINS = 12
+#: Nearest column names a refused name suggests (``difflib.get_close_matches``).
+SUGGESTIONS = 5
 
 
 def _scenario_fields() -> set:
@@ -55,8 +59,31 @@ def input_columns(table) -> list:
 
 
 def _require(table, name: str, what: str) -> None:
-    if name not in table.column_names:
-        raise ValueError(f"{what} {name!r} is not a column of the sweep table; columns are {', '.join(table.column_names)}")
+    """Refuse a name that is not a column, suggesting the nearest column names (never all ~110)."""
+    if name in table.column_names:
+        return
+    if _status(table).size and not (_status(table) == "ok").any() and name not in table.column_names:
+        raise ValueError(f"{what} {name!r}: the sweep table has no 'ok' run ({_status_counts(table)}), so it has no summary column to plot")
+    near = difflib.get_close_matches(name, table.column_names, n=SUGGESTIONS, cutoff=0.6)
+    # a per-joint name without its index: suggest its columns too
+    near += [c for c in table.column_names if c.startswith(name + "[") and c not in near][: max(0, SUGGESTIONS - len(near))]
+    hint = f"; the nearest are {', '.join(near)}" if near else f"; summary columns include {', '.join(c for c in ('max_tip_error_m', 'peak_abs_torque_Nm', 'final_tip_error_m') if c in table.column_names) or 'none'}"
+    raise ValueError(f"{what} {name!r} is not a column of the sweep table{hint}")
+
+
+def _status_counts(table) -> str:
+    status = _status(table)
+    return ", ".join(f"{int((status == k).sum())} {k}" for k in ("ok", "failed", "invalid"))
+
+
+def _require_numeric(table, name: str, what: str) -> None:
+    """Refuse a column that is not a number column (a string, a list), naming it."""
+    _require(table, name, what)
+    import pyarrow.types as pt
+
+    t = table.schema.field(name).type
+    if not (pt.is_integer(t) or pt.is_floating(t) or pt.is_boolean(t) or pt.is_null(t)):
+        raise ValueError(f"{what} {name!r} is a column of {t} values, not numbers; give a numeric column")
 
 
 def column(table, name: str, rows=None) -> np.ndarray:
@@ -74,9 +101,9 @@ def column(table, name: str, rows=None) -> np.ndarray:
     Raises
     ------
     ValueError
-        If ``name`` is not a column.
+        If ``name`` is not a column, or not a numeric one (named).
     """
-    _require(table, name, "column")
+    _require_numeric(table, name, "column")
     values = table.column(name).to_pylist()
     out = np.array([np.nan if v is None else v for v in values], dtype=float)
     return out if rows is None else out[rows]
@@ -100,19 +127,26 @@ def varying_inputs(table, spec_file=None) -> list:
     ----------
     table : pyarrow.Table
         A sweep's results (:func:`~diagrams.studies.sweeps.load_results`).
-    spec_file : str or path-like, optional
+    spec_file : str, path-like or dict, optional
         The sweep's spec as JSON (its ``grid`` and ``random`` fields give the
-        order); ignored when None or not a file.
+        order), or that JSON already read; ignored when None or not a file.
 
     Returns
     -------
     list of str
+
+    Raises
+    ------
+    ValueError
+        A spec file that is not JSON (named).
     """
     cols = [c for c in input_columns(table) if _is_numeric(table, c)]
     varying = [c for c in cols if len(np.unique(column(table, c)[~np.isnan(column(table, c))])) > 1]
     first = []
-    if spec_file is not None and Path(spec_file).is_file():
-        spec = json.loads(Path(spec_file).read_text())
+    spec = spec_file if isinstance(spec_file, dict) else None
+    if spec is None and spec_file is not None and Path(spec_file).is_file():
+        spec = _spec_copy(Path(spec_file).parent) if Path(spec_file).name == SPEC_COPY else json.loads(Path(spec_file).read_text())
+    if spec is not None:
         names = list(spec.get("grid", {})) + list(spec.get("random", {}).get("fields", {}))
         names += [n for n in ("goal", "start") if spec.get("random", {}).get("points", {}).get(n)]
         for n in names:
@@ -165,16 +199,13 @@ def plot_heatmap(table, x: str, y: str, value: str = DEFAULT_VALUE, ax=None, log
     Raises
     ------
     ValueError
-        A name that is not a column, or no ``ok`` run.
+        A name that is not a numeric column, x = y, or no ``ok`` run.
     """
     import matplotlib.pyplot as plt
     from matplotlib.colors import LogNorm
 
-    for name, what in ((x, "heatmap x"), (y, "heatmap y"), (value, "value")):
-        _require(table, name, what)
+    _check_heatmap(table, x, y, value)
     ok = _status(table) == "ok"
-    if not ok.any():
-        raise ValueError("the sweep table has no 'ok' run to plot")
     xs, ys, vs = column(table, x, ok), column(table, y, ok), column(table, value, ok)
     ix, xc, xe, xbinned = _levels(xs)
     iy, yc, ye, ybinned = _levels(ys)
@@ -234,12 +265,11 @@ def plot_scatter(table, x: str, y: str = DEFAULT_VALUE, color: str | None = None
     Raises
     ------
     ValueError
-        A name that is not a column.
+        A name that is not a numeric column.
     """
     import matplotlib.pyplot as plt
 
-    for name, what in ((x, "scatter x"), (y, "value")) + (((color, "colour"),) if color else ()):
-        _require(table, name, what)
+    _check_scatter(table, x, y, color)
     status = _status(table)
     ok = status == "ok"
     if ax is None:
@@ -260,12 +290,57 @@ def plot_scatter(table, x: str, y: str = DEFAULT_VALUE, color: str | None = None
     return ax
 
 
+def _check_heatmap(table, x: str, y: str, value: str) -> None:
+    """Refuse a heatmap that cannot be drawn: a bad column, x = y, or no ``ok`` run."""
+    for name, what in ((x, "heatmap x"), (y, "heatmap y"), (value, "value")):
+        _require_numeric(table, name, what)
+    if x == y:
+        raise ValueError(f"heatmap x and y are both {x!r}; give two different columns")
+    if not (_status(table) == "ok").any():
+        raise ValueError(f"the sweep table has no 'ok' run to plot ({_status_counts(table)})")
+
+
+def _check_scatter(table, x: str, y: str, color) -> None:
+    """Refuse a scatter over a name that is not a numeric column."""
+    for name, what in ((x, "scatter x"), (y, "value")) + (((color, "colour"),) if color else ()):
+        _require_numeric(table, name, what)
+
+
+def _save_atomic(fig, path: Path) -> None:
+    """Save ``fig`` as PNG through a temporary file and ``os.replace``: a reader never sees half a figure."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _spec_copy(out: Path):
+    """The sweep's ``spec.yaml`` (JSON) if readable, refused in one line naming it if it is corrupt."""
+    path = out / SPEC_COPY
+    if not path.is_file():
+        return None
+    try:
+        spec = json.loads(path.read_bytes().decode("utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"cannot read {str(path)!r}, the sweep's spec: {' '.join(str(exc).split())}") from None
+    if not isinstance(spec, dict):
+        raise ValueError(f"{str(path)!r}, the sweep's spec, is not a mapping")
+    return spec
+
+
 def save_sweep_plots(out, value=None, heatmap=None, scatter=None, color=None) -> list:
     """Write ``out/plots/heatmap.png`` and ``out/plots/scatter.png`` for the sweep in ``out``.
 
     Defaults: ``value`` = :data:`DEFAULT_VALUE`; the heatmap over the first
     two varying inputs (the spec's swept fields first; skipped if fewer than
     two vary); the scatter against the first varying input.
+
+    Every name is checked before anything is written, and each figure is
+    written atomically (temporary file, then ``os.replace``): a refused
+    request leaves the figures of an earlier call as they were.
 
     Parameters
     ----------
@@ -288,36 +363,41 @@ def save_sweep_plots(out, value=None, heatmap=None, scatter=None, color=None) ->
     Raises
     ------
     SweepError
-        No sweep results in ``out``.
+        No sweep results in ``out``, or an unreadable table.
     ValueError
-        A name that is not a column, no varying input and no ``scatter``, or
-        (heatmap) no ``ok`` run.
+        A name that is not a numeric column (the nearest are suggested), a
+        heatmap over one column twice, no varying input and no ``scatter``,
+        or no ``ok`` run.
     """
     import matplotlib.pyplot as plt
-
 
     out = Path(out)
     table = load_results(out)
     value = value or DEFAULT_VALUE
-    _require(table, value, "value")
-    varying = varying_inputs(table, out / SPEC_COPY)
+    if not (_status(table) == "ok").any():
+        raise ValueError(f"the sweep in {str(out)!r} has no 'ok' run to plot ({_status_counts(table)})")
+    _require_numeric(table, value, "value")
+    varying = varying_inputs(table, _spec_copy(out))
     if heatmap is None and len(varying) >= 2:
         heatmap = varying[:2]
     if scatter is None:
         if not varying:
             raise ValueError("no input varies across the sweep; give --scatter X")
         scatter = varying[0]
-    (out / "plots").mkdir(exist_ok=True)
-    written = []
     if heatmap:
-        ax = plot_heatmap(table, heatmap[0], heatmap[1], value)
-        path = out / "plots" / "heatmap.png"
-        ax.figure.savefig(path, dpi=110, bbox_inches="tight")
-        plt.close(ax.figure)
-        written.append(path)
-    ax = plot_scatter(table, scatter, value, color=color)
-    path = out / "plots" / "scatter.png"
-    ax.figure.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(ax.figure)
-    written.append(path)
-    return written
+        _check_heatmap(table, heatmap[0], heatmap[1], value)
+    _check_scatter(table, scatter, value, color)
+    figures = []
+    try:  # draw both, then write both: a drawing error writes nothing
+        if heatmap:
+            figures.append(("heatmap.png", plot_heatmap(table, heatmap[0], heatmap[1], value).figure))
+        figures.append(("scatter.png", plot_scatter(table, scatter, value, color=color).figure))
+        (out / "plots").mkdir(exist_ok=True)
+        written = []
+        for name, fig in figures:
+            _save_atomic(fig, out / "plots" / name)
+            written.append(out / "plots" / name)
+        return written
+    finally:
+        for _, fig in figures:
+            plt.close(fig)

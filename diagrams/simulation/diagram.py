@@ -414,6 +414,7 @@ class SimulationResult:
         final_tip = forward_kinematics(self.final_q) if self.final_tip_m is None else np.asarray(self.final_tip_m)
         return {
             "max_abs_torque_Nm": self.stats.max_abs_torque_Nm.tolist(),
+            "peak_abs_torque_Nm": run_stats.peak_abs_torque_Nm(self.stats),
             "max_tip_error_m": float(self.stats.max_tip_error_m),
             "max_joint_rate_rad_s": float(self.stats.max_abs_joint_rate_rad_s.max()),
             "final_tip_error_m": float(np.linalg.norm(final_tip - self.goal)),

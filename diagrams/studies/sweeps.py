@@ -56,6 +56,7 @@ from pathlib import Path
 
 import numpy as np
 
+from diagrams.config.ranges import MAX_SWEEP_RUNS, MAX_SWEEP_SAMPLES, MAX_SWEEP_SPEC_BYTES
 from diagrams.simulation.preflight import check_work
 from diagrams.config.scenario import (
     Scenario,
@@ -83,6 +84,8 @@ __all__ = [
     "SweepError",
     "SweepReport",
     "SweepSpec",
+    "check_size",
+    "count_runs",
     "expand",
     "list_specs",
     "load_results",
@@ -91,6 +94,7 @@ __all__ = [
     "run_sample",
     "run_sweep",
     "software_versions",
+    "spec_differences",
     "spec_from_yaml",
     "structural_key",
 ]
@@ -209,6 +213,109 @@ def _known(path, data, allowed):
             raise SweepError(f"unknown sweep spec field '{where}'; allowed: {', '.join(allowed)}")
 
 
+def _refuse_duplicate_keys(text: str) -> None:
+    """Refuse a key repeated in one mapping, as scenario files are (YAML loaders keep the last silently)."""
+    import yaml  # PyYAML composes the node tree, which keeps duplicate keys visible
+
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError:
+        return  # yaml_load reports the parse error itself
+
+    def walk(node, path):
+        if isinstance(node, yaml.MappingNode):
+            seen = {}
+            for key, value in node.value:
+                k = key.value if isinstance(key, yaml.ScalarNode) else str(key)
+                if k in seen:
+                    raise SweepError(f"sweep spec: duplicate key '{path + k}' at line {key.start_mark.line + 1} (first at line {seen[k] + 1})")
+                seen[k] = key.start_mark.line
+                walk(value, f"{path}{k}.")
+        elif isinstance(node, yaml.SequenceNode):
+            for item in node.value:
+                walk(item, path)
+
+    walk(root, "")
+
+
+def count_runs(spec: "SweepSpec") -> int:
+    """The number of samples of ``spec``: the product of the grid's list lengths times ``random.n`` (at least 1 each).
+
+    Computed from the spec alone, before anything is expanded.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+
+    Returns
+    -------
+    int
+        The samples :func:`expand` would return.
+    """
+    return math.prod(len(v) for v in spec.grid.values()) * max(1, spec.random.n)
+
+
+def check_size(spec: "SweepSpec", allow_long: bool = False) -> int:
+    """Refuse a sweep above its bounds before any work; return its number of samples.
+
+    Two bounds, both on :func:`count_runs`: :data:`~diagrams.config.ranges.MAX_SWEEP_RUNS`
+    (the time a sweep takes; ``allow_long`` lifts it, as ``--allow-long`` lifts
+    a single run's work bound) and :data:`~diagrams.config.ranges.MAX_SWEEP_SAMPLES`
+    (the memory its expansion and table take; never lifted).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    allow_long : bool
+        Lift the time bound.
+
+    Returns
+    -------
+    int
+        The number of samples.
+
+    Raises
+    ------
+    SweepError
+        One line naming the count and the bound.
+    """
+    n = count_runs(spec)
+    sizes = " x ".join(f"{len(v)} ({k})" for k, v in spec.grid.items())
+    if spec.random.n:
+        sizes = f"{sizes} x {spec.random.n} (random.n)" if sizes else f"{spec.random.n} (random.n)"
+    what = f"the sweep spec asks for {n:,} runs ({sizes or 'no grid, no random'})"
+    if n > MAX_SWEEP_SAMPLES:
+        raise SweepError(f"{what}, above the bound of {MAX_SWEEP_SAMPLES:,} a sweep holds in memory (even with --allow-long); split it into several specs")
+    if n > MAX_SWEEP_RUNS and not allow_long:
+        raise SweepError(f"{what}, above the bound of {MAX_SWEEP_RUNS:,} runs; shrink the grid or random.n, or pass --allow-long")
+    return n
+
+
+def spec_differences(a: "SweepSpec", b: "SweepSpec") -> typing.List[str]:
+    """The fields in which two specs make different runs: ``scenario``, ``set``, ``grid.KEY``, ``random.KEY``.
+
+    ``description`` and ``base_dir`` (where the spec file lies) are not compared.
+
+    Parameters
+    ----------
+    a, b : SweepSpec
+        The specs.
+
+    Returns
+    -------
+    list of str
+        Dotted field names, in the spec's order; empty if they make the same runs.
+    """
+    da, db = (dataclasses.asdict(x) if isinstance(x, SweepSpec) else dict(x) for x in (a, b))
+    out = [k for k in ("scenario", "set") if da.get(k) != db.get(k)]
+    for top in ("grid", "random"):
+        ga, gb = da.get(top) or {}, db.get(top) or {}
+        if list(ga) != list(gb) and set(ga) == set(gb):
+            out.append(f"{top} (the order of its fields)")
+        out += [f"{top}.{k}" for k in dict.fromkeys(list(ga) + list(gb)) if ga.get(k) != gb.get(k)]
+    return out
+
+
 def spec_from_yaml(text: str, base_dir=None) -> SweepSpec:
     """Parse and check a sweep spec (structure, types, ranges, field names).
 
@@ -238,6 +345,9 @@ def spec_from_yaml(text: str, base_dir=None) -> SweepSpec:
     """
     from pydrake.common.yaml import yaml_load
 
+    if len(text) > MAX_SWEEP_SPEC_BYTES:
+        raise SweepError(f"the sweep spec is {len(text):,} characters long, above the bound of {MAX_SWEEP_SPEC_BYTES:,}; a spec is a few lines")
+    _refuse_duplicate_keys(text)
     try:
         data = yaml_load(data=text) if text.strip() else {}
     except Exception as exc:
@@ -266,12 +376,14 @@ def spec_from_yaml(text: str, base_dir=None) -> SweepSpec:
     rnd = _mapping("random", data.get("random"))
     _known("random", rnd, ("n", "seed", "fields", "points", "resample_invalid"))
     r = spec.random
-    for name in ("n", "seed"):
+    for name, lowest in (("n", 1), ("seed", 0)):
         if name in rnd:
             v = rnd[name]
-            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-                raise _err(f"random.{name}", f"must be an integer >= 0, got {v!r}")
+            if isinstance(v, bool) or not isinstance(v, int) or v < lowest:
+                raise _err(f"random.{name}", f"must be an integer >= {lowest}, got {v!r}" + ("; omit random for no random samples" if name == "n" else ""))
             setattr(r, name, v)
+    if rnd and "n" not in rnd:
+        raise _err("random.n", f"is missing, so random's {', '.join(rnd)} would have no effect; give n >= 1, or omit random")
     if "resample_invalid" in rnd:
         if not isinstance(rnd["resample_invalid"], bool):
             raise _err("random.resample_invalid", f"must be true or false, got {rnd['resample_invalid']!r}")
@@ -349,10 +461,23 @@ def load_spec(name_or_file) -> SweepSpec:
 
     path = Path(name_or_file)
     if path.is_file():
-        return spec_from_yaml(path.read_text(), base_dir=path.resolve().parent)
+        return spec_from_yaml(_read_spec_file(path), base_dir=path.resolve().parent)
     if path.suffix not in (".yaml", ".yml") and str(name_or_file) in list_specs():
         return spec_from_yaml(resources.files("diagrams.sweep_specs").joinpath(f"{name_or_file}.yaml").read_text())
     raise SweepError(f"sweep spec {str(name_or_file)!r} does not exist; shipped specs are {', '.join(list_specs())}, or give a path to a .yaml file")
+
+
+def _read_spec_file(path: Path) -> str:
+    """The text of a spec file, refused in one line naming the file if it is too large or not UTF-8 text."""
+    try:
+        size = path.stat().st_size
+        if size > MAX_SWEEP_SPEC_BYTES:
+            raise SweepError(f"sweep spec {str(path)!r} is {size:,} bytes, above the bound of {MAX_SWEEP_SPEC_BYTES:,}; a spec is a few lines")
+        return path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SweepError(f"sweep spec {str(path)!r} is not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+    except OSError as exc:
+        raise SweepError(f"cannot read sweep spec {str(path)!r}: {exc.strerror or exc}") from None
 
 
 # --------------------------------------------------------------------------- #
@@ -610,6 +735,7 @@ def expand(spec: SweepSpec, client=None, progress=None) -> typing.List[Sample]:
         mistyped, a path indexes past the end of a list).  A sample whose
         scenario fails validation is returned with its ``error`` instead.
     """
+    check_size(spec, allow_long=True)  # the memory bound holds in any case
     text = _base_text(spec)
     base = _base_data(text, spec.set)
     for path in itertools.chain((f"grid.{k}" for k in spec.grid), (f"random.fields.{k}" for k in spec.random.fields)):
@@ -943,6 +1069,17 @@ def _table(rows):
     return pa.table(cols) if cols else pa.table({k: pa.array([], pa.string()) for k in META_COLUMNS})
 
 
+def _write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and ``os.replace``; no partial file is ever left."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
 def _write_atomic(table, path: Path) -> None:
     import pyarrow.parquet as pq
 
@@ -959,10 +1096,7 @@ def _write_part(row: dict, out: Path) -> None:
     the machine's cores with the local workers.  Python's float repr makes the
     round trip exact; a re-run replaces its run's file.
     """
-    path = out / PARTS_DIR / f"{row['run_id']}.json"
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(row, default=_plain))
-    os.replace(tmp, path)
+    _write_text_atomic(out / PARTS_DIR / f"{row['run_id']}.json", json.dumps(row, default=_plain))
 
 
 def _plain(value):
@@ -997,8 +1131,15 @@ def _read_parts(out: Path) -> dict:
             row = json.loads(p.read_text())
         except (OSError, ValueError):
             continue
+        if not _is_row(row):  # not a part file of a sweep (a file someone put there)
+            continue
         rows[row["run_id"]] = row
     return rows
+
+
+def _is_row(row) -> bool:
+    """Whether ``row`` is a results row: a mapping with a string ``run_id`` and an integer ``sample_index``."""
+    return isinstance(row, dict) and isinstance(row.get("run_id"), str) and type(row.get("sample_index")) is int
 
 
 def load_results(out) -> "pyarrow.Table":  # noqa: F821
@@ -1020,7 +1161,8 @@ def load_results(out) -> "pyarrow.Table":  # noqa: F821
     Raises
     ------
     SweepError
-        If ``out`` holds neither part files nor ``results.parquet``.
+        If ``out`` holds neither part files nor ``results.parquet``, or its
+        ``results.parquet`` cannot be read (named, with the reason).
     """
     out = Path(out)
     rows = _read_parts(out)
@@ -1029,7 +1171,14 @@ def load_results(out) -> "pyarrow.Table":  # noqa: F821
     if not rows:
         import pyarrow.parquet as pq
 
-        return pq.read_table(out / RESULTS_FILE)
+        try:
+            table = pq.read_table(out / RESULTS_FILE)
+        except Exception as exc:  # pyarrow's ArrowInvalid, OSError: a file that is not a results table
+            raise SweepError(f"cannot read {str(out / RESULTS_FILE)!r} as a sweep table: {' '.join(str(exc).split()) or type(exc).__name__}") from None
+        missing = [c for c in ("run_id", "sample_index", "status") if c not in table.column_names]
+        if missing:
+            raise SweepError(f"{str(out / RESULTS_FILE)!r} is not a sweep table: it has no column {', '.join(map(repr, missing))}")
+        return table
     return _table(sorted(rows.values(), key=lambda r: (r["sample_index"], r["run_id"])))
 
 
@@ -1143,6 +1292,7 @@ def run_sweep(
     resume: bool = False,
     quiet: bool = True,
     client=None,
+    allow_long: bool = False,
 ) -> SweepReport:
     """Run every valid sample of ``spec`` on Dask; write ``output/results.parquet``.
 
@@ -1167,10 +1317,22 @@ def run_sweep(
         No progress bar (tqdm, on stderr).
     client : distributed.Client, optional
         Use this client (not closed here) instead of connecting.
+    allow_long : bool
+        Lift the time bound on the number of runs (:func:`check_size`); the
+        memory bound holds in any case.
 
     Returns
     -------
     SweepReport
+
+    Raises
+    ------
+    SweepError
+        Before anything is written or started: a spec above its bounds
+        (:func:`check_size`), bad ``workers``, an unusable base scenario or
+        ``output``, an ``output`` holding results without ``resume``, or
+        ``resume`` into a folder whose ``spec.yaml`` records another spec
+        (:func:`spec_differences` names the fields).
 
     Notes
     -----
@@ -1195,10 +1357,13 @@ def run_sweep(
             f"--workers {workers} is more than this machine's local cluster takes: 1 to {max_local_workers()} "
             f"(2 per core, {os.cpu_count() or 1} cores); use --scheduler for a larger cluster"
         )
+    check_size(spec, allow_long)  # before any work: the count comes from the spec alone
     _base_data(_base_text(spec), spec.set)  # a missing or mistyped base fails before anything is created
     out = Path(output)
     if out.exists() and not out.is_dir():
         raise SweepError(f"--output {str(out)!r} is a file, not a directory")
+    if resume:
+        _check_same_spec(spec, out)
     created = not out.exists()
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -1228,7 +1393,7 @@ def run_sweep(
             unique.setdefault(s.run_id, s)
         (out / PARTS_DIR).mkdir(exist_ok=True)
         spec_text = json.dumps(dataclasses.asdict(spec), indent=2)
-        (out / SPEC_COPY).write_text(spec_text + "\n")
+        _write_text_atomic(out / SPEC_COPY, spec_text + "\n")
         done = {rid for rid, row in rows.items() if row.get("status") in ("ok", "invalid")}
         skipped = sum(1 for rid in unique if rid in done)
         other_versions = {}
@@ -1313,6 +1478,31 @@ def run_sweep(
                 pass
         else:
             lock.release()
+
+
+def _check_same_spec(spec: SweepSpec, out: Path) -> None:
+    """Refuse ``--resume`` into a folder whose ``spec.yaml`` records a spec that makes other runs."""
+    path = out / SPEC_COPY
+    if not path.is_file():
+        return  # nothing recorded (a folder of an older sweep, or one that stopped before it)
+    try:
+        recorded = json.loads(path.read_bytes().decode("utf-8"))
+        if not isinstance(recorded, dict):
+            raise ValueError("not a mapping")
+    except (OSError, ValueError) as exc:
+        raise SweepError(f"cannot read {str(path)!r}, the spec of the sweep to resume: {' '.join(str(exc).split())}") from None
+    mine = dataclasses.asdict(spec)
+    diff = spec_differences(recorded, mine)
+    if diff:
+        first = diff[0].split(" ")[0]
+        top, _, key = first.partition(".")
+        was, now = recorded.get(top), mine.get(top)
+        if key:
+            was, now = (was or {}).get(key), (now or {}).get(key)
+        raise SweepError(
+            f"--resume: {str(out)!r} holds a sweep of another spec: {', '.join(diff)} differ "
+            f"({first} was {json.dumps(was)}, now {json.dumps(now)}); resume with the same spec and --set, or choose another --output"
+        )
 
 
 def _holds_only(folder: Path, name: str) -> bool:

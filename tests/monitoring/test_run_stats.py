@@ -107,3 +107,90 @@ def test_with_torques_folds_only_the_torque_maxima():
     assert run_stats.with_torques(base, np.zeros((0, 2))) is base
     with pytest.raises(FloatingPointError, match="non-finite torque"):
         run_stats.with_torques(base, [[np.nan, 0.0]])
+
+
+# --------------------------------------------------------------------------- #
+# The running-max vector and its reductions, against hand values
+# --------------------------------------------------------------------------- #
+def test_size_initial_and_unpack_follow_the_documented_layout():
+    """[ max|τ_1..n| | max|e_tip| | max|θ̇_1..n| ], length 2n + 1, all zeros before any sample."""
+    from diagrams.monitoring import run_stats
+
+    assert [run_stats.size(n) for n in (1, 4, 7)] == [3, 9, 15]
+    with pytest.raises(ValueError, match="n_joints must be >= 1, got 0"):
+        run_stats.size(0)
+    np.testing.assert_array_equal(run_stats.initial(2), np.zeros(5))
+    u = run_stats.unpack([1.0, 2.0, 0.5, 3.0, 4.0])
+    np.testing.assert_array_equal(u.max_abs_torque_Nm, [1.0, 2.0])
+    assert u.max_tip_error_m == 0.5
+    np.testing.assert_array_equal(u.max_abs_joint_rate_rad_s, [3.0, 4.0])
+    with pytest.raises(ValueError, match="odd length"):
+        run_stats.unpack([1.0, 2.0, 3.0, 4.0])
+
+
+def test_fold_keeps_the_larger_absolute_value_entry_by_entry():
+    from diagrams.monitoring import run_stats
+
+    stats = [1.0, 5.0, 0.2, 0.5, 0.1]
+    # |τ| = (3, 2), e_tip = |(0, 3, 4) − (0, 0, 0)| = 5, |θ̇| = (0.4, 0.7)
+    out = run_stats.fold(stats, [-3.0, 2.0], [0.0, 0.0], [0.4, -0.7], [0.0, 3.0, 4.0], [0.0, 0.0, 0.0])
+    assert out == [3.0, 5.0, 5.0, 0.5, 0.7]
+    # a sample equal to the running max changes nothing
+    assert run_stats.fold(out, [3.0, -5.0], [0.0, 0.0], [0.5, 0.7], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]) == [3.0, 5.0, 5.0, 0.5, 0.7]
+    with pytest.raises(FloatingPointError):
+        run_stats.fold(stats, [np.inf, 0.0], [0.0, 0.0], [0.0, 0.0], [0, 0, 0], [0, 0, 0])
+    with pytest.raises(FloatingPointError):
+        run_stats.fold(stats, [0.0, 0.0], [np.nan, 0.0], [0.0, 0.0], [0, 0, 0], [0, 0, 0])
+    with pytest.raises(ValueError, match="expected stats of 5"):
+        run_stats.fold(stats[:4], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0, 0, 0], [0, 0, 0])
+
+
+def test_from_samples_and_combine_by_hand():
+    from diagrams.monitoring import run_stats
+
+    tau = [[1.0, -4.0], [-2.0, 3.0]]
+    v = [[0.5, 0.0], [-0.1, -0.9]]
+    tip = [[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    des = [[0.0, 0.0, 0.0], [0.0, 2.0, 0.0]]
+    s = run_stats.from_samples(tau, np.zeros((2, 2)), v, tip, des)
+    np.testing.assert_array_equal(s.max_abs_torque_Nm, [2.0, 4.0])
+    assert s.max_tip_error_m == 2.0  # |(1,0,0)| = 1 and |(0,-2,0)| = 2
+    np.testing.assert_array_equal(s.max_abs_joint_rate_rad_s, [0.5, 0.9])
+    with pytest.raises(ValueError, match="at least one sample"):
+        run_stats.from_samples(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 3)), np.zeros((0, 3)))
+    with pytest.raises(FloatingPointError):
+        run_stats.from_samples(tau, [[0.0, np.nan], [0.0, 0.0]], v, tip, des)
+    other = run_stats.RunStats(np.array([3.0, 1.0]), 0.5, np.array([0.1, 2.0]))
+    c = run_stats.combine(s, other)
+    np.testing.assert_array_equal(c.max_abs_torque_Nm, [3.0, 4.0])
+    assert c.max_tip_error_m == 2.0
+    np.testing.assert_array_equal(c.max_abs_joint_rate_rad_s, [0.5, 2.0])
+    assert run_stats.combine(other, s).max_tip_error_m == 2.0
+
+
+def test_peak_abs_torque_is_the_largest_joint_peak():
+    from diagrams.monitoring import run_stats
+
+    s = run_stats.RunStats(np.array([1.5, 7.25, 3.0, 0.0]), 0.1, np.zeros(4))
+    assert run_stats.peak_abs_torque_Nm(s) == 7.25
+    assert run_stats.peak_abs_torque_Nm(s._replace(max_abs_torque_Nm=np.array([9.0, 1.0]))) == 9.0
+    with pytest.raises(ValueError, match="at least one joint"):
+        run_stats.peak_abs_torque_Nm(s._replace(max_abs_torque_Nm=np.zeros(0)))
+
+
+def test_the_summary_carries_the_peak_torque_over_all_joints():
+    """summary.json's peak_abs_torque_Nm is max over joints of its own max_abs_torque_Nm."""
+    _, s = load_scenario("fig4", ["sim_time_s=0.5", "duration_s=0.5"])
+    summary = simulate(s).summary()
+    assert summary["peak_abs_torque_Nm"] == max(summary["max_abs_torque_Nm"])
+    assert isinstance(summary["peak_abs_torque_Nm"], float) and summary["peak_abs_torque_Nm"] > 0
+
+
+def test_max_rate_by_hand():
+    from diagrams.monitoring import run_stats
+
+    assert run_stats.max_rate([0.0, 0.5, 1.5], [0.0, 1.0, 1.5]) == 2.0  # 1/0.5, then 0.5/1
+    assert run_stats.max_rate([0.0, 1.0], [[0.0, 0.0], [-3.0, 1.0]]) == 3.0  # |Δy| over every column
+    assert run_stats.max_rate([0.0, 0.0, 2.0], [0.0, 5.0, 6.0]) == 0.5  # same-instant samples are skipped
+    assert run_stats.max_rate([1.0], [4.0]) == 0.0
+    assert run_stats.max_rate([1.0, 1.0], [0.0, 9.0]) == 0.0
