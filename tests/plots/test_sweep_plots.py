@@ -46,7 +46,8 @@ def test_heatmap_cells_are_the_mean_value_per_grid_cell(tmp_path):
 
 
 def _png_bytes(out):
-    return {p.name: p.read_bytes() for p in (out / "plots").glob("*.png")}
+    """Each figure's bytes, inode and mtime: a rewrite with the same bytes still shows."""
+    return {p.name: (p.read_bytes(), p.stat().st_ino, p.stat().st_mtime_ns) for p in (out / "plots").glob("*.png")}
 
 
 def test_a_refused_request_writes_nothing_and_leaves_earlier_figures(tmp_path):
@@ -132,3 +133,57 @@ def test_a_heatmap_with_no_ok_run_or_one_axis_twice_is_refused():
         plot_heatmap(_table(rows), "duration_s", "omega_rad_s")
     with pytest.raises(ValueError, match="two different"):
         plot_heatmap(_table(rows), "duration_s", "duration_s")
+
+
+def test_a_figure_that_fails_half_written_leaves_the_earlier_one(tmp_path, monkeypatch):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    from diagrams.plots.sweep_plots import save_sweep_plots
+
+    out = _fake_table(tmp_path)
+    save_sweep_plots(out)
+    before = _png_bytes(out)
+    real = Figure.savefig
+
+    def half_then_fail(self, fname, *a, **k):
+        real(self, fname, *a, **k)
+        with open(fname, "r+b") as f:
+            f.truncate(100)
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(Figure, "savefig", half_then_fail)
+    with pytest.raises(OSError):
+        save_sweep_plots(out, value="max_tip_error_m")
+    monkeypatch.undo()
+    assert _png_bytes(out) == before
+    assert sorted(p.name for p in (out / "plots").iterdir()) == ["heatmap.png", "scatter.png"]
+
+
+def test_heatmap_cells_average_several_runs_and_a_random_axis_is_binned():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from diagrams.plots.sweep_plots import HEATMAP_BINS, plot_heatmap
+    from diagrams.studies.sweeps import _row, _table
+
+    # two runs in each of the 2 x 2 cells: the cell is their mean
+    rows, k = [], 0
+    for d in (1.0, 2.0):
+        for w in (1.0, 2.0):
+            for extra in (0.0, 1.0):
+                rows.append(_row(k, f"r{k}", "ok", None, 0.1, {"duration_s": d, "omega_rad_s": w}, {"max_tip_error_m": 10 * d + w + extra}, [], ""))
+                k += 1
+    cells = plot_heatmap(_table(rows), "omega_rad_s", "duration_s").collections[0].get_array().filled(np.nan)
+    np.testing.assert_allclose(cells, [[11.5, 12.5], [21.5, 22.5]], rtol=1e-12)
+    # 40 distinct x values, > MAX_HEATMAP_LEVELS: HEATMAP_BINS equal bins over [min, max], the max in the last
+    rng = np.random.default_rng(3)
+    xs = np.concatenate([[0.0, 1.0], rng.uniform(0, 1, 38)])
+    rows = [_row(i, f"x{i}", "ok", None, 0.1, {"duration_s": float(x), "omega_rad_s": 1.0}, {"max_tip_error_m": 1.0}, [], "") for i, x in enumerate(xs)]
+    ax = plot_heatmap(_table(rows), "duration_s", "omega_rad_s", annotate=False)
+    cells = ax.collections[0].get_array().filled(np.nan)
+    assert cells.shape == (1, HEATMAP_BINS)
+    counts, _ = np.histogram(xs, bins=HEATMAP_BINS, range=(0.0, 1.0))  # numpy's last bin is closed, as ours
+    np.testing.assert_array_equal(np.isfinite(cells[0]), counts > 0)
