@@ -298,6 +298,10 @@ def _check_heatmap(table, x: str, y: str, value: str) -> None:
         raise ValueError(f"heatmap x and y are both {x!r}; give two different columns")
     if not (_status(table) == "ok").any():
         raise ValueError(f"the sweep table has no 'ok' run to plot ({_status_counts(table)})")
+    ok = _status(table) == "ok"
+    for name, what in ((x, "heatmap x"), (y, "heatmap y")):
+        if not np.isfinite(column(table, name, ok)).any():
+            raise ValueError(f"{what} {name!r} has no value in the {int(ok.sum())} 'ok' run(s); give a column that does")
 
 
 def _check_scatter(table, x: str, y: str, color) -> None:

@@ -352,7 +352,10 @@ def spec_from_yaml(text: str, base_dir=None) -> SweepSpec:
         data = yaml_load(data=text) if text.strip() else {}
     except Exception as exc:
         raise SweepError(f"cannot parse sweep spec YAML ({' '.join(str(exc).split())}); inside {{...}} quote a key with an index, \"goal[2]\"") from None
-    data = _mapping("", data) if data is not None else {}
+    if data is not None and not isinstance(data, dict):
+        kind = "a list" if isinstance(data, list) else f"the value {data!r}"
+        raise SweepError(f"a sweep spec must be a mapping of its fields (description, scenario, set, grid, random), got {kind}")
+    data = data if data is not None else {}
     _known("", data, ("description", "scenario", "set", "grid", "random"))
     spec = SweepSpec(base_dir=None if base_dir is None else str(base_dir))
     if "description" in data:
@@ -692,6 +695,13 @@ def _resolve(text, spec, base, index, assignments) -> Sample:
     return Sample(index, assignments, overrides, y, None, _sha(y), flatten(_as_data(scenario)), scenario)
 
 
+def _check_indices(spec: SweepSpec, base: dict) -> None:
+    """Refuse a swept path that indexes past the end of a list of the base scenario (``goal[7]``)."""
+    for path in itertools.chain((f"grid.{k}" for k in spec.grid), (f"random.fields.{k}" for k in spec.random.fields)):
+        key = path.split(".", 1)[1]
+        _set(json.loads(json.dumps(base)), key, None, path)  # the index exists in the base
+
+
 def _as_data(obj):
     """A scenario (dataclasses, SimulatorConfig, lists) as plain mappings and lists, in field order."""
     from pydrake.systems.analysis import SimulatorConfig
@@ -738,9 +748,7 @@ def expand(spec: SweepSpec, client=None, progress=None) -> typing.List[Sample]:
     check_size(spec, allow_long=True)  # the memory bound holds in any case
     text = _base_text(spec)
     base = _base_data(text, spec.set)
-    for path in itertools.chain((f"grid.{k}" for k in spec.grid), (f"random.fields.{k}" for k in spec.random.fields)):
-        key = path.split(".", 1)[1]
-        _set(json.loads(json.dumps(base)), key, None, path)  # the index exists in the base
+    _check_indices(spec, base)
     keys = list(spec.grid)
     grid_points = [dict(zip(keys, values)) for values in itertools.product(*(spec.grid[k] for k in keys))]
     r = spec.random
@@ -1358,7 +1366,7 @@ def run_sweep(
             f"(2 per core, {os.cpu_count() or 1} cores); use --scheduler for a larger cluster"
         )
     check_size(spec, allow_long)  # before any work: the count comes from the spec alone
-    _base_data(_base_text(spec), spec.set)  # a missing or mistyped base fails before anything is created
+    _check_indices(spec, _base_data(_base_text(spec), spec.set))  # a missing or mistyped base fails before anything is created
     out = Path(output)
     if out.exists() and not out.is_dir():
         raise SweepError(f"--output {str(out)!r} is a file, not a directory")

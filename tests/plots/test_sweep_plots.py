@@ -187,3 +187,12 @@ def test_heatmap_cells_average_several_runs_and_a_random_axis_is_binned():
     assert cells.shape == (1, HEATMAP_BINS)
     counts, _ = np.histogram(xs, bins=HEATMAP_BINS, range=(0.0, 1.0))  # numpy's last bin is closed, as ours
     np.testing.assert_array_equal(np.isfinite(cells[0]), counts > 0)
+
+
+def test_a_heatmap_axis_without_a_value_is_refused():
+    from diagrams.plots.sweep_plots import plot_heatmap
+    from diagrams.studies.sweeps import _row, _table
+
+    rows = [_row(k, f"r{k}", "ok", None, 0.1, {"duration_s": 1.0 + k, "sim_time_s": None}, {"max_tip_error_m": 0.1}, [], "") for k in range(2)]
+    with pytest.raises(ValueError, match=r"heatmap y 'sim_time_s' has no value in the 2 'ok' run\(s\)"):
+        plot_heatmap(_table(rows), "duration_s", "sim_time_s")

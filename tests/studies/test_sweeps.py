@@ -69,6 +69,7 @@ def _sha(scenario) -> str:
         ("grid: {'goal[1]': [1.0]}\nrandom: {n: 2, points: {goal: reachable}}", "random.points.goal"),
         ("grid: {omega_rad_s: [1]}\nrandom: {n: 2, fields: {omega_rad_s: [1, 2]}}", "random.fields.omega_rad_s"),
         ("scenario: [fig4]", "scenario"),
+        ("- a\n- b", "a sweep spec must be a mapping"),
         ("random: {n: 0}", "random.n"),  # ran one run before
         ("random: {n: 0, fields: {omega_rad_s: [1, 2]}}", "random.n"),
         ("random: {seed: 3}", "random.n"),  # a seed with no samples has no effect
@@ -81,7 +82,7 @@ def test_spec_error_is_one_line_naming_the_field(text, path):
         spec_from_yaml(text)
     msg = str(exc.value)
     assert "\n" not in msg
-    assert f"'{path}'" in msg, msg
+    assert (f"'{path}'" if " " not in path else path) in msg, msg
 
 
 def test_expansion_errors_name_the_field():
@@ -819,3 +820,9 @@ def test_a_row_has_the_peak_torque_over_all_joints():
     assert row["status"] == "ok"
     peaks = [row[f"max_abs_torque_Nm[{i}]"] for i in range(4)]
     assert row["peak_abs_torque_Nm"] == max(peaks) > 0
+
+
+def test_an_index_past_the_end_is_refused_before_any_work(tmp_path):
+    with pytest.raises(SweepError, match=r"'grid.goal\[7\]'.*3 item"):
+        run_sweep(spec_from_yaml("grid: {'goal[7]': [1.0]}"), tmp_path / "out", scheduler="not-an-address")
+    assert not (tmp_path / "out").exists()
