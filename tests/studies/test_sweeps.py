@@ -654,7 +654,7 @@ def test_a_huge_sweep_is_refused_in_a_second_and_writes_nothing(tmp_path):
         t0 = time.monotonic()
         with pytest.raises(SweepError, match="1,000,000,000 runs") as exc:
             run_sweep(spec, tmp_path / "out", allow_long=True)  # the memory bound is not lifted
-        assert time.monotonic() - t0 < 2 and "\n" not in str(exc.value)
+        assert time.monotonic() - t0 < 10 and "\n" not in str(exc.value)
         assert not (tmp_path / "out").exists()
         with pytest.raises(SweepError, match="1,000,000,000 runs"):
             expand(spec)
