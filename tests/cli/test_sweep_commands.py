@@ -75,6 +75,196 @@ def client():
     cluster.close()
 
 
+# --------------------------------------------------------------------------- #
+# Signals: SIGTERM and SIGHUP stop a sweep as Ctrl-C does, even from a gc callback
+# --------------------------------------------------------------------------- #
+def test_a_stop_signal_that_lands_in_a_gc_callback_is_delivered_again():
+    """SIGTERM was swallowed: Dask's scheduler keeps a gc callback in this process, and an
+    exception raised inside one is only printed ("Exception ignored in ...")."""
+    import gc
+
+    from diagrams.cli import sweep_commands as sc
+
+    fired = []
+
+    def measure():  # as GCDiagnosis calls psutil and logging: the signal lands a frame below the callback
+        for _ in range(1000):  # Python code after the signal: its handler runs in here
+            pass
+
+    def callback(phase, info):
+        if phase == "stop" and not fired:
+            fired.append(True)
+            os.kill(os.getpid(), signal.SIGTERM)
+            measure()
+
+    stop = sc._StopOnSignal()
+    gc.callbacks.append(callback)
+    t0 = time.monotonic()
+    try:
+        with pytest.raises(sc._Terminated) as exc:
+            while time.monotonic() - t0 < 10:
+                gc.collect()
+                time.sleep(0.002)
+    finally:
+        gc.callbacks.remove(callback)
+        stop.restore()
+    assert fired and exc.value.signum == signal.SIGTERM
+
+
+def test_stop_signals_are_restored_and_an_ignored_one_stays_ignored():
+    from diagrams.cli import sweep_commands as sc
+
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    old_hup = signal.signal(signal.SIGHUP, signal.SIG_IGN)  # as under nohup
+    try:
+        stop = sc._StopOnSignal()
+        assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGTERM) == stop._handle
+        with pytest.raises(sc._Terminated) as exc:
+            stop._handle(signal.SIGTERM, None)
+        assert exc.value.signum == signal.SIGTERM and isinstance(exc.value, KeyboardInterrupt)
+        stop.restore()
+        assert signal.getsignal(signal.SIGTERM) == before[signal.SIGTERM]
+        assert signal.getsignal(signal.SIGINT) == before[signal.SIGINT]
+    finally:
+        signal.signal(signal.SIGHUP, old_hup)
+    assert signal.getsignal(signal.SIGHUP) == before[signal.SIGHUP]
+
+
+def test_a_stopped_sweep_names_no_table_in_a_folder_that_does_not_exist(tmp_path):
+    from diagrams.cli.sweep_commands import _kept
+    from diagrams.studies.sweeps import PARTS_DIR, _row, _write_part
+
+    assert _kept(tmp_path / "never") == "nothing was written"
+    (tmp_path / "empty").mkdir()
+    assert "no run had finished" in _kept(tmp_path / "empty") and "holds" not in _kept(tmp_path / "empty")
+    out = tmp_path / "some"
+    (out / PARTS_DIR).mkdir(parents=True)
+    _write_part(_row(0, "a", "ok", None, 0.1, {}, {}, [], ""), out)
+    assert "holds the 1 finished run(s); continue with --resume" in _kept(out)
+
+
+# --------------------------------------------------------------------------- #
+# Bounds, exit statuses and one-line errors
+# --------------------------------------------------------------------------- #
+def test_a_sweep_above_the_bounds_is_one_line_exit_2_and_allow_long_lifts_the_time_bound(tmp_path, capsys):
+    from diagrams.cli.main import main
+    from diagrams.config.ranges import MAX_SWEEP_RUNS
+
+    huge = _spec("random: {n: 1000000000, fields: {payload_mass_kg: [0, 10]}}\n", tmp_path, "huge.yaml")
+    long = _spec(f"random: {{n: {MAX_SWEEP_RUNS + 1}, fields: {{payload_mass_kg: [0, 10]}}}}\n", tmp_path, "long.yaml")
+    for spec, extra, words in [
+        (huge, [], ["1,000,000,000 runs", "bound of 100,000", "memory"]),
+        (huge, ["--allow-long"], ["1,000,000,000 runs", "even with --allow-long"]),
+        (long, [], [f"{MAX_SWEEP_RUNS + 1:,} runs", f"bound of {MAX_SWEEP_RUNS:,}", "--allow-long"]),
+    ]:
+        capsys.readouterr()
+        t0 = time.monotonic()
+        assert main(["sweep", str(spec), "--output", str(tmp_path / "o"), *extra]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and all(w in err[0] for w in words) and time.monotonic() - t0 < 30, err
+        assert not (tmp_path / "o").exists() and "results.parquet" not in err[0]
+    # --allow-long lifts the time bound: the sweep goes on to the next step (here: no scheduler)
+    assert main(["sweep", str(long), "--output", str(tmp_path / "o"), "--allow-long", "--scheduler", "not-an-address"]) == 2
+    assert "cannot reach the Dask scheduler" in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+def test_a_spec_that_is_not_text_is_named_exit_2(tmp_path, capsys):
+    from diagrams.cli.main import main
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_bytes(b"\xff\xfe\x00grid: {}\n")
+    assert main(["sweep", str(bad), "--output", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "bad.yaml" in err[0] and "UTF-8" in err[0]
+    dup = _spec("grid: {omega_rad_s: [1.0]}\ngrid: {duration_s: [1.0]}\n", tmp_path, "dup.yaml")
+    assert main(["sweep", str(dup), "--output", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "duplicate key 'grid' at line 2 (first at line 1)" in err[0]
+    assert not (tmp_path / "o").exists()
+
+
+def test_every_sample_invalid_exits_1_and_resume_of_another_spec_exits_2(client, tmp_path, capsys):
+    from diagrams.cli.main import main
+    from diagrams.cli.sweep_commands import EXIT_NOTHING_RAN
+    from diagrams.studies.sweeps import SPEC_COPY
+
+    assert EXIT_NOTHING_RAN == 1
+    bad = _spec(SHORT + "grid: {omega_rad_s: [-1.0, 0.0]}\n", tmp_path, "bad.yaml")
+    out = tmp_path / "out"
+    capsys.readouterr()
+    assert main(["sweep", str(bad), "--output", str(out), "--scheduler", client.scheduler.address, "--quiet"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "nothing valid ran: 2 invalid sample(s), 0 failed run(s), 0 ok" in err[0] and "'omega_rad_s'" in err[0]
+    assert [r["status"] for r in load_results(out).to_pylist()] == ["invalid", "invalid"]
+    recorded = (out / SPEC_COPY).read_text()
+    other = _spec(SHORT + "grid: {omega_rad_s: [2.0]}\n", tmp_path, "other.yaml")
+    assert main(["sweep", str(other), "--output", str(out), "--resume", "--scheduler", client.scheduler.address, "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "another spec" in err[0] and "grid.omega_rad_s" in err[0]
+    assert (out / SPEC_COPY).read_text() == recorded
+    # the same spec with another --set differs too: its runs would differ
+    assert main(["sweep", str(bad), "--output", str(out), "--resume", "--set", "zeta=0.9", "--scheduler", client.scheduler.address, "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "another spec: set differ" in err[0] and "zeta=0.9" in err[0]
+
+
+def test_sweep_plot_refusals_are_one_line_exit_2_and_write_nothing(tmp_path, capsys):
+    from diagrams.cli.main import main
+    from diagrams.studies.sweeps import PARTS_DIR, _row, _write_part
+
+    out = tmp_path / "s"
+    (out / PARTS_DIR).mkdir(parents=True)
+    for k, (d, w) in enumerate((d, w) for d in (1.0, 2.0) for w in (1.0, 2.0)):
+        outputs = {"max_tip_error_m": d + w, **{f"max_abs_torque_Nm[{i}]": d * i for i in range(4)}, "peak_abs_torque_Nm": 3 * d}
+        _write_part(_row(k, f"r{k}", "ok", None, 0.1, {"duration_s": d, "omega_rad_s": w}, outputs, [], ""), out)
+    for extra, words in [
+        (["--value", "nosuch"], ["'nosuch'"]),
+        (["--value", "max_abs_torque_Nm"], ["nearest", "max_abs_torque_Nm[0]"]),
+        (["--scatter", "nosuch"], ["scatter x 'nosuch'"]),
+        (["--heatmap", "duration_s", "duration_s"], ["both 'duration_s'"]),
+        (["--value", "worker"], ["'worker'", "not numbers"]),
+    ]:
+        capsys.readouterr()
+        assert main(["sweep-plot", str(out), *extra]) == 2, extra
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and all(w in err[0] for w in words), err
+        assert len(err[0]) < 400  # the nearest names, not ~110 columns
+        assert not (out / "plots").exists()
+    assert main(["sweep-plot", str(out), "--value", "peak_abs_torque_Nm"]) == 0
+    assert sorted(p.name for p in (out / "plots").iterdir()) == ["heatmap.png", "scatter.png"]
+
+
+@pytest.mark.slow
+def test_sigterm_stops_a_sweep_with_143_and_the_parts_resume(client, tmp_path):
+    from diagrams.studies.sweeps import load_spec
+
+    spec = _spec(SHORT + "grid: {omega_rad_s: [1.6, 1.8, 2.0, 2.2, 2.4, 2.6, 2.8, 3.0]}\n", tmp_path)
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "diagrams.cli", "sweep", str(spec), "--output", str(out), "--workers", "1", "--quiet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGTERM, signal.SIG_DFL),
+    )
+    _wait_for_parts(out, 1, proc)
+    os.kill(proc.pid, signal.SIGTERM)  # the sweep's own process only, as timeout(1) and kill(1) do
+    try:
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines()[-1].startswith("redundant-arm sweep: terminated;") and "--resume" in err
+    done = {r["run_id"] for r in load_results(out).to_pylist()}
+    assert len(done) >= 1
+    report = run_sweep(load_spec(spec), out, client=client, resume=True)
+    assert report.skipped == len(done) and report.skipped + report.ran == 8 and report.counts == {"ok": 8}
+
+
 @pytest.mark.slow
 def test_interrupt_kill_and_resume_lose_no_row_and_duplicate_none(client, tmp_path):
     import pyarrow.parquet as pq
@@ -220,193 +410,3 @@ def test_a_bad_output_or_too_many_local_workers_is_one_line_and_exit_2(tmp_path,
     (tmp_path / "mine").mkdir()
     assert main(["sweep", str(spec), "--output", str(tmp_path / "mine"), "--scheduler", "not-an-address"]) == 2
     assert (tmp_path / "mine").is_dir()  # a directory the user made is left, with the lock file
-
-
-# --------------------------------------------------------------------------- #
-# Signals: SIGTERM and SIGHUP stop a sweep as Ctrl-C does, even from a gc callback
-# --------------------------------------------------------------------------- #
-def test_a_stop_signal_that_lands_in_a_gc_callback_is_delivered_again():
-    """SIGTERM was swallowed: Dask's scheduler keeps a gc callback in this process, and an
-    exception raised inside one is only printed ("Exception ignored in ...")."""
-    import gc
-
-    from diagrams.cli import sweep_commands as sc
-
-    fired = []
-
-    def measure():  # as GCDiagnosis calls psutil and logging: the signal lands a frame below the callback
-        for _ in range(1000):  # Python code after the signal: its handler runs in here
-            pass
-
-    def callback(phase, info):
-        if phase == "stop" and not fired:
-            fired.append(True)
-            os.kill(os.getpid(), signal.SIGTERM)
-            measure()
-
-    stop = sc._StopOnSignal()
-    gc.callbacks.append(callback)
-    t0 = time.monotonic()
-    try:
-        with pytest.raises(sc._Terminated) as exc:
-            while time.monotonic() - t0 < 10:
-                gc.collect()
-                time.sleep(0.002)
-    finally:
-        gc.callbacks.remove(callback)
-        stop.restore()
-    assert fired and exc.value.signum == signal.SIGTERM
-
-
-def test_stop_signals_are_restored_and_an_ignored_one_stays_ignored():
-    from diagrams.cli import sweep_commands as sc
-
-    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
-    old_hup = signal.signal(signal.SIGHUP, signal.SIG_IGN)  # as under nohup
-    try:
-        stop = sc._StopOnSignal()
-        assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
-        assert signal.getsignal(signal.SIGTERM) == stop._handle
-        with pytest.raises(sc._Terminated) as exc:
-            stop._handle(signal.SIGTERM, None)
-        assert exc.value.signum == signal.SIGTERM and isinstance(exc.value, KeyboardInterrupt)
-        stop.restore()
-        assert signal.getsignal(signal.SIGTERM) == before[signal.SIGTERM]
-        assert signal.getsignal(signal.SIGINT) == before[signal.SIGINT]
-    finally:
-        signal.signal(signal.SIGHUP, old_hup)
-    assert signal.getsignal(signal.SIGHUP) == before[signal.SIGHUP]
-
-
-def test_a_stopped_sweep_names_no_table_in_a_folder_that_does_not_exist(tmp_path):
-    from diagrams.cli.sweep_commands import _kept
-    from diagrams.studies.sweeps import PARTS_DIR, _row, _write_part
-
-    assert _kept(tmp_path / "never") == "nothing was written"
-    (tmp_path / "empty").mkdir()
-    assert "no run had finished" in _kept(tmp_path / "empty") and "holds" not in _kept(tmp_path / "empty")
-    out = tmp_path / "some"
-    (out / PARTS_DIR).mkdir(parents=True)
-    _write_part(_row(0, "a", "ok", None, 0.1, {}, {}, [], ""), out)
-    assert "holds the 1 finished run(s); continue with --resume" in _kept(out)
-
-
-@pytest.mark.slow
-def test_sigterm_stops_a_sweep_with_143_and_the_parts_resume(client, tmp_path):
-    from diagrams.studies.sweeps import load_spec
-
-    spec = _spec(SHORT + "grid: {omega_rad_s: [1.6, 1.8, 2.0, 2.2, 2.4, 2.6, 2.8, 3.0]}\n", tmp_path)
-    out = tmp_path / "out"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "diagrams.cli", "sweep", str(spec), "--output", str(out), "--workers", "1", "--quiet"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-        preexec_fn=lambda: signal.signal(signal.SIGTERM, signal.SIG_DFL),
-    )
-    _wait_for_parts(out, 1, proc)
-    os.kill(proc.pid, signal.SIGTERM)  # the sweep's own process only, as timeout(1) and kill(1) do
-    try:
-        _, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.communicate()
-    assert proc.returncode == 143, err
-    assert err.strip().splitlines()[-1].startswith("redundant-arm sweep: terminated;") and "--resume" in err
-    done = {r["run_id"] for r in load_results(out).to_pylist()}
-    assert len(done) >= 1
-    report = run_sweep(load_spec(spec), out, client=client, resume=True)
-    assert report.skipped == len(done) and report.skipped + report.ran == 8 and report.counts == {"ok": 8}
-
-
-# --------------------------------------------------------------------------- #
-# Bounds, exit statuses and one-line errors
-# --------------------------------------------------------------------------- #
-def test_a_sweep_above_the_bounds_is_one_line_exit_2_and_allow_long_lifts_the_time_bound(tmp_path, capsys):
-    from diagrams.cli.main import main
-    from diagrams.config.ranges import MAX_SWEEP_RUNS
-
-    huge = _spec("random: {n: 1000000000, fields: {payload_mass_kg: [0, 10]}}\n", tmp_path, "huge.yaml")
-    long = _spec(f"random: {{n: {MAX_SWEEP_RUNS + 1}, fields: {{payload_mass_kg: [0, 10]}}}}\n", tmp_path, "long.yaml")
-    for spec, extra, words in [
-        (huge, [], ["1,000,000,000 runs", "bound of 100,000", "memory"]),
-        (huge, ["--allow-long"], ["1,000,000,000 runs", "even with --allow-long"]),
-        (long, [], [f"{MAX_SWEEP_RUNS + 1:,} runs", f"bound of {MAX_SWEEP_RUNS:,}", "--allow-long"]),
-    ]:
-        capsys.readouterr()
-        t0 = time.monotonic()
-        assert main(["sweep", str(spec), "--output", str(tmp_path / "o"), *extra]) == 2
-        err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and all(w in err[0] for w in words) and time.monotonic() - t0 < 30, err
-        assert not (tmp_path / "o").exists() and "results.parquet" not in err[0]
-    # --allow-long lifts the time bound: the sweep goes on to the next step (here: no scheduler)
-    assert main(["sweep", str(long), "--output", str(tmp_path / "o"), "--allow-long", "--scheduler", "not-an-address"]) == 2
-    assert "cannot reach the Dask scheduler" in capsys.readouterr().err and not (tmp_path / "o").exists()
-
-
-def test_a_spec_that_is_not_text_is_named_exit_2(tmp_path, capsys):
-    from diagrams.cli.main import main
-
-    bad = tmp_path / "bad.yaml"
-    bad.write_bytes(b"\xff\xfe\x00grid: {}\n")
-    assert main(["sweep", str(bad), "--output", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "bad.yaml" in err[0] and "UTF-8" in err[0]
-    dup = _spec("grid: {omega_rad_s: [1.0]}\ngrid: {duration_s: [1.0]}\n", tmp_path, "dup.yaml")
-    assert main(["sweep", str(dup), "--output", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "duplicate key 'grid' at line 2 (first at line 1)" in err[0]
-    assert not (tmp_path / "o").exists()
-
-
-def test_every_sample_invalid_exits_1_and_resume_of_another_spec_exits_2(client, tmp_path, capsys):
-    from diagrams.cli.main import main
-    from diagrams.cli.sweep_commands import EXIT_NOTHING_RAN
-    from diagrams.studies.sweeps import SPEC_COPY
-
-    assert EXIT_NOTHING_RAN == 1
-    bad = _spec(SHORT + "grid: {omega_rad_s: [-1.0, 0.0]}\n", tmp_path, "bad.yaml")
-    out = tmp_path / "out"
-    capsys.readouterr()
-    assert main(["sweep", str(bad), "--output", str(out), "--scheduler", client.scheduler.address, "--quiet"]) == 1
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "nothing valid ran: 2 invalid sample(s), 0 failed run(s), 0 ok" in err[0] and "'omega_rad_s'" in err[0]
-    assert [r["status"] for r in load_results(out).to_pylist()] == ["invalid", "invalid"]
-    recorded = (out / SPEC_COPY).read_text()
-    other = _spec(SHORT + "grid: {omega_rad_s: [2.0]}\n", tmp_path, "other.yaml")
-    assert main(["sweep", str(other), "--output", str(out), "--resume", "--scheduler", client.scheduler.address, "--quiet"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "another spec" in err[0] and "grid.omega_rad_s" in err[0]
-    assert (out / SPEC_COPY).read_text() == recorded
-    # the same spec with another --set differs too: its runs would differ
-    assert main(["sweep", str(bad), "--output", str(out), "--resume", "--set", "zeta=0.9", "--scheduler", client.scheduler.address, "--quiet"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "another spec: set differ" in err[0] and "zeta=0.9" in err[0]
-
-
-def test_sweep_plot_refusals_are_one_line_exit_2_and_write_nothing(tmp_path, capsys):
-    from diagrams.cli.main import main
-    from diagrams.studies.sweeps import PARTS_DIR, _row, _write_part
-
-    out = tmp_path / "s"
-    (out / PARTS_DIR).mkdir(parents=True)
-    for k, (d, w) in enumerate((d, w) for d in (1.0, 2.0) for w in (1.0, 2.0)):
-        outputs = {"max_tip_error_m": d + w, **{f"max_abs_torque_Nm[{i}]": d * i for i in range(4)}, "peak_abs_torque_Nm": 3 * d}
-        _write_part(_row(k, f"r{k}", "ok", None, 0.1, {"duration_s": d, "omega_rad_s": w}, outputs, [], ""), out)
-    for extra, words in [
-        (["--value", "nosuch"], ["'nosuch'"]),
-        (["--value", "max_abs_torque_Nm"], ["nearest", "max_abs_torque_Nm[0]"]),
-        (["--scatter", "nosuch"], ["scatter x 'nosuch'"]),
-        (["--heatmap", "duration_s", "duration_s"], ["both 'duration_s'"]),
-        (["--value", "worker"], ["'worker'", "not numbers"]),
-    ]:
-        capsys.readouterr()
-        assert main(["sweep-plot", str(out), *extra]) == 2, extra
-        err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and all(w in err[0] for w in words), err
-        assert len(err[0]) < 400  # the nearest names, not ~110 columns
-        assert not (out / "plots").exists()
-    assert main(["sweep-plot", str(out), "--value", "peak_abs_torque_Nm"]) == 0
-    assert sorted(p.name for p in (out / "plots").iterdir()) == ["heatmap.png", "scatter.png"]

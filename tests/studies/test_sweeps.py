@@ -46,6 +46,222 @@ def _sha(scenario) -> str:
 
 
 # --------------------------------------------------------------------------- #
+# Bounds, refused before any work
+# --------------------------------------------------------------------------- #
+def test_the_run_count_is_the_grid_product_times_n_from_the_spec_alone():
+    from diagrams.studies.sweeps import count_runs
+
+    assert count_runs(spec_from_yaml("")) == 1
+    assert count_runs(spec_from_yaml("grid: {duration_s: [1, 2, 3], omega_rad_s: [1, 2]}")) == 6
+    assert count_runs(spec_from_yaml("random: {n: 5, fields: {payload_mass_kg: [0, 1]}}")) == 5
+    assert count_runs(spec_from_yaml("grid: {duration_s: [1, 2]}\nrandom: {n: 7, fields: {payload_mass_kg: [0, 1]}}")) == 14
+
+
+def test_check_size_bounds_time_unless_allowed_and_memory_always():
+    from diagrams.config.ranges import MAX_SWEEP_RUNS, MAX_SWEEP_SAMPLES
+    from diagrams.studies.sweeps import SweepSpec, check_size
+
+    def spec(n):
+        s = SweepSpec()
+        s.random.n, s.random.fields = n, {"payload_mass_kg": [0.0, 1.0]}
+        return s
+
+    assert check_size(spec(MAX_SWEEP_RUNS)) == MAX_SWEEP_RUNS  # at the bound: allowed
+    with pytest.raises(SweepError) as exc:
+        check_size(spec(MAX_SWEEP_RUNS + 1))
+    msg = str(exc.value)
+    assert f"{MAX_SWEEP_RUNS + 1:,} runs" in msg and f"bound of {MAX_SWEEP_RUNS:,}" in msg and "--allow-long" in msg and "\n" not in msg
+    assert check_size(spec(MAX_SWEEP_RUNS + 1), allow_long=True) == MAX_SWEEP_RUNS + 1
+    assert check_size(spec(MAX_SWEEP_SAMPLES), allow_long=True) == MAX_SWEEP_SAMPLES
+    for allow in (False, True):
+        with pytest.raises(SweepError, match=f"{MAX_SWEEP_SAMPLES + 1:,} runs.*bound of {MAX_SWEEP_SAMPLES:,}.*memory"):
+            check_size(spec(MAX_SWEEP_SAMPLES + 1), allow_long=allow)
+
+
+def test_a_huge_sweep_is_refused_in_a_second_and_writes_nothing(tmp_path):
+    """random.n = 1e9 grew to 24 GB; a 1000 x 1000 x 1000 grid was not refused either."""
+    values = "[" + ", ".join(f"{1 + k / 1000:.4f}" for k in range(1000)) + "]"
+    huge_grid = spec_from_yaml(f"grid: {{duration_s: {values}, omega_rad_s: {values}, zeta: {values}}}")
+    huge_random = spec_from_yaml("random: {n: 1000000000, fields: {payload_mass_kg: [0, 10]}}")
+    for spec in (huge_grid, huge_random):
+        t0 = time.monotonic()
+        with pytest.raises(SweepError, match="1,000,000,000 runs") as exc:
+            run_sweep(spec, tmp_path / "out", allow_long=True)  # the memory bound is not lifted
+        assert time.monotonic() - t0 < 10 and "\n" not in str(exc.value)
+        assert not (tmp_path / "out").exists()
+        with pytest.raises(SweepError, match="1,000,000,000 runs"):
+            expand(spec)
+    with pytest.raises(SweepError, match=r"1000 \(duration_s\) x 1000 \(omega_rad_s\) x 1000 \(zeta\)"):
+        run_sweep(huge_grid, tmp_path / "out")
+
+
+def test_a_spec_file_that_is_not_text_or_too_large_is_refused_naming_it(tmp_path):
+    from diagrams.config.ranges import MAX_SWEEP_SPEC_BYTES
+    from diagrams.studies.sweeps import load_spec
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_bytes(b"grid: {omega_rad_s: [\xff\xfe]}\n")
+    with pytest.raises(SweepError, match=r"bad.yaml.*not UTF-8"):
+        load_spec(bad)
+    big = tmp_path / "big.yaml"
+    big.write_text("description: " + "x" * MAX_SWEEP_SPEC_BYTES + "\n")
+    with pytest.raises(SweepError, match=r"big.yaml.*above the bound"):
+        load_spec(big)
+    with pytest.raises(SweepError, match="above the bound"):
+        spec_from_yaml("description: " + "x" * MAX_SWEEP_SPEC_BYTES)
+
+
+# --------------------------------------------------------------------------- #
+# Resume against another spec
+# --------------------------------------------------------------------------- #
+def test_spec_differences_name_the_fields_that_change_the_runs():
+    from diagrams.studies.sweeps import spec_differences
+
+    a = spec_from_yaml("description: one\nset: [sim_time_s=1]\ngrid: {omega_rad_s: [1.0, 2.0], duration_s: [1.0]}")
+    assert spec_differences(a, spec_from_yaml("description: two\nset: [sim_time_s=1]\ngrid: {omega_rad_s: [1.0, 2.0], duration_s: [1.0]}")) == []
+    assert spec_differences(a, spec_from_yaml("set: [sim_time_s=1]\ngrid: {omega_rad_s: [1.0, 3.0], duration_s: [1.0]}")) == ["grid.omega_rad_s"]
+    assert spec_differences(a, spec_from_yaml("set: [sim_time_s=2]\ngrid: {omega_rad_s: [1.0, 2.0], duration_s: [1.0]}")) == ["set"]
+    assert spec_differences(a, spec_from_yaml("scenario: fig5\nset: [sim_time_s=1]\ngrid: {omega_rad_s: [1.0, 2.0], duration_s: [1.0]}")) == ["scenario"]
+    assert spec_differences(a, spec_from_yaml("set: [sim_time_s=1]\ngrid: {duration_s: [1.0], omega_rad_s: [1.0, 2.0]}")) == ["grid (the order of its fields)"]
+    r = spec_from_yaml("set: [sim_time_s=1]\ngrid: {omega_rad_s: [1.0, 2.0], duration_s: [1.0]}\nrandom: {n: 2, seed: 1, fields: {payload_mass_kg: [0, 1]}}")
+    assert spec_differences(a, r) == ["random.n", "random.seed", "random.fields"]
+
+
+def test_resume_into_a_folder_of_another_spec_is_refused_and_keeps_its_spec(tmp_path):
+    import dataclasses
+    import json
+
+    from diagrams.studies.sweeps import SPEC_COPY
+
+    out = tmp_path / "out"
+    out.mkdir()
+    first = spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.0, 2.5]}")
+    recorded = json.dumps(dataclasses.asdict(first), indent=2) + "\n"
+    (out / SPEC_COPY).write_text(recorded)
+    other = spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.0, 3.0]}")
+    with pytest.raises(SweepError) as exc:
+        run_sweep(other, out, resume=True)
+    msg = str(exc.value)
+    assert "grid.omega_rad_s" in msg and "[2.0, 2.5]" in msg and "[2.0, 3.0]" in msg and "\n" not in msg
+    assert (out / SPEC_COPY).read_text() == recorded
+    assert sorted(p.name for p in out.iterdir()) == [SPEC_COPY]  # no lock file, nothing else
+    (out / SPEC_COPY).write_text("{not json")
+    with pytest.raises(SweepError, match="cannot read.*spec.yaml"):
+        run_sweep(other, out, resume=True)
+
+
+# --------------------------------------------------------------------------- #
+# The diagram cache key, part files and the results table
+# --------------------------------------------------------------------------- #
+def test_the_structural_key_separates_every_field_that_shapes_the_diagram():
+    import dataclasses
+
+    from diagrams.simulation.validation import load_scenario
+    from diagrams.studies.sweeps import structural_key
+
+    _, s = load_scenario("fig4", [])
+    key = structural_key(s)
+    changed = {
+        "log_period_s": dataclasses.replace(s, log_period_s=s.log_period_s * 2),
+        "log_at": dataclasses.replace(s, log_at="steps" if s.log_at != "steps" else "clock"),
+        "scheme": dataclasses.replace(s, redundancy=dataclasses.replace(s.redundancy, scheme="pseudo_inverse")),
+        "period": dataclasses.replace(s, gain_update=dataclasses.replace(s.gain_update, period_s=s.gain_update.period_s / 2)),
+        "check": dataclasses.replace(s, gain_update=dataclasses.replace(s.gain_update, check_period_s=s.gain_update.check_period_s * 3)),
+        "mode": dataclasses.replace(s, gain_update=dataclasses.replace(s.gain_update, mode="pitch_angle" if s.gain_update.mode != "pitch_angle" else "periodic")),
+    }
+    for name, other in changed.items():
+        assert structural_key(other) != key, name
+    # the poles, the move and the payload are retargeted, not part of the key
+    assert structural_key(dataclasses.replace(s, omega_rad_s=3.7, goal=[0.5, 0.5, 0.5], payload_mass_kg=5.0)) == key
+
+
+def test_scenarios_differing_only_in_log_period_do_not_share_a_diagram(monkeypatch):
+    import dataclasses
+
+    import diagrams.studies.sweeps as batch
+    from diagrams.simulation.validation import load_scenario
+
+    built = []
+
+    class Stub:
+        def __init__(self, s):
+            self.log_period_s = s.log_period_s
+            built.append(self)
+
+        def retarget(self, s, validated=False):
+            self.retargeted = s
+
+    monkeypatch.setattr(batch, "build_diagram", Stub)
+    monkeypatch.setattr(batch._CACHES, "diagrams", {}, raising=False)
+    _, s = load_scenario("fig4", [])
+    a, reused_a = batch._diagram_for(s)
+    b, reused_b = batch._diagram_for(dataclasses.replace(s, log_period_s=s.log_period_s * 5))
+    c, reused_c = batch._diagram_for(dataclasses.replace(s, omega_rad_s=3.0))
+    assert (reused_a, reused_b, reused_c) == (False, False, True)
+    assert b is not a and c is a and len(built) == 2
+    assert b.log_period_s == s.log_period_s * 5 and a.log_period_s == s.log_period_s
+
+
+def test_a_part_file_is_written_atomically(tmp_path, monkeypatch):
+    """A write that fails half-way leaves no partial part file, and the run's earlier part intact."""
+    import json
+
+    from diagrams.studies.sweeps import PARTS_DIR, _read_parts, _row, _write_part
+
+    out = tmp_path / "o"
+    (out / PARTS_DIR).mkdir(parents=True)
+    old = _row(0, "rid", "failed", "RuntimeError: x", 0.5, {"duration_s": 1.0}, {}, [], "")
+    _write_part(old, out)
+    real = Path.write_text
+
+    def half_then_fail(self, text, *a, **k):
+        real(self, text[: len(text) // 2], *a, **k)
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(Path, "write_text", half_then_fail)
+    new = _row(0, "rid", "ok", None, 0.25, {"duration_s": 1.0}, {"max_tip_error_m": 1e-3}, [], "y")
+    with pytest.raises(OSError):
+        _write_part(new, out)
+    with pytest.raises(OSError):
+        _write_part(dict(new, run_id="fresh"), out)
+    monkeypatch.undo()
+    assert json.loads((out / PARTS_DIR / "rid.json").read_text()) == old  # the earlier part, whole
+    assert not (out / PARTS_DIR / "fresh.json").exists()
+    assert sorted(p.name for p in (out / PARTS_DIR).iterdir()) == ["rid.json"]  # no partial, no temporary file
+    assert _read_parts(out)["rid"]["status"] == "failed"
+
+
+def test_unreadable_tables_are_named_and_foreign_part_files_skipped(tmp_path):
+    from diagrams.studies.sweeps import PARTS_DIR, RESULTS_FILE, _row, _write_part
+
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / RESULTS_FILE).write_bytes(b"not parquet at all")
+    with pytest.raises(SweepError, match=r"cannot read .*results.parquet.* as a sweep table"):
+        load_results(out)
+    (out / PARTS_DIR).mkdir()
+    (out / PARTS_DIR / "a.json").write_text("[1, 2]")
+    (out / PARTS_DIR / "b.json").write_text('{"run_id": "b", "sample_index": "x"}')
+    _write_part(_row(4, "c", "invalid", "bad", None, {}, {}, [], None), out)
+    rows = load_results(out).to_pylist()
+    assert [(r["run_id"], r["sample_index"]) for r in rows] == [("c", 4)]
+
+
+def test_a_row_has_the_peak_torque_over_all_joints():
+    (s,) = expand(spec_from_yaml(SHORT))
+    row = run_sample(s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides, s.scenario)
+    assert row["status"] == "ok"
+    peaks = [row[f"max_abs_torque_Nm[{i}]"] for i in range(4)]
+    assert row["peak_abs_torque_Nm"] == max(peaks) > 0
+
+
+def test_an_index_past_the_end_is_refused_before_any_work(tmp_path):
+    with pytest.raises(SweepError, match=r"'grid.goal\[7\]'.*3 item"):
+        run_sweep(spec_from_yaml("grid: {'goal[7]': [1.0]}"), tmp_path / "out", scheduler="not-an-address")
+    assert not (tmp_path / "out").exists()
+
+
+# --------------------------------------------------------------------------- #
 # The spec: one-line errors naming the field
 # --------------------------------------------------------------------------- #
 @pytest.mark.parametrize(
@@ -610,219 +826,3 @@ def test_a_json_part_round_trips_its_row_exactly_and_wins_over_a_legacy_parquet_
     assert got == {k: (v.item() if isinstance(v, np.generic) else v) for k, v in new.items()}
     assert type(got["gain_updates"]) is int and type(got["saturated"]) is bool and got["duration_s"] == 0.30000000000000004
     assert not list((out / PARTS_DIR).glob(".*.tmp"))  # the temporary file was renamed
-
-
-# --------------------------------------------------------------------------- #
-# Bounds, refused before any work
-# --------------------------------------------------------------------------- #
-def test_the_run_count_is_the_grid_product_times_n_from_the_spec_alone():
-    from diagrams.studies.sweeps import count_runs
-
-    assert count_runs(spec_from_yaml("")) == 1
-    assert count_runs(spec_from_yaml("grid: {duration_s: [1, 2, 3], omega_rad_s: [1, 2]}")) == 6
-    assert count_runs(spec_from_yaml("random: {n: 5, fields: {payload_mass_kg: [0, 1]}}")) == 5
-    assert count_runs(spec_from_yaml("grid: {duration_s: [1, 2]}\nrandom: {n: 7, fields: {payload_mass_kg: [0, 1]}}")) == 14
-
-
-def test_check_size_bounds_time_unless_allowed_and_memory_always():
-    from diagrams.config.ranges import MAX_SWEEP_RUNS, MAX_SWEEP_SAMPLES
-    from diagrams.studies.sweeps import SweepSpec, check_size
-
-    def spec(n):
-        s = SweepSpec()
-        s.random.n, s.random.fields = n, {"payload_mass_kg": [0.0, 1.0]}
-        return s
-
-    assert check_size(spec(MAX_SWEEP_RUNS)) == MAX_SWEEP_RUNS  # at the bound: allowed
-    with pytest.raises(SweepError) as exc:
-        check_size(spec(MAX_SWEEP_RUNS + 1))
-    msg = str(exc.value)
-    assert f"{MAX_SWEEP_RUNS + 1:,} runs" in msg and f"bound of {MAX_SWEEP_RUNS:,}" in msg and "--allow-long" in msg and "\n" not in msg
-    assert check_size(spec(MAX_SWEEP_RUNS + 1), allow_long=True) == MAX_SWEEP_RUNS + 1
-    assert check_size(spec(MAX_SWEEP_SAMPLES), allow_long=True) == MAX_SWEEP_SAMPLES
-    for allow in (False, True):
-        with pytest.raises(SweepError, match=f"{MAX_SWEEP_SAMPLES + 1:,} runs.*bound of {MAX_SWEEP_SAMPLES:,}.*memory"):
-            check_size(spec(MAX_SWEEP_SAMPLES + 1), allow_long=allow)
-
-
-def test_a_huge_sweep_is_refused_in_a_second_and_writes_nothing(tmp_path):
-    """random.n = 1e9 grew to 24 GB; a 1000 x 1000 x 1000 grid was not refused either."""
-    values = "[" + ", ".join(f"{1 + k / 1000:.4f}" for k in range(1000)) + "]"
-    huge_grid = spec_from_yaml(f"grid: {{duration_s: {values}, omega_rad_s: {values}, zeta: {values}}}")
-    huge_random = spec_from_yaml("random: {n: 1000000000, fields: {payload_mass_kg: [0, 10]}}")
-    for spec in (huge_grid, huge_random):
-        t0 = time.monotonic()
-        with pytest.raises(SweepError, match="1,000,000,000 runs") as exc:
-            run_sweep(spec, tmp_path / "out", allow_long=True)  # the memory bound is not lifted
-        assert time.monotonic() - t0 < 10 and "\n" not in str(exc.value)
-        assert not (tmp_path / "out").exists()
-        with pytest.raises(SweepError, match="1,000,000,000 runs"):
-            expand(spec)
-    with pytest.raises(SweepError, match=r"1000 \(duration_s\) x 1000 \(omega_rad_s\) x 1000 \(zeta\)"):
-        run_sweep(huge_grid, tmp_path / "out")
-
-
-def test_a_spec_file_that_is_not_text_or_too_large_is_refused_naming_it(tmp_path):
-    from diagrams.config.ranges import MAX_SWEEP_SPEC_BYTES
-    from diagrams.studies.sweeps import load_spec
-
-    bad = tmp_path / "bad.yaml"
-    bad.write_bytes(b"grid: {omega_rad_s: [\xff\xfe]}\n")
-    with pytest.raises(SweepError, match=r"bad.yaml.*not UTF-8"):
-        load_spec(bad)
-    big = tmp_path / "big.yaml"
-    big.write_text("description: " + "x" * MAX_SWEEP_SPEC_BYTES + "\n")
-    with pytest.raises(SweepError, match=r"big.yaml.*above the bound"):
-        load_spec(big)
-    with pytest.raises(SweepError, match="above the bound"):
-        spec_from_yaml("description: " + "x" * MAX_SWEEP_SPEC_BYTES)
-
-
-# --------------------------------------------------------------------------- #
-# Resume against another spec
-# --------------------------------------------------------------------------- #
-def test_spec_differences_name_the_fields_that_change_the_runs():
-    from diagrams.studies.sweeps import spec_differences
-
-    a = spec_from_yaml("description: one\nset: [sim_time_s=1]\ngrid: {omega_rad_s: [1.0, 2.0], duration_s: [1.0]}")
-    assert spec_differences(a, spec_from_yaml("description: two\nset: [sim_time_s=1]\ngrid: {omega_rad_s: [1.0, 2.0], duration_s: [1.0]}")) == []
-    assert spec_differences(a, spec_from_yaml("set: [sim_time_s=1]\ngrid: {omega_rad_s: [1.0, 3.0], duration_s: [1.0]}")) == ["grid.omega_rad_s"]
-    assert spec_differences(a, spec_from_yaml("set: [sim_time_s=2]\ngrid: {omega_rad_s: [1.0, 2.0], duration_s: [1.0]}")) == ["set"]
-    assert spec_differences(a, spec_from_yaml("scenario: fig5\nset: [sim_time_s=1]\ngrid: {omega_rad_s: [1.0, 2.0], duration_s: [1.0]}")) == ["scenario"]
-    assert spec_differences(a, spec_from_yaml("set: [sim_time_s=1]\ngrid: {duration_s: [1.0], omega_rad_s: [1.0, 2.0]}")) == ["grid (the order of its fields)"]
-    r = spec_from_yaml("set: [sim_time_s=1]\ngrid: {omega_rad_s: [1.0, 2.0], duration_s: [1.0]}\nrandom: {n: 2, seed: 1, fields: {payload_mass_kg: [0, 1]}}")
-    assert spec_differences(a, r) == ["random.n", "random.seed", "random.fields"]
-
-
-def test_resume_into_a_folder_of_another_spec_is_refused_and_keeps_its_spec(tmp_path):
-    import dataclasses
-    import json
-
-    from diagrams.studies.sweeps import SPEC_COPY
-
-    out = tmp_path / "out"
-    out.mkdir()
-    first = spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.0, 2.5]}")
-    recorded = json.dumps(dataclasses.asdict(first), indent=2) + "\n"
-    (out / SPEC_COPY).write_text(recorded)
-    other = spec_from_yaml(SHORT + "grid: {omega_rad_s: [2.0, 3.0]}")
-    with pytest.raises(SweepError) as exc:
-        run_sweep(other, out, resume=True)
-    msg = str(exc.value)
-    assert "grid.omega_rad_s" in msg and "[2.0, 2.5]" in msg and "[2.0, 3.0]" in msg and "\n" not in msg
-    assert (out / SPEC_COPY).read_text() == recorded
-    assert sorted(p.name for p in out.iterdir()) == [SPEC_COPY]  # no lock file, nothing else
-    (out / SPEC_COPY).write_text("{not json")
-    with pytest.raises(SweepError, match="cannot read.*spec.yaml"):
-        run_sweep(other, out, resume=True)
-
-
-# --------------------------------------------------------------------------- #
-# The diagram cache key, part files and the results table
-# --------------------------------------------------------------------------- #
-def test_the_structural_key_separates_every_field_that_shapes_the_diagram():
-    import dataclasses
-
-    from diagrams.simulation.validation import load_scenario
-    from diagrams.studies.sweeps import structural_key
-
-    _, s = load_scenario("fig4", [])
-    key = structural_key(s)
-    changed = {
-        "log_period_s": dataclasses.replace(s, log_period_s=s.log_period_s * 2),
-        "log_at": dataclasses.replace(s, log_at="steps" if s.log_at != "steps" else "clock"),
-        "scheme": dataclasses.replace(s, redundancy=dataclasses.replace(s.redundancy, scheme="pseudo_inverse")),
-        "period": dataclasses.replace(s, gain_update=dataclasses.replace(s.gain_update, period_s=s.gain_update.period_s / 2)),
-        "check": dataclasses.replace(s, gain_update=dataclasses.replace(s.gain_update, check_period_s=s.gain_update.check_period_s * 3)),
-        "mode": dataclasses.replace(s, gain_update=dataclasses.replace(s.gain_update, mode="pitch_angle" if s.gain_update.mode != "pitch_angle" else "periodic")),
-    }
-    for name, other in changed.items():
-        assert structural_key(other) != key, name
-    # the poles, the move and the payload are retargeted, not part of the key
-    assert structural_key(dataclasses.replace(s, omega_rad_s=3.7, goal=[0.5, 0.5, 0.5], payload_mass_kg=5.0)) == key
-
-
-def test_scenarios_differing_only_in_log_period_do_not_share_a_diagram(monkeypatch):
-    import dataclasses
-
-    import diagrams.studies.sweeps as batch
-    from diagrams.simulation.validation import load_scenario
-
-    built = []
-
-    class Stub:
-        def __init__(self, s):
-            self.log_period_s = s.log_period_s
-            built.append(self)
-
-        def retarget(self, s, validated=False):
-            self.retargeted = s
-
-    monkeypatch.setattr(batch, "build_diagram", Stub)
-    monkeypatch.setattr(batch._CACHES, "diagrams", {}, raising=False)
-    _, s = load_scenario("fig4", [])
-    a, reused_a = batch._diagram_for(s)
-    b, reused_b = batch._diagram_for(dataclasses.replace(s, log_period_s=s.log_period_s * 5))
-    c, reused_c = batch._diagram_for(dataclasses.replace(s, omega_rad_s=3.0))
-    assert (reused_a, reused_b, reused_c) == (False, False, True)
-    assert b is not a and c is a and len(built) == 2
-    assert b.log_period_s == s.log_period_s * 5 and a.log_period_s == s.log_period_s
-
-
-def test_a_part_file_is_written_atomically(tmp_path, monkeypatch):
-    """A write that fails half-way leaves no partial part file, and the run's earlier part intact."""
-    import json
-
-    from diagrams.studies.sweeps import PARTS_DIR, _read_parts, _row, _write_part
-
-    out = tmp_path / "o"
-    (out / PARTS_DIR).mkdir(parents=True)
-    old = _row(0, "rid", "failed", "RuntimeError: x", 0.5, {"duration_s": 1.0}, {}, [], "")
-    _write_part(old, out)
-    real = Path.write_text
-
-    def half_then_fail(self, text, *a, **k):
-        real(self, text[: len(text) // 2], *a, **k)
-        raise OSError(28, "No space left on device")
-
-    monkeypatch.setattr(Path, "write_text", half_then_fail)
-    new = _row(0, "rid", "ok", None, 0.25, {"duration_s": 1.0}, {"max_tip_error_m": 1e-3}, [], "y")
-    with pytest.raises(OSError):
-        _write_part(new, out)
-    with pytest.raises(OSError):
-        _write_part(dict(new, run_id="fresh"), out)
-    monkeypatch.undo()
-    assert json.loads((out / PARTS_DIR / "rid.json").read_text()) == old  # the earlier part, whole
-    assert not (out / PARTS_DIR / "fresh.json").exists()
-    assert sorted(p.name for p in (out / PARTS_DIR).iterdir()) == ["rid.json"]  # no partial, no temporary file
-    assert _read_parts(out)["rid"]["status"] == "failed"
-
-
-def test_unreadable_tables_are_named_and_foreign_part_files_skipped(tmp_path):
-    from diagrams.studies.sweeps import PARTS_DIR, RESULTS_FILE, _row, _write_part
-
-    out = tmp_path / "o"
-    out.mkdir()
-    (out / RESULTS_FILE).write_bytes(b"not parquet at all")
-    with pytest.raises(SweepError, match=r"cannot read .*results.parquet.* as a sweep table"):
-        load_results(out)
-    (out / PARTS_DIR).mkdir()
-    (out / PARTS_DIR / "a.json").write_text("[1, 2]")
-    (out / PARTS_DIR / "b.json").write_text('{"run_id": "b", "sample_index": "x"}')
-    _write_part(_row(4, "c", "invalid", "bad", None, {}, {}, [], None), out)
-    rows = load_results(out).to_pylist()
-    assert [(r["run_id"], r["sample_index"]) for r in rows] == [("c", 4)]
-
-
-def test_a_row_has_the_peak_torque_over_all_joints():
-    (s,) = expand(spec_from_yaml(SHORT))
-    row = run_sample(s.scenario_yaml, s.run_id, s.index, s.inputs, s.overrides, s.scenario)
-    assert row["status"] == "ok"
-    peaks = [row[f"max_abs_torque_Nm[{i}]"] for i in range(4)]
-    assert row["peak_abs_torque_Nm"] == max(peaks) > 0
-
-
-def test_an_index_past_the_end_is_refused_before_any_work(tmp_path):
-    with pytest.raises(SweepError, match=r"'grid.goal\[7\]'.*3 item"):
-        run_sweep(spec_from_yaml("grid: {'goal[7]': [1.0]}"), tmp_path / "out", scheduler="not-an-address")
-    assert not (tmp_path / "out").exists()
