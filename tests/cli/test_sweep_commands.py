@@ -88,13 +88,13 @@ def test_a_stop_signal_that_lands_in_a_gc_callback_is_delivered_again():
     fired = []
 
     def measure():  # as GCDiagnosis calls psutil and logging: the signal lands a frame below the callback
+        os.kill(os.getpid(), signal.SIGTERM)
         for _ in range(1000):  # Python code after the signal: its handler runs in here
             pass
 
     def callback(phase, info):
         if phase == "stop" and not fired:
             fired.append(True)
-            os.kill(os.getpid(), signal.SIGTERM)
             measure()
 
     stop = sc._StopOnSignal()
