@@ -72,3 +72,13 @@ MARGINS_DRIVE_BANDWIDTH_RANGE_HZ = (1e-3, 1e6)
 MARGINS_DELAY_RANGE_S = (0.0, 10.0)
 MARGINS_RATE_RANGE_HZ = (1e-2, 1e6)
 MARGINS_PADE_ORDER_RANGE = (1, 10)
+
+# The scenario reader's bounds (area config, ``diagrams.config.scenario``): a scenario is
+# parsed by pydrake's pure-Python YAML loader, about 4 s a megabyte, so its size is bounded
+# before it is parsed.  The shipped scenarios are under 2 kB; a task of 50 segments is under 10 kB.
+#: Largest scenario file or YAML text (bytes).
+MAX_SCENARIO_BYTES = 262_144
+#: Longest string field (``description``, names; characters).
+MAX_STRING_CHARS = 10_000
+#: Longest ``--set KEY=VALUE`` text (characters).
+MAX_OVERRIDE_CHARS = 20_000

@@ -34,6 +34,7 @@ import dataclasses
 import functools
 import math
 import os
+import re
 import typing
 from dataclasses import dataclass, field
 from importlib import resources
@@ -47,6 +48,9 @@ from diagrams.config.ranges import (  # re-exported: the ranges other modules na
     ARM_JOINT_COUNTS,
     DEFAULT_TIP_SPEED_M_S,
     DURATION_RANGE_S,
+    MAX_OVERRIDE_CHARS,
+    MAX_SCENARIO_BYTES,
+    MAX_STRING_CHARS,
     MAX_THRESHOLD_DEG,
     OMEGA_RANGE_RAD_S,
     PEAK_SPEED_FACTOR,
@@ -73,6 +77,8 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "apply_overrides",
+    "format_value",
+    "parse_field_path",
     "list_scenarios",
     "is_file_reference",
     "read_scenario",
@@ -664,6 +670,8 @@ def _check_value(tp, value, path: str):
     elif tp is str:
         if not isinstance(value, str):
             raise ScenarioError(f"scenario field '{path}' must be a string, got {value!r}")
+        if len(value) > MAX_STRING_CHARS:
+            raise ScenarioError(f"scenario field '{path}' holds {len(value)} characters; at most {MAX_STRING_CHARS}")
     return value
 
 
@@ -715,6 +723,13 @@ class ScenarioSource:
         return f"shipped scenario {self.location!r}" if self.kind == "shipped" else f"scenario file {self.location!r}"
 
 
+def _too_large(where: str, size: int) -> str:
+    return (
+        f"{where} is {size} bytes, above the bound of {MAX_SCENARIO_BYTES} bytes for a scenario "
+        "(the YAML parser takes seconds a megabyte)"
+    )
+
+
 def _decode(data: bytes, where: str) -> str:
     if b"\x00" in data:
         raise ScenarioError(f"{where} is not a text file (it holds NUL bytes); a scenario is YAML text")
@@ -754,9 +769,15 @@ def read_scenario_source(name_or_file: str) -> typing.Tuple[ScenarioSource, str]
         if not path.is_file():
             raise ScenarioError(f"{where} does not exist")
         try:
-            data = path.read_bytes()
+            size = path.stat().st_size
+            if size > MAX_SCENARIO_BYTES:
+                raise ScenarioError(_too_large(where, size))
+            with open(path, "rb") as f:  # read at most one byte past the bound (the file may grow)
+                data = f.read(MAX_SCENARIO_BYTES + 1)
         except OSError as exc:
             raise ScenarioError(f"{where} cannot be read ({exc.strerror or exc})") from None
+        if len(data) > MAX_SCENARIO_BYTES:
+            raise ScenarioError(_too_large(where, len(data)))
         return ScenarioSource(path.stem, "file", str(path.resolve())), _decode(data, where)
     name = str(name_or_file)
     ref = _scenario_dir().joinpath(f"{name}.yaml")
@@ -823,27 +844,146 @@ def _check_yaml_structure(text: str, where: str) -> None:
     walk(root, "")
 
 
+#: One segment of a field path: a name, then any number of ``[index]``.
+_PATH_SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)((?:\[[0-9]+\])*)$")
+
+
+def parse_field_path(path: str) -> typing.List[typing.Tuple[str, typing.List[int]]]:
+    """The segments of a scenario field path: ``"task[0].goal"`` -> ``[("task", [0]), ("goal", [])]``.
+
+    The one path syntax of ``--set`` (:func:`apply_overrides`) and of sweep
+    specs: field names joined by ``.``, each followed by any number of list
+    indices ``[i]`` (``goal[2]``, ``modal_poles[0].zeta``, ``joint_limits_rad[1][0]``).
+
+    Parameters
+    ----------
+    path : str
+        The field path.
+
+    Returns
+    -------
+    list of (str, list of int)
+        Each segment's field name and its indices, in order.
+
+    Raises
+    ------
+    ScenarioError
+        An empty path or segment, a name that is not an identifier, or an
+        index that is not a non-negative integer in brackets.
+    """
+    if not isinstance(path, str) or not path.strip():
+        raise ScenarioError(f"field path {path!r} is empty")
+    out = []
+    for part in path.strip().split("."):
+        m = _PATH_SEGMENT.match(part.strip())
+        if not m:
+            raise ScenarioError(
+                f"field path {path!r} is not a scenario field path (names joined by '.', each with optional "
+                "non-negative indices, like gain_update.period_s, goal[2] or modal_poles[0].zeta)"
+            )
+        out.append((m.group(1), [int(i) for i in re.findall(r"[0-9]+", m.group(2))]))
+    return out
+
+
+def format_value(value, bound: bool = False) -> str:
+    """A value as a message prints it: plain numbers (``nan``, ``0.1``, ``2.0000000001``), never ``np.float64(...)``.
+
+    A float prints in its shortest round-trip form (``120.0``, ``nan``,
+    ``2.0000000001``), so a value just past a bound shows why it was refused;
+    a bound (``bound=True``) prints as ``:g`` (``100``, ``0.001``) when that
+    gives it back exactly.  Lists print their items so; strings are quoted.
+
+    Parameters
+    ----------
+    value : object
+        A number (Python or numpy), bool, None, string, or a list, tuple or array of them.
+    bound : bool
+        Print floats as a range's bound, short where exact.
+
+    Returns
+    -------
+    str
+    """
+    if value is None:
+        return "null"
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
+        if bound:
+            short = f"{value:g}"
+            return short if float(short) == value else repr(value)
+        return repr(value)
+    if isinstance(value, str):
+        return repr(value)
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(format_value(v, bound) for v in (value.tolist() if isinstance(value, np.ndarray) else value)) + "]"
+    return repr(value)
+
+
 def _parse_override(text: str):
+    if not isinstance(text, str):
+        raise ScenarioError(f"override {text!r} must be a string key=value")
+    if len(text) > MAX_OVERRIDE_CHARS:
+        raise ScenarioError(f"override '{text[:40]}...' holds {len(text)} characters; at most {MAX_OVERRIDE_CHARS}")
     if "=" not in text:
         raise ScenarioError(f"override {text!r} must have the form key=value (e.g. omega_rad_s=3)")
     key, value = text.split("=", 1)
     key = key.strip()
-    if not key or any(not part for part in key.split(".")):
+    if not key or any(not part.strip() for part in key.split(".")):
         raise ScenarioError(f"override {text!r} has an empty field name")
+    try:
+        segments = parse_field_path(key)
+    except ScenarioError as exc:
+        raise ScenarioError(f"override {text!r}: {exc}") from None
     try:
         parsed = yaml_load(data=f"value: {value}")["value"] if value.strip() else None
     except Exception as exc:  # the YAML parser's own error types
         raise ScenarioError(f"override {text!r}: cannot parse value {value!r} as YAML ({exc})") from None
-    return key, parsed
+    return segments, parsed
+
+
+def _plain(value):
+    """A schema default as YAML data: dataclasses as mappings, lists copied."""
+    if dataclasses.is_dataclass(value):
+        return {k: _plain(v) for k, v in dataclasses.asdict(value).items()}
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _default_list(names: list):
+    """The schema default of the list field reached by ``names`` (field names and indices), or None."""
+    node = Scenario()
+    for name in names:
+        if isinstance(name, int):
+            node = node[name] if isinstance(node, list) and name < len(node) else None
+        else:
+            node = getattr(node, name, None) if dataclasses.is_dataclass(node) else None
+        if node is None:
+            return None
+    return _plain(node) if isinstance(node, list) else None
+
+
+def _trail_text(trail: list) -> str:
+    return "".join(f"[{i}]" if isinstance(i, int) else (f".{i}" if j else i) for j, i in enumerate(trail))
 
 
 def apply_overrides(data: dict, overrides) -> dict:
-    """Apply ``key=value`` overrides (dotted keys for nested fields) to a YAML mapping.
+    """Apply ``key=value`` overrides (dotted keys for nested fields, ``[i]`` for list items) to a YAML mapping.
+
+    The key is a field path (:func:`parse_field_path`): ``omega_rad_s``,
+    ``gain_update.period_s``, ``goal[2]``, ``task[0].goal``,
+    ``modal_poles[0].zeta``.  An indexed list not in ``data`` starts from the
+    schema's default (``goal[2]=0.5`` on a scenario that gives no goal changes
+    the default goal's z); the index must be inside the list.
 
     Parameters
     ----------
     data : dict or None
-        The scenario's YAML mapping; not changed (copied along each dotted path).
+        The scenario's YAML mapping; not changed (copied along each path).
     overrides : iterable of str, optional
         ``key=value`` texts, applied in order; the value is parsed as YAML, and
         an empty value gives None.
@@ -856,25 +996,50 @@ def apply_overrides(data: dict, overrides) -> dict:
     Raises
     ------
     ScenarioError
-        An override without ``=``, with an empty field name, with a value that
-        is not YAML, or whose dotted path runs through a field that is not a mapping.
+        An override without ``=``, with an empty or malformed field path, with
+        a value that is not YAML, whose path runs through a field that is not
+        a mapping, or indexes a list past its end (the message names its length).
     """
-    data = dict(data or {})
+    data = copy.deepcopy(dict(data or {}))
     for text in overrides or ():
-        key, value = _parse_override(text)
-        parts = key.split(".")
+        segments, value = _parse_override(text)
         node = data
-        for i, part in enumerate(parts[:-1]):
-            child = node.get(part)
-            if child is None:
-                child = {}
-            elif not isinstance(child, dict):
-                raise ScenarioError(f"override {text!r}: '{'.'.join(parts[: i + 1])}' is not a mapping")
+        trail = []  # field names and indices so far, for the messages and the schema defaults
+        steps = []  # (name, None) for a field, (None, i) for an index
+        for name, indices in segments:
+            steps.append((name, None))
+            steps.extend((None, i) for i in indices)
+        for k, (name, index) in enumerate(steps):
+            last = k == len(steps) - 1
+            if name is not None:
+                if not isinstance(node, dict):
+                    raise ScenarioError(f"override {text!r}: '{_trail_text(trail)}' is not a mapping")
+                trail.append(name)
+                if last:
+                    node[name] = value
+                    break
+                child = node.get(name)
+                nxt_index = steps[k + 1][0] is None
+                if child is None:
+                    child = (_default_list(trail) or []) if nxt_index else {}
+                node[name] = child
+                node = child
             else:
-                child = dict(child)
-            node[part] = child
-            node = child
-        node[parts[-1]] = value
+                where = _trail_text(trail)
+                if not isinstance(node, list):
+                    raise ScenarioError(f"override {text!r}: '{where}' is not a list, so it has no item [{index}]")
+                if index >= len(node):
+                    span = f"indices 0 to {len(node) - 1}" if node else "no items to index"
+                    raise ScenarioError(
+                        f"override {text!r}: index {index} is out of range for '{where}', which has {len(node)} item(s) ({span})"
+                    )
+                trail.append(index)
+                if last:
+                    node[index] = value
+                    break
+                if node[index] is None and steps[k + 1][0] is not None:
+                    node[index] = {}
+                node = node[index]
     return data
 
 
@@ -916,6 +1081,9 @@ def parse_scenario(text: str, overrides=(), where: str = "the scenario YAML") ->
     -------
     Scenario
     """
+    size = len(text.encode("utf-8", "surrogatepass")) if isinstance(text, str) else 0
+    if size > MAX_SCENARIO_BYTES:
+        raise ScenarioError(_too_large(where, size))
     data = copy.deepcopy(_parsed_yaml(text, where))
     data = apply_overrides(data or {}, overrides)
     data = check_against_schema(Scenario, data, "")

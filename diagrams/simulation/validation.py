@@ -40,7 +40,22 @@ from diagrams.config.ranges import (
     WALL_STIFFNESS_RANGE_N_M,
     ZETA_RANGE,
 )
-from diagrams.config.scenario import INTEGRATORS, LOG_SOURCES, Scenario, ScenarioError, parse_scenario, read_scenario_source
+from diagrams.config.scenario import (
+    INTEGRATORS,
+    LOG_SOURCES,
+    DcMotorConfig,
+    FrictionConfig,
+    GainUpdateConfig,
+    MotorConfig,
+    RedundancyConfig,
+    Scenario,
+    ScenarioError,
+    SensorConfig,
+    WallConfig,
+    format_value,
+    parse_scenario,
+    read_scenario_source,
+)
 from diagrams.arm.feasibility import (
     check_joint_limits,
     explain_infeasible,
@@ -59,7 +74,7 @@ from diagrams.arm.kinematics import (
 from diagrams.arm.parameters import JOINT_NAMES, NASA_ARM
 from diagrams.control.dc_motor import check_dc_motor
 from diagrams.control.friction import per_joint
-from diagrams.control.sensor_model import check_sensor
+from diagrams.control.sensor_model import check_sensor, sensor_is_ideal
 from diagrams.control.wall import unit_normal, wall_goal
 from diagrams.monitoring.run_stats import joint_limit_violation_rad
 from diagrams.planning.joint_paths import SingularConfigurationError
@@ -77,18 +92,18 @@ from diagrams.planning.orbit_planning import plan_for_scenario
 def _positive(name, value, unit):
     if not (math.isfinite(value) and value > 0):
         unit = f" {unit}" if unit else ""
-        raise ScenarioError(f"scenario field '{name}' must be finite and > 0{unit}, got {value!r}")
+        raise ScenarioError(f"scenario field '{name}' must be finite and > 0{unit}, got {format_value(value)}")
 
 
 def _in_range(name, value, lo, hi, unit):
     unit = f" {unit}" if unit else ""
     if not (math.isfinite(value) and lo <= value <= hi):
-        raise ScenarioError(f"scenario field '{name}' must be in [{lo:g}, {hi:g}]{unit}, got {value!r}")
+        raise ScenarioError(f"scenario field '{name}' must be in [{format_value(lo, True)}, {format_value(hi, True)}]{unit}, got {format_value(value)}")
 
 
 def _point(name, value):
     if len(value) != 3 or not all(math.isfinite(v) for v in value):
-        raise ScenarioError(f"scenario field '{name}' must be 3 finite coordinates (m), got {value!r}")
+        raise ScenarioError(f"scenario field '{name}' must be 3 finite coordinates (m), got {format_value(list(value))}")
 
 
 #: Samples along the path checked by :func:`validate`.
@@ -122,7 +137,7 @@ def wall_goal_depth_m(s: Scenario):
     inner = s.wall.goal_behind_wall_m if s.wall is not None else None
     if top is not None and inner is not None and top != inner:
         raise ScenarioError(
-            f"scenario fields 'goal_behind_wall_m' = {top!r} and 'wall.goal_behind_wall_m' = {inner!r} disagree; give one"
+            f"scenario fields 'goal_behind_wall_m' = {format_value(top)} and 'wall.goal_behind_wall_m' = {format_value(inner)} disagree; give one"
         )
     return top if top is not None else inner
 
@@ -151,7 +166,7 @@ def resolve_wall_goal(s: Scenario) -> Scenario:
     if d is None:
         return s
     if s.wall is None:
-        raise ScenarioError(f"scenario field 'goal_behind_wall_m' = {d!r} needs a 'wall' ({{point, normal}})")
+        raise ScenarioError(f"scenario field 'goal_behind_wall_m' = {format_value(d)} needs a 'wall' ({{point, normal}})")
     _in_range("goal_behind_wall_m", d, *GOAL_BEHIND_WALL_RANGE_M, "m")
     _check_wall(s.wall)
 
@@ -174,7 +189,13 @@ def validate(s: Scenario) -> None:
         the path that is unreachable, infeasible or too near a singularity.
     """
     arm = _check_arm(s)  # first: the arm sets the joint count that modal_poles must match
+    given_goal = list(s.goal)
     s = resolve_wall_goal(s)
+    if s.goal != given_goal and given_goal != Scenario().goal:
+        raise ScenarioError(
+            f"scenario field 'goal' = {format_value(given_goal)} has no effect with goal_behind_wall_m "
+            f"(the goal is wall.point - d normal = {format_value(s.goal)}); give one of the two"
+        )
     _point("start", s.start)
     _point("goal", s.goal)
     _in_range("duration_s", s.duration_s, *DURATION_RANGE_S, "s")
@@ -182,7 +203,7 @@ def validate(s: Scenario) -> None:
         _positive("sim_time_s", s.sim_time_s, "s")
         if s.sim_time_s < s.duration_s and not s.allow_truncated_run:
             raise ScenarioError(
-                f"scenario field 'sim_time_s' = {s.sim_time_s:g} s is shorter than duration_s = {s.duration_s:g} s, "
+                f"scenario field 'sim_time_s' = {format_value(s.sim_time_s)} s is shorter than duration_s = {format_value(s.duration_s)} s, "
                 "so the run would stop before the path ends; set sim_time_s >= duration_s (or null for 2 T), "
                 "or allow_truncated_run: true"
             )
@@ -212,17 +233,17 @@ def validate(s: Scenario) -> None:
         check_full_scheme(s)
     _check_planned_orbit_fields(s)
     if not math.isfinite(r.orbit_angle_rad):
-        raise ScenarioError(f"scenario field 'redundancy.orbit_angle_rad' must be finite, got {r.orbit_angle_rad!r}")
+        raise ScenarioError(f"scenario field 'redundancy.orbit_angle_rad' must be finite, got {format_value(r.orbit_angle_rad)}")
     for name in ("elbow", "shoulder"):
         if getattr(r, name) not in (1, -1):
-            raise ScenarioError(f"scenario field 'redundancy.{name}' must be +1 or -1, got {getattr(r, name)!r}")
+            raise ScenarioError(f"scenario field 'redundancy.{name}' must be +1 or -1, got {format_value(getattr(r, name))}")
     if not (math.isfinite(s.payload_mass_kg) and 0 <= s.payload_mass_kg <= MAX_PAYLOAD_KG):
-        raise ScenarioError(f"scenario field 'payload_mass_kg' must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {s.payload_mass_kg!r}")
+        raise ScenarioError(f"scenario field 'payload_mass_kg' must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {format_value(s.payload_mass_kg)}")
     _in_range("controller_payload_error", s.controller_payload_error, -1.0, 1.0, "")
     if s.model_payload and s.controller_payload_mass_kg > MAX_PAYLOAD_KG:
         raise ScenarioError(
-            f"scenario field 'controller_payload_error' = {s.controller_payload_error:g} makes the controller model "
-            f"{s.controller_payload_mass_kg:g} kg for a {s.payload_mass_kg:g} kg payload; the model allows at most {MAX_PAYLOAD_KG:g} kg"
+            f"scenario field 'controller_payload_error' = {format_value(s.controller_payload_error)} makes the controller model "
+            f"{format_value(s.controller_payload_mass_kg, True)} kg for a {format_value(s.payload_mass_kg, True)} kg payload; the model allows at most {MAX_PAYLOAD_KG:g} kg"
         )
     _positive("log_period_s", s.log_period_s, "s")
     if s.log_at not in LOG_SOURCES:
@@ -236,7 +257,7 @@ def validate(s: Scenario) -> None:
     _positive("simulator.max_step_size", sim.max_step_size, "s")
     _positive("simulator.accuracy", sim.accuracy, "")
     if sim.start_time != 0.0:
-        raise ScenarioError(f"scenario field 'simulator.start_time' must be 0 s, got {sim.start_time!r}")
+        raise ScenarioError(f"scenario field 'simulator.start_time' must be 0 s, got {format_value(sim.start_time)}")
     _check_resolved_rate_fields(s)
     _check_real_loop(s)
     _check_friction(s)
@@ -244,6 +265,7 @@ def validate(s: Scenario) -> None:
         _check_wall(s.wall)
         _check_wall_start(s)
     _check_obstacles(s)
+    check_settings_in_effect(s)
     if arm == "full":
         if s.task:
             raise ScenarioError("scenario field 'task' is not supported with arm: full (tasks run the positioning arm); use single moves")
@@ -323,7 +345,7 @@ def _check_wall_start(s: Scenario) -> None:
     depth = -float((np.asarray(s.start, float) - np.asarray(s.wall.point, float)) @ n)
     if depth > 0:
         raise ScenarioError(
-            f"scenario field 'start' {list(s.start)!r} is {depth:.6g} m inside the wall (its solid side is "
+            f"scenario field 'start' {format_value(list(s.start))} is {depth:.6g} m inside the wall (its solid side is "
             f"(x - wall.point)·normal < 0); start on the free side, (start - point)·normal >= 0"
         )
 
@@ -333,7 +355,7 @@ def _check_wall_start(s: Scenario) -> None:
 def _vector(name, value, n, positive=False, unit="m"):
     if len(value) != n or not all(math.isfinite(v) for v in value) or (positive and not all(v > 0 for v in value)):
         what = f"{n} finite{' positive' if positive else ''} numbers ({unit})"
-        raise ScenarioError(f"scenario field '{name}' must be {what}, got {value!r}")
+        raise ScenarioError(f"scenario field '{name}' must be {what}, got {format_value(value)}")
 
 
 def _check_obstacles(s: Scenario) -> None:
@@ -363,7 +385,7 @@ def _check_real_loop(s: Scenario) -> None:
     if c.rate_hz is not None:
         _in_range("controller.rate_hz", c.rate_hz, *RATE_RANGE_HZ, "Hz")
     if not (0 <= c.delay_samples <= MAX_DELAY_SAMPLES):
-        raise ScenarioError(f"scenario field 'controller.delay_samples' must be in [0, {MAX_DELAY_SAMPLES}], got {c.delay_samples!r}")
+        raise ScenarioError(f"scenario field 'controller.delay_samples' must be in [0, {MAX_DELAY_SAMPLES}], got {format_value(c.delay_samples)}")
     if c.delay_samples and c.rate_hz is None:
         raise ScenarioError(
             f"scenario field 'controller.delay_samples' = {c.delay_samples} needs controller.rate_hz (a delay is counted in samples)"
@@ -393,7 +415,7 @@ def _check_planned_orbit_fields(s: Scenario) -> None:
 
     def nonzero(name, v):
         if len(v) != 3 or not all(math.isfinite(x) for x in v) or math.sqrt(sum(x * x for x in v)) < 1e-9:
-            raise ScenarioError(f"scenario field '{name}' must be 3 finite numbers, not all zero, got {v!r}")
+            raise ScenarioError(f"scenario field '{name}' must be 3 finite numbers, not all zero, got {format_value(v)}")
 
     nonzero("redundancy.stiffness_direction", r.stiffness_direction)
     if r.elbow_plane is not None:
@@ -527,7 +549,7 @@ def _check_resolved_rate_path(s: Scenario) -> None:
         i, reach = out
         raise ScenarioError(
             f"the path leaves the workspace at {frac[i]:.1%} of the way, tip {np.round(path[i], 6).tolist()} "
-            f"(distance {reach:.9g} m from the shoulder; reachable distances are [{abs(L1 - L2):g}, {L1 + L2:g}] m)"
+            f"(distance {format_value(reach)} m from the shoulder; reachable distances are [{format_value(abs(L1 - L2), True)}, {format_value(L1 + L2, True)}] m)"
         )
     r = s.redundancy
     try:
@@ -629,6 +651,147 @@ def _check_resolved_rate_limits(s: Scenario, limits) -> None:
         )
 
 
+# --------------------------------------------------------------------------- #
+# Settings that have no effect in their context
+# --------------------------------------------------------------------------- #
+def _schemes(*names):
+    return lambda s: s.redundancy.scheme in names
+
+
+def _no_coulomb(s):
+    return all(v == 0 for v in s.friction.coulomb_Nm)
+
+
+#: ``(field, default, inert(s), why)``: the field has no effect on the run when ``inert(s)`` holds.
+#: A field counts as *set* when its value differs from ``default``, the schema's default
+#: (a Scenario carries no record of which keys its YAML gave, and a default given
+#: explicitly is what the run uses anyway; the shipped scenarios give some).  Checked by
+#: :func:`check_settings_in_effect`, in this order; ``why`` names the field that makes it inert.
+#: Not listed: ``allow_truncated_run`` (a permission, as ``--allow-truncated`` is, not a setting of the
+#: run), ``model_payload`` and ``controller_payload_error`` (checked on the user's scenario only,
+#: :func:`check_payload_model_in_effect`), ``simulator.*`` (Drake's; its accuracy also sets the
+#: implicit integrators' Newton tolerance in fixed-step mode).
+INERT_SETTINGS = (
+    ("omega_rad_s", Scenario().omega_rad_s, lambda s: bool(s.modal_poles),
+     lambda s: "with 'modal_poles' given (each mode's omega_rad_s is used)"),
+    ("zeta", Scenario().zeta, lambda s: bool(s.modal_poles),
+     lambda s: "with 'modal_poles' given (each mode's zeta is used)"),
+    ("gain_update.period_s", GainUpdateConfig().period_s, lambda s: s.gain_update.mode != "periodic",
+     lambda s: f"with gain_update.mode: {s.gain_update.mode} (it applies to mode periodic)"),
+    ("gain_update.threshold_deg", GainUpdateConfig().threshold_deg, lambda s: s.gain_update.mode != "pitch_angle",
+     lambda s: f"with gain_update.mode: {s.gain_update.mode} (it applies to mode pitch_angle)"),
+    ("gain_update.check_period_s", GainUpdateConfig().check_period_s, lambda s: s.gain_update.mode != "pitch_angle",
+     lambda s: f"with gain_update.mode: {s.gain_update.mode} (it applies to mode pitch_angle)"),
+    ("redundancy.orbit_angle_rad", RedundancyConfig().orbit_angle_rad, _schemes("pseudo_inverse", "planned_orbit"),
+     lambda s: f"with redundancy.scheme: {s.redundancy.scheme} (it applies to orbit_angle, damped_least_squares and null_space)"),
+    ("redundancy.objective", RedundancyConfig().objective, _schemes("orbit_angle", "pseudo_inverse", "damped_least_squares"),
+     lambda s: f"with redundancy.scheme: {s.redundancy.scheme} (it applies to planned_orbit and null_space)"),
+    ("redundancy.clearance_margin_m", RedundancyConfig().clearance_margin_m,
+     lambda s: s.redundancy.scheme != "planned_orbit" or not s.obstacles,
+     lambda s: (f"with redundancy.scheme: {s.redundancy.scheme} (it applies to planned_orbit)" if s.redundancy.scheme != "planned_orbit"
+                else "with no 'obstacles' (it is the clearance kept from them)")),
+    ("redundancy.max_orbit_rate_rad_s", RedundancyConfig().max_orbit_rate_rad_s, lambda s: s.redundancy.scheme != "planned_orbit",
+     lambda s: f"with redundancy.scheme: {s.redundancy.scheme} (it applies to planned_orbit)"),
+    ("redundancy.stiffness_direction", RedundancyConfig().stiffness_direction,
+     lambda s: s.redundancy.scheme != "planned_orbit" or s.redundancy.objective_name != "stiffness",
+     lambda s: (f"with redundancy.scheme: {s.redundancy.scheme} (it applies to planned_orbit with objective stiffness)"
+                if s.redundancy.scheme != "planned_orbit" else f"with redundancy.objective: {s.redundancy.objective_name} (it applies to objective stiffness)")),
+    ("redundancy.elbow_plane", None,
+     lambda s: s.redundancy.scheme not in ("planned_orbit", "null_space") or s.redundancy.objective_name != "elbow_height",
+     lambda s: (f"with redundancy.scheme: {s.redundancy.scheme} (it applies to planned_orbit and null_space with objective elbow_height)"
+                if s.redundancy.scheme not in ("planned_orbit", "null_space")
+                else f"with redundancy.objective: {s.redundancy.objective_name} (it applies to objective elbow_height)")),
+    ("redundancy.dls_damping_max_m_rad", RedundancyConfig().dls_damping_max_m_rad, lambda s: s.redundancy.scheme != "damped_least_squares",
+     lambda s: f"with redundancy.scheme: {s.redundancy.scheme} (it applies to damped_least_squares)"),
+    ("redundancy.dls_singular_threshold_m_rad", RedundancyConfig().dls_singular_threshold_m_rad,
+     lambda s: s.redundancy.scheme != "damped_least_squares",
+     lambda s: f"with redundancy.scheme: {s.redundancy.scheme} (it applies to damped_least_squares)"),
+    ("redundancy.dls_path_gain", RedundancyConfig().dls_path_gain, lambda s: s.redundancy.scheme != "damped_least_squares",
+     lambda s: f"with redundancy.scheme: {s.redundancy.scheme} (it applies to damped_least_squares)"),
+    ("redundancy.null_space_gain", RedundancyConfig().null_space_gain, lambda s: s.redundancy.scheme != "null_space",
+     lambda s: f"with redundancy.scheme: {s.redundancy.scheme} (it applies to null_space)"),
+    ("motor.bandwidth_hz", MotorConfig().bandwidth_hz, lambda s: s.motor.model != "first_order",
+     lambda s: f"with motor.model: {s.motor.model} (it applies to model first_order)"),
+    ("motor.dc", DcMotorConfig(), lambda s: s.motor.model != "dc",
+     lambda s: f"with motor.model: {s.motor.model} (it applies to model dc)"),
+    ("sensor.sample_period_s", SensorConfig().sample_period_s,
+     lambda s: s.controller.rate_hz is not None or sensor_is_ideal(s.sensor),
+     lambda s: (f"with controller.rate_hz = {format_value(s.controller.rate_hz)} (the sensor samples on the controller's clock)"
+                if s.controller.rate_hz is not None
+                else "with the ideal sensor (no sensor.counts_per_rev, no noise, rate_source tachometer: the true state is measured)")),
+    ("sensor.seed", SensorConfig().seed, lambda s: s.sensor.angle_noise_std_rad == 0 and s.sensor.rate_noise_std_rad_s == 0,
+     lambda s: "with no noise (sensor.angle_noise_std_rad and sensor.rate_noise_std_rad_s are 0)"),
+    ("friction.smoothing_velocity_rad_s", FrictionConfig().smoothing_velocity_rad_s, lambda s: s.friction is not None and _no_coulomb(s),
+     lambda s: "with friction.coulomb_Nm 0 on every joint (it smooths the Coulomb term)"),
+    ("wall.stiction_tolerance_m_s", WallConfig().stiction_tolerance_m_s, lambda s: s.wall is not None and s.wall.friction == 0,
+     lambda s: "with wall.friction 0 (it regularises the contact friction)"),
+)
+
+
+def _field(s: Scenario, path: str):
+    node = s
+    for name in path.split("."):
+        if node is None:
+            return None
+        node = getattr(node, name)
+    return node
+
+
+def check_settings_in_effect(s: Scenario) -> None:
+    """Refuse a setting that would have no effect on the run (:data:`INERT_SETTINGS`), naming what makes it inert.
+
+    As ``controller.delay_samples`` without ``controller.rate_hz``: a field
+    set (to a value other than its default) where the rest of the scenario
+    ignores it, such as ``redundancy.objective`` with the orbit_angle scheme
+    or ``motor.bandwidth_hz`` with ``motor.model: none``, is an error, so
+    that no run silently differs from what its file says.
+
+    Parameters
+    ----------
+    s : Scenario
+        The scenario (its modes, schemes and models already known to be valid).
+
+    Raises
+    ------
+    ScenarioError
+        One line: the field, its value, and the field whose value makes it inert.
+    """
+    for path, default, inert, why in INERT_SETTINGS:
+        parent = path.rsplit(".", 1)[0] if "." in path else None
+        if parent is not None and _field(s, parent) is None:
+            continue  # friction or wall not given: its fields are not set
+        value = _field(s, path)
+        if value != default and inert(s):
+            shown = "given" if dataclasses.is_dataclass(value) else f"= {format_value(value)}"
+            raise ScenarioError(f"scenario field '{path}' {shown} has no effect {why(s)}; remove it")
+
+
+def check_payload_model_in_effect(s: Scenario) -> None:
+    """Refuse ``model_payload: false`` or a ``controller_payload_error`` when no payload is held.
+
+    Separate from :func:`check_settings_in_effect` because derived runs (a
+    task's first segment, the nominal run of eq. 16) drop the payload of a
+    scenario that has one; :func:`scenario_from_yaml` checks it on what the
+    user gave.
+
+    Parameters
+    ----------
+    s : Scenario
+        Its payload (``payload_mass_kg`` and every ``task`` segment's) is read.
+
+    Raises
+    ------
+    ScenarioError
+        One line naming the field.
+    """
+    if s.payload_mass_kg > 0 or any(seg.payload_mass_kg > 0 for seg in s.task):
+        return
+    where = "with payload_mass_kg 0 and no task segment carrying a payload (it shapes the controller's model of the payload)"
+    if s.controller_payload_error != 0:
+        raise ScenarioError(f"scenario field 'controller_payload_error' = {format_value(s.controller_payload_error)} has no effect {where}; remove it")
+    if not s.model_payload:
+        raise ScenarioError(f"scenario field 'model_payload' = false has no effect {where}; remove it")
+
 
 def check_task(s: Scenario) -> None:
     """Check a task scenario's segments; raise :class:`ScenarioError` naming the field, in one line.
@@ -654,8 +817,8 @@ def check_task(s: Scenario) -> None:
     for name in SINGLE_MOVE_FIELDS:
         if getattr(s, name) != getattr(defaults, name):
             raise ScenarioError(
-                f"scenario field '{name}' = {getattr(s, name)!r} cannot be used with 'task' (each segment gives its own "
-                f"goal, duration_s and payload_mass_kg, and the run lasts the task); leave it at its default {getattr(defaults, name)!r}"
+                f"scenario field '{name}' = {format_value(getattr(s, name))} cannot be used with 'task' (each segment gives its own "
+                f"goal, duration_s and payload_mass_kg, and the run lasts the task); leave it at its default {format_value(getattr(defaults, name))}"
             )
     if s.redundancy.scheme not in TASK_SCHEMES:
         raise ScenarioError(
@@ -666,20 +829,20 @@ def check_task(s: Scenario) -> None:
     for i, seg in enumerate(s.task):
         where = f"task[{i}]"
         if len(seg.goal) != 3 or not all(math.isfinite(v) for v in seg.goal):
-            raise ScenarioError(f"scenario field '{where}.goal' must be 3 finite coordinates (m), got {list(seg.goal)!r}")
+            raise ScenarioError(f"scenario field '{where}.goal' must be 3 finite coordinates (m), got {format_value(list(seg.goal))}")
         if not (math.isfinite(seg.payload_mass_kg) and 0 <= seg.payload_mass_kg <= MAX_PAYLOAD_KG):
             raise ScenarioError(
-                f"scenario field '{where}.payload_mass_kg' must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {seg.payload_mass_kg!r}"
+                f"scenario field '{where}.payload_mass_kg' must be in [0, {MAX_PAYLOAD_KG:g}] kg, got {format_value(seg.payload_mass_kg)}"
             )
         lo, hi = DURATION_RANGE_S
         if seg.duration_s is not None and not (math.isfinite(seg.duration_s) and lo <= seg.duration_s <= hi):
-            raise ScenarioError(f"scenario field '{where}.duration_s' must be auto or in [{lo:g}, {hi:g}] s, got {seg.duration_s!r}")
+            raise ScenarioError(f"scenario field '{where}.duration_s' must be auto or in [{lo:g}, {hi:g}] s, got {format_value(seg.duration_s)}")
         if not (math.isfinite(seg.dwell_s) and 0 <= seg.dwell_s <= MAX_DWELL_S):
-            raise ScenarioError(f"scenario field '{where}.dwell_s' must be in [0, {MAX_DWELL_S:g}] s, got {seg.dwell_s!r}")
+            raise ScenarioError(f"scenario field '{where}.dwell_s' must be in [0, {MAX_DWELL_S:g}] s, got {format_value(seg.dwell_s)}")
         if s.model_payload and seg.payload_mass_kg * (1.0 + s.controller_payload_error) > MAX_PAYLOAD_KG:
             raise ScenarioError(
-                f"scenario field 'controller_payload_error' = {s.controller_payload_error:g} makes the controller model "
-                f"{seg.payload_mass_kg * (1.0 + s.controller_payload_error):g} kg for the {seg.payload_mass_kg:g} kg of "
+                f"scenario field 'controller_payload_error' = {format_value(s.controller_payload_error)} makes the controller model "
+                f"{format_value(seg.payload_mass_kg * (1.0 + s.controller_payload_error), True)} kg for the {format_value(seg.payload_mass_kg, True)} kg of "
                 f"'{where}.payload_mass_kg'; the model allows at most {MAX_PAYLOAD_KG:g} kg"
             )
         if seg.duration_s is None:
@@ -721,6 +884,7 @@ def scenario_from_yaml(text: str, overrides=(), where: str = "the scenario YAML"
     """
     scenario = parse_scenario(text, overrides, where)
     validate(scenario)
+    check_payload_model_in_effect(scenario)
     return resolve_wall_goal(scenario)
 
 

@@ -60,7 +60,7 @@ def test_inline_yaml_and_nested_fields():
 def test_overrides_reach_nested_fields_and_parse_yaml_values():
     name, s = load_scenario(
         "fig4",
-        ["omega_rad_s=3", "redundancy.scheme=pseudo_inverse", "start=[0.5,-1.2,0.3]", "simulator.accuracy=1e-9", "model_payload=false"],
+        ["omega_rad_s=3", "redundancy.scheme=pseudo_inverse", "start=[0.5,-1.2,0.3]", "simulator.accuracy=1e-9", "payload_mass_kg=10", "model_payload=false"],
     )
     assert name == "fig4"
     assert s.omega_rad_s == 3.0 and s.redundancy.scheme == "pseudo_inverse"

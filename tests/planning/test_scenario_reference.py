@@ -3,6 +3,7 @@
 A scenario's references: its start configuration, joint reference and tip reference.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -13,7 +14,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from diagrams.arm.kinematics import inverse_kinematics
-from diagrams.config.scenario import Scenario
+from diagrams.config.scenario import Scenario, ScenarioError
 from diagrams.planning.joint_paths import orbit_angle_joint_path, orbit_angle_rates
 from diagrams.planning.scenario_reference import joint_reference, start_configuration, tip_reference
 from diagrams.planning.trajectory import quintic_tip_path
@@ -49,7 +50,6 @@ start: [-0.8, 1.0, 0.6]
 goal: [0.6, 1.2, -0.8]
 duration_s: 10.0
 sim_time_s: 20.0
-allow_truncated_run: true  # several tests look at the first seconds only
 omega_rad_s: 2.4
 zeta: 1.0
 gain_update: {mode: periodic, period_s: 0.25}
@@ -174,8 +174,11 @@ def test_start_configuration_is_on_the_scenario_branch():
 
 
 def test_pseudo_inverse_starts_from_theta3_zero():
-    """The pseudo-inverse scheme starts at the IK with θ3 = 0 whatever orbit_angle_rad says."""
-    _, s = load_scenario("fig5", ["redundancy.orbit_angle_rad=0.3"])
+    """The pseudo-inverse scheme starts at the IK with θ3 = 0 whatever orbit_angle_rad says (so a file may not set it)."""
+    with pytest.raises(ScenarioError, match=r"'redundancy.orbit_angle_rad' = 0.3 has no effect with redundancy.scheme: pseudo_inverse"):
+        load_scenario("fig5", ["redundancy.orbit_angle_rad=0.3"])
+    _, s = load_scenario("fig5")
+    s = dataclasses.replace(s, redundancy=dataclasses.replace(s.redundancy, orbit_angle_rad=0.3))
     assert start_configuration(s)[2] == 0.0
     _, s = load_scenario("fig4", ["redundancy.orbit_angle_rad=0.3"])
     assert start_configuration(s)[2] == 0.3

@@ -73,7 +73,7 @@ def test_other_ranges(field, value):
 
 @pytest.mark.parametrize("override", ["gain_update.threshold_deg=0.5", "log_period_s=0.05", "payload_mass_kg=100", "payload_mass_kg=0", "modal_poles=[{omega_rad_s: 2.4, zeta: 0.5},{omega_rad_s: 2.4, zeta: 0.8},{omega_rad_s: 2.4, zeta: 1.3},{omega_rad_s: 2.4, zeta: 2.0}]"])
 def test_values_in_range_are_accepted(override):
-    _, s = load_scenario("fig4", [override])
+    _, s = load_scenario("fig4", ["gain_update.mode=pitch_angle", override] if "threshold" in override else [override])
     key, value = override.split("=", 1)
     if key == "modal_poles":
         assert scenario_poles(s).zeta == (0.5, 0.8, 1.3, 2.0) and scenario_poles(s).omega_rad_s == (2.4,) * 4
@@ -145,7 +145,7 @@ def test_bad_friction_is_one_line_and_exit_2(override, word, tmp_path, capsys):
         (["redundancy.scheme=planned_orbit", "redundancy.objective=stiffness"],
          "'redundancy.objective' = stiffness is not available with arm: full and planned_orbit"),
         (["redundancy.scheme=planned_orbit", "redundancy.objective=elbow_height"], "elbow_height needs 'redundancy.elbow_plane'"),
-        (["redundancy.scheme=planned_orbit", "redundancy.objective=elbow_height",
+        (["redundancy.scheme=planned_orbit", "redundancy.objective=elbow_height", "redundancy.orbit_angle_rad=0",
           "redundancy.elbow_plane={point: [0, 0, 5], normal: [0, 0, 1]}"], "planned_orbit:"),
     ],
 )
