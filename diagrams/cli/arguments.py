@@ -98,8 +98,8 @@ class ArgumentParser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: error: {message}")
 
 
-def finite(name, lo=None, hi=None, unit=""):
-    """An argparse type: a finite float, optionally within [lo, hi].
+def finite(name, lo=None, hi=None, unit="", lo_open=False):
+    """An argparse type: a finite float, optionally within [lo, hi] (or (lo, hi] with ``lo_open``).
 
     Parameters
     ----------
@@ -110,6 +110,8 @@ def finite(name, lo=None, hi=None, unit=""):
         The closed range allowed; give both or neither.
     unit : str, optional
         Unit named after the range in the error message (``"s"``).
+    lo_open : bool, optional
+        Refuse ``lo`` itself: the range is (lo, hi], and the message says so.
 
     Returns
     -------
@@ -127,8 +129,8 @@ def finite(name, lo=None, hi=None, unit=""):
             raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
         if not math.isfinite(value):
             raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
-        if (lo is not None and value < lo) or (hi is not None and value > hi):
-            raise argparse.ArgumentTypeError(f"{name} must be in [{lo:g}, {hi:g}]{unit}, got {text!r}")
+        if (lo is not None and (value <= lo if lo_open else value < lo)) or (hi is not None and value > hi):
+            raise argparse.ArgumentTypeError(f"{name} must be in {'(' if lo_open else '['}{lo:g}, {hi:g}]{unit}, got {text!r}")
         return value
 
     return parse

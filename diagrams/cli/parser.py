@@ -222,14 +222,14 @@ def _add_plan(sub) -> None:
     p.add_argument("--payload", type=finite("--payload", 0.0, MAX_PAYLOAD_KG, "kg"), default=0.0, metavar="KG", help="payload held (kg), in [0, 100], default 0")
     p.add_argument(
         "--torque-fraction",
-        type=finite("--torque-fraction", 0.0, 1.0, "of 200 Nm"),
+        type=finite("--torque-fraction", 0.0, 1.0, "of 200 Nm", lo_open=True),
         default=PLAN_TORQUE_FRACTION,
         metavar="F",
         help=f"target peak torque as a fraction of 200 Nm, in (0, 1], default {PLAN_TORQUE_FRACTION:g} (the paper's 3 Nm)",
     )
     p.add_argument(
         "--tip-speed",
-        type=finite("--tip-speed", 0.0, 1e3, "m/s"),
+        type=finite("--tip-speed", 0.0, 1e3, "m/s", lo_open=True),
         default=PLAN_TIP_SPEED_M_S,
         metavar="V",
         help=f"largest (peak) tip speed (m/s), > 0, default {PLAN_TIP_SPEED_M_S:g}",

@@ -22,10 +22,11 @@ from __future__ import annotations
 import json
 
 from diagrams.arm.parameters import EFFORT_LIMIT_NM
+from diagrams.config.scenario import read_scenario
 from diagrams.simulation.validation import load_scenario
 from diagrams.simulation.preflight import check_work
 from diagrams.studies.move_planning import plan_move
-from diagrams.studies.payload_scaling import scale_for_payload
+from diagrams.studies.payload_scaling import check_payload_mass, check_single_move, scale_for_payload
 
 __all__ = ["cmd_payload_scaling", "cmd_plan", "run"]
 
@@ -124,9 +125,13 @@ def cmd_payload_scaling(args) -> int:
     int
         The exit status (:mod:`diagrams.cli.arguments`).
     """
-    name, scenario = load_scenario(args.scenario)
+    payload = check_payload_mass(args.payload)
+    name, raw = read_scenario(args.scenario)  # keys and types only, to name a task before its fields are checked
+    check_single_move(raw, f"scenario {name!r}")
+    # Validated as the payload run holds it, so that its payload-model fields are checked where they act.
+    name, scenario = load_scenario(args.scenario, [f"payload_mass_kg={payload!r}"])
     check_work(scenario)
-    res = scale_for_payload(scenario, args.payload, verify=True)
+    res = scale_for_payload(scenario, payload, verify=True)
     out = {"scenario": name, **res.as_dict()}
     if args.json:
         print(json.dumps(out, indent=2))

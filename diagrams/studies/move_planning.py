@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -71,13 +72,13 @@ from diagrams.config.ranges import (
     PLAN_TOLERANCE,
     PLAN_TORQUE_FRACTION,
 )
-from diagrams.config.scenario import Scenario
+from diagrams.config.scenario import Scenario, format_value
 from diagrams.simulation.run import simulate as simulate_once
 from diagrams.simulation.validation import validate
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.kinematics import inverse_kinematics
 from diagrams.planning.trajectory import minimum_jerk_profile
-from diagrams.simulation.preflight import check_work
+from diagrams.simulation.preflight import WorkLimitError, check_work
 from diagrams.studies.payload_scaling import peak_torque_Nm
 
 __all__ = [
@@ -251,12 +252,38 @@ def feedforward_peak_torque_Nm(scenario: Scenario) -> float:
 
 
 def _check_number(name, value, lo, hi, unit, lo_open=False):
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    ok = ok and (value > lo if lo_open else value >= lo) and value <= hi
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+    ok = ok and math.isfinite(value) and (value > lo if lo_open else value >= lo) and value <= hi
     if not ok:
         left = "(" if lo_open else "["
-        raise ValueError(f"{name} must be in {left}{lo:g}, {hi:g}]{unit}, got {value!r}")
+        raise ValueError(f"{name} must be in {left}{format_value(lo, True)}, {format_value(hi, True)}]{unit}, got {format_value(value)}")
     return float(value)
+
+
+#: What each rule's T depends on, and how to lower it (messages name these, not the fields they set).
+_RULE_CAUSES = {
+    "tip_speed": ("the tip-speed rule (T >= 1.875 d / tip speed, tip speed {v} m/s)", "raise the tip speed"),
+    "bandwidth": ("the bandwidth rule (T >= c·2π·4 / max omega, max omega {w} rad/s, bandwidth factor {c})",
+                  "raise max omega or lower the bandwidth factor"),
+    "torque_fraction": ("the torque rule (peak torque = torque fraction {f} × 200 Nm)", "raise the torque fraction"),
+}
+
+
+def _cause(rule, **values):
+    what, fix = _RULE_CAUSES[rule]
+    return what.format(**{k: format_value(v) for k, v in values.items()}), fix
+
+
+def _check_duration(T, c, cause, fix):
+    """T within the duration range and its rule's ω = c·2π·4/T within the pole range, else one line naming ``cause``."""
+    if T > DURATION_RANGE_S[1]:
+        raise ValueError(f"{cause} needs T = {T:.6g} s, above the longest duration {DURATION_RANGE_S[1]:g} s; {fix}")
+    omega = rule_omega_rad_s(T, c)
+    if omega < OMEGA_RANGE_RAD_S[0]:
+        raise ValueError(
+            f"{cause} needs T = {T:.6g} s, whose pole frequency c·2π·4/T = {omega:.6g} rad/s is below the lowest "
+            f"{OMEGA_RANGE_RAD_S[0]:g} rad/s; {fix}"
+        )
 
 
 def plan_move(
@@ -337,7 +364,8 @@ def plan_move(
     if d < 1e-9:
         raise ValueError(f"start {start.tolist()} and goal {goal.tolist()} coincide (distance {d:.3g} m < 1e-9 m); a move needs two points")
 
-    def scenario_at(T):
+    def scenario_at(T, cause=None, fix=None):
+        """The move at T, validated; with ``cause``, its work bounded too (a refusal names the rule that set T)."""
         s = dataclasses.replace(
             base,
             start=start.tolist(),
@@ -349,9 +377,19 @@ def plan_move(
             modal_poles=[],
             payload_mass_kg=payload,
             model_payload=True,
+            # no payload: the payload model's error does nothing (and would be refused as a setting without effect)
+            controller_payload_error=base.controller_payload_error if payload > 0 else 0.0,
         )
         validate(s)  # ScenarioError names the field or the first bad point of the path
-        check_work(s, allow_long=allow_long)
+        if cause is not None:
+            try:
+                check_work(s, allow_long=allow_long)
+            except WorkLimitError as exc:
+                text = re.sub(r" \(set by [^)]*\)", "", str(exc)).replace("; change that, or pass --allow-long", "")
+                raise ValueError(
+                    f"{cause} sets T = {T:.6g} s, and its verifying simulation (2 T) {text.replace('this run ', '', 1)}; "
+                    f"{fix}, or pass --allow-long"
+                ) from None
         return s
 
     lower = {
@@ -360,12 +398,17 @@ def plan_move(
     }
     lo_rule = max(lower, key=lower.get)
     T_lo = lower[lo_rule]
-    if T_lo > DURATION_RANGE_S[1]:
-        raise ValueError(
-            f"the {lo_rule.replace('_', ' ')} rule needs T >= {T_lo:.4g} s, above the longest duration {DURATION_RANGE_S[1]:g} s"
-        )
+    causes = {
+        "tip_speed": _cause("tip_speed", v=v_max),
+        "bandwidth": _cause("bandwidth", w=w_max, c=c),
+        "torque_fraction": _cause("torque_fraction", f=fraction),
+    }
+    _check_duration(T_lo, c, *causes[lo_rule])
     target = fraction * EFFORT_LIMIT_NM
-    probe = scenario_at(max(float(base.duration_s), T_lo, DURATION_RANGE_S[0]))
+    T_probe = max(float(base.duration_s), T_lo, DURATION_RANGE_S[0])
+    if rule_omega_rad_s(T_probe, c) < OMEGA_RANGE_RAD_S[0]:  # the base's own T is only a probe (τ_ff ∝ 1/T² exactly)
+        T_probe = max(T_lo, 1.0)
+    probe = scenario_at(T_probe)
     tau_ff = feedforward_peak_torque_Nm(probe) * probe.duration_s**2  # at T = 1 s
     if not tau_ff > 0:
         raise ValueError(f"the design model commands no torque along the move from {start.tolist()} to {goal.tolist()}")
@@ -374,10 +417,15 @@ def plan_move(
     T_new = max(T, T_lo, DURATION_RANGE_S[0])
     predicted = tau_ff / T_new**2
     T = T_new
+
+    def cause_at(T):
+        return causes[lo_rule] if T <= T_lo * (1.0 + 1e-12) else causes["torque_fraction"]
+
+    _check_duration(T, c, *cause_at(T))
     history = []
     scenario = None
     for _ in range(max_iterations):
-        scenario = scenario_at(T)
+        scenario = scenario_at(T, *cause_at(T))
         peak = peak_torque_Nm(simulate(scenario))
         history.append(PlanIteration(float(T), float(scenario.omega_rad_s), float(predicted), float(peak), predicted_by))
         at_bound = T <= T_lo * (1.0 + 1e-12)
@@ -409,11 +457,7 @@ def plan_move(
         T_new = max(T * math.sqrt(peak / target), T_lo, DURATION_RANGE_S[0])
         predicted = peak * (T / T_new) ** 2
         predicted_by = "eq. 16"
-        if T_new > DURATION_RANGE_S[1]:
-            raise ValueError(
-                f"the torque rule needs T = {T_new:.4g} s for {target:g} Nm, above the longest duration {DURATION_RANGE_S[1]:g} s; "
-                "raise the torque fraction"
-            )
+        _check_duration(T_new, c, *cause_at(T_new))
         T = T_new
     last = history[-1]
     raise ValueError(

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from diagrams.arm.parameters import MAX_PAYLOAD_KG
-from diagrams.config.scenario import ModalPole, Scenario
+from diagrams.config.scenario import ModalPole, Scenario, format_value
 from diagrams.simulation.run import simulate as simulate_once
 from diagrams.simulation.validation import validate
 from diagrams.planning.trajectory import bandwidth_rule_rad_s
@@ -46,6 +46,8 @@ from diagrams.planning.trajectory import bandwidth_rule_rad_s
 __all__ = [
     "PayloadScaling",
     "bandwidth_rule_rad_s",
+    "check_payload_mass",
+    "check_single_move",
     "peak_torque_Nm",
     "scale_for_payload",
     "scaled_scenario",
@@ -73,9 +75,11 @@ def scaled_scenario(scenario: Scenario, time_scale: float) -> Scenario:
     """A copy of ``scenario`` stretched in time by ``time_scale`` = T′/T.
 
     The duration and the simulated time are multiplied by it (a null
-    ``sim_time_s``, meaning 2 T, stays null), and every pole frequency is
-    divided by it (ω′ = ω T/T′); damping ratios, the path, the payload and the
-    gain-update settings are kept.
+    ``sim_time_s``, meaning 2 T, stays null), and every pole frequency in use
+    is divided by it (ω′ = ω T/T′: the per-mode poles when ``modal_poles`` is
+    given, else the equal-pole ``omega_rad_s``, so that no unused field is
+    changed); damping ratios, the path, the payload and the gain-update
+    settings are kept.
 
     Parameters
     ----------
@@ -95,14 +99,14 @@ def scaled_scenario(scenario: Scenario, time_scale: float) -> Scenario:
         A ``time_scale`` that is not finite and > 0; a ``ScenarioError`` if
         the scaled scenario is invalid.
     """
-    if not (math.isfinite(time_scale) and time_scale > 0):
-        raise ValueError(f"time_scale must be finite and > 0, got {time_scale!r}")
+    if not (isinstance(time_scale, (int, float, np.integer, np.floating)) and math.isfinite(time_scale) and time_scale > 0):
+        raise ValueError(f"time_scale must be finite and > 0, got {format_value(time_scale)}")
     s = float(time_scale)
     scaled = dataclasses.replace(
         scenario,
         duration_s=scenario.duration_s * s,
         sim_time_s=None if scenario.sim_time_s is None else scenario.sim_time_s * s,
-        omega_rad_s=scenario.omega_rad_s / s,
+        omega_rad_s=scenario.omega_rad_s if scenario.modal_poles else scenario.omega_rad_s / s,
         modal_poles=[ModalPole(p.omega_rad_s / s, p.zeta) for p in scenario.modal_poles],
     )
     validate(scaled)
@@ -158,6 +162,46 @@ class PayloadScaling:
         return d
 
 
+def check_payload_mass(payload_mass_kg) -> float:
+    """The payload of eq. (16), in (0, 100] kg; a ``ValueError`` of one line otherwise.
+
+    Parameters
+    ----------
+    payload_mass_kg : float
+        The payload (kg).
+
+    Returns
+    -------
+    float
+    """
+    ok = isinstance(payload_mass_kg, (int, float, np.integer, np.floating)) and not isinstance(payload_mass_kg, (bool, np.bool_))
+    if not (ok and math.isfinite(payload_mass_kg) and 0 < payload_mass_kg <= MAX_PAYLOAD_KG):
+        raise ValueError(f"payload mass must be in (0, {MAX_PAYLOAD_KG:g}] kg, got {format_value(payload_mass_kg)}")
+    return float(payload_mass_kg)
+
+
+def check_single_move(scenario: Scenario, where: str = "the scenario") -> None:
+    """Eq. (16) scales one move: refuse a scenario with a ``task``, naming it.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The nominal scenario.
+    where : str
+        What to call it in the message.
+
+    Raises
+    ------
+    ValueError
+        ``scenario.task`` is not empty.
+    """
+    if scenario.task:
+        raise ValueError(
+            f"{where} is a task of {len(scenario.task)} segment(s) (scenario field 'task', each segment with its own "
+            "payload_mass_kg and duration_s); payload scaling stretches one move: give a scenario without a task"
+        )
+
+
 def scale_for_payload(scenario: Scenario, payload_mass_kg: float, verify: bool = False, simulate=None) -> PayloadScaling:
     """Eq. (16): measure the peak torques with and without the payload and stretch T.
 
@@ -167,6 +211,9 @@ def scale_for_payload(scenario: Scenario, payload_mass_kg: float, verify: bool =
         The nominal manoeuvre; its own payload is replaced (0 kg for the
         nominal run, ``payload_mass_kg`` for the payload run).  Whether the
         controller models the payload follows ``scenario.model_payload``.
+        The nominal run holds no payload at all: its payload-model error,
+        and on the full arm its inertia and offset, are dropped (they act on
+        a payload only).
     payload_mass_kg : float
         In (0, 100] kg.
     verify : bool
@@ -184,17 +231,17 @@ def scale_for_payload(scenario: Scenario, payload_mass_kg: float, verify: bool =
     Raises
     ------
     ValueError
-        If the payload mass is out of range.
+        If the payload mass is out of range, or the scenario is a task.
     """
-    if not (isinstance(payload_mass_kg, (int, float)) and math.isfinite(payload_mass_kg) and 0 < payload_mass_kg <= MAX_PAYLOAD_KG):
-        raise ValueError(f"payload mass must be in (0, {MAX_PAYLOAD_KG:g}] kg, got {payload_mass_kg!r}")
+    payload_mass_kg = check_payload_mass(payload_mass_kg)
+    check_single_move(scenario)
     if np.allclose(scenario.start, scenario.goal, rtol=0, atol=1e-12):
         raise ValueError(
             f"start {list(scenario.start)} and goal coincide: the nominal run commands no torque, so there is nothing to scale against"
         )
     if simulate is None:
         simulate = simulate_once
-    nominal = dataclasses.replace(scenario, payload_mass_kg=0.0)
+    nominal = dataclasses.replace(scenario, payload_mass_kg=0.0, controller_payload_error=0.0, payload_inertia_kg_m2=None, payload_offset_m=0.0)
     loaded = dataclasses.replace(scenario, payload_mass_kg=float(payload_mass_kg))
     tau_n = peak_torque_Nm(simulate(nominal))
     tau_p = peak_torque_Nm(simulate(loaded))
