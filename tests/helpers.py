@@ -62,6 +62,7 @@ PLANE_Z_M = 0.3
 #: Overrides of ``full_move_and_turn``: the orbit angle planned to keep the elbow above that plane.
 PLANNED = [
     "redundancy.scheme=planned_orbit",
+    "redundancy.orbit_angle_rad=0",  # the scenario's 0.3 has no effect on a planned orbit (refused if left)
     "redundancy.objective=elbow_height",
     f"redundancy.elbow_plane={{point: [0, 0, {PLANE_Z_M}], normal: [0, 0, 1]}}",
 ]

@@ -658,6 +658,14 @@ def _schemes(*names):
     return lambda s: s.redundancy.scheme in names
 
 
+def _objective(s):
+    """The objective in use: ``objective_name``, but ``elbow_height`` for the full arm's null_space by default."""
+    r = s.redundancy
+    if s.arm == "full" and r.scheme == "null_space" and r.objective is None:
+        return "elbow_height"
+    return r.objective_name
+
+
 def _no_coulomb(s):
     return all(v == 0 for v in s.friction.coulomb_Nm)
 
@@ -668,14 +676,17 @@ def _no_coulomb(s):
 #: explicitly is what the run uses anyway; the shipped scenarios give some).  Checked by
 #: :func:`check_settings_in_effect`, in this order; ``why`` names the field that makes it inert.
 #: Not listed: ``allow_truncated_run`` (a permission, as ``--allow-truncated`` is, not a setting of the
-#: run), ``model_payload`` and ``controller_payload_error`` (checked on the user's scenario only,
+#: run), ``model_payload`` and ``controller_payload_error`` without a payload (checked on the user's scenario only,
 #: :func:`check_payload_model_in_effect`), ``simulator.*`` (Drake's; its accuracy also sets the
-#: implicit integrators' Newton tolerance in fixed-step mode).
+#: implicit integrators' Newton tolerance in fixed-step mode).  ``controller_payload_error`` is listed for
+#: ``model_payload: false``; without any payload it is checked on the user's scenario only, as above.
 INERT_SETTINGS = (
     ("omega_rad_s", Scenario().omega_rad_s, lambda s: bool(s.modal_poles),
      lambda s: "with 'modal_poles' given (each mode's omega_rad_s is used)"),
     ("zeta", Scenario().zeta, lambda s: bool(s.modal_poles),
      lambda s: "with 'modal_poles' given (each mode's zeta is used)"),
+    ("controller_payload_error", 0.0, lambda s: not s.model_payload,
+     lambda s: "with model_payload: false (the controller models no payload to err on)"),
     ("gain_update.period_s", GainUpdateConfig().period_s, lambda s: s.gain_update.mode != "periodic",
      lambda s: f"with gain_update.mode: {s.gain_update.mode} (it applies to mode periodic)"),
     ("gain_update.threshold_deg", GainUpdateConfig().threshold_deg, lambda s: s.gain_update.mode != "pitch_angle",
@@ -693,14 +704,14 @@ INERT_SETTINGS = (
     ("redundancy.max_orbit_rate_rad_s", RedundancyConfig().max_orbit_rate_rad_s, lambda s: s.redundancy.scheme != "planned_orbit",
      lambda s: f"with redundancy.scheme: {s.redundancy.scheme} (it applies to planned_orbit)"),
     ("redundancy.stiffness_direction", RedundancyConfig().stiffness_direction,
-     lambda s: s.redundancy.scheme != "planned_orbit" or s.redundancy.objective_name != "stiffness",
+     lambda s: s.redundancy.scheme != "planned_orbit" or _objective(s) != "stiffness",
      lambda s: (f"with redundancy.scheme: {s.redundancy.scheme} (it applies to planned_orbit with objective stiffness)"
-                if s.redundancy.scheme != "planned_orbit" else f"with redundancy.objective: {s.redundancy.objective_name} (it applies to objective stiffness)")),
+                if s.redundancy.scheme != "planned_orbit" else f"with redundancy.objective: {_objective(s)} (it applies to objective stiffness)")),
     ("redundancy.elbow_plane", None,
-     lambda s: s.redundancy.scheme not in ("planned_orbit", "null_space") or s.redundancy.objective_name != "elbow_height",
+     lambda s: s.redundancy.scheme not in ("planned_orbit", "null_space") or _objective(s) != "elbow_height",
      lambda s: (f"with redundancy.scheme: {s.redundancy.scheme} (it applies to planned_orbit and null_space with objective elbow_height)"
                 if s.redundancy.scheme not in ("planned_orbit", "null_space")
-                else f"with redundancy.objective: {s.redundancy.objective_name} (it applies to objective elbow_height)")),
+                else f"with redundancy.objective: {_objective(s)} (it applies to objective elbow_height)")),
     ("redundancy.dls_damping_max_m_rad", RedundancyConfig().dls_damping_max_m_rad, lambda s: s.redundancy.scheme != "damped_least_squares",
      lambda s: f"with redundancy.scheme: {s.redundancy.scheme} (it applies to damped_least_squares)"),
     ("redundancy.dls_singular_threshold_m_rad", RedundancyConfig().dls_singular_threshold_m_rad,

@@ -151,3 +151,145 @@ def test_the_readme_task_example_loads():
     s = scenario_from_yaml(text)
     assert [seg.duration_s for seg in s.task] == [None, None, 12.5]
     assert [seg.payload_mass_kg for seg in s.task] == [0.0, 100.0, 0.0] and s.task[2].dwell_s == 2.0
+
+
+# --------------------------------------------------------------------------- #
+# Field paths: one syntax for --set and sweep specs, indices included.
+# --------------------------------------------------------------------------- #
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from diagrams.cli.main import main  # noqa: E402
+from diagrams.config.ranges import MAX_OVERRIDE_CHARS, MAX_SCENARIO_BYTES, MAX_STRING_CHARS  # noqa: E402
+from diagrams.config.scenario import format_value, parse_field_path, parse_scenario  # noqa: E402
+
+
+@pytest.mark.parametrize(
+    "path, segments",
+    [
+        ("omega_rad_s", [("omega_rad_s", [])]),
+        ("gain_update.period_s", [("gain_update", []), ("period_s", [])]),
+        ("goal[2]", [("goal", [2])]),
+        ("task[0].goal", [("task", [0]), ("goal", [])]),
+        ("modal_poles[10].zeta", [("modal_poles", [10]), ("zeta", [])]),
+        ("joint_limits_rad[1][0]", [("joint_limits_rad", [1, 0])]),
+    ],
+)
+def test_parse_field_path(path, segments):
+    assert parse_field_path(path) == segments
+
+
+@pytest.mark.parametrize("path", ["", "goal[-1]", "goal[x]", "goal[]", "goal[1", "a..b", "1abc", "goal [2]x", "task[0]goal"])
+def test_parse_field_path_refuses_malformed_paths(path):
+    with pytest.raises(ScenarioError) as info:
+        parse_field_path(path)
+    assert "\n" not in str(info.value)
+
+
+def test_indexed_overrides_set_one_item():
+    base = {"goal": [1.0, 2.0, 3.0], "task": [{"goal": [0.0, 0.0, 0.0], "dwell_s": 1.0}], "modal_poles": [{"zeta": 1.0}, {"zeta": 1.0}]}
+    out = apply_overrides(base, ["goal[2]=0.5", "task[0].goal=[4, 5, 6]", "modal_poles[1].zeta=0.9"])
+    assert out == {"goal": [1.0, 2.0, 0.5], "task": [{"goal": [4, 5, 6], "dwell_s": 1.0}], "modal_poles": [{"zeta": 1.0}, {"zeta": 0.9}]}
+    assert base["goal"] == [1.0, 2.0, 3.0] and base["task"][0]["goal"] == [0.0, 0.0, 0.0] and base["modal_poles"][1] == {"zeta": 1.0}
+    assert apply_overrides({"joint_limits_rad": [[0, 1], [2, 3]]}, ["joint_limits_rad[1][0]=-1"]) == {"joint_limits_rad": [[0, 1], [-1, 3]]}
+
+
+def test_an_indexed_override_of_a_list_not_given_starts_from_the_schema_default():
+    assert apply_overrides({}, ["goal[2]=0.5"]) == {"goal": [0.6, 1.2, 0.5]}  # the paper's goal, z replaced
+    _, s = load_scenario("fig4", ["goal[2]=-0.7", "start[0]=-0.7"])
+    assert s.goal == [0.6, 1.2, -0.7] and s.start == [-0.7, 1.0, 0.6]
+    _, s = load_scenario("pick_and_place", ["task[1].dwell_s=2.5", "task[0].goal=[0.4, 1.2, -0.5]"])
+    assert s.task[1].dwell_s == 2.5 and s.task[0].goal == [0.4, 1.2, -0.5] and s.task[2].dwell_s == 2.0
+
+
+@pytest.mark.parametrize(
+    "override, words",
+    [
+        ("goal[3]=1", "index 3 is out of range for 'goal', which has 3 item(s) (indices 0 to 2)"),
+        ("modal_poles[0].zeta=0.9", "index 0 is out of range for 'modal_poles', which has 0 item(s)"),
+        ("task[3].goal=[0, 1, 0]", "index 3 is out of range for 'task', which has 3 item(s) (indices 0 to 2)"),
+        ("omega_rad_s[0]=1", "'omega_rad_s' is not a list"),
+        ("goal[x]=1", "is not a scenario field path"),
+    ],
+)
+def test_bad_indexed_overrides_are_one_line(override, words, tmp_path, capsys):
+    name = "pick_and_place" if override.startswith("task") else "fig4"
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(name, [override])
+    assert words in str(info.value) and "\n" not in str(info.value)
+    rc = main(["simulate", "--scenario", name, "--set", override, "--output", str(tmp_path / "o"), "--no-plots", "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and words in err and not (tmp_path / "o").exists()
+
+
+def test_modal_poles_given_whole_then_indexed():
+    poles = "modal_poles=[{omega_rad_s: 2.4}, {omega_rad_s: 2.4}, {omega_rad_s: 2.4}, {omega_rad_s: 2.4}]"
+    _, s = load_scenario("fig4", ["omega_rad_s=2.4", poles, "modal_poles[0].zeta=0.9", "modal_poles[3].omega_rad_s=3"])
+    assert [p.zeta for p in s.modal_poles] == [0.9, 1.0, 1.0, 1.0] and [p.omega_rad_s for p in s.modal_poles] == [2.4, 2.4, 2.4, 3.0]
+
+
+# --------------------------------------------------------------------------- #
+# Values printed plainly.
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize(
+    "value, text, bound_text",
+    [
+        (np.float64("nan"), "nan", "nan"),
+        (np.float64(2.0000000001), "2.0000000001", "2.0000000001"),
+        (2.0, "2.0", "2"),
+        (1e-3, "0.001", "0.001"),
+        (np.int64(7), "7", "7"),
+        (True, "true", "true"),
+        (None, "null", "null"),
+        ("stiffness", "'stiffness'", "'stiffness'"),
+        ([np.float64(0.5), 1, float("inf")], "[0.5, 1, inf]", "[0.5, 1, inf]"),
+        (np.array([1.0, -2.5]), "[1.0, -2.5]", "[1, -2.5]"),
+    ],
+)
+def test_format_value(value, text, bound_text):
+    assert format_value(value) == text
+    assert format_value(value, bound=True) == bound_text
+
+
+# --------------------------------------------------------------------------- #
+# Sizes bounded before parsing.
+# --------------------------------------------------------------------------- #
+def test_a_scenario_file_above_the_bound_is_refused_before_parsing(tmp_path, capsys):
+    big = tmp_path / "big.yaml"
+    big.write_text('description: "' + "x" * (20 * 1024 * 1024) + '"\n')
+    t0 = time.perf_counter()
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(str(big))
+    assert time.perf_counter() - t0 < 2.0
+    size = big.stat().st_size
+    assert str(info.value) == (
+        f"scenario file {str(big)!r} is {size} bytes, above the bound of {MAX_SCENARIO_BYTES} bytes for a scenario "
+        "(the YAML parser takes seconds a megabyte)"
+    )
+    rc = main(["simulate", "--scenario", str(big), "--output", str(tmp_path / "o"), "--no-plots", "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and str(MAX_SCENARIO_BYTES) in err and not (tmp_path / "o").exists()
+
+
+def test_the_size_bound_is_inclusive(tmp_path):
+    body = "description: ok\n"
+    exact = tmp_path / "exact.yaml"
+    exact.write_text(body + "#" * (MAX_SCENARIO_BYTES - len(body) - 1) + "\n")
+    assert exact.stat().st_size == MAX_SCENARIO_BYTES
+    assert load_scenario(str(exact))[1].description == "ok"
+    over = tmp_path / "over.yaml"
+    over.write_text(body + "#" * (MAX_SCENARIO_BYTES - len(body)) + "\n")
+    with pytest.raises(ScenarioError, match=f"is {MAX_SCENARIO_BYTES + 1} bytes, above the bound"):
+        load_scenario(str(over))
+    with pytest.raises(ScenarioError, match=f"is {MAX_SCENARIO_BYTES + 1} bytes, above the bound"):
+        parse_scenario(over.read_text())
+
+
+def test_string_fields_and_override_texts_are_bounded():
+    s = parse_scenario(f"description: {'d' * MAX_STRING_CHARS}\n")
+    assert len(s.description) == MAX_STRING_CHARS
+    with pytest.raises(ScenarioError, match=rf"'description' holds {MAX_STRING_CHARS + 1} characters; at most {MAX_STRING_CHARS}$"):
+        parse_scenario(f"description: {'d' * (MAX_STRING_CHARS + 1)}\n")
+    with pytest.raises(ScenarioError, match=rf"holds {MAX_OVERRIDE_CHARS + 1} characters; at most {MAX_OVERRIDE_CHARS}$"):
+        parse_scenario("", ["description=" + "d" * (MAX_OVERRIDE_CHARS + 1 - len("description="))])

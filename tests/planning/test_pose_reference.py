@@ -118,7 +118,7 @@ def test_dls_equals_the_pseudo_inverse_far_from_singularities():
 def test_offline_integration_matches_an_independent_tight_integration(scheme):
     from scipy.integrate import solve_ivp
 
-    s = _scenario(POSES + f"redundancy: {{scheme: {scheme}, {BRANCH}, null_space_gain: 5.0}}\n")
+    s = _scenario(POSES + f"redundancy: {{scheme: {scheme}, {BRANCH}{', null_space_gain: 5.0' if scheme == 'null_space' else ''}}}\n")
     path = full_resolved_rate_path(s)
     f = full_rate_field(path.spec)
     ref = solve_ivp(lambda si, q: f(np.array([si]), q[None])[0], (0.0, 1.0), np.asarray(path.spec.q_start), method="LSODA",
@@ -225,7 +225,7 @@ def test_dls_bounds_the_rates_near_the_stretched_arm_where_the_pseudo_inverse_do
     assert summary["max_joint_rate_rad_s"] <= bound  # the simulated arm too
     # the pseudo-inverse scenario is refused before simulating, in one line
     with pytest.raises(ScenarioError, match="singularity"):
-        scenario_from_yaml(STRETCH.replace("damped_least_squares", "pseudo_inverse"))
+        scenario_from_yaml(STRETCH.replace("damped_least_squares, orbit_angle_rad: 0.5", "pseudo_inverse"))
 
 
 def _write(tmp_path, text):
@@ -314,7 +314,7 @@ BASE = POSES + "redundancy: {orbit_angle_rad: 0.3, elbow: -1, shoulder: 1, wrist
 
 @pytest.mark.parametrize("scheme", ["orbit_angle", "pseudo_inverse"])
 def test_reference_matches_the_pose_path_by_drakes_fk(scheme):
-    s = scenario_from_yaml(POSES + f"redundancy: {{scheme: {scheme}, orbit_angle_rad: 0.3, elbow: -1, shoulder: 1, wrist: 1}}\n")
+    s = scenario_from_yaml(POSES + f"redundancy: {{scheme: {scheme}, orbit_angle_rad: {0.3 if scheme == 'orbit_angle' else 0.0}, elbow: -1, shoulder: 1, wrist: 1}}\n")
     fit = full_joint_reference(s)
     t = np.linspace(0.0, 10.0, 201)
     a, b = pose_rpys(s)

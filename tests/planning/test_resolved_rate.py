@@ -303,7 +303,7 @@ def test_dls_allows_with_a_warning_a_path_that_the_other_schemes_refuse():
     through = ["start=[-0.8,0.001,0]", "goal=[0.8,0.001,0]"]  # 1 mm from the shoulder
     for scheme in ("pseudo_inverse", "null_space"):
         with pytest.raises(ScenarioError, match="singularity"):
-            load_scenario("fig4", [f"redundancy.scheme={scheme}", "redundancy.objective=elbow_height", *through])
+            load_scenario("fig4", [f"redundancy.scheme={scheme}", *(["redundancy.objective=elbow_height"] if scheme == "null_space" else []), *through])
     with pytest.warns(SingularPathWarning, match="near a kinematic singularity at 50.*m/rad < 0.001"):
         s = load_scenario("fig4", ["redundancy.scheme=damped_least_squares", *through])[1]
     path = scenario_joint_path(s)

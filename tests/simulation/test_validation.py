@@ -529,3 +529,194 @@ def test_bad_wall_is_one_line_and_exit_2(overrides, word, tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert rc == 2
     assert len(err.splitlines()) == 1 and word in err and "Traceback" not in err
+
+
+# --------------------------------------------------------------------------- #
+# The boundary sim_time_s == duration_s is allowed (the run ends as the path does).
+# --------------------------------------------------------------------------- #
+def test_sim_time_equal_to_the_duration_is_allowed_and_just_below_is_not():
+    _, s = load_scenario("fig4", ["sim_time_s=10.0"])
+    assert s.sim_time == s.duration_s == 10.0
+    with pytest.raises(ScenarioError, match=r"'sim_time_s' = 9.999999999 s is shorter than duration_s = 10.0 s"):
+        load_scenario("fig4", ["sim_time_s=9.999999999"])  # the digits that show why
+    _, s = load_scenario("fig4", ["sim_time_s=9.999999999", "allow_truncated_run=true"])
+    assert s.sim_time == 9.999999999
+
+
+# --------------------------------------------------------------------------- #
+# Settings without effect are refused, naming the field that makes them inert.
+# --------------------------------------------------------------------------- #
+import dataclasses  # noqa: E402
+
+from diagrams.config.scenario import (  # noqa: E402
+    DcMotorConfig,
+    ElbowPlaneConfig,
+    FrictionConfig,
+    ModalPole,
+    MotorConfig,
+    ObstacleConfig,
+    RedundancyConfig,
+    Scenario,
+    SensorConfig,
+    SphereConfig,
+    WallConfig,
+    GainUpdateConfig,
+    ControllerConfig,
+)
+from diagrams.simulation.validation import INERT_SETTINGS, check_payload_model_in_effect, check_settings_in_effect  # noqa: E402
+
+_POLES = [ModalPole(2.4, 1.0)] * 4
+_OBSTACLE = [ObstacleConfig(sphere=SphereConfig([-0.13, 0.57, -0.81], 0.15))]
+_PLANE = ElbowPlaneConfig([0.0, 0.0, 0.0], [0.0, 0.0, 1.0])
+_WALL = dict(point=[0.6, 1.2, -0.8], normal=[1.0, 0.0, 0.0])
+
+
+def _r(**kw):
+    return RedundancyConfig(**kw)
+
+
+#: field -> (a scenario where it is set and inert, the words of the refusal, a scenario where the same value acts).
+INERT_CASES = {
+    "controller_payload_error": (Scenario(payload_mass_kg=10.0, model_payload=False, controller_payload_error=0.2), "with model_payload: false",
+                                 Scenario(payload_mass_kg=10.0, controller_payload_error=0.2)),
+    "omega_rad_s": (Scenario(omega_rad_s=3.0, modal_poles=_POLES), "with 'modal_poles' given", Scenario(omega_rad_s=3.0)),
+    "zeta": (Scenario(zeta=0.7, modal_poles=_POLES), "with 'modal_poles' given", Scenario(zeta=0.7)),
+    "gain_update.period_s": (Scenario(gain_update=GainUpdateConfig(mode="continuous", period_s=0.1)), "with gain_update.mode: continuous",
+                             Scenario(gain_update=GainUpdateConfig(period_s=0.1))),
+    "gain_update.threshold_deg": (Scenario(gain_update=GainUpdateConfig(threshold_deg=3.0)), "with gain_update.mode: periodic",
+                                  Scenario(gain_update=GainUpdateConfig(mode="pitch_angle", threshold_deg=3.0))),
+    "gain_update.check_period_s": (Scenario(gain_update=GainUpdateConfig(mode="continuous", check_period_s=0.02)), "with gain_update.mode: continuous",
+                                   Scenario(gain_update=GainUpdateConfig(mode="pitch_angle", check_period_s=0.02))),
+    "redundancy.orbit_angle_rad": (Scenario(redundancy=_r(scheme="pseudo_inverse", orbit_angle_rad=0.3)), "with redundancy.scheme: pseudo_inverse",
+                                   Scenario(redundancy=_r(scheme="null_space", orbit_angle_rad=0.3))),
+    "redundancy.objective": (Scenario(redundancy=_r(objective="stiffness")), "with redundancy.scheme: orbit_angle",
+                             Scenario(redundancy=_r(scheme="planned_orbit", objective="stiffness"))),
+    "redundancy.clearance_margin_m": (Scenario(redundancy=_r(scheme="planned_orbit", clearance_margin_m=0.1)), "with no 'obstacles'",
+                                      Scenario(redundancy=_r(scheme="planned_orbit", clearance_margin_m=0.1), obstacles=_OBSTACLE)),
+    "redundancy.max_orbit_rate_rad_s": (Scenario(redundancy=_r(scheme="damped_least_squares", max_orbit_rate_rad_s=0.2)),
+                                        "with redundancy.scheme: damped_least_squares",
+                                        Scenario(redundancy=_r(scheme="planned_orbit", max_orbit_rate_rad_s=0.2))),
+    "redundancy.stiffness_direction": (Scenario(redundancy=_r(scheme="planned_orbit", stiffness_direction=[1.0, 0.0, 0.0])),
+                                       "with redundancy.objective: clearance",
+                                       Scenario(redundancy=_r(scheme="planned_orbit", objective="stiffness", stiffness_direction=[1.0, 0.0, 0.0]))),
+    "redundancy.elbow_plane": (Scenario(redundancy=_r(scheme="null_space", elbow_plane=_PLANE)), "with redundancy.objective: joint_centering",
+                               Scenario(redundancy=_r(scheme="null_space", objective="elbow_height", elbow_plane=_PLANE))),
+    "redundancy.dls_damping_max_m_rad": (Scenario(redundancy=_r(scheme="null_space", dls_damping_max_m_rad=0.2)), "with redundancy.scheme: null_space",
+                                         Scenario(redundancy=_r(scheme="damped_least_squares", dls_damping_max_m_rad=0.2))),
+    "redundancy.dls_singular_threshold_m_rad": (Scenario(redundancy=_r(dls_singular_threshold_m_rad=0.2)), "with redundancy.scheme: orbit_angle",
+                                                Scenario(redundancy=_r(scheme="damped_least_squares", dls_singular_threshold_m_rad=0.2))),
+    "redundancy.dls_path_gain": (Scenario(redundancy=_r(scheme="pseudo_inverse", dls_path_gain=1.0)), "with redundancy.scheme: pseudo_inverse",
+                                 Scenario(redundancy=_r(scheme="damped_least_squares", dls_path_gain=1.0))),
+    "redundancy.null_space_gain": (Scenario(redundancy=_r(null_space_gain=2.0)), "with redundancy.scheme: orbit_angle",
+                                   Scenario(redundancy=_r(scheme="null_space", null_space_gain=2.0))),
+    "motor.bandwidth_hz": (Scenario(motor=MotorConfig(bandwidth_hz=50.0)), "with motor.model: none",
+                           Scenario(motor=MotorConfig(model="first_order", bandwidth_hz=50.0))),
+    "motor.dc": (Scenario(motor=MotorConfig(model="first_order", dc=DcMotorConfig(gear_ratio=50.0))), "with motor.model: first_order",
+                 Scenario(motor=MotorConfig(model="dc", dc=DcMotorConfig(gear_ratio=50.0)))),
+    "sensor.sample_period_s": (Scenario(sensor=SensorConfig(sample_period_s=0.01)), "with the ideal sensor",
+                               Scenario(sensor=SensorConfig(counts_per_rev=4096, sample_period_s=0.01))),
+    "sensor.seed": (Scenario(sensor=SensorConfig(counts_per_rev=4096, seed=3)), "with no noise",
+                    Scenario(sensor=SensorConfig(rate_noise_std_rad_s=1e-3, seed=3))),
+    "friction.smoothing_velocity_rad_s": (Scenario(friction=FrictionConfig(viscous_Nm_s_rad=[1.0], smoothing_velocity_rad_s=1e-3)),
+                                          "with friction.coulomb_Nm 0 on every joint",
+                                          Scenario(friction=FrictionConfig(coulomb_Nm=[0.0, 0.5, 0.0, 0.0], smoothing_velocity_rad_s=1e-3))),
+    "wall.stiction_tolerance_m_s": (Scenario(wall=WallConfig(**_WALL, friction=0.0, stiction_tolerance_m_s=1e-4)), "with wall.friction 0",
+                                    Scenario(wall=WallConfig(**_WALL, friction=0.1, stiction_tolerance_m_s=1e-4))),
+}
+
+
+def test_every_row_of_the_inert_table_has_a_case():
+    assert {row[0] for row in INERT_SETTINGS} == set(INERT_CASES)
+
+
+@pytest.mark.parametrize("field", sorted(INERT_CASES))
+def test_a_setting_without_effect_is_refused_naming_what_makes_it_inert(field):
+    inert, words, acting = INERT_CASES[field]
+    with pytest.raises(ScenarioError) as info:
+        check_settings_in_effect(inert)
+    msg = str(info.value)
+    assert msg.startswith(f"scenario field '{field}' ") and "has no effect" in msg and words in msg and "\n" not in msg
+    check_settings_in_effect(acting)  # the same value where it acts: accepted
+
+
+@pytest.mark.parametrize("field", sorted(INERT_CASES))
+def test_the_default_value_of_an_inert_field_is_accepted(field):
+    inert, _, _ = INERT_CASES[field]
+    parent, _, name = field.rpartition(".")
+    fresh = {"": Scenario, "gain_update": GainUpdateConfig, "redundancy": RedundancyConfig, "motor": MotorConfig,
+             "sensor": SensorConfig, "friction": FrictionConfig, "wall": WallConfig}[parent]
+    default = getattr(fresh(**(_WALL if parent == "wall" else {})), name)
+    if parent:
+        s = dataclasses.replace(inert, **{parent: dataclasses.replace(getattr(inert, parent), **{name: default})})
+    else:
+        s = dataclasses.replace(inert, **{name: default})
+    check_settings_in_effect(s)
+
+
+@pytest.mark.parametrize(
+    "name, overrides, words",
+    [
+        ("fig4", ["redundancy.objective=stiffness"], "'redundancy.objective' = 'stiffness' has no effect with redundancy.scheme: orbit_angle"),
+        ("fig4", ["motor.bandwidth_hz=50"], "'motor.bandwidth_hz' = 50.0 has no effect with motor.model: none"),
+        ("fig4", ["gain_update.threshold_deg=3"], "'gain_update.threshold_deg' = 3.0 has no effect with gain_update.mode: periodic"),
+        ("fig4", ["redundancy.null_space_gain=2"], "'redundancy.null_space_gain' = 2.0 has no effect with redundancy.scheme: orbit_angle"),
+        ("fig5", ["redundancy.orbit_angle_rad=0.3"], "'redundancy.orbit_angle_rad' = 0.3 has no effect with redundancy.scheme: pseudo_inverse"),
+        ("fig4", ["sensor.sample_period_s=0.01"], "'sensor.sample_period_s' = 0.01 has no effect with the ideal sensor"),
+        ("fig4", ["controller.rate_hz=500", "sensor.counts_per_rev=4096", "sensor.sample_period_s=0.01"],
+         "'sensor.sample_period_s' = 0.01 has no effect with controller.rate_hz = 500.0"),
+        ("fig4", ["controller_payload_error=0.1"], "'controller_payload_error' = 0.1 has no effect with payload_mass_kg 0"),
+        ("fig4", ["model_payload=false"], "'model_payload' = false has no effect with payload_mass_kg 0"),
+    ],
+)
+def test_the_issues_ignored_settings_exit_2_in_one_line(name, overrides, words, tmp_path, capsys):
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(name, overrides)
+    assert words in str(info.value)
+    rc = main(["simulate", "--scenario", name, *sum((["--set", x] for x in overrides), []), "--output", str(tmp_path / "o"), "--no-plots", "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and words in err and not (tmp_path / "o").exists()
+
+
+def test_the_payload_model_fields_act_once_a_payload_is_held():
+    _, s = load_scenario("payload_T10", ["controller_payload_error=-0.1"])
+    assert s.controller_payload_mass_kg == pytest.approx(90.0, rel=1e-15)
+    _, s = load_scenario("payload_T10", ["model_payload=false"])
+    assert s.controller_payload_mass_kg == 0.0
+    check_payload_model_in_effect(Scenario(task=[], payload_mass_kg=1.0, controller_payload_error=0.5))
+    _, s = load_scenario("pick_and_place", ["controller_payload_error=-0.1"])  # a segment carries 100 kg
+    assert s.controller_payload_error == -0.1
+
+
+def test_a_goal_replaced_by_the_wall_goal_is_refused_but_the_resolved_goal_is_accepted():
+    text = "start: [0.7, 1.2, -0.8]\nwall: {point: [0.6, 1.2, -0.8], normal: [2, 0, 0]}\ngoal_behind_wall_m: 0.02\n"
+    with pytest.raises(ScenarioError, match=r"'goal' = \[0.1, 1.2, -0.8\] has no effect with goal_behind_wall_m"):
+        scenario_from_yaml(text + "goal: [0.1, 1.2, -0.8]\n")
+    s = scenario_from_yaml(text)
+    assert s.goal == pytest.approx([0.58, 1.2, -0.8], abs=1e-12)
+    validate(s)  # idempotent: the resolved goal is the wall goal
+
+
+@pytest.mark.parametrize("name", list_scenarios())
+def test_every_shipped_scenario_sets_nothing_without_effect(name):
+    from diagrams.config.scenario import read_scenario
+
+    _, s = read_scenario(name)
+    check_settings_in_effect(s)
+    check_payload_model_in_effect(s)
+
+
+# --------------------------------------------------------------------------- #
+# Messages print plain values, with the digits that show why a value was refused.
+# --------------------------------------------------------------------------- #
+def test_messages_print_plain_numbers_and_enough_digits():
+    with pytest.raises(ScenarioError) as info:
+        validate(Scenario(omega_rad_s=np.float64("nan")))
+    assert str(info.value) == "scenario field 'omega_rad_s' must be in [0.001, 1000] rad/s, got nan"
+    with pytest.raises(ScenarioError) as info:
+        validate(Scenario(omega_rad_s=np.float64(1000.0000001)))
+    assert str(info.value).endswith("must be in [0.001, 1000] rad/s, got 1000.0000001")
+    with pytest.raises(ScenarioError) as info:
+        validate(Scenario(start=[np.float64(0.1), 0.2]))
+    assert "got [0.1, 0.2]" in str(info.value) and "np." not in str(info.value)
+    with pytest.raises(ScenarioError, match=r"'payload_mass_kg' must be in \[0, 100\] kg, got 100.0000001$"):
+        validate(Scenario(payload_mass_kg=np.float64(100.0000001)))
