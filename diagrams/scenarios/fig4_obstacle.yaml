@@ -10,7 +10,8 @@ zeta: 1.0
 gain_update: {mode: periodic, period_s: 0.25}
 redundancy:
   scheme: planned_orbit
-  objective: clearance
+  # objective: null is planned_orbit's clearance; left unset so that --set redundancy.scheme=orbit_angle
+  # (θ3 held, which has no objective) loads without a setting that has no effect
   clearance_margin_m: 0.05
   max_orbit_rate_rad_s: 0.5
   elbow: -1

@@ -184,7 +184,7 @@ def test_defaults_leave_the_paper_runs_unchanged():
             assert arm.plant.get_joint_actuator(JointActuatorIndex(i)).rotor_inertia(ctx) == 0.0
     a = simulate(load_scenario("fig4")[1]).summary()
     b = simulate(
-        load_scenario("fig4", ["motor.model=none", "sensor.counts_per_rev=null", "sensor.angle_noise_std_rad=0", "motor.dc.gear_ratio=50"])[1]
+        load_scenario("fig4", ["motor.model=none", "sensor.counts_per_rev=null", "sensor.angle_noise_std_rad=0", "motor.dc.gear_ratio=100"])[1]
     ).summary()
     for key in ("max_abs_torque_Nm", "max_tip_error_m", "final_tip_error_m", "final_joint_angles_rad", "integrator_steps"):
         assert a[key] == b[key], key

@@ -43,8 +43,6 @@ TWO_PI = 2.0 * math.pi
 
 
 def _scenario(*overrides):
-    if "redundancy.scheme=orbit_angle" in overrides:  # the planner's objective has no effect with θ3 held (refused if left)
-        overrides = (*overrides, "redundancy.objective=null")
     return load_scenario("fig4_obstacle", list(overrides))[1]
 
 
