@@ -720,3 +720,50 @@ def test_messages_print_plain_numbers_and_enough_digits():
     assert "got [0.1, 0.2]" in str(info.value) and "np." not in str(info.value)
     with pytest.raises(ScenarioError, match=r"'payload_mass_kg' must be in \[0, 100\] kg, got 100.0000001$"):
         validate(Scenario(payload_mass_kg=np.float64(100.0000001)))
+
+
+SCHEMES = ("orbit_angle", "pseudo_inverse", "planned_orbit", "damped_least_squares", "null_space")
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_the_scheme_fields_act_exactly_where_the_schema_says(scheme):
+    """The schema's comments: objective for planned_orbit and null_space; orbit_angle_rad for orbit_angle and the
+    resolved-rate schemes (their start); the dls_* fields for damped_least_squares; null_space_gain for null_space."""
+    acts = {
+        "objective": ("planned_orbit", "null_space"),
+        "orbit_angle_rad": ("orbit_angle", "damped_least_squares", "null_space"),
+        "dls_path_gain": ("damped_least_squares",),
+        "null_space_gain": ("null_space",),
+        "max_orbit_rate_rad_s": ("planned_orbit",),
+    }
+    values = {"objective": "joint_centering", "orbit_angle_rad": 0.2, "dls_path_gain": 3.0, "null_space_gain": 3.0, "max_orbit_rate_rad_s": 0.3}
+    for name, schemes in acts.items():
+        s = Scenario(redundancy=RedundancyConfig(scheme=scheme, **{name: values[name]}))
+        if scheme in schemes:
+            check_settings_in_effect(s)
+        else:
+            with pytest.raises(ScenarioError, match=rf"'redundancy.{name}' .* has no effect with redundancy.scheme: {scheme}"):
+                check_settings_in_effect(s)
+
+
+@pytest.mark.parametrize("model", ["none", "first_order", "dc"])
+def test_the_motor_fields_act_exactly_with_their_model(model):
+    for field_, value, acts in (("bandwidth_hz", 5.0, "first_order"), ("dc", DcMotorConfig(rotor_inertia_kg_m2=0.0), "dc")):
+        s = Scenario(motor=MotorConfig(model=model, **{field_: value}))
+        if model == acts:
+            check_settings_in_effect(s)
+        else:
+            with pytest.raises(ScenarioError, match=rf"'motor.{field_}' .*has no effect with motor.model: {model}"):
+                check_settings_in_effect(s)
+
+
+def test_the_full_arms_null_space_default_objective_is_elbow_height():
+    plane = ElbowPlaneConfig([0.0, 0.0, 0.3], [0.0, 0.0, 1.0])
+    check_settings_in_effect(Scenario(arm="full", redundancy=RedundancyConfig(scheme="null_space", elbow_plane=plane)))
+    with pytest.raises(ScenarioError, match="with redundancy.objective: joint_centering"):
+        check_settings_in_effect(Scenario(redundancy=RedundancyConfig(scheme="null_space", elbow_plane=plane)))
+
+
+def test_the_sensor_seed_acts_with_either_noise():
+    for noise in (dict(angle_noise_std_rad=1e-4), dict(rate_noise_std_rad_s=1e-4)):
+        check_settings_in_effect(Scenario(sensor=SensorConfig(seed=7, **noise)))

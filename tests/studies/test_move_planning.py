@@ -196,3 +196,109 @@ def test_plan_move_refuses_bad_moves():
         plan_move(FIG4_START, FIG4_START, base=BASE)
     with pytest.raises(ValueError, match="reachable distances"):
         plan_move(FIG4_START, [3.0, 0.0, 0.0], base=BASE)
+
+
+# --------------------------------------------------------------------------- #
+# Refusals name the rule and the parameter that set T, before any simulation.
+# --------------------------------------------------------------------------- #
+class _Peak:
+    def __init__(self, peak):
+        self.peak_torque_Nm = peak
+
+
+def _no_simulation(scenario):
+    pytest.fail("must be refused before simulating")
+
+
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        (dict(max_omega_rad_s=1e-3), "the bandwidth rule (T >= c·2π·4 / max omega, max omega 0.001 rad/s, bandwidth factor 1.0) sets T = 25132.7 s"),
+        (dict(tip_speed_m_s=1e-3), "the tip-speed rule (T >= 1.875 d / tip speed, tip speed 0.001 m/s) sets T = "),
+        (dict(tip_speed_m_s=1e-6), "the tip-speed rule (T >= 1.875 d / tip speed, tip speed 1e-06 m/s) needs T = "),
+        (dict(torque_fraction=1e-9), "the torque rule (peak torque = torque fraction 1e-09 × 200 Nm) needs T = "),
+        (dict(torque_fraction=1e-13), "the torque rule (peak torque = torque fraction 1e-13 × 200 Nm) needs T = "),
+    ],
+)
+def test_a_plan_beyond_the_bounds_names_the_rule_that_set_T(kwargs, words):
+    with pytest.raises(ValueError) as info:
+        plan_move(FIG4_START, FIG4_GOAL, base=BASE, simulate=_no_simulation, **kwargs)
+    msg = str(info.value)
+    assert msg.startswith(words) and "\n" not in msg
+    for blamed in ("log clock", "'omega_rad_s'", "'duration_s'", "set by"):
+        assert blamed not in msg
+
+
+def test_the_bounds_named_are_the_rules():
+    with pytest.raises(ValueError) as info:
+        plan_move(FIG4_START, FIG4_GOAL, base=BASE, simulate=_no_simulation, max_omega_rad_s=1e-3)
+    T = 1.0 * 2 * math.pi * 4 / 1e-3  # c·2π·4/ω_max
+    assert f"sets T = {T:.6g} s" in str(info.value) and "raise max omega or lower the bandwidth factor, or pass --allow-long" in str(info.value)
+    d = float(np.linalg.norm(FIG4_GOAL - FIG4_START))
+    with pytest.raises(ValueError, match=r"above the longest duration 100000 s; raise the tip speed$") as info:
+        plan_move(FIG4_START, FIG4_GOAL, base=BASE, simulate=_no_simulation, tip_speed_m_s=1e-6)
+    assert f"needs T = {1.875 * d / 1e-6:.6g} s" in str(info.value)
+    with pytest.raises(ValueError, match=r"is below the lowest 0.001 rad/s; raise the torque fraction$"):
+        plan_move(FIG4_START, FIG4_GOAL, base=BASE, simulate=_no_simulation, torque_fraction=1e-9)
+
+
+def test_allow_long_lets_a_long_plan_through_to_the_simulation():
+    seen = []
+
+    def stub(s):
+        seen.append(s)
+        return _Peak(3.0)  # the target of the default fraction: one iteration
+
+    plan = plan_move(FIG4_START, FIG4_GOAL, base=BASE, simulate=stub, max_omega_rad_s=1e-2, allow_long=True)
+    assert plan.binding_rule == "bandwidth" or plan.duration_s >= 2 * math.pi * 4 / 1e-2
+    assert seen and seen[0].duration_s == pytest.approx(2 * math.pi * 4 / 1e-2, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "kwargs, text",
+    [
+        (dict(payload_mass_kg=np.float64("nan")), "payload mass must be in [0, 100] kg, got nan"),
+        (dict(payload_mass_kg=100.0000001), "payload mass must be in [0, 100] kg, got 100.0000001"),
+        (dict(torque_fraction=0.0), "torque fraction must be in (0, 1] of 200 Nm, got 0.0"),
+        (dict(torque_fraction=np.float64(1.0000000001)), "torque fraction must be in (0, 1] of 200 Nm, got 1.0000000001"),
+        (dict(tip_speed_m_s=0.0), "tip speed must be in (0, 1000] m/s, got 0.0"),
+        (dict(tolerance=0.5000001), "tolerance must be in [0.0001, 0.5], got 0.5000001"),
+        (dict(bandwidth_factor=0.0999), "bandwidth factor must be in [0.1, 10], got 0.0999"),
+        (dict(max_omega_rad_s=1000.5), "max omega must be in [0.001, 1000] rad/s, got 1000.5"),
+        (dict(max_iterations=51), "max iterations must be an integer in [1, 50], got 51"),
+    ],
+)
+def test_parameter_refusals_print_plain_values_with_their_digits(kwargs, text):
+    with pytest.raises(ValueError) as info:
+        plan_move(FIG4_START, FIG4_GOAL, base=BASE, simulate=_no_simulation, **kwargs)
+    assert str(info.value) == text
+
+
+def test_the_range_bounds_are_inclusive_where_they_say_so():
+    stub = lambda s: _Peak(s.payload_mass_kg * 0 + 200.0 * 0.015)  # noqa: E731  the default target, met at once
+    for kwargs in (dict(payload_mass_kg=100.0), dict(tolerance=0.5), dict(tolerance=1e-4), dict(bandwidth_factor=10.0),
+                   dict(max_iterations=1), dict(max_iterations=50), dict(torque_fraction=1.0, simulate=lambda s: _Peak(200.0))):
+        kw = dict(simulate=stub) | kwargs
+        assert plan_move(FIG4_START, FIG4_GOAL, base=BASE, **kw).iterations == 1
+
+
+def test_a_base_with_a_payload_model_error_plans_an_empty_move():
+    from diagrams.config.scenario import Scenario
+
+    seen = []
+    base = Scenario(log_period_s=1.0, controller_payload_error=0.2)
+    plan = plan_move(FIG4_START, FIG4_GOAL, base=base, simulate=lambda s: seen.append(s) or _Peak(3.0))
+    assert seen[0].controller_payload_error == 0.0 and seen[0].payload_mass_kg == 0.0 and plan.iterations == 1
+    seen.clear()
+    plan_move(FIG4_START, FIG4_GOAL, base=base, payload_mass_kg=10.0, simulate=lambda s: seen.append(s) or _Peak(3.0))
+    assert seen[0].controller_payload_error == 0.2 and seen[0].controller_payload_mass_kg == pytest.approx(12.0, rel=1e-15)
+
+
+def test_a_base_with_a_long_duration_is_only_a_probe():
+    """τ_ff ∝ 1/T² exactly, so the base's own T (here 1e5 s, whose rule ω is below the range) does not matter."""
+    from diagrams.config.scenario import Scenario
+
+    seen = []
+    plan = plan_move(FIG4_START, FIG4_GOAL, base=Scenario(log_period_s=1.0, duration_s=1e5), simulate=lambda s: seen.append(s) or _Peak(3.0))
+    ref = plan_move(FIG4_START, FIG4_GOAL, base=BASE, simulate=lambda s: _Peak(3.0))
+    assert plan.duration_s == pytest.approx(ref.duration_s, rel=1e-9) and seen[0].duration_s < 1e5

@@ -12,7 +12,14 @@ import pytest
 from diagrams.config.scenario import ModalPole
 from diagrams.simulation.run import simulate
 from diagrams.simulation.validation import load_scenario
-from diagrams.studies.payload_scaling import bandwidth_rule_rad_s, peak_torque_Nm, scale_for_payload, scaled_scenario
+from diagrams.studies.payload_scaling import (
+    bandwidth_rule_rad_s,
+    check_payload_mass,
+    check_single_move,
+    peak_torque_Nm,
+    scale_for_payload,
+    scaled_scenario,
+)
 
 
 # --------------------------------------------------------------------------- #
@@ -90,8 +97,9 @@ def test_scaled_scenario_scales_per_mode_poles_and_keeps_null_sim_time(fig4):
     assert out.sim_time_s is None and out.sim_time == pytest.approx(2 * s.sim_time)
     assert [p.omega_rad_s for p in out.modal_poles] == [1.0, 1.5, 2.0, 2.5]
     assert [p.zeta for p in out.modal_poles] == [0.7, 0.8, 0.9, 1.0]
-    assert out.duration_s == 20.0 and out.omega_rad_s == pytest.approx(1.2)
+    assert out.duration_s == 20.0 and out.omega_rad_s == s.omega_rad_s  # unused with modal_poles: left as it is
     assert s.modal_poles[0].omega_rad_s == 2.0  # the input is not modified
+    assert scaled_scenario(fig4, 2.0).omega_rad_s == pytest.approx(1.2, rel=1e-15)  # without them, ω′ = ω T/T′
 
 
 @pytest.mark.parametrize("bad", [0.0, -1.0, 150.0, float("nan")])
@@ -182,3 +190,56 @@ def test_zero_nominal_torque_is_refused():
 def test_peak_torque_counts_negative_torques():
     assert peak_torque_Nm(_Result(4.0)) == 4.0
     assert peak_torque_Nm(type("R", (), {"tau": np.array([[1.0, -5.0]])})()) == 5.0
+
+
+# --------------------------------------------------------------------------- #
+# A task is named, not its payload field; the nominal run holds no payload model.
+# --------------------------------------------------------------------------- #
+def test_a_task_is_refused_naming_the_task():
+    _, task = load_scenario("pick_and_place")
+    with pytest.raises(ValueError) as info:
+        scale_for_payload(task, 10.0, simulate=lambda s: pytest.fail("must not simulate"))
+    msg = str(info.value)
+    assert msg.startswith("the scenario is a task of 3 segment(s) (scenario field 'task'") and "payload_mass_kg' =" not in msg
+    check_single_move(load_scenario("fig4")[1])  # a single move passes
+
+
+@pytest.mark.parametrize("bad, shown", [(np.float64("nan"), "nan"), (100.0000001, "100.0000001"), (True, "true"), ("5", "'5'")])
+def test_payload_refusals_print_plain_values(bad, shown):
+    with pytest.raises(ValueError) as info:
+        check_payload_mass(bad)
+    assert str(info.value) == f"payload mass must be in (0, 100] kg, got {shown}"
+
+
+def test_payload_bounds_are_open_below_and_closed_above():
+    assert check_payload_mass(100.0) == 100.0 and check_payload_mass(np.float64(1e-9)) == 1e-9
+    with pytest.raises(ValueError):
+        check_payload_mass(0.0)
+
+
+def test_the_nominal_run_holds_no_payload_model_and_the_payload_run_keeps_the_scenarios():
+    _, scenario = load_scenario("payload_T10", ["controller_payload_error=-0.2"])
+    seen = []
+
+    def fake(s):
+        seen.append(s)
+        return _Result((2.0 + s.payload_mass_kg / 10.0) * (10.0 / s.duration_s) ** 2)
+
+    scale_for_payload(scenario, 50.0, verify=True, simulate=fake)
+    nominal, loaded, scaled = seen
+    assert nominal.payload_mass_kg == 0.0 and nominal.controller_payload_error == 0.0 and nominal.controller_payload_mass_kg == 0.0
+    assert loaded.controller_payload_error == -0.2 and loaded.controller_payload_mass_kg == pytest.approx(40.0, rel=1e-15)
+    assert scaled.controller_payload_mass_kg == pytest.approx(40.0, rel=1e-15)
+
+
+def test_the_full_arms_nominal_run_drops_the_payload_body():
+    _, s = load_scenario("full_move_and_turn")
+    seen = []
+
+    def fake(x):
+        seen.append(x)
+        return _Result((2.0 + x.payload_mass_kg / 10.0) * (10.0 / x.duration_s) ** 2)
+
+    scale_for_payload(s, 20.0, simulate=fake)
+    assert seen[0].payload_inertia_kg_m2 is None and seen[0].payload_offset_m == 0.0 and seen[0].payload_mass_kg == 0.0
+    assert seen[1].payload_inertia_kg_m2 == s.payload_inertia_kg_m2 and seen[1].payload_offset_m == 0.15
