@@ -338,7 +338,8 @@ def plan_move(
     Raises
     ------
     ValueError
-        One line, for a parameter out of range, start == goal, or a move the
+        One line, for a parameter out of range, a base scenario with a task
+        or of the full arm, start == goal, or a move the
         scenario validation refuses (:class:`ScenarioError`: unreachable,
         infeasible orbit angle, singular), or when the torque rule does not
         converge within ``max_iterations``.
@@ -347,6 +348,16 @@ def plan_move(
     if simulate is None:
         simulate = simulate_once
     base = Scenario() if base is None else base
+    if base.task:
+        raise ValueError(
+            f"the base scenario is a task of {len(base.task)} segment(s) (scenario field 'task'); a plan is of one move: "
+            "give a base scenario without a task"
+        )
+    if base.arm != "positioning":
+        raise ValueError(
+            f"the base scenario has arm: {base.arm}; a plan is of a move of the positioning arm (its design model is the "
+            "4-joint arm's): give a base scenario of the positioning arm"
+        )
     payload = _check_number("payload mass", payload_mass_kg, 0.0, MAX_PAYLOAD_KG, " kg")
     fraction = _check_number("torque fraction", torque_fraction, 0.0, 1.0, " of 200 Nm", lo_open=True)
     v_max = _check_number("tip speed", tip_speed_m_s, 0.0, 1e3, " m/s", lo_open=True)

@@ -302,3 +302,12 @@ def test_a_base_with_a_long_duration_is_only_a_probe():
     plan = plan_move(FIG4_START, FIG4_GOAL, base=Scenario(log_period_s=1.0, duration_s=1e5), simulate=lambda s: seen.append(s) or _Peak(3.0))
     ref = plan_move(FIG4_START, FIG4_GOAL, base=BASE, simulate=lambda s: _Peak(3.0))
     assert plan.duration_s == pytest.approx(ref.duration_s, rel=1e-9) and seen[0].duration_s < 1e5
+
+
+@pytest.mark.parametrize("name, words", [("pick_and_place", "the base scenario is a task of 3 segment(s)"), ("full_move_and_turn", "the base scenario has arm: full")])
+def test_a_base_the_plan_cannot_use_is_named(name, words):
+    from diagrams.simulation.validation import load_scenario
+
+    with pytest.raises(ValueError) as info:
+        plan_move(FIG4_START, FIG4_GOAL, base=load_scenario(name)[1], simulate=_no_simulation)
+    assert str(info.value).startswith(words) and "'goal'" not in str(info.value) and "payload_inertia" not in str(info.value)

@@ -71,6 +71,7 @@ CATALOGUE = [
     M("studies/move_planning.py", "    if rule_omega_rad_s(T_probe, c) < OMEGA_RANGE_RAD_S[0]:", "    if False:", "base's long T used as the probe"),
     M("studies/move_planning.py", "    if not (isinstance(max_iterations, int) and 1 <= max_iterations <= 50):", "    if not (isinstance(max_iterations, int) and 1 <= max_iterations < 50):",
       "< for <= at the iteration bound"),
+    M("studies/move_planning.py", '    if base.arm != "positioning":\n', '    if False:\n', "full-arm base planned with the 4-joint model"),
     # ---- studies/payload_scaling.py -----------------------------------------------------------------
     M("studies/payload_scaling.py", "    nominal = dataclasses.replace(scenario, payload_mass_kg=0.0, controller_payload_error=0.0, payload_inertia_kg_m2=None, payload_offset_m=0.0)",
       "    nominal = dataclasses.replace(scenario, payload_mass_kg=0.0, payload_inertia_kg_m2=None, payload_offset_m=0.0)", "nominal run keeps the payload-model error"),
