@@ -99,7 +99,7 @@ def test_the_printed_range_is_the_one_enforced(capsys):
     "extra, words",
     [
         (["--max-omega", "0.001"], "the bandwidth rule (T >= c·2π·4 / max omega, max omega 0.001 rad/s"),
-        (["--tip-speed", "0.001"], "the tip-speed rule (T >= 1.875 d / tip speed, tip speed 0.001 m/s) sets T ="),
+        (["--tip-speed", "0.0002"], "the tip-speed rule (T >= 1.875 d / tip speed, tip speed 0.0002 m/s) sets T ="),
         (["--torque-fraction", "1e-9"], "the torque rule (peak torque = torque fraction 1e-09 × 200 Nm) "),
     ],
 )
