@@ -203,7 +203,7 @@ def validate(s: Scenario) -> None:
         _positive("sim_time_s", s.sim_time_s, "s")
         if s.sim_time_s < s.duration_s and not s.allow_truncated_run:
             raise ScenarioError(
-                f"scenario field 'sim_time_s' = {format_value(s.sim_time_s)} s is shorter than duration_s = {format_value(s.duration_s)} s, "
+                f"scenario field 'sim_time_s' = {format_value(s.sim_time_s, True)} s is shorter than duration_s = {format_value(s.duration_s, True)} s, "
                 "so the run would stop before the path ends; set sim_time_s >= duration_s (or null for 2 T), "
                 "or allow_truncated_run: true"
             )

@@ -537,7 +537,7 @@ def test_bad_wall_is_one_line_and_exit_2(overrides, word, tmp_path, capsys):
 def test_sim_time_equal_to_the_duration_is_allowed_and_just_below_is_not():
     _, s = load_scenario("fig4", ["sim_time_s=10.0"])
     assert s.sim_time == s.duration_s == 10.0
-    with pytest.raises(ScenarioError, match=r"'sim_time_s' = 9.999999999 s is shorter than duration_s = 10.0 s"):
+    with pytest.raises(ScenarioError, match=r"'sim_time_s' = 9.999999999 s is shorter than duration_s = 10 s"):
         load_scenario("fig4", ["sim_time_s=9.999999999"])  # the digits that show why
     _, s = load_scenario("fig4", ["sim_time_s=9.999999999", "allow_truncated_run=true"])
     assert s.sim_time == 9.999999999
