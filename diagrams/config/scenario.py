@@ -24,6 +24,14 @@ and one of the full 7-DOF arm (``arm: full``, :mod:`diagrams.simulation.seven_do
 
 All of them use the branch θ4 < 0 (``elbow: -1``) with +√D (``shoulder: 1``),
 ζ = 1 and gain updates every 0.25 s.
+
+Overrides (``--set KEY=VALUE``, :func:`apply_overrides`) and sweep specs name a
+field by the same path syntax, :func:`parse_field_path`: ``gain_update.period_s``,
+``goal[2]``, ``task[0].goal``, ``modal_poles[0].zeta``.  A scenario text is at most
+``MAX_SCENARIO_BYTES`` and a string field at most ``MAX_STRING_CHARS``
+(:mod:`diagrams.config.ranges`), checked before the YAML is parsed.  Messages
+print values with :func:`format_value` (plain numbers, with the digits that
+show why a value was refused).
 """
 
 # No "from __future__ import annotations": pydrake.common.yaml reads the

@@ -3,7 +3,9 @@
 :func:`validate` checks every range of :mod:`diagrams.config.ranges` and the path's
 geometry (reachable, inside the region where the chosen orbit angle is feasible,
 away from singularities, inside the joint limits), naming the first bad field or
-point; :func:`load_scenario` and :func:`scenario_from_yaml` read a scenario
+point, and refuses a setting that would have no effect on the run
+(:data:`INERT_SETTINGS`, :func:`check_settings_in_effect`: "field X is inert unless
+Y"; a field counts as set when its value differs from the schema's default); :func:`load_scenario` and :func:`scenario_from_yaml` read a scenario
 (:mod:`diagrams.config.scenario`) and validate it.
 
 It sits above the planning layer because the path checks use its mathematics
