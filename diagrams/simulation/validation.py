@@ -668,6 +668,10 @@ def _objective(s):
     return r.objective_name
 
 
+def _all_auto(s):
+    return bool(s.task) and all(seg.duration_s is None for seg in s.task)
+
+
 def _no_coulomb(s):
     return all(v == 0 for v in s.friction.coulomb_Nm)
 
@@ -683,8 +687,9 @@ def _no_coulomb(s):
 #: implicit integrators' Newton tolerance in fixed-step mode).  ``controller_payload_error`` is listed for
 #: ``model_payload: false``; without any payload it is checked on the user's scenario only, as above.
 INERT_SETTINGS = (
-    ("omega_rad_s", Scenario().omega_rad_s, lambda s: bool(s.modal_poles),
-     lambda s: "with 'modal_poles' given (each mode's omega_rad_s is used)"),
+    ("omega_rad_s", Scenario().omega_rad_s, lambda s: bool(s.modal_poles) or _all_auto(s),
+     lambda s: ("with 'modal_poles' given (each mode's omega_rad_s is used)" if s.modal_poles
+                else "with every task segment's duration_s auto (each plan sets its own ω)")),
     ("zeta", Scenario().zeta, lambda s: bool(s.modal_poles),
      lambda s: "with 'modal_poles' given (each mode's zeta is used)"),
     ("controller_payload_error", 0.0, lambda s: not s.model_payload,
@@ -780,12 +785,12 @@ def check_settings_in_effect(s: Scenario) -> None:
 
 
 def check_payload_model_in_effect(s: Scenario) -> None:
-    """Refuse ``model_payload: false`` or a ``controller_payload_error`` when no payload is held.
+    """Refuse ``model_payload: false`` or a ``controller_payload_error`` when no payload is held, and a frictionless ``friction``.
 
     Separate from :func:`check_settings_in_effect` because derived runs (a
     task's first segment, the nominal run of eq. 16) drop the payload of a
-    scenario that has one; :func:`scenario_from_yaml` checks it on what the
-    user gave.
+    scenario that has one, and studies build zero-friction runs on purpose;
+    :func:`scenario_from_yaml` checks these on what the user gave.
 
     Parameters
     ----------
@@ -797,6 +802,12 @@ def check_payload_model_in_effect(s: Scenario) -> None:
     ScenarioError
         One line naming the field.
     """
+    f = s.friction
+    if f is not None and all(v == 0 for v in f.viscous_Nm_s_rad) and all(v == 0 for v in f.coulomb_Nm):
+        raise ScenarioError(
+            "scenario field 'friction' given has no effect with friction.viscous_Nm_s_rad and friction.coulomb_Nm 0 on every "
+            "joint (the frictionless arm); remove it or give a coefficient"
+        )
     if s.payload_mass_kg > 0 or any(seg.payload_mass_kg > 0 for seg in s.task):
         return
     where = "with payload_mass_kg 0 and no task segment carrying a payload (it shapes the controller's model of the payload)"

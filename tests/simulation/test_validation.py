@@ -767,3 +767,18 @@ def test_the_full_arms_null_space_default_objective_is_elbow_height():
 def test_the_sensor_seed_acts_with_either_noise():
     for noise in (dict(angle_noise_std_rad=1e-4), dict(rate_noise_std_rad_s=1e-4)):
         check_settings_in_effect(Scenario(sensor=SensorConfig(seed=7, **noise)))
+
+
+def test_omega_is_inert_when_every_task_segment_is_planned():
+    auto = "start: [-0.8, 1.0, 0.6]\nomega_rad_s: 3.0\ntask: [{goal: [-0.6, 1.1, 0.3], duration_s: auto}, {goal: [-0.5, 1.1, 0.2], duration_s: auto}]\n"
+    with pytest.raises(ScenarioError, match=r"'omega_rad_s' = 3.0 has no effect with every task segment's duration_s auto"):
+        scenario_from_yaml(auto)
+    mixed = auto.replace("{goal: [-0.5, 1.1, 0.2], duration_s: auto}", "{goal: [-0.5, 1.1, 0.2], duration_s: 2}")
+    assert scenario_from_yaml(mixed).omega_rad_s == 3.0  # the numeric segment runs at it
+
+
+def test_a_frictionless_friction_block_is_refused_and_any_coefficient_acts():
+    with pytest.raises(ScenarioError, match=r"^scenario field 'friction' given has no effect with friction.viscous_Nm_s_rad and friction.coulomb_Nm 0"):
+        scenario_from_yaml("friction: {viscous_Nm_s_rad: 0, coulomb_Nm: [0, 0, 0, 0]}\n")
+    for text in ("friction: {viscous_Nm_s_rad: [0, 0, 0.1, 0]}\n", "friction: {coulomb_Nm: [0, 0.2, 0, 0]}\n"):
+        assert scenario_from_yaml(text).friction is not None

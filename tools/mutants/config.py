@@ -56,6 +56,10 @@ CATALOGUE = [
       "np.float64 repr in the message"),
     M("simulation/validation.py", '    ("sensor.seed", SensorConfig().seed, lambda s: s.sensor.angle_noise_std_rad == 0 and s.sensor.rate_noise_std_rad_s == 0,',
       '    ("sensor.seed", SensorConfig().seed, lambda s: s.sensor.angle_noise_std_rad == 0,', "seed refused with rate noise"),
+    M("simulation/validation.py", "    return bool(s.task) and all(seg.duration_s is None for seg in s.task)", "    return bool(s.task) and any(seg.duration_s is None for seg in s.task)",
+      "any for all: ω refused with one planned segment"),
+    M("simulation/validation.py", "    if f is not None and all(v == 0 for v in f.viscous_Nm_s_rad) and all(v == 0 for v in f.coulomb_Nm):",
+      "    if f is not None and all(v == 0 for v in f.viscous_Nm_s_rad) or f is not None and all(v == 0 for v in f.coulomb_Nm):", "or for and"),
     # ---- studies/move_planning.py: refusals that name the rule ------------------------------------
     M("studies/move_planning.py", "    if omega < OMEGA_RANGE_RAD_S[0]:\n", "    if False:\n", "ω floor not checked before validate"),
     M("studies/move_planning.py", "    _check_duration(T_lo, c, *causes[lo_rule])\n", "", "lower bound's T not checked"),
