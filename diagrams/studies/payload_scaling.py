@@ -38,8 +38,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from diagrams.arm.parameters import MAX_PAYLOAD_KG
-from diagrams.config.scenario import ModalPole, Scenario, format_value
+from diagrams.config.scenario import ModalPole, Scenario, ScenarioError, format_value
 from diagrams.simulation.run import simulate as simulate_once
+from diagrams.simulation.preflight import check_work
 from diagrams.simulation.validation import validate
 from diagrams.planning.trajectory import bandwidth_rule_rad_s
 
@@ -231,7 +232,10 @@ def scale_for_payload(scenario: Scenario, payload_mass_kg: float, verify: bool =
     Raises
     ------
     ValueError
-        If the payload mass is out of range, or the scenario is a task.
+        If the payload mass is out of range, or the scenario is a task; a
+        ``ScenarioError`` naming eq. 16's T′ if the scaled run is invalid or,
+        with ``verify``, above the work bounds
+        (:func:`diagrams.simulation.preflight.check_work`).
     """
     payload_mass_kg = check_payload_mass(payload_mass_kg)
     check_single_move(scenario)
@@ -250,7 +254,15 @@ def scale_for_payload(scenario: Scenario, payload_mass_kg: float, verify: bool =
             f"the nominal run's peak torque is {tau_n:.3g} Nm (below {MIN_NOMINAL_TORQUE_NM:g} Nm); nothing to scale against"
         )
     time_scale = math.sqrt(tau_p / tau_n)
-    scaled = scaled_scenario(loaded, time_scale)
+    try:
+        scaled = scaled_scenario(loaded, time_scale)
+        if verify:
+            check_work(scaled)  # the scaled run is longer: bound its work before running it
+    except ScenarioError as exc:
+        raise ScenarioError(
+            f"eq. 16 scales T = {scenario.duration_s:g} s by √(τ_payload/τ_nominal) = √({tau_p:.6g}/{tau_n:.6g}) = "
+            f"{time_scale:.6g} to T′ = {scenario.duration_s * time_scale:.6g} s, and that run is refused: {exc}"
+        ) from None
     tau_s = peak_torque_Nm(simulate(scaled)) if verify else None
     return PayloadScaling(
         scenario=scaled,

@@ -243,3 +243,37 @@ def test_the_full_arms_nominal_run_drops_the_payload_body():
     scale_for_payload(s, 20.0, simulate=fake)
     assert seen[0].payload_inertia_kg_m2 is None and seen[0].payload_offset_m == 0.0 and seen[0].payload_mass_kg == 0.0
     assert seen[1].payload_inertia_kg_m2 == s.payload_inertia_kg_m2 and seen[1].payload_offset_m == 0.15
+
+
+def test_an_invalid_scaled_run_names_eq16s_T():
+    """ω = 0.0015 rad/s and a time scale of 2 give ω′ = 0.00075, below the range: refused naming T′, before its run."""
+    from diagrams.config.scenario import ScenarioError
+
+    _, s = load_scenario("fig4", ["omega_rad_s=0.0015"])
+    runs = []
+
+    def fake(x):
+        runs.append(x)
+        return _Result(1.0 if x.payload_mass_kg == 0 else 4.0)
+
+    with pytest.raises(ScenarioError) as info:
+        scale_for_payload(s, 10.0, verify=True, simulate=fake)
+    msg = str(info.value)
+    assert msg.startswith("eq. 16 scales T = 10 s by √(τ_payload/τ_nominal) = √(4/1) = 2 to T′ = 20 s, and that run is refused: ")
+    assert "'omega_rad_s' must be in [0.001, 1000] rad/s, got 0.00075" in msg and len(runs) == 2
+
+
+def test_a_scaled_run_above_the_work_bound_is_refused_before_it_runs():
+    from diagrams.config.scenario import ScenarioError
+
+    _, s = load_scenario("fig4", ["duration_s=2000", "omega_rad_s=0.0125"])
+    runs = []
+
+    def fake(x):
+        runs.append(x)
+        return _Result(1.0 if x.payload_mass_kg == 0 else 9.0)  # T′ = 3 T: 12000 s simulated, above the step bound
+
+    with pytest.raises(ScenarioError, match=r"to T′ = 6000 s, and that run is refused: this run needs at least"):
+        scale_for_payload(s, 10.0, verify=True, simulate=fake)
+    assert len(runs) == 2
+    assert scale_for_payload(s, 10.0, verify=False, simulate=fake).scaled_duration_s == 6000.0  # not run: not bounded

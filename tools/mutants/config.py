@@ -91,6 +91,7 @@ CATALOGUE = [
     M("studies/payload_scaling.py", "    if not (ok and math.isfinite(payload_mass_kg) and 0 < payload_mass_kg <= MAX_PAYLOAD_KG):",
       "    if not (ok and math.isfinite(payload_mass_kg) and 0 < payload_mass_kg < MAX_PAYLOAD_KG):", "largest payload refused"),
     M("studies/payload_scaling.py", "    time_scale = math.sqrt(tau_p / tau_n)", "    time_scale = math.sqrt(tau_n / tau_p)", "inverted ratio in eq. 16"),
+    M("studies/payload_scaling.py", "        if verify:\n            check_work(scaled)", "        if False:\n            check_work(scaled)", "scaled run's work not bounded"),
     # ---- cli/plan_commands.py -------------------------------------------------------------------------
     M("cli/plan_commands.py", '    check_single_move(raw, f"scenario {name!r}")\n', "", "task named only after its fields"),
     M("cli/plan_commands.py", '    name, scenario = load_scenario(args.scenario, [f"payload_mass_kg={payload!r}"])', "    name, scenario = load_scenario(args.scenario)",
