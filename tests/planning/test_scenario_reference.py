@@ -182,3 +182,23 @@ def test_pseudo_inverse_starts_from_theta3_zero():
     assert start_configuration(s)[2] == 0.0
     _, s = load_scenario("fig4", ["redundancy.orbit_angle_rad=0.3"])
     assert start_configuration(s)[2] == 0.3
+
+
+def test_planned_orbit_starts_at_the_plans_theta3():
+    """planned_orbit: the start configuration is the IK of the start at the plan's θ3(0) (here far from 0)."""
+    from diagrams.arm.kinematics import forward_kinematics
+    from diagrams.planning.orbit_planning import plan_for_scenario
+
+    _, s = load_scenario("fig4_obstacle")
+    theta3 = float(plan_for_scenario(s).theta3(0.0)[0])
+    q = start_configuration(s)
+    assert abs(theta3) > 1.0  # the obstacle pushes the elbow round
+    np.testing.assert_allclose(q, inverse_kinematics(s.start, theta3, -1, 1), atol=1e-12)
+    np.testing.assert_allclose(forward_kinematics(q), s.start, atol=1e-12)
+
+
+def test_joint_reference_uses_each_tolerance_for_its_own_bound():
+    _, s = load_scenario("fig4")
+    fit = joint_reference(s, tol_rad=1e-8, tol_rad_s=1e-5)
+    assert fit.rate_tolerance_rad_s == 1e-5  # the rate bound asked (above 1e-9 of the largest rate)
+    assert fit.max_error_rad <= 0.5e-8 and fit.max_rate_error_rad_s <= 0.5e-5
