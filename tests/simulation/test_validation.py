@@ -782,3 +782,20 @@ def test_a_frictionless_friction_block_is_refused_and_any_coefficient_acts():
         scenario_from_yaml("friction: {viscous_Nm_s_rad: 0, coulomb_Nm: [0, 0, 0, 0]}\n")
     for text in ("friction: {viscous_Nm_s_rad: [0, 0, 0.1, 0]}\n", "friction: {coulomb_Nm: [0, 0.2, 0, 0]}\n"):
         assert scenario_from_yaml(text).friction is not None
+
+
+@pytest.mark.parametrize(
+    "field, value, words",
+    [
+        ("threshold_deg", "0", "'gain_update.threshold_deg' must be in [1e-06, 180] deg, got 0.0"),
+        ("threshold_deg", "180.0001", "'gain_update.threshold_deg' must be in [1e-06, 180] deg, got 180.0001"),
+        ("check_period_s", "0", "'gain_update.check_period_s' must be finite and > 0 s, got 0.0"),
+        ("check_period_s", ".nan", "'gain_update.check_period_s' must be finite and > 0 s, got nan"),
+    ],
+)
+def test_the_pitch_angle_fields_are_range_checked_where_they_act(field, value, words):
+    """In pitch_angle mode (where they act) the range is the refusal, not the mode."""
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("fig4", ["gain_update.mode=pitch_angle", f"gain_update.{field}={value}"])
+    assert str(info.value) == f"scenario field {words}"
+    assert load_scenario("fig4", ["gain_update.mode=pitch_angle", "gain_update.threshold_deg=180"])[1].gain_update.threshold_deg == 180.0
