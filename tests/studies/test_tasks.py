@@ -75,3 +75,30 @@ def test_auto_and_numeric_segments_mix_with_per_segment_poles():
     Kp, _ = gains_from_vector(sw.gains[1])
     M = plan.omega_rad_s**2 * mass_matrix(r.boundary_states[0][1], 50.0)
     np.testing.assert_allclose(Kp, M, rtol=0, atol=1e-9 * np.abs(M).max())
+
+
+def test_run_task_passes_its_options_and_the_planned_segments_to_the_run(monkeypatch):
+    """A stand-in planner (T = 2 s, ω = 3 rad/s per auto move) and run: the run gets the resolved segments and the options."""
+    from types import SimpleNamespace
+
+    import diagrams.studies.tasks as tasks
+
+    calls = []
+    monkeypatch.setattr(tasks, "simulate", lambda s, **kw: calls.append((s, kw)) or "ran")
+    plans = []
+
+    def plan(start, goal, payload_mass_kg=0.0, base=None):
+        plans.append((list(start), list(goal), payload_mass_kg))
+        return SimpleNamespace(duration_s=2.0, omega_rad_s=3.0)
+
+    _, s = load_scenario("pick_and_place")
+    assert run_task(s, plan=plan, meshcat="M", log_gains=True) == "ran"
+    (ran, kw), = calls
+    assert ran is s and kw["meshcat"] == "M" and kw["log_gains"] is True
+    segs = kw["segments"]
+    assert [g.duration_s for g in segs] == [2.0, 2.0, 2.0] and [g.omega_rad_s for g in segs] == [3.0, 3.0, 3.0]
+    assert [p[2] for p in plans] == [0.0, 100.0, 0.0] and plans[0][0] == s.start and plans[1][0] == list(s.task[0].goal)
+    assert [g.t_start_s for g in segs] == [0.0, 3.0, 6.0]  # T + dwell of the ones before
+    calls.clear()
+    single = load_scenario("fig4")[1]
+    assert run_task(single, plan=plan, meshcat="N") == "ran" and calls == [(single, {"meshcat": "N"})]
