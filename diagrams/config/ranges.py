@@ -81,3 +81,13 @@ MAX_SWEEP_RUNS = 10_000
 MAX_SWEEP_SAMPLES = 100_000
 #: Largest sweep spec file read (bytes); a spec is a few lines.
 MAX_SWEEP_SPEC_BYTES = 1_000_000
+
+# The scenario reader's bounds (area config, ``diagrams.config.scenario``): a scenario is
+# parsed by pydrake's pure-Python YAML loader, about 4 s a megabyte, so its size is bounded
+# before it is parsed.  The shipped scenarios are under 2 kB; a task of 50 segments is under 10 kB.
+#: Largest scenario file or YAML text (bytes).
+MAX_SCENARIO_BYTES = 262_144
+#: Longest string field (``description``, names; characters).
+MAX_STRING_CHARS = 10_000
+#: Longest ``--set KEY=VALUE`` text (characters).
+MAX_OVERRIDE_CHARS = 20_000
