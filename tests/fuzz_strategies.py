@@ -42,10 +42,13 @@ from pathlib import Path
 
 from hypothesis import strategies as st
 
-#: A run still going after this many seconds (wall time) is a hang.  The work bounds
-#: that test_fuzz patches (FUZZ_MAX_STEPS) make every run that passes the preflight
-#: seconds long; a run beyond this bound escaped the preflight.
+#: A run that has used this much CPU time (s, this process's, every thread) is a hang.  The
+#: work bounds that test_fuzz patches (FUZZ_MAX_STEPS) make every run that passes the
+#: preflight seconds long; a run beyond this bound escaped the preflight.  CPU time, not
+#: wall time, so that a loaded machine (a parallel test run) does not make a slow run a hang.
 HANG_S = float(os.environ.get("FUZZ_HANG_S", "40"))
+#: A run still going after this much wall time (s) is a hang even if it waits without CPU.
+HANG_WALL_S = float(os.environ.get("FUZZ_HANG_WALL_S", "900"))
 #: A run whose resident memory grows by more than this (bytes) is stopped as unbounded.
 MEMORY_GROWTH_B = int(float(os.environ.get("FUZZ_MEMORY_GROWTH_GB", "1.5")) * 2**30)
 
@@ -267,6 +270,7 @@ class Outcome:
     tb: str = ""
     stopped: str = ""  #: "hang" or "memory" when the watchdog stopped it
     elapsed_s: float = 0.0
+    cpu_s: float = 0.0
     written: tuple = ()  #: paths created, changed or removed under the scratch root
     after: frozenset = frozenset()  #: the paths under the scratch root after the run
     allowed: tuple = ()  #: the folders an exit-0 run may write in (:func:`allowed_folders`)
@@ -330,12 +334,12 @@ def run_cli(argv, root: Path, cwd: Path) -> Outcome:
     done = threading.Event()
     main_id = threading.main_thread().ident
     base_rss = _rss_b()
-    t0 = time.monotonic()
+    t0, cpu0 = time.monotonic(), time.process_time()
 
     def watch():
         while not done.wait(0.1):
             why = ""
-            if time.monotonic() - t0 > HANG_S:
+            if time.process_time() - cpu0 > HANG_S or time.monotonic() - t0 > HANG_WALL_S:
                 why = "hang"
             elif _rss_b() - base_rss > MEMORY_GROWTH_B:
                 why = "memory"
@@ -379,6 +383,7 @@ def run_cli(argv, root: Path, cwd: Path) -> Outcome:
         os.chdir(old_cwd)
         gc.collect()  # here, in the main thread: Drake's Meshcat may not be destroyed in another
         outcome.elapsed_s = time.monotonic() - t0
+        outcome.cpu_s = time.process_time() - cpu0
     outcome.out, outcome.err = out.getvalue(), err.getvalue()
     after = snapshot(root)
     outcome.written = tuple(sorted(k for k in set(before) | set(after) if before.get(k) != after.get(k)))
@@ -423,7 +428,7 @@ def violations(o: Outcome) -> list:
     bad = []
     lines = o.stderr_lines()
     if o.stopped:
-        bad.append(f"{o.stopped}: stopped after {o.elapsed_s:.0f} s")
+        bad.append(f"{o.stopped}: stopped after {o.cpu_s:.0f} s of CPU ({o.elapsed_s:.0f} s)")
         return bad
     if o.error:
         bad.append(f"traceback: {o.error}")
@@ -445,11 +450,11 @@ def violations(o: Outcome) -> list:
         outside = [p for p in o.written if not any(_under(p, a) for a in o.allowed)]
         if outside:
             bad.append(f"exit 0 but wrote outside the working folder and the outputs' folders: {outside[:3]}")
+    else:
+        bad.append(f"exit status {o.status!r}")
     left = [p for p in o.written if _TEMPORARY.search(os.path.basename(p)) and p in o.after]
     if left:
         bad.append(f"left temporary files: {left[:3]}")
-    else:
-        bad.append(f"exit status {o.status!r}")
     return bad
 
 

@@ -13,8 +13,10 @@ Bounded: the command line runs in this process (``diagrams.cli.main.main``),
 in a scratch folder, with ``--no-plots`` and short simulated times; the
 preflight's bounds are lowered (:data:`FUZZ_MAX_STEPS`), so that every run the
 preflight lets through takes seconds, while huge values (``sim_time_s: 1e9``)
-are still drawn and must be refused; a run still going after
-``fuzz_strategies.HANG_S`` is stopped and reported as a hang.  Each test draws
+are still drawn and must be refused; a run that has used
+``fuzz_strategies.HANG_S`` of CPU time (``FUZZ_HANG_S``, 40 s) is stopped and
+reported as a hang.  ``FUZZ_REPORT=FILE`` records every failure in FILE (JSON
+lines) instead of failing, for a local search of all the kinds at once.  Each test draws
 :data:`EXAMPLES` examples (``HYPOTHESIS_MAX=500`` for a longer local search;
 ``HYPOTHESIS_PROFILE=dev`` to draw them at random, the default ``ci`` profile
 draws the same ones every time).
@@ -192,6 +194,19 @@ def scenario_case(draw):
     """(scenario argument, --set words, file text or None): a shipped or file scenario with changes."""
     base = draw(st.sampled_from(SHIPPED[:4] * 3 + SHIPPED[4:]))
     muts = draw(mutations())
+    if draw(st.integers(0, 4)) == 0:  # a wall or an obstacle on or near the path (contact, clearance)
+        data0 = base_data(base)
+        a, b = data0.get("start", [-0.8, 1.0, 0.6]), data0.get("goal", [0.6, 1.2, -0.8])
+        t = draw(st.sampled_from([0.0, 0.0, 0.5, 1.0, 1.2, -0.1]))
+        point = [x + t * (y - x) + draw(st.sampled_from([0.0, 0.0, 0.01, -0.3])) for x, y in zip(a, b)]
+        if draw(st.booleans()):
+            normal = draw(st.sampled_from([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [y - x for x, y in zip(a, b)], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1e-300, 0.0, 0.0]]))
+            wall = {"point": point, "normal": normal}
+            if draw(st.booleans()):
+                wall["stiffness_N_m"] = draw(st.sampled_from([1e3, 1e5, 1e7, 1e9]))
+            muts.append(("wall", wall))
+        else:
+            muts.append(("obstacles", [{"sphere": {"center": point, "radius": draw(st.sampled_from([0.05, 0.2, 0.5, 1e-9, 10.0]))}}]))
     short = draw(st.sampled_from(SHORT_S))
     task = base == "pick_and_place"
     bounded_time = [] if task else [("sim_time_s", short), ("allow_truncated_run", True)]
@@ -280,6 +295,8 @@ FLOAT_HINTS = {
     "tip_speed": (0.0, 2.0), "tolerance": (1e-4, 0.5), "bandwidth_factor": (0.1, 10.0), "max_omega": (0.1, 30.0),
     "drive_bandwidth_hz": (0.0, 200.0), "delay_s": (0.0, 1.5), "rate_hz": (0.0, 2000.0), "pade_order": (0.0, 12.0),
 }  # fmt: skip
+#: Values beyond the plausible ranges that the margins, plan and ik commands have failed on (issue 24).
+SPECIAL_POINTS = {"omega": {100.0, 1000.0}, "rate_hz": {1.0, 0.01, 1e6}, "delay_s": {1.0, 10.0}, "drive_bandwidth_hz": {0.001, 1e6}, "tip": {2.0000000001, 1e308}}
 INT_HINTS = {"max_iterations": (1, 2), "workers": (1, 2)}
 #: Columns of the sweep that sweep-plot reads (made by the ``sweep_dir`` fixture).
 COLUMNS = ("omega_rad_s", "duration_s", "max_tip_error_m", "status", "max_abs_torque_Nm[0]", "peak_abs_torque_Nm", "run_id")
@@ -298,21 +315,29 @@ STR_HINTS = {
 }  # fmt: skip
 
 
-def word(kind, dest, choices):
-    """One command-line word for an option's value."""
+def word(kind, dest, choices, clean=False):
+    """One command-line word for an option's value: plausible, or (unless ``clean``) junk half the time.
+
+    Most examples are drawn clean, so that they get past the parser to the command's own
+    checks and runs; the others mix junk (extreme and odd words) into the values.
+    """
     junk = st.one_of(st.sampled_from(fz.EXTREME_WORDS), fz.odd_strings())
     if kind == "choice":
-        return st.one_of(st.sampled_from(list(choices)), st.sampled_from(list(choices)), junk)
-    if kind == "float":
+        good = st.sampled_from(list(choices))
+    elif kind == "float":
         lo, hi = FLOAT_HINTS.get(dest, (-10.0, 10.0))
-        return st.one_of(st.floats(lo, hi).map(repr), st.floats(lo, hi).map(lambda x: f"{x:g}"), junk)
-    if kind == "int":
+        # the range's own points and decades across it too: the interesting values are at its ends
+        points = sorted({lo, hi, (lo + hi) / 2} | {10.0**k for k in range(-3, 7) if lo < 10.0**k < hi} | SPECIAL_POINTS.get(dest, set()))
+        good = st.one_of(st.floats(lo, hi).map(repr), st.sampled_from(points).map(lambda x: f"{x:g}"))
+    elif kind == "int":
         lo, hi = INT_HINTS.get(dest, (0, 5))
-        return st.one_of(st.integers(lo, hi).map(str), st.integers(lo, hi).map(str), st.sampled_from(["0", "-1", "51", "10" * 20, "1.5", "x"]), junk)
-    if kind == "sign":
-        return st.one_of(st.sampled_from(["1", "-1", "+1"]), st.sampled_from(["0", "2", "-0", "1.0"]), junk)
-    hints = STR_HINTS.get(dest, ())
-    return st.one_of(st.sampled_from(hints), st.sampled_from(hints), junk) if hints else junk
+        good = st.one_of(st.integers(lo, hi).map(str), st.integers(lo, hi).map(str), st.sampled_from(["0", "-1", "51", "10" * 20, "1.5"]))
+    elif kind == "sign":
+        good = st.one_of(st.sampled_from(["1", "-1", "+1"]), st.sampled_from(["1", "-1", "0", "2", "-0", "1.0"]))
+    else:
+        hints = STR_HINTS.get(dest, ())
+        good = st.sampled_from(hints) if hints else junk
+    return good if clean else st.one_of(good, junk)
 
 
 def _arity(nargs):
@@ -329,6 +354,7 @@ def _arity(nargs):
 def subcommand_argv(draw, command):
     """Random argv for ``command``: its options (required ones mostly given), values and junk."""
     argv = [command]
+    clean = draw(st.integers(0, 9)) < 6
     for opt in OPTIONS[command]:
         if opt.dest in ("meshcat",):  # a Meshcat server in this process, kept for --wait: left to test_main
             continue
@@ -338,15 +364,15 @@ def subcommand_argv(draw, command):
         if opt.kind == "flag":
             argv.append(draw(st.sampled_from(opt.flags)))
             continue
-        n = draw(_arity(opt.nargs))
-        values = [draw(word(opt.kind, opt.dest, opt.choices)) for _ in range(n)]
+        n = opt.nargs if clean and isinstance(opt.nargs, int) else 1 if clean and opt.nargs is None else draw(_arity(opt.nargs))
+        values = [draw(word(opt.kind, opt.dest, opt.choices, clean)) for _ in range(n)]
         if not opt.flags:
             argv.extend(values)
         elif n == 1 and draw(st.integers(0, 4)) == 0:
             argv.append(f"{opt.flags[-1]}={values[0]}")
         else:
             argv.extend([draw(st.sampled_from(opt.flags)), *values])
-    if draw(st.integers(0, 9)) == 0:
+    if not clean and draw(st.integers(0, 4)) == 0:
         argv.insert(draw(st.integers(1, len(argv))), draw(st.sampled_from(["--nosuch", "-x", "--", "--json", "extra", "--set"])))
     return argv
 
@@ -468,3 +494,40 @@ def test_sweep_specs_are_refused_in_one_line_or_run(cluster, scratch, text, resu
     s.write("scen.yaml", "sim_time_s: 0.05\nallow_truncated_run: true\n")
     s.write("spec.yaml", text)
     s.run(["sweep", "spec.yaml", "--output", "o", "--quiet"] + (["--resume"] if resume else []))
+
+
+# --------------------------------------------------------------------------- #
+# The harness itself: it must see each kind of failure it is there to see
+# --------------------------------------------------------------------------- #
+def test_the_harness_passes_a_clean_refusal_and_sees_each_kind_of_failure(scratch):
+    """A refusal of one line passes; two lines, a write, a traceback, a warning or a hang do not."""
+    o = fz.run_cli(["ik", "--tip", "x", "0", "0"], scratch.root, scratch.cwd)
+    assert o.status == 2 and fz.violations(o) == [] and o.written == ()
+    clean = fz.Outcome(["ik"], 2, "", "redundant-arm ik: error: no\n", allowed=("a/b/cwd",))
+    assert fz.violations(clean) == []
+    assert fz.violations(fz.Outcome(["ik"], 2, "", "x.py:1: RuntimeWarning: overflow\nredundant-arm ik: error: no\n"))
+    assert fz.violations(fz.Outcome(["ik"], 2, "", "redundant-arm ik: error: no\n", written=("a/b/cwd/out",)))
+    assert fz.violations(fz.Outcome(["ik"], 2, "", "redundant-arm ik: error: got np.float64(nan)\n"))
+    assert fz.violations(fz.Outcome(["ik"], None, "", "", error="TypeError: boom"))
+    assert fz.violations(fz.Outcome(["ik"], 1, "", ""))
+    assert fz.violations(fz.Outcome(["ik"], 0, "", "", written=("a/x",), allowed=("a/b/cwd",)))
+    assert fz.violations(fz.Outcome(["ik"], 0, "", "", written=("a/b/cwd/.o.tmp-1",), after=frozenset({"a/b/cwd/.o.tmp-1"}), allowed=("a/b/cwd",)))
+    assert fz.violations(fz.Outcome(["ik"], 2, "", "redundant-arm ik: error: a \x85 b\n")) == []  # NEL is no line break
+    # an exception escaping main is caught and named, not raised into the test
+    import diagrams.cli.ik_command as ik_command
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(ik_command, "run", lambda args: 1 / 0)
+        o = fz.run_cli(["ik"], scratch.root, scratch.cwd)
+    assert o.error == "ZeroDivisionError: division by zero" and fz.violations(o)
+    # a run that keeps the CPU busy is stopped, and reported as a hang
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(fz, "HANG_S", 0.5)
+
+        def spin(args):
+            while True:
+                pass
+
+        mp.setattr(ik_command, "run", spin)
+        o = fz.run_cli(["ik"], scratch.root, scratch.cwd)
+    assert o.stopped == "hang" and fz.violations(o)[0].startswith("hang")
