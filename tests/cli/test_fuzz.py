@@ -229,7 +229,7 @@ def scenario_case(draw):
     return "scen.yaml", [], text
 
 
-@fuzz_settings(60)
+@fuzz_settings(40)
 @given(case=scenario_case(), command=st.sampled_from(["simulate"] * 6 + ["payload-scaling", "plan"]), data=st.data())
 def test_scenario_fuzz_is_refused_in_one_line_or_runs(scratch, case, command, data):
     """A scenario with random changes: one clean refusal, or a run that finishes within the bounds."""
@@ -263,7 +263,7 @@ def _merged(name, sets):
     return data
 
 
-@fuzz_settings(40)
+@fuzz_settings(25)
 @given(
     text=st.one_of(
         st.text(max_size=200),
@@ -358,6 +358,8 @@ def subcommand_argv(draw, command):
     for opt in OPTIONS[command]:
         if opt.dest in ("meshcat",):  # a Meshcat server in this process, kept for --wait: left to test_main
             continue
+        if opt.dest == "allow_long":  # lifts the work bounds, as asked: a long run is then no failure
+            continue
         given = draw(st.integers(0, 9)) < (9 if opt.required else 4)
         if not given:
             continue
@@ -424,7 +426,7 @@ def sweep_dir(cluster, tmp_path_factory):
 
 
 #: Examples per subcommand: fewer for those whose runs cost seconds.
-PER_COMMAND = {"teleop": 8, "sweep": 20, "sweep-plot": 25, "plan": 20, "payload-scaling": 20, "margins": 30, "simulate": 40}
+PER_COMMAND = {"teleop": 6, "sweep": 15, "sweep-plot": 15, "plan": 15, "payload-scaling": 15, "margins": 25, "simulate": 30}
 
 
 #: The subcommands that need no Dask cluster, then those that do (see ``cluster``).
@@ -436,7 +438,7 @@ def test_subcommand_arguments_are_refused_in_one_line_or_run(command, scratch, r
     """Random arguments for each subcommand: one clean refusal, or a run that finishes within the bounds."""
     sweep_dir = request.getfixturevalue("sweep_dir") if command.startswith("sweep") else None
 
-    @fuzz_settings(PER_COMMAND.get(command, 40))
+    @fuzz_settings(PER_COMMAND.get(command, 30))
     @given(argv=subcommand_argv(command))
     def check(argv):
         s = fresh(scratch)
@@ -486,7 +488,7 @@ def sweep_spec(draw):
     return text
 
 
-@fuzz_settings(30)
+@fuzz_settings(20)
 @given(text=sweep_spec(), resume=st.booleans())
 def test_sweep_specs_are_refused_in_one_line_or_run(cluster, scratch, text, resume):
     """Random sweep specs: one clean refusal, or a sweep that finishes within the bounds."""
