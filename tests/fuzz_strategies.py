@@ -282,7 +282,7 @@ class Outcome:
 
 
 def snapshot(root: Path) -> dict:
-    """``{relative path: (size, mtime_ns)}`` of everything under ``root`` (folders too)."""
+    """``{relative path: (size, mtime_ns)}`` of every file under ``root``, ``(-1, 0)`` of every folder."""
     out = {}
     for dirpath, dirnames, filenames in os.walk(root):
         for name in dirnames + filenames:
@@ -291,7 +291,8 @@ def snapshot(root: Path) -> dict:
                 st_ = os.lstat(p)
             except OSError:
                 continue
-            out[os.path.relpath(p, root)] = (st_.st_size if name in filenames else -1, st_.st_mtime_ns)
+            # a folder by its existence only: making and removing a file in it changes its mtime, not its contents
+            out[os.path.relpath(p, root)] = (st_.st_size, st_.st_mtime_ns) if name in filenames else (-1, 0)
     return out
 
 

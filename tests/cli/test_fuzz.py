@@ -533,3 +533,36 @@ def test_the_harness_passes_a_clean_refusal_and_sees_each_kind_of_failure(scratc
         mp.setattr(ik_command, "run", spin)
         o = fz.run_cli(["ik"], scratch.root, scratch.cwd)
     assert o.stopped == "hang" and fz.violations(o)[0].startswith("hang")
+
+
+# --------------------------------------------------------------------------- #
+# The failures the fuzz found (minimal reproducers; they pass once fixed)
+# --------------------------------------------------------------------------- #
+HUGE_GRID = 'scenario: fig4\nset: [sim_time_s=0.05, allow_truncated_run=true]\ngrid: {omega_rad_s: %s, zeta: %s, duration_s: %s}\n' % (
+    [2.4] * 1000, [1.0] * 1000, [10.0] * 1000,
+)
+FOUND = [
+    # (argv, {file: text}, needs the sweep): found by the searches above on today's code
+    (["simulate", "--scenario", "raw.yaml", "--no-plots"], {"raw.yaml": "a: &x [*x]\n"}, False),  # RecursionError, config/scenario.py
+    (["payload-scaling", "--scenario", "9" * 300, "--payload", "1"], {}, False),  # OSError ENAMETOOLONG, config/scenario.py
+    (["simulate", "--set", "sim_time_s=0.05", "--set", "allow_truncated_run=true", "--no-plots", "--output", "a" * 300], {}, False),  # outputs
+    (["simulate", "--set", "sim_time_s=0.05", "--set", "allow_truncated_run=true", "--no-plots", "--output", "."], {}, False),  # EBUSY, outputs
+    (["ik", "--tip", "0.1", "1.8", "1e308"], {}, False),  # a RuntimeWarning before the error line
+    (["orbit", "--tip", "0.01", "1e308", "-2.2"], {}, False),  # the same
+    (["margins", "--omega", "100", "--rate-hz", "1"], {}, False),  # TypeError, cli/analysis_commands.py
+    (["sweep-plot", "sweep", "--scatter", "nosuch"], {}, True),  # refused after making sweep/plots
+    (["sweep-plot", "a" * 300], {}, True),  # OSError ENAMETOOLONG, studies/sweeps.py
+    (["sweep", "spec.yaml", "--output", "o"], {"spec.yaml": f"scenario: {'a' * 300}\n"}, True),  # OSError, config/scenario.py
+    (["sweep", "spec.yaml", "--output", "x/" * 2000], {"spec.yaml": SPEC}, True),  # RecursionError in mkdir, studies/sweeps.py
+    (["sweep", "spec.yaml", "--output", "o", "--quiet"], {"spec.yaml": HUGE_GRID}, True),  # 10^9 runs: memory without bound
+]
+
+
+@pytest.mark.parametrize("argv, files, sweep", FOUND, ids=lambda v: None if isinstance(v, list) else "")
+def test_what_the_fuzz_found_is_refused_in_one_line_or_runs(argv, files, sweep, scratch, request):
+    """Each failure the fuzz found, as a fixed case: one clean refusal, or a run that finishes."""
+    if sweep:
+        shutil.copytree(request.getfixturevalue("sweep_dir"), scratch.cwd / "sweep")
+    for name, text in files.items():
+        scratch.write(name, text)
+    scratch.run(argv)
