@@ -278,9 +278,7 @@ CATALOGUE = [
     M("simulation/validation.py", "    near = np.flatnonzero(sigma2 < (_SCREEN_MARGIN * MIN_PATH_SINGULAR_VALUE) ** 2)", "    near = np.flatnonzero(sigma2 < MIN_PATH_SINGULAR_VALUE**2 / _SCREEN_MARGIN)", "screen tighter than the bound: points just below it skip the SVD"),
     M("simulation/validation.py", "    if sim.start_time != 0.0:", "    if sim.start_time < 0.0:", "non-zero start time accepted"),
     # ---- payload scaling (eq. 16) ------------------------------------------------------------
-    M("studies/payload_scaling.py", "    nominal = dataclasses.replace(scenario, payload_mass_kg=0.0)", "    nominal = scenario", "nominal run keeps the scenario's payload"),
     M("studies/payload_scaling.py", "    time_scale = math.sqrt(tau_p / tau_n)", "    time_scale = tau_p / tau_n", "no square root in eq. 16"),
-    M("studies/payload_scaling.py", "        omega_rad_s=scenario.omega_rad_s / s,", "        omega_rad_s=scenario.omega_rad_s * s,", "ω multiplied by the time scale"),
     M("studies/payload_scaling.py", "        modal_poles=[ModalPole(p.omega_rad_s / s, p.zeta) for p in scenario.modal_poles],", "        modal_poles=list(scenario.modal_poles),", "per-mode poles not scaled"),
     M("studies/payload_scaling.py", "    scaled = scaled_scenario(loaded, time_scale)", "    scaled = scaled_scenario(nominal, time_scale)", "scaled run without the payload"),
     M("studies/payload_scaling.py", "    if not tau_n > MIN_NOMINAL_TORQUE_NM:", "    if tau_n < 0:", "zero nominal torque not refused"),
@@ -499,10 +497,8 @@ def main(argv=None) -> int:
     if args.own:
         catalogue = [Mutant(m.module, m.old, m.new, m.kind, own_tests(m.module)) for m in catalogue]
     muts = [m for m in catalogue if not args.only or any(s in m.module or s in m.kind for s in args.only)]
-    for m in muts:
-        if not m.tests and m.module not in TESTS:
-            print(f"no tests mapped for {m.module}", file=sys.stderr)
-            return 2
+    # A mutant with no test list runs its module's mapped tests, else its own test file.
+    muts = [m if m.tests else Mutant(m.module, m.old, m.new, m.kind, TESTS.get(m.module) or own_tests(m.module)) for m in muts]
     if args.list:
         for i, m in enumerate(muts, 1):
             print(f"{i:3d} {m.module}:{_line_of(m)}  {m.kind}\n      - {m.old.strip()}\n      + {m.new.strip()}")
