@@ -2,11 +2,17 @@
 
 Timing a real SIGINT into a ~45 ms window is not reproducible, so the interrupt is made
 deterministic: a meta-path finder raises it when ``diagrams.cli`` is imported, in a fresh
-interpreter.  Expected: the command line's one line, status 130, no traceback.
+interpreter.  Expected: the command line's one line, status 130 (128 + signum for SIGTERM and
+SIGHUP), no traceback.
+
+Each child starts with the default action for SIGINT, SIGTERM and SIGHUP (``preexec_fn``): a
+test run started as a background job (``( pytest & )``) inherits an ignored SIGINT, which the
+program is right to keep ignored, and the signal these tests send would never arrive.
 """
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
 import textwrap
@@ -20,8 +26,8 @@ _FINDER = textwrap.dedent(
     class Interrupt:
         def find_spec(self, name, path=None, target=None):
             if name == "diagrams.cli":
-                if {how!r} == "sigint":
-                    os.kill(os.getpid(), signal.SIGINT)  # delivered at the next bytecode: inside this import
+                if {how!r}.startswith("sig"):
+                    os.kill(os.getpid(), getattr(signal, {how!r}.upper()))  # delivered at the next bytecode: inside this import
                     for _ in range(10**6):
                         pass
                 raise {exc}
@@ -34,8 +40,21 @@ _FINDER = textwrap.dedent(
 )
 
 
-def _run(how, exc):
-    return subprocess.run([sys.executable, "-c", _FINDER.format(how=how, exc=exc)], capture_output=True, text=True, timeout=60)
+def _default_signals():
+    """In the child, before exec: the default action for the signals the tests send."""
+    for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(s, signal.SIG_DFL)
+
+
+def _run(how, exc, ignore=None):
+    def preexec():
+        _default_signals()
+        if ignore is not None:
+            signal.signal(ignore, signal.SIG_IGN)
+
+    return subprocess.run(
+        [sys.executable, "-c", _FINDER.format(how=how, exc=exc)], capture_output=True, text=True, timeout=60, preexec_fn=preexec
+    )
 
 
 @pytest.mark.parametrize("how, exc", [("raise", "KeyboardInterrupt"), ("sigint", "RuntimeError('not reached')"), ("sigint", "ImportError('pydrake: initialization failed')")])
@@ -59,3 +78,19 @@ def test_the_console_script_runs_the_entry_point():
     assert ep.value == "diagrams._entry:run"
     p = subprocess.run([sys.executable, "-c", "from diagrams._entry import run; run()", "--help"], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0 and "usage: redundant-arm" in p.stdout, p.stderr
+
+
+@pytest.mark.parametrize("how, status, name", [("sigterm", 143, "SIGTERM"), ("sighup", 129, "SIGHUP")])
+def test_sigterm_and_sighup_while_the_command_line_is_imported_are_handled_as_ctrl_c(how, status, name):
+    p = _run(how, "RuntimeError('not reached')")
+    assert p.returncode == status, p.stderr
+    assert p.stderr == f"redundant-arm: terminated ({name}); nothing was written\n"
+    assert p.stdout == ""
+
+
+def test_an_ignored_signal_stays_ignored_while_the_command_line_is_imported():
+    """SIGHUP ignored (nohup): the import goes on, and the finder's own error is what ends it."""
+    p = _run("sighup", "RuntimeError('the import went on')", ignore=signal.SIGHUP)
+    assert p.returncode == 1 and "RuntimeError: the import went on" in p.stderr, p.stderr
+    p = _run("sigint", "RuntimeError('the import went on')", ignore=signal.SIGINT)
+    assert p.returncode == 1 and "RuntimeError: the import went on" in p.stderr, p.stderr

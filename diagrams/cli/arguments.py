@@ -17,8 +17,9 @@ Exit statuses
     the simulation diverged: one line saying when, with a hint; no file written
 :data:`EXIT_INTERRUPTED` (130)
     interrupted (SIGINT, Ctrl-C): one line; no partial file
-:data:`EXIT_TERMINATED` (143)
-    ``sweep`` stopped by SIGTERM (its finished runs are kept)
+:data:`EXIT_HANGUP` (129), :data:`EXIT_TERMINATED` (143)
+    stopped by SIGHUP or SIGTERM, handled as SIGINT is (:class:`Terminated`):
+    one line, no partial file; ``sweep`` keeps its finished runs
 """
 
 from __future__ import annotations
@@ -30,14 +31,18 @@ import re
 __all__ = [
     "EXIT_BAD_INPUT",
     "EXIT_DIVERGED",
+    "EXIT_HANGUP",
     "EXIT_INTERRUPTED",
     "EXIT_OK",
     "EXIT_TERMINATED",
     "ArgumentParser",
     "CliError",
+    "Terminated",
     "UsageError",
+    "exit_status",
     "finite",
     "one_line",
+    "plain",
     "positive_int",
     "sign",
     "wrap_angle",
@@ -52,8 +57,85 @@ EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
 #: Interrupted by SIGINT (Ctrl-C), 128 + 2.
 EXIT_INTERRUPTED = 130
-#: Stopped by SIGTERM (``sweep``), 128 + 15.
+#: Stopped by SIGTERM, 128 + 15.
 EXIT_TERMINATED = 143
+#: Stopped by SIGHUP (the terminal closed), 128 + 1.
+EXIT_HANGUP = 129
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised where Ctrl-C raises KeyboardInterrupt, so it is handled the same way.
+
+    Parameters
+    ----------
+    signum : int
+        The signal's number.
+    """
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = int(signum)
+
+    @property
+    def status(self) -> int:
+        """The exit status, 128 + the signal's number."""
+        return 128 + self.signum
+
+    @property
+    def what(self) -> str:
+        """``"terminated (SIGTERM)"``: the word the one-line report uses."""
+        import signal
+
+        try:
+            name = signal.Signals(self.signum).name
+        except ValueError:
+            name = f"signal {self.signum}"
+        return f"terminated ({name})"
+
+
+def exit_status(exc: BaseException) -> int:
+    """The exit status of an interrupt: 128 + signum for :class:`Terminated`, else :data:`EXIT_INTERRUPTED`.
+
+    Parameters
+    ----------
+    exc : BaseException
+        A KeyboardInterrupt (Ctrl-C) or a :class:`Terminated`.
+
+    Returns
+    -------
+    int
+    """
+    return exc.status if isinstance(exc, Terminated) else EXIT_INTERRUPTED
+
+
+def plain(x) -> str:
+    """A number as a message prints it: the shortest text that reads back as the same float.
+
+    ``2.0000000001`` stays ``2.0000000001`` (so a value just past a bound
+    shows why it was refused), ``2.0`` is ``2``, numpy scalars print as plain
+    numbers (never ``np.float64(nan)``), and ``nan``/``inf``/``-inf`` as such.
+
+    Parameters
+    ----------
+    x : float, int, numpy scalar or str
+        The value; anything that is not a number is returned as ``str(x)``.
+
+    Returns
+    -------
+    str
+    """
+    if isinstance(x, bool) or type(x).__name__ in ("bool_", "bool"):
+        return str(bool(x)).lower()
+    try:
+        f = float(x)
+    except (TypeError, ValueError, OverflowError):
+        return str(x)
+    if isinstance(x, int) or (hasattr(x, "dtype") and getattr(x.dtype, "kind", "") in "iu"):
+        return str(int(x))
+    if not math.isfinite(f):
+        return repr(f)
+    text = repr(f)
+    return text[:-2] if text.endswith(".0") else text
 
 
 class CliError(Exception):
@@ -77,6 +159,11 @@ class ArgumentParser(argparse.ArgumentParser):
     raises :class:`UsageError` with one line.  Subparsers made by
     ``add_subparsers().add_parser`` are of this class too.
 
+    A single-valued option (``store``, ``store_const``, ``store_true``,
+    ``store_false``) given twice, or two options that set the same value
+    (``--plots all --no-plots``), is refused: the first would have no effect.
+    Repeatable options (``append``) are not affected.
+
     Parameters
     ----------
     *args, **kwargs
@@ -86,6 +173,27 @@ class ArgumentParser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
+        for name, base in _ONCE_ACTIONS.items():  # a setting given twice: the first would have no effect
+            self.register("action", name, base)
+
+    def parse_known_args(self, args=None, namespace=None):
+        """As argparse's, without the bookkeeping of which options were given (see :class:`ArgumentParser`).
+
+        Parameters
+        ----------
+        args : list of str, optional
+            The words to parse; default ``sys.argv[1:]``.
+        namespace : argparse.Namespace, optional
+            Where to put the values.
+
+        Returns
+        -------
+        (argparse.Namespace, list of str)
+            The values, and the words not parsed.
+        """
+        ns, rest = super().parse_known_args(args, namespace)
+        ns.__dict__.pop(_GIVEN, None)
+        return ns, rest
 
     def error(self, message):
         """Raise :class:`UsageError` (``"PROG: error: MESSAGE"``) instead of exiting.
@@ -96,6 +204,36 @@ class ArgumentParser(argparse.ArgumentParser):
             argparse's complaint, raised as one line instead of printed with the usage.
         """
         raise UsageError(f"{self.prog}: error: {message}")
+
+
+#: The namespace attribute where the options given so far are noted (removed once parsed).
+_GIVEN = "_options_given"
+
+
+def _once(base):
+    class Once(base):
+        def __call__(self, parser, namespace, values, option_string=None):
+            if option_string is not None:
+                given = namespace.__dict__.setdefault(_GIVEN, {})
+                first = given.get(self.dest)
+                if first is not None:
+                    what = f"{option_string} is given twice" if first == option_string else f"{first} and {option_string} both set {self.dest.replace('_', '-')}"
+                    once = "give it once" if first == option_string else "give one of them"
+                    parser.error(f"{what}; {once} (the first would have no effect)")
+                given[self.dest] = option_string
+            super().__call__(parser, namespace, values, option_string)
+
+    Once.__name__ = f"Once{base.__name__}"
+    return Once
+
+
+_ONCE_ACTIONS = {
+    None: _once(argparse._StoreAction),
+    "store": _once(argparse._StoreAction),
+    "store_const": _once(argparse._StoreConstAction),
+    "store_true": _once(argparse._StoreTrueAction),
+    "store_false": _once(argparse._StoreFalseAction),
+}
 
 
 def finite(name, lo=None, hi=None, unit=""):
@@ -236,8 +374,14 @@ def one_line(exc) -> str:
     Returns
     -------
     str
-        Its text with every run of whitespace (newlines too) made one space;
-        the exception's class name if that is empty.
+        Its text with every run of whitespace (newlines too) made one space,
+        and numpy's scalar reprs (``np.float64(nan)``, ``np.True_``) made
+        plain numbers (``nan``, ``True``); the exception's class name if that
+        is empty.
     """
-    text = " ".join(str(exc).split())
+    text = " ".join(_NUMPY_SCALAR.sub(lambda m: m.group(1) if m.group(1) is not None else m.group(2), str(exc)).split())
     return text or type(exc).__name__
+
+
+#: ``np.float64(nan)``, ``np.int64(3)``, ``np.True_``: numpy's repr of a scalar, as it leaks into a message through ``{x!r}``.
+_NUMPY_SCALAR = re.compile(r"(?<![\w.])(?:np|numpy)\.(?:float|int|uint|complex|longdouble|bool_?)\d*\(([^()]*)\)|(?<![\w.])(?:np|numpy)\.(True|False)_(?!\w)")

@@ -10,15 +10,21 @@ independent forward kinematics, Drake's ``MultibodyPlant`` loaded from
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 
 from diagrams.arm.seven_dof import pose_kinematics as fk
 from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
 from diagrams.arm.seven_dof.geometry import TOOL_LENGTH_M
-from diagrams.cli.arguments import wrap_intervals
+from diagrams.arm.parameters import NASA_ARM
+from diagrams.cli.arguments import CliError, plain, wrap_intervals
 
-__all__ = ["drake_pose_errors", "run"]
+__all__ = ["FAR_M", "drake_pose_errors", "run"]
+
+#: A tip farther than this from the shoulder (m) is refused before the wrist centre is computed: far beyond
+#: the reach (L1 + L2 + the tool, 2.2 m), where the squares of the kinematics could overflow to "distance inf".
+FAR_M = 1e6
 
 
 def drake_pose_errors(q_list, p_target, R_target):
@@ -65,10 +71,18 @@ def run(args) -> int:
 
     Raises
     ------
+    CliError
+        A tip farther from the shoulder than :data:`FAR_M`.
     ValueError
         An unreachable wrist centre, with one line.
     """
     p = np.array(args.tip, dtype=float)
+    reach = NASA_ARM.L1_m + NASA_ARM.L2_m + TOOL_LENGTH_M  # no tool frame lies farther from the shoulder
+    if math.hypot(*p) > FAR_M:  # refused here, before the wrist centre's squares overflow to "distance inf"
+        raise CliError(
+            f"--tip {' '.join(plain(x) for x in p)} is at distance {plain(math.hypot(*p))} m from the shoulder; "
+            f"the full arm's tool frame reaches at most {plain(reach)} m"
+        )
     rpy = np.array(args.rpy if args.rpy is not None else (0.0, 0.0, 0.0), dtype=float)
     R = fk.rpy_to_rotation(rpy)
     sols = fk.all_solutions(p, R, args.orbit_angle)  # raises for an unreachable wrist centre

@@ -15,13 +15,59 @@ tip raises ``ValueError`` with one line (exit status 2).
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 
 from diagrams.arm import kinematics as kin
-from diagrams.cli.arguments import CliError, wrap_angle, wrap_intervals
+from diagrams.arm.parameters import NASA_ARM
+from diagrams.cli.arguments import CliError, plain, wrap_angle, wrap_intervals
 
-__all__ = ["run"]
+__all__ = ["check_tip", "run"]
+
+
+def check_tip(tip, flag: str = "--tip"):
+    """The tip as an array, or a one-line refusal if it is out of the positioning arm's reach.
+
+    The distance is computed without overflow (``math.hypot``: a coordinate
+    of 1e308 gives 1.7e308 m, not inf, and no numpy warning), and the
+    refusal prints it and the reachable range with every digit they need
+    (:func:`~diagrams.cli.arguments.plain`: 2.0000000001 m, not 2 m), so it
+    shows why the tip was refused.  Which tips are refused is
+    :func:`diagrams.arm.kinematics.orbit_angle_limits`'s rule, unchanged.
+
+    Parameters
+    ----------
+    tip : sequence of 3 float
+        X, Y, Z (m), finite (the parser's ``finite`` type).
+    flag : str, optional
+        The option named in the refusal.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``tip`` as a float array of shape (3,).
+
+    Raises
+    ------
+    CliError
+        The tip lies outside ``[|L1 − L2|, L1 + L2]`` from the shoulder
+        (beyond the kinematics' tolerance).
+    """
+    p = np.array(tip, dtype=float)
+    r = math.hypot(*p)  # no overflow: 1e308 in each coordinate is 1.7e308 m
+    L1, L2 = NASA_ARM.L1_m, NASA_ARM.L2_m
+    try:
+        if r > 2.0 * (L1 + L2):  # far out of reach (and the kinematics' squares could overflow)
+            raise kin.UnreachableError(r)
+        with np.errstate(all="ignore"):
+            kin.orbit_angle_limits(p)
+    except kin.UnreachableError:
+        raise CliError(
+            f"{flag} {' '.join(plain(x) for x in p)} is at distance {plain(r)} m from the shoulder; "
+            f"reachable distances are [{plain(abs(L1 - L2))}, {plain(L1 + L2)}] m"
+        ) from None
+    return p
 
 
 def run(args) -> int:
@@ -50,7 +96,7 @@ def run(args) -> int:
         return full_ik_command.run(args)
     if args.rpy is not None:
         raise CliError(f"--rpy {' '.join(f'{a:g}' for a in args.rpy)} needs --arm full; the positioning arm places only the tip")
-    p = np.array(args.tip)
+    p = check_tip(args.tip)
     theta3 = wrap_angle(args.orbit_angle)
     limits = kin.orbit_angle_limits(p)
     sols = kin.all_solutions(p, theta3)

@@ -14,6 +14,14 @@ Exit statuses (:mod:`diagrams.cli.arguments`)
 3    the simulation diverged: one line saying when, with a hint; no file written
 130  interrupted (SIGINT, Ctrl-C): one line; no partial file, and a previous
      run's files in the output folder are left intact
+129  stopped by SIGHUP, 143 by SIGTERM: handled as SIGINT is (one line, no
+     partial file, the previous files intact); ``sweep`` keeps its finished runs
+
+A signal that is ignored when the program starts (SIGINT in a background job,
+SIGHUP under ``nohup``) stays ignored.  Warnings that numpy raises along the
+way (``RuntimeWarning: overflow``) are held until the command ends: printed
+then, one line each, after a successful run, and dropped when the command is
+refused, so that the refusal is the only line.
 """
 
 from __future__ import annotations
@@ -24,7 +32,7 @@ import sys
 import threading
 import warnings
 
-from diagrams.cli.arguments import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, CliError, UsageError, one_line
+from diagrams.cli.arguments import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_HANGUP, EXIT_INTERRUPTED, EXIT_TERMINATED, CliError, Terminated, UsageError, exit_status, one_line
 from diagrams.cli.parser import build_parser
 from diagrams.plots import plot_worker
 
@@ -116,9 +124,31 @@ class _project_warnings_to_stderr:
                 print(f"{self.command}: warning: {text}", file=sys.stderr, flush=True)
 
         warnings.showwarning = show
+        self.held = held = []
+        self._show_other = previous
+
+        def hold(message, category, filename, lineno, file=None, line=None):
+            if issubclass(category, SingularPathWarning):
+                return show(message, category, filename, lineno, file, line)
+            held.append((message, category, filename, lineno, file, line))
+
+        warnings.showwarning = hold  # the others: held until the command ends (release / drop)
         return self
 
+    def release(self) -> None:
+        """Print the held warnings, each distinct one once, as one line on stderr."""
+        seen = set()
+        for message, category, *_ in self.held:
+            text = f"{category.__name__}: {one_line(message)}"
+            if text not in seen:
+                seen.add(text)
+                print(f"{self.command}: warning: {text}", file=sys.stderr, flush=True)
+        self.held.clear()
+
     def __exit__(self, *exc):
+        if exc[0] is None:
+            self.release()
+        self.held.clear()  # a refused or failed command: its error line is the only line
         return self._ctx.__exit__(*exc)
 
 
@@ -130,8 +160,9 @@ def run() -> None:
     second SIGINT during the interpreter's shutdown.
     """
     status = main()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if status == EXIT_INTERRUPTED:
+    for signum in _SIGNALS:
+        signal.signal(signum, signal.SIG_IGN)
+    if status in (EXIT_INTERRUPTED, EXIT_TERMINATED, EXIT_HANGUP):
         # Measured: about 1 interrupted run in 14 printed its line and then died of
         # SIGINT (status -2) in the interpreter's shutdown; with os._exit, 0 in 28.
         # The likely cause is CPython's "unhandled KeyboardInterrupt" flag, which a
@@ -177,17 +208,20 @@ def main(argv=None) -> int:
         args.plot_worker, early = early, None  # simulate_command.run owns it now
         with _project_warnings_to_stderr(command):
             return module.run(args)
-    except KeyboardInterrupt:
-        print(f"{command}: interrupted; nothing was written", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as exc:
+        what = exc.what if isinstance(exc, Terminated) else "interrupted"
+        print(f"{command}: {what}; nothing was written", file=sys.stderr)
+        return exit_status(exc)
     except ImportError:
         if not sigint.seen:
             raise
         # A Ctrl-C that lands while a C extension (pydrake) initialises comes out as an
         # ImportError ("initialization failed", "cannot import name ..."), not as a
         # KeyboardInterrupt; it is still the user's interrupt.
-        print(f"{command}: interrupted; nothing was written", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        exc = sigint.interrupt()
+        what = exc.what if isinstance(exc, Terminated) else "interrupted"
+        print(f"{command}: {what}; nothing was written", file=sys.stderr)
+        return exit_status(exc)
     except (CliError, ValueError) as exc:  # UnreachableError, OrbitLimitError, ScenarioError, OutputPathError
         print(f"{command}: error: {one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -213,25 +247,41 @@ def main(argv=None) -> int:
             pass
 
 
+#: The signals :func:`main` handles as Ctrl-C (SIGHUP where the platform has it).
+_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
+
+
 class _SigintSeen:
-    """Ctrl-C for :func:`main`: a KeyboardInterrupt, but never inside an import.
+    """Ctrl-C, SIGTERM and SIGHUP for :func:`main`: a KeyboardInterrupt, but never inside an import.
+
+    SIGINT raises KeyboardInterrupt; SIGTERM and SIGHUP raise
+    :class:`~diagrams.cli.arguments.Terminated` (a KeyboardInterrupt too), so
+    every ``except KeyboardInterrupt`` that cleans up (the output folder's
+    staging copy, the plot worker) does so for them as well.
 
     A SIGINT that lands while a C extension initialises (pydrake's modules, for
     the first second of a run) is caught by the extension, logged with a stack
     ("Could not initialize pydrake: KeyboardInterrupt") and turned into an
     ImportError.  So while an import is running the interrupt is held, and
-    raised as a KeyboardInterrupt at the first check (every 20 ms, SIGALRM)
-    that finds no import running.  ``seen`` also lets main() call any
-    ImportError after a SIGINT the interrupt it is.  Only in the main thread,
-    only over Python's own handler, and restored on the way out.
+    raised at the first check (every 20 ms, SIGALRM) that finds no import
+    running.  ``seen`` also lets main() call any ImportError after a signal the
+    interrupt it is.  Only in the main thread, only over Python's own handler
+    (SIGINT) or the default action (SIGTERM, SIGHUP): an ignored signal stays
+    ignored.  Restored on the way out.
     """
 
     _RECHECK_S = 0.02
 
     def __init__(self):
-        self.seen, self._previous = False, None
-        if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-            self._previous = (signal.signal(signal.SIGINT, self._handle), signal.signal(signal.SIGALRM, self._recheck))
+        self.seen, self._signum, self._previous = False, None, {}
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for signum in _SIGNALS:
+            default = signal.default_int_handler if signum == signal.SIGINT else signal.SIG_DFL
+            if signal.getsignal(signum) is default:
+                self._previous[signum] = signal.signal(signum, self._handle)
+        if self._previous:
+            self._previous[signal.SIGALRM] = signal.signal(signal.SIGALRM, self._recheck)
 
     @staticmethod
     def _importing(frame) -> bool:
@@ -241,8 +291,16 @@ class _SigintSeen:
             frame = frame.f_back
         return False
 
+    def interrupt(self) -> KeyboardInterrupt:
+        """The exception the first signal seen stands for."""
+        if self._signum is None or self._signum == signal.SIGINT:
+            return KeyboardInterrupt()
+        return Terminated(self._signum)
+
     def _handle(self, signum, frame):
         self.seen = True
+        if self._signum is None:
+            self._signum = signum
         self._raise_unless_importing(frame)
 
     def _recheck(self, signum, frame):
@@ -252,14 +310,14 @@ class _SigintSeen:
         if self._importing(frame):
             signal.setitimer(signal.ITIMER_REAL, self._RECHECK_S)  # held: look again soon
             return
-        raise KeyboardInterrupt
+        raise self.interrupt()
 
     def restore(self) -> None:
-        if self._previous is not None:
+        if self._previous:
             signal.setitimer(signal.ITIMER_REAL, 0)
-            signal.signal(signal.SIGINT, self._previous[0])
-            signal.signal(signal.SIGALRM, self._previous[1])
-            self._previous = None
+            for signum, handler in self._previous.items():
+                signal.signal(signum, handler)
+            self._previous = {}
 
 
 def _early_plot_worker(argv):

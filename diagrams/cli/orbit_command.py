@@ -27,8 +27,8 @@ import json
 import numpy as np
 
 from diagrams.arm.feasibility import check_joint_limits, feasible_sets_all_branches
-from diagrams.arm.kinematics import orbit_angle_limits
 from diagrams.arm.parameters import JOINT_NAMES
+from diagrams.cli.ik_command import check_tip
 
 __all__ = ["run"]
 
@@ -60,9 +60,8 @@ def run(args) -> int:
     int
         The exit status, 0.
     """
-    p = np.asarray(args.tip, float)
+    p = check_tip(args.tip)  # an unreachable tip: one line naming its distance and the reachable range
     limits = _limits_from_args(args.joint_limits)
-    orbit_angle_limits(p)  # an unreachable tip: one line naming its distance and the reachable range
     sets = feasible_sets_all_branches(p, limits)
     out = {
         "tip": p.tolist(),

@@ -7,7 +7,13 @@
 
 The output folder is checked, locked and staged before any work and swapped in
 whole at the end (:mod:`diagrams.outputs.output_dir`), so a refused, diverged
-or interrupted run writes nothing.  ``overview.png`` is drawn by a second
+or interrupted (SIGINT, SIGTERM, SIGHUP) run writes nothing.  An ``--html``
+file inside ``--output`` is written into the staged folder and arrives with it
+(written there directly, the swap would replace it); one elsewhere is written
+atomically in its own place.  Harm the run did (the arm inside an obstacle, a joint
+past its limit) is a warning line on stderr and an entry
+of ``warnings`` in ``summary.json`` (:func:`run_warnings`); the exit status
+stays 0.  ``overview.png`` is drawn by a second
 process (:mod:`diagrams.plots.plot_worker`) that :func:`diagrams.cli.main.main`
 starts before this module is imported; this process draws only what that
 worker did not.
@@ -16,6 +22,7 @@ worker did not.
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -23,17 +30,17 @@ from pathlib import Path
 import numpy as np
 
 from diagrams.arm.parameters import EFFORT_LIMIT_NM
-from diagrams.cli.arguments import EXIT_INTERRUPTED, CliError
+from diagrams.cli.arguments import CliError, exit_status, plain
 from diagrams.config.scenario import read_scenario_source
 from diagrams.simulation.validation import scenario_from_yaml
-from diagrams.outputs.output_dir import OutputDir, atomic_write_text, check_output_file
+from diagrams.outputs.output_dir import OutputDir, OutputPathError, atomic_write_text, check_output_file, check_output_path
 from diagrams.outputs.provenance import provenance
 from diagrams.plots import plot_worker
 from diagrams.plots.plot_choice import wants_redundancy_plot
 from diagrams.studies.tasks import run_task
 from diagrams.simulation.preflight import check_work
 
-__all__ = ["run"]
+__all__ = ["run", "run_warnings"]
 
 
 def _progress_printer(stream):
@@ -66,6 +73,52 @@ def _resolved_line(scenario) -> str:
     return f"T = {scenario.duration_s:g} s, simulated {scenario.sim_time:g} s, {poles}, {scheme}, {gains}{payload}"
 
 
+def run_warnings(summary: dict) -> list:
+    """What a finished run did that the user should hear about, one sentence each.
+
+    Parameters
+    ----------
+    summary : dict
+        The run's summary (``SimulationResult.summary()``): ``min_clearance_m``
+        (None without obstacles) and ``max_joint_limit_violation_rad``.
+
+    Returns
+    -------
+    list of str
+        Empty for a clean run; else, in this order: the arm entered an
+        obstacle (smallest clearance < 0 m; 0 is touching, not entering), a
+        joint went past its limit (violation > 0 rad).  A saturated torque is
+        not here: the summary's ``saturated`` and the table's own warning line
+        report it.
+    """
+    out = []
+    clearance = summary.get("min_clearance_m")
+    if clearance is not None and clearance < 0.0:
+        out.append(
+            f"the arm entered an obstacle: its smallest clearance was {plain(clearance)} m "
+            "(redundancy.scheme planned_orbit plans θ3 around obstacles)"
+        )
+    violation = summary.get("max_joint_limit_violation_rad") or 0.0
+    if violation > 0.0:
+        out.append(f"a joint went past its limit, by up to {plain(violation)} rad")
+    return out
+
+
+def _html_target(html, target):
+    """Check ``--html`` before any work: a file inside ``target`` is checked by name only (it is staged)."""
+    if html is None:
+        return None
+    final, root = Path(os.path.abspath(html)), Path(os.path.abspath(target))
+    if final == root or root in final.parents:
+        check_output_path(html, "--html")
+        if final == root:
+            raise OutputPathError(f"--html {html!r} is the --output folder itself; give a file path")
+        if str(html).endswith(os.sep):
+            raise OutputPathError(f"--html {html!r} names a folder; give a file path")
+        return Path(html)
+    return check_output_file(html, "--html")
+
+
 def _title(name, scenario, overrides) -> str:
     head = name + (f" with {', '.join(overrides)}" if overrides else "")
     return f"{head}\n{_resolved_line(scenario)}"
@@ -82,7 +135,8 @@ def run(args) -> int:
     Returns
     -------
     int
-        The exit status: 0, or 130 when interrupted after the files were complete.
+        The exit status: 0, or 130 (SIGINT) / 128 + signum (SIGTERM, SIGHUP)
+        when stopped after the files were complete.
     """
     # overview.png is drawn by a second process that imports matplotlib while this one
     # imports pydrake and simulates (diagrams.plots.plot_worker); started first.
@@ -106,9 +160,11 @@ def _simulate(args, worker) -> int:
     if args.wait is not None and not args.meshcat:
         raise CliError("--wait needs --meshcat")
     check_work(scenario, allow_long=args.allow_long)
-    html = check_output_file(args.html, "--html") if args.html else None
-    target = Path(args.output) if args.output else Path("out") / name
-    with OutputDir(target, "--output") as out:  # checked, locked and staged before any work
+    given = args.output if args.output is not None else str(Path("out") / name)  # "" is refused, not the default
+    check_output_path(given, "--output")
+    target = Path(given)
+    html = _html_target(args.html, target)
+    with OutputDir(given, "--output") as out:  # checked, locked and staged before any work
         meshcat = None
         if args.meshcat or args.html:
             from pydrake.geometry import StartMeshcat
@@ -128,7 +184,8 @@ def _simulate(args, worker) -> int:
         if worker is not None:  # it draws while the files below are written
             worker.submit(result, out.path, title)
         summary = result.summary()
-        record = {**summary, **provenance(scenario, source, overrides)}
+        harm = run_warnings(summary)
+        record = {**summary, "warnings": harm, **provenance(scenario, source, overrides)}
         atomic_write_text(out.path / "summary.json", json.dumps(record, indent=2) + "\n")
         with open(out.path / "log.npz", "wb") as f:
             result.save_npz(f)
@@ -155,20 +212,26 @@ def _simulate(args, worker) -> int:
                 plots += figures.save_contact(result, out.path, title=title)  # contact.png, with a wall only
             else:
                 plots = [overview]
-        if html is not None:
-            atomic_write_text(html, meshcat.StaticHtml())
+        if html is not None:  # inside --output: into the staged folder, so that it arrives with it
+            atomic_write_text(out.staged(html) or html, meshcat.StaticHtml())
         try:
             out.commit()
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
             if not out.committed:
                 raise
-            print(f"redundant-arm simulate: interrupted; the results in {target} are complete", file=sys.stderr)
-            return EXIT_INTERRUPTED
+            print(f"redundant-arm simulate: {_what(exc)}; the results in {target} are complete", file=sys.stderr)
+            return exit_status(exc)
     try:
+        for line in harm:
+            print(f"redundant-arm simulate: warning: {line}", file=sys.stderr, flush=True)
         return _report(args, summary, result, target, plots, html, meshcat)
-    except KeyboardInterrupt:
-        print(f"redundant-arm simulate: interrupted; the results in {target} are complete", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as exc:
+        print(f"redundant-arm simulate: {_what(exc)}; the results in {target} are complete", file=sys.stderr)
+        return exit_status(exc)
+
+
+def _what(exc) -> str:
+    return getattr(exc, "what", "interrupted")
 
 
 def _report(args, summary, result, target, plots, html, meshcat) -> int:

@@ -21,7 +21,7 @@ import signal
 import sys
 from pathlib import Path
 
-from diagrams.cli.arguments import EXIT_INTERRUPTED, EXIT_TERMINATED
+from diagrams.cli.arguments import EXIT_INTERRUPTED, EXIT_TERMINATED, Terminated, exit_status
 from diagrams.plots.sweep_plots import save_sweep_plots
 from diagrams.studies.sweeps import RESULTS_FILE, load_results, load_spec, run_sweep, software_versions
 
@@ -84,13 +84,13 @@ def cmd_sweep(args) -> int:
             n = load_results(args.output).num_rows
         except ValueError:
             n = 0
-        what = "terminated" if isinstance(exc, _Terminated) else "interrupted"
+        what = "terminated" if isinstance(exc, _Terminated) else exc.what if isinstance(exc, Terminated) else "interrupted"  # SIGHUP: main's handler
         print(
             f"redundant-arm sweep: {what}; {Path(args.output) / RESULTS_FILE} holds the {n} finished run(s); "
             "continue with --resume",
             file=sys.stderr,
         )
-        return EXIT_TERMINATED if isinstance(exc, _Terminated) else EXIT_INTERRUPTED
+        return EXIT_TERMINATED if isinstance(exc, _Terminated) else exit_status(exc)
     finally:
         signal.signal(signal.SIGTERM, previous)
     counts = ", ".join(f"{report.counts.get(k, 0)} {k}" for k in ("ok", "failed", "invalid"))

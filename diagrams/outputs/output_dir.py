@@ -11,8 +11,18 @@ A run writes every file into a fresh temporary folder beside its target
   renames leaves the old results beside the target as ``.<name>.old-XXXXXX``.
 
 A run that fails or is interrupted before the swap removes its temporary
-folder and leaves the target as it was.  SIGINT is deferred during the swap:
-it is raised once the new folder is in place.
+folder and leaves the target as it was.  SIGINT, SIGTERM and SIGHUP are
+deferred during the swap: each is delivered once the new folder is in place
+(a signal that is ignored stays ignored).  A temporary folder left by a run
+that was killed outright (SIGKILL, a power cut) is named after its process,
+``.<name>.tmp-<pid>-XXXXXX``; the next run that takes the lock removes every
+such folder whose process is gone.
+
+A target is checked before any work (:func:`check_output_path`): an empty
+path, ``.``, ``..``, ``/``, a mount point, the current folder or one that
+holds it, and a name or path longer than the file system takes
+(``PC_NAME_MAX``, ``PC_PATH_MAX``, less what the staging name adds) are each
+refused in one line.
 
 While a run holds a folder it holds an exclusive ``flock`` on the lock file
 ``.<name>.lock`` beside it; a second run that targets the same folder fails at
@@ -30,6 +40,7 @@ import ctypes
 import ctypes.util
 import errno
 import os
+import re
 import shutil
 import signal
 import tempfile
@@ -42,6 +53,7 @@ __all__ = [
     "atomic_write_bytes",
     "atomic_write_text",
     "check_output_file",
+    "check_output_path",
 ]
 
 
@@ -84,27 +96,39 @@ def _exchange(a: Path, b: Path) -> bool:
     raise OSError(err, os.strerror(err), str(b))
 
 
-@contextlib.contextmanager
-def _sigint_deferred():
-    """Hold off SIGINT during the swap; raise KeyboardInterrupt after it if one came.
+#: The signals held off during the swap (SIGHUP where the platform has it).
+_DEFERRED_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
 
-    A Python handler records the signal instead of interrupting, so the swap
-    (and the removal of the old files) completes; the interrupt is then raised
-    as usual, after the folder is in place.
+
+@contextlib.contextmanager
+def _signals_deferred():
+    """Hold off SIGINT, SIGTERM and SIGHUP during the swap; deliver the first that came after it.
+
+    A Python handler records the signal instead of acting on it, so the swap
+    (and the removal of the old files) completes; the signal is then raised
+    again with the handler that was there before (KeyboardInterrupt for
+    SIGINT, :class:`diagrams.cli.arguments.Terminated` under the command
+    line, or the default action).  A signal that is ignored stays ignored,
+    and one whose handler Python did not install is left alone.
     """
     import threading
 
     if threading.current_thread() is not threading.main_thread():  # handlers live in the main thread
         yield
         return
-    caught = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    caught, previous = [], {}
+    for signum in _DEFERRED_SIGNALS:
+        handler = signal.getsignal(signum)
+        if handler is signal.SIG_IGN or handler is None:
+            continue
+        previous[signum] = signal.signal(signum, lambda signum, frame: caught.append(signum))
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
     if caught:
-        raise KeyboardInterrupt
+        signal.raise_signal(caught[0])
 
 
 class OutputDir:
@@ -132,6 +156,7 @@ class OutputDir:
     """
 
     def __init__(self, target, flag: str = "--output"):
+        self.given = target  #: as given: "" is refused, not read as "."
         self.target = Path(target)
         self.flag = flag
         self.path: Path | None = None
@@ -154,25 +179,26 @@ class OutputDir:
         Raises
         ------
         OutputPathError
-            The target is a file, a file lies on the way to it, or its parent
-            cannot be created or written in.
+            The target is refused by :func:`check_output_path`, is a file, a
+            file lies on the way to it, or its parent cannot be created or
+            written in.
         OutputBusyError
             Another run holds the target's lock.
         """
-        t = self.target
+        t = self.target = check_output_path(self.given, self.flag, staging=_STAGING_DIR_CHARS, reserve=_CONTENT_CHARS)
         if t.exists() and not t.is_dir():
-            raise OutputPathError(f"{self.flag} {str(t)!r} exists and is not a folder; give a folder path")
+            raise OutputPathError(f"{self.flag} {_shown(t)} exists and is not a folder; give a folder path")
         parent = t.absolute().parent
         _check_no_file_on_the_way(parent, self.flag, t)
         try:
             parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise OutputPathError(f"{self.flag} {str(t)!r}: cannot create its parent folder ({_describe(exc)})") from None
+            raise OutputPathError(f"{self.flag} {_shown(t)}: cannot create its parent folder ({_describe(exc)})") from None
         lock = parent / f".{t.name}.lock"
         try:
             fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
-            raise OutputPathError(f"{self.flag} {str(t)!r}: cannot write in {str(parent)!r} ({_describe(exc)})") from None
+            raise OutputPathError(f"{self.flag} {_shown(t)}: cannot write in {_shown(parent)} ({_describe(exc)})") from None
         try:
             import fcntl
 
@@ -180,24 +206,25 @@ class OutputDir:
         except BlockingIOError:
             os.close(fd)
             raise OutputBusyError(
-                f"{self.flag} {str(t)!r} is in use by another run; wait for it to finish or choose another folder"
+                f"{self.flag} {_shown(t)} is in use by another run; wait for it to finish or choose another folder"
             ) from None
         except ImportError:  # pragma: no cover - non-POSIX: no lock
             pass
         self._lock_fd = fd
         try:
-            self.path = Path(tempfile.mkdtemp(prefix=f".{t.name}.tmp-", dir=parent))
+            _remove_stale_staging(parent, t.name)  # under the lock: no live run of ours writes them
+            self.path = Path(tempfile.mkdtemp(prefix=f".{t.name}.tmp-{os.getpid()}-", dir=parent))
             os.chmod(self.path, 0o777 & ~_umask())  # mkdtemp makes it 0700
         except OSError as exc:
             self._release()
-            raise OutputPathError(f"{self.flag} {str(t)!r}: cannot write in {str(parent)!r} ({_describe(exc)})") from None
+            raise OutputPathError(f"{self.flag} {_shown(t)}: cannot write in {_shown(parent)} ({_describe(exc)})") from None
         return self
 
     def commit(self) -> None:
         """Swap the written folder into place (atomically where the OS allows)."""
         if self.path is None or self.committed:
             raise RuntimeError("OutputDir.commit() needs an open, uncommitted folder")
-        with _sigint_deferred():
+        with _signals_deferred():
             t = self.target
             if t.is_dir() and _exchange(self.path, t):
                 shutil.rmtree(self.path, ignore_errors=True)  # now holds the previous results
@@ -209,6 +236,42 @@ class OutputDir:
             else:
                 os.rename(self.path, t)
             self.committed = True
+
+    def staged(self, path) -> Path | None:
+        """Where a file meant for inside the target is written before the swap, or None if it lies outside.
+
+        A file the run writes at ``path`` inside the target (``--html
+        out/run/replay.html`` with ``--output out/run``) would be replaced by
+        the swap; written at the returned place in :attr:`path` instead, it
+        arrives with the folder.  Its folders there are created.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file's final place.
+
+        Returns
+        -------
+        pathlib.Path or None
+            Its place in the temporary folder, or None if ``path`` is not
+            inside the target.
+
+        Raises
+        ------
+        OutputPathError
+            ``path`` is the target itself.
+        """
+        if self.path is None:
+            raise RuntimeError("OutputDir.staged() needs an open folder")
+        final = Path(os.path.abspath(path))
+        root = Path(os.path.abspath(self.target))
+        if final == root:
+            raise OutputPathError(f"{_shown(path)} is the {self.flag} folder itself; give a file path")
+        if root not in final.parents:
+            return None
+        inside = self.path / final.relative_to(root)
+        inside.parent.mkdir(parents=True, exist_ok=True)
+        return inside
 
     def discard(self) -> None:
         """Remove the temporary folder (no effect after :meth:`commit`)."""
@@ -236,8 +299,148 @@ def _check_no_file_on_the_way(folder: Path, flag: str, given) -> None:
     for ancestor in [folder, *folder.parents]:
         if ancestor.exists():
             if not ancestor.is_dir():
-                raise OutputPathError(f"{flag} {str(given)!r}: {str(ancestor)!r} is a file, not a folder")
+                raise OutputPathError(f"{flag} {_shown(given)}: {_shown(ancestor)} is a file, not a folder")
             return
+
+
+#: Characters the staging folder's name adds to the target's: ``.`` + name + ``.tmp-`` + pid (<= 10) + ``-`` + 8 random.
+_STAGING_DIR_CHARS = 1 + 5 + 10 + 1 + 8
+#: Path bytes kept for the files an output folder holds (``/summary.json``, ``/plots/overview.png``).
+_CONTENT_CHARS = 64
+#: Characters the temporary file's name adds to a single file's: ``.`` + name + ``.`` + 8 random + ``.tmp``.
+_STAGING_FILE_CHARS = 1 + 1 + 8 + 4
+#: The longest path shown whole in a message; a longer one is shortened in its middle.
+_SHOWN_CHARS = 80
+
+
+def _shown(path) -> str:
+    """``path`` quoted for a message, its middle elided past :data:`_SHOWN_CHARS` characters."""
+    text = str(path)
+    if len(text) > _SHOWN_CHARS:
+        text = f"{text[:40]}...{text[-30:]} ({len(text)} characters)"
+    return repr(text)
+
+
+def _limit(folder: Path, name: str, default: int) -> int:
+    """``os.pathconf`` of the nearest existing folder at or above ``folder``, or ``default``."""
+    for ancestor in [folder, *folder.parents]:
+        try:
+            if not ancestor.is_dir():
+                continue
+            return int(os.pathconf(ancestor, name))
+        except (OSError, ValueError, AttributeError):  # a name too long to look up: try its parent
+            continue
+    return default
+
+
+def check_output_path(path, flag: str, staging: int = 0, reserve: int = 0) -> Path:
+    """Refuse, before any work, an output path that cannot be swapped into place or named.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The output folder or file.
+    flag : str
+        The option name used in error messages, e.g. ``"--output"``.
+    staging : int, optional
+        How many characters the staging name beside it adds to its name
+        (``.NAME.tmp-PID-XXXXXXXX``): the name must leave room for them.
+    reserve : int, optional
+        How many more bytes of path the files written inside it need
+        (``/summary.json``, ...).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path`` as a path.
+
+    Raises
+    ------
+    OutputPathError
+        ``path`` is empty; names ``.``, ``..`` or the root (no name of its own
+        to stage beside); is a mount point, the current folder or a folder
+        that holds it (its swap would fail, or pull the folder from under the
+        run); holds a NUL; or its name (in bytes, with ``staging`` added) is
+        longer than the file system's ``PC_NAME_MAX`` (any folder name on
+        the way too), or its absolute path (with ``staging``, ``reserve`` and
+        the terminating NUL) longer than ``PC_PATH_MAX``.
+    """
+    text = os.fspath(path) if not isinstance(path, Path) else str(path)
+    if text == "":
+        raise OutputPathError(f"{flag} is empty; give a path, e.g. out/run")
+    if "\0" in text:
+        raise OutputPathError(f"{flag} {_shown(text)} holds a NUL character")
+    p = Path(text)
+    absolute = Path(os.path.abspath(text))
+    if p.name in ("", ".", "..") or absolute == absolute.parent:
+        raise OutputPathError(
+            f"{flag} {_shown(text)} names {'the root' if absolute == absolute.parent else 'a folder by . or ..'}, "
+            "which cannot be replaced whole; give a folder of its own, e.g. out/run"
+        )
+    name_max = _limit(absolute.parent, "PC_NAME_MAX", 255)
+    for part in absolute.parts[1:-1]:
+        if len(os.fsencode(part)) > name_max:
+            raise OutputPathError(f"{flag} {_shown(text)}: the folder name {_shown(part)} is longer than the file system's {name_max} bytes")
+    name_bytes = len(os.fsencode(absolute.name))
+    if name_bytes + staging > name_max:
+        raise OutputPathError(
+            f"{flag} {_shown(text)}: its name is {name_bytes} bytes; at most {name_max - staging} are allowed here "
+            f"(the file system's {name_max}, less {staging} for the temporary name beside it)"
+        )
+    path_bytes = len(os.fsencode(str(absolute)))
+    path_max = _limit(absolute.parent, "PC_PATH_MAX", 4096)
+    if path_bytes + staging + reserve + 1 > path_max:  # + 1: the NUL that PC_PATH_MAX counts
+        raise OutputPathError(
+            f"{flag} {_shown(text)}: its absolute path is {path_bytes} bytes; at most {path_max - staging - reserve - 1} "
+            f"are allowed here (the file system's {path_max}, less the temporary name and the files inside)"
+        )
+    try:
+        cwd = Path(os.getcwd())
+    except OSError:
+        cwd = None
+    if cwd is not None and (absolute == cwd or absolute in cwd.parents):
+        raise OutputPathError(f"{flag} {_shown(text)} is the current folder or holds it; it cannot be replaced whole; give a folder below it")
+    if os.path.ismount(absolute):
+        raise OutputPathError(f"{flag} {_shown(text)} is a mount point, which cannot be replaced whole; give a folder inside it")
+    return p
+
+
+_STAGING_NAME = re.compile(r"\.tmp-(\d+)-")
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return True
+
+
+def _remove_stale_staging(parent: Path, name: str) -> list:
+    """Remove ``.<name>.tmp-*`` folders left in ``parent`` by runs whose process is gone; return them.
+
+    Called with the target's lock held, so no live run is writing one; a
+    folder whose process still exists (another program's, after pid reuse) is
+    kept, and one of the older, pid-less form ``.<name>.tmp-XXXXXX`` is
+    removed.
+    """
+    removed = []
+    prefix = f".{name}.tmp-"
+    try:
+        entries = list(os.scandir(parent))
+    except OSError:
+        return removed
+    for entry in entries:
+        if not entry.name.startswith(prefix) or not entry.is_dir(follow_symlinks=False):
+            continue
+        m = _STAGING_NAME.match(entry.name[len(name) + 1 :])
+        if m is not None and _process_alive(int(m.group(1))):
+            continue
+        shutil.rmtree(entry.path, ignore_errors=True)
+        removed.append(Path(entry.path))
+    return removed
 
 
 def check_output_file(path, flag: str) -> Path:
@@ -261,14 +464,15 @@ def check_output_file(path, flag: str) -> Path:
     Raises
     ------
     OutputPathError
-        ``path`` is or names a folder, a file lies on the way to it, or its
-        folder cannot be written in.
+        ``path`` is refused by :func:`check_output_path`, is or names a
+        folder, a file lies on the way to it, or its folder cannot be written
+        in.
     """
-    p = Path(path)
+    if str(path).endswith(os.sep) and str(path) != os.sep:
+        raise OutputPathError(f"{flag} {_shown(path)} names a folder; give a file path")
+    p = check_output_path(path, flag, staging=_STAGING_FILE_CHARS)
     if p.is_dir():
-        raise OutputPathError(f"{flag} {str(p)!r} is a folder; give a file path")
-    if str(path).endswith(os.sep):
-        raise OutputPathError(f"{flag} {str(path)!r} names a folder; give a file path")
+        raise OutputPathError(f"{flag} {_shown(p)} is a folder; give a file path")
     _check_no_file_on_the_way(p.absolute().parent, flag, path)
     try:
         p.absolute().parent.mkdir(parents=True, exist_ok=True)
@@ -276,7 +480,7 @@ def check_output_file(path, flag: str) -> Path:
         os.close(fd)
         os.unlink(tmp)
     except OSError as exc:
-        raise OutputPathError(f"{flag} {str(p)!r}: cannot write there ({_describe(exc)})") from None
+        raise OutputPathError(f"{flag} {_shown(p)}: cannot write there ({_describe(exc)})") from None
     return p
 
 

@@ -8,14 +8,18 @@ import pytest
 from diagrams.cli.arguments import (
     EXIT_BAD_INPUT,
     EXIT_DIVERGED,
+    EXIT_HANGUP,
     EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_TERMINATED,
     ArgumentParser,
     CliError,
+    Terminated,
     UsageError,
+    exit_status,
     finite,
     one_line,
+    plain,
     positive_int,
     sign,
     wrap_angle,
@@ -148,3 +152,106 @@ def test_the_parser_raises_one_line_instead_of_exiting(capsys):
     assert str(exc.value).startswith("prog: error: argument command: invalid choice: 'stop'")
     assert capsys.readouterr().err == ""  # no usage printed
     assert ap.parse_args(["go", "--tip", "-1e-3", "0", "-2"]).tip == [-1e-3, 0.0, -2.0]
+
+
+def test_one_line_prints_numpy_scalars_as_plain_numbers():
+    import numpy as np
+
+    text = f"got {np.float64(np.nan)!r}, {np.float64(2.5)!r}, {np.int64(-3)!r}, {np.float32(1.5)!r} and {np.True_!r}"
+    assert one_line(ValueError(text)) == "got nan, 2.5, -3, 1.5 and True"
+    assert one_line("np.float64 is a type; my.np.float64x(1) stays") == "np.float64 is a type; my.np.float64x(1) stays"
+
+
+# --------------------------------------------------------------------------- #
+# plain: numbers in messages
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize(
+    "value, text",
+    [
+        (2.0000000001, "2.0000000001"),  # enough digits to show it is past 2
+        (2.0, "2"),
+        (0.1, "0.1"),
+        (-0.5, "-0.5"),
+        (1e308, "1e+308"),
+        (1.7320508075688772e308, "1.7320508075688772e+308"),
+        (float("nan"), "nan"),
+        (float("inf"), "inf"),
+        (-float("inf"), "-inf"),
+        (3, "3"),
+        (10**20, "100000000000000000000"),
+        ("abc", "abc"),
+        (True, "true"),
+    ],
+)
+def test_plain_is_the_shortest_text_that_reads_back(value, text):
+    assert plain(value) == text
+    if isinstance(value, float) and math.isfinite(value):
+        assert float(plain(value)) == value
+
+
+def test_plain_prints_numpy_scalars_as_python_numbers():
+    import numpy as np
+
+    assert [plain(x) for x in (np.float64(np.nan), np.float64(2.0000000001), np.int64(7), np.float32(0.5), np.bool_(False))] == [
+        "nan",
+        "2.0000000001",
+        "7",
+        "0.5",
+        "false",
+    ]
+
+
+# --------------------------------------------------------------------------- #
+# Terminated, exit_status
+# --------------------------------------------------------------------------- #
+def test_terminated_is_a_keyboard_interrupt_with_status_128_plus_signum():
+    import signal
+
+    t = Terminated(signal.SIGTERM)
+    assert isinstance(t, KeyboardInterrupt)
+    assert (t.signum, t.status, t.what) == (15, 143, "terminated (SIGTERM)")
+    assert (Terminated(signal.SIGHUP).status, Terminated(signal.SIGHUP).what) == (EXIT_HANGUP, "terminated (SIGHUP)") == (129, "terminated (SIGHUP)")
+    assert exit_status(t) == EXIT_TERMINATED
+    assert exit_status(KeyboardInterrupt()) == EXIT_INTERRUPTED == 130
+
+
+# --------------------------------------------------------------------------- #
+# A single-valued option given twice: refused, the first would have no effect
+# --------------------------------------------------------------------------- #
+def _once_parser():
+    ap = ArgumentParser(prog="prog")
+    sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("go")
+    p.add_argument("--plots", choices=("a", "b", "none"), default="a")
+    p.add_argument("--no-plots", dest="plots", action="store_const", const="none")
+    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--loud", dest="quiet", action="store_false")
+    p.add_argument("--set", action="append", default=[])
+    p.add_argument("name", nargs="?")
+    return ap
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--plots", "b", "--no-plots"], "--plots and --no-plots both set plots; give one of them"),
+        (["--no-plots", "--plots", "b"], "--no-plots and --plots both set plots; give one of them"),
+        (["--plots", "a", "--plots", "b"], "--plots is given twice; give it once"),
+        (["--plots", "a", "--plots", "a"], "--plots is given twice; give it once"),
+        (["--no-plots", "--no-plots"], "--no-plots is given twice; give it once"),
+        (["--quiet", "--quiet"], "--quiet is given twice; give it once"),
+        (["--quiet", "--loud"], "--quiet and --loud both set quiet; give one of them"),
+    ],
+)
+def test_a_setting_given_twice_is_refused_in_one_line(argv, message):
+    with pytest.raises(UsageError) as exc:
+        _once_parser().parse_args(["go", *argv])
+    assert str(exc.value) == f"prog go: error: {message} (the first would have no effect)"
+
+
+def test_repeatable_options_and_single_ones_given_once_are_parsed_as_before():
+    ns = _once_parser().parse_args(["go", "--set", "a=1", "--set", "b=2", "--no-plots", "--quiet", "x"])
+    assert vars(ns) == {"command": "go", "plots": "none", "quiet": True, "set": ["a=1", "b=2"], "name": "x"}  # no bookkeeping left
+    assert vars(_once_parser().parse_args(["go"])) == {"command": "go", "plots": "a", "quiet": False, "set": [], "name": None}
+    ns2 = _once_parser().parse_args(["go", "--plots", "b"])  # a fresh parse: nothing remembered from the last one
+    assert ns2.plots == "b"

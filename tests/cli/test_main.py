@@ -61,7 +61,8 @@ def test_simulate_writes_summary_log_and_plots(tmp_path, capsys):
     rc = main(["simulate", "--set", "sim_time_s=2", "--allow-truncated", "--plots", "all", "--output", str(tmp_path), "--quiet"])
     assert rc == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert set(summary) == SUMMARY_KEYS | PROVENANCE_KEYS
+    assert set(summary) == SUMMARY_KEYS | PROVENANCE_KEYS | {"warnings"}
+    assert summary["warnings"] == []  # a clean run: nothing to warn about
     assert len(summary["max_abs_torque_Nm"]) == 4 and len(summary["final_joint_angles_rad"]) == 4
     assert summary["gain_updates"] == 9  # t = 0, 0.25, ..., 2.0
     assert summary["sim_time_s"] == 2.0

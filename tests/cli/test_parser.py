@@ -9,6 +9,7 @@ import pytest
 
 from diagrams.cli import main as cli_main
 from diagrams.cli import parser as cli_parser
+from diagrams.cli.arguments import UsageError
 
 SUBCOMMANDS = ["simulate", "ik", "poles", "stiffness", "payload-scaling", "orbit", "teleop", "plan", "sweep", "sweep-plot", "margins"]
 
@@ -88,3 +89,27 @@ def test_a_command_imports_only_what_it_needs(argv, heavy, light):
     loaded = p.stderr.splitlines()[-1].split()
     assert loaded[0] == "loaded:", p.stderr
     assert all(m in loaded for m in heavy) and not any(m in loaded for m in light), loaded
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["simulate", "--plots", "all", "--no-plots"], "--plots and --no-plots both set plots; give one of them"),
+        (["simulate", "--no-plots", "--plots", "overview"], "--no-plots and --plots both set plots; give one of them"),
+        (["simulate", "--output", "a", "--output", "b"], "--output is given twice; give it once"),
+        (["simulate", "--scenario", "fig4", "--scenario", "fig5"], "--scenario is given twice; give it once"),
+        (["ik", "--tip", "1", "0", "0", "--tip", "0", "1", "0"], "--tip is given twice; give it once"),
+        (["sweep", "s.yaml", "--output", "a", "--output", "b"], "--output is given twice; give it once"),
+    ],
+)
+def test_a_setting_that_a_later_one_overrides_is_refused(argv, message):
+    with pytest.raises(UsageError) as exc:
+        cli_parser.build_parser().parse_args(argv)
+    assert str(exc.value) == f"redundant-arm {argv[0]}: error: {message} (the first would have no effect)"
+
+
+def test_no_plots_alone_and_repeated_set_are_still_accepted():
+    ap = cli_parser.build_parser()
+    assert ap.parse_args(["simulate", "--no-plots"]).plots == "none"
+    assert ap.parse_args(["simulate", "--plots", "all"]).plots == "all"
+    assert ap.parse_args(["simulate", "--set", "a=1", "--set", "b=2"]).set == ["a=1", "b=2"]

@@ -35,6 +35,8 @@ def _cli(spec, out, *extra):
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,  # its own process group: the signal reaches its workers too, as Ctrl-C would
+        # the default actions: started from a background job, the child would inherit an ignored SIGINT
+        preexec_fn=lambda: [signal.signal(s, signal.SIG_DFL) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)],
     )
 
 
