@@ -68,3 +68,22 @@ def re_search(pattern, text):
     import re
 
     return re.search(pattern, text) is not None
+
+
+def test_a_tip_far_out_of_reach_is_refused_before_its_squares_overflow(capsys):
+    import warnings
+
+    from diagrams.cli.full_ik_command import FAR_M
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        assert main(["ik", "--arm", "full", "--tip", "1e308", "1e308", "1e308"]) == 2
+    assert capsys.readouterr().err == (
+        "redundant-arm ik: error: --tip 1e+308 1e+308 1e+308 is at distance 1.7320508075688772e+308 m from the shoulder; "
+        "the full arm's tool frame reaches at most 2.2 m\n"
+    )
+    assert FAR_M == 1e6
+    assert main(["ik", "--arm", "full", "--tip", "1000001", "0", "0"]) == 2
+    assert "the full arm's tool frame reaches at most 2.2 m" in capsys.readouterr().err
+    assert main(["ik", "--arm", "full", "--tip", "999999", "0", "0"]) == 2  # below the bound: the wrist centre's own refusal
+    assert "wrist centre [999999.0, 0.0, -0.2] is at distance" in capsys.readouterr().err

@@ -73,3 +73,24 @@ def test_orbit_bad_input_exits_2_with_one_line(capsys, argv, match):
     assert match in err and "Traceback" not in err
     if not match.startswith("must be"):  # ours: exactly one line
         assert err.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    "tip, line",
+    [
+        (["1e308", "0", "0"], "--tip 1e+308 0 0 is at distance 1e+308 m from the shoulder; reachable distances are [0, 2] m"),
+        (["0", "0", "2.0000000001"], "--tip 0 0 2.0000000001 is at distance 2.0000000001 m from the shoulder; reachable distances are [0, 2] m"),
+    ],
+)
+def test_orbit_refuses_a_tip_out_of_reach_in_one_line_with_its_exact_distance(capsys, tip, line):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        assert main(["orbit", "--tip", *tip]) == 2
+    assert capsys.readouterr().err == f"redundant-arm orbit: error: {line}\n"
+
+
+def test_orbit_json_tip_is_the_given_tip(capsys):
+    assert main(["orbit", "--tip", "0", "0", "2", "--json"]) == 0  # on the outer shell: reachable
+    assert json.loads(capsys.readouterr().out)["tip"] == [0.0, 0.0, 2.0]

@@ -7,12 +7,16 @@ signal it as a user would.
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 import pytest
 
-from diagrams.outputs.output_dir import OutputBusyError, OutputDir, OutputPathError, atomic_write_text, check_output_file
+from diagrams.outputs import output_dir as od
+from diagrams.outputs.output_dir import OutputBusyError, OutputDir, OutputPathError, atomic_write_text, check_output_file, check_output_path
 
 
 # --------------------------------------------------------------------------- #
@@ -88,18 +92,6 @@ def test_atomic_write_text_leaves_no_temporary(tmp_path):
 # --------------------------------------------------------------------------- #
 # check_output_path: refused before any work, in one line, nothing written
 # --------------------------------------------------------------------------- #
-import signal
-import subprocess
-import sys
-
-from diagrams.outputs import output_dir as od
-from diagrams.outputs.output_dir import check_output_path
-
-
-def _nothing_written(root: Path, before: set):
-    assert {p.name for p in root.iterdir()} == before
-
-
 @pytest.mark.parametrize(
     "given, match",
     [
