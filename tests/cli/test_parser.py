@@ -113,3 +113,21 @@ def test_no_plots_alone_and_repeated_set_are_still_accepted():
     assert ap.parse_args(["simulate", "--no-plots"]).plots == "none"
     assert ap.parse_args(["simulate", "--plots", "all"]).plots == "all"
     assert ap.parse_args(["simulate", "--set", "a=1", "--set", "b=2"]).set == ["a=1", "b=2"]
+
+
+def test_simulate_defaults_and_the_wait_range():
+    ap = cli_parser.build_parser()
+    a = ap.parse_args(["simulate"])
+    assert (a.plots, a.scenario, a.output, a.html, a.wait, a.set) == ("overview", "fig4", None, None, None, [])
+    assert ap.parse_args(["simulate", "--wait", "0"]).wait == 0.0
+    assert ap.parse_args(["simulate", "--wait", "86400"]).wait == 86400.0
+    for bad in ("-1", "-1e-9", "86400.001"):
+        with pytest.raises(UsageError, match=r"--wait must be in \[0, 86400\] s"):
+            ap.parse_args(["simulate", "--wait", bad])
+
+
+def test_ik_default_tip_is_the_fig4_start_and_sweep_needs_an_output():
+    ap = cli_parser.build_parser()
+    assert ap.parse_args(["ik"]).tip == [-0.8, 1.0, 0.6]
+    with pytest.raises(UsageError, match="the following arguments are required: --output"):
+        ap.parse_args(["sweep", "s.yaml"])

@@ -32,3 +32,69 @@ def test_teleop_cli_bad_input(argv, text, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and text in err[0], err
+
+
+# --------------------------------------------------------------------------- #
+# run() and _report() against a stub Teleop (no Meshcat)
+# --------------------------------------------------------------------------- #
+import logging
+import types
+
+from diagrams.cli import teleop_command
+
+
+class _StubTeleop:
+    made = []
+
+    def __init__(self, arm):
+        self.arm, self.web_url = arm, "http://stub:7000"
+        self.drake_level_while_built = logging.getLogger("drake").getEffectiveLevel()
+        self.pose = types.SimpleNamespace(q=[0.1234567, -1.0])
+        self.outcome = "timeout"
+        type(self).made.append(self)
+
+    def run(self, duration, report):
+        self.duration = duration
+        report(types.SimpleNamespace(reachable=True, clamped=False, orbit_angle_rad=0.25, branch="(+1, +1)", message=""))
+        report(types.SimpleNamespace(reachable=False, clamped=False, message="tip 3 m away"))
+        report(types.SimpleNamespace(reachable=True, clamped=True, message="orbit angle clamped at 0.4 rad"))
+        return type(self).next_outcome
+
+
+class _Tty:
+    def isatty(self):
+        return True
+
+
+@pytest.mark.parametrize(
+    "stdin, duration, outcome, ran_for, how, last",
+    [
+        (None, None, "timeout", teleop_command.DEFAULT_UNATTENDED_DURATION_S, "no terminal: running for 600 s (pass --duration S to change)", "teleop ended after 600 s"),
+        (_Tty(), None, "stopped", None, "  running, or until", "teleop stopped"),
+        (_Tty(), 2.5, "timeout", 2.5, "running for 2.5 s", "teleop ended after 2.5 s"),
+        (None, 1.0, "stopped", 1.0, "running for 1 s", "teleop stopped"),
+    ],
+)
+def test_teleop_runs_for_the_right_time_and_reports_each_change(monkeypatch, capsys, stdin, duration, outcome, ran_for, how, last):
+    import sys
+
+    _StubTeleop.made, _StubTeleop.next_outcome = [], outcome
+    monkeypatch.setattr(teleop_command, "Teleop", _StubTeleop)
+    monkeypatch.setattr(sys, "stdin", stdin)
+    logging.getLogger("drake").setLevel(logging.INFO)
+    try:
+        assert teleop_command.run(types.SimpleNamespace(arm="full", duration=duration)) == 0
+        assert logging.getLogger("drake").level == logging.INFO  # restored
+    finally:
+        logging.getLogger("drake").setLevel(logging.NOTSET)
+    (t,) = _StubTeleop.made
+    assert t.duration == ran_for and t.drake_level_while_built >= logging.WARNING
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "Meshcat teleop of the full arm at http://stub:7000"
+    assert how in lines[1]
+    assert lines[2:5] == [
+        "  following: orbit angle 0.25 rad, branch (+1, +1)",
+        "  target out of reach; holding the last pose (tip 3 m away)",
+        "  orbit angle clamped at 0.4 rad",
+    ]
+    assert lines[5] == f"{last}; last joint angles (rad): [0.123457, -1.0]"
