@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from diagrams.cli.arguments import EXIT_INTERRUPTED, EXIT_TERMINATED, Terminated, exit_status
+from diagrams.outputs.output_dir import check_output_path
 from diagrams.plots.sweep_plots import save_sweep_plots
 from diagrams.studies.sweeps import RESULTS_FILE, load_results, load_spec, run_sweep, software_versions
 
@@ -67,6 +68,7 @@ def cmd_sweep(args) -> int:
     """
     if args.scheduler and args.workers is not None:
         raise ValueError("give --workers (embedded LocalCluster) or --scheduler (an existing cluster), not both")
+    check_output_path(args.output, "--output", reserve=64, whole=False)  # "", the root, a name too long: before any work
     spec = load_spec(args.spec)
     spec.set = list(spec.set) + list(args.set)
     previous = signal.signal(signal.SIGTERM, _on_sigterm)

@@ -333,7 +333,7 @@ def _limit(folder: Path, name: str, default: int) -> int:
     return default
 
 
-def check_output_path(path, flag: str, staging: int = 0, reserve: int = 0) -> Path:
+def check_output_path(path, flag: str, staging: int = 0, reserve: int = 0, whole: bool = True) -> Path:
     """Refuse, before any work, an output path that cannot be swapped into place or named.
 
     Parameters
@@ -348,6 +348,11 @@ def check_output_path(path, flag: str, staging: int = 0, reserve: int = 0) -> Pa
     reserve : int, optional
         How many more bytes of path the files written inside it need
         (``/summary.json``, ...).
+    whole : bool, optional
+        True (default) for a folder replaced whole (:class:`OutputDir`);
+        False for one written in place (``sweep --output``), where ``.``, the
+        current folder and a mount point are fine (the empty path and the
+        root are still refused).
 
     Returns
     -------
@@ -372,11 +377,9 @@ def check_output_path(path, flag: str, staging: int = 0, reserve: int = 0) -> Pa
         raise OutputPathError(f"{flag} {_shown(text)} holds a NUL character")
     p = Path(text)
     absolute = Path(os.path.abspath(text))
-    if p.name in ("", ".", "..") or absolute == absolute.parent:
-        raise OutputPathError(
-            f"{flag} {_shown(text)} names {'the root' if absolute == absolute.parent else 'a folder by . or ..'}, "
-            "which cannot be replaced whole; give a folder of its own, e.g. out/run"
-        )
+    if absolute == absolute.parent or (whole and p.name in ("", ".", "..")):
+        what = "names the root" if absolute == absolute.parent else "names a folder by . or .., which cannot be replaced whole"
+        raise OutputPathError(f"{flag} {_shown(text)} {what}; give a folder of its own, e.g. out/run")
     name_max = _limit(absolute.parent, "PC_NAME_MAX", 255)
     for part in absolute.parts[1:-1]:
         if len(os.fsencode(part)) > name_max:
@@ -385,7 +388,7 @@ def check_output_path(path, flag: str, staging: int = 0, reserve: int = 0) -> Pa
     if name_bytes + staging > name_max:
         raise OutputPathError(
             f"{flag} {_shown(text)}: its name is {name_bytes} bytes; at most {name_max - staging} are allowed here "
-            f"(the file system's {name_max}, less {staging} for the temporary name beside it)"
+            + (f"(the file system's {name_max}, less {staging} for the temporary name beside it)" if staging else f"(the file system's {name_max})")
         )
     path_bytes = len(os.fsencode(str(absolute)))
     path_max = _limit(absolute.parent, "PC_PATH_MAX", 4096)
@@ -398,6 +401,8 @@ def check_output_path(path, flag: str, staging: int = 0, reserve: int = 0) -> Pa
         cwd = Path(os.getcwd())
     except OSError:
         cwd = None
+    if not whole:
+        return p
     if cwd is not None and (absolute == cwd or absolute in cwd.parents):
         raise OutputPathError(f"{flag} {_shown(text)} is the current folder or holds it; it cannot be replaced whole; give a folder below it")
     if os.path.ismount(absolute):

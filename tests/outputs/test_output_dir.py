@@ -307,3 +307,33 @@ def test_sigint_during_the_swap_is_a_keyboard_interrupt_after_it(tmp_path, monke
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def test_a_folder_written_in_place_may_be_the_current_one_but_not_empty_or_the_root(tmp_path, monkeypatch):
+    """``sweep --output`` writes into its folder, not by a swap: '.', the current folder and a mount point are fine."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(od.os.path, "ismount", lambda p: True)
+    for given in (".", str(tmp_path), "..", "sub"):
+        assert check_output_path(given, "--output", whole=False) == Path(given)
+    with pytest.raises(OutputPathError, match="^--output is empty; give a path"):
+        check_output_path("", "--output", whole=False)
+    with pytest.raises(OutputPathError, match="^--output '/' names the root; give a folder of its own"):
+        check_output_path("/", "--output", whole=False)
+    name_max = os.pathconf(tmp_path, "PC_NAME_MAX")
+    with pytest.raises(OutputPathError, match=rf"its name is {name_max + 1} bytes; at most {name_max} are allowed here \(the file system's {name_max}\)$"):
+        check_output_path("s" * (name_max + 1), "--output", whole=False)
+    for given in (".", str(tmp_path)):  # replaced whole: refused
+        with pytest.raises(OutputPathError):
+            check_output_path(given, "--output")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_process_is_alive_unless_the_system_says_it_does_not_exist(monkeypatch):
+    assert od._process_alive(os.getpid()) is True
+    assert od._process_alive(_dead_pid()) is False
+
+    def not_yours(pid, sig):
+        raise PermissionError(1, "Operation not permitted")  # another user's process: it exists
+
+    monkeypatch.setattr(od.os, "kill", not_yours)
+    assert od._process_alive(12345) is True
