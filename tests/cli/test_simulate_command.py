@@ -819,3 +819,37 @@ def test_sigterm_during_the_swap_reports_complete_results_with_status_143(tmp_pa
     assert err == [f"redundant-arm simulate: terminated (SIGTERM); the results in {out} are complete"]
     assert sorted(p.name for p in out.iterdir()) == ["log.npz", "summary.json"]
     _no_temporaries(tmp_path)
+
+
+@pytest.mark.parametrize(
+    "extra, text",
+    [
+        (["--wait", "5"], "--wait needs --meshcat"),
+        (["--set", "gain_update.period_s=1e-6"], "change that, or pass --allow-long"),
+        (["--html", "{tmp}"], "is a folder; give a file path"),
+    ],
+)
+def test_simulate_refuses_before_any_work(tmp_path, monkeypatch, capsys, extra, text):
+    def no_work(*a, **k):
+        raise AssertionError("the run started")
+
+    monkeypatch.setattr(simulate_command, "run_task", no_work)
+    out = tmp_path / "out"
+    argv = ["simulate", "--quiet", "--no-plots", "--output", str(out)] + [a.replace("{tmp}", str(tmp_path)) for a in extra]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and text in err[0], err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_allow_long_lifts_the_work_bound(tmp_path, monkeypatch):
+    class Stop(Exception):
+        pass
+
+    def stop(*a, **k):
+        raise Stop  # the run would start here: the bound did not refuse it
+
+    monkeypatch.setattr(simulate_command, "run_task", stop)
+    with pytest.raises(Stop):
+        main(["simulate", "--quiet", "--no-plots", "--allow-long", "--set", "gain_update.period_s=1e-6", "--output", str(tmp_path / "o")])
+    assert list(tmp_path.iterdir()) == [Path(tmp_path / ".o.lock")]  # the folder was staged, and discarded
