@@ -89,7 +89,8 @@ def build_parser() -> ArgumentParser:
     ap = ArgumentParser(
         prog="redundant-arm",
         description="NASA 7-DOF redundant arm: kinematics, modal control and the paper's simulations.",
-        epilog="Exit statuses: 0 success, 2 bad input (nothing written), 3 simulation diverged, 130 interrupted.",
+        epilog="Exit statuses: 0 success, 2 bad input (nothing written), 3 simulation diverged, 130 interrupted (Ctrl-C), "
+        "129 and 143 stopped by SIGHUP and SIGTERM (handled as Ctrl-C).",
     )
     sub = ap.add_subparsers(dest="command", required=True)
     _add_simulate(sub)
