@@ -87,3 +87,22 @@ def test_a_tip_far_out_of_reach_is_refused_before_its_squares_overflow(capsys):
     assert "the full arm's tool frame reaches at most 2.2 m" in capsys.readouterr().err
     assert main(["ik", "--arm", "full", "--tip", "999999", "0", "0"]) == 2  # below the bound: the wrist centre's own refusal
     assert "wrist centre [999999.0, 0.0, -0.2] is at distance" in capsys.readouterr().err
+
+
+def test_drake_pose_errors_measure_the_offset_from_the_target():
+    """A known pose error: the target moved 0.1 m along x and turned 0.3 rad about the tool's z."""
+    from diagrams.arm.seven_dof.drake_model import make_full_plant
+    from diagrams.cli.full_ik_command import drake_pose_errors
+
+    q = np.array([0.3, -0.5, 0.2, 1.1, -0.4, 0.6, 0.1])
+    plant = make_full_plant()
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q)
+    X = plant.CalcRelativeTransform(ctx, plant.world_frame(), tool_frame(plant))
+    c, s = np.cos(0.3), np.sin(0.3)
+    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    p_target = X.translation() + np.array([0.1, 0.0, 0.0])
+    ((dp, dr),) = drake_pose_errors([q], p_target, X.rotation().matrix() @ Rz)
+    assert dp == pytest.approx(0.1, abs=1e-12) and dr == pytest.approx(0.3, abs=1e-12)
+    ((dp0, dr0),) = drake_pose_errors([q], X.translation(), X.rotation().matrix())
+    assert dp0 < 1e-15 and dr0 < 1e-12

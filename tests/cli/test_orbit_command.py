@@ -94,3 +94,34 @@ def test_orbit_refuses_a_tip_out_of_reach_in_one_line_with_its_exact_distance(ca
 def test_orbit_json_tip_is_the_given_tip(capsys):
     assert main(["orbit", "--tip", "0", "0", "2", "--json"]) == 0  # on the outer shell: reachable
     assert json.loads(capsys.readouterr().out)["tip"] == [0.0, 0.0, 2.0]
+
+
+def test_orbit_text_prints_each_interval_with_its_lower_and_upper_reasons(capsys):
+    """The table is the JSON: each interval's line names its lower end's reason, then its upper end's."""
+    tip = ["0.2", "0.1", "1.2"]
+    limit_args = [str(v) for pair in LIMITS for v in pair]
+    assert main(["orbit", "--tip", *tip, "--joint-limits", *limit_args, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["joint_limits_rad"] == LIMITS
+    assert main(["orbit", "--tip", *tip, "--joint-limits", *limit_args]) == 0
+    text = capsys.readouterr().out
+    text_of = {"orbit limit": "orbit limit (Fig. 3, D = 0)", "wrap": "±π cut (continues across)"}
+    lines = 0
+    for b in out["branches"]:
+        for (lo, hi), (rl, rh) in zip(b["intervals_rad"], b["bounds"]):
+            line = f"    [{lo:+.9f}, {hi:+.9f}] rad   lower end: {text_of.get(rl, rl)};  upper end: {text_of.get(rh, rh)}"
+            assert line in text.splitlines(), line
+            lines += 1
+    assert lines >= 1 and any(rl != rh for b in out["branches"] for rl, rh in b["bounds"])  # the order can be seen
+
+
+@pytest.mark.parametrize("count", [7, 9, 16])
+def test_orbit_refuses_a_wrong_count_of_joint_limits(capsys, count):
+    assert main(["orbit", "--tip", "0.2", "0.1", "1.2", "--joint-limits", *(["0.5"] * count)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and f"--joint-limits needs 8 numbers" in err[0] and f"got {count}" in err[0]
+
+
+def test_orbit_without_limits_says_so(capsys):
+    assert main(["orbit", "--tip", "0.2", "0.1", "1.2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["joint_limits_rad"] is None
