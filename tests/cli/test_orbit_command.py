@@ -119,7 +119,7 @@ def test_orbit_text_prints_each_interval_with_its_lower_and_upper_reasons(capsys
 def test_orbit_refuses_a_wrong_count_of_joint_limits(capsys, count):
     assert main(["orbit", "--tip", "0.2", "0.1", "1.2", "--joint-limits", *(["0.5"] * count)]) == 2
     err = capsys.readouterr().err.splitlines()
-    assert len(err) == 1 and f"--joint-limits needs 8 numbers" in err[0] and f"got {count}" in err[0]
+    assert len(err) == 1 and "--joint-limits needs 8 numbers" in err[0] and f"got {count}" in err[0]
 
 
 def test_orbit_without_limits_says_so(capsys):
