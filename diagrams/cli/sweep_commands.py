@@ -41,7 +41,8 @@ import sys
 import threading
 from pathlib import Path
 
-from diagrams.cli.arguments import EXIT_INTERRUPTED, EXIT_TERMINATED
+from diagrams.cli.arguments import EXIT_INTERRUPTED, EXIT_TERMINATED, Terminated, exit_status
+from diagrams.outputs.output_dir import check_output_path
 from diagrams.plots.sweep_plots import save_sweep_plots
 from diagrams.studies.sweeps import RESULTS_FILE, SweepError, load_results, load_spec, run_sweep, software_versions
 
@@ -152,6 +153,7 @@ def cmd_sweep(args) -> int:
     """
     if args.scheduler and args.workers is not None:
         raise ValueError("give --workers (embedded LocalCluster) or --scheduler (an existing cluster), not both")
+    check_output_path(args.output, "--output", reserve=64, whole=False)  # "", the root, a name too long: before any work
     spec = load_spec(args.spec)
     spec.set = list(spec.set) + list(args.set)
     stop = _StopOnSignal()
@@ -167,7 +169,7 @@ def cmd_sweep(args) -> int:
         )
     except KeyboardInterrupt as exc:
         stop.restore()
-        signum = exc.signum if isinstance(exc, _Terminated) else signal.SIGINT
+        signum = exc.signum if isinstance(exc, (_Terminated, Terminated)) else signal.SIGINT  # Terminated: main's SIGHUP/SIGTERM handler
         what = {signal.SIGINT: "interrupted", signal.SIGHUP: "hung up"}.get(signum, "terminated")
         print(f"redundant-arm sweep: {what}; {_kept(args.output)}", file=sys.stderr)
         return EXIT_INTERRUPTED if signum == signal.SIGINT else (EXIT_TERMINATED if signum == signal.SIGTERM else 128 + int(signum))
