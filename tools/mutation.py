@@ -112,7 +112,7 @@ def M(module, old, new, kind, tests=()):
 def own_tests(module: str) -> tuple:
     """The module's own test file: ``arm/seven_dof/geometry.py`` -> ``arm/seven_dof/test_geometry.py``."""
     path = Path(module)
-    return (str(path.parent / f"test_{path.name}"),)
+    return (str(path.parent / f"test_{path.name.lstrip('_')}"),)  # _entry.py -> test_entry.py
 
 
 def _extra_catalogue() -> list:

@@ -35,6 +35,7 @@ import diagrams.cli.simulate_command as simulate_command
 # --------------------------------------------------------------------------- #
 SUMMARY_KEYS = {
     "max_abs_torque_Nm",
+    "peak_abs_torque_Nm",
     "max_tip_error_m",
     "final_tip_error_m",
     "final_joint_angles_rad",
