@@ -445,6 +445,9 @@ def violations(o: Outcome) -> list:
             bad.append(f"exit {o.status} with a last line that does not name the program")
         if lines and _RAW_REPR.search(lines[-1]):
             bad.append(f"exit {o.status} with a numpy repr in its message")
+    elif o.status == 1 and o.argv[:1] == ["sweep"]:  # documented: a sweep in which nothing valid ran
+        if len(lines) != 1 or "nothing valid ran" not in lines[-1]:
+            bad.append(f"sweep exit 1 without the one 'nothing valid ran' line ({len(lines)} stderr lines)")
     elif o.status == 0:
         if _RAW_WARNING.search(o.err):
             bad.append("a raw Python warning on stderr")

@@ -12,6 +12,8 @@ Exit statuses (:mod:`diagrams.cli.arguments`)
 2    bad input, refused before any work: one line on stderr naming the value
      and the allowed range, no traceback, no file written
 3    the simulation diverged: one line saying when, with a hint; no file written
+1    ``sweep`` only: nothing valid ran (every sample invalid or every run failed);
+     one line with the counts and the first reason; the rows are in the table
 130  interrupted (SIGINT, Ctrl-C): one line; no partial file, and a previous
      run's files in the output folder are left intact
 129  stopped by SIGHUP, 143 by SIGTERM: handled as SIGINT is (one line, no

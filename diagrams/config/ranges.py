@@ -91,3 +91,7 @@ MAX_SCENARIO_BYTES = 262_144
 MAX_STRING_CHARS = 10_000
 #: Longest ``--set KEY=VALUE`` text (characters).
 MAX_OVERRIDE_CHARS = 20_000
+#: Deepest nesting of a scenario's YAML (a scenario nests four levels; recursion would hit Python's limit).
+MAX_YAML_DEPTH = 64
+#: Most values a scenario's YAML may expand to, aliases counted each time they are used.
+MAX_YAML_NODES = 200_000

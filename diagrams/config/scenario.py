@@ -60,6 +60,8 @@ from diagrams.config.ranges import (  # re-exported: the ranges other modules na
     MAX_SCENARIO_BYTES,
     MAX_STRING_CHARS,
     MAX_THRESHOLD_DEG,
+    MAX_YAML_DEPTH,
+    MAX_YAML_NODES,
     OMEGA_RANGE_RAD_S,
     PEAK_SPEED_FACTOR,
     ZETA_RANGE,
@@ -772,9 +774,13 @@ def read_scenario_source(name_or_file: str) -> typing.Tuple[ScenarioSource, str]
     if is_file_reference(name_or_file):
         path = Path(name_or_file)
         where = f"scenario file {str(name_or_file)!r}"
-        if path.is_dir():
+        try:
+            is_dir, is_file = path.is_dir(), path.is_file()
+        except OSError as exc:  # a name longer than the file system allows, ...
+            raise ScenarioError(f"{where} cannot be read ({exc.strerror or exc})") from None
+        if is_dir:
             raise ScenarioError(f"{where} is a folder; give a .yaml file")
-        if not path.is_file():
+        if not is_file:
             raise ScenarioError(f"{where} does not exist")
         try:
             size = path.stat().st_size
@@ -789,7 +795,7 @@ def read_scenario_source(name_or_file: str) -> typing.Tuple[ScenarioSource, str]
         return ScenarioSource(path.stem, "file", str(path.resolve())), _decode(data, where)
     name = str(name_or_file)
     ref = _scenario_dir().joinpath(f"{name}.yaml")
-    if not name or not ref.is_file():
+    if name not in list_scenarios():
         raise ScenarioError(
             f"unknown scenario {name!r}; shipped scenarios are {', '.join(list_scenarios())}, "
             "or give a file path (containing '/' or ending in .yaml)"
@@ -833,7 +839,16 @@ def _check_yaml_structure(text: str, where: str) -> None:
         kind = "a list" if isinstance(root, yaml.SequenceNode) else f"the value {root.value!r}"
         raise ScenarioError(f"{where} must hold a mapping of scenario fields (key: value), got {kind}")
 
-    def walk(node, path):
+    visited = [0]
+
+    def walk(node, path, depth=0, inside=()):
+        visited[0] += 1
+        if visited[0] > MAX_YAML_NODES:  # aliases can repeat a subtree exponentially often ("billion laughs")
+            raise ScenarioError(f"{where} expands to more than {MAX_YAML_NODES} values (through its aliases); a scenario is far smaller")
+        if depth > MAX_YAML_DEPTH or any(node is n for n in inside):
+            why = "refers to itself (a recursive alias)" if any(node is n for n in inside) else f"nests deeper than {MAX_YAML_DEPTH} levels"
+            raise ScenarioError(f"{where}: the value at line {node.start_mark.line + 1} {why}")
+        inside = inside + (node,)
         if isinstance(node, yaml.MappingNode):
             seen = {}
             for key, value in node.value:
@@ -844,10 +859,10 @@ def _check_yaml_structure(text: str, where: str) -> None:
                         f"(first at line {seen[k] + 1})"
                     )
                 seen[k] = key.start_mark.line
-                walk(value, f"{path}{k}.")
+                walk(value, f"{path}{k}.", depth + 1, inside)
         elif isinstance(node, yaml.SequenceNode):
             for i, item in enumerate(node.value):
-                walk(item, f"{path[:-1] if path else ''}[{i}].")
+                walk(item, f"{path[:-1] if path else ''}[{i}].", depth + 1, inside)
 
     walk(root, "")
 

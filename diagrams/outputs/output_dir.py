@@ -333,6 +333,10 @@ def _limit(folder: Path, name: str, default: int) -> int:
     return default
 
 
+#: Deepest output path accepted, in folders (creating each missing one recurses in pathlib).
+MAX_OUTPUT_DEPTH = 256
+
+
 def check_output_path(path, flag: str, staging: int = 0, reserve: int = 0, whole: bool = True) -> Path:
     """Refuse, before any work, an output path that cannot be swapped into place or named.
 
@@ -380,6 +384,8 @@ def check_output_path(path, flag: str, staging: int = 0, reserve: int = 0, whole
     if absolute == absolute.parent or (whole and p.name in ("", ".", "..")):
         what = "names the root" if absolute == absolute.parent else "names a folder by . or .., which cannot be replaced whole"
         raise OutputPathError(f"{flag} {_shown(text)} {what}; give a folder of its own, e.g. out/run")
+    if len(absolute.parts) > MAX_OUTPUT_DEPTH:
+        raise OutputPathError(f"{flag} {_shown(text)} is {len(absolute.parts) - 1} folders deep; at most {MAX_OUTPUT_DEPTH - 1} are allowed")
     name_max = _limit(absolute.parent, "PC_NAME_MAX", 255)
     for part in absolute.parts[1:-1]:
         if len(os.fsencode(part)) > name_max:

@@ -1173,6 +1173,12 @@ def load_results(out) -> "pyarrow.Table":  # noqa: F821
         ``results.parquet`` cannot be read (named, with the reason).
     """
     out = Path(out)
+    try:
+        out.stat()
+    except FileNotFoundError:
+        pass
+    except OSError as exc:  # a name longer than the file system allows, a loop of links, ...
+        raise SweepError(f"cannot read the sweep folder {str(out)!r} ({exc.strerror or exc})") from None
     rows = _read_parts(out)
     if not rows and not (out / RESULTS_FILE).is_file():
         raise SweepError(f"no sweep results in {str(out)!r} (no {RESULTS_FILE} and no {PARTS_DIR}/)")

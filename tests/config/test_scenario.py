@@ -293,3 +293,43 @@ def test_string_fields_and_override_texts_are_bounded():
         parse_scenario(f"description: {'d' * (MAX_STRING_CHARS + 1)}\n")
     with pytest.raises(ScenarioError, match=rf"holds {MAX_OVERRIDE_CHARS + 1} characters; at most {MAX_OVERRIDE_CHARS}$"):
         parse_scenario("", ["description=" + "d" * (MAX_OVERRIDE_CHARS + 1 - len("description="))])
+
+
+# --------------------------------------------------------------------------- #
+# YAML whose structure would exhaust the parser: refused in one line, before it is walked.
+# --------------------------------------------------------------------------- #
+from diagrams.config.ranges import MAX_YAML_DEPTH, MAX_YAML_NODES  # noqa: E402
+from diagrams.config.scenario import read_scenario_source  # noqa: E402
+
+
+def test_a_recursive_alias_is_refused_not_a_recursion_error():
+    with pytest.raises(ScenarioError, match=r"line 1 refers to itself \(a recursive alias\)"):
+        parse_scenario("a: &x [*x]\n")
+
+
+def test_nesting_is_bounded_at_max_yaml_depth_and_allowed_below_it():
+    # depth counts the root mapping as 0: `a: [[...]]` with k brackets reaches depth k
+    deep = "description: x\nextra: " + "[" * (MAX_YAML_DEPTH + 1) + "]" * (MAX_YAML_DEPTH + 1) + "\n"
+    with pytest.raises(ScenarioError, match=f"nests deeper than {MAX_YAML_DEPTH} levels"):
+        parse_scenario(deep)
+    ok = "extra: " + "[" * (MAX_YAML_DEPTH - 1) + "]" * (MAX_YAML_DEPTH - 1) + "\n"
+    with pytest.raises(ScenarioError) as info:  # passes the structure check, then fails as an unknown field
+        parse_scenario(ok)
+    assert "nests deeper" not in str(info.value) and "extra" in str(info.value)
+
+
+def test_aliases_that_expand_past_max_yaml_nodes_are_refused():
+    # each level repeats the one below 10 times: 10**6 values from a 300-byte file
+    text = "a: &a [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\n"
+    for prev, name in zip("abcde", "bcdef"):
+        text += f"{name}: &{name} [" + ", ".join([f"*{prev}"] * 10) + "]\n"
+    assert 10**6 > MAX_YAML_NODES
+    with pytest.raises(ScenarioError, match=f"expands to more than {MAX_YAML_NODES} values"):
+        parse_scenario(text)
+
+
+def test_a_name_longer_than_the_file_system_allows_is_refused_as_unknown_or_unreadable():
+    with pytest.raises(ScenarioError, match="unknown scenario"):
+        read_scenario_source("9" * 300)
+    with pytest.raises(ScenarioError, match=r"cannot be read \(File name too long\)"):
+        read_scenario_source("a" * 300 + ".yaml")

@@ -337,3 +337,13 @@ def test_a_process_is_alive_unless_the_system_says_it_does_not_exist(monkeypatch
 
     monkeypatch.setattr(od.os, "kill", not_yours)
     assert od._process_alive(12345) is True
+
+
+def test_an_output_nested_deeper_than_the_bound_is_refused_before_any_folder_is_made(tmp_path):
+    # pathlib's mkdir(parents=True) recurses once per missing folder: 2,000 of them end in RecursionError
+    deep = tmp_path.joinpath(*["x"] * 2000)
+    with pytest.raises(OutputPathError, match=f"folders deep; at most {od.MAX_OUTPUT_DEPTH - 1} are allowed"):
+        check_output_path(deep, "--output", whole=False)
+    assert not (tmp_path / "x").exists()
+    just = Path("/").joinpath(*["x"] * (od.MAX_OUTPUT_DEPTH - 1))
+    assert check_output_path(just, "--output", whole=False) == just

@@ -826,3 +826,10 @@ def test_a_json_part_round_trips_its_row_exactly_and_wins_over_a_legacy_parquet_
     assert got == {k: (v.item() if isinstance(v, np.generic) else v) for k, v in new.items()}
     assert type(got["gain_updates"]) is int and type(got["saturated"]) is bool and got["duration_s"] == 0.30000000000000004
     assert not list((out / PARTS_DIR).glob(".*.tmp"))  # the temporary file was renamed
+
+
+def test_load_results_names_a_folder_it_cannot_read(tmp_path):
+    with pytest.raises(SweepError, match=r"cannot read the sweep folder .*\(File name too long\)"):
+        load_results(tmp_path / ("a" * 300))
+    with pytest.raises(SweepError, match="no sweep results"):
+        load_results(tmp_path / "absent")
