@@ -155,7 +155,7 @@ def test_resolve_task_chains_starts_times_and_controller_payload():
     assert [g.payload_mass_kg for g in segs] == [0.0, 60.0, 0.0]
     assert segs[1].controller_payload_mass_kg == pytest.approx(66.0, abs=1e-12)
     assert not any(g.auto for g in segs) and all(g.omega_rad_s is None for g in segs)
-    s = scenario_from_yaml(NUMERIC_TASK, ["controller_payload_error=0.1", "model_payload=false"])
+    s = scenario_from_yaml(NUMERIC_TASK, ["model_payload=false"])  # (a payload error would be refused here: nothing to err on)
     assert resolve_task(s)[1].controller_payload_mass_kg == 0.0
 
 
@@ -201,7 +201,7 @@ def test_segment_scenario_replaces_only_the_single_move_fields():
     two = segment_scenario(s, [0.1, 1.0, 0.2], (0.2, 1.1, 0.3), 1.25, 5.0, omega_rad_s=7.0)
     assert two.omega_rad_s == 7.0 and two.modal_poles == []
     poles = "modal_poles=[{omega_rad_s: 2},{omega_rad_s: 3},{omega_rad_s: 4},{omega_rad_s: 5}]"
-    s = scenario_from_yaml(NUMERIC_TASK, [poles])
+    s = scenario_from_yaml(NUMERIC_TASK, ["omega_rad_s=2.4", poles])  # back to the default: modal_poles overrides it
     assert len(segment_scenario(s, [0.1, 1.0, 0.2], (0.2, 1.1, 0.3), 1.25, 5.0).modal_poles) == 4
     assert segment_scenario(s, [0.1, 1.0, 0.2], (0.2, 1.1, 0.3), 1.25, 5.0, omega_rad_s=7.0).modal_poles == []
 

@@ -74,9 +74,8 @@ def test_the_controller_sees_angles_within_half_a_count(rate):
     """At every sample instant the angle the controller sees is within half a count of the plant's."""
     counts = 256
     delta = 2 * math.pi / counts
-    over = ["sensor.counts_per_rev=256", "sensor.sample_period_s=0.01"]
-    if rate is not None:
-        over.append(f"controller.rate_hz={rate:g}")
+    over = ["sensor.counts_per_rev=256"]  # sampled every 0.01 s: by its own period, or on the 100 Hz controller's clock
+    over.append("sensor.sample_period_s=0.01" if rate is None else f"controller.rate_hz={rate:g}")
     scenario = load_scenario("fig4", over)[1]
     arm = build_diagram(scenario)
     context = arm.create_context()
