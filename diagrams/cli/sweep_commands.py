@@ -97,11 +97,12 @@ def _unraisable_context(frame) -> bool:
     return False
 
 
-def _redeliver(signum) -> None:
-    """Send ``signum`` to this process again shortly, from another thread."""
+def _redeliver(signum) -> threading.Timer:
+    """Send ``signum`` to this process again shortly, from another thread; return the timer."""
     t = threading.Timer(REDELIVER_S, os.kill, (os.getpid(), signum))
     t.daemon = True
     t.start()
+    return t
 
 
 class _StopOnSignal:
@@ -116,6 +117,8 @@ class _StopOnSignal:
 
     def __init__(self):
         self._previous = {}
+        self._timers = []  # redeliveries not yet made
+        self._pending = None  # a stop signal swallowed so far: delivered again, or on restore
         if threading.current_thread() is not threading.main_thread():
             return
         for sig in (signal.SIGINT,) + STOP_SIGNALS:
@@ -126,16 +129,29 @@ class _StopOnSignal:
 
     def _handle(self, signum, frame):
         if _unraisable_context(frame):
-            _redeliver(signum)
+            self._pending = signum
+            self._timers.append(_redeliver(signum))
             return
+        self._pending = None
         if signum == signal.SIGINT:
             return self._previous[signal.SIGINT](signum, frame)  # raises KeyboardInterrupt, or holds it (an import)
         raise _Terminated(signum)
 
     def restore(self) -> None:
+        """Put the previous handlers back; a stop signal still waiting to be delivered again goes to them now.
+
+        No redelivery outlives the handler it was meant for (it would reach a
+        default disposition later and kill the process at an arbitrary point).
+        """
+        for t in self._timers:
+            t.cancel()
+        self._timers = []
+        pending, self._pending = self._pending, None
         for sig, previous in self._previous.items():
             signal.signal(sig, previous)
         self._previous = {}
+        if pending is not None:
+            signal.raise_signal(pending)  # to the restored handler: main's, which raises it as Terminated
 
 
 def cmd_sweep(args) -> int:

@@ -82,17 +82,22 @@ def client():
 # --------------------------------------------------------------------------- #
 def test_a_stop_signal_that_lands_in_a_gc_callback_is_delivered_again():
     """SIGTERM was swallowed: Dask's scheduler keeps a gc callback in this process, and an
-    exception raised inside one is only printed ("Exception ignored in ...")."""
+    exception raised inside one is only printed ("Exception ignored in ...").  The signal sent
+    inside the callback must not raise there, and must raise once ordinary code runs."""
     import gc
 
     from diagrams.cli import sweep_commands as sc
 
-    fired = []
+    fired, raised_inside = [], []
 
     def measure():  # as GCDiagnosis calls psutil and logging: the signal lands a frame below the callback
         os.kill(os.getpid(), signal.SIGTERM)
-        for _ in range(1000):  # Python code after the signal: its handler runs in here
-            pass
+        try:
+            for _ in range(1000):  # Python code after the signal: its handler runs in here
+                pass
+        except BaseException:
+            raised_inside.append(True)
+            raise
 
     def callback(phase, info):
         if phase == "stop" and not fired:
@@ -101,16 +106,40 @@ def test_a_stop_signal_that_lands_in_a_gc_callback_is_delivered_again():
 
     stop = sc._StopOnSignal()
     gc.callbacks.append(callback)
-    t0 = time.monotonic()
     try:
+        gc.collect()  # the signal lands in the callback and is held
+        gc.callbacks.remove(callback)
+        gc.disable()  # the wait below is ordinary code only: no other collection (and its callbacks) in it
+        t0 = time.monotonic()
         with pytest.raises(sc._Terminated) as exc:
             while time.monotonic() - t0 < 10:
-                gc.collect()
-                time.sleep(0.002)
+                pass
     finally:
-        gc.callbacks.remove(callback)
+        gc.enable()
+        if callback in gc.callbacks:
+            gc.callbacks.remove(callback)
+        stop._pending = None  # a failure above must not send SIGTERM to this test process on restore
         stop.restore()
-    assert fired and exc.value.signum == signal.SIGTERM
+    assert fired and not raised_inside and exc.value.signum == signal.SIGTERM
+    assert time.monotonic() - t0 < 10 * sc.REDELIVER_S + 1.0  # delivered again REDELIVER_S later, not at the 10 s bound
+
+
+def test_restore_cancels_a_pending_redelivery_and_hands_the_signal_to_the_restored_handler():
+    """No redelivery outlives the handler: a stop signal still pending at restore goes to the
+    previous handler then, and no timer fires afterwards (it would meet SIG_DFL and kill)."""
+    from diagrams.cli import sweep_commands as sc
+
+    got = []
+    previous = signal.signal(signal.SIGHUP, lambda signum, frame: got.append(signum))
+    try:
+        stop = sc._StopOnSignal()
+        stop._pending = signal.SIGHUP
+        stop._timers.append(sc._redeliver(signal.SIGHUP))
+        stop.restore()
+        time.sleep(5 * sc.REDELIVER_S)
+        assert got == [signal.SIGHUP]  # once: at restore, not again from the cancelled timer
+    finally:
+        signal.signal(signal.SIGHUP, previous)
 
 
 def test_stop_signals_are_restored_and_an_ignored_one_stays_ignored():
