@@ -22,6 +22,45 @@ def _run(*overrides):
     return simulate(load_scenario("fig4", list(overrides))[1])
 
 
+# --------------------------------------------------------------------------- #
+# The pure helpers, against hand values (fast: first, so mutants die at once)
+# --------------------------------------------------------------------------- #
+from types import SimpleNamespace  # noqa: E402
+
+from diagrams.control.real_loop import sample_period_s_of  # noqa: E402
+
+
+def test_the_drive_time_constant_is_one_over_two_pi_f_and_refuses_what_is_not_a_bandwidth():
+    assert drive_time_constant_s(50.0) == pytest.approx(1.0 / (2.0 * math.pi * 50.0), rel=1e-15)
+    assert drive_time_constant_s(1.0 / (2.0 * math.pi)) == pytest.approx(1.0, rel=1e-15)
+    for bad in (0.0, -1.0, math.inf, math.nan):
+        with pytest.raises(ValueError, match="finite and > 0 Hz"):
+            drive_time_constant_s(bad)
+
+
+def test_the_sample_period_is_one_over_the_rate_and_refuses_what_is_not_a_rate():
+    assert sample_period_s_of(250.0) == 0.004 and sample_period_s_of(0.5) == 2.0
+    for bad in (0.0, -100.0, math.inf, math.nan):
+        with pytest.raises(ValueError, match="finite and > 0 Hz"):
+            sample_period_s_of(bad)
+
+
+def test_gain_update_torque_steps_reads_the_window_after_each_update_but_the_first():
+    """A hand-made log: 1 ms samples; τ jumps by +3 Nm (joint 0) and −2 Nm (joint 1) at each update."""
+    t = np.round(np.arange(0.0, 1.0 + 1e-12, 0.001), 12)
+    updates = np.array([0.0, 0.25, 0.5, 0.995])  # the last one's 10 ms window ends past the log
+    tau = np.zeros((len(t), 2))
+    for k, tk in enumerate(updates[1:], 1):
+        tau[t >= tk + 0.005] += [3.0 * k, -2.0 * k]  # a step inside each window, growing with k
+    result = SimpleNamespace(t=t, tau_applied=tau, gain_update_times=updates)
+    steps = gain_update_torque_steps(result, window_s=0.01)
+    np.testing.assert_allclose(steps, [[3.0, 2.0], [6.0, 4.0]], rtol=0, atol=1e-12)  # |Δτ|, not Δτ
+    assert gain_update_torque_steps(result, window_s=0.004).shape == (3, 2)  # the last window now ends inside the log
+    np.testing.assert_array_equal(gain_update_torque_steps(result, window_s=0.004), 0.0)  # the step is after the window
+    off = SimpleNamespace(t=t, tau_applied=tau, gain_update_times=np.array([0.0, 0.2505]))  # not on a sample
+    assert gain_update_torque_steps(off).shape == (0, 2)
+
+
 @pytest.fixture(scope="module")
 def continuous():
     return _run()

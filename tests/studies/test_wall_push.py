@@ -58,3 +58,26 @@ def test_sticking_wall_force_is_d_nKn(normal):
     # the tip stayed at the goal's foot, within 0.2 mm of tangential creep
     tip = forward_kinematics(push.result.final_q)
     assert np.linalg.norm(tip - np.asarray(POINT) - ((tip - np.asarray(POINT)) @ push.normal) * push.normal) < 2e-4
+
+
+# --------------------------------------------------------------------------- #
+# WallPush's own numbers, on hand-made pushes (no simulation)
+# --------------------------------------------------------------------------- #
+from diagrams.studies.wall_push import WallPush  # noqa: E402
+
+
+def _push(friction):
+    return WallPush(normal=np.array([0.0, 0.0, 1.0]), depth_m=0.01, friction=friction, simulated_N=9.0, settled=True,
+                    stick_N=10.0, slide_N=8.0, slide_series_N=7.5, at_rest_N=9.5, K=np.eye(3), result=None)
+
+
+def test_a_push_predicts_stick_with_friction_and_slide_without_and_its_error_is_relative_to_the_prediction():
+    stuck, sliding = _push(0.5), _push(0.0)
+    assert stuck.predicted_N == 10.0 and sliding.predicted_N == 8.0
+    assert stuck.relative_error == pytest.approx(0.1, abs=1e-15)  # |9 − 10| / 10
+    assert sliding.relative_error == pytest.approx(0.125, abs=1e-15)  # |9 − 8| / 8
+    d = sliding.as_dict()
+    assert set(d) == {"normal", "depth_m", "friction", "simulated_N", "settled", "stick_N", "slide_N", "slide_series_N",
+                      "at_rest_N", "predicted_N", "relative_error"}
+    assert d["normal"] == [0.0, 0.0, 1.0] and d["predicted_N"] == 8.0 and d["relative_error"] == pytest.approx(0.125)
+    assert (d["stick_N"], d["slide_N"], d["slide_series_N"], d["at_rest_N"], d["simulated_N"]) == (10.0, 8.0, 7.5, 9.5, 9.0)
