@@ -132,10 +132,11 @@ def test_the_sampled_torque_is_held_between_samples():
     assert np.abs(r.tau_applied - r.tau).max() > 1e-4  # and it is not the continuous torque
 
 
-def test_a_delay_shifts_the_held_torque_by_whole_samples():
+@pytest.mark.parametrize("d", [1, 3])
+def test_a_delay_shifts_the_held_torque_by_whole_samples(d):
     """With d samples of delay, the hold that starts at k·period applies the torque
-    the same loop commanded at (k − d)·period (zero before the first d samples)."""
-    d, rate = 3, 50.0
+    the same loop commanded at (k − d)·period (zero before the first d samples); d = 1 too."""
+    rate = 50.0
     period = 1.0 / rate
     late = _run(f"controller.rate_hz={rate}", f"controller.delay_samples={d}", "duration_s=2")
     at = _sample_instants(late, period)

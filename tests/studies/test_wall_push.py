@@ -81,3 +81,28 @@ def test_a_push_predicts_stick_with_friction_and_slide_without_and_its_error_is_
                       "at_rest_N", "predicted_N", "relative_error"}
     assert d["normal"] == [0.0, 0.0, 1.0] and d["predicted_N"] == 8.0 and d["relative_error"] == pytest.approx(0.125)
     assert (d["stick_N"], d["slide_N"], d["slide_series_N"], d["at_rest_N"], d["simulated_N"]) == (10.0, 8.0, 7.5, 9.5, 9.0)
+
+
+def test_each_push_starts_approach_in_front_of_the_wall_and_aims_depth_behind_it(monkeypatch):
+    """The scenario a push simulates, caught by a stub: start = p + a n̂, goal = p − d n̂, run = T + settle."""
+    import diagrams.studies.wall_push as wp
+
+    seen = []
+
+    class Caught(Exception):
+        pass
+
+    def stub(scenario):
+        seen.append(scenario)
+        raise Caught
+
+    monkeypatch.setattr(wp, "simulate", stub)
+    n = np.array([0.0, 0.6, 0.8])
+    with pytest.raises(Caught):
+        wall_push_study([2 * n], point=POINT, depth_m=0.02, friction=0.5, approach_m=0.1, duration_s=1.5, settle_s=2.5)
+    (s,) = seen
+    np.testing.assert_allclose(s.start, np.asarray(POINT) + 0.1 * n, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(s.goal, np.asarray(POINT) - 0.02 * n, rtol=0, atol=1e-15)
+    assert (s.duration_s, s.sim_time_s, s.goal_behind_wall_m) == (1.5, 4.0, 0.02)
+    np.testing.assert_allclose(s.wall.normal, n, rtol=0, atol=1e-15)  # normalised
+    assert s.wall.point == list(POINT) and s.wall.friction == 0.5
