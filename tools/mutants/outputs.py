@@ -50,7 +50,7 @@ CATALOGUE = [
     M("cli/arguments.py", '''                if first is not None:''', '''                if first is not None and first == option_string:''', "--plots all --no-plots accepted"),
     M("cli/arguments.py", '''        ns.__dict__.pop(_GIVEN, None)''', '''        pass''', "bookkeeping left in the namespace"),
     M("cli/arguments.py", '''    return exc.status if isinstance(exc, Terminated) else EXIT_INTERRUPTED''', '''    return EXIT_INTERRUPTED''', "every interrupt exits 130"),
-    M("cli/arguments.py", '''        if (lo is not None and value < lo) or (hi is not None and value > hi):''', '''        if (lo is not None and value <= lo) or (hi is not None and value > hi):''', "finite() lower bound exclusive"),
+    M("cli/arguments.py", '''        if (lo is not None and (value <= lo if lo_open else value < lo)) or (hi is not None and value > hi):''', '''        if (lo is not None and value <= lo) or (hi is not None and value > hi):''', "finite() lower bound always exclusive"),
     M("cli/arguments.py", '''    a = math.remainder(float(angle), 2.0 * math.pi)
     return math.pi if a == -math.pi else a''', '''    a = math.remainder(float(angle), 2.0 * math.pi)
     return a''', "wrap_angle leaves -pi"),

@@ -19,7 +19,9 @@ CATALOGUE = [
     # ---- cli/sweep_commands.py --------------------------------------------------------------
     M("cli/sweep_commands.py", "        if frame.f_code in codes or frame.f_code.co_name == \"__del__\":", "        if frame.f_code.co_name == \"__del__\":", "gc callbacks not recognised: SIGTERM swallowed again"),
     M("cli/sweep_commands.py", "            return True\n        frame = frame.f_back\n    return False", "            return True\n        break\n    return False", "only the innermost frame checked for a gc callback"),
-    M("cli/sweep_commands.py", "            _redeliver(signum)\n            return", "            return", "signal in a gc callback dropped, not redelivered"),
+    M("cli/sweep_commands.py", "        for t in self._timers:\n            t.cancel()", "        for t in self._timers:\n            pass", "a pending redelivery outlives its handler"),
+    M("cli/sweep_commands.py", "        if pending is not None:\n            signal.raise_signal(pending)", "        if pending is not None:\n            pass", "a stop signal pending at restore is lost"),
+    M("cli/sweep_commands.py", "            self._timers.append(_redeliver(signum))\n            return", "            return", "signal in a gc callback dropped, not redelivered"),
     M("cli/sweep_commands.py", "            if previous == signal.SIG_IGN or (sig == signal.SIGINT and not callable(previous)):", "            if sig == signal.SIGINT and not callable(previous):", "an ignored SIGHUP (nohup) overridden"),
     M("cli/sweep_commands.py", "(EXIT_TERMINATED if signum == signal.SIGTERM else 128 + int(signum))", "(EXIT_INTERRUPTED if signum == signal.SIGTERM else 128 + int(signum))", "SIGTERM exits 130, not 143"),
     M("cli/sweep_commands.py", "    if not report.counts.get(\"ok\"):", "    if not report.counts:", "a sweep with nothing valid exits 0"),
