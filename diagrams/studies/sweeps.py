@@ -62,6 +62,7 @@ from diagrams.config.scenario import (
     Scenario,
     ScenarioError,
     check_against_schema,
+    parse_field_path,
     read_yaml_text,
     simulator_fields,
     apply_overrides,
@@ -486,18 +487,13 @@ def _read_spec_file(path: Path) -> str:
 # --------------------------------------------------------------------------- #
 # Field paths: "gain_update.period_s", "goal[2]", "modal_poles[0].zeta"
 # --------------------------------------------------------------------------- #
-_SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
-
-
 def _segments(path: str, where: str):
-    """[(name, [indices...]), ...] of a dotted path."""
-    out = []
-    for part in path.split("."):
-        m = _SEGMENT.match(part)
-        if not m:
-            raise _err(where, f"is not a dotted scenario field path (like gain_update.period_s or goal[2]): {path!r}")
-        out.append((m.group(1), [int(i) for i in re.findall(r"\d+", m.group(2))]))
-    return out
+    """[(name, [indices...]), ...] of a dotted path: the one path syntax of ``--set``
+    (:func:`diagrams.config.scenario.parse_field_path`), refused naming ``where``."""
+    try:
+        return parse_field_path(path)
+    except ScenarioError:
+        raise _err(where, f"is not a dotted scenario field path (like gain_update.period_s or goal[2]): {path!r}") from None
 
 
 def _fields_of(tp) -> dict:
