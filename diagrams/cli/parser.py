@@ -182,6 +182,7 @@ def _add_payload_scaling(sub) -> None:
     ps = sub.add_parser("payload-scaling", help="eq. (16): stretch T for a payload, verified by simulation")
     ps.add_argument("--scenario", default="fig4", help="a named scenario or a YAML file, default fig4")
     ps.add_argument("--payload", type=finite("payload"), required=True, metavar="KG", help="payload mass (kg), in (0, 100]")
+    ps.add_argument("--allow-long", action="store_true", help="run the nominal, payload and scaled runs even above the work bounds")
     ps.add_argument("--json", action="store_true", help="machine-readable output")
 
 

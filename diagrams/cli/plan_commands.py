@@ -130,8 +130,8 @@ def cmd_payload_scaling(args) -> int:
     check_single_move(raw, f"scenario {name!r}")
     # Validated as the payload run holds it, so that its payload-model fields are checked where they act.
     name, scenario = load_scenario(args.scenario, [f"payload_mass_kg={payload!r}"])
-    check_work(scenario)
-    res = scale_for_payload(scenario, payload, verify=True)
+    check_work(scenario, args.allow_long)
+    res = scale_for_payload(scenario, payload, verify=True, allow_long=args.allow_long)
     out = {"scenario": name, **res.as_dict()}
     if args.json:
         print(json.dumps(out, indent=2))

@@ -203,7 +203,7 @@ def check_single_move(scenario: Scenario, where: str = "the scenario") -> None:
         )
 
 
-def scale_for_payload(scenario: Scenario, payload_mass_kg: float, verify: bool = False, simulate=None) -> PayloadScaling:
+def scale_for_payload(scenario: Scenario, payload_mass_kg: float, verify: bool = False, simulate=None, allow_long: bool = False) -> PayloadScaling:
     """Eq. (16): measure the peak torques with and without the payload and stretch T.
 
     Parameters
@@ -222,6 +222,9 @@ def scale_for_payload(scenario: Scenario, payload_mass_kg: float, verify: bool =
     simulate : callable, optional
         ``simulate(scenario) -> SimulationResult``; default
         :func:`diagrams.simulation.run.simulate`.
+    allow_long : bool, optional
+        Run a scaled run above the work bounds (``--allow-long``); its
+        stability check still applies.
 
     Returns
     -------
@@ -257,7 +260,7 @@ def scale_for_payload(scenario: Scenario, payload_mass_kg: float, verify: bool =
     try:
         scaled = scaled_scenario(loaded, time_scale)
         if verify:
-            check_work(scaled)  # the scaled run is longer: bound its work before running it
+            check_work(scaled, allow_long)  # the scaled run is longer: bound its work before running it
     except ScenarioError as exc:
         raise ScenarioError(
             f"eq. 16 scales T = {scenario.duration_s:g} s by √(τ_payload/τ_nominal) = √({tau_p:.6g}/{tau_n:.6g}) = "

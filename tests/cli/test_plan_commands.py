@@ -167,10 +167,14 @@ def test_cli_payload_scaling_prints_the_ratio_to_the_nominal_peak(capsys, monkey
     from diagrams.studies.payload_scaling import PayloadScaling
 
     res = PayloadScaling(Scenario(), 50.0, 10.0, 15.0, 2.4, 1.6, 2.0, 8.0, 2.5, 2.5133, 1.6755)
-    monkeypatch.setattr(plan_commands, "scale_for_payload", lambda s, m, verify: res)
+    allowed = []
+    monkeypatch.setattr(plan_commands, "scale_for_payload", lambda s, m, verify, allow_long: allowed.append(allow_long) or res)
     assert main(["payload-scaling", "--scenario", "fig4", "--payload", "50"]) == 0
     out = capsys.readouterr().out
     assert "T′/T = 1.5000; scaled peak / nominal peak = 1.2500" in out
     assert main(["payload-scaling", "--scenario", "fig4", "--payload", "50", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["scenario"] == "fig4" and d["scaled_to_nominal_peak_ratio"] == 1.25 and d["time_scale"] == 1.5
+    assert main(["payload-scaling", "--scenario", "fig4", "--payload", "50", "--allow-long", "--json"]) == 0
+    capsys.readouterr()
+    assert allowed == [False, False, True]  # --allow-long reaches the scaled run's bound

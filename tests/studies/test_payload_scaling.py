@@ -277,3 +277,6 @@ def test_a_scaled_run_above_the_work_bound_is_refused_before_it_runs():
         scale_for_payload(s, 10.0, verify=True, simulate=fake)
     assert len(runs) == 2
     assert scale_for_payload(s, 10.0, verify=False, simulate=fake).scaled_duration_s == 6000.0  # not run: not bounded
+    runs.clear()
+    res = scale_for_payload(s, 10.0, verify=True, simulate=fake, allow_long=True)  # --allow-long: the scaled run is made
+    assert len(runs) == 3 and runs[2].duration_s == 6000.0 and res.peak_torque_scaled_Nm == 9.0
