@@ -118,4 +118,6 @@ CATALOGUE = [
     M("planning/scenario_reference.py", "        theta3 = float(plan_for_scenario(scenario).theta3(0.0)[0])", "        theta3 = 0.0", "planned θ3(0) ignored"),
     M("planning/scenario_reference.py", "    return fit_hermite(sample, 0.0, T, tol_rad, tol_rad_s, rate_relative=True)", "    return fit_hermite(sample, 0.0, T, tol_rad, tol_rad, rate_relative=True)",
       "value tolerance for the rate"),
+    M("studies/payload_scaling.py", "            check_work(scaled, allow_long)", "            check_work(scaled)", "--allow-long not passed to the scaled run's bound"),
+    M("cli/plan_commands.py", "    res = scale_for_payload(scenario, payload, verify=True, allow_long=args.allow_long)", "    res = scale_for_payload(scenario, payload, verify=True, allow_long=False)", "payload-scaling --allow-long ignored"),
 ]
