@@ -7,6 +7,7 @@ Imported as ``from helpers import ...``: pytest puts this folder on ``sys.path``
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 from pathlib import Path
@@ -109,3 +110,21 @@ def loop_poles(M_plant, Kp, Kr):
     """Eigenvalues of the PD loop [[0, I], [−M⁻¹Kp, −M⁻¹Kr]] on the plant's M, ordered."""
     A = np.block([[np.zeros((4, 4)), np.eye(4)], [-np.linalg.solve(M_plant, Kp), -np.linalg.solve(M_plant, Kr)]])
     return ordered(np.linalg.eigvals(A))
+
+
+# --------------------------------------------------------------------------- #
+# The positioning arm's rotations by hand: the tip direction of eq. (1) as Rz Ry (z + Rz Ry z)
+# --------------------------------------------------------------------------- #
+def Rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def Ry(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def fk_rot(q):
+    z = np.array([0.0, 0.0, 1.0])
+    return Rz(q[0]) @ Ry(q[1]) @ (z + Rz(q[2]) @ Ry(q[3]) @ z)

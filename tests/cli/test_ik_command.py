@@ -10,6 +10,7 @@ import pytest
 from diagrams.cli.arguments import CliError
 from diagrams.cli.ik_command import check_tip
 from diagrams.cli.main import main
+from helpers import fk_rot  # noqa: E402  (the tip direction by hand)
 
 
 
@@ -59,19 +60,6 @@ def test_the_boundary_is_inclusive_on_the_z_axis(capsys):
 TIP = (0.3, 0.2, 1.0)
 
 
-def Rz(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def Ry(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def fk_rot(q):
-    z = np.array([0.0, 0.0, 1.0])
-    return Rz(q[0]) @ Ry(q[1]) @ (z + Rz(q[2]) @ Ry(q[3]) @ z)
 
 
 @pytest.mark.parametrize("theta3", [0.2, -0.35, math.pi - 0.1])

@@ -652,14 +652,7 @@ def test_the_cli_prints_the_singularity_warning_once(tmp_path, capsys):
 
 
 #: Three short numeric segments whose boundaries (2.5 s, 4.5 s) are on the 0.01 s log clock.
-NUMERIC_TASK = """
-start: [-0.8, 1.0, 0.6]
-omega_rad_s: 3.0
-task:
-  - {goal: [-0.6, 1.1, 0.3], payload_mass_kg: 0.0, duration_s: 2.0, dwell_s: 0.5}
-  - {goal: [-0.3, 1.2, 0.0], payload_mass_kg: 60.0, duration_s: 1.5, dwell_s: 0.5}
-  - {goal: [-0.6, 1.1, 0.2], payload_mass_kg: 0.0, duration_s: 2.0, dwell_s: 0.5}
-"""
+from helpers import NUMERIC_TASK  # noqa: E402
 
 
 def test_cli_runs_a_task_and_writes_segments(tmp_path, capsys):

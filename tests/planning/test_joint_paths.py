@@ -10,6 +10,7 @@ import pytest
 
 from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics, tip_jacobian
 from diagrams.planning.joint_paths import SingularConfigurationError, branch_start_configuration, solve3, tip_jacobian_columns, orbit_angle_joint_path, orbit_angle_rates, orbit_angle_reference_point, pseudo_inverse, pseudo_inverse_rates, unwrap_to
+from helpers import fk_rot  # noqa: E402  (the tip direction by hand)
 
 
 START, GOAL = np.array([0.74, -0.33, -0.12]), np.array([-1.17, 1.3, 0.63])
@@ -18,19 +19,6 @@ START, GOAL = np.array([0.74, -0.33, -0.12]), np.array([-1.17, 1.3, 0.63])
 THETA3, ELBOW, SHOULDER = 0.94, -1, -1
 
 
-def Rz(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def Ry(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def fk_rot(q):
-    z = np.array([0.0, 0.0, 1.0])
-    return Rz(q[0]) @ Ry(q[1]) @ (z + Rz(q[2]) @ Ry(q[3]) @ z)
 
 
 def wrapped(a):
