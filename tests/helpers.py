@@ -128,3 +128,30 @@ def Ry(a):
 def fk_rot(q):
     z = np.array([0.0, 0.0, 1.0])
     return Rz(q[0]) @ Ry(q[1]) @ (z + Rz(q[2]) @ Ry(q[3]) @ z)
+
+
+# --------------------------------------------------------------------------- #
+# The 7-DOF arm's plant with a rigid payload, for the rigid-payload, gain-updater and simulate tests
+# --------------------------------------------------------------------------- #
+def _seven_dof_payload():
+    from diagrams.arm.seven_dof.rigid_payload import payload_parameters
+
+    return payload_parameters(25.0, [0.6, 0.5, 0.3], 0.12)
+
+
+PAYLOAD = _seven_dof_payload()
+_PLANT = []
+
+
+def plant_at(q, payload=PAYLOAD):
+    """One shared 7-DOF plant (parsing the SDF takes 0.1 s), a fresh context per call."""
+    from diagrams.arm.seven_dof.drake_model import make_full_plant
+    from diagrams.arm.seven_dof.rigid_payload import set_rigid_payload
+
+    if not _PLANT:
+        _PLANT.append(make_full_plant())
+    plant = _PLANT[0]
+    ctx = plant.CreateDefaultContext()
+    set_rigid_payload(plant, ctx, payload)
+    plant.SetPositions(ctx, q)
+    return plant, ctx

@@ -18,8 +18,7 @@ import numpy as np
 import pytest
 
 from diagrams.arm.kinematics import forward_kinematics, inverse_kinematics
-from diagrams.arm.seven_dof.drake_model import make_full_plant, tool_frame
-from diagrams.arm.seven_dof.rigid_payload import payload_parameters, set_rigid_payload
+from diagrams.arm.seven_dof.drake_model import tool_frame
 from diagrams.cli.main import main
 from diagrams.planning.pose_reference import full_resolved_rate_path
 from diagrams.planning.joint_paths import SingularPathWarning
@@ -148,21 +147,9 @@ def test_the_cli_prints_the_singularity_warning_once_on_the_full_arm(tmp_path, c
 N = 7
 
 
-PAYLOAD = payload_parameters(25.0, [0.6, 0.5, 0.3], 0.12)
+from helpers import plant_at  # noqa: E402  (the 7-DOF plant with a 25 kg rigid payload, shared)
 
 
-_PLANT = []
-
-
-def plant_at(q, payload=PAYLOAD):
-    """One shared 7-DOF plant (parsing the SDF takes 0.1 s), a fresh context per call."""
-    if not _PLANT:
-        _PLANT.append(make_full_plant())
-    plant = _PLANT[0]
-    ctx = plant.CreateDefaultContext()
-    set_rigid_payload(plant, ctx, payload)
-    plant.SetPositions(ctx, q)
-    return plant, ctx
 
 
 def test_simulate_cli_writes_the_full_arm_summary_and_plots(tmp_path, capsys):

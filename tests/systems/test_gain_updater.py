@@ -15,7 +15,7 @@ from pydrake.systems.primitives import ConstantVectorSource, Linearize
 from diagrams.arm.dynamics import mass_matrix
 from diagrams.arm.model import make_plant, set_payload_mass
 from diagrams.arm.seven_dof.drake_model import make_full_plant
-from diagrams.arm.seven_dof.rigid_payload import payload_parameters, set_rigid_payload
+from diagrams.arm.seven_dof.rigid_payload import set_rigid_payload
 from diagrams.control.modal import ModalPoles, equal_pole_gains, gains_from_vector, gains_to_vector, modal_gains, scenario_poles
 from diagrams.simulation.diagram import build_diagram
 from diagrams.simulation.run import simulate
@@ -445,7 +445,7 @@ EQUAL = ModalPoles.equal(2.4, 0.7, n=N)
 DISTINCT = ModalPoles((0.9, 1.3, 1.8, 2.4, 3.1, 3.9, 4.7), (0.45, 0.5, 0.6, 0.7, 0.75, 0.8, 0.85))
 
 
-PAYLOAD = payload_parameters(25.0, [0.6, 0.5, 0.3], 0.12)
+from helpers import PAYLOAD, plant_at  # noqa: E402  (the 7-DOF plant with a 25 kg rigid payload, shared)
 
 
 def sorted_poles(p):
@@ -461,18 +461,6 @@ def random_configurations(rng, k):
     return q
 
 
-_PLANT = []
-
-
-def plant_at(q, payload=PAYLOAD):
-    """One shared 7-DOF plant (parsing the SDF takes 0.1 s), a fresh context per call."""
-    if not _PLANT:
-        _PLANT.append(make_full_plant())
-    plant = _PLANT[0]
-    ctx = plant.CreateDefaultContext()
-    set_rigid_payload(plant, ctx, payload)
-    plant.SetPositions(ctx, q)
-    return plant, ctx
 
 
 def held_gains(q, poles, payload=PAYLOAD):

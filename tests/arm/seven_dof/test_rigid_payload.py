@@ -28,7 +28,7 @@ N = 7
 EQUAL = ModalPoles.equal(2.4, 0.7, n=N)
 
 
-PAYLOAD = payload_parameters(25.0, [0.6, 0.5, 0.3], 0.12)
+from helpers import PAYLOAD, plant_at  # noqa: E402  (the 7-DOF plant with a 25 kg rigid payload, shared)
 
 
 def random_configurations(rng, k):
@@ -39,18 +39,6 @@ def random_configurations(rng, k):
     return q
 
 
-_PLANT = []
-
-
-def plant_at(q, payload=PAYLOAD):
-    """One shared 7-DOF plant (parsing the SDF takes 0.1 s), a fresh context per call."""
-    if not _PLANT:
-        _PLANT.append(make_full_plant())
-    plant = _PLANT[0]
-    ctx = plant.CreateDefaultContext()
-    set_rigid_payload(plant, ctx, payload)
-    plant.SetPositions(ctx, q)
-    return plant, ctx
 
 
 # --------------------------------------------------------------------------- #
